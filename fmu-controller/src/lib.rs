@@ -1,0 +1,1 @@
+//! `fmu-controller`: LTI controller runtime and the controller FMU.

@@ -1,0 +1,7 @@
+//! `fmu-plant`: the smart-beam finite-element model (FFI-free library) and,
+//! behind the `fmu-export` feature, the plant FMU's C ABI.
+//!
+//! The FMI symbols are only compiled with `--features fmu-export` so that the
+//! `smartbeam` tool can link this crate and `fmu-controller` side by side.
+
+pub mod config;

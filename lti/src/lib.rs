@@ -1,0 +1,18 @@
+//! `lti`: numerics for linear time-invariant systems, shared by every smartbeam crate.
+//!
+//! Dense real matrices are `nalgebra::DMatrix<f64>` throughout. One file per
+//! algorithm, each with a `//!` math note and its own tests.
+
+pub mod matrix_io;
+
+pub mod discretize;
+pub mod expm;
+pub mod freqresp;
+pub mod hinfnorm;
+pub mod hinfsyn;
+pub mod lyapunov;
+pub mod mu;
+pub mod reduction;
+pub mod riccati;
+pub mod schur;
+pub mod statespace;

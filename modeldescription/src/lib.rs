@@ -1,0 +1,1 @@
+//! `modeldescription`: FMI 2.0 `modelDescription.xml` as Rust types.

@@ -1,0 +1,14 @@
+//! `smartbeam`: the library behind the `smartbeam` command-line tool.
+//!
+//! Each concern is a module; `cli::*` holds one thin `Args` + `run()` per
+//! subcommand that calls into the others.
+
+pub mod cli;
+pub mod config;
+pub mod cosim;
+pub mod design;
+pub mod export;
+pub mod plots;
+pub mod report;
+pub mod robust;
+pub mod wind;

@@ -1,0 +1,53 @@
+//! `smartbeam` command-line entry point: parses arguments, dispatches to the
+//! library's subcommand modules (`smartbeam::cli::*`) and maps errors to exit codes.
+use clap::{Parser, Subcommand};
+use smartbeam::cli;
+
+/// smartbeam: model, control and export a piezo-laminated smart cantilever beam.
+#[derive(Parser)]
+#[command(name = "smartbeam", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the default configuration (TOML, commented).
+    Config(cli::config::Args),
+    /// Build the beam model: print natural frequencies, write model.json.
+    Model(cli::model::Args),
+    /// Write (and plot) the Bode magnitudes of the H-infinity weights.
+    Weights(cli::weights::Args),
+    /// Synthesize and verify the H-infinity controller.
+    Synth(cli::synth::Args),
+    /// mu-analysis, D-K iteration and controller order reduction.
+    Robust(cli::robust::Args),
+    /// Package the plant and/or controller as FMI 2.0 Co-Simulation FMUs.
+    Export(cli::export::Args),
+    /// Generate a synthetic turbulent wind-speed record (Kaimal spectrum).
+    Wind(cli::wind::Args),
+    /// Co-simulate the plant FMU and the controller FMU (native master).
+    Cosim(cli::cosim::Args),
+    /// End-to-end demo: model, synthesis, FMUs, wind, co-simulation, plots, report.
+    Demo(cli::demo::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Config(a) => cli::config::run(a),
+        Command::Model(a) => cli::model::run(a),
+        Command::Weights(a) => cli::weights::run(a),
+        Command::Synth(a) => cli::synth::run(a),
+        Command::Robust(a) => cli::robust::run(a),
+        Command::Export(a) => cli::export::run(a),
+        Command::Wind(a) => cli::wind::run(a),
+        Command::Cosim(a) => cli::cosim::run(a),
+        Command::Demo(a) => cli::demo::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,1 @@
+//! PNG plots (plotters) in the manner of the paper's figures.

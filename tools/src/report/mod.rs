@@ -1,0 +1,1 @@
+//! HTML report of the end-to-end demo.
