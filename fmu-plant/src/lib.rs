@@ -5,3 +5,7 @@
 //! `smartbeam` tool can link this crate and `fmu-controller` side by side.
 
 pub mod config;
+
+/// The plant FMU (C ABI), compiled only with the `fmu-export` feature.
+#[cfg(feature = "fmu-export")]
+pub mod fmu;

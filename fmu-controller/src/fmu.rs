@@ -1,0 +1,1 @@
+//! The controller FMU: value-reference table and model hooks for the shared `fmi2` layer.
