@@ -1,0 +1,725 @@
+//! `controller.json`: the file format of a synthesized LTI controller.
+//!
+//! A controller is a continuous-time state-space system in the paper's
+//! positive-feedback convention (Eq. 23), u = K(s) y:
+//!
+//! ```text
+//! dx/dt = A x + B y,        u = C x + D y,        |u_i| <= u_max (applied by the runtime)
+//! A: n x n,  B: n x ny,  C: nu x n,  D: nu x ny
+//! ```
+//!
+//! with y the measured plant outputs (nodal deflections [m]) and u the
+//! actuator voltages [V]. On disk it is one JSON object:
+//!
+//! ```json
+//! {
+//!   "format": "smartbeam-controller",
+//!   "version": 1,
+//!   "A": [[...], ...], "B": [[...], ...], "C": [[...], ...], "D": [[...], ...],
+//!   "inputs": ["y[1]", "y[2]", "y[3]", "y[4]"],
+//!   "outputs": ["u[1]", "u[2]", "u[3]", "u[4]"],
+//!   "u_max": 500.0,
+//!   "provenance": {
+//!     "gamma": 0.074, "method": "hinf-riccati", "created": "2026-12-14T02:40:00Z",
+//!     "plant_config_hash": "sha256:...", "order": 36, "notes": "..."
+//!   }
+//! }
+//! ```
+//!
+//! Matrices are row-major nested arrays (`rows[i][j]` is entry (i, j), see
+//! [`lti::matrix_io`]). A static gain (n = 0) is valid: `"A": []`, `"B": []`,
+//! and `C` is nu empty rows `[[], ...]` (or `[]`, read as nu x 0).
+//! `provenance.gamma` may be `null` for controllers that are not H∞ designs
+//! (e.g. an LQG); extra provenance keys are kept verbatim. Unknown top-level
+//! keys are rejected, so a typo (`"umax"`) cannot silently fall back to a default.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use lti::matrix_io::{self, MatrixIoError, Rows};
+use lti::statespace::StateSpace;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// The value of the `"format"` key.
+pub const FORMAT: &str = "smartbeam-controller";
+/// The format version this crate reads and writes.
+pub const VERSION: u32 = 1;
+/// The default actuator voltage limit [V] (the piezo limit of DESIGN.md §4).
+pub const DEFAULT_U_MAX: f64 = 500.0;
+
+/// Error reading, validating or writing a `controller.json`.
+///
+/// `file` names where the text came from (a path, or whatever the caller
+/// passed to [`ControllerFile::from_json_str`]).
+#[derive(Debug, thiserror::Error)]
+pub enum ControllerFileError {
+    /// The file could not be read or written.
+    #[error("{path}: {op}: {err}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What was being done (`read`, `write`, `rename`).
+        op: &'static str,
+        /// The OS error.
+        #[source]
+        err: std::io::Error,
+    },
+    /// The text is not JSON of the expected structure (missing key, wrong type,
+    /// unknown key); serde's message carries line and column.
+    #[error("{file}: not a valid controller file: {err}")]
+    Json {
+        /// Where the text came from (a path or a caller-given name).
+        file: String,
+        /// The parse error.
+        #[source]
+        err: serde_json::Error,
+    },
+    /// `"format"` is not `"smartbeam-controller"`.
+    #[error("{file}: field `format` is {found:?}, expected {FORMAT:?}")]
+    Format {
+        /// Where the text came from (a path or a caller-given name).
+        file: String,
+        /// The value found.
+        found: String,
+    },
+    /// `"version"` is not one this crate reads.
+    #[error("{file}: field `version` is {found}, this reader supports version {VERSION}")]
+    Version {
+        /// Where the text came from (a path or a caller-given name).
+        file: String,
+        /// The value found.
+        found: u32,
+    },
+    /// A matrix is ragged, non-finite, or has the wrong shape.
+    #[error("{file}: {err} ({context})")]
+    Matrix {
+        /// Where the text came from (a path or a caller-given name).
+        file: String,
+        /// What the matrix error is.
+        #[source]
+        err: MatrixIoError,
+        /// Where the expected dimensions came from.
+        context: String,
+    },
+    /// A list of names has the wrong length.
+    #[error("{file}: field `{field}` has {found} names, expected {expected} ({context})")]
+    NameCount {
+        /// Where the text came from (a path or a caller-given name).
+        file: String,
+        /// `inputs` or `outputs`.
+        field: &'static str,
+        /// Names expected.
+        expected: usize,
+        /// Names found.
+        found: usize,
+        /// Where the expected count came from.
+        context: &'static str,
+    },
+    /// A name is empty or repeated.
+    #[error("{file}: field `{field}`: {problem}")]
+    BadName {
+        /// Where the text came from (a path or a caller-given name).
+        file: String,
+        /// `inputs` or `outputs`.
+        field: &'static str,
+        /// What is wrong.
+        problem: String,
+    },
+    /// Any other field has an invalid value.
+    #[error("{file}: field `{field}` is {found}, expected {expected}")]
+    Value {
+        /// Where the text came from (a path or a caller-given name).
+        file: String,
+        /// The field (dotted path, e.g. `provenance.order`).
+        field: &'static str,
+        /// Description of the value found.
+        found: String,
+        /// What was expected.
+        expected: String,
+    },
+}
+
+/// Where a controller came from: recorded by the synthesis tool, not used by
+/// the runtime (except that `order` must equal the state dimension).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The H∞ bound γ achieved (`null` for non-H∞ designs, e.g. LQG).
+    pub gamma: Option<f64>,
+    /// The design method, e.g. `"hinf-riccati"`, `"dk-iteration"`, `"lqg"`.
+    pub method: String,
+    /// Creation time, RFC 3339 (e.g. `2026-12-14T02:40:00Z`).
+    pub created: String,
+    /// Hash of the plant config the controller was designed for (free-form, e.g. `sha256:<hex>`).
+    pub plant_config_hash: String,
+    /// Controller order; must equal n, the number of rows of `A`.
+    pub order: usize,
+    /// Free text.
+    #[serde(default)]
+    pub notes: String,
+    /// Further keys written by a tool, kept verbatim on load/save.
+    #[serde(flatten)]
+    pub extra: serde_json::Map<String, serde_json::Value>,
+}
+
+/// A validated controller: u = sat(K(s) y), K = (A, B, C, D) continuous-time.
+///
+/// Construct with [`ControllerFile::new`] (from a [`StateSpace`]),
+/// [`ControllerFile::load`] or [`ControllerFile::from_json_str`]; all of them
+/// validate. Fields are public for reading; call [`ControllerFile::validate`]
+/// after mutating them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerFile {
+    /// State matrix, n x n.
+    pub a: DMatrix<f64>,
+    /// Input matrix, n x ny.
+    pub b: DMatrix<f64>,
+    /// Output matrix, nu x n.
+    pub c: DMatrix<f64>,
+    /// Feedthrough matrix, nu x ny.
+    pub d: DMatrix<f64>,
+    /// Names of the ny inputs (measurements), e.g. `y[1]`.
+    pub inputs: Vec<String>,
+    /// Names of the nu outputs (actuator voltages), e.g. `u[1]`.
+    pub outputs: Vec<String>,
+    /// Symmetric saturation limit of every output [V], > 0.
+    pub u_max: f64,
+    /// Where the controller came from.
+    pub provenance: Provenance,
+}
+
+/// The on-disk layout (serde), before validation.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    format: String,
+    version: u32,
+    #[serde(rename = "A")]
+    a: Rows,
+    #[serde(rename = "B")]
+    b: Rows,
+    #[serde(rename = "C")]
+    c: Rows,
+    #[serde(rename = "D")]
+    d: Rows,
+    inputs: Vec<String>,
+    outputs: Vec<String>,
+    u_max: f64,
+    provenance: Provenance,
+}
+
+/// FMI-style array names `prefix[1]`, …, `prefix[count]`.
+pub fn indexed_names(prefix: &str, count: usize) -> Vec<String> {
+    (1..=count).map(|i| format!("{prefix}[{i}]")).collect()
+}
+
+impl ControllerFile {
+    /// Builds and validates a controller file from a state-space system
+    /// (u = K y, positive feedback) with default names `y[i]` / `u[i]`.
+    pub fn new(
+        k: &StateSpace,
+        u_max: f64,
+        provenance: Provenance,
+    ) -> Result<Self, ControllerFileError> {
+        let f = ControllerFile {
+            a: k.a.clone(),
+            b: k.b.clone(),
+            c: k.c.clone(),
+            d: k.d.clone(),
+            inputs: indexed_names("y", k.ninputs()),
+            outputs: indexed_names("u", k.noutputs()),
+            u_max,
+            provenance,
+        };
+        f.validate_as("<new controller>")?;
+        Ok(f)
+    }
+
+    /// Number of controller states n.
+    pub fn order(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Number of inputs ny (measurements).
+    pub fn ninputs(&self) -> usize {
+        self.d.ncols()
+    }
+
+    /// Number of outputs nu (actuator channels).
+    pub fn noutputs(&self) -> usize {
+        self.d.nrows()
+    }
+
+    /// True when D has a nonzero entry, i.e. the outputs depend directly on the inputs.
+    pub fn has_feedthrough(&self) -> bool {
+        self.d.iter().any(|&v| v != 0.0)
+    }
+
+    /// The controller as a state-space system (A, B, C, D), without saturation.
+    pub fn state_space(&self) -> StateSpace {
+        StateSpace {
+            a: self.a.clone(),
+            b: self.b.clone(),
+            c: self.c.clone(),
+            d: self.d.clone(),
+        }
+    }
+
+    /// Reads and validates `path`.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ControllerFileError> {
+        let path = path.as_ref();
+        let text = fs::read_to_string(path).map_err(|err| ControllerFileError::Io {
+            path: path.to_path_buf(),
+            op: "read",
+            err,
+        })?;
+        Self::from_json_str(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates JSON text; `source` names its origin in error messages.
+    pub fn from_json_str(text: &str, source: &str) -> Result<Self, ControllerFileError> {
+        let raw: Raw = serde_json::from_str(text).map_err(|err| ControllerFileError::Json {
+            file: source.to_string(),
+            err,
+        })?;
+        if raw.format != FORMAT {
+            return Err(ControllerFileError::Format {
+                file: source.to_string(),
+                found: raw.format,
+            });
+        }
+        if raw.version != VERSION {
+            return Err(ControllerFileError::Version {
+                file: source.to_string(),
+                found: raw.version,
+            });
+        }
+        // Dimensions: n from A's rows, nu and ny from D (which must be non-empty
+        // in both directions), then every other matrix is checked against them.
+        let mat = |name: &str, rows: &Rows, cols_if_empty: usize, context: &str| {
+            matrix_io::from_rows(name, rows, cols_if_empty).map_err(|err| {
+                ControllerFileError::Matrix {
+                    file: source.to_string(),
+                    err,
+                    context: context.to_string(),
+                }
+            })
+        };
+        let n = raw.a.len();
+        let a = mat("A", &raw.a, n, "A must be n x n")?;
+        let d = mat("D", &raw.d, raw.inputs.len(), "D is nu x ny")?;
+        let (nu, ny) = (d.nrows(), d.ncols());
+        let b = mat("B", &raw.b, ny, "B must be n x ny")?;
+        let c = if raw.c.is_empty() && n == 0 {
+            DMatrix::zeros(nu, 0)
+        } else {
+            mat("C", &raw.c, n, "C must be nu x n")?
+        };
+        let f = ControllerFile {
+            a,
+            b,
+            c,
+            d,
+            inputs: raw.inputs,
+            outputs: raw.outputs,
+            u_max: raw.u_max,
+            provenance: raw.provenance,
+        };
+        f.validate_as(source)?;
+        Ok(f)
+    }
+
+    /// Checks shapes, finiteness, names, `u_max` and provenance.
+    pub fn validate(&self) -> Result<(), ControllerFileError> {
+        self.validate_as("<controller>")
+    }
+
+    fn validate_as(&self, source: &str) -> Result<(), ControllerFileError> {
+        let src = || source.to_string();
+        let n = self.a.nrows();
+        let (nu, ny) = (self.d.nrows(), self.d.ncols());
+        let value = |field, found: String, expected: &str| ControllerFileError::Value {
+            file: src(),
+            field,
+            found,
+            expected: expected.to_string(),
+        };
+        if nu == 0 || ny == 0 {
+            return Err(value(
+                "D",
+                format!("{nu}x{ny}"),
+                "at least one output row and one input column (D is nu x ny)",
+            ));
+        }
+        let shape = |name: &str, m: &DMatrix<f64>, r, c, context: String| {
+            matrix_io::expect_shape(name, m, r, c).map_err(|err| ControllerFileError::Matrix {
+                file: src(),
+                err,
+                context,
+            })
+        };
+        shape("A", &self.a, n, n, format!("n = {n} from the rows of A"))?;
+        let ctx = format!("n = {n} from A, nu = {nu} and ny = {ny} from D");
+        shape("B", &self.b, n, ny, ctx.clone())?;
+        shape("C", &self.c, nu, n, ctx)?;
+        for (name, m) in [
+            ("A", &self.a),
+            ("B", &self.b),
+            ("C", &self.c),
+            ("D", &self.d),
+        ] {
+            if let Some((k, &v)) = m.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                // nalgebra iterates column-major.
+                let (row, col) = (k % m.nrows(), k / m.nrows());
+                return Err(ControllerFileError::Matrix {
+                    file: src(),
+                    err: MatrixIoError::NotFinite {
+                        name: name.to_string(),
+                        row,
+                        col,
+                        value: v,
+                    },
+                    context: "every entry must be finite".to_string(),
+                });
+            }
+        }
+        for (field, names, expected, context) in [
+            ("inputs", &self.inputs, ny, "one per column of D"),
+            ("outputs", &self.outputs, nu, "one per row of D"),
+        ] {
+            if names.len() != expected {
+                return Err(ControllerFileError::NameCount {
+                    file: src(),
+                    field,
+                    expected,
+                    found: names.len(),
+                    context,
+                });
+            }
+            let mut seen = std::collections::HashSet::new();
+            for (i, name) in names.iter().enumerate() {
+                if name.trim().is_empty() {
+                    return Err(ControllerFileError::BadName {
+                        file: src(),
+                        field,
+                        problem: format!("name {} is empty", i + 1),
+                    });
+                }
+                if !seen.insert(name.as_str()) {
+                    return Err(ControllerFileError::BadName {
+                        file: src(),
+                        field,
+                        problem: format!("name {name:?} appears more than once"),
+                    });
+                }
+            }
+        }
+        if !(self.u_max.is_finite() && self.u_max > 0.0) {
+            return Err(value(
+                "u_max",
+                self.u_max.to_string(),
+                "a finite number > 0 [V]",
+            ));
+        }
+        let p = &self.provenance;
+        if let Some(g) = p.gamma {
+            if !(g.is_finite() && g > 0.0) {
+                return Err(value(
+                    "provenance.gamma",
+                    g.to_string(),
+                    "null or a finite number > 0",
+                ));
+            }
+        }
+        if p.order != n {
+            return Err(value(
+                "provenance.order",
+                p.order.to_string(),
+                &format!("{n} (the number of rows of A)"),
+            ));
+        }
+        if p.method.trim().is_empty() {
+            return Err(value("provenance.method", "empty".into(), "a method name"));
+        }
+        if !is_rfc3339(&p.created) {
+            return Err(value(
+                "provenance.created",
+                format!("{:?}", p.created),
+                "an RFC 3339 date-time such as 2026-12-14T02:40:00Z",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Serializes to pretty JSON (matrices row-major; f64 written in shortest
+    /// round-trip form, so load(save(f)) == f exactly).
+    pub fn to_json_string(&self) -> String {
+        let raw = Raw {
+            format: FORMAT.to_string(),
+            version: VERSION,
+            a: matrix_io::to_rows(&self.a),
+            b: matrix_io::to_rows(&self.b),
+            c: matrix_io::to_rows(&self.c),
+            d: matrix_io::to_rows(&self.d),
+            inputs: self.inputs.clone(),
+            outputs: self.outputs.clone(),
+            u_max: self.u_max,
+            provenance: self.provenance.clone(),
+        };
+        // Serializing plain vectors, strings and finite floats cannot fail.
+        serde_json::to_string_pretty(&raw).expect("controller file serializes") + "\n"
+    }
+
+    /// Validates, then writes to `path` atomically: the JSON goes to a temporary
+    /// file in the same directory, is flushed to disk, and is renamed over `path`,
+    /// so readers never see a half-written file.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), ControllerFileError> {
+        let path = path.as_ref();
+        self.validate_as(&path.display().to_string())?;
+        let text = self.to_json_string();
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let file_name = path.file_name().map(|s| s.to_string_lossy().into_owned());
+        let tmp = dir.join(format!(
+            ".{}.tmp-{}",
+            file_name.unwrap_or_else(|| "controller.json".into()),
+            std::process::id()
+        ));
+        let io = |op, err| ControllerFileError::Io {
+            path: path.to_path_buf(),
+            op,
+            err,
+        };
+        let write = || -> std::io::Result<()> {
+            let mut f = fs::File::create(&tmp)?;
+            f.write_all(text.as_bytes())?;
+            f.sync_all()
+        };
+        if let Err(e) = write() {
+            let _ = fs::remove_file(&tmp);
+            return Err(io("write", e));
+        }
+        fs::rename(&tmp, path).map_err(|e| {
+            let _ = fs::remove_file(&tmp);
+            io("rename", e)
+        })
+    }
+}
+
+/// A structural RFC 3339 date-time check: `YYYY-MM-DDTHH:MM:SS[.frac](Z|±HH:MM)`
+/// with fields in range (days checked against 31, not the month's length).
+fn is_rfc3339(s: &str) -> bool {
+    let b = s.as_bytes();
+    let digits = |r: std::ops::Range<usize>| -> Option<u32> {
+        let part = s.get(r)?;
+        if part.bytes().all(|c| c.is_ascii_digit()) {
+            part.parse().ok()
+        } else {
+            None
+        }
+    };
+    if b.len() < 20 || b[4] != b'-' || b[7] != b'-' || !matches!(b[10], b'T' | b't' | b' ') {
+        return false;
+    }
+    if b[13] != b':' || b[16] != b':' {
+        return false;
+    }
+    let (Some(_y), Some(mo), Some(d), Some(h), Some(mi), Some(sec)) = (
+        digits(0..4),
+        digits(5..7),
+        digits(8..10),
+        digits(11..13),
+        digits(14..16),
+        digits(17..19),
+    ) else {
+        return false;
+    };
+    if !(1..=12).contains(&mo) || !(1..=31).contains(&d) || h > 23 || mi > 59 || sec > 60 {
+        return false;
+    }
+    let mut i = 19;
+    if b.get(i) == Some(&b'.') {
+        i += 1;
+        let start = i;
+        while i < b.len() && b[i].is_ascii_digit() {
+            i += 1;
+        }
+        if i == start {
+            return false;
+        }
+    }
+    match &s[i..] {
+        "Z" | "z" => true,
+        tz if tz.len() == 6
+            && matches!(tz.as_bytes()[0], b'+' | b'-')
+            && tz.as_bytes()[3] == b':' =>
+        {
+            matches!((digits(i + 1..i + 3), digits(i + 4..i + 6)), (Some(h), Some(m)) if h <= 23 && m <= 59)
+        }
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn prov(order: usize) -> Provenance {
+        Provenance {
+            gamma: Some(0.074),
+            method: "test".into(),
+            created: "2026-12-14T02:40:00Z".into(),
+            plant_config_hash: "sha256:00".into(),
+            order,
+            notes: String::new(),
+            extra: Default::default(),
+        }
+    }
+
+    fn sample() -> ControllerFile {
+        let ss = StateSpace::new(
+            DMatrix::from_row_slice(2, 2, &[-1.0, 0.5, 0.0, -2.0]),
+            DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.1, 0.0, 1.0, -0.3]),
+            DMatrix::from_row_slice(1, 2, &[0.25, 1.0 / 3.0]),
+            DMatrix::from_row_slice(1, 3, &[0.0, 1e-300, 7.0]),
+        )
+        .unwrap();
+        ControllerFile::new(&ss, 500.0, prov(2)).unwrap()
+    }
+
+    /// Replaces one top-level key of the sample's JSON.
+    fn with(key: &str, value: serde_json::Value) -> String {
+        let mut v: serde_json::Value = serde_json::from_str(&sample().to_json_string()).unwrap();
+        v[key] = value;
+        v.to_string()
+    }
+
+    #[test]
+    fn round_trip_is_exact() {
+        let f = sample();
+        let text = f.to_json_string();
+        let g = ControllerFile::from_json_str(&text, "mem").unwrap();
+        assert_eq!(f, g);
+        assert_eq!((g.order(), g.ninputs(), g.noutputs()), (2, 3, 1));
+        assert!(g.has_feedthrough());
+        assert_eq!(g.inputs, vec!["y[1]", "y[2]", "y[3]"]);
+    }
+
+    #[test]
+    fn save_is_atomic_and_loads_back() {
+        let dir = std::env::temp_dir().join(format!("smartbeam-ctl-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("controller.json");
+        let mut f = sample();
+        f.provenance
+            .extra
+            .insert("weights".into(), serde_json::json!({"We": 1.0}));
+        f.save(&path).unwrap();
+        assert_eq!(ControllerFile::load(&path).unwrap(), f);
+        // No temporary file is left beside it.
+        let names: Vec<_> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "{names:?}");
+        // An invalid controller is refused and the old file is left intact.
+        let mut bad = f.clone();
+        bad.u_max = -1.0;
+        assert!(bad.save(&path).is_err());
+        assert_eq!(ControllerFile::load(&path).unwrap(), f);
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn static_gain_is_valid() {
+        let text = r#"{"format":"smartbeam-controller","version":1,
+            "A":[],"B":[],"C":[[],[]],"D":[[1,2],[3,4]],
+            "inputs":["y[1]","y[2]"],"outputs":["u[1]","u[2]"],"u_max":10,
+            "provenance":{"gamma":null,"method":"static","created":"2026-01-01T00:00:00+01:00",
+            "plant_config_hash":"","order":0}}"#;
+        let f = ControllerFile::from_json_str(text, "mem").unwrap();
+        assert_eq!((f.order(), f.c.nrows(), f.c.ncols()), (0, 2, 0));
+        let g = ControllerFile::from_json_str(&text.replace("[[],[]]", "[]"), "mem").unwrap();
+        assert_eq!(f, g);
+        assert_eq!(
+            ControllerFile::from_json_str(&f.to_json_string(), "m").unwrap(),
+            f
+        );
+    }
+
+    #[test]
+    fn errors_name_file_field_and_shapes() {
+        let msg = |t: &str| {
+            ControllerFile::from_json_str(t, "k.json")
+                .unwrap_err()
+                .to_string()
+        };
+        let m = msg(&with("B", serde_json::json!([[1, 2, 3]])));
+        assert!(
+            m.contains("k.json") && m.contains("`B` is 1x3, expected 2x3"),
+            "{m}"
+        );
+        let m = msg(&with("C", serde_json::json!([[1, 2, 3]])));
+        assert!(m.contains("`C` is 1x3, expected 1x2"), "{m}");
+        let m = msg(&with("A", serde_json::json!([[1, 2], [3]])));
+        assert!(m.contains("`A`: row 1 has 1 entries, expected 2"), "{m}");
+        let m = msg(&with("A", serde_json::json!([[1, 2, 3], [1, 2, 3]])));
+        assert!(m.contains("`A` is 2x3, expected 2x2"), "{m}");
+        let m = msg(&with("inputs", serde_json::json!(["y[1]", "y[2]"])));
+        assert!(m.contains("`inputs` has 2 names, expected 3"), "{m}");
+        let m = msg(&with("outputs", serde_json::json!(["a", "b"])));
+        assert!(m.contains("`outputs` has 2 names, expected 1"), "{m}");
+        let m = msg(&with("inputs", serde_json::json!(["a", "b", "a"])));
+        assert!(m.contains("more than once"), "{m}");
+        let m = msg(&with("u_max", serde_json::json!(0.0)));
+        assert!(m.contains("`u_max` is 0"), "{m}");
+        let m = msg(&with("format", serde_json::json!("other")));
+        assert!(m.contains("`format`"), "{m}");
+        let m = msg(&with("version", serde_json::json!(2)));
+        assert!(m.contains("`version` is 2"), "{m}");
+        let m = msg(&with("umax", serde_json::json!(3.0)));
+        assert!(m.contains("unknown field `umax`"), "{m}");
+        let m = msg(&with("D", serde_json::json!([])));
+        assert!(m.contains("`D` is 0x3"), "{m}");
+        let mut v: serde_json::Value = serde_json::from_str(&sample().to_json_string()).unwrap();
+        v["provenance"]["order"] = serde_json::json!(5);
+        let m = msg(&v.to_string());
+        assert!(m.contains("`provenance.order` is 5, expected 2"), "{m}");
+        v["provenance"]["order"] = serde_json::json!(2);
+        v["provenance"]["created"] = serde_json::json!("yesterday");
+        assert!(msg(&v.to_string()).contains("provenance.created"));
+        let m = msg("{not json");
+        assert!(m.contains("k.json") && m.contains("line 1"), "{m}");
+        // Non-finite entries cannot come from JSON but can be set in memory.
+        let mut f = sample();
+        f.b[(1, 2)] = f64::NAN;
+        let m = f.validate().unwrap_err().to_string();
+        assert!(m.contains("`B`: entry (1, 2) is not finite"), "{m}");
+        let e = ControllerFile::load("/nonexistent/controller.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("/nonexistent/controller.json: read"), "{e}");
+    }
+
+    #[test]
+    fn rfc3339() {
+        for ok in [
+            "2026-12-14T02:40:00Z",
+            "2026-12-14T02:40:00.123+05:30",
+            "2026-12-14 02:40:00z",
+        ] {
+            assert!(is_rfc3339(ok), "{ok}");
+        }
+        for bad in [
+            "2026-12-14",
+            "2026-13-14T02:40:00Z",
+            "2026-12-14T02:40:00",
+            "2026-12-14T02:40:00.Z",
+        ] {
+            assert!(!is_rfc3339(bad), "{bad}");
+        }
+    }
+}
