@@ -5,6 +5,8 @@
 
 pub mod matrix_io;
 
+pub mod balance;
+pub(crate) mod dense;
 pub mod discretize;
 pub mod expm;
 pub mod freqresp;
