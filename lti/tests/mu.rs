@@ -1,0 +1,402 @@
+//! Structured singular value: bounds against independent truths.
+//!
+//! Truths used: μ = σ̄(M) for one full block; μ = ρ(M) for one repeated
+//! complex scalar; μ = Σ |uᵢ||vᵢ| for a rank-one M = u v* with complex blocks;
+//! exactness of the D upper bound for ≤ 3 full complex blocks (so the power
+//! iteration lower bound must meet it); the bounds' invariance under the
+//! structure's scalings; and a Monte-Carlo check that random structured
+//! perturbations of norm < 1/μ_peak never destabilize the loop.
+
+use lti::mu::{
+    freq_response, log_grid, mu_bounds, mu_sweep, sigma_max, sigma_min, spectral_radius, Block,
+    BlockStructure, CMatrix, MuOptions,
+};
+use lti::statespace::StateSpace;
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn randc(rng: &mut ChaCha8Rng, r: usize, c: usize) -> CMatrix {
+    CMatrix::from_fn(r, c, |_, _| {
+        Complex64::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0))
+    })
+}
+
+fn unitary(rng: &mut ChaCha8Rng, n: usize) -> CMatrix {
+    randc(rng, n, n).qr().q()
+}
+
+/// Relative tolerance of a bound that is the optimum of a smoothed descent:
+/// the final temperature is 1e-6·λ_max, so the exact σ̄ at the returned
+/// scalings is within ~1e-6 of the optimum plus the descent's stopping error.
+/// 1e-3 is loose against that and tight against any real algorithmic defect.
+const REL: f64 = 1e-3;
+
+#[test]
+fn one_full_block_is_max_singular_value() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    for &(r, c) in &[(3, 3), (2, 4), (5, 2)] {
+        let m = randc(&mut rng, r, c);
+        let s = BlockStructure::full(r, c).unwrap();
+        let b = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+        let sv = sigma_max(&m);
+        // Upper bound: D is a scalar here, so σ̄(M) exactly (round-off only).
+        assert!(
+            (b.upper.value - sv).abs() <= 1e-12 * sv,
+            "{} vs {}",
+            b.upper.value,
+            sv
+        );
+        // Lower bound: the power iteration finds the top singular pair.
+        assert!(
+            (b.lower.value - sv).abs() <= 1e-9 * sv,
+            "{} vs {}",
+            b.lower.value,
+            sv
+        );
+        // The worst Δ is singular-making and of norm 1/μ.
+        assert!(b.lower.residual < 1e-10, "residual {}", b.lower.residual);
+        assert!((s.delta_norm(&b.lower.delta) - 1.0 / sv).abs() < 1e-10 / sv);
+    }
+}
+
+#[test]
+fn one_repeated_complex_scalar_is_spectral_radius() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    for n in [2, 3, 5] {
+        let m = randc(&mut rng, n, n);
+        let s = BlockStructure::new(vec![Block::RepeatedComplex { size: n }]).unwrap();
+        let b = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+        let rho = spectral_radius(&m).unwrap();
+        // Lower bound: any eigenvalue gives a valid Δ = e^{-jθ}/|λ|; the power
+        // iteration should reach the dominant one (ρ up to round-off).
+        assert!(
+            (b.lower.value - rho).abs() <= 1e-8 * rho,
+            "lower {} rho {}",
+            b.lower.value,
+            rho
+        );
+        // Upper bound: inf_D σ̄(D M D⁻¹) = ρ(M) (approached by the diagonalizing D).
+        assert!(b.upper.value >= rho * (1.0 - 1e-12));
+        assert!(
+            b.upper.value <= rho * (1.0 + REL),
+            "upper {} rho {}",
+            b.upper.value,
+            rho
+        );
+    }
+}
+
+#[test]
+fn rank_one_matrix_with_complex_blocks_has_closed_form() {
+    // μ(u v*) = Σ |uᵢ| |vᵢ| for complex (scalar or full) blocks.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let blocks = vec![
+        Block::Full { z_dim: 1, w_dim: 1 },
+        Block::Full { z_dim: 2, w_dim: 1 },
+        Block::Full { z_dim: 1, w_dim: 2 },
+        Block::Full { z_dim: 2, w_dim: 2 },
+        Block::Full { z_dim: 1, w_dim: 1 },
+    ];
+    let s = BlockStructure::new(blocks).unwrap();
+    let u = randc(&mut rng, s.z_dim(), 1);
+    let v = randc(&mut rng, s.w_dim(), 1);
+    let m = &u * v.adjoint();
+    let mut truth = 0.0;
+    for (b, (z, w)) in s.blocks().iter().zip(s.offsets()) {
+        truth += u.rows(z, b.z_dim()).norm() * v.rows(w, b.w_dim()).norm();
+    }
+    let bd = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+    assert!(
+        (bd.lower.value - truth).abs() <= 1e-8 * truth,
+        "lower {} truth {}",
+        bd.lower.value,
+        truth
+    );
+    assert!(bd.upper.value >= truth * (1.0 - 1e-9));
+    assert!(
+        bd.upper.value <= truth * (1.0 + REL),
+        "upper {} truth {}",
+        bd.upper.value,
+        truth
+    );
+}
+
+#[test]
+fn bounds_coincide_for_up_to_three_full_blocks() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let cases = [
+        vec![
+            Block::Full { z_dim: 2, w_dim: 2 },
+            Block::Full { z_dim: 1, w_dim: 1 },
+        ],
+        vec![
+            Block::Full { z_dim: 1, w_dim: 1 },
+            Block::Full { z_dim: 1, w_dim: 1 },
+            Block::Full { z_dim: 1, w_dim: 1 },
+        ],
+        vec![
+            Block::Full { z_dim: 2, w_dim: 1 },
+            Block::Full { z_dim: 1, w_dim: 3 },
+            Block::Full { z_dim: 2, w_dim: 2 },
+        ],
+    ];
+    for (k, blocks) in cases.iter().enumerate() {
+        for trial in 0..4 {
+            let s = BlockStructure::new(blocks.clone()).unwrap();
+            let m = randc(&mut rng, s.z_dim(), s.w_dim());
+            let b = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+            let gap = (b.upper.value - b.lower.value) / b.upper.value;
+            assert!(
+                gap >= -1e-9,
+                "case {k}/{trial}: lower {} > upper {}",
+                b.lower.value,
+                b.upper.value
+            );
+            assert!(
+                gap <= 5.0 * REL,
+                "case {k}/{trial}: lower {} upper {} gap {gap}",
+                b.lower.value,
+                b.upper.value
+            );
+            assert!(b.lower.residual < 1e-9);
+        }
+    }
+}
+
+fn random_structure(rng: &mut ChaCha8Rng) -> BlockStructure {
+    let nb = rng.gen_range(1..=4);
+    let blocks = (0..nb)
+        .map(|_| match rng.gen_range(0..3) {
+            0 => Block::RepeatedReal {
+                size: rng.gen_range(1..=2),
+            },
+            1 => Block::RepeatedComplex {
+                size: rng.gen_range(1..=2),
+            },
+            _ => Block::Full {
+                z_dim: rng.gen_range(1..=2),
+                w_dim: rng.gen_range(1..=2),
+            },
+        })
+        .collect();
+    BlockStructure::new(blocks).unwrap()
+}
+
+#[test]
+fn lower_never_exceeds_upper_on_random_mixed_problems() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for trial in 0..25 {
+        let s = random_structure(&mut rng);
+        let m = randc(&mut rng, s.z_dim(), s.w_dim());
+        let b = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+        // Both are certificates, so lower ≤ μ ≤ upper up to round-off.
+        assert!(
+            b.lower.value <= b.upper.value * (1.0 + 1e-9),
+            "trial {trial} {s:?}: lower {} upper {}",
+            b.lower.value,
+            b.upper.value
+        );
+        // The complex relaxation bounds the mixed problem from above.
+        let cplx = mu_bounds(&m, &s.complexified(), &MuOptions::default()).unwrap();
+        assert!(b.lower.value <= cplx.upper.value * (1.0 + 1e-9));
+        if b.lower.value > 0.0 {
+            assert!(
+                b.lower.residual < 1e-8,
+                "trial {trial}: residual {}",
+                b.lower.residual
+            );
+            // Δ is in the structure: real blocks real.
+            for (blk, (z, w)) in s.blocks().iter().zip(s.offsets()) {
+                if let Block::RepeatedReal { size } = blk {
+                    let d = b.lower.delta.view((w, z), (*size, *size));
+                    assert!(d.iter().all(|x| x.im.abs() < 1e-12));
+                }
+            }
+        }
+    }
+}
+
+/// A random element of the scaling set: Dᵢ invertible for scalar blocks,
+/// dᵢ I for full blocks (left: z side; right: w side).
+fn structured_scaling(rng: &mut ChaCha8Rng, s: &BlockStructure) -> (CMatrix, CMatrix) {
+    let (mut dl, mut dr) = (
+        CMatrix::zeros(s.z_dim(), s.z_dim()),
+        CMatrix::zeros(s.w_dim(), s.w_dim()),
+    );
+    for (b, (z, w)) in s.blocks().iter().zip(s.offsets()) {
+        match b {
+            Block::Full { z_dim, w_dim } => {
+                let d = rng.gen_range(0.2..5.0);
+                dl.view_mut((z, z), (*z_dim, *z_dim))
+                    .fill_diagonal(Complex64::new(d, 0.0));
+                dr.view_mut((w, w), (*w_dim, *w_dim))
+                    .fill_diagonal(Complex64::new(d, 0.0));
+            }
+            Block::RepeatedComplex { size } | Block::RepeatedReal { size } => {
+                let k = *size;
+                let d = randc(rng, k, k) + CMatrix::identity(k, k) * Complex64::new(2.0, 0.0);
+                dl.view_mut((z, z), (k, k)).copy_from(&d);
+                dr.view_mut((w, w), (k, k)).copy_from(&d);
+            }
+        }
+    }
+    (dl, dr)
+}
+
+#[test]
+fn bounds_are_invariant_under_structured_scalings_and_rotations() {
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let s = BlockStructure::new(vec![
+        Block::RepeatedComplex { size: 2 },
+        Block::Full { z_dim: 2, w_dim: 1 },
+        Block::Full { z_dim: 1, w_dim: 1 },
+    ])
+    .unwrap();
+    let m = randc(&mut rng, s.z_dim(), s.w_dim());
+    let base = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+    let (dl, dr) = structured_scaling(&mut rng, &s);
+    let scaled = &dl * &m * dr.clone().try_inverse().unwrap();
+    // Q in the structure with Q*Q = I: e^{jθ}I for the scalar, unitary for full blocks.
+    let mut q = CMatrix::zeros(s.w_dim(), s.w_dim());
+    q.view_mut((0, 0), (2, 2))
+        .fill_diagonal(Complex64::from_polar(1.0, 0.7));
+    q[(2, 2)] = Complex64::from_polar(1.0, -1.9);
+    q[(3, 3)] = Complex64::from_polar(1.0, 2.4);
+    let rotated = &m * &q;
+    // The full blocks' z side may be rotated too: M ← U M with U unitary per block.
+    let mut u = CMatrix::identity(s.z_dim(), s.z_dim());
+    u.view_mut((2, 2), (2, 2)).copy_from(&unitary(&mut rng, 2));
+    let rotated2 = &u * &m;
+    for (name, mm) in [("DMD⁻¹", scaled), ("MQ", rotated), ("UM", rotated2)] {
+        let b = mu_bounds(&mm, &s, &MuOptions::default()).unwrap();
+        let rel_u = (b.upper.value - base.upper.value).abs() / base.upper.value;
+        let rel_l = (b.lower.value - base.lower.value).abs() / base.lower.value;
+        assert!(
+            rel_u <= 2.0 * REL,
+            "{name}: upper {} vs {}",
+            b.upper.value,
+            base.upper.value
+        );
+        assert!(
+            rel_l <= 2.0 * REL,
+            "{name}: lower {} vs {}",
+            b.lower.value,
+            base.lower.value
+        );
+    }
+}
+
+/// A stable random system with lightly damped modes (2x2 blocks).
+fn random_stable_system(rng: &mut ChaCha8Rng, nmodes: usize, p: usize, m: usize) -> StateSpace {
+    let n = 2 * nmodes;
+    let mut a = DMatrix::zeros(n, n);
+    for k in 0..nmodes {
+        let w = rng.gen_range(0.5..10.0);
+        let z = rng.gen_range(0.05..0.3);
+        a[(2 * k, 2 * k + 1)] = 1.0;
+        a[(2 * k + 1, 2 * k)] = -w * w;
+        a[(2 * k + 1, 2 * k + 1)] = -2.0 * z * w;
+    }
+    let b = DMatrix::from_fn(n, m, |_, _| rng.gen_range(-1.0..1.0));
+    let c = DMatrix::from_fn(p, n, |_, _| rng.gen_range(-1.0..1.0));
+    let d = DMatrix::from_fn(p, m, |_, _| rng.gen_range(-0.2..0.2));
+    StateSpace::new(a, b, c, d).unwrap()
+}
+
+fn closed_loop_max_real_pole(sys: &StateSpace, delta: &CMatrix) -> f64 {
+    let to_c = |x: &DMatrix<f64>| x.map(|v| Complex64::new(v, 0.0));
+    let (a, b, c, d) = (to_c(&sys.a), to_c(&sys.b), to_c(&sys.c), to_c(&sys.d));
+    let p = d.nrows();
+    let x = (CMatrix::identity(p, p) - &d * delta)
+        .try_inverse()
+        .unwrap();
+    let acl = &a + &b * delta * x * &c;
+    let s = acl.schur();
+    let (_, t) = s.unpack();
+    (0..t.nrows())
+        .map(|i| t[(i, i)].re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[test]
+fn monte_carlo_never_destabilizes_below_the_mu_peak() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let s = BlockStructure::new(vec![
+        Block::RepeatedReal { size: 1 },
+        Block::RepeatedComplex { size: 1 },
+        Block::Full { z_dim: 1, w_dim: 1 },
+    ])
+    .unwrap();
+    let sys = random_stable_system(&mut rng, 3, s.z_dim(), s.w_dim());
+    let grid = log_grid(0.05, 100.0, 300);
+    let sw = mu_sweep(&sys, &s, &grid, &MuOptions::default()).unwrap();
+    let peak = sw.peak_upper();
+    assert!(sw
+        .lower
+        .iter()
+        .zip(&sw.upper)
+        .all(|(l, u)| *l <= u * (1.0 + 1e-9)));
+    // Scale the loop so that the μ peak is 0.8: the grid misses at most a few
+    // percent of a resonance peak with ζ ≥ 0.05 at 300 points per 3.3 decades
+    // (spacing 2.6 %, half-power width 2ζ ≥ 10 %), so 0.8 is safely below 1.
+    let k = 0.8 / peak;
+    let scaled = StateSpace::new(
+        sys.a.clone(),
+        sys.b.clone() * k,
+        sys.c.clone(),
+        sys.d.clone() * k,
+    )
+    .unwrap();
+    for _ in 0..400 {
+        let parts = vec![
+            CMatrix::from_element(1, 1, Complex64::new(rng.gen_range(-1.0..1.0), 0.0)),
+            CMatrix::from_element(
+                1,
+                1,
+                Complex64::from_polar(rng.gen_range(0.0..1.0), rng.gen_range(0.0..6.3)),
+            ),
+            CMatrix::from_element(
+                1,
+                1,
+                Complex64::from_polar(rng.gen_range(0.0..1.0), rng.gen_range(0.0..6.3)),
+            ),
+        ];
+        let delta = s.assemble(&parts).unwrap();
+        assert!(
+            closed_loop_max_real_pole(&scaled, &delta) < 0.0,
+            "stable loop destabilized"
+        );
+    }
+    // The worst-case Δ from the lower bound puts a closed-loop pole on the
+    // imaginary axis at its frequency (unscaled system).
+    if sw.worst_lower > 0.0 {
+        let m = freq_response(&sys, sw.worst_omega).unwrap();
+        let i = CMatrix::identity(m.nrows(), m.nrows());
+        assert!(sigma_min(&(i - &m * &sw.worst_delta)) < 1e-8);
+        let re = closed_loop_max_real_pole(&sys, &sw.worst_delta);
+        assert!(
+            re.abs() < 1e-6 * sw.worst_omega.max(1.0),
+            "max Re pole {re}"
+        );
+    }
+}
+
+#[test]
+fn siso_sweep_with_one_full_block_is_the_gain() {
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.4]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let c = DMatrix::from_row_slice(1, 2, &[4.0, 0.0]);
+    let d = DMatrix::zeros(1, 1);
+    let sys = StateSpace::new(a, b, c, d).unwrap();
+    let s = BlockStructure::full(1, 1).unwrap();
+    let grid = log_grid(0.1, 10.0, 41);
+    let sw = mu_sweep(&sys, &s, &grid, &MuOptions::default()).unwrap();
+    for (k, w) in grid.iter().enumerate() {
+        // |G(jω)| = 4 / |4 − ω² + 0.4 jω|
+        let g = 4.0 / Complex64::new(4.0 - w * w, 0.4 * w).norm();
+        assert!((sw.upper[k] - g).abs() < 1e-12 * g && (sw.lower[k] - g).abs() < 1e-9 * g);
+    }
+    assert!(mu_sweep(&sys, &s, &[], &MuOptions::default()).is_err());
+}
