@@ -1,1 +1,27 @@
 //! `fmi2`: the FMI 2.0 Co-Simulation C-ABI layer shared by the plant and controller FMUs.
+//!
+//! Layers (top to bottom):
+//! - [`export_fmu2!`] defines the 34 `extern "C"` functions of FMI 2.0 (common +
+//!   Co-Simulation) for one model type;
+//! - [`abi`] holds their generic bodies: pointer checks, the [`state`] machine,
+//!   `catch_unwind`, status escalation, time keeping (`t_{k+1} = t_k + h`, contiguity
+//!   checked to a relative [`abi::TIME_RTOL`]), FMU-state snapshots and the [`serial`]
+//!   byte format, [`logging`] through the host's callback;
+//! - [`Model`] is what a model implements: variables by value reference, initialization,
+//!   `do_step`, a state payload.
+//!
+//! Unsupported optional functions (directional derivatives, input/output derivatives,
+//! asynchronous steps) log and return fmi2Error; status queries without a meaning for a
+//! synchronous slave return fmi2Discard, as FMI 2.0 §4.2.3 allows.
+
+pub mod abi;
+pub mod export;
+pub mod logging;
+pub mod model;
+pub mod serial;
+pub mod state;
+pub mod uri;
+
+pub use fmi_sys::fmi2 as sys;
+pub use logging::LOG_CATEGORIES;
+pub use model::{Model, ModelError, Phase, VarType};

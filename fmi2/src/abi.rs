@@ -1,0 +1,1076 @@
+//! The generic bodies of the FMI 2.0 functions, one `unsafe fn` per C function,
+//! parameterized by the [`Model`]. The [`crate::export_fmu2!`] macro wraps them in
+//! `#[no_mangle] extern "C"` symbols.
+//!
+//! Every body runs inside [`guard`]: the instance pointer is checked (null, and a tag
+//! that detects a pointer that is not one of ours), the call is checked against the
+//! state machine, the work runs under `catch_unwind` (a panic becomes fmi2Fatal and a
+//! log line, never an unwind across the C ABI), and an error moves the instance to the
+//! Error state as FMI 2.0 §2.1.3 demands (Fatal to Fatal).
+
+use crate::logging::{Category, Logger};
+use crate::model::{Model, ModelError, Phase};
+use crate::serial;
+use crate::state::{Func, State};
+use fmi_sys::fmi2 as sys;
+use std::collections::HashSet;
+use std::ffi::{c_char, c_int, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+const TAG: u64 = 0x534D_4152_5442_4D31; // "SMARTBM1"
+const SNAP_TAG: u64 = 0x534D_4152_5453_4E31; // "SMARTSN1"
+
+/// Relative tolerance on `currentCommunicationPoint` against the FMU's own time: the
+/// host accumulates t += h in floating point, so after N steps its time differs from
+/// ours by ≲ N·eps·|t|; 1e-9 relative allows ~10⁷ steps and still catches a skipped
+/// or repeated step (whose error is h, far above 1e-9·t for any sane h/t).
+pub const TIME_RTOL: f64 = 1e-9;
+
+/// A failed call: the status to return and the message to log.
+#[derive(Debug, Clone)]
+pub struct Failure {
+    /// fmi2Discard, fmi2Error or fmi2Fatal.
+    pub status: sys::fmi2Status,
+    /// What went wrong, with names and values.
+    pub message: String,
+}
+
+impl Failure {
+    /// An fmi2Error failure.
+    pub fn error(message: impl Into<String>) -> Self {
+        Failure {
+            status: sys::fmi2Status_fmi2Error,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<ModelError> for Failure {
+    fn from(e: ModelError) -> Self {
+        let status = match e {
+            ModelError::Discard(_) => sys::fmi2Status_fmi2Discard,
+            _ => sys::fmi2Status_fmi2Error,
+        };
+        Failure {
+            status,
+            message: e.to_string(),
+        }
+    }
+}
+
+type Res<T = ()> = Result<T, Failure>;
+
+/// The FMU state snapshot behind an `fmi2FMUstate` pointer.
+struct Snapshot<M> {
+    tag: u64,
+    model: M,
+    time: f64,
+}
+
+/// One FMU instance (what `fmi2Component` points to).
+pub struct Instance<M: Model> {
+    tag: u64,
+    logger: Logger,
+    state: State,
+    model: M,
+    pristine: M,
+    guid: String,
+    time: f64,
+    start_time: f64,
+    snapshots: HashSet<usize>,
+    strings: Vec<CString>,
+    string_ptrs: Vec<*const c_char>,
+}
+
+impl<M: Model> Instance<M> {
+    fn log_event(&self, msg: &str) {
+        self.logger
+            .log(sys::fmi2Status_fmi2OK, Category::Events, msg);
+    }
+
+    fn phase(&self) -> Phase {
+        match self.state {
+            State::Instantiated => Phase::Instantiated,
+            State::InitializationMode => Phase::Initialization,
+            _ => Phase::Stepping,
+        }
+    }
+
+    /// The model (for in-process tests and benchmarks).
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    /// The current lifecycle state.
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// The current simulation time.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    }
+}
+
+/// Runs `body` on the instance behind `c` with all checks (see the module doc).
+///
+/// # Safety
+/// `c` must be null or a pointer returned by [`instantiate`] for the same `M`, not freed.
+pub unsafe fn guard<M: Model>(
+    c: sys::fmi2Component,
+    func: Func,
+    body: impl FnOnce(&mut Instance<M>) -> Res<sys::fmi2Status>,
+) -> sys::fmi2Status {
+    if c.is_null() {
+        return sys::fmi2Status_fmi2Error;
+    }
+    let ptr = c as *mut Instance<M>;
+    // SAFETY: per the contract the pointer is ours; the tag catches most stale/foreign ones.
+    if unsafe { (*ptr).tag } != TAG {
+        return sys::fmi2Status_fmi2Error;
+    }
+    let outer = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: checked above; FMI forbids concurrent calls on one instance.
+        let inst = unsafe { &mut *ptr };
+        if !func.allowed_in(inst.state) {
+            inst.logger.log(
+                sys::fmi2Status_fmi2Error,
+                Category::StatusError,
+                &format!(
+                    "illegal call sequence: {} in state {}",
+                    func.name(),
+                    inst.state
+                ),
+            );
+            return sys::fmi2Status_fmi2Error;
+        }
+        if inst.logger.is_enabled(Category::Calls) {
+            inst.logger
+                .log(sys::fmi2Status_fmi2OK, Category::Calls, func.name());
+        }
+        // SAFETY: as above; the reborrow ends before `inst` is used again.
+        let r = catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *ptr })));
+        match r {
+            Ok(Ok(s)) => s,
+            Ok(Err(f)) => {
+                let cat = Category::for_status(f.status).unwrap_or(Category::StatusError);
+                inst.logger
+                    .log(f.status, cat, &format!("{}: {}", func.name(), f.message));
+                if f.status == sys::fmi2Status_fmi2Fatal {
+                    inst.state = State::Fatal;
+                } else if f.status == sys::fmi2Status_fmi2Error && func != Func::FreeInstance {
+                    inst.state = State::Error;
+                } else if f.status == sys::fmi2Status_fmi2Discard && func == Func::DoStep {
+                    inst.state = State::StepFailed;
+                }
+                f.status
+            }
+            Err(p) => {
+                inst.state = State::Fatal;
+                inst.logger.log(
+                    sys::fmi2Status_fmi2Fatal,
+                    Category::StatusFatal,
+                    &format!("{}: internal panic: {}", func.name(), panic_message(&*p)),
+                );
+                sys::fmi2Status_fmi2Fatal
+            }
+        }
+    }));
+    outer.unwrap_or(sys::fmi2Status_fmi2Fatal)
+}
+
+unsafe fn cstr_opt(p: *const c_char) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        // SAFETY: the host passes NUL-terminated strings.
+        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    }
+}
+
+unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err(Failure::error(format!(
+            "NULL pointer argument `{what}` with n = {n}"
+        )));
+    }
+    // SAFETY: the host guarantees n readable elements.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err(Failure::error(format!(
+            "NULL pointer argument `{what}` with n = {n}"
+        )));
+    }
+    // SAFETY: the host guarantees n writable elements.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+const OK: Res<sys::fmi2Status> = Ok(sys::fmi2Status_fmi2OK);
+
+/// fmi2GetTypesPlatform.
+pub fn get_types_platform() -> *const c_char {
+    sys::fmi2TypesPlatform.as_ptr() as *const c_char
+}
+
+/// fmi2GetVersion.
+pub fn get_version() -> *const c_char {
+    sys::fmi2Version.as_ptr() as *const c_char
+}
+
+/// fmi2Instantiate: checks fmuType, builds the model from its resources, checks the GUID.
+///
+/// # Safety
+/// Pointer arguments must be null or valid per FMI 2.0.
+pub unsafe fn instantiate<M: Model>(
+    instance_name: sys::fmi2String,
+    fmu_type: sys::fmi2Type,
+    guid: sys::fmi2String,
+    resource_location: sys::fmi2String,
+    functions: *const sys::fmi2CallbackFunctions,
+    _visible: sys::fmi2Boolean,
+    logging_on: sys::fmi2Boolean,
+) -> sys::fmi2Component {
+    let r = catch_unwind(AssertUnwindSafe(|| unsafe {
+        instantiate_inner::<M>(
+            instance_name,
+            fmu_type,
+            guid,
+            resource_location,
+            functions,
+            logging_on,
+        )
+    }));
+    r.unwrap_or(std::ptr::null_mut())
+}
+
+unsafe fn instantiate_inner<M: Model>(
+    instance_name: sys::fmi2String,
+    fmu_type: sys::fmi2Type,
+    guid: sys::fmi2String,
+    resource_location: sys::fmi2String,
+    functions: *const sys::fmi2CallbackFunctions,
+    logging_on: sys::fmi2Boolean,
+) -> sys::fmi2Component {
+    if functions.is_null() {
+        return std::ptr::null_mut();
+    }
+    // SAFETY: checked non-null; the host owns the struct for the instance's lifetime.
+    let f = unsafe { *functions };
+    let name = unsafe { cstr_opt(instance_name) }.unwrap_or_default();
+    let logger = Logger::new(f.logger, f.componentEnvironment, &name, logging_on != 0);
+    let fail = |msg: String| {
+        logger.log(
+            sys::fmi2Status_fmi2Error,
+            Category::StatusError,
+            &format!("fmi2Instantiate: {msg}"),
+        );
+        std::ptr::null_mut()
+    };
+    if name.is_empty() {
+        return fail("instanceName is NULL or empty".into());
+    }
+    if fmu_type != sys::fmi2Type_fmi2CoSimulation {
+        return fail(format!(
+            "fmuType {fmu_type} is not supported: {} is a Co-Simulation FMU only",
+            M::MODEL_IDENTIFIER
+        ));
+    }
+    let Some(host_guid) = (unsafe { cstr_opt(guid) }) else {
+        return fail("fmuGUID is NULL".into());
+    };
+    let res_dir = match unsafe { cstr_opt(resource_location) } {
+        None => None,
+        Some(s) if s.is_empty() => None,
+        Some(s) => match crate::uri::resource_dir_from_uri(&s) {
+            Ok(p) => Some(p),
+            Err(e) => return fail(e.to_string()),
+        },
+    };
+    let model = match M::instantiate(res_dir.as_deref()) {
+        Ok(m) => m,
+        Err(e) => return fail(e.to_string()),
+    };
+    let my_guid = model.guid();
+    if my_guid != host_guid {
+        return fail(format!(
+            "GUID mismatch: the host passed {host_guid}, this binary with these resources is \
+             {my_guid} (modelDescription.xml and binary/resources do not belong together)"
+        ));
+    }
+    let inst = Instance {
+        tag: TAG,
+        logger,
+        state: State::Instantiated,
+        pristine: model.clone(),
+        model,
+        guid: my_guid,
+        time: 0.0,
+        start_time: 0.0,
+        snapshots: HashSet::new(),
+        strings: Vec::new(),
+        string_ptrs: Vec::new(),
+    };
+    inst.log_event(&format!(
+        "instantiated {} (resources: {})",
+        M::MODEL_IDENTIFIER,
+        res_dir
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "none".into())
+    ));
+    Box::into_raw(Box::new(inst)) as sys::fmi2Component
+}
+
+/// fmi2FreeInstance: frees the instance and every FMU state it still owns.
+///
+/// # Safety
+/// `c` must be null or a live instance of `M`.
+pub unsafe fn free_instance<M: Model>(c: sys::fmi2Component) {
+    let status = unsafe { guard::<M>(c, Func::FreeInstance, |_| OK) };
+    if status != sys::fmi2Status_fmi2OK {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: guard accepted the pointer; ownership goes back to a Box here.
+        let mut inst = unsafe { Box::from_raw(c as *mut Instance<M>) };
+        inst.tag = 0;
+        for s in inst.snapshots.drain() {
+            // SAFETY: every registered pointer came from Box::into_raw in get_fmu_state.
+            drop(unsafe { Box::from_raw(s as *mut Snapshot<M>) });
+        }
+    }));
+}
+
+/// fmi2SetDebugLogging.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn set_debug_logging<M: Model>(
+    c: sys::fmi2Component,
+    on: sys::fmi2Boolean,
+    n: usize,
+    categories: *const sys::fmi2String,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetDebugLogging, |inst| {
+            let cats = slice(categories, n, "categories")?;
+            let mut names = Vec::with_capacity(n);
+            for &p in cats {
+                names.push(cstr_opt(p).ok_or_else(|| Failure::error("NULL category name"))?);
+            }
+            inst.logger
+                .set_debug_logging(on != 0, &names)
+                .map_err(|bad| Failure::error(format!("unknown log category `{bad}`")))?;
+            OK
+        })
+    }
+}
+
+/// fmi2SetupExperiment.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn setup_experiment<M: Model>(
+    c: sys::fmi2Component,
+    tol_defined: sys::fmi2Boolean,
+    tol: f64,
+    start: f64,
+    stop_defined: sys::fmi2Boolean,
+    stop: f64,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetupExperiment, |inst| {
+            if !start.is_finite() {
+                return Err(Failure::error(format!("startTime = {start} is not finite")));
+            }
+            let stop = (stop_defined != 0).then_some(stop);
+            if let Some(s) = stop {
+                if s.is_nan() || s < start {
+                    return Err(Failure::error(format!(
+                        "stopTime = {s} < startTime = {start}"
+                    )));
+                }
+            }
+            inst.model
+                .setup_experiment(start, stop, (tol_defined != 0).then_some(tol))?;
+            inst.start_time = start;
+            inst.time = start;
+            OK
+        })
+    }
+}
+
+/// fmi2EnterInitializationMode.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn enter_initialization_mode<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::EnterInitializationMode, |inst| {
+            inst.model.enter_initialization()?;
+            inst.state = State::InitializationMode;
+            OK
+        })
+    }
+}
+
+/// fmi2ExitInitializationMode: the model rebuilds from its parameters.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn exit_initialization_mode<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::ExitInitializationMode, |inst| {
+            inst.model.exit_initialization()?;
+            inst.state = State::StepComplete;
+            inst.log_event("initialization done, model built");
+            OK
+        })
+    }
+}
+
+/// fmi2Terminate.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn terminate<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::Terminate, |inst| {
+            inst.state = State::Terminated;
+            OK
+        })
+    }
+}
+
+/// fmi2Reset: back to the state right after fmi2Instantiate.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn reset<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::Reset, |inst| {
+            inst.model = inst.pristine.clone();
+            inst.time = 0.0;
+            inst.start_time = 0.0;
+            inst.state = State::Instantiated;
+            inst.log_event("reset to the instantiated state");
+            OK
+        })
+    }
+}
+
+/// fmi2GetReal.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_real<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut f64,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetReal, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let out = slice_mut(value, n, "value")?;
+            inst.model.get_real(vrs, out)?;
+            OK
+        })
+    }
+}
+
+/// fmi2SetReal: refuses NaN/inf before the model sees anything.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn set_real<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const f64,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetReal, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let vals = slice(value, n, "value")?;
+            if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
+                return Err(Failure::error(format!(
+                    "value {} for Real vr {} is not finite",
+                    vals[k], vrs[k]
+                )));
+            }
+            let phase = inst.phase();
+            inst.model.set_real(vrs, vals, phase)?;
+            OK
+        })
+    }
+}
+
+/// fmi2GetInteger.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_integer<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut c_int,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetInteger, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let out = slice_mut(value, n, "value")?;
+            inst.model.get_integer(vrs, out)?;
+            OK
+        })
+    }
+}
+
+/// fmi2SetInteger.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn set_integer<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const c_int,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetInteger, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let vals = slice(value, n, "value")?;
+            let phase = inst.phase();
+            inst.model.set_integer(vrs, vals, phase)?;
+            OK
+        })
+    }
+}
+
+/// fmi2GetBoolean.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_boolean<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut c_int,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetBoolean, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let out = slice_mut(value, n, "value")?;
+            let mut b = vec![false; n];
+            inst.model.get_boolean(vrs, &mut b)?;
+            for (o, v) in out.iter_mut().zip(b) {
+                *o = v as c_int;
+            }
+            OK
+        })
+    }
+}
+
+/// fmi2SetBoolean.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn set_boolean<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const c_int,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetBoolean, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let vals: Vec<bool> = slice(value, n, "value")?.iter().map(|&v| v != 0).collect();
+            let phase = inst.phase();
+            inst.model.set_boolean(vrs, &vals, phase)?;
+            OK
+        })
+    }
+}
+
+/// fmi2GetString: the returned pointers stay valid until the next call on the instance.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_string<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *mut sys::fmi2String,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetString, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let out = slice_mut(value, n, "value")?;
+            let mut s = Vec::with_capacity(n);
+            inst.model.get_string(vrs, &mut s)?;
+            if s.len() != n {
+                return Err(Failure::error(format!(
+                    "model returned {} strings for {n} vrs",
+                    s.len()
+                )));
+            }
+            inst.strings = s
+                .iter()
+                .map(|x| crate::logging::escape_percent(x))
+                .collect();
+            inst.string_ptrs = inst.strings.iter().map(|x| x.as_ptr()).collect();
+            out.copy_from_slice(&inst.string_ptrs);
+            OK
+        })
+    }
+}
+
+/// fmi2SetString.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn set_string<M: Model>(
+    c: sys::fmi2Component,
+    vr: *const u32,
+    n: usize,
+    value: *const sys::fmi2String,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetString, |inst| {
+            let vrs = slice(vr, n, "vr")?;
+            let ptrs = slice(value, n, "value")?;
+            let mut vals = Vec::with_capacity(n);
+            for (k, &p) in ptrs.iter().enumerate() {
+                vals.push(
+                    cstr_opt(p)
+                        .ok_or_else(|| Failure::error(format!("NULL string for vr {}", vrs[k])))?,
+                );
+            }
+            let phase = inst.phase();
+            inst.model.set_string(vrs, &vals, phase)?;
+            OK
+        })
+    }
+}
+
+unsafe fn snapshot_ref<'a, M: Model>(
+    inst: &Instance<M>,
+    s: sys::fmi2FMUstate,
+) -> Res<&'a mut Snapshot<M>> {
+    if s.is_null() {
+        return Err(Failure::error("FMUstate is NULL"));
+    }
+    if !inst.snapshots.contains(&(s as usize)) {
+        return Err(Failure::error(
+            "FMUstate was not created by this instance (or was already freed)",
+        ));
+    }
+    // SAFETY: registered pointers are live Box<Snapshot<M>> owned by this instance.
+    let snap = unsafe { &mut *(s as *mut Snapshot<M>) };
+    debug_assert_eq!(snap.tag, SNAP_TAG);
+    Ok(snap)
+}
+
+/// fmi2GetFMUstate: a new snapshot, or overwrite the one `*state` points to.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_fmu_state<M: Model>(
+    c: sys::fmi2Component,
+    state: *mut sys::fmi2FMUstate,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetFMUstate, |inst| {
+            if state.is_null() {
+                return Err(Failure::error("NULL pointer argument `FMUstate`"));
+            }
+            if (*state).is_null() {
+                let snap = Box::new(Snapshot {
+                    tag: SNAP_TAG,
+                    model: inst.model.clone(),
+                    time: inst.time,
+                });
+                let p = Box::into_raw(snap) as sys::fmi2FMUstate;
+                inst.snapshots.insert(p as usize);
+                *state = p;
+            } else {
+                let snap = snapshot_ref(inst, *state)?;
+                snap.model.clone_from(&inst.model);
+                snap.time = inst.time;
+            }
+            OK
+        })
+    }
+}
+
+/// fmi2SetFMUstate.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn set_fmu_state<M: Model>(
+    c: sys::fmi2Component,
+    state: sys::fmi2FMUstate,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetFMUstate, |inst| {
+            let snap = snapshot_ref(inst, state)?;
+            inst.model.clone_from(&snap.model);
+            inst.time = snap.time;
+            OK
+        })
+    }
+}
+
+/// fmi2FreeFMUstate (a NULL `*state` is a no-op, per the standard).
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn free_fmu_state<M: Model>(
+    c: sys::fmi2Component,
+    state: *mut sys::fmi2FMUstate,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::FreeFMUstate, |inst| {
+            if state.is_null() || (*state).is_null() {
+                return OK;
+            }
+            snapshot_ref(inst, *state)?;
+            inst.snapshots.remove(&(*state as usize));
+            drop(Box::from_raw(*state as *mut Snapshot<M>));
+            *state = std::ptr::null_mut();
+            OK
+        })
+    }
+}
+
+fn encode_snapshot<M: Model>(guid: &str, snap: &Snapshot<M>) -> Vec<u8> {
+    serial::encode(guid, snap.time, &snap.model.save_state())
+}
+
+/// fmi2SerializedFMUstateSize.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: sys::fmi2Component,
+    state: sys::fmi2FMUstate,
+    size: *mut usize,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SerializedFMUstateSize, |inst| {
+            if size.is_null() {
+                return Err(Failure::error("NULL pointer argument `size`"));
+            }
+            let snap = snapshot_ref(inst, state)?;
+            *size = encode_snapshot(&inst.guid, snap).len();
+            OK
+        })
+    }
+}
+
+/// fmi2SerializeFMUstate.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: sys::fmi2Component,
+    state: sys::fmi2FMUstate,
+    bytes: *mut sys::fmi2Byte,
+    size: usize,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SerializeFMUstate, |inst| {
+            let snap = snapshot_ref(inst, state)?;
+            let data = encode_snapshot(&inst.guid, snap);
+            if size < data.len() {
+                return Err(Failure::error(format!(
+                    "buffer of {size} bytes is too small for the serialized state ({} bytes)",
+                    data.len()
+                )));
+            }
+            let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
+            out.copy_from_slice(&data);
+            OK
+        })
+    }
+}
+
+/// fmi2DeSerializeFMUstate: checks the format, then restores into a new snapshot.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: sys::fmi2Component,
+    bytes: *const sys::fmi2Byte,
+    size: usize,
+    state: *mut sys::fmi2FMUstate,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::DeSerializeFMUstate, |inst| {
+            if state.is_null() {
+                return Err(Failure::error("NULL pointer argument `FMUstate`"));
+            }
+            let data = slice(bytes as *const u8, size, "serializedState")?;
+            let (time, payload) =
+                serial::decode(data, &inst.guid).map_err(|e| Failure::error(e.to_string()))?;
+            let mut model = inst.model.clone();
+            model.load_state(payload)?;
+            if (*state).is_null() {
+                let p = Box::into_raw(Box::new(Snapshot {
+                    tag: SNAP_TAG,
+                    model,
+                    time,
+                })) as sys::fmi2FMUstate;
+                inst.snapshots.insert(p as usize);
+                *state = p;
+            } else {
+                let snap = snapshot_ref(inst, *state)?;
+                snap.model = model;
+                snap.time = time;
+            }
+            OK
+        })
+    }
+}
+
+/// fmi2DoStep: synchronous step after checking h > 0 and the communication point.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn do_step<M: Model>(
+    c: sys::fmi2Component,
+    t: f64,
+    h: f64,
+    _no_set_prior: sys::fmi2Boolean,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::DoStep, |inst| {
+            if h.is_nan() || h <= 0.0 || !h.is_finite() {
+                return Err(Failure::error(format!(
+                    "communicationStepSize = {h} must be > 0 and finite"
+                )));
+            }
+            let tol = TIME_RTOL * inst.time.abs().max(h).max(1.0);
+            if t.is_nan() || (t - inst.time).abs() > tol {
+                return Err(Failure::error(format!(
+                    "currentCommunicationPoint = {t} does not match the FMU time {} (steps must be contiguous)",
+                    inst.time
+                )));
+            }
+            inst.model.do_step(inst.time, h)?;
+            inst.time = t + h;
+            OK
+        })
+    }
+}
+
+/// fmi2CancelStep (steps are synchronous, so this is never legal: its mask is
+/// StepInProgress, which is never entered).
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn cancel_step<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::CancelStep, |_| {
+            Err(Failure::error(
+                "fmi2CancelStep: steps are synchronous, nothing to cancel",
+            ))
+        })
+    }
+}
+
+/// Unsupported optional function: log, fmi2Error.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn unsupported<M: Model>(
+    c: sys::fmi2Component,
+    func: Func,
+    why: &'static str,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, func, |_| {
+            Err(Failure::error(format!("not supported: {why}")))
+        })
+    }
+}
+
+/// fmi2GetStatus: only fmi2DoStepStatus is defined for a synchronous slave, and it is
+/// only meaningful while a step is pending, so every kind returns fmi2Discard
+/// (FMI 2.0 §4.2.3: "fmi2Discard if the status is not available").
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_status<M: Model>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut sys::fmi2Status,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetStatus, |_| {
+            if value.is_null() {
+                return Err(Failure::error("NULL pointer argument `value`"));
+            }
+            Err(Failure {
+                status: sys::fmi2Status_fmi2Discard,
+                message: format!("status kind {kind} not available (no asynchronous steps)"),
+            })
+        })
+    }
+}
+
+/// fmi2GetRealStatus: fmi2LastSuccessfulTime is the FMU time; other kinds Discard.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_real_status<M: Model>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut f64,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetRealStatus, |inst| {
+            if value.is_null() {
+                return Err(Failure::error("NULL pointer argument `value`"));
+            }
+            if kind == sys::fmi2StatusKind_fmi2LastSuccessfulTime {
+                *value = inst.time;
+                return OK;
+            }
+            Err(Failure {
+                status: sys::fmi2Status_fmi2Discard,
+                message: format!("status kind {kind} not available for Real"),
+            })
+        })
+    }
+}
+
+/// fmi2GetIntegerStatus: no Integer status kind exists in FMI 2.0 → Discard.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_integer_status<M: Model>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut c_int,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetIntegerStatus, |_| {
+            if value.is_null() {
+                return Err(Failure::error("NULL pointer argument `value`"));
+            }
+            Err(Failure {
+                status: sys::fmi2Status_fmi2Discard,
+                message: format!("status kind {kind} not available for Integer"),
+            })
+        })
+    }
+}
+
+/// fmi2GetBooleanStatus: fmi2Terminated → fmi2False (the slave never asks to stop).
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_boolean_status<M: Model>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut c_int,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetBooleanStatus, |_| {
+            if value.is_null() {
+                return Err(Failure::error("NULL pointer argument `value`"));
+            }
+            if kind == sys::fmi2StatusKind_fmi2Terminated {
+                *value = sys::fmi2False as c_int;
+                return OK;
+            }
+            Err(Failure {
+                status: sys::fmi2Status_fmi2Discard,
+                message: format!("status kind {kind} not available for Boolean"),
+            })
+        })
+    }
+}
+
+/// fmi2GetStringStatus: fmi2PendingStatus is only meaningful for a pending step → Discard.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_string_status<M: Model>(
+    c: sys::fmi2Component,
+    kind: sys::fmi2StatusKind,
+    value: *mut sys::fmi2String,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetStringStatus, |_| {
+            if value.is_null() {
+                return Err(Failure::error("NULL pointer argument `value`"));
+            }
+            Err(Failure {
+                status: sys::fmi2Status_fmi2Discard,
+                message: format!("status kind {kind} not available (no pending step)"),
+            })
+        })
+    }
+}
+
+/// The packaging hook: builds the model from `resource_uri` (a `file:` URI or a path)
+/// and returns its modelDescription.xml, or an error message, as a heap C string in
+/// `*out` (free it with [`free_string`]). Returns 0 on success, 1 on error.
+///
+/// # Safety
+/// `resource_uri` null or NUL-terminated; `out` valid for writing.
+pub unsafe fn model_description_hook<M: Model>(
+    resource_uri: *const c_char,
+    out: *mut *mut c_char,
+) -> c_int {
+    if out.is_null() {
+        return 1;
+    }
+    let r = catch_unwind(AssertUnwindSafe(|| -> Result<String, String> {
+        let dir = match unsafe { cstr_opt(resource_uri) } {
+            None => None,
+            Some(s) => Some(crate::uri::resource_dir_from_uri(&s).map_err(|e| e.to_string())?),
+        };
+        let m = M::instantiate(dir.as_deref()).map_err(|e| e.to_string())?;
+        m.model_description().map_err(|e| e.to_string())
+    }))
+    .unwrap_or_else(|p| Err(format!("internal panic: {}", panic_message(&*p))));
+    let (code, s) = match r {
+        Ok(s) => (0, s),
+        Err(e) => (1, e),
+    };
+    let c = CString::new(s.replace('\0', "")).unwrap_or_default();
+    unsafe { *out = c.into_raw() };
+    code
+}
+
+/// Frees a string returned by [`model_description_hook`].
+///
+/// # Safety
+/// `s` null or from `model_description_hook`.
+pub unsafe fn free_string(s: *mut c_char) {
+    if !s.is_null() {
+        drop(unsafe { CString::from_raw(s) });
+    }
+}

@@ -1,0 +1,352 @@
+//! The `export_fmu2!` macro: defines all 34 FMI 2.0 common and Co-Simulation C
+//! symbols (plus the packaging hook) for one [`crate::Model`] type. An FMU crate calls it
+//! once; it never writes `extern "C"` by hand. Each symbol is type-checked against the
+//! `fmi-sys` function-pointer type of the standard's header.
+
+/// Defines the FMI 2.0 C ABI for `$model` (see the module doc). Call it once, in a
+/// cdylib, behind a feature if another FMU crate might be linked into the same binary.
+#[macro_export]
+macro_rules! export_fmu2 {
+    ($model:ty) => {
+        #[allow(non_snake_case, clippy::missing_safety_doc, unsafe_op_in_unsafe_fn)]
+        mod __fmi2_export {
+            use super::*;
+            use ::std::ffi::{c_char, c_int};
+            use $crate::abi;
+            use $crate::state::Func;
+            use $crate::sys;
+            type M = $model;
+
+            #[no_mangle]
+            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+                abi::get_types_platform()
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi2GetVersion() -> *const c_char {
+                abi::get_version()
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: sys::fmi2Component,
+                on: sys::fmi2Boolean,
+                n: usize,
+                cats: *const sys::fmi2String,
+            ) -> sys::fmi2Status {
+                abi::set_debug_logging::<M>(c, on, n, cats)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2Instantiate(
+                name: sys::fmi2String,
+                ty: sys::fmi2Type,
+                guid: sys::fmi2String,
+                res: sys::fmi2String,
+                f: *const sys::fmi2CallbackFunctions,
+                visible: sys::fmi2Boolean,
+                logging_on: sys::fmi2Boolean,
+            ) -> sys::fmi2Component {
+                abi::instantiate::<M>(name, ty, guid, res, f, visible, logging_on)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: sys::fmi2Component) {
+                abi::free_instance::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetupExperiment(
+                c: sys::fmi2Component,
+                tol_def: sys::fmi2Boolean,
+                tol: f64,
+                start: f64,
+                stop_def: sys::fmi2Boolean,
+                stop: f64,
+            ) -> sys::fmi2Status {
+                abi::setup_experiment::<M>(c, tol_def, tol, start, stop_def, stop)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(
+                c: sys::fmi2Component,
+            ) -> sys::fmi2Status {
+                abi::enter_initialization_mode::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(
+                c: sys::fmi2Component,
+            ) -> sys::fmi2Status {
+                abi::exit_initialization_mode::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2Terminate(c: sys::fmi2Component) -> sys::fmi2Status {
+                abi::terminate::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2Reset(c: sys::fmi2Component) -> sys::fmi2Status {
+                abi::reset::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: sys::fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *mut f64,
+            ) -> sys::fmi2Status {
+                abi::get_real::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: sys::fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *mut c_int,
+            ) -> sys::fmi2Status {
+                abi::get_integer::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: sys::fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *mut c_int,
+            ) -> sys::fmi2Status {
+                abi::get_boolean::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetString(
+                c: sys::fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *mut sys::fmi2String,
+            ) -> sys::fmi2Status {
+                abi::get_string::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: sys::fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *const f64,
+            ) -> sys::fmi2Status {
+                abi::set_real::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: sys::fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *const c_int,
+            ) -> sys::fmi2Status {
+                abi::set_integer::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: sys::fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *const c_int,
+            ) -> sys::fmi2Status {
+                abi::set_boolean::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetString(
+                c: sys::fmi2Component,
+                vr: *const u32,
+                n: usize,
+                v: *const sys::fmi2String,
+            ) -> sys::fmi2Status {
+                abi::set_string::<M>(c, vr, n, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetFMUstate(
+                c: sys::fmi2Component,
+                s: *mut sys::fmi2FMUstate,
+            ) -> sys::fmi2Status {
+                abi::get_fmu_state::<M>(c, s)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetFMUstate(
+                c: sys::fmi2Component,
+                s: sys::fmi2FMUstate,
+            ) -> sys::fmi2Status {
+                abi::set_fmu_state::<M>(c, s)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(
+                c: sys::fmi2Component,
+                s: *mut sys::fmi2FMUstate,
+            ) -> sys::fmi2Status {
+                abi::free_fmu_state::<M>(c, s)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: sys::fmi2Component,
+                s: sys::fmi2FMUstate,
+                size: *mut usize,
+            ) -> sys::fmi2Status {
+                abi::serialized_fmu_state_size::<M>(c, s, size)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: sys::fmi2Component,
+                s: sys::fmi2FMUstate,
+                b: *mut sys::fmi2Byte,
+                size: usize,
+            ) -> sys::fmi2Status {
+                abi::serialize_fmu_state::<M>(c, s, b, size)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: sys::fmi2Component,
+                b: *const sys::fmi2Byte,
+                size: usize,
+                s: *mut sys::fmi2FMUstate,
+            ) -> sys::fmi2Status {
+                abi::deserialize_fmu_state::<M>(c, b, size, s)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+                c: sys::fmi2Component,
+                _u: *const u32,
+                _nu: usize,
+                _k: *const u32,
+                _nk: usize,
+                _dk: *const f64,
+                _du: *mut f64,
+            ) -> sys::fmi2Status {
+                abi::unsupported::<M>(
+                    c,
+                    Func::GetDirectionalDerivative,
+                    "providesDirectionalDerivative=false",
+                )
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+                c: sys::fmi2Component,
+                _vr: *const u32,
+                _n: usize,
+                _o: *const c_int,
+                _v: *const f64,
+            ) -> sys::fmi2Status {
+                abi::unsupported::<M>(
+                    c,
+                    Func::SetRealInputDerivatives,
+                    "canInterpolateInputs=false (inputs are held constant over a step)",
+                )
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+                c: sys::fmi2Component,
+                _vr: *const u32,
+                _n: usize,
+                _o: *const c_int,
+                _v: *mut f64,
+            ) -> sys::fmi2Status {
+                abi::unsupported::<M>(
+                    c,
+                    Func::GetRealOutputDerivatives,
+                    "maxOutputDerivativeOrder=0",
+                )
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2DoStep(
+                c: sys::fmi2Component,
+                t: f64,
+                h: f64,
+                no_prior: sys::fmi2Boolean,
+            ) -> sys::fmi2Status {
+                abi::do_step::<M>(c, t, h, no_prior)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2CancelStep(c: sys::fmi2Component) -> sys::fmi2Status {
+                abi::cancel_step::<M>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: sys::fmi2Component,
+                k: sys::fmi2StatusKind,
+                v: *mut sys::fmi2Status,
+            ) -> sys::fmi2Status {
+                abi::get_status::<M>(c, k, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: sys::fmi2Component,
+                k: sys::fmi2StatusKind,
+                v: *mut f64,
+            ) -> sys::fmi2Status {
+                abi::get_real_status::<M>(c, k, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: sys::fmi2Component,
+                k: sys::fmi2StatusKind,
+                v: *mut c_int,
+            ) -> sys::fmi2Status {
+                abi::get_integer_status::<M>(c, k, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: sys::fmi2Component,
+                k: sys::fmi2StatusKind,
+                v: *mut c_int,
+            ) -> sys::fmi2Status {
+                abi::get_boolean_status::<M>(c, k, v)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: sys::fmi2Component,
+                k: sys::fmi2StatusKind,
+                v: *mut sys::fmi2String,
+            ) -> sys::fmi2Status {
+                abi::get_string_status::<M>(c, k, v)
+            }
+            /// Packaging hook (not FMI): modelDescription.xml for the given resources.
+            #[no_mangle]
+            pub unsafe extern "C" fn smartbeam_fmu_model_description(
+                res: *const c_char,
+                out: *mut *mut c_char,
+            ) -> c_int {
+                abi::model_description_hook::<M>(res, out)
+            }
+            /// Frees a string from `smartbeam_fmu_model_description`.
+            #[no_mangle]
+            pub unsafe extern "C" fn smartbeam_fmu_free_string(s: *mut c_char) {
+                abi::free_string(s)
+            }
+
+            // Compile-time signature check against the standard's header (via fmi-sys).
+            const _: sys::fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
+            const _: sys::fmi2GetVersionTYPE = Some(fmi2GetVersion);
+            const _: sys::fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
+            const _: sys::fmi2InstantiateTYPE = Some(fmi2Instantiate);
+            const _: sys::fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
+            const _: sys::fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
+            const _: sys::fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
+            const _: sys::fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
+            const _: sys::fmi2TerminateTYPE = Some(fmi2Terminate);
+            const _: sys::fmi2ResetTYPE = Some(fmi2Reset);
+            const _: sys::fmi2GetRealTYPE = Some(fmi2GetReal);
+            const _: sys::fmi2GetIntegerTYPE = Some(fmi2GetInteger);
+            const _: sys::fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
+            const _: sys::fmi2GetStringTYPE = Some(fmi2GetString);
+            const _: sys::fmi2SetRealTYPE = Some(fmi2SetReal);
+            const _: sys::fmi2SetIntegerTYPE = Some(fmi2SetInteger);
+            const _: sys::fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
+            const _: sys::fmi2SetStringTYPE = Some(fmi2SetString);
+            const _: sys::fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
+            const _: sys::fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
+            const _: sys::fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
+            const _: sys::fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
+            const _: sys::fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
+            const _: sys::fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
+            const _: sys::fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
+            const _: sys::fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
+            const _: sys::fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
+            const _: sys::fmi2DoStepTYPE = Some(fmi2DoStep);
+            const _: sys::fmi2CancelStepTYPE = Some(fmi2CancelStep);
+            const _: sys::fmi2GetStatusTYPE = Some(fmi2GetStatus);
+            const _: sys::fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
+            const _: sys::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
+            const _: sys::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
+            const _: sys::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+        }
+        pub use __fmi2_export::*;
+    };
+}

@@ -1,0 +1,205 @@
+//! The FMI 2.0 Co-Simulation state machine (FMI 2.0 §4.2.4, Fig. 8).
+//!
+//! Each state is one bit; each function carries the mask of the states it may be called
+//! in (the table of the FMI 2.0 standard, the same one Modelica's Reference-FMUs use).
+//! A call outside its mask is an illegal call sequence: fmi2Error, logged, and the
+//! instance keeps its state.
+
+use std::fmt;
+
+/// One state of an FMI 2.0 Co-Simulation slave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum State {
+    /// After fmi2Instantiate, before fmi2EnterInitializationMode.
+    Instantiated = 1 << 0,
+    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+    InitializationMode = 1 << 1,
+    /// Ready for fmi2DoStep.
+    StepComplete = 1 << 2,
+    /// An asynchronous step is running (never entered: steps are synchronous).
+    StepInProgress = 1 << 3,
+    /// A step returned fmi2Discard.
+    StepFailed = 1 << 4,
+    /// A step was cancelled (never entered).
+    StepCanceled = 1 << 5,
+    /// After fmi2Terminate.
+    Terminated = 1 << 6,
+    /// A function returned fmi2Error.
+    Error = 1 << 7,
+    /// A function returned fmi2Fatal: only fmi2FreeInstance is meaningful.
+    Fatal = 1 << 8,
+}
+
+impl State {
+    /// The state's bit.
+    pub const fn bit(self) -> u32 {
+        self as u32
+    }
+
+    /// The spelling used in log messages.
+    pub const fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "Instantiated",
+            State::InitializationMode => "InitializationMode",
+            State::StepComplete => "StepComplete",
+            State::StepInProgress => "StepInProgress",
+            State::StepFailed => "StepFailed",
+            State::StepCanceled => "StepCanceled",
+            State::Terminated => "Terminated",
+            State::Error => "Error",
+            State::Fatal => "Fatal",
+        }
+    }
+}
+
+impl fmt::Display for State {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+const INST: u32 = State::Instantiated.bit();
+const INIT: u32 = State::InitializationMode.bit();
+const STEP: u32 = State::StepComplete.bit();
+const PROG: u32 = State::StepInProgress.bit();
+const FAIL: u32 = State::StepFailed.bit();
+const CANC: u32 = State::StepCanceled.bit();
+const TERM: u32 = State::Terminated.bit();
+const ERR: u32 = State::Error.bit();
+const FAT: u32 = State::Fatal.bit();
+
+/// Every FMI 2.0 function that takes an instance, with its allowed-state mask.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum Func {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFMUstate,
+    SetFMUstate,
+    FreeFMUstate,
+    SerializedFMUstateSize,
+    SerializeFMUstate,
+    DeSerializeFMUstate,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+}
+
+impl Func {
+    /// The C name of the function, for log messages.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Func::SetDebugLogging => "fmi2SetDebugLogging",
+            Func::FreeInstance => "fmi2FreeInstance",
+            Func::SetupExperiment => "fmi2SetupExperiment",
+            Func::EnterInitializationMode => "fmi2EnterInitializationMode",
+            Func::ExitInitializationMode => "fmi2ExitInitializationMode",
+            Func::Terminate => "fmi2Terminate",
+            Func::Reset => "fmi2Reset",
+            Func::GetReal => "fmi2GetReal",
+            Func::GetInteger => "fmi2GetInteger",
+            Func::GetBoolean => "fmi2GetBoolean",
+            Func::GetString => "fmi2GetString",
+            Func::SetReal => "fmi2SetReal",
+            Func::SetInteger => "fmi2SetInteger",
+            Func::SetBoolean => "fmi2SetBoolean",
+            Func::SetString => "fmi2SetString",
+            Func::GetFMUstate => "fmi2GetFMUstate",
+            Func::SetFMUstate => "fmi2SetFMUstate",
+            Func::FreeFMUstate => "fmi2FreeFMUstate",
+            Func::SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
+            Func::SerializeFMUstate => "fmi2SerializeFMUstate",
+            Func::DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
+            Func::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
+            Func::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
+            Func::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
+            Func::DoStep => "fmi2DoStep",
+            Func::CancelStep => "fmi2CancelStep",
+            Func::GetStatus => "fmi2GetStatus",
+            Func::GetRealStatus => "fmi2GetRealStatus",
+            Func::GetIntegerStatus => "fmi2GetIntegerStatus",
+            Func::GetBooleanStatus => "fmi2GetBooleanStatus",
+            Func::GetStringStatus => "fmi2GetStringStatus",
+        }
+    }
+
+    /// The states in which the function may be called (FMI 2.0 Co-Simulation table).
+    pub const fn mask(self) -> u32 {
+        match self {
+            Func::SetDebugLogging => INST | INIT | STEP | PROG | FAIL | CANC | TERM | ERR,
+            Func::FreeInstance | Func::Reset => INST | INIT | STEP | FAIL | CANC | TERM | ERR | FAT,
+            Func::SetupExperiment | Func::EnterInitializationMode => INST,
+            Func::ExitInitializationMode => INIT,
+            Func::Terminate => STEP | FAIL,
+            Func::GetReal | Func::GetInteger | Func::GetBoolean | Func::GetString => {
+                INIT | STEP | FAIL | CANC | TERM | ERR
+            }
+            Func::SetReal | Func::SetInteger | Func::SetBoolean | Func::SetString => {
+                INST | INIT | STEP
+            }
+            Func::GetFMUstate
+            | Func::SetFMUstate
+            | Func::FreeFMUstate
+            | Func::SerializedFMUstateSize
+            | Func::SerializeFMUstate
+            | Func::DeSerializeFMUstate => INST | INIT | STEP | FAIL | CANC | TERM | ERR,
+            Func::GetDirectionalDerivative => INIT | STEP | FAIL | CANC | TERM | ERR,
+            Func::SetRealInputDerivatives => INST | INIT | STEP,
+            Func::GetRealOutputDerivatives => STEP | FAIL | CANC | TERM | ERR,
+            Func::DoStep => STEP,
+            Func::CancelStep => PROG,
+            Func::GetStatus
+            | Func::GetRealStatus
+            | Func::GetIntegerStatus
+            | Func::GetBooleanStatus
+            | Func::GetStringStatus => STEP | PROG | FAIL | TERM,
+        }
+    }
+
+    /// Whether the function may be called in `state`.
+    pub const fn allowed_in(self, state: State) -> bool {
+        self.mask() & state.bit() != 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn masks_follow_the_standard() {
+        assert!(Func::DoStep.allowed_in(State::StepComplete));
+        assert!(!Func::DoStep.allowed_in(State::Instantiated));
+        assert!(!Func::DoStep.allowed_in(State::InitializationMode));
+        assert!(!Func::DoStep.allowed_in(State::Terminated));
+        assert!(Func::SetReal.allowed_in(State::Instantiated));
+        assert!(!Func::SetReal.allowed_in(State::Terminated));
+        assert!(!Func::GetReal.allowed_in(State::Instantiated));
+        assert!(Func::GetReal.allowed_in(State::Error));
+        assert!(Func::FreeInstance.allowed_in(State::Fatal));
+        assert!(!Func::SetDebugLogging.allowed_in(State::Fatal));
+        assert!(!Func::Terminate.allowed_in(State::InitializationMode));
+        assert!(Func::ExitInitializationMode.allowed_in(State::InitializationMode));
+    }
+}

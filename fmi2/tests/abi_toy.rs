@@ -1,0 +1,507 @@
+//! In-process tests of the C ABI with a toy model, dx/dt = −a·x + u, whose exact
+//! step is x₊ = e^{−ah} x + (1 − e^{−ah}) u / a (inputs held).
+
+use fmi2::sys;
+use fmi2::{Model, ModelError, Phase, VarType};
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::path::Path;
+use std::sync::Mutex;
+
+#[derive(Clone, Debug)]
+struct Decay {
+    a: f64,
+    u: f64,
+    x: f64,
+    panic_next: bool,
+}
+
+const GUID: &str = "{decay-test-0001}";
+
+impl Model for Decay {
+    const MODEL_IDENTIFIER: &'static str = "Decay";
+    fn instantiate(_r: Option<&Path>) -> Result<Self, ModelError> {
+        Ok(Decay {
+            a: 2.0,
+            u: 0.0,
+            x: 1.0,
+            panic_next: false,
+        })
+    }
+    fn guid(&self) -> String {
+        GUID.into()
+    }
+    fn model_description(&self) -> Result<String, ModelError> {
+        Ok("<fmiModelDescription/>".into())
+    }
+    fn exit_initialization(&mut self) -> Result<(), ModelError> {
+        if self.a <= 0.0 {
+            return Err(ModelError::BadValue {
+                name: "a".into(),
+                value: self.a.to_string(),
+                reason: "must be > 0".into(),
+            });
+        }
+        Ok(())
+    }
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
+        for (v, &vr) in values.iter_mut().zip(vrs) {
+            *v = match vr {
+                0 => self.a,
+                1 => self.u,
+                2 => self.x,
+                _ => {
+                    return Err(ModelError::UnknownValueReference {
+                        vr,
+                        ty: VarType::Real,
+                    })
+                }
+            };
+        }
+        Ok(())
+    }
+    fn set_real(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), ModelError> {
+        for &vr in vrs {
+            match vr {
+                0 if phase == Phase::Stepping => {
+                    return Err(ModelError::NotSettable {
+                        name: "a".into(),
+                        vr,
+                        when: "after initialization".into(),
+                    })
+                }
+                0 | 1 | 3 => {}
+                _ => {
+                    return Err(ModelError::UnknownValueReference {
+                        vr,
+                        ty: VarType::Real,
+                    })
+                }
+            }
+        }
+        for (&vr, &v) in vrs.iter().zip(values) {
+            match vr {
+                0 => self.a = v,
+                1 => self.u = v,
+                _ => self.panic_next = v != 0.0,
+            }
+        }
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
+        if self.panic_next {
+            panic!("toy model asked to panic (100% on purpose)");
+        }
+        let e = (-self.a * h).exp();
+        self.x = e * self.x + (1.0 - e) * self.u / self.a;
+        Ok(())
+    }
+    fn save_state(&self) -> Vec<u8> {
+        [self.a, self.u, self.x]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect()
+    }
+    fn load_state(&mut self, p: &[u8]) -> Result<(), ModelError> {
+        if p.len() != 24 {
+            return Err(ModelError::State(format!(
+                "payload has {} bytes, expected 24",
+                p.len()
+            )));
+        }
+        let f = |k: usize| f64::from_le_bytes(p[8 * k..8 * k + 8].try_into().unwrap());
+        self.a = f(0);
+        self.u = f(1);
+        self.x = f(2);
+        Ok(())
+    }
+}
+
+fmi2::export_fmu2!(Decay);
+
+// A logger recording (status, category, message). Rust cannot define a C-variadic
+// function on stable; a fixed-argument one is ABI-compatible on x86-64 SysV / AArch64
+// for calls with no variadic arguments, which is all the FMU ever makes.
+struct Log(Mutex<Vec<(u32, String, String)>>);
+
+unsafe extern "C" fn rec_logger(
+    env: *mut c_void,
+    _n: *const c_char,
+    st: u32,
+    cat: *const c_char,
+    msg: *const c_char,
+) {
+    let log = &*(env as *const Log);
+    let cat = CStr::from_ptr(cat).to_string_lossy().into_owned();
+    let msg = CStr::from_ptr(msg).to_string_lossy().into_owned();
+    log.0.lock().unwrap().push((st, cat, msg));
+}
+
+fn callbacks(log: &Log) -> sys::fmi2CallbackFunctions {
+    type Fixed =
+        unsafe extern "C" fn(*mut c_void, *const c_char, u32, *const c_char, *const c_char);
+    let f: Fixed = rec_logger;
+    sys::fmi2CallbackFunctions {
+        // SAFETY: see the comment on `Log`.
+        logger: Some(unsafe {
+            std::mem::transmute::<
+                Fixed,
+                unsafe extern "C" fn(
+                    *mut c_void,
+                    *const c_char,
+                    u32,
+                    *const c_char,
+                    *const c_char,
+                    ...
+                ),
+            >(f)
+        }),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: log as *const Log as *mut c_void,
+    }
+}
+
+const OK: u32 = sys::fmi2Status_fmi2OK;
+const ERR: u32 = sys::fmi2Status_fmi2Error;
+
+struct Inst {
+    c: sys::fmi2Component,
+    log: Box<Log>,
+    _cb: Box<sys::fmi2CallbackFunctions>,
+}
+
+impl Inst {
+    fn new_with(
+        guid: &str,
+        ty: sys::fmi2Type,
+        res: &str,
+    ) -> (
+        sys::fmi2Component,
+        Box<Log>,
+        Box<sys::fmi2CallbackFunctions>,
+    ) {
+        let log = Box::new(Log(Mutex::new(Vec::new())));
+        let cb = Box::new(callbacks(&log));
+        let name = CString::new("inst").unwrap();
+        let g = CString::new(guid).unwrap();
+        let r = CString::new(res).unwrap();
+        let c = unsafe { fmi2Instantiate(name.as_ptr(), ty, g.as_ptr(), r.as_ptr(), &*cb, 0, 0) };
+        (c, log, cb)
+    }
+    fn new() -> Inst {
+        let (c, log, cb) = Self::new_with(GUID, sys::fmi2Type_fmi2CoSimulation, "file:///tmp/");
+        assert!(!c.is_null());
+        Inst { c, log, _cb: cb }
+    }
+    fn init(&self, a: f64) {
+        assert_eq!(self.set(&[0], &[a]), OK);
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!(fmi2EnterInitializationMode(self.c), OK);
+            assert_eq!(fmi2ExitInitializationMode(self.c), OK);
+        }
+    }
+    fn set(&self, vr: &[u32], v: &[f64]) -> u32 {
+        unsafe { fmi2SetReal(self.c, vr.as_ptr(), vr.len(), v.as_ptr()) }
+    }
+    fn get(&self, vr: u32) -> f64 {
+        let mut v = f64::NAN;
+        assert_eq!(unsafe { fmi2GetReal(self.c, &vr, 1, &mut v) }, OK);
+        v
+    }
+    fn step(&self, t: f64, h: f64) -> u32 {
+        unsafe { fmi2DoStep(self.c, t, h, 1) }
+    }
+    fn last_error(&self) -> String {
+        self.log
+            .0
+            .lock()
+            .unwrap()
+            .iter()
+            .rev()
+            .find(|e| e.0 >= ERR)
+            .map(|e| e.2.clone())
+            .unwrap_or_default()
+    }
+}
+
+impl Drop for Inst {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.c) };
+    }
+}
+
+#[test]
+fn steps_match_the_exact_solution() {
+    let i = Inst::new();
+    i.init(3.0);
+    assert_eq!(i.set(&[1], &[1.5]), OK);
+    let (mut t, mut x) = (0.0, 1.0);
+    for h in [0.1, 0.05, 0.3, 0.01] {
+        assert_eq!(i.step(t, h), OK);
+        t += h;
+        x = (-3.0 * h).exp() * x + (1.0 - (-3.0 * h).exp()) * 0.5;
+        assert!((i.get(2) - x).abs() <= 1e-15);
+    }
+    let mut ts = 0.0;
+    assert_eq!(
+        unsafe { fmi2GetRealStatus(i.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut ts) },
+        OK
+    );
+    assert!((ts - t).abs() < 1e-15);
+}
+
+#[test]
+fn illegal_sequences_are_logged_errors() {
+    let i = Inst::new();
+    assert_eq!(i.step(0.0, 0.1), ERR);
+    assert!(
+        i.last_error()
+            .contains("illegal call sequence: fmi2DoStep in state Instantiated"),
+        "{}",
+        i.last_error()
+    );
+    let mut v = 0.0;
+    assert_eq!(unsafe { fmi2GetReal(i.c, [2u32].as_ptr(), 1, &mut v) }, ERR);
+    i.init(1.0);
+    unsafe { assert_eq!(fmi2ExitInitializationMode(i.c), ERR) };
+    assert!(i
+        .last_error()
+        .contains("fmi2ExitInitializationMode in state StepComplete"));
+    unsafe { assert_eq!(fmi2Terminate(i.c), OK) };
+    assert_eq!(i.step(0.0, 0.1), ERR);
+    assert!(i.last_error().contains("in state Terminated"));
+    unsafe { assert_eq!(fmi2Reset(i.c), OK) };
+    i.init(1.0);
+    assert_eq!(i.step(0.0, 0.1), OK);
+}
+
+#[test]
+fn bad_arguments_are_errors_with_messages() {
+    let i = Inst::new();
+    assert_eq!(i.set(&[1], &[f64::NAN]), ERR);
+    assert!(i.last_error().contains("not finite"), "{}", i.last_error());
+    let i = Inst::new();
+    assert_eq!(i.set(&[99], &[1.0]), ERR);
+    assert!(i.last_error().contains("unknown Real value reference 99"));
+    let i = Inst::new();
+    assert_eq!(
+        unsafe { fmi2SetReal(i.c, std::ptr::null(), 1, [1.0].as_ptr()) },
+        ERR
+    );
+    assert!(i.last_error().contains("NULL pointer argument `vr`"));
+    let i = Inst::new();
+    i.init(1.0);
+    assert_eq!(i.step(0.0, -0.1), ERR);
+    assert!(i.last_error().contains("must be > 0"));
+    let i = Inst::new();
+    i.init(1.0);
+    assert_eq!(i.step(0.0, 0.0), ERR);
+    let i = Inst::new();
+    i.init(1.0);
+    assert_eq!(i.step(0.5, 0.1), ERR);
+    assert!(i.last_error().contains("contiguous"));
+    let i = Inst::new();
+    i.init(1.0);
+    assert_eq!(i.set(&[0], &[2.0]), ERR);
+    assert!(i
+        .last_error()
+        .contains("cannot be set after initialization"));
+    let i = Inst::new();
+    let mut b = 0;
+    assert_eq!(unsafe { fmi2SetBoolean(i.c, [7u32].as_ptr(), 1, &b) }, ERR);
+    let i = Inst::new();
+    i.init(1.0);
+    assert_eq!(
+        unsafe { fmi2GetBoolean(i.c, [7u32].as_ptr(), 1, &mut b) },
+        ERR
+    );
+    assert!(i.last_error().contains("unknown Boolean value reference 7"));
+    // NULL instance: no crash.
+    assert_eq!(
+        unsafe { fmi2DoStep(std::ptr::null_mut(), 0.0, 1.0, 0) },
+        ERR
+    );
+    unsafe { fmi2FreeInstance(std::ptr::null_mut()) };
+}
+
+#[test]
+fn wrong_guid_type_or_resources_refuse_instantiation() {
+    let (c, log, _cb) = Inst::new_with("{other}", sys::fmi2Type_fmi2CoSimulation, "file:///tmp");
+    assert!(c.is_null());
+    assert!(log.0.lock().unwrap()[0].2.contains("GUID mismatch"));
+    let (c, log, _cb) = Inst::new_with(GUID, sys::fmi2Type_fmi2ModelExchange, "file:///tmp");
+    assert!(c.is_null());
+    assert!(log.0.lock().unwrap()[0]
+        .2
+        .contains("Co-Simulation FMU only"));
+    let (c, log, _cb) = Inst::new_with(GUID, sys::fmi2Type_fmi2CoSimulation, "http://x/");
+    assert!(c.is_null());
+    assert!(log.0.lock().unwrap()[0].2.contains("unsupported scheme"));
+}
+
+#[test]
+fn panic_becomes_fatal_and_percent_is_escaped() {
+    let i = Inst::new();
+    i.init(1.0);
+    assert_eq!(i.set(&[3], &[1.0]), OK);
+    assert_eq!(i.step(0.0, 0.1), sys::fmi2Status_fmi2Fatal);
+    let e = i.last_error();
+    assert!(
+        e.contains("internal panic") && e.contains("100%% on purpose"),
+        "{e}"
+    );
+    assert_eq!(i.step(0.0, 0.1), ERR); // Fatal: only free/reset allowed
+}
+
+#[test]
+fn debug_logging_categories_are_honoured() {
+    let i = Inst::new();
+    let cat = CString::new("logCalls").unwrap();
+    let cats = [cat.as_ptr()];
+    assert_eq!(unsafe { fmi2SetDebugLogging(i.c, 1, 1, cats.as_ptr()) }, OK);
+    i.init(1.0);
+    let calls = i
+        .log
+        .0
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|e| e.1 == "logCalls")
+        .count();
+    assert_eq!(calls, 4); // SetReal, SetupExperiment, Enter, Exit
+    assert!(!i.log.0.lock().unwrap().iter().any(|e| e.1 == "logEvents"));
+    let bad = CString::new("logNope").unwrap();
+    assert_eq!(
+        unsafe { fmi2SetDebugLogging(i.c, 1, 1, [bad.as_ptr()].as_ptr()) },
+        ERR
+    );
+    assert!(i.last_error().contains("unknown log category `logNope`"));
+}
+
+#[test]
+fn fmu_state_rollback_and_serialization_are_bit_exact() {
+    let i = Inst::new();
+    i.init(0.7);
+    i.set(&[1], &[2.0]);
+    i.step(0.0, 0.1);
+    let mut s: sys::fmi2FMUstate = std::ptr::null_mut();
+    unsafe { assert_eq!(fmi2GetFMUstate(i.c, &mut s), OK) };
+    let run = |t0: f64| -> Vec<u64> {
+        let mut out = vec![];
+        let mut t = t0;
+        for k in 0..5 {
+            i.set(&[1], &[k as f64]);
+            assert_eq!(i.step(t, 0.03), OK);
+            t += 0.03;
+            out.push(i.get(2).to_bits());
+        }
+        out
+    };
+    let first = run(0.1);
+    unsafe { assert_eq!(fmi2SetFMUstate(i.c, s), OK) };
+    assert_eq!(run(0.1), first);
+    // serialize → deserialize into a fresh state → roll back
+    let mut n = 0usize;
+    unsafe { assert_eq!(fmi2SerializedFMUstateSize(i.c, s, &mut n), OK) };
+    let mut buf = vec![0 as c_char; n];
+    unsafe { assert_eq!(fmi2SerializeFMUstate(i.c, s, buf.as_mut_ptr(), n), OK) };
+    let mut s2: sys::fmi2FMUstate = std::ptr::null_mut();
+    unsafe { assert_eq!(fmi2DeSerializeFMUstate(i.c, buf.as_ptr(), n, &mut s2), OK) };
+    unsafe { assert_eq!(fmi2SetFMUstate(i.c, s2), OK) };
+    assert_eq!(run(0.1), first);
+    // corrupt, truncated
+    let mut bad = buf.clone();
+    bad[n / 2] ^= 1;
+    let mut s3: sys::fmi2FMUstate = std::ptr::null_mut();
+    unsafe { assert_eq!(fmi2DeSerializeFMUstate(i.c, bad.as_ptr(), n, &mut s3), ERR) };
+    assert!(i.last_error().contains("corrupted"));
+    assert!(s3.is_null());
+    let i2 = Inst::new();
+    unsafe {
+        assert_eq!(
+            fmi2DeSerializeFMUstate(i2.c, buf.as_ptr(), n - 1, &mut s3),
+            ERR
+        )
+    };
+    assert!(i2.last_error().contains("truncated") || i2.last_error().contains("header says"));
+    // a state from another instance is refused, not dereferenced
+    let i3 = Inst::new();
+    unsafe { assert_eq!(fmi2SetFMUstate(i3.c, s), ERR) };
+    assert!(i3.last_error().contains("not created by this instance"));
+    unsafe {
+        assert_eq!(fmi2FreeFMUstate(i.c, &mut s), OK);
+        assert!(s.is_null());
+        assert_eq!(fmi2FreeFMUstate(i.c, &mut s2), OK);
+    }
+}
+
+#[test]
+fn status_queries() {
+    let i = Inst::new();
+    i.init(1.0);
+    let mut st = 0u32;
+    assert_eq!(
+        unsafe { fmi2GetStatus(i.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut st) },
+        sys::fmi2Status_fmi2Discard
+    );
+    let mut b = 1;
+    assert_eq!(
+        unsafe { fmi2GetBooleanStatus(i.c, sys::fmi2StatusKind_fmi2Terminated, &mut b) },
+        OK
+    );
+    assert_eq!(b, 0);
+    assert_eq!(
+        unsafe {
+            fmi2GetDirectionalDerivative(
+                i.c,
+                std::ptr::null(),
+                0,
+                std::ptr::null(),
+                0,
+                std::ptr::null(),
+                std::ptr::null_mut(),
+            )
+        },
+        ERR
+    );
+    assert!(i.last_error().contains("not supported"));
+    assert_eq!(
+        unsafe { CStr::from_ptr(fmi2GetVersion()) }
+            .to_str()
+            .unwrap(),
+        "2.0"
+    );
+    assert_eq!(
+        unsafe { CStr::from_ptr(fmi2GetTypesPlatform()) }
+            .to_str()
+            .unwrap(),
+        "default"
+    );
+}
+
+#[test]
+fn instances_on_many_threads_are_independent() {
+    let handles: Vec<_> = (0..4)
+        .map(|k| {
+            std::thread::spawn(move || {
+                let a = 1.0 + k as f64;
+                let i = Inst::new();
+                i.init(a);
+                i.set(&[1], &[1.0]);
+                let mut t = 0.0;
+                for _ in 0..1000 {
+                    assert_eq!(i.step(t, 0.001), OK);
+                    t += 0.001;
+                }
+                let exact = (-a).exp() + (1.0 - (-a).exp()) / a;
+                // 1000 exact steps: round-off ~1000·eps relative
+                assert!((i.get(2) - exact).abs() < 1e-12, "k={k}");
+            })
+        })
+        .collect();
+    for h in handles {
+        h.join().unwrap();
+    }
+}
