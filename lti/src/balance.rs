@@ -36,35 +36,66 @@ pub struct Balanced {
 /// Non-square input is returned unchanged with unit scaling (callers check shape).
 pub fn balance_matrix(a: &DMatrix<f64>) -> Balanced {
     let n = a.nrows();
-    let mut m = a.clone();
-    let mut d = DVector::from_element(n, 1.0);
-    if n != a.ncols() || n < 2 || !a.iter().all(|v| v.is_finite()) {
-        return Balanced { a: m, scale: d };
+    if !a.is_square() {
+        return Balanced {
+            a: a.clone(),
+            scale: DVector::from_element(n, 1.0),
+        };
     }
+    let empty_b = DMatrix::zeros(n, 0);
+    let empty_c = DMatrix::zeros(0, a.ncols());
+    let scale = balance_scaling(a, &empty_b, &empty_c);
+    let am = DMatrix::from_fn(n, a.ncols(), |i, j| a[(i, j)] * scale[j] / scale[i]);
+    Balanced { a: am, scale }
+}
+
+/// Diagonal state scaling D (powers of 2) for a system (A, B, C), in the spirit of
+/// SLICOT `TB01ID`: Osborne's iteration on the system matrix [[A, B]; [C, 0]] with
+/// only the state rows/columns scaled, so that for every state i the 2-norm of
+/// (off-diagonal column i of A; column i of C) matches that of (off-diagonal row i
+/// of A, row i of B). The scaled system is (D⁻¹AD, D⁻¹B, CD). Pass empty B (n×0)
+/// and C (0×n) to balance A alone. Inconsistent shapes or non-finite entries give
+/// unit scaling.
+pub fn balance_scaling(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>) -> DVector<f64> {
+    let n = a.nrows();
+    let mut d = DVector::from_element(n, 1.0);
+    let consistent = a.ncols() == n && b.nrows() == n && c.ncols() == n;
+    let finite = a
+        .iter()
+        .chain(b.iter())
+        .chain(c.iter())
+        .all(|v| v.is_finite());
+    if !consistent || !finite || n == 0 {
+        return d;
+    }
+    let mut m = a.clone();
+    // Squared norms of B's rows and C's columns, updated as d changes.
+    let mut brow: Vec<f64> = (0..n).map(|i| b.row(i).norm_squared()).collect();
+    let mut ccol: Vec<f64> = (0..n).map(|j| c.column(j).norm_squared()).collect();
     // Bounds on the accumulated scale factors so that nothing over/underflows.
     const SMAX: f64 = 1e150;
     const SMIN: f64 = 1e-150;
     for _sweep in 0..200 {
         let mut changed = false;
         for i in 0..n {
-            let mut c2 = 0.0;
-            let mut r2 = 0.0;
+            let mut c2 = ccol[i];
+            let mut r2 = brow[i];
             for k in 0..n {
                 if k != i {
                     c2 += m[(k, i)] * m[(k, i)];
                     r2 += m[(i, k)] * m[(i, k)];
                 }
             }
-            let c = c2.sqrt();
-            let r = r2.sqrt();
-            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
+            let cn = c2.sqrt();
+            let rn = r2.sqrt();
+            if cn == 0.0 || rn == 0.0 || !cn.is_finite() || !rn.is_finite() {
                 continue;
             }
-            let s = c + r;
+            let s = cn + rn;
             let mut f = 1.0;
-            let mut cc = c;
-            let mut rr = r;
-            // Grow f while the column is too small relative to the row.
+            let mut cc = cn;
+            let mut rr = rn;
+            // Grow f while the column is too small relative to the row, and back.
             while cc < rr / 2.0 && d[i] * f * 2.0 < SMAX {
                 f *= 2.0;
                 cc *= 2.0;
@@ -84,12 +115,14 @@ pub fn balance_matrix(a: &DMatrix<f64>) -> Balanced {
                 m[(k, i)] *= f;
                 m[(i, k)] /= f;
             }
+            ccol[i] *= f * f;
+            brow[i] /= f * f;
         }
         if !changed {
             break;
         }
     }
-    Balanced { a: m, scale: d }
+    d
 }
 
 /// Matrix 1-norm (largest absolute column sum).

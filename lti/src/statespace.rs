@@ -3,8 +3,29 @@
 //! ```text
 //! dx/dt = A x + B u,    y = C x + D u
 //! ```
+//!
+//! Interconnections use python-control's vocabulary and conventions:
+//! * `s1.series(&s2)`: u → s1 → s2 → y (python-control `series(s1, s2)` = s2·s1).
+//! * `parallel`: y = y1 + y2 for a common input.
+//! * `feedback(&k, sign)`: u1 = r + sign·y2, y2 = K y1, output y1 (sign = −1 is
+//!   negative feedback, python-control's default).
+//! * `lft(&k, nu, ny)`: the lower LFT F_l(P, K): the last `nu` inputs of P are the
+//!   control u, the last `ny` outputs the measurement y, and u = K y (positive
+//!   feedback, paper Eq. 23–24). With P = [A B1 B2; C1 D11 D12; C2 D21 D22] and
+//!   K = (Ak, Bk, Ck, Dk), eliminating the algebraic loop u = Dk y + Ck xk,
+//!   y = C2 x + D21 w + D22 u needs (I − Dk D22) invertible (well-posedness).
+//! * `append`: block-diagonal (inputs and outputs stacked).
+//! * `similarity(T)`: x = T z, giving (T⁻¹AT, T⁻¹B, CT, D).
+//! * `balance()`: the diagonal power-of-two state scaling of `crate::balance`
+//!   (SLICOT TB01ID-like, on [[A, B]; [C, 0]]), exact in floating point.
+//!
+//! Every interconnection eliminates its algebraic loop explicitly by one LU solve
+//! of the small feedthrough matrix, and errors if that matrix is singular.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+use crate::balance::balance_scaling;
 
 /// Error building a state-space system.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -22,6 +43,30 @@ pub enum StateSpaceError {
         found_rows: usize,
         /// Columns found.
         found_cols: usize,
+    },
+    /// Two systems cannot be connected because their signal sizes differ.
+    #[error("{op}: {what} has {found} signals, expected {expected}")]
+    IncompatibleSizes {
+        /// The operation (`series`, `feedback`, …).
+        op: &'static str,
+        /// Which signal (e.g. "outputs of the first system").
+        what: &'static str,
+        /// Size expected.
+        expected: usize,
+        /// Size found.
+        found: usize,
+    },
+    /// The interconnection has a singular algebraic loop (I − D-product not invertible).
+    #[error("{op}: the feedthrough loop matrix is singular (interconnection not well posed)")]
+    IllPosed {
+        /// The operation.
+        op: &'static str,
+    },
+    /// The similarity transform is singular or the wrong size.
+    #[error("similarity: transform is singular or not {n}x{n}")]
+    SingularTransform {
+        /// State dimension.
+        n: usize,
     },
 }
 
@@ -82,5 +127,444 @@ impl StateSpace {
     /// Number of outputs p.
     pub fn noutputs(&self) -> usize {
         self.c.nrows()
+    }
+
+    /// Series connection u → `self` → `next` → y (python-control `series(self, next)`).
+    pub fn series(&self, next: &StateSpace) -> Result<StateSpace, StateSpaceError> {
+        if next.ninputs() != self.noutputs() {
+            return Err(StateSpaceError::IncompatibleSizes {
+                op: "series",
+                what: "inputs of the second system",
+                expected: self.noutputs(),
+                found: next.ninputs(),
+            });
+        }
+        let (n1, n2) = (self.nstates(), next.nstates());
+        let mut a = DMatrix::zeros(n1 + n2, n1 + n2);
+        a.view_mut((0, 0), (n1, n1)).copy_from(&self.a);
+        a.view_mut((n1, 0), (n2, n1))
+            .copy_from(&(&next.b * &self.c));
+        a.view_mut((n1, n1), (n2, n2)).copy_from(&next.a);
+        let b = vstack(&self.b, &(&next.b * &self.d));
+        let c = hstack(&(&next.d * &self.c), &next.c);
+        let d = &next.d * &self.d;
+        Ok(StateSpace { a, b, c, d })
+    }
+
+    /// Parallel connection: common input, outputs added.
+    pub fn parallel(&self, other: &StateSpace) -> Result<StateSpace, StateSpaceError> {
+        if other.ninputs() != self.ninputs() || other.noutputs() != self.noutputs() {
+            return Err(StateSpaceError::IncompatibleSizes {
+                op: "parallel",
+                what: "inputs/outputs of the second system",
+                expected: self.ninputs().max(self.noutputs()),
+                found: if other.ninputs() != self.ninputs() {
+                    other.ninputs()
+                } else {
+                    other.noutputs()
+                },
+            });
+        }
+        Ok(StateSpace {
+            a: blkdiag(&self.a, &other.a),
+            b: vstack(&self.b, &other.b),
+            c: hstack(&self.c, &other.c),
+            d: &self.d + &other.d,
+        })
+    }
+
+    /// Block-diagonal append: inputs [u1; u2], outputs [y1; y2], no coupling.
+    pub fn append(&self, other: &StateSpace) -> StateSpace {
+        StateSpace {
+            a: blkdiag(&self.a, &other.a),
+            b: blkdiag(&self.b, &other.b),
+            c: blkdiag(&self.c, &other.c),
+            d: blkdiag(&self.d, &other.d),
+        }
+    }
+
+    /// Feedback loop u1 = r + `sign`·y2, y2 = `other`(y1); input r, output y1
+    /// (python-control `feedback(self, other, sign)`; sign = −1 is negative feedback).
+    pub fn feedback(&self, other: &StateSpace, sign: f64) -> Result<StateSpace, StateSpaceError> {
+        if other.ninputs() != self.noutputs() || other.noutputs() != self.ninputs() {
+            return Err(StateSpaceError::IncompatibleSizes {
+                op: "feedback",
+                what: "inputs/outputs of the feedback system",
+                expected: self.noutputs(),
+                found: other.ninputs(),
+            });
+        }
+        let (n1, n2, m) = (self.nstates(), other.nstates(), self.ninputs());
+        // Loop: (I − s D2 D1) u1 = r + s D2 C1 x1 + s C2 x2.
+        let e = DMatrix::identity(m, m) - &other.d * &self.d * sign;
+        let lu = e.lu();
+        let rhs_x = hstack(&(&other.d * &self.c * sign), &(&other.c * sign));
+        let kx = lu
+            .solve(&rhs_x)
+            .ok_or(StateSpaceError::IllPosed { op: "feedback" })?;
+        let kr = lu
+            .solve(&DMatrix::identity(m, m))
+            .ok_or(StateSpaceError::IllPosed { op: "feedback" })?;
+        // Open interconnection with u1 as input: x = [x1; x2].
+        let mut a0 = DMatrix::zeros(n1 + n2, n1 + n2);
+        a0.view_mut((0, 0), (n1, n1)).copy_from(&self.a);
+        a0.view_mut((n1, 0), (n2, n1))
+            .copy_from(&(&other.b * &self.c));
+        a0.view_mut((n1, n1), (n2, n2)).copy_from(&other.a);
+        let b0 = vstack(&self.b, &(&other.b * &self.d));
+        let c0 = hstack(&self.c, &DMatrix::zeros(self.noutputs(), n2));
+        Ok(StateSpace {
+            a: &a0 + &b0 * &kx,
+            b: &b0 * &kr,
+            c: &c0 + &self.d * &kx,
+            d: &self.d * &kr,
+        })
+    }
+
+    /// Lower linear fractional transformation F_l(self, k): the last `nu` inputs of
+    /// `self` are driven by k's outputs, and the last `ny` outputs of `self` feed k
+    /// (u = K y, positive feedback; python-control `lft(other, nu, ny)`). The result
+    /// maps the remaining inputs w to the remaining outputs z, states [x; x_k].
+    pub fn lft(&self, k: &StateSpace, nu: usize, ny: usize) -> Result<StateSpace, StateSpaceError> {
+        let op = "lft";
+        if nu > self.ninputs() || ny > self.noutputs() {
+            return Err(StateSpaceError::IncompatibleSizes {
+                op,
+                what: "control inputs / measurements (nu, ny) of the plant",
+                expected: self.ninputs().min(self.noutputs()),
+                found: nu.max(ny),
+            });
+        }
+        if k.ninputs() != ny || k.noutputs() != nu {
+            return Err(StateSpaceError::IncompatibleSizes {
+                op,
+                what: if k.ninputs() != ny {
+                    "inputs of the controller (must equal ny)"
+                } else {
+                    "outputs of the controller (must equal nu)"
+                },
+                expected: if k.ninputs() != ny { ny } else { nu },
+                found: if k.ninputs() != ny {
+                    k.ninputs()
+                } else {
+                    k.noutputs()
+                },
+            });
+        }
+        let n = self.nstates();
+        let nk = k.nstates();
+        let nw = self.ninputs() - nu;
+        let nz = self.noutputs() - ny;
+        let b1 = self.b.columns(0, nw).clone_owned();
+        let b2 = self.b.columns(nw, nu).clone_owned();
+        let c1 = self.c.rows(0, nz).clone_owned();
+        let c2 = self.c.rows(nz, ny).clone_owned();
+        let d11 = self.d.view((0, 0), (nz, nw)).clone_owned();
+        let d12 = self.d.view((0, nw), (nz, nu)).clone_owned();
+        let d21 = self.d.view((nz, 0), (ny, nw)).clone_owned();
+        let d22 = self.d.view((nz, nw), (ny, nu)).clone_owned();
+        // (I − Dk D22) u = Dk C2 x + Ck xk + Dk D21 w.
+        let e = DMatrix::identity(nu, nu) - &k.d * &d22;
+        let lu = e.lu();
+        let ux = lu
+            .solve(&hstack(&(&k.d * &c2), &k.c))
+            .ok_or(StateSpaceError::IllPosed { op })?;
+        let uw = lu
+            .solve(&(&k.d * &d21))
+            .ok_or(StateSpaceError::IllPosed { op })?;
+        // y = C2 x + D21 w + D22 u.
+        let yx = hstack(&c2, &DMatrix::zeros(ny, nk)) + &d22 * &ux;
+        let yw = &d21 + &d22 * &uw;
+        let mut a = DMatrix::zeros(n + nk, n + nk);
+        a.view_mut((0, 0), (n, n)).copy_from(&self.a);
+        a.view_mut((n, n), (nk, nk)).copy_from(&k.a);
+        let bu = vstack(&b2, &DMatrix::zeros(nk, nu));
+        let by = vstack(&DMatrix::zeros(n, ny), &k.b);
+        let a = a + &bu * &ux + &by * &yx;
+        let b = vstack(&b1, &DMatrix::zeros(nk, nw)) + &bu * &uw + &by * &yw;
+        let c = hstack(&c1, &DMatrix::zeros(nz, nk)) + &d12 * &ux;
+        let d = &d11 + &d12 * &uw;
+        Ok(StateSpace { a, b, c, d })
+    }
+
+    /// Poles: eigenvalues of A (computed on the balanced A, same spectrum, better
+    /// accuracy for badly scaled models).
+    pub fn poles(&self) -> Vec<Complex64> {
+        if self.nstates() == 0 {
+            return Vec::new();
+        }
+        let bal = crate::balance::balance_matrix(&self.a);
+        bal.a.complex_eigenvalues().iter().copied().collect()
+    }
+
+    /// True if every pole has a strictly negative real part.
+    pub fn is_stable(&self) -> bool {
+        self.poles().iter().all(|p| p.re < 0.0)
+    }
+
+    /// State transform x = T z: returns (T⁻¹AT, T⁻¹B, CT, D).
+    pub fn similarity(&self, t: &DMatrix<f64>) -> Result<StateSpace, StateSpaceError> {
+        let n = self.nstates();
+        if t.nrows() != n || t.ncols() != n {
+            return Err(StateSpaceError::SingularTransform { n });
+        }
+        let lu = t.clone().lu();
+        let a = lu
+            .solve(&(&self.a * t))
+            .ok_or(StateSpaceError::SingularTransform { n })?;
+        let b = lu
+            .solve(&self.b)
+            .ok_or(StateSpaceError::SingularTransform { n })?;
+        if !a.iter().chain(b.iter()).all(|v| v.is_finite()) {
+            return Err(StateSpaceError::SingularTransform { n });
+        }
+        Ok(StateSpace {
+            a,
+            b,
+            c: &self.c * t,
+            d: self.d.clone(),
+        })
+    }
+
+    /// Diagonal power-of-two state scaling (see module doc). Returns the balanced
+    /// system (D⁻¹AD, D⁻¹B, CD, D) and the diagonal of D, so x = D z.
+    pub fn balance(&self) -> (StateSpace, DVector<f64>) {
+        let d = balance_scaling(&self.a, &self.b, &self.c);
+        let n = self.nstates();
+        let a = DMatrix::from_fn(n, n, |i, j| self.a[(i, j)] * d[j] / d[i]);
+        let b = DMatrix::from_fn(n, self.ninputs(), |i, j| self.b[(i, j)] / d[i]);
+        let c = DMatrix::from_fn(self.noutputs(), n, |i, j| self.c[(i, j)] * d[j]);
+        (
+            StateSpace {
+                a,
+                b,
+                c,
+                d: self.d.clone(),
+            },
+            d,
+        )
+    }
+
+    /// Frequency response G(s) = C (sI − A)⁻¹ B + D at one complex point `s`
+    /// (dense LU; for sweeps use `crate::freqresp`). `None` if sI − A is singular.
+    pub fn eval(&self, s: Complex64) -> Option<DMatrix<Complex64>> {
+        let n = self.nstates();
+        let m = DMatrix::from_fn(n, n, |i, j| {
+            let v = Complex64::new(-self.a[(i, j)], 0.0);
+            if i == j {
+                v + s
+            } else {
+                v
+            }
+        });
+        let bc = self.b.map(|v| Complex64::new(v, 0.0));
+        let x = m.lu().solve(&bc)?;
+        Some(self.c.map(|v| Complex64::new(v, 0.0)) * x + self.d.map(|v| Complex64::new(v, 0.0)))
+    }
+}
+
+/// [X; Y] (column counts must agree).
+pub fn vstack(x: &DMatrix<f64>, y: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(x.nrows() + y.nrows(), x.ncols());
+    m.view_mut((0, 0), x.shape()).copy_from(x);
+    m.view_mut((x.nrows(), 0), y.shape()).copy_from(y);
+    m
+}
+
+/// [X, Y] (row counts must agree).
+pub fn hstack(x: &DMatrix<f64>, y: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(x.nrows(), x.ncols() + y.ncols());
+    m.view_mut((0, 0), x.shape()).copy_from(x);
+    m.view_mut((0, x.ncols()), y.shape()).copy_from(y);
+    m
+}
+
+/// Block diagonal diag(X, Y).
+pub fn blkdiag(x: &DMatrix<f64>, y: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(x.nrows() + y.nrows(), x.ncols() + y.ncols());
+    m.view_mut((0, 0), x.shape()).copy_from(x);
+    m.view_mut(x.shape(), y.shape()).copy_from(y);
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn m(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_row_slice(r, c, v)
+    }
+
+    fn first_order(pole: f64, gain: f64) -> StateSpace {
+        // gain / (s + pole)
+        StateSpace::new(
+            m(1, 1, &[-pole]),
+            m(1, 1, &[1.0]),
+            m(1, 1, &[gain]),
+            m(1, 1, &[0.0]),
+        )
+        .unwrap()
+    }
+
+    fn random_ss(rng: &mut ChaCha8Rng, n: usize, nin: usize, nout: usize) -> StateSpace {
+        let mut g = |r, c| DMatrix::from_fn(r, c, |_, _| rng.gen_range(-1.0..1.0));
+        let a = g(n, n) - DMatrix::identity(n, n) * 2.0;
+        StateSpace::new(a, g(n, nin), g(nout, n), g(nout, nin)).unwrap()
+    }
+
+    fn close(x: &DMatrix<Complex64>, y: &DMatrix<Complex64>) -> f64 {
+        (x - y).norm() / (1.0 + y.norm())
+    }
+
+    /// Test points off the imaginary axis and on it.
+    fn points() -> Vec<Complex64> {
+        vec![
+            Complex64::new(0.0, 0.3),
+            Complex64::new(0.2, 2.0),
+            Complex64::new(-0.1, 7.0),
+        ]
+    }
+
+    #[test]
+    fn series_and_parallel_of_first_order_systems() {
+        // 2/(s+3) after 1/(s+1): A = [-1 0; 2·... ] by hand: x2' = -3 x2 + 1·(x1), y = 2 x2.
+        let g1 = first_order(1.0, 1.0);
+        let g2 = first_order(3.0, 2.0);
+        let s = g1.series(&g2).unwrap();
+        assert_eq!(s.a, m(2, 2, &[-1.0, 0.0, 1.0, -3.0]));
+        assert_eq!(s.b, m(2, 1, &[1.0, 0.0]));
+        assert_eq!(s.c, m(1, 2, &[0.0, 2.0]));
+        let p = g1.parallel(&g2).unwrap();
+        for z in points() {
+            let (a, b) = (g1.eval(z).unwrap()[(0, 0)], g2.eval(z).unwrap()[(0, 0)]);
+            assert!((s.eval(z).unwrap()[(0, 0)] - a * b).norm() < 1e-14);
+            assert!((p.eval(z).unwrap()[(0, 0)] - (a + b)).norm() < 1e-14);
+        }
+        assert!(g1.series(&g1.append(&g2)).is_err());
+    }
+
+    #[test]
+    fn feedback_hand_case_and_mimo_transfer_identity() {
+        // 1/(s+1) with negative feedback gain 2: 1/(s+3).
+        let g = first_order(1.0, 1.0);
+        let k = StateSpace::new(
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, 1),
+            DMatrix::zeros(1, 0),
+            m(1, 1, &[2.0]),
+        )
+        .unwrap();
+        let cl = g.feedback(&k, -1.0).unwrap();
+        assert_eq!(cl.a, m(1, 1, &[-3.0]));
+        assert_eq!((cl.b[(0, 0)], cl.c[(0, 0)], cl.d[(0, 0)]), (1.0, 1.0, 0.0));
+        // MIMO with feedthrough on both sides: T = (I − s G K)⁻¹ G.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let g = random_ss(&mut rng, 3, 2, 2);
+        let k = random_ss(&mut rng, 2, 2, 2);
+        for sign in [-1.0, 1.0] {
+            let cl = g.feedback(&k, sign).unwrap();
+            for z in points() {
+                let (gz, kz) = (g.eval(z).unwrap(), k.eval(z).unwrap());
+                let lhs = DMatrix::identity(2, 2) - &gz * &kz * Complex64::new(sign, 0.0);
+                let want = lhs.lu().solve(&gz).unwrap();
+                assert!(close(&cl.eval(z).unwrap(), &want) < 1e-12);
+            }
+        }
+        // Ill-posed: D1 = 1, D2 = 1, positive feedback: I − D2 D1 = 0.
+        let one = StateSpace::new(
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, 1),
+            DMatrix::zeros(1, 0),
+            m(1, 1, &[1.0]),
+        )
+        .unwrap();
+        assert!(matches!(
+            one.feedback(&one, 1.0),
+            Err(StateSpaceError::IllPosed { .. })
+        ));
+    }
+
+    #[test]
+    fn lft_hand_case_and_frequency_domain_formula() {
+        // ẋ = −x + w + u, z = x, y = x, u = k y (positive feedback): ẋ = (k − 1) x + w.
+        let p = StateSpace::new(
+            m(1, 1, &[-1.0]),
+            m(1, 2, &[1.0, 1.0]),
+            m(2, 1, &[1.0, 1.0]),
+            DMatrix::zeros(2, 2),
+        )
+        .unwrap();
+        let k = StateSpace::new(
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, 1),
+            DMatrix::zeros(1, 0),
+            m(1, 1, &[0.25]),
+        )
+        .unwrap();
+        let cl = p.lft(&k, 1, 1).unwrap();
+        assert_eq!(cl.a, m(1, 1, &[-0.75]));
+        assert_eq!((cl.b[(0, 0)], cl.c[(0, 0)], cl.d[(0, 0)]), (1.0, 1.0, 0.0));
+        // Random P (2 w, 1 u; 2 z, 2 y) with all D blocks nonzero, dynamic K:
+        // F_l = P11 + P12 K (I − P22 K)⁻¹ P21.
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let p = random_ss(&mut rng, 4, 3, 4);
+        let k = random_ss(&mut rng, 2, 2, 1);
+        let cl = p.lft(&k, 1, 2).unwrap();
+        assert_eq!((cl.nstates(), cl.ninputs(), cl.noutputs()), (6, 2, 2));
+        for z in points() {
+            let pz = p.eval(z).unwrap();
+            let kz = k.eval(z).unwrap();
+            let p11 = pz.view((0, 0), (2, 2)).clone_owned();
+            let p12 = pz.view((0, 2), (2, 1)).clone_owned();
+            let p21 = pz.view((2, 0), (2, 2)).clone_owned();
+            let p22 = pz.view((2, 2), (2, 1)).clone_owned();
+            let inner = (DMatrix::identity(2, 2) - &p22 * &kz)
+                .lu()
+                .solve(&p21)
+                .unwrap();
+            let want = p11 + p12 * kz * inner;
+            assert!(close(&cl.eval(z).unwrap(), &want) < 1e-12);
+        }
+        assert!(p.lft(&k, 2, 1).is_err());
+    }
+
+    #[test]
+    fn poles_stability_similarity_and_balance() {
+        // Oscillator ω = 1e4, ζ = 1e-3 in units 1e-6 m / 1e4: poles −ζω ± jω√(1−ζ²).
+        let (w, z) = (1e4, 1e-3);
+        let t = [1e-6, 1e4];
+        let a0 = m(2, 2, &[0.0, 1.0, -w * w, -2.0 * z * w]);
+        let a = DMatrix::from_fn(2, 2, |i, j| a0[(i, j)] * t[j] / t[i]);
+        let sys = StateSpace::new(
+            a,
+            m(2, 1, &[0.0, 1e3]),
+            m(1, 2, &[1e6, 0.0]),
+            m(1, 1, &[0.0]),
+        )
+        .unwrap();
+        let mut p = sys.poles();
+        p.sort_by(|x, y| x.im.partial_cmp(&y.im).unwrap());
+        let wd = w * (1.0 - z * z).sqrt();
+        // Eigenvalue error ≲ eps·‖Â‖ ≈ 1e4·eps on the balanced matrix.
+        assert!(
+            (p[1] - Complex64::new(-z * w, wd)).norm() < 1e4 * 1e-13,
+            "{:?}",
+            p
+        );
+        assert!(sys.is_stable());
+        let (bal, d) = sys.balance();
+        assert!(bal.a.norm() < 1e-3 * sys.a.norm());
+        let tr = DMatrix::from_diagonal(&d);
+        let back = sys.similarity(&tr).unwrap();
+        for zz in points() {
+            let want = sys.eval(zz * 1e4).unwrap();
+            assert!(close(&bal.eval(zz * 1e4).unwrap(), &want) < 1e-12);
+            assert!(close(&back.eval(zz * 1e4).unwrap(), &want) < 1e-12);
+        }
+        let unstable = first_order(-1.0, 1.0);
+        assert!(!unstable.is_stable());
+        assert!(sys.similarity(&DMatrix::zeros(2, 2)).is_err());
     }
 }
