@@ -1,0 +1,171 @@
+//! Small dense-matrix helpers shared by the H∞ modules (`freqresp`, `hinfnorm`,
+//! `hinfsyn`): conversion to faer for its fast eigenvalue and LU kernels, and
+//! diagonal balancing.
+//!
+//! Balancing (Parlett–Reinsch, as in LAPACK `gebal` without permutations) finds
+//! a diagonal `T = diag(2^k)` such that rows and columns of `T⁻¹ M T` have
+//! comparable 1-norms. Powers of two make the similarity exact in floating
+//! point, so eigenvalues are unchanged while the backward error of a following
+//! QR algorithm, ~ eps·‖T⁻¹MT‖, can drop by many orders of magnitude on plants
+//! whose states range from 1e-6 m to 1e4 rad/s.
+
+use faer::linalg::solvers::DenseSolveCore;
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+
+/// Converts an nalgebra matrix to a faer matrix.
+pub(crate) fn to_faer(m: &DMatrix<f64>) -> faer::Mat<f64> {
+    faer::Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// Converts a faer matrix to an nalgebra matrix.
+pub(crate) fn from_faer(m: faer::MatRef<'_, f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// Eigenvalues of a real square matrix (faer's Hessenberg QR), after an exact
+/// diagonal balancing. `None` when the QR iteration does not converge.
+pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
+    if m.nrows() == 0 {
+        return Some(Vec::new());
+    }
+    let mut b = m.clone();
+    let t = balance_scaling(&b, None, None);
+    apply_similarity(&mut b, &t);
+    to_faer(&b).eigenvalues().ok()
+}
+
+/// Eigenvalues of a real symmetric matrix (ascending). The input is
+/// symmetrized first, `(M + Mᵀ)/2`.
+pub(crate) fn sym_eigenvalues(m: &DMatrix<f64>) -> Option<Vec<f64>> {
+    if m.nrows() == 0 {
+        return Some(Vec::new());
+    }
+    let s = (m + m.transpose()) * 0.5;
+    to_faer(&s).self_adjoint_eigenvalues(faer::Side::Lower).ok()
+}
+
+/// Inverse of a square matrix by partial-pivoting LU (faer). Returns `None`
+/// when the result is not finite (exactly singular matrix).
+pub(crate) fn inverse(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let inv = to_faer(m).partial_piv_lu().inverse();
+    let r = from_faer(inv.as_ref());
+    r.iter().all(|v| v.is_finite()).then_some(r)
+}
+
+/// Matrix product through faer (much faster than nalgebra's for n ≳ 100).
+pub(crate) fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let fa = to_faer(a);
+    let fb = to_faer(b);
+    let p = &fa * &fb;
+    from_faer(p.as_ref())
+}
+
+/// Diagonal scaling `t` (powers of two) balancing the square matrix `a`; when
+/// `b` (n×m) and `c` (p×n) are given the state rows/columns of the system
+/// matrix `[A B; C 0]` are balanced instead, the `B` rows counting to the row
+/// norms and the `C` columns to the column norms (as SLICOT `TB01ID`).
+/// Apply with `T⁻¹ A T`, `T⁻¹ B`, `C T`.
+pub(crate) fn balance_scaling(
+    a: &DMatrix<f64>,
+    b: Option<&DMatrix<f64>>,
+    c: Option<&DMatrix<f64>>,
+) -> Vec<f64> {
+    let n = a.nrows();
+    let mut t = vec![1.0f64; n];
+    // Work on absolute values; the scaled entry (i,j) is a_ij * t_j / t_i.
+    let radix = 2.0f64;
+    for _sweep in 0..100 {
+        let mut converged = true;
+        for i in 0..n {
+            let mut col = 0.0;
+            let mut row = 0.0;
+            for k in 0..n {
+                if k != i {
+                    col += a[(k, i)].abs() * t[i] / t[k];
+                    row += a[(i, k)].abs() * t[k] / t[i];
+                }
+            }
+            if let Some(b) = b {
+                row += b.row(i).iter().map(|v| v.abs()).sum::<f64>() / t[i];
+            }
+            if let Some(c) = c {
+                col += c.column(i).iter().map(|v| v.abs()).sum::<f64>() * t[i];
+            }
+            if col == 0.0 || row == 0.0 || !col.is_finite() || !row.is_finite() {
+                continue;
+            }
+            let s = col + row;
+            let mut f = 1.0;
+            let mut cc = col;
+            let mut rr = row;
+            while cc < rr / radix {
+                cc *= radix;
+                rr /= radix;
+                f *= radix;
+            }
+            while cc >= rr * radix {
+                cc /= radix;
+                rr *= radix;
+                f /= radix;
+            }
+            if (cc + rr) < 0.95 * s && t[i] * f > 1e-300 && t[i] * f < 1e300 {
+                converged = false;
+                t[i] *= f;
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    t
+}
+
+/// In place `A ← T⁻¹ A T` for `T = diag(t)`.
+pub(crate) fn apply_similarity(a: &mut DMatrix<f64>, t: &[f64]) {
+    let n = a.nrows();
+    for j in 0..n {
+        for i in 0..n {
+            a[(i, j)] *= t[j] / t[i];
+        }
+    }
+}
+
+/// Largest singular value of a complex matrix (0 for an empty one).
+pub(crate) fn sigma_max_c(m: &DMatrix<Complex64>) -> f64 {
+    if m.nrows() == 0 || m.ncols() == 0 {
+        return 0.0;
+    }
+    m.singular_values().iter().cloned().fold(0.0, f64::max)
+}
+
+/// Largest singular value of a real matrix (0 for an empty one).
+pub(crate) fn sigma_max(m: &DMatrix<f64>) -> f64 {
+    if m.nrows() == 0 || m.ncols() == 0 {
+        return 0.0;
+    }
+    m.singular_values().iter().cloned().fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn balancing_preserves_eigenvalues_and_shrinks_norm() {
+        // A badly scaled similarity of diag(-1, -2, -3): S⁻¹ D S with S = diag(1, 1e6, 1e-6).
+        let d = DMatrix::from_row_slice(3, 3, &[-1.0, 1.0, 0.5, 0.0, -2.0, 1.0, 0.0, 0.0, -3.0]);
+        let s = [1.0, 1e6, 1e-6];
+        let a = DMatrix::from_fn(3, 3, |i, j| d[(i, j)] * s[j] / s[i]);
+        let t = balance_scaling(&a, None, None);
+        let mut ab = a.clone();
+        apply_similarity(&mut ab, &t);
+        assert!(ab.norm() < 10.0, "balanced norm {}", ab.norm());
+        let mut ev: Vec<f64> = eigenvalues(&a).unwrap().iter().map(|z| z.re).collect();
+        ev.sort_by(|x, y| x.partial_cmp(y).unwrap());
+        // Triangular: exact eigenvalues -3, -2, -1; balanced QR error ~ eps·‖A_bal‖.
+        for (e, r) in ev.iter().zip([-3.0, -2.0, -1.0]) {
+            assert!((e - r).abs() < 1e-12, "{e} vs {r}");
+        }
+    }
+}
