@@ -1,10 +1,111 @@
-//! `smartbeam cosim` (not yet implemented).
+//! `smartbeam cosim`: native co-simulation of the plant FMU and the controller
+//! FMU (see [`crate::cosim`] for the loop), writing `DIR/cosim.csv`.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+
+use crate::cosim::{self, CosimSpec, SimulationConfig, WindColumn};
 
 /// Arguments of `smartbeam cosim`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// The plant FMU (SmartBeamPlant.fmu).
+    #[arg(long)]
+    pub plant: PathBuf,
+    /// The controller FMU (SmartBeamController.fmu); omit for the uncontrolled beam (u = 0).
+    #[arg(long)]
+    pub controller: Option<PathBuf>,
+    /// Wind CSV with header `time,speed` [s, m/s] or `time,pressure` [s, Pa],
+    /// held between samples; omit for no wind.
+    #[arg(long)]
+    pub wind: Option<PathBuf>,
+    /// What the wind CSV's second column is (auto: from its header name).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub wind_column: WindColumn,
+    /// Communication step h [s] (default: [simulation] step, 1 ms).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Duration T [s] (default: [simulation] duration, 10 s).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Config file whose [simulation] section gives the step and duration defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Set a Real start value / parameter of the plant before initialization: NAME=VALUE.
+    #[arg(long = "plant-set", value_name = "NAME=VALUE")]
+    pub plant_set: Vec<String>,
+    /// Set a Real start value / parameter of the controller (e.g. u_max=100): NAME=VALUE.
+    #[arg(long = "controller-set", value_name = "NAME=VALUE")]
+    pub controller_set: Vec<String>,
+    /// Echo every FMU log message to stderr.
+    #[arg(long)]
+    pub verbose: bool,
+    /// Also time bare fmi2DoStep calls of each FMU and print the master's
+    /// overhead (steps/s, seconds per step) as JSON on stdout.
+    #[arg(long)]
+    pub bench: bool,
+    /// Output directory (cosim.csv is written there).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn parse_set(items: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
+    items
+        .iter()
+        .map(|s| {
+            let (name, value) = s
+                .split_once('=')
+                .with_context(|| format!("`{s}`: expected NAME=VALUE"))?;
+            let v: f64 = value
+                .trim()
+                .parse()
+                .with_context(|| format!("`{s}`: `{value}` is not a number"))?;
+            Ok((name.trim().to_string(), v))
+        })
+        .collect()
+}
 
 /// Runs `smartbeam cosim`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`smartbeam cosim` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let sim: SimulationConfig = crate::config::Config::load(args.config.as_deref())?.simulation;
+    let mut spec = CosimSpec::new(&args.plant, args.controller.clone());
+    spec.step = args.step.unwrap_or(sim.step);
+    spec.duration = args.duration.unwrap_or(sim.duration);
+    spec.plant_start = parse_set(&args.plant_set)?;
+    spec.controller_start = parse_set(&args.controller_set)?;
+    spec.verbose = args.verbose;
+    if let Some(w) = &args.wind {
+        spec.wind = Some(cosim::read_wind_csv(w, args.wind_column)?);
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
+    let result = cosim::run(&spec)?;
+    let csv = args.out.join("cosim.csv");
+    result.write_csv(&csv)?;
+    let steps = result.rows.saturating_sub(1);
+    eprintln!(
+        "cosim: {steps} steps of {} s in {:.3} s ({:.0} steps/s) -> {}",
+        spec.step,
+        result.loop_seconds,
+        steps as f64 / result.loop_seconds.max(1e-12),
+        csv.display()
+    );
+    if args.bench {
+        let n = steps.max(1);
+        let plant = cosim::bare_do_step_seconds(&spec.plant, spec.step, n)?;
+        let ctrl = match &spec.controller {
+            Some(c) => cosim::bare_do_step_seconds(c, spec.step, n)?,
+            None => 0.0,
+        };
+        let per_step = result.loop_seconds / n as f64;
+        println!(
+            "{{\"steps\": {steps}, \"loop_seconds_per_step\": {per_step:e}, \
+             \"plant_do_step_seconds\": {plant:e}, \"controller_do_step_seconds\": {ctrl:e}, \
+             \"steps_per_second\": {:.1}, \"overhead_ratio\": {:.4}}}",
+            1.0 / per_step.max(1e-15),
+            per_step / (plant + ctrl).max(1e-15)
+        );
+    }
+    Ok(())
 }

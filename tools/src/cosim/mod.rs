@@ -1,12 +1,607 @@
 //! Native co-simulation master: loads the plant and controller `.fmu` files
-//! through their C ABI and runs the sampled-data loop.
+//! through their C ABI ([`importer`]) and runs the sampled-data loop.
+//!
+//! With communication step h and t_k = t_0 + k h (computed from k, never
+//! accumulated), the order of operations at every t_k — the same as the fmpy
+//! master in `tests/master.py` — is:
+//!
+//! 1. set the plant's `p_wind` ← p(t_k), the wind series held (zero order)
+//!    at the communication points;
+//! 2. read the plant deflections `w[i]` = y_k (no direct feedthrough);
+//! 3. set the controller inputs `y[i]` ← y_k;
+//! 4. read the controller's Real outputs `u[i]` (after 3: the controller may
+//!    have direct feedthrough D) and its Integer outputs (`saturation_count`);
+//! 5. set the plant inputs `u[i]` ← u_k;
+//! 6. read every plant output (consistent with the inputs of t_k, including the
+//!    support reactions, which have feedthrough) and record the row;
+//! 7. `fmi2DoStep(t_k, h)` on the plant, then on the controller.
+//!
+//! After the last step 1–6 run once more, so the record covers t_0 … t_N with
+//! N = round(T / h). Without a controller the plant's `u[i]` stay 0
+//! (the uncontrolled beam).
+//!
+//! The wind input is a pressure series p [Pa]; a speed series V [m/s] is
+//! converted with p = ½ ρ_air C_u V² (ρ_air = 1.225 kg/m³, C_u = 1.5; DESIGN.md §3).
+
+pub mod importer;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use importer::{BaseType, Fmu, ImportError, LogSink, Slave};
+
+/// Air density [kg/m³] of the wind-pressure formula.
+pub const RHO_AIR: f64 = 1.225;
+/// Pressure coefficient C_u of the wind-pressure formula.
+pub const C_U: f64 = 1.5;
+
+/// Wind pressure p = ½ ρ_air C_u V² [Pa] of a wind speed V [m/s].
+pub fn wind_pressure(speed: f64) -> f64 {
+    0.5 * RHO_AIR * C_U * speed * speed
+}
+
 /// The `[simulation]` section of the config: communication step, duration.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct SimulationConfig {}
+pub struct SimulationConfig {
+    /// Communication step h [s] of the co-simulation master.
+    pub step: f64,
+    /// Simulated duration T [s].
+    pub duration: f64,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        SimulationConfig {
+            step: 1e-3,
+            duration: 10.0,
+        }
+    }
+}
 
 /// The commented default `[simulation]` section, as printed by `smartbeam config`.
-pub const DEFAULT_TOML: &str = "";
+pub const DEFAULT_TOML: &str = "\
+[simulation]
+# Communication step h [s] of the co-simulation master (both FMUs discretize
+# exactly over it, so it sets the sampling of the controller, not an accuracy).
+# 1 ms is ~80 samples per period of the 12 Hz first mode.
+step = 0.001
+# Simulated duration [s].
+duration = 10.0
+";
+
+/// A wind pressure series, held (zero order) between samples.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct WindSeries {
+    /// Sample times [s], strictly increasing.
+    pub time: Vec<f64>,
+    /// Pressure p [Pa] at each time.
+    pub pressure: Vec<f64>,
+}
+
+impl WindSeries {
+    /// The value of the last sample at or before `t` (the first before the
+    /// series starts). A relative slack of 1e-12 lets t_k = k h hit a sample at
+    /// k h despite round-off (the fmpy master uses the same rule).
+    pub fn at(&self, t: f64) -> f64 {
+        let slack = 1e-12 * t.abs().max(1.0);
+        let i = self.time.partition_point(|&s| s <= t + slack);
+        self.pressure[i.saturating_sub(1)]
+    }
+}
+
+/// Which quantity the second column of a wind CSV holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WindColumn {
+    /// From the header: `speed`/`V`/`wind_speed` → speed, `pressure`/`p`/`p_wind` → pressure.
+    Auto,
+    /// Wind speed V [m/s] (converted with p = ½ ρ C_u V²).
+    Speed,
+    /// Wind pressure p [Pa].
+    Pressure,
+}
+
+/// Error of the native master.
+#[derive(Debug, thiserror::Error)]
+pub enum CosimError {
+    /// Loading or calling an FMU failed.
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    /// The wind CSV is unreadable or malformed.
+    #[error("wind file {path}: {message}")]
+    Wind {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong (line, column, value).
+        message: String,
+    },
+    /// The two FMUs do not fit together.
+    #[error("cannot couple {plant} and {controller}: {message}")]
+    Mismatch {
+        /// The plant FMU.
+        plant: PathBuf,
+        /// The controller FMU.
+        controller: PathBuf,
+        /// What does not match.
+        message: String,
+    },
+    /// A bad step, duration or start value.
+    #[error("co-simulation setup: {0}")]
+    Spec(String),
+    /// Writing the CSV failed.
+    #[error("{path}: {err}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        #[source]
+        err: std::io::Error,
+    },
+}
+
+/// Reads a two-column wind CSV (`time,speed` or `time,pressure`, header
+/// required, `#` comment lines and blank lines skipped) into a pressure series.
+pub fn read_wind_csv(path: &Path, column: WindColumn) -> Result<WindSeries, CosimError> {
+    let err = |message: String| CosimError::Wind {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (_, header) = lines.next().ok_or_else(|| err("empty file".into()))?;
+    let cols: Vec<String> = header
+        .split(',')
+        .map(|c| c.trim().to_ascii_lowercase())
+        .collect();
+    if cols.len() != 2 || cols[0] != "time" {
+        return Err(err(format!(
+            "header is `{header}`, expected `time,speed` or `time,pressure`"
+        )));
+    }
+    let kind = match column {
+        WindColumn::Auto => match cols[1].as_str() {
+            "speed" | "v" | "wind_speed" => WindColumn::Speed,
+            "pressure" | "p" | "p_wind" => WindColumn::Pressure,
+            other => {
+                return Err(err(format!(
+                    "second column `{other}` is neither speed nor pressure \
+                     (use --wind-column speed|pressure)"
+                )))
+            }
+        },
+        k => k,
+    };
+    let mut series = WindSeries::default();
+    for (lineno, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != 2 {
+            return Err(err(format!(
+                "line {}: expected 2 fields, found {}",
+                lineno + 1,
+                fields.len()
+            )));
+        }
+        let num = |s: &str, what: &str| -> Result<f64, CosimError> {
+            match s.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(err(format!(
+                    "line {}: {what} `{s}` is not a finite number",
+                    lineno + 1
+                ))),
+            }
+        };
+        let t = num(fields[0], "time")?;
+        let v = num(fields[1], &cols[1])?;
+        if let Some(&last) = series.time.last() {
+            if t <= last {
+                return Err(err(format!(
+                    "line {}: time {t} is not after the previous {last}",
+                    lineno + 1
+                )));
+            }
+        }
+        series.time.push(t);
+        series.pressure.push(if kind == WindColumn::Speed {
+            wind_pressure(v)
+        } else {
+            v
+        });
+    }
+    if series.time.is_empty() {
+        return Err(err("no data rows".into()));
+    }
+    Ok(series)
+}
+
+/// What to co-simulate.
+#[derive(Debug, Clone)]
+pub struct CosimSpec {
+    /// The plant `.fmu` (SmartBeamPlant).
+    pub plant: PathBuf,
+    /// The controller `.fmu` (SmartBeamController); `None` = uncontrolled (u = 0).
+    pub controller: Option<PathBuf>,
+    /// The wind pressure; `None` = no wind.
+    pub wind: Option<WindSeries>,
+    /// Communication step h [s].
+    pub step: f64,
+    /// Duration T [s]; N = round(T / h) steps.
+    pub duration: f64,
+    /// Start time t_0 [s].
+    pub start_time: f64,
+    /// Real start values / parameters of the plant, set before initialization.
+    pub plant_start: Vec<(String, f64)>,
+    /// Real start values / parameters of the controller (e.g. `u_max`).
+    pub controller_start: Vec<(String, f64)>,
+    /// Echo every FMU log message to stderr (warnings and errors always are).
+    pub verbose: bool,
+}
+
+impl CosimSpec {
+    /// A spec with the default step and duration, no wind and no start values.
+    pub fn new(plant: impl Into<PathBuf>, controller: Option<PathBuf>) -> Self {
+        let sim = SimulationConfig::default();
+        CosimSpec {
+            plant: plant.into(),
+            controller,
+            wind: None,
+            step: sim.step,
+            duration: sim.duration,
+            start_time: 0.0,
+            plant_start: Vec::new(),
+            controller_start: Vec::new(),
+            verbose: false,
+        }
+    }
+
+    /// The number of steps N = round(T / h), after checking h and T.
+    pub fn n_steps(&self) -> Result<usize, CosimError> {
+        if !(self.step.is_finite() && self.step > 0.0) {
+            return Err(CosimError::Spec(format!(
+                "step = {} must be finite and > 0",
+                self.step
+            )));
+        }
+        if !(self.duration.is_finite() && self.duration >= 0.0) {
+            return Err(CosimError::Spec(format!(
+                "duration = {} must be finite and >= 0",
+                self.duration
+            )));
+        }
+        let n = (self.duration / self.step).round();
+        if n > 1e9 {
+            return Err(CosimError::Spec(format!("{n} steps is too many")));
+        }
+        Ok(n as usize)
+    }
+}
+
+/// The recorded signals: one row per communication point t_0 … t_N.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CosimResult {
+    /// Column names: `time`, `p_wind`, every plant output, every controller
+    /// output (a controller output whose name a plant output already uses is
+    /// prefixed `controller.`).
+    pub columns: Vec<String>,
+    /// Row-major data, `rows × columns.len()`.
+    pub data: Vec<f64>,
+    /// Number of rows (N + 1).
+    pub rows: usize,
+    /// Wall-clock seconds spent in the stepping loop (after initialization).
+    pub loop_seconds: f64,
+}
+
+impl CosimResult {
+    /// The column named `name`, if any.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.columns.iter().position(|c| c == name)?;
+        let nc = self.columns.len();
+        Some((0..self.rows).map(|i| self.data[i * nc + j]).collect())
+    }
+
+    /// The CSV text: a header line, then one line per row; numbers in Rust's
+    /// shortest round-trip form (reading them back gives the same bits).
+    pub fn to_csv(&self) -> String {
+        let nc = self.columns.len();
+        let mut s = self.columns.join(",");
+        s.push('\n');
+        for row in self.data.chunks(nc.max(1)) {
+            let mut first = true;
+            for v in row {
+                if !first {
+                    s.push(',');
+                }
+                first = false;
+                s.push_str(&format!("{v}"));
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Writes [`CosimResult::to_csv`] to `path` atomically (temp file + rename).
+    pub fn write_csv(&self, path: &Path) -> Result<(), CosimError> {
+        let werr = |err| CosimError::Write {
+            path: path.to_path_buf(),
+            err,
+        };
+        let tmp = path.with_extension(format!("csv.tmp-{}", std::process::id()));
+        std::fs::write(&tmp, self.to_csv()).map_err(werr)?;
+        std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            werr(e)
+        })
+    }
+}
+
+fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {
+    slave.setup_experiment(t0)?;
+    for (name, v) in values {
+        let vr = slave.fmu.value_reference(name)?;
+        slave.set_real(&[vr], &[*v])?;
+    }
+    slave.enter_initialization_mode()?;
+    slave.exit_initialization_mode()?;
+    Ok(())
+}
+
+/// The controller's side of the wiring.
+struct ControllerIo {
+    y_vr: Vec<u32>,
+    real_vr: Vec<u32>,
+    int_vr: Vec<u32>,
+    /// Index of each controller `u[i]` within `real_vr`.
+    u_idx: Vec<usize>,
+    real: Vec<f64>,
+    int: Vec<i32>,
+    y: Vec<f64>,
+}
+
+/// Runs the co-simulation described by `spec` (see the module doc).
+pub fn run(spec: &CosimSpec) -> Result<CosimResult, CosimError> {
+    let n_steps = spec.n_steps()?;
+    let plant_fmu = Fmu::open(&spec.plant)?;
+    let ctrl_fmu = spec.controller.as_ref().map(Fmu::open).transpose()?;
+
+    let sink = || LogSink::new(spec.verbose);
+    let mut plant = plant_fmu.instantiate("plant", sink())?;
+    start(&mut plant, spec.start_time, &spec.plant_start)?;
+    let mut ctrl = match &ctrl_fmu {
+        Some(f) => {
+            let mut c = f.instantiate("controller", sink())?;
+            start(&mut c, spec.start_time, &spec.controller_start)?;
+            Some(c)
+        }
+        None => None,
+    };
+
+    let plant_out = plant_fmu.outputs(BaseType::Real);
+    let out_vr: Vec<u32> = plant_out.iter().map(|(_, vr)| *vr).collect();
+    let w_names = plant_fmu.indexed("w");
+    let pu_names = plant_fmu.indexed("u");
+    let w_idx: Vec<usize> = w_names
+        .iter()
+        .map(|n| {
+            plant_out
+                .iter()
+                .position(|(m, _)| m == n)
+                .unwrap_or(usize::MAX)
+        })
+        .collect();
+    let w_vr = w_names
+        .iter()
+        .map(|n| plant_fmu.value_reference(n))
+        .collect::<Result<Vec<_>, _>>()?;
+    let pu_vr = pu_names
+        .iter()
+        .map(|n| plant_fmu.value_reference(n))
+        .collect::<Result<Vec<_>, _>>()?;
+    let p_vr = [plant_fmu.value_reference("p_wind")?];
+
+    let mut columns = vec!["time".to_string(), "p_wind".to_string()];
+    columns.extend(plant_out.iter().map(|(n, _)| n.clone()));
+    let mut cio = None;
+    if let (Some(f), Some(cpath)) = (&ctrl_fmu, &spec.controller) {
+        let mismatch = |message: String| CosimError::Mismatch {
+            plant: spec.plant.clone(),
+            controller: cpath.clone(),
+            message,
+        };
+        let cy = f.indexed("y");
+        let creal = f.outputs(BaseType::Real);
+        let cint = f.outputs(BaseType::Integer);
+        let cu: Vec<String> = f.indexed("u");
+        if cy.len() != w_names.len() || w_idx.contains(&usize::MAX) {
+            return Err(mismatch(format!(
+                "controller has {} inputs y[i], plant has {} deflection outputs w[i]",
+                cy.len(),
+                w_names.len()
+            )));
+        }
+        if cu.len() != pu_names.len() {
+            return Err(mismatch(format!(
+                "controller has {} outputs u[i], plant has {} actuator inputs u[i]",
+                cu.len(),
+                pu_names.len()
+            )));
+        }
+        let u_idx = cu
+            .iter()
+            .map(|n| {
+                creal
+                    .iter()
+                    .position(|(m, _)| m == n)
+                    .ok_or_else(|| mismatch(format!("controller `{n}` is not a Real output")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        for (n, _) in creal.iter().chain(cint.iter()) {
+            let name = if columns.contains(n) {
+                format!("controller.{n}")
+            } else {
+                n.clone()
+            };
+            columns.push(name);
+        }
+        cio = Some(ControllerIo {
+            y_vr: cy
+                .iter()
+                .map(|n| f.value_reference(n))
+                .collect::<Result<_, _>>()?,
+            real: vec![0.0; creal.len()],
+            int: vec![0; cint.len()],
+            real_vr: creal.iter().map(|(_, vr)| *vr).collect(),
+            int_vr: cint.iter().map(|(_, vr)| *vr).collect(),
+            u_idx,
+            y: vec![0.0; cy.len()],
+        });
+    }
+
+    let nc = columns.len();
+    let rows = n_steps + 1;
+    let mut data = vec![0.0; rows * nc];
+    let mut y = vec![0.0; out_vr.len()];
+    let mut u = vec![0.0; pu_vr.len()];
+    let h = spec.step;
+    let began = Instant::now();
+    for k in 0..rows {
+        let t = spec.start_time + k as f64 * h;
+        let p = spec.wind.as_ref().map_or(0.0, |w| w.at(t));
+        plant.set_real(&p_vr, &[p])?;
+        let row = &mut data[k * nc..(k + 1) * nc];
+        if let (Some(c), Some(io)) = (ctrl.as_mut(), cio.as_mut()) {
+            plant.get_real(&w_vr, &mut io.y)?;
+            c.set_real(&io.y_vr, &io.y)?;
+            c.get_real(&io.real_vr, &mut io.real)?;
+            c.get_integer(&io.int_vr, &mut io.int)?;
+            for (ui, &j) in u.iter_mut().zip(&io.u_idx) {
+                *ui = io.real[j];
+            }
+            plant.set_real(&pu_vr, &u)?;
+            let base = 2 + y.len();
+            row[base..base + io.real.len()].copy_from_slice(&io.real);
+            for (dst, &v) in row[base + io.real.len()..].iter_mut().zip(&io.int) {
+                *dst = f64::from(v);
+            }
+        }
+        plant.get_real(&out_vr, &mut y)?;
+        row[0] = t;
+        row[1] = p;
+        row[2..2 + y.len()].copy_from_slice(&y);
+        if k < n_steps {
+            plant.do_step(t, h)?;
+            if let Some(c) = ctrl.as_mut() {
+                c.do_step(t, h)?;
+            }
+        }
+    }
+    let loop_seconds = began.elapsed().as_secs_f64();
+    plant.terminate()?;
+    if let Some(c) = ctrl.as_mut() {
+        c.terminate()?;
+    }
+    Ok(CosimResult {
+        columns,
+        data,
+        rows,
+        loop_seconds,
+    })
+}
+
+/// Wall-clock seconds per `fmi2DoStep` of one FMU stepped alone (inputs at
+/// their start values) for `n` steps of size `h`: the floor the master's own
+/// per-step overhead is compared against.
+pub fn bare_do_step_seconds(fmu: &Path, h: f64, n: usize) -> Result<f64, CosimError> {
+    let f = Fmu::open(fmu)?;
+    let mut s = f.instantiate("bench", LogSink::default())?;
+    start(&mut s, 0.0, &[])?;
+    let began = Instant::now();
+    for k in 0..n {
+        s.do_step(k as f64 * h, h)?;
+    }
+    let per = began.elapsed().as_secs_f64() / n.max(1) as f64;
+    s.terminate()?;
+    Ok(per)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wind_series_holds_and_converts() {
+        let dir = importer::TempDir::new("wind-test").unwrap();
+        let p = dir.path().join("w.csv");
+        std::fs::write(&p, "# comment\ntime,speed\n0,10\n0.5,20\n1.0,0\n").unwrap();
+        let w = read_wind_csv(&p, WindColumn::Auto).unwrap();
+        // ½ · 1.225 · 1.5 · 10² = 91.875 Pa (to round-off: 1.225 is not exact in binary).
+        assert!((w.pressure[0] - 91.875).abs() < 1e-12);
+        assert_eq!(w.at(-1.0), w.pressure[0]);
+        assert_eq!(w.at(0.4999), w.pressure[0]);
+        // 0.1 * 5 = 0.5000000000000001 > 0.5: the slack still picks the 0.5 sample.
+        assert_eq!(w.at(0.1 * 5.0), wind_pressure(20.0));
+        assert_eq!(w.at(7.0), 0.0);
+        std::fs::write(&p, "time,pressure\n0,3\n1,4\n").unwrap();
+        assert_eq!(
+            read_wind_csv(&p, WindColumn::Auto).unwrap().pressure,
+            vec![3.0, 4.0]
+        );
+        assert_eq!(
+            read_wind_csv(&p, WindColumn::Speed).unwrap().pressure,
+            vec![wind_pressure(3.0), wind_pressure(4.0)]
+        );
+        for (text, needle) in [
+            ("time,foo\n0,1\n", "neither speed nor pressure"),
+            ("t,speed\n0,1\n", "header"),
+            ("time,speed\n0,1\n0,2\n", "line 3: time 0 is not after"),
+            ("time,speed\n0,abc\n", "line 2: speed `abc`"),
+            ("time,speed\n0,1,2\n", "line 2: expected 2 fields"),
+            ("time,speed\n", "no data rows"),
+        ] {
+            std::fs::write(&p, text).unwrap();
+            let e = read_wind_csv(&p, WindColumn::Auto).unwrap_err().to_string();
+            assert!(e.contains("w.csv") && e.contains(needle), "{text:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn spec_checks_step_and_duration() {
+        let mut s = CosimSpec::new("p.fmu", None);
+        s.step = 1e-3;
+        s.duration = 0.25;
+        assert_eq!(s.n_steps().unwrap(), 250);
+        s.step = 0.0;
+        assert!(s.n_steps().unwrap_err().to_string().contains("step = 0"));
+        s.step = 1e-3;
+        s.duration = f64::NAN;
+        assert!(s.n_steps().is_err());
+    }
+
+    #[test]
+    fn csv_round_trips_exactly() {
+        let r = CosimResult {
+            columns: vec!["time".into(), "w[1]".into()],
+            data: vec![0.0, 0.1 + 0.2, 1e-3, -1.234_567_890_123_456_7e-300],
+            rows: 2,
+            loop_seconds: 0.0,
+        };
+        let text = r.to_csv();
+        let back: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .flat_map(|l| {
+                l.split(',')
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        assert_eq!(back, r.data);
+        assert_eq!(
+            r.column("w[1]").unwrap(),
+            vec![0.1 + 0.2, -1.234_567_890_123_456_7e-300]
+        );
+    }
+}

@@ -1,0 +1,833 @@
+//! A minimal FMI 2.0 Co-Simulation importer: unzip a `.fmu`, read the parts of
+//! its `modelDescription.xml` a master needs ([`ModelInfo`]: GUID, model
+//! identifier, variables with value reference, causality and type), load
+//! `binaries/linux64/<modelIdentifier>.so` with `libloading`, resolve the fmi2
+//! functions the master needs and call them with a proper callback struct.
+//!
+//! The C types are declared here from the FMI 2.0 header (`fmi2TypesPlatform.h`,
+//! `fmi2FunctionTypes.h`): `fmi2Component` = `void*`, `fmi2Status`/`fmi2Integer`/
+//! `fmi2Boolean` = `int`, `fmi2ValueReference` = `unsigned int`, `fmi2Real` = `double`.
+//!
+//! The logger is variadic in C (`message` is a printf format followed by its
+//! arguments). FMUs that follow the FMI advice (ours do) pass a finished message
+//! with `%` escaped as `%%`; we declare the callback with its five fixed
+//! parameters only — on the x86-64 System V ABI a non-variadic callee reads the
+//! fixed arguments exactly as a variadic one would — and print the message with
+//! `%%` turned back into `%`.
+//!
+//! Each loaded FMU owns its temporary directory (removed on drop) and its
+//! library handle (opened `RTLD_LOCAL`, so the plant's and the controller's
+//! identically named `fmi2*` symbols never clash).
+
+use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+/// FMI 2.0 `causality` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+impl Causality {
+    /// Parses the XML attribute value.
+    pub fn parse(s: &str) -> Option<Causality> {
+        Some(match s {
+            "parameter" => Causality::Parameter,
+            "calculatedParameter" => Causality::CalculatedParameter,
+            "input" => Causality::Input,
+            "output" => Causality::Output,
+            "local" => Causality::Local,
+            "independent" => Causality::Independent,
+            _ => return None,
+        })
+    }
+}
+
+/// The FMI 2.0 base types (the variable's type element).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+/// `fmi2Component`.
+pub type Component = *mut c_void;
+/// `fmi2Status`: 0 OK, 1 Warning, 2 Discard, 3 Error, 4 Fatal, 5 Pending.
+pub type Status = c_int;
+/// `fmi2ValueReference`.
+pub type ValueReference = c_uint;
+
+const FMI2_OK: Status = 0;
+const FMI2_WARNING: Status = 1;
+const FMI2_COSIMULATION: c_int = 1;
+const FMI2_TRUE: c_int = 1;
+const FMI2_FALSE: c_int = 0;
+
+type LoggerFn =
+    unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char);
+type AllocFn = unsafe extern "C" fn(usize, usize) -> *mut c_void;
+type FreeFn = unsafe extern "C" fn(*mut c_void);
+type StepFinishedFn = unsafe extern "C" fn(*mut c_void, Status);
+
+/// `fmi2CallbackFunctions`, field for field.
+#[repr(C)]
+struct CallbackFunctions {
+    logger: Option<LoggerFn>,
+    allocate_memory: Option<AllocFn>,
+    free_memory: Option<FreeFn>,
+    step_finished: Option<StepFinishedFn>,
+    component_environment: *mut c_void,
+}
+
+type InstantiateFn = unsafe extern "C" fn(
+    *const c_char,
+    c_int,
+    *const c_char,
+    *const c_char,
+    *const CallbackFunctions,
+    c_int,
+    c_int,
+) -> Component;
+type FreeInstanceFn = unsafe extern "C" fn(Component);
+type SetupExperimentFn = unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> Status;
+type ComponentFn = unsafe extern "C" fn(Component) -> Status;
+type GetRealFn = unsafe extern "C" fn(Component, *const ValueReference, usize, *mut f64) -> Status;
+type SetRealFn =
+    unsafe extern "C" fn(Component, *const ValueReference, usize, *const f64) -> Status;
+type GetIntegerFn =
+    unsafe extern "C" fn(Component, *const ValueReference, usize, *mut c_int) -> Status;
+type DoStepFn = unsafe extern "C" fn(Component, f64, f64, c_int) -> Status;
+
+extern "C" {
+    fn calloc(n: usize, size: usize) -> *mut c_void;
+    fn free(p: *mut c_void);
+}
+
+/// Error importing or driving an FMU.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    /// File-system trouble (open, extract, read).
+    #[error("{path}: {what}: {err}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// What was being done.
+        what: &'static str,
+        /// The error.
+        #[source]
+        err: std::io::Error,
+    },
+    /// The archive is not a readable zip file.
+    #[error("{path}: not a valid .fmu (zip) archive: {err}")]
+    Zip {
+        /// The archive.
+        path: PathBuf,
+        /// The zip error.
+        #[source]
+        err: zip::result::ZipError,
+    },
+    /// `modelDescription.xml` could not be parsed.
+    #[error("{path}: modelDescription.xml: {message}")]
+    ModelDescription {
+        /// The archive.
+        path: PathBuf,
+        /// The reader's message.
+        message: String,
+    },
+    /// The FMU has no Co-Simulation interface.
+    #[error("{path}: the FMU does not support Co-Simulation")]
+    NotCoSimulation {
+        /// The archive.
+        path: PathBuf,
+    },
+    /// The shared library could not be loaded or lacks a function.
+    #[error("{path}: {message}")]
+    Library {
+        /// The library file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// A variable the master needs does not exist.
+    #[error("{fmu}: no variable named `{name}`")]
+    NoVariable {
+        /// The FMU (model identifier).
+        fmu: String,
+        /// The name looked for.
+        name: String,
+    },
+    /// An fmi2 call returned Discard, Error or Fatal (or instantiate returned NULL).
+    #[error("{fmu}: {function} returned {status}{log}")]
+    Call {
+        /// The FMU (instance name).
+        fmu: String,
+        /// The fmi2 function.
+        function: &'static str,
+        /// The status name.
+        status: &'static str,
+        /// The FMU's last log messages, if any (`: ...`).
+        log: String,
+    },
+}
+
+fn status_name(s: Status) -> &'static str {
+    match s {
+        0 => "fmi2OK",
+        1 => "fmi2Warning",
+        2 => "fmi2Discard",
+        3 => "fmi2Error",
+        4 => "fmi2Fatal",
+        5 => "fmi2Pending",
+        _ => "an unknown status",
+    }
+}
+
+/// A temporary directory removed on drop.
+#[derive(Debug)]
+pub struct TempDir(PathBuf);
+
+impl TempDir {
+    /// Creates a fresh directory under the system temp dir.
+    pub fn new(tag: &str) -> std::io::Result<TempDir> {
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.subsec_nanos())
+            .unwrap_or(0);
+        let dir = std::env::temp_dir().join(format!(
+            "smartbeam-{tag}-{}-{}-{nanos}",
+            std::process::id(),
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        fs::create_dir_all(&dir)?;
+        Ok(TempDir(dir))
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Messages the FMU logged, collected for error reports (the last few are kept)
+/// and echoed to stderr when `echo` is set or the status is Warning or worse.
+#[derive(Debug, Default)]
+pub struct LogSink {
+    echo: bool,
+    messages: Mutex<Vec<String>>,
+}
+
+impl LogSink {
+    const KEEP: usize = 20;
+
+    /// A sink that echoes every message to stderr if `echo` (warnings and
+    /// errors are always echoed).
+    pub fn new(echo: bool) -> LogSink {
+        LogSink {
+            echo,
+            messages: Mutex::new(Vec::new()),
+        }
+    }
+
+    fn push(&self, line: String) {
+        if let Ok(mut m) = self.messages.lock() {
+            if m.len() == Self::KEEP {
+                m.remove(0);
+            }
+            m.push(line);
+        }
+    }
+
+    /// The last messages logged (at most 20).
+    pub fn messages(&self) -> Vec<String> {
+        self.messages.lock().map(|m| m.clone()).unwrap_or_default()
+    }
+}
+
+unsafe fn c_str_lossy(p: *const c_char) -> String {
+    if p.is_null() {
+        String::new()
+    } else {
+        CStr::from_ptr(p).to_string_lossy().into_owned()
+    }
+}
+
+unsafe extern "C" fn logger(
+    env: *mut c_void,
+    instance: *const c_char,
+    status: Status,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    // Never unwind into the FMU.
+    let _ = std::panic::catch_unwind(|| {
+        let line = format!(
+            "[{}] {} {}: {}",
+            c_str_lossy(instance),
+            status_name(status),
+            c_str_lossy(category),
+            c_str_lossy(message).replace("%%", "%")
+        );
+        let sink = env as *const LogSink;
+        let echo = sink.as_ref().is_some_and(|s| s.echo) || status >= FMI2_WARNING;
+        if echo {
+            eprintln!("{line}");
+        }
+        if let Some(s) = sink.as_ref() {
+            s.push(line);
+        }
+    });
+}
+
+unsafe extern "C" fn allocate(n: usize, size: usize) -> *mut c_void {
+    calloc(n, size)
+}
+
+unsafe extern "C" fn release(p: *mut c_void) {
+    free(p)
+}
+
+/// One `ScalarVariable` as far as a master needs it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VarInfo {
+    /// `name`.
+    pub name: String,
+    /// `valueReference`.
+    pub value_reference: u32,
+    /// `causality` (`None` = local).
+    pub causality: Option<Causality>,
+    /// The type element (`Real`, `Integer`, …).
+    pub base_type: BaseType,
+}
+
+/// What a master needs from `modelDescription.xml`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelInfo {
+    /// `guid`, passed back to fmi2Instantiate.
+    pub guid: String,
+    /// `CoSimulation/@modelIdentifier`.
+    pub model_identifier: Option<String>,
+    /// `ModelVariables`, in order.
+    pub variables: Vec<VarInfo>,
+}
+
+/// The attribute `name` of the start tag `tag` (text between `<` and `>`), unescaped.
+fn attr(tag: &str, name: &str) -> Option<String> {
+    let mut rest = tag;
+    while let Some(pos) = rest.find(name) {
+        let before = rest[..pos].chars().last();
+        let after = rest[pos + name.len()..].trim_start();
+        if before.is_some_and(char::is_whitespace) && after.starts_with('=') {
+            let v = after[1..].trim_start();
+            let q = v.chars().next()?;
+            if q != '"' && q != '\'' {
+                return None;
+            }
+            let end = v[1..].find(q)?;
+            let raw = &v[1..1 + end];
+            return Some(
+                raw.replace("&lt;", "<")
+                    .replace("&gt;", ">")
+                    .replace("&quot;", "\"")
+                    .replace("&apos;", "'")
+                    .replace("&amp;", "&"),
+            );
+        }
+        rest = &rest[pos + name.len()..];
+    }
+    None
+}
+
+/// Start tags `<name ...>` in document order (comments skipped), as (name, text).
+fn start_tags(xml: &str) -> impl Iterator<Item = (&str, &str)> {
+    let mut rest = xml;
+    std::iter::from_fn(move || loop {
+        let open = rest.find('<')?;
+        rest = &rest[open + 1..];
+        if let Some(r) = rest.strip_prefix("!--") {
+            let end = r.find("-->")?;
+            rest = &r[end + 3..];
+            continue;
+        }
+        let close = rest.find('>')?;
+        let tag = &rest[..close];
+        rest = &rest[close + 1..];
+        if tag.starts_with('/') || tag.starts_with('?') || tag.starts_with('!') {
+            continue;
+        }
+        let name_end = tag
+            .find(|c: char| c.is_whitespace() || c == '/')
+            .unwrap_or(tag.len());
+        return Some((&tag[..name_end], tag));
+    })
+}
+
+impl ModelInfo {
+    /// Extracts the master's view of a model description. This is a small
+    /// attribute scanner, not a validating parser: validation is the
+    /// `modeldescription` crate's and `fmpy validate`'s job.
+    pub fn from_xml(xml: &str) -> Result<ModelInfo, String> {
+        let mut guid = None;
+        let mut model_identifier = None;
+        let mut variables: Vec<VarInfo> = Vec::new();
+        let mut pending: Option<(String, u32, Option<Causality>)> = None;
+        for (name, tag) in start_tags(xml) {
+            match name {
+                "fmiModelDescription" => guid = attr(tag, "guid"),
+                "CoSimulation" => model_identifier = attr(tag, "modelIdentifier"),
+                "ScalarVariable" => {
+                    let vname = attr(tag, "name").ok_or("a ScalarVariable has no name")?;
+                    let vr = attr(tag, "valueReference")
+                        .and_then(|v| v.parse().ok())
+                        .ok_or_else(|| format!("variable `{vname}`: bad valueReference"))?;
+                    let causality = match attr(tag, "causality") {
+                        None => None,
+                        Some(c) => Some(
+                            Causality::parse(&c)
+                                .ok_or_else(|| format!("variable `{vname}`: causality `{c}`"))?,
+                        ),
+                    };
+                    pending = Some((vname, vr, causality));
+                }
+                "Real" | "Integer" | "Boolean" | "String" | "Enumeration" => {
+                    if let Some((vname, vr, causality)) = pending.take() {
+                        let base_type = match name {
+                            "Real" => BaseType::Real,
+                            "Integer" | "Enumeration" => BaseType::Integer,
+                            "Boolean" => BaseType::Boolean,
+                            _ => BaseType::String,
+                        };
+                        variables.push(VarInfo {
+                            name: vname,
+                            value_reference: vr,
+                            causality,
+                            base_type,
+                        });
+                    }
+                }
+                _ => {}
+            }
+        }
+        if let Some((vname, ..)) = pending {
+            return Err(format!("variable `{vname}` has no type element"));
+        }
+        Ok(ModelInfo {
+            guid: guid.ok_or("fmiModelDescription has no guid")?,
+            model_identifier,
+            variables,
+        })
+    }
+}
+
+/// The resolved fmi2 entry points the master uses.
+#[derive(Clone, Copy)]
+struct Functions {
+    instantiate: InstantiateFn,
+    free_instance: FreeInstanceFn,
+    setup_experiment: SetupExperimentFn,
+    enter_initialization_mode: ComponentFn,
+    exit_initialization_mode: ComponentFn,
+    terminate: ComponentFn,
+    get_real: GetRealFn,
+    set_real: SetRealFn,
+    get_integer: GetIntegerFn,
+    do_step: DoStepFn,
+}
+
+/// An extracted `.fmu`: its model description and loaded shared library.
+pub struct Fmu {
+    /// The archive it came from.
+    pub path: PathBuf,
+    /// The model description (master's view).
+    pub md: ModelInfo,
+    /// `CoSimulation/@modelIdentifier`.
+    pub model_identifier: String,
+    functions: Functions,
+    resource_uri: CString,
+    // Field order = drop order: the library is closed before the directory goes.
+    _lib: libloading::Library,
+    _dir: TempDir,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("path", &self.path)
+            .field("model_identifier", &self.model_identifier)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Percent-encodes a path for a `file://` URI (RFC 3986 unreserved and `/` kept).
+fn file_uri(path: &Path) -> String {
+    let mut s = String::from("file://");
+    for b in path.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
+            s.push(b as char);
+        } else {
+            s.push_str(&format!("%{b:02X}"));
+        }
+    }
+    s
+}
+
+impl Fmu {
+    /// Unzips `path`, reads its model description and loads its linux64 binary.
+    pub fn open(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
+        let path = path.as_ref().to_path_buf();
+        let io = |what, err| ImportError::Io {
+            path: path.clone(),
+            what,
+            err,
+        };
+        let file = fs::File::open(&path).map_err(|e| io("open", e))?;
+        let dir = TempDir::new("fmu").map_err(|e| io("create temporary directory", e))?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|err| ImportError::Zip {
+            path: path.clone(),
+            err,
+        })?;
+        zip.extract(dir.path()).map_err(|err| ImportError::Zip {
+            path: path.clone(),
+            err,
+        })?;
+        let xml_path = dir.path().join("modelDescription.xml");
+        let xml = fs::read_to_string(&xml_path).map_err(|e| io("read modelDescription.xml", e))?;
+        let md = ModelInfo::from_xml(&xml).map_err(|message| ImportError::ModelDescription {
+            path: path.clone(),
+            message,
+        })?;
+        let model_identifier = md
+            .model_identifier
+            .clone()
+            .ok_or_else(|| ImportError::NotCoSimulation { path: path.clone() })?;
+        let so = dir
+            .path()
+            .join("binaries")
+            .join("linux64")
+            .join(format!("{model_identifier}.so"));
+        let lib_err = |message: String| ImportError::Library {
+            path: so.clone(),
+            message,
+        };
+        // SAFETY: loading a library runs its initializers; an FMU binary is trusted
+        // code by the nature of FMI.
+        let lib = unsafe { libloading::Library::new(&so) }
+            .map_err(|e| lib_err(format!("cannot load: {e}")))?;
+        macro_rules! sym {
+            ($name:literal) => {
+                // SAFETY: the symbol's type is the FMI 2.0 header's.
+                *unsafe { lib.get(concat!($name, "\0").as_bytes()) }
+                    .map_err(|e| lib_err(format!("missing function {}: {e}", $name)))?
+            };
+        }
+        let functions = Functions {
+            instantiate: sym!("fmi2Instantiate"),
+            free_instance: sym!("fmi2FreeInstance"),
+            setup_experiment: sym!("fmi2SetupExperiment"),
+            enter_initialization_mode: sym!("fmi2EnterInitializationMode"),
+            exit_initialization_mode: sym!("fmi2ExitInitializationMode"),
+            terminate: sym!("fmi2Terminate"),
+            get_real: sym!("fmi2GetReal"),
+            set_real: sym!("fmi2SetReal"),
+            get_integer: sym!("fmi2GetInteger"),
+            do_step: sym!("fmi2DoStep"),
+        };
+        let resource_uri = CString::new(file_uri(&dir.path().join("resources")))
+            .map_err(|_| lib_err("temporary path contains NUL".into()))?;
+        Ok(Fmu {
+            path,
+            md,
+            model_identifier,
+            functions,
+            resource_uri,
+            _lib: lib,
+            _dir: dir,
+        })
+    }
+
+    /// The value reference of variable `name`.
+    pub fn value_reference(&self, name: &str) -> Result<u32, ImportError> {
+        self.md
+            .variables
+            .iter()
+            .find(|v| v.name == name)
+            .map(|v| v.value_reference)
+            .ok_or_else(|| ImportError::NoVariable {
+                fmu: self.model_identifier.clone(),
+                name: name.to_string(),
+            })
+    }
+
+    /// Names and value references of the output variables of base type `ty`, in
+    /// model-description order.
+    pub fn outputs(&self, ty: BaseType) -> Vec<(String, u32)> {
+        self.md
+            .variables
+            .iter()
+            .filter(|v| v.causality == Some(Causality::Output) && v.base_type == ty)
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect()
+    }
+
+    /// The names `prefix[1]`, `prefix[2]`, … among the variables, sorted by index.
+    pub fn indexed(&self, prefix: &str) -> Vec<String> {
+        let mut found: Vec<(usize, String)> = self
+            .md
+            .variables
+            .iter()
+            .filter_map(|v| {
+                let rest = v
+                    .name
+                    .strip_prefix(prefix)?
+                    .strip_prefix('[')?
+                    .strip_suffix(']')?;
+                Some((rest.parse().ok()?, v.name.clone()))
+            })
+            .collect();
+        found.sort();
+        found.into_iter().map(|(_, n)| n).collect()
+    }
+
+    /// Instantiates a Co-Simulation slave named `instance_name`.
+    pub fn instantiate(&self, instance_name: &str, log: LogSink) -> Result<Slave<'_>, ImportError> {
+        let log = Box::new(log);
+        let call_err = |function, status: &'static str, log: &LogSink| ImportError::Call {
+            fmu: instance_name.to_string(),
+            function,
+            status,
+            log: format_log(log),
+        };
+        let name = CString::new(instance_name)
+            .map_err(|_| call_err("fmi2Instantiate", "(instance name contains NUL)", &log))?;
+        let guid = CString::new(self.md.guid.as_str())
+            .map_err(|_| call_err("fmi2Instantiate", "(GUID contains NUL)", &log))?;
+        let callbacks = Box::new(CallbackFunctions {
+            logger: Some(logger),
+            allocate_memory: Some(allocate),
+            free_memory: Some(release),
+            step_finished: None,
+            component_environment: &*log as *const LogSink as *mut c_void,
+        });
+        // SAFETY: all pointers are valid NUL-terminated strings / a live callback
+        // struct; both stay alive (boxed in the Slave) as long as the instance.
+        let comp = unsafe {
+            (self.functions.instantiate)(
+                name.as_ptr(),
+                FMI2_COSIMULATION,
+                guid.as_ptr(),
+                self.resource_uri.as_ptr(),
+                &*callbacks,
+                FMI2_FALSE,
+                if log.echo { FMI2_TRUE } else { FMI2_FALSE },
+            )
+        };
+        if comp.is_null() {
+            return Err(call_err("fmi2Instantiate", "NULL", &log));
+        }
+        Ok(Slave {
+            fmu: self,
+            name: instance_name.to_string(),
+            comp,
+            f: self.functions,
+            _callbacks: callbacks,
+            log,
+        })
+    }
+}
+
+fn format_log(log: &LogSink) -> String {
+    match log.messages().last() {
+        Some(m) => format!(": {m}"),
+        None => String::new(),
+    }
+}
+
+/// A live FMU instance; freed (fmi2FreeInstance) on drop.
+pub struct Slave<'a> {
+    /// The FMU it is an instance of.
+    pub fmu: &'a Fmu,
+    name: String,
+    comp: Component,
+    f: Functions,
+    _callbacks: Box<CallbackFunctions>,
+    log: Box<LogSink>,
+}
+
+impl Slave<'_> {
+    #[inline]
+    fn check(&self, function: &'static str, status: Status) -> Result<(), ImportError> {
+        if status == FMI2_OK || status == FMI2_WARNING {
+            Ok(())
+        } else {
+            Err(ImportError::Call {
+                fmu: self.name.clone(),
+                function,
+                status: status_name(status),
+                log: format_log(&self.log),
+            })
+        }
+    }
+
+    /// The instance's collected log messages.
+    pub fn log(&self) -> Vec<String> {
+        self.log.messages()
+    }
+
+    /// fmi2SetupExperiment (no tolerance, no stop time).
+    pub fn setup_experiment(&mut self, start_time: f64) -> Result<(), ImportError> {
+        // SAFETY: comp is a live instance of this library.
+        let s = unsafe {
+            (self.f.setup_experiment)(self.comp, FMI2_FALSE, 0.0, start_time, FMI2_FALSE, 0.0)
+        };
+        self.check("fmi2SetupExperiment", s)
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) -> Result<(), ImportError> {
+        // SAFETY: as above.
+        let s = unsafe { (self.f.enter_initialization_mode)(self.comp) };
+        self.check("fmi2EnterInitializationMode", s)
+    }
+
+    /// fmi2ExitInitializationMode.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), ImportError> {
+        // SAFETY: as above.
+        let s = unsafe { (self.f.exit_initialization_mode)(self.comp) };
+        self.check("fmi2ExitInitializationMode", s)
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) -> Result<(), ImportError> {
+        // SAFETY: as above.
+        let s = unsafe { (self.f.terminate)(self.comp) };
+        self.check("fmi2Terminate", s)
+    }
+
+    /// fmi2GetReal: `values[i]` ← variable `vrs[i]`.
+    #[inline]
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ImportError> {
+        assert_eq!(
+            vrs.len(),
+            values.len(),
+            "get_real: vrs and values differ in length"
+        );
+        // SAFETY: both buffers hold vrs.len() elements.
+        let s =
+            unsafe { (self.f.get_real)(self.comp, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        self.check("fmi2GetReal", s)
+    }
+
+    /// fmi2SetReal: variable `vrs[i]` ← `values[i]`.
+    #[inline]
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ImportError> {
+        assert_eq!(
+            vrs.len(),
+            values.len(),
+            "set_real: vrs and values differ in length"
+        );
+        // SAFETY: both buffers hold vrs.len() elements.
+        let s = unsafe { (self.f.set_real)(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check("fmi2SetReal", s)
+    }
+
+    /// fmi2GetInteger.
+    #[inline]
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ImportError> {
+        assert_eq!(
+            vrs.len(),
+            values.len(),
+            "get_integer: vrs and values differ in length"
+        );
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: both buffers hold vrs.len() elements.
+        let s = unsafe {
+            (self.f.get_integer)(self.comp, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
+        self.check("fmi2GetInteger", s)
+    }
+
+    /// fmi2DoStep from `t` over `h` (noSetFMUStatePriorToCurrentPoint = true).
+    #[inline]
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), ImportError> {
+        // SAFETY: as above.
+        let s = unsafe { (self.f.do_step)(self.comp, t, h, FMI2_TRUE) };
+        self.check("fmi2DoStep", s)
+    }
+}
+
+impl Drop for Slave<'_> {
+    fn drop(&mut self) {
+        // SAFETY: comp is live and freed exactly once; the library outlives it
+        // (the Slave borrows the Fmu).
+        unsafe { (self.f.free_instance)(self.comp) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn model_info_scans_variables() {
+        let xml = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="2.0" modelName="x &amp; y" guid="{abc}">
+  <CoSimulation modelIdentifier="Ctl"/>
+  <!-- <ScalarVariable name="ignored" valueReference="9"> -->
+  <ModelVariables>
+    <ScalarVariable name="y[1]" valueReference="0" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="n" valueReference='0' causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <ScalarVariable name="k" valueReference="1"><Real/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#;
+        let m = ModelInfo::from_xml(xml).unwrap();
+        assert_eq!(m.guid, "{abc}");
+        assert_eq!(m.model_identifier.as_deref(), Some("Ctl"));
+        let names: Vec<_> = m.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(names, ["y[1]", "n", "k"]);
+        assert_eq!(m.variables[1].base_type, BaseType::Integer);
+        assert_eq!(m.variables[1].causality, Some(Causality::Output));
+        assert_eq!(m.variables[2].causality, None);
+        assert!(ModelInfo::from_xml("<fmiModelDescription/>").is_err());
+    }
+
+    #[test]
+    fn uri_is_percent_encoded() {
+        assert_eq!(file_uri(Path::new("/tmp/a b/%x")), "file:///tmp/a%20b/%25x");
+    }
+
+    #[test]
+    fn open_errors_name_the_file() {
+        let e = Fmu::open("/nonexistent/x.fmu").unwrap_err().to_string();
+        assert!(
+            e.contains("/nonexistent/x.fmu") && e.contains("open"),
+            "{e}"
+        );
+        let dir = TempDir::new("test").unwrap();
+        let bogus = dir.path().join("bogus.fmu");
+        fs::write(&bogus, b"not a zip").unwrap();
+        let e = Fmu::open(&bogus).unwrap_err().to_string();
+        assert!(e.contains("bogus.fmu") && e.contains("zip"), "{e}");
+    }
+}
