@@ -1,1 +1,683 @@
-//! (to be written)
+//! Real Schur form with eigenvalue reordering.
+//!
+//! Every real square A has an orthogonal Z and a quasi-upper-triangular T with
+//!
+//! ```text
+//! A = Z T Zᵀ,
+//! ```
+//!
+//! T having 1×1 blocks (real eigenvalues) and 2×2 blocks in *standard form*
+//! [[a, b], [c, a]] with b·c < 0 (eigenvalues a ± j√(−bc)) on its diagonal.
+//! The unordered form comes from nalgebra's Francis double-shift QR (`Schur`); each
+//! 2×2 block is then standardized by one rotation (the algorithm of LAPACK
+//! `dlanv2`, which also splits blocks whose eigenvalues are real).
+//!
+//! **Reordering** (LAPACK `dtrexc`/`dtrsen` strategy, Bai & Demmel, "On swapping
+//! diagonal blocks in real Schur form", Linear Algebra Appl. 186, 1993): two
+//! adjacent blocks T11 (p×p), T22 (q×q), p, q ∈ {1, 2}, are exchanged by the
+//! orthogonal Q of the QR factorization of [−X; I_q], where X solves the small
+//! Sylvester equation T11 X − X T22 = T12 (Kronecker form, Gaussian elimination
+//! with complete pivoting and tiny pivots perturbed to eps·‖T‖, as `dlasy2` does).
+//! Because T [−X; I] = [−X; I] T22, the span of [−X; I] is invariant and
+//! Qᵀ [[T11, T12], [0, T22]] Q = [[T22', *], [0, T11']]. The swap is accepted only if
+//! the new lower-left block is below 20·eps·‖block‖ (the weak stability test of
+//! Bai–Demmel); it is then set to zero and the 2×2 blocks are re-standardized.
+//! `ordered_schur(a, select)` bubbles every selected block to the top, so the first
+//! k columns of Z span the invariant subspace of the selected eigenvalues (e.g. the
+//! stable subspace of a Hamiltonian for a Riccati equation).
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+
+/// Errors of the Schur routines.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SchurError {
+    /// The matrix is not square.
+    #[error("schur: matrix is {rows}x{cols}, expected square")]
+    NotSquare {
+        /// Rows found.
+        rows: usize,
+        /// Columns found.
+        cols: usize,
+    },
+    /// The matrix has NaN or infinite entries.
+    #[error("schur: matrix has non-finite entries")]
+    NotFinite,
+    /// The QR iteration did not converge.
+    #[error("schur: QR iteration did not converge for a {n}x{n} matrix")]
+    NoConvergence {
+        /// Dimension.
+        n: usize,
+    },
+    /// A block swap failed the stability test (eigenvalues too close to separate).
+    #[error(
+        "schur: swapping the blocks at rows {row} (sizes {p}, {q}) is ill-conditioned \
+         (residual {residual:e} relative to the block norm)"
+    )]
+    SwapRejected {
+        /// First row of the leading block.
+        row: usize,
+        /// Size of the leading block.
+        p: usize,
+        /// Size of the trailing block.
+        q: usize,
+        /// Relative size of the block that should be zero.
+        residual: f64,
+    },
+}
+
+/// A real Schur decomposition A = Z T Zᵀ with T in standardized quasi-triangular form.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RealSchur {
+    /// Quasi-upper-triangular factor.
+    pub t: DMatrix<f64>,
+    /// Orthogonal factor.
+    pub z: DMatrix<f64>,
+}
+
+impl RealSchur {
+    /// Eigenvalues in the order of T's diagonal blocks.
+    pub fn eigenvalues(&self) -> Vec<Complex64> {
+        schur_eigenvalues(&self.t)
+    }
+}
+
+/// Real Schur decomposition with standardized 2×2 blocks (see module doc).
+pub fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, SchurError> {
+    let n = a.nrows();
+    if !a.is_square() {
+        return Err(SchurError::NotSquare {
+            rows: n,
+            cols: a.ncols(),
+        });
+    }
+    if !a.iter().all(|v| v.is_finite()) {
+        return Err(SchurError::NotFinite);
+    }
+    if n == 0 {
+        return Ok(RealSchur {
+            t: DMatrix::zeros(0, 0),
+            z: DMatrix::zeros(0, 0),
+        });
+    }
+    let s = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, 200 * n.max(10))
+        .ok_or(SchurError::NoConvergence { n })?;
+    let (z, mut t) = s.unpack();
+    let mut z = z;
+    // Clean the strictly-below-subdiagonal part (exact zeros in theory).
+    for j in 0..n {
+        for i in (j + 2)..n {
+            t[(i, j)] = 0.0;
+        }
+    }
+    // Standardize all 2×2 blocks.
+    let mut j = 0;
+    while j + 1 < n {
+        if t[(j + 1, j)] != 0.0 {
+            standardize_block(&mut t, &mut z, j);
+            j += if t[(j + 1, j)] != 0.0 { 2 } else { 1 };
+        } else {
+            j += 1;
+        }
+    }
+    Ok(RealSchur { t, z })
+}
+
+/// Size (1 or 2) of the diagonal block of quasi-triangular `t` starting at row `j`.
+pub fn block_size(t: &DMatrix<f64>, j: usize) -> usize {
+    if j + 1 < t.nrows() && t[(j + 1, j)] != 0.0 {
+        2
+    } else {
+        1
+    }
+}
+
+/// Eigenvalues of a standardized quasi-triangular matrix, in diagonal-block order
+/// (a complex pair as a + j·ω, a − j·ω).
+pub fn schur_eigenvalues(t: &DMatrix<f64>) -> Vec<Complex64> {
+    let n = t.nrows();
+    let mut out = Vec::with_capacity(n);
+    let mut j = 0;
+    while j < n {
+        if block_size(t, j) == 2 {
+            let (re, im) = block_eig(t, j);
+            out.push(Complex64::new(re, im));
+            out.push(Complex64::new(re, -im));
+            j += 2;
+        } else {
+            out.push(Complex64::new(t[(j, j)], 0.0));
+            j += 1;
+        }
+    }
+    out
+}
+
+/// (Re, |Im|) of the eigenvalues of the 2×2 block at row j. For a standardized block
+/// a ± j√|bc|; computed from the trace and determinant otherwise.
+fn block_eig(t: &DMatrix<f64>, j: usize) -> (f64, f64) {
+    let (a, b, c, d) = (t[(j, j)], t[(j, j + 1)], t[(j + 1, j)], t[(j + 1, j + 1)]);
+    let p = 0.5 * (a - d);
+    let disc = p * p + b * c;
+    let re = 0.5 * (a + d);
+    if disc < 0.0 {
+        (re, (-disc).sqrt())
+    } else {
+        (re, 0.0)
+    }
+}
+
+/// Applies the rotation R = [[cs, −sn], [sn, cs]] as T ← Rᵀ T R on rows/columns
+/// (j, j+1) and Z ← Z R.
+fn apply_rotation(t: &mut DMatrix<f64>, z: &mut DMatrix<f64>, j: usize, cs: f64, sn: f64) {
+    let n = t.nrows();
+    for k in 0..n {
+        let (x, y) = (t[(j, k)], t[(j + 1, k)]);
+        t[(j, k)] = cs * x + sn * y;
+        t[(j + 1, k)] = -sn * x + cs * y;
+    }
+    for k in 0..n {
+        let (x, y) = (t[(k, j)], t[(k, j + 1)]);
+        t[(k, j)] = cs * x + sn * y;
+        t[(k, j + 1)] = -sn * x + cs * y;
+    }
+    for k in 0..z.nrows() {
+        let (x, y) = (z[(k, j)], z[(k, j + 1)]);
+        z[(k, j)] = cs * x + sn * y;
+        z[(k, j + 1)] = -sn * x + cs * y;
+    }
+}
+
+/// Standardizes the 2×2 block at rows (j, j+1) (LAPACK `dlanv2` logic): either
+/// upper triangular with real eigenvalues, or equal diagonal with b·c < 0.
+fn standardize_block(t: &mut DMatrix<f64>, z: &mut DMatrix<f64>, j: usize) {
+    let (mut a, mut b, mut c, mut d) = (t[(j, j)], t[(j, j + 1)], t[(j + 1, j)], t[(j + 1, j + 1)]);
+    let eps = f64::EPSILON;
+    let (cs, sn);
+    if c == 0.0 {
+        return;
+    } else if b == 0.0 {
+        // Swap rows and columns.
+        cs = 0.0;
+        sn = 1.0;
+        std::mem::swap(&mut a, &mut d);
+        b = -c;
+        c = 0.0;
+    } else if a - d == 0.0 && b.signum() != c.signum() {
+        return;
+    } else {
+        let temp = a - d;
+        let mut p = 0.5 * temp;
+        let bcmax = b.abs().max(c.abs());
+        let bcmis = b.abs().min(c.abs()) * b.signum() * c.signum();
+        let scale = p.abs().max(bcmax);
+        let zz = p / scale * p + bcmax / scale * bcmis;
+        if zz >= 4.0 * eps {
+            // Real eigenvalues: triangularize.
+            let zq = p + (scale.sqrt() * zz.sqrt()).copysign(p);
+            a = d + zq;
+            d -= bcmax / zq * bcmis;
+            let tau = c.hypot(zq);
+            cs = zq / tau;
+            sn = c / tau;
+            b -= c;
+            c = 0.0;
+        } else {
+            // Complex or nearly equal real eigenvalues: make the diagonal equal.
+            let sigma = b + c;
+            let tau = sigma.hypot(temp);
+            let mut cs1 = (0.5 * (1.0 + sigma.abs() / tau)).sqrt();
+            let mut sn1 = -(p / (tau * cs1)) * if sigma >= 0.0 { 1.0 } else { -1.0 };
+            let aa = a * cs1 + b * sn1;
+            let bb = -a * sn1 + b * cs1;
+            let cc = c * cs1 + d * sn1;
+            let dd = -c * sn1 + d * cs1;
+            a = aa * cs1 + cc * sn1;
+            b = bb * cs1 + dd * sn1;
+            c = -aa * sn1 + cc * cs1;
+            d = -bb * sn1 + dd * cs1;
+            let mid = 0.5 * (a + d);
+            a = mid;
+            d = mid;
+            if c != 0.0 {
+                if b != 0.0 {
+                    if b.signum() == c.signum() {
+                        // Real eigenvalues after all: triangularize.
+                        let sab = b.abs().sqrt();
+                        let sac = c.abs().sqrt();
+                        p = (sab * sac).copysign(c);
+                        let tau2 = 1.0 / (b + c).abs().sqrt();
+                        a = mid + p;
+                        d = mid - p;
+                        b -= c;
+                        c = 0.0;
+                        let cs2 = sab * tau2;
+                        let sn2 = sac * tau2;
+                        let tmp = cs1 * cs2 - sn1 * sn2;
+                        sn1 = cs1 * sn2 + sn1 * cs2;
+                        cs1 = tmp;
+                    }
+                } else {
+                    b = -c;
+                    c = 0.0;
+                    let tmp = cs1;
+                    cs1 = -sn1;
+                    sn1 = tmp;
+                }
+            }
+            cs = cs1;
+            sn = sn1;
+        }
+    }
+    apply_rotation(t, z, j, cs, sn);
+    t[(j, j)] = a;
+    t[(j, j + 1)] = b;
+    t[(j + 1, j)] = c;
+    t[(j + 1, j + 1)] = d;
+}
+
+/// Solves the (pq)×(pq) system T11 X − X T22 = T12 by Gaussian elimination with
+/// complete pivoting, perturbing pivots below `smin` (as LAPACK `dlasy2`).
+pub(crate) fn small_sylvester(
+    t11: &DMatrix<f64>,
+    t22: &DMatrix<f64>,
+    t12: &DMatrix<f64>,
+    smin: f64,
+) -> DMatrix<f64> {
+    let (p, q) = (t11.nrows(), t22.nrows());
+    let k = p * q;
+    // vec (column-major): (I_q ⊗ T11 − T22ᵀ ⊗ I_p) vec X = vec T12.
+    let mut m = DMatrix::<f64>::zeros(k, k);
+    for jq in 0..q {
+        for ip in 0..p {
+            let row = jq * p + ip;
+            for kp in 0..p {
+                m[(row, jq * p + kp)] += t11[(ip, kp)];
+            }
+            for kq in 0..q {
+                m[(row, kq * p + ip)] -= t22[(kq, jq)];
+            }
+        }
+    }
+    let mut rhs: Vec<f64> = (0..k).map(|r| t12[(r % p, r / p)]).collect();
+    let mut colperm: Vec<usize> = (0..k).collect();
+    for s in 0..k {
+        // Complete pivoting.
+        let (mut bi, mut bj, mut bv) = (s, s, -1.0);
+        for i in s..k {
+            for j in s..k {
+                if m[(i, j)].abs() > bv {
+                    bv = m[(i, j)].abs();
+                    bi = i;
+                    bj = j;
+                }
+            }
+        }
+        m.swap_rows(s, bi);
+        rhs.swap(s, bi);
+        m.swap_columns(s, bj);
+        colperm.swap(s, bj);
+        if m[(s, s)].abs() < smin {
+            m[(s, s)] = smin;
+        }
+        for i in (s + 1)..k {
+            let f = m[(i, s)] / m[(s, s)];
+            if f != 0.0 {
+                for j in s..k {
+                    m[(i, j)] -= f * m[(s, j)];
+                }
+                rhs[i] -= f * rhs[s];
+            }
+        }
+    }
+    let mut y = vec![0.0; k];
+    for s in (0..k).rev() {
+        let mut v = rhs[s];
+        for j in (s + 1)..k {
+            v -= m[(s, j)] * y[j];
+        }
+        y[s] = v / m[(s, s)];
+    }
+    let mut x = DMatrix::zeros(p, q);
+    for (s, &c) in colperm.iter().enumerate() {
+        x[(c % p, c / p)] = y[s];
+    }
+    x
+}
+
+/// Full Householder QR of a small k×q matrix: returns the k×k orthogonal Q.
+fn full_q(mut m: DMatrix<f64>) -> DMatrix<f64> {
+    let (k, q) = m.shape();
+    let mut qm = DMatrix::identity(k, k);
+    for c in 0..q.min(k - 1) {
+        let x = m.view((c, c), (k - c, 1)).clone_owned();
+        let alpha = x.norm();
+        if alpha == 0.0 {
+            continue;
+        }
+        let mut v = x;
+        let sgn = if v[0] >= 0.0 { 1.0 } else { -1.0 };
+        v[0] += sgn * alpha;
+        let vn2 = v.norm_squared();
+        if vn2 == 0.0 {
+            continue;
+        }
+        // m ← H m on rows c.., Q ← Q H on columns c.. with H = I − 2 v vᵀ/‖v‖².
+        for j in 0..q {
+            let dot: f64 = (0..k - c).map(|i| v[i] * m[(c + i, j)]).sum();
+            let f = 2.0 * dot / vn2;
+            for i in 0..k - c {
+                m[(c + i, j)] -= f * v[i];
+            }
+        }
+        for r in 0..k {
+            let dot: f64 = (0..k - c).map(|i| qm[(r, c + i)] * v[i]).sum();
+            let f = 2.0 * dot / vn2;
+            for i in 0..k - c {
+                qm[(r, c + i)] -= f * v[i];
+            }
+        }
+    }
+    qm
+}
+
+/// Swaps the adjacent diagonal blocks of sizes `p` (at row `j`) and `q` (at row
+/// `j + p`) of the standardized quasi-triangular `t`, updating `z` (see module doc).
+pub fn swap_blocks(
+    t: &mut DMatrix<f64>,
+    z: &mut DMatrix<f64>,
+    j: usize,
+    p: usize,
+    q: usize,
+) -> Result<(), SchurError> {
+    let n = t.nrows();
+    let k = p + q;
+    assert!(j + k <= n && (1..=2).contains(&p) && (1..=2).contains(&q));
+    let blk = t.view((j, j), (k, k)).clone_owned();
+    let t11 = blk.view((0, 0), (p, p)).clone_owned();
+    let t12 = blk.view((0, p), (p, q)).clone_owned();
+    let t22 = blk.view((p, p), (q, q)).clone_owned();
+    let bnorm = blk.amax().max(f64::MIN_POSITIVE);
+    let eps = f64::EPSILON;
+    let smin = (eps * bnorm).max(f64::MIN_POSITIVE / eps);
+    let x = small_sylvester(&t11, &t22, &t12, smin);
+    let mut mm = DMatrix::zeros(k, q);
+    mm.view_mut((0, 0), (p, q)).copy_from(&(-x));
+    for i in 0..q {
+        mm[(p + i, i)] = 1.0;
+    }
+    let qm = full_q(mm);
+    let swapped = qm.transpose() * &blk * &qm;
+    let resid = swapped.view((q, 0), (p, q)).amax() / bnorm;
+    let fro = blk.norm().max(f64::MIN_POSITIVE);
+    if swapped.view((q, 0), (p, q)).norm() > 20.0 * eps * fro {
+        return Err(SchurError::SwapRejected {
+            row: j,
+            p,
+            q,
+            residual: resid,
+        });
+    }
+    // Apply to the full T (rows j..j+k from column j on; columns j..j+k above) and Z.
+    let rows = t.view((j, j + k), (k, n - j - k)).clone_owned();
+    t.view_mut((j, j + k), (k, n - j - k))
+        .copy_from(&(qm.transpose() * rows));
+    let cols = t.view((0, j), (j, k)).clone_owned();
+    t.view_mut((0, j), (j, k)).copy_from(&(cols * &qm));
+    let zc = z.view((0, j), (z.nrows(), k)).clone_owned();
+    z.view_mut((0, j), (z.nrows(), k)).copy_from(&(zc * &qm));
+    let mut newblk = swapped;
+    newblk.view_mut((q, 0), (p, q)).fill(0.0);
+    t.view_mut((j, j), (k, k)).copy_from(&newblk);
+    // Zero the junk inside the new blocks' lower parts and re-standardize.
+    if q == 2 {
+        standardize_block(t, z, j);
+    } else if k > 1 {
+        t[(j + 1, j)] = 0.0;
+    }
+    if p == 2 {
+        standardize_block(t, z, j + q);
+    }
+    // A 1×1 block on top of the result has no subdiagonal entry besides the new one.
+    Ok(())
+}
+
+/// Reorders the standardized real Schur form (t, z) in place so that the
+/// eigenvalues for which `select` is true come first; returns their count k (the
+/// first k columns of z then span their invariant subspace). For a complex pair
+/// `select` sees the eigenvalue with positive imaginary part.
+pub fn reorder_schur(
+    t: &mut DMatrix<f64>,
+    z: &mut DMatrix<f64>,
+    select: impl Fn(Complex64) -> bool,
+) -> Result<usize, SchurError> {
+    let n = t.nrows();
+    let mut ks = 0;
+    let mut i = 0;
+    while i < n {
+        let bs = block_size(t, i);
+        let ev = if bs == 2 {
+            let (re, im) = block_eig(t, i);
+            Complex64::new(re, im)
+        } else {
+            Complex64::new(t[(i, i)], 0.0)
+        };
+        if select(ev) {
+            let mut pos = i;
+            let cur = bs;
+            while pos > ks {
+                let prev = if pos >= 2 && t[(pos - 1, pos - 2)] != 0.0 {
+                    2
+                } else {
+                    1
+                };
+                let start = pos - prev;
+                swap_blocks(t, z, start, prev, cur)?;
+                pos = start;
+                // A 2×2 block may have split into two real eigenvalues on
+                // re-standardizing: move its two 1×1 blocks separately from here on.
+                if cur == 2 && block_size(t, pos) == 1 {
+                    break;
+                }
+            }
+            if cur == 2 && block_size(t, pos) == 1 && pos > ks {
+                // Rare: finish moving the split pair one 1×1 block at a time.
+                for off in 0..2 {
+                    let mut pp = pos + off;
+                    while pp > ks + off {
+                        let prev = if pp >= 2 && t[(pp - 1, pp - 2)] != 0.0 {
+                            2
+                        } else {
+                            1
+                        };
+                        swap_blocks(t, z, pp - prev, prev, 1)?;
+                        pp -= prev;
+                    }
+                }
+            }
+            ks += bs;
+        }
+        i += bs;
+    }
+    Ok(ks)
+}
+
+/// Real Schur form with the selected eigenvalues on top: returns the decomposition
+/// and the number k of selected eigenvalues.
+pub fn ordered_schur(
+    a: &DMatrix<f64>,
+    select: impl Fn(Complex64) -> bool,
+) -> Result<(RealSchur, usize), SchurError> {
+    let mut s = real_schur(a)?;
+    let k = reorder_schur(&mut s.t, &mut s.z, select)?;
+    Ok((s, k))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    const EPS: f64 = f64::EPSILON;
+
+    fn check_decomposition(a: &DMatrix<f64>, s: &RealSchur) {
+        let n = a.nrows();
+        // Backward stable QR + O(n) rotations: ‖A − Z T Zᵀ‖ ≤ c·n·eps·‖A‖; c = 1e3.
+        let rec = (&s.z * &s.t * s.z.transpose() - a).norm() / a.norm().max(1e-300);
+        assert!(rec < 1e3 * n as f64 * EPS, "reconstruction {rec}");
+        let orth = (s.z.transpose() * &s.z - DMatrix::identity(n, n)).norm();
+        assert!(orth < 1e3 * n as f64 * EPS, "orthogonality {orth}");
+        // Quasi-triangular with standardized blocks.
+        for j in 0..n {
+            for i in (j + 2)..n {
+                assert_eq!(s.t[(i, j)], 0.0);
+            }
+        }
+        let mut j = 0;
+        while j < n {
+            if block_size(&s.t, j) == 2 {
+                assert_eq!(
+                    s.t[(j, j)],
+                    s.t[(j + 1, j + 1)],
+                    "block {j} not standardized"
+                );
+                assert!(s.t[(j, j + 1)] * s.t[(j + 1, j)] < 0.0);
+                assert!(
+                    j + 2 >= n || s.t[(j + 2, j + 1)] == 0.0,
+                    "adjacent 2×2 blocks"
+                );
+                j += 2;
+            } else {
+                j += 1;
+            }
+        }
+    }
+
+    fn sorted(mut v: Vec<Complex64>) -> Vec<Complex64> {
+        v.sort_by(|a, b| (a.re, a.im).partial_cmp(&(b.re, b.im)).unwrap());
+        v
+    }
+
+    fn random(rng: &mut ChaCha8Rng, n: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(n, n, |_, _| rng.gen_range(-1.0..1.0))
+    }
+
+    #[test]
+    fn ordered_schur_on_random_matrices_of_odd_sizes() {
+        let mut rng = ChaCha8Rng::seed_from_u64(42);
+        for &n in &[1usize, 2, 3, 5, 7, 11, 17, 31] {
+            let a = random(&mut rng, n);
+            let plain = real_schur(&a).unwrap();
+            check_decomposition(&a, &plain);
+            let before = sorted(plain.eigenvalues());
+            let (s, k) = ordered_schur(&a, |l| l.re < 0.0).unwrap();
+            check_decomposition(&a, &s);
+            let ev = s.eigenvalues();
+            assert_eq!(k, before.iter().filter(|l| l.re < 0.0).count());
+            assert!(ev[..k].iter().all(|l| l.re < 0.0) && ev[k..].iter().all(|l| l.re >= 0.0));
+            // Eigenvalues preserved: perturbation ≲ eps‖A‖·(eigenvalue condition); for
+            // random matrices conditions are modest, 1e-10 leaves room.
+            for (x, y) in sorted(ev).iter().zip(before.iter()) {
+                assert!((x - y).norm() < 1e-10 * (1.0 + y.norm()), "{x} vs {y}");
+            }
+            // The leading k columns of Z span an invariant subspace: A Z1 = Z1 T11.
+            let z1 = s.z.columns(0, k).clone_owned();
+            let t11 = s.t.view((0, 0), (k, k)).clone_owned();
+            let inv = (&a * &z1 - &z1 * t11).norm() / a.norm();
+            assert!(inv < 1e3 * n as f64 * EPS, "invariance {inv}");
+        }
+    }
+
+    #[test]
+    fn swaps_of_every_block_size_combination() {
+        // Hand-built standardized T with blocks (2, 1, 2, 1) and a random orthogonal Z:
+        // reverse the order by selection and check each 1×1/2×2 combination.
+        let mut t = DMatrix::from_row_slice(
+            6,
+            6,
+            &[
+                -1.0, 2.0, 0.3, 0.5, -0.2, 0.7, //
+                -0.5, -1.0, 0.1, 0.2, 0.4, -0.3, //
+                0.0, 0.0, 3.0, 1.0, 0.6, 0.2, //
+                0.0, 0.0, 0.0, 0.5, 4.0, -0.8, //
+                0.0, 0.0, 0.0, -1.0, 0.5, 0.9, //
+                0.0, 0.0, 0.0, 0.0, 0.0, -2.0,
+            ],
+        );
+        let t0 = t.clone();
+        let mut z = DMatrix::identity(6, 6);
+        let k = reorder_schur(&mut t, &mut z, |l| l.re < -1.5 || l.re > 2.0).unwrap();
+        assert_eq!(k, 2);
+        let ev = schur_eigenvalues(&t);
+        assert!((ev[0].re - 3.0).abs() < 1e-14 && (ev[1].re + 2.0).abs() < 1e-14);
+        let s = RealSchur {
+            t: t.clone(),
+            z: z.clone(),
+        };
+        check_decomposition(&t0, &s);
+        // Now move the 2×2 (0.5 ± 2j) block first, then the (−1 ± 1j) block.
+        let k = reorder_schur(&mut t, &mut z, |l| l.im > 1.5).unwrap();
+        assert_eq!(k, 2);
+        let ev = schur_eigenvalues(&t);
+        assert!(
+            (ev[0] - Complex64::new(0.5, 2.0)).norm() < 1e-13,
+            "{:?}",
+            ev
+        );
+        check_decomposition(&t0, &RealSchur { t, z });
+    }
+
+    #[test]
+    fn complex_pairs_and_nearly_equal_eigenvalues() {
+        // Block-diagonal with lightly damped pairs (ζ = 1e-4) and nearly equal real
+        // eigenvalues (1 and 1 + 1e-9), hidden by a random orthogonal similarity.
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let n = 9;
+        let mut d = DMatrix::zeros(n, n);
+        for (k, &w) in [1.0, 3.0, 50.0].iter().enumerate() {
+            let z = 1e-4;
+            d[(2 * k, 2 * k + 1)] = 1.0;
+            d[(2 * k + 1, 2 * k)] = -w * w;
+            d[(2 * k + 1, 2 * k + 1)] = -2.0 * z * w;
+        }
+        d[(6, 6)] = 1.0;
+        d[(7, 7)] = 1.0 + 1e-9;
+        d[(8, 8)] = -0.5;
+        // No coupling between them: their condition numbers stay ~1, so they are
+        // computed to ~eps·‖A‖ ≈ 5e-13, well inside their 1e-9 gap.
+        let q = random(&mut rng, n).qr().q();
+        let a = &q * &d * q.transpose();
+        let (s, k) = ordered_schur(&a, |l| l.re < 0.0).unwrap();
+        check_decomposition(&a, &s);
+        assert_eq!(k, 7);
+        let ev = s.eigenvalues();
+        for l in &ev[..k] {
+            assert!(l.re < 0.0);
+        }
+        // The ζ = 1e-4 pair at ω = 50 keeps Re λ = −5e-3 to ~eps‖A‖·cond ≈ 1e-11.
+        assert!(ev
+            .iter()
+            .any(|l| (l - Complex64::new(-5e-3, 50.0 * (1.0f64 - 1e-8).sqrt())).norm() < 1e-9));
+        // Selecting one of two nearly equal eigenvalues must still work (or refuse
+        // with a clear error, never a silent wrong answer).
+        match ordered_schur(&a, |l| l.re > 1.0 + 5e-10) {
+            Ok((s2, k2)) => {
+                check_decomposition(&a, &s2);
+                assert_eq!(k2, 1);
+            }
+            Err(e) => assert!(matches!(e, SchurError::SwapRejected { .. })),
+        }
+    }
+
+    #[test]
+    fn errors() {
+        assert!(matches!(
+            real_schur(&DMatrix::zeros(2, 3)),
+            Err(SchurError::NotSquare { .. })
+        ));
+        let mut a = DMatrix::zeros(2, 2);
+        a[(0, 1)] = f64::INFINITY;
+        assert!(matches!(real_schur(&a), Err(SchurError::NotFinite)));
+        assert_eq!(real_schur(&DMatrix::zeros(0, 0)).unwrap().t.nrows(), 0);
+    }
+}
