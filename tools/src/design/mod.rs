@@ -1,12 +1,315 @@
-//! Control design for the beam: H-infinity weights, the weighted generalized plant
-//! (paper Eq. 36-47), synthesis driver and verification.
+//! Control design for the beam (paper §III-V, DESIGN.md §2): the H∞ weights,
+//! the weighted generalized plant P (Eq. 36-47), the synthesis driver around
+//! `lti::hinfsyn`, and the verification that every synthesized controller
+//! must pass before it is returned.
+//!
+//! Conventions: the controller is `u = K(s) y` and the closed loop is the lower
+//! LFT `F_l(P, K) = P_zw + P_zu K (I − P_yu K)⁻¹ P_yw` (Eq. 24/31, positive
+//! feedback, the same as python-control/SLICOT). The design goal is
+//! `‖F_l(P, K)‖∞ < γ`; the weights are chosen so that γ < 1 means the spec is met.
+
+pub mod freq;
+pub mod generalized;
+pub mod synth;
+pub mod weights;
+
+pub use generalized::{BeamLti, GeneralizedPlant, PlantFile};
+pub use synth::{synthesize, synthesize_plant, Design, Fig14, Fig16, Verification};
+pub use weights::{WeightEntry, WeightSpec, Weights, WeightsBode, WeightsConfig};
 
 use serde::{Deserialize, Serialize};
 
-/// The `[control]` section of the config: weights and channel choices.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+/// Which disturbance channels enter the generalized plant (`control.disturbance`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Disturbance {
+    /// `"nodal"` (all 2n generalized nodal forces, as the paper) or `"wind"`
+    /// (the wind pressure alone, through the consistent load vector).
+    Named(String),
+    /// A list of generalized DOFs (1-based, as the plant FMU's `d[j]`:
+    /// odd j = deflection force, even j = moment) whose nodal forces enter.
+    Dofs(Vec<usize>),
+}
+
+impl Default for Disturbance {
+    fn default() -> Self {
+        Disturbance::Named("nodal".to_string())
+    }
+}
+
+/// The `[control]` section of the config: weights, channel choices, tolerances.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct ControlConfig {}
+pub struct ControlConfig {
+    /// Disturbance channels of P: `"nodal"`, `"wind"` or a list of DOFs (1-based).
+    pub disturbance: Disturbance,
+    /// Measured deflections (rows of the model's C, 1-based node numbers); empty = all.
+    pub measured: Vec<usize>,
+    /// Regulated deflections (rows of the model's J, 1-based node numbers); empty = all.
+    pub regulated: Vec<usize>,
+    /// Relative tolerance of the γ-iteration (0.001 = 0.1 %).
+    pub gamma_tol: f64,
+    /// Actuator voltage limit written into controller.json [V].
+    pub u_max: f64,
+    /// Lowest frequency of the Fig. 14/15/16 grids [Hz].
+    pub freq_min_hz: f64,
+    /// Highest frequency of the Fig. 14/15/16 grids [Hz].
+    pub freq_max_hz: f64,
+    /// Points of the Fig. 14/15/16 grids (log spaced).
+    pub freq_points: usize,
+    /// The four diagonal weights.
+    pub weights: WeightsConfig,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        ControlConfig {
+            disturbance: Disturbance::default(),
+            measured: vec![],
+            regulated: vec![],
+            gamma_tol: 1e-3,
+            u_max: 500.0,
+            freq_min_hz: 0.1,
+            freq_max_hz: 1e4,
+            freq_points: 400,
+            weights: WeightsConfig::default(),
+        }
+    }
+}
 
 /// The commented default `[control]` section, as printed by `smartbeam config`.
-pub const DEFAULT_TOML: &str = "";
+/// Must parse back to `ControlConfig::default()` (tested in `config.rs`).
+pub const DEFAULT_TOML: &str = r#"
+# H-infinity design (paper Sec. V). Generalized plant inputs w = [d_w; n_w], u;
+# outputs z = [u_w; e_w], y. Design goal ||F_l(P, K)||_inf < gamma < 1.
+[control]
+# Disturbance channels: "nodal" (all 2n generalized nodal forces, as the paper),
+# "wind" (the wind pressure alone, consistent load vector), or a list of DOFs
+# (1-based like the plant FMU's d[j]; odd = force, even = moment).
+disturbance = "nodal"
+# Measured and regulated deflections (1-based node numbers); [] = all nodes.
+measured = []
+regulated = []
+# Relative tolerance of the gamma iteration.
+gamma_tol = 0.001
+# Actuator voltage limit [V] recorded in controller.json (piezo limit).
+u_max = 500.0
+# Frequency grid of the Fig. 14/15/16 data [Hz].
+freq_min_hz = 0.1
+freq_max_hz = 10000.0
+freq_points = 400
+
+# Weights (paper Fig. 15). The paper does not give its weights ("obtained
+# through a number of tests"); these are RECONSTRUCTIONS chosen for the
+# default beam and the default wind (6 m/s mean, 15 % turbulence ->
+# p = 0.5*1.225*1.5*V^2 ~ 33 Pa mean, ~10 Pa rms fluctuation, i.e. ~1 N/m on
+# the 0.1 m wide beam, ~0.25 N per node of the 4-element mesh).
+# Each weight: a constant, { gain, zeros = [..], poles = [..], unit = "rad/s"|"hz" }
+# (k*prod(s-z)/prod(s-p), real roots), or a shaping filter
+# { dc_gain, hf_gain, crossover_hz, order = 1, crossover_gain = sqrt(dc*hf) }.
+# A single entry applies to every channel; a list gives one per channel.
+[control.weights]
+# W_u [1/V]: 1/500 at low frequency (|u| = 500 V costs as much as the error
+# spec), rising 100x through 300 Hz so the controller does not act beyond
+# the first modes (no high-frequency control, robustness to unmodelled modes).
+u = { dc_gain = 0.002, hf_gain = 0.2, crossover_hz = 300.0 }
+# W_e [1/m]: 1/(50 um) at low frequency where the wind has its energy, rolling
+# off 1000x through 20 Hz (just above the first mode at ~12 Hz).
+e = { dc_gain = 20000.0, hf_gain = 20.0, crossover_hz = 20.0 }
+# W_n [m]: 1 um sensor noise level at low frequency, rising to 100 um at high
+# frequency (sensor bandwidth / unmodelled dynamics).
+n = { dc_gain = 1e-6, hf_gain = 1e-4, crossover_hz = 100.0 }
+# W_d [N, N*m]: 0.25 per nodal channel at low frequency, shaped like the wind
+# load spectrum (Kaimal: energy below ~1 Hz), 100x lower at high frequency.
+d = { dc_gain = 0.25, hf_gain = 0.0025, crossover_hz = 1.0 }
+"#;
+
+/// Errors of the control design, naming the key, channel or condition.
+#[derive(Debug, thiserror::Error)]
+pub enum DesignError {
+    /// A `[control]` value is invalid.
+    #[error("config `control.{key}`: {message}")]
+    Config {
+        /// Key under `control.`.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A weight is invalid.
+    #[error(transparent)]
+    Weight(#[from] weights::WeightError),
+    /// The beam model could not be built.
+    #[error("beam model: {0}")]
+    Model(#[from] fmu_plant::ModelError),
+    /// The H∞ synthesis failed (names the condition).
+    #[error("H-infinity synthesis: {0}")]
+    Synthesis(String),
+    /// The synthesized controller failed verification.
+    #[error("H-infinity verification failed: {0}")]
+    Verification(String),
+    /// Forming a closed loop failed.
+    #[error(transparent)]
+    Loop(#[from] freq::LoopError),
+}
+
+fn pick_rows(
+    key: &str,
+    m: &nalgebra::DMatrix<f64>,
+    sel: &[usize],
+    prefix: &str,
+) -> Result<(nalgebra::DMatrix<f64>, Vec<String>), DesignError> {
+    let idx: Vec<usize> = if sel.is_empty() {
+        (1..=m.nrows()).collect()
+    } else {
+        sel.to_vec()
+    };
+    let mut seen = std::collections::BTreeSet::new();
+    for &i in &idx {
+        if i == 0 || i > m.nrows() {
+            return Err(DesignError::Config {
+                key: key.to_string(),
+                message: format!("node {i} out of range 1..={}", m.nrows()),
+            });
+        }
+        if !seen.insert(i) {
+            return Err(DesignError::Config {
+                key: key.to_string(),
+                message: format!("node {i} listed twice"),
+            });
+        }
+    }
+    let rows: Vec<usize> = idx.iter().map(|i| i - 1).collect();
+    Ok((
+        m.select_rows(rows.iter()),
+        idx.iter().map(|i| format!("{prefix}[{i}]")).collect(),
+    ))
+}
+
+impl ControlConfig {
+    /// Checks the scalar settings (the weights are checked when expanded).
+    pub fn validate(&self) -> Result<(), DesignError> {
+        let bad = |key: &str, message: String| {
+            Err(DesignError::Config {
+                key: key.to_string(),
+                message,
+            })
+        };
+        if !(self.gamma_tol.is_finite() && self.gamma_tol > 0.0 && self.gamma_tol < 0.5) {
+            return bad(
+                "gamma_tol",
+                format!("must be in (0, 0.5), found {}", self.gamma_tol),
+            );
+        }
+        if !(self.u_max.is_finite() && self.u_max > 0.0) {
+            return bad("u_max", format!("must be positive, found {}", self.u_max));
+        }
+        if !(self.freq_min_hz > 0.0
+            && self.freq_max_hz > self.freq_min_hz
+            && self.freq_max_hz.is_finite())
+        {
+            return bad(
+                "freq_min_hz",
+                format!(
+                    "need 0 < freq_min_hz < freq_max_hz, found {} and {}",
+                    self.freq_min_hz, self.freq_max_hz
+                ),
+            );
+        }
+        if self.freq_points < 2 {
+            return bad(
+                "freq_points",
+                format!("need at least 2, found {}", self.freq_points),
+            );
+        }
+        if let Disturbance::Named(s) = &self.disturbance {
+            if s != "nodal" && s != "wind" {
+                return bad(
+                    "disturbance",
+                    format!("`{s}` is not one of \"nodal\", \"wind\" or a list of DOFs"),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The frequency grid of the figure data [Hz].
+    pub fn freq_grid_hz(&self) -> Vec<f64> {
+        weights::log_grid(self.freq_min_hz, self.freq_max_hz, self.freq_points)
+    }
+
+    /// Selects the disturbance, measured and regulated channels of the beam model.
+    pub fn beam_lti(&self, beam: &fmu_plant::Beam) -> Result<BeamLti, DesignError> {
+        self.validate()?;
+        let ss = beam.state_space();
+        let ndof = ss.g.ncols();
+        let (g, disturbance_names) = match &self.disturbance {
+            Disturbance::Named(s) if s == "wind" => (ss.b_wind.clone(), vec!["p_wind".to_string()]),
+            Disturbance::Named(_) => (
+                ss.g.clone(),
+                (1..=ndof).map(|j| format!("d[{j}]")).collect(),
+            ),
+            Disturbance::Dofs(list) => {
+                if list.is_empty() {
+                    return Err(DesignError::Config {
+                        key: "disturbance".into(),
+                        message: "empty DOF list".into(),
+                    });
+                }
+                for &j in list {
+                    if j == 0 || j > ndof {
+                        return Err(DesignError::Config {
+                            key: "disturbance".into(),
+                            message: format!("DOF {j} out of range 1..={ndof}"),
+                        });
+                    }
+                }
+                let cols: Vec<usize> = list.iter().map(|j| j - 1).collect();
+                (
+                    ss.g.select_columns(cols.iter()),
+                    list.iter().map(|j| format!("d[{j}]")).collect(),
+                )
+            }
+        };
+        let (c, measured_names) = pick_rows("measured", &ss.c, &self.measured, "w")?;
+        let (j, regulated_names) = pick_rows("regulated", &ss.j, &self.regulated, "w")?;
+        let actuator_names = (1..=ss.b.ncols()).map(|i| format!("u[{i}]")).collect();
+        Ok(BeamLti {
+            a: ss.a,
+            b: ss.b,
+            g,
+            c,
+            j,
+            disturbance_names,
+            measured_names,
+            regulated_names,
+            actuator_names,
+        })
+    }
+
+    /// Expands the weights for a model's channel counts.
+    pub fn weights_for(&self, m: &BeamLti) -> Result<Weights, DesignError> {
+        Ok(self
+            .weights
+            .expand(m.b.ncols(), m.j.nrows(), m.c.nrows(), m.g.ncols())?)
+    }
+}
+
+/// The beam model and weights of a config, and the generalized plant built from them.
+pub fn generalized_plant(
+    cfg: &crate::config::Config,
+) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
+    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+    let m = cfg.control.beam_lti(&beam)?;
+    let w = cfg.control.weights_for(&m)?;
+    let p = GeneralizedPlant::build(&m, &w);
+    Ok((m, w, p))
+}
+
+/// Bode magnitudes of the configured weights on the config's grid (Fig. 15),
+/// for the channel counts of the configured beam.
+pub fn weights_bode(cfg: &crate::config::Config) -> Result<WeightsBode, DesignError> {
+    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+    let m = cfg.control.beam_lti(&beam)?;
+    let w = cfg.control.weights_for(&m)?;
+    Ok(w.bode(&cfg.control.freq_grid_hz()))
+}

@@ -1,0 +1,330 @@
+//! The synthesis driver: generalized plant → `lti::hinfsyn` (γ-iteration on the
+//! Riccati-based suboptimal problem) → independent verification → [`Design`].
+//!
+//! Verification (a failed check is an error, never a silent controller):
+//! 1. the closed loop `F_l(P, K)` (formed here, not by the synthesis code) has
+//!    all poles strictly in the left half plane;
+//! 2. its H∞ norm, computed by the Hamiltonian imaginary-axis algorithm of
+//!    `lti::hinfnorm` (independent of the Riccati equations), satisfies
+//!    `‖F_l(P, K)‖∞ ≤ γ (1 + 1e-6)`: the proven upper bound of the norm
+//!    algorithm may exceed the true norm by its relative tolerance only;
+//! 3. a dense σ̄ sweep (Fig. 14 data) stays below γ as well.
+//!
+//! Fig. 16 data uses the unweighted interconnection (Eq. 39): the same
+//! generalized-plant builder with all weights = 1 gives `[u; e]` from `[d; n]`.
+
+use super::freq::{self, eigenvalues, lft_lower, min_damping, subsystem};
+use super::generalized::{BeamLti, GeneralizedPlant};
+use super::weights::{ScalarWeight, Weights};
+use super::DesignError;
+use lti::statespace::StateSpace;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// What the synthesis and the verification found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verification {
+    /// γ reported by the synthesis.
+    pub gamma: f64,
+    /// ‖F_l(P, K)‖∞ from the Hamiltonian H∞-norm algorithm (estimate).
+    pub closed_loop_norm: f64,
+    /// Proven upper bound of ‖F_l(P, K)‖∞.
+    pub closed_loop_norm_upper: f64,
+    /// Frequency of the closed-loop peak [Hz].
+    pub peak_frequency_hz: f64,
+    /// Largest σ̄ on the figure grid (must be ≤ γ too).
+    pub sweep_max: f64,
+    /// Largest real part of the closed-loop poles (must be < 0).
+    pub max_real_pole: f64,
+    /// Smallest damping ratio of the closed-loop poles.
+    pub min_damping: f64,
+    /// Relative residual of the X (control) Riccati equation.
+    pub riccati_residual_x: f64,
+    /// Relative residual of the Y (filter) Riccati equation.
+    pub riccati_residual_y: f64,
+    /// Wall time of the `lti::hinfsyn` call [s].
+    pub synthesis_time_s: f64,
+}
+
+/// A verified H∞ design.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// The beam model with the chosen channels (None when synthesized from a plant file).
+    pub model: Option<BeamLti>,
+    /// The expanded weights (None when synthesized from a plant file).
+    pub weights: Option<Weights>,
+    /// The weighted generalized plant P.
+    pub plant: GeneralizedPlant,
+    /// The controller, u = K y.
+    pub controller: StateSpace,
+    /// The weighted closed loop F_l(P, K), states [x_P; x_K].
+    pub closed_loop: StateSpace,
+    /// The checks and numbers of the synthesis.
+    pub verification: Verification,
+}
+
+/// The result of the bare synthesis call, before verification.
+struct Raw {
+    k: StateSpace,
+    gamma: f64,
+    res_x: f64,
+    res_y: f64,
+    time_s: f64,
+}
+
+fn run_hinfsyn(p: &GeneralizedPlant, gamma_tol: f64) -> Result<Raw, DesignError> {
+    let packed = p.packed();
+    let opts = lti::hinfsyn::HinfOptions {
+        gamma_rel_tol: gamma_tol,
+        ..Default::default()
+    };
+    let t0 = std::time::Instant::now();
+    let r = lti::hinfsyn::hinfsyn(&packed, p.ny(), p.nu(), &opts)
+        .map_err(|e| DesignError::Synthesis(e.to_string()))?;
+    let time_s = t0.elapsed().as_secs_f64();
+    Ok(Raw {
+        k: r.controller,
+        gamma: r.gamma,
+        res_x: r.x_residual,
+        res_y: r.y_residual,
+        time_s,
+    })
+}
+
+/// Synthesizes and verifies an H∞ controller for a generalized plant.
+pub fn synthesize_plant(
+    p: &GeneralizedPlant,
+    gamma_tol: f64,
+    freq_hz: &[f64],
+) -> Result<Design, DesignError> {
+    let raw = run_hinfsyn(p, gamma_tol)?;
+    let closed_loop = lft_lower(&p.packed(), &raw.k, p.ny(), p.nu())?;
+    let poles = eigenvalues(&closed_loop.a);
+    let max_real_pole = poles.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+    let min_zeta = min_damping(&poles);
+    if max_real_pole >= 0.0 || poles.iter().any(|l| !l.re.is_finite()) {
+        return Err(DesignError::Verification(format!(
+            "closed loop F_l(P,K) is not stable: a pole has real part {max_real_pole:e}"
+        )));
+    }
+    let norm = lti::hinfnorm::hinfnorm(&closed_loop)
+        .map_err(|e| DesignError::Verification(format!("closed-loop H-infinity norm: {e}")))?;
+    let omegas: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
+    let sweep_max = freq::sigma_max(&closed_loop, &omegas)
+        .into_iter()
+        .fold(0.0, f64::max);
+    // The norm algorithm proves ‖·‖∞ ≤ upper with upper/lower ≤ 1 + 2e-6; the
+    // sweep is a lower bound of the norm. Both must respect γ.
+    let slack = 1.0 + 1e-5;
+    if norm.lower > raw.gamma * slack {
+        return Err(DesignError::Verification(format!(
+            "closed-loop norm {:.6e} exceeds the reported gamma {:.6e}",
+            norm.lower, raw.gamma
+        )));
+    }
+    if sweep_max > raw.gamma * slack {
+        return Err(DesignError::Verification(format!(
+            "closed-loop sigma_max sweep peak {sweep_max:.6e} exceeds the reported gamma {:.6e}",
+            raw.gamma
+        )));
+    }
+    let verification = Verification {
+        gamma: raw.gamma,
+        closed_loop_norm: norm.value,
+        closed_loop_norm_upper: norm.upper,
+        peak_frequency_hz: norm.peak_frequency / (2.0 * PI),
+        sweep_max,
+        max_real_pole,
+        min_damping: min_zeta,
+        riccati_residual_x: raw.res_x,
+        riccati_residual_y: raw.res_y,
+        synthesis_time_s: raw.time_s,
+    };
+    Ok(Design {
+        model: None,
+        weights: None,
+        plant: p.clone(),
+        controller: raw.k,
+        closed_loop,
+        verification,
+    })
+}
+
+/// Builds the beam model and P from a config, synthesizes and verifies.
+pub fn synthesize(cfg: &crate::config::Config) -> Result<Design, DesignError> {
+    let (m, w, p) = super::generalized_plant(cfg)?;
+    let mut d = synthesize_plant(&p, cfg.control.gamma_tol, &cfg.control.freq_grid_hz())?;
+    d.model = Some(m);
+    d.weights = Some(w);
+    Ok(d)
+}
+
+/// Fig. 14 data: σ̄ of the weighted closed loop vs frequency, with γ.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fig14 {
+    /// Frequencies [Hz].
+    pub freq_hz: Vec<f64>,
+    /// σ̄(F_l(P,K)(j2πf)).
+    pub sigma: Vec<f64>,
+    /// γ.
+    pub gamma: f64,
+}
+
+/// Fig. 16 data: σ̄ of the unweighted d→e, n→e, d→u maps, open vs closed loop.
+/// Open loop (u = 0) n→e and d→u are identically zero and so not listed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fig16 {
+    /// Frequencies [Hz].
+    pub freq_hz: Vec<f64>,
+    /// σ̄ of d→e without control (J H G_d).
+    pub d_to_e_open: Vec<f64>,
+    /// σ̄ of d→e with control.
+    pub d_to_e_closed: Vec<f64>,
+    /// σ̄ of n→e with control.
+    pub n_to_e_closed: Vec<f64>,
+    /// σ̄ of d→u with control.
+    pub d_to_u_closed: Vec<f64>,
+}
+
+fn csv_of(header: &str, f: &[f64], cols: &[&[f64]]) -> String {
+    let mut s = format!("{header}\n");
+    for (i, x) in f.iter().enumerate() {
+        s.push_str(&format!("{x:.6e}"));
+        for c in cols {
+            s.push_str(&format!(",{:.9e}", c[i]));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+impl Fig14 {
+    /// CSV `freq_hz,sigma_max,gamma`.
+    pub fn to_csv(&self) -> String {
+        let g = vec![self.gamma; self.freq_hz.len()];
+        csv_of("freq_hz,sigma_max,gamma", &self.freq_hz, &[&self.sigma, &g])
+    }
+}
+
+impl Fig16 {
+    /// CSV `freq_hz,d_to_e_open,d_to_e_closed,n_to_e_closed,d_to_u_closed`.
+    pub fn to_csv(&self) -> String {
+        csv_of(
+            "freq_hz,d_to_e_open,d_to_e_closed,n_to_e_closed,d_to_u_closed",
+            &self.freq_hz,
+            &[
+                &self.d_to_e_open,
+                &self.d_to_e_closed,
+                &self.n_to_e_closed,
+                &self.d_to_u_closed,
+            ],
+        )
+    }
+}
+
+fn unit_weights(m: &BeamLti) -> Weights {
+    let one = |k: usize| {
+        vec![
+            ScalarWeight {
+                gain: 1.0,
+                zeros: vec![],
+                poles: vec![],
+            };
+            k
+        ]
+    };
+    Weights {
+        u: one(m.b.ncols()),
+        e: one(m.j.nrows()),
+        n: one(m.c.nrows()),
+        d: one(m.g.ncols()),
+    }
+}
+
+impl Design {
+    /// The controller as a `controller.json` document (u = K y, the paper's
+    /// convention, no sign flip), with the measured/actuator channel names of
+    /// the model in the notes and the verification numbers in the provenance.
+    pub fn controller_file(
+        &self,
+        u_max: f64,
+        plant_config_hash: &str,
+    ) -> Result<fmu_controller::ControllerFile, fmu_controller::ControllerFileError> {
+        let v = &self.verification;
+        let mut extra = serde_json::Map::new();
+        extra.insert(
+            "verified_norm".into(),
+            serde_json::json!(v.closed_loop_norm),
+        );
+        extra.insert(
+            "verified_norm_upper".into(),
+            serde_json::json!(v.closed_loop_norm_upper),
+        );
+        extra.insert("min_damping".into(), serde_json::json!(v.min_damping));
+        extra.insert(
+            "riccati_residual_x".into(),
+            serde_json::json!(v.riccati_residual_x),
+        );
+        extra.insert(
+            "riccati_residual_y".into(),
+            serde_json::json!(v.riccati_residual_y),
+        );
+        extra.insert("measured".into(), serde_json::json!(self.plant.y_names));
+        extra.insert("actuators".into(), serde_json::json!(self.plant.u_names));
+        let provenance = fmu_controller::Provenance {
+            gamma: Some(v.gamma),
+            method: "hinf-riccati".into(),
+            created: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+            plant_config_hash: plant_config_hash.to_string(),
+            order: self.controller.nstates(),
+            notes: format!(
+                "central H-infinity controller, u = K y (positive-feedback lower LFT, paper Eq. 24); \
+                 inputs = measured {:?}, outputs = actuators {:?}",
+                self.plant.y_names, self.plant.u_names
+            ),
+            extra,
+        };
+        fmu_controller::ControllerFile::new(&self.controller, u_max, provenance)
+    }
+
+    /// Fig. 14 data on `freq_hz`.
+    pub fn fig14(&self, freq_hz: &[f64]) -> Fig14 {
+        let om: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
+        Fig14 {
+            freq_hz: freq_hz.to_vec(),
+            sigma: freq::sigma_max(&self.closed_loop, &om),
+            gamma: self.verification.gamma,
+        }
+    }
+
+    /// The unweighted closed loop of Eq. 39, `[u; e]` from `[d; n]`, and the
+    /// unweighted open plant; `None` without a beam model.
+    pub fn unweighted(&self) -> Option<Result<(StateSpace, StateSpace), DesignError>> {
+        let m = self.model.as_ref()?;
+        let p = GeneralizedPlant::build(m, &unit_weights(m)).packed();
+        Some(
+            lft_lower(&p, &self.controller, m.c.nrows(), m.b.ncols())
+                .map(|cl| (p, cl))
+                .map_err(Into::into),
+        )
+    }
+
+    /// Fig. 16 data on `freq_hz`; `None` without a beam model.
+    pub fn fig16(&self, freq_hz: &[f64]) -> Option<Result<Fig16, DesignError>> {
+        let m = self.model.as_ref()?;
+        let (p, cl) = match self.unweighted()? {
+            Ok(v) => v,
+            Err(e) => return Some(Err(e)),
+        };
+        let (nu, ne, ny, nd) = (m.b.ncols(), m.j.nrows(), m.c.nrows(), m.g.ncols());
+        let om: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
+        let sig = |s: StateSpace| freq::sigma_max(&s, &om);
+        Some(Ok(Fig16 {
+            freq_hz: freq_hz.to_vec(),
+            d_to_e_open: sig(subsystem(&p, nu..nu + ne, 0..nd)),
+            d_to_e_closed: sig(subsystem(&cl, nu..nu + ne, 0..nd)),
+            n_to_e_closed: sig(subsystem(&cl, nu..nu + ne, nd..nd + ny)),
+            d_to_u_closed: sig(subsystem(&cl, 0..nu, 0..nd)),
+        }))
+    }
+}

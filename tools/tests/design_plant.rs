@@ -1,0 +1,184 @@
+//! The weighted generalized plant against the block formulas of paper Eq. 36,
+//! its dimensions (Eq. 47), the JSON file, channel choices and config errors.
+
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use smartbeam::config::Config;
+use smartbeam::design::{self, freq, Disturbance, GeneralizedPlant};
+
+fn c(m: &DMatrix<f64>) -> DMatrix<Complex64> {
+    m.map(|v| Complex64::new(v, 0.0))
+}
+
+fn diag(ws: &[design::weights::ScalarWeight], s: Complex64) -> DMatrix<Complex64> {
+    DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+        ws.len(),
+        ws.iter().map(|w| w.eval(s)),
+    ))
+}
+
+fn rel(a: &DMatrix<Complex64>, b: &DMatrix<Complex64>) -> f64 {
+    let scale = b.iter().map(|v| v.norm()).fold(0.0, f64::max).max(1e-300);
+    (a - b).iter().map(|v| v.norm()).fold(0.0, f64::max) / scale
+}
+
+/// P(s) from the state-space assembly equals Eq. 36 evaluated block by block
+/// with H = (sI − A)⁻¹ and the weights' own zpk formulas.
+///
+/// Tolerance: both sides solve with (sI − A) (the assembly's block-triangular
+/// system contains it), so they differ by round-off ~ n·eps·cond(sI − A).
+/// The beam's A has entries from 1 to ~1e8 (‖M⁻¹K‖), cond(sI − A) ≲ 1e8 at
+/// these points: 36·2.2e-16·1e8 ≈ 1e-6 is the bound; we ask for 1e-6.
+#[test]
+fn generalized_plant_matches_eq36_blocks() {
+    let cfg = Config::default();
+    let (m, w, p) = design::generalized_plant(&cfg).unwrap();
+    // Eq. 47: 16 + 4 + 4 + 4 + 8 = 36 for the default (first-order weights)
+    assert_eq!(p.nstates(), 36);
+    assert_eq!(
+        (
+            p.blocks.plant,
+            p.blocks.wu,
+            p.blocks.we,
+            p.blocks.wn,
+            p.blocks.wd
+        ),
+        (16, 4, 4, 4, 8)
+    );
+    assert_eq!((p.nw(), p.nu(), p.nz(), p.ny()), (8 + 4, 4, 4 + 4, 4));
+    let (nu, ne, ny, nd) = (4, 4, 4, 8);
+    let packed = p.packed();
+    for s in [
+        Complex64::new(0.0, 2.0 * std::f64::consts::PI * 3.0),
+        Complex64::new(0.0, 2.0 * std::f64::consts::PI * 75.0),
+        Complex64::new(-20.0, 900.0),
+        Complex64::new(5.0, 0.0),
+    ] {
+        let n = m.a.nrows();
+        let mut si_a = c(&m.a).map(|v| -v);
+        for i in 0..n {
+            si_a[(i, i)] += s;
+        }
+        let h = si_a.try_inverse().unwrap();
+        let (wu, we, wn, wd) = (diag(&w.u, s), diag(&w.e, s), diag(&w.n, s), diag(&w.d, s));
+        let jhg = c(&m.j) * &h * c(&m.g);
+        let jhb = c(&m.j) * &h * c(&m.b);
+        let chg = c(&m.c) * &h * c(&m.g);
+        let chb = c(&m.c) * &h * c(&m.b);
+        let got = freq::eval_dense(&packed, s);
+        let blk =
+            |r0: usize, nr: usize, c0: usize, nc: usize| got.view((r0, c0), (nr, nc)).into_owned();
+        // rows: u_w (nu), e_w (ne), y (ny); cols: d_w (nd), n_w (ny), u (nu)
+        let z = |r, cc| DMatrix::<Complex64>::zeros(r, cc);
+        assert!(
+            blk(0, nu, 0, nd).iter().all(|v| v.norm() == 0.0),
+            "u_w <- d_w must be 0"
+        );
+        assert!(
+            blk(0, nu, nd, ny).iter().all(|v| v.norm() == 0.0),
+            "u_w <- n_w must be 0"
+        );
+        assert!(rel(&blk(0, nu, nd + ny, nu), &wu) < 1e-12, "W_u");
+        assert!(
+            rel(&blk(nu, ne, 0, nd), &(&we * &jhg * &wd)) < 1e-6,
+            "W_e J H G W_d at {s}"
+        );
+        assert_eq!(blk(nu, ne, nd, ny), z(ne, ny), "e_w <- n_w must be 0");
+        assert!(
+            rel(&blk(nu, ne, nd + ny, nu), &(&we * &jhb)) < 1e-6,
+            "W_e J H B at {s}"
+        );
+        assert!(
+            rel(&blk(nu + ne, ny, 0, nd), &(&chg * &wd)) < 1e-6,
+            "C H G W_d at {s}"
+        );
+        assert!(rel(&blk(nu + ne, ny, nd, ny), &wn) < 1e-12, "W_n");
+        assert!(
+            rel(&blk(nu + ne, ny, nd + ny, nu), &chb) < 1e-6,
+            "C H B at {s}"
+        );
+    }
+    // The paper's structure: D11 = 0, D22 = 0, D12 = [D_u; 0], D21 = [0 D_n].
+    assert!(p.d11.iter().all(|&v| v == 0.0) && p.d22.iter().all(|&v| v == 0.0));
+    assert!(p.d12.rows(nu, ne).iter().all(|&v| v == 0.0));
+    assert!(p.d21.columns(0, nd).iter().all(|&v| v == 0.0));
+}
+
+#[test]
+fn plant_file_round_trips_and_names_bad_matrix() {
+    let (_, _, p) = design::generalized_plant(&Config::default()).unwrap();
+    let text = serde_json::to_string(&p.to_file()).unwrap();
+    let back = GeneralizedPlant::from_json(&text, "pg.json").unwrap();
+    assert_eq!(back, p);
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["B2"][0] = serde_json::json!([1.0]);
+    let e = GeneralizedPlant::from_json(&v.to_string(), "pg.json")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("pg.json") && e.contains("B2"), "{e}");
+}
+
+#[test]
+fn channel_choices_change_the_order() {
+    let mut cfg = Config::default();
+    cfg.control.disturbance = Disturbance::Named("wind".into());
+    let (m, _, p) = design::generalized_plant(&cfg).unwrap();
+    assert_eq!(m.g.ncols(), 1);
+    assert_eq!(p.blocks.wd, 1);
+    assert_eq!(p.nstates(), 16 + 4 + 4 + 4 + 1);
+    assert_eq!(p.w_names[0], "d_w:p_wind");
+    cfg.control.disturbance = Disturbance::Dofs(vec![7, 8]);
+    cfg.control.measured = vec![4];
+    cfg.control.regulated = vec![2, 4];
+    let (m, _, p) = design::generalized_plant(&cfg).unwrap();
+    assert_eq!((m.g.ncols(), m.c.nrows(), m.j.nrows()), (2, 1, 2));
+    assert_eq!(p.nstates(), 16 + 4 + 2 + 1 + 2);
+    assert_eq!(p.y_names, vec!["w[4]".to_string()]);
+    // the tip deflection row of C picks x_7 (q = [w1 psi1 ... w4 psi4])
+    assert_eq!(m.c[(0, 6)], 1.0);
+}
+
+#[test]
+fn config_errors_name_the_key() {
+    let e = Config::from_toml_str("[control]\ndisturbance = \"gusts\"\n", "c.toml").unwrap();
+    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    assert!(
+        m.contains("control.disturbance") && m.contains("gusts"),
+        "{m}"
+    );
+    let e = Config::from_toml_str("[control]\nmeasured = [5]\n", "c.toml").unwrap();
+    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    assert!(
+        m.contains("control.measured") && m.contains("node 5"),
+        "{m}"
+    );
+    let e = Config::from_toml_str("[control]\ndisturbance = [0]\n", "c.toml").unwrap();
+    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    assert!(
+        m.contains("control.disturbance") && m.contains("DOF 0"),
+        "{m}"
+    );
+    let e = Config::from_toml_str("[control.weights]\nu = [0.1, 0.2]\n", "c.toml").unwrap();
+    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    assert!(
+        m.contains("control.weights.u") && m.contains("2 entries"),
+        "{m}"
+    );
+    let e = Config::from_toml_str(
+        "[control.weights]\ne = { gain = 1.0, poles = [0.5] }\n",
+        "c.toml",
+    )
+    .unwrap();
+    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    assert!(
+        m.contains("control.weights.e") && m.contains("pole 0.5"),
+        "{m}"
+    );
+    let e = Config::from_toml_str("[control]\ngamma_tol = 0.0\n", "c.toml").unwrap();
+    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    assert!(m.contains("control.gamma_tol"), "{m}");
+    let m = Config::from_toml_str("[control]\ngama_tol = 0.1\n", "c.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(m.contains("gama_tol"), "{m}");
+}

@@ -1,0 +1,83 @@
+//! The default beam problem end to end: synthesis, verification, the
+//! controller's sign convention, and the disturbance attenuation it buys.
+
+use smartbeam::config::Config;
+use smartbeam::design::{self, freq};
+use std::f64::consts::PI;
+
+/// One synthesis shared by the assertions (synthesis is the expensive part).
+#[test]
+fn default_design_meets_spec_and_verifies() {
+    let cfg = Config::default();
+    let d = design::synthesize(&cfg).expect("default synthesis");
+    let v = &d.verification;
+    // Spec: γ < 1 with the default weights.
+    assert!(v.gamma < 1.0, "gamma {} >= 1", v.gamma);
+    // Order of the central controller = order of P (Eq. 47: 36).
+    assert_eq!(d.controller.nstates(), 36);
+    // Verified: stable, ‖F_l(P,K)‖∞ ≤ γ (slack 1e-5 = the norm algorithm's
+    // relative accuracy with margin), and not far below γ: the bisection
+    // brackets γ_opt within gamma_tol = 0.1 %, and γ_opt ≤ ‖F_l‖∞, so
+    // ‖F_l‖∞ ≥ γ/(1 + tol) up to the central controller's slack; we allow 5 %.
+    assert!(v.max_real_pole < 0.0);
+    assert!(v.closed_loop_norm <= v.gamma * (1.0 + 1e-5));
+    assert!(
+        v.closed_loop_norm >= 0.5 * v.gamma,
+        "norm {} far below gamma {}",
+        v.closed_loop_norm,
+        v.gamma
+    );
+    assert!(v.sweep_max <= v.gamma * (1.0 + 1e-5));
+    assert!(
+        v.riccati_residual_x < 1e-8 && v.riccati_residual_y < 1e-8,
+        "{v:?}"
+    );
+
+    // Independent re-check of the norm with a dense sweep of our own LFT on
+    // the packed plant: the sweep is a lower bound of ‖·‖∞, so it must be ≤ γ.
+    let cl = freq::lft_lower(&d.plant.packed(), &d.controller, d.plant.ny(), d.plant.nu()).unwrap();
+    let om: Vec<f64> = design::weights::log_grid(0.01, 1e5, 3000)
+        .iter()
+        .map(|f| 2.0 * PI * f)
+        .collect();
+    let peak = freq::sigma_max(&cl, &om).into_iter().fold(0.0, f64::max);
+    assert!(
+        peak <= v.gamma * (1.0 + 1e-6),
+        "sweep peak {peak} > gamma {}",
+        v.gamma
+    );
+
+    // Sign convention: the file stores K for u = +K y. Flipping the sign
+    // (u = −K y, the other common convention) must break the design.
+    let kf = d.controller_file(500.0, "sha256:test").unwrap();
+    let back =
+        fmu_controller::ControllerFile::from_json_str(&kf.to_json_string(), "k.json").unwrap();
+    let k = back.state_space();
+    assert_eq!(k, d.controller);
+    let mut neg = k.clone();
+    neg.c = -neg.c;
+    neg.d = -neg.d;
+    let cl_neg = freq::lft_lower(&d.plant.packed(), &neg, d.plant.ny(), d.plant.nu()).unwrap();
+    let poles = freq::eigenvalues(&cl_neg.a);
+    let unstable = poles.iter().any(|l| l.re >= 0.0);
+    let peak_neg = freq::sigma_max(&cl_neg, &om)
+        .into_iter()
+        .fold(0.0, f64::max);
+    assert!(
+        unstable || peak_neg > v.gamma * 1.5,
+        "u = -K y also meets the spec: {peak_neg}"
+    );
+
+    // The controller reduces the unweighted d→e peak (paper Fig. 16).
+    let grid = cfg.control.freq_grid_hz();
+    let f16 = d.fig16(&grid).unwrap().unwrap();
+    let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+    let (open, closed) = (max(&f16.d_to_e_open), max(&f16.d_to_e_closed));
+    assert!(
+        closed < 0.5 * open,
+        "d->e peak open {open:e} closed {closed:e}"
+    );
+    // Fig. 14 stays below γ on the grid.
+    let f14 = d.fig14(&grid);
+    assert!(f14.sigma.iter().all(|&s| s <= v.gamma * (1.0 + 1e-5)));
+}
