@@ -1,1 +1,727 @@
-//! The plant FMU: value-reference table and model hooks for the shared `fmi2` layer.
+//! The plant FMU (`SmartBeamPlant`): the value-reference table, the model hooks for the
+//! shared `fmi2` layer, and the one `export_fmu2!` call that defines the C ABI.
+//!
+//! # Variables
+//! The mesh and patch layout come from `resources/beam.toml` (read at fmi2Instantiate)
+//! and decide the variable list; value references are positions in one table
+//! ([`PlantLayout`]) that drives fmi2Get/SetReal *and* generates modelDescription.xml
+//! (so the two cannot disagree; the GUID is the hash of that description):
+//!
+//! | vr | variables | causality / variability |
+//! |---|---|---|
+//! | 0..np | beam parameters `E`, `rho`, `E_p`, `d31`, `rho_p`, `xi33`, `L`, `b`, `h`, `b_S`, `h_S`, `b_A`, `h_A`, `alpha`, `beta` (Rayleigh) or `zeta` (modal) | parameter / fixed |
+//! | then | `u[1..n_a]`, `p_wind`, `d[1..2n]`, `a_base` | input / continuous |
+//! | then | `w[1..n]`, `psi[1..n]`, `v_sensor[1..n_s]`, `base_shear`, `base_moment` | output / continuous |
+//!
+//! Changing `L` scales the patch positions with it (the layout is fixed in element
+//! terms). Parameters are settable until fmi2ExitInitializationMode, where the beam is
+//! rebuilt (`Beam::from_config` → `plant_system()`).
+//!
+//! # Stepping
+//! Inputs are held over a communication step, so the exact solution of
+//! ẋ = A x + B u over [t, t+h] is the zero-order-hold map
+//! x⁺ = A_d x + B_d u with [A_d B_d; 0 I] = exp([A B; 0 0] h) (`lti::discretize::zoh`).
+//! The pair is cached per step size (a few entries keyed by the bits of h), so a
+//! fixed-step run costs one exponential, and variable step sizes are exact too. Outputs
+//! are y = C x + D u, computed lazily when read (D ≠ 0 only in the support-reaction rows).
+
+use crate::beam::Beam;
+use crate::config::{BeamConfig, DampingModel, Zeta};
+use fmi2::{Model, ModelError, Phase, VarType};
+use lti::discretize::{zoh, Zoh};
+use modeldescription::{
+    BaseUnit, DefaultExperiment, ModelDescriptionBuilder, ScalarVariable, Unit, Variability,
+};
+use nalgebra::{DMatrix, DVector};
+use std::path::Path;
+use std::sync::Arc;
+
+/// The model identifier (shared-library name, C symbol prefix in tools).
+pub const MODEL_IDENTIFIER: &str = "SmartBeamPlant";
+/// The beam configuration file inside the FMU's `resources/`.
+pub const RESOURCE_FILE: &str = "beam.toml";
+/// How many (h, A_d, B_d) triples are cached; a master alternating between a few step
+/// sizes (e.g. a last shortened step) never recomputes an exponential.
+pub const ZOH_CACHE_SIZE: usize = 8;
+
+/// One beam parameter exposed as an FMI parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Param {
+    /// Host Young's modulus E [Pa].
+    E,
+    /// Host density ρ [kg/m³].
+    Rho,
+    /// Piezo Young's modulus E_p [Pa].
+    Ep,
+    /// Piezo strain constant d31 [m/V].
+    D31,
+    /// Piezo density ρ_p [kg/m³].
+    RhoP,
+    /// Piezo permittivity ξ33 [F/m].
+    Xi33,
+    /// Beam length L [m] (patch positions scale with it).
+    Length,
+    /// Host width b [m].
+    Width,
+    /// Host thickness h [m].
+    Thickness,
+    /// Sensor width b_S [m].
+    SensorWidth,
+    /// Sensor thickness h_S [m].
+    SensorThickness,
+    /// Actuator width b_A [m].
+    ActuatorWidth,
+    /// Actuator thickness h_A [m].
+    ActuatorThickness,
+    /// Rayleigh α [1/s].
+    Alpha,
+    /// Rayleigh β [s].
+    Beta,
+    /// Uniform modal damping ratio ζ [-].
+    Zeta,
+}
+
+impl Param {
+    /// (FMI name, unit, description).
+    pub fn meta(self) -> (&'static str, &'static str, &'static str) {
+        match self {
+            Param::E => ("E", "Pa", "Young's modulus of the host beam"),
+            Param::Rho => ("rho", "kg/m3", "Density of the host beam"),
+            Param::Ep => ("E_p", "Pa", "Young's modulus of the piezo layers"),
+            Param::D31 => ("d31", "m/V", "Piezoelectric strain constant d31"),
+            Param::RhoP => ("rho_p", "kg/m3", "Density of the piezo layers"),
+            Param::Xi33 => ("xi33", "F/m", "Permittivity xi33 of the piezo layers"),
+            Param::Length => ("L", "m", "Beam length (patch positions scale with it)"),
+            Param::Width => ("b", "m", "Width of the host beam"),
+            Param::Thickness => ("h", "m", "Thickness of the host beam"),
+            Param::SensorWidth => ("b_S", "m", "Sensor layer width"),
+            Param::SensorThickness => ("h_S", "m", "Sensor layer thickness"),
+            Param::ActuatorWidth => ("b_A", "m", "Actuator layer width"),
+            Param::ActuatorThickness => ("h_A", "m", "Actuator layer thickness"),
+            Param::Alpha => ("alpha", "1/s", "Rayleigh damping: mass coefficient"),
+            Param::Beta => ("beta", "s", "Rayleigh damping: stiffness coefficient"),
+            Param::Zeta => ("zeta", "1", "Modal damping ratio (every mode)"),
+        }
+    }
+
+    /// The value in `c`.
+    pub fn get(self, c: &BeamConfig) -> f64 {
+        match self {
+            Param::E => c.host.youngs_modulus,
+            Param::Rho => c.host.density,
+            Param::Ep => c.piezo.youngs_modulus,
+            Param::D31 => c.piezo.d31,
+            Param::RhoP => c.piezo.density,
+            Param::Xi33 => c.piezo.permittivity,
+            Param::Length => c.length,
+            Param::Width => c.width,
+            Param::Thickness => c.thickness,
+            Param::SensorWidth => c.piezo.sensor_width,
+            Param::SensorThickness => c.piezo.sensor_thickness,
+            Param::ActuatorWidth => c.piezo.actuator_width,
+            Param::ActuatorThickness => c.piezo.actuator_thickness,
+            Param::Alpha => c.damping.alpha,
+            Param::Beta => c.damping.beta,
+            Param::Zeta => c.damping.zeta.of_mode(0),
+        }
+    }
+
+    /// Writes `v` into `c` (for `L`, the patches scale along).
+    fn apply(self, c: &mut BeamConfig, v: f64) {
+        match self {
+            Param::E => c.host.youngs_modulus = v,
+            Param::Rho => c.host.density = v,
+            Param::Ep => c.piezo.youngs_modulus = v,
+            Param::D31 => c.piezo.d31 = v,
+            Param::RhoP => c.piezo.density = v,
+            Param::Xi33 => c.piezo.permittivity = v,
+            Param::Length => {
+                let s = v / c.length;
+                for p in &mut c.patches {
+                    p.start *= s;
+                    p.end *= s;
+                }
+                c.length = v;
+            }
+            Param::Width => c.width = v,
+            Param::Thickness => c.thickness = v,
+            Param::SensorWidth => c.piezo.sensor_width = v,
+            Param::SensorThickness => c.piezo.sensor_thickness = v,
+            Param::ActuatorWidth => c.piezo.actuator_width = v,
+            Param::ActuatorThickness => c.piezo.actuator_thickness = v,
+            Param::Alpha => c.damping.alpha = v,
+            Param::Beta => c.damping.beta = v,
+            Param::Zeta => c.damping.zeta = Zeta::Uniform(v),
+        }
+    }
+
+    /// Damping coefficients may be 0; everything else must be > 0.
+    fn allows_zero(self) -> bool {
+        matches!(self, Param::Alpha | Param::Beta | Param::Zeta)
+    }
+}
+
+/// The value-reference table of one mesh/patch layout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantLayout {
+    /// Parameters, vr 0..params.len().
+    pub params: Vec<Param>,
+    /// Number of free nodes n (= elements).
+    pub n: usize,
+    /// Actuators n_a.
+    pub na: usize,
+    /// Sensors n_s.
+    pub ns: usize,
+}
+
+impl PlantLayout {
+    /// The layout implied by a beam configuration.
+    pub fn of(config: &BeamConfig) -> Self {
+        use Param::*;
+        let mut params = vec![
+            E,
+            Rho,
+            Ep,
+            D31,
+            RhoP,
+            Xi33,
+            Length,
+            Width,
+            Thickness,
+            SensorWidth,
+            SensorThickness,
+            ActuatorWidth,
+            ActuatorThickness,
+        ];
+        match config.damping.model {
+            DampingModel::Rayleigh => params.extend([Alpha, Beta]),
+            DampingModel::Modal => params.push(Zeta),
+        }
+        let np = config.patches.len();
+        PlantLayout {
+            params,
+            n: config.elements,
+            na: np,
+            ns: np,
+        }
+    }
+
+    /// Number of plant inputs: n_a + 1 + 2n + 1.
+    pub fn n_inputs(&self) -> usize {
+        self.na + 2 * self.n + 2
+    }
+
+    /// Number of plant outputs: 2n + n_s + 2.
+    pub fn n_outputs(&self) -> usize {
+        2 * self.n + self.ns + 2
+    }
+
+    /// First input vr.
+    pub fn input_vr0(&self) -> u32 {
+        self.params.len() as u32
+    }
+
+    /// First output vr.
+    pub fn output_vr0(&self) -> u32 {
+        (self.params.len() + self.n_inputs()) as u32
+    }
+
+    /// Total number of Real variables.
+    pub fn n_vars(&self) -> usize {
+        self.params.len() + self.n_inputs() + self.n_outputs()
+    }
+
+    /// What `vr` is.
+    pub fn classify(&self, vr: u32) -> Option<Slot> {
+        let v = vr as usize;
+        let np = self.params.len();
+        if v < np {
+            Some(Slot::Param(v))
+        } else if v < np + self.n_inputs() {
+            Some(Slot::Input(v - np))
+        } else if v < self.n_vars() {
+            Some(Slot::Output(v - np - self.n_inputs()))
+        } else {
+            None
+        }
+    }
+
+    /// Variable names in vr order.
+    pub fn names(&self) -> Vec<String> {
+        let mut v: Vec<String> = self.params.iter().map(|p| p.meta().0.to_string()).collect();
+        v.extend((1..=self.na).map(|i| format!("u[{i}]")));
+        v.push("p_wind".into());
+        v.extend((1..=2 * self.n).map(|i| format!("d[{i}]")));
+        v.push("a_base".into());
+        v.extend((1..=self.n).map(|i| format!("w[{i}]")));
+        v.extend((1..=self.n).map(|i| format!("psi[{i}]")));
+        v.extend((1..=self.ns).map(|i| format!("v_sensor[{i}]")));
+        v.push("base_shear".into());
+        v.push("base_moment".into());
+        v
+    }
+}
+
+/// What a value reference addresses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Slot {
+    /// Parameter index.
+    Param(usize),
+    /// Input index (into the plant input vector).
+    Input(usize),
+    /// Output index (into the plant output vector).
+    Output(usize),
+}
+
+fn unit(name: &str, kg: i32, m: i32, s: i32, a: i32, rad: i32) -> Unit {
+    Unit::si(
+        name,
+        BaseUnit {
+            kg,
+            m,
+            s,
+            a,
+            rad,
+            ..Default::default()
+        },
+    )
+}
+
+/// Builds modelDescription.xml's content from the layout and the (resource) config whose
+/// values are the parameter start values; `d` is the plant's feedthrough matrix, whose
+/// nonzero pattern gives the output dependencies.
+pub fn model_description(
+    layout: &PlantLayout,
+    config: &BeamConfig,
+    d: &DMatrix<f64>,
+) -> Result<modeldescription::ModelDescription, ModelError> {
+    let mut b = ModelDescriptionBuilder::new("SmartBeamPlant", MODEL_IDENTIFIER);
+    b.description(
+        "Piezo-laminated smart cantilever beam (Euler-Bernoulli FE, piezo sensors/actuators), \
+         exact zero-order-hold stepping",
+    )
+    .generation_tool(concat!("smartbeam ", env!("CARGO_PKG_VERSION")));
+    {
+        let cs = b.co_simulation_mut();
+        cs.can_handle_variable_communication_step_size = Some(true);
+        cs.can_get_and_set_fmu_state = Some(true);
+        cs.can_serialize_fmu_state = Some(true);
+        cs.can_interpolate_inputs = Some(false);
+        cs.max_output_derivative_order = Some(0);
+        cs.can_run_asynchronuously = Some(false);
+        cs.can_be_instantiated_only_once_per_process = Some(false);
+        cs.can_not_use_memory_management_functions = Some(true);
+        cs.provides_directional_derivative = Some(false);
+    }
+    for u in [
+        unit("m", 0, 1, 0, 0, 0),
+        unit("rad", 0, 0, 0, 0, 1),
+        unit("V", 1, 2, -3, -1, 0),
+        unit("Pa", 1, -1, -2, 0, 0),
+        unit("N", 1, 1, -2, 0, 0),
+        unit("N.m", 1, 2, -2, 0, 0),
+        unit("m/s2", 0, 1, -2, 0, 0),
+        unit("kg/m3", 1, -3, 0, 0, 0),
+        unit("m/V", -1, -1, 3, 1, 0),
+        unit("F/m", -1, -3, 4, 2, 0),
+        unit("1/s", 0, 0, -1, 0, 0),
+        unit("s", 0, 0, 1, 0, 0),
+        unit("1", 0, 0, 0, 0, 0),
+    ] {
+        b.unit(u);
+    }
+    for (name, desc) in fmi2::LOG_CATEGORIES {
+        b.log_category(*name, *desc);
+    }
+    b.default_experiment(DefaultExperiment {
+        start_time: Some(0.0),
+        stop_time: Some(1.0),
+        tolerance: None,
+        step_size: Some(1e-3),
+    });
+    let names = layout.names();
+    let mut vr = 0u32;
+    for p in &layout.params {
+        let (name, u, desc) = p.meta();
+        b.add_variable(
+            ScalarVariable::real(name, vr)
+                .description(desc)
+                .parameter()
+                .variability(Variability::Fixed)
+                .start(p.get(config))
+                .unit(u),
+        );
+        vr += 1;
+    }
+    let n2 = 2 * layout.n;
+    let mut input_idx = Vec::with_capacity(layout.n_inputs());
+    for k in 0..layout.n_inputs() {
+        let (u, desc) = if k < layout.na {
+            ("V", "Actuator voltage")
+        } else if k == layout.na {
+            ("Pa", "Uniform wind pressure on the beam face")
+        } else if k < layout.na + 1 + n2 {
+            let j = k - layout.na - 1;
+            if j % 2 == 0 {
+                ("N", "Generalized nodal force on a deflection DOF")
+            } else {
+                ("N.m", "Generalized nodal moment on a rotation DOF")
+            }
+        } else {
+            ("m/s2", "Base (support) acceleration")
+        };
+        input_idx.push(
+            b.add_variable(
+                ScalarVariable::real(names[vr as usize].clone(), vr)
+                    .description(desc)
+                    .input()
+                    .start(0.0)
+                    .unit(u),
+            ),
+        );
+        vr += 1;
+    }
+    for k in 0..layout.n_outputs() {
+        let (u, desc) = if k < layout.n {
+            ("m", "Nodal deflection (relative to the support)")
+        } else if k < 2 * layout.n {
+            ("rad", "Nodal rotation")
+        } else if k < 2 * layout.n + layout.ns {
+            ("V", "Sensor patch voltage")
+        } else if k == 2 * layout.n + layout.ns {
+            ("N", "Shear force the beam transmits into its support")
+        } else {
+            ("N.m", "Bending moment the beam transmits into its support")
+        };
+        let idx = b.add_variable(
+            ScalarVariable::real(names[vr as usize].clone(), vr)
+                .description(desc)
+                .output()
+                .unit(u),
+        );
+        let deps: Vec<usize> = (0..layout.n_inputs())
+            .filter(|&j| d[(k, j)] != 0.0)
+            .map(|j| input_idx[j])
+            .collect();
+        b.output_dependencies(idx, deps, None);
+        vr += 1;
+    }
+    debug_assert_eq!(vr as usize, layout.n_vars());
+    b.build()
+        .map_err(|e| ModelError::Other(format!("modelDescription: {e}")))
+}
+
+/// The built continuous-time plant and its per-step-size ZOH cache.
+#[derive(Debug)]
+struct Built {
+    /// Parameter values it was built with (bit-compared to decide on a rebuild).
+    params: Vec<f64>,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+}
+
+/// The plant FMU model (implements [`fmi2::Model`]).
+#[derive(Debug, Clone)]
+pub struct PlantFmu {
+    base: BeamConfig,
+    layout: PlantLayout,
+    guid: String,
+    xml: Arc<String>,
+    params: Vec<f64>,
+    x: DVector<f64>,
+    u: DVector<f64>,
+    y: DVector<f64>,
+    y_valid: bool,
+    tmp: DVector<f64>,
+    built: Option<Arc<Built>>,
+    cache: Vec<Arc<Zoh>>,
+}
+
+fn read_config(resources: Option<&Path>) -> Result<BeamConfig, ModelError> {
+    let dir = resources.ok_or_else(|| ModelError::Resource {
+        path: RESOURCE_FILE.into(),
+        message: "no fmuResourceLocation given; the plant needs resources/beam.toml".into(),
+    })?;
+    let path = dir.join(RESOURCE_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| ModelError::Resource {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    BeamConfig::from_toml_str(&text, &path.display().to_string()).map_err(|e| {
+        ModelError::Resource {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
+    })
+}
+
+fn build(config: &BeamConfig, params: Vec<f64>) -> Result<Built, ModelError> {
+    let beam =
+        Beam::from_config(config).map_err(|e| ModelError::Other(format!("beam model: {e}")))?;
+    let ss = beam.plant_system();
+    if ss.a.iter().chain(ss.b.iter()).any(|v| !v.is_finite()) {
+        return Err(ModelError::Other(
+            "beam model: non-finite state-space matrices".into(),
+        ));
+    }
+    Ok(Built {
+        params,
+        a: ss.a,
+        b: ss.b,
+        c: ss.c,
+        d: ss.d,
+    })
+}
+
+impl PlantFmu {
+    /// Builds the plant from a beam configuration (what fmi2Instantiate does with
+    /// `resources/beam.toml`); computes the model description and its GUID.
+    pub fn from_config(config: BeamConfig) -> Result<Self, ModelError> {
+        config.validate().map_err(|e| ModelError::Resource {
+            path: RESOURCE_FILE.into(),
+            message: e.to_string(),
+        })?;
+        let layout = PlantLayout::of(&config);
+        let params: Vec<f64> = layout.params.iter().map(|p| p.get(&config)).collect();
+        let built = build(&config, params.clone())?;
+        let md = model_description(&layout, &config, &built.d)?;
+        let nx = built.a.nrows();
+        Ok(PlantFmu {
+            guid: md.guid.clone(),
+            xml: Arc::new(md.to_xml_string()),
+            x: DVector::zeros(nx),
+            u: DVector::zeros(layout.n_inputs()),
+            y: DVector::zeros(layout.n_outputs()),
+            y_valid: false,
+            tmp: DVector::zeros(nx),
+            params,
+            layout,
+            base: config,
+            built: Some(Arc::new(built)),
+            cache: Vec::new(),
+        })
+    }
+
+    /// The variable table.
+    pub fn layout(&self) -> &PlantLayout {
+        &self.layout
+    }
+
+    /// The configuration with the current parameter values applied.
+    pub fn current_config(&self) -> BeamConfig {
+        let mut c = self.base.clone();
+        for (p, &v) in self.layout.params.iter().zip(&self.params) {
+            if p.get(&c).to_bits() != v.to_bits() {
+                p.apply(&mut c, v);
+            }
+        }
+        c
+    }
+
+    /// Rebuilds the plant if the parameters changed since the last build.
+    fn ensure_built(&mut self) -> Result<Arc<Built>, ModelError> {
+        if let Some(b) = &self.built {
+            if b.params
+                .iter()
+                .zip(&self.params)
+                .all(|(a, c)| a.to_bits() == c.to_bits())
+            {
+                return Ok(b.clone());
+            }
+        }
+        let b = Arc::new(build(&self.current_config(), self.params.clone())?);
+        self.built = Some(b.clone());
+        self.cache.clear();
+        self.y_valid = false;
+        Ok(b)
+    }
+
+    /// The ZOH pair for step `h` (cached).
+    fn zoh_for(&mut self, built: &Built, h: f64) -> Result<Arc<Zoh>, ModelError> {
+        if let Some(z) = self.cache.iter().find(|z| z.h.to_bits() == h.to_bits()) {
+            return Ok(z.clone());
+        }
+        let z = Arc::new(zoh(&built.a, &built.b, h).map_err(|e| ModelError::Other(e.to_string()))?);
+        if self.cache.len() >= ZOH_CACHE_SIZE {
+            self.cache.remove(0);
+        }
+        self.cache.push(z.clone());
+        Ok(z)
+    }
+
+    /// The continuous state x = [q; q̇].
+    pub fn state(&self) -> &DVector<f64> {
+        &self.x
+    }
+
+    fn outputs(&mut self) -> Result<&DVector<f64>, ModelError> {
+        if !self.y_valid {
+            let b = self.ensure_built()?;
+            self.y.gemv(1.0, &b.c, &self.x, 0.0);
+            self.y.gemv(1.0, &b.d, &self.u, 1.0);
+            self.y_valid = true;
+        }
+        Ok(&self.y)
+    }
+
+    fn param_name(&self, k: usize) -> &'static str {
+        self.layout.params[k].meta().0
+    }
+}
+
+impl Model for PlantFmu {
+    const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
+
+    fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
+        PlantFmu::from_config(read_config(resources)?)
+    }
+
+    fn guid(&self) -> String {
+        self.guid.clone()
+    }
+
+    fn model_description(&self) -> Result<String, ModelError> {
+        Ok((*self.xml).clone())
+    }
+
+    fn exit_initialization(&mut self) -> Result<(), ModelError> {
+        self.ensure_built()?;
+        Ok(())
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
+        let mut need_y = false;
+        for &vr in vrs {
+            match self.layout.classify(vr) {
+                None => {
+                    return Err(ModelError::UnknownValueReference {
+                        vr,
+                        ty: VarType::Real,
+                    })
+                }
+                Some(Slot::Output(_)) => need_y = true,
+                _ => {}
+            }
+        }
+        if need_y {
+            self.outputs()?;
+        }
+        for (v, &vr) in values.iter_mut().zip(vrs) {
+            *v = match self.layout.classify(vr) {
+                Some(Slot::Param(k)) => self.params[k],
+                Some(Slot::Input(k)) => self.u[k],
+                Some(Slot::Output(k)) => self.y[k],
+                None => unreachable!("checked above"),
+            };
+        }
+        Ok(())
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), ModelError> {
+        for (&vr, &v) in vrs.iter().zip(values) {
+            match self.layout.classify(vr) {
+                None => {
+                    return Err(ModelError::UnknownValueReference {
+                        vr,
+                        ty: VarType::Real,
+                    })
+                }
+                Some(Slot::Output(k)) => {
+                    return Err(ModelError::NotSettable {
+                        name: self.layout.names()[self.layout.output_vr0() as usize + k].clone(),
+                        vr,
+                        when: "(it is an output)".into(),
+                    })
+                }
+                Some(Slot::Param(k)) => {
+                    if phase == Phase::Stepping {
+                        return Err(ModelError::NotSettable {
+                            name: self.param_name(k).into(),
+                            vr,
+                            when: "after initialization (variability fixed)".into(),
+                        });
+                    }
+                    let p = self.layout.params[k];
+                    let ok = if p.allows_zero() { v >= 0.0 } else { v > 0.0 };
+                    if !ok {
+                        return Err(ModelError::BadValue {
+                            name: self.param_name(k).into(),
+                            value: v.to_string(),
+                            reason: if p.allows_zero() {
+                                "must be >= 0"
+                            } else {
+                                "must be > 0"
+                            }
+                            .into(),
+                        });
+                    }
+                }
+                Some(Slot::Input(_)) => {}
+            }
+        }
+        for (&vr, &v) in vrs.iter().zip(values) {
+            match self.layout.classify(vr) {
+                Some(Slot::Param(k)) => self.params[k] = v,
+                Some(Slot::Input(k)) => self.u[k] = v,
+                _ => {}
+            }
+        }
+        self.y_valid = false;
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
+        let built = self.ensure_built()?;
+        let z = self.zoh_for(&built, h)?;
+        self.tmp.gemv(1.0, &z.ad, &self.x, 0.0);
+        self.tmp.gemv(1.0, &z.bd, &self.u, 1.0);
+        std::mem::swap(&mut self.x, &mut self.tmp);
+        self.y_valid = false;
+        Ok(())
+    }
+
+    fn save_state(&self) -> Vec<u8> {
+        let mut v = Vec::with_capacity(24 + 8 * (self.params.len() + self.u.len() + self.x.len()));
+        for len in [self.params.len(), self.u.len(), self.x.len()] {
+            v.extend_from_slice(&(len as u64).to_le_bytes());
+        }
+        for f in self.params.iter().chain(self.u.iter()).chain(self.x.iter()) {
+            v.extend_from_slice(&f.to_bits().to_le_bytes());
+        }
+        v
+    }
+
+    fn load_state(&mut self, p: &[u8]) -> Result<(), ModelError> {
+        let word = |k: usize| -> Option<u64> {
+            p.get(8 * k..8 * k + 8)
+                .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+        };
+        let (np, nu, nx) = (self.params.len(), self.u.len(), self.x.len());
+        let lens = [word(0), word(1), word(2)];
+        if lens != [Some(np as u64), Some(nu as u64), Some(nx as u64)]
+            || p.len() != 8 * (3 + np + nu + nx)
+        {
+            return Err(ModelError::State(format!(
+                "payload does not match this plant's layout ({np} parameters, {nu} inputs, {nx} states)"
+            )));
+        }
+        let vals: Vec<f64> = (3..3 + np + nu + nx)
+            .map(|k| f64::from_bits(word(k).expect("length checked")))
+            .collect();
+        if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
+            return Err(ModelError::State(format!(
+                "payload value {k} is not finite"
+            )));
+        }
+        self.params.copy_from_slice(&vals[..np]);
+        self.u.copy_from_slice(&vals[np..np + nu]);
+        self.x.copy_from_slice(&vals[np + nu..]);
+        self.y_valid = false;
+        self.ensure_built()?;
+        Ok(())
+    }
+}
+
+fmi2::export_fmu2!(PlantFmu);
