@@ -1,0 +1,741 @@
+//! XML reader (quick-xml events).
+//!
+//! The document is first read into a small element tree (name, attributes, children, byte
+//! offset), then converted element by element. Every element and attribute the FMI 2.0
+//! schema defines for the parts of the standard this crate models is accepted; anything
+//! else — an unknown attribute, an element out of place, a malformed number — is a
+//! [`ReadError`] naming the element path (with the variable's name inside
+//! `ModelVariables`) and the attribute. `VendorAnnotations`, `Annotations` and
+//! `ModelExchange/SourceFiles` are skipped (tool-specific content); the `Enumeration` type
+//! and `DisplayUnit` are not supported and reported as unexpected elements.
+//!
+//! The reader does not validate against the standard's semantic rules: call
+//! [`ModelDescription::validate`] on the result for that.
+
+use quick_xml::events::Event;
+use quick_xml::Reader;
+
+use crate::error::ReadError;
+use crate::types::*;
+
+/// One parsed element.
+struct Node {
+    name: String,
+    attrs: Vec<(String, String)>,
+    children: Vec<Node>,
+    position: u64,
+}
+
+fn parse_tree(xml: &str) -> Result<Node, ReadError> {
+    let mut reader = Reader::from_str(xml);
+    reader.config_mut().trim_text(true);
+    let mut stack: Vec<Node> = Vec::new();
+    let mut root: Option<Node> = None;
+    let path = |stack: &[Node]| {
+        stack
+            .iter()
+            .map(|n| n.name.as_str())
+            .collect::<Vec<_>>()
+            .join("/")
+    };
+    loop {
+        let position = reader.buffer_position();
+        let event = reader.read_event().map_err(|source| ReadError::Xml {
+            position: reader.error_position(),
+            source,
+        })?;
+        match event {
+            Event::Start(_) | Event::Empty(_) => {
+                let is_empty = matches!(event, Event::Empty(_));
+                let (Event::Start(e) | Event::Empty(e)) = event else {
+                    unreachable!()
+                };
+                let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+                let mut attrs = Vec::new();
+                let element_path = || {
+                    let p = path(&stack);
+                    if p.is_empty() {
+                        name.clone()
+                    } else {
+                        format!("{p}/{name}")
+                    }
+                };
+                for a in e.attributes() {
+                    let a = a.map_err(|err| ReadError::BadAttribute {
+                        element: element_path(),
+                        position,
+                        message: err.to_string(),
+                    })?;
+                    let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
+                    let value = a
+                        .unescape_value()
+                        .map_err(|err| ReadError::BadAttribute {
+                            element: element_path(),
+                            position,
+                            message: format!("attribute {key}: {err}"),
+                        })?
+                        .into_owned();
+                    attrs.push((key, value));
+                }
+                let node = Node {
+                    name,
+                    attrs,
+                    children: Vec::new(),
+                    position,
+                };
+                if root.is_some() && stack.is_empty() {
+                    return Err(ReadError::UnexpectedElement {
+                        element: node.name,
+                        parent: "the document after its root element".into(),
+                        position,
+                    });
+                }
+                if is_empty {
+                    match stack.last_mut() {
+                        Some(parent) => parent.children.push(node),
+                        None => root = Some(node),
+                    }
+                } else {
+                    stack.push(node);
+                }
+            }
+            Event::End(_) => {
+                let node = stack.pop().expect("quick-xml checks that end tags match");
+                match stack.last_mut() {
+                    Some(parent) => parent.children.push(node),
+                    None => root = Some(node),
+                }
+            }
+            Event::Text(t) => {
+                let text = t.decode().map(|c| c.into_owned()).unwrap_or_default();
+                if !text.trim().is_empty() {
+                    return Err(ReadError::UnexpectedText {
+                        element: if stack.is_empty() {
+                            "the document".into()
+                        } else {
+                            path(&stack)
+                        },
+                        text,
+                    });
+                }
+            }
+            Event::CData(_) => {
+                return Err(ReadError::UnexpectedText {
+                    element: path(&stack),
+                    text: "<![CDATA[...]]>".into(),
+                })
+            }
+            Event::GeneralRef(r) => {
+                return Err(ReadError::UnexpectedText {
+                    element: path(&stack),
+                    text: format!("&{};", String::from_utf8_lossy(&r)),
+                })
+            }
+            Event::Decl(_) | Event::Comment(_) | Event::PI(_) | Event::DocType(_) => {}
+            Event::Eof => {
+                if !stack.is_empty() {
+                    return Err(ReadError::UnexpectedEof {
+                        element: path(&stack),
+                    });
+                }
+                break;
+            }
+        }
+    }
+    root.ok_or(ReadError::WrongRoot {
+        found: "no element at all".into(),
+    })
+}
+
+/// Attribute access for one element: each attribute is taken at most once, and
+/// [`Attrs::finish`] reports any the element does not define.
+struct Attrs<'a> {
+    element: String,
+    items: Vec<(&'a str, &'a str, bool)>,
+}
+
+impl<'a> Attrs<'a> {
+    fn new(node: &'a Node, element: String) -> Result<Self, ReadError> {
+        let mut items: Vec<(&str, &str, bool)> = Vec::new();
+        for (k, v) in &node.attrs {
+            if items.iter().any(|(k2, _, _)| k2 == k) {
+                return Err(ReadError::DuplicateAttribute {
+                    element,
+                    attribute: k.clone(),
+                });
+            }
+            items.push((k, v, false));
+        }
+        Ok(Self { element, items })
+    }
+
+    fn raw(&mut self, key: &'static str) -> Option<&'a str> {
+        let item = self.items.iter_mut().find(|(k, _, _)| *k == key)?;
+        item.2 = true;
+        Some(item.1)
+    }
+
+    fn invalid(&self, key: &str, value: &str, expected: &'static str) -> ReadError {
+        ReadError::InvalidValue {
+            element: self.element.clone(),
+            attribute: key.to_string(),
+            value: value.to_string(),
+            expected,
+        }
+    }
+
+    fn string(&mut self, key: &'static str) -> Option<String> {
+        self.raw(key).map(str::to_string)
+    }
+
+    fn required(&mut self, key: &'static str) -> Result<String, ReadError> {
+        self.string(key).ok_or_else(|| ReadError::MissingAttribute {
+            element: self.element.clone(),
+            attribute: key,
+        })
+    }
+
+    fn parsed<T>(
+        &mut self,
+        key: &'static str,
+        expected: &'static str,
+        parse: impl Fn(&str) -> Option<T>,
+    ) -> Result<Option<T>, ReadError> {
+        match self.raw(key) {
+            None => Ok(None),
+            Some(v) => parse(v.trim())
+                .map(Some)
+                .ok_or_else(|| self.invalid(key, v, expected)),
+        }
+    }
+
+    fn real(&mut self, key: &'static str) -> Result<Option<f64>, ReadError> {
+        self.parsed(key, "an xs:double", parse_real)
+    }
+
+    fn int(&mut self, key: &'static str) -> Result<Option<i32>, ReadError> {
+        self.parsed(key, "a 32-bit integer", |s| s.parse().ok())
+    }
+
+    fn uint(&mut self, key: &'static str) -> Result<Option<u32>, ReadError> {
+        self.parsed(key, "an unsigned 32-bit integer", |s| s.parse().ok())
+    }
+
+    fn index(&mut self, key: &'static str) -> Result<Option<usize>, ReadError> {
+        self.parsed(key, "an unsigned integer", |s| s.parse().ok())
+    }
+
+    fn boolean(&mut self, key: &'static str) -> Result<Option<bool>, ReadError> {
+        self.parsed(key, "an xs:boolean (true, false, 1, 0)", |s| match s {
+            "true" | "1" => Some(true),
+            "false" | "0" => Some(false),
+            _ => None,
+        })
+    }
+
+    fn finish(self) -> Result<(), ReadError> {
+        match self.items.iter().find(|(_, _, used)| !used) {
+            None => Ok(()),
+            Some((k, _, _)) => Err(ReadError::UnknownAttribute {
+                element: self.element,
+                attribute: k.to_string(),
+            }),
+        }
+    }
+}
+
+/// Parses an `xs:double` lexical form: decimal/scientific, `INF`, `-INF`, `NaN`.
+pub fn parse_real(s: &str) -> Option<f64> {
+    match s {
+        "INF" | "+INF" => Some(f64::INFINITY),
+        "-INF" => Some(f64::NEG_INFINITY),
+        "NaN" => Some(f64::NAN),
+        _ if !s.is_empty()
+            && s.bytes()
+                .all(|b| b.is_ascii_digit() || matches!(b, b'+' | b'-' | b'.' | b'e' | b'E')) =>
+        {
+            s.parse().ok()
+        }
+        _ => None,
+    }
+}
+
+fn enum_attr<T>(
+    a: &mut Attrs<'_>,
+    key: &'static str,
+    expected: &'static str,
+    parse: fn(&str) -> Option<T>,
+) -> Result<Option<T>, ReadError> {
+    a.parsed(key, expected, parse)
+}
+
+fn unexpected(child: &Node, parent: &str) -> ReadError {
+    ReadError::UnexpectedElement {
+        element: child.name.clone(),
+        parent: parent.to_string(),
+        position: child.position,
+    }
+}
+
+fn no_children(node: &Node, path: &str) -> Result<(), ReadError> {
+    match node.children.first() {
+        Some(c) => Err(unexpected(c, path)),
+        None => Ok(()),
+    }
+}
+
+fn read_co_simulation(node: &Node, path: &str) -> Result<CoSimulation, ReadError> {
+    let mut a = Attrs::new(node, path.to_string())?;
+    let cs = CoSimulation {
+        model_identifier: a.required("modelIdentifier")?,
+        needs_execution_tool: a.boolean("needsExecutionTool")?,
+        can_handle_variable_communication_step_size: a
+            .boolean("canHandleVariableCommunicationStepSize")?,
+        can_interpolate_inputs: a.boolean("canInterpolateInputs")?,
+        max_output_derivative_order: a.uint("maxOutputDerivativeOrder")?,
+        can_run_asynchronuously: a.boolean("canRunAsynchronuously")?,
+        can_be_instantiated_only_once_per_process: a
+            .boolean("canBeInstantiatedOnlyOncePerProcess")?,
+        can_not_use_memory_management_functions: a.boolean("canNotUseMemoryManagementFunctions")?,
+        can_get_and_set_fmu_state: a.boolean("canGetAndSetFMUstate")?,
+        can_serialize_fmu_state: a.boolean("canSerializeFMUstate")?,
+        provides_directional_derivative: a.boolean("providesDirectionalDerivative")?,
+    };
+    a.finish()?;
+    for c in &node.children {
+        if c.name != "SourceFiles" {
+            return Err(unexpected(c, path));
+        }
+    }
+    Ok(cs)
+}
+
+fn read_model_exchange(node: &Node, path: &str) -> Result<ModelExchange, ReadError> {
+    let mut a = Attrs::new(node, path.to_string())?;
+    let me = ModelExchange {
+        model_identifier: a.required("modelIdentifier")?,
+        needs_execution_tool: a.boolean("needsExecutionTool")?,
+        completed_integrator_step_not_needed: a.boolean("completedIntegratorStepNotNeeded")?,
+        can_be_instantiated_only_once_per_process: a
+            .boolean("canBeInstantiatedOnlyOncePerProcess")?,
+        can_not_use_memory_management_functions: a.boolean("canNotUseMemoryManagementFunctions")?,
+        can_get_and_set_fmu_state: a.boolean("canGetAndSetFMUstate")?,
+        can_serialize_fmu_state: a.boolean("canSerializeFMUstate")?,
+        provides_directional_derivative: a.boolean("providesDirectionalDerivative")?,
+    };
+    a.finish()?;
+    for c in &node.children {
+        if c.name != "SourceFiles" {
+            return Err(unexpected(c, path));
+        }
+    }
+    Ok(me)
+}
+
+fn read_units(node: &Node, path: &str) -> Result<Vec<Unit>, ReadError> {
+    Attrs::new(node, path.to_string())?.finish()?;
+    let mut units = Vec::new();
+    for (i, u) in node.children.iter().enumerate() {
+        if u.name != "Unit" {
+            return Err(unexpected(u, path));
+        }
+        let upath = format!("{path}/Unit[{}]", i + 1);
+        let mut a = Attrs::new(u, upath.clone())?;
+        let name = a.required("name")?;
+        a.finish()?;
+        let upath = format!("{path}/Unit {name:?}");
+        let mut base_unit = None;
+        for c in &u.children {
+            if c.name != "BaseUnit" {
+                return Err(unexpected(c, &upath));
+            }
+            if base_unit.is_some() {
+                return Err(ReadError::DuplicateElement {
+                    element: c.name.clone(),
+                    parent: upath,
+                });
+            }
+            let bpath = format!("{upath}/BaseUnit");
+            no_children(c, &bpath)?;
+            let mut a = Attrs::new(c, bpath)?;
+            base_unit = Some(BaseUnit {
+                kg: a.int("kg")?.unwrap_or(0),
+                m: a.int("m")?.unwrap_or(0),
+                s: a.int("s")?.unwrap_or(0),
+                a: a.int("A")?.unwrap_or(0),
+                k: a.int("K")?.unwrap_or(0),
+                mol: a.int("mol")?.unwrap_or(0),
+                cd: a.int("cd")?.unwrap_or(0),
+                rad: a.int("rad")?.unwrap_or(0),
+                factor: a.real("factor")?,
+                offset: a.real("offset")?,
+            });
+            a.finish()?;
+        }
+        units.push(Unit { name, base_unit });
+    }
+    Ok(units)
+}
+
+fn read_types(node: &Node, path: &str) -> Result<Vec<SimpleType>, ReadError> {
+    Attrs::new(node, path.to_string())?.finish()?;
+    let mut types = Vec::new();
+    for (i, t) in node.children.iter().enumerate() {
+        if t.name != "SimpleType" {
+            return Err(unexpected(t, path));
+        }
+        let mut a = Attrs::new(t, format!("{path}/SimpleType[{}]", i + 1))?;
+        let name = a.required("name")?;
+        let description = a.string("description");
+        a.finish()?;
+        let tpath = format!("{path}/SimpleType {name:?}");
+        let real = match t.children.as_slice() {
+            [r] if r.name == "Real" => r,
+            [] => {
+                return Err(ReadError::MissingElement {
+                    element: "Real",
+                    parent: tpath,
+                })
+            }
+            [r] => return Err(unexpected(r, &tpath)),
+            [_, r, ..] => return Err(unexpected(r, &tpath)),
+        };
+        let rpath = format!("{tpath}/Real");
+        no_children(real, &rpath)?;
+        let mut a = Attrs::new(real, rpath)?;
+        types.push(SimpleType {
+            name,
+            description,
+            quantity: a.string("quantity"),
+            unit: a.string("unit"),
+            min: a.real("min")?,
+            max: a.real("max")?,
+            nominal: a.real("nominal")?,
+        });
+        a.finish()?;
+    }
+    Ok(types)
+}
+
+fn read_log_categories(node: &Node, path: &str) -> Result<Vec<LogCategory>, ReadError> {
+    Attrs::new(node, path.to_string())?.finish()?;
+    let mut out = Vec::new();
+    for (i, c) in node.children.iter().enumerate() {
+        if c.name != "Category" {
+            return Err(unexpected(c, path));
+        }
+        let cpath = format!("{path}/Category[{}]", i + 1);
+        no_children(c, &cpath)?;
+        let mut a = Attrs::new(c, cpath)?;
+        out.push(LogCategory {
+            name: a.required("name")?,
+            description: a.string("description"),
+        });
+        a.finish()?;
+    }
+    Ok(out)
+}
+
+fn read_default_experiment(node: &Node, path: &str) -> Result<DefaultExperiment, ReadError> {
+    no_children(node, path)?;
+    let mut a = Attrs::new(node, path.to_string())?;
+    let e = DefaultExperiment {
+        start_time: a.real("startTime")?,
+        stop_time: a.real("stopTime")?,
+        tolerance: a.real("tolerance")?,
+        step_size: a.real("stepSize")?,
+    };
+    a.finish()?;
+    Ok(e)
+}
+
+fn read_variable(node: &Node, path: &str, i: usize) -> Result<ScalarVariable, ReadError> {
+    let mut a = Attrs::new(node, format!("{path}/ScalarVariable[{i}]"))?;
+    let name = a.required("name")?;
+    a.element = format!("{path}/ScalarVariable[{i}] {name:?}");
+    let vpath = a.element.clone();
+    let value_reference = a
+        .uint("valueReference")?
+        .ok_or_else(|| ReadError::MissingAttribute {
+            element: vpath.clone(),
+            attribute: "valueReference",
+        })?;
+    let description = a.string("description");
+    let causality = enum_attr(
+        &mut a,
+        "causality",
+        "one of parameter, calculatedParameter, input, output, local, independent",
+        Causality::parse,
+    )?;
+    let variability = enum_attr(
+        &mut a,
+        "variability",
+        "one of constant, fixed, tunable, discrete, continuous",
+        Variability::parse,
+    )?;
+    let initial = enum_attr(
+        &mut a,
+        "initial",
+        "one of exact, approx, calculated",
+        Initial::parse,
+    )?;
+    let can_handle_multiple_set_per_time_instant =
+        a.boolean("canHandleMultipleSetPerTimeInstant")?;
+    a.finish()?;
+
+    let mut var_type = None;
+    for c in &node.children {
+        if c.name == "Annotations" {
+            continue;
+        }
+        if var_type.is_some() {
+            return Err(unexpected(c, &vpath));
+        }
+        let tpath = format!("{vpath}/{}", c.name);
+        if !matches!(c.name.as_str(), "Real" | "Integer" | "Boolean" | "String") {
+            return Err(unexpected(c, &vpath));
+        }
+        no_children(c, &tpath)?;
+        let mut t = Attrs::new(c, tpath)?;
+        var_type = Some(match c.name.as_str() {
+            "Real" => VariableType::Real(RealType {
+                declared_type: t.string("declaredType"),
+                quantity: t.string("quantity"),
+                unit: t.string("unit"),
+                start: t.real("start")?,
+                min: t.real("min")?,
+                max: t.real("max")?,
+                nominal: t.real("nominal")?,
+                derivative: t.index("derivative")?,
+            }),
+            "Integer" => VariableType::Integer(IntegerType {
+                start: t.int("start")?,
+                min: t.int("min")?,
+                max: t.int("max")?,
+            }),
+            "Boolean" => VariableType::Boolean(BooleanType {
+                start: t.boolean("start")?,
+            }),
+            _ => VariableType::String(StringType {
+                start: t.string("start"),
+            }),
+        });
+        t.finish()?;
+    }
+    let var_type = var_type.ok_or(ReadError::MissingElement {
+        element: "Real|Integer|Boolean|String",
+        parent: vpath,
+    })?;
+    Ok(ScalarVariable {
+        name,
+        value_reference,
+        description,
+        causality,
+        variability,
+        initial,
+        can_handle_multiple_set_per_time_instant,
+        var_type,
+    })
+}
+
+fn read_unknowns(node: &Node, path: &str) -> Result<Vec<Unknown>, ReadError> {
+    Attrs::new(node, path.to_string())?.finish()?;
+    let mut out = Vec::new();
+    for (i, u) in node.children.iter().enumerate() {
+        if u.name != "Unknown" {
+            return Err(unexpected(u, path));
+        }
+        let upath = format!("{path}/Unknown[{}]", i + 1);
+        no_children(u, &upath)?;
+        let mut a = Attrs::new(u, upath.clone())?;
+        let index = a.index("index")?.ok_or(ReadError::MissingAttribute {
+            element: upath,
+            attribute: "index",
+        })?;
+        let dependencies = a.parsed("dependencies", "a list of unsigned integers", |s| {
+            s.split_whitespace().map(|x| x.parse().ok()).collect()
+        })?;
+        let dependencies_kind = a.parsed(
+            "dependenciesKind",
+            "a list of dependent, constant, fixed, tunable, discrete",
+            |s| s.split_whitespace().map(DependencyKind::parse).collect(),
+        )?;
+        a.finish()?;
+        out.push(Unknown {
+            index,
+            dependencies,
+            dependencies_kind,
+        });
+    }
+    Ok(out)
+}
+
+fn read_structure(node: &Node, path: &str) -> Result<ModelStructure, ReadError> {
+    Attrs::new(node, path.to_string())?.finish()?;
+    let mut ms = ModelStructure::default();
+    let order = ["Outputs", "Derivatives", "InitialUnknowns"];
+    let mut last = None;
+    for c in &node.children {
+        let Some(pos) = order.iter().position(|n| *n == c.name) else {
+            return Err(unexpected(c, path));
+        };
+        if last.is_some_and(|l| pos <= l) {
+            if last == Some(pos) {
+                return Err(ReadError::DuplicateElement {
+                    element: c.name.clone(),
+                    parent: path.to_string(),
+                });
+            }
+            return Err(unexpected(c, &format!("{path} (out of schema order)")));
+        }
+        last = Some(pos);
+        let list = read_unknowns(c, &format!("{path}/{}", c.name))?;
+        match pos {
+            0 => ms.outputs = list,
+            1 => ms.derivatives = list,
+            _ => ms.initial_unknowns = list,
+        }
+    }
+    Ok(ms)
+}
+
+impl ModelDescription {
+    /// Parses a `modelDescription.xml` document (see the module docs for what is accepted).
+    ///
+    /// The result is not validated; call [`ModelDescription::validate`] for the standard's
+    /// rules and [`ModelDescription::check_guid`] to detect a stale GUID.
+    pub fn from_xml_str(xml: &str) -> Result<Self, ReadError> {
+        let root = parse_tree(xml)?;
+        if root.name != "fmiModelDescription" {
+            return Err(ReadError::WrongRoot {
+                found: format!("<{}>", root.name),
+            });
+        }
+        let path = "fmiModelDescription";
+        let mut a = Attrs::new(&root, path.to_string())?;
+        let fmi_version = a.required("fmiVersion")?;
+        let model_name = a.required("modelName")?;
+        let guid = a.required("guid")?;
+        let description = a.string("description");
+        let author = a.string("author");
+        let version = a.string("version");
+        let copyright = a.string("copyright");
+        let license = a.string("license");
+        let generation_tool = a.string("generationTool");
+        let generation_date_and_time = a.string("generationDateAndTime");
+        let variable_naming_convention = enum_attr(
+            &mut a,
+            "variableNamingConvention",
+            "flat or structured",
+            NamingConvention::parse,
+        )?;
+        let number_of_event_indicators = a.uint("numberOfEventIndicators")?;
+        a.finish()?;
+
+        // Schema order of the children; each at most once, ModelVariables and
+        // ModelStructure required.
+        const ORDER: [&str; 9] = [
+            "ModelExchange",
+            "CoSimulation",
+            "UnitDefinitions",
+            "TypeDefinitions",
+            "LogCategories",
+            "DefaultExperiment",
+            "VendorAnnotations",
+            "ModelVariables",
+            "ModelStructure",
+        ];
+        let mut md = ModelDescription {
+            fmi_version,
+            model_name,
+            guid,
+            description,
+            author,
+            version,
+            copyright,
+            license,
+            generation_tool,
+            generation_date_and_time,
+            variable_naming_convention,
+            number_of_event_indicators,
+            model_exchange: None,
+            co_simulation: None,
+            unit_definitions: Vec::new(),
+            type_definitions: Vec::new(),
+            log_categories: Vec::new(),
+            default_experiment: None,
+            model_variables: Vec::new(),
+            model_structure: ModelStructure::default(),
+        };
+        let mut last: Option<usize> = None;
+        let mut seen_variables = false;
+        let mut seen_structure = false;
+        for c in &root.children {
+            let Some(pos) = ORDER.iter().position(|n| *n == c.name) else {
+                return Err(unexpected(c, path));
+            };
+            if let Some(l) = last {
+                if pos == l {
+                    return Err(ReadError::DuplicateElement {
+                        element: c.name.clone(),
+                        parent: path.into(),
+                    });
+                }
+                if pos < l {
+                    return Err(unexpected(
+                        c,
+                        &format!("{path} (schema order: it must come before <{}>)", ORDER[l]),
+                    ));
+                }
+            }
+            last = Some(pos);
+            let cpath = format!("{path}/{}", c.name);
+            match pos {
+                0 => md.model_exchange = Some(read_model_exchange(c, &cpath)?),
+                1 => md.co_simulation = Some(read_co_simulation(c, &cpath)?),
+                2 => md.unit_definitions = read_units(c, &cpath)?,
+                3 => md.type_definitions = read_types(c, &cpath)?,
+                4 => md.log_categories = read_log_categories(c, &cpath)?,
+                5 => md.default_experiment = Some(read_default_experiment(c, &cpath)?),
+                6 => {}
+                7 => {
+                    seen_variables = true;
+                    Attrs::new(c, cpath.clone())?.finish()?;
+                    for (i, v) in c.children.iter().enumerate() {
+                        if v.name != "ScalarVariable" {
+                            return Err(unexpected(v, &cpath));
+                        }
+                        md.model_variables.push(read_variable(v, &cpath, i + 1)?);
+                    }
+                }
+                _ => {
+                    seen_structure = true;
+                    md.model_structure = read_structure(c, &cpath)?;
+                }
+            }
+        }
+        if !seen_variables {
+            return Err(ReadError::MissingElement {
+                element: "ModelVariables",
+                parent: path.into(),
+            });
+        }
+        if !seen_structure {
+            return Err(ReadError::MissingElement {
+                element: "ModelStructure",
+                parent: path.into(),
+            });
+        }
+        Ok(md)
+    }
+
+    /// [`Self::from_xml_str`] on bytes (which must be UTF-8, as FMI 2.0 requires).
+    pub fn from_xml_bytes(bytes: &[u8]) -> Result<Self, ReadError> {
+        let text = std::str::from_utf8(bytes).map_err(|e| ReadError::BadAttribute {
+            element: "the document".into(),
+            position: e.valid_up_to() as u64,
+            message: format!("input is not UTF-8: {e}"),
+        })?;
+        Self::from_xml_str(text)
+    }
+}
