@@ -53,6 +53,16 @@ pub(crate) fn inverse(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     r.iter().all(|v| v.is_finite()).then_some(r)
 }
 
+/// Inverse and `ln|det M|` from one partial-pivoting LU (faer); `None` when
+/// the inverse is not finite.
+pub(crate) fn inverse_logdet(m: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
+    let lu = to_faer(m).partial_piv_lu();
+    let u = lu.U();
+    let logdet: f64 = (0..u.nrows()).map(|i| u[(i, i)].abs().ln()).sum();
+    let r = from_faer(lu.inverse().as_ref());
+    r.iter().all(|v| v.is_finite()).then_some((r, logdet))
+}
+
 /// Matrix product through faer (much faster than nalgebra's for n ≳ 100).
 pub(crate) fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     let fa = to_faer(a);

@@ -31,6 +31,9 @@ use crate::freqresp::FreqEvaluator;
 use crate::statespace::StateSpace;
 use nalgebra::DMatrix;
 
+/// How many of the least damped poles seed the initial lower bound.
+const MAX_POLE_PROBES: usize = 40;
+
 /// Error computing an H∞ norm.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum HinfNormError {
@@ -209,9 +212,19 @@ pub fn hinf_norm(sys: &StateSpace, opts: &HinfNormOptions) -> Result<HinfNorm, H
         lower = g0;
         peak = 0.0;
     }
-    for z in &poles {
-        for w in [z.im.abs(), z.norm()] {
-            if w > 0.0 {
+    // Candidate pole frequencies: the MAX_POLE_PROBES least damped poles
+    // (ζ = −Re λ/|λ| ascending), at |Im λ| — the resonance peaks.
+    let mut probes: Vec<(f64, f64)> = poles
+        .iter()
+        .filter(|z| z.im > 0.0)
+        .map(|z| (-z.re / z.norm(), z.im))
+        .collect();
+    probes.sort_by(|x, y| x.0.partial_cmp(&y.0).unwrap_or(std::cmp::Ordering::Equal));
+    probes.truncate(MAX_POLE_PROBES);
+    let smallest = poles.iter().map(|z| z.norm()).fold(f64::INFINITY, f64::min);
+    for w in probes.iter().map(|p| p.1).chain([smallest]) {
+        {
+            if w > 0.0 && w.is_finite() {
                 let s = fr.sigma_max(w);
                 if s > lower {
                     lower = s;

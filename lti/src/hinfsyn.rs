@@ -677,11 +677,21 @@ fn care_sign(
     }
     let mut z = h;
     let mut converged = false;
+    let dim = (2 * n) as f64;
     for it in 0..100 {
-        let zi =
-            dense::inverse(&z).ok_or("Hamiltonian iterate singular (imaginary-axis eigenvalue)")?;
-        let (nz, ni) = (z.norm(), zi.norm());
-        let c = if it < 60 { (ni / nz).sqrt() } else { 1.0 };
+        let (zi, logdet) = dense::inverse_logdet(&z)
+            .ok_or("Hamiltonian iterate singular (imaginary-axis eigenvalue)")?;
+        // Determinantal scaling c = |det Z|^(−1/2n) (Byers) while far from
+        // convergence (it equalizes widely spread eigenvalue moduli, e.g.
+        // 1 rad/s weights beside 1e5 rad/s modes); Frobenius scaling
+        // sqrt(‖Z⁻¹‖/‖Z‖) later, none in the final quadratic phase.
+        let c = if it < 6 {
+            (-logdet / dim).exp()
+        } else if it < 60 {
+            (zi.norm() / z.norm()).sqrt()
+        } else {
+            1.0
+        };
         let znew = (&z * c + &zi / c) * 0.5;
         let diff = (&znew - &z).norm();
         let scale = znew.norm();
