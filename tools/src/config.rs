@@ -39,15 +39,29 @@ pub enum ConfigFileError {
         /// The parser's message (names the key and line).
         message: String,
     },
+    /// The `[beam]` section has an invalid value (the error names key and value).
+    #[error("config file `{path}`: {error}")]
+    Beam {
+        /// The file.
+        path: String,
+        /// The validation error.
+        error: fmu_plant::config::ConfigError,
+    },
 }
 
 impl Config {
-    /// Parses a config from TOML text; `source` names the text in errors.
+    /// Parses a config from TOML text and validates the `[beam]` section;
+    /// `source` names the text in errors.
     pub fn from_toml_str(text: &str, source: &str) -> Result<Self, ConfigFileError> {
-        toml::from_str(text).map_err(|e| ConfigFileError::Parse {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigFileError::Parse {
             path: source.to_string(),
             message: e.to_string(),
-        })
+        })?;
+        cfg.beam.validate().map_err(|e| ConfigFileError::Beam {
+            path: source.to_string(),
+            error: e,
+        })?;
+        Ok(cfg)
     }
 
     /// Reads a config file, or the defaults when `path` is `None`.
@@ -95,5 +109,15 @@ mod tests {
         let e = Config::from_toml_str("[bream]\nx = 1\n", "f.toml").unwrap_err();
         let msg = e.to_string();
         assert!(msg.contains("bream") && msg.contains("f.toml"), "{msg}");
+    }
+
+    #[test]
+    fn invalid_beam_value_names_file_key_and_value() {
+        let e = Config::from_toml_str("[beam]\nlength = -2.0\n", "g.toml").unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.contains("g.toml") && msg.contains("beam.length") && msg.contains("-2"),
+            "{msg}"
+        );
     }
 }
