@@ -341,8 +341,8 @@ fn check_text(field: &str, value: &str, multiline: bool) -> Result<(), MdError> 
 /// ```
 ///
 /// `nondigit` is `_` or an ASCII letter; `Q-char` any printable character except `'` and
-/// `\`; `escape` one of `\' \" \? \\ \a \b \f \n \r \t \v`. Whitespace is allowed inside
-/// `[...]` around the integers.
+/// `\`; `escape` one of `\' \" \? \\ \a \b \f \n \r \t \v`. No whitespace is
+/// allowed inside `[...]` (as in fmpy's rendering of the same grammar).
 pub fn check_structured_name(name: &str) -> Result<(), String> {
     let s = name.as_bytes();
     if let Some(inner) = name.strip_prefix("der(").and_then(|r| r.strip_suffix(')')) {
@@ -410,18 +410,12 @@ fn check_identifier(s: &[u8]) -> Result<(), String> {
         if i < s.len() && s[i] == b'[' {
             i += 1;
             loop {
-                while i < s.len() && s[i] == b' ' {
-                    i += 1;
-                }
                 let start = i;
                 while i < s.len() && s[i].is_ascii_digit() {
                     i += 1;
                 }
                 if i == start {
                     return Err("array index is not an unsigned integer".into());
-                }
-                while i < s.len() && s[i] == b' ' {
-                    i += 1;
                 }
                 match s.get(i) {
                     Some(b',') => i += 1,

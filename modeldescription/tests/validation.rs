@@ -615,13 +615,12 @@ fn structured_names() {
         "'a\\'b'",
         "_x1",
         "p_wind",
-        "y[ 1 , 2 ]",
     ] {
         assert!(ok(good).is_ok(), "{good}: {:?}", ok(good));
     }
     for bad in [
         "", "1x", "a..b", "a[", "a[]", "a[x]", "a b", "'", "''", "a.", "der(x", "u[1]x",
-        "'bad\\q'", "a-b",
+        "'bad\\q'", "a-b", "y[ 1 ]",
     ] {
         assert!(ok(bad).is_err(), "{bad} accepted");
     }
