@@ -89,6 +89,12 @@ fn uniform_beam_frequencies_and_convergence_order() {
             let (mx, my) = (sx / n, sy / n);
             let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
                 / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+            println!(
+                "patched={patched} mode {}: rel. errors {:?}, fitted order {:.3}",
+                mode + 1,
+                pts.iter().map(|p| p.1.exp()).collect::<Vec<_>>(),
+                -slope
+            );
             // The asymptotic regime is reached from 4 elements on for modes 1–3;
             // ±0.3 allows for the pre-asymptotic bend of mode 3 at ne = 4.
             assert!(
