@@ -46,6 +46,8 @@ use serde::{Deserialize, Serialize};
 pub const FORMAT: &str = "smartbeam-controller";
 /// The format version this crate reads and writes.
 pub const VERSION: u32 = 1;
+/// Name of the controller file inside the controller FMU's `resources/`.
+pub const RESOURCE_FILE: &str = "controller.json";
 /// The default actuator voltage limit [V] (the piezo limit of DESIGN.md §4).
 pub const DEFAULT_U_MAX: f64 = 500.0;
 
