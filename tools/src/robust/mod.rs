@@ -1,11 +1,366 @@
-//! Robustness: uncertainty model (LFT), mu-analysis, D-K iteration, order reduction.
+//! Robustness of the beam controller: the uncertainty model (`[uncertainty]`),
+//! its LFT (M, Δ), μ-analysis of robust stability (RS) and robust performance
+//! (RP), D-K iteration and controller order reduction.
+//!
+//! * [`lft`] pulls the named parameter uncertainties (host E, host ρ, Rayleigh
+//!   damping, actuator d31, each relative ±r) and optional unmodelled dynamics
+//!   (a weighted full complex block, input or output multiplicative) out of the
+//!   weighted generalized plant P into `P_Δ` with inputs `[w_Δ; w; u]` and
+//!   outputs `[z_Δ; z; y]`, and records the block structure.
+//! * [`analysis`] closes `P_Δ` with a controller, `N = F_l(P_Δ, K)`, and
+//!   computes μ over frequency for RS (the uncertainty blocks of `N_ΔΔ`) and RP
+//!   (uncertainty + the full performance block `w ← z`). Margins are `1/μ_peak`:
+//!   RS holds for all perturbations up to `1/μ_RS` times the modelled size.
+//! * [`dk`] is the D-K iteration, [`fit`] the D-scaling fits.
+
+pub mod analysis;
+pub mod dk;
+pub mod fit;
+pub mod lft;
 
 use serde::{Deserialize, Serialize};
 
-/// The `[uncertainty]` section of the config.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub use analysis::{analyze, sample_check, RobustReport, SampleCheck};
+pub use dk::{dk_iteration, DkIteration, DkOptions, DkResult};
+pub use lft::{UncertainParameter, UncertainPlant};
+
+/// A beam parameter whose relative uncertainty is pulled out into Δ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parameter {
+    /// Host Young's modulus E (K = K₀ + δ ΔK).
+    YoungsModulus,
+    /// Host density ρ (M = M₀ + δ ΔM).
+    Density,
+    /// Rayleigh damping: both α and β scaled by (1 + δ r).
+    Damping,
+    /// Actuator coefficient d31 (actuator forces F = F₀(1 + δ r)).
+    D31,
+}
+
+/// One relative parameter uncertainty: the parameter is `p₀(1 + δ·relative)`, |δ| ≤ 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterUncertainty {
+    /// Which parameter.
+    pub parameter: Parameter,
+    /// Relative range r (0.25 = ±25 %).
+    pub relative: f64,
+}
+
+/// Where unmodelled dynamics enter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Multiplicative {
+    /// u_true = (I + W Δ) u.
+    Input,
+    /// y_true = (I + W Δ) C x.
+    Output,
+}
+
+/// Unmodelled dynamics as a full complex block with a first-order weight
+/// `W(s) = (hf·s/ω_c + dc)/(s/ω_c + 1)` per channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct UncertaintyConfig {}
+pub struct UnmodelledConfig {
+    /// Enable the block.
+    pub enabled: bool,
+    /// Input or output multiplicative.
+    pub kind: Multiplicative,
+    /// Relative size at low frequency.
+    pub dc_gain: f64,
+    /// Relative size at high frequency.
+    pub hf_gain: f64,
+    /// Corner frequency [Hz].
+    pub crossover_hz: f64,
+}
+
+impl Default for UnmodelledConfig {
+    fn default() -> Self {
+        UnmodelledConfig {
+            enabled: false,
+            kind: Multiplicative::Input,
+            dc_gain: 0.05,
+            hf_gain: 1.0,
+            crossover_hz: 500.0,
+        }
+    }
+}
+
+/// D-K iteration settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DkConfig {
+    /// Maximum number of D-K iterations.
+    pub max_iterations: usize,
+    /// Order of each D-scaling fit (0 = constant scaling).
+    pub fit_order: usize,
+    /// Stop when the μ peak improves by less than this fraction.
+    pub min_improvement: f64,
+}
+
+impl Default for DkConfig {
+    fn default() -> Self {
+        DkConfig {
+            max_iterations: 4,
+            fit_order: 1,
+            min_improvement: 0.01,
+        }
+    }
+}
+
+/// The `[uncertainty]` section of the config.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct UncertaintyConfig {
+    /// Relative parameter uncertainties.
+    pub parameters: Vec<ParameterUncertainty>,
+    /// Unmodelled dynamics block.
+    pub unmodelled: UnmodelledConfig,
+    /// μ grid: lowest frequency [Hz].
+    pub freq_min_hz: f64,
+    /// μ grid: highest frequency [Hz].
+    pub freq_max_hz: f64,
+    /// μ grid: number of log-spaced points (the nominal natural frequencies
+    /// are always added to the grid).
+    pub freq_points: usize,
+    /// Number of perturbed plants in the sampled stability check.
+    pub samples: usize,
+    /// Seed of the sampled check.
+    pub seed: u64,
+    /// D-K iteration.
+    pub dk: DkConfig,
+}
+
+impl Default for UncertaintyConfig {
+    fn default() -> Self {
+        let p = |parameter| ParameterUncertainty {
+            parameter,
+            relative: 0.25,
+        };
+        UncertaintyConfig {
+            parameters: vec![
+                p(Parameter::YoungsModulus),
+                p(Parameter::Density),
+                p(Parameter::Damping),
+                p(Parameter::D31),
+            ],
+            unmodelled: UnmodelledConfig::default(),
+            freq_min_hz: 1.0,
+            freq_max_hz: 1000.0,
+            freq_points: 60,
+            samples: 200,
+            seed: 1,
+            dk: DkConfig::default(),
+        }
+    }
+}
 
 /// The commented default `[uncertainty]` section, as printed by `smartbeam config`.
-pub const DEFAULT_TOML: &str = "";
+pub const DEFAULT_TOML: &str = r#"# Uncertainty model for mu-analysis and D-K iteration (smartbeam robust).
+# The +-25 % ranges are reconstructions (the paper gives no numbers): a
+# typical spread of composite stiffness/density data, of identified modal
+# damping, and of the piezo coefficient d31 between datasheet and bonded patch.
+[uncertainty]
+# mu grid: lowest / highest frequency [Hz], log-spaced points (+ the nominal modes)
+freq_min_hz = 1.0
+freq_max_hz = 1000.0
+freq_points = 60
+# perturbed plants (built by the beam model itself) in the sampled check
+samples = 200
+seed = 1
+
+# Each entry: parameter = p0 (1 + delta * relative), |delta| <= 1, a repeated
+# real scalar block. parameter: youngs_modulus | density | damping | d31.
+[[uncertainty.parameters]]
+parameter = "youngs_modulus"
+relative = 0.25
+
+[[uncertainty.parameters]]
+parameter = "density"
+relative = 0.25
+
+[[uncertainty.parameters]]
+parameter = "damping"
+relative = 0.25
+
+[[uncertainty.parameters]]
+parameter = "d31"
+relative = 0.25
+
+# Unmodelled dynamics: a full complex block with weight
+# W(s) = (hf_gain s/wc + dc_gain)/(s/wc + 1) per channel, wc = 2 pi crossover_hz.
+[uncertainty.unmodelled]
+enabled = false
+kind = "input"          # input | output multiplicative
+dc_gain = 0.05
+hf_gain = 1.0
+crossover_hz = 500.0
+
+# D-K iteration (smartbeam robust --dk)
+[uncertainty.dk]
+max_iterations = 4
+fit_order = 1           # order of each stable minimum-phase D(s) fit
+min_improvement = 0.01  # stop when the mu peak improves by less than 1 %
+"#;
+
+/// Errors of the robustness tools.
+#[derive(Debug, thiserror::Error)]
+pub enum RobustError {
+    /// An `[uncertainty]` value is invalid.
+    #[error("[uncertainty] {key}: {message}")]
+    Config {
+        /// The key.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The beam model could not be built (also for a perturbed parameter set).
+    #[error("beam model ({context}): {source}")]
+    Model {
+        /// Which beam.
+        context: String,
+        /// The model error.
+        source: fmu_plant::ModelError,
+    },
+    /// The control design layer failed.
+    #[error("design: {0}")]
+    Design(#[from] crate::design::DesignError),
+    /// μ computation failed.
+    #[error("mu: {0}")]
+    Mu(#[from] lti::mu::MuError),
+    /// Interconnection failed.
+    #[error("interconnection: {0}")]
+    StateSpace(#[from] lti::statespace::StateSpaceError),
+    /// H∞ synthesis failed inside D-K.
+    #[error("D-K iteration {iteration}: H-infinity synthesis: {message}")]
+    Synthesis {
+        /// Iteration number.
+        iteration: usize,
+        /// The synthesis error.
+        message: String,
+    },
+    /// Reduction failed.
+    #[error("reduction: {0}")]
+    Reduction(#[from] lti::reduction::ReductionError),
+    /// The controller does not fit the plant.
+    #[error("controller has {found_in} inputs / {found_out} outputs, the plant needs {ny} / {nu}")]
+    ControllerShape {
+        /// Controller inputs.
+        found_in: usize,
+        /// Controller outputs.
+        found_out: usize,
+        /// Plant measurements.
+        ny: usize,
+        /// Plant controls.
+        nu: usize,
+    },
+    /// The nominal closed loop is unstable, μ-analysis is meaningless.
+    #[error("the nominal closed loop is unstable (max Re pole {max_re:e})")]
+    NominallyUnstable {
+        /// Largest real part.
+        max_re: f64,
+    },
+}
+
+impl UncertaintyConfig {
+    /// Checks ranges and duplicates.
+    pub fn validate(&self) -> Result<(), RobustError> {
+        let bad = |key: &str, message: String| {
+            Err(RobustError::Config {
+                key: key.into(),
+                message,
+            })
+        };
+        let mut seen = std::collections::HashSet::new();
+        for (i, p) in self.parameters.iter().enumerate() {
+            if !(p.relative.is_finite() && p.relative > 0.0 && p.relative < 1.0) {
+                return bad(
+                    &format!("parameters[{i}].relative"),
+                    format!("{} must be in (0, 1)", p.relative),
+                );
+            }
+            if !seen.insert(p.parameter) {
+                return bad(
+                    &format!("parameters[{i}].parameter"),
+                    format!("{:?} listed twice", p.parameter),
+                );
+            }
+        }
+        let u = &self.unmodelled;
+        if u.enabled {
+            for (k, v) in [
+                ("dc_gain", u.dc_gain),
+                ("hf_gain", u.hf_gain),
+                ("crossover_hz", u.crossover_hz),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return bad(&format!("unmodelled.{k}"), format!("{v} must be positive"));
+                }
+            }
+        }
+        if !(self.freq_min_hz > 0.0
+            && self.freq_max_hz > self.freq_min_hz
+            && self.freq_max_hz.is_finite())
+        {
+            return bad(
+                "freq_min_hz/freq_max_hz",
+                format!("need 0 < {} < {}", self.freq_min_hz, self.freq_max_hz),
+            );
+        }
+        if self.freq_points < 2 {
+            return bad("freq_points", format!("{} < 2", self.freq_points));
+        }
+        if self.dk.fit_order > 4 {
+            return bad(
+                "dk.fit_order",
+                format!("{} > 4 is not supported", self.dk.fit_order),
+            );
+        }
+        if self.parameters.is_empty() && !u.enabled {
+            return bad(
+                "parameters",
+                "no uncertainty: list a parameter or enable [uncertainty.unmodelled]".into(),
+            );
+        }
+        Ok(())
+    }
+
+    /// The relative range of a parameter, if it is uncertain.
+    pub fn relative(&self, p: Parameter) -> Option<f64> {
+        self.parameters
+            .iter()
+            .find(|x| x.parameter == p)
+            .map(|x| x.relative)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_toml_parses_to_default() {
+        #[derive(Deserialize)]
+        struct Wrap {
+            uncertainty: UncertaintyConfig,
+        }
+        let w: Wrap = toml::from_str(DEFAULT_TOML).unwrap();
+        assert_eq!(w.uncertainty, UncertaintyConfig::default());
+        UncertaintyConfig::default().validate().unwrap();
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let mut c = UncertaintyConfig::default();
+        c.parameters[1].relative = 1.5;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("parameters[1].relative") && e.contains("1.5"),
+            "{e}"
+        );
+        let mut c = UncertaintyConfig::default();
+        c.parameters[2].parameter = Parameter::YoungsModulus;
+        assert!(c.validate().unwrap_err().to_string().contains("twice"));
+    }
+}

@@ -1,0 +1,266 @@
+//! μ-analysis of a controller on the uncertain beam: robust stability (RS),
+//! robust performance (RP), and a sampled check with perturbed beam models.
+//!
+//! `N = F_l(P_Δ, K)` maps `[w_Δ; w] → [z_Δ; z]`. RS: `μ_Δ(N_ΔΔ(jω)) < 1` for
+//! all ω ⇔ stable for every modelled perturbation (main loop theorem; N
+//! stable). RP: `μ_{diag(Δ, Δ_p)}(N(jω)) < 1` ⇔ RS and `‖N_zw‖∞ < 1` for all
+//! perturbations. Margins are `1/peak μ`: the factor by which the modelled
+//! uncertainty could grow before the property is lost (upper bound → certain
+//! margin, lower bound → margin it cannot exceed).
+
+use lti::mu::{mu_sweep, MuOptions, MuSweep};
+use lti::statespace::StateSpace;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::lft::{perturbed_beam_config, UncertainPlant};
+use super::RobustError;
+use crate::config::Config;
+use crate::design::GeneralizedPlant;
+
+/// μ summary of one property (RS or RP) over the grid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MuSummary {
+    /// Peak of the upper bound.
+    pub peak_upper: f64,
+    /// Peak of the lower bound.
+    pub peak_lower: f64,
+    /// Frequency [Hz] of the upper-bound peak.
+    pub peak_frequency_hz: f64,
+    /// Guaranteed margin 1/peak_upper (> 1: the property holds).
+    pub margin_lower: f64,
+    /// Margin it cannot exceed, 1/peak_lower (∞ when no destabilizing Δ was found).
+    pub margin_upper: f64,
+}
+
+/// Robustness report of one controller.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustReport {
+    /// Controller order.
+    pub controller_order: usize,
+    /// Nominal closed loop stable.
+    pub nominally_stable: bool,
+    /// Nominal performance ‖N_zw‖∞ (the weighted closed loop, γ-like).
+    pub nominal_performance: f64,
+    /// Robust stability.
+    pub rs: MuSummary,
+    /// Robust performance.
+    pub rp: MuSummary,
+    /// Grid [Hz].
+    #[serde(skip)]
+    pub freq_hz: Vec<f64>,
+    /// RS sweep.
+    #[serde(skip)]
+    pub rs_sweep: Option<MuSweep>,
+    /// RP sweep.
+    #[serde(skip)]
+    pub rp_sweep: Option<MuSweep>,
+}
+
+impl RobustReport {
+    /// `mu.csv`: freq_hz, lower, upper (RP), rs_lower, rs_upper.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("freq_hz,lower,upper,rs_lower,rs_upper\n");
+        if let (Some(rp), Some(rs)) = (&self.rp_sweep, &self.rs_sweep) {
+            for (i, f) in self.freq_hz.iter().enumerate() {
+                s += &format!(
+                    "{f:.6e},{:.6e},{:.6e},{:.6e},{:.6e}\n",
+                    rp.lower[i], rp.upper[i], rs.lower[i], rs.upper[i]
+                );
+            }
+        }
+        s
+    }
+}
+
+fn summary(sw: &MuSweep, freq_hz: &[f64]) -> MuSummary {
+    let pu = sw.peak_upper();
+    let pl = sw.peak_lower();
+    MuSummary {
+        peak_upper: pu,
+        peak_lower: pl,
+        peak_frequency_hz: freq_hz[sw.peak_index],
+        margin_lower: if pu > 0.0 { 1.0 / pu } else { f64::INFINITY },
+        margin_upper: if pl > 0.0 { 1.0 / pl } else { f64::INFINITY },
+    }
+}
+
+/// Sub-system of rows/cols ranges.
+fn sub(sys: &StateSpace, r0: usize, nr: usize, c0: usize, nc: usize) -> StateSpace {
+    StateSpace {
+        a: sys.a.clone(),
+        b: sys.b.columns(c0, nc).into_owned(),
+        c: sys.c.rows(r0, nr).into_owned(),
+        d: sys.d.view((r0, c0), (nr, nc)).into_owned(),
+    }
+}
+
+/// `N = F_l(P_Δ, K)`.
+pub fn closed_loop(up: &UncertainPlant, k: &StateSpace) -> Result<StateSpace, RobustError> {
+    if k.ninputs() != up.ny || k.noutputs() != up.nu {
+        return Err(RobustError::ControllerShape {
+            found_in: k.ninputs(),
+            found_out: k.noutputs(),
+            ny: up.ny,
+            nu: up.nu,
+        });
+    }
+    Ok(up.system.lft(k, up.nu, up.ny)?)
+}
+
+/// The μ grid: `n` log-spaced points plus the nominal natural frequencies and
+/// points at ±2, ±5, ±10 % around each (where lightly damped peaks sit).
+pub fn grid_hz(lo: f64, hi: f64, n: usize, modes_hz: &[f64]) -> Vec<f64> {
+    let mut g = lti::mu::log_grid(lo, hi, n);
+    for &f in modes_hz {
+        for k in [-0.10, -0.05, -0.02, 0.0, 0.02, 0.05, 0.10] {
+            let x = f * (1.0 + k);
+            if x >= lo && x <= hi {
+                g.push(x);
+            }
+        }
+    }
+    g.sort_by(|a, b| a.total_cmp(b));
+    g.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
+    g
+}
+
+/// Options of the analysis μ computations: fewer iterations than the default
+/// (the grid warm-starts neighbouring frequencies).
+pub fn analysis_mu_options() -> MuOptions {
+    MuOptions {
+        upper_iters: 25,
+        temperatures: vec![10.0, 1e-2, 1e-4],
+        power_iters: 30,
+        power_starts: 2,
+        ..Default::default()
+    }
+}
+
+/// μ-analysis (RS and RP) of controller `k` on `up` over `freq_hz`.
+pub fn analyze(
+    up: &UncertainPlant,
+    k: &StateSpace,
+    freq_hz: &[f64],
+    opts: &MuOptions,
+) -> Result<RobustReport, RobustError> {
+    let n = closed_loop(up, k)?;
+    let max_re = n
+        .poles()
+        .iter()
+        .map(|p| p.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    if max_re >= 0.0 {
+        return Err(RobustError::NominallyUnstable { max_re });
+    }
+    let omega: Vec<f64> = freq_hz
+        .iter()
+        .map(|f| 2.0 * std::f64::consts::PI * f)
+        .collect();
+    let (nzd, nwd) = (up.nzd(), up.nwd());
+    let nperf = sub(&n, nzd, up.nz, nwd, up.nw);
+    let nominal_performance = lti::hinfnorm::hinfnorm(&nperf)
+        .map(|h| h.value)
+        .unwrap_or(f64::NAN);
+    let rs_sys = sub(&n, 0, nzd, 0, nwd);
+    let rs_sweep = mu_sweep(&rs_sys, &up.rs_structure()?, &omega, opts)?;
+    let rp_sweep = mu_sweep(&n, &up.rp_structure()?, &omega, opts)?;
+    Ok(RobustReport {
+        controller_order: k.nstates(),
+        nominally_stable: true,
+        nominal_performance,
+        rs: summary(&rs_sweep, freq_hz),
+        rp: summary(&rp_sweep, freq_hz),
+        freq_hz: freq_hz.to_vec(),
+        rs_sweep: Some(rs_sweep),
+        rp_sweep: Some(rp_sweep),
+    })
+}
+
+/// Result of the sampled stability check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SampleCheck {
+    /// Number of perturbed plants.
+    pub samples: usize,
+    /// How many closed loops were unstable.
+    pub unstable: usize,
+    /// Largest closed-loop pole real part over all samples.
+    pub max_real_pole: f64,
+    /// The δ vector (per uncertainty block) of the least stable sample.
+    pub worst_delta: Vec<f64>,
+}
+
+/// Closes `k` with `samples` perturbed beams built by the beam model itself
+/// (the 2^p vertices of the parameter box first, then uniform random δ),
+/// with the nominal weights.
+pub fn sample_check(
+    cfg: &Config,
+    up: &UncertainPlant,
+    k: &StateSpace,
+    samples: usize,
+    seed: u64,
+) -> Result<SampleCheck, RobustError> {
+    let np = up.blocks.iter().filter(|b| b.parameter.is_some()).count();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = SampleCheck {
+        samples: 0,
+        unstable: 0,
+        max_real_pole: f64::NEG_INFINITY,
+        worst_delta: vec![],
+    };
+    let nominal_model = {
+        let beam =
+            fmu_plant::Beam::from_config(&cfg.beam).map_err(|source| RobustError::Model {
+                context: "nominal".into(),
+                source,
+            })?;
+        cfg.control.beam_lti(&beam)?
+    };
+    let w = cfg.control.weights_for(&nominal_model)?;
+    for s in 0..samples {
+        let deltas: Vec<f64> = if np < 12 && s < (1usize << np) {
+            (0..np)
+                .map(|i| if (s >> i) & 1 == 1 { 1.0 } else { -1.0 })
+                .collect()
+        } else {
+            (0..np).map(|_| rng.gen_range(-1.0..=1.0)).collect()
+        };
+        let bc = perturbed_beam_config(&cfg.beam, up, &deltas);
+        let beam = fmu_plant::Beam::from_config(&bc).map_err(|source| RobustError::Model {
+            context: format!("sample {s}"),
+            source,
+        })?;
+        let m = cfg.control.beam_lti(&beam)?;
+        let p = GeneralizedPlant::build(&m, &w).packed();
+        let cl = p.lft(k, up.nu, up.ny)?;
+        let re = cl
+            .poles()
+            .iter()
+            .map(|p| p.re)
+            .fold(f64::NEG_INFINITY, f64::max);
+        out.samples += 1;
+        if re >= 0.0 {
+            out.unstable += 1;
+        }
+        if re > out.max_real_pole {
+            out.max_real_pole = re;
+            out.worst_delta = deltas;
+        }
+    }
+    Ok(out)
+}
+
+/// Nominal weighted-performance H∞ norm of `F_l(P, K)` (P nominal, no Δ channels).
+pub fn nominal_norm(up: &UncertainPlant, k: &StateSpace) -> Result<(bool, f64), RobustError> {
+    let cl = up.nominal.packed().lft(k, up.nu, up.ny)?;
+    let stable = cl.is_stable();
+    let norm = if stable {
+        lti::hinfnorm::hinfnorm(&cl)
+            .map(|h| h.value)
+            .unwrap_or(f64::NAN)
+    } else {
+        f64::INFINITY
+    };
+    Ok((stable, norm))
+}

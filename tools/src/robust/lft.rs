@@ -1,0 +1,466 @@
+//! Pulling the uncertainty out of the weighted generalized plant: `P_Δ`.
+//!
+//! The beam is `M q̈ + D q̇ + K q = F u + f_d d` with state `x_F = [q; q̇]`
+//! (the model's `A = [0 I; −M⁻¹K −M⁻¹D]`). The parameters enter affinely:
+//! `M = M₀ + δ_ρ ΔM`, `K = K₀ + δ_E ΔK`, `F = F₀ + δ_d ΔF` (host mass ∝ ρ, host
+//! stiffness ∝ E, actuator forces ∝ d31), where `ΔX = X(p₀(1+r)) − X(p₀)` is
+//! computed *exactly* by the beam model itself, and Rayleigh damping
+//! `D = (1 + r_c δ_c)(α M + β K)`. Each change is factored `ΔX = L R`
+//! (SVD, rank = its numerical rank) and pulled out as a repeated real scalar:
+//!
+//! ```text
+//! M₀ q̈ = M₀ q̈_nom − L_ρ w_ρ1 − L_E w_E1 − α L_ρ w_ρ2 − β L_E w_E2 − r_c w_c + L_d w_d
+//! z_ρ1 = R_ρ q̈,  z_ρ2 = R_ρ q̇          (δ_ρ, repeated 2·rank ΔM)
+//! z_E1 = R_E q,  z_E2 = R_E q̇          (δ_E, repeated 2·rank ΔK)
+//! z_c  = D₀ q̇ + α L_ρ w_ρ2 + β L_E w_E2  (δ_c, repeated n_dof: = (αM + βK) q̇)
+//! z_d  = R_d u                          (δ_d, repeated rank ΔF)
+//! ```
+//!
+//! with `w = δ z` per block, `q̈_nom` the nominal acceleration of P (its
+//! `q̇`-rows) — so `z_ρ1` carries a feedthrough from `w_Δ` (the implicit mass
+//! loop) and the whole is an exact LFT: closing it with `δ` reproduces the
+//! plant the beam model builds for the perturbed parameters (tested).
+//! The second copies (`w_ρ2`, `w_E2`) exist only for α ≠ 0 / β ≠ 0.
+//!
+//! Unmodelled dynamics (optional): input multiplicative `u_true = u + w_u`,
+//! `z_u = W(s) u` (force `F₀ w_u`); output multiplicative `y_true = y + w_o`,
+//! `z_o = W(s) C x_F`; one full complex block. The performance block is the
+//! full block `w ← z` of P.
+
+use lti::mu::{Block, BlockStructure};
+use lti::statespace::StateSpace;
+use nalgebra::DMatrix;
+
+use super::{Multiplicative, Parameter, RobustError, UncertaintyConfig};
+use crate::config::Config;
+use crate::design::GeneralizedPlant;
+use fmu_plant::config::DampingModel;
+use fmu_plant::{Beam, BeamConfig};
+
+/// One uncertainty block of `P_Δ` and what it stands for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UncertainParameter {
+    /// Human-readable name (`youngs_modulus`, …, `unmodelled`).
+    pub name: String,
+    /// The parameter, `None` for the unmodelled-dynamics block.
+    pub parameter: Option<Parameter>,
+    /// The block (repeated real scalar or full complex).
+    pub block: Block,
+    /// Relative range r (1 for the unmodelled block, whose size is in its weight).
+    pub relative: f64,
+}
+
+/// The generalized plant with the uncertainty pulled out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UncertainPlant {
+    /// Inputs `[w_Δ; w; u]`, outputs `[z_Δ; z; y]`.
+    pub system: StateSpace,
+    /// The uncertainty blocks, in the order of `w_Δ` / `z_Δ`.
+    pub blocks: Vec<UncertainParameter>,
+    /// Sizes of the performance channels and controls.
+    pub nw: usize,
+    /// Regulated outputs z of the performance block.
+    pub nz: usize,
+    /// Controls u.
+    pub nu: usize,
+    /// Measurements y.
+    pub ny: usize,
+    /// The nominal generalized plant it was built from.
+    pub nominal: GeneralizedPlant,
+}
+
+impl UncertainPlant {
+    /// Total size of z_Δ.
+    pub fn nzd(&self) -> usize {
+        self.blocks.iter().map(|b| b.block.z_dim()).sum()
+    }
+    /// Total size of w_Δ.
+    pub fn nwd(&self) -> usize {
+        self.blocks.iter().map(|b| b.block.w_dim()).sum()
+    }
+    /// The robust-stability structure (uncertainty blocks only).
+    pub fn rs_structure(&self) -> Result<BlockStructure, RobustError> {
+        Ok(BlockStructure::new(
+            self.blocks.iter().map(|b| b.block).collect(),
+        )?)
+    }
+    /// The robust-performance structure (uncertainty + full performance block).
+    pub fn rp_structure(&self) -> Result<BlockStructure, RobustError> {
+        let mut v: Vec<Block> = self.blocks.iter().map(|b| b.block).collect();
+        v.push(Block::Full {
+            z_dim: self.nz,
+            w_dim: self.nw,
+        });
+        Ok(BlockStructure::new(v)?)
+    }
+    /// The nominal plant packed as `[w_Δ; w; u] → [z_Δ; z; y]` (same as `system`).
+    pub fn packed(&self) -> &StateSpace {
+        &self.system
+    }
+}
+
+/// A copy of the beam config with one parameter scaled by `factor`.
+pub fn perturbed_config(base: &BeamConfig, p: Parameter, factor: f64) -> BeamConfig {
+    let mut c = base.clone();
+    match p {
+        Parameter::YoungsModulus => c.host.youngs_modulus *= factor,
+        Parameter::Density => c.host.density *= factor,
+        Parameter::Damping => {
+            c.damping.alpha *= factor;
+            c.damping.beta *= factor;
+        }
+        Parameter::D31 => c.piezo.d31 *= factor,
+    }
+    c
+}
+
+fn build_beam(cfg: &BeamConfig, context: &str) -> Result<Beam, RobustError> {
+    Beam::from_config(cfg).map_err(|source| RobustError::Model {
+        context: context.to_string(),
+        source,
+    })
+}
+
+/// `X = L R` with `rank` columns/rows (SVD; singular values below 1e-12·σ₁ dropped).
+fn low_rank(x: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let svd = x.clone().svd(true, true);
+    let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
+    let smax = svd.singular_values.iter().cloned().fold(0.0, f64::max);
+    let keep: Vec<usize> = (0..svd.singular_values.len())
+        .filter(|&i| svd.singular_values[i] > 1e-12 * smax && smax > 0.0)
+        .collect();
+    let l = DMatrix::from_fn(x.nrows(), keep.len(), |i, j| {
+        u[(i, keep[j])] * svd.singular_values[keep[j]].sqrt()
+    });
+    let r = DMatrix::from_fn(keep.len(), x.ncols(), |i, j| {
+        vt[(keep[i], j)] * svd.singular_values[keep[i]].sqrt()
+    });
+    (l, r)
+}
+
+/// Builds `P_Δ` for the config's beam, control design and uncertainty.
+pub fn build(cfg: &Config) -> Result<UncertainPlant, RobustError> {
+    let (_, _, p) = crate::design::generalized_plant(cfg)?;
+    build_from(cfg, &p)
+}
+
+/// Builds `P_Δ` from an already assembled nominal generalized plant `p` of `cfg`.
+pub fn build_from(cfg: &Config, p: &GeneralizedPlant) -> Result<UncertainPlant, RobustError> {
+    let unc: &UncertaintyConfig = &cfg.uncertainty;
+    unc.validate()?;
+    let beam = build_beam(&cfg.beam, "nominal")?;
+    let nd = beam.n_dof();
+    let m0 = beam.mass();
+    let f0 = beam.actuator_forces();
+    let rayleigh = cfg.beam.damping.model == DampingModel::Rayleigh;
+    let (alpha, beta) = (cfg.beam.damping.alpha, cfg.beam.damping.beta);
+    let needs_rayleigh = [
+        Parameter::Damping,
+        Parameter::Density,
+        Parameter::YoungsModulus,
+    ]
+    .iter()
+    .any(|&q| unc.relative(q).is_some());
+    if needs_rayleigh && !rayleigh {
+        return Err(RobustError::Config {
+            key: "parameters".into(),
+            message: "E, rho and damping uncertainty need [beam.damping] model = \"rayleigh\" (modal damping \
+                      depends non-affinely on E and rho)"
+                .into(),
+        });
+    }
+    let d0 = beam.damping();
+    let m0_lu = m0.clone().lu();
+    let m0_inv = m0_lu.try_inverse().ok_or(RobustError::Config {
+        key: "beam".into(),
+        message: "singular mass matrix".into(),
+    })?;
+
+    let diff = |q: Parameter,
+                r: f64,
+                pick: &dyn Fn(&Beam) -> DMatrix<f64>|
+     -> Result<DMatrix<f64>, RobustError> {
+        let b = build_beam(
+            &perturbed_config(&cfg.beam, q, 1.0 + r),
+            &format!("{q:?} x {}", 1.0 + r),
+        )?;
+        Ok(pick(&b) - pick(&beam))
+    };
+
+    let n = p.nstates();
+    let (nw, nu, nz, ny) = (p.nw(), p.nu(), p.nz(), p.ny());
+    // Acceleration rows of P: q̈_nom = A_acc X + B1_acc w + B2_acc u.
+    let a_acc = p.a.rows(nd, nd).into_owned();
+    let b1_acc = p.b1.rows(nd, nd).into_owned();
+    let b2_acc = p.b2.rows(nd, nd).into_owned();
+
+    // Collect channel groups: (name, param, relative, injections, z-row recipes).
+    enum Row {
+        Q(DMatrix<f64>),   // R q
+        Qd(DMatrix<f64>),  // R q̇
+        Qdd(DMatrix<f64>), // R q̈
+        U(DMatrix<f64>),   // R u
+        Damp,              // D0 q̇ + α L_ρ w_ρ2 + β L_E w_E2
+        WeightU,           // z_u = W(s) u
+        WeightY,           // z_o = W(s) C x_F
+    }
+    struct Group {
+        info: UncertainParameter,
+        // injections into M0 q̈ (nd x k) for each w sub-channel, plus z rows
+        subs: Vec<(DMatrix<f64>, Row)>,
+    }
+    let mut groups: Vec<Group> = Vec::new();
+    // indices of w_ρ2 / w_E2 inside w_Δ are needed by z_c: remember (group, sub)
+    let mut rho2: Option<(usize, usize, DMatrix<f64>)> = None;
+    let mut e2: Option<(usize, usize, DMatrix<f64>)> = None;
+    if let Some(r) = unc.relative(Parameter::Density) {
+        let (l, rr) = low_rank(&diff(Parameter::Density, r, &|b| b.mass())?);
+        let mut subs = vec![(-&l, Row::Qdd(rr.clone()))];
+        if alpha != 0.0 {
+            rho2 = Some((groups.len(), 1, l.clone() * alpha));
+            subs.push((-&l * alpha, Row::Qd(rr.clone())));
+        }
+        let k: usize = subs.iter().map(|s| s.0.ncols()).sum();
+        groups.push(Group {
+            info: UncertainParameter {
+                name: "density".into(),
+                parameter: Some(Parameter::Density),
+                block: Block::RepeatedReal { size: k },
+                relative: r,
+            },
+            subs,
+        });
+    }
+    if let Some(r) = unc.relative(Parameter::YoungsModulus) {
+        let (l, rr) = low_rank(&diff(Parameter::YoungsModulus, r, &|b| b.stiffness())?);
+        let mut subs = vec![(-&l, Row::Q(rr.clone()))];
+        if beta != 0.0 {
+            e2 = Some((groups.len(), 1, l.clone() * beta));
+            subs.push((-&l * beta, Row::Qd(rr.clone())));
+        }
+        let k: usize = subs.iter().map(|s| s.0.ncols()).sum();
+        groups.push(Group {
+            info: UncertainParameter {
+                name: "youngs_modulus".into(),
+                parameter: Some(Parameter::YoungsModulus),
+                block: Block::RepeatedReal { size: k },
+                relative: r,
+            },
+            subs,
+        });
+    }
+    if let Some(r) = unc.relative(Parameter::Damping) {
+        let inj = DMatrix::<f64>::identity(nd, nd) * (-r);
+        groups.push(Group {
+            info: UncertainParameter {
+                name: "damping".into(),
+                parameter: Some(Parameter::Damping),
+                block: Block::RepeatedReal { size: nd },
+                relative: r,
+            },
+            subs: vec![(inj, Row::Damp)],
+        });
+    }
+    if let Some(r) = unc.relative(Parameter::D31) {
+        let (l, rr) = low_rank(&diff(Parameter::D31, r, &|b| b.actuator_forces())?);
+        let k = l.ncols();
+        groups.push(Group {
+            info: UncertainParameter {
+                name: "d31".into(),
+                parameter: Some(Parameter::D31),
+                block: Block::RepeatedReal { size: k },
+                relative: r,
+            },
+            subs: vec![(l, Row::U(rr))],
+        });
+    }
+    let um = &unc.unmodelled;
+    let mut nwt = 0; // unmodelled weight states
+    if um.enabled {
+        let (inj, row, zdim, wdim) = match um.kind {
+            Multiplicative::Input => (f0.clone(), Row::WeightU, nu, nu),
+            Multiplicative::Output => (DMatrix::zeros(nd, ny), Row::WeightY, ny, ny),
+        };
+        nwt = zdim;
+        groups.push(Group {
+            info: UncertainParameter {
+                name: "unmodelled".into(),
+                parameter: None,
+                block: Block::Full {
+                    z_dim: zdim,
+                    w_dim: wdim,
+                },
+                relative: 1.0,
+            },
+            subs: vec![(inj, row)],
+        });
+    }
+    // w_Δ layout
+    let mut woff = Vec::new(); // per (group, sub) offset
+    let mut nwd = 0;
+    for g in &groups {
+        let mut v = Vec::new();
+        for s in &g.subs {
+            v.push(nwd);
+            nwd += s.0.ncols();
+        }
+        woff.push(v);
+    }
+    let nzd = nwd; // all blocks square here
+                   // total injection into M0 q̈ from w_Δ
+    let mut inj_all = DMatrix::zeros(nd, nwd);
+    for (gi, g) in groups.iter().enumerate() {
+        for (si, s) in g.subs.iter().enumerate() {
+            inj_all
+                .view_mut((0, woff[gi][si]), (nd, s.0.ncols()))
+                .copy_from(&s.0);
+        }
+    }
+    let acc_w = &m0_inv * &inj_all; // q̈ += acc_w w_Δ
+
+    // Augmented system: states [X; x_wt], inputs [w_Δ; w; u], outputs [z_Δ; z; y].
+    let na = n + nwt;
+    let ni = nwd + nw + nu;
+    let no = nzd + nz + ny;
+    let mut a = DMatrix::zeros(na, na);
+    a.view_mut((0, 0), (n, n)).copy_from(&p.a);
+    let mut b = DMatrix::zeros(na, ni);
+    b.view_mut((0, nwd), (n, nw)).copy_from(&p.b1);
+    b.view_mut((0, nwd + nw), (n, nu)).copy_from(&p.b2);
+    b.view_mut((nd, 0), (nd, nwd)).copy_from(&acc_w);
+    let mut c = DMatrix::zeros(no, na);
+    let mut d = DMatrix::zeros(no, ni);
+    c.view_mut((nzd, 0), (nz, n)).copy_from(&p.c1);
+    c.view_mut((nzd + nz, 0), (ny, n)).copy_from(&p.c2);
+    d.view_mut((nzd, nwd), (nz, nw)).copy_from(&p.d11);
+    d.view_mut((nzd, nwd + nw), (nz, nu)).copy_from(&p.d12);
+    d.view_mut((nzd + nz, nwd), (ny, nw)).copy_from(&p.d21);
+    d.view_mut((nzd + nz, nwd + nw), (ny, nu)).copy_from(&p.d22);
+
+    // the unmodelled weight W(s) = (hf s/wc + dc)/(s/wc + 1) = hf + (dc − hf) wc/(s + wc)
+    let wc = 2.0 * std::f64::consts::PI * um.crossover_hz;
+    let (aw, bw, cw, dw) = (-wc, wc, um.dc_gain - um.hf_gain, um.hf_gain);
+    for (gi, g) in groups.iter().enumerate() {
+        for (si, s) in g.subs.iter().enumerate() {
+            let r0 = woff[gi][si]; // z row offset == w offset (square blocks)
+            let k = s.0.ncols();
+            match &s.1 {
+                Row::Q(r) => c.view_mut((r0, 0), (k, nd)).copy_from(r),
+                Row::Qd(r) => c.view_mut((r0, nd), (k, nd)).copy_from(r),
+                Row::Qdd(r) => {
+                    c.view_mut((r0, 0), (k, n)).copy_from(&(r * &a_acc));
+                    d.view_mut((r0, 0), (k, nwd)).copy_from(&(r * &acc_w));
+                    d.view_mut((r0, nwd), (k, nw)).copy_from(&(r * &b1_acc));
+                    d.view_mut((r0, nwd + nw), (k, nu))
+                        .copy_from(&(r * &b2_acc));
+                }
+                Row::U(r) => d.view_mut((r0, nwd + nw), (k, nu)).copy_from(r),
+                Row::Damp => {
+                    c.view_mut((r0, nd), (k, nd)).copy_from(&d0);
+                    if let Some((g2, s2, l)) = &rho2 {
+                        d.view_mut((r0, woff[*g2][*s2]), (k, l.ncols()))
+                            .copy_from(l);
+                    }
+                    if let Some((g2, s2, l)) = &e2 {
+                        d.view_mut((r0, woff[*g2][*s2]), (k, l.ncols()))
+                            .copy_from(l);
+                    }
+                }
+                Row::WeightU => {
+                    for i in 0..k {
+                        a[(n + i, n + i)] = aw;
+                        b[(n + i, nwd + nw + i)] = bw;
+                        c[(r0 + i, n + i)] = cw;
+                        d[(r0 + i, nwd + nw + i)] = dw;
+                    }
+                }
+                Row::WeightY => {
+                    let cy = p.c2.columns(0, 2 * nd).into_owned();
+                    for i in 0..k {
+                        a[(n + i, n + i)] = aw;
+                        c[(r0 + i, n + i)] = cw;
+                    }
+                    a.view_mut((n, 0), (k, 2 * nd)).copy_from(&(&cy * bw));
+                    c.view_mut((r0, 0), (k, 2 * nd)).copy_from(&(&cy * dw));
+                    // y_true = y + w_o
+                    for i in 0..k {
+                        d[(nzd + nz + i, r0 + i)] = 1.0;
+                    }
+                }
+            }
+        }
+    }
+    let system = StateSpace::new(a, b, c, d)?;
+    Ok(UncertainPlant {
+        system,
+        blocks: groups.into_iter().map(|g| g.info).collect(),
+        nw,
+        nz,
+        nu,
+        ny,
+        nominal: p.clone(),
+    })
+}
+
+/// Closes the uncertainty channels with a constant real/complex-free `Δ`
+/// (nwd × nzd): `F_u(P_Δ, Δ)`, inputs `[w; u]`, outputs `[z; y]`.
+pub fn close_uncertainty(
+    up: &UncertainPlant,
+    delta: &DMatrix<f64>,
+) -> Result<StateSpace, RobustError> {
+    let s = &up.system;
+    let (nzd, nwd) = (up.nzd(), up.nwd());
+    let (ni, no) = (s.ninputs() - nwd, s.noutputs() - nzd);
+    let b1 = s.b.columns(0, nwd).into_owned();
+    let b2 = s.b.columns(nwd, ni).into_owned();
+    let c1 = s.c.rows(0, nzd).into_owned();
+    let c2 = s.c.rows(nzd, no).into_owned();
+    let d11 = s.d.view((0, 0), (nzd, nwd)).into_owned();
+    let d12 = s.d.view((0, nwd), (nzd, ni)).into_owned();
+    let d21 = s.d.view((nzd, 0), (no, nwd)).into_owned();
+    let d22 = s.d.view((nzd, nwd), (no, ni)).into_owned();
+    // w_Δ = Δ z_Δ = Δ (C1 x + D11 w_Δ + D12 r)  ⇒  w_Δ = (I − Δ D11)⁻¹ Δ (C1 x + D12 r)
+    let e = DMatrix::identity(nwd, nwd) - delta * &d11;
+    let inv = e
+        .try_inverse()
+        .ok_or(lti::statespace::StateSpaceError::IllPosed {
+            op: "close_uncertainty",
+        })?;
+    let g = inv * delta;
+    Ok(StateSpace::new(
+        &s.a + &b1 * &g * &c1,
+        &b2 + &b1 * &g * &d12,
+        &c2 + &d21 * &g * &c1,
+        &d22 + &d21 * &g * &d12,
+    )?)
+}
+
+/// `Δ` (real, nwd × nzd) for given per-block real values δ (unmodelled block zero).
+pub fn parameter_delta(up: &UncertainPlant, deltas: &[f64]) -> DMatrix<f64> {
+    let mut d = DMatrix::zeros(up.nwd(), up.nzd());
+    let mut o = 0;
+    for (b, &v) in up
+        .blocks
+        .iter()
+        .zip(deltas.iter().chain(std::iter::repeat(&0.0)))
+    {
+        if let Block::RepeatedReal { size } = b.block {
+            for i in 0..size {
+                d[(o + i, o + i)] = v;
+            }
+        }
+        o += b.block.z_dim();
+    }
+    d
+}
+
+/// The beam config for per-block values δ: each parameter `p₀(1 + δ r)`.
+pub fn perturbed_beam_config(cfg: &BeamConfig, up: &UncertainPlant, deltas: &[f64]) -> BeamConfig {
+    let mut c = cfg.clone();
+    for (b, &v) in up.blocks.iter().zip(deltas) {
+        if let Some(p) = b.parameter {
+            c = perturbed_config(&c, p, 1.0 + v * b.relative);
+        }
+    }
+    c
+}
