@@ -1,10 +1,61 @@
-//! `smartbeam export` (not yet implemented).
+//! `smartbeam export plant|controller|all [--config FILE] --out DIR`: package the FMUs.
+
+use anyhow::Context;
+use std::path::PathBuf;
+
+/// Which FMU(s) to export.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum What {
+    /// The beam plant, `SmartBeamPlant.fmu`.
+    Plant,
+    /// The controller, `SmartBeamController.fmu`.
+    Controller,
+    /// Both.
+    All,
+}
 
 /// Arguments of `smartbeam export`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Which FMU to package.
+    #[arg(value_enum)]
+    pub what: What,
+    /// smartbeam TOML config (its `[beam]` section goes into the plant's resources);
+    /// defaults if omitted.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The controller file (controller.json) packed into the controller FMU
+    /// (`controller` and `all`).
+    #[arg(long)]
+    pub controller: Option<PathBuf>,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
 
 /// Runs `smartbeam export`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`smartbeam export` is not implemented yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let config = crate::config::Config::load(args.config.as_deref())?;
+    match args.what {
+        What::Plant => {
+            let p = crate::export::export_plant(&config.beam, &args.out)
+                .context("exporting the plant FMU")?;
+            println!("wrote {}", p.display());
+            Ok(())
+        }
+        What::Controller | What::All => {
+            let k = args.controller.as_deref().context(
+                "`smartbeam export controller|all` needs --controller FILE (a controller.json)",
+            )?;
+            if args.what == What::All {
+                let p = crate::export::export_plant(&config.beam, &args.out)
+                    .context("exporting the plant FMU")?;
+                println!("wrote {}", p.display());
+            }
+            let p = crate::export::controller::export_controller(k, &args.out)
+                .with_context(|| format!("exporting the controller FMU from {}", k.display()))?;
+            println!("wrote {}", p.display());
+            Ok(())
+        }
+    }
 }
