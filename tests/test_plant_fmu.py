@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import fmpy
+from fmpy.validation import validate_fmu
 
 from fmu_build import LoggedSlave, plant_matrices, reference_run, model_json, unzip
 
@@ -27,7 +28,7 @@ def rel_err(y, ref):
 
 
 def test_validate_reports_no_problems(plant_fmu):
-    assert fmpy.validate_fmu(str(plant_fmu)) == []
+    assert validate_fmu(str(plant_fmu)) == []
 
 
 def test_description_is_what_the_issue_asks(plant_fmu, plant_model):
