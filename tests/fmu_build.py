@@ -148,6 +148,15 @@ class LoggedSlave:
             self.fmu.freeLibrary()
 
 
+def free_all(slaves) -> None:
+    """Frees every instance before unloading any library: fmpy's freeLibrary really
+    unloads the shared object, so instances sharing one .so must all be gone first."""
+    for s in slaves:
+        s.fmu.freeInstance()
+    for s in slaves:
+        s.fmu.freeLibrary()
+
+
 def unzip(fmu_path: pathlib.Path, dest: pathlib.Path) -> pathlib.Path:
     """Extracts an FMU (fmpy.extract) into dest and returns it."""
     from fmpy import extract

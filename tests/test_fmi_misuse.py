@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_build import LoggedSlave, plant_matrices
+from fmu_build import LoggedSlave, free_all, plant_matrices
 
 
 @pytest.fixture
@@ -121,8 +121,7 @@ def test_two_instances_alternating_equal_each_alone(plant_fmu, plant_unzipped, p
     for s, p in zip(pair, params):
         s.init(p)
     together = drive(pair)
-    for s in pair:
-        s.free()
+    free_all(pair)
     alone = []
     for i, p in enumerate(params):
         s = LoggedSlave(plant_fmu, plant_unzipped, name=f"p{i}")

@@ -12,7 +12,7 @@ import pytest
 import fmpy
 from fmpy.validation import validate_fmu
 
-from fmu_build import LoggedSlave, plant_matrices, reference_run, model_json, unzip
+from fmu_build import LoggedSlave, free_all, plant_matrices, reference_run, model_json, unzip
 
 # Exact ZOH on both sides: the FMU (Padé-13 expm in Rust) and the reference (scipy's
 # expm) differ only by round-off amplified by the scaling-and-squaring of ‖A h‖ ~ 1e8
@@ -213,8 +213,7 @@ def test_fmu_state_rollback_and_serialization_are_bit_exact(plant_fmu, plant_unz
         assert any("truncated" in m or "header says" in m for m in s2.errors())
         s.fmu.freeFMUstate(state)
     finally:
-        s.free()
-        s2.free()
+        free_all([s, s2])
 
 
 def test_serialized_state_from_another_model_is_refused(plant_fmu, plant_unzipped, bare_fmu, tmp_path):
