@@ -733,7 +733,7 @@ fn lower_from_q(
         qq
     };
     let has_complex = s.blocks.iter().any(|b| !b.is_real());
-    let nth = if has_complex { 48 } else { 1 };
+    let nth = if has_complex { 32 } else { 1 };
     let mut best: Option<(f64, CMatrix)> = None;
     let consider = |val: f64, qq: CMatrix, best: &mut Option<(f64, CMatrix)>| {
         if val > 0.0 && best.as_ref().is_none_or(|(b, _)| val > *b) {
@@ -883,7 +883,14 @@ pub fn mu_lower(m: &CMatrix, s: &BlockStructure, opts: &MuOptions) -> Result<Low
                 let q = align(s, &a, &z, proj);
                 b = &q * &a;
                 w = q.adjoint() * &z;
-                if it % 10 == 9 || it + 1 == opts.power_iters {
+                // complex structures: cheap check every 10 iterations; mixed
+                // ones (phase sweep, ~30 eigen-solves each) only at the end
+                let check = if s.has_real() {
+                    it + 1 == opts.power_iters
+                } else {
+                    it % 10 == 9
+                };
+                if check || it + 1 == opts.power_iters {
                     if let Some((v, qq)) = lower_from_q(s, &mp, &q)? {
                         if best.as_ref().is_none_or(|(bv, _)| v > *bv) {
                             best = Some((v, qq));

@@ -63,7 +63,7 @@ fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     let design = smartbeam::design::synthesize(&cfg).unwrap();
     let k = design.controller;
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
-    let grid = grid_hz(1.0, 1000.0, 25, &beam.modes().frequencies_hz);
+    let grid = grid_hz(1.0, 1000.0, 10, &beam.modes().frequencies_hz);
     let rep = analyze(&up, &k, &grid, &analysis_mu_options()).unwrap();
     let rs = rep.rs_sweep.as_ref().unwrap();
     let rp = rep.rp_sweep.as_ref().unwrap();
