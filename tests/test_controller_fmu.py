@@ -1,0 +1,147 @@
+"""The controller FMU alone: fmpy validation, exact ZOH against scipy, feedthrough and its
+ModelStructure declaration, saturation, u_max checks, FMU state rollback, bad files."""
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+import fmu_build
+
+
+def controller_json(path: pathlib.Path, a, b, c, d, u_max=500.0) -> pathlib.Path:
+    """Writes a controller.json (lists of rows; n = len(a), static gain if a == [])."""
+    nu, ny = len(d), len(d[0])
+    n = len(a)
+    path.write_text(json.dumps({
+        "format": "smartbeam-controller", "version": 1,
+        "A": a, "B": b, "C": c if n else [[] for _ in range(nu)], "D": d,
+        "inputs": [f"y[{j + 1}]" for j in range(ny)],
+        "outputs": [f"u[{i + 1}]" for i in range(nu)],
+        "u_max": u_max,
+        "provenance": {"gamma": None, "method": "test", "created": "2026-12-14T00:00:00Z",
+                       "plant_config_hash": "", "order": n},
+    }))
+    return path
+
+
+# A 2-state, 2-input, 1-output controller with feedthrough from y[2] only.
+A = [[-3.0, 1.0], [-2.0, -0.5]]
+B = [[1.0, 0.0], [0.5, 2.0]]
+C = [[1.0, -1.0]]
+D = [[0.0, 4.0]]
+
+
+@pytest.fixture(scope="module")
+def ctl(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ctl fmu")
+    cj = controller_json(d / "k.json", A, B, C, D, u_max=10.0)
+    fmu_build.run_smartbeam("export", "controller", "--controller", str(cj), "--out", str(d))
+    fmu = d / "SmartBeamController.fmu"
+    return fmu, fmu_build.unzip(fmu, d / "unzipped")
+
+
+def test_validates_and_declares_feedthrough(ctl):
+    fmu, _ = ctl
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    assert md.coSimulation.modelIdentifier == "SmartBeamController"
+    by_name = {v.name: v for v in md.modelVariables}
+    assert by_name["u_max"].start in ("10", "10.0", 10.0)
+    deps = {u.variable.name: [x.name for x in u.dependencies] for u in md.outputs}
+    assert deps["u[1]"] == ["y[2]"]          # D[0][1] != 0 only
+    assert deps["saturation_count"] == []
+
+
+def test_exact_zoh_feedthrough_and_saturation(ctl):
+    fmu, unz = ctl
+    s = fmu_build.LoggedSlave(fmu, unz, "k")
+    s.init()
+    a, b, c, d = (np.array(m) for m in (A, B, C, D))
+    ad, bd = fmu_build.zoh(a, b, 0.01)
+    x = np.zeros(2)
+    t = 0.0
+    rng = np.random.default_rng(4)
+    for k in range(50):
+        y = rng.normal(size=2) * 0.5
+        s.set("y[1]", y[0])
+        s.set("y[2]", y[1])
+        u = s.get(["u[1]"])[0]
+        want = np.clip(c @ x + d @ y, -10, 10)[0]
+        # Feedthrough is visible at once; ZOH matrices from two expm codes agree to ~1e-15.
+        assert abs(u - want) <= 1e-12 * max(1.0, abs(want))
+        s.fmu.doStep(t, 0.01)
+        x = ad @ x + bd @ y
+        t += 0.01
+    # Saturation: u = 4·y[2] with y[2] = 100 → +10.
+    s.set("y[2]", 100.0)
+    assert s.get(["u[1]"])[0] == 10.0
+    before = s.fmu.getInteger([0])[0]
+    s.fmu.doStep(t, 0.01)
+    assert s.fmu.getInteger([0])[0] == before + 1
+    s.free()
+
+
+def test_u_max_must_be_positive_and_outputs_not_settable(ctl):
+    fmu, unz = ctl
+    s = fmu_build.LoggedSlave(fmu, unz, "k2")
+    with pytest.raises(Exception):
+        s.set("u_max", -1.0)
+    assert any("u_max" in m for m in s.errors())
+    with pytest.raises(Exception):
+        s.set("u[1]", 1.0)
+    s.free()
+
+
+def test_fmu_state_rollback_is_bit_exact(ctl):
+    fmu, unz = ctl
+    s = fmu_build.LoggedSlave(fmu, unz, "k3")
+    s.init()
+    s.set("y[1]", 0.3)
+    for k in range(5):
+        s.fmu.doStep(k * 0.01, 0.01)
+    st = s.fmu.getFMUstate()
+    ser = s.fmu.serializeFMUstate(st)
+    run1 = []
+    for k in range(5, 10):
+        s.fmu.doStep(k * 0.01, 0.01)
+        run1.append(s.get(["u[1]"])[0])
+    s.fmu.setFMUstate(st)
+    run2 = []
+    for k in range(5, 10):
+        s.fmu.doStep(k * 0.01, 0.01)
+        run2.append(s.get(["u[1]"])[0])
+    assert run1 == run2
+    st2 = s.fmu.deSerializeFMUstate(ser)
+    s.fmu.setFMUstate(st2)
+    s.fmu.doStep(0.05, 0.01)
+    assert s.get(["u[1]"])[0] == run1[0]
+    s.free()
+
+
+def test_bad_controller_file_is_refused(tmp_path):
+    cj = controller_json(tmp_path / "bad.json", A, [[1.0, 0.0]], C, D)
+    with pytest.raises(RuntimeError) as e:
+        fmu_build.run_smartbeam("export", "controller", "--controller", str(cj),
+                                "--out", str(tmp_path))
+    msg = str(e.value)
+    assert "bad.json" in msg and "`B` is 1x2, expected 2x2" in msg
+    assert not (tmp_path / "SmartBeamController.fmu").exists()
+
+
+def test_static_gain_controller(tmp_path):
+    cj = controller_json(tmp_path / "g.json", [], [], [], [[2.0, -1.0]], u_max=5.0)
+    fmu_build.run_smartbeam("export", "controller", "--controller", str(cj),
+                            "--out", str(tmp_path))
+    fmu = tmp_path / "SmartBeamController.fmu"
+    assert validate_fmu(str(fmu)) == []
+    s = fmu_build.LoggedSlave(fmu, fmu_build.unzip(fmu, tmp_path / "u"), "g")
+    s.init()
+    s.set("y[1]", 1.5)
+    s.set("y[2]", 0.5)
+    assert s.get(["u[1]"])[0] == 2.5
+    s.free()

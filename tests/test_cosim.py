@@ -1,0 +1,212 @@
+"""Two-FMU co-simulation (plant + controller) through the fmpy master loop (master.py),
+checked against an independent numpy model of the same sampled-data loop, and the
+native master (`smartbeam cosim`) checked against the fmpy loop.
+
+The controller is an LQG designed here with scipy's Riccati solver on model.json:
+state feedback F from the CARE for (A, B_u, Q = C_wᵀC_w / w_ref², R = I / u_ref²),
+a Kalman filter L from the dual CARE with the wind column as process noise, and
+u = K y with K = (A − B_u F − L C_w, L, −F, 0) (positive feedback, Eq. 23).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import pathlib
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import fmu_build
+import master
+
+H = 1e-3          # communication step [s]
+N = 1500          # steps (1.5 s: the wind pulse and about 15 periods of mode 1)
+PULSE = 0.2       # wind pressure on for t < PULSE [s]
+P0 = 50.0         # wind pressure during the pulse [Pa]
+
+
+def wind(t: float) -> float:
+    return P0 if t < PULSE - 1e-12 else 0.0
+
+
+def lqg(model: dict, w_ref=1e-4, u_ref=100.0):
+    a, b, c, d, ins, outs = fmu_build.plant_matrices(model)
+    iu = [i for i, n in enumerate(ins) if n.startswith("u[")]
+    ip = ins.index("p_wind")
+    iw = [i for i, n in enumerate(outs) if n.startswith("w[")]
+    bu, bp, cw = b[:, iu], b[:, [ip]], c[iw, :]
+    assert np.all(d[iw, :] == 0), "deflections must have no feedthrough"
+    q = cw.T @ cw / w_ref**2
+    r = np.eye(len(iu)) / u_ref**2
+    x = scipy.linalg.solve_continuous_are(a, bu, q, r)
+    f = np.linalg.solve(r, bu.T @ x)
+    wproc = bp @ bp.T * P0**2 + 1e-12 * np.eye(a.shape[0])
+    vmeas = np.eye(len(iw)) * (1e-5) ** 2
+    y = scipy.linalg.solve_continuous_are(a.T, cw.T, wproc, vmeas)
+    l = y @ cw.T @ np.linalg.inv(vmeas)
+    ak = a - bu @ f - l @ cw
+    return ak, l, -f, np.zeros((len(iu), len(iw)))
+
+
+def write_controller(path: pathlib.Path, k, u_max=500.0):
+    ak, bk, ck, dk = k
+    ny, nu = bk.shape[1], ck.shape[0]
+    path.write_text(json.dumps({
+        "format": "smartbeam-controller", "version": 1,
+        "A": ak.tolist(), "B": bk.tolist(), "C": ck.tolist(), "D": dk.tolist(),
+        "inputs": [f"y[{j + 1}]" for j in range(ny)],
+        "outputs": [f"u[{i + 1}]" for i in range(nu)],
+        "u_max": u_max,
+        "provenance": {"gamma": None, "method": "lqg", "created": "2026-12-14T00:00:00Z",
+                       "plant_config_hash": "", "order": ak.shape[0],
+                       "notes": "test_cosim.py LQG"},
+    }))
+    return path
+
+
+def reference(model: dict, k, u_max, n=N, h=H, delay=False):
+    """The sampled-data loop in numpy: plant and controller ZOH-discretized with scipy
+    expm; at t_k: w_k = C_w x_k, u_k = sat(C_K ξ_k + D_K w_k), then both advance
+    with (u_k, p_k) and w_k held. Records every plant output (with the inputs of t_k),
+    the controller outputs and the saturation count before the step."""
+    a, b, c, d, ins, outs = fmu_build.plant_matrices(model)
+    ak, bk, ck, dk = k
+    iu = [i for i, nme in enumerate(ins) if nme.startswith("u[")]
+    ip = ins.index("p_wind")
+    iw = [i for i, nme in enumerate(outs) if nme.startswith("w[")]
+    pad, pbd = fmu_build.zoh(a, b, h)
+    kad, kbd = fmu_build.zoh(ak, bk, h)
+    x = np.zeros(a.shape[0])
+    xi = np.zeros(ak.shape[0])
+    inp = np.zeros(b.shape[1])
+    w_prev = np.zeros(len(iw))
+    count = 0
+    ys, us, counts = [], [], []
+    for kk in range(n + 1):
+        t = kk * h
+        w = c[iw] @ x
+        w_in = w_prev if delay else w
+        raw = ck @ xi + dk @ w_in
+        u = np.clip(raw, -u_max, u_max)
+        new_inp = np.zeros(b.shape[1])
+        new_inp[iu] = u
+        new_inp[ip] = wind(t)
+        if not delay:
+            inp = new_inp
+        ys.append(c @ x + d @ inp)
+        us.append(u)
+        counts.append(count)
+        count += int(np.sum(np.abs(raw) > u_max))
+        x = pad @ x + pbd @ inp
+        xi = kad @ xi + kbd @ w_in
+        if delay:
+            inp, w_prev = new_inp, w
+    return np.array(ys), np.array(us), np.array(counts)
+
+
+@pytest.fixture(scope="module")
+def lqg_k(plant_model):
+    return lqg(plant_model)
+
+
+def export_controller(out_dir: pathlib.Path, k, u_max=500.0) -> pathlib.Path:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cj = write_controller(out_dir / "controller.json", k, u_max)
+    fmu_build.run_smartbeam("export", "controller", "--controller", str(cj),
+                            "--out", str(out_dir))
+    fmu = out_dir / "SmartBeamController.fmu"
+    assert fmu.exists()
+    return fmu
+
+
+@pytest.fixture(scope="module")
+def ctrl_fmu(lqg_k, tmp_path_factory):
+    return export_controller(tmp_path_factory.mktemp("ctrl"), lqg_k)
+
+
+def rel_err(got, ref):
+    return np.max(np.abs(got - ref)) / np.max(np.abs(ref))
+
+
+def run_fmpy(plant_fmu, ctrl_fmu, **kw):
+    return master.run_loop(str(plant_fmu), str(ctrl_fmu) if ctrl_fmu else None, step=H,
+                           n_steps=N, wind=wind, **kw)
+
+
+def test_closed_loop_matches_numpy_reference_and_is_stable(plant_fmu, plant_model, lqg_k,
+                                                         ctrl_fmu):
+    rec = run_fmpy(plant_fmu, ctrl_fmu)
+    _, _, _, _, _, outs = fmu_build.plant_matrices(plant_model)
+    ys, us, _ = reference(plant_model, lqg_k, 500.0)
+    got = rec.matrix(outs)
+    wcols = [i for i, n in enumerate(outs) if n.startswith("w[")]
+    # Both sides compute the same products of exact ZOH matrices; they differ only by the
+    # two expm implementations (~1e-14 relative each) propagated through a stable loop
+    # over N steps: well under 1e-9.
+    assert rel_err(got[:, wcols], ys[:, wcols]) < 1e-9
+    for i, n in enumerate(outs):
+        assert rel_err(got[:, i], ys[:, i]) < 1e-9, n
+    ucols = [f"u[{i + 1}]" for i in range(us.shape[1])]
+    assert rel_err(rec.matrix(ucols, "controller"), us) < 1e-9
+    # Stable: the sampled closed-loop matrix has spectral radius < 1 ...
+    a, b, c, d, ins, _ = fmu_build.plant_matrices(plant_model)
+    iu = [i for i, nme in enumerate(ins) if nme.startswith("u[")]
+    ak, bk, ck, dk = lqg_k
+    pad, pbd = fmu_build.zoh(a, b[:, iu], H)
+    kad, kbd = fmu_build.zoh(ak, bk, H)
+    cw = c[wcols]
+    acl = np.block([[pad + pbd @ dk @ cw, pbd @ ck], [kbd @ cw, kad]])
+    assert np.max(np.abs(np.linalg.eigvals(acl))) < 1
+    # ... and the response decays after the pulse, faster than the open loop.
+    w = got[:, wcols]
+    tail = rec.time > 1.0
+    assert np.max(np.abs(w[tail])) < 0.05 * np.max(np.abs(w))
+    open_loop = run_fmpy(plant_fmu, None).matrix([outs[i] for i in wcols])
+    assert np.max(np.abs(w[tail])) < 0.5 * np.max(np.abs(open_loop[tail]))
+
+
+def test_saturation_limits_outputs_and_counts(plant_fmu, plant_model, lqg_k, ctrl_fmu):
+    _, us, _ = reference(plant_model, lqg_k, 500.0)
+    u_max = 0.2 * np.max(np.abs(us))
+    rec = run_fmpy(plant_fmu, ctrl_fmu, controller_start={"u_max": u_max})
+    u = rec.matrix([f"u[{i + 1}]" for i in range(us.shape[1])], "controller")
+    assert np.max(np.abs(u)) <= u_max
+    count = rec.controller["saturation_count"]
+    assert count[-1] > 0 and np.all(np.diff(count) >= 0)
+    ys, us_sat, counts = reference(plant_model, lqg_k, u_max)
+    np.testing.assert_array_equal(count, counts)
+    assert rel_err(u, us_sat) < 1e-9
+
+
+def test_one_step_delay_is_detected(plant_fmu, plant_model, lqg_k, ctrl_fmu):
+    _, _, _, _, _, outs = fmu_build.plant_matrices(plant_model)
+    wn = [n for n in outs if n.startswith("w[")]
+    ys, _, _ = reference(plant_model, lqg_k, 500.0)
+    wi = [outs.index(n) for n in wn]
+    bad = run_fmpy(plant_fmu, ctrl_fmu, order="step_first").matrix(wn)
+    # Far outside the 1e-9 agreement of the correct loop.
+    assert rel_err(bad, ys[:, wi]) > 1e-4
+    # The lagged loop is what the delayed reference predicts (the reference is sharp).
+    yd, _, _ = reference(plant_model, lqg_k, 500.0, delay=True)
+    assert rel_err(bad, yd[:, wi]) < 1e-9
+
+
+def test_native_master_equals_fmpy(plant_fmu, ctrl_fmu, tmp_path):
+    wind_csv = tmp_path / "wind.csv"
+    with open(wind_csv, "w") as f:
+        f.write("time,pressure\n0,%r\n%r,0\n" % (P0, PULSE))
+    out = tmp_path / "out"
+    fmu_build.run_smartbeam("cosim", "--plant", str(plant_fmu), "--controller", str(ctrl_fmu),
+                            "--wind", str(wind_csv), "--step", repr(H),
+                            "--duration", repr(N * H), "--out", str(out))
+    with open(out / "cosim.csv") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    rec = run_fmpy(plant_fmu, ctrl_fmu)
+    assert data.shape[0] == N + 1
+    np.testing.assert_array_equal(data[:, header.index("time")], rec.time)
+    np.testing.assert_array_equal(data[:, header.index("p_wind")], rec.p_wind)
+    # Same FMUs, same sequence of calls, numbers printed round-trip: identical bits.
+    for name, col in list(rec.plant.items()) + list(rec.controller.items()):
+        np.testing.assert_array_equal(data[:, header.index(name)], col, err_msg=name)
