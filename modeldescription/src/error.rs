@@ -442,6 +442,12 @@ pub enum ReadError {
         /// The text.
         text: String,
     },
+    /// The input is not UTF-8 (FMI 2.0 requires UTF-8).
+    #[error("input is not UTF-8 (invalid byte at offset {position})")]
+    NotUtf8 {
+        /// Offset of the first invalid byte.
+        position: u64,
+    },
     /// The input ended inside an element.
     #[error("unexpected end of input inside {element}")]
     UnexpectedEof {

@@ -731,10 +731,8 @@ impl ModelDescription {
 
     /// [`Self::from_xml_str`] on bytes (which must be UTF-8, as FMI 2.0 requires).
     pub fn from_xml_bytes(bytes: &[u8]) -> Result<Self, ReadError> {
-        let text = std::str::from_utf8(bytes).map_err(|e| ReadError::BadAttribute {
-            element: "the document".into(),
+        let text = std::str::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 {
             position: e.valid_up_to() as u64,
-            message: format!("input is not UTF-8: {e}"),
         })?;
         Self::from_xml_str(text)
     }

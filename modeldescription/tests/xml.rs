@@ -429,6 +429,17 @@ fn malformed_input_is_reported_with_element_and_attribute() {
             Err(e) => assert!(check(&e), "case {i}: wrong error {e:?}: {e}"),
         }
     }
+    // Bytes: UTF-8 required, and the same result as from a str.
+    let mut bytes = BALL.as_bytes().to_vec();
+    assert_eq!(
+        ModelDescription::from_xml_bytes(&bytes).unwrap(),
+        ModelDescription::from_xml_str(BALL).unwrap()
+    );
+    bytes[300] = 0xff;
+    assert!(matches!(
+        ModelDescription::from_xml_bytes(&bytes),
+        Err(ReadError::NotUtf8 { position: 300 })
+    ));
     // A well-formed but semantically wrong file reads, and validate names the problem.
     let md = ModelDescription::from_xml_str(&BALL.replace("<Unknown index=\"8\"/>", "")).unwrap();
     let e = md.validate().unwrap_err();
