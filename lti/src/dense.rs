@@ -35,6 +35,24 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
     to_faer(&b).eigenvalues().ok()
 }
 
+/// Eigenvalues and right eigenvectors (columns) of a real square matrix,
+/// computed on the exactly balanced matrix `T⁻¹MT` and mapped back (`v = T v_b`).
+pub(crate) fn eigen(m: &DMatrix<f64>) -> Option<(Vec<Complex64>, DMatrix<Complex64>)> {
+    let n = m.nrows();
+    if n == 0 {
+        return Some((Vec::new(), DMatrix::zeros(0, 0)));
+    }
+    let mut b = m.clone();
+    let t = balance_scaling(&b, None, None);
+    apply_similarity(&mut b, &t);
+    let e = to_faer(&b).eigen().ok()?;
+    let s = e.S();
+    let u = e.U();
+    let vals: Vec<Complex64> = (0..n).map(|i| s[i]).collect();
+    let vecs = DMatrix::from_fn(n, n, |i, j| u[(i, j)] * t[i]);
+    Some((vals, vecs))
+}
+
 /// Eigenvalues of a real symmetric matrix (ascending). The input is
 /// symmetrized first, `(M + Mᵀ)/2`.
 pub(crate) fn sym_eigenvalues(m: &DMatrix<f64>) -> Option<Vec<f64>> {

@@ -63,7 +63,7 @@
 use crate::dense;
 use crate::hinfnorm::{hinf_norm, HinfNorm, HinfNormOptions};
 use crate::statespace::StateSpace;
-use faer::linalg::solvers::SolveLstsqCore;
+use faer::linalg::solvers::{Solve, SolveLstsqCore};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -668,12 +668,35 @@ fn care_sign(
     // slow weight poles sit near 1 rad/s). The sign iteration alone cannot be
     // trusted here: on an imaginary pair it can collapse to a singular
     // iterate and round-off may then fake convergence.
-    let hev = dense::eigenvalues(&h).ok_or("Hamiltonian eigenvalues did not converge")?;
+    let (hev, vecs) = dense::eigen(&h).ok_or("Hamiltonian eigenvalues did not converge")?;
     if let Some(zb) = hev.iter().find(|z| is_imag(z, imag_tol)) {
         return Err(format!(
             "Hamiltonian has an imaginary-axis eigenvalue {} + {}j",
             zb.re, zb.im
         ));
+    }
+    // Fast path: the stable invariant subspace spanned by the eigenvectors of
+    // the n stable eigenvalues, X = V2 V1⁻¹. Accepted only if it passes the
+    // same checks (stabilizing, residual); otherwise (defective or badly
+    // conditioned eigenvectors) the sign function below is used.
+    let stable: Vec<usize> = (0..2 * n).filter(|&i| hev[i].re < 0.0).collect();
+    if stable.len() == n {
+        let v1 = faer::Mat::from_fn(n, n, |i, j| vecs[(j, stable[i])]);
+        // v1 above is V1ᵀ: (i, j) = V[j, stable[i]].
+        let v2t = faer::Mat::from_fn(n, n, |i, j| vecs[(n + j, stable[i])]);
+        let xt = v1.partial_piv_lu().solve(&v2t);
+        let mut xr = DMatrix::from_fn(n, n, |i, j| xt[(j, i)].re);
+        let imag: f64 = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| xt[(j, i)].im.powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if xr.iter().all(|v| v.is_finite()) && imag <= 1e-8 * xr.norm().max(f64::MIN_POSITIVE) {
+            xr = (&xr + xr.transpose()) * 0.5;
+            if let Ok(c) = care_checks(a, g, q, xr, imag_tol, riccati_tol) {
+                return Ok(c);
+            }
+        }
     }
     let mut z = h;
     let mut converged = false;
@@ -739,6 +762,20 @@ fn care_sign(
     qr.solve_lstsq_in_place_with_conj(faer::Conj::No, fr.as_mut());
     let xs = dense::from_faer(fr.as_ref().subrows(0, n));
     let x = (&xs + xs.transpose()) * 0.5;
+    care_checks(a, g, q, x, imag_tol, riccati_tol)
+}
+
+/// Accepts a candidate solution X of `AᵀX + XA − XGX + Q = 0` only if it is
+/// finite, stabilizing (A − GX strictly stable, own-modulus test) and its
+/// relative residual is at most `riccati_tol`.
+fn care_checks(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: DMatrix<f64>,
+    imag_tol: f64,
+    riccati_tol: f64,
+) -> Result<Care, String> {
     if x.iter().any(|v| !v.is_finite()) {
         return Err("Riccati solution not finite".into());
     }
