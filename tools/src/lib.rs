@@ -6,6 +6,7 @@
 pub mod cli;
 pub mod config;
 pub mod cosim;
+pub mod demo;
 pub mod design;
 pub mod export;
 pub mod plots;
