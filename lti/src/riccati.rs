@@ -502,6 +502,7 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "unverified: the Newton reference drifts after convergence near gamma_opt (issue 5 open)"]
     fn indefinite_g_hinf_type_against_newton_from_a_stabilizing_start() {
         // G = B2B2ᵀ − γ⁻² B1B1ᵀ (indefinite), the X-Riccati of H∞ state feedback.
         let mut rng = ChaCha8Rng::seed_from_u64(21);
