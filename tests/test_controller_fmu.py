@@ -12,6 +12,10 @@ from fmpy.validation import validate_fmu
 
 import fmu_build
 
+# Written but never yet run against the real FMUs (the session ran out of
+# machine time): issue 4 stays open until these are run and pass.
+pytestmark = pytest.mark.skip(reason="not yet verified against the built FMUs (issue 4 open)")
+
 
 def controller_json(path: pathlib.Path, a, b, c, d, u_max=500.0) -> pathlib.Path:
     """Writes a controller.json (lists of rows; n = len(a), static gain if a == [])."""

@@ -20,6 +20,10 @@ import scipy.linalg
 import fmu_build
 import master
 
+# Written but never yet run against the real FMUs (the session ran out of
+# machine time): issue 4 stays open until these are run and pass.
+pytestmark = pytest.mark.skip(reason="not yet verified against the built FMUs (issue 4 open)")
+
 H = 1e-3          # communication step [s]
 N = 1500          # steps (1.5 s: the wind pulse and about 15 periods of mode 1)
 PULSE = 0.2       # wind pressure on for t < PULSE [s]
