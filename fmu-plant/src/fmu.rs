@@ -362,7 +362,7 @@ pub fn model_description(
             ("Pa", "Uniform wind pressure on the beam face")
         } else if k < layout.na + 1 + n2 {
             let j = k - layout.na - 1;
-            if j % 2 == 0 {
+            if j.is_multiple_of(2) {
                 ("N", "Generalized nodal force on a deflection DOF")
             } else {
                 ("N.m", "Generalized nodal moment on a rotation DOF")
