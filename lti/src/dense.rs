@@ -1,4 +1,5 @@
-//! Small dense-matrix helpers shared by the H∞ modules (`freqresp`, `hinfnorm`,
+//! Small dense-matrix helpers shared by the H∞ modules and, through
+//! [`eigenvalues`], by every crate that needs a spectrum (`freqresp`, `hinfnorm`,
 //! `hinfsyn`): conversion to faer for its fast eigenvalue and LU kernels, and
 //! diagonal balancing.
 //!
@@ -9,7 +10,6 @@
 //! QR algorithm, ~ eps·‖T⁻¹MT‖, can drop by many orders of magnitude on plants
 //! whose states range from 1e-6 m to 1e4 rad/s.
 
-use faer::linalg::solvers::DenseSolveCore;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -23,9 +23,12 @@ pub(crate) fn from_faer(m: faer::MatRef<'_, f64>) -> DMatrix<f64> {
     DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
 }
 
-/// Eigenvalues of a real square matrix (faer's Hessenberg QR), after an exact
-/// diagonal balancing. `None` when the QR iteration does not converge.
-pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
+/// Eigenvalues of a real square matrix (faer's Hessenberg QR, LAPACK-grade
+/// shifts and deflation), after an exact diagonal balancing. `None` when the QR
+/// iteration does not converge. The one eigenvalue routine of the workspace:
+/// nalgebra's unbounded Schur iteration can loop forever on badly scaled
+/// closed loops (seen on the default beam's 72-state F_l(P, K)).
+pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
     if m.nrows() == 0 {
         return Some(Vec::new());
     }
@@ -33,24 +36,6 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
     let t = balance_scaling(&b, None, None);
     apply_similarity(&mut b, &t);
     to_faer(&b).eigenvalues().ok()
-}
-
-/// Eigenvalues and right eigenvectors (columns) of a real square matrix,
-/// computed on the exactly balanced matrix `T⁻¹MT` and mapped back (`v = T v_b`).
-pub(crate) fn eigen(m: &DMatrix<f64>) -> Option<(Vec<Complex64>, DMatrix<Complex64>)> {
-    let n = m.nrows();
-    if n == 0 {
-        return Some((Vec::new(), DMatrix::zeros(0, 0)));
-    }
-    let mut b = m.clone();
-    let t = balance_scaling(&b, None, None);
-    apply_similarity(&mut b, &t);
-    let e = to_faer(&b).eigen().ok()?;
-    let s = e.S();
-    let u = e.U();
-    let vals: Vec<Complex64> = (0..n).map(|i| s[i]).collect();
-    let vecs = DMatrix::from_fn(n, n, |i, j| u[(i, j)] * t[i]);
-    Some((vals, vecs))
 }
 
 /// Eigenvalues of a real symmetric matrix (ascending). The input is
@@ -61,24 +46,6 @@ pub(crate) fn sym_eigenvalues(m: &DMatrix<f64>) -> Option<Vec<f64>> {
     }
     let s = (m + m.transpose()) * 0.5;
     to_faer(&s).self_adjoint_eigenvalues(faer::Side::Lower).ok()
-}
-
-/// Inverse of a square matrix by partial-pivoting LU (faer). Returns `None`
-/// when the result is not finite (exactly singular matrix).
-pub(crate) fn inverse(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let inv = to_faer(m).partial_piv_lu().inverse();
-    let r = from_faer(inv.as_ref());
-    r.iter().all(|v| v.is_finite()).then_some(r)
-}
-
-/// Inverse and `ln|det M|` from one partial-pivoting LU (faer); `None` when
-/// the inverse is not finite.
-pub(crate) fn inverse_logdet(m: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
-    let lu = to_faer(m).partial_piv_lu();
-    let u = lu.U();
-    let logdet: f64 = (0..u.nrows()).map(|i| u[(i, i)].abs().ln()).sum();
-    let r = from_faer(lu.inverse().as_ref());
-    r.iter().all(|v| v.is_finite()).then_some((r, logdet))
 }
 
 /// Matrix product through faer (much faster than nalgebra's for n ≳ 100).

@@ -38,10 +38,10 @@
 //!
 //!    γ is feasible iff both stabilizing solutions exist (no imaginary-axis
 //!    Hamiltonian eigenvalues), `X ≥ 0`, `Y ≥ 0` and `ρ(XY) < γ²`.
-//!    The Riccati solver is the matrix sign function of the Hamiltonian
-//!    (Newton iteration with Frobenius-norm scaling; Roberts/Byers), the
-//!    stable invariant subspace being `ker(sign(H) + I)`.
-//! 6. **Central controller** (ZDG Thm 17.?; `F = −R⁻¹(D1•ᵀC1 + BᵀX)`,
+//!    Both are solved by [`crate::riccati::solve_care_with`] (ordered Schur
+//!    of the symplectically scaled Hamiltonian, Newton refinement); a γ whose
+//!    relative residual misses `riccati_tol` counts as infeasible.
+//! 6. **Central controller** (ZDG ch. 17, general case; `F = −R⁻¹(D1•ᵀC1 + BᵀX)`,
 //!    `L = −(B1D•1ᵀ + YCᵀ)R̃⁻¹`, `Z = (I − γ⁻²YX)⁻¹`):
 //!
 //!    ```text
@@ -62,8 +62,8 @@
 
 use crate::dense;
 use crate::hinfnorm::{hinf_norm, HinfNorm, HinfNormOptions};
+use crate::riccati::{solve_care_with, CareOptions, CareSolution};
 use crate::statespace::StateSpace;
-use faer::linalg::solvers::{Solve, SolveLstsqCore};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -638,167 +638,31 @@ fn d11_bound(nz: &Normalized) -> f64 {
     dense::sigma_max(&top).max(dense::sigma_max(&left))
 }
 
-/// Solution of a CARE `Aᵀ X + X A − X G X + Q = 0` by the sign function.
-struct Care {
-    x: DMatrix<f64>,
-    residual: f64,
-}
-
-/// Stabilizing solution of `Aᵀ X + X A − X G X + Q = 0` (G, Q symmetric,
-/// indefinite allowed) from the matrix sign function of the Hamiltonian
-/// `H = [A, −G; −Q, −Aᵀ]`: Newton `Z ← (cZ + (cZ)⁻¹)/2` with
-/// `c = sqrt(‖Z⁻¹‖_F/‖Z‖_F)`, then `[W12; W22 + I] X = −[W11 + I; W21]` in the
-/// least-squares sense. Errors (as text) when H has (numerically) imaginary
-/// eigenvalues, X is not stabilizing or not finite.
-fn care_sign(
+/// Stabilizing solution of `Aᵀ X + X A − X G X + Q = 0` by the workspace's
+/// Riccati solver ([`crate::riccati::solve_care_with`]: symplectic scaling,
+/// ordered Schur of the Hamiltonian with the own-modulus jω-axis test, Newton
+/// refinement), accepted only if its relative residual is at most
+/// `riccati_tol`. Errors as text (they explain why a γ is infeasible).
+fn care_checked(
     a: &DMatrix<f64>,
     g: &DMatrix<f64>,
     q: &DMatrix<f64>,
     imag_tol: f64,
     riccati_tol: f64,
-) -> Result<Care, String> {
-    let n = a.nrows();
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-g));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
-    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    // Existence: no Hamiltonian eigenvalue on the imaginary axis, tested
-    // relative to each eigenvalue's own modulus (‖H‖ may be ~1e10 while the
-    // slow weight poles sit near 1 rad/s). The sign iteration alone cannot be
-    // trusted here: on an imaginary pair it can collapse to a singular
-    // iterate and round-off may then fake convergence.
-    let (hev, vecs) = dense::eigen(&h).ok_or("Hamiltonian eigenvalues did not converge")?;
-    if let Some(zb) = hev.iter().find(|z| is_imag(z, imag_tol)) {
+) -> Result<CareSolution, String> {
+    let sym = |m: &DMatrix<f64>| (m + m.transpose()) * 0.5;
+    let opts = CareOptions {
+        axis_tol: imag_tol,
+        ..CareOptions::default()
+    };
+    let sol = solve_care_with(a, &sym(g), &sym(q), &opts).map_err(|e| e.to_string())?;
+    if !(sol.residual_rel <= riccati_tol) {
         return Err(format!(
-            "Hamiltonian has an imaginary-axis eigenvalue {} + {}j",
-            zb.re, zb.im
+            "Riccati residual {:e} above tolerance {riccati_tol:e}",
+            sol.residual_rel
         ));
     }
-    // Fast path: the stable invariant subspace spanned by the eigenvectors of
-    // the n stable eigenvalues, X = V2 V1⁻¹. Accepted only if it passes the
-    // same checks (stabilizing, residual); otherwise (defective or badly
-    // conditioned eigenvectors) the sign function below is used.
-    let stable: Vec<usize> = (0..2 * n).filter(|&i| hev[i].re < 0.0).collect();
-    if stable.len() == n {
-        let v1 = faer::Mat::from_fn(n, n, |i, j| vecs[(j, stable[i])]);
-        // v1 above is V1ᵀ: (i, j) = V[j, stable[i]].
-        let v2t = faer::Mat::from_fn(n, n, |i, j| vecs[(n + j, stable[i])]);
-        let xt = v1.partial_piv_lu().solve(&v2t);
-        let mut xr = DMatrix::from_fn(n, n, |i, j| xt[(j, i)].re);
-        let imag: f64 = (0..n)
-            .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .map(|(i, j)| xt[(j, i)].im.powi(2))
-            .sum::<f64>()
-            .sqrt();
-        if xr.iter().all(|v| v.is_finite()) && imag <= 1e-8 * xr.norm().max(f64::MIN_POSITIVE) {
-            xr = (&xr + xr.transpose()) * 0.5;
-            if let Ok(c) = care_checks(a, g, q, xr, imag_tol, riccati_tol) {
-                return Ok(c);
-            }
-        }
-    }
-    let mut z = h;
-    let mut converged = false;
-    let dim = (2 * n) as f64;
-    for it in 0..100 {
-        let (zi, logdet) = dense::inverse_logdet(&z)
-            .ok_or("Hamiltonian iterate singular (imaginary-axis eigenvalue)")?;
-        // Determinantal scaling c = |det Z|^(−1/2n) (Byers) while far from
-        // convergence (it equalizes widely spread eigenvalue moduli, e.g.
-        // 1 rad/s weights beside 1e5 rad/s modes); Frobenius scaling
-        // sqrt(‖Z⁻¹‖/‖Z‖) later, none in the final quadratic phase.
-        let c = if it < 6 {
-            (-logdet / dim).exp()
-        } else if it < 60 {
-            (zi.norm() / z.norm()).sqrt()
-        } else {
-            1.0
-        };
-        let znew = (&z * c + &zi / c) * 0.5;
-        let diff = (&znew - &z).norm();
-        let scale = znew.norm();
-        z = znew;
-        if !scale.is_finite() {
-            return Err("sign iteration diverged".into());
-        }
-        if diff <= 1e-13 * scale {
-            converged = true;
-            break;
-        }
-        if diff <= 1e-9 * scale && it > 2 {
-            // Quadratic convergence: one more unscaled step reaches round-off.
-            let zi = dense::inverse(&z).ok_or("sign iterate singular")?;
-            z = (&z + zi) * 0.5;
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return Err(
-            "sign iteration did not converge (eigenvalues on or near the imaginary axis)".into(),
-        );
-    }
-    // Stable subspace = ker(W + I).
-    let mut lhs = DMatrix::zeros(2 * n, n);
-    lhs.view_mut((0, 0), (n, n))
-        .copy_from(&z.view((0, n), (n, n)));
-    let mut w22i = z.view((n, n), (n, n)).into_owned();
-    for i in 0..n {
-        w22i[(i, i)] += 1.0;
-    }
-    lhs.view_mut((n, 0), (n, n)).copy_from(&w22i);
-    let mut rhs = DMatrix::zeros(2 * n, n);
-    let mut w11i = z.view((0, 0), (n, n)).into_owned();
-    for i in 0..n {
-        w11i[(i, i)] += 1.0;
-    }
-    rhs.view_mut((0, 0), (n, n)).copy_from(&(-w11i));
-    rhs.view_mut((n, 0), (n, n))
-        .copy_from(&(-z.view((n, 0), (n, n)).into_owned()));
-    let fl = dense::to_faer(&lhs);
-    let qr = fl.qr();
-    let mut fr = dense::to_faer(&rhs);
-    qr.solve_lstsq_in_place_with_conj(faer::Conj::No, fr.as_mut());
-    let xs = dense::from_faer(fr.as_ref().subrows(0, n));
-    let x = (&xs + xs.transpose()) * 0.5;
-    care_checks(a, g, q, x, imag_tol, riccati_tol)
-}
-
-/// Accepts a candidate solution X of `AᵀX + XA − XGX + Q = 0` only if it is
-/// finite, stabilizing (A − GX strictly stable, own-modulus test) and its
-/// relative residual is at most `riccati_tol`.
-fn care_checks(
-    a: &DMatrix<f64>,
-    g: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    x: DMatrix<f64>,
-    imag_tol: f64,
-    riccati_tol: f64,
-) -> Result<Care, String> {
-    if x.iter().any(|v| !v.is_finite()) {
-        return Err("Riccati solution not finite".into());
-    }
-    // Stabilizing: A − G X strictly stable.
-    let acl = a - g * &x;
-    let ev = dense::eigenvalues(&acl).ok_or("eigenvalues of A - GX did not converge")?;
-    if let Some(zb) = ev.iter().find(|z| z.re >= -imag_tol * z.norm()) {
-        return Err(format!(
-            "Riccati solution not stabilizing (closed-loop eigenvalue {} + {}j)",
-            zb.re, zb.im
-        ));
-    }
-    let xa = dense::matmul(&x, a);
-    let xgx = dense::matmul(&dense::matmul(&x, g), &x);
-    let res = xa.transpose() + &xa - &xgx + q;
-    let denom = 2.0 * xa.norm() + xgx.norm() + q.norm();
-    let residual = if denom > 0.0 { res.norm() / denom } else { 0.0 };
-    if residual > riccati_tol || residual.is_nan() {
-        return Err(format!(
-            "Riccati residual {residual:e} above tolerance {riccati_tol:e}"
-        ));
-    }
-    Ok(Care { x, residual })
+    Ok(sol)
 }
 
 /// The existence conditions and central controller at one γ.
@@ -828,8 +692,8 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
     let gx = &b * &rinv * b.transpose();
     let qx =
         nz.c1.transpose() * (DMatrix::identity(p1, p1) - &d1 * &rinv * d1.transpose()) * &nz.c1;
-    let xs =
-        care_sign(&ax, &gx, &qx, opts.imag_tol, opts.riccati_tol).map_err(|e| format!("X: {e}"))?;
+    let xs = care_checked(&ax, &gx, &qx, opts.imag_tol, opts.riccati_tol)
+        .map_err(|e| format!("X: {e}"))?;
     // Y (dual).
     let mut cc = DMatrix::zeros(p1 + p2, n);
     cc.view_mut((0, 0), (p1, n)).copy_from(&nz.c1);
@@ -847,7 +711,7 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
     let gy = cc.transpose() * &rtinv * &cc;
     let qy =
         &nz.b1 * (DMatrix::identity(m1, m1) - dd1.transpose() * &rtinv * &dd1) * nz.b1.transpose();
-    let ys = care_sign(&ay.transpose(), &gy, &qy, opts.imag_tol, opts.riccati_tol)
+    let ys = care_checked(&ay.transpose(), &gy, &qy, opts.imag_tol, opts.riccati_tol)
         .map_err(|e| format!("Y: {e}"))?;
     let (x, y) = (xs.x, ys.x);
     // X ≥ 0, Y ≥ 0 (to round-off relative to their size).
@@ -910,8 +774,8 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
     let ch1 = &f2 + &dh11 * &dh21inv * &ch2;
     let ah = &nz.a + &b * &f + &bh1 * &dh21inv * &ch2;
     Ok(Candidate {
-        x_res: xs.residual,
-        y_res: ys.residual,
+        x_res: xs.residual_rel,
+        y_res: ys.residual_rel,
         rho,
         k: StateSpace {
             a: ah,
@@ -920,44 +784,6 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
             d: dh11,
         },
     })
-}
-
-/// Lower LFT `F_l(P, K)` (w → z) for the plant partition of [`hinfsyn`].
-/// `None` if the loop is ill-posed (`I − D22 Dk` singular).
-pub fn lower_lft(p: &StateSpace, k: &StateSpace, nmeas: usize, ncon: usize) -> Option<StateSpace> {
-    let n = p.nstates();
-    let nk = k.nstates();
-    let (m1, p1) = (p.ninputs() - ncon, p.noutputs() - nmeas);
-    let b1 = p.b.columns(0, m1);
-    let b2 = p.b.columns(m1, ncon);
-    let c1 = p.c.rows(0, p1);
-    let c2 = p.c.rows(p1, nmeas);
-    let d11 = p.d.view((0, 0), (p1, m1));
-    let d12 = p.d.view((0, m1), (p1, ncon));
-    let d21 = p.d.view((p1, 0), (nmeas, m1));
-    let d22 = p.d.view((p1, m1), (nmeas, ncon));
-    // u = M (Dk C2 x + Ck xk + Dk D21 w), M = (I − Dk D22)⁻¹.
-    let mm = (DMatrix::identity(ncon, ncon) - &k.d * d22).try_inverse()?;
-    let ux = &mm * &k.d * c2; // u from x
-    let uk = &mm * &k.c; // u from xk
-    let uw = &mm * &k.d * d21; // u from w
-                               // y = C2 x + D21 w + D22 u
-    let yx = c2 + d22 * &ux;
-    let yk = d22 * &uk;
-    let yw = d21 + d22 * &uw;
-    let mut a = DMatrix::zeros(n + nk, n + nk);
-    a.view_mut((0, 0), (n, n)).copy_from(&(&p.a + b2 * &ux));
-    a.view_mut((0, n), (n, nk)).copy_from(&(b2 * &uk));
-    a.view_mut((n, 0), (nk, n)).copy_from(&(&k.b * &yx));
-    a.view_mut((n, n), (nk, nk)).copy_from(&(&k.a + &k.b * &yk));
-    let mut b = DMatrix::zeros(n + nk, m1);
-    b.view_mut((0, 0), (n, m1)).copy_from(&(b1 + b2 * &uw));
-    b.view_mut((n, 0), (nk, m1)).copy_from(&(&k.b * &yw));
-    let mut c = DMatrix::zeros(p1, n + nk);
-    c.view_mut((0, 0), (p1, n)).copy_from(&(c1 + d12 * &ux));
-    c.view_mut((0, n), (p1, nk)).copy_from(&(d12 * &uk));
-    let d = d11 + d12 * &uw;
-    Some(StateSpace { a, b, c, d })
 }
 
 type Verified = (StateSpace, StateSpace, HinfNorm, f64, f64);
@@ -990,7 +816,9 @@ fn finish_and_verify(
         c: &mm * &ck,
         d: &mm * &dk,
     };
-    let cl = lower_lft(p, &ctrl, nz.p2, nz.m2).ok_or("closed loop ill-posed")?;
+    let cl = p
+        .lft(&ctrl, nz.m2, nz.p2)
+        .map_err(|e| format!("closed loop: {e}"))?;
     let ev = dense::eigenvalues(&cl.a).ok_or("closed-loop eigenvalues did not converge")?;
     let mut max_re = f64::NEG_INFINITY;
     let mut min_damp = f64::INFINITY;

@@ -6,7 +6,7 @@
 pub mod matrix_io;
 
 pub mod balance;
-pub(crate) mod dense;
+pub mod dense;
 pub mod discretize;
 pub mod expm;
 pub mod freqresp;

@@ -22,7 +22,9 @@ pub enum MatrixIoError {
         found: usize,
     },
     /// The matrix does not have the shape the context demands.
-    #[error("matrix `{name}` is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}")]
+    #[error(
+        "matrix `{name}` is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}"
+    )]
     Shape {
         /// Name of the matrix in the file.
         name: String,
@@ -59,7 +61,11 @@ pub fn to_rows(m: &DMatrix<f64>) -> Rows {
 /// Converts row-major nested arrays to a matrix, rejecting ragged rows and
 /// non-finite entries. `cols_if_empty` gives the column count of a matrix
 /// with zero rows (JSON `[]` carries none).
-pub fn from_rows(name: &str, rows: &Rows, cols_if_empty: usize) -> Result<DMatrix<f64>, MatrixIoError> {
+pub fn from_rows(
+    name: &str,
+    rows: &Rows,
+    cols_if_empty: usize,
+) -> Result<DMatrix<f64>, MatrixIoError> {
     let nr = rows.len();
     let nc = rows.first().map_or(cols_if_empty, Vec::len);
     for (i, r) in rows.iter().enumerate() {
@@ -86,7 +92,12 @@ pub fn from_rows(name: &str, rows: &Rows, cols_if_empty: usize) -> Result<DMatri
 }
 
 /// Checks that `m` has shape `rows x cols`.
-pub fn expect_shape(name: &str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result<(), MatrixIoError> {
+pub fn expect_shape(
+    name: &str,
+    m: &DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), MatrixIoError> {
     if m.nrows() != rows || m.ncols() != cols {
         return Err(MatrixIoError::Shape {
             name: name.to_string(),
@@ -110,9 +121,15 @@ mod tests {
         assert_eq!(r, vec![vec![1.0, 2.0, 3.0], vec![4.0, 5.0, 6.0]]);
         assert_eq!(from_rows("m", &r, 0).unwrap(), m);
         let bad = vec![vec![1.0, 2.0], vec![3.0]];
-        assert!(matches!(from_rows("m", &bad, 0), Err(MatrixIoError::RaggedRow { row: 1, .. })));
+        assert!(matches!(
+            from_rows("m", &bad, 0),
+            Err(MatrixIoError::RaggedRow { row: 1, .. })
+        ));
         let nan = vec![vec![1.0, f64::NAN]];
-        assert!(matches!(from_rows("m", &nan, 0), Err(MatrixIoError::NotFinite { col: 1, .. })));
+        assert!(matches!(
+            from_rows("m", &nan, 0),
+            Err(MatrixIoError::NotFinite { col: 1, .. })
+        ));
         let e = from_rows("e", &vec![], 4).unwrap();
         assert_eq!((e.nrows(), e.ncols()), (0, 4));
         assert!(expect_shape("m", &m, 3, 2).is_err());

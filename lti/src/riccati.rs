@@ -144,7 +144,12 @@ pub struct LqrSolution {
     pub k: DMatrix<f64>,
 }
 
-fn check_shape(name: &'static str, m: &DMatrix<f64>, r: usize, c: usize) -> Result<(), RiccatiError> {
+fn check_shape(
+    name: &'static str,
+    m: &DMatrix<f64>,
+    r: usize,
+    c: usize,
+) -> Result<(), RiccatiError> {
     if m.nrows() != r || m.ncols() != c {
         return Err(RiccatiError::DimensionMismatch {
             name,
@@ -174,7 +179,12 @@ fn symmetrized(name: &'static str, m: &DMatrix<f64>) -> Result<DMatrix<f64>, Ric
 }
 
 /// Relative CARE residual of X (see module doc).
-pub fn care_residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
+pub fn care_residual(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+) -> f64 {
     let atx = a.transpose() * x;
     let xgx = x * g * x;
     let r = &atx + atx.transpose() - &xgx + q;
@@ -186,14 +196,23 @@ pub fn care_residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &D
     }
 }
 
-fn residual_matrix(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
+fn residual_matrix(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+) -> DMatrix<f64> {
     let atx = a.transpose() * x;
     let r = &atx + atx.transpose() - x * g * x + q;
     (&r + r.transpose()) * 0.5
 }
 
 /// Stabilizing solution of Aᵀ X + X A − X G X + Q = 0 with default options.
-pub fn solve_care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<CareSolution, RiccatiError> {
+pub fn solve_care(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+) -> Result<CareSolution, RiccatiError> {
     solve_care_with(a, g, q, &CareOptions::default())
 }
 
@@ -270,9 +289,11 @@ pub fn solve_care_with(
     let u1 = sch.z.view((0, 0), (n, n)).clone_owned();
     let u2 = sch.z.view((n, 0), (n, n)).clone_owned();
     let lu = u1.clone().lu();
-    let u1inv = lu.try_inverse().ok_or_else(|| RiccatiError::NoStabilizingSolution {
-        reason: "U1 is singular (stable subspace not complementary to [0; I])".into(),
-    })?;
+    let u1inv = lu
+        .try_inverse()
+        .ok_or_else(|| RiccatiError::NoStabilizingSolution {
+            reason: "U1 is singular (stable subspace not complementary to [0; I])".into(),
+        })?;
     let rcond = 1.0 / (crate::balance::norm1(&u1) * crate::balance::norm1(&u1inv));
     if !(rcond > f64::EPSILON) {
         return Err(RiccatiError::NoStabilizingSolution {
@@ -314,7 +335,9 @@ pub fn solve_care_with(
     let closed_loop_eigs: Vec<Complex64> = if steps == 0 {
         eigs[..n].to_vec()
     } else {
-        balance_matrix(&acl).a.complex_eigenvalues().iter().copied().collect()
+        crate::dense::eigenvalues(&acl).ok_or_else(|| RiccatiError::NoStabilizingSolution {
+            reason: "eigenvalues of A − G X did not converge".into(),
+        })?
     };
     if let Some(l) = closed_loop_eigs.iter().find(|l| l.re >= 0.0) {
         return Err(RiccatiError::NoStabilizingSolution {
@@ -358,7 +381,10 @@ pub fn care_cross(
     check_shape("R", r, m, m)?;
     check_shape("S", s, n, m)?;
     let r = symmetrized("R", r)?;
-    let chol = r.clone().cholesky().ok_or(RiccatiError::RNotPositiveDefinite)?;
+    let chol = r
+        .clone()
+        .cholesky()
+        .ok_or(RiccatiError::RNotPositiveDefinite)?;
     let rinv_bt = chol.solve(&b.transpose());
     let rinv_st = chol.solve(&s.transpose());
     let abar = a - b * &rinv_st;
@@ -384,10 +410,19 @@ mod tests {
     #[test]
     fn scalar_closed_form() {
         // 2 a x − g x² + q = 0, stabilizing root x = (a + √(a² + g q))/g, a − g x < 0.
-        for &(a, g, q) in &[(1.0, 1.0, 1.0), (-2.0, 0.5, 3.0), (1e3, 1e-6, 1e2), (-1e-3, 4.0, 1e-8)] {
+        for &(a, g, q) in &[
+            (1.0, 1.0, 1.0),
+            (-2.0, 0.5, 3.0),
+            (1e3, 1e-6, 1e2),
+            (-1e-3, 4.0, 1e-8),
+        ] {
             let s = solve_care(&m(1, 1, &[a]), &m(1, 1, &[g]), &m(1, 1, &[q])).unwrap();
             let want = (a + (a * a + g * q).sqrt()) / g;
-            assert!((s.x[(0, 0)] - want).abs() < 1e-13 * want.abs(), "{} vs {want}", s.x[(0, 0)]);
+            assert!(
+                (s.x[(0, 0)] - want).abs() < 1e-13 * want.abs(),
+                "{} vs {want}",
+                s.x[(0, 0)]
+            );
             assert!(s.closed_loop_eigs[0].re < 0.0);
             assert!(s.residual_rel < 1e-14);
         }
@@ -421,7 +456,11 @@ mod tests {
         let sol = care_cross(&a, &b, &q, &r, &s).unwrap();
         let golden = m(2, 2, &GOLDEN_CROSS);
         // scipy's own accuracy is ~1e-15 relative on this well-conditioned case.
-        assert!((&sol.care.x - &golden).norm() < 1e-12 * golden.norm(), "{}", sol.care.x);
+        assert!(
+            (&sol.care.x - &golden).norm() < 1e-12 * golden.norm(),
+            "{}",
+            sol.care.x
+        );
     }
 
     const GOLDEN_CROSS: [f64; 4] = [
@@ -433,10 +472,22 @@ mod tests {
 
     /// Modal beam-like system: oscillators ω_k with damping ζ, seen through the state
     /// scaling T (deflections in 1e-6 m, velocities 1e4).
-    fn beam_like(ws: &[f64], zeta: f64, scaled: bool) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    fn beam_like(
+        ws: &[f64],
+        zeta: f64,
+        scaled: bool,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         let n = 2 * ws.len();
         let t: Vec<f64> = (0..n)
-            .map(|i| if !scaled { 1.0 } else if i % 2 == 0 { 1e-6 } else { 1e4 })
+            .map(|i| {
+                if !scaled {
+                    1.0
+                } else if i % 2 == 0 {
+                    1e-6
+                } else {
+                    1e4
+                }
+            })
             .collect();
         let mut a = DMatrix::zeros(n, n);
         let mut b = DMatrix::zeros(n, 1);
@@ -459,13 +510,19 @@ mod tests {
         let q = c.transpose() * &c;
         let sol = care(&a, &b, &q, &m(1, 1, &[1e-2])).unwrap();
         assert!(a.norm() > 1e9);
-        assert!(sol.care.residual_rel < 1e-10, "residual {}", sol.care.residual_rel);
+        assert!(
+            sol.care.residual_rel < 1e-10,
+            "residual {}",
+            sol.care.residual_rel
+        );
         assert!(sol.care.closed_loop_eigs.iter().all(|l| l.re < 0.0));
         // Same problem in unscaled coordinates (x = T x_s): X_s = T X T exactly.
         let (a0, b0, c0) = beam_like(&[10.0, 60.0, 400.0, 3e3], 0.01, false);
         let sol0 = care(&a0, &b0, &(c0.transpose() * &c0), &m(1, 1, &[1e-2])).unwrap();
         let n = a.nrows();
-        let t: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 1e-6 } else { 1e4 }).collect();
+        let t: Vec<f64> = (0..n)
+            .map(|i| if i % 2 == 0 { 1e-6 } else { 1e4 })
+            .collect();
         let back = DMatrix::from_fn(n, n, |i, j| sol.care.x[(i, j)] / (t[i] * t[j]));
         assert!((&back - &sol0.care.x).norm() < 1e-8 * sol0.care.x.norm());
     }
@@ -477,12 +534,22 @@ mod tests {
         let (a, b, c) = beam_like(&[1.0, 7.0, 40.0, 250.0, 1500.0], 1e-4, false);
         let q = c.transpose() * &c * 1e-4;
         let sol = care(&a, &b, &q, &m(1, 1, &[1.0])).unwrap();
-        assert!(sol.care.residual_rel < 1e-10, "residual {}", sol.care.residual_rel);
+        assert!(
+            sol.care.residual_rel < 1e-10,
+            "residual {}",
+            sol.care.residual_rel
+        );
         assert!(sol.care.closed_loop_eigs.iter().all(|l| l.re < 0.0));
         // A pure undamped oscillator with no state weight: H has eigenvalues ±j.
         let osc = m(2, 2, &[0.0, 1.0, -1.0, 0.0]);
         let err = solve_care(&osc, &DMatrix::identity(2, 2), &DMatrix::zeros(2, 2)).unwrap_err();
-        assert!(matches!(err, RiccatiError::EigenvaluesOnImaginaryAxis { count: 4, .. }), "{err}");
+        assert!(
+            matches!(
+                err,
+                RiccatiError::EigenvaluesOnImaginaryAxis { count: 4, .. }
+            ),
+            "{err}"
+        );
     }
 
     #[test]
@@ -507,7 +574,8 @@ mod tests {
         // G = B2B2ᵀ − γ⁻² B1B1ᵀ (indefinite), the X-Riccati of H∞ state feedback.
         let mut rng = ChaCha8Rng::seed_from_u64(21);
         let n = 6;
-        let a = DMatrix::from_fn(n, n, |_, _| rng.gen_range(-1.0..1.0)) - DMatrix::identity(n, n) * 0.5;
+        let a =
+            DMatrix::from_fn(n, n, |_, _| rng.gen_range(-1.0..1.0)) - DMatrix::identity(n, n) * 0.5;
         let b1 = DMatrix::from_fn(n, 2, |_, _| rng.gen_range(-1.0..1.0));
         let b2 = DMatrix::from_fn(n, 2, |_, _| rng.gen_range(-1.0..1.0));
         let c1 = DMatrix::from_fn(2, n, |_, _| rng.gen_range(-1.0..1.0));
@@ -530,16 +598,30 @@ mod tests {
             x = lyap_t(&ac, &rhs).unwrap();
         }
         assert!(care_residual(&a, &g, &q, &x) < 1e-13);
-        assert!((&x - &sol.x).norm() < 1e-9 * sol.x.norm(), "{}", (&x - &sol.x).norm());
+        assert!(
+            (&x - &sol.x).norm() < 1e-9 * sol.x.norm(),
+            "{}",
+            (&x - &sol.x).norm()
+        );
     }
 
     #[test]
     fn errors_name_the_problem() {
         let a = DMatrix::zeros(2, 2);
-        let e = solve_care(&a, &m(2, 2, &[1.0, 2.0, 0.0, 1.0]), &DMatrix::identity(2, 2));
-        assert!(matches!(e, Err(RiccatiError::NotSymmetric { name: "G", .. })));
+        let e = solve_care(
+            &a,
+            &m(2, 2, &[1.0, 2.0, 0.0, 1.0]),
+            &DMatrix::identity(2, 2),
+        );
+        assert!(matches!(
+            e,
+            Err(RiccatiError::NotSymmetric { name: "G", .. })
+        ));
         let e = solve_care(&a, &DMatrix::identity(3, 3), &DMatrix::identity(2, 2));
-        assert!(matches!(e, Err(RiccatiError::DimensionMismatch { name: "G", .. })));
+        assert!(matches!(
+            e,
+            Err(RiccatiError::DimensionMismatch { name: "G", .. })
+        ));
         let b = m(2, 1, &[0.0, 1.0]);
         let e = care(&a, &b, &DMatrix::identity(2, 2), &m(1, 1, &[-1.0]));
         assert!(matches!(e, Err(RiccatiError::RNotPositiveDefinite)));

@@ -8,8 +8,11 @@
 //!
 //! T having 1×1 blocks (real eigenvalues) and 2×2 blocks in *standard form*
 //! [[a, b], [c, a]] with b·c < 0 (eigenvalues a ± j√(−bc)) on its diagonal.
-//! The unordered form comes from nalgebra's Francis double-shift QR (`Schur`); each
-//! 2×2 block is then standardized by one rotation (the algorithm of LAPACK
+//! The unordered form comes from a Householder Hessenberg reduction (nalgebra)
+//! followed by our Francis double-shift QR ([`francis_qr`], the small-bulge
+//! algorithm of LAPACK `dlahqr` with its deflation test and exceptional shifts;
+//! nalgebra's own `Schur` stalls without converging on the scaled Hamiltonians
+//! of the beam's H∞ problem). Each 2×2 block is then standardized by one rotation (the algorithm of LAPACK
 //! `dlanv2`, which also splits blocks whose eigenvalues are real).
 //!
 //! **Reordering** (LAPACK `dtrexc`/`dtrsen` strategy, Bai & Demmel, "On swapping
@@ -100,10 +103,13 @@ pub fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, SchurError> {
             z: DMatrix::zeros(0, 0),
         });
     }
-    let s = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, 200 * n.max(10))
-        .ok_or(SchurError::NoConvergence { n })?;
-    let (z, mut t) = s.unpack();
-    let mut z = z;
+    let (mut z, mut t) = a.clone().hessenberg().unpack();
+    for j in 0..n {
+        for i in (j + 2)..n {
+            t[(i, j)] = 0.0;
+        }
+    }
+    francis_qr(&mut t, &mut z)?;
     // Clean the strictly-below-subdiagonal part (exact zeros in theory).
     for j in 0..n {
         for i in (j + 2)..n {
@@ -121,6 +127,234 @@ pub fn real_schur(a: &DMatrix<f64>) -> Result<RealSchur, SchurError> {
         }
     }
     Ok(RealSchur { t, z })
+}
+
+/// Householder vector of LAPACK `dlarfg` for a vector of length 2 or 3:
+/// returns (β, τ) and overwrites `v[1..]` with the scaled tail, so that
+/// (I − τ [1; v₁..]ᵀ[1; v₁..]) [α; x] = [β; 0].
+fn householder3(v: &mut [f64; 3], len: usize) -> (f64, f64) {
+    let alpha = v[0];
+    let xnorm = if len == 3 {
+        v[1].hypot(v[2])
+    } else {
+        v[1].abs()
+    };
+    if xnorm == 0.0 {
+        return (alpha, 0.0);
+    }
+    let beta = -alpha.hypot(xnorm).copysign(alpha);
+    let tau = (beta - alpha) / beta;
+    let scale = 1.0 / (alpha - beta);
+    for x in v.iter_mut().take(len).skip(1) {
+        *x *= scale;
+    }
+    (beta, tau)
+}
+
+/// Francis double-shift QR on an upper Hessenberg `h` (n×n, column-major),
+/// accumulating the orthogonal transformations into `z` (n×n), in place —
+/// the small-bulge algorithm of LAPACK `dlahqr` (Wilkinson/Francis shifts,
+/// the Ahues–Tisseur deflation test, exceptional shifts after 10 and 20
+/// iterations without deflation, search for two small consecutive
+/// subdiagonals to start the bulge). On return `h` is quasi-upper-triangular
+/// (2×2 blocks not yet standardized).
+fn francis_qr(h: &mut DMatrix<f64>, z: &mut DMatrix<f64>) -> Result<(), SchurError> {
+    let n = h.nrows();
+    if n <= 1 {
+        return Ok(());
+    }
+    let ulp = f64::EPSILON;
+    let smlnum = f64::MIN_POSITIVE * (n as f64 / ulp);
+    let itmax = 30 * n.max(10);
+    let mut kdefl = 0usize;
+    // Active window is rows/cols l..=i; eigenvalues below i have converged.
+    let mut i = n - 1;
+    loop {
+        let mut converged = false;
+        let mut l = 0usize;
+        for _its in 0..=itmax {
+            // 1. Small subdiagonal element → split.
+            let mut k = i;
+            while k > l {
+                let hk = h[(k, k - 1)].abs();
+                if hk <= smlnum {
+                    break;
+                }
+                let mut tst = h[(k - 1, k - 1)].abs() + h[(k, k)].abs();
+                if tst == 0.0 {
+                    if k >= l + 2 {
+                        tst += h[(k - 1, k - 2)].abs();
+                    }
+                    if k < i {
+                        tst += h[(k + 1, k)].abs();
+                    }
+                }
+                if hk <= ulp * tst {
+                    let ab = hk.max(h[(k - 1, k)].abs());
+                    let ba = hk.min(h[(k - 1, k)].abs());
+                    let d = (h[(k - 1, k - 1)] - h[(k, k)]).abs();
+                    let aa = h[(k, k)].abs().max(d);
+                    let bb = h[(k, k)].abs().min(d);
+                    let s = aa + ab;
+                    if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
+                        break;
+                    }
+                }
+                k -= 1;
+            }
+            l = k;
+            if l > 0 {
+                h[(l, l - 1)] = 0.0;
+            }
+            // 2. One or two eigenvalues have converged.
+            if l + 1 >= i {
+                converged = true;
+                break;
+            }
+            kdefl += 1;
+            // 3. Shifts: exceptional ones now and then, else the eigenvalues
+            //    of the trailing 2×2 block.
+            let (h11, h12, h21, h22);
+            if kdefl % 20 == 0 {
+                let s = h[(i, i - 1)].abs() + h[(i - 1, i - 2)].abs();
+                h11 = 0.75 * s + h[(i, i)];
+                h12 = -0.4375 * s;
+                h21 = s;
+                h22 = h11;
+            } else if kdefl % 10 == 0 {
+                let s = h[(l + 1, l)].abs() + h[(l + 2, l + 1)].abs();
+                h11 = 0.75 * s + h[(l, l)];
+                h12 = -0.4375 * s;
+                h21 = s;
+                h22 = h11;
+            } else {
+                h11 = h[(i - 1, i - 1)];
+                h21 = h[(i, i - 1)];
+                h12 = h[(i - 1, i)];
+                h22 = h[(i, i)];
+            }
+            let s = h11.abs() + h12.abs() + h21.abs() + h22.abs();
+            let (rt1r, rt1i, rt2r, rt2i);
+            if s == 0.0 {
+                (rt1r, rt1i, rt2r, rt2i) = (0.0, 0.0, 0.0, 0.0);
+            } else {
+                let (a, b, c, d) = (h11 / s, h12 / s, h21 / s, h22 / s);
+                let tr = (a + d) / 2.0;
+                let det = (a - tr) * (d - tr) - b * c;
+                let rtdisc = det.abs().sqrt();
+                if det >= 0.0 {
+                    (rt1r, rt1i, rt2r, rt2i) = (tr * s, rtdisc * s, tr * s, -rtdisc * s);
+                } else {
+                    // Two real shifts: use the one closer to h22 twice.
+                    let (r1, r2) = (tr + rtdisc, tr - rtdisc);
+                    let r = if (r1 - d).abs() <= (r2 - d).abs() {
+                        r1
+                    } else {
+                        r2
+                    };
+                    (rt1r, rt1i, rt2r, rt2i) = (r * s, 0.0, r * s, 0.0);
+                }
+            }
+            // 4. Start of the bulge: look for two consecutive small
+            //    subdiagonal elements.
+            let mut v = [0.0f64; 3];
+            let mut m = i - 2;
+            loop {
+                let h21s0 = h[(m + 1, m)];
+                let s = (h[(m, m)] - rt2r).abs() + rt2i.abs() + h21s0.abs();
+                let h21s = h21s0 / s;
+                v[0] = h21s * h[(m, m + 1)] + (h[(m, m)] - rt1r) * ((h[(m, m)] - rt2r) / s)
+                    - rt1i * (rt2i / s);
+                v[1] = h21s * (h[(m, m)] + h[(m + 1, m + 1)] - rt1r - rt2r);
+                v[2] = h21s * h[(m + 2, m + 1)];
+                let s = v[0].abs() + v[1].abs() + v[2].abs();
+                for x in v.iter_mut() {
+                    *x /= s;
+                }
+                if m == l {
+                    break;
+                }
+                let h00 = h[(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
+                let h11 = v[0].abs()
+                    * (h[(m - 1, m - 1)].abs() + h[(m, m)].abs() + h[(m + 1, m + 1)].abs());
+                if h00 <= ulp * h11 {
+                    break;
+                }
+                m -= 1;
+            }
+            // 5. Double-shift QR sweep (bulge chase) over rows m..=i.
+            for k in m..i {
+                let nr = 3.min(i - k + 1);
+                if k > m {
+                    for (r, x) in v.iter_mut().enumerate().take(nr) {
+                        *x = h[(k + r, k - 1)];
+                    }
+                }
+                let (beta, t1) = householder3(&mut v, nr);
+                if k > m {
+                    h[(k, k - 1)] = beta;
+                    h[(k + 1, k - 1)] = 0.0;
+                    if k + 2 <= i {
+                        h[(k + 2, k - 1)] = 0.0;
+                    }
+                } else if m > l {
+                    // Equivalent to negating h[k, k−1], robust to underflow of v.
+                    h[(k, k - 1)] *= 1.0 - t1;
+                }
+                let v2 = v[1];
+                let t2 = t1 * v2;
+                if nr == 3 {
+                    let v3 = v[2];
+                    let t3 = t1 * v3;
+                    for j in k..n {
+                        let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
+                        h[(k, j)] -= sum * t1;
+                        h[(k + 1, j)] -= sum * t2;
+                        h[(k + 2, j)] -= sum * t3;
+                    }
+                    for j in 0..=(k + 3).min(i) {
+                        let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
+                        h[(j, k)] -= sum * t1;
+                        h[(j, k + 1)] -= sum * t2;
+                        h[(j, k + 2)] -= sum * t3;
+                    }
+                    for j in 0..n {
+                        let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
+                        z[(j, k)] -= sum * t1;
+                        z[(j, k + 1)] -= sum * t2;
+                        z[(j, k + 2)] -= sum * t3;
+                    }
+                } else {
+                    for j in k..n {
+                        let sum = h[(k, j)] + v2 * h[(k + 1, j)];
+                        h[(k, j)] -= sum * t1;
+                        h[(k + 1, j)] -= sum * t2;
+                    }
+                    for j in 0..=i {
+                        let sum = h[(j, k)] + v2 * h[(j, k + 1)];
+                        h[(j, k)] -= sum * t1;
+                        h[(j, k + 1)] -= sum * t2;
+                    }
+                    for j in 0..n {
+                        let sum = z[(j, k)] + v2 * z[(j, k + 1)];
+                        z[(j, k)] -= sum * t1;
+                        z[(j, k + 1)] -= sum * t2;
+                    }
+                }
+            }
+        }
+        if !converged {
+            return Err(SchurError::NoConvergence { n });
+        }
+        kdefl = 0;
+        if l == 0 {
+            return Ok(());
+        }
+        i = l - 1;
+        if i == 0 {
+            return Ok(());
+        }
+    }
 }
 
 /// Size (1 or 2) of the diagonal block of quasi-triangular `t` starting at row `j`.
@@ -560,6 +794,40 @@ mod tests {
 
     fn random(rng: &mut ChaCha8Rng, n: usize) -> DMatrix<f64> {
         DMatrix::from_fn(n, n, |_, _| rng.gen_range(-1.0..1.0))
+    }
+
+    /// The cyclic shift (eigenvalues: the n-th roots of unity, all of modulus
+    /// one) is the textbook matrix on which Francis shifts alone stall: every
+    /// shift is 0 and the iteration is a permutation. Only the exceptional
+    /// shifts get it moving; the result must still be a backward-stable Schur
+    /// form whose eigenvalues are exp(2πik/n) to round-off.
+    #[test]
+    fn cyclic_shift_needs_exceptional_shifts_and_converges() {
+        for &n in &[4usize, 7, 12, 25] {
+            let mut a = DMatrix::zeros(n, n);
+            for i in 1..n {
+                a[(i, i - 1)] = 1.0;
+            }
+            a[(0, n - 1)] = 1.0;
+            let s = real_schur(&a).unwrap();
+            check_decomposition(&a, &s);
+            let got = s.eigenvalues();
+            assert_eq!(got.len(), n);
+            // Simple eigenvalues of a normal matrix: error ≤ ‖E‖ ~ n·eps. Each
+            // root of unity must have its own computed eigenvalue that close.
+            for k in 0..n {
+                let w =
+                    Complex64::from_polar(1.0, 2.0 * std::f64::consts::PI * k as f64 / n as f64);
+                let d = got
+                    .iter()
+                    .map(|g| (g - w).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    d < 1e2 * n as f64 * EPS,
+                    "n = {n}: no eigenvalue near {w} ({d:e})"
+                );
+            }
+        }
     }
 
     #[test]

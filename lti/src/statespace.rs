@@ -287,14 +287,29 @@ impl StateSpace {
         Ok(StateSpace { a, b, c, d })
     }
 
-    /// Poles: eigenvalues of A (computed on the balanced A, same spectrum, better
-    /// accuracy for badly scaled models).
+    /// Poles: eigenvalues of A ([`crate::dense::eigenvalues`]: balanced, faer's
+    /// QR). Should the QR iteration ever fail, every pole is reported as NaN, so
+    /// [`StateSpace::is_stable`] is false rather than wrong.
     pub fn poles(&self) -> Vec<Complex64> {
-        if self.nstates() == 0 {
-            return Vec::new();
+        crate::dense::eigenvalues(&self.a)
+            .unwrap_or_else(|| vec![Complex64::new(f64::NAN, f64::NAN); self.nstates()])
+    }
+
+    /// The subsystem from the inputs `cols` to the outputs `rows` (same A).
+    pub fn subsystem(
+        &self,
+        rows: std::ops::Range<usize>,
+        cols: std::ops::Range<usize>,
+    ) -> StateSpace {
+        StateSpace {
+            a: self.a.clone(),
+            b: self.b.columns(cols.start, cols.len()).into_owned(),
+            c: self.c.rows(rows.start, rows.len()).into_owned(),
+            d: self
+                .d
+                .view((rows.start, cols.start), (rows.len(), cols.len()))
+                .into_owned(),
         }
-        let bal = crate::balance::balance_matrix(&self.a);
-        bal.a.complex_eigenvalues().iter().copied().collect()
     }
 
     /// True if every pole has a strictly negative real part.
@@ -361,6 +376,21 @@ impl StateSpace {
         let x = m.lu().solve(&bc)?;
         Some(self.c.map(|v| Complex64::new(v, 0.0)) * x + self.d.map(|v| Complex64::new(v, 0.0)))
     }
+}
+
+/// Smallest damping ratio `ζ = −Re λ / |λ|` of `poles` (1 when there are
+/// none; a pole at the origin counts as ζ = 0).
+pub fn min_damping(poles: &[Complex64]) -> f64 {
+    poles
+        .iter()
+        .map(|l| {
+            if l.norm() == 0.0 {
+                0.0
+            } else {
+                -l.re / l.norm()
+            }
+        })
+        .fold(1.0, f64::min)
 }
 
 /// [X; Y] (column counts must agree).

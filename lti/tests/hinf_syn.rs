@@ -4,7 +4,7 @@
 
 use lti::freqresp::{logspace, sigma_max};
 use lti::hinfnorm::{hinf_norm, HinfNorm, HinfNormOptions};
-use lti::hinfsyn::{hinfsyn, lower_lft, HinfError, HinfOptions};
+use lti::hinfsyn::{hinfsyn, HinfError, HinfOptions};
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
 
@@ -59,7 +59,7 @@ fn scalar_output_feedback_closed_form() {
         );
         assert!(r.gamma_lower <= g_opt * (1.0 + 1e-9));
         // Independent check of the closed loop: recompute F_l and its norm.
-        let cl = lower_lft(&scalar_plant(a), &r.controller, 1, 1).unwrap();
+        let cl = scalar_plant(a).lft(&r.controller, 1, 1).unwrap();
         let nrm = hinfnorm(&cl).unwrap();
         assert!(
             nrm.upper <= r.gamma * (1.0 + 1e-6),
@@ -120,7 +120,7 @@ fn d22_loop_shift_and_d11() {
         "{}",
         r.gamma
     );
-    let cl = lower_lft(&p, &r.controller, 1, 1).unwrap();
+    let cl = p.lft(&r.controller, 1, 1).unwrap();
     assert!(hinfnorm(&cl).unwrap().upper <= r.gamma * (1.0 + 1e-6));
     // D11 ≠ 0 (direct feedthrough w1 → z1 = 0.5): γ ≥ γ_D = 0.5, and the
     // synthesis must still verify against its own reported γ.
@@ -137,7 +137,7 @@ fn d22_loop_shift_and_d11() {
     assert!(r.gamma >= 1.1374586 * (1.0 - 1e-4), "{}", r.gamma);
     assert!(r.gamma <= 1.1374586 * (1.0 + 1.01e-3), "{}", r.gamma);
     assert!(r.gamma_lower <= 1.1374586 * (1.0 + 1e-6));
-    let cl = lower_lft(&p, &r.controller, 1, 1).unwrap();
+    let cl = p.lft(&r.controller, 1, 1).unwrap();
     assert!(hinfnorm(&cl).unwrap().upper <= r.gamma * (1.0 + 1e-6));
 }
 
@@ -229,7 +229,7 @@ fn oscillator_chain(k: usize) -> (StateSpace, usize, usize) {
 fn lightly_damped_badly_scaled_chain() {
     let (p, ny, nu) = oscillator_chain(6);
     let r = hinfsyn(&p, ny, nu, &HinfOptions::default()).unwrap();
-    let cl = lower_lft(&p, &r.controller, ny, nu).unwrap();
+    let cl = p.lft(&r.controller, nu, ny).unwrap();
     let nrm = hinfnorm(&cl).unwrap();
     assert!(
         nrm.upper <= r.gamma * (1.0 + 1e-6),

@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use smartbeam::config::Config;
-use smartbeam::design::{self, freq, Disturbance, GeneralizedPlant};
+use smartbeam::design::{self, Disturbance, GeneralizedPlant};
 
 fn c(m: &DMatrix<f64>) -> DMatrix<Complex64> {
     m.map(|v| Complex64::new(v, 0.0))
@@ -65,7 +65,7 @@ fn generalized_plant_matches_eq36_blocks() {
         let jhb = c(&m.j) * &h * c(&m.b);
         let chg = c(&m.c) * &h * c(&m.g);
         let chb = c(&m.c) * &h * c(&m.b);
-        let got = freq::eval_dense(&packed, s);
+        let got = packed.eval(s).unwrap();
         let blk =
             |r0: usize, nr: usize, c0: usize, nc: usize| got.view((r0, c0), (nr, nc)).into_owned();
         // rows: u_w (nu), e_w (ne), y (ny); cols: d_w (nd), n_w (ny), u (nu)

@@ -2,7 +2,7 @@
 //! controller's sign convention, and the disturbance attenuation it buys.
 
 use smartbeam::config::Config;
-use smartbeam::design::{self, freq};
+use smartbeam::design;
 use std::f64::consts::PI;
 
 /// One synthesis shared by the assertions (synthesis is the expensive part).
@@ -36,12 +36,18 @@ fn default_design_meets_spec_and_verifies() {
 
     // Independent re-check of the norm with a dense sweep of our own LFT on
     // the packed plant: the sweep is a lower bound of ‖·‖∞, so it must be ≤ γ.
-    let cl = freq::lft_lower(&d.plant.packed(), &d.controller, d.plant.ny(), d.plant.nu()).unwrap();
+    let cl = d
+        .plant
+        .packed()
+        .lft(&d.controller, d.plant.nu(), d.plant.ny())
+        .unwrap();
     let om: Vec<f64> = design::weights::log_grid(0.01, 1e5, 3000)
         .iter()
         .map(|f| 2.0 * PI * f)
         .collect();
-    let peak = freq::sigma_max(&cl, &om).into_iter().fold(0.0, f64::max);
+    let peak = lti::freqresp::sigma_max(&cl, &om)
+        .into_iter()
+        .fold(0.0, f64::max);
     assert!(
         peak <= v.gamma * (1.0 + 1e-6),
         "sweep peak {peak} > gamma {}",
@@ -58,10 +64,14 @@ fn default_design_meets_spec_and_verifies() {
     let mut neg = k.clone();
     neg.c = -neg.c;
     neg.d = -neg.d;
-    let cl_neg = freq::lft_lower(&d.plant.packed(), &neg, d.plant.ny(), d.plant.nu()).unwrap();
-    let poles = freq::eigenvalues(&cl_neg.a);
+    let cl_neg = d
+        .plant
+        .packed()
+        .lft(&neg, d.plant.nu(), d.plant.ny())
+        .unwrap();
+    let poles = cl_neg.poles();
     let unstable = poles.iter().any(|l| l.re >= 0.0);
-    let peak_neg = freq::sigma_max(&cl_neg, &om)
+    let peak_neg = lti::freqresp::sigma_max(&cl_neg, &om)
         .into_iter()
         .fold(0.0, f64::max);
     assert!(

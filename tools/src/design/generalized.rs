@@ -360,9 +360,10 @@ impl GeneralizedPlant {
         })
     }
 
-    /// The full transfer matrix `P(s)` (outputs `[z; y]`, inputs `[w; u]`).
-    pub fn eval(&self, s: Complex64) -> DMatrix<Complex64> {
-        super::freq::eval_dense(&self.packed(), s)
+    /// The full transfer matrix `P(s)` (outputs `[z; y]`, inputs `[w; u]`);
+    /// `None` when `s` is a pole.
+    pub fn eval(&self, s: Complex64) -> Option<DMatrix<Complex64>> {
+        self.packed().eval(s)
     }
 }
 

@@ -8,7 +8,6 @@
 //! feedback, the same as python-control/SLICOT). The design goal is
 //! `‖F_l(P, K)‖∞ < γ`; the weights are chosen so that γ < 1 means the spec is met.
 
-pub mod freq;
 pub mod generalized;
 pub mod synth;
 pub mod weights;
@@ -149,7 +148,7 @@ pub enum DesignError {
     Verification(String),
     /// Forming a closed loop failed.
     #[error(transparent)]
-    Loop(#[from] freq::LoopError),
+    Loop(#[from] lti::statespace::StateSpaceError),
 }
 
 fn pick_rows(

@@ -13,10 +13,11 @@
 //! Fig. 16 data uses the unweighted interconnection (Eq. 39): the same
 //! generalized-plant builder with all weights = 1 gives `[u; e]` from `[d; n]`.
 
-use super::freq::{self, eigenvalues, lft_lower, min_damping, subsystem};
 use super::generalized::{BeamLti, GeneralizedPlant};
 use super::weights::{ScalarWeight, Weights};
 use super::DesignError;
+use lti::freqresp::sigma_max;
+use lti::statespace::min_damping;
 use lti::statespace::StateSpace;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -98,8 +99,8 @@ pub fn synthesize_plant(
     freq_hz: &[f64],
 ) -> Result<Design, DesignError> {
     let raw = run_hinfsyn(p, gamma_tol)?;
-    let closed_loop = lft_lower(&p.packed(), &raw.k, p.ny(), p.nu())?;
-    let poles = eigenvalues(&closed_loop.a);
+    let closed_loop = p.packed().lft(&raw.k, p.nu(), p.ny())?;
+    let poles = closed_loop.poles();
     let max_real_pole = poles.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
     let min_zeta = min_damping(&poles);
     if max_real_pole >= 0.0 || poles.iter().any(|l| !l.re.is_finite()) {
@@ -110,7 +111,7 @@ pub fn synthesize_plant(
     let norm = lti::hinfnorm::hinfnorm(&closed_loop)
         .map_err(|e| DesignError::Verification(format!("closed-loop H-infinity norm: {e}")))?;
     let omegas: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
-    let sweep_max = freq::sigma_max(&closed_loop, &omegas)
+    let sweep_max = sigma_max(&closed_loop, &omegas)
         .into_iter()
         .fold(0.0, f64::max);
     // The norm algorithm proves ‖·‖∞ ≤ upper with upper/lower ≤ 1 + 2e-6; the
@@ -292,7 +293,7 @@ impl Design {
         let om: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
         Fig14 {
             freq_hz: freq_hz.to_vec(),
-            sigma: freq::sigma_max(&self.closed_loop, &om),
+            sigma: sigma_max(&self.closed_loop, &om),
             gamma: self.verification.gamma,
         }
     }
@@ -303,7 +304,7 @@ impl Design {
         let m = self.model.as_ref()?;
         let p = GeneralizedPlant::build(m, &unit_weights(m)).packed();
         Some(
-            lft_lower(&p, &self.controller, m.c.nrows(), m.b.ncols())
+            p.lft(&self.controller, m.b.ncols(), m.c.nrows())
                 .map(|cl| (p, cl))
                 .map_err(Into::into),
         )
@@ -318,13 +319,13 @@ impl Design {
         };
         let (nu, ne, ny, nd) = (m.b.ncols(), m.j.nrows(), m.c.nrows(), m.g.ncols());
         let om: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
-        let sig = |s: StateSpace| freq::sigma_max(&s, &om);
+        let sig = |s: StateSpace| sigma_max(&s, &om);
         Some(Ok(Fig16 {
             freq_hz: freq_hz.to_vec(),
-            d_to_e_open: sig(subsystem(&p, nu..nu + ne, 0..nd)),
-            d_to_e_closed: sig(subsystem(&cl, nu..nu + ne, 0..nd)),
-            n_to_e_closed: sig(subsystem(&cl, nu..nu + ne, nd..nd + ny)),
-            d_to_u_closed: sig(subsystem(&cl, 0..nu, 0..nd)),
+            d_to_e_open: sig(p.subsystem(nu..nu + ne, 0..nd)),
+            d_to_e_closed: sig(cl.subsystem(nu..nu + ne, 0..nd)),
+            n_to_e_closed: sig(cl.subsystem(nu..nu + ne, nd..nd + ny)),
+            d_to_u_closed: sig(cl.subsystem(0..nu, 0..nd)),
         }))
     }
 }
