@@ -59,6 +59,8 @@ impl From<ModelError> for Failure {
 }
 
 type Res<T = ()> = Result<T, Failure>;
+/// What a model setter returns.
+type SetRes = Result<(), ModelError>;
 
 /// The FMU state snapshot behind an `fmi2FMUstate` pointer.
 struct Snapshot<M> {
@@ -478,195 +480,182 @@ pub unsafe fn reset<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
     }
 }
 
-/// fmi2GetReal.
+/// An FMI 2.0 base type as it crosses the C ABI: the element type of the host's value
+/// array, the [`Func`]s of its fmi2Get/fmi2Set, and the conversion between the host's
+/// values and the [`Model`]'s getter/setter. [`get`] and [`set`] hold everything else
+/// (instance, call-sequence and pointer checks) once for all four types.
+pub trait BaseType {
+    /// The element type of the host's value array (`fmi2Real`, `fmi2Integer`, ...).
+    type C;
+    /// The fmi2Get function of this type.
+    const GET: Func;
+    /// The fmi2Set function of this type.
+    const SET: Func;
+    /// Fills `out` (one element per vr) from the model.
+    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [Self::C]) -> Res;
+    /// Converts the host's `vals` (one per vr) and hands them to the model's setter.
+    ///
+    /// # Safety
+    /// The elements of `vals` satisfy the FMI 2.0 pointer contract (for String:
+    /// NUL-terminated or NULL).
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[Self::C], phase: Phase)
+        -> SetRes;
+}
+
+/// fmi2Real: values pass through; fmi2SetReal refuses NaN/inf before the model sees
+/// anything.
+#[derive(Debug)]
+pub enum Real {}
+
+/// fmi2Integer: values pass through.
+#[derive(Debug)]
+pub enum Integer {}
+
+/// fmi2Boolean: the model's `bool`s become fmi2True/fmi2False; any nonzero host value
+/// is true.
+#[derive(Debug)]
+pub enum Boolean {}
+
+/// fmi2String: returned pointers stay valid until the next call on the instance (a
+/// value with a NUL byte cannot cross as a C string and is refused); a NULL string
+/// given to fmi2SetString is refused, naming its vr.
+#[derive(Debug)]
+pub enum Str {}
+
+impl BaseType for Real {
+    type C = f64;
+    const GET: Func = Func::GetReal;
+    const SET: Func = Func::SetReal;
+    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [f64]) -> Res {
+        Ok(inst.model.get_real(vrs, out)?)
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[f64], phase: Phase) -> SetRes {
+        if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
+            return Err(ModelError::Other(format!(
+                "value {} for Real vr {} is not finite",
+                vals[k], vrs[k]
+            )));
+        }
+        model.set_real(vrs, vals, phase)
+    }
+}
+
+impl BaseType for Integer {
+    type C = c_int;
+    const GET: Func = Func::GetInteger;
+    const SET: Func = Func::SetInteger;
+    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [c_int]) -> Res {
+        Ok(inst.model.get_integer(vrs, out)?)
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[c_int], phase: Phase) -> SetRes {
+        model.set_integer(vrs, vals, phase)
+    }
+}
+
+impl BaseType for Boolean {
+    type C = c_int;
+    const GET: Func = Func::GetBoolean;
+    const SET: Func = Func::SetBoolean;
+    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [c_int]) -> Res {
+        let mut b = vec![false; vrs.len()];
+        inst.model.get_boolean(vrs, &mut b)?;
+        for (o, v) in out.iter_mut().zip(b) {
+            *o = c_int::from(v);
+        }
+        Ok(())
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[c_int], phase: Phase) -> SetRes {
+        let b: Vec<bool> = vals.iter().map(|&v| v != 0).collect();
+        model.set_boolean(vrs, &b, phase)
+    }
+}
+
+impl BaseType for Str {
+    type C = sys::fmi2String;
+    const GET: Func = Func::GetString;
+    const SET: Func = Func::SetString;
+    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [sys::fmi2String]) -> Res {
+        let mut s = Vec::with_capacity(vrs.len());
+        inst.model.get_string(vrs, &mut s)?;
+        if s.len() != vrs.len() {
+            return Err(Failure::error(format!(
+                "model returned {} strings for {} vrs",
+                s.len(),
+                vrs.len()
+            )));
+        }
+        inst.strings = s
+            .into_iter()
+            .zip(vrs)
+            .map(|(x, vr)| {
+                CString::new(x).map_err(|_| {
+                    Failure::error(format!("String value of vr {vr} contains a NUL byte"))
+                })
+            })
+            .collect::<Res<Vec<CString>>>()?;
+        inst.string_ptrs = inst.strings.iter().map(|x| x.as_ptr()).collect();
+        out.copy_from_slice(&inst.string_ptrs);
+        Ok(())
+    }
+    unsafe fn write<M: Model>(
+        model: &mut M,
+        vrs: &[u32],
+        ptrs: &[sys::fmi2String],
+        phase: Phase,
+    ) -> SetRes {
+        let vals = vrs
+            .iter()
+            .zip(ptrs)
+            .map(|(&vr, &p)| {
+                // SAFETY: per this function's contract.
+                unsafe { cstr_opt(p) }
+                    .ok_or_else(|| ModelError::Other(format!("NULL string for vr {vr}")))
+            })
+            .collect::<Result<Vec<String>, ModelError>>()?;
+        model.set_string(vrs, &vals, phase)
+    }
+}
+
+/// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean, fmi2GetString (`T` = [`Real`],
+/// [`Integer`], [`Boolean`], [`Str`]): checks the instance, the call sequence and both
+/// array pointers, then lets the model fill the host's `n` values.
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn get_real<M: Model>(
+pub unsafe fn get<M: Model, T: BaseType>(
     c: sys::fmi2Component,
     vr: *const u32,
     n: usize,
-    value: *mut f64,
+    value: *mut T::C,
 ) -> sys::fmi2Status {
     unsafe {
-        guard::<M>(c, Func::GetReal, |inst| {
+        guard::<M>(c, T::GET, |inst| {
             let vrs = slice(vr, n, "vr")?;
             let out = slice_mut(value, n, "value")?;
-            inst.model.get_real(vrs, out)?;
+            T::read(inst, vrs, out)?;
             OK
         })
     }
 }
 
-/// fmi2SetReal: refuses NaN/inf before the model sees anything.
+/// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean, fmi2SetString (`T` as for [`get`]):
+/// checks the instance, the call sequence and both array pointers, then hands the
+/// host's `n` values and the current [`Phase`] to the model's setter.
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
-pub unsafe fn set_real<M: Model>(
+pub unsafe fn set<M: Model, T: BaseType>(
     c: sys::fmi2Component,
     vr: *const u32,
     n: usize,
-    value: *const f64,
+    value: *const T::C,
 ) -> sys::fmi2Status {
     unsafe {
-        guard::<M>(c, Func::SetReal, |inst| {
+        guard::<M>(c, T::SET, |inst| {
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
-            if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
-                return Err(Failure::error(format!(
-                    "value {} for Real vr {} is not finite",
-                    vals[k], vrs[k]
-                )));
-            }
             let phase = inst.phase();
-            inst.model.set_real(vrs, vals, phase)?;
-            OK
-        })
-    }
-}
-
-/// fmi2GetInteger.
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn get_integer<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    n: usize,
-    value: *mut c_int,
-) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::GetInteger, |inst| {
-            let vrs = slice(vr, n, "vr")?;
-            let out = slice_mut(value, n, "value")?;
-            inst.model.get_integer(vrs, out)?;
-            OK
-        })
-    }
-}
-
-/// fmi2SetInteger.
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn set_integer<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    n: usize,
-    value: *const c_int,
-) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::SetInteger, |inst| {
-            let vrs = slice(vr, n, "vr")?;
-            let vals = slice(value, n, "value")?;
-            let phase = inst.phase();
-            inst.model.set_integer(vrs, vals, phase)?;
-            OK
-        })
-    }
-}
-
-/// fmi2GetBoolean.
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn get_boolean<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    n: usize,
-    value: *mut c_int,
-) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::GetBoolean, |inst| {
-            let vrs = slice(vr, n, "vr")?;
-            let out = slice_mut(value, n, "value")?;
-            let mut b = vec![false; n];
-            inst.model.get_boolean(vrs, &mut b)?;
-            for (o, v) in out.iter_mut().zip(b) {
-                *o = v as c_int;
-            }
-            OK
-        })
-    }
-}
-
-/// fmi2SetBoolean.
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn set_boolean<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    n: usize,
-    value: *const c_int,
-) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::SetBoolean, |inst| {
-            let vrs = slice(vr, n, "vr")?;
-            let vals: Vec<bool> = slice(value, n, "value")?.iter().map(|&v| v != 0).collect();
-            let phase = inst.phase();
-            inst.model.set_boolean(vrs, &vals, phase)?;
-            OK
-        })
-    }
-}
-
-/// fmi2GetString: the returned pointers stay valid until the next call on the instance.
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn get_string<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    n: usize,
-    value: *mut sys::fmi2String,
-) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::GetString, |inst| {
-            let vrs = slice(vr, n, "vr")?;
-            let out = slice_mut(value, n, "value")?;
-            let mut s = Vec::with_capacity(n);
-            inst.model.get_string(vrs, &mut s)?;
-            if s.len() != n {
-                return Err(Failure::error(format!(
-                    "model returned {} strings for {n} vrs",
-                    s.len()
-                )));
-            }
-            inst.strings = s
-                .iter()
-                .map(|x| crate::logging::escape_percent(x))
-                .collect();
-            inst.string_ptrs = inst.strings.iter().map(|x| x.as_ptr()).collect();
-            out.copy_from_slice(&inst.string_ptrs);
-            OK
-        })
-    }
-}
-
-/// fmi2SetString.
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn set_string<M: Model>(
-    c: sys::fmi2Component,
-    vr: *const u32,
-    n: usize,
-    value: *const sys::fmi2String,
-) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::SetString, |inst| {
-            let vrs = slice(vr, n, "vr")?;
-            let ptrs = slice(value, n, "value")?;
-            let mut vals = Vec::with_capacity(n);
-            for (k, &p) in ptrs.iter().enumerate() {
-                vals.push(
-                    cstr_opt(p)
-                        .ok_or_else(|| Failure::error(format!("NULL string for vr {}", vrs[k])))?,
-                );
-            }
-            let phase = inst.phase();
-            inst.model.set_string(vrs, &vals, phase)?;
+            T::write(&mut inst.model, vrs, vals, phase)?;
             OK
         })
     }
@@ -914,6 +903,36 @@ pub unsafe fn unsupported<M: Model>(
     }
 }
 
+/// The one body behind fmi2Get{,Real,Integer,Boolean,String}Status: checks `value`,
+/// then writes what `read` answers for `kind`, or returns fmi2Discard ("status kind …
+/// not available`why`") when it answers None (FMI 2.0 §4.2.3).
+unsafe fn status_value<M: Model, T>(
+    c: sys::fmi2Component,
+    func: Func,
+    kind: sys::fmi2StatusKind,
+    value: *mut T,
+    why: &str,
+    read: impl FnOnce(&Instance<M>, sys::fmi2StatusKind) -> Option<T>,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, func, |inst| {
+            if value.is_null() {
+                return Err(Failure::error("NULL pointer argument `value`"));
+            }
+            match read(inst, kind) {
+                Some(v) => {
+                    *value = v;
+                    OK
+                }
+                None => Err(Failure {
+                    status: sys::fmi2Status_fmi2Discard,
+                    message: format!("status kind {kind} not available{why}"),
+                }),
+            }
+        })
+    }
+}
+
 /// fmi2GetStatus: only fmi2DoStepStatus is defined for a synchronous slave, and it is
 /// only meaningful while a step is pending, so every kind returns fmi2Discard
 /// (FMI 2.0 §4.2.3: "fmi2Discard if the status is not available").
@@ -925,17 +944,8 @@ pub unsafe fn get_status<M: Model>(
     kind: sys::fmi2StatusKind,
     value: *mut sys::fmi2Status,
 ) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::GetStatus, |_| {
-            if value.is_null() {
-                return Err(Failure::error("NULL pointer argument `value`"));
-            }
-            Err(Failure {
-                status: sys::fmi2Status_fmi2Discard,
-                message: format!("status kind {kind} not available (no asynchronous steps)"),
-            })
-        })
-    }
+    let why = " (no asynchronous steps)";
+    unsafe { status_value::<M, _>(c, Func::GetStatus, kind, value, why, |_, _| None) }
 }
 
 /// fmi2GetRealStatus: fmi2LastSuccessfulTime is the FMU time; other kinds Discard.
@@ -948,19 +958,14 @@ pub unsafe fn get_real_status<M: Model>(
     value: *mut f64,
 ) -> sys::fmi2Status {
     unsafe {
-        guard::<M>(c, Func::GetRealStatus, |inst| {
-            if value.is_null() {
-                return Err(Failure::error("NULL pointer argument `value`"));
-            }
-            if kind == sys::fmi2StatusKind_fmi2LastSuccessfulTime {
-                *value = inst.time;
-                return OK;
-            }
-            Err(Failure {
-                status: sys::fmi2Status_fmi2Discard,
-                message: format!("status kind {kind} not available for Real"),
-            })
-        })
+        status_value::<M, _>(
+            c,
+            Func::GetRealStatus,
+            kind,
+            value,
+            " for Real",
+            |inst, k| (k == sys::fmi2StatusKind_fmi2LastSuccessfulTime).then_some(inst.time),
+        )
     }
 }
 
@@ -973,17 +978,8 @@ pub unsafe fn get_integer_status<M: Model>(
     kind: sys::fmi2StatusKind,
     value: *mut c_int,
 ) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::GetIntegerStatus, |_| {
-            if value.is_null() {
-                return Err(Failure::error("NULL pointer argument `value`"));
-            }
-            Err(Failure {
-                status: sys::fmi2Status_fmi2Discard,
-                message: format!("status kind {kind} not available for Integer"),
-            })
-        })
-    }
+    let why = " for Integer";
+    unsafe { status_value::<M, _>(c, Func::GetIntegerStatus, kind, value, why, |_, _| None) }
 }
 
 /// fmi2GetBooleanStatus: fmi2Terminated → fmi2False (the slave never asks to stop).
@@ -996,19 +992,14 @@ pub unsafe fn get_boolean_status<M: Model>(
     value: *mut c_int,
 ) -> sys::fmi2Status {
     unsafe {
-        guard::<M>(c, Func::GetBooleanStatus, |_| {
-            if value.is_null() {
-                return Err(Failure::error("NULL pointer argument `value`"));
-            }
-            if kind == sys::fmi2StatusKind_fmi2Terminated {
-                *value = sys::fmi2False as c_int;
-                return OK;
-            }
-            Err(Failure {
-                status: sys::fmi2Status_fmi2Discard,
-                message: format!("status kind {kind} not available for Boolean"),
-            })
-        })
+        status_value::<M, _>(
+            c,
+            Func::GetBooleanStatus,
+            kind,
+            value,
+            " for Boolean",
+            |_, k| (k == sys::fmi2StatusKind_fmi2Terminated).then_some(sys::fmi2False as c_int),
+        )
     }
 }
 
@@ -1021,17 +1012,8 @@ pub unsafe fn get_string_status<M: Model>(
     kind: sys::fmi2StatusKind,
     value: *mut sys::fmi2String,
 ) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::GetStringStatus, |_| {
-            if value.is_null() {
-                return Err(Failure::error("NULL pointer argument `value`"));
-            }
-            Err(Failure {
-                status: sys::fmi2Status_fmi2Discard,
-                message: format!("status kind {kind} not available (no pending step)"),
-            })
-        })
-    }
+    let why = " (no pending step)";
+    unsafe { status_value::<M, _>(c, Func::GetStringStatus, kind, value, why, |_, _| None) }
 }
 
 /// The packaging hook: builds the model from `resource_uri` (a `file:` URI or a path)

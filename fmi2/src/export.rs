@@ -88,7 +88,7 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *mut f64,
             ) -> sys::fmi2Status {
-                abi::get_real::<M>(c, vr, n, v)
+                abi::get::<M, abi::Real>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetInteger(
@@ -97,7 +97,7 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *mut c_int,
             ) -> sys::fmi2Status {
-                abi::get_integer::<M>(c, vr, n, v)
+                abi::get::<M, abi::Integer>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBoolean(
@@ -106,7 +106,7 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *mut c_int,
             ) -> sys::fmi2Status {
-                abi::get_boolean::<M>(c, vr, n, v)
+                abi::get::<M, abi::Boolean>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetString(
@@ -115,7 +115,7 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *mut sys::fmi2String,
             ) -> sys::fmi2Status {
-                abi::get_string::<M>(c, vr, n, v)
+                abi::get::<M, abi::Str>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetReal(
@@ -124,7 +124,7 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *const f64,
             ) -> sys::fmi2Status {
-                abi::set_real::<M>(c, vr, n, v)
+                abi::set::<M, abi::Real>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetInteger(
@@ -133,7 +133,7 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *const c_int,
             ) -> sys::fmi2Status {
-                abi::set_integer::<M>(c, vr, n, v)
+                abi::set::<M, abi::Integer>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetBoolean(
@@ -142,7 +142,7 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *const c_int,
             ) -> sys::fmi2Status {
-                abi::set_boolean::<M>(c, vr, n, v)
+                abi::set::<M, abi::Boolean>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetString(
@@ -151,7 +151,7 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *const sys::fmi2String,
             ) -> sys::fmi2Status {
-                abi::set_string::<M>(c, vr, n, v)
+                abi::set::<M, abi::Str>(c, vr, n, v)
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetFMUstate(

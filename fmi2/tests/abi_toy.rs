@@ -1,5 +1,8 @@
 //! In-process tests of the C ABI with a toy model, dx/dt = −a·x + u, whose exact
-//! step is x₊ = e^{−ah} x + (1 − e^{−ah}) u / a (inputs held).
+//! step is x₊ = e^{−ah} x + (1 − e^{−ah}) u / a (inputs held). Besides its Reals it has
+//! one variable of each other base type, to exercise their conversions across the ABI:
+//! Integer vr 4 `steps` (steps taken, read-only), Boolean vr 5 `flag`, String vr 6
+//! `label`.
 
 use fmi2::sys;
 use fmi2::{Model, ModelError, Phase, VarType};
@@ -13,6 +16,9 @@ struct Decay {
     u: f64,
     x: f64,
     panic_next: bool,
+    steps: i32,
+    flag: bool,
+    label: String,
 }
 
 const GUID: &str = "{decay-test-0001}";
@@ -25,6 +31,9 @@ impl Model for Decay {
             u: 0.0,
             x: 1.0,
             panic_next: false,
+            steps: 0,
+            flag: false,
+            label: String::new(),
         })
     }
     fn guid(&self) -> String {
@@ -93,7 +102,33 @@ impl Model for Decay {
         }
         let e = (-self.a * h).exp();
         self.x = e * self.x + (1.0 - e) * self.u / self.a;
+        self.steps += 1;
         Ok(())
+    }
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ModelError> {
+        fill(vrs, 4, VarType::Integer, values, self.steps)
+    }
+    fn set_integer(&mut self, vrs: &[u32], _v: &[i32], _p: Phase) -> Result<(), ModelError> {
+        only_vr(vrs, 4, VarType::Integer)?;
+        Err(ModelError::NotSettable {
+            name: "steps".into(),
+            vr: 4,
+            when: "(it is an output)".into(),
+        })
+    }
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
+        fill(vrs, 5, VarType::Boolean, values, self.flag)
+    }
+    fn set_boolean(&mut self, vrs: &[u32], v: &[bool], _p: Phase) -> Result<(), ModelError> {
+        store(vrs, 5, VarType::Boolean, v, &mut self.flag)
+    }
+    fn get_string(&mut self, vrs: &[u32], values: &mut Vec<String>) -> Result<(), ModelError> {
+        only_vr(vrs, 6, VarType::String)?;
+        values.extend(vrs.iter().map(|_| self.label.clone()));
+        Ok(())
+    }
+    fn set_string(&mut self, vrs: &[u32], v: &[String], _p: Phase) -> Result<(), ModelError> {
+        store(vrs, 6, VarType::String, v, &mut self.label)
     }
     fn save_state(&self) -> Vec<u8> {
         [self.a, self.u, self.x]
@@ -114,6 +149,42 @@ impl Model for Decay {
         self.x = f(2);
         Ok(())
     }
+}
+
+/// Every vr must be `vr` (the toy's only variable of type `ty`).
+fn only_vr(vrs: &[u32], vr: u32, ty: VarType) -> Result<(), ModelError> {
+    match vrs.iter().find(|&&v| v != vr) {
+        Some(&bad) => Err(ModelError::UnknownValueReference { vr: bad, ty }),
+        None => Ok(()),
+    }
+}
+
+/// Checks the vrs and fills `out` with `value`.
+fn fill<T: Clone>(
+    vrs: &[u32],
+    vr: u32,
+    ty: VarType,
+    out: &mut [T],
+    value: T,
+) -> Result<(), ModelError> {
+    only_vr(vrs, vr, ty)?;
+    out.fill(value);
+    Ok(())
+}
+
+/// Checks the vrs and stores the last of `v` (each entry sets the same variable).
+fn store<T: Clone>(
+    vrs: &[u32],
+    vr: u32,
+    ty: VarType,
+    v: &[T],
+    to: &mut T,
+) -> Result<(), ModelError> {
+    only_vr(vrs, vr, ty)?;
+    if let Some(x) = v.last() {
+        *to = x.clone();
+    }
+    Ok(())
 }
 
 fmi2::export_fmu2!(Decay);
@@ -504,4 +575,74 @@ fn instances_on_many_threads_are_independent() {
     for h in handles {
         h.join().unwrap();
     }
+}
+
+#[test]
+fn integer_boolean_and_string_cross_the_abi() {
+    let i = Inst::new();
+    i.init(1.0);
+    // Integer: the model's step count, after 3 steps.
+    for k in 0..3 {
+        assert_eq!(i.step(0.1 * k as f64, 0.1), OK);
+    }
+    let mut n = [-1i32; 2];
+    assert_eq!(
+        unsafe { fmi2GetInteger(i.c, [4u32, 4].as_ptr(), 2, n.as_mut_ptr()) },
+        OK
+    );
+    assert_eq!(n, [3, 3]);
+    assert_eq!(unsafe { fmi2SetInteger(i.c, [4u32].as_ptr(), 1, &7) }, ERR);
+    assert!(i.last_error().contains("`steps` (vr 4) cannot be set"));
+    let i = Inst::new();
+    i.init(1.0);
+    assert_eq!(
+        unsafe { fmi2GetInteger(i.c, [9u32].as_ptr(), 1, n.as_mut_ptr()) },
+        ERR
+    );
+    assert!(i.last_error().contains("unknown Integer value reference 9"));
+    // Boolean: any nonzero fmi2Boolean is true, and true comes back as fmi2True (1).
+    let i = Inst::new();
+    i.init(1.0);
+    let mut b = -1;
+    for (set, want) in [(2, sys::fmi2True), (0, sys::fmi2False), (-5, sys::fmi2True)] {
+        assert_eq!(unsafe { fmi2SetBoolean(i.c, [5u32].as_ptr(), 1, &set) }, OK);
+        assert_eq!(
+            unsafe { fmi2GetBoolean(i.c, [5u32].as_ptr(), 1, &mut b) },
+            OK
+        );
+        assert_eq!(b, want as i32, "set {set}");
+    }
+    assert_eq!(
+        unsafe { fmi2GetBoolean(i.c, [5u32].as_ptr(), 1, std::ptr::null_mut()) },
+        ERR
+    );
+    assert!(i
+        .last_error()
+        .contains("NULL pointer argument `value` with n = 1"));
+    // String: the value comes back unchanged (a `%` is data here, not a format).
+    let i = Inst::new();
+    i.init(1.0);
+    let label = CString::new("beam 50% / 100%s").unwrap();
+    assert_eq!(
+        unsafe { fmi2SetString(i.c, [6u32].as_ptr(), 1, &label.as_ptr()) },
+        OK
+    );
+    let mut p: sys::fmi2String = std::ptr::null();
+    assert_eq!(
+        unsafe { fmi2GetString(i.c, [6u32].as_ptr(), 1, &mut p) },
+        OK
+    );
+    assert_eq!(unsafe { CStr::from_ptr(p) }, label.as_c_str());
+    assert_eq!(
+        unsafe { fmi2SetString(i.c, [6u32].as_ptr(), 1, &std::ptr::null()) },
+        ERR
+    );
+    assert!(i.last_error().contains("NULL string for vr 6"));
+    let i = Inst::new();
+    i.init(1.0);
+    assert_eq!(
+        unsafe { fmi2GetString(i.c, [8u32].as_ptr(), 1, &mut p) },
+        ERR
+    );
+    assert!(i.last_error().contains("unknown String value reference 8"));
 }
