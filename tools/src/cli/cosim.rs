@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 
-use crate::cosim::{self, CosimSpec, SimulationConfig, WindColumn};
+use crate::cosim::{self, CosimSpec, WindPressure};
 
 /// Arguments of `smartbeam cosim`.
 #[derive(clap::Args, Debug)]
@@ -16,20 +16,20 @@ pub struct Args {
     /// The controller FMU (SmartBeamController.fmu); omit for the uncontrolled beam (u = 0).
     #[arg(long)]
     pub controller: Option<PathBuf>,
-    /// Wind CSV with header `time,speed` [s, m/s] or `time,pressure` [s, Pa],
-    /// held between samples; omit for no wind.
+    /// Wind-speed record: a CSV of time and speed in any layout the wind record reader
+    /// accepts (e.g. `smartbeam wind`'s output), linearly interpolated at the
+    /// communication points and turned into pressure with the config's [wind]
+    /// air_density and pressure_coefficient; omit for no wind.
     #[arg(long)]
     pub wind: Option<PathBuf>,
-    /// What the wind CSV's second column is (auto: from its header name).
-    #[arg(long, value_enum, default_value = "auto")]
-    pub wind_column: WindColumn,
     /// Communication step h [s] (default: [simulation] step, 1 ms).
     #[arg(long)]
     pub step: Option<f64>,
     /// Duration T [s] (default: [simulation] duration, 10 s).
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Config file whose [simulation] section gives the step and duration defaults.
+    /// Config file: its [simulation] section gives the step and duration defaults, its
+    /// [wind] section the pressure formula and the largest gap in a wind record.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Set a Real start value / parameter of the plant before initialization: NAME=VALUE.
@@ -68,7 +68,8 @@ fn parse_set(items: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
 
 /// Runs `smartbeam cosim`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let sim: SimulationConfig = crate::config::Config::load(args.config.as_deref())?.simulation;
+    let cfg = crate::config::Config::load(args.config.as_deref())?;
+    let sim = &cfg.simulation;
     let mut spec = CosimSpec::new(&args.plant, args.controller.clone());
     spec.step = args.step.unwrap_or(sim.step);
     spec.duration = args.duration.unwrap_or(sim.duration);
@@ -76,7 +77,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     spec.controller_start = parse_set(&args.controller_set)?;
     spec.verbose = args.verbose;
     if let Some(w) = &args.wind {
-        spec.wind = Some(cosim::read_wind_csv(w, args.wind_column)?);
+        spec.wind = Some(WindPressure::read(w, spec.step, &cfg.wind)?);
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output directory {}", args.out.display()))?;

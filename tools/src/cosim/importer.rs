@@ -1,6 +1,6 @@
-//! A minimal FMI 2.0 Co-Simulation importer: unzip a `.fmu`, read the parts of
-//! its `modelDescription.xml` a master needs ([`ModelInfo`]: GUID, model
-//! identifier, variables with value reference, causality and type), load
+//! A minimal FMI 2.0 Co-Simulation importer: unzip a `.fmu`, read its
+//! `modelDescription.xml` with the `modeldescription` crate's reader (GUID,
+//! model identifier, variables with value reference, causality and type), load
 //! `binaries/linux64/<modelIdentifier>.so` with `libloading`, resolve the fmi2
 //! functions the master needs and call them with a proper callback struct.
 //!
@@ -25,42 +25,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
-/// FMI 2.0 `causality` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[allow(missing_docs)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-    Independent,
-}
-
-impl Causality {
-    /// Parses the XML attribute value.
-    pub fn parse(s: &str) -> Option<Causality> {
-        Some(match s {
-            "parameter" => Causality::Parameter,
-            "calculatedParameter" => Causality::CalculatedParameter,
-            "input" => Causality::Input,
-            "output" => Causality::Output,
-            "local" => Causality::Local,
-            "independent" => Causality::Independent,
-            _ => return None,
-        })
-    }
-}
-
-/// The FMI 2.0 base types (the variable's type element).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[allow(missing_docs)]
-pub enum BaseType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
+pub use modeldescription::{BaseType, Causality};
+use modeldescription::{ModelDescription, ReadError};
 
 /// `fmi2Component`.
 pub type Component = *mut c_void;
@@ -139,12 +105,13 @@ pub enum ImportError {
         err: zip::result::ZipError,
     },
     /// `modelDescription.xml` could not be parsed.
-    #[error("{path}: modelDescription.xml: {message}")]
+    #[error("{path}: modelDescription.xml: {source}")]
     ModelDescription {
         /// The archive.
         path: PathBuf,
-        /// The reader's message.
-        message: String,
+        /// The reader's error (names element and attribute).
+        #[source]
+        source: ReadError,
     },
     /// The FMU has no Co-Simulation interface.
     #[error("{path}: the FMU does not support Co-Simulation")]
@@ -305,138 +272,6 @@ unsafe extern "C" fn release(p: *mut c_void) {
     free(p)
 }
 
-/// One `ScalarVariable` as far as a master needs it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct VarInfo {
-    /// `name`.
-    pub name: String,
-    /// `valueReference`.
-    pub value_reference: u32,
-    /// `causality` (`None` = local).
-    pub causality: Option<Causality>,
-    /// The type element (`Real`, `Integer`, …).
-    pub base_type: BaseType,
-}
-
-/// What a master needs from `modelDescription.xml`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ModelInfo {
-    /// `guid`, passed back to fmi2Instantiate.
-    pub guid: String,
-    /// `CoSimulation/@modelIdentifier`.
-    pub model_identifier: Option<String>,
-    /// `ModelVariables`, in order.
-    pub variables: Vec<VarInfo>,
-}
-
-/// The attribute `name` of the start tag `tag` (text between `<` and `>`), unescaped.
-fn attr(tag: &str, name: &str) -> Option<String> {
-    let mut rest = tag;
-    while let Some(pos) = rest.find(name) {
-        let before = rest[..pos].chars().last();
-        let after = rest[pos + name.len()..].trim_start();
-        if before.is_some_and(char::is_whitespace) && after.starts_with('=') {
-            let v = after[1..].trim_start();
-            let q = v.chars().next()?;
-            if q != '"' && q != '\'' {
-                return None;
-            }
-            let end = v[1..].find(q)?;
-            let raw = &v[1..1 + end];
-            return Some(
-                raw.replace("&lt;", "<")
-                    .replace("&gt;", ">")
-                    .replace("&quot;", "\"")
-                    .replace("&apos;", "'")
-                    .replace("&amp;", "&"),
-            );
-        }
-        rest = &rest[pos + name.len()..];
-    }
-    None
-}
-
-/// Start tags `<name ...>` in document order (comments skipped), as (name, text).
-fn start_tags(xml: &str) -> impl Iterator<Item = (&str, &str)> {
-    let mut rest = xml;
-    std::iter::from_fn(move || loop {
-        let open = rest.find('<')?;
-        rest = &rest[open + 1..];
-        if let Some(r) = rest.strip_prefix("!--") {
-            let end = r.find("-->")?;
-            rest = &r[end + 3..];
-            continue;
-        }
-        let close = rest.find('>')?;
-        let tag = &rest[..close];
-        rest = &rest[close + 1..];
-        if tag.starts_with('/') || tag.starts_with('?') || tag.starts_with('!') {
-            continue;
-        }
-        let name_end = tag
-            .find(|c: char| c.is_whitespace() || c == '/')
-            .unwrap_or(tag.len());
-        return Some((&tag[..name_end], tag));
-    })
-}
-
-impl ModelInfo {
-    /// Extracts the master's view of a model description. This is a small
-    /// attribute scanner, not a validating parser: validation is the
-    /// `modeldescription` crate's and `fmpy validate`'s job.
-    pub fn from_xml(xml: &str) -> Result<ModelInfo, String> {
-        let mut guid = None;
-        let mut model_identifier = None;
-        let mut variables: Vec<VarInfo> = Vec::new();
-        let mut pending: Option<(String, u32, Option<Causality>)> = None;
-        for (name, tag) in start_tags(xml) {
-            match name {
-                "fmiModelDescription" => guid = attr(tag, "guid"),
-                "CoSimulation" => model_identifier = attr(tag, "modelIdentifier"),
-                "ScalarVariable" => {
-                    let vname = attr(tag, "name").ok_or("a ScalarVariable has no name")?;
-                    let vr = attr(tag, "valueReference")
-                        .and_then(|v| v.parse().ok())
-                        .ok_or_else(|| format!("variable `{vname}`: bad valueReference"))?;
-                    let causality = match attr(tag, "causality") {
-                        None => None,
-                        Some(c) => Some(
-                            Causality::parse(&c)
-                                .ok_or_else(|| format!("variable `{vname}`: causality `{c}`"))?,
-                        ),
-                    };
-                    pending = Some((vname, vr, causality));
-                }
-                "Real" | "Integer" | "Boolean" | "String" | "Enumeration" => {
-                    if let Some((vname, vr, causality)) = pending.take() {
-                        let base_type = match name {
-                            "Real" => BaseType::Real,
-                            "Integer" | "Enumeration" => BaseType::Integer,
-                            "Boolean" => BaseType::Boolean,
-                            _ => BaseType::String,
-                        };
-                        variables.push(VarInfo {
-                            name: vname,
-                            value_reference: vr,
-                            causality,
-                            base_type,
-                        });
-                    }
-                }
-                _ => {}
-            }
-        }
-        if let Some((vname, ..)) = pending {
-            return Err(format!("variable `{vname}` has no type element"));
-        }
-        Ok(ModelInfo {
-            guid: guid.ok_or("fmiModelDescription has no guid")?,
-            model_identifier,
-            variables,
-        })
-    }
-}
-
 /// The resolved fmi2 entry points the master uses.
 #[derive(Clone, Copy)]
 struct Functions {
@@ -456,8 +291,8 @@ struct Functions {
 pub struct Fmu {
     /// The archive it came from.
     pub path: PathBuf,
-    /// The model description (master's view).
-    pub md: ModelInfo,
+    /// The model description, as read by the `modeldescription` crate.
+    pub md: ModelDescription,
     /// `CoSimulation/@modelIdentifier`.
     pub model_identifier: String,
     functions: Functions,
@@ -509,14 +344,17 @@ impl Fmu {
             err,
         })?;
         let xml_path = dir.path().join("modelDescription.xml");
-        let xml = fs::read_to_string(&xml_path).map_err(|e| io("read modelDescription.xml", e))?;
-        let md = ModelInfo::from_xml(&xml).map_err(|message| ImportError::ModelDescription {
-            path: path.clone(),
-            message,
+        let xml = fs::read(&xml_path).map_err(|e| io("read modelDescription.xml", e))?;
+        let md = ModelDescription::from_xml_bytes(&xml).map_err(|source| {
+            ImportError::ModelDescription {
+                path: path.clone(),
+                source,
+            }
         })?;
         let model_identifier = md
-            .model_identifier
-            .clone()
+            .co_simulation
+            .as_ref()
+            .map(|cs| cs.model_identifier.clone())
             .ok_or_else(|| ImportError::NotCoSimulation { path: path.clone() })?;
         let so = dir
             .path()
@@ -566,7 +404,7 @@ impl Fmu {
     /// The value reference of variable `name`.
     pub fn value_reference(&self, name: &str) -> Result<u32, ImportError> {
         self.md
-            .variables
+            .model_variables
             .iter()
             .find(|v| v.name == name)
             .map(|v| v.value_reference)
@@ -580,9 +418,11 @@ impl Fmu {
     /// model-description order.
     pub fn outputs(&self, ty: BaseType) -> Vec<(String, u32)> {
         self.md
-            .variables
+            .model_variables
             .iter()
-            .filter(|v| v.causality == Some(Causality::Output) && v.base_type == ty)
+            .filter(|v| {
+                v.effective_causality() == Causality::Output && v.var_type.base_type() == ty
+            })
             .map(|v| (v.name.clone(), v.value_reference))
             .collect()
     }
@@ -591,7 +431,7 @@ impl Fmu {
     pub fn indexed(&self, prefix: &str) -> Vec<String> {
         let mut found: Vec<(usize, String)> = self
             .md
-            .variables
+            .model_variables
             .iter()
             .filter_map(|v| {
                 let rest = v
@@ -788,31 +628,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn model_info_scans_variables() {
-        let xml = r#"<?xml version="1.0"?>
-<fmiModelDescription fmiVersion="2.0" modelName="x &amp; y" guid="{abc}">
-  <CoSimulation modelIdentifier="Ctl"/>
-  <!-- <ScalarVariable name="ignored" valueReference="9"> -->
-  <ModelVariables>
-    <ScalarVariable name="y[1]" valueReference="0" causality="input"><Real start="0"/></ScalarVariable>
-    <ScalarVariable name="n" valueReference='0' causality="output" variability="discrete">
-      <Integer/>
-    </ScalarVariable>
-    <ScalarVariable name="k" valueReference="1"><Real/></ScalarVariable>
-  </ModelVariables>
-</fmiModelDescription>"#;
-        let m = ModelInfo::from_xml(xml).unwrap();
-        assert_eq!(m.guid, "{abc}");
-        assert_eq!(m.model_identifier.as_deref(), Some("Ctl"));
-        let names: Vec<_> = m.variables.iter().map(|v| v.name.as_str()).collect();
-        assert_eq!(names, ["y[1]", "n", "k"]);
-        assert_eq!(m.variables[1].base_type, BaseType::Integer);
-        assert_eq!(m.variables[1].causality, Some(Causality::Output));
-        assert_eq!(m.variables[2].causality, None);
-        assert!(ModelInfo::from_xml("<fmiModelDescription/>").is_err());
-    }
-
-    #[test]
     fn uri_is_percent_encoded() {
         assert_eq!(file_uri(Path::new("/tmp/a b/%x")), "file:///tmp/a%20b/%25x");
     }
@@ -829,5 +644,53 @@ mod tests {
         fs::write(&bogus, b"not a zip").unwrap();
         let e = Fmu::open(&bogus).unwrap_err().to_string();
         assert!(e.contains("bogus.fmu") && e.contains("zip"), "{e}");
+    }
+
+    /// A zip holding only `modelDescription.xml` with the given text.
+    fn fmu_with_xml(dir: &Path, name: &str, xml: &str) -> PathBuf {
+        use std::io::Write;
+        let p = dir.join(name);
+        let mut z = zip::ZipWriter::new(fs::File::create(&p).unwrap());
+        z.start_file(
+            "modelDescription.xml",
+            zip::write::SimpleFileOptions::default(),
+        )
+        .unwrap();
+        z.write_all(xml.as_bytes()).unwrap();
+        z.finish().unwrap();
+        p
+    }
+
+    #[test]
+    fn model_description_errors_come_from_the_reader() {
+        let dir = TempDir::new("test").unwrap();
+        // Malformed XML: the modeldescription reader's error, with the archive named.
+        let p = fmu_with_xml(dir.path(), "bad.fmu", "<fmiModelDescription fmiVersion=");
+        let e = Fmu::open(&p).unwrap_err();
+        assert!(matches!(e, ImportError::ModelDescription { .. }), "{e}");
+        let e = e.to_string();
+        assert!(
+            e.contains("bad.fmu") && e.contains("modelDescription.xml"),
+            "{e}"
+        );
+        // Wrong root element.
+        let p = fmu_with_xml(dir.path(), "root.fmu", "<notAModel/>");
+        let e = Fmu::open(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("root.fmu") && e.contains("fmiModelDescription"),
+            "{e}"
+        );
+        // A well-formed Model Exchange-only description: no Co-Simulation interface.
+        let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{0}">
+  <ModelExchange modelIdentifier="m"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="1"/></Outputs></ModelStructure>
+</fmiModelDescription>"#;
+        let p = fmu_with_xml(dir.path(), "me.fmu", xml);
+        let e = Fmu::open(&p).unwrap_err();
+        assert!(matches!(e, ImportError::NotCoSimulation { .. }), "{e}");
     }
 }

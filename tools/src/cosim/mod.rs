@@ -20,8 +20,10 @@
 //! N = round(T / h). Without a controller the plant's `u[i]` stay 0
 //! (the uncontrolled beam).
 //!
-//! The wind input is a pressure series p [Pa]; a speed series V [m/s] is
-//! converted with p = ½ ρ_air C_u V² (ρ_air = 1.225 kg/m³, C_u = 1.5; DESIGN.md §3).
+//! The wind input is a pressure series p [Pa] on a uniform grid
+//! ([`WindPressure`]), made from a wind-speed record ([`crate::wind::WindSeries`],
+//! read by [`crate::wind::read_record`]) with the `[wind]` section's
+//! p = ½ ρ_air C_u V|V| ([`crate::wind::WindSeries::pressure`]).
 
 pub mod importer;
 
@@ -30,17 +32,8 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::wind::{read_record, WindConfig, WindError, WindSeries};
 use importer::{BaseType, Fmu, ImportError, LogSink, Slave};
-
-/// Air density [kg/m³] of the wind-pressure formula.
-pub const RHO_AIR: f64 = 1.225;
-/// Pressure coefficient C_u of the wind-pressure formula.
-pub const C_U: f64 = 1.5;
-
-/// Wind pressure p = ½ ρ_air C_u V² [Pa] of a wind speed V [m/s].
-pub fn wind_pressure(speed: f64) -> f64 {
-    0.5 * RHO_AIR * C_U * speed * speed
-}
 
 /// The `[simulation]` section of the config: communication step, duration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -72,35 +65,63 @@ step = 0.001
 duration = 10.0
 ";
 
-/// A wind pressure series, held (zero order) between samples.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct WindSeries {
-    /// Sample times [s], strictly increasing.
-    pub time: Vec<f64>,
-    /// Pressure p [Pa] at each time.
+/// A uniformly sampled wind pressure p(i·dt) [Pa], held (zero order) between
+/// samples and after the last one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindPressure {
+    /// Sample time [s] (> 0).
+    pub dt: f64,
+    /// Pressure at t = i·dt [Pa] (at least one sample).
     pub pressure: Vec<f64>,
 }
 
-impl WindSeries {
-    /// The value of the last sample at or before `t` (the first before the
-    /// series starts). A relative slack of 1e-12 lets t_k = k h hit a sample at
-    /// k h despite round-off (the fmpy master uses the same rule).
-    pub fn at(&self, t: f64) -> f64 {
-        let slack = 1e-12 * t.abs().max(1.0);
-        let i = self.time.partition_point(|&s| s <= t + slack);
-        self.pressure[i.saturating_sub(1)]
+impl WindPressure {
+    /// The pressure of a wind-speed record under the `[wind]` settings
+    /// (p = ½ ρ_air C_u V|V|, [`crate::wind::WindSeries::pressure`]).
+    pub fn from_speed(series: &WindSeries, cfg: &WindConfig) -> WindPressure {
+        WindPressure {
+            dt: series.dt,
+            pressure: series.pressure(cfg),
+        }
     }
-}
 
-/// Which quantity the second column of a wind CSV holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum WindColumn {
-    /// From the header: `speed`/`V`/`wind_speed` → speed, `pressure`/`p`/`p_wind` → pressure.
-    Auto,
-    /// Wind speed V [m/s] (converted with p = ½ ρ C_u V²).
-    Speed,
-    /// Wind pressure p [Pa].
-    Pressure,
+    /// Reads a measured wind-speed record (any format [`crate::wind::read_record`]
+    /// accepts, e.g. `time,speed` or `smartbeam wind`'s CSV), resampled by linear
+    /// interpolation at `step` (the communication step, so the master samples
+    /// exactly the interpolated record at every t_k), and converts it to pressure.
+    pub fn read(path: &Path, step: f64, cfg: &WindConfig) -> Result<WindPressure, CosimError> {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(CosimError::Spec(format!(
+                "step = {step} must be finite and > 0"
+            )));
+        }
+        let series = read_record(path, step, cfg.max_gap)?;
+        Ok(WindPressure::from_speed(&series, cfg))
+    }
+
+    /// The value of the last sample at or before `t` (the first before the
+    /// series starts, the last after it ends). Sample i is at t_i = i·dt; a
+    /// relative slack of 1e-12 lets t_k = k h hit the sample at k h despite
+    /// round-off (the fmpy master's `zoh_series` uses the same rule).
+    pub fn at(&self, t: f64) -> f64 {
+        let n = self.pressure.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let lim = t + 1e-12 * t.abs().max(1.0);
+        if lim < 0.0 {
+            return self.pressure[0];
+        }
+        // An estimate, then the exact rule "largest i with i·dt <= lim".
+        let mut i = ((lim / self.dt).floor() as usize).min(n - 1);
+        while i > 0 && i as f64 * self.dt > lim {
+            i -= 1;
+        }
+        while i + 1 < n && (i + 1) as f64 * self.dt <= lim {
+            i += 1;
+        }
+        self.pressure[i]
+    }
 }
 
 /// Error of the native master.
@@ -109,14 +130,9 @@ pub enum CosimError {
     /// Loading or calling an FMU failed.
     #[error(transparent)]
     Import(#[from] ImportError),
-    /// The wind CSV is unreadable or malformed.
-    #[error("wind file {path}: {message}")]
-    Wind {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong (line, column, value).
-        message: String,
-    },
+    /// The wind record is unreadable or malformed.
+    #[error(transparent)]
+    Wind(#[from] WindError),
     /// The two FMUs do not fit together.
     #[error("cannot couple {plant} and {controller}: {message}")]
     Mismatch {
@@ -141,83 +157,6 @@ pub enum CosimError {
     },
 }
 
-/// Reads a two-column wind CSV (`time,speed` or `time,pressure`, header
-/// required, `#` comment lines and blank lines skipped) into a pressure series.
-pub fn read_wind_csv(path: &Path, column: WindColumn) -> Result<WindSeries, CosimError> {
-    let err = |message: String| CosimError::Wind {
-        path: path.to_path_buf(),
-        message,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let (_, header) = lines.next().ok_or_else(|| err("empty file".into()))?;
-    let cols: Vec<String> = header
-        .split(',')
-        .map(|c| c.trim().to_ascii_lowercase())
-        .collect();
-    if cols.len() != 2 || cols[0] != "time" {
-        return Err(err(format!(
-            "header is `{header}`, expected `time,speed` or `time,pressure`"
-        )));
-    }
-    let kind = match column {
-        WindColumn::Auto => match cols[1].as_str() {
-            "speed" | "v" | "wind_speed" => WindColumn::Speed,
-            "pressure" | "p" | "p_wind" => WindColumn::Pressure,
-            other => {
-                return Err(err(format!(
-                    "second column `{other}` is neither speed nor pressure \
-                     (use --wind-column speed|pressure)"
-                )))
-            }
-        },
-        k => k,
-    };
-    let mut series = WindSeries::default();
-    for (lineno, line) in lines {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != 2 {
-            return Err(err(format!(
-                "line {}: expected 2 fields, found {}",
-                lineno + 1,
-                fields.len()
-            )));
-        }
-        let num = |s: &str, what: &str| -> Result<f64, CosimError> {
-            match s.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                _ => Err(err(format!(
-                    "line {}: {what} `{s}` is not a finite number",
-                    lineno + 1
-                ))),
-            }
-        };
-        let t = num(fields[0], "time")?;
-        let v = num(fields[1], &cols[1])?;
-        if let Some(&last) = series.time.last() {
-            if t <= last {
-                return Err(err(format!(
-                    "line {}: time {t} is not after the previous {last}",
-                    lineno + 1
-                )));
-            }
-        }
-        series.time.push(t);
-        series.pressure.push(if kind == WindColumn::Speed {
-            wind_pressure(v)
-        } else {
-            v
-        });
-    }
-    if series.time.is_empty() {
-        return Err(err("no data rows".into()));
-    }
-    Ok(series)
-}
-
 /// What to co-simulate.
 #[derive(Debug, Clone)]
 pub struct CosimSpec {
@@ -226,7 +165,7 @@ pub struct CosimSpec {
     /// The controller `.fmu` (SmartBeamController); `None` = uncontrolled (u = 0).
     pub controller: Option<PathBuf>,
     /// The wind pressure; `None` = no wind.
-    pub wind: Option<WindSeries>,
+    pub wind: Option<WindPressure>,
     /// Communication step h [s].
     pub step: f64,
     /// Duration T [s]; N = round(T / h) steps.
@@ -532,39 +471,47 @@ mod tests {
     use super::*;
 
     #[test]
-    fn wind_series_holds_and_converts() {
+    fn wind_pressure_holds_at_the_communication_points() {
+        let cfg = WindConfig::default();
+        let h = 1e-3;
+        // Samples at k h for k = 0..=300, a different speed at each: 5 m/s + k cm/s.
+        let speed = |k: usize| 5.0 + 0.01 * k as f64;
+        let mut text = String::from("time,speed\n");
+        for k in 0..=300 {
+            text.push_str(&format!("{},{}\n", k as f64 * h, speed(k)));
+        }
         let dir = importer::TempDir::new("wind-test").unwrap();
         let p = dir.path().join("w.csv");
-        std::fs::write(&p, "# comment\ntime,speed\n0,10\n0.5,20\n1.0,0\n").unwrap();
-        let w = read_wind_csv(&p, WindColumn::Auto).unwrap();
-        // ½ · 1.225 · 1.5 · 10² = 91.875 Pa (to round-off: 1.225 is not exact in binary).
-        assert!((w.pressure[0] - 91.875).abs() < 1e-12);
-        assert_eq!(w.at(-1.0), w.pressure[0]);
-        assert_eq!(w.at(0.4999), w.pressure[0]);
-        // 0.1 * 5 = 0.5000000000000001 > 0.5: the slack still picks the 0.5 sample.
-        assert_eq!(w.at(0.1 * 5.0), wind_pressure(20.0));
-        assert_eq!(w.at(7.0), 0.0);
-        std::fs::write(&p, "time,pressure\n0,3\n1,4\n").unwrap();
-        assert_eq!(
-            read_wind_csv(&p, WindColumn::Auto).unwrap().pressure,
-            vec![3.0, 4.0]
-        );
-        assert_eq!(
-            read_wind_csv(&p, WindColumn::Speed).unwrap().pressure,
-            vec![wind_pressure(3.0), wind_pressure(4.0)]
-        );
-        for (text, needle) in [
-            ("time,foo\n0,1\n", "neither speed nor pressure"),
-            ("t,speed\n0,1\n", "header"),
-            ("time,speed\n0,1\n0,2\n", "line 3: time 0 is not after"),
-            ("time,speed\n0,abc\n", "line 2: speed `abc`"),
-            ("time,speed\n0,1,2\n", "line 2: expected 2 fields"),
-            ("time,speed\n", "no data rows"),
-        ] {
-            std::fs::write(&p, text).unwrap();
-            let e = read_wind_csv(&p, WindColumn::Auto).unwrap_err().to_string();
-            assert!(e.contains("w.csv") && e.contains(needle), "{text:?}: {e}");
+        std::fs::write(&p, &text).unwrap();
+        let w = WindPressure::read(&p, h, &cfg).unwrap();
+        assert_eq!(w.pressure.len(), 301);
+        // ½ · 1.225 · 1.5 · 5² = 22.96875 Pa (to round-off: 1.225 is not exact in binary).
+        assert!((w.pressure[0] - 22.96875).abs() < 1e-12);
+        for (k, &pk) in w.pressure.iter().enumerate() {
+            let want = 0.5 * 1.225 * 1.5 * speed(k) * speed(k);
+            assert!((pk - want).abs() < 1e-12 * want, "k = {k}: {pk} vs {want}");
         }
+        // Every communication point t_k = k h picks sample k (not k - 1 or k + 1),
+        // and so does every time up to the next point.
+        for k in 0..=300 {
+            let t = k as f64 * h;
+            assert_eq!(w.at(t), w.pressure[k], "k = {k}");
+            assert_eq!(w.at(t + 0.999 * h), w.pressure[k], "k = {k} + h");
+        }
+        assert_eq!(w.at(-1.0), w.pressure[0]);
+        assert_eq!(w.at(7.0), w.pressure[300]);
+        // A point computed another way (accumulated) still lands on its sample.
+        let acc: f64 = (0..200).map(|_| h).sum();
+        assert_eq!(w.at(acc), w.pressure[200]);
+        // Errors come from the wind reader and name the file; a bad step is refused.
+        std::fs::write(&p, "time,speed\n0,1\n0,2\n").unwrap();
+        let e = WindPressure::read(&p, h, &cfg).unwrap_err().to_string();
+        assert!(
+            e.contains("w.csv") && e.contains("does not increase"),
+            "{e}"
+        );
+        let e = WindPressure::read(&p, 0.0, &cfg).unwrap_err().to_string();
+        assert!(e.contains("step = 0"), "{e}");
     }
 
     #[test]

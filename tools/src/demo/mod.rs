@@ -166,11 +166,8 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     st.begin("wind");
     let wind = crate::wind::load(&cfg.wind)?;
     wind.write_csv(&out.join("wind.csv"), &cfg.wind)?;
-    let pressure = wind.pressure(&cfg.wind);
-    let wind_series = cosim::WindSeries {
-        time: (0..wind.len()).map(|k| wind.time(k)).collect(),
-        pressure: pressure.clone(),
-    };
+    let wind_series = cosim::WindPressure::from_speed(&wind, &cfg.wind);
+    let pressure = wind_series.pressure.clone();
     let h = cfg.simulation.step;
     let duration = opts
         .duration
