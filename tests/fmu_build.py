@@ -27,11 +27,47 @@ def smartbeam_bin() -> pathlib.Path:
     return p
 
 
+# Each FMU's cdylib is built (`cargo build --release -p fmu-… --features fmu-export`, run by
+# `smartbeam export`) once per test session: the first export of each kind goes through cargo,
+# then its library is kept here and later exports get it through the exporter's documented
+# override variable. (Building every time is slow: the tools' feature-less build and the
+# fmu-export build share the cdylib's file name, so cargo relinks it on each switch.)
+_SO_ENV = {"SmartBeamPlant": "SMARTBEAM_PLANT_SO",
+           "SmartBeamController": "SMARTBEAM_CONTROLLER_SO"}
+_SO_CACHE: dict[str, str] = {}
+_SO_DIR: pathlib.Path | None = None
+
+
+def _keep_library(fmu: pathlib.Path) -> None:
+    """Remembers the linux64 binary of a freshly exported FMU for later exports."""
+    global _SO_DIR
+    import tempfile
+    import zipfile
+    ident = fmu.stem
+    if ident not in _SO_ENV or ident in _SO_CACHE or _SO_ENV[ident] in os.environ:
+        return
+    if _SO_DIR is None:
+        _SO_DIR = pathlib.Path(tempfile.mkdtemp(prefix="smartbeam-so-"))
+    dest = _SO_DIR / f"{ident}.so"
+    with zipfile.ZipFile(fmu) as z:
+        dest.write_bytes(z.read(f"binaries/linux64/{ident}.so"))
+    _SO_CACHE[ident] = str(dest)
+
+
 def run_smartbeam(*args: str) -> subprocess.CompletedProcess:
     """Runs `smartbeam ARGS`, raising with its stderr on failure."""
-    r = subprocess.run([str(smartbeam_bin()), *args], capture_output=True, text=True, cwd=ROOT)
+    env = dict(os.environ)
+    for ident, path in _SO_CACHE.items():
+        env.setdefault(_SO_ENV[ident], path)
+    r = subprocess.run([str(smartbeam_bin()), *args], capture_output=True, text=True, cwd=ROOT,
+                       env=env)
     if r.returncode != 0:
         raise RuntimeError(f"smartbeam {' '.join(args)} failed ({r.returncode}):\n{r.stderr}")
+    if args[:1] == ("export",) and "--out" in args:
+        out = pathlib.Path(args[args.index("--out") + 1])
+        for ident in _SO_ENV:
+            if (out / f"{ident}.fmu").exists():
+                _keep_library(out / f"{ident}.fmu")
     return r
 
 

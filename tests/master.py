@@ -32,7 +32,7 @@ Public API
 ----------
 ``Slave``                    an instantiated, initialized FMU2Slave with a name → vr map
 ``run_loop(...) -> Record``  the loop above, returning numpy arrays
-``wind_pressure(speed)``     p = ½ ρ_air C_u V², ρ_air = 1.225 kg/m³, C_u = 1.5
+``wind_pressure(speed)``     p = ½ ρ_air C_u V|V|, ρ_air = 1.225 kg/m³, C_u = 1.5
 ``zoh_series(times, values)`` callable t ↦ value of the last sample at or before t
 """
 
@@ -53,9 +53,11 @@ C_U = 1.5
 
 
 def wind_pressure(speed):
-    """Wind pressure p = ½ ρ_air C_u V² [Pa] for wind speed(s) V [m/s]."""
+    """Wind pressure p = ½ ρ_air C_u V|V| [Pa] for wind speed(s) V [m/s] (paper Eq. 48;
+    evaluated as ((½ ρ_air C_u) V) |V|, the order smartbeam::wind uses, so both give
+    the same bits)."""
     v = np.asarray(speed, dtype=float)
-    return 0.5 * RHO_AIR * C_U * v * v
+    return (0.5 * RHO_AIR * C_U) * v * np.abs(v)
 
 
 def zoh_series(times: Sequence[float], values: Sequence[float]) -> Callable[[float], float]:

@@ -12,10 +12,6 @@ from fmpy.validation import validate_fmu
 
 import fmu_build
 
-# Written but never yet run against the real FMUs (the session ran out of
-# machine time): issue 4 stays open until these are run and pass.
-pytestmark = pytest.mark.skip(reason="not yet verified against the built FMUs (issue 4 open)")
-
 
 def controller_json(path: pathlib.Path, a, b, c, d, u_max=500.0) -> pathlib.Path:
     """Writes a controller.json (lists of rows; n = len(a), static gain if a == [])."""
@@ -66,24 +62,33 @@ def test_exact_zoh_feedthrough_and_saturation(ctl):
     s = fmu_build.LoggedSlave(fmu, unz, "k")
     s.init()
     a, b, c, d = (np.array(m) for m in (A, B, C, D))
-    ad, bd = fmu_build.zoh(a, b, 0.01)
+    # Variable communication steps: five sizes (more than the runtime's ZOH cache of four),
+    # revisited in an irregular order, each checked against scipy's exact ZOH.
+    sizes = [0.01, 0.003, 0.02, 0.007, 0.0125]
+    order = [0, 0, 1, 2, 3, 4, 0, 2, 1, 4, 3, 3, 0, 1]
     x = np.zeros(2)
     t = 0.0
     rng = np.random.default_rng(4)
     for k in range(50):
+        h = sizes[order[k % len(order)]]
         y = rng.normal(size=2) * 0.5
         s.set("y[1]", y[0])
         s.set("y[2]", y[1])
         u = s.get(["u[1]"])[0]
         want = np.clip(c @ x + d @ y, -10, 10)[0]
-        # Feedthrough is visible at once; ZOH matrices from two expm codes agree to ~1e-15.
-        assert abs(u - want) <= 1e-12 * max(1.0, abs(want))
-        s.fmu.doStep(t, 0.01)
+        # Feedthrough is visible at once; ZOH matrices from two expm codes agree to ~1e-15,
+        # and the state stays O(1), so 1e-12 absolute is ~1000 ulps of slack.
+        assert abs(u - want) <= 1e-12 * max(1.0, abs(want)), k
+        s.fmu.doStep(t, h)
+        ad, bd = fmu_build.zoh(a, b, h)
         x = ad @ x + bd @ y
-        t += 0.01
-    # Saturation: u = 4·y[2] with y[2] = 100 → +10.
+        t += h
+    # Saturation: u = x₁ − x₂ + 4·y[2] with y[2] = 100 → +10 (|C x| < 10 here).
+    assert abs(c @ x)[0] < 5
     s.set("y[2]", 100.0)
     assert s.get(["u[1]"])[0] == 10.0
+    s.set("y[2]", -100.0)
+    assert s.get(["u[1]"])[0] == -10.0
     before = s.fmu.getInteger([0])[0]
     s.fmu.doStep(t, 0.01)
     assert s.fmu.getInteger([0])[0] == before + 1
@@ -98,6 +103,12 @@ def test_u_max_must_be_positive_and_outputs_not_settable(ctl):
     assert any("u_max" in m for m in s.errors())
     with pytest.raises(Exception):
         s.set("u[1]", 1.0)
+    s.free()
+    # A fresh instance (an Error above may end the instance's usable life).
+    s = fmu_build.LoggedSlave(fmu, unz, "k2b")
+    with pytest.raises(Exception):
+        s.fmu.setInteger([0], [3])  # saturation_count is an output
+    assert any("saturation_count" in m for m in s.errors())
     s.free()
 
 

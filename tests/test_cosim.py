@@ -20,10 +20,6 @@ import scipy.linalg
 import fmu_build
 import master
 
-# Written but never yet run against the real FMUs (the session ran out of
-# machine time): issue 4 stays open until these are run and pass.
-pytestmark = pytest.mark.skip(reason="not yet verified against the built FMUs (issue 4 open)")
-
 H = 1e-3          # communication step [s]
 N = 1500          # steps (1.5 s: the wind pulse and about 15 periods of mode 1)
 PULSE = 0.2       # wind pressure on for t < PULSE [s]
@@ -197,9 +193,17 @@ def test_one_step_delay_is_detected(plant_fmu, plant_model, lqg_k, ctrl_fmu):
 
 
 def test_native_master_equals_fmpy(plant_fmu, ctrl_fmu, tmp_path):
+    # A wind-speed record (what `smartbeam cosim --wind` reads, through smartbeam::wind's
+    # record reader) sampled at every communication point, so its resampling at the
+    # step h is the identity; a gust of V0 for t < PULSE, calm after.
+    v0 = 7.5  # m/s → p = ½ ρ C_u V0² ≈ 51.7 Pa
+    times = np.arange(N + 1) * H
+    speed = np.where(times < PULSE - 1e-12, v0, 0.0)
     wind_csv = tmp_path / "wind.csv"
     with open(wind_csv, "w") as f:
-        f.write("time,pressure\n0,%r\n%r,0\n" % (P0, PULSE))
+        f.write("time [s],speed [m/s]\n")
+        for t, v in zip(times, speed):
+            f.write(f"{float(t)!r},{float(v)!r}\n")
     out = tmp_path / "out"
     fmu_build.run_smartbeam("cosim", "--plant", str(plant_fmu), "--controller", str(ctrl_fmu),
                             "--wind", str(wind_csv), "--step", repr(H),
@@ -207,10 +211,19 @@ def test_native_master_equals_fmpy(plant_fmu, ctrl_fmu, tmp_path):
     with open(out / "cosim.csv") as f:
         rows = list(csv.reader(f))
     header, data = rows[0], np.array(rows[1:], dtype=float)
-    rec = run_fmpy(plant_fmu, ctrl_fmu)
+    rec = master.run_loop(str(plant_fmu), str(ctrl_fmu), step=H, n_steps=N,
+                          wind=master.zoh_series(times, master.wind_pressure(speed)))
     assert data.shape[0] == N + 1
+    assert sorted(header) == sorted(["time", "p_wind", *rec.plant, *rec.controller])
     np.testing.assert_array_equal(data[:, header.index("time")], rec.time)
+    # The native master's pressure: ½ ρ_air C_u V|V| with the default [wind] constants.
     np.testing.assert_array_equal(data[:, header.index("p_wind")], rec.p_wind)
+    assert rec.p_wind[0] == pytest.approx(0.5 * 1.225 * 1.5 * v0**2, rel=1e-15)
+    assert rec.p_wind[-1] == 0.0
     # Same FMUs, same sequence of calls, numbers printed round-trip: identical bits.
     for name, col in list(rec.plant.items()) + list(rec.controller.items()):
         np.testing.assert_array_equal(data[:, header.index(name)], col, err_msg=name)
+    # And the run is not trivial: the gust moved the beam and the controller acted.
+    w = rec.matrix(master.indexed("w", rec.plant))
+    assert np.max(np.abs(w)) > 1e-6
+    assert np.max(np.abs(rec.matrix(master.indexed("u", rec.controller), "controller"))) > 1.0
