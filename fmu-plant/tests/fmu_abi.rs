@@ -127,6 +127,16 @@ impl Fmu {
         assert_eq!(unsafe { fmi2GetReal(self.c, &vr, 1, &mut v) }, 0);
         v
     }
+    /// The last message the FMU logged.
+    fn last_log(&self) -> String {
+        self.log
+            .0
+            .lock()
+            .unwrap()
+            .last()
+            .cloned()
+            .unwrap_or_default()
+    }
     fn init(&self) {
         unsafe {
             assert_eq!(fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0), 0);
@@ -210,34 +220,21 @@ fn misuse_is_refused_with_a_message() {
         unsafe { fmi2DoStep(f.c, 0.0, 0.1, 1) },
         sys::fmi2Status_fmi2Error
     );
-    assert!(f
-        .log
-        .0
-        .lock()
-        .unwrap()
-        .last()
-        .unwrap()
-        .contains("illegal call sequence"));
+    assert!(
+        f.last_log().contains("illegal call sequence"),
+        "{}",
+        f.last_log()
+    );
     assert_eq!(f.set("E", -1.0), sys::fmi2Status_fmi2Error);
-    assert!(f
-        .log
-        .0
-        .lock()
-        .unwrap()
-        .last()
-        .unwrap()
-        .contains("must be > 0"));
+    assert!(f.last_log().contains("must be > 0"), "{}", f.last_log());
     let f = Fmu::new(&cfg);
     f.init();
     assert_eq!(f.set("E", 1e9), sys::fmi2Status_fmi2Error);
-    assert!(f
-        .log
-        .0
-        .lock()
-        .unwrap()
-        .last()
-        .unwrap()
-        .contains("after initialization"));
+    assert!(
+        f.last_log().contains("after initialization"),
+        "{}",
+        f.last_log()
+    );
     let f = Fmu::new(&cfg);
     f.init();
     assert_eq!(f.set("w[1]", 1.0), sys::fmi2Status_fmi2Error);
@@ -249,14 +246,11 @@ fn misuse_is_refused_with_a_message() {
         unsafe { fmi2GetReal(f.c, &bad, 1, &mut v) },
         sys::fmi2Status_fmi2Error
     );
-    assert!(f
-        .log
-        .0
-        .lock()
-        .unwrap()
-        .last()
-        .unwrap()
-        .contains("unknown Real value reference 10000"));
+    assert!(
+        f.last_log().contains("unknown Real value reference 10000"),
+        "{}",
+        f.last_log()
+    );
 }
 
 #[test]
