@@ -41,8 +41,9 @@ pub struct Args {
     /// Echo every FMU log message to stderr.
     #[arg(long)]
     pub verbose: bool,
-    /// Also time bare fmi2DoStep calls of each FMU and print the master's
-    /// overhead (steps/s, seconds per step) as JSON on stdout.
+    /// Also time (best of three) the loop, the loop without doStep (the get/set
+    /// exchange) and bare fmi2DoStep calls of each FMU, and print them as one JSON line
+    /// on stdout (steps/s, seconds per step, ratios).
     #[arg(long)]
     pub bench: bool,
     /// Output directory (cosim.csv is written there).
@@ -93,20 +94,44 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         csv.display()
     );
     if args.bench {
-        let n = steps.max(1);
-        let plant = cosim::bare_do_step_seconds(&spec.plant, spec.step, n)?;
-        let ctrl = match &spec.controller {
-            Some(c) => cosim::bare_do_step_seconds(c, spec.step, n)?,
-            None => 0.0,
-        };
-        let per_step = result.loop_seconds / n as f64;
-        println!(
-            "{{\"steps\": {steps}, \"loop_seconds_per_step\": {per_step:e}, \
-             \"plant_do_step_seconds\": {plant:e}, \"controller_do_step_seconds\": {ctrl:e}, \
-             \"steps_per_second\": {:.1}, \"overhead_ratio\": {:.4}}}",
-            1.0 / per_step.max(1e-15),
-            per_step / (plant + ctrl).max(1e-15)
-        );
+        bench(&spec, result.loop_seconds, steps)?;
     }
+    Ok(())
+}
+
+/// `--bench`: the best of three timings of the whole loop, of the loop without doStep
+/// (the exchange), and of each FMU's bare doStep, as one JSON line on stdout.
+fn bench(spec: &CosimSpec, first_loop_seconds: f64, steps: usize) -> anyhow::Result<()> {
+    const REPEAT: usize = 3;
+    let n = steps.max(1);
+    let best = |f: &mut dyn FnMut() -> anyhow::Result<f64>| -> anyhow::Result<f64> {
+        let mut b = f64::INFINITY;
+        for _ in 0..REPEAT {
+            b = b.min(f()?);
+        }
+        Ok(b)
+    };
+    let mut loop_s = first_loop_seconds / n as f64;
+    for _ in 1..REPEAT {
+        loop_s = loop_s.min(cosim::run(spec)?.loop_seconds / n as f64);
+    }
+    let exchange = best(&mut || Ok(cosim::exchange_only_seconds(spec)?))?;
+    let plant = best(&mut || Ok(cosim::bare_do_step_seconds(&spec.plant, spec.step, n)?))?;
+    let ctrl = match &spec.controller {
+        Some(c) => best(&mut || Ok(cosim::bare_do_step_seconds(c, spec.step, n)?))?,
+        None => 0.0,
+    };
+    let report = serde_json::json!({
+        "steps": steps,
+        "loop_seconds_per_step": loop_s,
+        "steps_per_second": 1.0 / loop_s.max(1e-15),
+        "plant_do_step_seconds": plant,
+        "controller_do_step_seconds": ctrl,
+        "exchange_seconds_per_step": exchange,
+        // Loop time over the FMUs' own doStep cost alone, and over doStep + exchange.
+        "do_step_ratio": loop_s / (plant + ctrl).max(1e-15),
+        "overhead_ratio": loop_s / (plant + ctrl + exchange).max(1e-15),
+    });
+    println!("{report}");
     Ok(())
 }

@@ -302,6 +302,21 @@ struct ControllerIo {
 
 /// Runs the co-simulation described by `spec` (see the module doc).
 pub fn run(spec: &CosimSpec) -> Result<CosimResult, CosimError> {
+    run_loop(spec, true)
+}
+
+/// Wall-clock seconds per communication point of the loop of [`run`] with the
+/// `fmi2DoStep` calls left out: every get/set exchange between the FMUs (and the
+/// master's bookkeeping around it) at the same N + 1 points, on the same two
+/// instances, without advancing them. With [`bare_do_step_seconds`] of both FMUs it
+/// splits a step of [`run`] into the FMUs' stepping and the exchange.
+pub fn exchange_only_seconds(spec: &CosimSpec) -> Result<f64, CosimError> {
+    let r = run_loop(spec, false)?;
+    Ok(r.loop_seconds / r.rows.max(1) as f64)
+}
+
+/// The loop of [`run`]; `step_fmus = false` skips the doStep calls (timing only).
+fn run_loop(spec: &CosimSpec, step_fmus: bool) -> Result<CosimResult, CosimError> {
     let n_steps = spec.n_steps()?;
     let plant_fmu = Fmu::open(&spec.plant)?;
     let ctrl_fmu = spec.controller.as_ref().map(Fmu::open).transpose()?;
@@ -430,7 +445,7 @@ pub fn run(spec: &CosimSpec) -> Result<CosimResult, CosimError> {
         row[0] = t;
         row[1] = p;
         row[2..2 + y.len()].copy_from_slice(&y);
-        if k < n_steps {
+        if step_fmus && k < n_steps {
             plant.do_step(t, h)?;
             if let Some(c) = ctrl.as_mut() {
                 c.do_step(t, h)?;
