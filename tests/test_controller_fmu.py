@@ -160,3 +160,20 @@ def test_static_gain_controller(tmp_path):
     s.set("y[2]", 0.5)
     assert s.get(["u[1]"])[0] == 2.5
     s.free()
+
+
+def test_export_all_writes_both_fmus(ctl, plant_fmu, tmp_path):
+    fmu, _ = ctl
+    cj = controller_json(tmp_path / "k.json", A, B, C, D, u_max=10.0)
+    out = tmp_path / "all"
+    fmu_build.run_smartbeam("export", "all", "--controller", str(cj), "--out", str(out))
+    both = sorted(p.name for p in out.glob("*.fmu"))
+    assert both == ["SmartBeamController.fmu", "SmartBeamPlant.fmu"]
+    for p in out.glob("*.fmu"):
+        assert validate_fmu(str(p)) == [], p.name
+    # The GUIDs are content hashes: the same controller file and the default beam give
+    # the same descriptions as the separate exports.
+    assert read_model_description(str(out / "SmartBeamController.fmu")).guid == \
+        read_model_description(str(fmu)).guid
+    assert read_model_description(str(out / "SmartBeamPlant.fmu")).guid == \
+        read_model_description(str(plant_fmu)).guid

@@ -227,3 +227,19 @@ def test_native_master_equals_fmpy(plant_fmu, ctrl_fmu, tmp_path):
     w = rec.matrix(master.indexed("w", rec.plant))
     assert np.max(np.abs(w)) > 1e-6
     assert np.max(np.abs(rec.matrix(master.indexed("u", rec.controller), "controller"))) > 1.0
+
+
+def test_native_master_bench_report(plant_fmu, ctrl_fmu, tmp_path):
+    r = fmu_build.run_smartbeam("cosim", "--plant", str(plant_fmu), "--controller", str(ctrl_fmu),
+                                "--step", repr(H), "--duration", "2", "--bench",
+                                "--out", str(tmp_path))
+    b = json.loads(r.stdout.strip().splitlines()[-1])
+    assert b["steps"] == 2000
+    per = b["loop_seconds_per_step"]
+    assert b["steps_per_second"] == pytest.approx(1 / per, rel=1e-12)
+    do_step = b["plant_do_step_seconds"] + b["controller_do_step_seconds"]
+    assert b["do_step_ratio"] == pytest.approx(per / do_step, rel=1e-12)
+    assert b["overhead_ratio"] == pytest.approx(
+        per / (do_step + b["exchange_seconds_per_step"]), rel=1e-12)
+    assert min(b["plant_do_step_seconds"], b["controller_do_step_seconds"],
+               b["exchange_seconds_per_step"]) > 0
