@@ -177,3 +177,105 @@ def test_export_all_writes_both_fmus(ctl, plant_fmu, tmp_path):
         read_model_description(str(fmu)).guid
     assert read_model_description(str(out / "SmartBeamPlant.fmu")).guid == \
         read_model_description(str(plant_fmu)).guid
+
+
+# --- misuse (the same guarantees as the plant FMU: an error is fmpy's exception plus a
+# log line through the callback, and the process and other instances carry on) ---
+
+def _instantiate_log(fmu, unz, **kw):
+    """Tries to instantiate; returns (slave or None, the messages logged)."""
+    class Probe(fmu_build.LoggedSlave):
+        def __init__(self, *a, **k):
+            self.log = []
+            try:
+                super().__init__(*a, **k)
+            finally:
+                captured.extend(m for _s, _c, m in self.log)
+    captured: list[str] = []
+    try:
+        s = Probe(fmu, unz, **kw)
+    except Exception:
+        return None, captured
+    return s, captured
+
+
+def test_misuse_is_refused_with_a_message(ctl):
+    from fmpy.fmi1 import FMICallException
+    fmu, unz = ctl
+    s = fmu_build.LoggedSlave(fmu, unz, "m1")
+    with pytest.raises(FMICallException):
+        s.fmu.doStep(0.0, 0.01)
+    assert any("fmi2DoStep in state Instantiated" in m for m in s.errors())
+    s.free()
+    for bad in (float("nan"), float("inf")):
+        s = fmu_build.LoggedSlave(fmu, unz, "m2")
+        s.init()
+        with pytest.raises(FMICallException):
+            s.set("y[1]", bad)
+        assert any("not finite" in m or "must be finite" in m for m in s.errors()), s.errors()
+        s.free()
+    s = fmu_build.LoggedSlave(fmu, unz, "m3")
+    s.init()
+    with pytest.raises(FMICallException):
+        s.fmu.getReal([99])
+    assert any("99" in m for m in s.errors())
+    s.free()
+    for h in (0.0, -0.01):
+        s = fmu_build.LoggedSlave(fmu, unz, "m4")
+        s.init()
+        with pytest.raises(FMICallException):
+            s.fmu.doStep(0.0, h)
+        assert any("must be > 0" in m for m in s.errors())
+        s.free()
+
+
+def test_instantiation_checks_guid_and_resources(ctl, tmp_path):
+    fmu, unz = ctl
+    s, log = _instantiate_log(fmu, unz, guid="{wrong}")
+    assert s is None and any("GUID mismatch" in m for m in log), log
+    # Resources without controller.json: refused, naming the file.
+    bare = fmu_build.unzip(fmu, tmp_path / "no res")
+    (bare / "resources" / "controller.json").unlink()
+    s, log = _instantiate_log(fmu, bare)
+    assert s is None and any("controller.json" in m for m in log), log
+    # Resources whose dimensions disagree with the XML (one more output): the content-hash
+    # GUID of the description they imply differs, so the instance is refused.
+    other = fmu_build.unzip(fmu, tmp_path / "other res")
+    controller_json(other / "resources" / "controller.json", A, B, C + [[0.5, 0.5]],
+                    D + [[1.0, 0.0]], u_max=10.0)
+    s, log = _instantiate_log(fmu, other)
+    assert s is None and any("GUID mismatch" in m for m in log), log
+    # The process is fine and a correct instance still runs.
+    s = fmu_build.LoggedSlave(fmu, unz, "ok")
+    s.init()
+    s.fmu.doStep(0.0, 0.01)
+    s.free()
+
+
+def test_two_instances_alternating_equal_each_alone(ctl):
+    fmu, unz = ctl
+    limits = [10.0, 0.5]
+
+    def drive(slaves, only=None, n=30):
+        out = [[] for _ in slaves]
+        for k in range(n):
+            for i, s in enumerate(slaves):
+                j = i if only is None else only
+                s.set("y[1]", np.sin(0.3 * k + j))
+                s.set("y[2]", np.cos(0.2 * k - j))
+                s.fmu.doStep(k * 0.01, 0.01)
+                out[i].append((s.get(["u[1]"])[0], s.fmu.getInteger([0])[0]))
+        return out
+
+    pair = [fmu_build.LoggedSlave(fmu, unz, f"c{i}") for i in range(2)]
+    for s, u_max in zip(pair, limits):
+        s.init({"u_max": u_max})
+    together = drive(pair)
+    fmu_build.free_all(pair)
+    for i, u_max in enumerate(limits):
+        s = fmu_build.LoggedSlave(fmu, unz, f"c{i}")
+        s.init({"u_max": u_max})
+        alone = drive([s], only=i)[0]
+        s.free()
+        assert alone == together[i]
+    assert together[1][-1][1] > 0 and together[0] != together[1]
