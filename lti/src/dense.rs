@@ -38,6 +38,18 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
     to_faer(&b).eigenvalues().ok()
 }
 
+/// Eigenvalues of a complex square matrix (faer's complex Schur QR). `None`
+/// when the QR iteration does not converge. Used by the μ bounds, whose
+/// power iterations call it thousands of times per frequency sweep.
+pub fn eigenvalues_complex(m: &DMatrix<Complex64>) -> Option<Vec<Complex64>> {
+    if m.nrows() == 0 {
+        return Some(Vec::new());
+    }
+    faer::Mat::<Complex64>::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+        .eigenvalues()
+        .ok()
+}
+
 /// Eigenvalues of a real symmetric matrix (ascending). The input is
 /// symmetrized first, `(M + Mᵀ)/2`.
 pub(crate) fn sym_eigenvalues(m: &DMatrix<f64>) -> Option<Vec<f64>> {

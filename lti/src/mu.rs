@@ -359,16 +359,9 @@ pub fn spectral_radius(m: &CMatrix) -> Result<f64, MuError> {
 }
 
 fn eigenvalues(m: &CMatrix) -> Result<Vec<Complex64>, MuError> {
-    if m.is_empty() {
-        return Ok(vec![]);
-    }
-    let s = nalgebra::Schur::try_new(m.clone(), f64::EPSILON, 10_000).ok_or(
-        MuError::NoConvergence {
-            context: "complex Schur",
-        },
-    )?;
-    let (_, t) = s.unpack();
-    Ok((0..t.nrows()).map(|i| t[(i, i)]).collect())
+    crate::dense::eigenvalues_complex(m).ok_or(MuError::NoConvergence {
+        context: "complex eigenvalues",
+    })
 }
 
 /// Tuning of the bound computations; the defaults suit matrices up to a few

@@ -569,8 +569,7 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "unverified: the Newton reference drifts after convergence near gamma_opt (issue 5 open)"]
-    fn indefinite_g_hinf_type_against_newton_from_a_stabilizing_start() {
+    fn indefinite_g_hinf_type_against_hamiltonian_eigenvectors() {
         // G = B2B2ᵀ − γ⁻² B1B1ᵀ (indefinite), the X-Riccati of H∞ state feedback.
         let mut rng = ChaCha8Rng::seed_from_u64(21);
         let n = 6;
@@ -585,23 +584,28 @@ mod tests {
         let q = c1.transpose() * &c1;
         let sol = solve_care(&a, &g, &q).unwrap();
         assert!(sol.residual_rel < 1e-12, "{}", sol.residual_rel);
-        // Second method: plain Newton–Kleinman iteration from the LQR solution (a
-        // stabilizing start for G₂ = B2B2ᵀ), with no Schur form involved in X's update.
-        let mut x = care(&a, &b2, &q, &DMatrix::identity(2, 2)).unwrap().care.x;
-        // Stop at round-off level (further steps only stir round-off).
-        for _ in 0..30 {
-            if care_residual(&a, &g, &q, &x) < 1e-13 {
-                break;
-            }
-            let ac = &a - &g * &x;
-            let rhs = &q + &x * &g * &x;
-            x = lyap_t(&ac, &rhs).unwrap();
-        }
-        assert!(care_residual(&a, &g, &q, &x) < 1e-13);
+        // Second method, no Schur form involved: the stable eigenvectors
+        // [V1; V2] of H = [A, −G; −Q, −Aᵀ] from faer's eigendecomposition give
+        // X = V2 V1⁻¹ (complex arithmetic; the imaginary part is round-off).
+        let mut h = DMatrix::zeros(2 * n, 2 * n);
+        h.view_mut((0, 0), (n, n)).copy_from(&a);
+        h.view_mut((0, n), (n, n)).copy_from(&(-&g));
+        h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
+        h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+        let e = crate::dense::to_faer(&h).eigen().unwrap();
+        let stable: Vec<usize> = (0..2 * n).filter(|&i| e.S()[i].re < 0.0).collect();
+        assert_eq!(stable.len(), n);
+        let v1 = nalgebra::DMatrix::from_fn(n, n, |i, j| e.U()[(i, stable[j])]);
+        let v2 = nalgebra::DMatrix::from_fn(n, n, |i, j| e.U()[(n + i, stable[j])]);
+        let xc = v2 * v1.try_inverse().unwrap();
+        let xim = xc.map(|z| z.im).norm();
+        let xre = xc.map(|z| z.re);
+        assert!(xim < 1e-10 * xre.norm(), "imaginary part {xim:e}");
+        // Both are accurate to ~cond·eps; the eigenvector basis is the weaker.
         assert!(
-            (&x - &sol.x).norm() < 1e-9 * sol.x.norm(),
+            (&xre - &sol.x).norm() < 1e-9 * sol.x.norm(),
             "{}",
-            (&x - &sol.x).norm()
+            (&xre - &sol.x).norm()
         );
     }
 
