@@ -47,7 +47,9 @@ def _keep_library(fmu: pathlib.Path) -> None:
     if ident not in _SO_ENV or ident in _SO_CACHE or _SO_ENV[ident] in os.environ:
         return
     if _SO_DIR is None:
+        import atexit
         _SO_DIR = pathlib.Path(tempfile.mkdtemp(prefix="smartbeam-so-"))
+        atexit.register(shutil.rmtree, _SO_DIR, ignore_errors=True)
     dest = _SO_DIR / f"{ident}.so"
     with zipfile.ZipFile(fmu) as z:
         dest.write_bytes(z.read(f"binaries/linux64/{ident}.so"))
