@@ -1,14 +1,27 @@
 #!/usr/bin/env bash
 # The whole test suite: Rust unit/integration tests (including the in-process
 # C-ABI tests of both FMUs), then the fmpy-driven Python tests in tests/.
+#
+# Everything runs in the release profile: the numerical tests (synthesis,
+# mu, co-simulation) are 10-50x faster optimized, and the FMU libraries the
+# Python tests load are release builds anyway, so the dependencies compile
+# once for the whole suite.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$SMARTBEAM_ROOT"
-cargo test --workspace
+t0=$SECONDS
+phase() { echo "[test] $1 ($((SECONDS - t0)) s so far)" >&2; }
+phase "cargo test --workspace"
+cargo test --release --workspace
 # The FMU crates' C-ABI tests need the exported symbols, one crate at a time
 # (both export the same fmi2* names, so they never link into one binary).
-cargo test -p fmu-plant --features fmu-export
-cargo test -p fmu-controller --features fmu-export
+phase "C-ABI tests of the plant FMU"
+cargo test --release -p fmu-plant --features fmu-export
+phase "C-ABI tests of the controller FMU"
+cargo test --release -p fmu-controller --features fmu-export
 # The fmpy tests package the FMUs with the release `smartbeam` binary.
+phase "release build of smartbeam"
 cargo build --release -p smartbeam-tools
+phase "pytest (fmpy-driven FMU, co-simulation and demo tests)"
 python -m pytest -q tests
+phase "done"
