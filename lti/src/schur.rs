@@ -651,14 +651,40 @@ pub fn swap_blocks(
             residual: resid,
         });
     }
-    // Apply to the full T (rows j..j+k from column j on; columns j..j+k above) and Z.
-    let rows = t.view((j, j + k), (k, n - j - k)).clone_owned();
-    t.view_mut((j, j + k), (k, n - j - k))
-        .copy_from(&(qm.transpose() * rows));
-    let cols = t.view((0, j), (j, k)).clone_owned();
-    t.view_mut((0, j), (j, k)).copy_from(&(cols * &qm));
-    let zc = z.view((0, j), (z.nrows(), k)).clone_owned();
-    z.view_mut((0, j), (z.nrows(), k)).copy_from(&(zc * &qm));
+    // Apply to the full T (rows j..j+k right of the block; columns j..j+k
+    // above it) and to Z, in place: no allocation per swap (a Riccati
+    // solution of order n needs ~n²/4 swaps).
+    let mut tmp = [0.0f64; 4];
+    for c in (j + k)..n {
+        for (r, v) in tmp.iter_mut().enumerate().take(k) {
+            *v = t[(j + r, c)];
+        }
+        for r in 0..k {
+            let mut acc = 0.0;
+            for (s, v) in tmp.iter().enumerate().take(k) {
+                acc += qm[(s, r)] * v;
+            }
+            t[(j + r, c)] = acc;
+        }
+    }
+    let right_multiply = |m: &mut DMatrix<f64>, rows: usize| {
+        let mut tmp = [0.0f64; 4];
+        for row in 0..rows {
+            for (r, v) in tmp.iter_mut().enumerate().take(k) {
+                *v = m[(row, j + r)];
+            }
+            for r in 0..k {
+                let mut acc = 0.0;
+                for (s, v) in tmp.iter().enumerate().take(k) {
+                    acc += v * qm[(s, r)];
+                }
+                m[(row, j + r)] = acc;
+            }
+        }
+    };
+    right_multiply(t, j);
+    let nz = z.nrows();
+    right_multiply(z, nz);
     let mut newblk = swapped;
     newblk.view_mut((q, 0), (p, q)).fill(0.0);
     t.view_mut((j, j), (k, k)).copy_from(&newblk);

@@ -134,8 +134,33 @@ fn channel_choices_change_the_order() {
     assert_eq!((m.g.ncols(), m.c.nrows(), m.j.nrows()), (2, 1, 2));
     assert_eq!(p.nstates(), 16 + 4 + 2 + 1 + 2);
     assert_eq!(p.y_names, vec!["w[4]".to_string()]);
-    // the tip deflection row of C picks x_7 (q = [w1 psi1 ... w4 psi4])
-    assert_eq!(m.c[(0, 6)], 1.0);
+    // The synthesis model is the scaled modal realization of the beam: an
+    // exact similarity, so its transfer functions d → y and u → y must equal
+    // the physical model's (x = [q; q̇], y = w4 = q_7, d = DOFs 7, 8) to
+    // round-off times the conditioning of the mass-normalized modes.
+    let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
+    let phys = beam.state_space();
+    let c_tip = phys.c.rows(3, 1).into_owned();
+    let g_sel = phys.g.select_columns([6usize, 7].iter());
+    let tf = |a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, s: Complex64| {
+        lti::statespace::StateSpace {
+            a: a.clone(),
+            b: b.clone(),
+            c: c.clone(),
+            d: DMatrix::zeros(c.nrows(), b.ncols()),
+        }
+        .eval(s)
+        .unwrap()
+    };
+    for f in [0.5, 12.0, 75.0, 300.0] {
+        let s = Complex64::new(0.0, 2.0 * std::f64::consts::PI * f);
+        for (bm, bp) in [(&m.g, &g_sel), (&m.b, &phys.b)] {
+            let want = tf(&phys.a, bp, &c_tip, s);
+            let got = tf(&m.a, bm, &m.c, s);
+            let err = (&got - &want).norm() / want.norm();
+            assert!(err < 1e-10, "f = {f} Hz: modal vs physical {err:e}");
+        }
+    }
 }
 
 #[test]

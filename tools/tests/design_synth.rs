@@ -7,7 +7,6 @@ use std::f64::consts::PI;
 
 /// One synthesis shared by the assertions (synthesis is the expensive part).
 #[test]
-#[ignore = "known defect: H-infinity synthesis of the default beam does not finish (issue 5 stays open)"]
 fn default_design_meets_spec_and_verifies() {
     let cfg = Config::default();
     let d = design::synthesize(&cfg).expect("default synthesis");

@@ -57,7 +57,6 @@ fn lft_closed_with_delta_is_the_perturbed_beam() {
 }
 
 #[test]
-#[ignore = "known defect: H-infinity synthesis of the default beam does not finish (issue 5 stays open)"]
 fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     let cfg = Config::default();
     let up = build(&cfg).unwrap();

@@ -39,7 +39,8 @@ use serde::{Deserialize, Serialize};
 /// The beam's open-loop LTI model as the design needs it (paper Eq. 15-18, 29-30).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BeamLti {
-    /// State matrix A (2·ndof square).
+    /// State matrix A (2·ndof square), in the scaled modal coordinates
+    /// ξ = [Ω η; η̇] (q = Φη; see `ControlConfig::beam_lti`).
     pub a: DMatrix<f64>,
     /// Actuator input matrix B (per volt).
     pub b: DMatrix<f64>,

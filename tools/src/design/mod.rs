@@ -151,6 +151,84 @@ pub enum DesignError {
     Loop(#[from] lti::statespace::StateSpaceError),
 }
 
+/// The scaled modal realization of the beam used for synthesis (issue 5: in
+/// the physical coordinates x = [q; q̇] ‖A‖ grows like ω_max² — 1e11 at 50
+/// elements — and the Riccati solutions lose all accuracy).
+///
+/// With the mass-normalized mode shapes Φ (ΦᵀMΦ = I, ΦᵀKΦ = Ω²) the state
+/// ξ = [Ω η; η̇], q = Φη, is an exact similarity x = T ξ,
+/// T = diag(ΦΩ⁻¹, Φ), T⁻¹ = diag(ΩΦᵀM, ΦᵀM). Then
+/// `Ã = [[0, Ω], [−Ω, −ΦᵀDΦ]]` (2×2 blocks per mode, entries of size ω, not
+/// ω²), `B̃ = T⁻¹B`, `C̃ = C T`. Inputs and outputs are untouched, so a
+/// controller designed on it is the controller of the physical beam.
+struct ModalBasis {
+    /// Φ (n × n, columns = modes).
+    phi: nalgebra::DMatrix<f64>,
+    /// ω per mode [rad/s].
+    omega: Vec<f64>,
+    /// ΦᵀM (the inverse of Φ).
+    phi_t_m: nalgebra::DMatrix<f64>,
+}
+
+impl ModalBasis {
+    fn new(beam: &fmu_plant::Beam) -> Self {
+        let modes = beam.modes();
+        let phi = modes.shapes.clone();
+        let phi_t_m = phi.transpose() * beam.mass();
+        ModalBasis {
+            phi,
+            omega: modes.omega.clone(),
+            phi_t_m,
+        }
+    }
+
+    fn n(&self) -> usize {
+        self.omega.len()
+    }
+
+    /// Ã = [[0, Ω], [−Ω, −ΦᵀDΦ]].
+    fn state_matrix(&self, beam: &fmu_plant::Beam) -> nalgebra::DMatrix<f64> {
+        let n = self.n();
+        let dm = self.phi.transpose() * beam.damping() * &self.phi;
+        let mut a = nalgebra::DMatrix::zeros(2 * n, 2 * n);
+        for (i, &w) in self.omega.iter().enumerate() {
+            a[(i, n + i)] = w;
+            a[(n + i, i)] = -w;
+        }
+        a.view_mut((n, n), (n, n)).copy_from(&(-dm));
+        a
+    }
+
+    /// T⁻¹B for B = [B_q; B_v] (the beam's inputs act on q̇ only, B_q = 0,
+    /// but the map is applied in full).
+    fn inputs(&self, b: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
+        let n = self.n();
+        let mut out = nalgebra::DMatrix::zeros(2 * n, b.ncols());
+        let mut top = &self.phi_t_m * b.rows(0, n);
+        for (i, &w) in self.omega.iter().enumerate() {
+            top.row_mut(i).scale_mut(w);
+        }
+        out.view_mut((0, 0), (n, b.ncols())).copy_from(&top);
+        out.view_mut((n, 0), (n, b.ncols()))
+            .copy_from(&(&self.phi_t_m * b.rows(n, n)));
+        out
+    }
+
+    /// C T for C = [C_q, C_v].
+    fn outputs(&self, c: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
+        let n = self.n();
+        let mut left = c.columns(0, n) * &self.phi;
+        for (i, &w) in self.omega.iter().enumerate() {
+            left.column_mut(i).scale_mut(1.0 / w);
+        }
+        let mut out = nalgebra::DMatrix::zeros(c.nrows(), 2 * n);
+        out.view_mut((0, 0), (c.nrows(), n)).copy_from(&left);
+        out.view_mut((0, n), (c.nrows(), n))
+            .copy_from(&(c.columns(n, n) * &self.phi));
+        out
+    }
+}
+
 fn pick_rows(
     key: &str,
     m: &nalgebra::DMatrix<f64>,
@@ -236,7 +314,8 @@ impl ControlConfig {
         weights::log_grid(self.freq_min_hz, self.freq_max_hz, self.freq_points)
     }
 
-    /// Selects the disturbance, measured and regulated channels of the beam model.
+    /// Selects the disturbance, measured and regulated channels of the beam model,
+    /// in the scaled modal realization (`ModalBasis`: same inputs and outputs).
     pub fn beam_lti(&self, beam: &fmu_plant::Beam) -> Result<BeamLti, DesignError> {
         self.validate()?;
         let ss = beam.state_space();
@@ -272,12 +351,13 @@ impl ControlConfig {
         let (c, measured_names) = pick_rows("measured", &ss.c, &self.measured, "w")?;
         let (j, regulated_names) = pick_rows("regulated", &ss.j, &self.regulated, "w")?;
         let actuator_names = (1..=ss.b.ncols()).map(|i| format!("u[{i}]")).collect();
+        let modal = ModalBasis::new(beam);
         Ok(BeamLti {
-            a: ss.a,
-            b: ss.b,
-            g,
-            c,
-            j,
+            a: modal.state_matrix(beam),
+            b: modal.inputs(&ss.b),
+            g: modal.inputs(&g),
+            c: modal.outputs(&c),
+            j: modal.outputs(&j),
             disturbance_names,
             measured_names,
             regulated_names,
