@@ -104,12 +104,6 @@ mod tests {
         }
     }
 
-    fn mean_var(x: &[f64]) -> (f64, f64) {
-        let n = x.len() as f64;
-        let m = x.iter().sum::<f64>() / n;
-        (m, x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / n)
-    }
-
     /// The spectrum integrates to sigma^2 (checked by quadrature, independent
     /// of the closed-form CDF) and the CDF is its integral.
     #[test]
@@ -141,38 +135,67 @@ mod tests {
         assert!((kaimal_cdf(f64::INFINITY, u, s, l) - s * s).abs() < 1e-15);
     }
 
-    /// Mean is exactly U (no DC content); variance is exactly the band energy
-    /// the construction puts in (Parseval, round-off only); and for a long
-    /// record that band energy is nearly all of sigma^2, the rest being the
-    /// analytically known energy below 1/(2T) and above Nyquist.
+    /// Ensemble check of the one-point statistics. Across seeds, V(t0) - U at a
+    /// fixed instant is a sum of cosines with independent uniform phases, so its
+    /// ensemble mean is 0 and its ensemble variance is sum A_k^2 / 2, the
+    /// captured Kaimal variance (the target sigma^2 less the analytically known
+    /// energy below half the lowest record frequency and above Nyquist). The
+    /// tolerances are 4 standard deviations of the estimators for M seeds:
+    /// sqrt(var / M) for the mean, and sqrt(2 / M) var for the mean square (the
+    /// Gaussian value; random-phase sums have kurtosis <= 3, so it is an upper
+    /// bound). The time average of one record is not tested: it is U by
+    /// construction (no DC bin).
     #[test]
-    fn mean_and_variance_match_target() {
-        let c = cfg(3600.0, 0.05, 7);
-        let s = synthesize(&c).unwrap();
-        let (m, v) = mean_var(&s.speed);
+    fn ensemble_mean_and_variance_match_target() {
+        let m = 20_000;
+        let (duration, dt) = (100.0, 0.1);
+        let c0 = cfg(duration, dt, 0);
+        let cap = captured_variance(&c0);
+        let sigma2 = c0.sigma() * c0.sigma();
+        // Out-of-band loss for T = 100 s: F(1/(2T)) below, sigma^2 - F(f_N) above.
+        let below = kaimal_cdf(0.5 / duration, 6.0, c0.sigma(), 150.0);
+        assert!(cap < sigma2 - below && cap > 0.5 * sigma2, "cap {cap}");
+        let n0 = 377; // any fixed sample
+        let x: Vec<f64> = (0..m)
+            .map(|seed| {
+                synthesize(&cfg(duration, dt, 1000 + seed as u64))
+                    .unwrap()
+                    .speed[n0]
+                    - 6.0
+            })
+            .collect();
+        let mean = x.iter().sum::<f64>() / m as f64;
+        let ms = x.iter().map(|v| v * v).sum::<f64>() / m as f64;
+        let tol_mean = 4.0 * (cap / m as f64).sqrt();
+        let tol_var = 4.0 * (2.0 / m as f64).sqrt() * cap;
         assert!(
-            (m - 6.0).abs() < 1e-12 * 6.0 * (s.len() as f64).sqrt(),
-            "mean {m}"
+            mean.abs() < tol_mean,
+            "ensemble mean {mean}, tol {tol_mean}"
         );
-        let cap = captured_variance(&c);
-        assert!((v - cap).abs() < 1e-10 * cap, "var {v} vs {cap}");
-        let sigma2 = c.sigma() * c.sigma();
-        let below = kaimal_cdf(0.5 / 3600.0, 6.0, c.sigma(), 150.0);
-        let above = sigma2 - kaimal_cdf(10.0, 6.0, c.sigma(), 150.0);
-        assert!((sigma2 - cap - below - above).abs() < 1e-3 * sigma2);
-        // 3600 s captures all but ~3 % (below) of the variance.
-        assert!(cap > 0.95 * sigma2, "captured {cap} of {sigma2}");
+        assert!(
+            (ms - cap).abs() < tol_var,
+            "ensemble variance {ms} vs captured Kaimal variance {cap} (tol {tol_var})"
+        );
+        // The same estimator tells the full sigma^2 apart (the captured share is ~2/3).
+        assert!((ms - sigma2).abs() > tol_var, "{ms} vs {sigma2}");
     }
 
-    /// Welch estimate of the spectrum (Hann, 50 % overlap) against the Kaimal
-    /// target in log-spaced bands. With random phases the per-bin periodogram
-    /// of a segment scatters like chi^2 with 2 dof; a band average over nu
-    /// independent (segment x bin) estimates has relative standard deviation
-    /// about 1/sqrt(nu/2)... we allow 4 standard deviations plus 5 % for
-    /// window leakage on the steep spectrum.
+    /// Welch PSD (periodic Hann, 50 % overlap, K segments) of one long record
+    /// against the Kaimal target, as a chi-square test. For a Gaussian process
+    /// each Welch bin estimate is S(f) chi^2_nu / nu with
+    /// nu = 2K / (1 + 2 rho^2), rho = sum w[n] w[n + N/2] / sum w^2 (1/6 for
+    /// Hann); every third bin is used, which makes the Hann-windowed bins
+    /// uncorrelated. So sum nu P_k / S_k over M bins is chi^2 with M nu degrees
+    /// of freedom: mean M nu, standard deviation sqrt(2 M nu). Random phases on
+    /// fixed amplitudes scatter less than Gaussian noise, so 4 sigma is a safe
+    /// bound. Window leakage biases a bin by about S''/(2S) times the Hann
+    /// kernel's second moment (1/3 bin^2), i.e. < 0.74/k^2 for the Kaimal
+    /// spectrum at bin k (S''/S <= (5/3)(8/3)/f^2); only bins k >= 10 are used
+    /// and that bound is added to the tolerance. The same statistic must reject
+    /// a 10 % wrong target, so the test can fail.
     #[test]
-    fn spectrum_matches_kaimal() {
-        let c = cfg(7200.0, 0.1, 11);
+    fn spectrum_matches_kaimal_chi_square() {
+        let c = cfg(36_000.0, 0.1, 11);
         let s = synthesize(&c).unwrap();
         let seg = 4096;
         let x: Vec<f64> = s.speed.iter().map(|v| v - 6.0).collect();
@@ -180,6 +203,11 @@ mod tests {
             .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / seg as f64).cos())
             .collect();
         let wpow: f64 = hann.iter().map(|w| w * w).sum();
+        let rho: f64 = (0..seg / 2)
+            .map(|i| hann[i] * hann[i + seg / 2])
+            .sum::<f64>()
+            / wpow;
+        assert!((rho - 1.0 / 6.0).abs() < 1e-3, "rho {rho}");
         let mut planner = FftPlanner::new();
         let fft = planner.plan_fft_forward(seg);
         let mut psd = vec![0.0; seg / 2 + 1];
@@ -201,29 +229,47 @@ mod tests {
         for p in psd.iter_mut() {
             *p *= 2.0 / (fs * wpow * nseg as f64);
         }
-        // Bands from 0.02 Hz to 4 Hz (well inside the record and Nyquist).
-        let edges = [0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0];
-        for w in edges.windows(2) {
-            let (lo, hi) = (w[0], w[1]);
-            let bins: Vec<usize> = (1..seg / 2)
-                .filter(|&k| {
-                    let f = k as f64 * df;
-                    f >= lo && f < hi
-                })
-                .collect();
-            let est: f64 = bins.iter().map(|&k| psd[k]).sum::<f64>() / bins.len() as f64;
-            let target: f64 = bins
+        let nu = 2.0 * nseg as f64 / (1.0 + 2.0 * rho * rho);
+        let target = |k: usize| kaimal_psd(k as f64 * df, 6.0, c.sigma(), 150.0);
+        // Bins k >= 10 up to 4 Hz (Nyquist 5 Hz), every third one.
+        let bins: Vec<usize> = (10..)
+            .step_by(3)
+            .take_while(|&k| k as f64 * df < 4.0)
+            .collect();
+        let bias = |k: usize| 0.74 / (k * k) as f64;
+        // Relative deviation of sum nu P/S from its chi-square mean, and its tolerance.
+        let stat = |ks: &[usize], scale: f64| {
+            let q: f64 = ks.iter().map(|&k| nu * psd[k] / (scale * target(k))).sum();
+            let dofs = ks.len() as f64 * nu;
+            let tol = 4.0 * (2.0 / dofs).sqrt() + bias(ks[0]);
+            ((q - dofs) / dofs, tol)
+        };
+        let (dev, tol) = stat(&bins, 1.0);
+        assert!(
+            dev.abs() < tol,
+            "all {} bins: deviation {dev}, tol {tol}",
+            bins.len()
+        );
+        let (dev_wrong, _) = stat(&bins, 1.1);
+        assert!(
+            dev_wrong.abs() > tol,
+            "a 10 % wrong target passes: {dev_wrong}"
+        );
+        // Band by band (log-spaced), so a shape error cannot hide in the total.
+        let edges = [10.0 * df, 0.1, 0.4, 1.6, 4.0];
+        for e in edges.windows(2) {
+            let band: Vec<usize> = bins
                 .iter()
-                .map(|&k| kaimal_psd(k as f64 * df, 6.0, c.sigma(), 150.0))
-                .sum::<f64>()
-                / bins.len() as f64;
-            // Overlapping Hann segments: ~nseg*1.9/2 effective independent averages per bin.
-            let nu = bins.len() as f64 * nseg as f64 * 0.9;
-            let tol = 4.0 / nu.sqrt() + 0.05;
-            let rel = (est - target).abs() / target;
+                .copied()
+                .filter(|&k| (e[0]..e[1]).contains(&(k as f64 * df)))
+                .collect();
+            assert!(band.len() >= 10, "band {e:?}: {} bins", band.len());
+            let (dev, tol) = stat(&band, 1.0);
             assert!(
-                rel < tol,
-                "band {lo}-{hi} Hz: est {est} target {target} rel {rel} tol {tol}"
+                dev.abs() < tol,
+                "band {:.3}-{:.3} Hz: deviation {dev}, tol {tol}",
+                e[0],
+                e[1]
             );
         }
     }

@@ -12,7 +12,7 @@
 mod kaimal;
 mod record;
 
-pub use kaimal::{kaimal_cdf, kaimal_psd, synthesize};
+pub use kaimal::{captured_variance, kaimal_cdf, kaimal_psd, synthesize};
 pub use record::read_record;
 
 use serde::{Deserialize, Serialize};

@@ -106,7 +106,7 @@ const SPEED_NAMES: &[&str] = &[
     "vel",
 ];
 
-fn split<'a>(line: &'a str, delim: Option<char>) -> Vec<&'a str> {
+fn split(line: &str, delim: Option<char>) -> Vec<&str> {
     match delim {
         Some(d) => line.split(d).map(str::trim).collect(),
         None => line.split_whitespace().collect(),
