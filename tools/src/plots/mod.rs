@@ -109,6 +109,93 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(90, 90, 90),
 ];
 
+/// A readable tick label: integers and short decimals as such (`500`, `0.25`),
+/// very small or large magnitudes in exponent form (`1e-5`, `2.5e6`); no
+/// round-off tails such as `9.999999e-5`.
+pub fn tick_label(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v == 0.0 { "0".into() } else { v.to_string() };
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        // Four significant digits, trailing zeros of the mantissa trimmed.
+        let s = format!("{v:.3e}");
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
+        return format!("{m}e{e}");
+    }
+    let decimals = (3 - a.log10().floor() as i32).clamp(0, 6) as usize;
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// Reduces a dense polyline to its min/max envelope over `buckets` equal
+/// intervals of x (each interval keeps its first, smallest, largest and last
+/// point in x order), so a 60 000-sample record draws as a solid band instead
+/// of thousands of sub-pixel segments. Global extrema are always kept. Series
+/// with at most `4 buckets` points, or whose x is not non-decreasing, are
+/// returned unchanged.
+pub fn envelope(pts: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
+    if buckets == 0 || pts.len() <= 4 * buckets || pts.windows(2).any(|w| w[1].0 < w[0].0) {
+        return pts.to_vec();
+    }
+    let (x0, x1) = (pts[0].0, pts[pts.len() - 1].0);
+    let width = (x1 - x0) / buckets as f64;
+    if width <= 0.0 {
+        return pts.to_vec();
+    }
+    let mut out = Vec::with_capacity(4 * buckets + 4);
+    let mut i = 0;
+    while i < pts.len() {
+        let b = (((pts[i].0 - x0) / width) as usize).min(buckets - 1);
+        let mut j = i;
+        let (mut lo, mut hi) = (i, i);
+        while j < pts.len() && (((pts[j].0 - x0) / width) as usize).min(buckets - 1) == b {
+            if pts[j].1 < pts[lo].1 {
+                lo = j;
+            }
+            if pts[j].1 > pts[hi].1 {
+                hi = j;
+            }
+            j += 1;
+        }
+        let mut keep = [i, lo, hi, j - 1];
+        keep.sort_unstable();
+        let mut last = usize::MAX;
+        for k in keep {
+            if k != last {
+                out.push(pts[k]);
+                last = k;
+            }
+        }
+        i = j;
+    }
+    out
+}
+
+/// On a linear axis from `lo` to `hi`, a tick within round-off of zero
+/// (|v| < 1e-9 of the axis extent, e.g. -1.4e-17) is zero.
+fn snap(v: f64, lo: f64, hi: f64, log: bool) -> f64 {
+    if !log && v.abs() < 1e-9 * lo.abs().max(hi.abs()) {
+        0.0
+    } else {
+        v
+    }
+}
+
 fn range(vals: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
@@ -143,7 +230,18 @@ fn draw_panel<DB: DrawingBackend>(
         message: e,
     };
     let xr = range(p.series.iter().flat_map(|s| s.x.iter().copied()), p.x_log);
-    let yr = range(p.series.iter().flat_map(|s| s.y.iter().copied()), p.y_log);
+    let yr = range(p.series.iter().flat_map(|s| s.y.iter().copied()), p.y_log).map(|(lo, hi)| {
+        // Room above the data for the legend box.
+        let rows = p.series.iter().filter(|s| !s.label.is_empty()).count() as f64;
+        if p.y_log {
+            (
+                lo,
+                10f64.powf(hi.log10() + (hi.log10() - lo.log10()) * 0.07 * rows),
+            )
+        } else {
+            (lo, hi + (hi - lo) * 0.07 * rows)
+        }
+    });
     let (Some((x0, x1)), Some((y0, y1))) = (xr, yr) else {
         return Err(PlotError::Data {
             path: path.to_string(),
@@ -164,11 +262,14 @@ fn draw_panel<DB: DrawingBackend>(
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(80);
+    let px = area.dim_in_pixel().0 as usize;
     macro_rules! finish {
         ($chart:expr) => {{
             let mut chart = $chart.map_err(|e| derr(e.to_string()))?;
             chart
                 .configure_mesh()
+                .x_label_formatter(&|v: &f64| tick_label(snap(*v, x0, x1, p.x_log)))
+                .y_label_formatter(&|v: &f64| tick_label(snap(*v, y0, y1, p.y_log)))
                 .x_desc(p.x_label.as_str())
                 .y_desc(p.y_label.as_str())
                 .label_style(("sans-serif", 14))
@@ -188,18 +289,27 @@ fn draw_panel<DB: DrawingBackend>(
                         })
                         .map(|(x, y)| (*x, *y))
                         .collect();
-                let style = ShapeStyle::from(&color).stroke_width(2);
+                // Dense records: envelope per pixel column, thin line.
+                let dense = pts.len() > 4 * px;
+                let pts = if dense && !p.x_log {
+                    envelope(&pts, px)
+                } else {
+                    pts
+                };
+                let style = ShapeStyle::from(&color).stroke_width(if dense { 1 } else { 2 });
                 let anno = match s.style {
                     LineStyle::Solid => chart.draw_series(LineSeries::new(pts, style)),
                     LineStyle::Dashed => chart.draw_series(DashedLineSeries::new(pts, 8, 5, style)),
                 }
                 .map_err(|e| derr(e.to_string()))?;
-                anno.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(
-                        vec![(x, y), (x + 20, y)],
-                        ShapeStyle::from(&color).stroke_width(2),
-                    )
-                });
+                if !s.label.is_empty() {
+                    anno.label(s.label.as_str()).legend(move |(x, y)| {
+                        PathElement::new(
+                            vec![(x, y), (x + 20, y)],
+                            ShapeStyle::from(&color).stroke_width(2),
+                        )
+                    });
+                }
             }
             chart
                 .configure_series_labels()
@@ -291,6 +401,65 @@ mod tests {
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
         assert!(!dir.path().join("p.png.partial.png").exists());
+    }
+
+    #[test]
+    fn tick_labels_are_short_and_exact() {
+        let cases = [
+            (500.0, "500"),
+            (-500.0, "-500"),
+            (0.0, "0"),
+            (0.25, "0.25"),
+            (10.0, "10"),
+            (1e-5, "1e-5"),
+            (9.999999999999999e-5, "1e-4"),
+            (2.5e6, "2.5e6"),
+            (0.1 + 0.2, "0.3"),
+            (-1e-12, "-1e-12"),
+            (1234.5678, "1235"),
+        ];
+        for (v, want) in cases {
+            assert_eq!(tick_label(v), want, "{v}");
+        }
+    }
+
+    /// The envelope keeps each bucket's extrema (so the drawn band has the
+    /// signal's true min and max per column), stays in x order, and is short.
+    #[test]
+    fn envelope_keeps_extrema_in_order() {
+        let n = 60_001;
+        let pts: Vec<(f64, f64)> = (0..n)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                (t, (t * 75.0).sin() + 0.3 * (t * 1234.5).sin())
+            })
+            .collect();
+        let e = envelope(&pts, 500);
+        assert!(e.len() <= 4 * 500 && e.len() >= 2 * 500, "{}", e.len());
+        assert!(e.windows(2).all(|w| w[0].0 <= w[1].0));
+        assert_eq!(e.first(), pts.first());
+        assert_eq!(e.last(), pts.last());
+        let width = 60.0 / 500.0;
+        for b in 0..500 {
+            let inb = |x: f64| ((x / width) as usize).min(499) == b;
+            let mx = |v: &[(f64, f64)], f: fn(f64, f64) -> f64, z: f64| {
+                v.iter().filter(|p| inb(p.0)).map(|p| p.1).fold(z, f)
+            };
+            assert_eq!(
+                mx(&e, f64::max, f64::MIN),
+                mx(&pts, f64::max, f64::MIN),
+                "bucket {b}"
+            );
+            assert_eq!(
+                mx(&e, f64::min, f64::MAX),
+                mx(&pts, f64::min, f64::MAX),
+                "bucket {b}"
+            );
+        }
+        assert_eq!(snap(-1.388e-17, -0.1, 0.4, false), 0.0);
+        assert_eq!(snap(1e-11, 1e-11, 0.1, true), 1e-11);
+        // short series pass through
+        assert_eq!(envelope(&pts[..100], 500), pts[..100].to_vec());
     }
 
     #[test]
