@@ -15,6 +15,9 @@ pub struct Args {
     /// Co-simulate only this many seconds of the wind record.
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Fade the wind pressure in over this many seconds (raised cosine; 0 = step onset).
+    #[arg(long, default_value_t = crate::demo::DEFAULT_RAMP)]
+    pub ramp: f64,
     /// A measured wind record (CSV: time, speed) instead of the synthetic one.
     #[arg(long)]
     pub wind: Option<PathBuf>,
@@ -33,6 +36,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config,
         out: args.out.clone(),
         duration: args.duration,
+        ramp: args.ramp,
         quiet: args.quiet,
     };
     let s = crate::demo::run(&opts)?;

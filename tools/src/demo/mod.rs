@@ -4,6 +4,16 @@
 //!
 //! Everything is written into one output directory; `demo_summary.json`
 //! carries the report's numbers in machine-readable form.
+//!
+//! The beam starts at rest. So that the comparison is about the response to
+//! turbulence and not to a wind switched on in one step, the pressure is faded
+//! in over the first [`DemoOptions::ramp`] seconds with a raised cosine
+//! ½(1 − cos(π t / T_r)) (both runs see the same load; `--ramp 0` gives the step).
+//! The FMU libraries are reused between runs while their sources are
+//! unchanged ([`libcache`]).
+
+/// Reuse of already-built FMU libraries.
+pub mod libcache;
 
 use crate::config::Config;
 use crate::cosim::{self, CosimResult, CosimSpec};
@@ -22,8 +32,25 @@ pub struct DemoOptions {
     pub out: PathBuf,
     /// Overrides the co-simulated duration (default: the wind record's length).
     pub duration: Option<f64>,
+    /// Duration T_r [s] of the raised-cosine fade-in of the wind pressure (0 = none).
+    pub ramp: f64,
     /// No progress output.
     pub quiet: bool,
+}
+
+/// The default fade-in of the wind pressure [s]: a dozen periods of the 12 Hz
+/// first mode, so the onset excites no free vibration to speak of.
+pub const DEFAULT_RAMP: f64 = 1.0;
+
+/// The fade-in factor r(t) = ½(1 − cos(π t / T_r)) for t < T_r, else 1.
+pub fn ramp_factor(t: f64, ramp: f64) -> f64 {
+    if ramp <= 0.0 || t >= ramp {
+        1.0
+    } else if t <= 0.0 {
+        0.0
+    } else {
+        0.5 * (1.0 - (std::f64::consts::PI * t / ramp).cos())
+    }
 }
 
 /// The demo's numbers (also in `demo_summary.json` and the report).
@@ -43,6 +70,8 @@ pub struct DemoSummary {
     pub step: f64,
     /// Co-simulated duration [s].
     pub duration: f64,
+    /// Fade-in of the wind pressure [s].
+    pub wind_ramp: f64,
     /// Per-node deflection statistics, `w[1]` … `w[n]` (tip last).
     pub nodes: Vec<NodeSummary>,
     /// Peak |u| over all actuators [V].
@@ -55,6 +84,8 @@ pub struct DemoSummary {
     pub saturation_count: f64,
     /// Wall-clock seconds per stage.
     pub timing: Vec<(String, f64)>,
+    /// Where each FMU library came from (model identifier, source).
+    pub fmu_libraries: Vec<(String, libcache::LibrarySource)>,
 }
 
 /// One node's peak and RMS deflection, open vs closed loop.
@@ -159,14 +190,31 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     ));
 
     st.begin("export");
+    if !(opts.ramp.is_finite() && opts.ramp >= 0.0) {
+        anyhow::bail!("ramp = {} s must be finite and >= 0", opts.ramp);
+    }
+    let mut fmu_libraries = Vec::new();
+    for lib in [libcache::PLANT, libcache::CONTROLLER] {
+        let src = libcache::prepare(&lib)
+            .with_context(|| format!("preparing the {} library", lib.model_identifier))?;
+        fmu_libraries.push((lib.model_identifier.to_string(), src));
+    }
     let plant_fmu = crate::export::export_plant(&cfg.beam, out)?;
     let ctrl_fmu = crate::export::controller::export_controller(&controller_json, out)?;
-    st.end("SmartBeamPlant.fmu, SmartBeamController.fmu");
+    let how: Vec<String> = fmu_libraries
+        .iter()
+        .map(|(m, s)| format!("{m} {}", serde_json::to_string(s).unwrap_or_default()))
+        .collect();
+    st.end(&format!("libraries: {}", how.join(", ")));
 
     st.begin("wind");
     let wind = crate::wind::load(&cfg.wind)?;
     wind.write_csv(&out.join("wind.csv"), &cfg.wind)?;
-    let wind_series = cosim::WindPressure::from_speed(&wind, &cfg.wind);
+    let mut wind_series = cosim::WindPressure::from_speed(&wind, &cfg.wind);
+    let dt_w = wind_series.dt;
+    for (k, p) in wind_series.pressure.iter_mut().enumerate() {
+        *p *= ramp_factor(k as f64 * dt_w, opts.ramp);
+    }
     let pressure = wind_series.pressure.clone();
     let h = cfg.simulation.step;
     let duration = opts
@@ -231,6 +279,7 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         n,
         na,
         u_max,
+        opts.ramp,
         &fig14,
         fig16.as_ref(),
         &bode,
@@ -243,12 +292,14 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         frequencies_hz: freqs,
         step: h,
         duration,
+        wind_ramp: opts.ramp,
         nodes,
         peak_voltage,
         u_max,
         saturation_time: sat_rows as f64 * h,
         saturation_count,
         timing: Vec::new(),
+        fmu_libraries,
     };
     st.end("7 figures");
     let mut summary = summary;
@@ -272,6 +323,7 @@ fn write_plots(
     n: usize,
     na: usize,
     u_max: f64,
+    ramp: f64,
     fig14: &crate::design::Fig14,
     fig16: Option<&crate::design::Fig16>,
     bode: &crate::design::WeightsBode,
@@ -294,10 +346,19 @@ fn write_plots(
                 vec![Series::new("V(t)", tw.clone(), wind.speed.clone(), 0)],
             ),
             panel(
-                "Wind load p = 1/2 rho C_u V^2".into(),
+                "Wind load p = ½ ρ C_u V²".into(),
                 "time [s]",
                 "p [Pa]",
-                vec![Series::new("p(t)", tw, pressure.to_vec(), 1)],
+                vec![Series::new(
+                    if ramp > 0.0 {
+                        format!("p(t), faded in over {ramp} s")
+                    } else {
+                        "p(t)".to_string()
+                    },
+                    tw,
+                    pressure.to_vec(),
+                    1,
+                )],
             ),
         ],
         1,
@@ -327,7 +388,7 @@ fn write_plots(
         rot.push(panel(
             format!("Rotation of node {i}"),
             "time [s]",
-            "psi [mrad]",
+            "ψ [mrad]",
             vec![
                 Series::new("without control", t.to_vec(), scaled(open, &p, 1e3)?, 5),
                 Series::new(
@@ -356,7 +417,7 @@ fn write_plots(
                     0,
                 ),
                 Series::new(
-                    format!("+/-{u_max} V limit"),
+                    format!("±{u_max} V limit"),
                     vec![t0, t1],
                     vec![u_max, u_max],
                     1,
@@ -371,15 +432,15 @@ fn write_plots(
     plots::write_png(
         &out.join("fig14_sigma_weighted.png"),
         &[Panel {
-            title: "Max singular value of the weighted closed loop".into(),
+            title: "Largest singular value of the weighted closed loop".into(),
             x_label: "frequency [Hz]".into(),
-            y_label: "sigma_max".into(),
+            y_label: "σ_max [-]".into(),
             x_log: true,
             y_log: true,
             series: vec![
-                Series::new("sigma_max(F_l(P,K))", f.clone(), fig14.sigma.clone(), 0),
+                Series::new("σ_max(F_l(P,K)(j2πf))", f.clone(), fig14.sigma.clone(), 0),
                 Series::new(
-                    format!("gamma = {:.4}", fig14.gamma),
+                    format!("γ = {:.4}", fig14.gamma),
                     vec![f[0], f[f.len() - 1]],
                     vec![fig14.gamma; 2],
                     1,
@@ -393,8 +454,8 @@ fn write_plots(
         .names
         .iter()
         .zip(&bode.mag)
+        .filter(|(name, _)| name.ends_with("[0]"))
         .enumerate()
-        .filter(|(_, (name, _))| name.ends_with("[0]"))
         .map(|(k, (name, m))| {
             Series::new(
                 name.trim_end_matches("[0]"),
@@ -407,9 +468,9 @@ fn write_plots(
     plots::write_png(
         &out.join("fig15_weights.png"),
         &[Panel {
-            title: "Weights (diagonal entries)".into(),
+            title: "Weights (first diagonal entry of each)".into(),
             x_label: "frequency [Hz]".into(),
-            y_label: "|W(j 2 pi f)|".into(),
+            y_label: "|W(j2πf)| [SI units]".into(),
             x_log: true,
             y_log: true,
             series: wseries,
@@ -418,10 +479,10 @@ fn write_plots(
     )?;
     if let Some(f16) = fig16 {
         let f = f16.freq_hz.clone();
-        let lg = |title: &str, series| Panel {
+        let lg = |title: &str, y: &str, series| Panel {
             title: title.into(),
             x_label: "frequency [Hz]".into(),
-            y_label: "sigma_max".into(),
+            y_label: y.into(),
             x_log: true,
             y_log: true,
             series,
@@ -430,35 +491,35 @@ fn write_plots(
             &out.join("fig16_sigma.png"),
             &[
                 lg(
-                    "(a) disturbance and noise to error",
+                    "(a) disturbance d to error e",
+                    "σ_max [m/N]",
                     vec![
-                        Series::new("d -> e open loop", f.clone(), f16.d_to_e_open.clone(), 5)
-                            .dashed(),
-                        Series::new(
-                            "d -> e closed loop",
-                            f.clone(),
-                            f16.d_to_e_closed.clone(),
-                            1,
-                        ),
-                        Series::new(
-                            "n -> e closed loop",
-                            f.clone(),
-                            f16.n_to_e_closed.clone(),
-                            2,
-                        ),
+                        Series::new("open loop", f.clone(), f16.d_to_e_open.clone(), 5).dashed(),
+                        Series::new("closed loop", f.clone(), f16.d_to_e_closed.clone(), 1),
                     ],
                 ),
                 lg(
-                    "(b) disturbance to control",
+                    "(b) sensor noise n to error e",
+                    "σ_max [m/m]",
                     vec![Series::new(
-                        "d -> u closed loop",
+                        "closed loop (open loop: 0)",
+                        f.clone(),
+                        f16.n_to_e_closed.clone(),
+                        2,
+                    )],
+                ),
+                lg(
+                    "(c) disturbance d to control u",
+                    "σ_max [V/N]",
+                    vec![Series::new(
+                        "closed loop (open loop: 0)",
                         f.clone(),
                         f16.d_to_u_closed.clone(),
                         0,
                     )],
                 ),
             ],
-            2,
+            3,
         )?;
     }
     Ok(())
@@ -495,6 +556,10 @@ fn write_report(out: &Path, s: &DemoSummary) -> anyhow::Result<()> {
         ("communication step [s]".to_string(), format!("{}", s.step)),
         ("duration [s]".to_string(), format!("{}", s.duration)),
         (
+            "wind pressure fade-in [s]".to_string(),
+            format!("{}", s.wind_ramp),
+        ),
+        (
             "peak actuator voltage [V]".to_string(),
             format!("{:.2}", s.peak_voltage),
         ),
@@ -513,9 +578,25 @@ fn write_report(out: &Path, s: &DemoSummary) -> anyhow::Result<()> {
             format!("tip {} peak reduction [%]", t.name),
             format!("{:.2}", 100.0 * (1.0 - t.peak_closed / t.peak_open)),
         ));
+        summary.push((
+            format!("tip {} RMS reduction [%]", t.name),
+            format!("{:.2}", 100.0 * (1.0 - t.rms_closed / t.rms_open)),
+        ));
+    }
+    for (m, src) in &s.fmu_libraries {
+        summary.push((
+            format!("{m} library"),
+            match src {
+                libcache::LibrarySource::UserOverride => "prebuilt (override variable)",
+                libcache::LibrarySource::Cached => "reused from cache (sources unchanged)",
+                libcache::LibrarySource::Built => "built by cargo in this run",
+                libcache::LibrarySource::Uncached => "built by the exporter (no cache)",
+            }
+            .to_string(),
+        ));
     }
     let figures = [
-        ("fig10_wind.png", "Fig. 10: wind speed and wind load"),
+        ("fig10_wind.png", "Fig. 10: wind speed and the wind load applied to the beam"),
         (
             "fig11_deflections.png",
             "Fig. 11: deflections of the nodes without and with H-infinity control",
@@ -530,7 +611,7 @@ fn write_report(out: &Path, s: &DemoSummary) -> anyhow::Result<()> {
         ),
         (
             "fig14_sigma_weighted.png",
-            "Fig. 14: max singular value of the weighted closed loop, with gamma",
+            "Fig. 14: largest singular value of the weighted closed loop, with γ",
         ),
         (
             "fig15_weights.png",
@@ -538,7 +619,7 @@ fn write_report(out: &Path, s: &DemoSummary) -> anyhow::Result<()> {
         ),
         (
             "fig16_sigma.png",
-            "Fig. 16: max singular values d->e, n->e, d->u, open vs closed loop",
+            "Fig. 16: largest singular values of d→e (open vs closed loop), n→e and d→u (closed loop; both are 0 without control)",
         ),
     ];
     let report = Report {
