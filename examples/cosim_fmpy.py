@@ -12,6 +12,10 @@ The loop (fixed communication step h, the same order as the native master):
 at each t_k set the wind pressure, read the plant deflections w[i], pass them
 to the controller's y[i], read its voltages u[i] and pass them to the plant,
 then step both FMUs from t_k to t_k + h.
+
+Like ``smartbeam demo`` (default ``--ramp 1``), the beam starts at rest and the
+wind pressure is faded in over the first RAMP seconds with a raised cosine
+1/2 (1 - cos(pi t / RAMP)), so both programs load the beam identically.
 """
 
 import sys
@@ -42,6 +46,17 @@ def open_slave(fmu_path, name):
     slave.exitInitializationMode()
     vrs = {v.name: v.valueReference for v in md.modelVariables}
     return slave, vrs
+
+
+RAMP = 1.0  # s, the demo's default --ramp
+
+
+def fade_in(times, ramp=RAMP):
+    """The demo's fade-in factor: 1/2 (1 - cos(pi t / ramp)) for t < ramp, else 1."""
+    t = np.asarray(times, dtype=float)
+    if ramp <= 0:
+        return np.ones_like(t)
+    return np.where(t < ramp, 0.5 * (1 - np.cos(np.pi * np.clip(t, 0, ramp) / ramp)), 1.0)
 
 
 def read_wind(csv_path):
@@ -87,6 +102,7 @@ def main():
     plant_fmu = str(out / "SmartBeamPlant.fmu")
     controller_fmu = str(out / "SmartBeamController.fmu")
     t, p = read_wind(out / "wind.csv")
+    p = p * fade_in(t)
     if len(sys.argv) > 2:  # optional duration limit [s]
         keep = t <= float(sys.argv[2])
         t, p = t[keep], p[keep]

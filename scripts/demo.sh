@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
-# The main job (see README): for now `smartbeam model` on the default beam;
-# `smartbeam demo` replaces it once the default H-infinity synthesis finishes.
+# The main job (see README): the end-to-end demo on the default beam -- model,
+# H-infinity synthesis, both FMUs, 60 s of Kaimal wind, co-simulation through
+# the two FMUs without and with control, Figs. 10-16 and report.html in OUT
+# (default: out/). Extra arguments go to `smartbeam demo` (e.g. --quiet,
+# --config FILE, --wind measured.csv).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$SMARTBEAM_ROOT"
 cargo build --release -p smartbeam-tools
-./target/release/smartbeam model --out "${1:-out}"
+out="${1:-out}"
+shift || true
+./target/release/smartbeam demo --out "$out" "$@"
