@@ -38,6 +38,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 
 import numpy as np
 import scipy.linalg as sla
@@ -115,13 +116,20 @@ def verified_norm(sys, points):
     maxre = float(np.max(poles.real))
     if maxre >= 0:
         return False, maxre, float("inf")
+    # Exact (power-of-two) diagonal balancing first: the plant's states range
+    # from 1e-6 m to 1e4 rad/s and unbalanced solves of jwI - H are needlessly
+    # ill-conditioned. Remaining rcond warnings at resonances are expected.
+    Ab, (T, _) = sla.matrix_balance(A, permute=False, separate=True)
+    B, C, A = B / T[:, None], C * T[None, :], Ab
     H, Q = sla.hessenberg(A, calc_q=True)
     Bq, Cq = Q.T @ B, C @ Q
     n = A.shape[0]
 
     def sig(w):
         M = 1j * w * np.eye(n) - H
-        X = sla.solve(M, Bq)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", sla.LinAlgWarning)
+            X = sla.solve(M, Bq)
         G = Cq @ X + D
         return np.linalg.norm(G, 2)
 

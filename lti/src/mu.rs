@@ -755,7 +755,9 @@ fn lower_from_q(
                     // bisection on θ following the eigenvalue
                     let (mut a, mut b) = (*pth, th);
                     let (mut la, mut _lb) = (*l0, l1);
-                    for _ in 0..50 {
+                    // 36 halvings of 2π/32: |Δθ| < 3e-12 rad, far below
+                    // the 1e-8 realness test applied to the result.
+                    for _ in 0..36 {
                         let mid = 0.5 * (a + b);
                         let em = eig_at(mid)?;
                         let lm = *em
@@ -993,33 +995,51 @@ pub fn mu_sweep(
             reason: format!("non-finite frequency {w}"),
         });
     }
+    // The grid is cut into one contiguous run per worker thread; along a run
+    // each frequency's upper-bound descent is also warm-started from the
+    // previous frequency's scalings (kept only if it beats the cold start).
+    use rayon::prelude::*;
+    let chunk = omega.len().div_ceil(rayon::current_num_threads().max(1));
+    type Point = (f64, f64, Scalings, f64, CMatrix);
+    let runs: Vec<Result<Vec<Point>, MuError>> = omega
+        .par_chunks(chunk.max(1))
+        .map(|run| {
+            let mut out = Vec::with_capacity(run.len());
+            let mut warm: Option<Scalings> = None;
+            for &w in run {
+                let m = freq_response(sys, w)?;
+                let cold = mu_upper(&m, s, opts, None)?;
+                let ub = match &warm {
+                    Some(ws) => {
+                        let hot = mu_upper(&m, s, opts, Some(ws))?;
+                        if hot.value <= cold.value {
+                            hot
+                        } else {
+                            cold
+                        }
+                    }
+                    None => cold,
+                };
+                let lb = mu_lower(&m, s, opts)?;
+                warm = Some(ub.scalings.clone());
+                out.push((lb.value, ub.value, ub.scalings, w, lb.delta));
+            }
+            Ok(out)
+        })
+        .collect();
     let mut lower = Vec::with_capacity(omega.len());
     let mut upper = Vec::with_capacity(omega.len());
     let mut scalings = Vec::with_capacity(omega.len());
-    let mut warm: Option<Scalings> = None;
     let mut worst = (0.0, CMatrix::zeros(0, 0), omega[0]);
-    for &w in omega {
-        let m = freq_response(sys, w)?;
-        let cold = mu_upper(&m, s, opts, None)?;
-        let ub = match &warm {
-            Some(ws) => {
-                let hot = mu_upper(&m, s, opts, Some(ws))?;
-                if hot.value <= cold.value {
-                    hot
-                } else {
-                    cold
-                }
+    for run in runs {
+        for (lb, ub, sc, w, delta) in run? {
+            if lb > worst.0 {
+                worst = (lb, delta, w);
             }
-            None => cold,
-        };
-        let lb = mu_lower(&m, s, opts)?;
-        if lb.value > worst.0 {
-            worst = (lb.value, lb.delta.clone(), w);
+            lower.push(lb);
+            upper.push(ub);
+            scalings.push(sc);
         }
-        lower.push(lb.value);
-        upper.push(ub.value);
-        warm = Some(ub.scalings.clone());
-        scalings.push(ub.scalings);
     }
     let peak_index = (0..upper.len())
         .max_by(|&a, &b| upper[a].total_cmp(&upper[b]))

@@ -8,14 +8,11 @@
 //!    that must agree with the μ claim: μ_RS < 1 ⇒ no sample unstable, and an
 //!    unstable sample ⇒ μ_RS ≥ 1.
 
+use lti::mu::MuOptions;
 use smartbeam::config::Config;
 use smartbeam::design::GeneralizedPlant;
 use smartbeam::robust::analysis::{analysis_mu_options, analyze, grid_hz, sample_check};
 use smartbeam::robust::lft::{build, close_uncertainty, parameter_delta, perturbed_beam_config};
-
-fn rel(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>) -> f64 {
-    (a - b).norm() / b.norm().max(1e-300)
-}
 
 #[test]
 fn lft_closed_with_delta_is_the_perturbed_beam() {
@@ -26,7 +23,7 @@ fn lft_closed_with_delta_is_the_perturbed_beam() {
     let beam0 = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
     let w = cfg
         .control
-        .weights_for(&cfg.control.beam_lti(&beam0).unwrap())
+        .weights_for(&cfg.control.beam_lti_physical(&beam0).unwrap())
         .unwrap();
     for deltas in [
         [0.7, -0.4, 0.9, -1.0],
@@ -37,21 +34,19 @@ fn lft_closed_with_delta_is_the_perturbed_beam() {
         let closed = close_uncertainty(&up, &parameter_delta(&up, &deltas)).unwrap();
         let bc = perturbed_beam_config(&cfg.beam, &up, &deltas);
         let beam = fmu_plant::Beam::from_config(&bc).unwrap();
-        let p = GeneralizedPlant::build(&cfg.control.beam_lti(&beam).unwrap(), &w).packed();
-        // Same state coordinates, so the matrices must agree. The mass loop is
-        // solved through (I − ΔD11)⁻¹ with cond ~ cond(M) ~ 1e3, and ‖A‖ ~ 1e8:
-        // 1e-9 relative is round-off × conditioning with margin.
+        let p =
+            GeneralizedPlant::build(&cfg.control.beam_lti_physical(&beam).unwrap(), &w).packed();
+        // Same (physical) state coordinates, so the matrices must agree. The
+        // mass loop is solved through (I − ΔD11)⁻¹ with cond ~ cond(M) ~ 1e3,
+        // and ‖A‖ ~ 1e8: 1e-9 relative is round-off × conditioning with margin.
         for (name, x, y) in [
             ("A", &closed.a, &p.a),
             ("B", &closed.b, &p.b),
             ("C", &closed.c, &p.c),
             ("D", &closed.d, &p.d),
         ] {
-            assert!(
-                rel(x, y) < 1e-9,
-                "{deltas:?}: {name} differs by {:e}",
-                rel(x, y)
-            );
+            let rel = (x - y).norm() / y.norm().max(1e-300);
+            assert!(rel < 1e-9, "{deltas:?}: {name} differs by {rel:e}");
         }
     }
 }
@@ -63,8 +58,20 @@ fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     let design = smartbeam::design::synthesize(&cfg).unwrap();
     let k = design.controller;
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
-    let grid = grid_hz(1.0, 1000.0, 10, &beam.modes().frequencies_hz);
-    let rep = analyze(&up, &k, &grid, &analysis_mu_options()).unwrap();
+    // 4 log points per 3 decades plus 7 around each mode (where μ peaks).
+    let grid = grid_hz(1.0, 1000.0, 4, &beam.modes().frequencies_hz);
+    // Fewer descent and power iterations than the CLI: every D/G scaling
+    // certifies an upper bound and every aligned perturbation a lower bound,
+    // so the assertions below hold for any iteration count — only the
+    // tightness (not checked here) depends on it.
+    let opts = MuOptions {
+        upper_iters: 10,
+        temperatures: vec![10.0, 1e-3],
+        power_iters: 12,
+        power_starts: 1,
+        ..analysis_mu_options()
+    };
+    let rep = analyze(&up, &k, &grid, &opts).unwrap();
     let rs = rep.rs_sweep.as_ref().unwrap();
     let rp = rep.rp_sweep.as_ref().unwrap();
     for i in 0..grid.len() {

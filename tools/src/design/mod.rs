@@ -315,8 +315,25 @@ impl ControlConfig {
     }
 
     /// Selects the disturbance, measured and regulated channels of the beam model,
-    /// in the scaled modal realization (`ModalBasis`: same inputs and outputs).
+    /// in the scaled modal realization (`ModalBasis`: same inputs and outputs),
+    /// the realization every synthesis uses.
     pub fn beam_lti(&self, beam: &fmu_plant::Beam) -> Result<BeamLti, DesignError> {
+        let m = self.beam_lti_physical(beam)?;
+        let modal = ModalBasis::new(beam);
+        Ok(BeamLti {
+            a: modal.state_matrix(beam),
+            b: modal.inputs(&m.b),
+            g: modal.inputs(&m.g),
+            c: modal.outputs(&m.c),
+            j: modal.outputs(&m.j),
+            ..m
+        })
+    }
+
+    /// The same channels in the physical coordinates x = [q; q̇] of the model
+    /// (A = [0 I; −M⁻¹K −M⁻¹D]): what the uncertainty LFT
+    /// (`robust::lft`) perturbs entry by entry.
+    pub fn beam_lti_physical(&self, beam: &fmu_plant::Beam) -> Result<BeamLti, DesignError> {
         self.validate()?;
         let ss = beam.state_space();
         let ndof = ss.g.ncols();
@@ -351,13 +368,12 @@ impl ControlConfig {
         let (c, measured_names) = pick_rows("measured", &ss.c, &self.measured, "w")?;
         let (j, regulated_names) = pick_rows("regulated", &ss.j, &self.regulated, "w")?;
         let actuator_names = (1..=ss.b.ncols()).map(|i| format!("u[{i}]")).collect();
-        let modal = ModalBasis::new(beam);
         Ok(BeamLti {
-            a: modal.state_matrix(beam),
-            b: modal.inputs(&ss.b),
-            g: modal.inputs(&g),
-            c: modal.outputs(&c),
-            j: modal.outputs(&j),
+            a: ss.a,
+            b: ss.b,
+            g,
+            c,
+            j,
             disturbance_names,
             measured_names,
             regulated_names,
@@ -379,6 +395,18 @@ pub fn generalized_plant(
 ) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
     let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
     let m = cfg.control.beam_lti(&beam)?;
+    let w = cfg.control.weights_for(&m)?;
+    let p = GeneralizedPlant::build(&m, &w);
+    Ok((m, w, p))
+}
+
+/// [`generalized_plant`] with the beam in its physical coordinates
+/// ([`ControlConfig::beam_lti_physical`]), for the uncertainty LFT.
+pub fn generalized_plant_physical(
+    cfg: &crate::config::Config,
+) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
+    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+    let m = cfg.control.beam_lti_physical(&beam)?;
     let w = cfg.control.weights_for(&m)?;
     let p = GeneralizedPlant::build(&m, &w);
     Ok((m, w, p))

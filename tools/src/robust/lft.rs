@@ -139,12 +139,15 @@ fn low_rank(x: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
 }
 
 /// Builds `P_Δ` for the config's beam, control design and uncertainty.
+/// The nominal plant is built in the beam's physical coordinates (the LFT
+/// perturbs the mass, stiffness and force rows of x = [q; q̇]).
 pub fn build(cfg: &Config) -> Result<UncertainPlant, RobustError> {
-    let (_, _, p) = crate::design::generalized_plant(cfg)?;
+    let (_, _, p) = crate::design::generalized_plant_physical(cfg)?;
     build_from(cfg, &p)
 }
 
-/// Builds `P_Δ` from an already assembled nominal generalized plant `p` of `cfg`.
+/// Builds `P_Δ` from an already assembled nominal generalized plant `p` of
+/// `cfg`, which must be in the physical coordinates ([`crate::design::generalized_plant_physical`]).
 pub fn build_from(cfg: &Config, p: &GeneralizedPlant) -> Result<UncertainPlant, RobustError> {
     let unc: &UncertaintyConfig = &cfg.uncertainty;
     unc.validate()?;
