@@ -38,7 +38,10 @@ fn bench(c: &mut Criterion) {
     for &n in &[36usize, 100, 230] {
         let (a, g, q) = problem(n);
         let s = solve_care(&a, &g, &q).expect("benchmark CARE solvable");
-        println!("n = {n}: residual {:.2e}, Newton steps {}", s.residual_rel, s.newton_steps);
+        println!(
+            "n = {n}: residual {:.2e}, Newton steps {}",
+            s.residual_rel, s.newton_steps
+        );
         group.bench_with_input(BenchmarkId::new("solve_care", n), &n, |bch, _| {
             bch.iter(|| solve_care(&a, &g, &q).unwrap())
         });
@@ -47,9 +50,11 @@ fn bench(c: &mut Criterion) {
         h.view_mut((0, n), (n, n)).copy_from(&(-&g));
         h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
         h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-        group.bench_with_input(BenchmarkId::new("real_schur_hamiltonian", n), &n, |bch, _| {
-            bch.iter(|| real_schur(&h).unwrap())
-        });
+        group.bench_with_input(
+            BenchmarkId::new("real_schur_hamiltonian", n),
+            &n,
+            |bch, _| bch.iter(|| real_schur(&h).unwrap()),
+        );
     }
     group.finish();
 }

@@ -656,7 +656,8 @@ fn care_checked(
         ..CareOptions::default()
     };
     let sol = solve_care_with(a, &sym(g), &sym(q), &opts).map_err(|e| e.to_string())?;
-    if !(sol.residual_rel <= riccati_tol) {
+    // NaN residuals fail too.
+    if sol.residual_rel.is_nan() || sol.residual_rel > riccati_tol {
         return Err(format!(
             "Riccati residual {:e} above tolerance {riccati_tol:e}",
             sol.residual_rel

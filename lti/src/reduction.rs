@@ -220,9 +220,10 @@ pub fn hankel_singular_values(sys: &StateSpace) -> Result<Vec<f64>, ReductionErr
     Ok(square_root_factors(&gs)?.2)
 }
 
-fn square_root_factors(
-    gs: &StateSpace,
-) -> Result<(DMatrix<f64>, DMatrix<f64>, Vec<f64>), ReductionError> {
+/// Cholesky-type factors of the two Gramians and the Hankel singular values.
+type SquareRootFactors = (DMatrix<f64>, DMatrix<f64>, Vec<f64>);
+
+fn square_root_factors(gs: &StateSpace) -> Result<SquareRootFactors, ReductionError> {
     let p = lyap_stable(&gs.a, &(&gs.b * gs.b.transpose()))?;
     let q = lyap_stable(&gs.a.transpose(), &(gs.c.transpose() * &gs.c))?;
     let lc = psd_factor(&p);

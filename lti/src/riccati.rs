@@ -295,7 +295,7 @@ pub fn solve_care_with(
             reason: "U1 is singular (stable subspace not complementary to [0; I])".into(),
         })?;
     let rcond = 1.0 / (crate::balance::norm1(&u1) * crate::balance::norm1(&u1inv));
-    if !(rcond > f64::EPSILON) {
+    if rcond.is_nan() || rcond <= f64::EPSILON {
         return Err(RiccatiError::NoStabilizingSolution {
             reason: format!("U1 is numerically singular (rcond = {rcond:e})"),
         });

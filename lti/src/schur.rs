@@ -215,13 +215,13 @@ fn francis_qr(h: &mut DMatrix<f64>, z: &mut DMatrix<f64>) -> Result<(), SchurErr
             // 3. Shifts: exceptional ones now and then, else the eigenvalues
             //    of the trailing 2×2 block.
             let (h11, h12, h21, h22);
-            if kdefl % 20 == 0 {
+            if kdefl.is_multiple_of(20) {
                 let s = h[(i, i - 1)].abs() + h[(i - 1, i - 2)].abs();
                 h11 = 0.75 * s + h[(i, i)];
                 h12 = -0.4375 * s;
                 h21 = s;
                 h22 = h11;
-            } else if kdefl % 10 == 0 {
+            } else if kdefl.is_multiple_of(10) {
                 let s = h[(l + 1, l)].abs() + h[(l + 2, l + 1)].abs();
                 h11 = 0.75 * s + h[(l, l)];
                 h12 = -0.4375 * s;
