@@ -15,7 +15,7 @@
 //! (`SMARTBEAM_PLANT_SO` / `SMARTBEAM_CONTROLLER_SO`); a variable the user has
 //! set already is left alone.
 
-use crate::export::{build_fmu_library, workspace_root, ExportError};
+use crate::export::{build_fmu_library, io, workspace_root, ExportError};
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
@@ -60,15 +60,6 @@ pub const CONTROLLER: FmuLibrary = FmuLibrary {
 
 /// Workspace crates every FMU library is compiled from, besides its own.
 const SHARED_CRATES: [&str; 3] = ["lti", "fmi2", "modeldescription"];
-
-fn io(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> ExportError {
-    let path = path.display().to_string();
-    move |source| ExportError::Io {
-        action,
-        path,
-        source,
-    }
-}
 
 /// Collects the files under `dir` (recursively), sorted, into `out`.
 fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), ExportError> {

@@ -389,15 +389,12 @@ impl ControlConfig {
     }
 }
 
-/// The beam model and weights of a config, and the generalized plant built from them.
+/// The beam model and weights of a config, and the generalized plant built
+/// from them, in the scaled modal realization the synthesis uses.
 pub fn generalized_plant(
     cfg: &crate::config::Config,
 ) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
-    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-    let m = cfg.control.beam_lti(&beam)?;
-    let w = cfg.control.weights_for(&m)?;
-    let p = GeneralizedPlant::build(&m, &w);
-    Ok((m, w, p))
+    build_plant(cfg, ControlConfig::beam_lti)
 }
 
 /// [`generalized_plant`] with the beam in its physical coordinates
@@ -405,8 +402,17 @@ pub fn generalized_plant(
 pub fn generalized_plant_physical(
     cfg: &crate::config::Config,
 ) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
+    build_plant(cfg, ControlConfig::beam_lti_physical)
+}
+
+type Realization = fn(&ControlConfig, &fmu_plant::Beam) -> Result<BeamLti, DesignError>;
+
+fn build_plant(
+    cfg: &crate::config::Config,
+    realization: Realization,
+) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
     let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-    let m = cfg.control.beam_lti_physical(&beam)?;
+    let m = realization(&cfg.control, &beam)?;
     let w = cfg.control.weights_for(&m)?;
     let p = GeneralizedPlant::build(&m, &w);
     Ok((m, w, p))

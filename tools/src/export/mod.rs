@@ -65,7 +65,8 @@ pub enum ExportError {
     },
 }
 
-fn io(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> ExportError {
+/// Maps an I/O error to [`ExportError::Io`] naming the action and the path.
+pub(crate) fn io(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> ExportError {
     let path = path.display().to_string();
     move |source| ExportError::Io {
         action,
