@@ -150,7 +150,7 @@ def verified_norm(sys, points):
     return True, maxre, best
 
 
-def run_slycot(p, ny, nu):
+def _slycot_child(p, ny, nu, q):
     import control as ct
     B = np.hstack([p["B1"], p["B2"]])
     C = np.vstack([p["C1"], p["C2"]])
@@ -160,9 +160,26 @@ def run_slycot(p, ny, nu):
     try:
         K, _, gam, _ = ct.hinfsyn(P, ny, nu)
     except Exception as e:  # SB10AD refuses some plants; that is a result
-        return None, None, time.perf_counter() - t0, str(e).splitlines()[0][:60]
-    t = time.perf_counter() - t0
-    return float(gam), (K.A, K.B, K.C, K.D), t, ""
+        q.put((None, None, time.perf_counter() - t0, str(e).splitlines()[0][:60]))
+        return
+    q.put((float(gam), (K.A, K.B, K.C, K.D), time.perf_counter() - t0, ""))
+
+
+def run_slycot(p, ny, nu, timeout):
+    """python-control/SB10AD in a child process, killed after `timeout` s
+    (its gamma iteration can run for tens of minutes on the larger plants)."""
+    import multiprocessing as mp
+    q = mp.Queue()
+    child = mp.Process(target=_slycot_child, args=(p, ny, nu, q))
+    t0 = time.perf_counter()
+    child.start()
+    try:
+        return q.get(timeout=timeout)
+    except Exception:
+        return None, None, time.perf_counter() - t0, f"timeout after {timeout:.0f} s"
+    finally:
+        child.terminate()
+        child.join()
 
 
 def main():
@@ -170,6 +187,8 @@ def main():
     ap.add_argument("--bin", default=os.path.join("target", "release", "smartbeam"))
     ap.add_argument("--ne", type=int, nargs="+", default=[4, 10, 20, 50])
     ap.add_argument("--points", type=int, default=3000)
+    ap.add_argument("--slycot-timeout", type=float, default=120.0,
+                    help="seconds before slycot is given up on (reported as timeout)")
     a = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -183,7 +202,7 @@ def main():
                            check=True, stdout=subprocess.DEVNULL)
             pf = os.path.join(d, "plant_generalized.json")
             p, ny, nu = load_plant(pf)
-            g_s, k_s, t_s, err = run_slycot(p, ny, nu)
+            g_s, k_s, t_s, err = run_slycot(p, ny, nu, a.slycot_timeout)
             ours = os.path.join(d, "ours")
             t0 = time.perf_counter()
             r = subprocess.run([a.bin, "synth", "--config", cfgp, "--plant", pf, "--out", ours],
