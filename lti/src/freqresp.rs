@@ -20,12 +20,22 @@ use num_complex::Complex64;
 /// `n` logarithmically spaced points from `10^lo` to `10^hi` (both ends
 /// included), as MATLAB/numpy `logspace`.
 pub fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    log_grid(10f64.powf(lo), 10f64.powf(hi), n)
+}
+
+/// `n` points from `lo` to `hi` (both > 0, ends included), equally spaced in
+/// log: the one frequency grid of the workspace (μ sweeps, Fig. 14–16, the
+/// weights' Bode plots). `n = 0` gives no point, `n = 1` gives `lo`.
+pub fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     match n {
         0 => Vec::new(),
-        1 => vec![10f64.powf(lo)],
-        _ => (0..n)
-            .map(|k| 10f64.powf(lo + (hi - lo) * k as f64 / (n - 1) as f64))
-            .collect(),
+        1 => vec![lo],
+        _ => {
+            let (a, b) = (lo.ln(), hi.ln());
+            (0..n)
+                .map(|k| (a + (b - a) * k as f64 / (n - 1) as f64).exp())
+                .collect()
+        }
     }
 }
 

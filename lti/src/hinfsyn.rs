@@ -650,6 +650,8 @@ fn care_checked(
     imag_tol: f64,
     riccati_tol: f64,
 ) -> Result<CareSolution, String> {
+    // B R⁻¹ Bᵀ and friends are symmetric only to cond(R)·eps, which near γ_D
+    // exceeds the solver's symmetry check: symmetrize (the exact G, Q are).
     let sym = |m: &DMatrix<f64>| (m + m.transpose()) * 0.5;
     let opts = CareOptions {
         axis_tol: imag_tol,

@@ -339,10 +339,7 @@ impl BlockStructure {
 
 /// Largest singular value of a complex matrix.
 pub fn sigma_max(m: &CMatrix) -> f64 {
-    if m.is_empty() {
-        return 0.0;
-    }
-    m.singular_values().iter().cloned().fold(0.0, f64::max)
+    crate::dense::sigma_max_c(m)
 }
 
 /// Smallest singular value of a square complex matrix.
@@ -957,24 +954,9 @@ impl MuSweep {
 
 /// Frequency response `C (jωI − A)⁻¹ B + D` of a real state-space system.
 pub fn freq_response(sys: &StateSpace, omega: f64) -> Result<CMatrix, MuError> {
-    let n = sys.nstates();
-    let to_c = |m: &DMatrix<f64>| m.map(|x| Complex64::new(x, 0.0));
-    let d = to_c(&sys.d);
-    if n == 0 {
-        return Ok(d);
-    }
-    let mut r = -to_c(&sys.a);
-    for i in 0..n {
-        r[(i, i)] += Complex64::new(0.0, omega);
-    }
-    let lu = r.lu();
-    let x = lu
-        .solve(&to_c(&sys.b))
-        .ok_or(MuError::SingularResolvent { omega })?;
-    if x.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
-        return Err(MuError::SingularResolvent { omega });
-    }
-    Ok(to_c(&sys.c) * x + d)
+    sys.eval(Complex64::new(0.0, omega))
+        .filter(|g| g.iter().all(|v| v.re.is_finite() && v.im.is_finite()))
+        .ok_or(MuError::SingularResolvent { omega })
 }
 
 /// μ bounds of `M(jω)` for every ω of the grid (rad/s), with warm-started
@@ -1054,17 +1036,6 @@ pub fn mu_sweep(
         worst_omega: worst.2,
         worst_lower: worst.0,
     })
-}
-
-/// Logarithmically spaced grid of `n` points from `lo` to `hi` (both > 0).
-pub fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
-    if n <= 1 {
-        return vec![lo];
-    }
-    let (a, b) = (lo.ln(), hi.ln());
-    (0..n)
-        .map(|i| (a + (b - a) * i as f64 / (n - 1) as f64).exp())
-        .collect()
 }
 
 #[cfg(test)]

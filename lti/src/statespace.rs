@@ -364,6 +364,10 @@ impl StateSpace {
     /// (dense LU; for sweeps use `crate::freqresp`). `None` if sI − A is singular.
     pub fn eval(&self, s: Complex64) -> Option<DMatrix<Complex64>> {
         let n = self.nstates();
+        if n == 0 {
+            // A static gain: G(s) = D.
+            return Some(self.d.map(|v| Complex64::new(v, 0.0)));
+        }
         let m = DMatrix::from_fn(n, n, |i, j| {
             let v = Complex64::new(-self.a[(i, j)], 0.0);
             if i == j {

@@ -7,8 +7,9 @@
 //! structure's scalings; and a Monte-Carlo check that random structured
 //! perturbations of norm < 1/μ_peak never destabilize the loop.
 
+use lti::freqresp::log_grid;
 use lti::mu::{
-    freq_response, log_grid, mu_bounds, mu_sweep, sigma_max, sigma_min, spectral_radius, Block,
+    freq_response, mu_bounds, mu_sweep, sigma_max, sigma_min, spectral_radius, Block,
     BlockStructure, CMatrix, MuOptions,
 };
 use lti::statespace::StateSpace;

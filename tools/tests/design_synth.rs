@@ -40,7 +40,7 @@ fn default_design_meets_spec_and_verifies() {
         .packed()
         .lft(&d.controller, d.plant.nu(), d.plant.ny())
         .unwrap();
-    let om: Vec<f64> = design::weights::log_grid(0.01, 1e5, 3000)
+    let om: Vec<f64> = lti::freqresp::log_grid(0.01, 1e5, 3000)
         .iter()
         .map(|f| 2.0 * PI * f)
         .collect();

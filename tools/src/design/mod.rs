@@ -311,7 +311,7 @@ impl ControlConfig {
 
     /// The frequency grid of the figure data [Hz].
     pub fn freq_grid_hz(&self) -> Vec<f64> {
-        weights::log_grid(self.freq_min_hz, self.freq_max_hz, self.freq_points)
+        lti::freqresp::log_grid(self.freq_min_hz, self.freq_max_hz, self.freq_points)
     }
 
     /// Selects the disturbance, measured and regulated channels of the beam model,

@@ -534,14 +534,6 @@ pub struct WeightsBode {
     pub mag: Vec<Vec<f64>>,
 }
 
-/// A logarithmic grid of `n` points from `f0` to `f1` (Hz), `n ≥ 2`.
-pub fn log_grid(f0: f64, f1: f64, n: usize) -> Vec<f64> {
-    let (l0, l1) = (f0.log10(), f1.log10());
-    (0..n)
-        .map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / (n - 1).max(1) as f64))
-        .collect()
-}
-
 impl Weights {
     /// Bode magnitudes of every diagonal entry on `freq_hz`.
     pub fn bode(&self, freq_hz: &[f64]) -> WeightsBode {

@@ -112,7 +112,7 @@ pub fn closed_loop(up: &UncertainPlant, k: &StateSpace) -> Result<StateSpace, Ro
 /// The μ grid: `n` log-spaced points plus the nominal natural frequencies and
 /// points at ±2, ±5, ±10 % around each (where lightly damped peaks sit).
 pub fn grid_hz(lo: f64, hi: f64, n: usize, modes_hz: &[f64]) -> Vec<f64> {
-    let mut g = lti::mu::log_grid(lo, hi, n);
+    let mut g = lti::freqresp::log_grid(lo, hi, n);
     for &f in modes_hz {
         for k in [-0.10, -0.05, -0.02, 0.0, 0.02, 0.05, 0.10] {
             let x = f * (1.0 + k);

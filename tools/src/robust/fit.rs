@@ -215,7 +215,7 @@ mod tests {
 
     #[test]
     fn recovers_a_first_and_second_order_scaling() {
-        let omega = lti::mu::log_grid(1.0, 1e4, 80);
+        let omega = lti::freqresp::log_grid(1.0, 1e4, 80);
         // d(s) = 3 (s + 10)/(s + 300): |d| from 0.1 to 3.
         let truth = realize(3.0, &[10.0, 1.0], &[300.0, 1.0]);
         let mag: Vec<f64> = omega.iter().map(|&w| magnitude(&truth, w)).collect();
