@@ -369,9 +369,8 @@ pub struct MuOptions {
     pub upper_iters: usize,
     /// Relative smoothing temperatures `τ/λ_max`, from balancing (large) to exact.
     pub temperatures: Vec<f64>,
-    /// Restrict every D block to `dᵢ I` (a scalar per block) and drop G: the
-    /// scalings a D-K iteration fits. Still a valid (possibly larger) bound.
-    pub scalar_d_only: bool,
+    /// Which scalings the upper bound may use.
+    pub scalings: UpperScalings,
     /// Power iterations of the lower bound.
     pub power_iters: usize,
     /// Number of start vectors of the power iteration.
@@ -383,11 +382,29 @@ impl Default for MuOptions {
         MuOptions {
             upper_iters: 60,
             temperatures: vec![10.0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-6],
-            scalar_d_only: false,
+            scalings: UpperScalings::Mixed,
             power_iters: 60,
             power_starts: 3,
         }
     }
+}
+
+/// The scaling family of the upper bound. Every family gives a valid bound;
+/// the restricted ones are what a D-K iteration can carry into a K-step as
+/// fitted rational functions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UpperScalings {
+    /// A full Hermitian `Dᵢ` per scalar block, `dᵢ I` per full block, and G
+    /// on the real blocks: the tightest bound. With real blocks the complex
+    /// bound (G = 0) is minimised first and G is added from its optimum, so
+    /// the mixed bound is never above the complex one.
+    Mixed,
+    /// Real positive diagonal D (one magnitude per channel; `dᵢ I` on full
+    /// blocks), no G: the scalings of a per-channel D-K fit.
+    Diagonal,
+    /// `dᵢ I` per block, no G.
+    Scalar,
 }
 
 /// The scalings certifying an upper bound (one matrix per block, padded size).
@@ -413,20 +430,16 @@ impl Scalings {
             .collect();
         Scalings { d, g }
     }
-    /// The magnitude of each block's D scaling (`|dᵢ|` for full blocks, the
-    /// geometric mean of the singular values of `Dᵢ` otherwise), normalised so
-    /// the last block has 1.
-    pub fn block_magnitudes(&self) -> Vec<f64> {
-        let mags: Vec<f64> = self
-            .d
+    /// The per-channel magnitudes `|Dᵢ[j,j]|` of each block (one value for a
+    /// full block), normalised so the last block (in RP the performance
+    /// block) has 1. For [`UpperScalings::Diagonal`] and
+    /// [`UpperScalings::Scalar`] these are the scalings themselves.
+    pub fn channel_magnitudes(&self) -> Vec<Vec<f64>> {
+        let last = self.d.last().map(|d| d[(0, 0)].norm()).unwrap_or(1.0);
+        self.d
             .iter()
-            .map(|d| {
-                let sv = d.singular_values();
-                (sv.iter().map(|s| s.ln()).sum::<f64>() / sv.len() as f64).exp()
-            })
-            .collect();
-        let last = *mags.last().unwrap_or(&1.0);
-        mags.iter().map(|m| m / last).collect()
+            .map(|d| (0..d.nrows()).map(|j| d[(j, j)].norm() / last).collect())
+            .collect()
     }
 }
 
@@ -562,6 +575,12 @@ fn restrict_scalar(e: &CMatrix) -> CMatrix {
     CMatrix::identity(k, k) * Complex64::new(v, 0.0)
 }
 
+/// The real diagonal part: the steepest-descent direction within real
+/// positive diagonal scalings (`exp` of a real diagonal stays one).
+fn restrict_diagonal(e: &CMatrix) -> CMatrix {
+    CMatrix::from_diagonal(&e.diagonal().map(|v| Complex64::new(v.re, 0.0)))
+}
+
 fn step(sc: &Scalings, ev: &Eval, t: f64, gscale: f64) -> Scalings {
     let d =
         sc.d.iter()
@@ -586,18 +605,40 @@ pub fn mu_upper(
 ) -> Result<UpperBound, MuError> {
     s.check(m)?;
     let mp = s.pad(m);
-    let use_g = s.has_real() && !opts.scalar_d_only;
     let mut sc = match warm {
         Some(w) if w.d.len() == s.blocks.len() => w.clone(),
         _ => Scalings::identity(s),
     };
+    let use_g = s.has_real() && opts.scalings == UpperScalings::Mixed;
     if !use_g {
         for g in &mut sc.g {
             g.fill(Complex64::new(0.0, 0.0));
         }
     }
+    if !use_g {
+        return descend(s, &mp, sc, opts, false);
+    }
+    // Mixed: the complex bound first (G frozen at the start's value), then G.
+    let complex = descend(s, &mp, sc, opts, false)?;
+    let mixed = descend(s, &mp, complex.scalings.clone(), opts, true)?;
+    Ok(if mixed.value <= complex.value {
+        mixed
+    } else {
+        complex
+    })
+}
+
+/// Steepest descent of the smoothed bound from `sc` through the temperature
+/// stages; `use_g` lets G move. Returns the best certificate evaluated.
+fn descend(
+    s: &BlockStructure,
+    mp: &CMatrix,
+    mut sc: Scalings,
+    opts: &MuOptions,
+    use_g: bool,
+) -> Result<UpperBound, MuError> {
     let sqrt0 = |l: f64| l.max(0.0).sqrt();
-    let first = evaluate(s, &mp, &sc, 1.0, false)?;
+    let first = evaluate(s, mp, &sc, 1.0, false)?;
     let mut best = UpperBound {
         value: sqrt0(first.lmax),
         scalings: sc.clone(),
@@ -610,9 +651,15 @@ pub fn mu_upper(
                 return Ok(best);
             }
             let tau = trel * scale;
-            let mut ev = evaluate(s, &mp, &sc, tau, true)?;
-            if opts.scalar_d_only {
-                ev.grad_d = ev.grad_d.iter().map(restrict_scalar).collect();
+            let mut ev = evaluate(s, mp, &sc, tau, true)?;
+            match opts.scalings {
+                UpperScalings::Mixed => {}
+                UpperScalings::Diagonal => {
+                    ev.grad_d = ev.grad_d.iter().map(restrict_diagonal).collect();
+                }
+                UpperScalings::Scalar => {
+                    ev.grad_d = ev.grad_d.iter().map(restrict_scalar).collect();
+                }
             }
             if !use_g {
                 for gg in &mut ev.grad_g {
@@ -648,7 +695,7 @@ pub fn mu_upper(
             t = (t * 2.0).min(1e3);
             for _ in 0..40 {
                 let trial = step(&sc, &evn, t, gs * gs);
-                let e2 = match evaluate(s, &mp, &trial, tau, false) {
+                let e2 = match evaluate(s, mp, &trial, tau, false) {
                     Ok(e) => e,
                     Err(_) => {
                         t *= 0.5;
@@ -742,43 +789,79 @@ fn lower_from_q(
             }
         }
         if let Some((pth, pev)) = &prev {
-            // track each eigenvalue with positive real part to its nearest successor
+            // Track each eigenvalue with positive real part to its nearest
+            // successor; where its imaginary part changes sign, locate the
+            // crossing. Only crossings whose modulus could beat the best
+            // bound so far are refined (the modulus varies continuously
+            // along the arc, so a crossing between |l0| and |l1| well below
+            // the best cannot win).
+            let floor = best.as_ref().map_or(0.0, |(b, _)| *b);
             for l0 in pev.iter().filter(|l| l.re > 0.0) {
                 let l1 = *ev
                     .iter()
                     .min_by(|a, b| (*a - l0).norm().total_cmp(&(*b - l0).norm()))
                     .unwrap();
-                if l1.re > 0.0 && l0.im.signum() != l1.im.signum() {
-                    // bisection on θ following the eigenvalue
-                    let (mut a, mut b) = (*pth, th);
-                    let (mut la, mut _lb) = (*l0, l1);
-                    // 36 halvings of 2π/32: |Δθ| < 3e-12 rad, far below
-                    // the 1e-8 realness test applied to the result.
-                    for _ in 0..36 {
-                        let mid = 0.5 * (a + b);
-                        let em = eig_at(mid)?;
-                        let lm = *em
-                            .iter()
-                            .min_by(|x, y| (*x - la).norm().total_cmp(&(*y - la).norm()))
-                            .unwrap();
-                        if lm.im.signum() == la.im.signum() {
-                            a = mid;
-                            la = lm;
-                        } else {
-                            b = mid;
-                            _lb = lm;
-                        }
-                    }
-                    let thf = 0.5 * (a + b);
-                    let qq = rotated(thf);
-                    let ef = eigenvalues(&(mp * &qq))?;
-                    if let Some(l) = ef
+                if l1.re <= 0.0
+                    || l0.im.signum() == l1.im.signum()
+                    || l0.norm().max(l1.norm()) < 0.9 * floor
+                {
+                    continue;
+                }
+                // Illinois false position on Im λ(θ), following the eigenvalue.
+                let (mut a, mut b) = (*pth, th);
+                let (mut la, mut lb) = (*l0, l1);
+                let (mut fa, mut fb) = (la.im, lb.im);
+                let mut side = 0i8;
+                for _ in 0..40 {
+                    let mid = if (fb - fa).abs() > 0.0 {
+                        (a * fb - b * fa) / (fb - fa)
+                    } else {
+                        0.5 * (a + b)
+                    };
+                    let mid = if mid > a.min(b) && mid < a.max(b) {
+                        mid
+                    } else {
+                        0.5 * (a + b)
+                    };
+                    let em = eig_at(mid)?;
+                    let lm = *em
                         .iter()
-                        .filter(|l| l.re > 0.0 && l.im.abs() <= 1e-8 * l.norm())
-                        .max_by(|x, y| x.re.total_cmp(&y.re))
-                    {
-                        consider(l.re, qq, &mut best);
+                        .min_by(|x, y| (*x - la).norm().total_cmp(&(*y - la).norm()))
+                        .unwrap();
+                    if lm.im.abs() <= 1e-12 * lm.norm() || (b - a).abs() < 1e-13 {
+                        la = lm;
+                        a = mid;
+                        b = mid;
+                        break;
                     }
+                    if lm.im.signum() == la.im.signum() {
+                        a = mid;
+                        la = lm;
+                        fa = lm.im;
+                        if side == -1 {
+                            fb *= 0.5;
+                        }
+                        side = -1;
+                    } else {
+                        b = mid;
+                        lb = lm;
+                        fb = lm.im;
+                        if side == 1 {
+                            fa *= 0.5;
+                        }
+                        side = 1;
+                    }
+                }
+                let _ = (la, lb);
+                let thf = 0.5 * (a + b);
+                let qq = rotated(thf);
+                let ef = eigenvalues(&(mp * &qq))?;
+                if let Some(l) = ef
+                    .iter()
+                    .filter(|l| l.re > 0.0 && l.im.abs() <= 1e-8 * l.norm())
+                    .max_by(|x, y| x.re.total_cmp(&y.re))
+                {
+                    consider(l.re, qq, &mut best);
                 }
             }
         }
@@ -978,8 +1061,8 @@ pub fn mu_sweep(
         });
     }
     // The grid is cut into one contiguous run per worker thread; along a run
-    // each frequency's upper-bound descent is also warm-started from the
-    // previous frequency's scalings (kept only if it beats the cold start).
+    // each frequency's upper-bound descent is warm-started from the previous
+    // frequency's scalings.
     use rayon::prelude::*;
     let chunk = omega.len().div_ceil(rayon::current_num_threads().max(1));
     type Point = (f64, f64, Scalings, f64, CMatrix);
@@ -990,18 +1073,10 @@ pub fn mu_sweep(
             let mut warm: Option<Scalings> = None;
             for &w in run {
                 let m = freq_response(sys, w)?;
-                let cold = mu_upper(&m, s, opts, None)?;
-                let ub = match &warm {
-                    Some(ws) => {
-                        let hot = mu_upper(&m, s, opts, Some(ws))?;
-                        if hot.value <= cold.value {
-                            hot
-                        } else {
-                            cold
-                        }
-                    }
-                    None => cold,
-                };
+                // Every start converges towards the same optimum (the bound
+                // is quasi-convex in (D*D, D*GD)); the neighbour's scalings
+                // only get there faster.
+                let ub = mu_upper(&m, s, opts, warm.as_ref())?;
                 let lb = mu_lower(&m, s, opts)?;
                 warm = Some(ub.scalings.clone());
                 out.push((lb.value, ub.value, ub.scalings, w, lb.delta));
@@ -1021,6 +1096,27 @@ pub fn mu_sweep(
             lower.push(lb);
             upper.push(ub);
             scalings.push(sc);
+        }
+    }
+    // The peak is what gets reported: near it (upper ≥ 0.9·peak, at most 8
+    // points) a cold start is tried too and the better certificate kept, so
+    // a warm start dragged from a neighbour across a sharp real-μ peak
+    // cannot inflate it.
+    let peak = upper.iter().cloned().fold(0.0, f64::max);
+    let mut near: Vec<usize> = (0..upper.len())
+        .filter(|&i| upper[i] >= 0.9 * peak)
+        .collect();
+    near.sort_by(|&a, &b| upper[b].total_cmp(&upper[a]));
+    near.truncate(8);
+    let refined: Vec<Result<(usize, UpperBound), MuError>> = near
+        .par_iter()
+        .map(|&i| Ok((i, mu_upper(&freq_response(sys, omega[i])?, s, opts, None)?)))
+        .collect();
+    for r in refined {
+        let (i, cold) = r?;
+        if cold.value < upper[i] {
+            upper[i] = cold.value;
+            scalings[i] = cold.scalings;
         }
     }
     let peak_index = (0..upper.len())

@@ -10,7 +10,7 @@
 use lti::freqresp::log_grid;
 use lti::mu::{
     freq_response, mu_bounds, mu_sweep, sigma_max, sigma_min, spectral_radius, Block,
-    BlockStructure, CMatrix, MuOptions,
+    BlockStructure, CMatrix, MuOptions, UpperScalings,
 };
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
@@ -217,6 +217,63 @@ fn lower_never_exceeds_upper_on_random_mixed_problems() {
             }
         }
     }
+}
+
+#[test]
+fn scaling_families_are_ordered_and_all_certify() {
+    // Each family is a subset of the next: Scalar ⊂ Diagonal ⊂ full D ⊂ (D, G).
+    // Their optimal bounds must be ordered the same way (within the descent's
+    // stopping error REL), and every one must stay above the lower bound. The
+    // mixed bound must never exceed the complex full-D bound: it starts there.
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let opts = |scalings| MuOptions {
+        scalings,
+        ..MuOptions::default()
+    };
+    let mut strictly_better = 0;
+    for trial in 0..20 {
+        let s = loop {
+            let s = random_structure(&mut rng);
+            if s.has_real() {
+                break s;
+            }
+        };
+        let m = randc(&mut rng, s.z_dim(), s.w_dim());
+        let lower = mu_bounds(&m, &s, &MuOptions::default())
+            .unwrap()
+            .lower
+            .value;
+        let c = s.complexified();
+        let up = |st: &BlockStructure, k| lti::mu::mu_upper(&m, st, &opts(k), None).unwrap().value;
+        let mixed = up(&s, UpperScalings::Mixed);
+        let full = up(&c, UpperScalings::Mixed);
+        let diag = up(&c, UpperScalings::Diagonal);
+        let scalar = up(&c, UpperScalings::Scalar);
+        assert!(
+            mixed <= full * (1.0 + 1e-12),
+            "trial {trial}: mixed {mixed} > complex {full}"
+        );
+        assert!(
+            full <= diag * (1.0 + REL),
+            "trial {trial}: full {full} > diagonal {diag}"
+        );
+        assert!(
+            diag <= scalar * (1.0 + REL),
+            "trial {trial}: diagonal {diag} > scalar {scalar}"
+        );
+        assert!(
+            lower <= mixed * (1.0 + 1e-9),
+            "trial {trial}: lower {lower} > {mixed}"
+        );
+        if mixed < full * (1.0 - 1e-3) {
+            strictly_better += 1;
+        }
+    }
+    // G-scaling must actually help on real blocks in a good share of cases.
+    assert!(
+        strictly_better >= 5,
+        "G helped only {strictly_better}/20 times"
+    );
 }
 
 /// A random element of the scaling set: Dᵢ invertible for scalar blocks,
