@@ -1,20 +1,28 @@
 //! Fitting D-scalings: a stable, minimum-phase, biproper rational `d(s)` whose
-//! magnitude matches samples `|d(jω_k)| = m_k`.
+//! magnitude matches samples `|d(jω_k)| ≈ m_k`.
 //!
-//! With `x = (ω/ω₀)²` (ω₀ the geometric centre of the grid, for conditioning)
-//! we fit `|d|² ≈ N(x)/Q(x)`, `N = Σ aᵢxⁱ`, `Q = 1 + Σ bᵢxⁱ`, both of degree n, by
-//! Sanathanan–Koerner iteration: the linear least-squares problem
-//! `N(x_k) − m_k² Q(x_k) ≈ 0` weighted by `1/(m_k² Q_prev(x_k))` (relative
-//! error). Spectral factorization: the roots of `N(−s̃²)` (s̃ = s/ω₀) come in
-//! pairs ±r; keeping the left-half-plane ones gives `n(s̃)` with
-//! `|n(jω̃)|² = N(ω̃²)`, likewise `q(s̃)`, so `d = n/q` is stable and minimum
-//! phase. If a fit is not a valid spectral density (a coefficient sign, a root
-//! on the imaginary axis), the order is lowered; order 0 is the constant
-//! `exp(mean log m)`.
+//! The fit is parameterised so that every candidate is admissible:
+//!
+//! ```text
+//! d(s) = k · Π_{i=1..n} (s + zᵢ)/(s + pᵢ),   k, zᵢ, pᵢ > 0
+//! ```
+//!
+//! (real zeros and poles in the left half plane: stable and minimum phase by
+//! construction, so `1/d` is stable too). With `θ = (ln k, ln zᵢ, ln pᵢ)`,
+//!
+//! ```text
+//! ln|d(jω)| = ln k + ½ Σ ln(ω² + zᵢ²) − ½ Σ ln(ω² + pᵢ²)
+//! ```
+//!
+//! and `θ` minimises the weighted log-magnitude error
+//! `Σ_k w_k (ln|d(jω_k)| − ln m_k)²` by Levenberg–Marquardt (analytic
+//! Jacobian) from a few starts; the corner frequencies are kept within a
+//! decade of the grid. Order 0 is the weighted log mean. Smooth D-scalings
+//! (the μ-relevant trend) are what real corners describe; a sharp resonant
+//! feature is approximated, and the reported error says by how much.
 
 use lti::statespace::StateSpace;
 use nalgebra::{DMatrix, DVector};
-use num_complex::Complex64;
 
 /// A fitted scaling.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,90 +31,119 @@ pub struct DFit {
     pub system: StateSpace,
     /// Order actually used.
     pub order: usize,
-    /// Largest |log(|d(jω_k)|/m_k)| over the samples.
+    /// Largest weighted log error `wₖ·|ln(|d(jω_k)|/m_k)|` over the samples.
     pub max_log_error: f64,
 }
 
-fn roots(coeffs_low_to_high: &[f64]) -> Option<Vec<Complex64>> {
-    let mut c = coeffs_low_to_high.to_vec();
-    while c.len() > 1 && c.last().map(|v| v.abs()) == Some(0.0) {
-        c.pop();
-    }
-    let n = c.len() - 1;
-    if n == 0 {
-        return Some(vec![]);
-    }
-    let lead = c[n];
-    let mut comp = DMatrix::zeros(n, n);
-    for i in 1..n {
-        comp[(i, i - 1)] = 1.0;
-    }
-    for i in 0..n {
-        comp[(i, n - 1)] = -c[i] / lead;
-    }
-    // bounded iteration count: a companion matrix may defeat the QR sweeps
-    let schur = nalgebra::Schur::try_new(comp, f64::EPSILON, 2_000)?;
-    Some(schur.complex_eigenvalues().iter().cloned().collect())
-}
-
-/// Real polynomial (low → high) with the given roots (conjugate-closed).
-fn poly_from_roots(r: &[Complex64]) -> Vec<f64> {
-    let mut p = vec![Complex64::new(1.0, 0.0)];
-    for &z in r {
-        let mut q = vec![Complex64::new(0.0, 0.0); p.len() + 1];
-        for (i, &c) in p.iter().enumerate() {
-            q[i + 1] += c;
-            q[i] -= c * z;
-        }
-        p = q;
-    }
-    p.iter().map(|c| c.re).collect()
-}
-
-/// Left-half-plane spectral factor roots of `P(x)` at `x = −s²` (`P` low → high in x).
-fn lhp_factor(p: &[f64]) -> Option<Vec<Complex64>> {
-    // P(−s²) = Σ p_i (−1)^i s^{2i}
-    let mut c = vec![0.0; 2 * p.len() - 1];
-    for (i, &v) in p.iter().enumerate() {
-        c[2 * i] = if i % 2 == 0 { v } else { -v };
-    }
-    let r = roots(&c)?;
-    let scale = r.iter().map(|z| z.norm()).fold(1.0, f64::max);
-    if r.iter().any(|z| z.re.abs() <= 1e-9 * scale) {
-        return None;
-    }
-    let lhp: Vec<Complex64> = r.into_iter().filter(|z| z.re < 0.0).collect();
-    if lhp.len() * 2 != c.len() - 1 {
-        return None;
-    }
-    Some(lhp)
-}
-
-/// Controllable-canonical realization of `k·num(s)/den(s)` (same degree n, den monic).
-fn realize(k: f64, num: &[f64], den: &[f64]) -> StateSpace {
-    let n = den.len() - 1;
-    if n == 0 {
-        return StateSpace::new(
-            DMatrix::zeros(0, 0),
-            DMatrix::zeros(0, 1),
-            DMatrix::zeros(1, 0),
-            DMatrix::from_element(1, 1, k * num[0] / den[0]),
+/// `k Π (s + zᵢ)/(s + pᵢ)` as a cascade of first-order sections
+/// `(s + z)/(s + p) = 1 + (z − p)/(s + p)`.
+fn realize(k: f64, zeros: &[f64], poles: &[f64]) -> StateSpace {
+    let mut sys = StateSpace::new(
+        DMatrix::zeros(0, 0),
+        DMatrix::zeros(0, 1),
+        DMatrix::zeros(1, 0),
+        DMatrix::from_element(1, 1, k),
+    )
+    .unwrap();
+    for (&z, &p) in zeros.iter().zip(poles) {
+        let sec = StateSpace::new(
+            DMatrix::from_element(1, 1, -p),
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::from_element(1, 1, z - p),
+            DMatrix::from_element(1, 1, 1.0),
         )
         .unwrap();
+        sys = sys.series(&sec).expect("SISO sections");
     }
-    // H = k num/den = d + (c(s))/den with d = k num_n
-    let d = k * num[n];
-    let mut a = DMatrix::zeros(n, n);
-    for i in 0..n - 1 {
-        a[(i, i + 1)] = 1.0;
-    }
+    sys
+}
+
+/// ln|d(jω)| for parameters θ = (ln k, ln z₁..ₙ, ln p₁..ₙ).
+fn log_mag(theta: &[f64], n: usize, w: f64) -> f64 {
+    let w2 = w * w;
+    let mut v = theta[0];
     for i in 0..n {
-        a[(n - 1, i)] = -den[i];
+        let (z, p) = (theta[1 + i].exp(), theta[1 + n + i].exp());
+        v += 0.5 * ((w2 + z * z).ln() - (w2 + p * p).ln());
     }
-    let mut b = DMatrix::zeros(n, 1);
-    b[(n - 1, 0)] = 1.0;
-    let c = DMatrix::from_fn(1, n, |_, i| k * num[i] - d * den[i]);
-    StateSpace::new(a, b, c, DMatrix::from_element(1, 1, d)).unwrap()
+    v
+}
+
+/// Weighted least-squares cost of θ.
+fn cost(theta: &[f64], n: usize, omega: &[f64], logm: &[f64], weights: &[f64]) -> f64 {
+    omega
+        .iter()
+        .zip(logm)
+        .zip(weights)
+        .map(|((&w, &l), &g)| g * (log_mag(theta, n, w) - l).powi(2))
+        .sum()
+}
+
+/// Levenberg–Marquardt from `theta`, corners clamped to `[lo, hi]` (log).
+fn levenberg_marquardt(
+    mut theta: Vec<f64>,
+    n: usize,
+    omega: &[f64],
+    logm: &[f64],
+    weights: &[f64],
+    (lo, hi): (f64, f64),
+) -> Vec<f64> {
+    let np = 2 * n + 1;
+    let mut c = cost(&theta, n, omega, logm, weights);
+    let mut lambda = 1e-2;
+    for _ in 0..200 {
+        let mut jtj = DMatrix::<f64>::zeros(np, np);
+        let mut jtr = DVector::<f64>::zeros(np);
+        for ((&w, &l), &g) in omega.iter().zip(logm).zip(weights) {
+            let w2 = w * w;
+            let mut row = vec![0.0; np];
+            row[0] = 1.0;
+            for i in 0..n {
+                let (z2, p2) = ((2.0 * theta[1 + i]).exp(), (2.0 * theta[1 + n + i]).exp());
+                row[1 + i] = z2 / (w2 + z2);
+                row[1 + n + i] = -p2 / (w2 + p2);
+            }
+            let r = log_mag(&theta, n, w) - l;
+            for a in 0..np {
+                jtr[a] += g * row[a] * r;
+                for b in 0..np {
+                    jtj[(a, b)] += g * row[a] * row[b];
+                }
+            }
+        }
+        let mut improved = false;
+        for _ in 0..20 {
+            let mut m = jtj.clone();
+            for a in 0..np {
+                m[(a, a)] += lambda * (jtj[(a, a)] + 1e-12);
+            }
+            let Some(step) = m.lu().solve(&(-&jtr)) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut trial = theta.clone();
+            for a in 0..np {
+                trial[a] += step[a];
+                if a > 0 {
+                    trial[a] = trial[a].clamp(lo, hi);
+                }
+            }
+            let ct = cost(&trial, n, omega, logm, weights);
+            if ct < c {
+                let rel = (c - ct) / c.max(1e-300);
+                theta = trial;
+                c = ct;
+                lambda = (lambda * 0.3).max(1e-12);
+                improved = rel > 1e-12;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    theta
 }
 
 fn magnitude(sys: &StateSpace, w: f64) -> f64 {
@@ -115,76 +152,60 @@ fn magnitude(sys: &StateSpace, w: f64) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn fit_order(omega: &[f64], mag: &[f64], n: usize, w0: f64) -> Option<StateSpace> {
-    let x: Vec<f64> = omega.iter().map(|w| (w / w0).powi(2)).collect();
-    let m2: Vec<f64> = mag.iter().map(|m| m * m).collect();
-    let mut qprev = vec![1.0; x.len()];
-    let mut sol = None;
-    for _ in 0..10 {
-        // unknowns a_0..a_n, b_1..b_n
-        let nu = 2 * n + 1;
-        let mut a = DMatrix::zeros(x.len(), nu);
-        let mut rhs = DVector::zeros(x.len());
-        for k in 0..x.len() {
-            let wgt = 1.0 / (m2[k] * qprev[k]);
-            for i in 0..=n {
-                a[(k, i)] = x[k].powi(i as i32) * wgt;
-            }
-            for i in 1..=n {
-                a[(k, n + i)] = -m2[k] * x[k].powi(i as i32) * wgt;
-            }
-            rhs[k] = m2[k] * wgt;
-        }
-        let s = a.svd(true, true).solve(&rhs, 1e-14).ok()?;
-        qprev = x
-            .iter()
-            .map(|&xk| 1.0 + (1..=n).map(|i| s[n + i] * xk.powi(i as i32)).sum::<f64>())
-            .collect();
-        if qprev.iter().any(|&q| q <= 0.0) {
-            return None;
-        }
-        sol = Some(s);
-    }
-    let s = sol?;
-    let nn: Vec<f64> = (0..=n).map(|i| s[i]).collect();
-    let mut qq = vec![1.0];
-    qq.extend((1..=n).map(|i| s[n + i]));
-    if nn[n] <= 0.0 || qq[n] <= 0.0 || nn[0] <= 0.0 {
-        return None;
-    }
-    let zr = lhp_factor(&nn)?;
-    let pr = lhp_factor(&qq)?;
-    // d(s) = sqrt(a_n/b_n) Π(s − ω₀ z)/Π(s − ω₀ p)
-    let zs: Vec<Complex64> = zr.iter().map(|z| z * w0).collect();
-    let ps: Vec<Complex64> = pr.iter().map(|p| p * w0).collect();
-    let k = (nn[n] / qq[n]).sqrt();
-    Some(realize(k, &poly_from_roots(&zs), &poly_from_roots(&ps)))
-}
-
 /// Fits `d(s)` of order ≤ `order` to magnitudes `mag` at `omega` (rad/s).
 pub fn fit_magnitude(omega: &[f64], mag: &[f64], order: usize) -> DFit {
-    let w0 = (omega.iter().map(|w| w.ln()).sum::<f64>() / omega.len() as f64).exp();
+    fit_magnitude_weighted(omega, mag, &vec![1.0; omega.len()], order)
+}
+
+/// Fits `d(s)` of order ≤ `order` to magnitudes `mag` at `omega` (rad/s),
+/// with a relative importance `weights[k] > 0` per sample (in D-K: μ(ω)/μ_peak,
+/// so the fit is tight where the bound is active). `max_log_error` is the
+/// largest weighted log error `wₖ·|ln(|d(jωₖ)|/mₖ)|`.
+pub fn fit_magnitude_weighted(omega: &[f64], mag: &[f64], weights: &[f64], order: usize) -> DFit {
+    let logm: Vec<f64> = mag.iter().map(|m| m.ln()).collect();
     let err = |sys: &StateSpace| {
         omega
             .iter()
             .zip(mag)
-            .map(|(&w, &m)| (magnitude(sys, w) / m).ln().abs())
+            .zip(weights)
+            .map(|((&w, &m), &g)| g * (magnitude(sys, w) / m).ln().abs())
             .fold(0.0, f64::max)
     };
-    // Every admissible order is tried; the smallest log error wins (the
-    // constant fit is always admissible).
-    let c = (mag.iter().map(|m| m.ln()).sum::<f64>() / mag.len() as f64).exp();
-    let sys0 = realize(c, &[1.0], &[1.0]);
+    let wsum: f64 = weights.iter().sum();
+    let lk0 = logm.iter().zip(weights).map(|(l, g)| g * l).sum::<f64>() / wsum;
+    let sys0 = realize(lk0.exp(), &[], &[]);
     let e0 = err(&sys0);
     let mut best = DFit {
         system: sys0,
         order: 0,
         max_log_error: e0,
     };
+    let (wmin, wmax) = omega
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
+    let (lo, hi) = ((wmin / 10.0).ln(), (wmax * 10.0).ln());
+    let mut best_cost = f64::INFINITY;
     for n in 1..=order {
-        if let Some(sys) = fit_order(omega, mag, n, w0) {
+        // Starts: corners log-spread over the grid, flat (z = p) and tilted
+        // either way by a factor 3.
+        let centres: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = (i as f64 + 0.5) / n as f64;
+                wmin.ln() + t * (wmax.ln() - wmin.ln())
+            })
+            .collect();
+        for tilt in [0.0, 3f64.ln(), -(3f64.ln())] {
+            let mut theta = vec![lk0];
+            theta.extend(centres.iter().map(|c| c + tilt));
+            theta.extend(centres.iter().map(|c| c - tilt));
+            let theta = levenberg_marquardt(theta, n, omega, &logm, weights, (lo, hi));
+            let c = cost(&theta, n, omega, &logm, weights);
+            let zs: Vec<f64> = theta[1..=n].iter().map(|v| v.exp()).collect();
+            let ps: Vec<f64> = theta[n + 1..].iter().map(|v| v.exp()).collect();
+            let sys = realize(theta[0].exp(), &zs, &ps);
             let e = err(&sys);
-            if e.is_finite() && e < best.max_log_error && sys.is_stable() {
+            if e.is_finite() && c < best_cost && e <= best.max_log_error {
+                best_cost = c;
                 best = DFit {
                     system: sys,
                     order: n,
@@ -213,33 +234,87 @@ pub fn inverse(d: &StateSpace) -> StateSpace {
 mod tests {
     use super::*;
 
+    /// |k Π(jω + zᵢ)/(jω + pᵢ)| in closed form (independent of the realization).
+    fn analytic(k: f64, z: &[f64], p: &[f64], w: f64) -> f64 {
+        let f = |c: &[f64]| c.iter().map(|c| (w * w + c * c).sqrt()).product::<f64>();
+        k * f(z) / f(p)
+    }
+
+    fn real_poles(sys: &StateSpace) -> Vec<f64> {
+        let mut v: Vec<f64> = sys.poles().iter().map(|p| -p.re).collect();
+        v.sort_by(f64::total_cmp);
+        v
+    }
+
     #[test]
-    fn recovers_a_first_and_second_order_scaling() {
+    fn recovers_first_and_second_order_scalings_exactly() {
         let omega = lti::freqresp::log_grid(1.0, 1e4, 80);
         // d(s) = 3 (s + 10)/(s + 300): |d| from 0.1 to 3.
-        let truth = realize(3.0, &[10.0, 1.0], &[300.0, 1.0]);
-        let mag: Vec<f64> = omega.iter().map(|&w| magnitude(&truth, w)).collect();
+        let mag: Vec<f64> = omega
+            .iter()
+            .map(|&w| analytic(3.0, &[10.0], &[300.0], w))
+            .collect();
         let f = fit_magnitude(&omega, &mag, 1);
         assert_eq!(f.order, 1);
-        assert!(f.max_log_error < 1e-8, "{}", f.max_log_error);
-        assert!(f.system.is_stable());
-        // minimum phase: the zero of d is the pole of 1/d
-        assert!(inverse(&f.system).is_stable());
-        // Second order with complex poles. KNOWN DEFECT: the order-2 fit is
-        // currently rejected (falls back to a lower order); until fixed we
-        // assert only the contract: stable, minimum phase, never worse than
-        // the constant fit.
-        let truth2 = realize(0.5, &[2e4, 300.0, 1.0], &[4e6, 400.0, 1.0]);
-        let mag2: Vec<f64> = omega.iter().map(|&w| magnitude(&truth2, w)).collect();
+        // exact data, well-posed 3-parameter problem: LM converges to round-off
+        assert!(f.max_log_error < 1e-7, "{}", f.max_log_error);
+        assert!((real_poles(&f.system)[0] / 300.0 - 1.0).abs() < 1e-6);
+        assert!((real_poles(&inverse(&f.system))[0] / 10.0 - 1.0).abs() < 1e-6);
+        // Second order, corners 5, 50, 400, 2000 rad/s.
+        let (z, p) = ([5.0, 2000.0], [50.0, 400.0]);
+        let mag2: Vec<f64> = omega.iter().map(|&w| analytic(0.5, &z, &p, w)).collect();
         let f2 = fit_magnitude(&omega, &mag2, 2);
-        let f0 = fit_magnitude(&omega, &mag2, 0);
-        assert!(f2.order <= 2 && f2.system.is_stable() && inverse(&f2.system).is_stable());
+        assert_eq!(f2.order, 2);
+        assert!(f2.max_log_error < 1e-6, "{}", f2.max_log_error);
+        let (pp, zz) = (real_poles(&f2.system), real_poles(&inverse(&f2.system)));
+        for (got, want) in pp.iter().chain(&zz).zip(p.iter().chain(&z)) {
+            assert!((got / want - 1.0).abs() < 1e-4, "{got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn resonant_shape_is_approximated_stably_and_better_than_a_constant() {
+        // |d| with a lightly damped pole pair: not representable by real
+        // corners; the fit must stay stable and minimum phase and beat order 0.
+        let omega = lti::freqresp::log_grid(1.0, 1e4, 80);
+        let mag: Vec<f64> = omega
+            .iter()
+            .map(|&w| {
+                let den = ((4e6 - w * w).powi(2) + (400.0 * w).powi(2)).sqrt();
+                0.5 * ((2e4 - w * w).powi(2) + (300.0 * w).powi(2)).sqrt() / den * 4e6 / 2e4
+            })
+            .collect();
+        let f2 = fit_magnitude(&omega, &mag, 2);
+        let f0 = fit_magnitude(&omega, &mag, 0);
+        assert!(f2.system.is_stable() && inverse(&f2.system).is_stable());
         assert!(
-            f2.max_log_error <= f0.max_log_error + 1e-12,
-            "{} > {}",
+            f2.max_log_error < 0.5 * f0.max_log_error,
+            "{} vs {}",
             f2.max_log_error,
             f0.max_log_error
         );
+    }
+
+    #[test]
+    fn weights_let_the_fit_ignore_unimportant_samples() {
+        let omega = lti::freqresp::log_grid(1.0, 1e4, 60);
+        let mut mag: Vec<f64> = omega
+            .iter()
+            .map(|&w| analytic(2.0, &[30.0], &[3.0], w))
+            .collect();
+        let mut weights = vec![1.0; omega.len()];
+        for k in [5, 6, 40] {
+            mag[k] *= 50.0;
+            weights[k] = 1e-6;
+        }
+        let f = fit_magnitude_weighted(&omega, &mag, &weights, 1);
+        assert_eq!(f.order, 1);
+        for (k, &w) in omega.iter().enumerate() {
+            if weights[k] == 1.0 {
+                let e = (magnitude(&f.system, w) / mag[k]).ln().abs();
+                assert!(e < 1e-3, "sample {k}: {e}");
+            }
+        }
     }
 
     #[test]
