@@ -34,6 +34,28 @@ pub struct MuSummary {
     pub margin_upper: f64,
 }
 
+/// A destabilizing parameter perturbation found by a search along the
+/// vertices of the parameter box: at `alpha` times the vertex `deltas` the
+/// closed loop has a pole on the imaginary axis at `frequency_hz`, so
+/// `μ_RS(N_ΔΔ(jω)) ≥ 1/alpha` there (the singular `I − N_ΔΔ Δ` is checked:
+/// `residual`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Destabilizer {
+    /// The vertex direction δ (±1 per parameter block).
+    pub deltas: Vec<f64>,
+    /// Smallest scale found at which the loop loses stability.
+    pub alpha: f64,
+    /// Frequency [Hz] of the imaginary-axis pole at `alpha`.
+    pub frequency_hz: f64,
+    /// The certified lower bound `1/alpha` of the RS μ peak.
+    pub mu_lower: f64,
+    /// `σ_min(I − N_ΔΔ(jω) Δ)` at that point (≈ 0 certifies the singularity).
+    pub residual: f64,
+    /// The perturbation `Δ = α Δ(δ)` (nwd × nzd).
+    #[serde(skip)]
+    pub delta: lti::mu::CMatrix,
+}
+
 /// Robustness report of one controller.
 #[derive(Debug, Clone, Serialize)]
 pub struct RobustReport {
@@ -47,6 +69,9 @@ pub struct RobustReport {
     pub rs: MuSummary,
     /// Robust performance.
     pub rp: MuSummary,
+    /// The destabilizing vertex perturbation behind the RS lower bound, if
+    /// one exists within the admissible scale (every parameter stays positive).
+    pub destabilizer: Option<Destabilizer>,
     /// Grid [Hz].
     #[serde(skip)]
     pub freq_hz: Vec<f64>,
@@ -86,16 +111,6 @@ fn summary(sw: &MuSweep, freq_hz: &[f64]) -> MuSummary {
     }
 }
 
-/// Sub-system of rows/cols ranges.
-fn sub(sys: &StateSpace, r0: usize, nr: usize, c0: usize, nc: usize) -> StateSpace {
-    StateSpace {
-        a: sys.a.clone(),
-        b: sys.b.columns(c0, nc).into_owned(),
-        c: sys.c.rows(r0, nr).into_owned(),
-        d: sys.d.view((r0, c0), (nr, nc)).into_owned(),
-    }
-}
-
 /// `N = F_l(P_Δ, K)`.
 pub fn closed_loop(up: &UncertainPlant, k: &StateSpace) -> Result<StateSpace, RobustError> {
     if k.ninputs() != up.ny || k.noutputs() != up.nu {
@@ -109,18 +124,32 @@ pub fn closed_loop(up: &UncertainPlant, k: &StateSpace) -> Result<StateSpace, Ro
     Ok(up.system.lft(k, up.nu, up.ny)?)
 }
 
-/// The μ grid: `n` log-spaced points plus the nominal natural frequencies and
-/// points at ±2, ±5, ±10 % around each (where lightly damped peaks sit).
-pub fn grid_hz(lo: f64, hi: f64, n: usize, modes_hz: &[f64]) -> Vec<f64> {
+/// The μ grid: `n` log-spaced points, the nominal natural frequencies with
+/// points at ±2, ±5, ±10 % around each, and `per_mode` log-spaced points over
+/// `[f·spread.0, f·spread.1]` for each mode f: the band the mode can move to
+/// under the parameter uncertainty, where real-parameter μ peaks sharply.
+pub fn grid_hz(
+    lo: f64,
+    hi: f64,
+    n: usize,
+    modes_hz: &[f64],
+    spread: (f64, f64),
+    per_mode: usize,
+) -> Vec<f64> {
     let mut g = lti::freqresp::log_grid(lo, hi, n);
     for &f in modes_hz {
         for k in [-0.10, -0.05, -0.02, 0.0, 0.02, 0.05, 0.10] {
-            let x = f * (1.0 + k);
-            if x >= lo && x <= hi {
-                g.push(x);
-            }
+            g.push(f * (1.0 + k));
+        }
+        if per_mode >= 2 {
+            g.extend(lti::freqresp::log_grid(
+                f * spread.0,
+                f * spread.1,
+                per_mode,
+            ));
         }
     }
+    g.retain(|&x| x >= lo && x <= hi);
     g.sort_by(|a, b| a.total_cmp(b));
     g.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs());
     g
@@ -138,7 +167,90 @@ pub fn analysis_mu_options() -> MuOptions {
     }
 }
 
-/// μ-analysis (RS and RP) of controller `k` on `up` over `freq_hz`.
+fn max_real_pole(sys: &StateSpace) -> f64 {
+    sys.poles()
+        .iter()
+        .map(|p| p.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Searches the vertices of the parameter box for the smallest scale α at
+/// which `F_l(F_u(P_Δ, α Δ(δ)), K)` is unstable (bisection between the stable
+/// α = 0 and an unstable α ≤ α_max, where α_max keeps every parameter
+/// `p₀(1 + α δ r)` positive with margin). Real-parameter μ at a fixed
+/// frequency is discontinuous, so a power iteration rarely finds this; the
+/// state-space search gives the RS lower bound its frequency and Δ.
+pub fn destabilizing_vertex(
+    up: &UncertainPlant,
+    k: &StateSpace,
+) -> Result<Option<Destabilizer>, RobustError> {
+    let np = up.blocks.iter().filter(|b| b.parameter.is_some()).count();
+    if np == 0 || np > 10 {
+        return Ok(None);
+    }
+    let rmax = up
+        .blocks
+        .iter()
+        .filter(|b| b.parameter.is_some())
+        .map(|b| b.relative)
+        .fold(0.0, f64::max);
+    let alpha_max = 0.9 / rmax;
+    let closed = |deltas: &[f64], a: f64| -> Result<StateSpace, RobustError> {
+        let sc: Vec<f64> = deltas.iter().map(|d| d * a).collect();
+        let p = super::lft::close_uncertainty(up, &super::lft::parameter_delta(up, &sc))?;
+        Ok(p.lft(k, up.nu, up.ny)?)
+    };
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for v in 0..(1usize << np) {
+        let deltas: Vec<f64> = (0..np)
+            .map(|i| if (v >> i) & 1 == 1 { 1.0 } else { -1.0 })
+            .collect();
+        let hi0 = best.as_ref().map_or(alpha_max, |(a, _)| *a);
+        if max_real_pole(&closed(&deltas, hi0)?) < 0.0 {
+            continue;
+        }
+        let (mut lo, mut hi) = (0.0, hi0);
+        // 40 halvings: α to 1e-12 relative, the pole within ~1e-9 of the axis
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if max_real_pole(&closed(&deltas, mid)?) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        best = Some((hi, deltas));
+    }
+    let Some((alpha, deltas)) = best else {
+        return Ok(None);
+    };
+    let cl = closed(&deltas, alpha)?;
+    let pole = cl
+        .poles()
+        .into_iter()
+        .max_by(|a, b| a.re.total_cmp(&b.re))
+        .expect("closed loop has states");
+    let omega = pole.im.abs();
+    let n = closed_loop(up, k)?;
+    let m = lti::mu::freq_response(&n.subsystem(0..up.nzd(), 0..up.nwd()), omega)?;
+    let sc: Vec<f64> = deltas.iter().map(|d| d * alpha).collect();
+    let delta = super::lft::parameter_delta(up, &sc).map(|v| num_complex::Complex64::new(v, 0.0));
+    let i = lti::mu::CMatrix::identity(m.nrows(), m.nrows());
+    let residual = lti::mu::sigma_min(&(i - &m * &delta));
+    Ok(Some(Destabilizer {
+        deltas,
+        alpha,
+        frequency_hz: omega / (2.0 * std::f64::consts::PI),
+        mu_lower: 1.0 / alpha,
+        residual,
+        delta,
+    }))
+}
+
+/// μ-analysis (RS and RP) of controller `k` on `up` over `freq_hz` (plus the
+/// frequency of the destabilizing vertex perturbation, if any). The RS and RP
+/// lower bounds include that perturbation's `1/α` (it is in both
+/// structures, with the performance block zero).
 pub fn analyze(
     up: &UncertainPlant,
     k: &StateSpace,
@@ -154,24 +266,62 @@ pub fn analyze(
     if max_re >= 0.0 {
         return Err(RobustError::NominallyUnstable { max_re });
     }
+    let destabilizer = destabilizing_vertex(up, k)?;
+    let mut freq_hz = freq_hz.to_vec();
+    if let Some(d) = &destabilizer {
+        freq_hz.push(d.frequency_hz);
+        freq_hz.sort_by(|a, b| a.total_cmp(b));
+    }
+    let freq_hz = &freq_hz[..];
     let omega: Vec<f64> = freq_hz
         .iter()
         .map(|f| 2.0 * std::f64::consts::PI * f)
         .collect();
     let (nzd, nwd) = (up.nzd(), up.nwd());
-    let nperf = sub(&n, nzd, up.nz, nwd, up.nw);
+    let nperf = n.subsystem(nzd..nzd + up.nz, nwd..nwd + up.nw);
     let nominal_performance = lti::hinfnorm::hinfnorm(&nperf)
         .map(|h| h.value)
         .unwrap_or(f64::NAN);
-    let rs_sys = sub(&n, 0, nzd, 0, nwd);
-    let rs_sweep = mu_sweep(&rs_sys, &up.rs_structure()?, &omega, opts)?;
-    let rp_sweep = mu_sweep(&n, &up.rp_structure()?, &omega, opts)?;
+    let rs_sys = n.subsystem(0..nzd, 0..nwd);
+    let mut rs_sweep = mu_sweep(&rs_sys, &up.rs_structure()?, &omega, opts)?;
+    let mut rp_sweep = mu_sweep(&n, &up.rp_structure()?, &omega, opts)?;
+    // An RP certificate restricted to the uncertainty rows/columns is an RS
+    // certificate (D, G block diagonal), so RS ≤ the RP upper bound pointwise;
+    // and a destabilizing Δ (performance block 0) bounds both from below.
+    for i in 0..omega.len() {
+        rs_sweep.upper[i] = rs_sweep.upper[i].min(rp_sweep.upper[i]);
+    }
+    if let Some(d) = &destabilizer {
+        let i = freq_hz
+            .iter()
+            .position(|&f| f == d.frequency_hz)
+            .expect("frequency added above");
+        for (sw, rows, cols) in [
+            (&mut rs_sweep, nwd, nzd),
+            (&mut rp_sweep, nwd + up.nw, nzd + up.nz),
+        ] {
+            sw.lower[i] = sw.lower[i].max(d.mu_lower);
+            if d.mu_lower > sw.worst_lower {
+                let mut delta = lti::mu::CMatrix::zeros(rows, cols);
+                delta.view_mut((0, 0), (nwd, nzd)).copy_from(&d.delta);
+                sw.worst_lower = d.mu_lower;
+                sw.worst_omega = omega[i];
+                sw.worst_delta = delta;
+            }
+        }
+    }
+    for sw in [&mut rs_sweep, &mut rp_sweep] {
+        sw.peak_index = (0..sw.upper.len())
+            .max_by(|&a, &b| sw.upper[a].total_cmp(&sw.upper[b]))
+            .unwrap_or(0);
+    }
     Ok(RobustReport {
         controller_order: k.nstates(),
         nominally_stable: true,
         nominal_performance,
         rs: summary(&rs_sweep, freq_hz),
         rp: summary(&rp_sweep, freq_hz),
+        destabilizer,
         freq_hz: freq_hz.to_vec(),
         rs_sweep: Some(rs_sweep),
         rp_sweep: Some(rp_sweep),

@@ -124,6 +124,9 @@ pub struct UncertaintyConfig {
     /// μ grid: number of log-spaced points (the nominal natural frequencies
     /// are always added to the grid).
     pub freq_points: usize,
+    /// μ grid: log-spaced points per mode over the band the mode can move to
+    /// under the E/ρ uncertainty ([`UncertaintyConfig::frequency_spread`]).
+    pub mode_points: usize,
     /// Number of perturbed plants in the sampled stability check.
     pub samples: usize,
     /// Seed of the sampled check.
@@ -149,6 +152,7 @@ impl Default for UncertaintyConfig {
             freq_min_hz: 1.0,
             freq_max_hz: 1000.0,
             freq_points: 60,
+            mode_points: 12,
             samples: 200,
             seed: 1,
             dk: DkConfig::default(),
@@ -166,6 +170,9 @@ pub const DEFAULT_TOML: &str = r#"# Uncertainty model for mu-analysis and D-K it
 freq_min_hz = 1.0
 freq_max_hz = 1000.0
 freq_points = 60
+# log-spaced points per mode over the band it can move to under the E/rho
+# uncertainty (real-parameter mu peaks sharply there)
+mode_points = 12
 # perturbed plants (built by the beam model itself) in the sampled check
 samples = 200
 seed = 1
@@ -324,6 +331,31 @@ impl UncertaintyConfig {
             );
         }
         Ok(())
+    }
+
+    /// The factor range a natural frequency `∝ sqrt(E/ρ)` can move by under
+    /// the E and ρ uncertainty, widened by 15 % each way for the shifts the
+    /// actuator coefficient and the closed loop add:
+    /// `[sqrt((1−r_E)/(1+r_ρ))/1.15, sqrt((1+r_E)/(1−r_ρ))·1.15]`.
+    pub fn frequency_spread(&self) -> (f64, f64) {
+        let re = self.relative(Parameter::YoungsModulus).unwrap_or(0.0);
+        let rr = self.relative(Parameter::Density).unwrap_or(0.0);
+        (
+            ((1.0 - re) / (1.0 + rr)).sqrt() / 1.15,
+            ((1.0 + re) / (1.0 - rr)).sqrt() * 1.15,
+        )
+    }
+
+    /// The μ grid [Hz] for a beam with natural frequencies `modes_hz`.
+    pub fn mu_grid_hz(&self, modes_hz: &[f64]) -> Vec<f64> {
+        analysis::grid_hz(
+            self.freq_min_hz,
+            self.freq_max_hz,
+            self.freq_points,
+            modes_hz,
+            self.frequency_spread(),
+            self.mode_points,
+        )
     }
 
     /// The relative range of a parameter, if it is uncertain.
