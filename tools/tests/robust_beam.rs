@@ -7,12 +7,18 @@
 //!    perturbed beams (`Beam::from_config` with perturbed E, ρ, damping, d31)
 //!    that must agree with the μ claim: μ_RS < 1 ⇒ no sample unstable, and an
 //!    unstable sample ⇒ μ_RS ≥ 1.
+//! 3. D-K iteration from the H∞ controller: it keeps the best controller,
+//!    improves the complex μ peak, every K-step's γ bounds the μ it reports
+//!    (two algorithms: hinfsyn on the fitted-D plant vs the μ descent on the
+//!    unscaled loop), and the D-K controller's μ claim agrees with 200
+//!    sampled beams.
 
 use lti::mu::MuOptions;
 use smartbeam::config::Config;
 use smartbeam::design::GeneralizedPlant;
 use smartbeam::robust::analysis::{analysis_mu_options, analyze, grid_hz, sample_check};
 use smartbeam::robust::lft::{build, close_uncertainty, parameter_delta, perturbed_beam_config};
+use smartbeam::robust::{dk_iteration, DkOptions};
 
 #[test]
 fn lft_closed_with_delta_is_the_perturbed_beam() {
@@ -58,19 +64,7 @@ fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     let design = smartbeam::design::synthesize(&cfg).unwrap();
     let k = design.controller;
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
-    // 4 log points per 3 decades plus 7 around each mode (where μ peaks).
-    let grid = grid_hz(1.0, 1000.0, 4, &beam.modes().frequencies_hz);
-    // Fewer descent and power iterations than the CLI: every D/G scaling
-    // certifies an upper bound and every aligned perturbation a lower bound,
-    // so the assertions below hold for any iteration count — only the
-    // tightness (not checked here) depends on it.
-    let opts = MuOptions {
-        upper_iters: 10,
-        temperatures: vec![10.0, 1e-3],
-        power_iters: 12,
-        power_starts: 1,
-        ..analysis_mu_options()
-    };
+    let (grid, opts) = coarse(&cfg, &beam);
     let rep = analyze(&up, &k, &grid, &opts).unwrap();
     let rs = rep.rs_sweep.as_ref().unwrap();
     let rp = rep.rp_sweep.as_ref().unwrap();
@@ -97,4 +91,132 @@ fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     if s.unstable > 0 {
         assert!(rep.rs.peak_upper >= 1.0);
     }
+    check_destabilizer(&rep, &s);
+}
+
+/// A coarse grid and light μ options for the tests: 4 log points per 3
+/// decades, 7 points around each mode and 4 over the band it can move to.
+/// Fewer descent and power iterations than the CLI: every D/G scaling
+/// certifies an upper bound and every aligned perturbation a lower bound,
+/// so the assertions hold for any iteration count — only the tightness
+/// (not checked here) depends on it.
+fn coarse(cfg: &Config, beam: &fmu_plant::Beam) -> (Vec<f64>, MuOptions) {
+    let grid = grid_hz(
+        1.0,
+        1000.0,
+        4,
+        &beam.modes().frequencies_hz,
+        cfg.uncertainty.frequency_spread(),
+        4,
+    );
+    let opts = MuOptions {
+        upper_iters: 10,
+        temperatures: vec![10.0, 1e-3],
+        power_iters: 12,
+        power_starts: 1,
+        ..analysis_mu_options()
+    };
+    (grid, opts)
+}
+
+/// The vertex search must agree with the sampled beams built by the model
+/// (whose first 16 samples are the same vertices): when the least stable
+/// sample is an unstable vertex, the search finds a destabilizer within the
+/// modelled range (α ≤ 1); its Δ makes I − N_ΔΔ Δ singular; and the RS/RP
+/// bounds bracket 1/α.
+fn check_destabilizer(rep: &smartbeam::robust::RobustReport, s: &smartbeam::robust::SampleCheck) {
+    let vertex = s.worst_delta.iter().all(|d| d.abs() == 1.0);
+    if s.unstable > 0 && vertex {
+        let d = rep
+            .destabilizer
+            .as_ref()
+            .expect("an unstable vertex beam exists, the vertex search must find it");
+        assert!(d.alpha <= 1.0 + 1e-9, "alpha {}", d.alpha);
+    }
+    if let Some(d) = &rep.destabilizer {
+        // σ_min(I − MΔ) ~ distance of the pole from the axis (bisection to
+        // 1e-12 in α) times the resolvent gain: far below 1.
+        assert!(d.residual < 1e-6, "residual {}", d.residual);
+        assert!(rep.rs.peak_lower >= d.mu_lower && rep.rp.peak_lower >= d.mu_lower);
+        assert!(
+            rep.rs.peak_upper >= d.mu_lower * (1.0 - 1e-6),
+            "upper {} < lower {}",
+            rep.rs.peak_upper,
+            d.mu_lower
+        );
+    }
+}
+
+#[test]
+fn dk_iteration_improves_on_the_hinf_controller() {
+    let cfg = Config::default();
+    let up = build(&cfg).unwrap();
+    let design = smartbeam::design::synthesize(&cfg).unwrap();
+    let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
+    let (grid, mu) = coarse(&cfg, &beam);
+    let dk = dk_iteration(
+        &up,
+        &design.controller,
+        &DkOptions {
+            max_iterations: 2,
+            fit_order: 1,
+            min_improvement: 0.01,
+            omega: grid
+                .iter()
+                .map(|f| 2.0 * std::f64::consts::PI * f)
+                .collect(),
+            gamma_tol: 1e-3,
+            mu: mu.clone(),
+        },
+    )
+    .unwrap();
+    for it in &dk.iterations {
+        eprintln!("{it:?}");
+    }
+    let it0 = &dk.iterations[0];
+    // Iteration 0 is the H∞ controller: its nominal norm is the verified one.
+    assert_eq!(it0.controller_order, design.controller.nstates());
+    assert!((it0.gamma / design.verification.closed_loop_norm - 1.0).abs() < 1e-6);
+    // Best kept.
+    let min = dk
+        .iterations
+        .iter()
+        .map(|i| i.mu_peak)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(dk.mu_peak, min);
+    assert_eq!(dk.iterations[dk.best].mu_peak, min);
+    // sup_ω μ_diag(N) ≤ sup_ω σ̄(D_fit N D_fit⁻¹) ≤ γ (phases of a diagonal D
+    // do not change σ̄), up to the descent's stopping error.
+    for it in &dk.iterations[1..] {
+        assert!(it.mu_peak <= it.gamma * 1.01, "{it:?}");
+        // the order is the plant's plus one state per fitted z- and w-scaling
+        assert!(it.controller_order > it0.controller_order);
+    }
+    // One K-step already removes a large part of the H∞ controller's excess
+    // μ (measured 2.24 -> 1.25 on the CLI grid): require at least 25 %.
+    assert!(
+        dk.mu_peak < 0.75 * it0.mu_peak,
+        "{} vs {}",
+        dk.mu_peak,
+        it0.mu_peak
+    );
+    // The D-K controller: its analysis and 200 sampled beams must agree.
+    let rep = analyze(&up, &dk.controller, &grid, &mu).unwrap();
+    let s = sample_check(&cfg, &up, &dk.controller, 200, 7).unwrap();
+    eprintln!(
+        "D-K: RS mu [{:.4}, {:.4}] RP mu [{:.4}, {:.4}] nominal {:.4}; samples unstable {}",
+        rep.rs.peak_lower,
+        rep.rs.peak_upper,
+        rep.rp.peak_lower,
+        rep.rp.peak_upper,
+        rep.nominal_performance,
+        s.unstable
+    );
+    if rep.rs.peak_upper < 1.0 {
+        assert_eq!(s.unstable, 0, "{:?}", s.worst_delta);
+    }
+    if s.unstable > 0 {
+        assert!(rep.rs.peak_upper >= 1.0);
+    }
+    check_destabilizer(&rep, &s);
 }

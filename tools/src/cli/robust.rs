@@ -7,7 +7,7 @@ use anyhow::Context;
 use std::path::{Path, PathBuf};
 
 use crate::robust::analysis::{
-    analysis_mu_options, analyze, grid_hz, nominal_norm, sample_check, RobustReport,
+    analysis_mu_options, analyze, nominal_norm, sample_check, RobustReport,
 };
 use crate::robust::{dk_iteration, lft, DkOptions};
 
@@ -25,8 +25,12 @@ pub struct Args {
     pub dk: bool,
     /// Reduce the (D-K if --dk, else H∞) controller to this order by balanced
     /// truncation and write controller_reduced.json.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "error_bound")]
     pub order: Option<usize>,
+    /// Reduce to the smallest order whose a-priori bound 2·Σ(discarded
+    /// Hankel singular values) on ‖K − K_r‖∞ is at most this value.
+    #[arg(long)]
+    pub error_bound: Option<f64>,
     /// Output directory (created).
     #[arg(long)]
     pub out: PathBuf,
@@ -59,10 +63,17 @@ fn provenance(
 }
 
 fn report_line(name: &str, r: &RobustReport) -> String {
-    format!(
+    let mut s = format!(
         "{name:<10} order {:>3}  nominal perf {:.4}  RS mu in [{:.4}, {:.4}] (margin >= {:.3})  RP mu in [{:.4}, {:.4}] (margin >= {:.3})",
         r.controller_order, r.nominal_performance, r.rs.peak_lower, r.rs.peak_upper, r.rs.margin_lower, r.rp.peak_lower, r.rp.peak_upper, r.rp.margin_lower
-    )
+    );
+    if let Some(d) = &r.destabilizer {
+        s += &format!(
+            "\n{:<10} destabilizing vertex delta {:?} at {:.4} x the modelled range ({:.2} Hz): RS mu >= {:.4}",
+            "", d.deltas, d.alpha, d.frequency_hz, d.mu_lower
+        );
+    }
+    s
 }
 
 /// Runs `smartbeam robust`; writes `mu.csv`, `robust_summary.json` and, as
@@ -81,12 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
     let u = &cfg.uncertainty;
-    let grid = grid_hz(
-        u.freq_min_hz,
-        u.freq_max_hz,
-        u.freq_points,
-        &beam.modes().frequencies_hz,
-    );
+    let grid = u.mu_grid_hz(&beam.modes().frequencies_hz);
     let mu_opts = analysis_mu_options();
     println!(
         "uncertain plant: {} states, blocks {}",
@@ -124,7 +130,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             gamma_tol: cfg.control.gamma_tol.max(1e-3),
             mu: mu_opts.clone(),
         };
-        let dk = dk_iteration(&up, &dko)?;
+        let dk = dk_iteration(&up, &k, &dko)?;
         for it in &dk.iterations {
             println!(
                 "D-K iteration {}: gamma {:.4}  mu peak {:.4}  controller order {}  fit log-error {:.3}",
@@ -146,28 +152,43 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "dk-iteration",
                 dk.controller.nstates(),
                 format!(
-                    "D-K iteration, best of {} iterations (#{})",
-                    dk.iterations.len(),
-                    dk.best + 1
+                    "D-K iteration: best of the starting controller and {} K-steps (#{}, 0 = starting controller)",
+                    dk.iterations.len() - 1,
+                    dk.best
                 ),
                 serde_json::json!({"mu_rp_upper": rdk.rp.peak_upper, "mu_rs_upper": rdk.rs.peak_upper, "iterations": dk.iterations}),
                 &hash,
             ),
         )?;
         kf.save(args.out.join("controller_dk.json"))?;
-        summary["dk"] = serde_json::json!({"iterations": dk.iterations, "best": dk.best + 1, "report": rdk, "samples": sdk});
+        summary["dk"] = serde_json::json!({"iterations": dk.iterations, "best": dk.best, "report": rdk, "samples": sdk});
         final_k = dk.controller;
     }
-    if let Some(order) = args.order {
-        let red =
-            lti::reduction::balanced_truncation(&final_k, lti::reduction::Target::Order(order))?;
+    let target = match (args.order, args.error_bound) {
+        (Some(n), _) => Some(lti::reduction::Target::Order(n)),
+        (None, Some(e)) => Some(lti::reduction::Target::ErrorBound(e)),
+        (None, None) => None,
+    };
+    if let Some(target) = target {
+        let red = lti::reduction::balanced_truncation(&final_k, target)?;
         let (stable, norm) = nominal_norm(&up, &red.system)?;
         let (_, norm_full) = nominal_norm(&up, &final_k)?;
+        // The actual ‖K − K_r‖∞ beside its a-priori bound (stable part only
+        // is truncated, so the difference is stable).
+        let neg = lti::statespace::StateSpace {
+            c: -&red.system.c,
+            d: -&red.system.d,
+            ..red.system.clone()
+        };
+        let error = lti::hinfnorm::hinfnorm(&final_k.parallel(&neg)?)
+            .map(|h| h.value)
+            .unwrap_or(f64::NAN);
         println!(
-            "reduced controller: order {} -> {} (unstable kept {}), a-priori error bound {:.3e}, nominal perf {:.4} (full {:.4}), stable {}",
+            "reduced controller: order {} -> {} (unstable kept {}), ||K - K_r||inf {:.3e} (a-priori bound {:.3e}), nominal perf {:.4} (full {:.4}), stable {}",
             final_k.nstates(),
             red.system.nstates(),
             red.unstable,
+            error,
             red.error_bound,
             norm,
             norm_full,
@@ -197,7 +218,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
         kf.save(args.out.join("controller_reduced.json"))?;
         summary["reduced"] = serde_json::json!({
-            "order": red.system.nstates(), "error_bound": red.error_bound,
+            "order": red.system.nstates(), "error_bound": red.error_bound, "error": error,
             "hankel_singular_values": red.hankel_singular_values,
             "nominally_stable": stable, "nominal_perf": norm, "nominal_perf_full": norm_full,
             "report": rred,
