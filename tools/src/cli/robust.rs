@@ -77,7 +77,8 @@ fn report_line(name: &str, r: &RobustReport) -> String {
 }
 
 /// Runs `smartbeam robust`; writes `mu.csv`, `robust_summary.json` and, as
-/// requested, `controller_dk.json`, `mu_dk.csv`, `controller_reduced.json`.
+/// requested, `controller_dk.json`, `mu_dk.csv`, `controller_reduced.json`,
+/// `mu_reduced.csv`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = crate::config::Config::load(args.config.as_deref())?;
     std::fs::create_dir_all(&args.out)
@@ -201,6 +202,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         };
         if let Some(r) = &rred {
             println!("{}", report_line("reduced", r));
+            write(&args.out.join("mu_reduced.csv"), &r.to_csv())?;
         }
         let kf = fmu_controller::ControllerFile::new(
             &red.system,

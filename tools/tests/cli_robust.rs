@@ -1,0 +1,109 @@
+//! `smartbeam robust --dk --order N` as a user runs it, on a reduced grid
+//! (modes below 30 Hz only) so it stays quick: the files it writes, their
+//! agreement with each other, and that every controller file is one the
+//! controller FMU's reader accepts with the order it claims.
+
+use std::process::Command;
+
+const CONFIG: &str = r#"
+[uncertainty]
+freq_min_hz = 1.0
+freq_max_hz = 30.0
+freq_points = 4
+mode_points = 3
+samples = 16
+
+[[uncertainty.parameters]]
+parameter = "youngs_modulus"
+relative = 0.25
+
+[[uncertainty.parameters]]
+parameter = "density"
+relative = 0.25
+
+[[uncertainty.parameters]]
+parameter = "damping"
+relative = 0.25
+
+[[uncertainty.parameters]]
+parameter = "d31"
+relative = 0.25
+
+[uncertainty.dk]
+max_iterations = 1
+fit_order = 1
+"#;
+
+#[test]
+fn robust_dk_and_reduction_write_consistent_files() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("cfg.toml"), CONFIG).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_smartbeam"))
+        .args([
+            "robust", "--config", "cfg.toml", "--dk", "--order", "30", "--out", "res",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let res = dir.path().join("res");
+    for f in [
+        "mu.csv",
+        "mu_dk.csv",
+        "mu_reduced.csv",
+        "robust_summary.json",
+    ] {
+        assert!(res.join(f).is_file(), "{f} missing:\n{stdout}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(res.join("robust_summary.json")).unwrap())
+            .unwrap();
+    // mu.csv's peak is the summary's RP upper peak.
+    let csv = std::fs::read_to_string(res.join("mu.csv")).unwrap();
+    let peak = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    let rp = summary["hinf"]["rp"]["peak_upper"].as_f64().unwrap();
+    assert!((peak / rp - 1.0).abs() < 1e-5, "csv {peak} vs summary {rp}");
+    // D-K: iteration 0 is the H∞ controller, the best is kept.
+    let its = summary["dk"]["iterations"].as_array().unwrap();
+    assert_eq!(its[0]["iteration"], 0);
+    let best = summary["dk"]["best"].as_u64().unwrap() as usize;
+    let min = its
+        .iter()
+        .map(|i| i["mu_peak"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(its[best]["mu_peak"].as_f64().unwrap(), min);
+    let dk = fmu_controller::ControllerFile::load(res.join("controller_dk.json")).unwrap();
+    assert_eq!(
+        dk.state_space().nstates() as u64,
+        its[best]["controller_order"].as_u64().unwrap()
+    );
+    // Reduction: the order asked for, the a-priori bound holds.
+    let red = fmu_controller::ControllerFile::load(res.join("controller_reduced.json")).unwrap();
+    assert_eq!(
+        red.state_space().nstates(),
+        30.min(dk.state_space().nstates())
+    );
+    let r = &summary["reduced"];
+    let (err, bound) = (
+        r["error"].as_f64().unwrap(),
+        r["error_bound"].as_f64().unwrap(),
+    );
+    assert!(
+        err <= bound * (1.0 + 1e-6),
+        "||K-Kr|| {err} > bound {bound}"
+    );
+    let hsv = r["hankel_singular_values"].as_array().unwrap();
+    assert!(
+        err >= hsv[30].as_f64().unwrap() * (1.0 - 1e-3),
+        "error below sigma_31"
+    );
+}
