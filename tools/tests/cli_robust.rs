@@ -12,22 +12,7 @@ freq_max_hz = 30.0
 freq_points = 4
 mode_points = 3
 samples = 16
-
-[[uncertainty.parameters]]
-parameter = "youngs_modulus"
-relative = 0.25
-
-[[uncertainty.parameters]]
-parameter = "density"
-relative = 0.25
-
-[[uncertainty.parameters]]
-parameter = "damping"
-relative = 0.25
-
-[[uncertainty.parameters]]
-parameter = "d31"
-relative = 0.25
+# the parameter list is the default: E, rho, damping, d31 at +-25 %
 
 [uncertainty.dk]
 max_iterations = 1
