@@ -19,9 +19,11 @@ phase "C-ABI tests of the plant FMU"
 cargo test --release -p fmu-plant --features fmu-export
 phase "C-ABI tests of the controller FMU"
 cargo test --release -p fmu-controller --features fmu-export
-# The fmpy tests package the FMUs with the release `smartbeam` binary.
-phase "release build of smartbeam"
-cargo build --release -p smartbeam-tools
+# The fmpy tests package the FMUs with the release `smartbeam` binary, which
+# `cargo test --release --workspace` has already built into target/release
+# (its integration tests run it). A separate `cargo build -p smartbeam-tools`
+# resolves different dependency features and rebuilt half the graph (~2.5 min).
+test -x target/release/smartbeam || { echo "target/release/smartbeam missing" >&2; exit 1; }
 phase "pytest (fmpy-driven FMU, co-simulation and demo tests)"
 python -m pytest -q tests
 phase "done"
