@@ -809,8 +809,8 @@ fn lower_from_q(
                 }
                 // Illinois false position on Im λ(θ), following the eigenvalue.
                 let (mut a, mut b) = (*pth, th);
-                let (mut la, mut lb) = (*l0, l1);
-                let (mut fa, mut fb) = (la.im, lb.im);
+                let mut la = *l0;
+                let (mut fa, mut fb) = (l0.im, l1.im);
                 let mut side = 0i8;
                 for _ in 0..40 {
                     let mid = if (fb - fa).abs() > 0.0 {
@@ -829,7 +829,6 @@ fn lower_from_q(
                         .min_by(|x, y| (*x - la).norm().total_cmp(&(*y - la).norm()))
                         .unwrap();
                     if lm.im.abs() <= 1e-12 * lm.norm() || (b - a).abs() < 1e-13 {
-                        la = lm;
                         a = mid;
                         b = mid;
                         break;
@@ -844,7 +843,6 @@ fn lower_from_q(
                         side = -1;
                     } else {
                         b = mid;
-                        lb = lm;
                         fb = lm.im;
                         if side == 1 {
                             fa *= 0.5;
@@ -852,7 +850,6 @@ fn lower_from_q(
                         side = 1;
                     }
                 }
-                let _ = (la, lb);
                 let thf = 0.5 * (a + b);
                 let qq = rotated(thf);
                 let ef = eigenvalues(&(mp * &qq))?;

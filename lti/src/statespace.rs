@@ -173,6 +173,17 @@ impl StateSpace {
         })
     }
 
+    /// Difference `self − other` (common input): the parallel connection with
+    /// `other`'s output negated.
+    pub fn difference(&self, other: &StateSpace) -> Result<StateSpace, StateSpaceError> {
+        let neg = StateSpace {
+            c: -&other.c,
+            d: -&other.d,
+            ..other.clone()
+        };
+        self.parallel(&neg)
+    }
+
     /// Block-diagonal append: inputs [u1; u2], outputs [y1; y2], no coupling.
     pub fn append(&self, other: &StateSpace) -> StateSpace {
         StateSpace {
@@ -310,6 +321,17 @@ impl StateSpace {
                 .view((rows.start, cols.start), (rows.len(), cols.len()))
                 .into_owned(),
         }
+    }
+
+    /// The spectral abscissa: the largest real part of the poles (−∞ without
+    /// states). A failed eigenvalue computation (NaN poles) gives +∞, so any
+    /// `max_real_pole() < 0` stability test is false rather than wrong.
+    pub fn max_real_pole(&self) -> f64 {
+        let poles = self.poles();
+        if poles.iter().any(|p| p.re.is_nan()) {
+            return f64::INFINITY;
+        }
+        poles.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// True if every pole has a strictly negative real part.
@@ -471,11 +493,16 @@ mod tests {
         assert_eq!(s.b, m(2, 1, &[1.0, 0.0]));
         assert_eq!(s.c, m(1, 2, &[0.0, 2.0]));
         let p = g1.parallel(&g2).unwrap();
+        let d = g1.difference(&g2).unwrap();
         for z in points() {
             let (a, b) = (g1.eval(z).unwrap()[(0, 0)], g2.eval(z).unwrap()[(0, 0)]);
             assert!((s.eval(z).unwrap()[(0, 0)] - a * b).norm() < 1e-14);
             assert!((p.eval(z).unwrap()[(0, 0)] - (a + b)).norm() < 1e-14);
+            assert!((d.eval(z).unwrap()[(0, 0)] - (a - b)).norm() < 1e-14);
         }
+        // poles −1 and −3 (series), −1 and −3 (parallel): abscissa −1
+        assert!((s.max_real_pole() + 1.0).abs() < 1e-14);
+        assert!((d.max_real_pole() + 1.0).abs() < 1e-14);
         assert!(g1.series(&g1.append(&g2)).is_err());
     }
 

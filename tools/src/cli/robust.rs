@@ -176,12 +176,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let (_, norm_full) = nominal_norm(&up, &final_k)?;
         // The actual ‖K − K_r‖∞ beside its a-priori bound (stable part only
         // is truncated, so the difference is stable).
-        let neg = lti::statespace::StateSpace {
-            c: -&red.system.c,
-            d: -&red.system.d,
-            ..red.system.clone()
-        };
-        let error = lti::hinfnorm::hinfnorm(&final_k.parallel(&neg)?)
+        let error = lti::hinfnorm::hinfnorm(&final_k.difference(&red.system)?)
             .map(|h| h.value)
             .unwrap_or(f64::NAN);
         println!(

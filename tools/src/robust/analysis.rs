@@ -167,13 +167,6 @@ pub fn analysis_mu_options() -> MuOptions {
     }
 }
 
-fn max_real_pole(sys: &StateSpace) -> f64 {
-    sys.poles()
-        .iter()
-        .map(|p| p.re)
-        .fold(f64::NEG_INFINITY, f64::max)
-}
-
 /// Searches the vertices of the parameter box for the smallest scale α at
 /// which `F_l(F_u(P_Δ, α Δ(δ)), K)` is unstable (bisection between the stable
 /// α = 0 and an unstable α ≤ α_max, where α_max keeps every parameter
@@ -206,14 +199,14 @@ pub fn destabilizing_vertex(
             .map(|i| if (v >> i) & 1 == 1 { 1.0 } else { -1.0 })
             .collect();
         let hi0 = best.as_ref().map_or(alpha_max, |(a, _)| *a);
-        if max_real_pole(&closed(&deltas, hi0)?) < 0.0 {
+        if closed(&deltas, hi0)?.max_real_pole() < 0.0 {
             continue;
         }
         let (mut lo, mut hi) = (0.0, hi0);
         // 40 halvings: α to 1e-12 relative, the pole within ~1e-9 of the axis
         for _ in 0..40 {
             let mid = 0.5 * (lo + hi);
-            if max_real_pole(&closed(&deltas, mid)?) < 0.0 {
+            if closed(&deltas, mid)?.max_real_pole() < 0.0 {
                 lo = mid;
             } else {
                 hi = mid;
@@ -258,11 +251,7 @@ pub fn analyze(
     opts: &MuOptions,
 ) -> Result<RobustReport, RobustError> {
     let n = closed_loop(up, k)?;
-    let max_re = n
-        .poles()
-        .iter()
-        .map(|p| p.re)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let max_re = n.max_real_pole();
     if max_re >= 0.0 {
         return Err(RobustError::NominallyUnstable { max_re });
     }
@@ -384,11 +373,7 @@ pub fn sample_check(
         let m = cfg.control.beam_lti(&beam)?;
         let p = GeneralizedPlant::build(&m, &w).packed();
         let cl = p.lft(k, up.nu, up.ny)?;
-        let re = cl
-            .poles()
-            .iter()
-            .map(|p| p.re)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let re = cl.max_real_pole();
         out.samples += 1;
         if re >= 0.0 {
             out.unstable += 1;
