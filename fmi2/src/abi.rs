@@ -293,7 +293,7 @@ unsafe fn instantiate_inner<M: Model>(
     if fmu_type != sys::fmi2Type_fmi2CoSimulation {
         return fail(format!(
             "fmuType {fmu_type} is not supported: {} is a Co-Simulation FMU only",
-            M::MODEL_IDENTIFIER
+            M::IDENTITY.model_identifier
         ));
     }
     let Some(host_guid) = (unsafe { cstr_opt(guid) }) else {
@@ -333,7 +333,7 @@ unsafe fn instantiate_inner<M: Model>(
     };
     inst.log_event(&format!(
         "instantiated {} (resources: {})",
-        M::MODEL_IDENTIFIER,
+        M::IDENTITY.model_identifier,
         res_dir
             .as_ref()
             .map(|p| p.display().to_string())

@@ -3,8 +3,10 @@
 //! once; it never writes `extern "C"` by hand. Each symbol is type-checked against the
 //! `fmi-sys` function-pointer type of the standard's header.
 
-/// Defines the FMI 2.0 C ABI for `$model` (see the module doc). Call it once, in a
-/// cdylib, behind a feature if another FMU crate might be linked into the same binary.
+/// Defines the FMI 2.0 C ABI for `$model` (see the module doc). Call it once, in the
+/// FMU's thin cdylib crate (never in a library other code links: two FMUs' symbols
+/// would clash). The crate's name must be `$model`'s [`crate::FmuIdentity::cdylib_crate`]
+/// (checked at compile time), so the exporter finds the library cargo builds.
 #[macro_export]
 macro_rules! export_fmu2 {
     ($model:ty) => {
@@ -16,6 +18,14 @@ macro_rules! export_fmu2 {
             use $crate::state::Func;
             use $crate::sys;
             type M = $model;
+
+            const _: () = assert!(
+                $crate::identity::const_str_eq(
+                    env!("CARGO_CRATE_NAME"),
+                    <M as $crate::Model>::IDENTITY.cdylib_crate
+                ),
+                "export_fmu2!: this crate's name differs from the model's IDENTITY.cdylib_crate"
+            );
 
             #[no_mangle]
             pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {

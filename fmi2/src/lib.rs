@@ -16,6 +16,7 @@
 
 pub mod abi;
 pub mod export;
+pub mod identity;
 pub mod logging;
 pub mod model;
 pub mod serial;
@@ -23,5 +24,6 @@ pub mod state;
 pub mod uri;
 
 pub use fmi_sys::fmi2 as sys;
+pub use identity::FmuIdentity;
 pub use logging::LOG_CATEGORIES;
 pub use model::{Model, ModelError, Phase, VarType};

@@ -94,8 +94,8 @@ pub enum ModelError {
 /// A model behind the FMI 2.0 Co-Simulation interface. `Clone` is used for
 /// fmi2GetFMUstate snapshots and to remember the post-instantiate model for fmi2Reset.
 pub trait Model: Clone + Send + 'static {
-    /// The `modelIdentifier` (also the shared-library file name).
-    const MODEL_IDENTIFIER: &'static str;
+    /// The FMU's fixed names (model identifier, cdylib crate, resource file).
+    const IDENTITY: crate::FmuIdentity;
 
     /// Creates the model at fmi2Instantiate from its unpacked `resources/` directory
     /// (None if the host gave no location).

@@ -24,7 +24,12 @@ struct Decay {
 const GUID: &str = "{decay-test-0001}";
 
 impl Model for Decay {
-    const MODEL_IDENTIFIER: &'static str = "Decay";
+    const IDENTITY: fmi2::FmuIdentity = fmi2::FmuIdentity {
+        model_name: "Decay",
+        model_identifier: "Decay",
+        cdylib_crate: "abi_toy",
+        resource_file: "none",
+    };
     fn instantiate(_r: Option<&Path>) -> Result<Self, ModelError> {
         Ok(Decay {
             a: 2.0,

@@ -29,6 +29,28 @@ use modeldescription::{BaseUnit, ModelDescriptionBuilder, ScalarVariable, Unit};
 use crate::file::{ControllerFile, RESOURCE_FILE};
 use crate::runtime::{ControllerRuntime, RuntimeError};
 
+/// The controller FMU's fixed names: model identifier, cdylib crate, resource file.
+pub const IDENTITY: fmi2::FmuIdentity = fmi2::FmuIdentity {
+    model_name: "SmartBeamController",
+    model_identifier: "SmartBeamController",
+    cdylib_crate: "fmu_controller_cdylib",
+    resource_file: RESOURCE_FILE,
+};
+
+/// The controller equations in brief, as an HTML fragment for the FMU's
+/// `documentation/index.html` (the exporter adds the variables and the provenance).
+pub const EQUATIONS_HTML: &str = "\
+<p>A continuous-time LTI controller in the paper's positive-feedback convention (the \
+actuator voltage is u = K(s) y), sampled with the inputs held over each communication \
+step (exact zero-order hold) and saturated at &plusmn;u_max:</p>
+<pre>
+x&#775; = A x + B y
+x_{k+1} = A_d(h) x_k + B_d(h) y_k,   [A_d B_d; 0 I] = exp([A B; 0 0] h)
+u_k = sat(C x_k + D y_k),   sat(v)_i = min(max(v_i, &minus;u_max), u_max)
+</pre>
+<p>saturation_count counts the (step, channel) pairs that were saturated.</p>
+";
+
 /// Magic and version of the model part of a serialized FMU state.
 const STATE_MAGIC: &[u8; 4] = b"SBC1";
 
@@ -53,7 +75,7 @@ pub fn model_description(
     file: &ControllerFile,
 ) -> Result<modeldescription::ModelDescription, String> {
     let (ny, nu) = (file.ninputs(), file.noutputs());
-    let mut b = ModelDescriptionBuilder::new("SmartBeamController", "SmartBeamController");
+    let mut b = ModelDescriptionBuilder::new(IDENTITY.model_name, IDENTITY.model_identifier);
     b.description(format!(
         "LTI controller u = sat(K(s) y) of order {} ({} inputs, {} outputs), exact ZOH \
          discretization at the communication step; design: {}",
@@ -62,7 +84,7 @@ pub fn model_description(
         nu,
         file.provenance.method
     ));
-    b.generation_tool(concat!("smartbeam ", env!("CARGO_PKG_VERSION")));
+    fmi2::identity::package_metadata(&mut b);
     {
         let cs = b.co_simulation_mut();
         cs.can_handle_variable_communication_step_size = Some(true);
@@ -186,7 +208,7 @@ fn take_u64(b: &[u8], at: &mut usize) -> Result<u64, ModelError> {
 }
 
 impl Model for ControllerModel {
-    const MODEL_IDENTIFIER: &'static str = "SmartBeamController";
+    const IDENTITY: fmi2::FmuIdentity = IDENTITY;
 
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
         let dir = resources.ok_or_else(|| ModelError::Resource {
@@ -366,5 +388,3 @@ impl Model for ControllerModel {
         Ok(())
     }
 }
-
-fmi2::export_fmu2!(ControllerModel);

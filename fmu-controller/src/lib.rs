@@ -4,8 +4,9 @@
 //!   synthesis tools and read by the FMU at instantiation.
 //! - [`runtime`]: the sampled-data controller (exact ZOH per communication step,
 //!   output saturation, saturation count), FFI-free.
-//! - `fmu` (feature `fmu-export`): the FMI 2.0 Co-Simulation C ABI of the
-//!   controller FMU, built on the shared `fmi2` crate.
+//! - [`fmu`]: the controller FMU's model ([`fmu::ControllerModel`], an
+//!   [`fmi2::Model`]); its C ABI is one `fmi2::export_fmu2!` call in the thin cdylib
+//!   crate `fmu-controller/cdylib`.
 
 pub mod file;
 pub mod runtime;
@@ -13,6 +14,4 @@ pub mod runtime;
 pub use file::{indexed_names, ControllerFile, ControllerFileError, Provenance};
 pub use runtime::{ControllerRuntime, RuntimeError};
 
-/// The controller FMU (C ABI), compiled only with the `fmu-export` feature.
-#[cfg(feature = "fmu-export")]
 pub mod fmu;

@@ -1,5 +1,6 @@
-//! The plant FMU (`SmartBeamPlant`): the value-reference table, the model hooks for the
-//! shared `fmi2` layer, and the one `export_fmu2!` call that defines the C ABI.
+//! The plant FMU (`SmartBeamPlant`): the value-reference table and the model hooks for
+//! the shared `fmi2` layer. The C ABI itself is one `fmi2::export_fmu2!` call in the
+//! thin cdylib crate `fmu-plant/cdylib` ([`IDENTITY`]).
 //!
 //! # Variables
 //! The mesh and patch layout come from `resources/beam.toml` (read at fmi2Instantiate)
@@ -36,10 +37,37 @@ use nalgebra::{DMatrix, DVector};
 use std::path::Path;
 use std::sync::Arc;
 
-/// The model identifier (shared-library name, C symbol prefix in tools).
-pub const MODEL_IDENTIFIER: &str = "SmartBeamPlant";
+/// The plant FMU's fixed names: model identifier, cdylib crate, resource file.
+pub const IDENTITY: fmi2::FmuIdentity = fmi2::FmuIdentity {
+    model_name: "SmartBeamPlant",
+    model_identifier: "SmartBeamPlant",
+    cdylib_crate: "fmu_plant_cdylib",
+    resource_file: "beam.toml",
+};
+/// The model identifier (the archive's and the shared library's file stem).
+pub const MODEL_IDENTIFIER: &str = IDENTITY.model_identifier;
 /// The beam configuration file inside the FMU's `resources/`.
-pub const RESOURCE_FILE: &str = "beam.toml";
+pub const RESOURCE_FILE: &str = IDENTITY.resource_file;
+/// The model equations in brief, as an HTML fragment for the FMU's
+/// `documentation/index.html` (the exporter adds the variables and the configuration).
+pub const EQUATIONS_HTML: &str = "\
+<p>A cantilever (clamped at x = 0, length L, width b, thickness h) of Euler&ndash;Bernoulli \
+elements with Hermite cubic shape functions, two DOF per node (deflection w, rotation \
+&psi; = &part;w/&part;x) and consistent mass; piezo patches bonded on patched elements \
+(bottom: actuator, top: sensor) add to EI and &rho;A.</p>
+<pre>
+M q&#776; + D q&#775; + K q = F*&middot;u + f_wind&middot;p_wind + d + f_base&middot;a_base
+D = &alpha; M + &beta; K (Rayleigh) or modal damping &zeta;
+actuator moment per volt:  M_A = E_p d31 b_A (h + h_A)/2, &minus;M_A / +M_A on the patch's end rotations
+sensor voltage:            V_S = E_p d31 b_S (h + h_S)/2 (&psi;_j &minus; &psi;_i) / C_p,  C_p = &xi;33 b_S &ell; / h_S
+x = [q; q&#775;],  x&#775; = A x + B u_all,  y = C x + D u_all
+</pre>
+<p>q is relative to the support; a_base is the support's absolute acceleration. \
+base_shear / base_moment are the load the beam transmits into its support (+w, +&psi;). \
+Each communication step is integrated exactly with the inputs held (zero-order hold): \
+[A_d B_d; 0 I] = exp([A B; 0 0] h).</p>
+";
+
 /// How many (h, A_d, B_d) triples are cached; a master alternating between a few step
 /// sizes (e.g. a last shortened step) never recomputes an exponential.
 pub const ZOH_CACHE_SIZE: usize = 8;
@@ -295,12 +323,12 @@ pub fn model_description(
     config: &BeamConfig,
     d: &DMatrix<f64>,
 ) -> Result<modeldescription::ModelDescription, ModelError> {
-    let mut b = ModelDescriptionBuilder::new("SmartBeamPlant", MODEL_IDENTIFIER);
+    let mut b = ModelDescriptionBuilder::new(IDENTITY.model_name, MODEL_IDENTIFIER);
     b.description(
         "Piezo-laminated smart cantilever beam (Euler-Bernoulli FE, piezo sensors/actuators), \
          exact zero-order-hold stepping",
-    )
-    .generation_tool(concat!("smartbeam ", env!("CARGO_PKG_VERSION")));
+    );
+    fmi2::identity::package_metadata(&mut b);
     {
         let cs = b.co_simulation_mut();
         cs.can_handle_variable_communication_step_size = Some(true);
@@ -572,7 +600,7 @@ impl PlantFmu {
 }
 
 impl Model for PlantFmu {
-    const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
+    const IDENTITY: fmi2::FmuIdentity = IDENTITY;
 
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
         PlantFmu::from_config(read_config(resources)?)
@@ -723,5 +751,3 @@ impl Model for PlantFmu {
         Ok(())
     }
 }
-
-fmi2::export_fmu2!(PlantFmu);

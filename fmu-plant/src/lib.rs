@@ -1,8 +1,9 @@
-//! `fmu-plant`: the smart-beam finite-element model (FFI-free library) and,
-//! behind the `fmu-export` feature, the plant FMU's C ABI.
+//! `fmu-plant`: the smart-beam finite-element model and the plant FMU's model
+//! ([`fmu::PlantFmu`], an [`fmi2::Model`]), all FFI-free.
 //!
-//! The FMI symbols are only compiled with `--features fmu-export` so that the
-//! `smartbeam` tool can link this crate and `fmu-controller` side by side.
+//! The FMI symbols themselves are defined by the thin cdylib crate
+//! `fmu-plant/cdylib` (one `fmi2::export_fmu2!` call), so the `smartbeam` tool links
+//! this crate and `fmu-controller` side by side without clashing C symbols.
 //!
 //! # The model API
 //! * [`config::BeamConfig`]: the `[beam]` section (geometry, materials, patch
@@ -26,6 +27,4 @@ pub mod config;
 pub use beam::{Beam, BeamStateSpace, ModelError, Modes};
 pub use config::{BeamConfig, ConfigError};
 
-/// The plant FMU (C ABI), compiled only with the `fmu-export` feature.
-#[cfg(feature = "fmu-export")]
 pub mod fmu;

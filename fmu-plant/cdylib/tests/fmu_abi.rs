@@ -1,14 +1,13 @@
-//! In-process C-ABI tests of the plant FMU (run with `--features fmu-export`).
+//! In-process C-ABI tests of the plant FMU: the symbols of its cdylib crate.
 //!
 //! Independent truths: a bare cantilever under a static tip force P has the exact tip
 //! deflection P L³/(3EI) (Hermite elements are nodally exact for nodal loads) and
 //! transmits shear P and moment P·L into its support; an exact ZOH satisfies the
 //! semigroup property Φ(h)Φ(h) = Φ(2h) under a held input.
-#![cfg(feature = "fmu-export")]
-
 use fmi2::sys;
 use fmu_plant::config::BeamConfig;
 use fmu_plant::fmu::*;
+use fmu_plant_cdylib::*;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::sync::Mutex;
 

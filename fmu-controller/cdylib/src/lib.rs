@@ -1,0 +1,7 @@
+//! The `SmartBeamController` FMU's shared library: the 34 FMI 2.0 Co-Simulation
+//! functions (and the packaging hook) for [`fmu_controller::fmu::ControllerModel`],
+//! defined by the shared `fmi2` layer. The model is in `fmu-controller`, the C-ABI
+//! plumbing in `fmi2`. `smartbeam export` packs this library as
+//! `binaries/linux64/SmartBeamController.so`.
+
+fmi2::export_fmu2!(fmu_controller::fmu::ControllerModel);

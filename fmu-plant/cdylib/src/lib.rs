@@ -1,0 +1,7 @@
+//! The `SmartBeamPlant` FMU's shared library: the 34 FMI 2.0 Co-Simulation functions
+//! (and the packaging hook) for [`fmu_plant::fmu::PlantFmu`], defined by the shared
+//! `fmi2` layer. Nothing else lives here: the model is in `fmu-plant`, the C-ABI
+//! plumbing in `fmi2`. `smartbeam export` packs this library as
+//! `binaries/linux64/SmartBeamPlant.so`.
+
+fmi2::export_fmu2!(fmu_plant::fmu::PlantFmu);
