@@ -9,6 +9,7 @@ pub mod cosim;
 pub mod demo;
 pub mod design;
 pub mod export;
+pub mod output;
 pub mod plots;
 pub mod report;
 pub mod robust;

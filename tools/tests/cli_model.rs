@@ -14,7 +14,7 @@ fn smartbeam(args: &[&str], cwd: &Path) -> Output {
 
 #[test]
 fn config_prints_parseable_defaults() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
     let out = smartbeam(&["config"], dir.path());
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
@@ -28,7 +28,7 @@ fn config_prints_parseable_defaults() {
 
 #[test]
 fn model_writes_model_json() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
     let out = smartbeam(&["model", "--out", "res"], dir.path());
     assert!(
         out.status.success(),
@@ -82,7 +82,7 @@ fn model_writes_model_json() {
 
 #[test]
 fn model_with_custom_config() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
     std::fs::write(
         dir.path().join("b.toml"),
         "[beam]\nelements = 8\npatches = []\n",
@@ -102,7 +102,7 @@ fn model_with_custom_config() {
 }
 
 fn assert_fails_naming(toml: &str, parts: &[&str]) {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
     std::fs::write(dir.path().join("bad.toml"), toml).unwrap();
     let out = smartbeam(&["model", "--config", "bad.toml", "--out", "o"], dir.path());
     assert!(!out.status.success(), "accepted {toml}");
@@ -133,7 +133,7 @@ fn model_config_errors() {
 
 #[test]
 fn model_missing_config_file() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
     let out = smartbeam(&["model", "--config", "nope.toml"], dir.path());
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope.toml"));

@@ -21,7 +21,7 @@ fit_order = 1
 
 #[test]
 fn robust_dk_and_reduction_write_consistent_files() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
     std::fs::write(dir.path().join("cfg.toml"), CONFIG).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_smartbeam"))
         .args([

@@ -22,11 +22,12 @@
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 pub use modeldescription::{BaseType, Causality};
 use modeldescription::{ModelDescription, ReadError};
+
+use crate::output::ScratchDir;
 
 /// `fmi2Component`.
 pub type Component = *mut c_void;
@@ -161,39 +162,6 @@ fn status_name(s: Status) -> &'static str {
     }
 }
 
-/// A temporary directory removed on drop.
-#[derive(Debug)]
-pub struct TempDir(PathBuf);
-
-impl TempDir {
-    /// Creates a fresh directory under the system temp dir.
-    pub fn new(tag: &str) -> std::io::Result<TempDir> {
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.subsec_nanos())
-            .unwrap_or(0);
-        let dir = std::env::temp_dir().join(format!(
-            "smartbeam-{tag}-{}-{}-{nanos}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        fs::create_dir_all(&dir)?;
-        Ok(TempDir(dir))
-    }
-
-    /// The directory.
-    pub fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
-
 /// Messages the FMU logged, collected for error reports (the last few are kept)
 /// and echoed to stderr when `echo` is set or the status is Warning or worse.
 #[derive(Debug, Default)]
@@ -299,7 +267,7 @@ pub struct Fmu {
     resource_uri: CString,
     // Field order = drop order: the library is closed before the directory goes.
     _lib: libloading::Library,
-    _dir: TempDir,
+    _dir: ScratchDir,
 }
 
 impl std::fmt::Debug for Fmu {
@@ -334,7 +302,7 @@ impl Fmu {
             err,
         };
         let file = fs::File::open(&path).map_err(|e| io("open", e))?;
-        let dir = TempDir::new("fmu").map_err(|e| io("create temporary directory", e))?;
+        let dir = ScratchDir::new("fmu").map_err(|e| io("create temporary directory", e.source))?;
         let mut zip = zip::ZipArchive::new(file).map_err(|err| ImportError::Zip {
             path: path.clone(),
             err,
@@ -639,7 +607,7 @@ mod tests {
             e.contains("/nonexistent/x.fmu") && e.contains("open"),
             "{e}"
         );
-        let dir = TempDir::new("test").unwrap();
+        let dir = ScratchDir::new("test").unwrap();
         let bogus = dir.path().join("bogus.fmu");
         fs::write(&bogus, b"not a zip").unwrap();
         let e = Fmu::open(&bogus).unwrap_err().to_string();
@@ -663,7 +631,7 @@ mod tests {
 
     #[test]
     fn model_description_errors_come_from_the_reader() {
-        let dir = TempDir::new("test").unwrap();
+        let dir = ScratchDir::new("test").unwrap();
         // Malformed XML: the modeldescription reader's error, with the archive named.
         let p = fmu_with_xml(dir.path(), "bad.fmu", "<fmiModelDescription fmiVersion=");
         let e = Fmu::open(&p).unwrap_err();

@@ -495,7 +495,7 @@ mod tests {
         for k in 0..=300 {
             text.push_str(&format!("{},{}\n", k as f64 * h, speed(k)));
         }
-        let dir = importer::TempDir::new("wind-test").unwrap();
+        let dir = crate::output::ScratchDir::new("wind-test").unwrap();
         let p = dir.path().join("w.csv");
         std::fs::write(&p, &text).unwrap();
         let w = WindPressure::read(&p, h, &cfg).unwrap();

@@ -9,11 +9,8 @@
 //! turbulence and not to a wind switched on in one step, the pressure is faded
 //! in over the first [`DemoOptions::ramp`] seconds with a raised cosine
 //! ½(1 − cos(π t / T_r)) (both runs see the same load; `--ramp 0` gives the step).
-//! The FMU libraries are reused between runs while their sources are
-//! unchanged ([`libcache`]).
-
-/// Reuse of already-built FMU libraries.
-pub mod libcache;
+//! The FMUs are packaged from the prebuilt libraries next to the program
+//! ([`crate::export::library`]): the demo never compiles anything.
 
 use crate::config::Config;
 use crate::cosim::{self, CosimResult, CosimSpec};
@@ -84,8 +81,8 @@ pub struct DemoSummary {
     pub saturation_count: f64,
     /// Wall-clock seconds per stage.
     pub timing: Vec<(String, f64)>,
-    /// Where each FMU library came from (model identifier, source).
-    pub fmu_libraries: Vec<(String, libcache::LibrarySource)>,
+    /// The prebuilt library each FMU was packaged from (model identifier, path).
+    pub fmu_libraries: Vec<(String, String)>,
 }
 
 /// One node's peak and RMS deflection, open vs closed loop.
@@ -172,8 +169,7 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         cfg.control.u_max,
         &format!("sha256:{}", cfg.beam.config_hash()),
     )?;
-    let controller_json = out.join("controller.json");
-    kf.save(&controller_json)?;
+    kf.save(out.join("controller.json"))?;
     let fig14 = design.fig14(&grid);
     std::fs::write(out.join("fig14_sigma_weighted.csv"), fig14.to_csv())?;
     let fig16 = design.fig16(&grid).transpose()?;
@@ -194,18 +190,13 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         anyhow::bail!("ramp = {} s must be finite and >= 0", opts.ramp);
     }
     let mut fmu_libraries = Vec::new();
-    for lib in [libcache::PLANT, libcache::CONTROLLER] {
-        let src = libcache::prepare(&lib)
-            .with_context(|| format!("preparing the {} library", lib.model_identifier))?;
-        fmu_libraries.push((lib.model_identifier.to_string(), src));
+    for id in [fmu_plant::fmu::IDENTITY, fmu_controller::fmu::IDENTITY] {
+        let so = crate::export::library::locate(&id)?;
+        fmu_libraries.push((id.model_identifier.to_string(), so.display().to_string()));
     }
     let plant_fmu = crate::export::export_plant(&cfg.beam, out)?;
-    let ctrl_fmu = crate::export::controller::export_controller(&controller_json, out)?;
-    let how: Vec<String> = fmu_libraries
-        .iter()
-        .map(|(m, s)| format!("{m} {}", serde_json::to_string(s).unwrap_or_default()))
-        .collect();
-    st.end(&format!("libraries: {}", how.join(", ")));
+    let ctrl_fmu = crate::export::controller::export_controller_file(&kf, out)?;
+    st.end("SmartBeamPlant.fmu, SmartBeamController.fmu");
 
     st.begin("wind");
     let wind = crate::wind::load(&cfg.wind)?;
@@ -583,17 +574,8 @@ fn write_report(out: &Path, s: &DemoSummary) -> anyhow::Result<()> {
             format!("{:.2}", 100.0 * (1.0 - t.rms_closed / t.rms_open)),
         ));
     }
-    for (m, src) in &s.fmu_libraries {
-        summary.push((
-            format!("{m} library"),
-            match src {
-                libcache::LibrarySource::UserOverride => "prebuilt (override variable)",
-                libcache::LibrarySource::Cached => "reused from cache (sources unchanged)",
-                libcache::LibrarySource::Built => "built by cargo in this run",
-                libcache::LibrarySource::Uncached => "built by the exporter (no cache)",
-            }
-            .to_string(),
-        ));
+    for (m, so) in &s.fmu_libraries {
+        summary.push((format!("{m} library"), so.clone()));
     }
     let figures = [
         ("fig10_wind.png", "Fig. 10: wind speed and the wind load applied to the beam"),

@@ -1,24 +1,22 @@
-//! Packaging of the controller FMU: `SmartBeamController.fmu` with the
-//! controller file as `resources/controller.json`.
+//! Packaging of the controller FMU: `SmartBeamController.fmu` with the controller file
+//! as `resources/controller.json`.
 //!
-//! The file is validated ([`fmu_controller::ControllerFile::load`]) and re-written
-//! in canonical form, the release cdylib of `fmu-controller` is built with the
-//! `fmu-export` feature (or taken from `$SMARTBEAM_CONTROLLER_SO`), and the
-//! modelDescription.xml is asked from that library for exactly those resources,
-//! so the XML, the binary and the resources always agree.
+//! The file is validated and re-written in canonical form; the prebuilt controller
+//! library is asked for its modelDescription.xml for exactly those resources, so the
+//! XML, the binary and the resources always agree. The documentation page carries the
+//! controller's provenance.
 
 use std::path::{Path, PathBuf};
 
 use fmu_controller::ControllerFile;
 
-use super::{build_fmu_library, model_description_from_library, package_fmu, ExportError};
-use crate::cosim::importer::TempDir;
+use super::{export_fmu, ExportError};
 
 /// The model identifier of the controller FMU.
-pub const MODEL_IDENTIFIER: &str = "SmartBeamController";
+pub const MODEL_IDENTIFIER: &str = fmu_controller::fmu::IDENTITY.model_identifier;
 
-/// Validates `controller` and writes `<out_dir>/SmartBeamController.fmu`
-/// (atomically); returns its path.
+/// Validates the controller file at `controller` and writes
+/// `<out_dir>/SmartBeamController.fmu` (atomically); returns its path.
 pub fn export_controller(controller: &Path, out_dir: &Path) -> Result<PathBuf, ExportError> {
     let file = ControllerFile::load(controller).map_err(|e| ExportError::Model(e.to_string()))?;
     export_controller_file(&file, out_dir)
@@ -31,33 +29,32 @@ pub fn export_controller_file(
 ) -> Result<PathBuf, ExportError> {
     file.validate()
         .map_err(|e| ExportError::Model(e.to_string()))?;
-    let scratch = TempDir::new("export-controller").map_err(|source| ExportError::Io {
-        action: "creating a temporary directory",
-        path: std::env::temp_dir().display().to_string(),
-        source,
-    })?;
-    let res_dir = scratch.path().join("resources");
-    let json = file.to_json_string();
-    std::fs::create_dir_all(&res_dir)
-        .and_then(|()| std::fs::write(res_dir.join(fmu_controller::file::RESOURCE_FILE), &json))
-        .map_err(|source| ExportError::Io {
-            action: "writing",
-            path: res_dir.display().to_string(),
-            source,
-        })?;
-    let so = build_fmu_library(
-        "fmu-controller",
-        "SMARTBEAM_CONTROLLER_SO",
-        &scratch.path().join(format!("{MODEL_IDENTIFIER}.so")),
-    )?;
-    let xml = model_description_from_library(&so, &res_dir)?;
-    package_fmu(
-        MODEL_IDENTIFIER,
-        &so,
-        &xml,
+    let p = &file.provenance;
+    let provenance = format!(
+        "method:            {}\ngamma:             {}\norder:             {}\n\
+         created:           {}\nplant config hash: {}\nu_max:             {} V\n\
+         inputs:            {}\noutputs:           {}\nnotes:             {}",
+        p.method,
+        p.gamma.map(|g| g.to_string()).unwrap_or_else(|| "–".into()),
+        p.order,
+        p.created,
+        p.plant_config_hash,
+        file.u_max,
+        file.inputs.join(", "),
+        file.outputs.join(", "),
+        p.notes,
+    );
+    let id = fmu_controller::fmu::IDENTITY;
+    export_fmu(
+        &id,
         &[(
-            fmu_controller::file::RESOURCE_FILE.to_string(),
-            json.into_bytes(),
+            id.resource_file.to_string(),
+            file.to_json_string().into_bytes(),
+        )],
+        fmu_controller::fmu::EQUATIONS_HTML,
+        vec![(
+            "Controller provenance (resources/controller.json)",
+            provenance,
         )],
         out_dir,
     )

@@ -5,25 +5,31 @@
 //! modelDescription.xml
 //! binaries/linux64/<modelIdentifier>.so
 //! resources/…
+//! documentation/index.html
 //! ```
-//! The shared library is the FMU crate's release cdylib built with its `fmu-export`
-//! feature ([`build_fmu_library`]; `SMARTBEAM_PLANT_SO` / `SMARTBEAM_CONTROLLER_SO` may
-//! point at a prebuilt one). modelDescription.xml is not written here: it is asked from
-//! the library itself ([`model_description_from_library`], through the non-FMI symbol
-//! `smartbeam_fmu_model_description`), with the same resources the FMU will carry, so
-//! XML, GUID and binary are generated from one value-reference table. [`package_fmu`]
-//! writes the archive to a temporary file in the output directory and renames it into
-//! place, so a failure never leaves a half-written `.fmu`.
+//! The shared library is the FMU's prebuilt cdylib, found next to the running program
+//! ([`library`]); exporting only zips, it never compiles. modelDescription.xml is not
+//! written here: it is asked from that library itself ([`model_description_from_library`],
+//! through the non-FMI symbol `smartbeam_fmu_model_description`) for the same resources
+//! the FMU will carry, so XML, GUID and binary come from one value-reference table. The
+//! exporter only stamps `generationDateAndTime` (the GUID does not depend on it) and
+//! adds `documentation/index.html` ([`docs`]). [`package_fmu`] writes the archive
+//! atomically ([`crate::output`]): a failure never leaves a half-written `.fmu`.
 
-/// The controller FMU's packaging (engineer C).
 pub mod controller;
+pub mod docs;
+pub mod library;
 
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-/// What can go wrong while building or packaging an FMU.
+use fmi2::FmuIdentity;
+use modeldescription::ModelDescription;
+
+use crate::output::{self, OutputError, ScratchDir};
+
+/// What can go wrong while packaging an FMU.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
     /// A file or directory operation failed.
@@ -36,13 +42,20 @@ pub enum ExportError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// `cargo build` failed or produced no cdylib.
-    #[error("building the {crate_name} FMU library failed: {message}")]
-    Build {
-        /// The crate.
-        crate_name: String,
-        /// What happened.
-        message: String,
+    /// Writing an output failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The prebuilt FMU library is not where the running program expects it.
+    #[error(
+        "the prebuilt {model_identifier} library was not found (tried {tried}); build the \
+         workspace (`cargo build --release --workspace`) or install smartbeam with \
+         `scripts/install.sh PREFIX`, which put it next to the smartbeam binary"
+    )]
+    LibraryNotFound {
+        /// The FMU.
+        model_identifier: String,
+        /// The paths tried, in order.
+        tried: String,
     },
     /// The shared library could not be loaded or lacks the smartbeam symbols.
     #[error("shared library `{path}`: {message}")]
@@ -65,167 +78,86 @@ pub enum ExportError {
     },
 }
 
-/// Maps an I/O error to [`ExportError::Io`] naming the action and the path.
-pub(crate) fn io(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> ExportError {
-    let path = path.display().to_string();
-    move |source| ExportError::Io {
-        action,
-        path,
-        source,
-    }
-}
+/// One file of an FMU's `resources/` folder: (path relative to `resources/`, content).
+pub type Resource = (String, Vec<u8>);
 
-/// The platform directory of FMI 2.0 binaries on this host.
-pub const PLATFORM_DIR: &str = "linux64";
-
-/// Writes `<out_dir>/<model_identifier>.fmu` from a shared library, the XML text and
-/// resource files `(relative path under resources/, bytes)`; atomic (temp file + rename).
-/// Returns the path of the archive.
+/// Writes `<out_dir>/<modelIdentifier>.fmu` from the library at `so_path`, the XML text,
+/// the resource files and the documentation page; atomic, `out_dir` is created if
+/// missing. Returns the path of the archive.
 pub fn package_fmu(
-    model_identifier: &str,
+    identity: &FmuIdentity,
     so_path: &Path,
     xml: &str,
-    resources: &[(String, Vec<u8>)],
+    resources: &[Resource],
+    documentation_html: &str,
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
-    std::fs::create_dir_all(out_dir).map_err(io("creating directory", out_dir))?;
-    let so = std::fs::read(so_path).map_err(io("reading shared library", so_path))?;
-    let target = out_dir.join(format!("{model_identifier}.fmu"));
-    let tmp = out_dir.join(format!(
-        ".{model_identifier}.fmu.tmp-{}-{}",
-        std::process::id(),
-        unique_suffix()
-    ));
-    let result = write_zip(&tmp, model_identifier, &so, xml, resources)
-        .and_then(|()| std::fs::rename(&tmp, &target).map_err(io("renaming into", &target)));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map(|()| target)
-}
-
-fn unique_suffix() -> u128 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_nanos())
-        .unwrap_or(0)
-}
-
-fn write_zip(
-    path: &Path,
-    model_identifier: &str,
-    so: &[u8],
-    xml: &str,
-    resources: &[(String, Vec<u8>)],
-) -> Result<(), ExportError> {
-    let zerr = |e: zip::result::ZipError| ExportError::Zip {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    };
-    let file = std::fs::File::create(path).map_err(io("creating", path))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .unix_permissions(0o644);
-    let so_opts = opts.unix_permissions(0o755);
-    zip.start_file("modelDescription.xml", opts).map_err(zerr)?;
-    zip.write_all(xml.as_bytes()).map_err(io("writing", path))?;
-    zip.add_directory("binaries/", opts).map_err(zerr)?;
-    zip.add_directory(format!("binaries/{PLATFORM_DIR}/"), opts)
-        .map_err(zerr)?;
-    zip.start_file(
-        format!("binaries/{PLATFORM_DIR}/{model_identifier}.so"),
-        so_opts,
-    )
-    .map_err(zerr)?;
-    zip.write_all(so).map_err(io("writing", path))?;
-    zip.add_directory("resources/", opts).map_err(zerr)?;
-    for (name, bytes) in resources {
-        if name.starts_with('/') || name.split('/').any(|c| c == "..") {
+    for (name, _) in resources {
+        if name.is_empty() || name.starts_with('/') || name.split('/').any(|c| c == "..") {
             return Err(ExportError::Zip {
-                path: path.display().to_string(),
+                path: out_dir.join(identity.archive_file()).display().to_string(),
                 message: format!(
                     "resource name `{name}` must be a relative path inside resources/"
                 ),
             });
         }
-        zip.start_file(format!("resources/{name}"), opts)
-            .map_err(zerr)?;
-        zip.write_all(bytes).map_err(io("writing", path))?;
     }
-    let f = zip.finish().map_err(zerr)?;
-    f.sync_all().map_err(io("syncing", path))?;
+    let so = std::fs::read(so_path).map_err(|source| ExportError::Io {
+        action: "reading shared library",
+        path: so_path.display().to_string(),
+        source,
+    })?;
+    output::create_dir(out_dir)?;
+    let target = out_dir.join(identity.archive_file());
+    let mut zip_error = None;
+    let written = output::write_atomic_with(&target, |w| {
+        write_zip(w, identity, &so, xml, resources, documentation_html).map_err(|e| {
+            let msg = e.to_string();
+            zip_error = Some(e);
+            std::io::Error::other(msg)
+        })
+    });
+    match (written, zip_error) {
+        (Ok(()), _) => Ok(target),
+        (Err(_), Some(e)) => Err(ExportError::Zip {
+            path: target.display().to_string(),
+            message: e.to_string(),
+        }),
+        (Err(e), None) => Err(e.into()),
+    }
+}
+
+fn write_zip<W: Write + std::io::Seek>(
+    w: W,
+    identity: &FmuIdentity,
+    so: &[u8],
+    xml: &str,
+    resources: &[Resource],
+    documentation_html: &str,
+) -> zip::result::ZipResult<()> {
+    let mut zip = zip::ZipWriter::new(w);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o644);
+    zip.start_file("modelDescription.xml", opts)?;
+    zip.write_all(xml.as_bytes())?;
+    zip.add_directory("binaries/", opts)?;
+    zip.add_directory(format!("binaries/{}/", fmi2::identity::PLATFORM), opts)?;
+    zip.start_file(
+        identity.binary_path_in_archive(),
+        opts.unix_permissions(0o755),
+    )?;
+    zip.write_all(so)?;
+    zip.add_directory("resources/", opts)?;
+    for (name, bytes) in resources {
+        zip.start_file(format!("resources/{name}"), opts)?;
+        zip.write_all(bytes)?;
+    }
+    zip.add_directory("documentation/", opts)?;
+    zip.start_file("documentation/index.html", opts)?;
+    zip.write_all(documentation_html.as_bytes())?;
+    zip.finish()?;
     Ok(())
-}
-
-/// The workspace root: `$SMARTBEAM_ROOT` (set by scripts/env.sh) or the directory this
-/// crate was compiled in.
-pub fn workspace_root() -> PathBuf {
-    if let Some(r) = std::env::var_os("SMARTBEAM_ROOT") {
-        return PathBuf::from(r);
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."))
-}
-
-/// Builds `cargo build --release -p <crate_name> --features fmu-export`, finds the
-/// cdylib in cargo's JSON messages and copies it at once to `dest` (a later feature-less
-/// build of `tools` would overwrite target/release/lib<…>.so). If the environment
-/// variable `env_override` names a file, that prebuilt library is copied instead.
-pub fn build_fmu_library(
-    crate_name: &str,
-    env_override: &str,
-    dest: &Path,
-) -> Result<PathBuf, ExportError> {
-    if let Some(p) = std::env::var_os(env_override) {
-        let p = PathBuf::from(p);
-        std::fs::copy(&p, dest).map_err(io("copying prebuilt library", &p))?;
-        return Ok(dest.to_path_buf());
-    }
-    let berr = |message: String| ExportError::Build {
-        crate_name: crate_name.into(),
-        message,
-    };
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let out = Command::new(&cargo)
-        .current_dir(workspace_root())
-        .args([
-            "build",
-            "--release",
-            "-p",
-            crate_name,
-            "--features",
-            "fmu-export",
-        ])
-        .args(["--message-format=json-render-diagnostics"])
-        .stderr(std::process::Stdio::inherit())
-        .output()
-        .map_err(|e| berr(format!("cannot run {}: {e}", cargo.to_string_lossy())))?;
-    if !out.status.success() {
-        return Err(berr(format!("cargo exited with {}", out.status)));
-    }
-    let lib_name = crate_name.replace('-', "_");
-    let mut found = None;
-    for line in String::from_utf8_lossy(&out.stdout).lines() {
-        let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
-            continue;
-        };
-        if v["reason"] != "compiler-artifact" || v["target"]["name"] != lib_name.as_str() {
-            continue;
-        }
-        if let Some(files) = v["filenames"].as_array() {
-            for f in files.iter().filter_map(|f| f.as_str()) {
-                if f.ends_with(".so") {
-                    found = Some(PathBuf::from(f));
-                }
-            }
-        }
-    }
-    let so = found.ok_or_else(|| berr("cargo reported no .so artifact".into()))?;
-    std::fs::copy(&so, dest).map_err(io("copying", &so))?;
-    Ok(dest.to_path_buf())
 }
 
 type DescribeFn = unsafe extern "C" fn(*const c_char, *mut *mut c_char) -> c_int;
@@ -245,12 +177,9 @@ pub fn model_description_from_library(
     let lib = unsafe { libloading::Library::new(so) }.map_err(|e| lerr(e.to_string()))?;
     // SAFETY: the symbol types are those `fmi2::export_fmu2!` defines.
     let (describe, free) = unsafe {
-        let d: libloading::Symbol<DescribeFn> =
-            lib.get(b"smartbeam_fmu_model_description\0").map_err(|e| {
-                lerr(format!(
-                    "not a smartbeam FMU library (built without `fmu-export`?): {e}"
-                ))
-            })?;
+        let d: libloading::Symbol<DescribeFn> = lib
+            .get(b"smartbeam_fmu_model_description\0")
+            .map_err(|e| lerr(format!("not a smartbeam FMU library: {e}")))?;
         let f: libloading::Symbol<FreeFn> = lib
             .get(b"smartbeam_fmu_free_string\0")
             .map_err(|e| lerr(e.to_string()))?;
@@ -258,7 +187,8 @@ pub fn model_description_from_library(
             .map_err(|e| lerr(format!("no FMI symbols: {e}")))?;
         (*d, *f)
     };
-    let uri = CString::new(fmi2_uri(resources_dir)).map_err(|e| lerr(e.to_string()))?;
+    let uri =
+        CString::new(fmi2::uri::uri_from_dir(resources_dir)).map_err(|e| lerr(e.to_string()))?;
     let mut out: *mut c_char = std::ptr::null_mut();
     // SAFETY: valid C string in, out-pointer to our local.
     let code = unsafe { describe(uri.as_ptr(), &mut out) };
@@ -269,6 +199,7 @@ pub fn model_description_from_library(
     let text = unsafe { CStr::from_ptr(out) }
         .to_string_lossy()
         .into_owned();
+    // SAFETY: `out` came from the library's allocator; it frees it.
     unsafe { free(out) };
     drop(lib);
     if code != 0 {
@@ -277,43 +208,66 @@ pub fn model_description_from_library(
     Ok(text)
 }
 
-/// `file:///…/` URI of a directory (percent-encoded).
-fn fmi2_uri(dir: &Path) -> String {
-    let mut s = String::from("file://");
-    for b in dir.to_string_lossy().bytes() {
-        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
-            s.push(b as char);
-        } else {
-            s.push_str(&format!("%{b:02X}"));
-        }
-    }
-    s.push('/');
-    s
+/// The `generationDateAndTime` stamped on exported FMUs: `$SOURCE_DATE_EPOCH` (the
+/// reproducible-builds convention, seconds since 1970) if set, else now; UTC, seconds.
+pub fn generation_date_and_time() -> String {
+    date_and_time(std::env::var("SOURCE_DATE_EPOCH").ok().as_deref())
 }
 
-/// A scratch directory removed on drop.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(tag: &str) -> Result<Self, ExportError> {
-        let p = std::env::temp_dir().join(format!(
-            "smartbeam-export-{tag}-{}-{}",
-            std::process::id(),
-            unique_suffix()
-        ));
-        std::fs::create_dir_all(&p).map_err(io("creating directory", &p))?;
-        Ok(Scratch(p))
-    }
+/// The stamp for a `SOURCE_DATE_EPOCH` value (now if absent or not an integer).
+fn date_and_time(source_date_epoch: Option<&str>) -> String {
+    let t = source_date_epoch
+        .and_then(|s| s.trim().parse::<i64>().ok())
+        .and_then(|s| chrono::DateTime::from_timestamp(s, 0))
+        .unwrap_or_else(chrono::Utc::now);
+    t.format("%Y-%m-%dT%H:%M:%SZ").to_string()
 }
 
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+/// Exports one FMU: its library (located next to the program), the XML the library
+/// gives for `resources`, the generation date, and the documentation page built from
+/// that XML, the model's equations and `doc_blocks`.
+fn export_fmu(
+    identity: &FmuIdentity,
+    resources: &[Resource],
+    equations_html: &str,
+    doc_blocks: Vec<(&str, String)>,
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
+    let so = library::locate(identity)?;
+    let scratch = ScratchDir::new(&format!("export-{}", identity.model_identifier))?;
+    let res_dir = scratch.path().join("resources");
+    output::create_dir(&res_dir)?;
+    for (name, bytes) in resources {
+        output::write_atomic(&res_dir.join(name), bytes)?;
     }
+    let xml = model_description_from_library(&so, &res_dir)?;
+    let mut md = ModelDescription::from_xml_str(&xml).map_err(|e| ExportError::Library {
+        path: so.display().to_string(),
+        message: format!("its modelDescription.xml does not read back: {e}"),
+    })?;
+    md.generation_date_and_time = Some(generation_date_and_time());
+    md.check_guid().map_err(|e| ExportError::Library {
+        path: so.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let page = docs::index_html(
+        &md,
+        &docs::DocExtras {
+            equations_html,
+            blocks: doc_blocks,
+        },
+    );
+    package_fmu(
+        identity,
+        &so,
+        &md.to_xml_string(),
+        resources,
+        &page,
+        out_dir,
+    )
 }
 
-/// Builds (or takes from `$SMARTBEAM_PLANT_SO`) the plant library and writes
-/// `<out_dir>/SmartBeamPlant.fmu` with `resources/beam.toml` = `config`.
+/// Writes `<out_dir>/SmartBeamPlant.fmu` with `resources/beam.toml` = `config`.
 pub fn export_plant(
     config: &fmu_plant::config::BeamConfig,
     out_dir: &Path,
@@ -321,27 +275,18 @@ pub fn export_plant(
     config
         .validate()
         .map_err(|e| ExportError::Model(e.to_string()))?;
-    let scratch = Scratch::new("plant")?;
-    let res_dir = scratch.0.join("resources");
-    std::fs::create_dir_all(&res_dir).map_err(io("creating directory", &res_dir))?;
+    let body = config.to_toml_string();
     let toml = format!(
         "# Beam configuration of this SmartBeamPlant FMU (read at fmi2Instantiate).\n\
          # The mesh and patch layout fix the variable list; the values are the\n\
-         # parameters' start values.\n{}",
-        config.to_toml_string()
+         # parameters' start values.\n{body}"
     );
-    std::fs::write(res_dir.join("beam.toml"), &toml).map_err(io("writing", &res_dir))?;
-    let so = build_fmu_library(
-        "fmu-plant",
-        "SMARTBEAM_PLANT_SO",
-        &scratch.0.join("SmartBeamPlant.so"),
-    )?;
-    let xml = model_description_from_library(&so, &res_dir)?;
-    package_fmu(
-        "SmartBeamPlant",
-        &so,
-        &xml,
-        &[("beam.toml".to_string(), toml.into_bytes())],
+    let id = fmu_plant::fmu::IDENTITY;
+    export_fmu(
+        &id,
+        &[(id.resource_file.to_string(), toml.into_bytes())],
+        fmu_plant::fmu::EQUATIONS_HTML,
+        vec![("Beam configuration (resources/beam.toml)", body)],
         out_dir,
     )
 }
@@ -351,50 +296,62 @@ mod tests {
     use super::*;
     use std::io::Read;
 
+    const ID: FmuIdentity = FmuIdentity {
+        model_name: "M",
+        model_identifier: "M",
+        cdylib_crate: "m_cdylib",
+        resource_file: "m.txt",
+    };
+
     #[test]
     fn package_layout_and_atomicity() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::output::ScratchDir::new("test").unwrap();
         let so = dir.path().join("x.so");
         std::fs::write(&so, b"\x7fELF fake").unwrap();
         let out = dir.path().join("out");
         let p = package_fmu(
-            "M",
+            &ID,
             &so,
             "<xml/>",
             &[("a/b.txt".into(), b"hi".to_vec())],
+            "<html/>",
             &out,
         )
         .unwrap();
         assert_eq!(p, out.join("M.fmu"));
         let mut z = zip::ZipArchive::new(std::fs::File::open(&p).unwrap()).unwrap();
-        let mut s = String::new();
-        z.by_name("modelDescription.xml")
-            .unwrap()
-            .read_to_string(&mut s)
-            .unwrap();
-        assert_eq!(s, "<xml/>");
-        let mut b = Vec::new();
-        z.by_name("binaries/linux64/M.so")
-            .unwrap()
-            .read_to_end(&mut b)
-            .unwrap();
-        assert_eq!(b, b"\x7fELF fake");
-        assert!(z.by_name("resources/a/b.txt").is_ok());
-        // failure (bad resource name) leaves neither the target nor a temp file behind
-        let e = package_fmu("N", &so, "<xml/>", &[("../evil".into(), vec![])], &out);
-        assert!(e.is_err());
+        let mut read = |name: &str| {
+            let mut b = Vec::new();
+            z.by_name(name).unwrap().read_to_end(&mut b).unwrap();
+            b
+        };
+        assert_eq!(read("modelDescription.xml"), b"<xml/>");
+        assert_eq!(read("binaries/linux64/M.so"), b"\x7fELF fake");
+        assert_eq!(read("resources/a/b.txt"), b"hi");
+        assert_eq!(read("documentation/index.html"), b"<html/>");
+        // failure (bad resource name) leaves the old archive and no temp file behind
+        let before = std::fs::read(&p).unwrap();
+        let e = package_fmu(&ID, &so, "<y/>", &[("../evil".into(), vec![])], "", &out);
+        assert!(e.unwrap_err().to_string().contains("../evil"));
         let names: Vec<_> = std::fs::read_dir(&out)
             .unwrap()
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("M.fmu")]);
-        // missing library: clear error naming it
-        let e = package_fmu("M", &dir.path().join("nope.so"), "", &[], &out).unwrap_err();
+        assert_eq!(std::fs::read(&p).unwrap(), before);
+        // missing library: clear error naming it, and no output directory made
+        let out2 = dir.path().join("out2");
+        let e = package_fmu(&ID, &dir.path().join("nope.so"), "", &[], "", &out2).unwrap_err();
         assert!(e.to_string().contains("nope.so"));
+        assert!(!out2.exists());
     }
 
     #[test]
-    fn uri_is_percent_encoded() {
-        assert_eq!(fmi2_uri(Path::new("/tmp/a b%")), "file:///tmp/a%20b%25/");
+    fn generation_date_honours_source_date_epoch() {
+        assert_eq!(date_and_time(Some("1700000000")), "2023-11-14T22:13:20Z");
+        let now = date_and_time(None);
+        assert_eq!(date_and_time(Some("not a number")).len(), 20);
+        assert_eq!(now.len(), 20);
+        assert!(now.ends_with('Z'));
     }
 }

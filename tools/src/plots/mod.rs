@@ -373,7 +373,7 @@ mod tests {
 
     #[test]
     fn writes_a_png_with_log_axes() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::output::ScratchDir::new("test").unwrap();
         let path = dir.path().join("p.png");
         let f: Vec<f64> = (0..200)
             .map(|i| 10f64.powf(-1.0 + 4.0 * i as f64 / 199.0))
@@ -464,7 +464,7 @@ mod tests {
 
     #[test]
     fn log_axis_without_positive_data_is_refused() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::output::ScratchDir::new("test").unwrap();
         let path = dir.path().join("q.png");
         let p = Panel {
             title: "bad".into(),

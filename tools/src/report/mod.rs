@@ -50,7 +50,8 @@ pub struct Report {
     pub files: Vec<(String, String)>,
 }
 
-fn esc(s: &str) -> String {
+/// Escapes text for HTML element content and attribute values.
+pub fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

@@ -256,7 +256,7 @@ mod tests {
 
     #[test]
     fn csv_written_atomically_and_readable() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::output::ScratchDir::new("test").unwrap();
         let path = dir.path().join("w.csv");
         let cfg = WindConfig {
             duration: 2.0,

@@ -1,0 +1,232 @@
+//! The one way every command writes its outputs: atomically, and with scratch
+//! directories that never outlive the run that made them.
+//!
+//! * [`write_atomic`] / [`write_atomic_with`]: the bytes go to a hidden temporary file
+//!   in the target's own directory (`.<name>.tmp-<pid>-<n>`), are flushed and fsynced,
+//!   and the file is renamed over the target. A failure at any point (a full disk, a
+//!   file-size limit, an error of the writer closure) removes the temporary file and
+//!   leaves an existing target exactly as it was; readers never see a partial file.
+//! * [`ScratchDir`]: a directory removed on drop. Its name carries the creating
+//!   process's id, so [`ScratchDir::new_in`] also removes what a killed run (whose
+//!   process is gone) left behind in the same parent, as does [`write_atomic_with`]
+//!   for temporary files.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// A failed write, naming the path and what was being done.
+#[derive(Debug, thiserror::Error)]
+#[error("{action} `{path}`: {source}")]
+pub struct OutputError {
+    /// What was being done (`writing`, `renaming into`, …).
+    pub action: &'static str,
+    /// The file or directory concerned.
+    pub path: PathBuf,
+    /// The operating system's error.
+    #[source]
+    pub source: std::io::Error,
+}
+
+fn err(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> OutputError {
+    let path = path.to_path_buf();
+    move |source| OutputError {
+        action,
+        path,
+        source,
+    }
+}
+
+/// A number unique within this process, for temporary names.
+fn next_serial() -> u64 {
+    static N: AtomicU64 = AtomicU64::new(0);
+    N.fetch_add(1, Ordering::Relaxed)
+}
+
+/// Whether process `pid` is alive (Linux: `/proc/<pid>` exists).
+fn process_alive(pid: u32) -> bool {
+    pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists()
+}
+
+/// Removes entries of `dir` named `<prefix><pid>-<n>…` whose process is gone
+/// (best effort: what cannot be removed is left).
+fn remove_orphans(dir: &Path, prefix: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(prefix)) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if !process_alive(pid) {
+            let p = e.path();
+            let _ = if p.is_dir() {
+                std::fs::remove_dir_all(&p)
+            } else {
+                std::fs::remove_file(&p)
+            };
+        }
+    }
+}
+
+/// The directory a target file lives in (`.` for a bare file name).
+fn parent_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// Writes `bytes` to `path` atomically (see the module doc).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_atomic_with(path, |w| w.write_all(bytes))
+}
+
+/// Writes `path` atomically from a closure that streams into a buffered writer (see the
+/// module doc); the target directory must exist. An error of the closure is reported
+/// as a failed write of `path`.
+pub fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
+    let dir = parent_of(path);
+    let name = path
+        .file_name()
+        .ok_or_else(|| OutputError {
+            action: "writing",
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"),
+        })?
+        .to_string_lossy()
+        .into_owned();
+    let prefix = format!(".{name}.tmp-");
+    remove_orphans(dir, &prefix);
+    let tmp = dir.join(format!("{prefix}{}-{}", std::process::id(), next_serial()));
+    let result = (|| {
+        let file = std::fs::File::create(&tmp).map_err(err("creating", &tmp))?;
+        let mut w = std::io::BufWriter::new(file);
+        write(&mut w).map_err(err("writing", path))?;
+        let file = w
+            .into_inner()
+            .map_err(|e| err("writing", path)(e.into_error()))?;
+        file.sync_all().map_err(err("syncing", path))?;
+        std::fs::rename(&tmp, path).map_err(err("renaming into", path))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Creates `dir` (and its parents) for outputs, naming it in the error.
+pub fn create_dir(dir: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(err("creating directory", dir))
+}
+
+/// A scratch directory, removed with its content on drop (see the module doc).
+#[derive(Debug)]
+pub struct ScratchDir(PathBuf);
+
+/// The name prefix of scratch directories.
+const SCRATCH_PREFIX: &str = ".smartbeam-scratch-";
+
+impl ScratchDir {
+    /// A new scratch directory inside `parent` (which must exist), after removing the
+    /// scratch directories of dead processes there. `tag` goes into the name to say
+    /// what it is for.
+    pub fn new_in(parent: &Path, tag: &str) -> Result<ScratchDir, OutputError> {
+        remove_orphans(parent, SCRATCH_PREFIX);
+        let p = parent.join(format!(
+            "{SCRATCH_PREFIX}{}-{}-{tag}",
+            std::process::id(),
+            next_serial()
+        ));
+        std::fs::create_dir(&p).map_err(err("creating directory", &p))?;
+        Ok(ScratchDir(p))
+    }
+
+    /// A new scratch directory in the system's temporary directory.
+    pub fn new(tag: &str) -> Result<ScratchDir, OutputError> {
+        Self::new_in(&std::env::temp_dir(), tag)
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn a_write_that_fails_midway_leaves_the_old_file_and_no_temporary() {
+        let d = crate::output::ScratchDir::new("test").unwrap();
+        let p = d.path().join("out.csv");
+        write_atomic(&p, b"old content\n").unwrap();
+        let e = write_atomic_with(&p, |w| {
+            w.write_all(&vec![b'x'; 100_000])?;
+            Err(std::io::Error::other("disk full (simulated)"))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("out.csv"), "{e}");
+        assert!(e.to_string().contains("disk full"), "{e}");
+        assert_eq!(std::fs::read(&p).unwrap(), b"old content\n");
+        assert_eq!(names(d.path()), ["out.csv"]);
+        write_atomic(&p, b"new").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"new");
+        assert_eq!(names(d.path()), ["out.csv"]);
+    }
+
+    #[test]
+    fn a_missing_directory_is_an_error_naming_the_path() {
+        let d = crate::output::ScratchDir::new("test").unwrap();
+        let p = d.path().join("no/such/dir/f.json");
+        let e = write_atomic(&p, b"{}").unwrap_err();
+        assert!(e.to_string().contains("f.json"), "{e}");
+        assert!(!d.path().join("no").exists());
+    }
+
+    #[test]
+    fn orphans_of_dead_processes_are_removed_live_ones_kept() {
+        let d = crate::output::ScratchDir::new("test").unwrap();
+        // pid 0 never names a user process; our own pid is alive.
+        let dead_tmp = d.path().join(".f.txt.tmp-0-7");
+        let dead_dir = d.path().join(format!("{SCRATCH_PREFIX}0-1-x"));
+        let live_dir = d
+            .path()
+            .join(format!("{SCRATCH_PREFIX}{}-999-y", std::process::id()));
+        std::fs::write(&dead_tmp, b"partial").unwrap();
+        std::fs::create_dir(&dead_dir).unwrap();
+        std::fs::create_dir(&live_dir).unwrap();
+        write_atomic(&d.path().join("f.txt"), b"x").unwrap();
+        assert!(!dead_tmp.exists());
+        let s = ScratchDir::new_in(d.path(), "t").unwrap();
+        assert!(!dead_dir.exists());
+        assert!(live_dir.exists());
+        let sp = s.path().to_path_buf();
+        assert!(sp.is_dir());
+        drop(s);
+        assert!(!sp.exists());
+    }
+}
