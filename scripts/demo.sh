@@ -6,8 +6,8 @@
 # --config FILE, --wind measured.csv).
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
-cd "$SMARTBEAM_ROOT"
-cargo build --release -p smartbeam-tools
+smartbeam_build
 out="${1:-out}"
 shift || true
-./target/release/smartbeam demo --out "$out" "$@"
+cd "$SMARTBEAM_ROOT"
+"$SMARTBEAM_BUILD_DIR/smartbeam" demo --out "$out" "$@"

@@ -1,27 +1,33 @@
 # shellcheck shell=bash
-# Project-local environment, sourced by scripts/demo.sh and scripts/test.sh.
+# Project-local environment, sourced by scripts/demo.sh, install.sh and test.sh.
 #
-# On a fresh Linux machine with only Rust and Python 3 this creates `.venv/`
-# (fmpy, numpy, scipy, pytest, python-control/slycot for the benchmark,
-# matplotlib for the example) and provides libclang for `fmi-sys`'s bindgen
-# build script through the PyPI `libclang` wheel (no root, no system package).
-# It is idempotent: a second run only checks a stamp file.
+# On a fresh Linux machine with only Rust and Python 3 this creates `.venv/` and installs
+# what the build needs (scripts/requirements-build.txt): libclang for `fmi-sys`'s bindgen
+# build step (the PyPI `libclang` wheel: no root, no system package), and zig with
+# cargo-zigbuild (PyPI wheels) to link the FMU libraries against an old glibc. Scripts
+# that need more (the test stack) call `smartbeam_requirements FILE`. It is idempotent:
+# a second run only compares stamp files. Then it defines the one build (build.sh).
 set -euo pipefail
 SMARTBEAM_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export SMARTBEAM_ROOT
 VENV="$SMARTBEAM_ROOT/.venv"
-REQ="$SMARTBEAM_ROOT/scripts/requirements.txt"
-STAMP="$VENV/.smartbeam-requirements"
 if [ ! -x "$VENV/bin/python" ]; then
     echo "[setup] creating Python venv in $VENV" >&2
     python3 -m venv "$VENV"
 fi
-if [ ! -f "$STAMP" ] || ! cmp -s "$REQ" "$STAMP"; then
-    echo "[setup] installing Python packages from scripts/requirements.txt" >&2
-    "$VENV/bin/python" -m pip install --quiet --upgrade pip >&2
-    "$VENV/bin/python" -m pip install --quiet -r "$REQ" >&2
-    cp "$REQ" "$STAMP"
-fi
+
+# Installs a requirements file into the venv unless the same file was installed before.
+smartbeam_requirements() {
+    local req="$1" stamp
+    stamp="$VENV/.smartbeam-$(basename "$req")"
+    if [ ! -f "$stamp" ] || ! cmp -s "$req" "$stamp"; then
+        echo "[setup] installing Python packages from scripts/$(basename "$req")" >&2
+        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r "$req" >&2
+        cp "$req" "$stamp"
+    fi
+}
+smartbeam_requirements "$SMARTBEAM_ROOT/scripts/requirements-build.txt"
+
 # libclang for bindgen (fmi-sys): the shared object shipped inside the wheel.
 if [ -z "${LIBCLANG_PATH:-}" ]; then
     LIBCLANG_PATH="$("$VENV/bin/python" -c 'import clang, os; print(os.path.join(os.path.dirname(clang.__file__), "native"))')"
@@ -34,3 +40,5 @@ if [ -z "${BINDGEN_EXTRA_CLANG_ARGS:-}" ] && command -v gcc >/dev/null 2>&1; the
 fi
 export PATH="$VENV/bin:$PATH"
 export VIRTUAL_ENV="$VENV"
+# shellcheck source=scripts/build.sh
+source "$SMARTBEAM_ROOT/scripts/build.sh"

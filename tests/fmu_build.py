@@ -1,4 +1,4 @@
-"""Shared helpers for the fmpy-driven tests: locate/run the `smartbeam` binary, export
+"""Shared helpers for the fmpy-driven tests: install and run the `smartbeam` binary, export
 FMUs, load model.json, an independent exact-ZOH reference, and an FMU2Slave wrapper
 that captures the FMU's log lines through the FMI logger callback.
 
@@ -19,57 +19,41 @@ import scipy.linalg
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
-def smartbeam_bin() -> pathlib.Path:
-    """The release `smartbeam` binary (override with $SMARTBEAM_BIN)."""
-    p = pathlib.Path(os.environ.get("SMARTBEAM_BIN", ROOT / "target" / "release" / "smartbeam"))
-    if not p.exists():
-        raise RuntimeError(f"{p} not found: run `cargo build --release -p smartbeam-tools` first")
-    return p
+_INSTALLED: pathlib.Path | None = None
 
 
-# Each FMU's cdylib is built (`cargo build --release -p fmu-… --features fmu-export`, run by
-# `smartbeam export`) once per test session: the first export of each kind goes through cargo,
-# then its library is kept here and later exports get it through the exporter's documented
-# override variable. (Building every time is slow: the tools' feature-less build and the
-# fmu-export build share the cdylib's file name, so cargo relinks it on each switch.)
-_SO_ENV = {"SmartBeamPlant": "SMARTBEAM_PLANT_SO",
-           "SmartBeamController": "SMARTBEAM_CONTROLLER_SO"}
-_SO_CACHE: dict[str, str] = {}
-_SO_DIR: pathlib.Path | None = None
-
-
-def _keep_library(fmu: pathlib.Path) -> None:
-    """Remembers the linux64 binary of a freshly exported FMU for later exports."""
-    global _SO_DIR
-    import tempfile
-    import zipfile
-    ident = fmu.stem
-    if ident not in _SO_ENV or ident in _SO_CACHE or _SO_ENV[ident] in os.environ:
-        return
-    if _SO_DIR is None:
+def install_prefix() -> pathlib.Path:
+    """A temporary prefix with smartbeam installed by `scripts/install.sh PREFIX` (once per
+    test session; removed at exit). The install reuses the build of scripts/build.sh, so it
+    takes about a second when the build is fresh."""
+    global _INSTALLED
+    if _INSTALLED is None:
         import atexit
-        _SO_DIR = pathlib.Path(tempfile.mkdtemp(prefix="smartbeam-so-"))
-        atexit.register(shutil.rmtree, _SO_DIR, ignore_errors=True)
-    dest = _SO_DIR / f"{ident}.so"
-    with zipfile.ZipFile(fmu) as z:
-        dest.write_bytes(z.read(f"binaries/linux64/{ident}.so"))
-    _SO_CACHE[ident] = str(dest)
+        import tempfile
+        prefix = pathlib.Path(tempfile.mkdtemp(prefix="smartbeam-test-prefix-"))
+        atexit.register(shutil.rmtree, prefix, ignore_errors=True)
+        r = subprocess.run(["bash", str(ROOT / "scripts" / "install.sh"), str(prefix)],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(f"scripts/install.sh failed ({r.returncode}):\n{r.stderr}")
+        _INSTALLED = prefix
+    return _INSTALLED
 
 
-def run_smartbeam(*args: str) -> subprocess.CompletedProcess:
+def smartbeam_bin() -> pathlib.Path:
+    """The `smartbeam` binary under test: $SMARTBEAM_BIN if set, else the one installed into
+    a temporary prefix (the path users take)."""
+    if "SMARTBEAM_BIN" in os.environ:
+        return pathlib.Path(os.environ["SMARTBEAM_BIN"])
+    return install_prefix() / "bin" / "smartbeam"
+
+
+def run_smartbeam(*args: str, cwd: pathlib.Path | None = None) -> subprocess.CompletedProcess:
     """Runs `smartbeam ARGS`, raising with its stderr on failure."""
-    env = dict(os.environ)
-    for ident, path in _SO_CACHE.items():
-        env.setdefault(_SO_ENV[ident], path)
-    r = subprocess.run([str(smartbeam_bin()), *args], capture_output=True, text=True, cwd=ROOT,
-                       env=env)
+    r = subprocess.run([str(smartbeam_bin()), *args], capture_output=True, text=True,
+                       cwd=cwd or ROOT)
     if r.returncode != 0:
         raise RuntimeError(f"smartbeam {' '.join(args)} failed ({r.returncode}):\n{r.stderr}")
-    if args[:1] == ("export",) and "--out" in args:
-        out = pathlib.Path(args[args.index("--out") + 1])
-        for ident in _SO_ENV:
-            if (out / f"{ident}.fmu").exists():
-                _keep_library(out / f"{ident}.fmu")
     return r
 
 
