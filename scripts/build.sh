@@ -20,8 +20,13 @@ smartbeam_cargo() {
     if [ "$sub" = build ]; then
         sub=zigbuild
     fi
-    (cd "$SMARTBEAM_ROOT" &&
-        cargo-zigbuild "$sub" --release --target "$SMARTBEAM_TARGET.$SMARTBEAM_GLIBC" "$@")
+    # Run from target/, not from the workspace root: zig reports its lib directory
+    # relative to the working directory when it lies below it (the venv's zig does), and
+    # cargo-zigbuild hands that relative path to bindgen, which runs elsewhere.
+    mkdir -p "$SMARTBEAM_ROOT/target"
+    (cd "$SMARTBEAM_ROOT/target" &&
+        cargo-zigbuild "$sub" --manifest-path "$SMARTBEAM_ROOT/Cargo.toml" --release \
+            --target "$SMARTBEAM_TARGET.$SMARTBEAM_GLIBC" "$@")
 }
 
 smartbeam_build() {
