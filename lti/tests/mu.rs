@@ -10,7 +10,7 @@
 use lti::freqresp::log_grid;
 use lti::mu::{
     freq_response, mu_bounds, mu_sweep, sigma_max, sigma_min, spectral_radius, Block,
-    BlockStructure, CMatrix, MuOptions, UpperScalings,
+    BlockStructure, CMatrix, MuOptions, SweepControl, UpperScalings,
 };
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
@@ -389,7 +389,14 @@ fn monte_carlo_never_destabilizes_below_the_mu_peak() {
     .unwrap();
     let sys = random_stable_system(&mut rng, 3, s.z_dim(), s.w_dim());
     let grid = log_grid(0.05, 100.0, 300);
-    let sw = mu_sweep(&sys, &s, &grid, &MuOptions::default()).unwrap();
+    let sw = mu_sweep(
+        &sys,
+        &s,
+        &grid,
+        &MuOptions::default(),
+        &SweepControl::default(),
+    )
+    .unwrap();
     let peak = sw.peak_upper();
     assert!(sw
         .lower
@@ -450,11 +457,25 @@ fn siso_sweep_with_one_full_block_is_the_gain() {
     let sys = StateSpace::new(a, b, c, d).unwrap();
     let s = BlockStructure::full(1, 1).unwrap();
     let grid = log_grid(0.1, 10.0, 41);
-    let sw = mu_sweep(&sys, &s, &grid, &MuOptions::default()).unwrap();
+    let sw = mu_sweep(
+        &sys,
+        &s,
+        &grid,
+        &MuOptions::default(),
+        &SweepControl::default(),
+    )
+    .unwrap();
     for (k, w) in grid.iter().enumerate() {
         // |G(jω)| = 4 / |4 − ω² + 0.4 jω|
         let g = 4.0 / Complex64::new(4.0 - w * w, 0.4 * w).norm();
         assert!((sw.upper[k] - g).abs() < 1e-12 * g && (sw.lower[k] - g).abs() < 1e-9 * g);
     }
-    assert!(mu_sweep(&sys, &s, &[], &MuOptions::default()).is_err());
+    assert!(mu_sweep(
+        &sys,
+        &s,
+        &[],
+        &MuOptions::default(),
+        &SweepControl::default()
+    )
+    .is_err());
 }

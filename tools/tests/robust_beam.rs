@@ -13,7 +13,7 @@
 //!    unscaled loop), and the D-K controller's μ claim agrees with 200
 //!    sampled beams.
 
-use lti::mu::MuOptions;
+use lti::mu::{MuOptions, SweepControl};
 use smartbeam::config::Config;
 use smartbeam::design::GeneralizedPlant;
 use smartbeam::robust::analysis::{analysis_mu_options, analyze, grid_hz, sample_check};
@@ -23,7 +23,7 @@ use smartbeam::robust::{dk_iteration, DkOptions};
 #[test]
 fn lft_closed_with_delta_is_the_perturbed_beam() {
     let cfg = Config::default();
-    let up = build(&cfg).unwrap();
+    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
     let names: Vec<&str> = up.blocks.iter().map(|b| b.name.as_str()).collect();
     assert_eq!(names, ["density", "youngs_modulus", "damping", "d31"]);
     let beam0 = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
@@ -60,12 +60,12 @@ fn lft_closed_with_delta_is_the_perturbed_beam() {
 #[test]
 fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     let cfg = Config::default();
-    let up = build(&cfg).unwrap();
+    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
     let design = smartbeam::design::synthesize(&cfg).unwrap();
     let k = design.controller;
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
     let (grid, opts) = coarse(&cfg, &beam);
-    let rep = analyze(&up, &k, &grid, &opts).unwrap();
+    let rep = analyze(&up, &k, &grid, &opts, &SweepControl::default()).unwrap();
     let rs = rep.rs_sweep.as_ref().unwrap();
     let rp = rep.rp_sweep.as_ref().unwrap();
     for i in 0..grid.len() {
@@ -75,7 +75,7 @@ fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
         // RP includes RS: μ_RP ≥ μ_RS lower bound (a sub-structure).
         assert!(rp.upper[i] >= rs.lower[i] * (1.0 - 1e-9));
     }
-    let s = sample_check(&cfg, &up, &k, 200, 7).unwrap();
+    let s = sample_check(&cfg.beam, &cfg.control, &up, &k, 200, 7).unwrap();
     assert_eq!(s.samples, 200);
     eprintln!(
         "H-inf: RS mu [{:.4}, {:.4}] RP mu [{:.4}, {:.4}] nominal {:.4}; samples unstable {} max Re {:.3e}",
@@ -110,8 +110,6 @@ fn coarse(cfg: &Config, beam: &fmu_plant::Beam) -> (Vec<f64>, MuOptions) {
         4,
     );
     let opts = MuOptions {
-        upper_iters: 10,
-        temperatures: vec![10.0, 1e-3],
         power_iters: 12,
         power_starts: 1,
         ..analysis_mu_options()
@@ -150,7 +148,7 @@ fn check_destabilizer(rep: &smartbeam::robust::RobustReport, s: &smartbeam::robu
 #[test]
 fn dk_iteration_improves_on_the_hinf_controller() {
     let cfg = Config::default();
-    let up = build(&cfg).unwrap();
+    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
     let design = smartbeam::design::synthesize(&cfg).unwrap();
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
     let (grid, mu) = coarse(&cfg, &beam);
@@ -168,8 +166,12 @@ fn dk_iteration_improves_on_the_hinf_controller() {
             gamma_tol: 1e-3,
             mu: mu.clone(),
         },
+        &smartbeam::robust::Silent,
+        &std::sync::atomic::AtomicBool::new(false),
+        false,
     )
-    .unwrap();
+    .unwrap()
+    .result;
     for it in &dk.iterations {
         eprintln!("{it:?}");
     }
@@ -201,8 +203,8 @@ fn dk_iteration_improves_on_the_hinf_controller() {
         it0.mu_peak
     );
     // The D-K controller: its analysis and 200 sampled beams must agree.
-    let rep = analyze(&up, &dk.controller, &grid, &mu).unwrap();
-    let s = sample_check(&cfg, &up, &dk.controller, 200, 7).unwrap();
+    let rep = analyze(&up, &dk.controller, &grid, &mu, &SweepControl::default()).unwrap();
+    let s = sample_check(&cfg.beam, &cfg.control, &up, &dk.controller, 200, 7).unwrap();
     eprintln!(
         "D-K: RS mu [{:.4}, {:.4}] RP mu [{:.4}, {:.4}] nominal {:.4}; samples unstable {}",
         rep.rs.peak_lower,

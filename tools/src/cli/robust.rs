@@ -1,15 +1,22 @@
-//! `smartbeam robust`: μ-analysis (robust stability / robust performance) of a
-//! given or freshly synthesized controller on the uncertain beam, a sampled
-//! check with perturbed beam models, D-K iteration (`--dk`) and balanced
-//! truncation of the controller (`--order N`).
+//! `smartbeam robust`: parses, calls [`crate::robust::run`], prints and
+//! writes. Outputs: `uncertain_plant.json`, `mu.csv`, `robust_summary.json`
+//! and, as requested, `controller_dk.json`, `mu_dk.csv`,
+//! `controller_reduced.json`, `mu_reduced.csv`, each written atomically.
+//!
+//! Ctrl-C stops the run at the next frequency point or iteration; files
+//! already written stay, nothing is half-written, and the interrupted stage
+//! writes nothing, except that `--keep-best-on-interrupt` writes the best
+//! D-K controller of the finished iterations to `controller_dk.json` (its
+//! provenance says so). The exit code is 130 after an interrupt.
 
 use anyhow::Context;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
-use crate::robust::analysis::{
-    analysis_mu_options, analyze, nominal_norm, sample_check, RobustReport,
-};
-use crate::robust::{dk_iteration, lft, DkOptions};
+use crate::cli::model::write_atomic;
+use crate::robust::analysis::RobustReport;
+use crate::robust::{DkIteration, RobustError, RobustObserver, RobustRequest};
 
 /// Arguments of `smartbeam robust`.
 #[derive(clap::Args, Debug)]
@@ -31,13 +38,16 @@ pub struct Args {
     /// Hankel singular values) on ‖K − K_r‖∞ is at most this value.
     #[arg(long)]
     pub error_bound: Option<f64>,
+    /// On Ctrl-C during D-K, write the best controller so far to
+    /// controller_dk.json (not analysed; its provenance says interrupted).
+    #[arg(long)]
+    pub keep_best_on_interrupt: bool,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
     /// Output directory (created).
     #[arg(long)]
     pub out: PathBuf,
-}
-
-fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).with_context(|| format!("writing `{}`", path.display()))
 }
 
 fn provenance(
@@ -76,25 +86,123 @@ fn report_line(name: &str, r: &RobustReport) -> String {
     s
 }
 
-/// Runs `smartbeam robust`; writes `mu.csv`, `robust_summary.json` and, as
-/// requested, `controller_dk.json`, `mu_dk.csv`, `controller_reduced.json`,
-/// `mu_reduced.csv`.
+fn dk_line(it: &DkIteration) -> String {
+    format!(
+        "D-K iteration {}: gamma {:.4}  mu peak {:.4}  controller order {}  fit log-error {:.3}",
+        it.iteration, it.gamma, it.mu_peak, it.controller_order, it.fit_log_error
+    )
+}
+
+/// indicatif bars: one per stage (frequency points), D-K iterations printed
+/// above the bar as they finish.
+struct Bars {
+    quiet: bool,
+    bar: Mutex<Option<indicatif::ProgressBar>>,
+}
+
+impl Bars {
+    fn finish(&self) {
+        if let Some(b) = self.bar.lock().expect("bar lock").take() {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl RobustObserver for Bars {
+    fn stage(&self, name: &str, ticks: u64) {
+        self.finish();
+        if self.quiet {
+            return;
+        }
+        let bar = if ticks > 0 {
+            let b = indicatif::ProgressBar::new(ticks);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg:<28} [{bar:30}] {percent:>3}% {elapsed_precise} (eta {eta})",
+                )
+                .expect("template")
+                .progress_chars("=> "),
+            );
+            b
+        } else {
+            let b = indicatif::ProgressBar::new_spinner();
+            b.enable_steady_tick(std::time::Duration::from_millis(120));
+            b
+        };
+        bar.set_message(name.to_string());
+        *self.bar.lock().expect("bar lock") = Some(bar);
+    }
+    fn tick(&self) {
+        if let Some(b) = self.bar.lock().expect("bar lock").as_ref() {
+            b.inc(1);
+        }
+    }
+    fn dk_iteration(&self, it: &DkIteration) {
+        match self.bar.lock().expect("bar lock").as_ref() {
+            Some(b) => b.println(dk_line(it)),
+            None => println!("{}", dk_line(it)),
+        }
+    }
+}
+
+fn write(path: PathBuf, text: &str) -> anyhow::Result<()> {
+    write_atomic(&path, text.as_bytes())
+}
+
+/// Runs `smartbeam robust`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = crate::config::Config::load(args.config.as_deref())?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating `{}`", args.out.display()))?;
-    let up = lft::build(&cfg)?;
     let hash = format!("sha256:{}", cfg.beam.config_hash());
-    let k = match &args.controller {
-        Some(p) => fmu_controller::ControllerFile::load(p)
-            .with_context(|| format!("loading `{}`", p.display()))?
-            .state_space(),
-        None => crate::design::synthesize(&cfg)?.controller,
+    let controller = match &args.controller {
+        Some(p) => Some(
+            fmu_controller::ControllerFile::load(p)
+                .with_context(|| format!("loading `{}`", p.display()))?
+                .state_space(),
+        ),
+        None => None,
     };
-    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-    let u = &cfg.uncertainty;
-    let grid = u.mu_grid_hz(&beam.modes().frequencies_hz);
-    let mu_opts = analysis_mu_options();
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let c = cancel.clone();
+        // A second Ctrl-C while the first is being honoured changes nothing.
+        ctrlc::set_handler(move || c.store(true, Ordering::Relaxed))
+            .context("installing the Ctrl-C handler")?;
+    }
+    let request = RobustRequest {
+        dk: args.dk,
+        reduce: match (args.order, args.error_bound) {
+            (Some(n), _) => Some(lti::reduction::Target::Order(n)),
+            (None, Some(e)) => Some(lti::reduction::Target::ErrorBound(e)),
+            (None, None) => None,
+        },
+        keep_best_on_interrupt: args.keep_best_on_interrupt,
+    };
+    let bars = Bars {
+        quiet: args.quiet,
+        bar: Mutex::new(None),
+    };
+    let t0 = std::time::Instant::now();
+    let result = crate::robust::run(
+        &cfg.beam,
+        &cfg.control,
+        &cfg.uncertainty,
+        controller,
+        &request,
+        &bars,
+        &cancel,
+    );
+    bars.finish();
+    let out = match result {
+        Ok(r) => r,
+        Err(RobustError::Cancelled) => {
+            eprintln!("interrupted: nothing of the interrupted stage was written");
+            std::process::exit(130);
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let up = &out.uncertain;
     println!(
         "uncertain plant: {} states, blocks {}",
         up.system.nstates(),
@@ -104,127 +212,122 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    let rep = analyze(&up, &k, &grid, &mu_opts)?;
-    write(&args.out.join("mu.csv"), &rep.to_csv())?;
-    let samples = sample_check(&cfg, &up, &k, u.samples, u.seed)?;
-    println!("{}", report_line("H-inf", &rep));
+    write(
+        args.out.join("uncertain_plant.json"),
+        &serde_json::to_string(&up.to_file(&out.grid_hz))?,
+    )?;
+    let rep = &out.report;
+    write(args.out.join("mu.csv"), &rep.to_csv())?;
+    println!("{}", report_line("H-inf", rep));
+    let s = &out.samples;
     println!(
         "sampled check: {} perturbed beams, {} unstable, max Re pole {:.4e}",
-        samples.samples, samples.unstable, samples.max_real_pole
+        s.samples, s.unstable, s.max_real_pole
     );
     let mut summary = serde_json::json!({
-        "grid_points": grid.len(),
+        "grid_points": out.grid_hz.len(),
         "blocks": up.blocks.iter().map(|b| serde_json::json!({"name": b.name, "block": b.block, "relative": b.relative})).collect::<Vec<_>>(),
         "hinf": rep,
-        "hinf_samples": samples,
+        "hinf_samples": s,
     });
-    let mut final_k = k.clone();
-    if args.dk {
-        let dko = DkOptions {
-            max_iterations: u.dk.max_iterations,
-            fit_order: u.dk.fit_order,
-            min_improvement: u.dk.min_improvement,
-            omega: grid
-                .iter()
-                .map(|f| 2.0 * std::f64::consts::PI * f)
-                .collect(),
-            gamma_tol: cfg.control.gamma_tol.max(1e-3),
-            mu: mu_opts.clone(),
-        };
-        let dk = dk_iteration(&up, &k, &dko)?;
-        for it in &dk.iterations {
+    if let Some(dk) = &out.dk {
+        if bars.quiet {
+            for it in &dk.result.iterations {
+                println!("{}", dk_line(it));
+            }
+        }
+        let mut extra =
+            serde_json::json!({"iterations": dk.result.iterations, "interrupted": dk.interrupted});
+        if let Some(r) = &dk.report {
+            println!("{}", report_line("D-K", r));
+            write(args.out.join("mu_dk.csv"), &r.to_csv())?;
+            extra["mu_rp_upper"] = r.rp.peak_upper.into();
+            extra["mu_rs_upper"] = r.rs.peak_upper.into();
+        }
+        if let Some(sdk) = &dk.samples {
             println!(
-                "D-K iteration {}: gamma {:.4}  mu peak {:.4}  controller order {}  fit log-error {:.3}",
-                it.iteration, it.gamma, it.mu_peak, it.controller_order, it.fit_log_error
+                "sampled check (D-K): {} unstable of {}",
+                sdk.unstable, sdk.samples
             );
         }
-        let rdk = analyze(&up, &dk.controller, &grid, &mu_opts)?;
-        write(&args.out.join("mu_dk.csv"), &rdk.to_csv())?;
-        let sdk = sample_check(&cfg, &up, &dk.controller, u.samples, u.seed)?;
-        println!("{}", report_line("D-K", &rdk));
-        println!(
-            "sampled check (D-K): {} unstable of {}",
-            sdk.unstable, sdk.samples
-        );
-        let kf = fmu_controller::ControllerFile::new(
-            &dk.controller,
+        let k = &dk.result.controller;
+        let notes = if dk.interrupted {
+            format!(
+                "D-K iteration interrupted after {} K-steps: best so far (#{}, 0 = starting controller), not analysed",
+                dk.result.iterations.len() - 1,
+                dk.result.best
+            )
+        } else {
+            format!(
+                "D-K iteration: best of the starting controller and {} K-steps (#{}, 0 = starting controller)",
+                dk.result.iterations.len() - 1,
+                dk.result.best
+            )
+        };
+        fmu_controller::ControllerFile::new(
+            k,
             cfg.control.u_max,
-            provenance(
-                "dk-iteration",
-                dk.controller.nstates(),
-                format!(
-                    "D-K iteration: best of the starting controller and {} K-steps (#{}, 0 = starting controller)",
-                    dk.iterations.len() - 1,
-                    dk.best
-                ),
-                serde_json::json!({"mu_rp_upper": rdk.rp.peak_upper, "mu_rs_upper": rdk.rs.peak_upper, "iterations": dk.iterations}),
-                &hash,
-            ),
-        )?;
-        kf.save(args.out.join("controller_dk.json"))?;
-        summary["dk"] = serde_json::json!({"iterations": dk.iterations, "best": dk.best, "report": rdk, "samples": sdk});
-        final_k = dk.controller;
+            provenance("dk-iteration", k.nstates(), notes, extra, &hash),
+        )?
+        .save(args.out.join("controller_dk.json"))?;
+        summary["dk"] = serde_json::json!({"iterations": dk.result.iterations, "best": dk.result.best, "report": dk.report, "samples": dk.samples, "interrupted": dk.interrupted});
+        if dk.interrupted {
+            write(
+                args.out.join("robust_summary.json"),
+                &serde_json::to_string_pretty(&summary)?,
+            )?;
+            eprintln!(
+                "interrupted: wrote the best D-K controller so far to {}",
+                args.out.join("controller_dk.json").display()
+            );
+            std::process::exit(130);
+        }
     }
-    let target = match (args.order, args.error_bound) {
-        (Some(n), _) => Some(lti::reduction::Target::Order(n)),
-        (None, Some(e)) => Some(lti::reduction::Target::ErrorBound(e)),
-        (None, None) => None,
-    };
-    if let Some(target) = target {
-        let red = lti::reduction::balanced_truncation(&final_k, target)?;
-        let (stable, norm) = nominal_norm(&up, &red.system)?;
-        let (_, norm_full) = nominal_norm(&up, &final_k)?;
-        // The actual ‖K − K_r‖∞ beside its a-priori bound (stable part only
-        // is truncated, so the difference is stable).
-        let error = lti::hinfnorm::hinfnorm(&final_k.difference(&red.system)?)
-            .map(|h| h.value)
-            .unwrap_or(f64::NAN);
+    if let Some(red) = &out.reduced {
+        let r = &red.reduction;
         println!(
             "reduced controller: order {} -> {} (unstable kept {}), ||K - K_r||inf {:.3e} (a-priori bound {:.3e}), nominal perf {:.4} (full {:.4}), stable {}",
-            final_k.nstates(),
-            red.system.nstates(),
-            red.unstable,
-            error,
-            red.error_bound,
-            norm,
-            norm_full,
-            stable
+            red.full_order,
+            r.system.nstates(),
+            r.unstable,
+            red.error,
+            r.error_bound,
+            red.nominal_perf,
+            red.nominal_perf_full,
+            red.nominally_stable
         );
-        let rred = if stable {
-            Some(analyze(&up, &red.system, &grid, &mu_opts)?)
-        } else {
-            None
-        };
-        if let Some(r) = &rred {
-            println!("{}", report_line("reduced", r));
-            write(&args.out.join("mu_reduced.csv"), &r.to_csv())?;
+        if let Some(rr) = &red.report {
+            println!("{}", report_line("reduced", rr));
+            write(args.out.join("mu_reduced.csv"), &rr.to_csv())?;
         }
-        let kf = fmu_controller::ControllerFile::new(
-            &red.system,
+        fmu_controller::ControllerFile::new(
+            &r.system,
             cfg.control.u_max,
             provenance(
                 "balanced-truncation",
-                red.system.nstates(),
-                format!(
-                    "balanced truncation of a order-{} controller",
-                    final_k.nstates()
-                ),
-                serde_json::json!({"hankel_singular_values": red.hankel_singular_values, "error_bound": red.error_bound, "nominal_perf": norm, "nominal_perf_full": norm_full}),
+                r.system.nstates(),
+                format!("balanced truncation of a order-{} controller", red.full_order),
+                serde_json::json!({"hankel_singular_values": r.hankel_singular_values, "error_bound": r.error_bound, "nominal_perf": red.nominal_perf, "nominal_perf_full": red.nominal_perf_full}),
                 &hash,
             ),
-        )?;
-        kf.save(args.out.join("controller_reduced.json"))?;
+        )?
+        .save(args.out.join("controller_reduced.json"))?;
         summary["reduced"] = serde_json::json!({
-            "order": red.system.nstates(), "error_bound": red.error_bound, "error": error,
-            "hankel_singular_values": red.hankel_singular_values,
-            "nominally_stable": stable, "nominal_perf": norm, "nominal_perf_full": norm_full,
-            "report": rred,
+            "order": r.system.nstates(), "error_bound": r.error_bound, "error": red.error,
+            "hankel_singular_values": r.hankel_singular_values,
+            "nominally_stable": red.nominally_stable, "nominal_perf": red.nominal_perf, "nominal_perf_full": red.nominal_perf_full,
+            "report": red.report,
         });
     }
+    summary["wall_time_s"] = t0.elapsed().as_secs_f64().into();
     write(
-        &args.out.join("robust_summary.json"),
+        args.out.join("robust_summary.json"),
         &serde_json::to_string_pretty(&summary)?,
     )?;
-    println!("wrote {}", args.out.display());
+    println!(
+        "wrote {} ({:.1} s)",
+        args.out.display(),
+        t0.elapsed().as_secs_f64()
+    );
     Ok(())
 }

@@ -8,7 +8,7 @@
 //! uncertainty could grow before the property is lost (upper bound → certain
 //! margin, lower bound → margin it cannot exceed).
 
-use lti::mu::{mu_sweep, MuOptions, MuSweep};
+use lti::mu::{mu_sweep_responses, MuOptions, MuSweep, SweepControl};
 use lti::statespace::StateSpace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -16,7 +16,6 @@ use serde::Serialize;
 
 use super::lft::{perturbed_beam_config, UncertainPlant};
 use super::RobustError;
-use crate::config::Config;
 use crate::design::GeneralizedPlant;
 
 /// μ summary of one property (RS or RP) over the grid.
@@ -155,16 +154,24 @@ pub fn grid_hz(
     g
 }
 
-/// Options of the analysis μ computations: fewer iterations than the default
-/// (the grid warm-starts neighbouring frequencies).
+/// Options of the analysis μ computations: the defaults with a lighter
+/// lower-bound search (the sweep also re-tries each frequency's neighbour's
+/// perturbation, and the destabilizing-vertex search supplies the real
+/// parameters' lower bound).
 pub fn analysis_mu_options() -> MuOptions {
     MuOptions {
-        upper_iters: 25,
-        temperatures: vec![10.0, 1e-2, 1e-4],
         power_iters: 30,
         power_starts: 2,
+        phase_points: 12,
+        two_pass: false,
         ..Default::default()
     }
+}
+
+/// Grid points of the two sweeps of [`analyze`] times the progress ticks
+/// per point: the length of a progress bar fed by its [`SweepControl`].
+pub fn analysis_ticks(grid_points: usize) -> u64 {
+    2 * (grid_points as u64 + 1) * lti::mu::TICKS_PER_POINT
 }
 
 /// Searches the vertices of the parameter box for the smallest scale α at
@@ -249,6 +256,7 @@ pub fn analyze(
     k: &StateSpace,
     freq_hz: &[f64],
     opts: &MuOptions,
+    ctl: &SweepControl<'_>,
 ) -> Result<RobustReport, RobustError> {
     let n = closed_loop(up, k)?;
     let max_re = n.max_real_pole();
@@ -271,9 +279,18 @@ pub fn analyze(
     let nominal_performance = lti::hinfnorm::hinfnorm(&nperf)
         .map(|h| h.value)
         .unwrap_or(f64::NAN);
-    let rs_sys = n.subsystem(0..nzd, 0..nwd);
-    let mut rs_sweep = mu_sweep(&rs_sys, &up.rs_structure()?, &omega, opts)?;
-    let mut rp_sweep = mu_sweep(&n, &up.rp_structure()?, &omega, opts)?;
+    // N(jω) once per frequency; RS reads its uncertainty block.
+    use rayon::prelude::*;
+    let rp_resp: Vec<lti::mu::CMatrix> = omega
+        .par_iter()
+        .map(|&w| lti::mu::freq_response(&n, w))
+        .collect::<Result<_, _>>()?;
+    let rs_resp: Vec<lti::mu::CMatrix> = rp_resp
+        .iter()
+        .map(|m| m.view((0, 0), (nzd, nwd)).into_owned())
+        .collect();
+    let mut rp_sweep = mu_sweep_responses(&rp_resp, &omega, &up.rp_structure()?, opts, ctl)?;
+    let mut rs_sweep = mu_sweep_responses(&rs_resp, &omega, &up.rs_structure()?, opts, ctl)?;
     // An RP certificate restricted to the uncertainty rows/columns is an RS
     // certificate (D, G block diagonal), so RS ≤ the RP upper bound pointwise;
     // and a destabilizing Δ (performance block 0) bounds both from below.
@@ -334,7 +351,8 @@ pub struct SampleCheck {
 /// (the 2^p vertices of the parameter box first, then uniform random δ),
 /// with the nominal weights.
 pub fn sample_check(
-    cfg: &Config,
+    beam: &fmu_plant::BeamConfig,
+    control: &crate::design::ControlConfig,
     up: &UncertainPlant,
     k: &StateSpace,
     samples: usize,
@@ -349,14 +367,13 @@ pub fn sample_check(
         worst_delta: vec![],
     };
     let nominal_model = {
-        let beam =
-            fmu_plant::Beam::from_config(&cfg.beam).map_err(|source| RobustError::Model {
-                context: "nominal".into(),
-                source,
-            })?;
-        cfg.control.beam_lti(&beam)?
+        let beam = fmu_plant::Beam::from_config(beam).map_err(|source| RobustError::Model {
+            context: "nominal".into(),
+            source,
+        })?;
+        control.beam_lti(&beam)?
     };
-    let w = cfg.control.weights_for(&nominal_model)?;
+    let w = control.weights_for(&nominal_model)?;
     for s in 0..samples {
         let deltas: Vec<f64> = if np < 12 && s < (1usize << np) {
             (0..np)
@@ -365,12 +382,12 @@ pub fn sample_check(
         } else {
             (0..np).map(|_| rng.gen_range(-1.0..=1.0)).collect()
         };
-        let bc = perturbed_beam_config(&cfg.beam, up, &deltas);
+        let bc = perturbed_beam_config(beam, up, &deltas);
         let beam = fmu_plant::Beam::from_config(&bc).map_err(|source| RobustError::Model {
             context: format!("sample {s}"),
             source,
         })?;
-        let m = cfg.control.beam_lti(&beam)?;
+        let m = control.beam_lti(&beam)?;
         let p = GeneralizedPlant::build(&m, &w).packed();
         let cl = p.lft(k, up.nu, up.ny)?;
         let re = cl.max_real_pole();

@@ -22,7 +22,7 @@
 //! each new controller is that of `P_D`: plant + Σ (fit orders of the z- and
 //! w-side scalings).
 
-use lti::mu::{mu_sweep, Block, MuOptions, MuSweep, UpperScalings};
+use lti::mu::{mu_sweep, Block, MuOptions, MuSweep, SweepControl, UpperScalings};
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -183,12 +183,28 @@ fn fit_scalings(
     (ds, err)
 }
 
-/// Runs the D-K iteration from controller `k0` (iteration 0).
+/// A D-K run: the result and whether cancellation cut it short.
+#[derive(Debug, Clone)]
+pub struct DkRun {
+    /// The best controller so far and the iterations done.
+    pub result: DkResult,
+    /// True when `cancel` stopped the iteration (only returned with
+    /// `keep_best`; otherwise cancellation is an error).
+    pub interrupted: bool,
+}
+
+/// Runs the D-K iteration from controller `k0` (iteration 0), reporting each
+/// iteration to `observer`. When `cancel` is raised the iteration stops: with
+/// `keep_best` the best controller of the finished iterations is returned
+/// (`interrupted`), otherwise [`RobustError::Cancelled`].
 pub fn dk_iteration(
     up: &UncertainPlant,
     k0: &StateSpace,
     opts: &DkOptions,
-) -> Result<DkResult, RobustError> {
+    observer: &dyn super::workflow::RobustObserver,
+    cancel: &std::sync::atomic::AtomicBool,
+    keep_best: bool,
+) -> Result<DkRun, RobustError> {
     let structure = up.rp_structure()?.complexified();
     let mu = MuOptions {
         scalings: UpperScalings::Diagonal,
@@ -199,61 +215,94 @@ pub fn dk_iteration(
     // them the fits extrapolate, and the scaled plant's peak can sit at DC or
     // at ω → ∞ (the mass loop's feedthrough), far from the μ peak.
     let omega = extended_grid(&opts.omega);
+    let ctl = SweepControl {
+        progress: None,
+        cancel: Some(cancel),
+    };
     let sweep = |k: &StateSpace| -> Result<MuSweep, RobustError> {
         let n = closed_loop(up, k)?;
-        Ok(mu_sweep(&n, &structure, &omega, &mu)?)
+        Ok(mu_sweep(&n, &structure, &omega, &mu, &ctl)?)
     };
+    let mut iterations = Vec::new();
+    let finish =
+        |best: Option<(f64, StateSpace, usize)>, iterations: Vec<DkIteration>, interrupted| {
+            let (mu_peak, controller, best) = best.expect("iteration 0 ran");
+            DkRun {
+                result: DkResult {
+                    controller,
+                    mu_peak,
+                    best,
+                    iterations,
+                },
+                interrupted,
+            }
+        };
     let mut sw = sweep(k0)?;
-    let mut iterations = vec![DkIteration {
+    iterations.push(DkIteration {
         iteration: 0,
         gamma: nominal_norm(up, k0)?.1,
         mu_peak: sw.peak_upper(),
         controller_order: k0.nstates(),
         fit_log_error: 0.0,
         scaled_peak_hz: None,
-    }];
-    let mut best = (sw.peak_upper(), k0.clone(), 0usize);
+    });
+    observer.dk_iteration(&iterations[0]);
+    let mut best = Some((sw.peak_upper(), k0.clone(), 0usize));
     let mut last_peak = sw.peak_upper();
     for it in 1..=opts.max_iterations {
-        let (ds, fit_err) = fit_scalings(up, &sw, &omega, opts.fit_order);
-        let pd = scaled_plant(up, &ds)?;
-        let hopts = lti::hinfsyn::HinfOptions {
-            gamma_rel_tol: opts.gamma_tol,
-            ..Default::default()
+        let step = || -> Result<(DkIteration, StateSpace, MuSweep), RobustError> {
+            let (ds, fit_err) = fit_scalings(up, &sw, &omega, opts.fit_order);
+            let pd = scaled_plant(up, &ds)?;
+            let hopts = lti::hinfsyn::HinfOptions {
+                gamma_rel_tol: opts.gamma_tol,
+                ..Default::default()
+            };
+            let syn = lti::hinfsyn::hinfsyn(&pd, up.ny, up.nu, &hopts).map_err(|e| {
+                RobustError::Synthesis {
+                    iteration: it,
+                    message: e.to_string(),
+                }
+            })?;
+            let k = syn.controller;
+            let scaled_peak_hz = lti::hinfnorm::hinfnorm(&pd.lft(&k, up.nu, up.ny)?)
+                .ok()
+                .map(|h| h.peak_frequency / (2.0 * std::f64::consts::PI));
+            let nsw = sweep(&k)?;
+            Ok((
+                DkIteration {
+                    iteration: it,
+                    gamma: syn.gamma,
+                    mu_peak: nsw.peak_upper(),
+                    controller_order: k.nstates(),
+                    fit_log_error: fit_err,
+                    scaled_peak_hz,
+                },
+                k,
+                nsw,
+            ))
         };
-        let syn = lti::hinfsyn::hinfsyn(&pd, up.ny, up.nu, &hopts).map_err(|e| {
-            RobustError::Synthesis {
-                iteration: it,
-                message: e.to_string(),
+        let (record, k, nsw) = match step() {
+            Ok(x) => x,
+            Err(RobustError::Cancelled) if keep_best => return Ok(finish(best, iterations, true)),
+            Err(e) => return Err(e),
+        };
+        let peak = record.mu_peak;
+        observer.dk_iteration(&record);
+        iterations.push(record);
+        sw = nsw;
+        if best.as_ref().is_none_or(|(b, _, _)| peak < *b) {
+            best = Some((peak, k, it));
+        }
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            if keep_best {
+                return Ok(finish(best, iterations, true));
             }
-        })?;
-        let k = syn.controller;
-        let scaled_peak_hz = lti::hinfnorm::hinfnorm(&pd.lft(&k, up.nu, up.ny)?)
-            .ok()
-            .map(|h| h.peak_frequency / (2.0 * std::f64::consts::PI));
-        sw = sweep(&k)?;
-        let peak = sw.peak_upper();
-        iterations.push(DkIteration {
-            iteration: it,
-            gamma: syn.gamma,
-            mu_peak: peak,
-            controller_order: k.nstates(),
-            fit_log_error: fit_err,
-            scaled_peak_hz,
-        });
-        if peak < best.0 {
-            best = (peak, k, it);
+            return Err(RobustError::Cancelled);
         }
         if peak >= last_peak * (1.0 - opts.min_improvement) {
             break;
         }
         last_peak = peak;
     }
-    let (mu_peak, controller, best) = best;
-    Ok(DkResult {
-        controller,
-        mu_peak,
-        best,
-        iterations,
-    })
+    Ok(finish(best, iterations, false))
 }

@@ -32,8 +32,7 @@ use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
 
 use super::{Multiplicative, Parameter, RobustError, UncertaintyConfig};
-use crate::config::Config;
-use crate::design::GeneralizedPlant;
+use crate::design::{ControlConfig, GeneralizedPlant};
 use fmu_plant::config::DampingModel;
 use fmu_plant::{Beam, BeamConfig};
 
@@ -97,6 +96,103 @@ impl UncertainPlant {
     pub fn packed(&self) -> &StateSpace {
         &self.system
     }
+
+    /// The public `uncertain_plant.json` form (see the README), with the μ
+    /// grid it is analysed on.
+    pub fn to_file(&self, grid_hz: &[f64]) -> UncertainPlantFile {
+        use lti::matrix_io::to_rows;
+        let s = &self.system;
+        UncertainPlantFile {
+            format: "smartbeam-uncertain-plant".into(),
+            version: 1,
+            a: to_rows(&s.a),
+            b: to_rows(&s.b),
+            c: to_rows(&s.c),
+            d: to_rows(&s.d),
+            partition: Partition {
+                w_delta: self.nwd(),
+                w: self.nw,
+                u: self.nu,
+                z_delta: self.nzd(),
+                z: self.nz,
+                y: self.ny,
+            },
+            blocks: self
+                .blocks
+                .iter()
+                .map(|b| FileBlock {
+                    name: b.name.clone(),
+                    block: b.block,
+                    relative: b.parameter.map(|_| b.relative),
+                })
+                .collect(),
+            performance_block: Block::Full {
+                z_dim: self.nz,
+                w_dim: self.nw,
+            },
+            frequencies_hz: grid_hz.to_vec(),
+        }
+    }
+}
+
+/// Sizes of the input and output partitions of `uncertain_plant.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Partition {
+    /// Uncertainty inputs `w_Δ = Δ z_Δ` (first inputs).
+    pub w_delta: usize,
+    /// Performance inputs w.
+    pub w: usize,
+    /// Controls u (last inputs).
+    pub u: usize,
+    /// Uncertainty outputs z_Δ (first outputs).
+    pub z_delta: usize,
+    /// Performance outputs z.
+    pub z: usize,
+    /// Measurements y (last outputs).
+    pub y: usize,
+}
+
+/// One uncertainty block of `uncertain_plant.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FileBlock {
+    /// What it stands for (`density`, `youngs_modulus`, `damping`, `d31`, `unmodelled`).
+    pub name: String,
+    /// The block (`kind`: `repeated_real` with `size`, or `full` with `z_dim`, `w_dim`).
+    #[serde(flatten)]
+    pub block: Block,
+    /// Relative range r of the parameter (`p = p₀(1 + δ r)`, |δ| ≤ 1); absent
+    /// for the unmodelled-dynamics block, whose size is in its weight.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub relative: Option<f64>,
+}
+
+/// `uncertain_plant.json`: the nominal LFT `P_Δ` and its block structure.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UncertainPlantFile {
+    /// `"smartbeam-uncertain-plant"`.
+    pub format: String,
+    /// 1.
+    pub version: u32,
+    /// State matrix.
+    #[serde(rename = "A")]
+    pub a: lti::matrix_io::Rows,
+    /// Inputs `[w_Δ; w; u]`.
+    #[serde(rename = "B")]
+    pub b: lti::matrix_io::Rows,
+    /// Outputs `[z_Δ; z; y]`.
+    #[serde(rename = "C")]
+    pub c: lti::matrix_io::Rows,
+    /// Feedthrough.
+    #[serde(rename = "D")]
+    pub d: lti::matrix_io::Rows,
+    /// Partition sizes.
+    pub partition: Partition,
+    /// The uncertainty blocks, in the order of `w_Δ` / `z_Δ`.
+    pub blocks: Vec<FileBlock>,
+    /// The performance block of robust performance (`w ← z`).
+    pub performance_block: Block,
+    /// The μ grid [Hz].
+    pub frequencies_hz: Vec<f64>,
 }
 
 /// A copy of the beam config with one parameter scaled by `factor`.
@@ -141,22 +237,32 @@ fn low_rank(x: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
 /// Builds `P_Δ` for the config's beam, control design and uncertainty.
 /// The nominal plant is built in the beam's physical coordinates (the LFT
 /// perturbs the mass, stiffness and force rows of x = [q; q̇]).
-pub fn build(cfg: &Config) -> Result<UncertainPlant, RobustError> {
-    let (_, _, p) = crate::design::generalized_plant_physical(cfg)?;
-    build_from(cfg, &p)
+pub fn build(
+    beam: &BeamConfig,
+    control: &ControlConfig,
+    uncertainty: &UncertaintyConfig,
+) -> Result<UncertainPlant, RobustError> {
+    let b = build_beam(beam, "nominal")?;
+    let m = control.beam_lti_physical(&b)?;
+    let w = control.weights_for(&m)?;
+    build_from(beam, uncertainty, &GeneralizedPlant::build(&m, &w))
 }
 
 /// Builds `P_Δ` from an already assembled nominal generalized plant `p` of
-/// `cfg`, which must be in the physical coordinates ([`crate::design::generalized_plant_physical`]).
-pub fn build_from(cfg: &Config, p: &GeneralizedPlant) -> Result<UncertainPlant, RobustError> {
-    let unc: &UncertaintyConfig = &cfg.uncertainty;
+/// the beam `beam_cfg`, which must be in the physical coordinates
+/// ([`ControlConfig::beam_lti_physical`]).
+pub fn build_from(
+    beam_cfg: &BeamConfig,
+    unc: &UncertaintyConfig,
+    p: &GeneralizedPlant,
+) -> Result<UncertainPlant, RobustError> {
     unc.validate()?;
-    let beam = build_beam(&cfg.beam, "nominal")?;
+    let beam = build_beam(beam_cfg, "nominal")?;
     let nd = beam.n_dof();
     let m0 = beam.mass();
     let f0 = beam.actuator_forces();
-    let rayleigh = cfg.beam.damping.model == DampingModel::Rayleigh;
-    let (alpha, beta) = (cfg.beam.damping.alpha, cfg.beam.damping.beta);
+    let rayleigh = beam_cfg.damping.model == DampingModel::Rayleigh;
+    let (alpha, beta) = (beam_cfg.damping.alpha, beam_cfg.damping.beta);
     let needs_rayleigh = [
         Parameter::Damping,
         Parameter::Density,
@@ -184,7 +290,7 @@ pub fn build_from(cfg: &Config, p: &GeneralizedPlant) -> Result<UncertainPlant, 
                 pick: &dyn Fn(&Beam) -> DMatrix<f64>|
      -> Result<DMatrix<f64>, RobustError> {
         let b = build_beam(
-            &perturbed_config(&cfg.beam, q, 1.0 + r),
+            &perturbed_config(beam_cfg, q, 1.0 + r),
             &format!("{q:?} x {}", 1.0 + r),
         )?;
         Ok(pick(&b) - pick(&beam))

@@ -17,12 +17,14 @@ pub mod analysis;
 pub mod dk;
 pub mod fit;
 pub mod lft;
+pub mod workflow;
 
 use serde::{Deserialize, Serialize};
 
 pub use analysis::{analyze, sample_check, RobustReport, SampleCheck};
-pub use dk::{dk_iteration, DkIteration, DkOptions, DkResult};
+pub use dk::{dk_iteration, DkIteration, DkOptions, DkResult, DkRun};
 pub use lft::{UncertainParameter, UncertainPlant};
+pub use workflow::{robust_controller, run, RobustObserver, RobustRequest, RobustRun, Silent};
 
 /// A beam parameter whose relative uncertainty is pulled out into Δ.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -235,7 +237,7 @@ pub enum RobustError {
     Design(#[from] crate::design::DesignError),
     /// μ computation failed.
     #[error("mu: {0}")]
-    Mu(#[from] lti::mu::MuError),
+    Mu(lti::mu::MuError),
     /// Interconnection failed.
     #[error("interconnection: {0}")]
     StateSpace(#[from] lti::statespace::StateSpaceError),
@@ -262,12 +264,24 @@ pub enum RobustError {
         /// Plant controls.
         nu: usize,
     },
+    /// Stopped by the caller's cancellation flag (Ctrl-C).
+    #[error("interrupted")]
+    Cancelled,
     /// The nominal closed loop is unstable, μ-analysis is meaningless.
     #[error("the nominal closed loop is unstable (max Re pole {max_re:e})")]
     NominallyUnstable {
         /// Largest real part.
         max_re: f64,
     },
+}
+
+impl From<lti::mu::MuError> for RobustError {
+    fn from(e: lti::mu::MuError) -> Self {
+        match e {
+            lti::mu::MuError::Cancelled => RobustError::Cancelled,
+            e => RobustError::Mu(e),
+        }
+    }
 }
 
 impl UncertaintyConfig {
