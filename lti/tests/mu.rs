@@ -479,3 +479,160 @@ fn siso_sweep_with_one_full_block_is_the_gain() {
     )
     .is_err());
 }
+
+/// The exact mixed μ of a rank-one `M = a b*` with scalar blocks (size 1):
+/// `det(I − a b* Δ) = 1 − Σ δᵢ zᵢ` with `zᵢ = conj(bᵢ) aᵢ`, and (Young; Chen,
+/// Fan & Nett) `μ = min over real x of Σ_real |Re zᵢ + x Im zᵢ| + √(1+x²)
+/// Σ_complex |zᵢ|`, a convex function of x, minimised here by golden
+/// section to 1e-12 — an argument independent of any scaling.
+fn rank_one_mixed_mu(z: &[Complex64], real: &[bool]) -> f64 {
+    let f = |x: f64| -> f64 {
+        z.iter()
+            .zip(real)
+            .map(|(zi, &r)| {
+                if r {
+                    (zi.re + x * zi.im).abs()
+                } else {
+                    (1.0 + x * x).sqrt() * zi.norm()
+                }
+            })
+            .sum()
+    };
+    // all breakpoints lie within the span of the −Re/Im ratios
+    let span = z
+        .iter()
+        .filter(|zi| zi.im != 0.0)
+        .map(|zi| (zi.re / zi.im).abs())
+        .fold(1.0, f64::max)
+        * 2.0;
+    let (mut lo, mut hi) = (-span, span);
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..300 {
+        let (a, b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        if f(a) < f(b) {
+            hi = b;
+        } else {
+            lo = a;
+        }
+    }
+    f(0.5 * (lo + hi))
+}
+
+#[test]
+fn rank_one_matrix_with_real_and_complex_scalars_has_closed_form() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for trial in 0..6 {
+        let real: Vec<bool> = (0..4).map(|i| i != 2 || trial % 2 == 0).collect();
+        let blocks: Vec<Block> = real
+            .iter()
+            .map(|&r| {
+                if r {
+                    Block::RepeatedReal { size: 1 }
+                } else {
+                    Block::RepeatedComplex { size: 1 }
+                }
+            })
+            .collect();
+        let s = BlockStructure::new(blocks).unwrap();
+        let a = randc(&mut rng, 4, 1);
+        let b = randc(&mut rng, 4, 1);
+        let m = &a * b.adjoint();
+        let z: Vec<Complex64> = (0..4).map(|i| b[(i, 0)].conj() * a[(i, 0)]).collect();
+        let truth = rank_one_mixed_mu(&z, &real);
+        let bd = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+        // The bound is a certificate: never below μ (round-off only).
+        assert!(
+            bd.upper.value >= truth * (1.0 - 1e-9),
+            "trial {trial}: upper {} < mu {truth}",
+            bd.upper.value
+        );
+        // For rank one the D,G bound equals μ; the smoothed search stops at
+        // the final temperature 1e-3·λ (bias ≤ τ log n / 2 ≈ 0.07 %) plus
+        // its stopping error: 1 % is the analysis's own tolerance.
+        assert!(
+            bd.upper.value <= truth * 1.01,
+            "trial {trial}: upper {} vs mu {truth}",
+            bd.upper.value
+        );
+        assert!(bd.lower.value <= truth * (1.0 + 1e-9));
+    }
+}
+
+/// `H(D, G') = A*A + j(G'A − A*G')` with `A = D M D⁻¹` from the returned
+/// scalings, its largest eigenvalue by nalgebra's Hermitian solver: the
+/// bound recomputed independently of the optimiser (and of the deflation and
+/// lifting it may have used).
+fn recompute_bound(m: &CMatrix, s: &BlockStructure, sc: &lti::mu::Scalings) -> f64 {
+    // pad: the scalings are in padded coordinates
+    let n: usize = sc.d.iter().map(|d| d.nrows()).sum();
+    let mut mp = CMatrix::zeros(n, n);
+    let mut po = Vec::new();
+    let mut at = 0;
+    for d in &sc.d {
+        po.push(at);
+        at += d.nrows();
+    }
+    for (bi, (bb, (zi, _))) in s.blocks().iter().zip(s.offsets()).enumerate() {
+        for (bj, (cc, (_, wj))) in s.blocks().iter().zip(s.offsets()).enumerate() {
+            mp.view_mut((po[bi], po[bj]), (bb.z_dim(), cc.w_dim()))
+                .copy_from(&m.view((zi, wj), (bb.z_dim(), cc.w_dim())));
+        }
+    }
+    let mut d = CMatrix::zeros(n, n);
+    let mut g = CMatrix::zeros(n, n);
+    for (i, (di, gi)) in sc.d.iter().zip(&sc.g).enumerate() {
+        let k = di.nrows();
+        d.view_mut((po[i], po[i]), (k, k)).copy_from(di);
+        g.view_mut((po[i], po[i]), (k, k)).copy_from(gi);
+    }
+    let a = &d * &mp * d.clone().try_inverse().unwrap();
+    let j = Complex64::new(0.0, 1.0);
+    let h = a.adjoint() * &a + (&g * &a - a.adjoint() * &g) * j;
+    let h = (&h + h.adjoint()) * Complex64::new(0.5, 0.0);
+    let l = nalgebra::SymmetricEigen::new(h)
+        .eigenvalues
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
+    l.max(0.0).sqrt()
+}
+
+#[test]
+fn returned_scalings_certify_the_returned_bound_also_after_deflation() {
+    // Rank-deficient blocks, as in the beam: a repeated real block whose
+    // rows span only half its channels (z = [c; d] ⊗ r), so the bound is
+    // computed on the deflated matrix and lifted back.
+    let mut rng = ChaCha8Rng::seed_from_u64(33);
+    for trial in 0..6 {
+        let s = BlockStructure::new(vec![
+            Block::RepeatedReal { size: 4 },
+            Block::RepeatedReal { size: 2 },
+            Block::Full { z_dim: 2, w_dim: 3 },
+        ])
+        .unwrap();
+        let mut m = randc(&mut rng, s.z_dim(), s.w_dim());
+        let (c, dd) = (Complex64::new(-2.0, 0.3), Complex64::new(0.1, 1.5));
+        let r = randc(&mut rng, 2, s.w_dim());
+        m.view_mut((0, 0), (2, s.w_dim())).copy_from(&(&r * c));
+        m.view_mut((2, 0), (2, s.w_dim())).copy_from(&(&r * dd));
+        let bd = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+        let again = recompute_bound(&m, &s, &bd.upper.scalings);
+        // The lifted certificate is exact in the rotated coordinates; the
+        // recomputation in the original ones multiplies D (condition up to
+        // t² = 1e14 on the dropped channels) by M: round-off ~ eps·cond.
+        assert!(
+            (again - bd.upper.value).abs() <= 1e-4 * bd.upper.value,
+            "trial {trial}: returned {} recomputed {again}",
+            bd.upper.value
+        );
+        assert!(bd.lower.value <= bd.upper.value * (1.0 + 1e-9));
+        if bd.lower.value > 0.0 {
+            // det(I − MΔ) = 0 relative to the conditioning of I − MΔ
+            let i = CMatrix::identity(m.nrows(), m.nrows());
+            let e = &i - &m * &bd.lower.delta;
+            let sv = e.singular_values();
+            let smax = sv.iter().cloned().fold(0.0, f64::max);
+            assert!(sigma_min(&e) <= 1e-10 * smax, "trial {trial}");
+        }
+    }
+}

@@ -663,46 +663,13 @@ fn optimize(
         &opts.temperatures
     };
     let mut x = x0;
-    for (stage, &trel) in temps.iter().enumerate() {
+    for &trel in temps {
         if search.best_lmax <= 0.0 {
             break;
         }
         // Cold start: D alone at the first temperature (see the module doc).
         let mask = (trel >= 0.5 && has_g).then_some(&g_mask[..]);
-        let _ = stage;
-        let e0 = search.evaluations;
         search.lbfgs(x, trel, mask)?;
-        if std::env::var("MU_DEBUG").is_ok() {
-            let bx = &search.best_x;
-            for bl in &prob.blocks {
-                let s = bl.d_pack.unpack(&bx[bl.d_at..], bl.k);
-                let ev = if bl.k > 0 {
-                    s.self_adjoint_eigenvalues(Side::Lower).unwrap()
-                } else {
-                    vec![]
-                };
-                let gn =
-                    bl.g.map(|(gp, g_at)| {
-                        let g = gp.unpack(&bx[g_at..], bl.k);
-                        g.norm_l2()
-                    })
-                    .unwrap_or(0.0);
-                eprintln!(
-                    "   block k {} logD eig [{:.2}, {:.2}] |G| {:.3e}",
-                    bl.k,
-                    ev.first().unwrap_or(&0.0),
-                    ev.last().unwrap_or(&0.0),
-                    gn
-                );
-            }
-            eprintln!(
-                "stage {stage} trel {trel:e} masked {} evals {} best beta {:.6} (n = {})",
-                mask.is_some(),
-                search.evaluations - e0,
-                search.best_lmax.max(0.0).sqrt(),
-                prob.m.nrows()
-            );
-        }
         // each stage restarts from the best certificate
         x = search.best_x.clone();
     }
@@ -999,15 +966,6 @@ impl<'a> Search<'a> {
                 hist.push_back((s, y, 1.0 / sy));
             }
             let decrease = f - ft;
-            if std::env::var("MU_DEBUG2").is_ok() {
-                eprintln!(
-                    "  f {ft:.8} t {t:.3e} evals {} hist {} |g| {:.3e} best {:.5}",
-                    self.evaluations,
-                    hist.len(),
-                    dot(&gt, &gt).sqrt(),
-                    self.best_lmax.max(0.0).sqrt()
-                );
-            }
             x = xt;
             e = et;
             f = ft;
