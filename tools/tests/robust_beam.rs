@@ -222,3 +222,58 @@ fn dk_iteration_improves_on_the_hinf_controller() {
     }
     check_destabilizer(&rep, &s);
 }
+
+/// A raised cancellation flag stops the analysis and the D-K iteration at
+/// their first grid point with `Cancelled` (what Ctrl-C raises in the CLI),
+/// and the workflow returns it unchanged.
+#[test]
+fn cancellation_stops_analysis_and_dk() {
+    use smartbeam::robust::RobustError;
+    use std::sync::atomic::AtomicBool;
+    let cfg = Config::default();
+    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
+    let k = smartbeam::robust::workflow::hinf_controller(&cfg.beam, &cfg.control).unwrap();
+    let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
+    let (grid, opts) = coarse(&cfg, &beam);
+    let cancel = AtomicBool::new(true);
+    let ctl = SweepControl {
+        progress: None,
+        cancel: Some(&cancel),
+    };
+    let e = analyze(&up, &k, &grid, &opts, &ctl).unwrap_err();
+    assert!(matches!(e, RobustError::Cancelled), "{e}");
+    let dko = DkOptions {
+        max_iterations: 2,
+        fit_order: 1,
+        min_improvement: 0.01,
+        omega: grid
+            .iter()
+            .map(|f| 2.0 * std::f64::consts::PI * f)
+            .collect(),
+        gamma_tol: 1e-3,
+        mu: opts,
+    };
+    for keep_best in [false, true] {
+        let e = dk_iteration(
+            &up,
+            &k,
+            &dko,
+            &smartbeam::robust::Silent,
+            &cancel,
+            keep_best,
+        )
+        .unwrap_err();
+        assert!(matches!(e, RobustError::Cancelled), "{e}");
+    }
+    let e = smartbeam::robust::run(
+        &cfg.beam,
+        &cfg.control,
+        &cfg.uncertainty,
+        Some(k),
+        &smartbeam::robust::RobustRequest::default(),
+        &smartbeam::robust::Silent,
+        &cancel,
+    )
+    .unwrap_err();
+    assert!(matches!(e, RobustError::Cancelled), "{e}");
+}

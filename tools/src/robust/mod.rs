@@ -93,7 +93,8 @@ impl Default for UnmodelledConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DkConfig {
-    /// Maximum number of D-K iterations.
+    /// Safety cap on the number of D-K iterations (the iteration normally
+    /// stops on `min_improvement`).
     pub max_iterations: usize,
     /// Order of each D-scaling fit (0 = constant scaling).
     pub fit_order: usize,
@@ -104,7 +105,7 @@ pub struct DkConfig {
 impl Default for DkConfig {
     fn default() -> Self {
         DkConfig {
-            max_iterations: 4,
+            max_iterations: 10,
             fit_order: 1,
             min_improvement: 0.01,
         }
@@ -208,7 +209,7 @@ crossover_hz = 500.0
 
 # D-K iteration (smartbeam robust --dk)
 [uncertainty.dk]
-max_iterations = 4
+max_iterations = 10     # safety cap; the iteration stops on min_improvement
 fit_order = 1           # order of each stable minimum-phase D(s) fit
 min_improvement = 0.01  # stop when the mu peak improves by less than 1 %
 "#;
