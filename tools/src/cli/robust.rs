@@ -231,11 +231,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "hinf_samples": s,
     });
     if let Some(dk) = &out.dk {
-        if bars.quiet {
-            for it in &dk.result.iterations {
-                println!("{}", dk_line(it));
-            }
-        }
         let mut extra =
             serde_json::json!({"iterations": dk.result.iterations, "interrupted": dk.interrupted});
         if let Some(r) = &dk.report {
