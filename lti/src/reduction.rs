@@ -20,7 +20,6 @@
 //!    the stable part; since `G_u` is kept exactly, it holds for `G`.
 
 use nalgebra::{DMatrix, SymmetricEigen};
-use num_complex::Complex64;
 
 use crate::statespace::StateSpace;
 
@@ -169,40 +168,12 @@ pub fn stable_unstable_split(sys: &StateSpace) -> Result<(StateSpace, StateSpace
     Ok((gs, gu))
 }
 
-/// Solves `A X + X Aᵀ + W = 0` for stable `A` (Bartels–Stewart, complex Schur).
+/// Solves `A X + X Aᵀ + W = 0` for stable `A`: the workspace's one Lyapunov
+/// solver ([`crate::lyapunov::lyap`], Bartels–Stewart on the real Schur form
+/// of [`crate::schur`]; nalgebra's Schur iteration, used here before, failed
+/// to converge on D-K controllers whose states span orders of magnitude).
 pub fn lyap_stable(a: &DMatrix<f64>, w: &DMatrix<f64>) -> Result<DMatrix<f64>, ReductionError> {
-    let n = a.nrows();
-    if n == 0 {
-        return Ok(DMatrix::zeros(0, 0));
-    }
-    let ac = a.map(|v| Complex64::new(v, 0.0));
-    let schur = nalgebra::Schur::try_new(ac, f64::EPSILON, 10_000)
-        .ok_or(ReductionError::Numerical("Schur form"))?;
-    let (u, t) = schur.unpack();
-    let c = u.adjoint() * w.map(|v| Complex64::new(v, 0.0)) * &u;
-    // T X + X T* = −C, T upper triangular; column j depends on columns k > j.
-    let mut x = DMatrix::<Complex64>::zeros(n, n);
-    for j in (0..n).rev() {
-        let mut rhs: nalgebra::DVector<Complex64> = -c.column(j).into_owned();
-        for k in (j + 1)..n {
-            let f = t[(j, k)].conj();
-            rhs -= x.column(k) * f;
-        }
-        let sj = t[(j, j)].conj();
-        for i in (0..n).rev() {
-            let mut v = rhs[i];
-            for k in (i + 1)..n {
-                v -= t[(i, k)] * x[(k, j)];
-            }
-            let den = t[(i, i)] + sj;
-            if den.norm() == 0.0 {
-                return Err(ReductionError::ImaginaryAxisPole);
-            }
-            x[(i, j)] = v / den;
-        }
-    }
-    let xr = (&u * x * u.adjoint()).map(|v| v.re);
-    Ok((&xr + xr.transpose()) * 0.5)
+    crate::lyapunov::lyap(a, w).map_err(|_| ReductionError::Numerical("Lyapunov equation"))
 }
 
 /// A factor `L` with `X ≈ L Lᵀ` of a symmetric positive semi-definite matrix.

@@ -249,7 +249,10 @@ fn reduce(
     target: Target,
     analyse: impl Fn(&StateSpace) -> Result<RobustReport, RobustError>,
 ) -> Result<ReducedOutcome, RobustError> {
-    let red = lti::reduction::balanced_truncation(k, target)?;
+    // A diagonal power-of-two similarity first (same transfer function): the
+    // fitted D-K scalings leave controller states that differ by orders of
+    // magnitude, on which the Lyapunov solver's Schur iteration can stall.
+    let red = lti::reduction::balanced_truncation(&k.balance().0, target)?;
     let (stable, norm) = nominal_norm(up, &red.system)?;
     let (_, norm_full) = nominal_norm(up, k)?;
     // Only the stable part is truncated, so the difference is stable.
@@ -302,5 +305,6 @@ pub fn robust_controller(
         mu: analysis_mu_options(),
     };
     let dk = dk_iteration(&up, &k0, &dko, &Silent, cancel, false)?;
-    Ok(lti::reduction::balanced_truncation(&dk.result.controller, Target::Order(order))?.system)
+    let k = dk.result.controller.balance().0;
+    Ok(lti::reduction::balanced_truncation(&k, Target::Order(order))?.system)
 }
