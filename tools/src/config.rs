@@ -16,6 +16,8 @@ pub struct Config {
     pub uncertainty: crate::robust::UncertaintyConfig,
     /// The wind load.
     pub wind: crate::wind::WindConfig,
+    /// Ground motion for building co-simulation.
+    pub ground_motion: crate::ground::GroundMotionConfig,
     /// Co-simulation settings.
     pub simulation: crate::cosim::SimulationConfig,
 }
@@ -86,6 +88,7 @@ impl Config {
             crate::design::DEFAULT_TOML,
             crate::robust::DEFAULT_TOML,
             crate::wind::DEFAULT_TOML,
+            crate::ground::DEFAULT_TOML,
             crate::cosim::DEFAULT_TOML,
         ]
         .join("\n")

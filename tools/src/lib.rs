@@ -4,11 +4,13 @@
 //! subcommand that calls into the others.
 
 pub mod cli;
+pub(crate) mod columns;
 pub mod config;
 pub mod cosim;
 pub mod demo;
 pub mod design;
 pub mod export;
+pub mod ground;
 pub mod output;
 pub mod plots;
 pub mod report;

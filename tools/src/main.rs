@@ -27,6 +27,8 @@ enum Command {
     Export(cli::export::Args),
     /// Generate a synthetic turbulent wind-speed record (Kaimal spectrum).
     Wind(cli::wind::Args),
+    /// Generate a synthetic accelerogram (Kanai-Tajimi / Clough-Penzien) or convert a record.
+    GroundMotion(cli::ground_motion::Args),
     /// Co-simulate the plant FMU and the controller FMU (native master).
     Cosim(cli::cosim::Args),
     /// End-to-end demo: model, synthesis, FMUs, wind, co-simulation, plots, report.
@@ -43,6 +45,7 @@ fn main() {
         Command::Robust(a) => cli::robust::run(a),
         Command::Export(a) => cli::export::run(a),
         Command::Wind(a) => cli::wind::run(a),
+        Command::GroundMotion(a) => cli::ground_motion::run(a),
         Command::Cosim(a) => cli::cosim::run(a),
         Command::Demo(a) => cli::demo::run(a),
     };

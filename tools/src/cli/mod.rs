@@ -4,6 +4,7 @@ pub mod config;
 pub mod cosim;
 pub mod demo;
 pub mod export;
+pub mod ground_motion;
 pub mod model;
 pub mod robust;
 pub mod synth;

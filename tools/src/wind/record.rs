@@ -17,6 +17,7 @@
 //! then count as a gap.
 
 use super::{WindError, WindSeries};
+use crate::columns::{data_lines, name_and_unit, Dialect};
 use std::path::Path;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,31 +39,11 @@ impl TimeUnit {
     }
 }
 
-/// Splits a header cell into (name, unit) — `speed [km/h]`, `speed(m/s)`, `speed_kmh`.
-fn name_and_unit(cell: &str) -> (String, Option<String>) {
-    let c = cell.trim().trim_matches('"').to_ascii_lowercase();
-    for (open, close) in [('[', ']'), ('(', ')')] {
-        if let (Some(a), Some(b)) = (c.find(open), c.rfind(close)) {
-            if a < b {
-                return (
-                    c[..a].trim().to_string(),
-                    Some(c[a + 1..b].trim().to_string()),
-                );
-            }
-        }
-    }
-    for suffix in [
-        "_m/s", "_ms", "_mps", "_kmh", "_kph", "_km/h", "_kn", "_knots", "_kt", "_mph", "_s",
-        "_sec", "_min", "_h", "_hr",
-    ] {
-        if let Some(stem) = c.strip_suffix(suffix) {
-            if !stem.is_empty() {
-                return (stem.to_string(), Some(suffix[1..].to_string()));
-            }
-        }
-    }
-    (c, None)
-}
+/// Header-name suffixes that carry a unit (`speed_kmh`, `time_s`).
+const UNIT_SUFFIXES: &[&str] = &[
+    "_m/s", "_ms", "_mps", "_kmh", "_kph", "_km/h", "_kn", "_knots", "_kt", "_mph", "_s", "_sec",
+    "_min", "_h", "_hr",
+];
 
 fn speed_factor(unit: &str) -> Option<f64> {
     match unit.replace(' ', "").as_str() {
@@ -106,13 +87,6 @@ const SPEED_NAMES: &[&str] = &[
     "vel",
 ];
 
-fn split(line: &str, delim: Option<char>) -> Vec<&str> {
-    match delim {
-        Some(d) => line.split(d).map(str::trim).collect(),
-        None => line.split_whitespace().collect(),
-    }
-}
-
 fn parse_timestamp(s: &str) -> Option<f64> {
     let s = s.trim().trim_matches('"');
     for fmt in [
@@ -153,36 +127,22 @@ pub(crate) fn parse_record(
         line,
         message,
     };
-    let lines: Vec<(usize, &str)> = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
-        .collect();
+    let lines = data_lines(text);
     let Some(&(first_no, first)) = lines.first() else {
         return Err(err(None, "no data".into()));
     };
-    let delim = [',', ';', '\t'].into_iter().find(|d| first.contains(*d));
-    let decimal_comma = delim == Some(';');
-    let num = |s: &str| -> Option<f64> {
-        let s = s.trim().trim_matches('"');
-        let owned;
-        let s = if decimal_comma {
-            owned = s.replace(',', ".");
-            owned.as_str()
-        } else {
-            s
-        };
-        s.parse::<f64>().ok()
-    };
-    let cells = split(first, delim);
+    let dialect = Dialect::sniff(first);
+    let num = |s: &str| dialect.number(s);
+    let cells = dialect.split(first);
     let is_header = cells
         .iter()
         .any(|c| num(c).is_none() && parse_timestamp(c).is_none());
     let (mut t_col, mut v_col, mut t_unit, mut v_factor) = (0usize, 1usize, TimeUnit::Seconds, 1.0);
     let data = if is_header {
-        let parsed: Vec<(String, Option<String>)> =
-            cells.iter().map(|c| name_and_unit(c)).collect();
+        let parsed: Vec<(String, Option<String>)> = cells
+            .iter()
+            .map(|c| name_and_unit(c, UNIT_SUFFIXES))
+            .collect();
         let find = |names: &[&str]| parsed.iter().position(|(n, _)| names.contains(&n.as_str()));
         t_col = find(TIME_NAMES).ok_or_else(|| {
             err(
@@ -220,7 +180,7 @@ pub(crate) fn parse_record(
     let mut v: Vec<f64> = Vec::with_capacity(data.len());
     let mut line_of: Vec<usize> = Vec::with_capacity(data.len());
     for &(no, line) in data {
-        let cells = split(line, delim);
+        let cells = dialect.split(line);
         let need = t_col.max(v_col) + 1;
         if cells.len() < need {
             return Err(err(

@@ -1,0 +1,77 @@
+//! `smartbeam ground-motion`: writes a synthetic accelerogram (Clough–Penzien /
+//! Kanai–Tajimi filtered white noise with an envelope), or a recorded one
+//! (PEER `.AT2`, CSV) converted, as `time [s],acceleration [m/s^2]`.
+
+use crate::config::Config;
+use crate::ground::{GroundMotion, STANDARD_GRAVITY};
+use std::path::PathBuf;
+
+/// Arguments of `smartbeam ground-motion`; options override the config's
+/// `[ground_motion]` section.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Config file (TOML); defaults when omitted.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output CSV file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Peak ground acceleration [g].
+    #[arg(long)]
+    pub pga_g: Option<f64>,
+    /// Duration [s].
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Sample time [s].
+    #[arg(long)]
+    pub sample_time: Option<f64>,
+    /// Kanai-Tajimi site frequency [Hz].
+    #[arg(long)]
+    pub site_frequency: Option<f64>,
+    /// Kanai-Tajimi site damping [-].
+    #[arg(long)]
+    pub site_damping: Option<f64>,
+    /// Random seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// A recorded motion (PEER .AT2 or CSV) to convert instead.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+}
+
+/// Runs `smartbeam ground-motion`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut cfg = Config::load(args.config.as_deref())?.ground_motion;
+    let overrides = [
+        (&mut cfg.pga_g, args.pga_g),
+        (&mut cfg.duration, args.duration),
+        (&mut cfg.sample_time, args.sample_time),
+        (&mut cfg.site_frequency, args.site_frequency),
+        (&mut cfg.site_damping, args.site_damping),
+    ];
+    for (field, value) in overrides {
+        if let Some(v) = value {
+            *field = v;
+        }
+    }
+    if let Some(s) = args.seed {
+        cfg.seed = s;
+    }
+    if args.record.is_some() {
+        cfg.record = args.record;
+    }
+    let motion: GroundMotion = crate::ground::load(&cfg)?;
+    motion.write_csv(&args.out)?;
+    println!(
+        "wrote {} ({} samples, dt {} s, {:.3} s): PGA {:.4} g ({:.4} m/s^2), RMS {:.4} m/s^2, Arias intensity {:.4} m/s",
+        args.out.display(),
+        motion.len(),
+        motion.dt,
+        motion.duration(),
+        motion.pga() / STANDARD_GRAVITY,
+        motion.pga(),
+        motion.rms(),
+        motion.arias_intensity()
+    );
+    Ok(())
+}

@@ -1,0 +1,580 @@
+//! Recorded ground motions: PEER NGA `.AT2` files and time/acceleration CSV.
+//!
+//! # PEER `.AT2`
+//! The layout the PEER ground-motion database distributes records in:
+//!
+//! ```text
+//! PEER NGA STRONG MOTION DATABASE RECORD                   (title)
+//! IMPERIAL VALLEY 10/15/79 2316, EL CENTRO ARRAY #6, 230   (event, station, component)
+//! ACCELERATION TIME SERIES IN UNITS OF G                   (quantity and unit)
+//! NPTS=  3930, DT=   .0100 SEC                             (count and step)
+//!   .2422E-03  .2609E-03  .2786E-03  .2858E-03  .2810E-03  (values, any number per line)
+//! ```
+//!
+//! The count/step line is also accepted in the older PEER spelling
+//! `  3930    .01000    NPTS, DT`. It is looked for in the first
+//! [`AT2_HEADER_SEARCH`] lines; the units come from an `UNITS OF …` header
+//! line (`G`; `CM/S/S`, `CM/SEC/SEC`, `CM/S^2`, `GAL`; `M/S/S`, `M/S^2`),
+//! g when none says. A velocity or displacement file (`.VT2`, `.DT2`) is refused.
+//! Values may use a Fortran `D` exponent. Exactly NPTS values must follow.
+//!
+//! # CSV
+//! Two columns, time and acceleration, in the dialects of [`crate::columns`];
+//! an optional header names them (`time`/`t` and `acceleration`/`acc`/`accel`/
+//! `a`/`ag`/`a_g`) with units (`s`, `ms`; `m/s^2`, `g`, `gal`, `cm/s^2`);
+//! without one, time [s] and acceleration [m/s²]. The times must increase;
+//! uniformly spaced times (to 1e-6 of the step) are kept, otherwise the record
+//! is linearly interpolated onto the `sample_time` grid. The record is shifted
+//! to start at t = 0.
+//!
+//! Every refusal names the file and, where one is to blame, the line and the
+//! offending value.
+
+use super::{GroundMotion, GroundMotionError, STANDARD_GRAVITY};
+use crate::columns::{data_lines, name_and_unit, Dialect};
+use std::path::Path;
+
+/// How many leading lines of an `.AT2` file are searched for `NPTS`/`DT`.
+pub const AT2_HEADER_SEARCH: usize = 10;
+
+/// Reads a recorded motion: PEER `.AT2` when the file name ends in `.at2`
+/// (any case), else CSV (irregular CSV times resampled at `sample_time`).
+pub fn read_record(path: &Path, sample_time: f64) -> Result<GroundMotion, GroundMotionError> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| GroundMotionError::Io {
+        path: shown.clone(),
+        error: e,
+    })?;
+    let is_at2 = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("at2"));
+    if is_at2 {
+        parse_at2(&text, &shown)
+    } else {
+        parse_csv(&text, &shown, sample_time)
+    }
+}
+
+fn record_error(source: &str, line: Option<usize>, message: String) -> GroundMotionError {
+    GroundMotionError::Record {
+        path: source.to_string(),
+        line,
+        message,
+    }
+}
+
+/// A number in Fortran or C notation (`.2422E-03`, `0.24D-03`).
+fn fortran_number(s: &str) -> Option<f64> {
+    s.replace(['D', 'd'], "E").parse::<f64>().ok()
+}
+
+/// Meters per second squared per unit named in an AT2 `UNITS OF …` phrase.
+fn at2_unit(unit: &str) -> Option<f64> {
+    let u: String = unit
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .collect::<String>()
+        .to_ascii_uppercase();
+    match u.trim_end_matches('.') {
+        "G" => Some(STANDARD_GRAVITY),
+        "CM/S/S" | "CM/SEC/SEC" | "CM/S^2" | "CM/S2" | "CM/SEC2" | "CM/SEC^2" | "GAL" => Some(0.01),
+        "M/S/S" | "M/SEC/SEC" | "M/S^2" | "M/S2" => Some(1.0),
+        _ => None,
+    }
+}
+
+/// Parses the count/step line in either spelling; `None` when the line is not one.
+fn at2_npts_dt(line: &str) -> Option<(Result<usize, String>, Result<f64, String>)> {
+    let up = line.to_ascii_uppercase();
+    if !(up.contains("NPTS") && up.contains("DT")) {
+        return None;
+    }
+    let tokens: Vec<&str> = line
+        .split(|c: char| c == ',' || c == '=' || c.is_whitespace())
+        .filter(|t| !t.is_empty())
+        .collect();
+    let is = |t: &str, key: &str| t.eq_ignore_ascii_case(key);
+    let (npts, dt) = if tokens.first().is_some_and(|t| is(t, "NPTS")) {
+        // NGA-West2: `NPTS=  3930, DT=   .0100 SEC`: each value after its keyword.
+        let after = |key: &str| {
+            tokens
+                .iter()
+                .position(|t| is(t, key))
+                .and_then(|i| tokens.get(i + 1))
+                .copied()
+                .unwrap_or("")
+        };
+        (after("NPTS"), after("DT"))
+    } else {
+        // Older PEER: `3930   .01000   NPTS, DT`: values first, in the keywords' order.
+        let values: Vec<&str> = tokens
+            .iter()
+            .copied()
+            .take_while(|t| !is(t, "NPTS") && !is(t, "DT"))
+            .collect();
+        let npts_first = up.find("NPTS") < up.find("DT");
+        match (values.first(), values.get(1)) {
+            (Some(&a), Some(&b)) if npts_first => (a, b),
+            (Some(&a), Some(&b)) => (b, a),
+            _ => ("", ""),
+        }
+    };
+    let npts = npts
+        .parse::<usize>()
+        .ok()
+        .filter(|&n| n >= 2)
+        .ok_or_else(|| format!("NPTS `{npts}` is not an integer >= 2"));
+    let dt = fortran_number(dt)
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .ok_or_else(|| format!("DT `{dt}` is not a positive number of seconds"));
+    Some((npts, dt))
+}
+
+/// Parses PEER NGA `.AT2` text (see the module docs); `source` names it in errors.
+pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion, GroundMotionError> {
+    let err = |line: Option<usize>, message: String| record_error(source, line, message);
+    let lines: Vec<&str> = text.lines().collect();
+    let mut found = None;
+    let mut factor = STANDARD_GRAVITY;
+    for (i, line) in lines.iter().enumerate().take(AT2_HEADER_SEARCH) {
+        let no = i + 1;
+        let up = line.to_ascii_uppercase();
+        if let Some(pos) = up.find("UNITS OF") {
+            if up.contains("VELOCITY") || up.contains("DISPLACEMENT") {
+                return Err(err(
+                    Some(no),
+                    format!("`{}`: not an acceleration record", line.trim()),
+                ));
+            }
+            let unit = up[pos + "UNITS OF".len()..].trim();
+            factor = at2_unit(unit).ok_or_else(|| {
+                err(
+                    Some(no),
+                    format!("unknown units `{unit}` (G, CM/S/S, GAL, M/S/S)"),
+                )
+            })?;
+        }
+        if let Some((npts, dt)) = at2_npts_dt(line) {
+            let npts = npts.map_err(|m| err(Some(no), m))?;
+            let dt = dt.map_err(|m| err(Some(no), m))?;
+            found = Some((no, npts, dt));
+            break;
+        }
+    }
+    let (header_no, npts, dt) = found.ok_or_else(|| {
+        err(
+            None,
+            format!(
+                "no `NPTS= n, DT= dt SEC` (or `n dt NPTS, DT`) line in the first {AT2_HEADER_SEARCH} lines: not a PEER .AT2 file"
+            ),
+        )
+    })?;
+    let mut accel = Vec::with_capacity(npts);
+    for (i, line) in lines.iter().enumerate().skip(header_no) {
+        let no = i + 1;
+        for tok in line.split_whitespace() {
+            let v = fortran_number(tok)
+                .ok_or_else(|| err(Some(no), format!("value `{tok}` is not a number")))?;
+            if !v.is_finite() {
+                return Err(err(Some(no), format!("value `{tok}` is not finite")));
+            }
+            if accel.len() == npts {
+                return Err(err(
+                    Some(no),
+                    format!(
+                        "more values than NPTS = {npts} (line {header_no}); `{tok}` is value {}",
+                        npts + 1
+                    ),
+                ));
+            }
+            accel.push(v * factor);
+        }
+    }
+    if accel.len() < npts {
+        return Err(err(
+            None,
+            format!(
+                "NPTS = {npts} (line {header_no}) but the file has {} values",
+                accel.len()
+            ),
+        ));
+    }
+    Ok(GroundMotion { dt, accel })
+}
+
+const TIME_NAMES: &[&str] = &["time", "t"];
+const ACCEL_NAMES: &[&str] = &[
+    "acceleration",
+    "acc",
+    "accel",
+    "a",
+    "ag",
+    "a_g",
+    "ground_acceleration",
+];
+const UNIT_SUFFIXES: &[&str] = &["_m/s^2", "_m/s2", "_g", "_gal", "_s", "_sec"];
+
+fn accel_factor(unit: &str) -> Option<f64> {
+    match unit.replace(' ', "").as_str() {
+        "m/s^2" | "m/s2" | "m/s/s" | "ms-2" | "m.s-2" | "m/s²" => Some(1.0),
+        "g" => Some(STANDARD_GRAVITY),
+        "gal" | "cm/s^2" | "cm/s2" | "cm/s/s" | "cm/s²" => Some(0.01),
+        "mm/s^2" | "mm/s2" | "mm/s²" => Some(0.001),
+        _ => None,
+    }
+}
+
+fn time_factor(unit: &str) -> Option<f64> {
+    match unit.trim() {
+        "s" | "sec" | "second" | "seconds" => Some(1.0),
+        "ms" | "msec" => Some(1e-3),
+        _ => None,
+    }
+}
+
+/// Parses a time/acceleration CSV (see the module docs); `source` names it in
+/// errors; an irregular record is resampled at `sample_time`.
+pub fn parse_csv(
+    text: &str,
+    source: &str,
+    sample_time: f64,
+) -> Result<GroundMotion, GroundMotionError> {
+    let err = |line: Option<usize>, message: String| record_error(source, line, message);
+    let lines = data_lines(text);
+    let Some(&(first_no, first)) = lines.first() else {
+        return Err(err(None, "no data".into()));
+    };
+    let dialect = Dialect::sniff(first);
+    let cells = dialect.split(first);
+    let is_header = cells.iter().any(|c| dialect.number(c).is_none());
+    let (mut t_col, mut a_col, mut t_factor, mut a_factor) = (0usize, 1usize, 1.0, 1.0);
+    let data = if is_header {
+        let parsed: Vec<(String, Option<String>)> = cells
+            .iter()
+            .map(|c| name_and_unit(c, UNIT_SUFFIXES))
+            .collect();
+        let find = |names: &[&str]| parsed.iter().position(|(n, _)| names.contains(&n.as_str()));
+        t_col = find(TIME_NAMES).ok_or_else(|| {
+            err(
+                Some(first_no),
+                format!("header {cells:?} has no time column (expected one of {TIME_NAMES:?})"),
+            )
+        })?;
+        a_col = find(ACCEL_NAMES).ok_or_else(|| {
+            err(
+                Some(first_no),
+                format!(
+                    "header {cells:?} has no acceleration column (expected one of {ACCEL_NAMES:?})"
+                ),
+            )
+        })?;
+        if let Some(u) = &parsed[t_col].1 {
+            t_factor = time_factor(u)
+                .ok_or_else(|| err(Some(first_no), format!("unknown time unit `{u}` (s, ms)")))?;
+        }
+        if let Some(u) = &parsed[a_col].1 {
+            a_factor = accel_factor(u).ok_or_else(|| {
+                err(
+                    Some(first_no),
+                    format!("unknown acceleration unit `{u}` (m/s^2, g, gal, cm/s^2, mm/s^2)"),
+                )
+            })?;
+        }
+        &lines[1..]
+    } else {
+        &lines[..]
+    };
+    let mut t: Vec<f64> = Vec::with_capacity(data.len());
+    let mut a: Vec<f64> = Vec::with_capacity(data.len());
+    for &(no, line) in data {
+        let cells = dialect.split(line);
+        let need = t_col.max(a_col) + 1;
+        if cells.len() < need {
+            return Err(err(
+                Some(no),
+                format!("expected at least {need} columns, found {}", cells.len()),
+            ));
+        }
+        let (tc, ac) = (cells[t_col], cells[a_col]);
+        let time = dialect
+            .number(tc)
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| err(Some(no), format!("time `{tc}` is not a finite number")))?
+            * t_factor;
+        let acc = dialect
+            .number(ac)
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| {
+                err(
+                    Some(no),
+                    format!("acceleration `{ac}` is not a finite number"),
+                )
+            })?
+            * a_factor;
+        if let Some(&prev) = t.last() {
+            if time <= prev {
+                return Err(err(
+                    Some(no),
+                    format!("time {time} s does not increase (previous sample at {prev} s)"),
+                ));
+            }
+        }
+        t.push(time);
+        a.push(acc);
+    }
+    if t.len() < 2 {
+        return Err(err(
+            None,
+            format!("needs at least 2 samples, found {}", t.len()),
+        ));
+    }
+    let n = t.len();
+    let span = t[n - 1] - t[0];
+    let mean = span / (n - 1) as f64;
+    let uniform = t
+        .windows(2)
+        .all(|w| ((w[1] - w[0]) - mean).abs() <= 1e-6 * mean);
+    if uniform {
+        return Ok(GroundMotion { dt: mean, accel: a });
+    }
+    let m = (span / sample_time * (1.0 + 1e-12)).floor() as usize + 1;
+    let mut out = Vec::with_capacity(m);
+    let mut j = 0;
+    for k in 0..m {
+        let tk = t[0] + k as f64 * sample_time;
+        while j + 2 < n && t[j + 1] < tk {
+            j += 1;
+        }
+        let w = ((tk - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
+        out.push(a[j] + w * (a[j + 1] - a[j]));
+    }
+    Ok(GroundMotion {
+        dt: sample_time,
+        accel: out,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A record in the published NGA-West2 layout: 4 header lines, then five
+    /// values per line in E format (g), the last line short.
+    fn at2_text(values: &[f64], dt: f64, npts_line: &str) -> String {
+        let mut s = String::from(
+            "PEER NGA STRONG MOTION DATABASE RECORD\n\
+             TEST EVENT 01/01/2000, SYNTHETIC STATION, 090\n\
+             ACCELERATION TIME SERIES IN UNITS OF G\n",
+        );
+        s.push_str(
+            &npts_line
+                .replace("{n}", &values.len().to_string())
+                .replace("{dt}", &format!("{dt:.4}")),
+        );
+        s.push('\n');
+        for chunk in values.chunks(5) {
+            for v in chunk {
+                s.push_str(&format!("  {v:.7E}"));
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    fn values(n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|k| 0.1 * ((k as f64) * 0.37).sin() - 0.003 * k as f64)
+            .collect()
+    }
+
+    #[test]
+    fn at2_both_header_spellings() {
+        let v = values(13);
+        for header in [
+            "NPTS=   {n}, DT=   {dt} SEC",
+            "NPTS={n},DT={dt}",
+            "   {n}   {dt}   NPTS, DT",
+        ] {
+            let text = at2_text(&v, 0.005, header);
+            let g = parse_at2(&text, "rec.AT2").unwrap_or_else(|e| panic!("{header}: {e}"));
+            assert_eq!(g.dt, 0.005, "{header}");
+            assert_eq!(g.len(), 13);
+            for (a, b) in g.accel.iter().zip(&v) {
+                // {:.7E} keeps 8 significant digits: at most 5e-8 of the value.
+                let want = b * 9.80665;
+                assert!(
+                    (a - want).abs() <= 5e-8 * want.abs() * 1.01,
+                    "{a} vs {want}"
+                );
+            }
+        }
+        // Older spelling with DT first, a Fortran D exponent and .-leading numbers.
+        let text =
+            "PEER STRONG MOTION DATABASE RECORD\nX\nACCELERATION TIME HISTORY IN UNITS OF G\n\
+                    .0200 3 DT, NPTS\n .1D-01 -.2E-01\n 0.3\n";
+        let g = parse_at2(text, "old.at2").unwrap();
+        assert_eq!(g.dt, 0.02);
+        assert_eq!(g.accel.len(), 3);
+        assert!((g.accel[0] - 0.01 * 9.80665).abs() < 1e-15);
+        assert!((g.accel[1] + 0.02 * 9.80665).abs() < 1e-15);
+        // Units other than g.
+        let cm =
+            "T\nX\nACCELERATION TIME SERIES IN UNITS OF CM/S/S\nNPTS= 2, DT= .01 SEC\n 100. 50.\n";
+        assert_eq!(parse_at2(cm, "c.at2").unwrap().accel, vec![1.0, 0.5]);
+    }
+
+    #[test]
+    fn at2_refusals_name_line_and_value() {
+        let v = values(7);
+        let good = at2_text(&v, 0.01, "NPTS=   {n}, DT=   {dt} SEC");
+        let cases: Vec<(String, &str, &str)> = vec![
+            (
+                good.replace("NPTS=   7", "NPTS=   9"),
+                "",
+                "NPTS = 9 (line 4) but the file has 7 values",
+            ),
+            (
+                good.replace("NPTS=   7", "NPTS=   5"),
+                "line 6",
+                "more values than NPTS = 5",
+            ),
+            (
+                good.replace("NPTS=   7", "NPTS=   x7"),
+                "line 4",
+                "NPTS `x7` is not an integer",
+            ),
+            (
+                good.replace("DT=   0.0100", "DT=   -0.0100"),
+                "line 4",
+                "DT `-0.0100` is not a positive",
+            ),
+            (
+                good.replace("DT=   0.0100", "DT=   zero"),
+                "line 4",
+                "DT `zero`",
+            ),
+            (
+                {
+                    let mut s = good.clone();
+                    let tail = s.rfind("  ").unwrap();
+                    s.replace_range(tail.., "  1.2.3\n");
+                    s
+                },
+                "line 6",
+                "value `1.2.3` is not a number",
+            ),
+            (
+                good.replace("UNITS OF G", "UNITS OF FURLONG/FORTNIGHT"),
+                "line 3",
+                "unknown units `FURLONG/FORTNIGHT`",
+            ),
+            (
+                good.replace(
+                    "ACCELERATION TIME SERIES IN UNITS OF G",
+                    "VELOCITY TIME SERIES IN UNITS OF CM/S",
+                ),
+                "line 3",
+                "not an acceleration record",
+            ),
+            (
+                good.replace("NPTS=   7, DT=   0.0100 SEC", "SEVEN POINTS"),
+                "",
+                "no `NPTS= n, DT= dt SEC`",
+            ),
+        ];
+        for (text, line, what) in cases {
+            let msg = parse_at2(&text, "rec.AT2").unwrap_err().to_string();
+            assert!(
+                msg.contains("ground-motion record `rec.AT2`")
+                    && msg.contains(line)
+                    && msg.contains(what),
+                "{what:?} -> {msg}"
+            );
+        }
+        // A non-finite value names its line.
+        let nan = good.replacen("\n  ", "\n  NaN  ", 1);
+        let msg = parse_at2(&nan, "rec.AT2").unwrap_err().to_string();
+        assert!(
+            msg.contains("line 5") && msg.contains("`NaN` is not finite"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn at2_file_written_and_read_through_read_record() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("RSN0_TEST_090.AT2");
+        let v = values(11);
+        std::fs::write(&p, at2_text(&v, 0.01, "NPTS=   {n}, DT=   {dt} SEC")).unwrap();
+        let g = read_record(&p, 0.005).unwrap();
+        assert_eq!((g.len(), g.dt), (11, 0.01));
+        let e = read_record(&dir.path().join("none.AT2"), 0.01)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("none.AT2"), "{e}");
+    }
+
+    #[test]
+    fn csv_layouts_and_units() {
+        let g = parse_csv("0,1\n0.01,2\n0.02,3\n", "r.csv", 0.005).unwrap();
+        assert_eq!((g.dt, g.accel.clone()), (0.01, vec![1.0, 2.0, 3.0]));
+        let g = parse_csv("time [s],acceleration [g]\n0,1\n0.5,0\n", "r.csv", 0.1).unwrap();
+        assert_eq!(g.accel, vec![9.80665, 0.0]);
+        let g = parse_csv("# lab\nt(ms);acc(gal)\n0;100\n10;50,5\n", "r.csv", 0.1).unwrap();
+        assert_eq!(g.dt, 0.01);
+        assert_eq!(g.accel, vec![1.0, 0.505]);
+        let g = parse_csv("t a_g\n5 0\n6 1\n", "r.csv", 0.5).unwrap();
+        assert_eq!(g.dt, 1.0); // shifted to start at 0 implicitly (uniform)
+                               // Irregular times: resampled by linear interpolation at sample_time.
+        let g = parse_csv("time,acc\n0,0\n0.3,3\n1.0,3\n", "r.csv", 0.25).unwrap();
+        assert_eq!(g.dt, 0.25);
+        assert_eq!(g.len(), 5);
+        assert!((g.accel[1] - 2.5).abs() < 1e-12 && (g.accel[4] - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn csv_refusals_name_line_and_value() {
+        let cases = [
+            (
+                "time,acc\n0,1\n0,2\n",
+                "line 3",
+                "time 0 s does not increase",
+            ),
+            (
+                "time,acc\n0,1\n1,abc\n",
+                "line 3",
+                "acceleration `abc` is not a finite number",
+            ),
+            (
+                "time,acc\n0,1\nx,1\n",
+                "line 3",
+                "time `x` is not a finite number",
+            ),
+            ("time,acc\n0,1\n1,inf\n", "line 3", "acceleration `inf`"),
+            (
+                "time,acc\n0,1\n1\n",
+                "line 3",
+                "expected at least 2 columns, found 1",
+            ),
+            (
+                "time,acc [furlong/s^2]\n0,1\n",
+                "line 1",
+                "unknown acceleration unit `furlong/s^2`",
+            ),
+            ("time [h],acc\n0,1\n", "line 1", "unknown time unit `h`"),
+            ("when,acc\n0,1\n", "line 1", "no time column"),
+            ("time,speed\n0,1\n", "line 1", "no acceleration column"),
+            ("time,acc\n0,1\n", "", "at least 2 samples, found 1"),
+            ("# only a comment\n", "", "no data"),
+        ];
+        for (text, line, what) in cases {
+            let msg = parse_csv(text, "gm.csv", 0.01).unwrap_err().to_string();
+            assert!(
+                msg.contains("ground-motion record `gm.csv`")
+                    && msg.contains(line)
+                    && msg.contains(what),
+                "{text:?} -> {msg}"
+            );
+        }
+    }
+}
