@@ -27,6 +27,15 @@ smartbeam_requirements() {
     fi
 }
 smartbeam_requirements "$SMARTBEAM_ROOT/scripts/requirements-build.txt"
+# openseespy (the building example and its tests) loads the system's BLAS and
+# LAPACK (libblas.so.3, liblapack.so.3): install Debian's libblas3/liblapack3,
+# as root, only when the dynamic linker does not know them yet.
+SMARTBEAM_LIBS="$(PATH="$PATH:/sbin:/usr/sbin" ldconfig -p)"
+if ! grep -q 'libblas\.so\.3 ' <<<"$SMARTBEAM_LIBS" || ! grep -q 'liblapack\.so\.3 ' <<<"$SMARTBEAM_LIBS"; then
+    echo "[setup] installing libblas3 liblapack3 for openseespy" >&2
+    apt-get update -qq >&2 && apt-get install -y -qq libblas3 liblapack3 >&2
+fi
+unset SMARTBEAM_LIBS
 
 # libclang for bindgen (fmi-sys): the shared object shipped inside the wheel.
 if [ -z "${LIBCLANG_PATH:-}" ]; then

@@ -56,7 +56,7 @@ impl Default for GroundMotionConfig {
     fn default() -> Self {
         GroundMotionConfig {
             record: None,
-            pga_g: 0.3,
+            pga_g: 0.1,
             duration: 20.0,
             sample_time: 0.005,
             site_frequency: 2.5,

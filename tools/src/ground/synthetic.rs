@@ -377,7 +377,7 @@ mod tests {
         let g = synthesize(&cfg).unwrap();
         assert_eq!(g.len(), 4001);
         assert_eq!(g.dt, 0.005);
-        assert!((g.pga() - 0.3 * 9.80665).abs() < 1e-12, "{}", g.pga());
+        assert!((g.pga() - 0.1 * 9.80665).abs() < 1e-12, "{}", g.pga());
         assert_eq!(g.accel[0], 0.0); // e(0) = 0
                                      // The envelope's plateau carries most of the energy: the RMS over
                                      // [t1, t2] exceeds the RMS over the last 4 s (e <= e^-4) tenfold.

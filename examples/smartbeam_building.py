@@ -1,0 +1,547 @@
+"""Couple the smartbeam plant and controller FMUs with a building model in OpenSees.
+
+The case: a smart cantilever (a roof-mounted mast, sign or antenna: the
+ordinary smartbeam beam) is fixed on the roof of an N-storey building. The
+ground shakes the building, the wind loads the beam, the H∞ controller damps
+the beam, and the beam's base shear acts back on the roof.
+
+The building is a shear frame in OpenSeesPy: one horizontal DOF per floor
+(floor i at node i, the ground at node 0, fixed), a lumped mass per floor and
+a linear spring (``zeroLength`` element, ``Elastic`` material) per storey,
+Rayleigh damping C = α M + β K with the damping ratio ζ on two chosen modes.
+The ground motion a_g(t) is a ``UniformExcitation`` pattern on a ``Path``
+time series (linear interpolation between samples), so OpenSees' DOFs are
+relative to the ground; the roof's absolute acceleration is ü_N + a_g. The
+beam's load on the roof is a nodal load on node N, changed every step through
+an OpenSees parameter. Newmark's average-acceleration rule integrates the
+building, ``substeps`` steps per communication step.
+
+Ports and signs (the plant FMU's conventions, README "Coupling with a building
+model"):
+
+* ``a_base`` [m/s²] ← the roof's absolute acceleration ü_N + a_g, in the
+  beam's +w direction (the building's DOF direction is the beam's w);
+* ``base_shear`` [N] → a horizontal force on the roof in the same direction:
+  the load the beam puts into its support (quasi-statically −m_beam · a_base);
+* ``base_moment`` is not carried: a shear frame has no floor rotations (its
+  floors are rigid in rotation), so the moment goes into the idealization.
+
+Order of operations
+-------------------
+With communication step h and t_k = k h (computed from k, never accumulated),
+at every t_k:
+
+1. read the roof's absolute acceleration a_N(t_k) = ü_N(t_k) + a_g(t_k) from
+   OpenSees (its state at t_k, in equilibrium with the roof load of step k−1);
+2. set the plant's ``a_base`` ← a_N(t_k) and ``p_wind`` ← p(t_k);
+3. the plant/controller exchange of ``tests/master.py`` (steps 2–5 there):
+   read ``w[i]`` (no feedthrough), set the controller's ``y[i]``, read its
+   ``u[i]`` and ``saturation_count``, set the plant's ``u[i]``;
+4. read every plant output, now consistent with the inputs of t_k (the support
+   reactions have feedthrough from ``a_base``, ``u`` and ``p_wind``), and
+   record the row of t_k;
+5. set the OpenSees roof load F_k ← ``base_shear``(t_k) (0 with
+   ``feedback=False``);
+6. ``doStep(t_k, h)`` on the plant, then the controller, then advance OpenSees
+   from t_k to t_k + h (``substeps`` Newmark steps, all with the load F_k).
+
+After the last step 1–4 run once more, so the record covers t_0 … t_N.
+
+Coupling delay
+--------------
+The exchange is explicit (Jacobi between the building and the beam): over
+[t_k, t_k + h) the beam sees the roof acceleration of t_k held (zero-order
+hold: on average a delay of h/2), and the building sees the base shear of t_k
+as a constant load (Newmark weights the load at both ends of each step, so
+the first substep still carries F_{k−1}: a delay between h/2 and h). Both are
+O(h): the co-simulation converges to the monolithic solution at first order
+in h (``tests/test_building.py`` measures it). ``base_shear`` feeds
+−m_beam · a_base straight through, so with a beam-to-roof mass ratio μ the
+explicit exchange also carries a parasitic mode that decays as (−μ)^k; it is
+stable for μ < 1 (a heavy beam needs an implicit / iterated coupling beyond).
+
+Public API
+----------
+``ShearBuilding``               storey masses and stiffnesses, Rayleigh damping, numpy matrices
+``GroundMotion``                a uniformly sampled a_g(t) [m/s²]; ``read_csv`` reads ``smartbeam ground-motion``
+``OpenSeesBuilding``            the building in openseespy (one per process: OpenSees is a global)
+``cosimulate(...)``             the loop above → ``BuildingRecord``
+``response_spectrum(...)``      pseudo-acceleration spectrum (exact piecewise-linear SDOF integration)
+``wind_pressure(speed)``        p = ½ ρ_air C_u V|V| (the smartbeam [wind] defaults)
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+import scipy.linalg
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+RHO_AIR = 1.225
+"""Air density [kg/m³] (smartbeam ``[wind] air_density`` default)."""
+C_U = 1.5
+"""Pressure coefficient (smartbeam ``[wind] pressure_coefficient`` default)."""
+
+
+def wind_pressure(speed):
+    """Wind pressure p = ½ ρ_air C_u V|V| [Pa] for wind speed(s) V [m/s]."""
+    v = np.asarray(speed, dtype=float)
+    return (0.5 * RHO_AIR * C_U) * v * np.abs(v)
+
+
+# --------------------------------------------------------------------------- building
+
+
+@dataclass
+class ShearBuilding:
+    """An N-storey shear frame: floor masses, storey stiffnesses, Rayleigh damping.
+
+    Defaults (our choices, a generic mid-rise frame, not a particular building):
+    10 storeys of 1.0e5 kg (a floor of ~25 m × 25 m at ~160 kg/m²), storey
+    stiffness 1.77e8 N/m, which gives T₁ = 1.0 s (the T ≈ 0.1 N rule of thumb),
+    5 % Rayleigh damping on modes 1 and 3 (the band that carries the roof's
+    response), storey height 3.5 m (used only for drift ratios). ``storey_mass`` / ``storey_stiffness`` may be a number (uniform)
+    or one value per floor / storey, ground floor first.
+    """
+
+    storeys: int = 10
+    storey_mass: float | Sequence[float] = 1.0e5
+    storey_stiffness: float | Sequence[float] = 1.77e8
+    damping_ratio: float = 0.05
+    damping_modes: tuple[int, int] = (1, 3)
+    storey_height: float = 3.5
+
+    def __post_init__(self):
+        if int(self.storeys) != self.storeys or self.storeys < 1:
+            raise ValueError(f"ShearBuilding.storeys = {self.storeys!r}: must be an integer >= 1")
+        for name in ("storey_mass", "storey_stiffness"):
+            v = self._per_storey(name)
+            if not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise ValueError(f"ShearBuilding.{name} = {getattr(self, name)!r}: must be positive")
+        if not (self.damping_ratio >= 0 and np.isfinite(self.damping_ratio)):
+            raise ValueError(f"ShearBuilding.damping_ratio = {self.damping_ratio!r}: must be >= 0")
+        i, j = self.damping_modes
+        if not (1 <= i <= self.storeys and 1 <= j <= self.storeys):
+            raise ValueError(f"ShearBuilding.damping_modes = {self.damping_modes!r}: "
+                             f"must be two mode numbers in 1..{self.storeys}")
+
+    def _per_storey(self, name) -> np.ndarray:
+        v = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
+        if v.size == 1:
+            v = np.full(self.storeys, v[0])
+        if v.size != self.storeys:
+            raise ValueError(f"ShearBuilding.{name} has {v.size} values for {self.storeys} storeys")
+        return v
+
+    def masses(self) -> np.ndarray:
+        """Floor masses m_1 … m_N [kg] (m_N the roof)."""
+        return self._per_storey("storey_mass")
+
+    def stiffnesses(self) -> np.ndarray:
+        """Storey stiffnesses k_1 … k_N [N/m] (k_1 between ground and floor 1)."""
+        return self._per_storey("storey_stiffness")
+
+    def mass_matrix(self) -> np.ndarray:
+        """M = diag(m) [kg]."""
+        return np.diag(self.masses())
+
+    def stiffness_matrix(self) -> np.ndarray:
+        """K of the chain ground–1–2–…–N [N/m] (DOFs relative to the ground)."""
+        k = self.stiffnesses()
+        n = self.storeys
+        kk = np.zeros((n, n))
+        for s in range(n):  # storey s joins floor s-1 (ground for s = 0) and floor s
+            kk[s, s] += k[s]
+            if s > 0:
+                kk[s - 1, s - 1] += k[s]
+                kk[s, s - 1] -= k[s]
+                kk[s - 1, s] -= k[s]
+        return kk
+
+    def omegas(self) -> np.ndarray:
+        """Undamped angular frequencies ω_1 < … < ω_N [rad/s]."""
+        lam = scipy.linalg.eigh(self.stiffness_matrix(), self.mass_matrix(), eigvals_only=True)
+        return np.sqrt(lam)
+
+    def frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies [Hz]."""
+        return self.omegas() / (2 * np.pi)
+
+    def rayleigh(self) -> tuple[float, float]:
+        """(α, β) of C = α M + β K with damping ratio ζ on both ``damping_modes``:
+        ζ = α/(2ω) + βω/2 at ω_i and ω_j gives α = 2ζ ω_i ω_j/(ω_i + ω_j),
+        β = 2ζ/(ω_i + ω_j)."""
+        w = self.omegas()
+        wi, wj = w[self.damping_modes[0] - 1], w[self.damping_modes[1] - 1]
+        z = self.damping_ratio
+        return 2 * z * wi * wj / (wi + wj), 2 * z / (wi + wj)
+
+    def damping_matrix(self) -> np.ndarray:
+        """C = α M + β K [N·s/m]."""
+        a, b = self.rayleigh()
+        return a * self.mass_matrix() + b * self.stiffness_matrix()
+
+
+@dataclass
+class GroundMotion:
+    """A uniformly sampled absolute ground acceleration a_g(k dt) [m/s²], k = 0 … n−1.
+
+    Between samples a_g is linear (as OpenSees' ``Path`` series interpolates);
+    one zero sample is appended at the end, so a_g ramps to 0 over the step
+    after the record and stays 0 (``at``; OpenSees gets the same samples).
+    """
+
+    dt: float
+    accel: np.ndarray
+
+    def __post_init__(self):
+        self.accel = np.asarray(self.accel, dtype=float)
+        if not (self.dt > 0 and np.isfinite(self.dt)):
+            raise ValueError(f"GroundMotion.dt = {self.dt!r}: must be positive")
+        if self.accel.ndim != 1 or self.accel.size < 2 or not np.all(np.isfinite(self.accel)):
+            raise ValueError("GroundMotion.accel: needs at least 2 finite samples")
+
+    @classmethod
+    def read_csv(cls, path) -> "GroundMotion":
+        """Reads ``smartbeam ground-motion``'s ``time [s],acceleration [m/s^2]`` CSV."""
+        path = Path(path)
+        header = path.read_text().splitlines()[0]
+        if header.strip() != "time [s],acceleration [m/s^2]":
+            raise ValueError(f"{path}: expected the header 'time [s],acceleration [m/s^2]', "
+                             f"found {header!r} (convert records with `smartbeam ground-motion`)")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        t, a = data[:, 0], data[:, 1]
+        dt = (t[-1] - t[0]) / (len(t) - 1)
+        if np.max(np.abs(np.diff(t) - dt)) > 1e-6 * dt:
+            raise ValueError(f"{path}: times are not uniformly spaced")
+        return cls(dt=float(dt), accel=a)
+
+    def samples(self) -> np.ndarray:
+        """The samples OpenSees receives: the record and one trailing zero."""
+        return np.append(self.accel, 0.0)
+
+    def at(self, t):
+        """a_g(t) [m/s²]: linear between samples, 0 from one step after the record."""
+        s = self.samples()
+        return np.interp(t, self.dt * np.arange(s.size), s, left=s[0], right=0.0)
+
+    @property
+    def duration(self) -> float:
+        """(n − 1) dt [s]."""
+        return (self.accel.size - 1) * self.dt
+
+    def pga(self) -> float:
+        """Peak |a_g| [m/s²]."""
+        return float(np.max(np.abs(self.accel)))
+
+    def scaled(self, factor: float) -> "GroundMotion":
+        """The same record times ``factor``."""
+        return GroundMotion(self.dt, self.accel * factor)
+
+
+class OpenSeesBuilding:
+    """The shear building in OpenSeesPy under uniform excitation, with a roof load.
+
+    OpenSees keeps one model per process: building a second instance wipes the
+    first. DOFs are relative to the ground (``UniformExcitation``).
+
+    Parameters
+    ----------
+    building : ShearBuilding
+    ground : GroundMotion, optional
+        The excitation (none: the building is loaded only at the roof).
+    substeps : int
+        Newmark steps per call of ``advance``.
+    """
+
+    _ROOF_LOAD_PARAM = 1
+
+    def __init__(self, building: ShearBuilding, ground: GroundMotion | None = None,
+                 substeps: int = 1):
+        import openseespy.opensees as ops  # imported here: only this class needs it
+        if int(substeps) != substeps or substeps < 1:
+            raise ValueError(f"substeps = {substeps!r}: must be an integer >= 1")
+        self.ops = ops
+        self.building = building
+        self.ground = ground
+        self.substeps = int(substeps)
+        n = building.storeys
+        ops.wipe()
+        ops.logFile("/dev/null", "-noEcho")  # no console chatter from OpenSees
+        ops.model("basic", "-ndm", 1, "-ndf", 1)
+        ops.node(0, 0.0)
+        ops.fix(0, 1)
+        for i, (m, k) in enumerate(zip(building.masses(), building.stiffnesses()), start=1):
+            ops.node(i, 0.0)
+            ops.mass(i, float(m))
+            ops.uniaxialMaterial("Elastic", i, float(k))
+            # zeroLength elements leave out stiffness-proportional Rayleigh
+            # damping unless asked to (-doRayleigh 1).
+            ops.element("zeroLength", i, i - 1, i, "-mat", i, "-dir", 1, "-doRayleigh", 1)
+        alpha, beta = building.rayleigh()
+        # Stiffness-proportional on the current tangent (= the initial one: linear).
+        ops.rayleigh(alpha, beta, 0.0, 0.0)
+        ops.timeSeries("Constant", 2)
+        ops.pattern("Plain", 2, 2)
+        ops.load(n, 0.0)
+        ops.parameter(self._ROOF_LOAD_PARAM, "loadPattern", 2, "loadAtNode", n, 1)
+        if ground is not None:
+            ops.timeSeries("Path", 1, "-dt", ground.dt, "-values", *ground.samples().tolist())
+            ops.pattern("UniformExcitation", 1, 1, "-accel", 1)
+        ops.constraints("Plain")
+        ops.numberer("Plain")
+        ops.system("FullGeneral")
+        ops.algorithm("Linear")
+        ops.integrator("Newmark", 0.5, 0.25)
+        ops.analysis("Transient")
+        self.roof = n
+
+    def eigen_frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies from ``ops.eigen`` (all N modes, LAPACK generalized solver)."""
+        lam = np.asarray(self.ops.eigen("-fullGenLapack", self.building.storeys), dtype=float)
+        return np.sqrt(lam) / (2 * np.pi)
+
+    def time(self) -> float:
+        """OpenSees' current time [s]."""
+        return float(self.ops.getTime())
+
+    def set_roof_load(self, force: float) -> None:
+        """Sets the horizontal roof load [N] (+ in the DOF direction)."""
+        self.ops.updateParameter(self._ROOF_LOAD_PARAM, float(force))
+
+    def advance(self, h: float) -> None:
+        """Integrates from t to t + h in ``substeps`` Newmark steps."""
+        code = self.ops.analyze(self.substeps, h / self.substeps)
+        if code != 0:
+            raise RuntimeError(f"OpenSees analyze failed at t = {self.time()} s (code {code})")
+
+    def displacements(self) -> np.ndarray:
+        """Floor displacements relative to the ground [m], floor 1 … N."""
+        return np.array([self.ops.nodeDisp(i, 1) for i in range(1, self.roof + 1)])
+
+    def relative_accelerations(self) -> np.ndarray:
+        """Floor accelerations relative to the ground [m/s²]."""
+        return np.array([self.ops.nodeAccel(i, 1) for i in range(1, self.roof + 1)])
+
+    def roof_absolute_acceleration(self, t: float) -> float:
+        """ü_N(t) + a_g(t) [m/s²] (call when OpenSees is at time t)."""
+        a_g = self.ground.at(t) if self.ground is not None else 0.0
+        return float(self.ops.nodeAccel(self.roof, 1)) + float(a_g)
+
+
+# --------------------------------------------------------------------------- co-simulation
+
+
+class _Slave:
+    """An FMU2Slave extracted, instantiated and initialized, with name → vr lookup."""
+
+    def __init__(self, path, name: str, start_values: Mapping[str, float] | None = None):
+        self.md = read_model_description(str(path))
+        self.unzip_dir = extract(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName=name)
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        for k, v in (start_values or {}).items():
+            if k not in self.vr:
+                raise KeyError(f"{path}: no variable named {k!r}")
+            self.fmu.setReal([self.vr[k]], [float(v)])
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def indexed(self, prefix: str, names) -> list[str]:
+        found = sorted((int(n[len(prefix) + 1:-1]), n) for n in names
+                       if n.startswith(prefix + "[") and n.endswith("]"))
+        return [n for _, n in found]
+
+    def close(self):
+        try:
+            self.fmu.terminate()
+            self.fmu.freeInstance()
+        finally:
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+
+@dataclass
+class BuildingRecord:
+    """Everything ``cosimulate`` recorded at t_0 … t_N (arrays of length N + 1)."""
+
+    time: np.ndarray
+    ground_acceleration: np.ndarray
+    """a_g(t_k) [m/s²]."""
+    roof_acceleration: np.ndarray
+    """The roof's absolute acceleration a_N(t_k) [m/s²] (= the plant's ``a_base``)."""
+    floor_displacement: np.ndarray
+    """(N+1) × storeys, relative to the ground [m]."""
+    p_wind: np.ndarray
+    plant: dict[str, np.ndarray] = field(default_factory=dict)
+    """Every plant output by name (``w[i]``, ``psi[i]``, ``v_sensor[i]``, ``base_shear``, …)."""
+    controller: dict[str, np.ndarray] = field(default_factory=dict)
+    """Every controller output by name (``u[i]``, ``saturation_count``); empty open loop."""
+
+    @property
+    def storey_drift(self) -> np.ndarray:
+        """(N+1) × storeys inter-storey drifts x_i − x_{i−1} [m] (x_0 = 0, the ground)."""
+        x = self.floor_displacement
+        return np.diff(np.hstack([np.zeros((x.shape[0], 1)), x]), axis=1)
+
+    def tip(self) -> np.ndarray:
+        """The beam tip's deflection relative to the roof [m] (the last ``w[i]``)."""
+        names = sorted((int(n[2:-1]), n) for n in self.plant if n.startswith("w["))
+        return self.plant[names[-1][1]]
+
+    def voltages(self) -> np.ndarray:
+        """(N+1) × n_a actuator voltages [V] (zeros open loop)."""
+        names = [n for _, n in sorted((int(n[2:-1]), n) for n in self.controller
+                                      if n.startswith("u["))]
+        if not names:
+            return np.zeros((self.time.size, 0))
+        return np.column_stack([self.controller[n] for n in names])
+
+
+def cosimulate(building: ShearBuilding, plant_fmu, controller_fmu=None, *,
+               ground: GroundMotion | None, step: float, duration: float,
+               wind: Callable[[float], float] | None = None, feedback: bool = True,
+               substeps: int = 1, plant_start: Mapping[str, float] | None = None,
+               controller_start: Mapping[str, float] | None = None) -> BuildingRecord:
+    """Runs the building (OpenSees), the plant FMU and the controller FMU together.
+
+    The order of operations and the coupling delay are in the module doc.
+
+    Parameters
+    ----------
+    building : ShearBuilding
+    plant_fmu, controller_fmu : path
+        ``SmartBeamPlant.fmu`` and ``SmartBeamController.fmu`` (``None``: open
+        loop, the plant's ``u[i]`` stay 0).
+    ground : GroundMotion or None
+        The ground acceleration (``None``: no ground motion).
+    step : float
+        Communication step h [s].
+    duration : float
+        Simulated time T [s]; N = round(T / h) steps.
+    wind : callable t ↦ p_wind [Pa], optional
+        Sampled at each t_k and held over the step; default 0.
+    feedback : bool
+        ``False`` leaves the base shear out of the building (the beam is then
+        carried without acting back: the mistake a test must detect).
+    substeps : int
+        Newmark steps of OpenSees per communication step.
+    plant_start, controller_start : mapping, optional
+        Start values / parameters set before initialization (e.g. ``{"u_max": 50}``).
+
+    Returns
+    -------
+    BuildingRecord
+    """
+    if not (step > 0 and np.isfinite(step)):
+        raise ValueError(f"cosimulate: step = {step!r} must be positive")
+    n_steps = int(round(duration / step))
+    if n_steps < 0 or not np.isfinite(duration):
+        raise ValueError(f"cosimulate: duration = {duration!r} must be >= 0")
+    bld = OpenSeesBuilding(building, ground, substeps)
+    plant = _Slave(plant_fmu, "plant", plant_start)
+    ctrl = _Slave(controller_fmu, "controller", controller_start) \
+        if controller_fmu is not None else None
+    try:
+        out_names = plant.outputs
+        out_vr = [plant.vr[n] for n in out_names]
+        i_shear = out_names.index("base_shear")
+        in_vr = [plant.vr["a_base"], plant.vr["p_wind"]]
+        w_vr = [plant.vr[n] for n in plant.indexed("w", plant.outputs)]
+        pu_vr = [plant.vr[n] for n in plant.indexed("u", plant.vr)]
+        if ctrl is not None:
+            cy_vr = [ctrl.vr[n] for n in ctrl.indexed("y", ctrl.vr)]
+            c_real = [n for n in ctrl.outputs if ctrl.variables[n].type == "Real"]
+            c_int = [n for n in ctrl.outputs if ctrl.variables[n].type == "Integer"]
+            c_real_vr = [ctrl.vr[n] for n in c_real]
+            c_int_vr = [ctrl.vr[n] for n in c_int]
+            cu_idx = [c_real.index(n) for n in ctrl.indexed("u", c_real)]
+            if len(cy_vr) != len(w_vr) or len(cu_idx) != len(pu_vr):
+                raise ValueError(f"{controller_fmu}: {len(cy_vr)} inputs / {len(cu_idx)} outputs "
+                                 f"for a plant with {len(w_vr)} deflections / {len(pu_vr)} actuators")
+            c_rec = np.zeros((n_steps + 1, len(c_real) + len(c_int)))
+        rows = n_steps + 1
+        times = np.empty(rows)
+        a_g = np.empty(rows)
+        a_roof = np.empty(rows)
+        p_rec = np.empty(rows)
+        disp = np.empty((rows, building.storeys))
+        plant_rec = np.empty((rows, len(out_vr)))
+        for k in range(rows):
+            t = k * step
+            a_n = bld.roof_absolute_acceleration(t)
+            p = float(wind(t)) if wind is not None else 0.0
+            plant.fmu.setReal(in_vr, [a_n, p])
+            if ctrl is not None:
+                ctrl.fmu.setReal(cy_vr, plant.fmu.getReal(w_vr))
+                cr = ctrl.fmu.getReal(c_real_vr)
+                plant.fmu.setReal(pu_vr, [cr[i] for i in cu_idx])
+                c_rec[k, :len(cr)] = cr
+                if c_int_vr:
+                    c_rec[k, len(cr):] = ctrl.fmu.getInteger(c_int_vr)
+            y = plant.fmu.getReal(out_vr)
+            times[k], a_roof[k], p_rec[k] = t, a_n, p
+            a_g[k] = ground.at(t) if ground is not None else 0.0
+            disp[k] = bld.displacements()
+            plant_rec[k] = y
+            if k < n_steps:
+                bld.set_roof_load(y[i_shear] if feedback else 0.0)
+                plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+                if ctrl is not None:
+                    ctrl.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=step)
+                bld.advance(step)
+        rec = BuildingRecord(time=times, ground_acceleration=a_g, roof_acceleration=a_roof,
+                             floor_displacement=disp, p_wind=p_rec,
+                             plant={n: plant_rec[:, i] for i, n in enumerate(out_names)})
+        if ctrl is not None:
+            for i, n in enumerate(c_real + c_int):
+                rec.controller[n] = c_rec[:, i]
+        return rec
+    finally:
+        plant.close()
+        if ctrl is not None:
+            ctrl.close()
+
+
+# --------------------------------------------------------------------------- spectra
+
+
+def response_spectrum(accel, dt: float, freqs_hz, zeta: float = 0.05) -> np.ndarray:
+    """Pseudo-acceleration response spectrum S_a(f) = ω² max_t |x(t)| [m/s²].
+
+    For each frequency, the SDOF oscillator ẍ + 2ζωẋ + ω²x = −a(t) is driven by
+    the record a(k dt), linear between samples, and integrated exactly: over a
+    step, [x; ẋ] advances by the first-order-hold discretization from one
+    matrix exponential of [[A, b, 0], [0, 0, 1], [0, 0, 0]] dt. Used on a floor's
+    absolute acceleration this is the floor response spectrum.
+    """
+    a = np.asarray(accel, dtype=float)
+    f = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
+    phi = np.empty((f.size, 2, 2))
+    g0 = np.empty((f.size, 2))
+    g1 = np.empty((f.size, 2))
+    for i, fi in enumerate(f):
+        w = 2 * np.pi * fi
+        m = np.zeros((4, 4))
+        m[:2, :2] = [[0.0, 1.0], [-w * w, -2 * zeta * w]]
+        m[1, 2] = -1.0
+        m[2, 3] = 1.0
+        e = scipy.linalg.expm(m * dt)
+        # [x; ẋ; a; ȧ] with ȧ = (a_{k+1} − a_k)/dt constant over the step.
+        phi[i], g0[i], g1[i] = e[:2, :2], e[:2, 2], e[:2, 3] / dt
+    x = np.zeros((f.size, 2))
+    peak = np.zeros(f.size)
+    for k in range(a.size - 1):
+        x = np.einsum("fij,fj->fi", phi, x) + g0 * a[k] + g1 * (a[k + 1] - a[k])
+        np.maximum(peak, np.abs(x[:, 0]), out=peak)
+    return (2 * np.pi * f) ** 2 * peak
