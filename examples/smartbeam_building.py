@@ -519,17 +519,19 @@ def cosimulate(building: ShearBuilding, plant_fmu, controller_fmu=None, *,
 def response_spectrum(accel, dt: float, freqs_hz, zeta: float = 0.05) -> np.ndarray:
     """Pseudo-acceleration response spectrum S_a(f) = ω² max_t |x(t)| [m/s²].
 
-    For each frequency, the SDOF oscillator ẍ + 2ζωẋ + ω²x = −a(t) is driven by
-    the record a(k dt), linear between samples, and integrated exactly: over a
-    step, [x; ẋ] advances by the first-order-hold discretization from one
-    matrix exponential of [[A, b, 0], [0, 0, 1], [0, 0, 0]] dt. Used on a floor's
-    absolute acceleration this is the floor response spectrum.
+    For each frequency, the SDOF oscillator ẍ + 2ζωẋ + ω²x = −a(t) is driven by the
+    record a(k dt), linear between samples and rising linearly from rest (a = 0 at
+    t = −dt, the oscillator at rest), and integrated exactly: over a step [x; ẋ]
+    advances by the first-order-hold maps Φ, Γ₀, Γ₁ from one matrix exponential of
+    [[A, b, 0], [0, 0, 1], [0, 0, 0]] dt, x_{k+1} = Φ x_k + (Γ₀ − Γ₁) a_k + Γ₁ a_{k+1}.
+    That recursion is a second-order digital filter of a, run with
+    ``scipy.signal.lfilter``. Used on a floor's absolute acceleration this is the
+    floor response spectrum.
     """
+    import scipy.signal
     a = np.asarray(accel, dtype=float)
     f = np.atleast_1d(np.asarray(freqs_hz, dtype=float))
-    phi = np.empty((f.size, 2, 2))
-    g0 = np.empty((f.size, 2))
-    g1 = np.empty((f.size, 2))
+    peak = np.empty(f.size)
     for i, fi in enumerate(f):
         w = 2 * np.pi * fi
         m = np.zeros((4, 4))
@@ -538,10 +540,9 @@ def response_spectrum(accel, dt: float, freqs_hz, zeta: float = 0.05) -> np.ndar
         m[2, 3] = 1.0
         e = scipy.linalg.expm(m * dt)
         # [x; ẋ; a; ȧ] with ȧ = (a_{k+1} − a_k)/dt constant over the step.
-        phi[i], g0[i], g1[i] = e[:2, :2], e[:2, 2], e[:2, 3] / dt
-    x = np.zeros((f.size, 2))
-    peak = np.zeros(f.size)
-    for k in range(a.size - 1):
-        x = np.einsum("fij,fj->fi", phi, x) + g0 * a[k] + g1 * (a[k + 1] - a[k])
-        np.maximum(peak, np.abs(x[:, 0]), out=peak)
+        phi, g0, g1 = e[:2, :2], e[:2, 2], e[:2, 3] / dt
+        # s_k = x_k − Γ₁ a_k obeys s_{k+1} = Φ s_k + (Φ Γ₁ + Γ₀ − Γ₁) a_k, x = s + Γ₁ a.
+        num, den = scipy.signal.ss2tf(phi, (phi @ g1 + g0 - g1)[:, None], [[1.0, 0.0]],
+                                      [[g1[0]]])
+        peak[i] = np.max(np.abs(scipy.signal.lfilter(num[0], den, a)))
     return (2 * np.pi * f) ** 2 * peak

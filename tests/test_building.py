@@ -15,7 +15,9 @@ relative to the RMS of the monolithic signal.
 from __future__ import annotations
 
 import json
-import pathlib
+import os
+import shutil
+import subprocess
 import sys
 
 import numpy as np
@@ -314,3 +316,72 @@ def test_default_building_closed_loop_at_the_default_step(plant_fmu, beam, groun
         if what not in ("roof acceleration", "roof displacement"):
             # First order, not merely small: the estimate is the error, to O(ω_c h₀).
             assert e >= estimate * (1 - wc * H0), (what, e, estimate)
+
+
+# ------------------------------------------------------------------ the demo
+
+
+def test_building_demo_end_to_end(plant_fmu, hinf, tmp_path):
+    """`examples/building_opensees.py` on the default building for 3 s of the default
+    ground motion: every file, the summary's numbers recomputed from its CSVs, voltages
+    within ±u_max, control reduces the tip's RMS deflection."""
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    shutil.copy(plant_fmu, fmus / "SmartBeamPlant.fmu")
+    shutil.copy(hinf[0], fmus / "SmartBeamController.fmu")
+    out = tmp_path / "demo out"
+    r = subprocess.run([sys.executable, str(fmu_build.ROOT / "examples" / "building_opensees.py"),
+                        "--out", str(out), "--fmus", str(fmus), "--duration", "3", "--quiet"],
+                       capture_output=True, text=True,
+                       env={**os.environ, "SMARTBEAM_BIN": str(fmu_build.smartbeam_bin())})
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "building_summary.json").read_text())
+    for f in s["files"]:
+        assert (out / f).stat().st_size > 0, f
+    for png in [f for f in s["files"] if f.endswith(".png")]:
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len([f for f in s["files"] if f.endswith(".png")]) == 5
+
+    def load(name):
+        with open(out / name) as f:
+            head = f.readline().strip().split(",")
+        return head, np.loadtxt(out / name, delimiter=",", skiprows=1)
+
+    resp = s["response"]
+    u_max = s["u_max"]
+    for loop in ("open", "closed"):
+        head, d = load(f"building_{loop}.csv")
+        assert d.shape[0] == 3001 and d[-1, head.index("time [s]")] == pytest.approx(3.0)
+        tip = d[:, head.index("w_tip [m]")]
+        assert resp["tip_peak"][loop] == pytest.approx(np.max(np.abs(tip)), rel=1e-12)
+        assert resp["tip_rms"][loop] == pytest.approx(np.sqrt(np.mean(tip ** 2)), rel=1e-12)
+        drifts = d[:, [i for i, n in enumerate(head) if n.startswith("drift[")]]
+        assert drifts.shape[1] == 10
+        assert resp["drift_peak"][loop] == pytest.approx(np.max(np.abs(drifts)), rel=1e-12)
+    head, d = load("building_closed.csv")
+    v = d[:, [i for i, n in enumerate(head) if n.startswith("u[")]]
+    assert np.max(np.abs(v)) <= u_max and resp["peak_voltage"] == pytest.approx(np.max(np.abs(v)))
+    assert resp["tip_rms"]["closed"] < resp["tip_rms"]["open"]
+    head, sp = load("floor_spectrum.csv")
+    # The spectrum's high-frequency end is the roof's peak acceleration (a stiff oscillator
+    # follows its support), to the 5 %-damped oscillator's residual at 50 Hz.
+    zpa = sp[-1, head.index("Sa_roof_open [m/s^2]")]
+    assert zpa == pytest.approx(resp["roof_acc_peak"]["open"], rel=0.05)
+    html = (out / "building_report.html").read_text()
+    assert f"{1e3 * resp['tip_peak']['closed']:.3f}" in html and "building_spectrum.png" in html
+
+
+def test_response_spectrum_of_a_step():
+    """A step a₀ (from rest) gives the SDOF peak x = (a₀/ω²)(1 + e^{−πζ/√(1−ζ²)}) at
+    t = π/ω_d, so S_a = a₀ (1 + e^{−πζ/√(1−ζ²)}) at every frequency. Two O((ω dt)²) effects
+    lower it: the record rises over its first step (linear from 0 at t = −dt), a box of width
+    dt that scales the oscillation by sinc(ω dt/2) ≈ 1 − (ω dt)²/24; and the peak is taken
+    at the samples, within dt/2 of the true one: at most 1 − cos(ω dt/2) ≈ (ω dt)²/8 off.
+    So S_a / want − 1 ∈ [−(ω dt)²/6, 0] (2.6e-3 at 20 Hz, dt = 1 ms)."""
+    dt, a0, zeta = 1e-3, 2.0, 0.05
+    a = np.full(4000, a0)
+    f = np.array([0.5, 2.0, 5.0, 20.0])
+    sa = sb.response_spectrum(a, dt, f, zeta)
+    want = a0 * (1 + np.exp(-np.pi * zeta / np.sqrt(1 - zeta**2)))
+    dev = sa / want - 1
+    assert np.all(dev <= 1e-12) and np.all(dev >= -(2 * np.pi * f * dt) ** 2 / 6), dev

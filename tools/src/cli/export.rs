@@ -1,4 +1,5 @@
-//! `smartbeam export plant|controller|all [--config FILE] --out DIR`: package the FMUs.
+//! `smartbeam export plant|controller|all|ssp [--config FILE] --out DIR`: package the
+//! FMUs, or both FMUs wired together in an SSP archive.
 
 use anyhow::Context;
 use std::path::PathBuf;
@@ -12,6 +13,8 @@ pub enum What {
     Controller,
     /// Both.
     All,
+    /// Both, wired together in an SSP 1.0 archive, `SmartBeamSystem.ssp`.
+    Ssp,
 }
 
 /// Arguments of `smartbeam export`.
@@ -25,7 +28,7 @@ pub struct Args {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// The controller file (controller.json) packed into the controller FMU
-    /// (`controller` and `all`).
+    /// (`controller`, `all` and `ssp`).
     #[arg(long)]
     pub controller: Option<PathBuf>,
     /// Output directory (created if missing).
@@ -40,6 +43,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         What::Plant => {
             let p = crate::export::export_plant(&config.beam, &args.out)
                 .context("exporting the plant FMU")?;
+            println!("wrote {}", p.display());
+            Ok(())
+        }
+        What::Ssp => {
+            let k = args
+                .controller
+                .as_deref()
+                .context("`smartbeam export ssp` needs --controller FILE (a controller.json)")?;
+            let p = crate::export::ssp::export_ssp(&config, k, &args.out)
+                .with_context(|| format!("exporting the SSP with {}", k.display()))?;
             println!("wrote {}", p.display());
             Ok(())
         }

@@ -1,0 +1,721 @@
+//! The coupled beam as an SSP 1.0 archive: `SmartBeamSystem.ssp`, for SSP tools
+//! (fmpy's `fmpy.ssp`, OMSimulator) and for wiring the beam into a larger system
+//! such as a building model.
+//!
+//! ```text
+//! SmartBeamSystem.ssp (zip)
+//! ├── SystemStructure.ssd              the system (below)
+//! └── resources/
+//!     ├── SmartBeamPlant.fmu           `export_plant` of the config's [beam]
+//!     └── SmartBeamController.fmu      `export_controller` of the controller file
+//! ```
+//!
+//! `SystemStructure.ssd` describes one system `SmartBeamSystem` with two
+//! components, `plant` and `controller`, and the wiring of the native master:
+//!
+//! * connections plant `w[i]` → controller `y[i]` (measured deflections) and
+//!   controller `u[i]` → plant `u[i]` (actuator voltages);
+//! * top-level inputs `p_wind` [Pa] and `a_base` [m/s²] → the plant's inputs
+//!   of the same name (the plant's `d[j]` generalized forces are left out: they
+//!   stay 0);
+//! * top-level outputs: every plant output (`w[i]`, `psi[i]`, `v_sensor[i]`,
+//!   `base_shear`, `base_moment`) and the controller's `u[i]` and
+//!   `saturation_count`, under their own names;
+//! * the FMUs' parameters as connectors of kind `parameter`, with their values
+//!   (the FMUs' start values, i.e. the config's and the controller file's) in a
+//!   `ParameterBinding` per component (inline `ssv:ParameterSet`);
+//! * the units of all these connectors (from the FMUs' unit definitions) and a
+//!   `DefaultExperiment` of `[simulation] duration`.
+//!
+//! SSP has no communication step; a master picks its own (the native master's
+//! is `[simulation] step`). The archive is written to a temporary file in the
+//! output directory, synced and renamed, so a failure leaves nothing behind.
+
+use std::collections::BTreeMap;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+use modeldescription::{
+    format_real, Causality, ModelDescription, ScalarVariable, Unit, VariableType,
+};
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use quick_xml::Writer;
+
+use super::{io, ExportError};
+use crate::config::Config;
+use crate::cosim::importer::TempDir;
+
+/// File name of the archive.
+pub const SSP_FILE: &str = "SmartBeamSystem.ssp";
+/// Name of the system (and of the `.ssd`'s description).
+pub const SYSTEM_NAME: &str = "SmartBeamSystem";
+/// Component name of the plant FMU in the system.
+pub const PLANT: &str = "plant";
+/// Component name of the controller FMU in the system.
+pub const CONTROLLER: &str = "controller";
+
+const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+
+/// Exports both FMUs (plant of `config.beam`, controller of the file
+/// `controller`) and writes `<out_dir>/SmartBeamSystem.ssp`; returns its path.
+pub fn export_ssp(
+    config: &Config,
+    controller: &Path,
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
+    let scratch = TempDir::new("export-ssp").map_err(|source| ExportError::Io {
+        action: "creating a temporary directory",
+        path: std::env::temp_dir().display().to_string(),
+        source,
+    })?;
+    let plant = super::export_plant(&config.beam, scratch.path())?;
+    let ctrl = super::controller::export_controller(controller, scratch.path())?;
+    let plant_bytes = std::fs::read(&plant).map_err(io("reading", &plant))?;
+    let ctrl_bytes = std::fs::read(&ctrl).map_err(io("reading", &ctrl))?;
+    let ssd = system_structure(
+        &model_description(&plant, &plant_bytes)?,
+        &model_description(&ctrl, &ctrl_bytes)?,
+        config.simulation.duration,
+    )?;
+    let entries = [
+        ("SystemStructure.ssd".to_string(), ssd.into_bytes()),
+        (resource(&plant), plant_bytes),
+        (resource(&ctrl), ctrl_bytes),
+    ];
+    write_archive(out_dir, &entries)
+}
+
+/// `resources/<file name>` of an FMU inside the archive.
+fn resource(fmu: &Path) -> String {
+    let name = fmu
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    format!("resources/{name}")
+}
+
+/// The modelDescription.xml inside an `.fmu` archive's bytes.
+fn model_description(fmu: &Path, bytes: &[u8]) -> Result<ModelDescription, ExportError> {
+    let zerr = |e: zip::result::ZipError| ExportError::Zip {
+        path: fmu.display().to_string(),
+        message: e.to_string(),
+    };
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(zerr)?;
+    let mut xml = Vec::new();
+    zip.by_name("modelDescription.xml")
+        .map_err(zerr)?
+        .read_to_end(&mut xml)
+        .map_err(io("reading modelDescription.xml of", fmu))?;
+    ModelDescription::from_xml_bytes(&xml)
+        .map_err(|e| ExportError::Model(format!("{}: {e}", fmu.display())))
+}
+
+/// Writes the zip entries to `<out_dir>/SmartBeamSystem.ssp` atomically.
+fn write_archive(out_dir: &Path, entries: &[(String, Vec<u8>)]) -> Result<PathBuf, ExportError> {
+    std::fs::create_dir_all(out_dir).map_err(io("creating directory", out_dir))?;
+    let target = out_dir.join(SSP_FILE);
+    let tmp = out_dir.join(format!(".{SSP_FILE}.tmp-{}", std::process::id()));
+    let zerr = |e: zip::result::ZipError| ExportError::Zip {
+        path: tmp.display().to_string(),
+        message: e.to_string(),
+    };
+    let result = (|| {
+        let file = std::fs::File::create(&tmp).map_err(io("creating", &tmp))?;
+        let mut zip = zip::ZipWriter::new(file);
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        zip.add_directory("resources/", opts).map_err(zerr)?;
+        for (name, bytes) in entries {
+            zip.start_file(name.as_str(), opts).map_err(zerr)?;
+            zip.write_all(bytes).map_err(io("writing", &tmp))?;
+        }
+        let f = zip.finish().map_err(zerr)?;
+        f.sync_all().map_err(io("syncing", &tmp))?;
+        std::fs::rename(&tmp, &target).map_err(io("renaming into", &target))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map(|()| target)
+}
+
+/// A connector: name, kind, SSP type element and unit.
+struct Connector {
+    name: String,
+    kind: &'static str,
+    type_name: &'static str,
+    unit: Option<String>,
+}
+
+impl Connector {
+    fn of(v: &ScalarVariable, kind: &'static str) -> Connector {
+        let (type_name, unit) = match &v.var_type {
+            VariableType::Real(r) => ("ssc:Real", r.unit.clone()),
+            VariableType::Integer(_) => ("ssc:Integer", None),
+            VariableType::Boolean(_) => ("ssc:Boolean", None),
+            VariableType::String(_) => ("ssc:String", None),
+        };
+        Connector {
+            name: v.name.clone(),
+            kind,
+            type_name,
+            unit,
+        }
+    }
+
+    fn renamed(mut self, name: &str, kind: &'static str) -> Connector {
+        self.name = name.to_string();
+        self.kind = kind;
+        self
+    }
+}
+
+/// Indexed variables `prefix[1]`, `prefix[2]`, … of a causality, in index order.
+fn indexed<'a>(md: &'a ModelDescription, prefix: &str, c: Causality) -> Vec<&'a ScalarVariable> {
+    let mut found: Vec<(usize, &ScalarVariable)> = md
+        .model_variables
+        .iter()
+        .filter(|v| v.causality == Some(c))
+        .filter_map(|v| {
+            let inner = v.name.strip_prefix(prefix)?.strip_prefix('[')?;
+            let i = inner.strip_suffix(']')?.parse::<usize>().ok()?;
+            Some((i, v))
+        })
+        .collect();
+    found.sort_by_key(|(i, _)| *i);
+    found.into_iter().map(|(_, v)| v).collect()
+}
+
+fn with_causality(md: &ModelDescription, c: Causality) -> Vec<&ScalarVariable> {
+    md.model_variables
+        .iter()
+        .filter(|v| v.causality == Some(c))
+        .collect()
+}
+
+fn find<'a>(
+    md: &'a ModelDescription,
+    name: &str,
+    c: Causality,
+) -> Result<&'a ScalarVariable, ExportError> {
+    md.model_variables
+        .iter()
+        .find(|v| v.name == name && v.causality == Some(c))
+        .ok_or_else(|| {
+            ExportError::Model(format!("{} has no {c:?} variable `{name}`", md.model_name))
+        })
+}
+
+/// One parameter value: name, SSV type element, value text, unit.
+type ParameterValue = (String, &'static str, String, Option<String>);
+
+fn parameter_values(md: &ModelDescription) -> Result<Vec<ParameterValue>, ExportError> {
+    with_causality(md, Causality::Parameter)
+        .into_iter()
+        .map(|v| {
+            let missing = || {
+                ExportError::Model(format!(
+                    "{}: parameter `{}` has no start value",
+                    md.model_name, v.name
+                ))
+            };
+            Ok(match &v.var_type {
+                VariableType::Real(r) => (
+                    v.name.clone(),
+                    "ssv:Real",
+                    format_real(r.start.ok_or_else(missing)?),
+                    r.unit.clone(),
+                ),
+                VariableType::Integer(i) => (
+                    v.name.clone(),
+                    "ssv:Integer",
+                    i.start.ok_or_else(missing)?.to_string(),
+                    None,
+                ),
+                VariableType::Boolean(b) => (
+                    v.name.clone(),
+                    "ssv:Boolean",
+                    b.start.ok_or_else(missing)?.to_string(),
+                    None,
+                ),
+                VariableType::String(s) => (
+                    v.name.clone(),
+                    "ssv:String",
+                    s.start.clone().ok_or_else(missing)?,
+                    None,
+                ),
+            })
+        })
+        .collect()
+}
+
+/// The `SystemStructure.ssd` text for the two FMUs' descriptions (see the module docs).
+pub fn system_structure(
+    plant: &ModelDescription,
+    controller: &ModelDescription,
+    stop_time: f64,
+) -> Result<String, ExportError> {
+    let w = indexed(plant, "w", Causality::Output);
+    let pu = indexed(plant, "u", Causality::Input);
+    let y = indexed(controller, "y", Causality::Input);
+    let cu = indexed(controller, "u", Causality::Output);
+    if w.len() != y.len() || pu.len() != cu.len() || w.is_empty() || pu.is_empty() {
+        return Err(ExportError::Model(format!(
+            "cannot wire the controller ({} inputs y[i], {} outputs u[i]) to the plant \
+             ({} deflections w[i], {} actuator inputs u[i])",
+            y.len(),
+            cu.len(),
+            w.len(),
+            pu.len()
+        )));
+    }
+    let p_wind = find(plant, "p_wind", Causality::Input)?;
+    let a_base = find(plant, "a_base", Causality::Input)?;
+    let plant_outputs = with_causality(plant, Causality::Output);
+    let ctrl_outputs = with_causality(controller, Causality::Output);
+
+    // Component connectors: the connected inputs, every output, every parameter.
+    let mut plant_conn: Vec<Connector> = pu.iter().map(|v| Connector::of(v, "input")).collect();
+    plant_conn.push(Connector::of(p_wind, "input"));
+    plant_conn.push(Connector::of(a_base, "input"));
+    plant_conn.extend(plant_outputs.iter().map(|v| Connector::of(v, "output")));
+    plant_conn.extend(
+        with_causality(plant, Causality::Parameter)
+            .iter()
+            .map(|v| Connector::of(v, "parameter")),
+    );
+    let mut ctrl_conn: Vec<Connector> = y.iter().map(|v| Connector::of(v, "input")).collect();
+    ctrl_conn.extend(ctrl_outputs.iter().map(|v| Connector::of(v, "output")));
+    ctrl_conn.extend(
+        with_causality(controller, Causality::Parameter)
+            .iter()
+            .map(|v| Connector::of(v, "parameter")),
+    );
+
+    // System connectors and every connection (start element, start, end element, end;
+    // an empty element is the system itself).
+    let mut sys_conn = vec![
+        Connector::of(p_wind, "input"),
+        Connector::of(a_base, "input"),
+    ];
+    let mut links: Vec<(&str, String, &str, String)> = vec![
+        ("", p_wind.name.clone(), PLANT, p_wind.name.clone()),
+        ("", a_base.name.clone(), PLANT, a_base.name.clone()),
+    ];
+    for (wv, yv) in w.iter().zip(&y) {
+        links.push((PLANT, wv.name.clone(), CONTROLLER, yv.name.clone()));
+    }
+    for (cv, pv) in cu.iter().zip(&pu) {
+        links.push((CONTROLLER, cv.name.clone(), PLANT, pv.name.clone()));
+    }
+    let mut seen: BTreeMap<String, &str> = BTreeMap::new();
+    for (element, outputs) in [(PLANT, &plant_outputs), (CONTROLLER, &ctrl_outputs)] {
+        for v in outputs.iter() {
+            if let Some(other) = seen.insert(v.name.clone(), element) {
+                return Err(ExportError::Model(format!(
+                    "output `{}` of both the {other} and the {element}: the system's \
+                     output connectors would clash",
+                    v.name
+                )));
+            }
+            sys_conn.push(Connector::of(v, "output").renamed(&v.name, "output"));
+            links.push((element, v.name.clone(), "", v.name.clone()));
+        }
+    }
+
+    // Units used by any connector, defined from the FMUs' unit definitions.
+    let mut units: BTreeMap<String, &Unit> = BTreeMap::new();
+    let defs: Vec<&Unit> = plant
+        .unit_definitions
+        .iter()
+        .chain(&controller.unit_definitions)
+        .collect();
+    for c in sys_conn.iter().chain(&plant_conn).chain(&ctrl_conn) {
+        if let Some(u) = &c.unit {
+            let def = defs.iter().find(|d| &d.name == u).ok_or_else(|| {
+                ExportError::Model(format!(
+                    "connector `{}` uses unit `{u}`, which neither FMU defines",
+                    c.name
+                ))
+            })?;
+            units.insert(u.clone(), def);
+        }
+    }
+
+    let mut x = Xml::new();
+    x.decl();
+    x.open(
+        "ssd:SystemStructureDescription",
+        &[
+            ("xmlns:ssd", NS_SSD),
+            ("xmlns:ssc", NS_SSC),
+            ("xmlns:ssv", NS_SSV),
+            ("version", "1.0"),
+            ("name", SYSTEM_NAME),
+            (
+                "generationTool",
+                concat!("smartbeam ", env!("CARGO_PKG_VERSION")),
+            ),
+        ],
+    );
+    x.open(
+        "ssd:System",
+        &[
+            ("name", SYSTEM_NAME),
+            (
+                "description",
+                "Smart cantilever beam: plant FMU and H-infinity controller FMU in closed loop",
+            ),
+        ],
+    );
+    x.connectors(&sys_conn);
+    x.open("ssd:Elements", &[]);
+    for (name, md, conns) in [
+        (PLANT, plant, &plant_conn),
+        (CONTROLLER, controller, &ctrl_conn),
+    ] {
+        let ident = md
+            .co_simulation
+            .as_ref()
+            .map(|c| c.model_identifier.clone())
+            .unwrap_or_else(|| md.model_name.clone());
+        let source = format!("resources/{ident}.fmu");
+        x.open(
+            "ssd:Component",
+            &[
+                ("name", name),
+                ("type", "application/x-fmu-sharedlibrary"),
+                ("source", &source),
+            ],
+        );
+        x.connectors(conns);
+        let values = parameter_values(md)?;
+        if !values.is_empty() {
+            x.open("ssd:ParameterBindings", &[]);
+            x.open("ssd:ParameterBinding", &[]);
+            x.open("ssd:ParameterValues", &[]);
+            x.open("ssv:ParameterSet", &[("version", "1.0"), ("name", name)]);
+            x.open("ssv:Parameters", &[]);
+            for (pname, ty, value, unit) in &values {
+                x.open("ssv:Parameter", &[("name", pname)]);
+                let mut attrs = vec![("value", value.as_str())];
+                if let Some(u) = unit {
+                    attrs.push(("unit", u.as_str()));
+                }
+                x.empty(ty, &attrs);
+                x.close("ssv:Parameter");
+            }
+            x.close("ssv:Parameters");
+            x.close("ssv:ParameterSet");
+            x.close("ssd:ParameterValues");
+            x.close("ssd:ParameterBinding");
+            x.close("ssd:ParameterBindings");
+        }
+        x.close("ssd:Component");
+    }
+    x.close("ssd:Elements");
+    x.open("ssd:Connections", &[]);
+    for (se, sc, ee, ec) in &links {
+        let mut attrs: Vec<(&str, &str)> = Vec::new();
+        if !se.is_empty() {
+            attrs.push(("startElement", se));
+        }
+        attrs.push(("startConnector", sc));
+        if !ee.is_empty() {
+            attrs.push(("endElement", ee));
+        }
+        attrs.push(("endConnector", ec));
+        x.empty("ssd:Connection", &attrs);
+    }
+    x.close("ssd:Connections");
+    x.close("ssd:System");
+    if !units.is_empty() {
+        x.open("ssd:Units", &[]);
+        for (name, def) in &units {
+            x.open("ssc:Unit", &[("name", name)]);
+            let b = def.base_unit.clone().unwrap_or_default();
+            let exps = [
+                ("kg", b.kg),
+                ("m", b.m),
+                ("s", b.s),
+                ("A", b.a),
+                ("K", b.k),
+                ("mol", b.mol),
+                ("cd", b.cd),
+                ("rad", b.rad),
+            ];
+            let mut text: Vec<(&str, String)> = exps
+                .iter()
+                .filter(|(_, e)| *e != 0)
+                .map(|(k, e)| (*k, e.to_string()))
+                .collect();
+            if let Some(f) = b.factor {
+                text.push(("factor", format_real(f)));
+            }
+            if let Some(o) = b.offset {
+                text.push(("offset", format_real(o)));
+            }
+            let attrs: Vec<(&str, &str)> = text.iter().map(|(k, v)| (*k, v.as_str())).collect();
+            x.empty("ssc:BaseUnit", &attrs);
+            x.close("ssc:Unit");
+        }
+        x.close("ssd:Units");
+    }
+    let stop = format_real(stop_time);
+    x.empty(
+        "ssd:DefaultExperiment",
+        &[("startTime", "0.0"), ("stopTime", &stop)],
+    );
+    x.close("ssd:SystemStructureDescription");
+    Ok(x.finish())
+}
+
+/// A small quick-xml writer over a byte buffer (writing to a `Vec` cannot fail).
+struct Xml(Writer<Vec<u8>>);
+
+impl Xml {
+    fn new() -> Self {
+        Xml(Writer::new_with_indent(Vec::new(), b' ', 2))
+    }
+    fn event(&mut self, e: Event<'_>) {
+        self.0
+            .write_event(e)
+            .expect("writing XML to a Vec cannot fail");
+    }
+    fn decl(&mut self) {
+        self.event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)));
+    }
+    fn start<'a>(name: &'a str, attrs: &[(&str, &str)]) -> BytesStart<'a> {
+        let mut b = BytesStart::new(name);
+        for a in attrs {
+            b.push_attribute(*a);
+        }
+        b
+    }
+    fn open(&mut self, name: &str, attrs: &[(&str, &str)]) {
+        self.event(Event::Start(Self::start(name, attrs)));
+    }
+    fn empty(&mut self, name: &str, attrs: &[(&str, &str)]) {
+        self.event(Event::Empty(Self::start(name, attrs)));
+    }
+    fn close(&mut self, name: &str) {
+        self.event(Event::End(BytesEnd::new(name)));
+    }
+    fn connectors(&mut self, list: &[Connector]) {
+        if list.is_empty() {
+            return;
+        }
+        self.open("ssd:Connectors", &[]);
+        for c in list {
+            self.open("ssd:Connector", &[("name", &c.name), ("kind", c.kind)]);
+            match &c.unit {
+                Some(u) => self.empty(c.type_name, &[("unit", u)]),
+                None => self.empty(c.type_name, &[]),
+            }
+            self.close("ssd:Connector");
+        }
+        self.close("ssd:Connectors");
+    }
+    fn finish(self) -> String {
+        let mut s = String::from_utf8(self.0.into_inner()).expect("the XML is UTF-8");
+        s.push('\n');
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use modeldescription::{CoSimulation, RealType};
+
+    fn var(name: &str, c: Causality, unit: Option<&str>, start: Option<f64>) -> ScalarVariable {
+        ScalarVariable {
+            name: name.into(),
+            value_reference: 0,
+            description: None,
+            causality: Some(c),
+            variability: None,
+            initial: None,
+            can_handle_multiple_set_per_time_instant: None,
+            var_type: VariableType::Real(RealType {
+                unit: unit.map(str::to_string),
+                start,
+                ..Default::default()
+            }),
+        }
+    }
+
+    fn md(name: &str, vars: Vec<ScalarVariable>, units: Vec<Unit>) -> ModelDescription {
+        ModelDescription {
+            fmi_version: "2.0".into(),
+            model_name: name.into(),
+            guid: "{0}".into(),
+            description: None,
+            author: None,
+            version: None,
+            copyright: None,
+            license: None,
+            generation_tool: None,
+            generation_date_and_time: None,
+            variable_naming_convention: None,
+            number_of_event_indicators: None,
+            model_exchange: None,
+            co_simulation: Some(CoSimulation {
+                model_identifier: name.into(),
+                ..Default::default()
+            }),
+            unit_definitions: units,
+            type_definitions: vec![],
+            log_categories: vec![],
+            default_experiment: None,
+            model_variables: vars,
+            model_structure: Default::default(),
+        }
+    }
+
+    fn pair(n_w: usize, n_y: usize) -> (ModelDescription, ModelDescription) {
+        use modeldescription::BaseUnit;
+        let mut pv = vec![
+            var("E", Causality::Parameter, Some("Pa"), Some(1.5e11)),
+            var("p_wind", Causality::Input, Some("Pa"), Some(0.0)),
+            var("a_base", Causality::Input, Some("m/s2"), Some(0.0)),
+            var("u[1]", Causality::Input, Some("V"), Some(0.0)),
+            var("base_shear", Causality::Output, Some("N"), None),
+        ];
+        for i in 1..=n_w {
+            pv.push(var(&format!("w[{i}]"), Causality::Output, Some("m"), None));
+        }
+        let mut cv = vec![
+            var("u_max", Causality::Parameter, Some("V"), Some(500.0)),
+            var("u[1]", Causality::Output, Some("V"), None),
+        ];
+        for i in 1..=n_y {
+            cv.push(var(
+                &format!("y[{i}]"),
+                Causality::Input,
+                Some("m"),
+                Some(0.0),
+            ));
+        }
+        let u = |n: &str, b: BaseUnit| Unit::si(n, b);
+        let units = vec![
+            u(
+                "Pa",
+                BaseUnit {
+                    kg: 1,
+                    m: -1,
+                    s: -2,
+                    ..Default::default()
+                },
+            ),
+            u(
+                "m/s2",
+                BaseUnit {
+                    m: 1,
+                    s: -2,
+                    ..Default::default()
+                },
+            ),
+            u(
+                "V",
+                BaseUnit {
+                    kg: 1,
+                    m: 2,
+                    s: -3,
+                    a: -1,
+                    ..Default::default()
+                },
+            ),
+            u(
+                "N",
+                BaseUnit {
+                    kg: 1,
+                    m: 1,
+                    s: -2,
+                    ..Default::default()
+                },
+            ),
+            u(
+                "m",
+                BaseUnit {
+                    m: 1,
+                    ..Default::default()
+                },
+            ),
+        ];
+        (
+            md("SmartBeamPlant", pv, units.clone()),
+            md("SmartBeamController", cv, units),
+        )
+    }
+
+    #[test]
+    fn wiring_parameters_and_units() {
+        let (p, c) = pair(2, 2);
+        let ssd = system_structure(&p, &c, 10.0).unwrap();
+        for needle in [
+            r#"<ssd:Connection startElement="plant" startConnector="w[2]" endElement="controller" endConnector="y[2]"/>"#,
+            r#"<ssd:Connection startElement="controller" startConnector="u[1]" endElement="plant" endConnector="u[1]"/>"#,
+            r#"<ssd:Connection startConnector="p_wind" endElement="plant" endConnector="p_wind"/>"#,
+            r#"<ssd:Connection startConnector="a_base" endElement="plant" endConnector="a_base"/>"#,
+            r#"<ssd:Connection startElement="plant" startConnector="base_shear" endConnector="base_shear"/>"#,
+            r#"<ssd:Connection startElement="controller" startConnector="u[1]" endConnector="u[1]"/>"#,
+            r#"<ssv:Parameter name="E">"#,
+            r#"<ssv:Real value="150000000000.0" unit="Pa"/>"#,
+            r#"<ssv:Real value="500.0" unit="V"/>"#,
+            r#"<ssd:Connector name="u_max" kind="parameter">"#,
+            r#"<ssc:Unit name="m/s2">"#,
+            r#"<ssc:BaseUnit kg="1" m="2" s="-3" A="-1"/>"#,
+            r#"<ssd:DefaultExperiment startTime="0.0" stopTime="10.0"/>"#,
+            r#"source="resources/SmartBeamController.fmu""#,
+        ] {
+            assert!(ssd.contains(needle), "missing {needle} in\n{ssd}");
+        }
+        // Every unit that is defined is used, and nothing undefined is referenced.
+        assert_eq!(ssd.matches("<ssc:Unit ").count(), 5);
+    }
+
+    #[test]
+    fn mismatched_fmus_are_refused() {
+        let (p, c) = pair(2, 3);
+        let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
+        assert!(
+            e.contains("3 inputs y[i]") && e.contains("2 deflections w[i]"),
+            "{e}"
+        );
+        let (mut p, c) = pair(1, 1);
+        p.model_variables.retain(|v| v.name != "a_base");
+        let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
+        assert!(e.contains("`a_base`"), "{e}");
+        let (p, mut c) = pair(1, 1);
+        c.model_variables
+            .push(var("base_shear", Causality::Output, None, None));
+        let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
+        assert!(e.contains("`base_shear`") && e.contains("clash"), "{e}");
+        let (mut p, mut c) = pair(1, 1);
+        p.unit_definitions.retain(|u| u.name != "N");
+        c.unit_definitions.retain(|u| u.name != "N");
+        let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
+        assert!(e.contains("unit `N`"), "{e}");
+    }
+
+    #[test]
+    fn archive_is_atomic() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write_archive(dir.path(), &[("a.txt".into(), b"x".to_vec())]).unwrap();
+        assert_eq!(p, dir.path().join(SSP_FILE));
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from(SSP_FILE)]);
+        // A failure half-way (a duplicate entry) leaves neither target nor temporary file.
+        let sub = dir.path().join("sub");
+        let e = write_archive(&sub, &[("a".into(), vec![1]), ("a".into(), vec![2])]).unwrap_err();
+        assert!(e.to_string().contains(".SmartBeamSystem.ssp.tmp"), "{e}");
+        assert_eq!(std::fs::read_dir(&sub).unwrap().count(), 0);
+    }
+}
