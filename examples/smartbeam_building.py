@@ -205,6 +205,8 @@ class GroundMotion:
             raise ValueError(f"GroundMotion.dt = {self.dt!r}: must be positive")
         if self.accel.ndim != 1 or self.accel.size < 2 or not np.all(np.isfinite(self.accel)):
             raise ValueError("GroundMotion.accel: needs at least 2 finite samples")
+        self._samples = np.append(self.accel, 0.0)
+        self._times = self.dt * np.arange(self._samples.size)
 
     @classmethod
     def read_csv(cls, path) -> "GroundMotion":
@@ -223,12 +225,11 @@ class GroundMotion:
 
     def samples(self) -> np.ndarray:
         """The samples OpenSees receives: the record and one trailing zero."""
-        return np.append(self.accel, 0.0)
+        return self._samples.copy()
 
     def at(self, t):
         """a_g(t) [m/s²]: linear between samples, 0 from one step after the record."""
-        s = self.samples()
-        return np.interp(t, self.dt * np.arange(s.size), s, left=s[0], right=0.0)
+        return np.interp(t, self._times, self._samples, left=self._samples[0], right=0.0)
 
     @property
     def duration(self) -> float:

@@ -118,6 +118,29 @@ def omega_c(building: sb.ShearBuilding, plant_model) -> float:
 # ------------------------------------------------------------------ the pieces alone
 
 
+def test_ground_motion_cli_converts_a_peer_record(tmp_path):
+    """`smartbeam ground-motion --record F.AT2` on a file in the PEER NGA-West2 layout:
+    the values come out in m/s² (× 9.80665) at the file's DT; a file whose NPTS does not
+    match its values is refused naming the file, and no output is written."""
+    vals = [0.0, 1.25e-3, -2.5e-3, 3.75e-3, 0.01, -0.02, 0.005]
+    lines = ["PEER NGA STRONG MOTION DATABASE RECORD",
+             "TEST QUAKE 01/02/2003, SOME STATION, 090",
+             "ACCELERATION TIME SERIES IN UNITS OF G",
+             f"NPTS=    {len(vals)}, DT=   .0200 SEC"]
+    lines += ["".join(f"{v:15.7E}" for v in vals[i:i + 5]) for i in range(0, len(vals), 5)]
+    at2 = tmp_path / "RSN1_TEST_090.AT2"
+    at2.write_text("\n".join(lines) + "\n")
+    fmu_build.run_smartbeam("ground-motion", "--record", str(at2), "--out", str(tmp_path / "g.csv"))
+    g = sb.GroundMotion.read_csv(tmp_path / "g.csv")
+    assert g.dt == 0.02
+    np.testing.assert_allclose(g.accel, np.array(vals) * 9.80665, rtol=1e-15, atol=0)
+    at2.write_text("\n".join(lines).replace(f"NPTS=    {len(vals)}", "NPTS=    9") + "\n")
+    with pytest.raises(RuntimeError, match=r"RSN1_TEST_090\.AT2.*NPTS = 9 \(line 4\) but the file has 7"):
+        fmu_build.run_smartbeam("ground-motion", "--record", str(at2), "--out",
+                                str(tmp_path / "bad.csv"))
+    assert not (tmp_path / "bad.csv").exists()
+
+
 def test_full_beam_assembly_matches_model_json(plant_model, beam):
     """The reference's own assembly (clamped node included) against model.json's free-DOF
     matrices and load columns: the same beam, so it may carry the reaction."""
