@@ -122,7 +122,7 @@ def stats(x: np.ndarray) -> tuple[float, float]:
     return float(np.max(np.abs(x))), float(np.sqrt(np.mean(np.square(x))))
 
 
-def plot_all(out: Path, building, ground, open_rec, closed_rec, spectra, beam_f1, u_max):
+def plot_all(out: Path, building, open_rec, closed_rec, spectra, beam_f1, u_max):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -156,7 +156,7 @@ def plot_all(out: Path, building, ground, open_rec, closed_rec, spectra, beam_f1
         ax.plot(t, v[:, i], lw=0.5, label=f"u[{i + 1}]")
     for s in (1, -1):
         ax.axhline(s * u_max, color="k", ls=":", lw=1)
-    ax.set_ylim(-1.15 * u_max, 1.15 * u_max)
+    ax.set_ylim(-1.3 * u_max, 1.3 * u_max)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("actuator voltage [V]")
     ax.legend(loc="upper right", ncol=v.shape[1])
@@ -320,7 +320,7 @@ def main(argv=None) -> dict:
                                    duration=duration, wind=wind)
         stage(f"co-simulation ({name} loop)")
 
-    beam_f1, beam_freqs, beam_mass = beam_facts(out, cfg, a.quiet)
+    beam_f1, beam_freqs, beam_mass = beam_facts(out, cfg)
     spectra = {"freq [Hz]": SPECTRUM_FREQS,
                "Sa_ground [m/s^2]": sb.response_spectrum(ground.accel, ground.dt, SPECTRUM_FREQS,
                                                          SPECTRUM_DAMPING)}
@@ -332,7 +332,7 @@ def main(argv=None) -> dict:
     for name, rec in recs.items():
         write_csv(out / f"building_{name}.csv", record_columns(rec, building))
     write_csv(out / "floor_spectrum.csv", spectra)
-    figures = plot_all(out, building, ground, recs["open"], recs["closed"], spectra, beam_f1, u_max)
+    figures = plot_all(out, building, recs["open"], recs["closed"], spectra, beam_f1, u_max)
     stage("CSV and plots")
 
     o, c = recs["open"], recs["closed"]
@@ -397,7 +397,7 @@ def main(argv=None) -> dict:
     return summary
 
 
-def beam_facts(out: Path, cfg: list[str], quiet: bool):
+def beam_facts(out: Path, cfg: list[str]):
     """(f₁ [Hz], frequencies [Hz], total mass [kg]) of the beam of the config, from
     ``smartbeam model`` (with ``--fmus``, the FMUs must come from the same config)."""
     run(["model", *cfg, "--out", str(out)], True)
