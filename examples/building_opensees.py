@@ -15,7 +15,8 @@ and coupling delay: ``examples/smartbeam_building.py``). It runs twice,
 without control (the plant's voltages stay 0) and with the H∞ controller FMU.
 
 Without ``--fmus`` it makes the FMUs with the ``smartbeam`` binary
-(``$SMARTBEAM_BIN``, ``target/release/smartbeam`` or ``smartbeam`` on PATH):
+(``$SMARTBEAM_BIN``, the product build in ``$SMARTBEAM_BUILD_DIR`` or
+``target/x86_64-unknown-linux-gnu/release``, or ``smartbeam`` on PATH):
 ``smartbeam synth``, then ``smartbeam export all``. With ``--fmus DIR`` it takes
 ``DIR/SmartBeamPlant.fmu`` and ``DIR/SmartBeamController.fmu`` as they are.
 
@@ -52,16 +53,22 @@ SPECTRUM_DAMPING = 0.05
 
 
 def smartbeam_bin() -> str:
+    """$SMARTBEAM_BIN, else the product build ($SMARTBEAM_BUILD_DIR, set by
+    scripts/env.sh, or its default target/x86_64-unknown-linux-gnu/release), else
+    `smartbeam` on PATH (an installed one)."""
     env = os.environ.get("SMARTBEAM_BIN")
     if env:
         return env
-    local = ROOT / "target" / "release" / "smartbeam"
+    build = os.environ.get("SMARTBEAM_BUILD_DIR",
+                           str(ROOT / "target" / "x86_64-unknown-linux-gnu" / "release"))
+    local = Path(build) / "smartbeam"
     if local.exists():
         return str(local)
     found = shutil.which("smartbeam")
     if found:
         return found
-    sys.exit("smartbeam binary not found: build it (cargo build --release) or set SMARTBEAM_BIN")
+    sys.exit("smartbeam binary not found: run scripts/demo.sh or scripts/install.sh, "
+             "or set SMARTBEAM_BIN")
 
 
 def run(args: list[str], quiet: bool) -> None:

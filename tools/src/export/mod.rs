@@ -19,7 +19,6 @@
 pub mod controller;
 pub mod docs;
 pub mod library;
-/// The SSP 1.0 archive of the coupled plant and controller.
 pub mod ssp;
 
 use std::ffi::{c_char, c_int, CStr, CString};

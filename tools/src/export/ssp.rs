@@ -41,9 +41,9 @@ use modeldescription::{
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 
-use super::{io, ExportError};
+use super::ExportError;
 use crate::config::Config;
-use crate::cosim::importer::TempDir;
+use crate::output::{self, ScratchDir};
 
 /// File name of the archive.
 pub const SSP_FILE: &str = "SmartBeamSystem.ssp";
@@ -65,15 +65,11 @@ pub fn export_ssp(
     controller: &Path,
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
-    let scratch = TempDir::new("export-ssp").map_err(|source| ExportError::Io {
-        action: "creating a temporary directory",
-        path: std::env::temp_dir().display().to_string(),
-        source,
-    })?;
+    let scratch = ScratchDir::new("export-ssp")?;
     let plant = super::export_plant(&config.beam, scratch.path())?;
     let ctrl = super::controller::export_controller(controller, scratch.path())?;
-    let plant_bytes = std::fs::read(&plant).map_err(io("reading", &plant))?;
-    let ctrl_bytes = std::fs::read(&ctrl).map_err(io("reading", &ctrl))?;
+    let plant_bytes = read(&plant)?;
+    let ctrl_bytes = read(&ctrl)?;
     let ssd = system_structure(
         &model_description(&plant, &plant_bytes)?,
         &model_description(&ctrl, &ctrl_bytes)?,
@@ -85,6 +81,14 @@ pub fn export_ssp(
         (resource(&ctrl), ctrl_bytes),
     ];
     write_archive(out_dir, &entries)
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, ExportError> {
+    std::fs::read(path).map_err(|source| ExportError::Io {
+        action: "reading",
+        path: path.display().to_string(),
+        source,
+    })
 }
 
 /// `resources/<file name>` of an FMU inside the archive.
@@ -107,39 +111,47 @@ fn model_description(fmu: &Path, bytes: &[u8]) -> Result<ModelDescription, Expor
     zip.by_name("modelDescription.xml")
         .map_err(zerr)?
         .read_to_end(&mut xml)
-        .map_err(io("reading modelDescription.xml of", fmu))?;
+        .map_err(|source| ExportError::Io {
+            action: "reading modelDescription.xml of",
+            path: fmu.display().to_string(),
+            source,
+        })?;
     ModelDescription::from_xml_bytes(&xml)
         .map_err(|e| ExportError::Model(format!("{}: {e}", fmu.display())))
 }
 
-/// Writes the zip entries to `<out_dir>/SmartBeamSystem.ssp` atomically.
+/// Writes the zip entries to `<out_dir>/SmartBeamSystem.ssp` atomically
+/// ([`crate::output`]).
 fn write_archive(out_dir: &Path, entries: &[(String, Vec<u8>)]) -> Result<PathBuf, ExportError> {
-    std::fs::create_dir_all(out_dir).map_err(io("creating directory", out_dir))?;
+    output::create_dir(out_dir)?;
     let target = out_dir.join(SSP_FILE);
-    let tmp = out_dir.join(format!(".{SSP_FILE}.tmp-{}", std::process::id()));
-    let zerr = |e: zip::result::ZipError| ExportError::Zip {
-        path: tmp.display().to_string(),
-        message: e.to_string(),
-    };
-    let result = (|| {
-        let file = std::fs::File::create(&tmp).map_err(io("creating", &tmp))?;
-        let mut zip = zip::ZipWriter::new(file);
+    let mut zip_error = None;
+    let written = output::write_atomic_with(&target, |w| {
+        let mut fail = |e: zip::result::ZipError| {
+            let io = std::io::Error::other(e.to_string());
+            zip_error = Some(e);
+            io
+        };
+        let mut zip = zip::ZipWriter::new(w);
         let opts = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Deflated)
             .unix_permissions(0o644);
-        zip.add_directory("resources/", opts).map_err(zerr)?;
+        zip.add_directory("resources/", opts).map_err(&mut fail)?;
         for (name, bytes) in entries {
-            zip.start_file(name.as_str(), opts).map_err(zerr)?;
-            zip.write_all(bytes).map_err(io("writing", &tmp))?;
+            zip.start_file(name.as_str(), opts).map_err(&mut fail)?;
+            zip.write_all(bytes)?;
         }
-        let f = zip.finish().map_err(zerr)?;
-        f.sync_all().map_err(io("syncing", &tmp))?;
-        std::fs::rename(&tmp, &target).map_err(io("renaming into", &target))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+        zip.finish().map_err(&mut fail)?;
+        Ok(())
+    });
+    match (written, zip_error) {
+        (Ok(()), _) => Ok(target),
+        (Err(_), Some(e)) => Err(ExportError::Zip {
+            path: target.display().to_string(),
+            message: e.to_string(),
+        }),
+        (Err(e), None) => Err(e.into()),
     }
-    result.map(|()| target)
 }
 
 /// A connector: name, kind, SSP type element and unit.
@@ -704,7 +716,7 @@ mod tests {
 
     #[test]
     fn archive_is_atomic() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = ScratchDir::new("ssp-test").unwrap();
         let p = write_archive(dir.path(), &[("a.txt".into(), b"x".to_vec())]).unwrap();
         assert_eq!(p, dir.path().join(SSP_FILE));
         let names: Vec<_> = std::fs::read_dir(dir.path())
@@ -715,7 +727,7 @@ mod tests {
         // A failure half-way (a duplicate entry) leaves neither target nor temporary file.
         let sub = dir.path().join("sub");
         let e = write_archive(&sub, &[("a".into(), vec![1]), ("a".into(), vec![2])]).unwrap_err();
-        assert!(e.to_string().contains(".SmartBeamSystem.ssp.tmp"), "{e}");
+        assert!(e.to_string().contains("SmartBeamSystem.ssp"), "{e}");
         assert_eq!(std::fs::read_dir(&sub).unwrap().count(), 0);
     }
 }

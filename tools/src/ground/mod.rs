@@ -87,7 +87,7 @@ pub enum GroundMotionError {
         /// What is wrong.
         reason: &'static str,
     },
-    /// A file could not be read or written.
+    /// A record file could not be read.
     #[error("ground-motion file `{path}`: {error}")]
     Io {
         /// The file.
@@ -95,6 +95,9 @@ pub enum GroundMotionError {
         /// The I/O error (in the message, so not also a `source`).
         error: std::io::Error,
     },
+    /// The CSV could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::output::OutputError),
     /// The record file's content is unusable.
     #[error("ground-motion record `{path}`{}: {message}", line.map(|l| format!(", line {l}")).unwrap_or_default())]
     Record {
@@ -231,35 +234,16 @@ impl GroundMotion {
         std::f64::consts::PI / (2.0 * STANDARD_GRAVITY) * integral
     }
 
-    /// Writes `time [s],acceleration [m/s^2]` to `path` atomically (a
-    /// temporary file in the same directory, synced, then renamed), numbers in
-    /// shortest round-trip form.
+    /// Writes `time [s],acceleration [m/s^2]` to `path` atomically
+    /// ([`crate::output::write_atomic`]), numbers in shortest round-trip form.
     pub fn write_csv(&self, path: &Path) -> Result<(), GroundMotionError> {
         use std::fmt::Write as _;
-        use std::io::Write as _;
         let mut text = String::with_capacity(self.len() * 32);
         text.push_str("time [s],acceleration [m/s^2]\n");
         for (k, a) in self.accel.iter().enumerate() {
             let _ = writeln!(text, "{},{}", self.time(k), a);
         }
-        let io = |e| GroundMotionError::Io {
-            path: path.display().to_string(),
-            error: e,
-        };
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-        let written = std::fs::File::create(&tmp).and_then(|mut f| {
-            f.write_all(text.as_bytes())?;
-            f.sync_all()
-        });
-        if let Err(e) = written.and_then(|()| std::fs::rename(&tmp, path)) {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(io(e));
-        }
-        Ok(())
+        Ok(crate::output::write_atomic(path, text.as_bytes())?)
     }
 }
 
@@ -360,7 +344,7 @@ mod tests {
 
     #[test]
     fn csv_is_atomic_and_reads_back_exactly() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::output::ScratchDir::new("ground-test").unwrap();
         let path = dir.path().join("gm.csv");
         let cfg = GroundMotionConfig {
             duration: 2.0,
@@ -384,7 +368,7 @@ mod tests {
         // Writing into a missing directory fails with the path, leaving nothing.
         let bad = dir.path().join("no/such/dir/gm.csv");
         let e = g.write_csv(&bad).unwrap_err().to_string();
-        assert!(e.contains("no/such/dir/gm.csv"), "{e}");
+        assert!(e.contains("no/such/dir"), "{e}");
     }
 
     #[test]

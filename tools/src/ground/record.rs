@@ -502,7 +502,7 @@ mod tests {
 
     #[test]
     fn at2_file_written_and_read_through_read_record() {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = crate::output::ScratchDir::new("ground-test").unwrap();
         let p = dir.path().join("RSN0_TEST_090.AT2");
         let v = values(11);
         std::fs::write(&p, at2_text(&v, 0.01, "NPTS=   {n}, DT=   {dt} SEC")).unwrap();
