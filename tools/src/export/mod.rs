@@ -19,6 +19,7 @@
 pub mod controller;
 pub mod docs;
 pub mod library;
+pub mod ssp;
 
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::io::Write;
