@@ -16,6 +16,7 @@
 
 pub mod abi;
 pub mod export;
+pub mod host;
 pub mod identity;
 pub mod logging;
 pub mod model;
