@@ -18,6 +18,16 @@
 //! growth. The stiff case ‖A h‖ ≫ 1 remains correct because squaring is exact in
 //! exact arithmetic; the attainable accuracy is then governed by the condition of
 //! the exponential itself.
+//!
+//! **Bounded work.** s is computed from ‖A‖₁, so it is finite only if ‖A‖₁ is: a matrix
+//! whose entries are finite but whose column sums overflow (‖A‖₁ = inf, e.g. A·h for a
+//! step h ≈ 1e298 s) is refused with [`ExpmError::NormOverflow`] instead of asking for
+//! 2³¹ squarings. For every finite ‖A‖₁ ≤ f64::MAX < 2¹⁰²⁴, s ≤ ⌈log₂(2¹⁰²⁴/θ₁₃)⌉ =
+//! [`MAX_SQUARINGS`] = 1022. The squaring loop also stops early when the result stops
+//! changing (r·r = r bit for bit: a stable A scaled by a huge h has decayed to its
+//! steady state, further squarings are exact no-ops) or leaves double range (no later
+//! squaring can bring it back). The cost is thus at most 1022 + 6 matrix products and
+//! one LU solve, whatever the input.
 
 use nalgebra::DMatrix;
 
@@ -50,7 +60,21 @@ pub enum ExpmError {
         /// 1-norm of the input.
         norm1: f64,
     },
+    /// The entries are finite but ‖A‖₁ (a column sum of magnitudes) overflows, so no
+    /// number of squarings can be chosen: e^A is not computable in double precision.
+    #[error(
+        "expm: the 1-norm of the matrix overflows double precision (largest entry {max_abs:e}); \
+         e^A cannot be computed"
+    )]
+    NormOverflow {
+        /// The largest entry magnitude.
+        max_abs: f64,
+    },
 }
+
+/// The most squarings any finite ‖A‖₁ needs: s = ⌈log₂(‖A‖₁/θ₁₃)⌉ with
+/// ‖A‖₁ ≤ f64::MAX < 2¹⁰²⁴ and θ₁₃ > 4 (see the module doc).
+pub const MAX_SQUARINGS: u32 = 1022;
 
 /// Padé 13 coefficients b_0 … b_13 (Higham 2005, Table 10.4 of "Functions of Matrices").
 const B13: [f64; 14] = [
@@ -105,8 +129,8 @@ const THETA: [f64; 5] = [
 /// Matrix exponential e^A (see module doc for the algorithm).
 ///
 /// # Panics
-/// If `a` is not square. Non-finite entries give a NaN matrix; use [`try_expm`] for
-/// an error instead of either.
+/// If `a` is not square. Non-finite entries, or a 1-norm that overflows, give a NaN
+/// matrix; use [`try_expm`] for an error instead of either.
 pub fn expm(a: &DMatrix<f64>) -> DMatrix<f64> {
     assert!(
         a.is_square(),
@@ -117,7 +141,7 @@ pub fn expm(a: &DMatrix<f64>) -> DMatrix<f64> {
     if !a.iter().all(|v| v.is_finite()) {
         return DMatrix::from_element(a.nrows(), a.ncols(), f64::NAN);
     }
-    expm_finite(a)
+    expm_finite(a).unwrap_or_else(|_| DMatrix::from_element(a.nrows(), a.ncols(), f64::NAN))
 }
 
 /// Matrix exponential e^A with input validation: errors for non-square or
@@ -141,31 +165,33 @@ pub fn try_expm(a: &DMatrix<f64>) -> Result<DMatrix<f64>, ExpmError> {
             }
         }
     }
-    let e = expm_finite(a);
+    let e = expm_finite(a)?;
     if !e.iter().all(|v| v.is_finite()) {
         return Err(ExpmError::Overflow { norm1: norm1(a) });
     }
     Ok(e)
 }
 
-fn expm_finite(a: &DMatrix<f64>) -> DMatrix<f64> {
+/// e^A for a matrix with finite entries (balanced when that lowers the norm).
+fn expm_finite(a: &DMatrix<f64>) -> Result<DMatrix<f64>, ExpmError> {
     let n = a.nrows();
     if n == 0 {
-        return DMatrix::zeros(0, 0);
+        return Ok(DMatrix::zeros(0, 0));
     }
     let bal = balance_matrix(a);
-    let use_bal = norm1(&bal.a) < norm1(a);
+    let (nrm_bal, nrm) = (norm1(&bal.a), norm1(a));
+    let use_bal = nrm_bal < nrm;
     let e = if use_bal {
-        expm_unbalanced(&bal.a)
+        expm_unbalanced(&bal.a, nrm_bal)?
     } else {
-        expm_unbalanced(a)
+        expm_unbalanced(a, nrm)?
     };
-    if use_bal {
+    Ok(if use_bal {
         // e^A = D e^Â D⁻¹: entry (i, j) times d_i / d_j (exact, powers of two).
         DMatrix::from_fn(n, n, |i, j| e[(i, j)] * bal.scale[i] / bal.scale[j])
     } else {
         e
-    }
+    })
 }
 
 /// Evaluates Σ_k coef[k] · P_k, where P_k are given matrix powers (P_0 = I implicit).
@@ -177,12 +203,15 @@ fn lincomb(n: usize, c0: f64, terms: &[(f64, &DMatrix<f64>)]) -> DMatrix<f64> {
     s
 }
 
-fn expm_unbalanced(a: &DMatrix<f64>) -> DMatrix<f64> {
+/// e^A by Padé approximation and scaling and squaring; `nrm` = ‖A‖₁.
+fn expm_unbalanced(a: &DMatrix<f64>, nrm: f64) -> Result<DMatrix<f64>, ExpmError> {
     let n = a.nrows();
-    let nrm = norm1(a);
-    let a2 = a * a;
+    if !nrm.is_finite() {
+        return Err(ExpmError::NormOverflow { max_abs: a.amax() });
+    }
     // Small norms: a low-degree approximant without scaling.
     if nrm <= THETA[3] {
+        let a2 = a * a;
         let (u, v) = if nrm <= THETA[0] {
             let b = &B3;
             let u = a * lincomb(n, b[1], &[(b[3], &a2)]);
@@ -218,13 +247,15 @@ fn expm_unbalanced(a: &DMatrix<f64>) -> DMatrix<f64> {
             );
             (u, v)
         };
-        return pade_solve(u, v);
+        return Ok(pade_solve(u, v));
     }
-    // Scaling and squaring with r_13.
-    let s = ((nrm / THETA[4]).log2().ceil()).max(0.0) as i32;
-    let f = 2f64.powi(-s);
+    // Scaling and squaring with r_13; s ≤ MAX_SQUARINGS for the finite nrm checked above.
+    let s = ((nrm / THETA[4]).log2().ceil()).clamp(0.0, f64::from(MAX_SQUARINGS)) as u32;
+    let f = 0.5f64.powi(s as i32);
+    // Powers of the scaled matrix (f is a power of two, so (fA)² = f²A² exactly, without
+    // the overflow of A² or the underflow of f² that s > 537 would bring).
     let a1 = a * f;
-    let a2 = a2 * (f * f);
+    let a2 = &a1 * &a1;
     let a4 = &a2 * &a2;
     let a6 = &a4 * &a2;
     let b = &B13;
@@ -234,9 +265,16 @@ fn expm_unbalanced(a: &DMatrix<f64>) -> DMatrix<f64> {
     let v = &a6 * inner_v + lincomb(n, b[0], &[(b[6], &a6), (b[4], &a4), (b[2], &a2)]);
     let mut r = pade_solve(u, v);
     for _ in 0..s {
-        r = &r * &r;
+        let next = &r * &r;
+        // A fixed point stays one (the remaining squarings are exact no-ops), and a
+        // non-finite entry never becomes finite again: both end the loop early.
+        let done = next == r || !next.iter().all(|v| v.is_finite());
+        r = next;
+        if done {
+            break;
+        }
     }
-    r
+    Ok(r)
 }
 
 /// r_m = (V − U)⁻¹ (V + U). q_m(A) = V − U is well conditioned for ‖A‖ ≤ θ_m
@@ -389,6 +427,46 @@ mod tests {
         );
     }
 
+    /// The work is bounded for any finite input (issue 13, item 1: ‖A‖₁ = inf used to ask
+    /// for 2³¹ squarings). Exact truths at huge scales: for A = [[−1, 1], [0, 0]]·h, e^A =
+    /// [[e^{−h}, 1 − e^{−h}], [0, 1]] → [[0, 1], [0, 1]] exactly once e^{−h} underflows; a
+    /// scalar −f64::MAX needs the maximal 1022 squarings and gives e^{−MAX} = 0. Run on a
+    /// thread with a 60 s hang detector (the answers take microseconds).
+    #[test]
+    fn huge_norms_finish_and_stay_exact() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut out = Vec::new();
+            for &h in &[1e3, 1e20, 1e150, 1e300, f64::MAX] {
+                let a = DMatrix::from_row_slice(2, 2, &[-h, h, 0.0, 0.0]);
+                out.push((h, try_expm(&a)));
+            }
+            let overflowing = DMatrix::from_row_slice(2, 2, &[-1e308, 1e308, -1e308, 0.0]);
+            let _ = tx.send((
+                out,
+                try_expm(&overflowing),
+                expm(&DMatrix::from_element(1, 1, -f64::MAX)),
+            ));
+        });
+        let (out, over, scalar) = rx
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .expect("expm did not finish within 60 s");
+        // x = 1 − e^{−h/2ᵏ} is multiplied by (1 + e^{−h/2ᵏ}) at each squaring, with one
+        // rounding each, and stops changing (x·(1 + ρ) rounds to x) once ρ < ε/2: only the
+        // ≲ 55 squarings with ρ ≥ ε/2 add error, ≤ ε each, so 64ε bounds it.
+        let want = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 1.0]);
+        for (h, e) in out {
+            match e {
+                Ok(e) => assert!((&e - &want).amax() <= 64.0 * EPS, "h = {h:e}: {e}"),
+                // ‖A‖₁ = 2h overflows for h ≥ f64::MAX/2.
+                Err(ExpmError::NormOverflow { .. }) => assert!(2.0 * h == f64::INFINITY),
+                Err(e) => panic!("h = {h:e}: {e}"),
+            }
+        }
+        assert!(matches!(over, Err(ExpmError::NormOverflow { .. })));
+        assert_eq!(scalar[(0, 0)], 0.0);
+    }
+
     #[test]
     fn errors_and_edge_cases() {
         assert!(matches!(
@@ -407,6 +485,13 @@ mod tests {
             Err(ExpmError::Overflow { .. })
         ));
         assert_eq!(expm(&DMatrix::zeros(0, 0)).nrows(), 0);
+        // Finite entries whose column sum overflows: no squaring count exists.
+        let huge = DMatrix::from_row_slice(2, 2, &[1e308, 0.0, 1e308, 0.0]);
+        assert!(matches!(
+            try_expm(&huge),
+            Err(ExpmError::NormOverflow { max_abs }) if max_abs == 1e308
+        ));
+        assert!(expm(&huge).iter().all(|v| v.is_nan()));
         assert_eq!(expm(&DMatrix::zeros(3, 3)), DMatrix::identity(3, 3));
         // Nilpotent: e^N = I + N + N²/2 exactly.
         let nil = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 2.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0]);
