@@ -17,10 +17,18 @@
 //! states) and stays accurate for ‖A h‖ ≫ 1 (see `crate::expm`, scaling and
 //! squaring with Padé 13 after an exact power-of-two balancing, which also takes care
 //! of B in units very different from A's).
+//!
+//! [`ZohStepper`] is what a sampled-data model runs (both FMUs do): the pair cached per
+//! step size (keyed by the bits of h, most recently used first, a fixed number of sizes),
+//! so a fixed-step run costs one exponential and a master alternating between a few step
+//! sizes (e.g. a shortened last step) never recomputes one; and a step that would leave
+//! double range is refused with the state unchanged, so the state is always finite.
+
+use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::expm::expm;
+use crate::expm::{try_expm, ExpmError};
 use crate::statespace::StateSpace;
 
 /// Error of [`zoh`].
@@ -62,6 +70,22 @@ pub enum DiscretizeError {
     /// large (unstable and h too long) for double precision.
     #[error("zoh: e^(A h) overflows for h = {h}")]
     Overflow {
+        /// The step given.
+        h: f64,
+    },
+    /// ‖[A B]·h‖₁ itself overflows double precision: the step is too long to discretize.
+    #[error("zoh: h = {h:e} is too long: the 1-norm of [A B]·h overflows double precision")]
+    StepTooLong {
+        /// The step given.
+        h: f64,
+    },
+    /// One step would take the state out of double range (A_d x + B_d u overflows); the
+    /// state is left as it was.
+    #[error(
+        "zoh step over h = {h:e}: the new state is not finite (|A_d x + B_d u| exceeds double \
+         range); the state before the step is kept"
+    )]
+    StateOverflow {
         /// The step given.
         h: f64,
     },
@@ -110,6 +134,114 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> Result<Zoh, Discretize
     if !(h.is_finite() && h > 0.0) {
         return Err(DiscretizeError::InvalidStep { h });
     }
+    check_pair(a, b)?;
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut aug = DMatrix::zeros(n + m, n + m);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
+    aug.view_mut((0, n), (n, m)).copy_from(&(b * h));
+    let e = match try_expm(&aug) {
+        Ok(e) => e,
+        Err(ExpmError::Overflow { .. }) => return Err(DiscretizeError::Overflow { h }),
+        // Entries of [A B]·h, or its 1-norm, beyond double range.
+        Err(_) => return Err(DiscretizeError::StepTooLong { h }),
+    };
+    Ok(Zoh {
+        ad: e.view((0, 0), (n, n)).clone_owned(),
+        bd: e.view((0, n), (n, m)).clone_owned(),
+        h,
+    })
+}
+
+/// The sampled-data stepper x ← A_d(h) x + B_d(h) u of one (A, B) pair, with its
+/// per-step-size cache (see the module doc). Cloning is cheap: the matrices and the
+/// cached pairs are shared.
+#[derive(Debug, Clone)]
+pub struct ZohStepper {
+    a: Arc<DMatrix<f64>>,
+    b: Arc<DMatrix<f64>>,
+    /// Most recently used first, at most `capacity` entries.
+    cache: Vec<Arc<Zoh>>,
+    capacity: usize,
+    /// Scratch for the next state, so a step does not allocate.
+    next: DVector<f64>,
+}
+
+impl ZohStepper {
+    /// A stepper for ẋ = A x + B u that keeps the pairs of the last `capacity` step sizes
+    /// (at least one). Checks the shapes (A n×n, B n×m) and that every entry is finite.
+    pub fn new(a: DMatrix<f64>, b: DMatrix<f64>, capacity: usize) -> Result<Self, DiscretizeError> {
+        check_pair(&a, &b)?;
+        Ok(ZohStepper {
+            next: DVector::zeros(a.nrows()),
+            a: Arc::new(a),
+            b: Arc::new(b),
+            cache: Vec::with_capacity(capacity.max(1)),
+            capacity: capacity.max(1),
+        })
+    }
+
+    /// Number of states n.
+    pub fn nstates(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Number of inputs m.
+    pub fn ninputs(&self) -> usize {
+        self.b.ncols()
+    }
+
+    /// The step sizes whose pairs are cached, most recently used first.
+    pub fn cached_steps(&self) -> Vec<f64> {
+        self.cache.iter().map(|z| z.h).collect()
+    }
+
+    /// The pair for step `h`: from the cache (moved to the front), or computed and
+    /// cached (evicting the least recently used).
+    pub fn discretization(&mut self, h: f64) -> Result<Arc<Zoh>, DiscretizeError> {
+        if let Some(pos) = self.cache.iter().position(|z| z.h.to_bits() == h.to_bits()) {
+            let z = self.cache.remove(pos);
+            self.cache.insert(0, z.clone());
+            return Ok(z);
+        }
+        let z = Arc::new(zoh(&self.a, &self.b, h)?);
+        self.cache.truncate(self.capacity - 1);
+        self.cache.insert(0, z.clone());
+        Ok(z)
+    }
+
+    /// One step x ← A_d(h) x + B_d(h) u. On any error (bad h, an exponential that
+    /// overflows, a new state that is not finite) `x` is unchanged.
+    ///
+    /// # Panics
+    /// If `x` or `u` do not have n and m entries (a programming error).
+    pub fn step(
+        &mut self,
+        x: &mut DVector<f64>,
+        u: &DVector<f64>,
+        h: f64,
+    ) -> Result<(), DiscretizeError> {
+        assert_eq!(x.len(), self.nstates(), "ZohStepper::step: state length");
+        assert_eq!(u.len(), self.ninputs(), "ZohStepper::step: input length");
+        if x.is_empty() {
+            return if h.is_finite() && h > 0.0 {
+                Ok(())
+            } else {
+                Err(DiscretizeError::InvalidStep { h })
+            };
+        }
+        let z = self.discretization(h)?;
+        self.next.gemv(1.0, &z.ad, x, 0.0);
+        self.next.gemv(1.0, &z.bd, u, 1.0);
+        if !self.next.iter().all(|v| v.is_finite()) {
+            return Err(DiscretizeError::StateOverflow { h });
+        }
+        std::mem::swap(x, &mut self.next);
+        Ok(())
+    }
+}
+
+/// Shapes (A n×n, B n×m) and finiteness of a pair.
+fn check_pair(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<(), DiscretizeError> {
     let n = a.nrows();
     if a.ncols() != n {
         return Err(DiscretizeError::DimensionMismatch {
@@ -131,19 +263,7 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> Result<Zoh, Discretize
         });
     }
     check_finite("A", a)?;
-    check_finite("B", b)?;
-    let mut aug = DMatrix::zeros(n + m, n + m);
-    aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
-    aug.view_mut((0, n), (n, m)).copy_from(&(b * h));
-    let e = expm(&aug);
-    if !e.iter().all(|v| v.is_finite()) {
-        return Err(DiscretizeError::Overflow { h });
-    }
-    Ok(Zoh {
-        ad: e.view((0, 0), (n, n)).clone_owned(),
-        bd: e.view((0, n), (n, m)).clone_owned(),
-        h,
-    })
+    check_finite("B", b)
 }
 
 /// Zero-order-hold discretization of a state-space system; C and D are unchanged.
@@ -298,6 +418,60 @@ mod tests {
                 ((d.ad[(p, p)]) - ex * ((wd * h).cos() + z * w / wd * (wd * h).sin())).abs() <= tol
             );
         }
+    }
+
+    /// The stepper gives the bits of `zoh` + one product per step, whatever the order of
+    /// step sizes, keeps at most `capacity` pairs, most recently used first.
+    #[test]
+    fn stepper_caches_and_matches_zoh() {
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -4.0, -0.4]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 4.0]);
+        let mut st = ZohStepper::new(a.clone(), b.clone(), 2).unwrap();
+        let (mut x, mut y) = (DVector::from_vec(vec![0.3, -0.2]), DVector::zeros(2));
+        y.copy_from(&x);
+        let u = DVector::from_vec(vec![1.5]);
+        for &h in &[0.1, 0.2, 0.1, 0.3, 0.2, 0.2, 0.1] {
+            st.step(&mut x, &u, h).unwrap();
+            y = zoh(&a, &b, h).unwrap().step(&y, &u);
+            assert_eq!(x, y, "h = {h}");
+        }
+        assert_eq!(st.cached_steps(), vec![0.1, 0.2]);
+        assert_eq!((st.nstates(), st.ninputs()), (2, 1));
+    }
+
+    /// A step whose result leaves double range is refused and keeps the state (issue
+    /// 13, item 3); a step so long that [A B]·h overflows is refused before any work
+    /// (item 1).
+    #[test]
+    fn stepper_refuses_overflow_and_keeps_the_state() {
+        let a = DMatrix::from_element(1, 1, 1.0);
+        let b = DMatrix::from_element(1, 1, 1.0);
+        let mut st = ZohStepper::new(a, b, 4).unwrap();
+        let mut x = DVector::from_element(1, 1e308);
+        let u = DVector::from_element(1, 0.0);
+        let e = st.step(&mut x, &u, 1.0).unwrap_err();
+        assert_eq!(e, DiscretizeError::StateOverflow { h: 1.0 });
+        assert_eq!(x[0], 1e308);
+        let mut st = ZohStepper::new(
+            DMatrix::from_element(1, 1, -1e10),
+            DMatrix::from_element(1, 1, 1.0),
+            4,
+        )
+        .unwrap();
+        let mut x = DVector::from_element(1, 2.0);
+        for h in [1e299, 1.7e308] {
+            assert_eq!(
+                st.step(&mut x, &u, h).unwrap_err(),
+                DiscretizeError::StepTooLong { h }
+            );
+        }
+        assert_eq!(x[0], 2.0);
+        // An empty state steps trivially but still checks h.
+        let mut st = ZohStepper::new(DMatrix::zeros(0, 0), DMatrix::zeros(0, 1), 1).unwrap();
+        let mut e = DVector::zeros(0);
+        assert!(st.step(&mut e, &u, 0.1).is_ok());
+        assert!(st.step(&mut e, &u, -0.1).is_err());
+        assert!(ZohStepper::new(DMatrix::zeros(2, 2), DMatrix::zeros(3, 1), 1).is_err());
     }
 
     #[test]
