@@ -2,9 +2,26 @@
 //!
 //! Every field has a default (serde `default`), unknown keys are errors
 //! (`deny_unknown_fields`), and [`BeamConfig::validate`] checks the values
-//! (positive lengths and moduli, patches inside the beam, not overlapping and
-//! on element boundaries, a sensible damping model) and names the offending key
-//! and value in its [`ConfigError`].
+//! (every physical value within its plausibility range, the mesh within its size
+//! limit, patches inside the beam, not overlapping and on element boundaries, a
+//! sensible damping model) and names the offending key and value in its
+//! [`ConfigError`].
+//!
+//! **Plausibility ranges** ([`limits`]) are choices, wide enough for any real beam
+//! and narrow enough that the model stays in double range: a permittivity of 5e-324
+//! F/m or a modulus of 1e300 Pa is a typo, not a material, and would otherwise give
+//! non-finite sensor voltages. The plant FMU declares the same ranges as the `min` and
+//! `max` of its parameters, so an FMI host sees exactly what is enforced.
+//!
+//! **Size limit.** The plant works with dense matrices: the state-space model has
+//! 4·`elements` states, and the FMU's exact discretization takes the exponential of a
+//! dense N×N matrix, N = 6·`elements` + patches + 2, in O(N³) time with about 16 N×N
+//! temporaries. [`BeamConfig::MAX_ELEMENTS`] = 200 keeps N ≤ 1402: about 250 MB and a
+//! few tens of seconds per new step size. (Hermite cubic elements converge fast: 20
+//! elements already give the first four modes to 1e-4.) Below the limit,
+//! [`BeamConfig::check_memory`] compares [`BeamConfig::estimated_memory_bytes`] with
+//! the memory the machine has available, so a build that cannot fit is refused with a
+//! message instead of aborting its process.
 //!
 //! The defaults are a **reconstruction** of the paper's Table I, which is
 //! missing from our copy (DESIGN.md §1): a 1 m × 0.1 m × 10 mm T300/976 host
@@ -40,6 +57,126 @@ pub enum ConfigError {
         /// What is required.
         reason: String,
     },
+    /// The model would need more memory than the machine has available.
+    #[error(
+        "beam config: `beam.elements` = {elements} needs about {needed_mb} MB, but only \
+         {available_mb} MB are available"
+    )]
+    TooLarge {
+        /// The mesh size.
+        elements: usize,
+        /// The estimate ([`BeamConfig::estimated_memory_bytes`]) in MB.
+        needed_mb: u64,
+        /// The available memory in MB.
+        available_mb: u64,
+    },
+}
+
+/// A closed interval [`min`, `max`] a physical value must lie in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plausible {
+    /// Smallest accepted value.
+    pub min: f64,
+    /// Largest accepted value.
+    pub max: f64,
+    /// The unit, for messages.
+    pub unit: &'static str,
+}
+
+impl Plausible {
+    /// Whether `v` lies in the interval (NaN does not).
+    pub fn contains(&self, v: f64) -> bool {
+        v >= self.min && v <= self.max
+    }
+
+    fn check(&self, key: &str, v: f64) -> Result<(), ConfigError> {
+        if self.contains(v) {
+            Ok(())
+        } else {
+            // `{:?}` prints 5e-324 and 1e300 as such (Display would write every digit).
+            Err(invalid(
+                key,
+                format!("{v:?}"),
+                format!(
+                    "must lie in [{:e}, {:e}] {} (plausibility range)",
+                    self.min, self.max, self.unit
+                ),
+            ))
+        }
+    }
+}
+
+/// The plausibility ranges of the beam's physical values (see the module doc). The
+/// ends are choices, documented here and in the printed config.
+pub mod limits {
+    use super::Plausible;
+
+    /// Beam length: a 1 mm MEMS cantilever to a 100 m mast.
+    pub const LENGTH: Plausible = Plausible {
+        min: 1e-3,
+        max: 100.0,
+        unit: "m",
+    };
+    /// Widths and thicknesses of the host and the piezo layers: 1 µm films to 10 m.
+    pub const SECTION: Plausible = Plausible {
+        min: 1e-6,
+        max: 10.0,
+        unit: "m",
+    };
+    /// Young's moduli: soft foams (~0.1 MPa) to 10⁴ times diamond (~1 TPa), so a
+    /// near-rigid limit (every modulus × 10⁴) stays inside.
+    pub const MODULUS: Plausible = Plausible {
+        min: 1e5,
+        max: 1e16,
+        unit: "Pa",
+    };
+    /// Densities: aerogels (~1 kg/m³) to four times osmium (~22600 kg/m³).
+    pub const DENSITY: Plausible = Plausible {
+        min: 1.0,
+        max: 1e5,
+        unit: "kg/m3",
+    };
+    /// Piezoelectric d31: either sign, up to ~1000× the strongest relaxor crystals'
+    /// |d31| ≈ 1e-9 m/V; 0 is a passive layer.
+    pub const D31: Plausible = Plausible {
+        min: -1e-6,
+        max: 1e-6,
+        unit: "m/V",
+    };
+    /// Permittivity ξ33: at least the vacuum's ε₀ = 8.854e-12 F/m (relative
+    /// permittivity ≥ 1), up to ~60× the highest relaxor values (~1.5e-7 F/m).
+    pub const PERMITTIVITY: Plausible = Plausible {
+        min: 8.8e-12,
+        max: 1e-5,
+        unit: "F/m",
+    };
+    /// Rayleigh α: 0 to 1e4 1/s (ζ = α/(2ω) is then ≫ 1 for every mode below 1 kHz).
+    pub const RAYLEIGH_ALPHA: Plausible = Plausible {
+        min: 0.0,
+        max: 1e4,
+        unit: "1/s",
+    };
+    /// Rayleigh β: 0 to 1 s (ζ = βω/2 ≫ 1 for every mode above 1 Hz).
+    pub const RAYLEIGH_BETA: Plausible = Plausible {
+        min: 0.0,
+        max: 1.0,
+        unit: "s",
+    };
+    /// Modal damping ratio ζ: 0 to 10 (ten times critical).
+    pub const ZETA: Plausible = Plausible {
+        min: 0.0,
+        max: 10.0,
+        unit: "",
+    };
+}
+
+/// The memory the machine has available for a new allocation, in bytes (Linux
+/// `MemAvailable` of `/proc/meminfo`; None where that is not readable).
+pub fn available_memory_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kb.checked_mul(1024)
 }
 
 fn invalid(key: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> ConfigError {
@@ -221,6 +358,43 @@ impl Default for BeamConfig {
 const ALIGN_TOL: f64 = 1e-9;
 
 impl BeamConfig {
+    /// The largest accepted `elements` (see the module doc).
+    pub const MAX_ELEMENTS: usize = 200;
+
+    /// Peak memory, in bytes, of building this beam's model and the plant FMU's exact
+    /// discretization: 16 dense N×N doubles for the exponential of the augmented matrix
+    /// (N = 4n states + n_a + 2n + 2 inputs, n = `elements`: the scaling-and-squaring
+    /// temporaries, its LU factors and balanced copy) plus 16 dense (2n)×(2n) doubles
+    /// for M, K, D and their products (the modal damping's eigenvectors included).
+    /// Saturates instead of overflowing, so any `elements` gives an answer.
+    pub fn estimated_memory_bytes(&self) -> u64 {
+        let n = self.elements as u64;
+        let big = n
+            .saturating_mul(6)
+            .saturating_add(self.patches.len() as u64)
+            .saturating_add(2);
+        let dof = n.saturating_mul(2);
+        let doubles = big
+            .saturating_mul(big)
+            .saturating_mul(16)
+            .saturating_add(dof.saturating_mul(dof).saturating_mul(16));
+        doubles.saturating_mul(8)
+    }
+
+    /// Refuses a beam whose [`Self::estimated_memory_bytes`] exceeds the memory
+    /// available now (when that is known).
+    pub fn check_memory(&self) -> Result<(), ConfigError> {
+        let need = self.estimated_memory_bytes();
+        match available_memory_bytes() {
+            Some(avail) if need > avail => Err(ConfigError::TooLarge {
+                elements: self.elements,
+                needed_mb: need.div_ceil(1 << 20),
+                available_mb: avail >> 20,
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// Parses a TOML text holding `[beam]`-level content only (the keys
     /// `length`, `width`, …, `[host]`, `[[patches]]`, … at top level), e.g. the
     /// beam file the plant FMU keeps in its resources; validates it.
@@ -286,32 +460,31 @@ impl BeamConfig {
 
     /// Checks every value; the error names the first offending key and value.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let positive = |key: &str, v: f64| -> Result<(), ConfigError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(key, v, "must be a finite number > 0"))
-            }
-        };
-        positive("beam.length", self.length)?;
-        positive("beam.width", self.width)?;
-        positive("beam.thickness", self.thickness)?;
-        if self.elements < 1 {
-            return Err(invalid("beam.elements", self.elements, "must be >= 1"));
+        use limits::*;
+        LENGTH.check("beam.length", self.length)?;
+        SECTION.check("beam.width", self.width)?;
+        SECTION.check("beam.thickness", self.thickness)?;
+        if self.elements < 1 || self.elements > Self::MAX_ELEMENTS {
+            return Err(invalid(
+                "beam.elements",
+                self.elements,
+                format!(
+                    "must be in [1, {}] (the size limit of the dense model: 4·elements states)",
+                    Self::MAX_ELEMENTS
+                ),
+            ));
         }
-        positive("beam.host.youngs_modulus", self.host.youngs_modulus)?;
-        positive("beam.host.density", self.host.density)?;
+        MODULUS.check("beam.host.youngs_modulus", self.host.youngs_modulus)?;
+        DENSITY.check("beam.host.density", self.host.density)?;
         let p = &self.piezo;
-        positive("beam.piezo.youngs_modulus", p.youngs_modulus)?;
-        positive("beam.piezo.density", p.density)?;
-        if !p.d31.is_finite() {
-            return Err(invalid("beam.piezo.d31", p.d31, "must be finite"));
-        }
-        positive("beam.piezo.permittivity", p.permittivity)?;
-        positive("beam.piezo.sensor_width", p.sensor_width)?;
-        positive("beam.piezo.sensor_thickness", p.sensor_thickness)?;
-        positive("beam.piezo.actuator_width", p.actuator_width)?;
-        positive("beam.piezo.actuator_thickness", p.actuator_thickness)?;
+        MODULUS.check("beam.piezo.youngs_modulus", p.youngs_modulus)?;
+        DENSITY.check("beam.piezo.density", p.density)?;
+        D31.check("beam.piezo.d31", p.d31)?;
+        PERMITTIVITY.check("beam.piezo.permittivity", p.permittivity)?;
+        SECTION.check("beam.piezo.sensor_width", p.sensor_width)?;
+        SECTION.check("beam.piezo.sensor_thickness", p.sensor_thickness)?;
+        SECTION.check("beam.piezo.actuator_width", p.actuator_width)?;
+        SECTION.check("beam.piezo.actuator_thickness", p.actuator_thickness)?;
         // Patches: inside [0, L], start < end, sorted by position not required
         // but no two may overlap.
         for (i, pa) in self.patches.iter().enumerate() {
@@ -364,46 +537,24 @@ impl BeamConfig {
         let d = &self.damping;
         match d.model {
             DampingModel::Rayleigh => {
-                if !(d.alpha.is_finite() && d.alpha >= 0.0) {
+                RAYLEIGH_ALPHA.check("beam.damping.alpha", d.alpha)?;
+                RAYLEIGH_BETA.check("beam.damping.beta", d.beta)?;
+            }
+            DampingModel::Modal => match &d.zeta {
+                Zeta::Uniform(z) => ZETA.check("beam.damping.zeta", *z)?,
+                Zeta::PerMode(v) if v.is_empty() => {
                     return Err(invalid(
-                        "beam.damping.alpha",
-                        d.alpha,
-                        "must be finite and >= 0",
+                        "beam.damping.zeta",
+                        "[]",
+                        "needs at least one ratio",
                     ));
                 }
-                if !(d.beta.is_finite() && d.beta >= 0.0) {
-                    return Err(invalid(
-                        "beam.damping.beta",
-                        d.beta,
-                        "must be finite and >= 0",
-                    ));
+                Zeta::PerMode(v) => {
+                    for (i, &z) in v.iter().enumerate() {
+                        ZETA.check(&format!("beam.damping.zeta[{i}]"), z)?;
+                    }
                 }
-            }
-            DampingModel::Modal => {
-                let bad = |z: f64| !(z.is_finite() && z >= 0.0);
-                match &d.zeta {
-                    Zeta::Uniform(z) if bad(*z) => {
-                        return Err(invalid("beam.damping.zeta", z, "must be finite and >= 0"));
-                    }
-                    Zeta::PerMode(v) if v.is_empty() => {
-                        return Err(invalid(
-                            "beam.damping.zeta",
-                            "[]",
-                            "needs at least one ratio",
-                        ));
-                    }
-                    Zeta::PerMode(v) => {
-                        if let Some((i, z)) = v.iter().enumerate().find(|(_, z)| bad(**z)) {
-                            return Err(invalid(
-                                format!("beam.damping.zeta[{i}]"),
-                                z,
-                                "must be finite and >= 0",
-                            ));
-                        }
-                    }
-                    _ => {}
-                }
-            }
+            },
         }
         Ok(())
     }
@@ -436,5 +587,72 @@ mod tests {
         let mut d = c.clone();
         d.elements = 5;
         assert_ne!(d.config_hash(), c.config_hash());
+    }
+
+    /// The default lies inside every range, each range's ends are accepted (closed
+    /// intervals) and the next double outside is refused naming the key.
+    #[test]
+    fn plausibility_ranges_are_closed_and_named() {
+        let set_e = |v: f64| {
+            let mut c = BeamConfig::default();
+            c.host.youngs_modulus = v;
+            c.validate()
+        };
+        assert!(set_e(limits::MODULUS.min).is_ok());
+        assert!(set_e(limits::MODULUS.max).is_ok());
+        for bad in [
+            limits::MODULUS.min * (1.0 - f64::EPSILON),
+            limits::MODULUS.max * (1.0 + f64::EPSILON),
+            f64::NAN,
+            -1.0,
+        ] {
+            let e = set_e(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("beam.host.youngs_modulus") && e.contains("plausibility"),
+                "{e}"
+            );
+        }
+        let mut c = BeamConfig::default();
+        c.piezo.permittivity = 5e-324;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("beam.piezo.permittivity") && e.contains("5e-324"),
+            "{e}"
+        );
+        let mut c = BeamConfig::default();
+        c.piezo.d31 = 0.0;
+        assert!(c.validate().is_ok(), "a passive layer");
+    }
+
+    /// elements: 1 ..= MAX_ELEMENTS; the estimate grows as N² (N = 6n + n_a + 2) and
+    /// saturates instead of overflowing.
+    #[test]
+    fn size_limit_and_memory_estimate() {
+        let with = |n: usize| BeamConfig {
+            elements: n,
+            patches: vec![],
+            ..BeamConfig::default()
+        };
+        assert!(with(BeamConfig::MAX_ELEMENTS).validate().is_ok());
+        let e = with(BeamConfig::MAX_ELEMENTS + 1)
+            .validate()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("beam.elements") && e.contains("201") && e.contains("200"),
+            "{e}"
+        );
+        // n = 4, no patches: N = 26, 2n = 8: (16·676 + 16·64)·8 bytes.
+        assert_eq!(with(4).estimated_memory_bytes(), (16 * 676 + 16 * 64) * 8);
+        assert_eq!(with(usize::MAX).estimated_memory_bytes(), u64::MAX);
+        assert!(with(BeamConfig::MAX_ELEMENTS).estimated_memory_bytes() < 300 << 20);
+        // A saturated estimate is more than any machine has.
+        if available_memory_bytes().is_some() {
+            assert!(matches!(
+                with(usize::MAX).check_memory(),
+                Err(ConfigError::TooLarge { .. })
+            ));
+            assert!(with(4).check_memory().is_ok());
+        }
     }
 }
