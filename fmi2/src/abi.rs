@@ -7,24 +7,55 @@
 //! state machine, the work runs under `catch_unwind` (a panic becomes fmi2Fatal and a
 //! log line, never an unwind across the C ABI), and an error moves the instance to the
 //! Error state as FMI 2.0 §2.1.3 demands (Fatal to Fatal).
+//!
+//! **Restart after fmi2Error.** FMI 2.0 §2.1.3 names fmi2SetFMUstate to an earlier
+//! state as the way to continue after fmi2Error. A snapshot records the lifecycle state
+//! it was taken in, and fmi2SetFMUstate restores it with the model and the time: a
+//! snapshot taken while stepping brings an instance in the Error state back to
+//! StepComplete, usable again. (A snapshot taken in the Error state restores Error.)
+//!
+//! Every get/set is checked against the model's variable table ([`VariableTable`]) before
+//! the model sees it; an empty call (`nvr = 0`) is legal and returns fmi2OK at once.
+//! fmi2GetReal never returns fmi2OK with a non-finite value.
 
 use crate::logging::{Category, Logger};
-use crate::model::{Model, ModelError, Phase};
-use crate::serial;
+use crate::model::{Model, ModelError};
+use crate::serial::{self, Header};
 use crate::state::{Func, State};
+use crate::variables::VariableTable;
 use fmi_sys::fmi2 as sys;
+use modeldescription::BaseType as DeclaredType;
 use std::collections::HashSet;
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
 
 const TAG: u64 = 0x534D_4152_5442_4D31; // "SMARTBM1"
 const SNAP_TAG: u64 = 0x534D_4152_5453_4E31; // "SMARTSN1"
 
-/// Relative tolerance on `currentCommunicationPoint` against the FMU's own time: the
-/// host accumulates t += h in floating point, so after N steps its time differs from
-/// ours by ≲ N·eps·|t|; 1e-9 relative allows ~10⁷ steps and still catches a skipped
-/// or repeated step (whose error is h, far above 1e-9·t for any sane h/t).
-pub const TIME_RTOL: f64 = 1e-9;
+/// How far, in units of ε·max(|t|, |t_start|, 1), `currentCommunicationPoint` may be
+/// from the FMU's own time (ε = 2⁻⁵²).
+///
+/// The FMU keeps t_{k+1} = fl(t_k + h_k) with the t_k the master passed, so the check
+/// only ever compares the master's next time with one rounded sum of its own numbers.
+/// - A master that accumulates `t += h` (the native master, tests/master.py) computes
+///   the same sum: bit-identical, difference 0.
+/// - A master that computes t_k = fl(t₀ + fl(k·h)) afresh (fmpy's way): with u = ε/2,
+///   |m_k − τ_k| ≤ u(2|m_k| + |t₀|) for τ_k = t₀ + k·h exactly, and the FMU's
+///   f_k = fl(m_{k−1} + h) is within u|f_k| + u(2|m_{k−1}| + |t₀|) of τ_k. For times
+///   moving from t₀ towards f_k every |·| is ≤ S = max(|f_k|, |t₀|), so
+///   |f_k − m_k| ≤ 7u·S = 3.5 ε·S (to first order in u).
+///
+/// 8 allows that worst case twice over and nothing more: a skipped, repeated or shifted
+/// step (an error of a whole h, or 0.5 s at t = 1e9 s) is refused whatever h is. The
+/// `1` in the max lets a master start at t₀ = 0 with steps near ε.
+pub const COMMUNICATION_POINT_ULPS: f64 = 8.0;
+
+/// The largest accepted |currentCommunicationPoint − FMU time| (see
+/// [`COMMUNICATION_POINT_ULPS`]).
+pub fn communication_point_tolerance(time: f64, start_time: f64) -> f64 {
+    COMMUNICATION_POINT_ULPS * f64::EPSILON * time.abs().max(start_time.abs()).max(1.0)
+}
 
 /// A failed call: the status to return and the message to log.
 #[derive(Debug, Clone)]
@@ -66,7 +97,7 @@ type SetRes = Result<(), ModelError>;
 struct Snapshot<M> {
     tag: u64,
     model: M,
-    time: f64,
+    header: Header,
 }
 
 /// One FMU instance (what `fmi2Component` points to).
@@ -76,6 +107,7 @@ pub struct Instance<M: Model> {
     state: State,
     model: M,
     pristine: M,
+    vars: Arc<VariableTable>,
     guid: String,
     time: f64,
     start_time: f64,
@@ -90,11 +122,11 @@ impl<M: Model> Instance<M> {
             .log(sys::fmi2Status_fmi2OK, Category::Events, msg);
     }
 
-    fn phase(&self) -> Phase {
-        match self.state {
-            State::Instantiated => Phase::Instantiated,
-            State::InitializationMode => Phase::Initialization,
-            _ => Phase::Stepping,
+    fn header(&self) -> Header {
+        Header {
+            state: self.state,
+            time: self.time,
+            start_time: self.start_time,
         }
     }
 
@@ -111,6 +143,11 @@ impl<M: Model> Instance<M> {
     /// The current simulation time.
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// The variable table every get/set is checked against.
+    pub fn variables(&self) -> &VariableTable {
+        &self.vars
     }
 }
 
@@ -311,7 +348,7 @@ unsafe fn instantiate_inner<M: Model>(
         Ok(m) => m,
         Err(e) => return fail(e.to_string()),
     };
-    let my_guid = model.guid();
+    let my_guid = model.description().guid.clone();
     if my_guid != host_guid {
         return fail(format!(
             "GUID mismatch: the host passed {host_guid}, this binary with these resources is \
@@ -322,6 +359,7 @@ unsafe fn instantiate_inner<M: Model>(
         tag: TAG,
         logger,
         state: State::Instantiated,
+        vars: Arc::new(VariableTable::from_description(model.description())),
         pristine: model.clone(),
         model,
         guid: my_guid,
@@ -487,23 +525,32 @@ pub unsafe fn reset<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
 pub trait BaseType {
     /// The element type of the host's value array (`fmi2Real`, `fmi2Integer`, ...).
     type C;
+    /// The declared type of the variables this type reads and writes.
+    const TYPE: DeclaredType;
     /// The fmi2Get function of this type.
     const GET: Func;
     /// The fmi2Set function of this type.
     const SET: Func;
-    /// Fills `out` (one element per vr) from the model.
+    /// Fills `out` (one element per vr, every vr declared with this type) from the model.
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [Self::C]) -> Res;
-    /// Converts the host's `vals` (one per vr) and hands them to the model's setter.
+    /// Converts the host's `vals` (one per vr), checks them against the variable table
+    /// (declared, settable in `state`, in range) and hands them to the model's setter.
     ///
     /// # Safety
     /// The elements of `vals` satisfy the FMI 2.0 pointer contract (for String:
     /// NUL-terminated or NULL).
-    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[Self::C], phase: Phase)
-        -> SetRes;
+    unsafe fn write<M: Model>(
+        model: &mut M,
+        vars: &VariableTable,
+        state: State,
+        vrs: &[u32],
+        vals: &[Self::C],
+    ) -> SetRes;
 }
 
-/// fmi2Real: values pass through; fmi2SetReal refuses NaN/inf before the model sees
-/// anything.
+/// fmi2Real: fmi2SetReal refuses NaN/inf and values outside the declared min/max before
+/// the model sees anything; fmi2GetReal refuses to return a non-finite value (an output
+/// beyond double range is an fmi2Error naming the variable, never NaN with fmi2OK).
 #[derive(Debug)]
 pub enum Real {}
 
@@ -524,36 +571,57 @@ pub enum Str {}
 
 impl BaseType for Real {
     type C = f64;
+    const TYPE: DeclaredType = DeclaredType::Real;
     const GET: Func = Func::GetReal;
     const SET: Func = Func::SetReal;
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [f64]) -> Res {
-        Ok(inst.model.get_real(vrs, out)?)
-    }
-    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[f64], phase: Phase) -> SetRes {
-        if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::Other(format!(
-                "value {} for Real vr {} is not finite",
-                vals[k], vrs[k]
+        inst.model.get_real(vrs, out)?;
+        if let Some(k) = out.iter().position(|v| !v.is_finite()) {
+            return Err(Failure::error(format!(
+                "`{}` (Real vr {}) is {}: its value is beyond double range for the current \
+                 inputs and state",
+                inst.vars.name(Self::TYPE, vrs[k]),
+                vrs[k],
+                out[k]
             )));
         }
-        model.set_real(vrs, vals, phase)
+        Ok(())
+    }
+    unsafe fn write<M: Model>(
+        model: &mut M,
+        vars: &VariableTable,
+        state: State,
+        vrs: &[u32],
+        vals: &[f64],
+    ) -> SetRes {
+        vars.check_set(Self::TYPE, vrs, state, |i| Some(vals[i]))?;
+        model.set_real(vrs, vals)
     }
 }
 
 impl BaseType for Integer {
     type C = c_int;
+    const TYPE: DeclaredType = DeclaredType::Integer;
     const GET: Func = Func::GetInteger;
     const SET: Func = Func::SetInteger;
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [c_int]) -> Res {
         Ok(inst.model.get_integer(vrs, out)?)
     }
-    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[c_int], phase: Phase) -> SetRes {
-        model.set_integer(vrs, vals, phase)
+    unsafe fn write<M: Model>(
+        model: &mut M,
+        vars: &VariableTable,
+        state: State,
+        vrs: &[u32],
+        vals: &[c_int],
+    ) -> SetRes {
+        vars.check_set(Self::TYPE, vrs, state, |i| Some(f64::from(vals[i])))?;
+        model.set_integer(vrs, vals)
     }
 }
 
 impl BaseType for Boolean {
     type C = c_int;
+    const TYPE: DeclaredType = DeclaredType::Boolean;
     const GET: Func = Func::GetBoolean;
     const SET: Func = Func::SetBoolean;
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [c_int]) -> Res {
@@ -564,14 +632,22 @@ impl BaseType for Boolean {
         }
         Ok(())
     }
-    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[c_int], phase: Phase) -> SetRes {
+    unsafe fn write<M: Model>(
+        model: &mut M,
+        vars: &VariableTable,
+        state: State,
+        vrs: &[u32],
+        vals: &[c_int],
+    ) -> SetRes {
+        vars.check_set(Self::TYPE, vrs, state, |_| None)?;
         let b: Vec<bool> = vals.iter().map(|&v| v != 0).collect();
-        model.set_boolean(vrs, &b, phase)
+        model.set_boolean(vrs, &b)
     }
 }
 
 impl BaseType for Str {
     type C = sys::fmi2String;
+    const TYPE: DeclaredType = DeclaredType::String;
     const GET: Func = Func::GetString;
     const SET: Func = Func::SetString;
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [sys::fmi2String]) -> Res {
@@ -599,10 +675,12 @@ impl BaseType for Str {
     }
     unsafe fn write<M: Model>(
         model: &mut M,
+        vars: &VariableTable,
+        state: State,
         vrs: &[u32],
         ptrs: &[sys::fmi2String],
-        phase: Phase,
     ) -> SetRes {
+        vars.check_set(Self::TYPE, vrs, state, |_| None)?;
         let vals = vrs
             .iter()
             .zip(ptrs)
@@ -612,13 +690,14 @@ impl BaseType for Str {
                     .ok_or_else(|| ModelError::Other(format!("NULL string for vr {vr}")))
             })
             .collect::<Result<Vec<String>, ModelError>>()?;
-        model.set_string(vrs, &vals, phase)
+        model.set_string(vrs, &vals)
     }
 }
 
 /// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean, fmi2GetString (`T` = [`Real`],
-/// [`Integer`], [`Boolean`], [`Str`]): checks the instance, the call sequence and both
-/// array pointers, then lets the model fill the host's `n` values.
+/// [`Integer`], [`Boolean`], [`Str`]): checks the instance, the call sequence, both
+/// array pointers and that every vr is a declared variable of `T`, then lets the model
+/// fill the host's `n` values. `n = 0` is an empty call: fmi2OK, nothing read.
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
@@ -630,8 +709,12 @@ pub unsafe fn get<M: Model, T: BaseType>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, T::GET, |inst| {
+            if n == 0 {
+                return OK;
+            }
             let vrs = slice(vr, n, "vr")?;
             let out = slice_mut(value, n, "value")?;
+            inst.vars.check_get(T::TYPE, vrs)?;
             T::read(inst, vrs, out)?;
             OK
         })
@@ -639,8 +722,9 @@ pub unsafe fn get<M: Model, T: BaseType>(
 }
 
 /// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean, fmi2SetString (`T` as for [`get`]):
-/// checks the instance, the call sequence and both array pointers, then hands the
-/// host's `n` values and the current [`Phase`] to the model's setter.
+/// checks the instance, the call sequence, both array pointers and every vr and value
+/// against the variable table, then hands the host's `n` values to the model's setter.
+/// `n = 0` is an empty call: fmi2OK, nothing changed.
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
@@ -652,10 +736,12 @@ pub unsafe fn set<M: Model, T: BaseType>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, T::SET, |inst| {
+            if n == 0 {
+                return OK;
+            }
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
-            let phase = inst.phase();
-            T::write(&mut inst.model, vrs, vals, phase)?;
+            T::write(&mut inst.model, &inst.vars, inst.state, vrs, vals)?;
             OK
         })
     }
@@ -696,7 +782,7 @@ pub unsafe fn get_fmu_state<M: Model>(
                 let snap = Box::new(Snapshot {
                     tag: SNAP_TAG,
                     model: inst.model.clone(),
-                    time: inst.time,
+                    header: inst.header(),
                 });
                 let p = Box::into_raw(snap) as sys::fmi2FMUstate;
                 inst.snapshots.insert(p as usize);
@@ -704,14 +790,16 @@ pub unsafe fn get_fmu_state<M: Model>(
             } else {
                 let snap = snapshot_ref(inst, *state)?;
                 snap.model.clone_from(&inst.model);
-                snap.time = inst.time;
+                snap.header = inst.header();
             }
             OK
         })
     }
 }
 
-/// fmi2SetFMUstate.
+/// fmi2SetFMUstate: the model, the time and the lifecycle state of the snapshot become
+/// the instance's (so it also restarts an instance in the Error state, see the module
+/// doc).
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
@@ -722,8 +810,17 @@ pub unsafe fn set_fmu_state<M: Model>(
     unsafe {
         guard::<M>(c, Func::SetFMUstate, |inst| {
             let snap = snapshot_ref(inst, state)?;
+            let from = inst.state;
             inst.model.clone_from(&snap.model);
-            inst.time = snap.time;
+            inst.time = snap.header.time;
+            inst.start_time = snap.header.start_time;
+            inst.state = snap.header.state;
+            if from != inst.state {
+                inst.log_event(&format!(
+                    "FMU state restored: {from} -> {} at t = {}",
+                    inst.state, inst.time
+                ));
+            }
             OK
         })
     }
@@ -751,8 +848,12 @@ pub unsafe fn free_fmu_state<M: Model>(
     }
 }
 
-fn encode_snapshot<M: Model>(guid: &str, snap: &Snapshot<M>) -> Vec<u8> {
-    serial::encode(guid, snap.time, &snap.model.save_state())
+/// The serialized bytes of a snapshot: its header and the model's state fields.
+fn encode_snapshot<M: Model>(guid: &str, snap: &mut Snapshot<M>) -> Res<Vec<u8>> {
+    let payload = serial::encode_payload(&snap.model.state_fields());
+    payload
+        .and_then(|p| serial::encode(guid, &snap.header, &p))
+        .map_err(|e| Failure::error(format!("cannot serialize this FMU state: {e}")))
 }
 
 /// fmi2SerializedFMUstateSize.
@@ -770,7 +871,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
                 return Err(Failure::error("NULL pointer argument `size`"));
             }
             let snap = snapshot_ref(inst, state)?;
-            *size = encode_snapshot(&inst.guid, snap).len();
+            *size = encode_snapshot(&inst.guid, snap)?.len();
             OK
         })
     }
@@ -789,7 +890,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     unsafe {
         guard::<M>(c, Func::SerializeFMUstate, |inst| {
             let snap = snapshot_ref(inst, state)?;
-            let data = encode_snapshot(&inst.guid, snap);
+            let data = encode_snapshot(&inst.guid, snap)?;
             if size < data.len() {
                 return Err(Failure::error(format!(
                     "buffer of {size} bytes is too small for the serialized state ({} bytes)",
@@ -819,29 +920,36 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                 return Err(Failure::error("NULL pointer argument `FMUstate`"));
             }
             let data = slice(bytes as *const u8, size, "serializedState")?;
-            let (time, payload) =
+            let (header, payload) =
                 serial::decode(data, &inst.guid).map_err(|e| Failure::error(e.to_string()))?;
+            // Restore into a copy: on any error the instance and its snapshots are as
+            // they were.
             let mut model = inst.model.clone();
-            model.load_state(payload)?;
+            serial::decode_payload(payload, &mut model.state_fields())
+                .map_err(|e| Failure::error(e.to_string()))?;
+            model.state_restored()?;
             if (*state).is_null() {
                 let p = Box::into_raw(Box::new(Snapshot {
                     tag: SNAP_TAG,
                     model,
-                    time,
+                    header,
                 })) as sys::fmi2FMUstate;
                 inst.snapshots.insert(p as usize);
                 *state = p;
             } else {
                 let snap = snapshot_ref(inst, *state)?;
                 snap.model = model;
-                snap.time = time;
+                snap.header = header;
             }
             OK
         })
     }
 }
 
-/// fmi2DoStep: synchronous step after checking h > 0 and the communication point.
+/// fmi2DoStep: a synchronous step after checking that h is finite and > 0, that the
+/// communication point is finite and the FMU's time (to
+/// [`communication_point_tolerance`]), and that t + h is finite. On an error of the
+/// model the model is unchanged (its contract) and so is the time.
 ///
 /// # Safety
 /// FMI 2.0 pointer contract.
@@ -853,20 +961,33 @@ pub unsafe fn do_step<M: Model>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::DoStep, |inst| {
-            if h.is_nan() || h <= 0.0 || !h.is_finite() {
+            if !(h.is_finite() && h > 0.0) {
                 return Err(Failure::error(format!(
                     "communicationStepSize = {h} must be > 0 and finite"
                 )));
             }
-            let tol = TIME_RTOL * inst.time.abs().max(h).max(1.0);
-            if t.is_nan() || (t - inst.time).abs() > tol {
+            if !t.is_finite() {
                 return Err(Failure::error(format!(
-                    "currentCommunicationPoint = {t} does not match the FMU time {} (steps must be contiguous)",
+                    "currentCommunicationPoint = {t} is not finite"
+                )));
+            }
+            let tol = communication_point_tolerance(inst.time, inst.start_time);
+            if (t - inst.time).abs() > tol {
+                return Err(Failure::error(format!(
+                    "currentCommunicationPoint = {t} does not match the FMU time {} (steps \
+                     must be contiguous; tolerance {tol:e} s)",
                     inst.time
                 )));
             }
+            let end = t + h;
+            if !end.is_finite() {
+                return Err(Failure::error(format!(
+                    "currentCommunicationPoint + communicationStepSize = {t} + {h} is beyond \
+                     double range"
+                )));
+            }
             inst.model.do_step(inst.time, h)?;
-            inst.time = t + h;
+            inst.time = end;
             OK
         })
     }
@@ -1035,7 +1156,7 @@ pub unsafe fn model_description_hook<M: Model>(
             Some(s) => Some(crate::uri::resource_dir_from_uri(&s).map_err(|e| e.to_string())?),
         };
         let m = M::instantiate(dir.as_deref()).map_err(|e| e.to_string())?;
-        m.model_description().map_err(|e| e.to_string())
+        Ok(m.description().to_xml_string())
     }))
     .unwrap_or_else(|p| Err(format!("internal panic: {}", panic_message(&*p))));
     let (code, s) = match r {

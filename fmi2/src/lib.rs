@@ -5,10 +5,14 @@
 //!   Co-Simulation) for one model type;
 //! - [`abi`] holds their generic bodies: pointer checks, the [`state`] machine,
 //!   `catch_unwind`, status escalation, time keeping (`t_{k+1} = t_k + h`, contiguity
-//!   checked to a relative [`abi::TIME_RTOL`]), FMU-state snapshots and the [`serial`]
-//!   byte format, [`logging`] through the host's callback;
-//! - [`Model`] is what a model implements: variables by value reference, initialization,
-//!   `do_step`, a state payload.
+//!   checked to [`abi::COMMUNICATION_POINT_ULPS`] ulps of the time), FMU-state snapshots
+//!   and the [`serial`] byte format, [`logging`] through the host's callback;
+//! - [`variables`] checks every get/set against the model's own description (declared
+//!   variable, causality and variability, finite Reals, min/max) before the model sees it;
+//! - [`Model`] is what a model implements: its description, variable values by value
+//!   reference, initialization, `do_step`, its FMU state as named fields;
+//! - [`host`] is the importer's side: the callbacks (a C-variadic logger) that the native
+//!   master, the fuzz harness and the in-process tests pass to fmi2Instantiate.
 //!
 //! Unsupported optional functions (directional derivatives, input/output derivatives,
 //! asynchronous steps) log and return fmi2Error; status queries without a meaning for a
@@ -23,8 +27,10 @@ pub mod model;
 pub mod serial;
 pub mod state;
 pub mod uri;
+pub mod variables;
 
 pub use fmi_sys::fmi2 as sys;
 pub use identity::FmuIdentity;
 pub use logging::LOG_CATEGORIES;
-pub use model::{Model, ModelError, Phase, VarType};
+pub use model::{FieldValue, Model, ModelError, StateField};
+pub use modeldescription::BaseType;

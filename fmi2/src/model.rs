@@ -1,44 +1,16 @@
 //! The trait a model implements to become an FMI 2.0 Co-Simulation FMU.
 //!
 //! The `fmi2` layer owns everything FMI-generic (state machine, pointer checks, logging,
-//! time keeping, FMU-state snapshots and their byte format, panics); the model owns its
-//! variables and physics. Value references are the model's: it validates them and
-//! returns [`ModelError::UnknownValueReference`] for ones it does not know.
+//! time keeping, FMU-state snapshots and their byte format, panics) and checks every
+//! get/set call against the model's own variable table ([`crate::variables`]): unknown
+//! value references, variables that may not be set now (causality and variability),
+//! non-finite Reals and values outside the declared `min`/`max` never reach the model,
+//! and neither does an empty call (`nvr = 0`). The model owns its variables' values and
+//! its physics.
 
 use std::path::Path;
 
-/// The lifecycle phase in which a setter is called, so the model can refuse e.g. a
-/// parameter change after initialization.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    /// After fmi2Instantiate (parameters and start values may be set).
-    Instantiated,
-    /// Initialization mode (parameters and start values may be set).
-    Initialization,
-    /// Between steps (only inputs and tunable parameters).
-    Stepping,
-}
-
-/// The FMI base types, for error messages.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[allow(missing_docs)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
-
-impl std::fmt::Display for VarType {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-        })
-    }
-}
+use modeldescription::{BaseType, ModelDescription};
 
 /// What a model can report as failure; the layer logs it and returns fmi2Error
 /// (fmi2Discard for [`ModelError::Discard`]).
@@ -50,7 +22,7 @@ pub enum ModelError {
         /// The value reference.
         vr: u32,
         /// The type it was used with.
-        ty: VarType,
+        ty: BaseType,
     },
     /// The variable exists but may not be set now (its causality/variability forbids it).
     #[error("variable `{name}` (vr {vr}) cannot be set {when}")]
@@ -91,6 +63,55 @@ pub enum ModelError {
     Other(String),
 }
 
+/// The value of one [`StateField`]: borrowed from the model, read when a state is
+/// serialized and overwritten (in a copy of the model) when one is deserialized.
+#[derive(Debug)]
+pub enum FieldValue<'a> {
+    /// Real numbers (always finite in a live model: the layer refuses non-finite inputs
+    /// and the models refuse steps that leave double range).
+    Reals(&'a mut [f64]),
+    /// A counter.
+    Count(&'a mut u64),
+}
+
+/// One named part of a model's FMU state (see [`Model::state_fields`]).
+#[derive(Debug)]
+pub struct StateField<'a> {
+    /// The field's name, written into the serialized state and checked on reading.
+    pub name: &'static str,
+    /// The values.
+    pub value: FieldValue<'a>,
+}
+
+impl<'a> StateField<'a> {
+    /// A field of Real numbers.
+    pub fn reals(name: &'static str, values: &'a mut [f64]) -> Self {
+        StateField {
+            name,
+            value: FieldValue::Reals(values),
+        }
+    }
+
+    /// A one-Real field.
+    pub fn real(name: &'static str, value: &'a mut f64) -> Self {
+        Self::reals(name, std::slice::from_mut(value))
+    }
+
+    /// A counter field.
+    pub fn count(name: &'static str, value: &'a mut u64) -> Self {
+        StateField {
+            name,
+            value: FieldValue::Count(value),
+        }
+    }
+}
+
+fn not_declared(ty: BaseType) -> ModelError {
+    ModelError::Other(format!(
+        "the model declares {ty} variables but does not implement their access"
+    ))
+}
+
 /// A model behind the FMI 2.0 Co-Simulation interface. `Clone` is used for
 /// fmi2GetFMUstate snapshots and to remember the post-instantiate model for fmi2Reset.
 pub trait Model: Clone + Send + 'static {
@@ -101,13 +122,11 @@ pub trait Model: Clone + Send + 'static {
     /// (None if the host gave no location).
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError>;
 
-    /// The model's GUID, computed from the same variable table that drives get/set
-    /// (the value in modelDescription.xml); checked against the host's at instantiate.
-    fn guid(&self) -> String;
-
-    /// The full modelDescription.xml text (written at packaging time by loading the
-    /// shared library, so the XML comes from the table the binary itself uses).
-    fn model_description(&self) -> Result<String, ModelError>;
+    /// The model description, built from the same variable table that drives the
+    /// model's get/set. The layer checks every call against its variables, compares its
+    /// GUID with the host's at fmi2Instantiate, and the packaging hook writes it as
+    /// modelDescription.xml (so XML, checks and binary cannot disagree).
+    fn description(&self) -> &ModelDescription;
 
     /// fmi2SetupExperiment: start time and the optional stop time/tolerance.
     fn setup_experiment(
@@ -127,57 +146,59 @@ pub trait Model: Clone + Send + 'static {
     /// fmi2ExitInitializationMode: build whatever depends on the parameters.
     fn exit_initialization(&mut self) -> Result<(), ModelError>;
 
-    /// fmi2GetReal for all `vrs` at once (outputs may be computed once per batch).
+    /// fmi2GetReal for all `vrs` at once (outputs may be computed once per batch). Every
+    /// vr is a declared Real; the layer refuses a non-finite value it returns.
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError>;
 
-    /// fmi2SetReal; the layer has already refused non-finite values. Must check every
-    /// vr before changing anything, so a failed call leaves the model unchanged.
-    fn set_real(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), ModelError>;
+    /// fmi2SetReal. Every vr is a declared Real that may be set now and every value is
+    /// finite and within the declared min/max (the layer checked). On error the model
+    /// must be unchanged.
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ModelError>;
 
-    /// fmi2GetInteger (default: the model has no Integer variables).
-    fn get_integer(&mut self, vrs: &[u32], _values: &mut [i32]) -> Result<(), ModelError> {
-        Err(unknown(vrs, VarType::Integer))
+    /// fmi2GetInteger (checked as [`Model::get_real`]; default: none declared).
+    fn get_integer(&mut self, _vrs: &[u32], _values: &mut [i32]) -> Result<(), ModelError> {
+        Err(not_declared(BaseType::Integer))
     }
 
-    /// fmi2SetInteger (default: no Integer variables).
-    fn set_integer(&mut self, vrs: &[u32], _v: &[i32], _p: Phase) -> Result<(), ModelError> {
-        Err(unknown(vrs, VarType::Integer))
+    /// fmi2SetInteger (checked as [`Model::set_real`]; default: none declared).
+    fn set_integer(&mut self, _vrs: &[u32], _values: &[i32]) -> Result<(), ModelError> {
+        Err(not_declared(BaseType::Integer))
     }
 
-    /// fmi2GetBoolean (default: no Boolean variables).
-    fn get_boolean(&mut self, vrs: &[u32], _values: &mut [bool]) -> Result<(), ModelError> {
-        Err(unknown(vrs, VarType::Boolean))
+    /// fmi2GetBoolean (default: none declared).
+    fn get_boolean(&mut self, _vrs: &[u32], _values: &mut [bool]) -> Result<(), ModelError> {
+        Err(not_declared(BaseType::Boolean))
     }
 
-    /// fmi2SetBoolean (default: no Boolean variables).
-    fn set_boolean(&mut self, vrs: &[u32], _v: &[bool], _p: Phase) -> Result<(), ModelError> {
-        Err(unknown(vrs, VarType::Boolean))
+    /// fmi2SetBoolean (default: none declared).
+    fn set_boolean(&mut self, _vrs: &[u32], _values: &[bool]) -> Result<(), ModelError> {
+        Err(not_declared(BaseType::Boolean))
     }
 
-    /// fmi2GetString (default: no String variables).
-    fn get_string(&mut self, vrs: &[u32], _values: &mut Vec<String>) -> Result<(), ModelError> {
-        Err(unknown(vrs, VarType::String))
+    /// fmi2GetString (default: none declared).
+    fn get_string(&mut self, _vrs: &[u32], _values: &mut Vec<String>) -> Result<(), ModelError> {
+        Err(not_declared(BaseType::String))
     }
 
-    /// fmi2SetString (default: no String variables).
-    fn set_string(&mut self, vrs: &[u32], _v: &[String], _p: Phase) -> Result<(), ModelError> {
-        Err(unknown(vrs, VarType::String))
+    /// fmi2SetString (default: none declared).
+    fn set_string(&mut self, _vrs: &[u32], _values: &[String]) -> Result<(), ModelError> {
+        Err(not_declared(BaseType::String))
     }
 
-    /// One communication step from `t` to `t + h` (h > 0, checked by the layer).
+    /// One communication step from `t` to `t + h` (h > 0 and t, t + h finite, checked by
+    /// the layer). On error the model must be unchanged.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError>;
 
-    /// The model part of a serialized FMU state (parameters, inputs, states; exact bits).
-    fn save_state(&self) -> Vec<u8>;
+    /// The model's part of an FMU state (parameters, inputs, states, counters) as named
+    /// fields. The one list serves both directions ([`crate::serial`]): serializing reads
+    /// the fields, deserializing overwrites them in a copy of the model, which is then
+    /// handed to [`Model::state_restored`]. Lengths must not depend on the values.
+    fn state_fields(&mut self) -> Vec<StateField<'_>>;
 
-    /// Restores what [`Model::save_state`] wrote; on error the model must be unchanged.
-    fn load_state(&mut self, payload: &[u8]) -> Result<(), ModelError>;
-}
-
-/// The error for the first vr of a model without variables of `ty`.
-pub fn unknown(vrs: &[u32], ty: VarType) -> ModelError {
-    ModelError::UnknownValueReference {
-        vr: vrs.first().copied().unwrap_or(0),
-        ty,
+    /// Called on the copy whose [`Model::state_fields`] were just overwritten by a
+    /// deserialized state: check cross-field rules and rebuild derived data. On error the
+    /// copy is dropped and the state refused.
+    fn state_restored(&mut self) -> Result<(), ModelError> {
+        Ok(())
     }
 }

@@ -37,6 +37,23 @@ impl State {
         self as u32
     }
 
+    /// The state whose bit is `bit` (None for anything else).
+    pub fn from_bit(bit: u32) -> Option<State> {
+        [
+            State::Instantiated,
+            State::InitializationMode,
+            State::StepComplete,
+            State::StepInProgress,
+            State::StepFailed,
+            State::StepCanceled,
+            State::Terminated,
+            State::Error,
+            State::Fatal,
+        ]
+        .into_iter()
+        .find(|s| s.bit() == bit)
+    }
+
     /// The spelling used in log messages.
     pub const fn name(self) -> &'static str {
         match self {
@@ -201,5 +218,7 @@ mod tests {
         assert!(!Func::SetDebugLogging.allowed_in(State::Fatal));
         assert!(!Func::Terminate.allowed_in(State::InitializationMode));
         assert!(Func::ExitInitializationMode.allowed_in(State::InitializationMode));
+        assert_eq!(State::from_bit(State::Error.bit()), Some(State::Error));
+        assert_eq!(State::from_bit(3), None);
     }
 }

@@ -4,24 +4,59 @@
 //! Integer vr 4 `steps` (steps taken, read-only), Boolean vr 5 `flag`, String vr 6
 //! `label`.
 
+use fmi2::host::{HostCallbacks, Recorder};
 use fmi2::sys;
-use fmi2::{Model, ModelError, Phase, VarType};
-use std::ffi::{c_char, c_void, CStr, CString};
+use fmi2::{BaseType, Model, ModelError, StateField};
+use modeldescription::{ModelDescription, ModelDescriptionBuilder, ScalarVariable, Variability};
+use std::ffi::{c_char, CStr, CString};
 use std::path::Path;
-use std::sync::Mutex;
+use std::sync::OnceLock;
 
 #[derive(Clone, Debug)]
 struct Decay {
     a: f64,
     u: f64,
     x: f64,
-    panic_next: bool,
-    steps: i32,
+    panic_next: f64,
+    steps: u64,
     flag: bool,
     label: String,
 }
 
-const GUID: &str = "{decay-test-0001}";
+/// The toy's variable table: what the layer checks every call against.
+fn md() -> &'static ModelDescription {
+    static MD: OnceLock<ModelDescription> = OnceLock::new();
+    MD.get_or_init(|| {
+        let mut b = ModelDescriptionBuilder::new("Decay", "Decay");
+        b.add_variable(
+            ScalarVariable::real("a", 0)
+                .parameter()
+                .variability(Variability::Fixed)
+                .start(2.0)
+                .min(1e-3)
+                .max(1e3),
+        );
+        b.add_variable(ScalarVariable::real("u", 1).input().start(0.0));
+        b.add_variable(ScalarVariable::real("x", 2).output());
+        b.add_variable(ScalarVariable::real("panic", 3).input().start(0.0));
+        b.add_variable(ScalarVariable::integer("steps", 4).output());
+        b.add_variable(
+            ScalarVariable::boolean("flag", 5)
+                .input()
+                .start_boolean(false),
+        );
+        b.add_variable(
+            ScalarVariable::string("label", 6)
+                .parameter()
+                .start_string(""),
+        );
+        b.build().unwrap()
+    })
+}
+
+fn guid() -> &'static str {
+    &md().guid
+}
 
 impl Model for Decay {
     const IDENTITY: fmi2::FmuIdentity = fmi2::FmuIdentity {
@@ -35,26 +70,16 @@ impl Model for Decay {
             a: 2.0,
             u: 0.0,
             x: 1.0,
-            panic_next: false,
+            panic_next: 0.0,
             steps: 0,
             flag: false,
             label: String::new(),
         })
     }
-    fn guid(&self) -> String {
-        GUID.into()
-    }
-    fn model_description(&self) -> Result<String, ModelError> {
-        Ok("<fmiModelDescription/>".into())
+    fn description(&self) -> &ModelDescription {
+        md()
     }
     fn exit_initialization(&mut self) -> Result<(), ModelError> {
-        if self.a <= 0.0 {
-            return Err(ModelError::BadValue {
-                name: "a".into(),
-                value: self.a.to_string(),
-                reason: "must be > 0".into(),
-            });
-        }
         Ok(())
     }
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
@@ -63,188 +88,82 @@ impl Model for Decay {
                 0 => self.a,
                 1 => self.u,
                 2 => self.x,
+                3 => self.panic_next,
                 _ => {
                     return Err(ModelError::UnknownValueReference {
                         vr,
-                        ty: VarType::Real,
+                        ty: BaseType::Real,
                     })
                 }
             };
         }
         Ok(())
     }
-    fn set_real(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), ModelError> {
-        for &vr in vrs {
-            match vr {
-                0 if phase == Phase::Stepping => {
-                    return Err(ModelError::NotSettable {
-                        name: "a".into(),
-                        vr,
-                        when: "after initialization".into(),
-                    })
-                }
-                0 | 1 | 3 => {}
-                _ => {
-                    return Err(ModelError::UnknownValueReference {
-                        vr,
-                        ty: VarType::Real,
-                    })
-                }
-            }
-        }
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ModelError> {
         for (&vr, &v) in vrs.iter().zip(values) {
             match vr {
                 0 => self.a = v,
                 1 => self.u = v,
-                _ => self.panic_next = v != 0.0,
+                _ => self.panic_next = v,
             }
         }
         Ok(())
     }
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
-        if self.panic_next {
+        if self.panic_next != 0.0 {
             panic!("toy model asked to panic (100% on purpose)");
         }
         let e = (-self.a * h).exp();
-        self.x = e * self.x + (1.0 - e) * self.u / self.a;
+        let x = e * self.x + (1.0 - e) * self.u / self.a;
+        if !x.is_finite() {
+            return Err(ModelError::Other(format!("x = {x} after the step")));
+        }
+        self.x = x;
         self.steps += 1;
         Ok(())
     }
-    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ModelError> {
-        fill(vrs, 4, VarType::Integer, values, self.steps)
+    fn get_integer(&mut self, _vrs: &[u32], values: &mut [i32]) -> Result<(), ModelError> {
+        values.fill(self.steps as i32);
+        Ok(())
     }
-    fn set_integer(&mut self, vrs: &[u32], _v: &[i32], _p: Phase) -> Result<(), ModelError> {
-        only_vr(vrs, 4, VarType::Integer)?;
-        Err(ModelError::NotSettable {
-            name: "steps".into(),
-            vr: 4,
-            when: "(it is an output)".into(),
-        })
+    fn get_boolean(&mut self, _vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
+        values.fill(self.flag);
+        Ok(())
     }
-    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
-        fill(vrs, 5, VarType::Boolean, values, self.flag)
-    }
-    fn set_boolean(&mut self, vrs: &[u32], v: &[bool], _p: Phase) -> Result<(), ModelError> {
-        store(vrs, 5, VarType::Boolean, v, &mut self.flag)
+    fn set_boolean(&mut self, _vrs: &[u32], v: &[bool]) -> Result<(), ModelError> {
+        if let Some(&x) = v.last() {
+            self.flag = x;
+        }
+        Ok(())
     }
     fn get_string(&mut self, vrs: &[u32], values: &mut Vec<String>) -> Result<(), ModelError> {
-        only_vr(vrs, 6, VarType::String)?;
         values.extend(vrs.iter().map(|_| self.label.clone()));
         Ok(())
     }
-    fn set_string(&mut self, vrs: &[u32], v: &[String], _p: Phase) -> Result<(), ModelError> {
-        store(vrs, 6, VarType::String, v, &mut self.label)
-    }
-    fn save_state(&self) -> Vec<u8> {
-        [self.a, self.u, self.x]
-            .iter()
-            .flat_map(|v| v.to_le_bytes())
-            .collect()
-    }
-    fn load_state(&mut self, p: &[u8]) -> Result<(), ModelError> {
-        if p.len() != 24 {
-            return Err(ModelError::State(format!(
-                "payload has {} bytes, expected 24",
-                p.len()
-            )));
+    fn set_string(&mut self, _vrs: &[u32], v: &[String]) -> Result<(), ModelError> {
+        if let Some(x) = v.last() {
+            self.label = x.clone();
         }
-        let f = |k: usize| f64::from_le_bytes(p[8 * k..8 * k + 8].try_into().unwrap());
-        self.a = f(0);
-        self.u = f(1);
-        self.x = f(2);
         Ok(())
     }
-}
-
-/// Every vr must be `vr` (the toy's only variable of type `ty`).
-fn only_vr(vrs: &[u32], vr: u32, ty: VarType) -> Result<(), ModelError> {
-    match vrs.iter().find(|&&v| v != vr) {
-        Some(&bad) => Err(ModelError::UnknownValueReference { vr: bad, ty }),
-        None => Ok(()),
+    fn state_fields(&mut self) -> Vec<StateField<'_>> {
+        vec![
+            StateField::real("a", &mut self.a),
+            StateField::real("u", &mut self.u),
+            StateField::real("x", &mut self.x),
+            StateField::count("steps", &mut self.steps),
+        ]
     }
-}
-
-/// Checks the vrs and fills `out` with `value`.
-fn fill<T: Clone>(
-    vrs: &[u32],
-    vr: u32,
-    ty: VarType,
-    out: &mut [T],
-    value: T,
-) -> Result<(), ModelError> {
-    only_vr(vrs, vr, ty)?;
-    out.fill(value);
-    Ok(())
-}
-
-/// Checks the vrs and stores the last of `v` (each entry sets the same variable).
-fn store<T: Clone>(
-    vrs: &[u32],
-    vr: u32,
-    ty: VarType,
-    v: &[T],
-    to: &mut T,
-) -> Result<(), ModelError> {
-    only_vr(vrs, vr, ty)?;
-    if let Some(x) = v.last() {
-        *to = x.clone();
-    }
-    Ok(())
 }
 
 fmi2::export_fmu2!(Decay);
-
-// A logger recording (status, category, message). Rust cannot define a C-variadic
-// function on stable; a fixed-argument one is ABI-compatible on x86-64 SysV / AArch64
-// for calls with no variadic arguments, which is all the FMU ever makes.
-struct Log(Mutex<Vec<(u32, String, String)>>);
-
-unsafe extern "C" fn rec_logger(
-    env: *mut c_void,
-    _n: *const c_char,
-    st: u32,
-    cat: *const c_char,
-    msg: *const c_char,
-) {
-    let log = &*(env as *const Log);
-    let cat = CStr::from_ptr(cat).to_string_lossy().into_owned();
-    let msg = CStr::from_ptr(msg).to_string_lossy().into_owned();
-    log.0.lock().unwrap().push((st, cat, msg));
-}
-
-fn callbacks(log: &Log) -> sys::fmi2CallbackFunctions {
-    type Fixed =
-        unsafe extern "C" fn(*mut c_void, *const c_char, u32, *const c_char, *const c_char);
-    let f: Fixed = rec_logger;
-    sys::fmi2CallbackFunctions {
-        // SAFETY: see the comment on `Log`.
-        logger: Some(unsafe {
-            std::mem::transmute::<
-                Fixed,
-                unsafe extern "C" fn(
-                    *mut c_void,
-                    *const c_char,
-                    u32,
-                    *const c_char,
-                    *const c_char,
-                    ...
-                ),
-            >(f)
-        }),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: log as *const Log as *mut c_void,
-    }
-}
 
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const ERR: u32 = sys::fmi2Status_fmi2Error;
 
 struct Inst {
     c: sys::fmi2Component,
-    log: Box<Log>,
-    _cb: Box<sys::fmi2CallbackFunctions>,
+    cb: HostCallbacks<Recorder>,
 }
 
 impl Inst {
@@ -252,23 +171,28 @@ impl Inst {
         guid: &str,
         ty: sys::fmi2Type,
         res: &str,
-    ) -> (
-        sys::fmi2Component,
-        Box<Log>,
-        Box<sys::fmi2CallbackFunctions>,
-    ) {
-        let log = Box::new(Log(Mutex::new(Vec::new())));
-        let cb = Box::new(callbacks(&log));
+    ) -> (sys::fmi2Component, HostCallbacks<Recorder>) {
+        let cb = HostCallbacks::new(Recorder::new());
         let name = CString::new("inst").unwrap();
         let g = CString::new(guid).unwrap();
         let r = CString::new(res).unwrap();
-        let c = unsafe { fmi2Instantiate(name.as_ptr(), ty, g.as_ptr(), r.as_ptr(), &*cb, 0, 0) };
-        (c, log, cb)
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                ty,
+                g.as_ptr(),
+                r.as_ptr(),
+                cb.functions(),
+                0,
+                0,
+            )
+        };
+        (c, cb)
     }
     fn new() -> Inst {
-        let (c, log, cb) = Self::new_with(GUID, sys::fmi2Type_fmi2CoSimulation, "file:///tmp/");
+        let (c, cb) = Self::new_with(guid(), sys::fmi2Type_fmi2CoSimulation, "file:///tmp/");
         assert!(!c.is_null());
-        Inst { c, log, _cb: cb }
+        Inst { c, cb }
     }
     fn init(&self, a: f64) {
         assert_eq!(self.set(&[0], &[a]), OK);
@@ -290,15 +214,19 @@ impl Inst {
         unsafe { fmi2DoStep(self.c, t, h, 1) }
     }
     fn last_error(&self) -> String {
-        self.log
-            .0
-            .lock()
-            .unwrap()
-            .iter()
-            .rev()
-            .find(|e| e.0 >= ERR)
-            .map(|e| e.2.clone())
+        self.cb
+            .sink()
+            .last_error()
+            .map(|r| r.message)
             .unwrap_or_default()
+    }
+    fn count(&self, category: &str) -> usize {
+        self.cb
+            .sink()
+            .records()
+            .iter()
+            .filter(|r| r.category == category)
+            .count()
     }
 }
 
@@ -404,17 +332,16 @@ fn bad_arguments_are_errors_with_messages() {
 
 #[test]
 fn wrong_guid_type_or_resources_refuse_instantiation() {
-    let (c, log, _cb) = Inst::new_with("{other}", sys::fmi2Type_fmi2CoSimulation, "file:///tmp");
+    let first = |cb: &HostCallbacks<Recorder>| cb.sink().records()[0].message.clone();
+    let (c, cb) = Inst::new_with("{other}", sys::fmi2Type_fmi2CoSimulation, "file:///tmp");
     assert!(c.is_null());
-    assert!(log.0.lock().unwrap()[0].2.contains("GUID mismatch"));
-    let (c, log, _cb) = Inst::new_with(GUID, sys::fmi2Type_fmi2ModelExchange, "file:///tmp");
+    assert!(first(&cb).contains("GUID mismatch"));
+    let (c, cb) = Inst::new_with(guid(), sys::fmi2Type_fmi2ModelExchange, "file:///tmp");
     assert!(c.is_null());
-    assert!(log.0.lock().unwrap()[0]
-        .2
-        .contains("Co-Simulation FMU only"));
-    let (c, log, _cb) = Inst::new_with(GUID, sys::fmi2Type_fmi2CoSimulation, "http://x/");
+    assert!(first(&cb).contains("Co-Simulation FMU only"));
+    let (c, cb) = Inst::new_with(guid(), sys::fmi2Type_fmi2CoSimulation, "http://x/");
     assert!(c.is_null());
-    assert!(log.0.lock().unwrap()[0].2.contains("unsupported scheme"));
+    assert!(first(&cb).contains("unsupported scheme"));
 }
 
 #[test]
@@ -425,7 +352,8 @@ fn panic_becomes_fatal_and_percent_is_escaped() {
     assert_eq!(i.step(0.0, 0.1), sys::fmi2Status_fmi2Fatal);
     let e = i.last_error();
     assert!(
-        e.contains("internal panic") && e.contains("100%% on purpose"),
+        // The FMU sends `%` as `%%`; the host's variadic logger formats it back.
+        e.contains("internal panic") && e.contains("100% on purpose"),
         "{e}"
     );
     assert_eq!(i.step(0.0, 0.1), ERR); // Fatal: only free/reset allowed
@@ -438,16 +366,8 @@ fn debug_logging_categories_are_honoured() {
     let cats = [cat.as_ptr()];
     assert_eq!(unsafe { fmi2SetDebugLogging(i.c, 1, 1, cats.as_ptr()) }, OK);
     i.init(1.0);
-    let calls = i
-        .log
-        .0
-        .lock()
-        .unwrap()
-        .iter()
-        .filter(|e| e.1 == "logCalls")
-        .count();
-    assert_eq!(calls, 4); // SetReal, SetupExperiment, Enter, Exit
-    assert!(!i.log.0.lock().unwrap().iter().any(|e| e.1 == "logEvents"));
+    assert_eq!(i.count("logCalls"), 4); // SetReal, SetupExperiment, Enter, Exit
+    assert_eq!(i.count("logEvents"), 0);
     let bad = CString::new("logNope").unwrap();
     assert_eq!(
         unsafe { fmi2SetDebugLogging(i.c, 1, 1, [bad.as_ptr()].as_ptr()) },

@@ -211,11 +211,6 @@ struct Raw {
     provenance: Provenance,
 }
 
-/// FMI-style array names `prefix[1]`, …, `prefix[count]`.
-pub fn indexed_names(prefix: &str, count: usize) -> Vec<String> {
-    (1..=count).map(|i| format!("{prefix}[{i}]")).collect()
-}
-
 impl ControllerFile {
     /// Builds and validates a controller file from a state-space system
     /// (u = K y, positive feedback) with default names `y[i]` / `u[i]`.
@@ -229,8 +224,8 @@ impl ControllerFile {
             b: k.b.clone(),
             c: k.c.clone(),
             d: k.d.clone(),
-            inputs: indexed_names("y", k.ninputs()),
-            outputs: indexed_names("u", k.noutputs()),
+            inputs: modeldescription::array_names("y", k.ninputs()),
+            outputs: modeldescription::array_names("u", k.noutputs()),
             u_max,
             provenance,
         };

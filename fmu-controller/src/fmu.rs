@@ -9,8 +9,20 @@
 //! |---|---|---|---|---|
 //! | `y[j]`, j = 1…ny | j − 1 | Real | input (start 0) | m |
 //! | `u[i]`, i = 1…nu | ny + i − 1 | Real | output | V |
-//! | `u_max` | ny + nu | Real | parameter, tunable (start: the file's `u_max`) | V |
+//! | `u_max` | ny + nu | Real | parameter, tunable (start: the file's `u_max`), min 0 | V |
 //! | `saturation_count` | 0 | Integer | output, discrete | – |
+//!
+//! `u_max` declares `min = 0`, and 0 is accepted (FMI minimums are inclusive): it
+//! switches the actuators off while the controller keeps running. The `fmi2` layer
+//! enforces that, and the causality and variability of every variable, before the
+//! model sees a set call.
+//!
+//! **DefaultExperiment.** The controller's output depends on the communication step it
+//! is sampled at. If `provenance.communication_step` is in the file (seconds, the step
+//! the controller was designed or exported for), the description declares it as the
+//! `DefaultExperiment` `stepSize`, so an importer that falls back to the FMU's default
+//! uses that step. Files without it (all written before) still load and declare no
+//! step.
 //!
 //! `u[i]` = sat(C x + D y)_i is computed from the current state and inputs, so
 //! ModelStructure declares `u[i]` to depend on exactly the `y[j]` with
@@ -23,8 +35,10 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use fmi2::{Model, ModelError, Phase, VarType};
-use modeldescription::{BaseUnit, ModelDescriptionBuilder, ScalarVariable, Unit};
+use fmi2::{BaseType, Model, ModelError, StateField};
+use modeldescription::{
+    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, Unit,
+};
 
 use crate::file::{ControllerFile, RESOURCE_FILE};
 use crate::runtime::{ControllerRuntime, RuntimeError};
@@ -51,16 +65,30 @@ u_k = sat(C x_k + D y_k),   sat(v)_i = min(max(v_i, &minus;u_max), u_max)
 <p>saturation_count counts the (step, channel) pairs that were saturated.</p>
 ";
 
-/// Magic and version of the model part of a serialized FMU state.
-const STATE_MAGIC: &[u8; 4] = b"SBC1";
+/// The provenance key of the communication step the controller was designed for.
+pub const COMMUNICATION_STEP_KEY: &str = "communication_step";
 
 /// What does not change after instantiation (shared by all snapshots).
 #[derive(Debug)]
 struct Static {
-    guid: String,
-    xml: String,
+    md: ModelDescription,
     ny: usize,
     nu: usize,
+}
+
+/// `provenance.communication_step` of the file: None if absent, an error naming the
+/// field if it is not a finite number > 0.
+pub fn communication_step(file: &ControllerFile) -> Result<Option<f64>, String> {
+    match file.provenance.extra.get(COMMUNICATION_STEP_KEY) {
+        None => Ok(None),
+        Some(v) => match v.as_f64() {
+            Some(h) if h.is_finite() && h > 0.0 => Ok(Some(h)),
+            _ => Err(format!(
+                "field `provenance.{COMMUNICATION_STEP_KEY}` is {v}, expected a finite number \
+                 of seconds > 0"
+            )),
+        },
+    }
 }
 
 /// The controller FMU model.
@@ -91,6 +119,14 @@ pub fn model_description(
         cs.can_get_and_set_fmu_state = Some(true);
         cs.can_serialize_fmu_state = Some(true);
         cs.can_not_use_memory_management_functions = Some(true);
+    }
+    if let Some(h) = communication_step(file)? {
+        b.default_experiment(DefaultExperiment {
+            start_time: Some(0.0),
+            stop_time: None,
+            tolerance: None,
+            step_size: Some(h),
+        });
     }
     b.unit(Unit::si(
         "m",
@@ -137,7 +173,7 @@ pub fn model_description(
             .start(file.u_max)
             .unit("V")
             .min(0.0)
-            .description("saturation limit of every output (> 0)"),
+            .description("saturation limit of every output (>= 0; 0 switches the actuators off)"),
     );
     let count = b.add_variable(
         ScalarVariable::integer("saturation_count", 0)
@@ -164,23 +200,12 @@ impl ControllerModel {
         })?;
         Ok(ControllerModel {
             st: Arc::new(Static {
-                guid: md.guid.clone(),
-                xml: md.to_xml_string(),
+                md,
                 ny: file.ninputs(),
                 nu: file.noutputs(),
             }),
             rt: ControllerRuntime::new(file),
         })
-    }
-
-    fn name_of(&self, vr: u32) -> String {
-        let (ny, nu) = (self.st.ny as u32, self.st.nu as u32);
-        match vr {
-            v if v < ny => format!("y[{}]", v + 1),
-            v if v < ny + nu => format!("u[{}]", v - ny + 1),
-            v if v == ny + nu => "u_max".into(),
-            v => format!("vr {v}"),
-        }
     }
 }
 
@@ -189,22 +214,6 @@ fn runtime_error(e: RuntimeError) -> ModelError {
         RuntimeError::Discretize(d) => ModelError::Other(format!("controller step: {d}")),
         other => ModelError::Other(other.to_string()),
     }
-}
-
-fn take_f64(b: &[u8], at: &mut usize) -> Result<f64, ModelError> {
-    let s = b
-        .get(*at..*at + 8)
-        .ok_or_else(|| ModelError::State("controller payload truncated".into()))?;
-    *at += 8;
-    Ok(f64::from_le_bytes(s.try_into().expect("8 bytes")))
-}
-
-fn take_u64(b: &[u8], at: &mut usize) -> Result<u64, ModelError> {
-    let s = b
-        .get(*at..*at + 8)
-        .ok_or_else(|| ModelError::State("controller payload truncated".into()))?;
-    *at += 8;
-    Ok(u64::from_le_bytes(s.try_into().expect("8 bytes")))
 }
 
 impl Model for ControllerModel {
@@ -224,12 +233,8 @@ impl Model for ControllerModel {
         Self::from_file(&file)
     }
 
-    fn guid(&self) -> String {
-        self.st.guid.clone()
-    }
-
-    fn model_description(&self) -> Result<String, ModelError> {
-        Ok(self.st.xml.clone())
+    fn description(&self) -> &ModelDescription {
+        &self.st.md
     }
 
     fn exit_initialization(&mut self) -> Result<(), ModelError> {
@@ -249,49 +254,33 @@ impl Model for ControllerModel {
             } else {
                 return Err(ModelError::UnknownValueReference {
                     vr,
-                    ty: VarType::Real,
+                    ty: BaseType::Real,
                 });
             };
         }
         Ok(())
     }
 
-    fn set_real(&mut self, vrs: &[u32], values: &[f64], _phase: Phase) -> Result<(), ModelError> {
+    /// The layer has checked every vr (an input `y[j]` or the parameter `u_max`) and
+    /// value (finite; `u_max` ≥ its declared min 0). Checked again on a copy, then
+    /// committed, so a failed call changes nothing.
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ModelError> {
         let (ny, nu) = (self.st.ny, self.st.nu);
-        // Check everything first so a failed call changes nothing.
+        let mut rt = self.rt.clone();
         for (&vr, &v) in vrs.iter().zip(values) {
             let k = vr as usize;
             if k < ny {
-                continue;
-            } else if k < ny + nu {
-                return Err(ModelError::NotSettable {
-                    name: self.name_of(vr),
-                    vr,
-                    when: "ever (it is an output)".into(),
-                });
+                rt.set_input(k, v).map_err(runtime_error)?;
             } else if k == ny + nu {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(ModelError::BadValue {
-                        name: "u_max".into(),
-                        value: v.to_string(),
-                        reason: "the saturation limit must be > 0".into(),
-                    });
-                }
+                rt.set_u_max(v).map_err(runtime_error)?;
             } else {
                 return Err(ModelError::UnknownValueReference {
                     vr,
-                    ty: VarType::Real,
+                    ty: BaseType::Real,
                 });
             }
         }
-        for (&vr, &v) in vrs.iter().zip(values) {
-            let k = vr as usize;
-            if k < ny {
-                self.rt.set_input(k, v).map_err(runtime_error)?;
-            } else {
-                self.rt.set_u_max(v).map_err(runtime_error)?;
-            }
-        }
+        self.rt = rt;
         Ok(())
     }
 
@@ -300,7 +289,7 @@ impl Model for ControllerModel {
             if vr != 0 {
                 return Err(ModelError::UnknownValueReference {
                     vr,
-                    ty: VarType::Integer,
+                    ty: BaseType::Integer,
                 });
             }
             *v = i32::try_from(self.rt.saturation_count()).unwrap_or(i32::MAX);
@@ -308,83 +297,23 @@ impl Model for ControllerModel {
         Ok(())
     }
 
-    fn set_integer(&mut self, vrs: &[u32], _v: &[i32], _p: Phase) -> Result<(), ModelError> {
-        match vrs.first() {
-            None => Ok(()),
-            Some(&0) => Err(ModelError::NotSettable {
-                name: "saturation_count".into(),
-                vr: 0,
-                when: "ever (it is an output)".into(),
-            }),
-            Some(&vr) => Err(ModelError::UnknownValueReference {
-                vr,
-                ty: VarType::Integer,
-            }),
-        }
-    }
-
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
         self.rt.step(h).map_err(runtime_error)
     }
 
-    fn save_state(&self) -> Vec<u8> {
-        let (n, ny, nu) = (self.rt.order(), self.st.ny, self.st.nu);
-        let mut b = Vec::with_capacity(4 + 24 + 16 + 8 * (n + ny));
-        b.extend_from_slice(STATE_MAGIC);
-        for d in [n, ny, nu] {
-            b.extend_from_slice(&(d as u64).to_le_bytes());
-        }
-        b.extend_from_slice(&self.rt.u_max().to_le_bytes());
-        b.extend_from_slice(&self.rt.saturation_count().to_le_bytes());
-        for v in self.rt.state().iter().chain(self.rt.inputs()) {
-            b.extend_from_slice(&v.to_le_bytes());
-        }
-        b
+    fn state_fields(&mut self) -> Vec<StateField<'_>> {
+        let p = self.rt.state_parts();
+        vec![
+            StateField::reals("x", p.x),
+            StateField::reals("y", p.y),
+            StateField::real("u_max", p.u_max),
+            StateField::count("saturation_count", p.saturation_count),
+        ]
     }
 
-    fn load_state(&mut self, payload: &[u8]) -> Result<(), ModelError> {
-        if payload.get(..4) != Some(&STATE_MAGIC[..]) {
-            return Err(ModelError::State(
-                "not a SmartBeamController state (bad magic)".into(),
-            ));
-        }
-        let mut at = 4;
-        let dims = [
-            take_u64(payload, &mut at)?,
-            take_u64(payload, &mut at)?,
-            take_u64(payload, &mut at)?,
-        ];
-        let want = [self.rt.order() as u64, self.st.ny as u64, self.st.nu as u64];
-        if dims != want {
-            return Err(ModelError::State(format!(
-                "state is for a controller with (n, ny, nu) = {dims:?}, this one is {want:?}"
-            )));
-        }
-        let u_max = take_f64(payload, &mut at)?;
-        let count = take_u64(payload, &mut at)?;
-        let (n, ny) = (self.rt.order(), self.st.ny);
-        let mut x = Vec::with_capacity(n);
-        for _ in 0..n {
-            x.push(take_f64(payload, &mut at)?);
-        }
-        let mut y = Vec::with_capacity(ny);
-        for _ in 0..ny {
-            y.push(take_f64(payload, &mut at)?);
-        }
-        if at != payload.len() {
-            return Err(ModelError::State(format!(
-                "controller payload has {} trailing bytes",
-                payload.len() - at
-            )));
-        }
-        // Validate on a copy, then commit: on error the model is unchanged.
-        let mut rt = self.rt.clone();
-        rt.set_u_max(u_max)
-            .and_then(|_| rt.set_state(&x))
-            .and_then(|_| rt.set_inputs(&y))
-            .map_err(|e| ModelError::State(e.to_string()))?;
-        rt.set_saturation_count(count);
-        self.rt = rt;
-        Ok(())
+    fn state_restored(&mut self) -> Result<(), ModelError> {
+        self.rt
+            .check_restored()
+            .map_err(|e| ModelError::State(e.to_string()))
     }
 }

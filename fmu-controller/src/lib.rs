@@ -11,7 +11,7 @@
 pub mod file;
 pub mod runtime;
 
-pub use file::{indexed_names, ControllerFile, ControllerFileError, Provenance};
+pub use file::{ControllerFile, ControllerFileError, Provenance};
 pub use runtime::{ControllerRuntime, RuntimeError};
 
 pub mod fmu;

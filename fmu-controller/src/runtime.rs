@@ -9,20 +9,33 @@
 //! u_k     = sat(C x_k + D y_k),        sat(v)_i = min(max(v_i, -u_max), u_max)
 //! ```
 //!
-//! (`lti::discretize::zoh`, Van Loan's augmented exponential). The pair is
-//! cached per step size (keyed by the exact bits of h; a few sizes are kept,
-//! so alternating step sizes do not recompute), so a step costs one dense
-//! matrix–vector product with [A_d B_d].
+//! (`lti::discretize::ZohStepper`, Van Loan's augmented exponential, cached per
+//! step size: [`ZOH_CACHE_SIZE`] sizes are kept, so alternating step sizes do
+//! not recompute), so a step costs one dense matrix–vector product with
+//! [A_d B_d]. A step whose new state would leave double range is refused with
+//! the state kept.
 //!
 //! Saturation acts on the output only; the controller state evolves linearly
 //! from the unsaturated law (no anti-windup — the paper's design has none).
+//! `u_max` = 0 is allowed: it switches the actuators off (u ≡ 0) while the
+//! controller keeps running, and every channel with a nonzero demand counts as
+//! saturated.
+//!
+//! **Huge inputs still saturate.** C x + D y is summed in plain floating point;
+//! if that sum is not finite although every term's factors are (a product or a
+//! partial sum beyond double range, e.g. inf − inf = NaN), it is summed again
+//! with every product split into mantissa and exponent, which cannot overflow:
+//! the result is the correctly signed value or ±inf, so sat() gives ±u_max and
+//! the step counts the channel, never NaN.
 //!
 //! **Saturation count.** At every [`ControllerRuntime::step`] the runtime adds
 //! the number of output channels whose unsaturated value at the start of the
 //! step, |C x_k + D y_k|, exceeds `u_max` — i.e. the number of (step, channel)
 //! pairs that were saturated. Outputs read between steps do not count.
 
-use lti::discretize::{zoh, DiscretizeError, Zoh};
+use std::sync::Arc;
+
+use lti::discretize::{DiscretizeError, ZohStepper};
 use nalgebra::{DMatrix, DVector};
 
 use crate::file::ControllerFile;
@@ -51,7 +64,7 @@ pub enum RuntimeError {
         /// Length given.
         found: usize,
     },
-    /// A value is NaN or infinite (or `u_max` not > 0).
+    /// A value is NaN or infinite (or `u_max` negative).
     #[error("controller {what} = {value}: {reason}")]
     BadValue {
         /// What was set.
@@ -67,37 +80,59 @@ pub enum RuntimeError {
 }
 
 /// A running controller: state x, held input y, limit `u_max`, saturation count.
+/// Cloning is cheap apart from the state vectors (matrices and cached pairs are shared).
 #[derive(Debug, Clone)]
 pub struct ControllerRuntime {
-    a: DMatrix<f64>,
-    b: DMatrix<f64>,
-    c: DMatrix<f64>,
-    d: DMatrix<f64>,
+    c: Arc<DMatrix<f64>>,
+    d: Arc<DMatrix<f64>>,
     u_max: f64,
     x: DVector<f64>,
     y: DVector<f64>,
     saturation_count: u64,
-    /// Most recently used first.
-    cache: Vec<Zoh>,
-    /// Scratch for the next state, so a step does not allocate.
-    x_next: DVector<f64>,
+    stepper: ZohStepper,
+}
+
+/// The parts of a runtime's state, borrowed for an FMU-state snapshot.
+#[derive(Debug)]
+pub struct StateParts<'a> {
+    /// Controller state x.
+    pub x: &'a mut [f64],
+    /// Held inputs y.
+    pub y: &'a mut [f64],
+    /// Saturation limit.
+    pub u_max: &'a mut f64,
+    /// Saturation count.
+    pub saturation_count: &'a mut u64,
+}
+
+/// The rule for `u_max`: finite and ≥ 0.
+fn check_u_max(u_max: f64) -> Result<(), RuntimeError> {
+    if u_max.is_finite() && u_max >= 0.0 {
+        Ok(())
+    } else {
+        Err(RuntimeError::BadValue {
+            what: "u_max".into(),
+            value: u_max,
+            reason: "must be finite and >= 0",
+        })
+    }
 }
 
 impl ControllerRuntime {
     /// A runtime at rest (x = 0, y = 0, count 0) with `u_max` from the file.
     pub fn new(file: &ControllerFile) -> Self {
         let n = file.order();
+        // A validated file has finite matrices of matching shapes.
+        let stepper = ZohStepper::new(file.a.clone(), file.b.clone(), ZOH_CACHE_SIZE)
+            .expect("a validated controller file has a finite, well-shaped (A, B)");
         ControllerRuntime {
-            a: file.a.clone(),
-            b: file.b.clone(),
-            c: file.c.clone(),
-            d: file.d.clone(),
+            c: Arc::new(file.c.clone()),
+            d: Arc::new(file.d.clone()),
             u_max: file.u_max,
             x: DVector::zeros(n),
             y: DVector::zeros(file.ninputs()),
             saturation_count: 0,
-            cache: Vec::with_capacity(ZOH_CACHE_SIZE),
-            x_next: DVector::zeros(n),
+            stepper,
         }
     }
 
@@ -121,15 +156,9 @@ impl ControllerRuntime {
         self.u_max
     }
 
-    /// Sets the saturation limit; it must be finite and > 0.
+    /// Sets the saturation limit; it must be finite and ≥ 0 (0: actuators off).
     pub fn set_u_max(&mut self, u_max: f64) -> Result<(), RuntimeError> {
-        if !(u_max.is_finite() && u_max > 0.0) {
-            return Err(RuntimeError::BadValue {
-                what: "u_max".into(),
-                value: u_max,
-                reason: "must be finite and > 0",
-            });
-        }
+        check_u_max(u_max)?;
         self.u_max = u_max;
         Ok(())
     }
@@ -185,16 +214,38 @@ impl ControllerRuntime {
         self.saturation_count = count;
     }
 
-    /// Unsaturated output v_i = (C x + D y)_i.
+    /// The state, inputs, limit and count, borrowed (for an FMU-state snapshot). After
+    /// writing through them, call [`Self::check_restored`].
+    pub fn state_parts(&mut self) -> StateParts<'_> {
+        StateParts {
+            x: self.x.as_mut_slice(),
+            y: self.y.as_mut_slice(),
+            u_max: &mut self.u_max,
+            saturation_count: &mut self.saturation_count,
+        }
+    }
+
+    /// Checks what [`Self::state_parts`] received: the same rules as the setters.
+    pub fn check_restored(&self) -> Result<(), RuntimeError> {
+        check_u_max(self.u_max)?;
+        check_vec("state", self.x.as_slice(), self.x.len())?;
+        check_vec("inputs", self.y.as_slice(), self.y.len())
+    }
+
+    /// Unsaturated output v_i = (C x + D y)_i, never NaN for finite x and y (see the
+    /// module doc: beyond double range it is ±inf with the sign of the exact sum).
     pub fn raw_output(&self, i: usize) -> f64 {
-        let mut v = 0.0;
-        for j in 0..self.x.len() {
-            v += self.c[(i, j)] * self.x[j];
+        let terms = || {
+            let cx = (0..self.x.len()).map(move |j| (self.c[(i, j)], self.x[j]));
+            let dy = (0..self.y.len()).map(move |j| (self.d[(i, j)], self.y[j]));
+            cx.chain(dy)
+        };
+        let v = terms().fold(0.0, |s, (a, b)| s + a * b);
+        if v.is_finite() {
+            v
+        } else {
+            wide_dot(terms())
         }
-        for j in 0..self.y.len() {
-            v += self.d[(i, j)] * self.y[j];
-        }
-        v
     }
 
     /// Saturated output u_i = sat(C x + D y)_i at the current state and inputs.
@@ -216,42 +267,19 @@ impl ControllerRuntime {
         u
     }
 
-    /// Moves the ZOH pair for step `h` to the front of the cache, computing it
-    /// if it is not there.
-    fn prepare(&mut self, h: f64) -> Result<(), RuntimeError> {
-        if let Some(pos) = self.cache.iter().position(|z| z.h.to_bits() == h.to_bits()) {
-            if pos != 0 {
-                let z = self.cache.remove(pos);
-                self.cache.insert(0, z);
-            }
-        } else {
-            let z = zoh(&self.a, &self.b, h)?;
-            if self.cache.len() == ZOH_CACHE_SIZE {
-                self.cache.pop();
-            }
-            self.cache.insert(0, z);
-        }
-        Ok(())
+    /// The step sizes whose ZOH pairs are cached, most recently used first.
+    pub fn cached_steps(&self) -> Vec<f64> {
+        self.stepper.cached_steps()
     }
 
     /// Advances from t_k to t_k + h with the inputs held: counts this step's
     /// saturated channels, then x ← A_d x + B_d y. On error nothing changes.
     pub fn step(&mut self, h: f64) -> Result<(), RuntimeError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(DiscretizeError::InvalidStep { h }.into());
-        }
         let saturated = (0..self.noutputs())
             .filter(|&i| self.raw_output(i).abs() > self.u_max)
             .count() as u64;
-        if !self.x.is_empty() {
-            self.prepare(h)?;
-            let z = &self.cache[0];
-            // Into scratch, then swap: no allocation per step.
-            self.x_next.gemv(1.0, &z.ad, &self.x, 0.0);
-            self.x_next.gemv(1.0, &z.bd, &self.y, 1.0);
-            std::mem::swap(&mut self.x, &mut self.x_next);
-        }
-        self.saturation_count += saturated;
+        self.stepper.step(&mut self.x, &self.y, h)?;
+        self.saturation_count = self.saturation_count.saturating_add(saturated);
         Ok(())
     }
 
@@ -260,6 +288,66 @@ impl ControllerRuntime {
         self.x.fill(0.0);
         self.y.fill(0.0);
         self.saturation_count = 0;
+    }
+}
+
+/// Σ a_k b_k for finite a_k, b_k without spurious overflow: every product is split into
+/// mantissa m ∈ [1, 4) and exponent e (the factors' exponents added as integers), the
+/// mantissas are summed scaled by 2^(e − e_max), and the sum is scaled back by 2^e_max.
+/// The result is finite when the exact sum is representable, ±inf (with its sign) when it
+/// is beyond double range, never NaN. Terms more than ~2¹⁰⁷⁴ below the largest vanish,
+/// which is below the rounding error of the sum anyway.
+fn wide_dot(terms: impl Iterator<Item = (f64, f64)> + Clone) -> f64 {
+    let split = |v: f64| -> (f64, i32) {
+        if v == 0.0 {
+            return (0.0, 0);
+        }
+        let (v, shift) = if v.abs() < f64::MIN_POSITIVE {
+            (v * 2f64.powi(64), -64) // subnormal: make it normal first
+        } else {
+            (v, 0)
+        };
+        let bits = v.to_bits();
+        let e = ((bits >> 52) & 0x7ff) as i32 - 1023;
+        let m = f64::from_bits((bits & !(0x7ff << 52)) | (1023 << 52));
+        (m, e + shift)
+    };
+    let products = || {
+        terms.clone().map(move |(a, b)| {
+            let ((ma, ea), (mb, eb)) = (split(a), split(b));
+            (ma * mb, ea + eb)
+        })
+    };
+    let Some(e_max) = products().filter(|&(m, _)| m != 0.0).map(|(_, e)| e).max() else {
+        return 0.0;
+    };
+    let s = products().fold(0.0, |s, (m, e)| s + m * pow2(e - e_max));
+    if s == 0.0 {
+        return 0.0;
+    }
+    // s · 2^e_max in steps that cannot produce 0·inf.
+    let mut r = s;
+    let mut k = e_max;
+    while k > 1000 && r.is_finite() {
+        r *= pow2(1000);
+        k -= 1000;
+    }
+    while k < -1000 && r != 0.0 {
+        r *= pow2(-1000);
+        k += 1000;
+    }
+    r * pow2(k)
+}
+
+/// 2^k for |k| ≤ 1023 exactly, 0 below (gradual underflow ignored: only used for terms
+/// ≥ 2¹⁰⁰⁰ below the largest), inf above.
+fn pow2(k: i32) -> f64 {
+    if k < -1022 {
+        0.0
+    } else if k > 1023 {
+        f64::INFINITY
+    } else {
+        f64::from_bits(((k + 1023) as u64) << 52)
     }
 }
 
@@ -338,7 +426,7 @@ mod tests {
                 rt.output(0)
             );
         }
-        assert!(rt.cache.len() <= ZOH_CACHE_SIZE);
+        assert!(rt.cached_steps().len() <= ZOH_CACHE_SIZE);
     }
 
     /// Harmonic-oscillator controller: A = [0 ω; -ω 0] rotates x exactly by ω h
@@ -378,8 +466,64 @@ mod tests {
         rt.set_u_max(1000.0).unwrap();
         rt.step(h).unwrap();
         assert_eq!(rt.saturation_count(), 2);
-        assert!(rt.set_u_max(0.0).is_err());
+        // u_max = 0 switches the actuators off: u ≡ 0, every nonzero demand counts.
+        rt.set_u_max(0.0).unwrap();
+        assert_eq!(rt.output(1), 0.0);
+        rt.step(h).unwrap();
+        assert_eq!(rt.saturation_count(), 4);
+        assert!(rt.set_u_max(-1e-300).is_err());
         assert!(rt.set_u_max(f64::NAN).is_err());
+        assert!(rt.set_u_max(f64::INFINITY).is_err());
+    }
+
+    /// The overflow-free sum against exact answers: (1e300·1e10) − (5e299·1e10) =
+    /// 5e309 > f64::MAX → +inf; the mirror → −inf; equal products → exactly 0; a sum
+    /// whose partial sum overflows but whose total is representable comes back finite
+    /// (1e308 + 1e308 − 1e308 = 1e308, to the rounding of the mantissa sum); and on
+    /// ordinary values it agrees with the plain sum to a few ulps.
+    #[test]
+    fn wide_dot_never_gives_nan() {
+        assert_eq!(
+            wide_dot([(1e10, 1e300), (-1e10, 5e299)].into_iter()),
+            f64::INFINITY
+        );
+        assert_eq!(
+            wide_dot([(1e10, 5e299), (-1e10, 1e300)].into_iter()),
+            f64::NEG_INFINITY
+        );
+        assert_eq!(wide_dot([(1e10, 1e300), (-1e10, 1e300)].into_iter()), 0.0);
+        let v = wide_dot([(1.0, 1e308), (1.0, 1e308), (-1.0, 1e308)].into_iter());
+        assert!((v - 1e308).abs() <= 4.0 * f64::EPSILON * 1e308, "{v}");
+        let t = [(0.3, -2.5), (1e-3, 7.0), (-4.0, 0.125), (5e-320, 3.0)];
+        let plain = t.iter().fold(0.0, |s, (a, b)| s + a * b);
+        let w = wide_dot(t.into_iter());
+        assert!(
+            (w - plain).abs() <= 4.0 * f64::EPSILON * 1.0,
+            "{w} vs {plain}"
+        );
+        assert_eq!(wide_dot(std::iter::empty()), 0.0);
+        assert_eq!(wide_dot([(0.0, 1e308)].into_iter()), 0.0);
+    }
+
+    /// A static gain whose products overflow still saturates with the right sign and
+    /// counts (issue 13, item 3: it used to give NaN and count nothing).
+    #[test]
+    fn huge_inputs_saturate_with_the_right_sign() {
+        let ss = StateSpace::new(
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, 2),
+            DMatrix::zeros(1, 0),
+            DMatrix::from_row_slice(1, 2, &[1e10, -1e10]),
+        )
+        .unwrap();
+        let mut rt = ControllerRuntime::new(&file(ss, 10.0));
+        rt.set_inputs(&[1e300, 5e299]).unwrap();
+        assert_eq!(rt.output(0), 10.0);
+        rt.step(0.1).unwrap();
+        rt.set_inputs(&[5e299, 1e300]).unwrap();
+        assert_eq!(rt.output(0), -10.0);
+        rt.step(0.1).unwrap();
+        assert_eq!(rt.saturation_count(), 2);
     }
 
     #[test]

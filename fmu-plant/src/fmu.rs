@@ -16,22 +16,31 @@
 //!
 //! Changing `L` scales the patch positions with it (the layout is fixed in element
 //! terms). Parameters are settable until fmi2ExitInitializationMode, where the beam is
-//! rebuilt (`Beam::from_config` → `plant_system()`).
+//! rebuilt (`Beam::from_config` → `plant_system()`). Each declares its plausibility
+//! range ([`crate::config::limits`]) as `min`/`max`, which the `fmi2` layer enforces
+//! along with causality and variability; a parameter set that passes those but not the
+//! beam's own checks is refused at fmi2ExitInitializationMode.
 //!
 //! # Stepping
 //! Inputs are held over a communication step, so the exact solution of
 //! ẋ = A x + B u over [t, t+h] is the zero-order-hold map
-//! x⁺ = A_d x + B_d u with [A_d B_d; 0 I] = exp([A B; 0 0] h) (`lti::discretize::zoh`).
-//! The pair is cached per step size (a few entries keyed by the bits of h), so a
-//! fixed-step run costs one exponential, and variable step sizes are exact too. Outputs
-//! are y = C x + D u, computed lazily when read (D ≠ 0 only in the support-reaction rows).
+//! x⁺ = A_d x + B_d u with [A_d B_d; 0 I] = exp([A B; 0 0] h), run by
+//! [`lti::discretize::ZohStepper`] with its per-step-size cache ([`ZOH_CACHE_SIZE`]
+//! sizes), so a fixed-step run costs one exponential and variable step sizes are exact
+//! too. A step whose new state would leave double range is refused (fmi2Error) with the
+//! state kept. Outputs are y = C x + D u, computed lazily when read (D ≠ 0 only in the
+//! support-reaction rows); one beyond double range is an fmi2Error of fmi2GetReal.
+//!
+//! # FMU state
+//! The parameters, the inputs and the state x, as three [`fmi2::StateField`]s.
 
 use crate::beam::Beam;
-use crate::config::{BeamConfig, DampingModel, Zeta};
-use fmi2::{Model, ModelError, Phase, VarType};
-use lti::discretize::{zoh, Zoh};
+use crate::config::{limits, BeamConfig, DampingModel, Plausible, Zeta};
+use fmi2::{BaseType, Model, ModelError, StateField};
+use lti::discretize::ZohStepper;
 use modeldescription::{
-    BaseUnit, DefaultExperiment, ModelDescriptionBuilder, ScalarVariable, Unit, Variability,
+    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, Unit,
+    Variability,
 };
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
@@ -68,8 +77,8 @@ Each communication step is integrated exactly with the inputs held (zero-order h
 [A_d B_d; 0 I] = exp([A B; 0 0] h).</p>
 ";
 
-/// How many (h, A_d, B_d) triples are cached; a master alternating between a few step
-/// sizes (e.g. a last shortened step) never recomputes an exponential.
+/// How many step sizes keep their (A_d, B_d) pair; a master alternating between a few
+/// step sizes (e.g. a last shortened step) never recomputes an exponential.
 pub const ZOH_CACHE_SIZE: usize = 8;
 
 /// One beam parameter exposed as an FMI parameter.
@@ -183,9 +192,24 @@ impl Param {
         }
     }
 
-    /// Damping coefficients may be 0; everything else must be > 0.
-    fn allows_zero(self) -> bool {
-        matches!(self, Param::Alpha | Param::Beta | Param::Zeta)
+    /// The plausibility range the parameter must lie in (declared as its min/max).
+    pub fn range(self) -> Plausible {
+        match self {
+            Param::E | Param::Ep => limits::MODULUS,
+            Param::Rho | Param::RhoP => limits::DENSITY,
+            Param::D31 => limits::D31,
+            Param::Xi33 => limits::PERMITTIVITY,
+            Param::Length => limits::LENGTH,
+            Param::Width
+            | Param::Thickness
+            | Param::SensorWidth
+            | Param::SensorThickness
+            | Param::ActuatorWidth
+            | Param::ActuatorThickness => limits::SECTION,
+            Param::Alpha => limits::RAYLEIGH_ALPHA,
+            Param::Beta => limits::RAYLEIGH_BETA,
+            Param::Zeta => limits::ZETA,
+        }
     }
 }
 
@@ -371,12 +395,15 @@ pub fn model_description(
     let mut vr = 0u32;
     for p in &layout.params {
         let (name, u, desc) = p.meta();
+        let range = p.range();
         b.add_variable(
             ScalarVariable::real(name, vr)
                 .description(desc)
                 .parameter()
                 .variability(Variability::Fixed)
                 .start(p.get(config))
+                .min(range.min)
+                .max(range.max)
                 .unit(u),
         );
         vr += 1;
@@ -439,15 +466,15 @@ pub fn model_description(
         .map_err(|e| ModelError::Other(format!("modelDescription: {e}")))
 }
 
-/// The built continuous-time plant and its per-step-size ZOH cache.
-#[derive(Debug)]
+/// The built continuous-time plant: its output equation and its ZOH stepper.
+#[derive(Debug, Clone)]
 struct Built {
     /// Parameter values it was built with (bit-compared to decide on a rebuild).
     params: Vec<f64>,
-    a: DMatrix<f64>,
-    b: DMatrix<f64>,
-    c: DMatrix<f64>,
-    d: DMatrix<f64>,
+    c: Arc<DMatrix<f64>>,
+    d: Arc<DMatrix<f64>>,
+    /// x⁺ = A_d x + B_d u with the per-step-size cache (cheap to clone: shared).
+    stepper: ZohStepper,
 }
 
 /// The plant FMU model (implements [`fmi2::Model`]).
@@ -455,16 +482,13 @@ struct Built {
 pub struct PlantFmu {
     base: BeamConfig,
     layout: PlantLayout,
-    guid: String,
-    xml: Arc<String>,
+    md: Arc<ModelDescription>,
     params: Vec<f64>,
     x: DVector<f64>,
     u: DVector<f64>,
     y: DVector<f64>,
     y_valid: bool,
-    tmp: DVector<f64>,
-    built: Option<Arc<Built>>,
-    cache: Vec<Arc<Zoh>>,
+    built: Built,
 }
 
 fn read_config(resources: Option<&Path>) -> Result<BeamConfig, ModelError> {
@@ -485,21 +509,28 @@ fn read_config(resources: Option<&Path>) -> Result<BeamConfig, ModelError> {
     })
 }
 
+/// Builds the state-space plant of `config` (validated first: ranges, size, memory).
 fn build(config: &BeamConfig, params: Vec<f64>) -> Result<Built, ModelError> {
-    let beam =
-        Beam::from_config(config).map_err(|e| ModelError::Other(format!("beam model: {e}")))?;
+    let resource = |message: String| ModelError::Resource {
+        path: RESOURCE_FILE.into(),
+        message,
+    };
+    config.validate().map_err(|e| resource(e.to_string()))?;
+    config.check_memory().map_err(|e| resource(e.to_string()))?;
+    let beam = Beam::from_config(config).map_err(|e| ModelError::Other(e.to_string()))?;
     let ss = beam.plant_system();
-    if ss.a.iter().chain(ss.b.iter()).any(|v| !v.is_finite()) {
+    if ss.c.iter().chain(ss.d.iter()).any(|v| !v.is_finite()) {
         return Err(ModelError::Other(
-            "beam model: non-finite state-space matrices".into(),
+            "beam model: non-finite output matrices C, D".into(),
         ));
     }
+    let stepper = ZohStepper::new(ss.a, ss.b, ZOH_CACHE_SIZE)
+        .map_err(|e| ModelError::Other(format!("beam model: {e}")))?;
     Ok(Built {
         params,
-        a: ss.a,
-        b: ss.b,
-        c: ss.c,
-        d: ss.d,
+        c: Arc::new(ss.c),
+        d: Arc::new(ss.d),
+        stepper,
     })
 }
 
@@ -507,28 +538,20 @@ impl PlantFmu {
     /// Builds the plant from a beam configuration (what fmi2Instantiate does with
     /// `resources/beam.toml`); computes the model description and its GUID.
     pub fn from_config(config: BeamConfig) -> Result<Self, ModelError> {
-        config.validate().map_err(|e| ModelError::Resource {
-            path: RESOURCE_FILE.into(),
-            message: e.to_string(),
-        })?;
         let layout = PlantLayout::of(&config);
         let params: Vec<f64> = layout.params.iter().map(|p| p.get(&config)).collect();
         let built = build(&config, params.clone())?;
         let md = model_description(&layout, &config, &built.d)?;
-        let nx = built.a.nrows();
         Ok(PlantFmu {
-            guid: md.guid.clone(),
-            xml: Arc::new(md.to_xml_string()),
-            x: DVector::zeros(nx),
+            md: Arc::new(md),
+            x: DVector::zeros(built.stepper.nstates()),
             u: DVector::zeros(layout.n_inputs()),
             y: DVector::zeros(layout.n_outputs()),
             y_valid: false,
-            tmp: DVector::zeros(nx),
             params,
             layout,
             base: config,
-            built: Some(Arc::new(built)),
-            cache: Vec::new(),
+            built,
         })
     }
 
@@ -548,35 +571,20 @@ impl PlantFmu {
         c
     }
 
-    /// Rebuilds the plant if the parameters changed since the last build.
-    fn ensure_built(&mut self) -> Result<Arc<Built>, ModelError> {
-        if let Some(b) = &self.built {
-            if b.params
-                .iter()
-                .zip(&self.params)
-                .all(|(a, c)| a.to_bits() == c.to_bits())
-            {
-                return Ok(b.clone());
-            }
+    /// Rebuilds the plant if the parameters changed since the last build (on error
+    /// nothing changes).
+    fn ensure_built(&mut self) -> Result<(), ModelError> {
+        let same = self
+            .built
+            .params
+            .iter()
+            .zip(&self.params)
+            .all(|(a, c)| a.to_bits() == c.to_bits());
+        if !same {
+            self.built = build(&self.current_config(), self.params.clone())?;
+            self.y_valid = false;
         }
-        let b = Arc::new(build(&self.current_config(), self.params.clone())?);
-        self.built = Some(b.clone());
-        self.cache.clear();
-        self.y_valid = false;
-        Ok(b)
-    }
-
-    /// The ZOH pair for step `h` (cached).
-    fn zoh_for(&mut self, built: &Built, h: f64) -> Result<Arc<Zoh>, ModelError> {
-        if let Some(z) = self.cache.iter().find(|z| z.h.to_bits() == h.to_bits()) {
-            return Ok(z.clone());
-        }
-        let z = Arc::new(zoh(&built.a, &built.b, h).map_err(|e| ModelError::Other(e.to_string()))?);
-        if self.cache.len() >= ZOH_CACHE_SIZE {
-            self.cache.remove(0);
-        }
-        self.cache.push(z.clone());
-        Ok(z)
+        Ok(())
     }
 
     /// The continuous state x = [q; q̇].
@@ -586,16 +594,19 @@ impl PlantFmu {
 
     fn outputs(&mut self) -> Result<&DVector<f64>, ModelError> {
         if !self.y_valid {
-            let b = self.ensure_built()?;
-            self.y.gemv(1.0, &b.c, &self.x, 0.0);
-            self.y.gemv(1.0, &b.d, &self.u, 1.0);
+            self.ensure_built()?;
+            self.y.gemv(1.0, &self.built.c, &self.x, 0.0);
+            self.y.gemv(1.0, &self.built.d, &self.u, 1.0);
             self.y_valid = true;
         }
         Ok(&self.y)
     }
+}
 
-    fn param_name(&self, k: usize) -> &'static str {
-        self.layout.params[k].meta().0
+fn undeclared(vr: u32) -> ModelError {
+    ModelError::UnknownValueReference {
+        vr,
+        ty: BaseType::Real,
     }
 }
 
@@ -606,34 +617,19 @@ impl Model for PlantFmu {
         PlantFmu::from_config(read_config(resources)?)
     }
 
-    fn guid(&self) -> String {
-        self.guid.clone()
-    }
-
-    fn model_description(&self) -> Result<String, ModelError> {
-        Ok((*self.xml).clone())
+    fn description(&self) -> &ModelDescription {
+        &self.md
     }
 
     fn exit_initialization(&mut self) -> Result<(), ModelError> {
-        self.ensure_built()?;
-        Ok(())
+        self.ensure_built()
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
-        let mut need_y = false;
-        for &vr in vrs {
-            match self.layout.classify(vr) {
-                None => {
-                    return Err(ModelError::UnknownValueReference {
-                        vr,
-                        ty: VarType::Real,
-                    })
-                }
-                Some(Slot::Output(_)) => need_y = true,
-                _ => {}
-            }
-        }
-        if need_y {
+        if vrs
+            .iter()
+            .any(|&vr| matches!(self.layout.classify(vr), Some(Slot::Output(_))))
+        {
             self.outputs()?;
         }
         for (v, &vr) in values.iter_mut().zip(vrs) {
@@ -641,53 +637,22 @@ impl Model for PlantFmu {
                 Some(Slot::Param(k)) => self.params[k],
                 Some(Slot::Input(k)) => self.u[k],
                 Some(Slot::Output(k)) => self.y[k],
-                None => unreachable!("checked above"),
+                None => return Err(undeclared(vr)),
             };
         }
         Ok(())
     }
 
-    fn set_real(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), ModelError> {
-        for (&vr, &v) in vrs.iter().zip(values) {
-            match self.layout.classify(vr) {
-                None => {
-                    return Err(ModelError::UnknownValueReference {
-                        vr,
-                        ty: VarType::Real,
-                    })
-                }
-                Some(Slot::Output(k)) => {
-                    return Err(ModelError::NotSettable {
-                        name: self.layout.names()[self.layout.output_vr0() as usize + k].clone(),
-                        vr,
-                        when: "(it is an output)".into(),
-                    })
-                }
-                Some(Slot::Param(k)) => {
-                    if phase == Phase::Stepping {
-                        return Err(ModelError::NotSettable {
-                            name: self.param_name(k).into(),
-                            vr,
-                            when: "after initialization (variability fixed)".into(),
-                        });
-                    }
-                    let p = self.layout.params[k];
-                    let ok = if p.allows_zero() { v >= 0.0 } else { v > 0.0 };
-                    if !ok {
-                        return Err(ModelError::BadValue {
-                            name: self.param_name(k).into(),
-                            value: v.to_string(),
-                            reason: if p.allows_zero() {
-                                "must be >= 0"
-                            } else {
-                                "must be > 0"
-                            }
-                            .into(),
-                        });
-                    }
-                }
-                Some(Slot::Input(_)) => {}
-            }
+    /// The layer has checked every vr (a parameter before initialization ends, or an
+    /// input) and every value (finite, within the parameter's range).
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ModelError> {
+        if let Some(&vr) = vrs.iter().find(|&&vr| {
+            !matches!(
+                self.layout.classify(vr),
+                Some(Slot::Param(_) | Slot::Input(_))
+            )
+        }) {
+            return Err(undeclared(vr));
         }
         for (&vr, &v) in vrs.iter().zip(values) {
             match self.layout.classify(vr) {
@@ -701,53 +666,38 @@ impl Model for PlantFmu {
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
-        let built = self.ensure_built()?;
-        let z = self.zoh_for(&built, h)?;
-        self.tmp.gemv(1.0, &z.ad, &self.x, 0.0);
-        self.tmp.gemv(1.0, &z.bd, &self.u, 1.0);
-        std::mem::swap(&mut self.x, &mut self.tmp);
-        self.y_valid = false;
-        Ok(())
-    }
-
-    fn save_state(&self) -> Vec<u8> {
-        let mut v = Vec::with_capacity(24 + 8 * (self.params.len() + self.u.len() + self.x.len()));
-        for len in [self.params.len(), self.u.len(), self.x.len()] {
-            v.extend_from_slice(&(len as u64).to_le_bytes());
-        }
-        for f in self.params.iter().chain(self.u.iter()).chain(self.x.iter()) {
-            v.extend_from_slice(&f.to_bits().to_le_bytes());
-        }
-        v
-    }
-
-    fn load_state(&mut self, p: &[u8]) -> Result<(), ModelError> {
-        let word = |k: usize| -> Option<u64> {
-            p.get(8 * k..8 * k + 8)
-                .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
-        };
-        let (np, nu, nx) = (self.params.len(), self.u.len(), self.x.len());
-        let lens = [word(0), word(1), word(2)];
-        if lens != [Some(np as u64), Some(nu as u64), Some(nx as u64)]
-            || p.len() != 8 * (3 + np + nu + nx)
-        {
-            return Err(ModelError::State(format!(
-                "payload does not match this plant's layout ({np} parameters, {nu} inputs, {nx} states)"
-            )));
-        }
-        let vals: Vec<f64> = (3..3 + np + nu + nx)
-            .map(|k| f64::from_bits(word(k).expect("length checked")))
-            .collect();
-        if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::State(format!(
-                "payload value {k} is not finite"
-            )));
-        }
-        self.params.copy_from_slice(&vals[..np]);
-        self.u.copy_from_slice(&vals[np..np + nu]);
-        self.x.copy_from_slice(&vals[np + nu..]);
-        self.y_valid = false;
         self.ensure_built()?;
+        self.built
+            .stepper
+            .step(&mut self.x, &self.u, h)
+            .map_err(|e| ModelError::Other(e.to_string()))?;
+        self.y_valid = false;
         Ok(())
+    }
+
+    fn state_fields(&mut self) -> Vec<StateField<'_>> {
+        vec![
+            StateField::reals("params", self.params.as_mut_slice()),
+            StateField::reals("u", self.u.as_mut_slice()),
+            StateField::reals("x", self.x.as_mut_slice()),
+        ]
+    }
+
+    /// Parameters within their ranges (the ranges fmi2SetReal enforces) and a plant built
+    /// for them.
+    fn state_restored(&mut self) -> Result<(), ModelError> {
+        for (p, &v) in self.layout.params.iter().zip(&self.params) {
+            let r = p.range();
+            if !r.contains(v) {
+                return Err(ModelError::State(format!(
+                    "parameter `{}` = {v} is outside [{:e}, {:e}]",
+                    p.meta().0,
+                    r.min,
+                    r.max
+                )));
+            }
+        }
+        self.y_valid = false;
+        self.ensure_built()
     }
 }

@@ -56,7 +56,7 @@ fn plant_instance(cfg: &BeamConfig, dir: &std::path::Path) -> (sys::fmi2Componen
     std::fs::create_dir_all(dir).unwrap();
     std::fs::write(dir.join(RESOURCE_FILE), cfg.to_toml_string()).unwrap();
     let model = PlantFmu::from_config(cfg.clone()).unwrap();
-    let guid = CString::new(fmi2::Model::guid(&model)).unwrap();
+    let guid = CString::new(fmi2::Model::description(&model).guid.clone()).unwrap();
     let uri = CString::new(format!("file://{}/", dir.display())).unwrap();
     let name = CString::new("bench").unwrap();
     let cb = sys::fmi2CallbackFunctions {

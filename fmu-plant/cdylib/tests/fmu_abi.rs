@@ -4,14 +4,12 @@
 //! deflection P L³/(3EI) (Hermite elements are nodally exact for nodal loads) and
 //! transmits shear P and moment P·L into its support; an exact ZOH satisfies the
 //! semigroup property Φ(h)Φ(h) = Φ(2h) under a held input.
+use fmi2::host::{HostCallbacks, Recorder};
 use fmi2::sys;
 use fmu_plant::config::BeamConfig;
 use fmu_plant::fmu::*;
 use fmu_plant_cdylib::*;
-use std::ffi::{c_char, c_void, CStr, CString};
-use std::sync::Mutex;
-
-struct Log(Mutex<Vec<String>>);
+use std::ffi::CString;
 
 /// A unique scratch directory, removed on drop.
 struct TempDir(std::path::PathBuf);
@@ -35,28 +33,9 @@ impl Drop for TempDir {
     }
 }
 
-unsafe extern "C" fn rec_logger(
-    env: *mut c_void,
-    _n: *const c_char,
-    _s: u32,
-    _c: *const c_char,
-    m: *const c_char,
-) {
-    let log = &*(env as *const Log);
-    log.0
-        .lock()
-        .unwrap()
-        .push(CStr::from_ptr(m).to_string_lossy().into_owned());
-}
-
-type Fixed = unsafe extern "C" fn(*mut c_void, *const c_char, u32, *const c_char, *const c_char);
-type Variadic =
-    unsafe extern "C" fn(*mut c_void, *const c_char, u32, *const c_char, *const c_char, ...);
-
 struct Fmu {
     c: sys::fmi2Component,
-    log: Box<Log>,
-    _cb: Box<sys::fmi2CallbackFunctions>,
+    cb: HostCallbacks<Recorder>,
     _dir: TempDir,
     layout: PlantLayout,
 }
@@ -69,20 +48,11 @@ impl Fmu {
         let dir = TempDir::new();
         std::fs::write(dir.path().join("beam.toml"), cfg.to_toml_string()).unwrap();
         let model = PlantFmu::from_config(cfg.clone()).unwrap();
-        let log = Box::new(Log(Mutex::new(Vec::new())));
-        let f: Fixed = rec_logger;
-        let cb = Box::new(sys::fmi2CallbackFunctions {
-            // SAFETY: fixed-arity callee for a call without variadic arguments (x86-64/AArch64).
-            logger: Some(unsafe { std::mem::transmute::<Fixed, Variadic>(f) }),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*log as *const Log as *mut c_void,
-        });
+        let cb = HostCallbacks::new(Recorder::new());
         let name = CString::new("plant").unwrap();
         let g = CString::new(
             guid.map(str::to_string)
-                .unwrap_or_else(|| fmi2::Model::guid(&model)),
+                .unwrap_or_else(|| fmi2::Model::description(&model).guid.clone()),
         )
         .unwrap();
         let uri =
@@ -93,18 +63,18 @@ impl Fmu {
                 sys::fmi2Type_fmi2CoSimulation,
                 g.as_ptr(),
                 uri.as_ptr(),
-                &*cb,
+                cb.functions(),
                 0,
                 0,
             )
         };
         if c.is_null() {
-            return Err(log.0.lock().unwrap().join("\n"));
+            let log: Vec<String> = cb.sink().records().into_iter().map(|r| r.message).collect();
+            return Err(log.join("\n"));
         }
         Ok(Fmu {
             c,
-            log,
-            _cb: cb,
+            cb,
             _dir: dir,
             layout: model.layout().clone(),
         })
@@ -128,12 +98,11 @@ impl Fmu {
     }
     /// The last message the FMU logged.
     fn last_log(&self) -> String {
-        self.log
-            .0
-            .lock()
-            .unwrap()
+        self.cb
+            .sink()
+            .records()
             .last()
-            .cloned()
+            .map(|r| r.message.clone())
             .unwrap_or_default()
     }
     fn init(&self) {
@@ -224,8 +193,13 @@ fn misuse_is_refused_with_a_message() {
         "{}",
         f.last_log()
     );
+    // Below E's declared min (its plausibility range), refused by the fmi2 layer.
     assert_eq!(f.set("E", -1.0), sys::fmi2Status_fmi2Error);
-    assert!(f.last_log().contains("must be > 0"), "{}", f.last_log());
+    let m = f.last_log();
+    assert!(
+        m.contains("`E`") && m.contains("declared min and max"),
+        "{m}"
+    );
     let f = Fmu::new(&cfg);
     f.init();
     assert_eq!(f.set("E", 1e9), sys::fmi2Status_fmi2Error);
@@ -255,11 +229,11 @@ fn misuse_is_refused_with_a_message() {
 #[test]
 fn description_matches_the_table() {
     let m = PlantFmu::from_config(BeamConfig::default()).unwrap();
-    let xml = fmi2::Model::model_description(&m).unwrap();
+    let xml = fmi2::Model::description(&m).to_xml_string();
     for (vr, name) in m.layout().names().iter().enumerate() {
         let needle = format!("name=\"{name}\" valueReference=\"{vr}\"");
         assert!(xml.contains(&needle), "{needle} missing");
     }
-    assert!(xml.contains(&fmi2::Model::guid(&m)));
+    assert!(xml.contains(&fmi2::Model::description(&m).guid));
     assert!(xml.contains("canSerializeFMUstate=\"true\""));
 }
