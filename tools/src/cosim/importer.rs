@@ -1,86 +1,34 @@
 //! A minimal FMI 2.0 Co-Simulation importer: unzip a `.fmu`, read its
 //! `modelDescription.xml` with the `modeldescription` crate's reader (GUID,
 //! model identifier, variables with value reference, causality and type), load
-//! `binaries/linux64/<modelIdentifier>.so` with `libloading`, resolve the fmi2
-//! functions the master needs and call them with a proper callback struct.
+//! `binaries/linux64/<modelIdentifier>.so` through fmi-sys's dynamic binding
+//! (`fmi2::sys::Fmi2Binding`: every function typed by the standard's header, none
+//! re-declared here) and call it with the callbacks of [`fmi2::host`].
 //!
-//! The C types are declared here from the FMI 2.0 header (`fmi2TypesPlatform.h`,
-//! `fmi2FunctionTypes.h`): `fmi2Component` = `void*`, `fmi2Status`/`fmi2Integer`/
-//! `fmi2Boolean` = `int`, `fmi2ValueReference` = `unsigned int`, `fmi2Real` = `double`.
-//!
-//! The logger is variadic in C (`message` is a printf format followed by its
-//! arguments). FMUs that follow the FMI advice (ours do) pass a finished message
-//! with `%` escaped as `%%`; we declare the callback with its five fixed
-//! parameters only — on the x86-64 System V ABI a non-variadic callee reads the
-//! fixed arguments exactly as a variadic one would — and print the message with
-//! `%%` turned back into `%`.
+//! The logger of those callbacks is C-variadic, as FMI 2.0 declares it (`message` is a
+//! printf format followed by its arguments): it formats the message before this module
+//! sees it ([`LogSink`]), so an FMU that passes arguments is shown correctly and one
+//! that escapes `%` as `%%` (ours do) gets its `%` back.
 //!
 //! Each loaded FMU owns its temporary directory (removed on drop) and its
 //! library handle (opened `RTLD_LOCAL`, so the plant's and the controller's
 //! identically named `fmi2*` symbols never clash).
 
-use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::ffi::CString;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use fmi2::host::{HostCallbacks, LogRecord, MessageSink};
+use fmi2::sys;
 pub use modeldescription::{BaseType, Causality};
 use modeldescription::{ModelDescription, ReadError};
 
 use crate::output::ScratchDir;
 
-/// `fmi2Component`.
-pub type Component = *mut c_void;
-/// `fmi2Status`: 0 OK, 1 Warning, 2 Discard, 3 Error, 4 Fatal, 5 Pending.
-pub type Status = c_int;
-/// `fmi2ValueReference`.
-pub type ValueReference = c_uint;
-
-const FMI2_OK: Status = 0;
-const FMI2_WARNING: Status = 1;
-const FMI2_COSIMULATION: c_int = 1;
-const FMI2_TRUE: c_int = 1;
-const FMI2_FALSE: c_int = 0;
-
-type LoggerFn =
-    unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char);
-type AllocFn = unsafe extern "C" fn(usize, usize) -> *mut c_void;
-type FreeFn = unsafe extern "C" fn(*mut c_void);
-type StepFinishedFn = unsafe extern "C" fn(*mut c_void, Status);
-
-/// `fmi2CallbackFunctions`, field for field.
-#[repr(C)]
-struct CallbackFunctions {
-    logger: Option<LoggerFn>,
-    allocate_memory: Option<AllocFn>,
-    free_memory: Option<FreeFn>,
-    step_finished: Option<StepFinishedFn>,
-    component_environment: *mut c_void,
-}
-
-type InstantiateFn = unsafe extern "C" fn(
-    *const c_char,
-    c_int,
-    *const c_char,
-    *const c_char,
-    *const CallbackFunctions,
-    c_int,
-    c_int,
-) -> Component;
-type FreeInstanceFn = unsafe extern "C" fn(Component);
-type SetupExperimentFn = unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> Status;
-type ComponentFn = unsafe extern "C" fn(Component) -> Status;
-type GetRealFn = unsafe extern "C" fn(Component, *const ValueReference, usize, *mut f64) -> Status;
-type SetRealFn =
-    unsafe extern "C" fn(Component, *const ValueReference, usize, *const f64) -> Status;
-type GetIntegerFn =
-    unsafe extern "C" fn(Component, *const ValueReference, usize, *mut c_int) -> Status;
-type DoStepFn = unsafe extern "C" fn(Component, f64, f64, c_int) -> Status;
-
-extern "C" {
-    fn calloc(n: usize, size: usize) -> *mut c_void;
-    fn free(p: *mut c_void);
-}
+/// `fmi2Status` as the binding returns it: 0 OK, 1 Warning, 2 Discard, 3 Error, 4 Fatal,
+/// 5 Pending.
+pub type Status = sys::fmi2Status;
 
 /// Error importing or driving an FMU.
 #[derive(Debug, thiserror::Error)]
@@ -152,12 +100,12 @@ pub enum ImportError {
 
 fn status_name(s: Status) -> &'static str {
     match s {
-        0 => "fmi2OK",
-        1 => "fmi2Warning",
-        2 => "fmi2Discard",
-        3 => "fmi2Error",
-        4 => "fmi2Fatal",
-        5 => "fmi2Pending",
+        sys::fmi2Status_fmi2OK => "fmi2OK",
+        sys::fmi2Status_fmi2Warning => "fmi2Warning",
+        sys::fmi2Status_fmi2Discard => "fmi2Discard",
+        sys::fmi2Status_fmi2Error => "fmi2Error",
+        sys::fmi2Status_fmi2Fatal => "fmi2Fatal",
+        sys::fmi2Status_fmi2Pending => "fmi2Pending",
         _ => "an unknown status",
     }
 }
@@ -197,62 +145,55 @@ impl LogSink {
     }
 }
 
-unsafe fn c_str_lossy(p: *const c_char) -> String {
-    if p.is_null() {
-        String::new()
-    } else {
-        CStr::from_ptr(p).to_string_lossy().into_owned()
+impl MessageSink for LogSink {
+    fn message(&self, r: LogRecord) {
+        let line = format!(
+            "[{}] {} {}: {}",
+            r.instance,
+            status_name(r.status),
+            r.category,
+            r.message
+        );
+        if self.echo || r.status >= sys::fmi2Status_fmi2Warning {
+            eprintln!("{line}");
+        }
+        self.push(line);
     }
 }
 
-unsafe extern "C" fn logger(
-    env: *mut c_void,
-    instance: *const c_char,
-    status: Status,
-    category: *const c_char,
-    message: *const c_char,
-) {
-    // Never unwind into the FMU.
-    let _ = std::panic::catch_unwind(|| {
-        let line = format!(
-            "[{}] {} {}: {}",
-            c_str_lossy(instance),
-            status_name(status),
-            c_str_lossy(category),
-            c_str_lossy(message).replace("%%", "%")
-        );
-        let sink = env as *const LogSink;
-        let echo = sink.as_ref().is_some_and(|s| s.echo) || status >= FMI2_WARNING;
-        if echo {
-            eprintln!("{line}");
-        }
-        if let Some(s) = sink.as_ref() {
-            s.push(line);
-        }
-    });
-}
+/// The fmi2 functions the master calls (checked to exist when the FMU is opened, so
+/// the binding's calls never meet a missing symbol).
+const REQUIRED: &[&str] = &[
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2GetReal",
+    "fmi2SetReal",
+    "fmi2GetInteger",
+    "fmi2DoStep",
+];
 
-unsafe extern "C" fn allocate(n: usize, size: usize) -> *mut c_void {
-    calloc(n, size)
-}
-
-unsafe extern "C" fn release(p: *mut c_void) {
-    free(p)
-}
-
-/// The resolved fmi2 entry points the master uses.
-#[derive(Clone, Copy)]
-struct Functions {
-    instantiate: InstantiateFn,
-    free_instance: FreeInstanceFn,
-    setup_experiment: SetupExperimentFn,
-    enter_initialization_mode: ComponentFn,
-    exit_initialization_mode: ComponentFn,
-    terminate: ComponentFn,
-    get_real: GetRealFn,
-    set_real: SetRealFn,
-    get_integer: GetIntegerFn,
-    do_step: DoStepFn,
+/// The error of a missing function in `lib`, if any of [`REQUIRED`] is missing.
+fn missing_function(lib: &sys::Fmi2Binding) -> Option<(&'static str, String)> {
+    let found = [
+        lib.fmi2Instantiate.as_ref().err(),
+        lib.fmi2FreeInstance.as_ref().err(),
+        lib.fmi2SetupExperiment.as_ref().err(),
+        lib.fmi2EnterInitializationMode.as_ref().err(),
+        lib.fmi2ExitInitializationMode.as_ref().err(),
+        lib.fmi2Terminate.as_ref().err(),
+        lib.fmi2GetReal.as_ref().err(),
+        lib.fmi2SetReal.as_ref().err(),
+        lib.fmi2GetInteger.as_ref().err(),
+        lib.fmi2DoStep.as_ref().err(),
+    ];
+    REQUIRED
+        .iter()
+        .zip(found)
+        .find_map(|(name, e)| e.map(|e| (*name, e.to_string())))
 }
 
 /// An extracted `.fmu`: its model description and loaded shared library.
@@ -263,10 +204,9 @@ pub struct Fmu {
     pub md: ModelDescription,
     /// `CoSimulation/@modelIdentifier`.
     pub model_identifier: String,
-    functions: Functions,
     resource_uri: CString,
     // Field order = drop order: the library is closed before the directory goes.
-    _lib: libloading::Library,
+    lib: sys::Fmi2Binding,
     _dir: ScratchDir,
 }
 
@@ -277,19 +217,6 @@ impl std::fmt::Debug for Fmu {
             .field("model_identifier", &self.model_identifier)
             .finish_non_exhaustive()
     }
-}
-
-/// Percent-encodes a path for a `file://` URI (RFC 3986 unreserved and `/` kept).
-fn file_uri(path: &Path) -> String {
-    let mut s = String::from("file://");
-    for b in path.to_string_lossy().bytes() {
-        if b.is_ascii_alphanumeric() || b"/-._~".contains(&b) {
-            s.push(b as char);
-        } else {
-            s.push_str(&format!("%{b:02X}"));
-        }
-    }
-    s
 }
 
 impl Fmu {
@@ -334,37 +261,20 @@ impl Fmu {
             message,
         };
         // SAFETY: loading a library runs its initializers; an FMU binary is trusted
-        // code by the nature of FMI.
-        let lib = unsafe { libloading::Library::new(&so) }
+        // code by the nature of FMI. The binding types every symbol by the header.
+        let lib = unsafe { sys::Fmi2Binding::new(&so) }
             .map_err(|e| lib_err(format!("cannot load: {e}")))?;
-        macro_rules! sym {
-            ($name:literal) => {
-                // SAFETY: the symbol's type is the FMI 2.0 header's.
-                *unsafe { lib.get(concat!($name, "\0").as_bytes()) }
-                    .map_err(|e| lib_err(format!("missing function {}: {e}", $name)))?
-            };
+        if let Some((name, e)) = missing_function(&lib) {
+            return Err(lib_err(format!("missing function {name}: {e}")));
         }
-        let functions = Functions {
-            instantiate: sym!("fmi2Instantiate"),
-            free_instance: sym!("fmi2FreeInstance"),
-            setup_experiment: sym!("fmi2SetupExperiment"),
-            enter_initialization_mode: sym!("fmi2EnterInitializationMode"),
-            exit_initialization_mode: sym!("fmi2ExitInitializationMode"),
-            terminate: sym!("fmi2Terminate"),
-            get_real: sym!("fmi2GetReal"),
-            set_real: sym!("fmi2SetReal"),
-            get_integer: sym!("fmi2GetInteger"),
-            do_step: sym!("fmi2DoStep"),
-        };
-        let resource_uri = CString::new(file_uri(&dir.path().join("resources")))
+        let resource_uri = CString::new(fmi2::uri::uri_from_dir(&dir.path().join("resources")))
             .map_err(|_| lib_err("temporary path contains NUL".into()))?;
         Ok(Fmu {
             path,
             md,
             model_identifier,
-            functions,
             resource_uri,
-            _lib: lib,
+            lib,
             _dir: dir,
         })
     }
@@ -416,47 +326,44 @@ impl Fmu {
 
     /// Instantiates a Co-Simulation slave named `instance_name`.
     pub fn instantiate(&self, instance_name: &str, log: LogSink) -> Result<Slave<'_>, ImportError> {
-        let log = Box::new(log);
+        let echo = log.echo;
+        let callbacks = HostCallbacks::new(log);
         let call_err = |function, status: &'static str, log: &LogSink| ImportError::Call {
             fmu: instance_name.to_string(),
             function,
             status,
             log: format_log(log),
         };
-        let name = CString::new(instance_name)
-            .map_err(|_| call_err("fmi2Instantiate", "(instance name contains NUL)", &log))?;
+        let name = CString::new(instance_name).map_err(|_| {
+            call_err(
+                "fmi2Instantiate",
+                "(instance name contains NUL)",
+                callbacks.sink(),
+            )
+        })?;
         let guid = CString::new(self.md.guid.as_str())
-            .map_err(|_| call_err("fmi2Instantiate", "(GUID contains NUL)", &log))?;
-        let callbacks = Box::new(CallbackFunctions {
-            logger: Some(logger),
-            allocate_memory: Some(allocate),
-            free_memory: Some(release),
-            step_finished: None,
-            component_environment: &*log as *const LogSink as *mut c_void,
-        });
+            .map_err(|_| call_err("fmi2Instantiate", "(GUID contains NUL)", callbacks.sink()))?;
         // SAFETY: all pointers are valid NUL-terminated strings / a live callback
-        // struct; both stay alive (boxed in the Slave) as long as the instance.
+        // struct; the callbacks stay alive (in the Slave) as long as the instance.
         let comp = unsafe {
-            (self.functions.instantiate)(
+            self.lib.fmi2Instantiate(
                 name.as_ptr(),
-                FMI2_COSIMULATION,
+                sys::fmi2Type_fmi2CoSimulation,
                 guid.as_ptr(),
                 self.resource_uri.as_ptr(),
-                &*callbacks,
-                FMI2_FALSE,
-                if log.echo { FMI2_TRUE } else { FMI2_FALSE },
+                callbacks.functions(),
+                sys::fmi2False as sys::fmi2Boolean,
+                (if echo { sys::fmi2True } else { sys::fmi2False }) as sys::fmi2Boolean,
             )
         };
         if comp.is_null() {
-            return Err(call_err("fmi2Instantiate", "NULL", &log));
+            return Err(call_err("fmi2Instantiate", "NULL", callbacks.sink()));
         }
         Ok(Slave {
             fmu: self,
             name: instance_name.to_string(),
             comp,
-            f: self.functions,
-            _callbacks: callbacks,
-            log,
+            callbacks,
         })
     }
 }
@@ -473,37 +380,42 @@ pub struct Slave<'a> {
     /// The FMU it is an instance of.
     pub fmu: &'a Fmu,
     name: String,
-    comp: Component,
-    f: Functions,
-    _callbacks: Box<CallbackFunctions>,
-    log: Box<LogSink>,
+    comp: sys::fmi2Component,
+    callbacks: HostCallbacks<LogSink>,
 }
 
 impl Slave<'_> {
     #[inline]
     fn check(&self, function: &'static str, status: Status) -> Result<(), ImportError> {
-        if status == FMI2_OK || status == FMI2_WARNING {
+        if status == sys::fmi2Status_fmi2OK || status == sys::fmi2Status_fmi2Warning {
             Ok(())
         } else {
             Err(ImportError::Call {
                 fmu: self.name.clone(),
                 function,
                 status: status_name(status),
-                log: format_log(&self.log),
+                log: format_log(self.callbacks.sink()),
             })
         }
     }
 
+    #[inline]
+    fn lib(&self) -> &sys::Fmi2Binding {
+        &self.fmu.lib
+    }
+
     /// The instance's collected log messages.
     pub fn log(&self) -> Vec<String> {
-        self.log.messages()
+        self.callbacks.sink().messages()
     }
 
     /// fmi2SetupExperiment (no tolerance, no stop time).
     pub fn setup_experiment(&mut self, start_time: f64) -> Result<(), ImportError> {
         // SAFETY: comp is a live instance of this library.
+        let no = sys::fmi2False as sys::fmi2Boolean;
         let s = unsafe {
-            (self.f.setup_experiment)(self.comp, FMI2_FALSE, 0.0, start_time, FMI2_FALSE, 0.0)
+            self.lib()
+                .fmi2SetupExperiment(self.comp, no, 0.0, start_time, no, 0.0)
         };
         self.check("fmi2SetupExperiment", s)
     }
@@ -511,21 +423,21 @@ impl Slave<'_> {
     /// fmi2EnterInitializationMode.
     pub fn enter_initialization_mode(&mut self) -> Result<(), ImportError> {
         // SAFETY: as above.
-        let s = unsafe { (self.f.enter_initialization_mode)(self.comp) };
+        let s = unsafe { self.lib().fmi2EnterInitializationMode(self.comp) };
         self.check("fmi2EnterInitializationMode", s)
     }
 
     /// fmi2ExitInitializationMode.
     pub fn exit_initialization_mode(&mut self) -> Result<(), ImportError> {
         // SAFETY: as above.
-        let s = unsafe { (self.f.exit_initialization_mode)(self.comp) };
+        let s = unsafe { self.lib().fmi2ExitInitializationMode(self.comp) };
         self.check("fmi2ExitInitializationMode", s)
     }
 
     /// fmi2Terminate.
     pub fn terminate(&mut self) -> Result<(), ImportError> {
         // SAFETY: as above.
-        let s = unsafe { (self.f.terminate)(self.comp) };
+        let s = unsafe { self.lib().fmi2Terminate(self.comp) };
         self.check("fmi2Terminate", s)
     }
 
@@ -538,8 +450,10 @@ impl Slave<'_> {
             "get_real: vrs and values differ in length"
         );
         // SAFETY: both buffers hold vrs.len() elements.
-        let s =
-            unsafe { (self.f.get_real)(self.comp, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        let s = unsafe {
+            self.lib()
+                .fmi2GetReal(self.comp, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
         self.check("fmi2GetReal", s)
     }
 
@@ -552,7 +466,10 @@ impl Slave<'_> {
             "set_real: vrs and values differ in length"
         );
         // SAFETY: both buffers hold vrs.len() elements.
-        let s = unsafe { (self.f.set_real)(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s = unsafe {
+            self.lib()
+                .fmi2SetReal(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        };
         self.check("fmi2SetReal", s)
     }
 
@@ -569,7 +486,8 @@ impl Slave<'_> {
         }
         // SAFETY: both buffers hold vrs.len() elements.
         let s = unsafe {
-            (self.f.get_integer)(self.comp, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+            self.lib()
+                .fmi2GetInteger(self.comp, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         };
         self.check("fmi2GetInteger", s)
     }
@@ -578,7 +496,10 @@ impl Slave<'_> {
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), ImportError> {
         // SAFETY: as above.
-        let s = unsafe { (self.f.do_step)(self.comp, t, h, FMI2_TRUE) };
+        let s = unsafe {
+            self.lib()
+                .fmi2DoStep(self.comp, t, h, sys::fmi2True as sys::fmi2Boolean)
+        };
         self.check("fmi2DoStep", s)
     }
 }
@@ -587,18 +508,13 @@ impl Drop for Slave<'_> {
     fn drop(&mut self) {
         // SAFETY: comp is live and freed exactly once; the library outlives it
         // (the Slave borrows the Fmu).
-        unsafe { (self.f.free_instance)(self.comp) }
+        unsafe { self.lib().fmi2FreeInstance(self.comp) }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn uri_is_percent_encoded() {
-        assert_eq!(file_uri(Path::new("/tmp/a b/%x")), "file:///tmp/a%20b/%25x");
-    }
 
     #[test]
     fn open_errors_name_the_file() {
