@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import pathlib
+import subprocess
 
 import numpy as np
 import pytest
@@ -243,3 +244,16 @@ def test_native_master_bench_report(plant_fmu, ctrl_fmu, tmp_path):
         per / (do_step + b["exchange_seconds_per_step"]), rel=1e-12)
     assert min(b["plant_do_step_seconds"], b["controller_do_step_seconds"],
                b["exchange_seconds_per_step"]) > 0
+
+
+@pytest.mark.parametrize("step", ["6e298", "7.94e302"])
+def test_huge_step_answers_instead_of_hanging(plant_fmu, ctrl_fmu, tmp_path, step):
+    """Issue 13 item 1: `cosim --step 6e298` ran expm's squaring loop 2^31 times. Now the
+    plant refuses the step (‖[A B]·h‖₁ overflows) with fmi2Error, and cosim exits with an
+    error naming it. The 60 s timeout is a hang detector (the answer takes milliseconds)."""
+    r = subprocess.run([str(fmu_build.smartbeam_bin()), "cosim", "--plant", str(plant_fmu),
+                        "--controller", str(ctrl_fmu), "--step", step, "--duration",
+                        repr(2 * float(step)), "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0
+    assert "fmi2DoStep" in r.stderr and "too long" in r.stderr, r.stderr
