@@ -14,27 +14,13 @@ use fmu_controller_cdylib::*;
 use modeldescription::{ModelDescription, VariableType};
 use serde_json::json;
 
+#[macro_use]
+#[path = "../../../fmi2/tests/support/hardening.rs"]
+mod support;
+use support::*;
+
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const ERR: u32 = sys::fmi2Status_fmi2Error;
-
-/// A unique scratch directory (with a space in its name), removed on drop.
-struct TempDir(std::path::PathBuf);
-
-impl TempDir {
-    fn new() -> Self {
-        static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let p = std::env::temp_dir().join(format!("sb-ctl-hard-{}-{k} x", std::process::id()));
-        std::fs::create_dir_all(&p).unwrap();
-        TempDir(p)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// A controller.json document; `extra` goes into the provenance.
 fn controller_json(
@@ -96,7 +82,7 @@ struct Ctl {
 
 impl Ctl {
     fn new(json: &str) -> Ctl {
-        let dir = TempDir::new();
+        let dir = TempDir::new("sb-ctl-hard");
         std::fs::write(dir.0.join("controller.json"), json).unwrap();
         let uri = CString::new(fmi2::uri::uri_from_dir(&dir.0)).unwrap();
         let md = description(&uri);
@@ -225,54 +211,8 @@ fn empty_calls_are_ok_and_change_nothing() {
     assert_eq!(k.step(0.0, 0.01), OK);
     let before = (k.get("u[1]").1.to_bits(), k.count());
     unsafe {
-        assert_eq!(
-            fmi2GetReal(k.c, std::ptr::null(), 0, std::ptr::null_mut()),
-            OK,
-            "{}",
-            k.last_error()
-        );
-        assert_eq!(
-            fmi2GetInteger(k.c, std::ptr::null(), 0, std::ptr::null_mut()),
-            OK,
-            "{}",
-            k.last_error()
-        );
-        assert_eq!(
-            fmi2GetBoolean(k.c, std::ptr::null(), 0, std::ptr::null_mut()),
-            OK,
-            "{}",
-            k.last_error()
-        );
-        assert_eq!(
-            fmi2GetString(k.c, std::ptr::null(), 0, std::ptr::null_mut()),
-            OK,
-            "{}",
-            k.last_error()
-        );
-        assert_eq!(
-            fmi2SetReal(k.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            k.last_error()
-        );
-        assert_eq!(
-            fmi2SetInteger(k.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            k.last_error()
-        );
-        assert_eq!(
-            fmi2SetBoolean(k.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            k.last_error()
-        );
-        assert_eq!(
-            fmi2SetString(k.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            k.last_error()
-        );
+        assert_empty_calls_ok!(get, k.c, k.last_error());
+        assert_empty_calls_ok!(set, k.c, k.last_error());
     }
     assert_eq!((k.get("u[1]").1.to_bits(), k.count()), before);
     assert_eq!(k.step(0.01, 0.01), OK);
@@ -339,22 +279,6 @@ fn the_largest_double_as_input_never_gives_nan_with_ok() {
         }
         t += 0.01;
     }
-}
-
-/// Serialized state bytes with the time replaced by `time` and a valid checksum, as a
-/// forger would write them (layout: `fmi2::serial`): the FMU's own writer refuses to
-/// write a non-finite time, so only its reader can be tested with one.
-fn with_time(bytes: &[u8], guid: &str, time: f64) -> Vec<u8> {
-    use sha2::Digest;
-    let (header, _) = fmi2::serial::decode(bytes, guid).expect("a valid state");
-    assert!(header.time.is_finite());
-    let g = guid.len();
-    let mut b = bytes.to_vec();
-    b[20 + g..28 + g].copy_from_slice(&time.to_bits().to_le_bytes());
-    let n = b.len() - 32;
-    let sum = sha2::Sha256::digest(&b[..n]);
-    b[n..].copy_from_slice(&sum);
-    b
 }
 
 /// Item 5: a serialized state whose time is NaN or ±inf is refused.

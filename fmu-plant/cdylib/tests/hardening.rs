@@ -13,27 +13,13 @@ use fmi2::sys;
 use fmu_plant_cdylib::*;
 use modeldescription::{Causality, ModelDescription};
 
+#[macro_use]
+#[path = "../../../fmi2/tests/support/hardening.rs"]
+mod support;
+use support::*;
+
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const ERR: u32 = sys::fmi2Status_fmi2Error;
-
-/// A unique scratch directory (with a space in its name), removed on drop.
-struct TempDir(std::path::PathBuf);
-
-impl TempDir {
-    fn new() -> Self {
-        static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let p = std::env::temp_dir().join(format!("sb-plant-hard-{}-{k} x", std::process::id()));
-        std::fs::create_dir_all(&p).unwrap();
-        TempDir(p)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// The description the library itself reports for these resources (the packaging hook).
 fn description(uri: &CString) -> Result<ModelDescription, String> {
@@ -59,7 +45,7 @@ struct Plant {
 impl Plant {
     /// Instantiates the plant for `beam_toml` (the resources' beam.toml).
     fn try_new(beam_toml: &str) -> Result<Plant, String> {
-        let dir = TempDir::new();
+        let dir = TempDir::new("sb-plant-hard");
         std::fs::write(dir.0.join("beam.toml"), beam_toml).unwrap();
         let uri = CString::new(fmi2::uri::uri_from_dir(&dir.0)).unwrap();
         let md = description(&uri);
@@ -175,26 +161,6 @@ impl Drop for Plant {
     }
 }
 
-/// Serialized state bytes with the time replaced by `time` and a valid checksum, as a
-/// forger would write them (layout: `fmi2::serial`): the FMU's own writer refuses to
-/// write a non-finite time, so only its reader can be tested with one.
-fn with_time(bytes: &[u8], guid: &str, time: f64) -> Vec<u8> {
-    use sha2::Digest;
-    let (header, _) = fmi2::serial::decode(bytes, guid).expect("a valid state");
-    assert!(header.time.is_finite());
-    let g = guid.len();
-    let mut b = bytes.to_vec();
-    b[20 + g..28 + g].copy_from_slice(&time.to_bits().to_le_bytes());
-    let n = b.len() - 32;
-    let sum = sha2::Sha256::digest(&b[..n]);
-    b[n..].copy_from_slice(&sum);
-    b
-}
-
-fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
-
 /// Item 1: fmi2DoStep answers for the step sizes that used to run away in expm's
 /// scaling-and-squaring (‖A h‖₁ overflowed to inf → 2³¹ squarings). 60 s is a hang
 /// detector, not a speed target (the answer takes milliseconds).
@@ -232,30 +198,7 @@ fn huge_finite_steps_get_an_answer() {
 fn empty_calls_are_ok_and_change_nothing() {
     let p = Plant::new();
     unsafe {
-        assert_eq!(
-            fmi2SetReal(p.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2SetInteger(p.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2SetBoolean(p.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2SetString(p.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            p.last_error()
-        );
+        assert_empty_calls_ok!(set, p.c, p.last_error());
         assert_eq!(fmi2SetupExperiment(p.c, 0, 0.0, 0.0, 0, 0.0), OK);
         assert_eq!(fmi2EnterInitializationMode(p.c), OK);
         assert_eq!(fmi2ExitInitializationMode(p.c), OK);
@@ -270,54 +213,8 @@ fn empty_calls_are_ok_and_change_nothing() {
     let (s, before) = p.get(&all);
     assert_eq!(s, OK);
     unsafe {
-        assert_eq!(
-            fmi2GetReal(p.c, std::ptr::null(), 0, std::ptr::null_mut()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2GetInteger(p.c, std::ptr::null(), 0, std::ptr::null_mut()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2GetBoolean(p.c, std::ptr::null(), 0, std::ptr::null_mut()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2GetString(p.c, std::ptr::null(), 0, std::ptr::null_mut()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2SetReal(p.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2SetInteger(p.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2SetBoolean(p.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            p.last_error()
-        );
-        assert_eq!(
-            fmi2SetString(p.c, std::ptr::null(), 0, std::ptr::null()),
-            OK,
-            "{}",
-            p.last_error()
-        );
+        assert_empty_calls_ok!(get, p.c, p.last_error());
+        assert_empty_calls_ok!(set, p.c, p.last_error());
     }
     let (s, after) = p.get(&all);
     assert_eq!(s, OK);
