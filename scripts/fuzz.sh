@@ -16,5 +16,9 @@ trap 'rm -rf "$work"' EXIT
 "$SMARTBEAM_BUILD_DIR/smartbeam" export plant --out "$work" >&2
 "$SMARTBEAM_BUILD_DIR/smartbeam" export controller \
     --controller "$SMARTBEAM_ROOT/fmi2/fuzz/controller.json" --out "$work" >&2
-"$SMARTBEAM_BUILD_DIR/smartbeam-fuzz" --fmu "$work/SmartBeamPlant.fmu" \
-    --fmu "$work/SmartBeamController.fmu" --trials "$trials" --seed "$seed"
+# Every archive the two exports wrote (the file names are the FMUs' identities').
+fmu_args=()
+for f in "$work"/*.fmu; do
+    fmu_args+=(--fmu "$f")
+done
+"$SMARTBEAM_BUILD_DIR/smartbeam-fuzz" "${fmu_args[@]}" --trials "$trials" --seed "$seed"

@@ -29,13 +29,15 @@ BATCH_TIMEOUT = 30
 
 
 def test_fuzz_both_fmus(tmp_path):
-    plant = fmu_build.export_plant(tmp_path)
+    fmu_build.export_plant(tmp_path)
     fmu_build.run_smartbeam("export", "controller", "--controller",
                             str(ROOT / "fmi2" / "fuzz" / "controller.json"), "--out",
                             str(tmp_path))
-    controller = tmp_path / "SmartBeamController.fmu"
-    r = subprocess.run([str(BUILD_DIR / "smartbeam-fuzz"), "--fmu", str(plant), "--fmu",
-                        str(controller), "--trials", str(TRIALS), "--seed", "1",
+    fmus = sorted(tmp_path.glob("*.fmu"))
+    assert len(fmus) == 2, fmus
+    r = subprocess.run([str(BUILD_DIR / "smartbeam-fuzz"),
+                        *(a for f in fmus for a in ("--fmu", str(f))),
+                        "--trials", str(TRIALS), "--seed", "1",
                         "--timeout", str(BATCH_TIMEOUT)],
                        capture_output=True, text=True, timeout=300)
     lines = r.stdout.strip().splitlines()
