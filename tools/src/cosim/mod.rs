@@ -26,6 +26,7 @@
 //! p = ½ ρ_air C_u V|V| ([`crate::wind::WindSeries::pressure`]).
 
 pub mod importer;
+pub mod summary;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -315,16 +316,38 @@ pub fn exchange_only_seconds(spec: &CosimSpec) -> Result<f64, CosimError> {
     Ok(r.loop_seconds / r.rows.max(1) as f64)
 }
 
+/// [`run`] on FMUs that are already open (`spec.plant` / `spec.controller` only name
+/// them in errors): a caller running many co-simulations of the same FMUs (a sweep
+/// worker) unzips and loads each library once. Each call instantiates afresh, so runs
+/// are independent.
+pub fn run_opened(
+    plant: &Fmu,
+    controller: Option<&Fmu>,
+    spec: &CosimSpec,
+) -> Result<CosimResult, CosimError> {
+    run_instances(plant, controller, spec, true)
+}
+
 /// The loop of [`run`]; `step_fmus = false` skips the doStep calls (timing only).
 fn run_loop(spec: &CosimSpec, step_fmus: bool) -> Result<CosimResult, CosimError> {
-    let n_steps = spec.n_steps()?;
     let plant_fmu = Fmu::open(&spec.plant)?;
     let ctrl_fmu = spec.controller.as_ref().map(Fmu::open).transpose()?;
+    run_instances(&plant_fmu, ctrl_fmu.as_ref(), spec, step_fmus)
+}
+
+/// Instantiates the opened FMUs and runs the loop of [`run`].
+fn run_instances(
+    plant_fmu: &Fmu,
+    ctrl_fmu: Option<&Fmu>,
+    spec: &CosimSpec,
+    step_fmus: bool,
+) -> Result<CosimResult, CosimError> {
+    let n_steps = spec.n_steps()?;
 
     let sink = || LogSink::new(spec.verbose);
     let mut plant = plant_fmu.instantiate("plant", sink())?;
     start(&mut plant, spec.start_time, &spec.plant_start)?;
-    let mut ctrl = match &ctrl_fmu {
+    let mut ctrl = match ctrl_fmu {
         Some(f) => {
             let mut c = f.instantiate("controller", sink())?;
             start(&mut c, spec.start_time, &spec.controller_start)?;
@@ -359,7 +382,8 @@ fn run_loop(spec: &CosimSpec, step_fmus: bool) -> Result<CosimResult, CosimError
     let mut columns = vec!["time".to_string(), "p_wind".to_string()];
     columns.extend(plant_out.iter().map(|(n, _)| n.clone()));
     let mut cio = None;
-    if let (Some(f), Some(cpath)) = (&ctrl_fmu, &spec.controller) {
+    if let Some(f) = ctrl_fmu {
+        let cpath = spec.controller.clone().unwrap_or_else(|| f.path.clone());
         let mismatch = |message: String| CosimError::Mismatch {
             plant: spec.plant.clone(),
             controller: cpath.clone(),

@@ -50,6 +50,14 @@ pub fn ramp_factor(t: f64, ramp: f64) -> f64 {
     }
 }
 
+/// Fades the pressure series in with [`ramp_factor`] over `ramp` seconds.
+pub fn apply_ramp(p: &mut cosim::WindPressure, ramp: f64) {
+    let dt = p.dt;
+    for (k, v) in p.pressure.iter_mut().enumerate() {
+        *v *= ramp_factor(k as f64 * dt, ramp);
+    }
+}
+
 /// The demo's numbers (also in `demo_summary.json` and the report).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct DemoSummary {
@@ -202,10 +210,7 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     let wind = crate::wind::load(&cfg.wind)?;
     wind.write_csv(&out.join("wind.csv"), &cfg.wind)?;
     let mut wind_series = cosim::WindPressure::from_speed(&wind, &cfg.wind);
-    let dt_w = wind_series.dt;
-    for (k, p) in wind_series.pressure.iter_mut().enumerate() {
-        *p *= ramp_factor(k as f64 * dt_w, opts.ramp);
-    }
+    apply_ramp(&mut wind_series, opts.ramp);
     let pressure = wind_series.pressure.clone();
     let h = cfg.simulation.step;
     let duration = opts
