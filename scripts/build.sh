@@ -11,9 +11,22 @@ SMARTBEAM_GLIBC="2.17"
 SMARTBEAM_BUILD_DIR="$SMARTBEAM_ROOT/target/$SMARTBEAM_TARGET/release"
 export SMARTBEAM_TARGET SMARTBEAM_GLIBC SMARTBEAM_BUILD_DIR
 
-# Runs `cargo zigbuild ARGS… --release --target <triple>.<glibc>`: `smartbeam_cargo build
-# --workspace` is the product build, `smartbeam_cargo test --workspace` the tests, and
-# both share one target directory and one set of compiled dependencies.
+# The Python package (python/, PyO3 + maturin) is one more crate of the same graph. Its
+# extension is compiled by maturin (smartbeam_python_package), the rest by cargo; both see
+# the same pyo3 settings (exported here, equal to what maturin hands its cargo), so the
+# pyo3 build script gives one answer and nothing is compiled twice. Without them, or with
+# smartbeam-python left out of a cargo invocation, cargo would unify different features
+# (pyo3's macros need more of syn) and build a second copy of every dependency.
+PYO3_PYTHON="$VENV/bin/python"
+PYO3_BUILD_EXTENSION_MODULE=1
+PYO3_ENVIRONMENT_SIGNATURE="$("$PYO3_PYTHON" -c 'import platform, struct, sys; print("%s-%d.%d-%dbit" % (platform.python_implementation().lower(), sys.version_info[0], sys.version_info[1], 8 * struct.calcsize("P")))')"
+# maturin writes the interpreter's description there before it compiles.
+PYO3_CONFIG_FILE="$SMARTBEAM_ROOT/target/maturin/pyo3-config-$SMARTBEAM_TARGET-$("$PYO3_PYTHON" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")')-abi3.txt"
+export PYO3_PYTHON PYO3_BUILD_EXTENSION_MODULE PYO3_ENVIRONMENT_SIGNATURE PYO3_CONFIG_FILE
+
+# Runs `cargo zigbuild ARGS… --release --target <triple>.<glibc>`: smartbeam_build is the
+# product build, `smartbeam_cargo test --workspace` the tests; both share one target
+# directory and one set of compiled dependencies.
 smartbeam_cargo() {
     local sub="$1"
     shift
@@ -29,6 +42,28 @@ smartbeam_cargo() {
             --target "$SMARTBEAM_TARGET.$SMARTBEAM_GLIBC" "$@")
 }
 
+# The product build: the Python package first (maturin writes the pyo3 configuration the
+# workspace build then reads), then the binary and both FMU libraries.
 smartbeam_build() {
+    smartbeam_python_package
     smartbeam_cargo build --workspace
+}
+
+# Builds the Python package `smartbeam` as a wheel in target/wheels and installs it into
+# the venv unless that wheel is installed already. maturin's cargo is
+# scripts/maturin-cargo, which hands `cargo rustc` to cargo-zigbuild exactly as
+# smartbeam_cargo does (a plain `maturin build --zig` would rebuild every dependency).
+smartbeam_python_package() {
+    local wheels="$SMARTBEAM_ROOT/target/wheels" whl stamp
+    (cd "$SMARTBEAM_ROOT/python" &&
+        CARGO="$SMARTBEAM_ROOT/scripts/maturin-cargo" maturin build --release \
+            --target "$SMARTBEAM_TARGET" --compatibility manylinux2014 \
+            --interpreter "$VENV/bin/python" --out "$wheels" >&2)
+    whl="$(ls -t "$wheels"/smartbeam-*.whl | head -n 1)"
+    stamp="$VENV/.smartbeam-wheel"
+    if [ ! -f "$stamp" ] || ! cmp -s "$whl" "$stamp"; then
+        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
+            --force-reinstall --no-deps "$whl" >&2
+        cp "$whl" "$stamp"
+    fi
 }

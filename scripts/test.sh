@@ -10,7 +10,7 @@ smartbeam_requirements "$SMARTBEAM_ROOT/scripts/requirements.txt"
 cd "$SMARTBEAM_ROOT"
 t0=$SECONDS
 phase() { echo "[test] $1 ($((SECONDS - t0)) s so far)" >&2; }
-phase "build (one cargo invocation: smartbeam + both FMU libraries)"
+phase "build (smartbeam, both FMU libraries, the Python package: one dependency graph)"
 smartbeam_build
 phase "cargo test --workspace"
 smartbeam_cargo test --workspace --no-fail-fast
