@@ -10,7 +10,10 @@
 #[macro_export]
 macro_rules! export_fmu2 {
     ($model:ty) => {
-        #[allow(non_snake_case, clippy::missing_safety_doc, unsafe_op_in_unsafe_fn)]
+        // The FMI names are the standard's (non_snake_case). Each function's safety
+        // contract is FMI 2.0's for its C namesake; the `unsafe` block around each body
+        // hands the importer's pointers to the `abi` function, which checks them.
+        #[allow(non_snake_case, clippy::missing_safety_doc)]
         mod __fmi2_export {
             use super::*;
             use ::std::ffi::{c_char, c_int};
@@ -27,14 +30,18 @@ macro_rules! export_fmu2 {
                 "export_fmu2!: this crate's name differs from the model's IDENTITY.cdylib_crate"
             );
 
+            /// `fmi2GetTypesPlatform`: returns "default", the FMI 2.0 types platform this library
+            /// uses.
             #[no_mangle]
             pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
                 abi::get_types_platform()
             }
+            /// `fmi2GetVersion`: returns "2.0", the FMI version this library implements.
             #[no_mangle]
             pub extern "C" fn fmi2GetVersion() -> *const c_char {
                 abi::get_version()
             }
+            /// `fmi2SetDebugLogging`: switches log categories on or off.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetDebugLogging(
                 c: sys::fmi2Component,
@@ -42,8 +49,9 @@ macro_rules! export_fmu2 {
                 n: usize,
                 cats: *const sys::fmi2String,
             ) -> sys::fmi2Status {
-                abi::set_debug_logging::<M>(c, on, n, cats)
+                unsafe { abi::set_debug_logging::<M>(c, on, n, cats) }
             }
+            /// `fmi2Instantiate`: creates an instance, checking the GUID and reading resources.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Instantiate(
                 name: sys::fmi2String,
@@ -54,12 +62,14 @@ macro_rules! export_fmu2 {
                 visible: sys::fmi2Boolean,
                 logging_on: sys::fmi2Boolean,
             ) -> sys::fmi2Component {
-                abi::instantiate::<M>(name, ty, guid, res, f, visible, logging_on)
+                unsafe { abi::instantiate::<M>(name, ty, guid, res, f, visible, logging_on) }
             }
+            /// `fmi2FreeInstance`: releases the instance and everything it owns.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: sys::fmi2Component) {
-                abi::free_instance::<M>(c)
+                unsafe { abi::free_instance::<M>(c) }
             }
+            /// `fmi2SetupExperiment`: sets the start time, stop time and tolerance.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetupExperiment(
                 c: sys::fmi2Component,
@@ -69,28 +79,34 @@ macro_rules! export_fmu2 {
                 stop_def: sys::fmi2Boolean,
                 stop: f64,
             ) -> sys::fmi2Status {
-                abi::setup_experiment::<M>(c, tol_def, tol, start, stop_def, stop)
+                unsafe { abi::setup_experiment::<M>(c, tol_def, tol, start, stop_def, stop) }
             }
+            /// `fmi2EnterInitializationMode`: starts initialization (parameters still settable).
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(
                 c: sys::fmi2Component,
             ) -> sys::fmi2Status {
-                abi::enter_initialization_mode::<M>(c)
+                unsafe { abi::enter_initialization_mode::<M>(c) }
             }
+            /// `fmi2ExitInitializationMode`: ends initialization: the model is built and ready to
+            /// step.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(
                 c: sys::fmi2Component,
             ) -> sys::fmi2Status {
-                abi::exit_initialization_mode::<M>(c)
+                unsafe { abi::exit_initialization_mode::<M>(c) }
             }
+            /// `fmi2Terminate`: ends the simulation run; values can still be read.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: sys::fmi2Component) -> sys::fmi2Status {
-                abi::terminate::<M>(c)
+                unsafe { abi::terminate::<M>(c) }
             }
+            /// `fmi2Reset`: returns the instance to the state right after instantiation.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: sys::fmi2Component) -> sys::fmi2Status {
-                abi::reset::<M>(c)
+                unsafe { abi::reset::<M>(c) }
             }
+            /// `fmi2GetReal`: reads Real variables by value reference.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetReal(
                 c: sys::fmi2Component,
@@ -98,8 +114,9 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *mut f64,
             ) -> sys::fmi2Status {
-                abi::get::<M, abi::Real>(c, vr, n, v)
+                unsafe { abi::get::<M, abi::Real>(c, vr, n, v) }
             }
+            /// `fmi2GetInteger`: reads Integer variables by value reference.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetInteger(
                 c: sys::fmi2Component,
@@ -107,8 +124,9 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *mut c_int,
             ) -> sys::fmi2Status {
-                abi::get::<M, abi::Integer>(c, vr, n, v)
+                unsafe { abi::get::<M, abi::Integer>(c, vr, n, v) }
             }
+            /// `fmi2GetBoolean`: reads Boolean variables by value reference.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBoolean(
                 c: sys::fmi2Component,
@@ -116,8 +134,9 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *mut c_int,
             ) -> sys::fmi2Status {
-                abi::get::<M, abi::Boolean>(c, vr, n, v)
+                unsafe { abi::get::<M, abi::Boolean>(c, vr, n, v) }
             }
+            /// `fmi2GetString`: reads String variables by value reference.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetString(
                 c: sys::fmi2Component,
@@ -125,8 +144,9 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *mut sys::fmi2String,
             ) -> sys::fmi2Status {
-                abi::get::<M, abi::Str>(c, vr, n, v)
+                unsafe { abi::get::<M, abi::Str>(c, vr, n, v) }
             }
+            /// `fmi2SetReal`: writes Real inputs or parameters by value reference.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetReal(
                 c: sys::fmi2Component,
@@ -134,8 +154,9 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *const f64,
             ) -> sys::fmi2Status {
-                abi::set::<M, abi::Real>(c, vr, n, v)
+                unsafe { abi::set::<M, abi::Real>(c, vr, n, v) }
             }
+            /// `fmi2SetInteger`: writes Integer inputs or parameters by value reference.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetInteger(
                 c: sys::fmi2Component,
@@ -143,8 +164,9 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *const c_int,
             ) -> sys::fmi2Status {
-                abi::set::<M, abi::Integer>(c, vr, n, v)
+                unsafe { abi::set::<M, abi::Integer>(c, vr, n, v) }
             }
+            /// `fmi2SetBoolean`: writes Boolean inputs or parameters by value reference.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetBoolean(
                 c: sys::fmi2Component,
@@ -152,8 +174,9 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *const c_int,
             ) -> sys::fmi2Status {
-                abi::set::<M, abi::Boolean>(c, vr, n, v)
+                unsafe { abi::set::<M, abi::Boolean>(c, vr, n, v) }
             }
+            /// `fmi2SetString`: writes String inputs or parameters by value reference.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetString(
                 c: sys::fmi2Component,
@@ -161,37 +184,42 @@ macro_rules! export_fmu2 {
                 n: usize,
                 v: *const sys::fmi2String,
             ) -> sys::fmi2Status {
-                abi::set::<M, abi::Str>(c, vr, n, v)
+                unsafe { abi::set::<M, abi::Str>(c, vr, n, v) }
             }
+            /// `fmi2GetFMUstate`: takes a snapshot of the instance's state.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetFMUstate(
                 c: sys::fmi2Component,
                 s: *mut sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                abi::get_fmu_state::<M>(c, s)
+                unsafe { abi::get_fmu_state::<M>(c, s) }
             }
+            /// `fmi2SetFMUstate`: restores a snapshot taken by fmi2GetFMUstate.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetFMUstate(
                 c: sys::fmi2Component,
                 s: sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                abi::set_fmu_state::<M>(c, s)
+                unsafe { abi::set_fmu_state::<M>(c, s) }
             }
+            /// `fmi2FreeFMUstate`: releases a snapshot.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeFMUstate(
                 c: sys::fmi2Component,
                 s: *mut sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                abi::free_fmu_state::<M>(c, s)
+                unsafe { abi::free_fmu_state::<M>(c, s) }
             }
+            /// `fmi2SerializedFMUstateSize`: the byte size of a snapshot's serialized form.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
                 c: sys::fmi2Component,
                 s: sys::fmi2FMUstate,
                 size: *mut usize,
             ) -> sys::fmi2Status {
-                abi::serialized_fmu_state_size::<M>(c, s, size)
+                unsafe { abi::serialized_fmu_state_size::<M>(c, s, size) }
             }
+            /// `fmi2SerializeFMUstate`: writes a snapshot into the importer's byte buffer.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializeFMUstate(
                 c: sys::fmi2Component,
@@ -199,8 +227,9 @@ macro_rules! export_fmu2 {
                 b: *mut sys::fmi2Byte,
                 size: usize,
             ) -> sys::fmi2Status {
-                abi::serialize_fmu_state::<M>(c, s, b, size)
+                unsafe { abi::serialize_fmu_state::<M>(c, s, b, size) }
             }
+            /// `fmi2DeSerializeFMUstate`: rebuilds a snapshot from serialized bytes.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 c: sys::fmi2Component,
@@ -208,8 +237,9 @@ macro_rules! export_fmu2 {
                 size: usize,
                 s: *mut sys::fmi2FMUstate,
             ) -> sys::fmi2Status {
-                abi::deserialize_fmu_state::<M>(c, b, size, s)
+                unsafe { abi::deserialize_fmu_state::<M>(c, b, size, s) }
             }
+            /// `fmi2GetDirectionalDerivative`: unsupported: logs and returns fmi2Error.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: sys::fmi2Component,
@@ -220,12 +250,15 @@ macro_rules! export_fmu2 {
                 _dk: *const f64,
                 _du: *mut f64,
             ) -> sys::fmi2Status {
-                abi::unsupported::<M>(
-                    c,
-                    Func::GetDirectionalDerivative,
-                    "providesDirectionalDerivative=false",
-                )
+                unsafe {
+                    abi::unsupported::<M>(
+                        c,
+                        Func::GetDirectionalDerivative,
+                        "providesDirectionalDerivative=false",
+                    )
+                }
             }
+            /// `fmi2SetRealInputDerivatives`: unsupported (inputs are held over a step): fmi2Error.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: sys::fmi2Component,
@@ -234,12 +267,15 @@ macro_rules! export_fmu2 {
                 _o: *const c_int,
                 _v: *const f64,
             ) -> sys::fmi2Status {
-                abi::unsupported::<M>(
-                    c,
-                    Func::SetRealInputDerivatives,
-                    "canInterpolateInputs=false (inputs are held constant over a step)",
-                )
+                unsafe {
+                    abi::unsupported::<M>(
+                        c,
+                        Func::SetRealInputDerivatives,
+                        "canInterpolateInputs=false (inputs are held constant over a step)",
+                    )
+                }
             }
+            /// `fmi2GetRealOutputDerivatives`: unsupported (no output derivatives): fmi2Error.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
                 c: sys::fmi2Component,
@@ -248,12 +284,15 @@ macro_rules! export_fmu2 {
                 _o: *const c_int,
                 _v: *mut f64,
             ) -> sys::fmi2Status {
-                abi::unsupported::<M>(
-                    c,
-                    Func::GetRealOutputDerivatives,
-                    "maxOutputDerivativeOrder=0",
-                )
+                unsafe {
+                    abi::unsupported::<M>(
+                        c,
+                        Func::GetRealOutputDerivatives,
+                        "maxOutputDerivativeOrder=0",
+                    )
+                }
             }
+            /// `fmi2DoStep`: advances the slave by one communication step.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DoStep(
                 c: sys::fmi2Component,
@@ -261,51 +300,58 @@ macro_rules! export_fmu2 {
                 h: f64,
                 no_prior: sys::fmi2Boolean,
             ) -> sys::fmi2Status {
-                abi::do_step::<M>(c, t, h, no_prior)
+                unsafe { abi::do_step::<M>(c, t, h, no_prior) }
             }
+            /// `fmi2CancelStep`: cancels an asynchronous step (steps are synchronous).
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CancelStep(c: sys::fmi2Component) -> sys::fmi2Status {
-                abi::cancel_step::<M>(c)
+                unsafe { abi::cancel_step::<M>(c) }
             }
+            /// `fmi2GetStatus`: queries the status of an asynchronous step.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStatus(
                 c: sys::fmi2Component,
                 k: sys::fmi2StatusKind,
                 v: *mut sys::fmi2Status,
             ) -> sys::fmi2Status {
-                abi::get_status::<M>(c, k, v)
+                unsafe { abi::get_status::<M>(c, k, v) }
             }
+            /// `fmi2GetRealStatus`: queries a Real status value (the last successful time).
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealStatus(
                 c: sys::fmi2Component,
                 k: sys::fmi2StatusKind,
                 v: *mut f64,
             ) -> sys::fmi2Status {
-                abi::get_real_status::<M>(c, k, v)
+                unsafe { abi::get_real_status::<M>(c, k, v) }
             }
+            /// `fmi2GetIntegerStatus`: queries an Integer status value.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetIntegerStatus(
                 c: sys::fmi2Component,
                 k: sys::fmi2StatusKind,
                 v: *mut c_int,
             ) -> sys::fmi2Status {
-                abi::get_integer_status::<M>(c, k, v)
+                unsafe { abi::get_integer_status::<M>(c, k, v) }
             }
+            /// `fmi2GetBooleanStatus`: queries a Boolean status value (whether the slave
+            /// terminated).
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
                 c: sys::fmi2Component,
                 k: sys::fmi2StatusKind,
                 v: *mut c_int,
             ) -> sys::fmi2Status {
-                abi::get_boolean_status::<M>(c, k, v)
+                unsafe { abi::get_boolean_status::<M>(c, k, v) }
             }
+            /// `fmi2GetStringStatus`: queries a String status value.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStringStatus(
                 c: sys::fmi2Component,
                 k: sys::fmi2StatusKind,
                 v: *mut sys::fmi2String,
             ) -> sys::fmi2Status {
-                abi::get_string_status::<M>(c, k, v)
+                unsafe { abi::get_string_status::<M>(c, k, v) }
             }
             /// Packaging hook (not FMI): modelDescription.xml for the given resources.
             #[no_mangle]
@@ -313,12 +359,12 @@ macro_rules! export_fmu2 {
                 res: *const c_char,
                 out: *mut *mut c_char,
             ) -> c_int {
-                abi::model_description_hook::<M>(res, out)
+                unsafe { abi::model_description_hook::<M>(res, out) }
             }
             /// Frees a string from `smartbeam_fmu_model_description`.
             #[no_mangle]
             pub unsafe extern "C" fn smartbeam_fmu_free_string(s: *mut c_char) {
-                abi::free_string(s)
+                unsafe { abi::free_string(s) }
             }
 
             // Compile-time signature check against the standard's header (via fmi-sys).

@@ -27,13 +27,18 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
 /// One declared log category.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(usize)]
-#[allow(missing_docs)]
 pub enum Category {
+    /// `logEvents`: initialization, rebuilds, resets and state changes of the model.
     Events = 0,
+    /// `logStatusWarning`: why a call returned fmi2Warning.
     StatusWarning = 1,
+    /// `logStatusDiscard`: why a call returned fmi2Discard.
     StatusDiscard = 2,
+    /// `logStatusError`: why a call returned fmi2Error (on even with logging off).
     StatusError = 3,
+    /// `logStatusFatal`: why a call returned fmi2Fatal (on even with logging off).
     StatusFatal = 4,
+    /// `logCalls`: a trace of every FMI function call, for debugging an importer.
     Calls = 5,
 }
 

@@ -88,38 +88,68 @@ const FAT: u32 = State::Fatal.bit();
 
 /// Every FMI 2.0 function that takes an instance, with its allowed-state mask.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[allow(missing_docs)]
 pub enum Func {
+    /// `fmi2SetDebugLogging`: switches log categories on or off.
     SetDebugLogging,
+    /// `fmi2FreeInstance`: releases the instance and everything it owns.
     FreeInstance,
+    /// `fmi2SetupExperiment`: sets the start time, stop time and tolerance before initialization.
     SetupExperiment,
+    /// `fmi2EnterInitializationMode`: starts initialization (parameters still settable).
     EnterInitializationMode,
+    /// `fmi2ExitInitializationMode`: ends initialization: the model is built and ready to step.
     ExitInitializationMode,
+    /// `fmi2Terminate`: ends the simulation run; values can still be read.
     Terminate,
+    /// `fmi2Reset`: returns the instance to the state right after instantiation.
     Reset,
+    /// `fmi2GetReal`: reads Real variables by value reference.
     GetReal,
+    /// `fmi2GetInteger`: reads Integer variables by value reference.
     GetInteger,
+    /// `fmi2GetBoolean`: reads Boolean variables by value reference.
     GetBoolean,
+    /// `fmi2GetString`: reads String variables by value reference.
     GetString,
+    /// `fmi2SetReal`: writes Real inputs or parameters by value reference.
     SetReal,
+    /// `fmi2SetInteger`: writes Integer inputs or parameters by value reference.
     SetInteger,
+    /// `fmi2SetBoolean`: writes Boolean inputs or parameters by value reference.
     SetBoolean,
+    /// `fmi2SetString`: writes String inputs or parameters by value reference.
     SetString,
+    /// `fmi2GetFMUstate`: takes a snapshot of the instance's state.
     GetFMUstate,
+    /// `fmi2SetFMUstate`: restores a snapshot taken by fmi2GetFMUstate.
     SetFMUstate,
+    /// `fmi2FreeFMUstate`: releases a snapshot.
     FreeFMUstate,
+    /// `fmi2SerializedFMUstateSize`: the byte size of a snapshot's serialized form.
     SerializedFMUstateSize,
+    /// `fmi2SerializeFMUstate`: writes a snapshot into the importer's byte buffer.
     SerializeFMUstate,
+    /// `fmi2DeSerializeFMUstate`: rebuilds a snapshot from serialized bytes.
     DeSerializeFMUstate,
+    /// `fmi2GetDirectionalDerivative`: partial derivatives (unsupported: fmi2Error).
     GetDirectionalDerivative,
+    /// `fmi2SetRealInputDerivatives`: input derivatives for interpolation (unsupported).
     SetRealInputDerivatives,
+    /// `fmi2GetRealOutputDerivatives`: output derivatives for extrapolation (unsupported).
     GetRealOutputDerivatives,
+    /// `fmi2DoStep`: advances the slave by one communication step.
     DoStep,
+    /// `fmi2CancelStep`: cancels an asynchronous step (steps are synchronous: never in progress).
     CancelStep,
+    /// `fmi2GetStatus`: queries the status of an asynchronous step.
     GetStatus,
+    /// `fmi2GetRealStatus`: queries a Real status value (e.g. the last successful time).
     GetRealStatus,
+    /// `fmi2GetIntegerStatus`: queries an Integer status value.
     GetIntegerStatus,
+    /// `fmi2GetBooleanStatus`: queries a Boolean status value (e.g. terminated).
     GetBooleanStatus,
+    /// `fmi2GetStringStatus`: queries a String status value (e.g. pending-step text).
     GetStringStatus,
 }
 
