@@ -7,7 +7,7 @@ use modeldescription::*;
 pub fn sample() -> ModelDescription {
     let mut b = ModelDescriptionBuilder::new("Sample <model> & \"friends\"", "Sample");
     b.description("line 1\nline 2\ttab & <tag> 'quote' \"dq\" ü")
-        .author("engineer M")
+        .author("The smartbeam developers")
         .version("0.1.0")
         .copyright("none")
         .license("MIT OR Apache-2.0")

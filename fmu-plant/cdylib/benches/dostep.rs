@@ -3,7 +3,7 @@
 //! x⁺ = A_d x + B_d u of the same discretized system, for ne = 4, 20, 100.
 //! Target: doStep ≤ 2× the floor; after each ne the bench prints both per-step times
 //! (median over criterion's samples) and their ratio.
-//! Run: `cargo bench -p fmu-plant-cdylib --bench dostep`.
+//! Run: `cargo bench -p fmu-plant-cdylib --features bench --bench dostep`.
 
 use criterion::{black_box, criterion_group, criterion_main, Bencher, BenchmarkId, Criterion};
 use fmi2::sys;
