@@ -3,7 +3,7 @@
 //! ω from 10 to ~1e4 rad/s, H∞-type indefinite G = B2B2ᵀ − γ⁻²B1B1ᵀ, Q = CᵀC.
 //! Also times the Schur form alone, to see where the time goes.
 
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use criterion::{criterion_main, BenchmarkId, Criterion};
 use lti::riccati::solve_care;
 use lti::schur::real_schur;
 use nalgebra::DMatrix;
@@ -59,5 +59,9 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+// In a private module: `criterion_group!` defines an undocumented `pub fn`, which
+// missing_docs (denied workspace-wide) would flag at the crate root.
+mod group {
+    criterion::criterion_group!(benches, super::bench);
+}
+criterion_main!(group::benches);

@@ -14,7 +14,7 @@
 //!
 //! Run: `cargo bench -p lti --features bench --bench hinfsyn`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_main, Criterion};
 use lti::hinfsyn::{hinfsyn, HinfOptions};
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
@@ -112,5 +112,9 @@ fn bench(cr: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+// In a private module: `criterion_group!` defines an undocumented `pub fn`, which
+// missing_docs (denied workspace-wide) would flag at the crate root.
+mod group {
+    criterion::criterion_group!(benches, super::bench);
+}
+criterion_main!(group::benches);

@@ -5,7 +5,7 @@
 //! (median over criterion's samples) and their ratio.
 //! Run: `cargo bench -p fmu-plant-cdylib --features bench --bench dostep`.
 
-use criterion::{black_box, criterion_group, criterion_main, Bencher, BenchmarkId, Criterion};
+use criterion::{black_box, criterion_main, Bencher, BenchmarkId, Criterion};
 use fmi2::sys;
 use fmu_plant::config::BeamConfig;
 use fmu_plant::fmu::*;
@@ -28,7 +28,7 @@ fn config(ne: usize) -> BeamConfig {
 /// Times `step` as criterion asks and also records each sample's time per iteration
 /// [ns] in `per_iter`, so the ratio can be printed from the very samples criterion
 /// analyses.
-fn timed(b: &mut Bencher, per_iter: &mut Vec<f64>, mut step: impl FnMut()) {
+fn timed(b: &mut Bencher<'_>, per_iter: &mut Vec<f64>, mut step: impl FnMut()) {
     b.iter_custom(|iters| {
         let t0 = Instant::now();
         for _ in 0..iters {
@@ -146,5 +146,9 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+// In a private module: `criterion_group!` defines an undocumented `pub fn`, which
+// missing_docs (denied workspace-wide) would flag at the crate root.
+mod group {
+    criterion::criterion_group!(benches, super::bench);
+}
+criterion_main!(group::benches);
