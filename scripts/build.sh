@@ -55,8 +55,10 @@ smartbeam_build() {
 # smartbeam_cargo does (a plain `maturin build --zig` would rebuild every dependency).
 smartbeam_python_package() {
     local wheels="$SMARTBEAM_ROOT/target/wheels" whl stamp
+    # maturin reads PYO3_CONFIG_FILE as an input; it writes that same file itself and
+    # hands its path to its cargo, so it must not see the variable before the file exists.
     (cd "$SMARTBEAM_ROOT/python" &&
-        CARGO="$SMARTBEAM_ROOT/scripts/maturin-cargo" maturin build --release \
+        env -u PYO3_CONFIG_FILE CARGO="$SMARTBEAM_ROOT/scripts/maturin-cargo" maturin build --release \
             --target "$SMARTBEAM_TARGET" --compatibility manylinux2014 \
             --interpreter "$VENV/bin/python" --out "$wheels" >&2)
     whl="$(ls -t "$wheels"/smartbeam-*.whl | head -n 1)"
