@@ -1,14 +1,12 @@
 //! Small dense-matrix helpers shared by the H∞ modules and, through
 //! [`eigenvalues`], by every crate that needs a spectrum (`freqresp`, `hinfnorm`,
-//! `hinfsyn`): conversion to faer for its fast eigenvalue and LU kernels, and
-//! diagonal balancing.
+//! `hinfsyn`): conversion to faer for its fast eigenvalue and LU kernels.
 //!
-//! Balancing (Parlett–Reinsch, as in LAPACK `gebal` without permutations) finds
-//! a diagonal `T = diag(2^k)` such that rows and columns of `T⁻¹ M T` have
-//! comparable 1-norms. Powers of two make the similarity exact in floating
-//! point, so eigenvalues are unchanged while the backward error of a following
-//! QR algorithm, ~ eps·‖T⁻¹MT‖, can drop by many orders of magnitude on plants
-//! whose states range from 1e-6 m to 1e4 rad/s.
+//! [`eigenvalues`] balances first, with the workspace's one balancer
+//! ([`crate::balance`]): a diagonal similarity `T = diag(2^k)` that is exact in
+//! floating point, so eigenvalues are unchanged while the backward error of the
+//! following QR algorithm, ~ eps·‖T⁻¹MT‖, can drop by many orders of magnitude on
+//! plants whose states range from 1e-6 m to 1e4 rad/s.
 
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -32,10 +30,9 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex64>> {
     if m.nrows() == 0 {
         return Some(Vec::new());
     }
-    let mut b = m.clone();
-    let t = balance_scaling(&b, None, None);
-    apply_similarity(&mut b, &t);
-    to_faer(&b).eigenvalues().ok()
+    to_faer(&crate::balance::balance_matrix(m).a)
+        .eigenvalues()
+        .ok()
 }
 
 /// Eigenvalues of a complex square matrix (faer's complex Schur QR). `None`
@@ -68,76 +65,6 @@ pub(crate) fn matmul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     from_faer(p.as_ref())
 }
 
-/// Diagonal scaling `t` (powers of two) balancing the square matrix `a`; when
-/// `b` (n×m) and `c` (p×n) are given the state rows/columns of the system
-/// matrix `[A B; C 0]` are balanced instead, the `B` rows counting to the row
-/// norms and the `C` columns to the column norms (as SLICOT `TB01ID`).
-/// Apply with `T⁻¹ A T`, `T⁻¹ B`, `C T`.
-pub(crate) fn balance_scaling(
-    a: &DMatrix<f64>,
-    b: Option<&DMatrix<f64>>,
-    c: Option<&DMatrix<f64>>,
-) -> Vec<f64> {
-    let n = a.nrows();
-    let mut t = vec![1.0f64; n];
-    // Work on absolute values; the scaled entry (i,j) is a_ij * t_j / t_i.
-    let radix = 2.0f64;
-    for _sweep in 0..100 {
-        let mut converged = true;
-        for i in 0..n {
-            let mut col = 0.0;
-            let mut row = 0.0;
-            for k in 0..n {
-                if k != i {
-                    col += a[(k, i)].abs() * t[i] / t[k];
-                    row += a[(i, k)].abs() * t[k] / t[i];
-                }
-            }
-            if let Some(b) = b {
-                row += b.row(i).iter().map(|v| v.abs()).sum::<f64>() / t[i];
-            }
-            if let Some(c) = c {
-                col += c.column(i).iter().map(|v| v.abs()).sum::<f64>() * t[i];
-            }
-            if col == 0.0 || row == 0.0 || !col.is_finite() || !row.is_finite() {
-                continue;
-            }
-            let s = col + row;
-            let mut f = 1.0;
-            let mut cc = col;
-            let mut rr = row;
-            while cc < rr / radix {
-                cc *= radix;
-                rr /= radix;
-                f *= radix;
-            }
-            while cc >= rr * radix {
-                cc /= radix;
-                rr *= radix;
-                f /= radix;
-            }
-            if (cc + rr) < 0.95 * s && t[i] * f > 1e-300 && t[i] * f < 1e300 {
-                converged = false;
-                t[i] *= f;
-            }
-        }
-        if converged {
-            break;
-        }
-    }
-    t
-}
-
-/// In place `A ← T⁻¹ A T` for `T = diag(t)`.
-pub(crate) fn apply_similarity(a: &mut DMatrix<f64>, t: &[f64]) {
-    let n = a.nrows();
-    for j in 0..n {
-        for i in 0..n {
-            a[(i, j)] *= t[j] / t[i];
-        }
-    }
-}
-
 /// Largest singular value of a complex matrix (0 for an empty one).
 pub(crate) fn sigma_max_c(m: &DMatrix<Complex64>) -> f64 {
     if m.nrows() == 0 || m.ncols() == 0 {
@@ -164,9 +91,7 @@ mod tests {
         let d = DMatrix::from_row_slice(3, 3, &[-1.0, 1.0, 0.5, 0.0, -2.0, 1.0, 0.0, 0.0, -3.0]);
         let s = [1.0, 1e6, 1e-6];
         let a = DMatrix::from_fn(3, 3, |i, j| d[(i, j)] * s[j] / s[i]);
-        let t = balance_scaling(&a, None, None);
-        let mut ab = a.clone();
-        apply_similarity(&mut ab, &t);
+        let ab = crate::balance::balance_matrix(&a).a;
         assert!(ab.norm() < 10.0, "balanced norm {}", ab.norm());
         let mut ev: Vec<f64> = eigenvalues(&a).unwrap().iter().map(|z| z.re).collect();
         ev.sort_by(|x, y| x.partial_cmp(y).unwrap());

@@ -1,7 +1,8 @@
 //! Frequency response `G(jω) = C (jωI − A)⁻¹ B + D` and its largest singular
 //! value σ̄(G(jω)) on a frequency grid.
 //!
-//! Method: balance `A` by an exact diagonal similarity (powers of two), then
+//! Method: balance the realization ([`StateSpace::balance`]: an exact diagonal
+//! similarity of powers of two), then
 //! reduce it once to upper Hessenberg form `H = Qᵀ T⁻¹ A T Q` (O(n³)). Then for
 //! each ω the shifted system `(jωI − H) X = Qᵀ T⁻¹ B` is Hessenberg, solved by
 //! Gaussian elimination with adjacent-row partial pivoting in O(n²) per right
@@ -61,11 +62,8 @@ impl FreqEvaluator {
                 d: sys.d.clone(),
             };
         }
-        let t = dense::balance_scaling(&sys.a, Some(&sys.b), Some(&sys.c));
-        let mut a = sys.a.clone();
-        dense::apply_similarity(&mut a, &t);
-        let b = DMatrix::from_fn(n, sys.ninputs(), |i, j| sys.b[(i, j)] / t[i]);
-        let c = DMatrix::from_fn(sys.noutputs(), n, |i, j| sys.c[(i, j)] * t[j]);
+        let (bal, _) = sys.balance();
+        let StateSpace { a, b, c, .. } = bal;
         let hess = a.hessenberg();
         let (q, h) = hess.unpack();
         let mut h = h;

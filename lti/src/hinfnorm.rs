@@ -185,15 +185,7 @@ pub fn hinf_norm(sys: &StateSpace, opts: &HinfNormOptions) -> Result<HinfNorm, H
         });
     }
     // Balance the realization (exact similarity, transfer function unchanged).
-    let t = dense::balance_scaling(&sys.a, Some(&sys.b), Some(&sys.c));
-    let mut a = sys.a.clone();
-    dense::apply_similarity(&mut a, &t);
-    let bal = StateSpace {
-        b: DMatrix::from_fn(n, sys.ninputs(), |i, j| sys.b[(i, j)] / t[i]),
-        c: DMatrix::from_fn(sys.noutputs(), n, |i, j| sys.c[(i, j)] * t[j]),
-        d: sys.d.clone(),
-        a,
-    };
+    let (bal, _) = sys.balance();
     let poles = dense::eigenvalues(&bal.a).ok_or(HinfNormError::EigenFailure {
         what: "state matrix A",
     })?;

@@ -475,19 +475,12 @@ fn normalize(
             noutputs: pp,
         });
     }
-    let (mut a, mut b, mut c) = (p.a.clone(), p.b.clone(), p.c.clone());
-    if opts.balance && n > 0 {
-        let t = dense::balance_scaling(&a, Some(&b), Some(&c));
-        dense::apply_similarity(&mut a, &t);
-        for i in 0..n {
-            for j in 0..m {
-                b[(i, j)] /= t[i];
-            }
-            for k in 0..pp {
-                c[(k, i)] *= t[i];
-            }
-        }
-    }
+    let (a, b, c) = if opts.balance && n > 0 {
+        let (bal, _) = p.balance();
+        (bal.a, bal.b, bal.c)
+    } else {
+        (p.a.clone(), p.b.clone(), p.c.clone())
+    };
     let b1 = b.columns(0, m1).into_owned();
     let b2 = b.columns(m1, m2).into_owned();
     let c1 = c.rows(0, p1).into_owned();
