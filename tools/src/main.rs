@@ -50,7 +50,7 @@ fn main() {
         Command::Demo(a) => cli::demo::run(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", cli::error_chain(&e));
         std::process::exit(1);
     }
 }

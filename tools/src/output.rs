@@ -10,6 +10,8 @@
 //!   process's id, so [`ScratchDir::new_in`] also removes what a killed run (whose
 //!   process is gone) left behind in the same parent, as does [`write_atomic_with`]
 //!   for temporary files.
+//! * [`OutputDir`]: a command's output directory, removed again when the run wrote
+//!   nothing into it (a failed run leaves no empty directory).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -93,6 +95,23 @@ pub fn write_atomic_with(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<(), OutputError> {
+    write_atomic_via(path, |tmp| {
+        let file = std::fs::File::create(tmp)?;
+        let mut w = std::io::BufWriter::new(file);
+        write(&mut w)?;
+        w.into_inner().map_err(|e| e.into_error())?;
+        Ok(())
+    })
+}
+
+/// Writes `path` atomically through a writer that wants a file *name* (a library that
+/// opens the file itself, such as a PNG encoder): `write` creates and fills the
+/// temporary file it is given (same directory, same extension as `path`), which is
+/// then fsynced and renamed over `path`, or removed when anything fails.
+pub fn write_atomic_via(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
     let dir = parent_of(path);
     let name = path
         .file_name()
@@ -105,14 +124,19 @@ pub fn write_atomic_with(
         .into_owned();
     let prefix = format!(".{name}.tmp-");
     remove_orphans(dir, &prefix);
-    let tmp = dir.join(format!("{prefix}{}-{}", std::process::id(), next_serial()));
+    // The target's extension is kept, for writers that pick a format by it.
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let tmp = dir.join(format!(
+        "{prefix}{}-{}{ext}",
+        std::process::id(),
+        next_serial()
+    ));
     let result = (|| {
-        let file = std::fs::File::create(&tmp).map_err(err("creating", &tmp))?;
-        let mut w = std::io::BufWriter::new(file);
-        write(&mut w).map_err(err("writing", path))?;
-        let file = w
-            .into_inner()
-            .map_err(|e| err("writing", path)(e.into_error()))?;
+        write(&tmp).map_err(err("writing", path))?;
+        let file = std::fs::File::open(&tmp).map_err(err("writing", path))?;
         file.sync_all().map_err(err("syncing", path))?;
         std::fs::rename(&tmp, path).map_err(err("renaming into", path))
     })();
@@ -125,6 +149,58 @@ pub fn write_atomic_with(
 /// Creates `dir` (and its parents) for outputs, naming it in the error.
 pub fn create_dir(dir: &Path) -> Result<(), OutputError> {
     std::fs::create_dir_all(dir).map_err(err("creating directory", dir))
+}
+
+/// A command's output directory: created (with missing parents) by
+/// [`OutputDir::create`], and removed again on drop if the run put nothing in it,
+/// so a failed run leaves no empty directory behind. Directories that existed
+/// before are never removed.
+#[derive(Debug)]
+pub struct OutputDir {
+    path: PathBuf,
+    /// The directories this value created, innermost first.
+    created: Vec<PathBuf>,
+}
+
+impl OutputDir {
+    /// Creates `dir` and its missing parents (see the type's doc).
+    pub fn create(dir: &Path) -> Result<OutputDir, OutputError> {
+        let mut created = Vec::new();
+        let mut p = Some(dir);
+        while let Some(d) = p {
+            if d.as_os_str().is_empty() || d.exists() {
+                break;
+            }
+            created.push(d.to_path_buf());
+            p = d.parent();
+        }
+        create_dir(dir)?;
+        Ok(OutputDir {
+            path: dir.to_path_buf(),
+            created,
+        })
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// `dir/name`.
+    pub fn join(&self, name: impl AsRef<Path>) -> PathBuf {
+        self.path.join(name)
+    }
+}
+
+impl Drop for OutputDir {
+    fn drop(&mut self) {
+        // remove_dir refuses a non-empty directory: only empty ones go.
+        for d in &self.created {
+            if std::fs::remove_dir(d).is_err() {
+                break;
+            }
+        }
+    }
 }
 
 /// A scratch directory, removed with its content on drop (see the module doc).
@@ -196,6 +272,38 @@ mod tests {
         write_atomic(&p, b"new").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"new");
         assert_eq!(names(d.path()), ["out.csv"]);
+    }
+
+    #[test]
+    fn a_path_writer_that_fails_leaves_the_old_file_and_no_temporary() {
+        let d = crate::output::ScratchDir::new("test").unwrap();
+        let p = d.path().join("fig.png");
+        write_atomic(&p, b"old").unwrap();
+        let e = write_atomic_via(&p, |tmp| {
+            assert_eq!(tmp.extension().unwrap(), "png");
+            std::fs::write(tmp, b"half")?;
+            Err(std::io::Error::other("encoder failed (simulated)"))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("fig.png"), "{e}");
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        assert_eq!(names(d.path()), ["fig.png"]);
+    }
+
+    #[test]
+    fn an_output_dir_left_empty_is_removed_an_existing_one_kept() {
+        let d = crate::output::ScratchDir::new("test").unwrap();
+        let nested = d.path().join("a/b");
+        drop(OutputDir::create(&nested).unwrap());
+        assert!(!d.path().join("a").exists());
+        {
+            let o = OutputDir::create(&nested).unwrap();
+            write_atomic(&o.join("f"), b"x").unwrap();
+        }
+        assert_eq!(std::fs::read(nested.join("f")).unwrap(), b"x");
+        std::fs::remove_file(nested.join("f")).unwrap();
+        drop(OutputDir::create(&nested).unwrap());
+        assert!(nested.is_dir(), "a directory that existed before stays");
     }
 
     #[test]

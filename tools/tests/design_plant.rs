@@ -6,6 +6,14 @@ use num_complex::Complex64;
 use smartbeam::config::Config;
 use smartbeam::design::{self, Disturbance, GeneralizedPlant};
 
+/// The generalized plant of a whole config (the beam built from `[beam]`).
+fn plant(
+    cfg: &Config,
+) -> Result<(design::BeamLti, design::Weights, GeneralizedPlant), design::DesignError> {
+    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+    design::generalized_plant(&cfg.control, &beam)
+}
+
 fn c(m: &DMatrix<f64>) -> DMatrix<Complex64> {
     m.map(|v| Complex64::new(v, 0.0))
 }
@@ -32,7 +40,7 @@ fn rel(a: &DMatrix<Complex64>, b: &DMatrix<Complex64>) -> f64 {
 #[test]
 fn generalized_plant_matches_eq36_blocks() {
     let cfg = Config::default();
-    let (m, w, p) = design::generalized_plant(&cfg).unwrap();
+    let (m, w, p) = plant(&cfg).unwrap();
     // Eq. 47: 16 + 4 + 4 + 4 + 8 = 36 for the default (first-order weights)
     assert_eq!(p.nstates(), 36);
     assert_eq!(
@@ -106,7 +114,7 @@ fn generalized_plant_matches_eq36_blocks() {
 
 #[test]
 fn plant_file_round_trips_and_names_bad_matrix() {
-    let (_, _, p) = design::generalized_plant(&Config::default()).unwrap();
+    let (_, _, p) = plant(&Config::default()).unwrap();
     let text = serde_json::to_string(&p.to_file()).unwrap();
     let back = GeneralizedPlant::from_json(&text, "pg.json").unwrap();
     assert_eq!(back, p);
@@ -122,7 +130,7 @@ fn plant_file_round_trips_and_names_bad_matrix() {
 fn channel_choices_change_the_order() {
     let mut cfg = Config::default();
     cfg.control.disturbance = Disturbance::Named("wind".into());
-    let (m, _, p) = design::generalized_plant(&cfg).unwrap();
+    let (m, _, p) = plant(&cfg).unwrap();
     assert_eq!(m.g.ncols(), 1);
     assert_eq!(p.blocks.wd, 1);
     assert_eq!(p.nstates(), 16 + 4 + 4 + 4 + 1);
@@ -130,7 +138,7 @@ fn channel_choices_change_the_order() {
     cfg.control.disturbance = Disturbance::Dofs(vec![7, 8]);
     cfg.control.measured = vec![4];
     cfg.control.regulated = vec![2, 4];
-    let (m, _, p) = design::generalized_plant(&cfg).unwrap();
+    let (m, _, p) = plant(&cfg).unwrap();
     assert_eq!((m.g.ncols(), m.c.nrows(), m.j.nrows()), (2, 1, 2));
     assert_eq!(p.nstates(), 16 + 4 + 2 + 1 + 2);
     assert_eq!(p.y_names, vec!["w[4]".to_string()]);
@@ -166,25 +174,25 @@ fn channel_choices_change_the_order() {
 #[test]
 fn config_errors_name_the_key() {
     let e = Config::from_toml_str("[control]\ndisturbance = \"gusts\"\n", "c.toml").unwrap();
-    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    let m = plant(&e).unwrap_err().to_string();
     assert!(
         m.contains("control.disturbance") && m.contains("gusts"),
         "{m}"
     );
     let e = Config::from_toml_str("[control]\nmeasured = [5]\n", "c.toml").unwrap();
-    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    let m = plant(&e).unwrap_err().to_string();
     assert!(
         m.contains("control.measured") && m.contains("node 5"),
         "{m}"
     );
     let e = Config::from_toml_str("[control]\ndisturbance = [0]\n", "c.toml").unwrap();
-    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    let m = plant(&e).unwrap_err().to_string();
     assert!(
         m.contains("control.disturbance") && m.contains("DOF 0"),
         "{m}"
     );
     let e = Config::from_toml_str("[control.weights]\nu = [0.1, 0.2]\n", "c.toml").unwrap();
-    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    let m = plant(&e).unwrap_err().to_string();
     assert!(
         m.contains("control.weights.u") && m.contains("2 entries"),
         "{m}"
@@ -194,13 +202,13 @@ fn config_errors_name_the_key() {
         "c.toml",
     )
     .unwrap();
-    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    let m = plant(&e).unwrap_err().to_string();
     assert!(
         m.contains("control.weights.e") && m.contains("pole 0.5"),
         "{m}"
     );
     let e = Config::from_toml_str("[control]\ngamma_tol = 0.0\n", "c.toml").unwrap();
-    let m = design::generalized_plant(&e).unwrap_err().to_string();
+    let m = plant(&e).unwrap_err().to_string();
     assert!(m.contains("control.gamma_tol"), "{m}");
     let m = Config::from_toml_str("[control]\ngama_tol = 0.1\n", "c.toml")
         .unwrap_err()

@@ -9,7 +9,11 @@ use std::f64::consts::PI;
 #[test]
 fn default_design_meets_spec_and_verifies() {
     let cfg = Config::default();
-    let d = design::synthesize(&cfg).expect("default synthesis");
+    let d = design::synthesize(
+        &cfg.control,
+        &fmu_plant::Beam::from_config(&cfg.beam).unwrap(),
+    )
+    .expect("default synthesis");
     let v = &d.verification;
     // Spec: γ < 1 with the default weights.
     assert!(v.gamma < 1.0, "gamma {} >= 1", v.gamma);

@@ -61,7 +61,11 @@ fn lft_closed_with_delta_is_the_perturbed_beam() {
 fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     let cfg = Config::default();
     let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
-    let design = smartbeam::design::synthesize(&cfg).unwrap();
+    let design = smartbeam::design::synthesize(
+        &cfg.control,
+        &fmu_plant::Beam::from_config(&cfg.beam).unwrap(),
+    )
+    .unwrap();
     let k = design.controller;
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
     let (grid, opts) = coarse(&cfg, &beam);
@@ -149,7 +153,11 @@ fn check_destabilizer(rep: &smartbeam::robust::RobustReport, s: &smartbeam::robu
 fn dk_iteration_improves_on_the_hinf_controller() {
     let cfg = Config::default();
     let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
-    let design = smartbeam::design::synthesize(&cfg).unwrap();
+    let design = smartbeam::design::synthesize(
+        &cfg.control,
+        &fmu_plant::Beam::from_config(&cfg.beam).unwrap(),
+    )
+    .unwrap();
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
     let (grid, mu) = coarse(&cfg, &beam);
     let dk = dk_iteration(

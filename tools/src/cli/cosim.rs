@@ -80,10 +80,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(w) = &args.wind {
         spec.wind = Some(WindPressure::read(w, spec.step, &cfg.wind)?);
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
     let result = cosim::run(&spec)?;
-    let csv = args.out.join("cosim.csv");
+    let out = crate::output::OutputDir::create(&args.out)?;
+    let csv = out.join("cosim.csv");
     result.write_csv(&csv)?;
     let steps = result.rows.saturating_sub(1);
     eprintln!(

@@ -14,7 +14,8 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-use crate::cli::model::write_atomic;
+use crate::export::controller::save_controller_file;
+use crate::output::write_atomic;
 use crate::robust::analysis::RobustReport;
 use crate::robust::{DkIteration, RobustError, RobustObserver, RobustRequest};
 
@@ -146,14 +147,14 @@ impl RobustObserver for Bars {
 }
 
 fn write(path: PathBuf, text: &str) -> anyhow::Result<()> {
-    write_atomic(&path, text.as_bytes())
+    Ok(write_atomic(&path, text.as_bytes())?)
 }
 
 /// Runs `smartbeam robust`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = crate::config::Config::load(args.config.as_deref())?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating `{}`", args.out.display()))?;
+    // Removed again if the run fails before writing anything into it.
+    let _out_dir = crate::output::OutputDir::create(&args.out)?;
     let hash = format!("sha256:{}", cfg.beam.config_hash());
     let controller = match &args.controller {
         Some(p) => Some(
@@ -263,8 +264,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             k,
             cfg.control.u_max,
             provenance("dk-iteration", k.nstates(), notes, extra, &hash),
-        )?
-        .save(args.out.join("controller_dk.json"))?;
+        )
+        .map_err(anyhow::Error::from)
+        .and_then(|f| save_controller_file(&f, &args.out.join("controller_dk.json")))?;
         summary["dk"] = serde_json::json!({"iterations": dk.result.iterations, "best": dk.result.best, "report": dk.report, "samples": dk.samples, "interrupted": dk.interrupted});
         if dk.interrupted {
             write(
@@ -305,8 +307,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 serde_json::json!({"hankel_singular_values": r.hankel_singular_values, "error_bound": r.error_bound, "nominal_perf": red.nominal_perf, "nominal_perf_full": red.nominal_perf_full}),
                 &hash,
             ),
-        )?
-        .save(args.out.join("controller_reduced.json"))?;
+        )
+        .map_err(anyhow::Error::from)
+        .and_then(|f| save_controller_file(&f, &args.out.join("controller_reduced.json")))?;
         summary["reduced"] = serde_json::json!({
             "order": r.system.nstates(), "error_bound": r.error_bound, "error": red.error,
             "hankel_singular_values": r.hankel_singular_values,

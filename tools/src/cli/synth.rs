@@ -24,7 +24,7 @@ pub struct Args {
 }
 
 fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).with_context(|| format!("writing `{}`", path.display()))
+    Ok(crate::output::write_atomic(path, text.as_bytes())?)
 }
 
 /// Runs `smartbeam synth`: writes `plant_generalized.json`, `controller.json`,
@@ -32,11 +32,11 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
 /// `fig16_sigma.csv` into `--out`, and prints a summary.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = crate::config::Config::load(args.config.as_deref())?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating `{}`", args.out.display()))?;
     let grid = cfg.control.freq_grid_hz();
     if args.plant_only {
-        let (_, _, p) = crate::design::generalized_plant(&cfg)?;
+        let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+        let (_, _, p) = crate::design::generalized_plant(&cfg.control, &beam)?;
+        let _out_dir = crate::output::OutputDir::create(&args.out)?;
         let path = args.out.join("plant_generalized.json");
         write(&path, &serde_json::to_string(&p.to_file())?)?;
         println!(
@@ -57,7 +57,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (d, hash, format!("plant file {}", pf.display()))
         }
         None => {
-            let d = crate::design::synthesize(&cfg)?;
+            let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+            let d = crate::design::synthesize(&cfg.control, &beam)?;
             (
                 d,
                 format!("sha256:{}", cfg.beam.config_hash()),
@@ -66,12 +67,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     };
     let v = &design.verification;
+    let _out_dir = crate::output::OutputDir::create(&args.out)?;
     write(
         &args.out.join("plant_generalized.json"),
         &serde_json::to_string(&design.plant.to_file())?,
     )?;
     let kf = design.controller_file(cfg.control.u_max, &plant_hash)?;
-    kf.save(args.out.join("controller.json"))?;
+    crate::export::controller::save_controller_file(&kf, &args.out.join("controller.json"))?;
     write(
         &args.out.join("fig14_sigma_weighted.csv"),
         &design.fig14(&grid).to_csv(),

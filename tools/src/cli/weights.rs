@@ -1,6 +1,6 @@
 //! `smartbeam weights`: Bode magnitudes of the H∞ weights (paper Fig. 15).
 
-use anyhow::Context;
+use crate::output::write_atomic;
 use std::path::PathBuf;
 
 /// Arguments of `smartbeam weights`.
@@ -18,12 +18,11 @@ pub struct Args {
 /// diagonal entry) and `DIR/weights.json` (the same data plus the config).
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = crate::config::Config::load(args.config.as_deref())?;
-    let bode = crate::design::weights_bode(&cfg)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating `{}`", args.out.display()))?;
-    let csv = args.out.join("weights.csv");
-    std::fs::write(&csv, bode.to_csv()).with_context(|| format!("writing `{}`", csv.display()))?;
-    let json = args.out.join("weights.json");
+    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+    let bode = crate::design::weights_bode(&cfg.control, &beam)?;
+    let out = crate::output::OutputDir::create(&args.out)?;
+    let csv = out.join("weights.csv");
+    let json = out.join("weights.json");
     let doc = serde_json::json!({
         "description": "Bode magnitudes of the diagonal H-infinity weights (paper Fig. 15)",
         "weights": cfg.control.weights,
@@ -31,8 +30,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "names": bode.names,
         "magnitude": bode.mag,
     });
-    std::fs::write(&json, serde_json::to_string_pretty(&doc)?)
-        .with_context(|| format!("writing `{}`", json.display()))?;
+    write_atomic(&csv, bode.to_csv().as_bytes())?;
+    write_atomic(&json, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     println!(
         "wrote {} and {} ({} weight entries, {} frequencies)",
         csv.display(),

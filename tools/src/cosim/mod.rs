@@ -148,14 +148,8 @@ pub enum CosimError {
     #[error("co-simulation setup: {0}")]
     Spec(String),
     /// Writing the CSV failed.
-    #[error("{path}: {err}")]
-    Write {
-        /// The file.
-        path: PathBuf,
-        /// The error.
-        #[source]
-        err: std::io::Error,
-    },
+    #[error(transparent)]
+    Write(#[from] crate::output::OutputError),
 }
 
 /// What to co-simulate.
@@ -263,19 +257,31 @@ impl CosimResult {
         s
     }
 
-    /// Writes [`CosimResult::to_csv`] to `path` atomically (temp file + rename).
+    /// Writes [`CosimResult::to_csv`] to `path` atomically
+    /// ([`crate::output::write_atomic_with`]), row by row (no second copy of the
+    /// record as text).
     pub fn write_csv(&self, path: &Path) -> Result<(), CosimError> {
-        let werr = |err| CosimError::Write {
-            path: path.to_path_buf(),
-            err,
-        };
-        let tmp = path.with_extension(format!("csv.tmp-{}", std::process::id()));
-        std::fs::write(&tmp, self.to_csv()).map_err(werr)?;
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            werr(e)
-        })
+        use std::io::Write as _;
+        let nc = self.columns.len().max(1);
+        Ok(crate::output::write_atomic_with(path, |w| {
+            writeln!(w, "{}", self.columns.join(","))?;
+            for row in self.data.chunks(nc) {
+                write_csv_row(w, row)?;
+            }
+            Ok(())
+        })?)
     }
+}
+
+/// One CSV line of numbers in Rust's shortest round-trip form.
+fn write_csv_row(w: &mut impl std::io::Write, row: &[f64]) -> std::io::Result<()> {
+    for (i, v) in row.iter().enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        write!(w, "{v}")?;
+    }
+    w.write_all(b"\n")
 }
 
 fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {

@@ -14,6 +14,7 @@
 
 use crate::config::Config;
 use crate::cosim::{self, CosimResult, CosimSpec};
+use crate::output::write_atomic;
 use crate::plots::{self, Panel, Series};
 use crate::report::{peak_rms, NodeStats, Report};
 use anyhow::Context;
@@ -148,7 +149,8 @@ fn col(r: &CosimResult, name: &str) -> anyhow::Result<Vec<f64>> {
 pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     let cfg = &opts.config;
     let out = &opts.out;
-    std::fs::create_dir_all(out).with_context(|| format!("creating `{}`", out.display()))?;
+    // Removed again if the demo fails before writing anything into it.
+    let _out_dir = crate::output::OutputDir::create(out)?;
     let mut st = Stages {
         quiet: opts.quiet,
         timing: Vec::new(),
@@ -159,9 +161,9 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     st.begin("model");
     let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
     let modes = beam.modes();
-    crate::cli::model::write_atomic(
+    write_atomic(
         &out.join("model.json"),
-        serde_json::to_string(&crate::cli::model::model_json(cfg, &beam))?.as_bytes(),
+        serde_json::to_string(&crate::model::model_json(cfg, &beam))?.as_bytes(),
     )?;
     let freqs: Vec<f64> = modes.frequencies_hz.clone();
     st.end(&format!(
@@ -171,21 +173,30 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     ));
 
     st.begin("synthesis");
-    let design = crate::design::synthesize(cfg)?;
+    let design = crate::design::synthesize(&cfg.control, &beam)?;
     let grid = cfg.control.freq_grid_hz();
     let kf = design.controller_file(
         cfg.control.u_max,
         &format!("sha256:{}", cfg.beam.config_hash()),
     )?;
-    kf.save(out.join("controller.json"))?;
+    crate::export::controller::save_controller_file(&kf, &out.join("controller.json"))?;
     let fig14 = design.fig14(&grid);
-    std::fs::write(out.join("fig14_sigma_weighted.csv"), fig14.to_csv())?;
+    write_atomic(
+        &out.join("fig14_sigma_weighted.csv"),
+        fig14.to_csv().as_bytes(),
+    )?;
     let fig16 = design.fig16(&grid).transpose()?;
     if let Some(f) = &fig16 {
-        std::fs::write(out.join("fig16_sigma.csv"), f.to_csv())?;
+        write_atomic(&out.join("fig16_sigma.csv"), f.to_csv().as_bytes())?;
     }
-    let bode = crate::design::weights_bode(cfg)?;
-    std::fs::write(out.join("weights.csv"), bode.to_csv())?;
+    // The weights the synthesis expanded for this beam (the same as
+    // `design::weights_bode` would rebuild).
+    let bode = design
+        .weights
+        .as_ref()
+        .context("a config synthesis keeps its weights")?
+        .bode(&grid);
+    write_atomic(&out.join("weights.csv"), bode.to_csv().as_bytes())?;
     let v = design.verification.clone();
     st.end(&format!(
         "gamma = {:.4}, order {}",
@@ -301,9 +312,9 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     let mut summary = summary;
     summary.timing = st.timing.clone();
     write_report(out, &summary)?;
-    std::fs::write(
-        out.join("demo_summary.json"),
-        serde_json::to_string_pretty(&summary)?,
+    write_atomic(
+        &out.join("demo_summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
     Ok(summary)
 }

@@ -389,40 +389,45 @@ impl ControlConfig {
     }
 }
 
-/// The beam model and weights of a config, and the generalized plant built
-/// from them, in the scaled modal realization the synthesis uses.
+/// The beam model and weights of a `[control]` section for a built beam, and the
+/// generalized plant built from them, in the scaled modal realization the
+/// synthesis uses.
 pub fn generalized_plant(
-    cfg: &crate::config::Config,
+    control: &ControlConfig,
+    beam: &fmu_plant::Beam,
 ) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
-    build_plant(cfg, ControlConfig::beam_lti)
+    build_plant(control, beam, ControlConfig::beam_lti)
 }
 
 /// [`generalized_plant`] with the beam in its physical coordinates
 /// ([`ControlConfig::beam_lti_physical`]), for the uncertainty LFT.
 pub fn generalized_plant_physical(
-    cfg: &crate::config::Config,
+    control: &ControlConfig,
+    beam: &fmu_plant::Beam,
 ) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
-    build_plant(cfg, ControlConfig::beam_lti_physical)
+    build_plant(control, beam, ControlConfig::beam_lti_physical)
 }
 
 type Realization = fn(&ControlConfig, &fmu_plant::Beam) -> Result<BeamLti, DesignError>;
 
 fn build_plant(
-    cfg: &crate::config::Config,
+    control: &ControlConfig,
+    beam: &fmu_plant::Beam,
     realization: Realization,
 ) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
-    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-    let m = realization(&cfg.control, &beam)?;
-    let w = cfg.control.weights_for(&m)?;
+    let m = realization(control, beam)?;
+    let w = control.weights_for(&m)?;
     let p = GeneralizedPlant::build(&m, &w);
     Ok((m, w, p))
 }
 
-/// Bode magnitudes of the configured weights on the config's grid (Fig. 15),
-/// for the channel counts of the configured beam.
-pub fn weights_bode(cfg: &crate::config::Config) -> Result<WeightsBode, DesignError> {
-    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-    let m = cfg.control.beam_lti(&beam)?;
-    let w = cfg.control.weights_for(&m)?;
-    Ok(w.bode(&cfg.control.freq_grid_hz()))
+/// Bode magnitudes of the configured weights on the section's grid (Fig. 15),
+/// for the channel counts of a built beam.
+pub fn weights_bode(
+    control: &ControlConfig,
+    beam: &fmu_plant::Beam,
+) -> Result<WeightsBode, DesignError> {
+    let m = control.beam_lti(beam)?;
+    let w = control.weights_for(&m)?;
+    Ok(w.bode(&control.freq_grid_hz()))
 }

@@ -151,10 +151,13 @@ pub fn synthesize_plant(
     })
 }
 
-/// Builds the beam model and P from a config, synthesizes and verifies.
-pub fn synthesize(cfg: &crate::config::Config) -> Result<Design, DesignError> {
-    let (m, w, p) = super::generalized_plant(cfg)?;
-    let mut d = synthesize_plant(&p, cfg.control.gamma_tol, &cfg.control.freq_grid_hz())?;
+/// Builds P for a built beam under a `[control]` section, synthesizes and verifies.
+pub fn synthesize(
+    control: &super::ControlConfig,
+    beam: &fmu_plant::Beam,
+) -> Result<Design, DesignError> {
+    let (m, w, p) = super::generalized_plant(control, beam)?;
+    let mut d = synthesize_plant(&p, control.gamma_tol, &control.freq_grid_hz())?;
     d.model = Some(m);
     d.weights = Some(w);
     Ok(d)

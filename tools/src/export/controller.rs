@@ -22,6 +22,15 @@ pub fn export_controller(controller: &Path, out_dir: &Path) -> Result<PathBuf, E
     export_controller_file(&file, out_dir)
 }
 
+/// Validates `file` and writes it to `path` as JSON, atomically through
+/// [`crate::output::write_atomic`] (what every command that saves a controller uses).
+pub fn save_controller_file(file: &ControllerFile, path: &Path) -> anyhow::Result<()> {
+    file.validate()
+        .map_err(|e| anyhow::anyhow!("controller for `{}`: {e}", path.display()))?;
+    crate::output::write_atomic(path, file.to_json_string().as_bytes())?;
+    Ok(())
+}
+
 /// As [`export_controller`], from an in-memory controller.
 pub fn export_controller_file(
     file: &ControllerFile,

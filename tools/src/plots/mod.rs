@@ -345,26 +345,39 @@ pub fn write_png(path: &Path, panels: &[Panel], cols: usize) -> Result<(), PlotE
     let cols = cols.clamp(1, panels.len());
     let rows = panels.len().div_ceil(cols);
     let (w, h) = (560 * cols as u32 + 40, 380 * rows as u32);
-    let tmp = path.with_extension("png.partial.png");
-    {
-        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| PlotError::Draw {
-            path: shown.clone(),
+    // plotters opens the file itself: it draws into the temporary file that
+    // `write_atomic_via` hands it, which is renamed into place only when complete.
+    let mut draw_error = None;
+    let written = crate::output::write_atomic_via(path, |tmp| {
+        let drawn = (|| {
+            let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| PlotError::Draw {
+                path: shown.clone(),
+                message: e.to_string(),
+            })?;
+            let areas = root.split_evenly((rows, cols));
+            for (area, p) in areas.iter().zip(panels) {
+                draw_panel(area, p, &shown)?;
+            }
+            root.present().map_err(|e| PlotError::Draw {
+                path: shown.clone(),
+                message: e.to_string(),
+            })
+        })();
+        drawn.map_err(|e| {
+            let msg = e.to_string();
+            draw_error = Some(e);
+            std::io::Error::other(msg)
+        })
+    });
+    match (written, draw_error) {
+        (_, Some(e)) => Err(e),
+        (Ok(()), None) => Ok(()),
+        (Err(e), None) => Err(PlotError::Draw {
+            path: shown,
             message: e.to_string(),
-        })?;
-        let areas = root.split_evenly((rows, cols));
-        for (area, p) in areas.iter().zip(panels) {
-            draw_panel(area, p, &shown)?;
-        }
-        root.present().map_err(|e| PlotError::Draw {
-            path: shown.clone(),
-            message: e.to_string(),
-        })?;
+        }),
     }
-    std::fs::rename(&tmp, path).map_err(|e| PlotError::Draw {
-        path: shown,
-        message: e.to_string(),
-    })
 }
 
 #[cfg(test)]
@@ -400,7 +413,11 @@ mod tests {
         write_png(&path, &[lin, log], 2).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
-        assert!(!dir.path().join("p.png.partial.png").exists());
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["p.png"], "no temporary file left");
     }
 
     #[test]

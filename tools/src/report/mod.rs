@@ -118,11 +118,9 @@ impl Report {
         h
     }
 
-    /// Writes the report atomically to `path`.
-    pub fn write(&self, path: &Path) -> std::io::Result<()> {
-        let tmp = path.with_extension("html.partial");
-        std::fs::write(&tmp, self.to_html())?;
-        std::fs::rename(tmp, path)
+    /// Writes the report atomically to `path` ([`crate::output::write_atomic`]).
+    pub fn write(&self, path: &Path) -> Result<(), crate::output::OutputError> {
+        crate::output::write_atomic(path, self.to_html().as_bytes())
     }
 }
 

@@ -82,6 +82,9 @@ pub enum WindError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// Writing an output file failed (names the output, not a record).
+    #[error(transparent)]
+    Write(#[from] crate::output::OutputError),
     /// The record file could not be read.
     #[error("wind record `{path}`: {source}")]
     Io {
@@ -190,23 +193,18 @@ impl WindSeries {
         self.speed.iter().map(|v| f * v * v.abs()).collect()
     }
 
-    /// Writes `time [s],speed [m/s],pressure [Pa]` to `path` (atomically: a
-    /// temporary file renamed into place, so no half-written file remains).
+    /// Writes `time [s],speed [m/s],pressure [Pa]` to `path` atomically
+    /// ([`crate::output::write_atomic_with`]), streamed sample by sample.
     pub fn write_csv(&self, path: &Path, cfg: &WindConfig) -> Result<(), WindError> {
-        use std::fmt::Write as _;
-        let p = self.pressure(cfg);
-        let mut text = String::with_capacity(self.len() * 40);
-        text.push_str("time [s],speed [m/s],pressure [Pa]\n");
-        for (k, (v, pk)) in self.speed.iter().zip(&p).enumerate() {
-            let _ = writeln!(text, "{},{},{}", self.time(k), v, pk);
-        }
-        let io = |e| WindError::Io {
-            path: path.display().to_string(),
-            source: e,
-        };
-        let tmp = path.with_extension("csv.partial");
-        std::fs::write(&tmp, text).map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        use std::io::Write as _;
+        let f = cfg.pressure_factor();
+        Ok(crate::output::write_atomic_with(path, |w| {
+            w.write_all(b"time [s],speed [m/s],pressure [Pa]\n")?;
+            for (k, v) in self.speed.iter().enumerate() {
+                writeln!(w, "{},{},{}", self.time(k), v, f * v * v.abs())?;
+            }
+            Ok(())
+        })?)
     }
 }
 
@@ -265,7 +263,11 @@ mod tests {
         };
         let s = synthesize(&cfg).unwrap();
         s.write_csv(&path, &cfg).unwrap();
-        assert!(!dir.path().join("w.csv.partial").exists());
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["w.csv"], "no temporary file left");
         let back = read_record(&path, cfg.sample_time, cfg.max_gap).unwrap();
         assert_eq!(back.len(), s.len());
         for (a, b) in back.speed.iter().zip(&s.speed) {
