@@ -74,6 +74,18 @@ pub const GAMMA_FLOOR_REL: f64 = 1e-9;
 /// Why a synthesis failed; each ill-posed condition has its own variant.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum HinfError {
+    /// The plant has a NaN or infinite entry (the problem is not defined).
+    #[error("hinfsyn: plant matrix {matrix} has a non-finite entry {value} at ({row}, {col})")]
+    NonFinitePlant {
+        /// `A`, `B`, `C` or `D`.
+        matrix: &'static str,
+        /// Row (0-based).
+        row: usize,
+        /// Column (0-based).
+        col: usize,
+        /// The entry.
+        value: f64,
+    },
     /// `nmeas`/`ncon` do not fit the plant dimensions.
     #[error("hinfsyn: bad partition: {what} (plant has {ninputs} inputs, {noutputs} outputs)")]
     BadPartition {
@@ -285,6 +297,16 @@ pub fn hinfsyn(
     opts: &HinfOptions,
 ) -> Result<HinfSynthesis, HinfError> {
     check_options(opts)?;
+    for (matrix, x) in [("A", &p.a), ("B", &p.b), ("C", &p.c), ("D", &p.d)] {
+        if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+            return Err(HinfError::NonFinitePlant {
+                matrix,
+                row: k % x.nrows(),
+                col: k / x.nrows(),
+                value: x[k],
+            });
+        }
+    }
     let (m, pp) = (p.ninputs(), p.noutputs());
     if ncon == 0 || nmeas == 0 || ncon >= m || nmeas >= pp {
         return Err(HinfError::BadPartition {
@@ -447,11 +469,9 @@ fn svd_sorted(mm: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>, DMatrix<f64>) {
     let u = svd.u.unwrap();
     let vt = svd.v_t.unwrap();
     let mut idx: Vec<usize> = (0..svd.singular_values.len()).collect();
-    idx.sort_by(|&i, &j| {
-        svd.singular_values[j]
-            .partial_cmp(&svd.singular_values[i])
-            .unwrap()
-    });
+    // total_cmp: a NaN singular value (from a non-finite input) sorts first
+    // instead of panicking, and the caller's finiteness checks report it.
+    idx.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
     let s: Vec<f64> = idx.iter().map(|&i| svd.singular_values[i]).collect();
     let us = DMatrix::from_fn(u.nrows(), idx.len(), |i, j| u[(i, idx[j])]);
     let vs = DMatrix::from_fn(vt.ncols(), idx.len(), |i, j| vt[(idx[j], i)]);

@@ -141,6 +141,33 @@ fn d22_loop_shift_and_d11() {
     assert!(hinfnorm(&cl).unwrap().upper <= r.gamma * (1.0 + 1e-6));
 }
 
+/// A NaN in the plant is refused by name; before, sorting the singular values of
+/// D12 panicked (`partial_cmp().unwrap()`) or the SVD never converged.
+#[test]
+fn a_non_finite_plant_is_an_error_not_a_panic() {
+    let mut p = scalar_plant(-1.0);
+    p.d[(1, 2)] = f64::NAN;
+    let e = hinfsyn(&p, 1, 1, &HinfOptions::default()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            HinfError::NonFinitePlant {
+                matrix: "D",
+                row: 1,
+                col: 2,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let mut p = scalar_plant(-1.0);
+    p.a[(0, 0)] = f64::INFINITY;
+    assert!(matches!(
+        hinfsyn(&p, 1, 1, &HinfOptions::default()),
+        Err(HinfError::NonFinitePlant { matrix: "A", .. })
+    ));
+}
+
 #[test]
 fn ill_posed_problems_are_named() {
     // D12 = 0: control not penalized.

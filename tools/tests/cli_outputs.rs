@@ -107,7 +107,10 @@ fn wind_keeps_old_record_and_leaves_no_partial_file() {
     let failed = smartbeam_limited(&args, dir.path());
     assert!(!failed.status.success());
     let msg = stderr(&failed);
-    assert!(msg.contains("iwd.csv") && !msg.contains("wind record"), "{msg}");
+    assert!(
+        msg.contains("iwd.csv") && !msg.contains("wind record"),
+        "{msg}"
+    );
     assert_eq!(std::fs::read(dir.path().join("o/iwd.csv")).unwrap(), before);
     assert_eq!(names(&dir.path().join("o")), ["iwd.csv"]);
 }
@@ -117,6 +120,10 @@ fn a_failed_run_creates_no_output_directory() {
     let dir = smartbeam::output::ScratchDir::new("test").unwrap();
     let failed = smartbeam_limited(&["weights", "--out", "new/w"], dir.path());
     assert!(!failed.status.success());
-    assert!(stderr(&failed).contains("weights.csv"), "{}", stderr(&failed));
+    assert!(
+        stderr(&failed).contains("weights.csv"),
+        "{}",
+        stderr(&failed)
+    );
     assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
 }
