@@ -1,6 +1,7 @@
 //! Column-oriented text records (a wind-speed or ground-acceleration CSV): the
 //! lexical rules both record readers share, so they accept the same layouts.
 //!
+//! - a UTF-8 byte-order mark at the start (spreadsheets write one) is ignored;
 //! - blank lines and `#` comment lines are skipped; line numbers stay 1-based
 //!   file line numbers for the error messages;
 //! - the delimiter is the first of `,` `;` tab found in the first data line,
@@ -14,7 +15,9 @@ pub(crate) type Line<'a> = (usize, &'a str);
 
 /// The non-blank, non-comment lines of `text`, trimmed, with their line numbers.
 pub(crate) fn data_lines(text: &str) -> Vec<Line<'_>> {
-    text.lines()
+    text.strip_prefix('\u{feff}')
+        .unwrap_or(text)
+        .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
@@ -119,6 +122,12 @@ mod tests {
         );
         assert_eq!(name_and_unit("_g", &s), ("_g".into(), None));
         assert_eq!(name_and_unit("time", &s), ("time".into(), None));
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_ignored() {
+        let lines = data_lines("\u{feff}time,speed\n0,1\n");
+        assert_eq!(lines, vec![(1, "time,speed"), (2, "0,1")]);
     }
 
     #[test]

@@ -49,21 +49,117 @@ pub enum ConfigFileError {
         /// The validation error.
         error: fmu_plant::config::ConfigError,
     },
+    /// Another section has an invalid value or a size over its limit (the
+    /// message names key, value and limit).
+    #[error("config file `{path}`: {message}")]
+    Invalid {
+        /// The file (and the command line, when options overrode it).
+        path: String,
+        /// The validation error.
+        message: String,
+    },
+}
+
+/// How a config's source is named in errors: its file, or `<defaults>`.
+pub fn source_name(path: Option<&Path>) -> String {
+    path.map(|p| p.display().to_string())
+        .unwrap_or_else(|| "<defaults>".into())
+}
+
+/// [`source_name`] for a config some of whose values came from command-line options.
+pub fn source_with_options(path: Option<&Path>) -> String {
+    format!("{} with the command-line options", source_name(path))
 }
 
 impl Config {
-    /// Parses a config from TOML text and validates the `[beam]` section;
-    /// `source` names the text in errors.
+    /// Parses a config from TOML text and validates every section
+    /// ([`Config::validate`]); `source` names the text in errors.
     pub fn from_toml_str(text: &str, source: &str) -> Result<Self, ConfigFileError> {
         let cfg: Config = toml::from_str(text).map_err(|e| ConfigFileError::Parse {
             path: source.to_string(),
             message: e.to_string(),
         })?;
-        cfg.beam.validate().map_err(|e| ConfigFileError::Beam {
+        cfg.validate(source)?;
+        Ok(cfg)
+    }
+
+    /// Validates every section and checks every size against its limit and the
+    /// available memory ([`crate::limits`]), so that every command refuses a bad
+    /// value anywhere in the file, whichever sections it uses. Commands call it
+    /// again after applying their command-line options; `source` names the config
+    /// in errors ([`source_name`], [`source_with_options`]).
+    pub fn validate(&self, source: &str) -> Result<(), ConfigFileError> {
+        use crate::limits::{self, check};
+        let invalid = |message: String| ConfigFileError::Invalid {
+            path: source.to_string(),
+            message,
+        };
+        // The beam's ranges and element limit are the plant's own
+        // (fmu_plant::config::BeamConfig::validate); the memory is checked here.
+        self.beam.validate().map_err(|e| ConfigFileError::Beam {
             path: source.to_string(),
             error: e,
         })?;
-        Ok(cfg)
+        limits::check_memory(
+            "beam.elements",
+            self.beam.elements,
+            limits::beam_model_bytes(self.beam.elements as f64),
+            "the beam model",
+            limits::available_memory(),
+        )
+        .map_err(|e| invalid(e.to_string()))?;
+        self.control
+            .validate()
+            .map_err(|e| invalid(e.to_string()))?;
+        check(
+            "control.freq_points",
+            self.control.freq_points,
+            self.control.freq_points as f64,
+            "frequency points",
+            limits::MAX_FREQ_POINTS as f64,
+            0.0,
+        )
+        .map_err(|e| invalid(e.to_string()))?;
+        self.control
+            .weights
+            .check_shapes()
+            .map_err(|e| invalid(e.to_string()))?;
+        self.uncertainty
+            .validate()
+            .map_err(|e| invalid(e.to_string()))?;
+        self.wind.validate().map_err(|e| invalid(e.to_string()))?;
+        let w = &self.wind;
+        // A record's size is checked when it is read (wind::read_record).
+        if w.record.is_none() {
+            check(
+                "wind.duration",
+                w.duration,
+                (w.duration / w.sample_time).round() + 1.0,
+                "samples at wind.sample_time",
+                limits::MAX_RECORD_SAMPLES,
+                limits::WIND_BYTES_PER_SAMPLE,
+            )
+            .map_err(|e| invalid(e.to_string()))?;
+        }
+        self.ground_motion
+            .validate()
+            .map_err(|e| invalid(e.to_string()))?;
+        let g = &self.ground_motion;
+        if g.record.is_none() {
+            check(
+                "ground_motion.duration",
+                g.duration,
+                (g.duration / g.sample_time).round() + 1.0,
+                "samples at ground_motion.sample_time",
+                limits::MAX_RECORD_SAMPLES,
+                limits::WIND_BYTES_PER_SAMPLE,
+            )
+            .map_err(|e| invalid(e.to_string()))?;
+        }
+        self.simulation
+            .validate()
+            .map_err(|e| invalid(e.to_string()))?;
+        Ok(())
     }
 
     /// Reads a config file, or the defaults when `path` is `None`.

@@ -11,6 +11,7 @@ pub mod demo;
 pub mod design;
 pub mod export;
 pub mod ground;
+pub mod limits;
 pub mod model;
 pub mod output;
 pub mod plots;

@@ -171,44 +171,48 @@ fn channel_choices_change_the_order() {
     }
 }
 
+/// The error of a config text: refused at load (which validates every section and
+/// names the file) or, for what needs the beam's channel counts, when the plant
+/// is built.
+fn config_or_plant_error(text: &str) -> String {
+    match Config::from_toml_str(text, "c.toml") {
+        Err(e) => {
+            let m = e.to_string();
+            assert!(m.contains("c.toml"), "{m}");
+            m
+        }
+        Ok(cfg) => plant(&cfg).unwrap_err().to_string(),
+    }
+}
+
 #[test]
 fn config_errors_name_the_key() {
-    let e = Config::from_toml_str("[control]\ndisturbance = \"gusts\"\n", "c.toml").unwrap();
-    let m = plant(&e).unwrap_err().to_string();
+    let m = config_or_plant_error("[control]\ndisturbance = \"gusts\"\n");
     assert!(
         m.contains("control.disturbance") && m.contains("gusts"),
         "{m}"
     );
-    let e = Config::from_toml_str("[control]\nmeasured = [5]\n", "c.toml").unwrap();
-    let m = plant(&e).unwrap_err().to_string();
+    let m = config_or_plant_error("[control]\nmeasured = [5]\n");
     assert!(
         m.contains("control.measured") && m.contains("node 5"),
         "{m}"
     );
-    let e = Config::from_toml_str("[control]\ndisturbance = [0]\n", "c.toml").unwrap();
-    let m = plant(&e).unwrap_err().to_string();
+    let m = config_or_plant_error("[control]\ndisturbance = [0]\n");
     assert!(
         m.contains("control.disturbance") && m.contains("DOF 0"),
         "{m}"
     );
-    let e = Config::from_toml_str("[control.weights]\nu = [0.1, 0.2]\n", "c.toml").unwrap();
-    let m = plant(&e).unwrap_err().to_string();
+    let m = config_or_plant_error("[control.weights]\nu = [0.1, 0.2]\n");
     assert!(
         m.contains("control.weights.u") && m.contains("2 entries"),
         "{m}"
     );
-    let e = Config::from_toml_str(
-        "[control.weights]\ne = { gain = 1.0, poles = [0.5] }\n",
-        "c.toml",
-    )
-    .unwrap();
-    let m = plant(&e).unwrap_err().to_string();
+    let m = config_or_plant_error("[control.weights]\ne = { gain = 1.0, poles = [0.5] }\n");
     assert!(
         m.contains("control.weights.e") && m.contains("pole 0.5"),
         "{m}"
     );
-    let e = Config::from_toml_str("[control]\ngamma_tol = 0.0\n", "c.toml").unwrap();
-    let m = plant(&e).unwrap_err().to_string();
+    let m = config_or_plant_error("[control]\ngamma_tol = 0.0\n");
     assert!(m.contains("control.gamma_tol"), "{m}");
     let m = Config::from_toml_str("[control]\ngama_tol = 0.1\n", "c.toml")
         .unwrap_err()

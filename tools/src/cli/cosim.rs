@@ -69,21 +69,32 @@ fn parse_set(items: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
 
 /// Runs `smartbeam cosim`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let cfg = crate::config::Config::load(args.config.as_deref())?;
+    let mut cfg = crate::config::Config::load(args.config.as_deref())?;
+    if let Some(h) = args.step {
+        cfg.simulation.step = h;
+    }
+    if let Some(t) = args.duration {
+        cfg.simulation.duration = t;
+    }
+    let source = crate::config::source_with_options(args.config.as_deref());
+    cfg.validate(&source)?;
     let sim = &cfg.simulation;
     let mut spec = CosimSpec::new(&args.plant, args.controller.clone());
-    spec.step = args.step.unwrap_or(sim.step);
-    spec.duration = args.duration.unwrap_or(sim.duration);
+    spec.step = sim.step;
+    spec.duration = sim.duration;
     spec.plant_start = parse_set(&args.plant_set)?;
     spec.controller_start = parse_set(&args.controller_set)?;
     spec.verbose = args.verbose;
     if let Some(w) = &args.wind {
-        spec.wind = Some(WindPressure::read(w, spec.step, &cfg.wind)?);
+        spec.wind = Some(
+            WindPressure::read(w, spec.step, &cfg.wind)
+                .with_context(|| format!("config file `{source}`"))?,
+        );
     }
-    let result = cosim::run(&spec)?;
+    // Removed again if the run fails before cosim.csv is in place.
     let out = crate::output::OutputDir::create(&args.out)?;
     let csv = out.join("cosim.csv");
-    result.write_csv(&csv)?;
+    let result = cosim::run_to_csv(&spec, &csv)?;
     let steps = result.rows.saturating_sub(1);
     eprintln!(
         "cosim: {steps} steps of {} s in {:.3} s ({:.0} steps/s) -> {}",

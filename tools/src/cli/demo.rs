@@ -31,6 +31,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut config = Config::load(args.config.as_deref())?;
     if args.wind.is_some() {
         config.wind.record = args.wind;
+        config.validate(&crate::config::source_with_options(args.config.as_deref()))?;
     }
     let opts = crate::demo::DemoOptions {
         config,

@@ -4,6 +4,7 @@
 
 use crate::config::Config;
 use crate::ground::{GroundMotion, STANDARD_GRAVITY};
+use anyhow::Context;
 use std::path::PathBuf;
 
 /// Arguments of `smartbeam ground-motion`; options override the config's
@@ -41,7 +42,8 @@ pub struct Args {
 
 /// Runs `smartbeam ground-motion`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut cfg = Config::load(args.config.as_deref())?.ground_motion;
+    let mut all = Config::load(args.config.as_deref())?;
+    let cfg = &mut all.ground_motion;
     let overrides = [
         (&mut cfg.pga_g, args.pga_g),
         (&mut cfg.duration, args.duration),
@@ -60,7 +62,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.record.is_some() {
         cfg.record = args.record;
     }
-    let motion: GroundMotion = crate::ground::load(&cfg)?;
+    let source = crate::config::source_with_options(args.config.as_deref());
+    all.validate(&source)?;
+    let motion: GroundMotion = crate::ground::load(&all.ground_motion)
+        .with_context(|| format!("config file `{source}`"))?;
     motion.write_csv(&args.out)?;
     println!(
         "wrote {} ({} samples, dt {} s, {:.3} s): PGA {:.4} g ({:.4} m/s^2), RMS {:.4} m/s^2, Arias intensity {:.4} m/s",

@@ -1,6 +1,7 @@
 //! `smartbeam weights`: Bode magnitudes of the H∞ weights (paper Fig. 15).
 
 use crate::output::write_atomic;
+use anyhow::Context;
 use std::path::PathBuf;
 
 /// Arguments of `smartbeam weights`.
@@ -18,8 +19,11 @@ pub struct Args {
 /// diagonal entry) and `DIR/weights.json` (the same data plus the config).
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = crate::config::Config::load(args.config.as_deref())?;
-    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-    let bode = crate::design::weights_bode(&cfg.control, &beam)?;
+    let source = crate::config::source_name(args.config.as_deref());
+    let beam = fmu_plant::Beam::from_config(&cfg.beam)
+        .with_context(|| format!("config file `{source}`"))?;
+    let bode = crate::design::weights_bode(&cfg.control, &beam)
+        .with_context(|| format!("config file `{source}`"))?;
     let out = crate::output::OutputDir::create(&args.out)?;
     let csv = out.join("weights.csv");
     let json = out.join("weights.json");

@@ -2,6 +2,7 @@
 //! spectrum), or a measured record resampled, as `time [s],speed [m/s],pressure [Pa]`.
 
 use crate::config::Config;
+use anyhow::Context;
 use std::path::PathBuf;
 
 /// Arguments of `smartbeam wind`; options override the config's `[wind]` section.
@@ -38,7 +39,8 @@ pub struct Args {
 
 /// Runs `smartbeam wind`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut cfg = Config::load(args.config.as_deref())?.wind;
+    let mut all = Config::load(args.config.as_deref())?;
+    let cfg = &mut all.wind;
     if let Some(v) = args.mean_speed {
         cfg.mean_speed = v;
     }
@@ -60,12 +62,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.record.is_some() {
         cfg.record = args.record;
     }
-    let series = crate::wind::load(&cfg)?;
-    series.write_csv(&args.out, &cfg)?;
+    let source = crate::config::source_with_options(args.config.as_deref());
+    all.validate(&source)?;
+    let cfg = &all.wind;
+    let series = crate::wind::load(cfg).with_context(|| format!("config file `{source}`"))?;
+    series.write_csv(&args.out, cfg)?;
     let n = series.len() as f64;
     let mean = series.speed.iter().sum::<f64>() / n;
     let std = (series.speed.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
-    let p = series.pressure(&cfg);
+    let p = series.pressure(cfg);
     let pmax = p.iter().cloned().fold(f64::MIN, f64::max);
     println!(
         "wrote {} ({} samples, {:.3} s): mean speed {:.3} m/s, std {:.3} m/s, peak pressure {:.2} Pa",

@@ -55,6 +55,41 @@ impl Default for SimulationConfig {
     }
 }
 
+impl SimulationConfig {
+    /// Checks the step and duration and the number of steps against
+    /// [`crate::limits::MAX_COSIM_STEPS`]; the error names the key and value.
+    pub fn validate(&self) -> Result<(), CosimError> {
+        checked_steps(self.step, self.duration, "simulation.")?;
+        Ok(())
+    }
+}
+
+/// N = round(T / h) after checking h > 0, T >= 0 (both finite) and N against
+/// [`crate::limits::MAX_COSIM_STEPS`]; `prefix` goes before the key names.
+fn checked_steps(step: f64, duration: f64, prefix: &str) -> Result<usize, CosimError> {
+    if !(step.is_finite() && step > 0.0) {
+        return Err(CosimError::Spec(format!(
+            "{prefix}step = {step} must be finite and > 0"
+        )));
+    }
+    if !(duration.is_finite() && duration >= 0.0) {
+        return Err(CosimError::Spec(format!(
+            "{prefix}duration = {duration} must be finite and >= 0"
+        )));
+    }
+    let n = (duration / step).round();
+    crate::limits::check(
+        &format!("{prefix}duration"),
+        duration,
+        n,
+        "steps",
+        crate::limits::MAX_COSIM_STEPS,
+        0.0,
+    )
+    .map_err(|e| CosimError::Spec(format!("{e} (at {prefix}step = {step})")))?;
+    Ok(n as usize)
+}
+
 /// The commented default `[simulation]` section, as printed by `smartbeam config`.
 pub const DEFAULT_TOML: &str = "\
 [simulation]
@@ -144,12 +179,26 @@ pub enum CosimError {
         /// What does not match.
         message: String,
     },
+    /// An FMU refused a start value given by name (`--plant-set`, `--controller-set`).
+    #[error("setting {name} = {value}: {source}")]
+    Start {
+        /// The variable name given.
+        name: String,
+        /// The value given.
+        value: f64,
+        /// The FMU's refusal.
+        source: Box<ImportError>,
+    },
     /// A bad step, duration or start value.
     #[error("co-simulation setup: {0}")]
     Spec(String),
     /// Writing the CSV failed.
     #[error(transparent)]
     Write(#[from] crate::output::OutputError),
+    /// Writing a streamed record failed (reported as a [`CosimError::Write`] of
+    /// the file by [`run_to_csv`]).
+    #[error("writing the co-simulation record: {0}")]
+    Io(#[source] std::io::Error),
 }
 
 /// What to co-simulate.
@@ -192,25 +241,10 @@ impl CosimSpec {
         }
     }
 
-    /// The number of steps N = round(T / h), after checking h and T.
+    /// The number of steps N = round(T / h), after checking h and T
+    /// (see [`SimulationConfig::validate`]).
     pub fn n_steps(&self) -> Result<usize, CosimError> {
-        if !(self.step.is_finite() && self.step > 0.0) {
-            return Err(CosimError::Spec(format!(
-                "step = {} must be finite and > 0",
-                self.step
-            )));
-        }
-        if !(self.duration.is_finite() && self.duration >= 0.0) {
-            return Err(CosimError::Spec(format!(
-                "duration = {} must be finite and >= 0",
-                self.duration
-            )));
-        }
-        let n = (self.duration / self.step).round();
-        if n > 1e9 {
-            return Err(CosimError::Spec(format!("{n} steps is too many")));
-        }
-        Ok(n as usize)
+        checked_steps(self.step, self.duration, "")
     }
 }
 
@@ -288,7 +322,14 @@ fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(),
     slave.setup_experiment(t0)?;
     for (name, v) in values {
         let vr = slave.fmu.value_reference(name)?;
-        slave.set_real(&[vr], &[*v])?;
+        // The importer's error names the value reference; the user gave a name.
+        slave
+            .set_real(&[vr], &[*v])
+            .map_err(|e| CosimError::Start {
+                name: name.clone(),
+                value: *v,
+                source: Box::new(e),
+            })?;
     }
     slave.enter_initialization_mode()?;
     slave.exit_initialization_mode()?;
@@ -307,9 +348,114 @@ struct ControllerIo {
     y: Vec<f64>,
 }
 
-/// Runs the co-simulation described by `spec` (see the module doc).
+/// Where the loop puts the record: the column names once, then row by row.
+trait Record {
+    /// Called once before the loop with the column names and the row count.
+    fn begin(&mut self, columns: &[String], rows: usize) -> Result<(), CosimError>;
+    /// One row (`columns.len()` values).
+    fn row(&mut self, row: &[f64]) -> Result<(), CosimError>;
+    /// Wall-clock seconds spent in [`Record::row`], left out of the loop time.
+    fn seconds(&self) -> f64 {
+        0.0
+    }
+}
+
+/// The record in memory ([`CosimResult::data`]).
+#[derive(Default)]
+struct InMemory {
+    data: Vec<f64>,
+}
+
+impl Record for InMemory {
+    fn begin(&mut self, columns: &[String], rows: usize) -> Result<(), CosimError> {
+        let values = rows as f64 * columns.len() as f64;
+        crate::limits::check_memory(
+            "duration / step",
+            rows.saturating_sub(1),
+            values * 8.0,
+            "the co-simulation record in memory",
+            crate::limits::available_memory(),
+        )
+        .map_err(|e| CosimError::Spec(e.to_string()))?;
+        self.data
+            .try_reserve_exact(rows * columns.len())
+            .map_err(|e| CosimError::Spec(format!("co-simulation record of {rows} rows: {e}")))
+    }
+    fn row(&mut self, row: &[f64]) -> Result<(), CosimError> {
+        self.data.extend_from_slice(row);
+        Ok(())
+    }
+}
+
+/// The record streamed as CSV lines (the format of [`CosimResult::to_csv`]).
+struct CsvLines<'w, W: std::io::Write> {
+    w: &'w mut W,
+    seconds: f64,
+}
+
+impl<W: std::io::Write> Record for CsvLines<'_, W> {
+    fn begin(&mut self, columns: &[String], _rows: usize) -> Result<(), CosimError> {
+        writeln!(self.w, "{}", columns.join(",")).map_err(CosimError::Io)
+    }
+    fn row(&mut self, row: &[f64]) -> Result<(), CosimError> {
+        let t = Instant::now();
+        write_csv_row(self.w, row).map_err(CosimError::Io)?;
+        self.seconds += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+    fn seconds(&self) -> f64 {
+        self.seconds
+    }
+}
+
+/// What a streamed run ([`run_to_csv`]) reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CosimRun {
+    /// Number of rows written (N + 1).
+    pub rows: usize,
+    /// Wall-clock seconds spent in the stepping loop, without the CSV writing.
+    pub loop_seconds: f64,
+}
+
+/// Runs the co-simulation described by `spec` (see the module doc), keeping the
+/// record in memory (refused, before the loop, when it would not fit).
 pub fn run(spec: &CosimSpec) -> Result<CosimResult, CosimError> {
-    run_loop(spec, true)
+    let mut rec = InMemory::default();
+    let (columns, rows, loop_seconds) = run_loop(spec, true, &mut rec)?;
+    Ok(CosimResult {
+        columns,
+        data: rec.data,
+        rows,
+        loop_seconds,
+    })
+}
+
+/// Runs the co-simulation and streams the record into the CSV file `path`
+/// (atomically, [`crate::output::write_atomic_with`]; the same text as
+/// [`CosimResult::write_csv`]), so the record never has to fit in memory.
+/// On any failure an existing `path` is left as it was.
+pub fn run_to_csv(spec: &CosimSpec, path: &Path) -> Result<CosimRun, CosimError> {
+    let mut failure = None;
+    let mut done = None;
+    let written = crate::output::write_atomic_with(path, |w| {
+        let mut rec = CsvLines { w, seconds: 0.0 };
+        match run_loop(spec, true, &mut rec) {
+            Ok((_, rows, loop_seconds)) => {
+                done = Some(CosimRun { rows, loop_seconds });
+                Ok(())
+            }
+            Err(CosimError::Io(e)) => Err(e),
+            Err(e) => {
+                failure = Some(e);
+                Err(std::io::Error::other("co-simulation failed"))
+            }
+        }
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    written?;
+    Ok(done.expect("a successful write ran the loop"))
 }
 
 /// Wall-clock seconds per communication point of the loop of [`run`] with the
@@ -318,8 +464,8 @@ pub fn run(spec: &CosimSpec) -> Result<CosimResult, CosimError> {
 /// instances, without advancing them. With [`bare_do_step_seconds`] of both FMUs it
 /// splits a step of [`run`] into the FMUs' stepping and the exchange.
 pub fn exchange_only_seconds(spec: &CosimSpec) -> Result<f64, CosimError> {
-    let r = run_loop(spec, false)?;
-    Ok(r.loop_seconds / r.rows.max(1) as f64)
+    let (_, rows, loop_seconds) = run_loop(spec, false, &mut InMemory::default())?;
+    Ok(loop_seconds / rows.max(1) as f64)
 }
 
 /// [`run`] on FMUs that are already open (`spec.plant` / `spec.controller` only name
@@ -331,23 +477,38 @@ pub fn run_opened(
     controller: Option<&Fmu>,
     spec: &CosimSpec,
 ) -> Result<CosimResult, CosimError> {
-    run_instances(plant, controller, spec, true)
+    let mut rec = InMemory::default();
+    let (columns, rows, loop_seconds) = run_instances(plant, controller, spec, true, &mut rec)?;
+    Ok(CosimResult {
+        columns,
+        data: rec.data,
+        rows,
+        loop_seconds,
+    })
 }
 
-/// The loop of [`run`]; `step_fmus = false` skips the doStep calls (timing only).
-fn run_loop(spec: &CosimSpec, step_fmus: bool) -> Result<CosimResult, CosimError> {
+/// The loop of [`run`] into `rec`; returns the columns, the row count and the loop
+/// time. `step_fmus = false` skips the doStep calls (timing only).
+fn run_loop(
+    spec: &CosimSpec,
+    step_fmus: bool,
+    rec: &mut dyn Record,
+) -> Result<(Vec<String>, usize, f64), CosimError> {
+    // The step count is checked before anything is unzipped.
+    spec.n_steps()?;
     let plant_fmu = Fmu::open(&spec.plant)?;
     let ctrl_fmu = spec.controller.as_ref().map(Fmu::open).transpose()?;
-    run_instances(&plant_fmu, ctrl_fmu.as_ref(), spec, step_fmus)
+    run_instances(&plant_fmu, ctrl_fmu.as_ref(), spec, step_fmus, rec)
 }
 
-/// Instantiates the opened FMUs and runs the loop of [`run`].
+/// Instantiates the opened FMUs and runs the loop of [`run`] into `rec`.
 fn run_instances(
     plant_fmu: &Fmu,
     ctrl_fmu: Option<&Fmu>,
     spec: &CosimSpec,
     step_fmus: bool,
-) -> Result<CosimResult, CosimError> {
+    rec: &mut dyn Record,
+) -> Result<(Vec<String>, usize, f64), CosimError> {
     let n_steps = spec.n_steps()?;
 
     let sink = || LogSink::new(spec.verbose);
@@ -446,7 +607,8 @@ fn run_instances(
 
     let nc = columns.len();
     let rows = n_steps + 1;
-    let mut data = vec![0.0; rows * nc];
+    rec.begin(&columns, rows)?;
+    let mut row = vec![0.0; nc];
     let mut y = vec![0.0; out_vr.len()];
     let mut u = vec![0.0; pu_vr.len()];
     let h = spec.step;
@@ -455,7 +617,6 @@ fn run_instances(
         let t = spec.start_time + k as f64 * h;
         let p = spec.wind.as_ref().map_or(0.0, |w| w.at(t));
         plant.set_real(&p_vr, &[p])?;
-        let row = &mut data[k * nc..(k + 1) * nc];
         if let (Some(c), Some(io)) = (ctrl.as_mut(), cio.as_mut()) {
             plant.get_real(&w_vr, &mut io.y)?;
             c.set_real(&io.y_vr, &io.y)?;
@@ -475,6 +636,7 @@ fn run_instances(
         row[0] = t;
         row[1] = p;
         row[2..2 + y.len()].copy_from_slice(&y);
+        rec.row(&row)?;
         if step_fmus && k < n_steps {
             plant.do_step(t, h)?;
             if let Some(c) = ctrl.as_mut() {
@@ -482,17 +644,12 @@ fn run_instances(
             }
         }
     }
-    let loop_seconds = began.elapsed().as_secs_f64();
+    let loop_seconds = began.elapsed().as_secs_f64() - rec.seconds();
     plant.terminate()?;
     if let Some(c) = ctrl.as_mut() {
         c.terminate()?;
     }
-    Ok(CosimResult {
-        columns,
-        data,
-        rows,
-        loop_seconds,
-    })
+    Ok((columns, rows, loop_seconds))
 }
 
 /// Wall-clock seconds per `fmi2DoStep` of one FMU stepped alone (inputs at

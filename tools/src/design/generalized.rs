@@ -62,6 +62,7 @@ pub struct BeamLti {
 
 /// Where each state block of P starts and how long it is (Eq. 47 ordering).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StateBlocks {
     /// Beam states x_F.
     pub plant: usize,
@@ -368,8 +369,10 @@ impl GeneralizedPlant {
     }
 }
 
-/// The serialized form of a [`GeneralizedPlant`] (`plant_generalized.json`).
+/// The serialized form of a [`GeneralizedPlant`] (`plant_generalized.json`);
+/// unknown keys are errors (a misspelt matrix name must not be ignored).
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PlantFile {
     /// What the file is.
     #[serde(default)]

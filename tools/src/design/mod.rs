@@ -138,7 +138,7 @@ pub enum DesignError {
     #[error(transparent)]
     Weight(#[from] weights::WeightError),
     /// The beam model could not be built.
-    #[error("beam model: {0}")]
+    #[error("{}", beam_model_message(.0))]
     Model(#[from] fmu_plant::ModelError),
     /// The H∞ synthesis failed (names the condition).
     #[error("H-infinity synthesis: {0}")]
@@ -149,6 +149,17 @@ pub enum DesignError {
     /// Forming a closed loop failed.
     #[error(transparent)]
     Loop(#[from] lti::statespace::StateSpaceError),
+}
+
+/// A beam-model error with exactly one `beam model:` prefix (some of the plant's
+/// messages carry it already).
+fn beam_model_message(e: &fmu_plant::ModelError) -> String {
+    let m = e.to_string();
+    if m.starts_with("beam model") {
+        m
+    } else {
+        format!("beam model: {m}")
+    }
 }
 
 /// The scaled modal realization of the beam used for synthesis (issue 5: in
@@ -430,4 +441,16 @@ pub fn weights_bode(
     let m = control.beam_lti(beam)?;
     let w = control.weights_for(&m)?;
     Ok(w.bode(&control.freq_grid_hz()))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_beam_model_prefix_is_not_doubled() {
+        let e = super::DesignError::from(fmu_plant::ModelError::NotPositiveDefinite { name: "M" });
+        assert_eq!(
+            e.to_string(),
+            "beam model: matrix `M` is not positive definite"
+        );
+    }
 }

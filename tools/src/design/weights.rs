@@ -97,13 +97,17 @@ pub enum WeightEntry {
 }
 
 /// A diagonal weight: one entry for every channel, or one per channel.
+///
+/// A list is always the per-channel form: it is tried first, because serde would
+/// otherwise read `[1, 2, 3, 4]` positionally as a shaping filter
+/// `{dc_gain = 1, hf_gain = 2, crossover_hz = 3, order = 4}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum WeightSpec {
-    /// The same entry on every diagonal position.
-    All(WeightEntry),
     /// One entry per channel, in channel order.
     PerChannel(Vec<WeightEntry>),
+    /// The same entry on every diagonal position.
+    All(WeightEntry),
 }
 
 /// A weight entry or spec that cannot be used, naming the config key.
@@ -505,6 +509,29 @@ pub struct Weights {
 }
 
 impl WeightsConfig {
+    /// Validates every entry on its own (the channel counts are checked by
+    /// [`WeightsConfig::expand`], which needs the beam).
+    pub fn check_shapes(&self) -> Result<(), WeightError> {
+        for (key, spec) in [
+            ("control.weights.u", &self.u),
+            ("control.weights.e", &self.e),
+            ("control.weights.n", &self.n),
+            ("control.weights.d", &self.d),
+        ] {
+            match spec {
+                WeightSpec::All(e) => {
+                    e.to_scalar(key)?;
+                }
+                WeightSpec::PerChannel(list) => {
+                    for (i, e) in list.iter().enumerate() {
+                        e.to_scalar(&format!("{key}[{i}]"))?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Validates and expands the weights for the given channel counts
     /// (actuators, regulated outputs, measurements, disturbances).
     pub fn expand(

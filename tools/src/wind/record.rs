@@ -218,6 +218,15 @@ pub(crate) fn parse_record(
                 format!("speed {speed} m/s is not a non-negative number"),
             ));
         }
+        if speed > crate::limits::MAX_WIND_SPEED {
+            return Err(err(
+                Some(no),
+                format!(
+                    "speed `{vc}` ({speed:.4e} m/s) is above the plausible maximum of {} m/s (a unit or column mix-up?)",
+                    crate::limits::MAX_WIND_SPEED
+                ),
+            ));
+        }
         if let Some(&prev) = t.last() {
             if time <= prev {
                 return Err(err(
@@ -248,7 +257,17 @@ pub(crate) fn parse_record(
     }
     let t0 = t[0];
     let span = t[t.len() - 1] - t0;
-    let n = (span / sample_time).floor() as usize + 1;
+    let samples = (span / sample_time).floor() + 1.0;
+    crate::limits::check(
+        "wind.sample_time",
+        sample_time,
+        samples,
+        "samples over the record's span",
+        crate::limits::MAX_RECORD_SAMPLES,
+        crate::limits::RECORD_BYTES_PER_SAMPLE,
+    )
+    .map_err(|e| err(None, e.to_string()))?;
+    let n = samples as usize;
     let mut out = Vec::with_capacity(n);
     let mut j = 0;
     for k in 0..n {
@@ -272,6 +291,28 @@ mod tests {
 
     fn parse(text: &str) -> Result<WindSeries, WindError> {
         parse_record(text, "rec.csv", 0.5, 2.0)
+    }
+
+    #[test]
+    fn implausible_speed_and_huge_resampling_are_refused() {
+        let e = parse("0,5\n1,1e200\n").unwrap_err().to_string();
+        assert!(
+            e.contains("rec.csv")
+                && e.contains("line 2")
+                && e.contains("1e200")
+                && e.contains("150"),
+            "{e}"
+        );
+        let e = parse_record("0,5\n1,6\n", "rec.csv", 1e-12, 2.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("wind.sample_time = 0.000000000001") && e.contains("100000000"),
+            "{e}"
+        );
+        // A spreadsheet's byte-order mark before the header is no problem.
+        let s = parse("\u{feff}time,speed\n0,5\n1,7\n").unwrap();
+        assert_eq!(s.speed, vec![5.0, 6.0, 7.0]);
     }
 
     #[test]
