@@ -59,6 +59,14 @@
 //!    Hamiltonian algorithm of [`crate::hinfnorm`]. On failure γ is raised
 //!    (back-off) and the synthesis repeated; if it never verifies the result
 //!    is an error, never a controller.
+//!
+//!    **One tolerance policy** ([`verified_bound`]): the bound a closed loop
+//!    must respect is `γ(1 + verify_tol)`, here for the proven *upper* bound of
+//!    the norm (computed to 1e-7). Any later re-check of the same loop (the
+//!    design crate's, with other norm options or a frequency sweep) compares
+//!    its *lower* bounds against the same `verified_bound`: a lower bound is
+//!    below the true norm, hence below this upper bound, so a correct synthesis
+//!    always passes it, and a re-check fails only if this verification was wrong.
 
 use crate::dense;
 use crate::hinfnorm::{hinf_norm, HinfNorm, HinfNormOptions};
@@ -802,6 +810,12 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
     })
 }
 
+/// The bound `γ(1 + verify_tol)` every verification of a closed loop synthesized
+/// for `γ` checks against (see the module doc, step 8).
+pub fn verified_bound(gamma: f64, opts: &HinfOptions) -> f64 {
+    gamma * (1.0 + opts.verify_tol)
+}
+
 type Verified = (StateSpace, StateSpace, HinfNorm, f64, f64);
 
 /// Maps the normalized controller back (scalings, D22 loop shift), forms the
@@ -855,7 +869,7 @@ fn finish_and_verify(
         },
     )
     .map_err(|e| format!("closed-loop norm: {e}"))?;
-    if norm.upper > gamma * (1.0 + opts.verify_tol) {
+    if norm.upper > verified_bound(gamma, opts) {
         return Err(format!(
             "closed-loop H-infinity norm {:e} exceeds gamma {gamma:e}",
             norm.upper

@@ -68,6 +68,8 @@ pub struct Design {
 struct Raw {
     k: StateSpace,
     gamma: f64,
+    /// The bound of the shared verification policy, [`lti::hinfsyn::verified_bound`].
+    bound: f64,
     res_x: f64,
     res_y: f64,
     time_s: f64,
@@ -86,6 +88,7 @@ fn run_hinfsyn(p: &GeneralizedPlant, gamma_tol: f64) -> Result<Raw, DesignError>
     Ok(Raw {
         k: r.controller,
         gamma: r.gamma,
+        bound: lti::hinfsyn::verified_bound(r.gamma, &opts),
         res_x: r.x_residual,
         res_y: r.y_residual,
         time_s,
@@ -114,16 +117,17 @@ pub fn synthesize_plant(
     let sweep_max = sigma_max(&closed_loop, &omegas)
         .into_iter()
         .fold(0.0, f64::max);
-    // The norm algorithm proves ‖·‖∞ ≤ upper with upper/lower ≤ 1 + 2e-6; the
-    // sweep is a lower bound of the norm. Both must respect γ.
-    let slack = 1.0 + 1e-5;
-    if norm.lower > raw.gamma * slack {
+    // hinfsyn's tolerance policy (lti::hinfsyn, step 8): its proven upper bound
+    // of ‖F_l(P,K)‖∞ is ≤ γ(1 + verify_tol). The re-check's lower bounds (the norm
+    // algorithm's, and the sweep's, which evaluates σ̄ at grid points) are below
+    // the true norm, so they must respect the same bound.
+    if norm.lower > raw.bound {
         return Err(DesignError::Verification(format!(
             "closed-loop norm {:.6e} exceeds the reported gamma {:.6e}",
             norm.lower, raw.gamma
         )));
     }
-    if sweep_max > raw.gamma * slack {
+    if sweep_max > raw.bound {
         return Err(DesignError::Verification(format!(
             "closed-loop sigma_max sweep peak {sweep_max:.6e} exceeds the reported gamma {:.6e}",
             raw.gamma
