@@ -208,7 +208,7 @@ impl Drop for OutputDir {
 pub struct ScratchDir(PathBuf);
 
 /// The name prefix of scratch directories.
-const SCRATCH_PREFIX: &str = ".smartbeam-scratch-";
+pub const SCRATCH_PREFIX: &str = ".smartbeam-scratch-";
 
 impl ScratchDir {
     /// A new scratch directory inside `parent` (which must exist), after removing the

@@ -318,6 +318,45 @@ fn write_csv_row(w: &mut impl std::io::Write, row: &[f64]) -> std::io::Result<()
     w.write_all(b"\n")
 }
 
+/// An FMU's error with the paths into its unpacked copy (a scratch directory that
+/// is gone when the user reads the message) written as `<archive>!/<path inside>`.
+fn in_archive(e: ImportError, archive: &Path) -> ImportError {
+    match e {
+        ImportError::Call {
+            fmu,
+            function,
+            status,
+            log,
+        } => ImportError::Call {
+            fmu,
+            function,
+            status,
+            log: name_the_archive(&log, archive),
+        },
+        e => e,
+    }
+}
+
+/// Replaces every `<dir>/.smartbeam-scratch-…` directory in `text` by `archive!`.
+fn name_the_archive(text: &str, archive: &Path) -> String {
+    let marker = format!("/{}", crate::output::SCRATCH_PREFIX);
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find(&marker) {
+        // The path starts after the last delimiter before the marker.
+        let start = rest[..i]
+            .rfind(|c: char| c.is_whitespace() || "`'\"(".contains(c))
+            .map_or(0, |k| k + 1);
+        let after = &rest[i + marker.len()..];
+        let end = i + marker.len() + after.find('/').unwrap_or(after.len());
+        out.push_str(&rest[..start]);
+        out.push_str(&format!("{}!", archive.display()));
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
 fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {
     slave.setup_experiment(t0)?;
     for (name, v) in values {
@@ -512,11 +551,18 @@ fn run_instances(
     let n_steps = spec.n_steps()?;
 
     let sink = || LogSink::new(spec.verbose);
-    let mut plant = plant_fmu.instantiate("plant", sink())?;
+    let mut plant = plant_fmu
+        .instantiate("plant", sink())
+        .map_err(|e| in_archive(e, &spec.plant))?;
     start(&mut plant, spec.start_time, &spec.plant_start)?;
     let mut ctrl = match ctrl_fmu {
         Some(f) => {
-            let mut c = f.instantiate("controller", sink())?;
+            let mut c = f
+                .instantiate("controller", sink())
+                .map_err(|e| match &spec.controller {
+                    Some(path) => in_archive(e, path),
+                    None => e,
+                })?;
             start(&mut c, spec.start_time, &spec.controller_start)?;
             Some(c)
         }
@@ -671,6 +717,18 @@ pub fn bare_do_step_seconds(fmu: &Path, h: f64, n: usize) -> Result<f64, CosimEr
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unpacked_paths_are_named_by_their_archive() {
+        let text = "resource `/tmp/.smartbeam-scratch-15680-2-fmu/resources/controller.json`: \
+                    /tmp/.smartbeam-scratch-15680-2-fmu/resources/controller.json: not valid";
+        assert_eq!(
+            name_the_archive(text, Path::new("out/K.fmu")),
+            "resource `out/K.fmu!/resources/controller.json`: \
+             out/K.fmu!/resources/controller.json: not valid"
+        );
+        assert_eq!(name_the_archive("no path", Path::new("k.fmu")), "no path");
+    }
 
     #[test]
     fn wind_pressure_holds_at_the_communication_points() {
