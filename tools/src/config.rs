@@ -94,20 +94,14 @@ impl Config {
             path: source.to_string(),
             message,
         };
-        // The beam's ranges and element limit are the plant's own
-        // (fmu_plant::config::BeamConfig::validate); the memory is checked here.
-        self.beam.validate().map_err(|e| ConfigFileError::Beam {
-            path: source.to_string(),
-            error: e,
-        })?;
-        limits::check_memory(
-            "beam.elements",
-            self.beam.elements,
-            limits::beam_model_bytes(self.beam.elements as f64),
-            "the beam model",
-            limits::available_memory(),
-        )
-        .map_err(|e| invalid(e.to_string()))?;
+        // The beam's ranges, element limit and memory estimate are the plant's own.
+        self.beam
+            .validate()
+            .and_then(|()| self.beam.check_memory())
+            .map_err(|e| ConfigFileError::Beam {
+                path: source.to_string(),
+                error: e,
+            })?;
         self.control
             .validate()
             .map_err(|e| invalid(e.to_string()))?;

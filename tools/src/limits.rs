@@ -9,12 +9,13 @@
 //!    any sensible use, so a typo (`duration = 1e12`) is an error naming the key,
 //!    the value and the limit instead of an abort in the allocator;
 //! 2. against the memory the job would need (an estimate from the sizes, a few
-//!    arrays per sample, a dozen dense matrices for the beam), refused when it is more
+//!    arrays per sample), refused when it is more
 //!    than the machine's available memory (`MemAvailable` in `/proc/meminfo`; no
 //!    check where that file is missing).
 //!
-//! The beam's own plausibility ranges and element limit live with the beam config
-//! (`fmu_plant::config::BeamConfig::validate`), which every config load calls.
+//! The beam's own plausibility ranges, element limit and memory estimate live with
+//! the beam config (`fmu_plant::config::BeamConfig::validate` and `check_memory`),
+//! which every config load calls.
 
 /// Most samples of a wind or ground-motion record (synthesized or resampled):
 /// 10⁸, 28 hours at 1 kHz.
@@ -73,13 +74,10 @@ pub enum LimitError {
     },
 }
 
-/// The machine's available memory in bytes (`MemAvailable` of `/proc/meminfo`),
-/// `None` where it cannot be read.
+/// The machine's available memory in bytes (`MemAvailable`, read by the plant's
+/// [`fmu_plant::config::available_memory_bytes`]), `None` where it cannot be read.
 pub fn available_memory() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024.0)
+    fmu_plant::config::available_memory_bytes().map(|b| b as f64)
 }
 
 /// Checks `size` (of `what`, set by `key = value`) against `limit`, then
@@ -123,14 +121,6 @@ pub fn check_memory(
         }),
         _ => Ok(()),
     }
-}
-
-/// The memory a beam of `elements` elements needs while its model is built and
-/// analysed: a dozen dense 4n × 4n matrices (state matrix, modes, Schur and
-/// eigenvector workspaces) of the n = `elements` free nodes.
-pub fn beam_model_bytes(elements: f64) -> f64 {
-    let n = 4.0 * elements;
-    12.0 * n * n * 8.0
 }
 
 #[cfg(test)]
