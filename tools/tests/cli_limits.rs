@@ -167,6 +167,21 @@ fn every_command_validates_the_whole_config() {
 }
 
 #[test]
+fn a_design_error_names_the_config_file() {
+    let d = smartbeam::output::ScratchDir::new("test").unwrap();
+    // Node 5 does not exist on the default 4-element beam: only known once the
+    // beam is built, and still reported with the file.
+    config(d.path(), "m.toml", "[control]\nmeasured = [5]\n");
+    for cmd in ["synth", "weights"] {
+        refused(
+            d.path(),
+            &[cmd, "--config", "m.toml", "--out", "o"],
+            &["m.toml", "control.measured", "node 5"],
+        );
+    }
+}
+
+#[test]
 fn a_list_weight_is_per_channel() {
     use smartbeam::design::{WeightEntry, WeightSpec};
     let cfg = smartbeam::config::Config::from_toml_str(

@@ -32,10 +32,17 @@ fn write(path: &Path, text: &str) -> anyhow::Result<()> {
 /// `fig16_sigma.csv` into `--out`, and prints a summary.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = crate::config::Config::load(args.config.as_deref())?;
+    let in_config = || {
+        format!(
+            "config file `{}`",
+            crate::config::source_name(args.config.as_deref())
+        )
+    };
     let grid = cfg.control.freq_grid_hz();
     if args.plant_only {
-        let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-        let (_, _, p) = crate::design::generalized_plant(&cfg.control, &beam)?;
+        let beam = fmu_plant::Beam::from_config(&cfg.beam).with_context(in_config)?;
+        let (_, _, p) =
+            crate::design::generalized_plant(&cfg.control, &beam).with_context(in_config)?;
         let _out_dir = crate::output::OutputDir::create(&args.out)?;
         let path = args.out.join("plant_generalized.json");
         write(&path, &serde_json::to_string(&p.to_file())?)?;
@@ -57,8 +64,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (d, hash, format!("plant file {}", pf.display()))
         }
         None => {
-            let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-            let d = crate::design::synthesize(&cfg.control, &beam)?;
+            let beam = fmu_plant::Beam::from_config(&cfg.beam).with_context(in_config)?;
+            let d = crate::design::synthesize(&cfg.control, &beam).with_context(in_config)?;
             (
                 d,
                 format!("sha256:{}", cfg.beam.config_hash()),
