@@ -127,3 +127,28 @@ fn a_failed_run_creates_no_output_directory() {
     );
     assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
 }
+
+#[test]
+fn a_failed_export_creates_no_output_directory() {
+    // With the product build's libraries next to the binary the archive write hits
+    // the limit; without them export fails earlier. Either way no directory stays.
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
+    let failed = smartbeam_limited(&["export", "plant", "--out", "new/f"], dir.path());
+    assert!(!failed.status.success());
+    assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
+}
+
+#[test]
+fn ground_motion_keeps_old_record_when_the_write_fails() {
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
+    let args = ["ground-motion", "--out", "g.csv"];
+    let ok = smartbeam(&args, dir.path());
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let before = std::fs::read(dir.path().join("g.csv")).unwrap();
+    assert!(before.len() > 8192);
+    let failed = smartbeam_limited(&args, dir.path());
+    assert!(!failed.status.success());
+    assert!(stderr(&failed).contains("g.csv"), "{}", stderr(&failed));
+    assert_eq!(std::fs::read(dir.path().join("g.csv")).unwrap(), before);
+    assert_eq!(names(dir.path()), ["g.csv"]);
+}

@@ -108,7 +108,8 @@ pub fn package_fmu(
         path: so_path.display().to_string(),
         source,
     })?;
-    output::create_dir(out_dir)?;
+    // Removed again if the archive cannot be written and the directory stays empty.
+    let _out_dir = output::OutputDir::create(out_dir)?;
     let target = out_dir.join(identity.archive_file());
     let mut zip_error = None;
     let written = output::write_atomic_with(&target, |w| {

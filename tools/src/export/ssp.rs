@@ -123,7 +123,8 @@ fn model_description(fmu: &Path, bytes: &[u8]) -> Result<ModelDescription, Expor
 /// Writes the zip entries to `<out_dir>/SmartBeamSystem.ssp` atomically
 /// ([`crate::output`]).
 fn write_archive(out_dir: &Path, entries: &[(String, Vec<u8>)]) -> Result<PathBuf, ExportError> {
-    output::create_dir(out_dir)?;
+    // Removed again if the archive cannot be written and the directory stays empty.
+    let _out_dir = output::OutputDir::create(out_dir)?;
     let target = out_dir.join(SSP_FILE);
     let mut zip_error = None;
     let written = output::write_atomic_with(&target, |w| {
@@ -724,10 +725,11 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from(SSP_FILE)]);
-        // A failure half-way (a duplicate entry) leaves neither target nor temporary file.
+        // A failure half-way (a duplicate entry) leaves neither target nor temporary
+        // file, nor the output directory it had to create.
         let sub = dir.path().join("sub");
         let e = write_archive(&sub, &[("a".into(), vec![1]), ("a".into(), vec![2])]).unwrap_err();
         assert!(e.to_string().contains("SmartBeamSystem.ssp"), "{e}");
-        assert_eq!(std::fs::read_dir(&sub).unwrap().count(), 0);
+        assert!(!sub.exists());
     }
 }

@@ -235,15 +235,17 @@ impl GroundMotion {
     }
 
     /// Writes `time [s],acceleration [m/s^2]` to `path` atomically
-    /// ([`crate::output::write_atomic`]), numbers in shortest round-trip form.
+    /// ([`crate::output::write_atomic_with`], streamed sample by sample), numbers in
+    /// shortest round-trip form.
     pub fn write_csv(&self, path: &Path) -> Result<(), GroundMotionError> {
-        use std::fmt::Write as _;
-        let mut text = String::with_capacity(self.len() * 32);
-        text.push_str("time [s],acceleration [m/s^2]\n");
-        for (k, a) in self.accel.iter().enumerate() {
-            let _ = writeln!(text, "{},{}", self.time(k), a);
-        }
-        Ok(crate::output::write_atomic(path, text.as_bytes())?)
+        use std::io::Write as _;
+        Ok(crate::output::write_atomic_with(path, |w| {
+            w.write_all(b"time [s],acceleration [m/s^2]\n")?;
+            for (k, a) in self.accel.iter().enumerate() {
+                writeln!(w, "{},{}", self.time(k), a)?;
+            }
+            Ok(())
+        })?)
     }
 }
 
