@@ -234,7 +234,7 @@ fn model_json(py: Python<'_>, config: Option<PathBuf>) -> PyResult<String> {
     py.detach(|| -> anyhow::Result<String> {
         let cfg = smartbeam::config::Config::load(config.as_deref())?;
         let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-        Ok(serde_json::to_string(&smartbeam::cli::model::model_json(
+        Ok(serde_json::to_string(&smartbeam::model::model_json(
             &cfg, &beam,
         ))?)
     })
@@ -247,7 +247,8 @@ fn model_json(py: Python<'_>, config: Option<PathBuf>) -> PyResult<String> {
 fn synthesize(py: Python<'_>, config: Option<PathBuf>) -> PyResult<String> {
     py.detach(|| -> anyhow::Result<String> {
         let cfg = smartbeam::config::Config::load(config.as_deref())?;
-        let d = smartbeam::design::synthesize(&cfg)?;
+        let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+        let d = smartbeam::design::synthesize(&cfg.control, &beam)?;
         let k = d.controller_file(
             cfg.control.u_max,
             &format!("sha256:{}", cfg.beam.config_hash()),

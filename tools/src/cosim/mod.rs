@@ -557,12 +557,12 @@ fn run_instances(
     start(&mut plant, spec.start_time, &spec.plant_start)?;
     let mut ctrl = match ctrl_fmu {
         Some(f) => {
-            let mut c = f
-                .instantiate("controller", sink())
-                .map_err(|e| match &spec.controller {
-                    Some(path) => in_archive(e, path),
-                    None => e,
-                })?;
+            let mut c =
+                f.instantiate("controller", sink())
+                    .map_err(|e| match &spec.controller {
+                        Some(path) => in_archive(e, path),
+                        None => e,
+                    })?;
             start(&mut c, spec.start_time, &spec.controller_start)?;
             Some(c)
         }
