@@ -83,6 +83,10 @@ pub struct MuOptions {
     /// In a sweep, the grid points nearest the peak (upper bound ≥ 0.9 ×
     /// peak, at most this many) that are also solved from a cold start.
     pub cold_peak_points: usize,
+    /// In a sweep, also compute the lower bound (power iteration). A D-K
+    /// D-step needs only the upper bound's scalings and turns it off; the
+    /// sweep then reports a lower bound of 0 (trivially valid).
+    pub lower_bound: bool,
 }
 
 impl Default for MuOptions {
@@ -102,6 +106,7 @@ impl Default for MuOptions {
             deflation_tol: 1e-11,
             two_pass: true,
             cold_peak_points: 4,
+            lower_bound: true,
         }
     }
 }

@@ -182,6 +182,10 @@ fn sweep_with(
             let mut out: Vec<Point> = Vec::with_capacity(run.len());
             for (p, ub) in ups.into_iter().enumerate() {
                 ctl.check()?;
+                if !opts.lower_bound {
+                    out.push((0.0, ub, omega[run[p]], CMatrix::zeros(0, 0), evals[p]));
+                    continue;
+                }
                 let hint = out.last().map(|pt| &pt.3).filter(|d| d.nrows() > 0);
                 let lb = mu_lower_hinted(&ms[p], s, opts, hint)?;
                 out.push((lb.value, ub, omega[run[p]], lb.delta, evals[p]));

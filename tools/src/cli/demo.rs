@@ -24,6 +24,14 @@ pub struct Args {
     /// No progress output (for scripts).
     #[arg(long)]
     pub quiet: bool,
+    /// Also design the robust D-K controller (reduced to --robust-order
+    /// states) and co-simulate it beside the H∞ one, on the nominal and the
+    /// worst sampled beam (takes minutes: a full `smartbeam robust --dk`).
+    #[arg(long)]
+    pub robust: bool,
+    /// Order of the reduced D-K controller of --robust.
+    #[arg(long, default_value_t = 40, requires = "robust")]
+    pub robust_order: usize,
 }
 
 /// Runs `smartbeam demo`.
@@ -38,6 +46,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         duration: args.duration,
         ramp: args.ramp,
         quiet: args.quiet,
+        robust_order: args.robust.then_some(args.robust_order),
     };
     let s = crate::demo::run(&opts)?;
     if !args.quiet {
@@ -66,6 +75,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .iter()
             .map(|(k, v)| format!("{k} {v:.2} s"))
             .collect();
+        if let Some(r) = &s.robust {
+            for k in &r.controllers {
+                println!(
+                    "  {} (order {}, RP mu <= {:.4}): tip peak nominal {:.3e} m, worst sampled beam {:.3e} m (open {:.3e} / {:.3e} m)",
+                    k.name, k.order, k.rp_mu_upper, k.nominal_tip_peak, k.worst_tip_peak,
+                    r.open_nominal_tip_peak, r.open_worst_tip_peak
+                );
+            }
+        }
         println!("  time {:.2} s: {}", total, split.join(", "));
         println!("  report: {}", args.out.join("report.html").display());
     }

@@ -88,8 +88,9 @@ fn report_line(name: &str, r: &RobustReport) -> String {
 
 fn dk_line(it: &DkIteration) -> String {
     format!(
-        "D-K iteration {}: gamma {:.4}  mu peak {:.4}  controller order {}  fit log-error {:.3}",
-        it.iteration, it.gamma, it.mu_peak, it.controller_order, it.fit_log_error
+        "D-K iteration {}: gamma {:.4}  mu peak {:.4}  controller order {}  fit log-error {:.3}, scaled peak {:.4} ({} passes)  ({:.1} s fit, {:.1} s K-step, {:.1} s mu)",
+        it.iteration, it.gamma, it.mu_peak, it.controller_order, it.fit_log_error, it.fit_scaled_peak, it.fit_passes,
+        it.seconds.fit, it.seconds.synthesis, it.seconds.mu
     )
 }
 
@@ -315,6 +316,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
     }
     summary["wall_time_s"] = t0.elapsed().as_secs_f64().into();
+    summary["stage_seconds"] = serde_json::json!(out.timing);
+    println!(
+        "time per stage: {}",
+        out.timing
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.1} s"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     write(
         args.out.join("robust_summary.json"),
         &serde_json::to_string_pretty(&summary)?,

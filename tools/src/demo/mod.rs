@@ -12,6 +12,8 @@
 //! The FMUs are packaged from the prebuilt libraries next to the program
 //! ([`crate::export::library`]): the demo never compiles anything.
 
+pub mod robust;
+
 use crate::config::Config;
 use crate::cosim::{self, CosimResult, CosimSpec};
 use crate::plots::{self, Panel, Series};
@@ -33,6 +35,9 @@ pub struct DemoOptions {
     pub ramp: f64,
     /// No progress output.
     pub quiet: bool,
+    /// Also deploy the reduced D-K controller of this order beside the H∞
+    /// one ([`robust`]; `smartbeam demo --robust`).
+    pub robust_order: Option<usize>,
 }
 
 /// The default fade-in of the wind pressure [s]: a dozen periods of the 12 Hz
@@ -91,6 +96,9 @@ pub struct DemoSummary {
     pub timing: Vec<(String, f64)>,
     /// The prebuilt library each FMU was packaged from (model identifier, path).
     pub fmu_libraries: Vec<(String, String)>,
+    /// The H∞ vs reduced D-K comparison (`--robust` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<robust::RobustComparison>,
 }
 
 /// One node's peak and RMS deflection, open vs closed loop.
@@ -296,9 +304,29 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         saturation_count,
         timing: Vec::new(),
         fmu_libraries,
+        robust: None,
     };
     st.end("7 figures");
     let mut summary = summary;
+    if let Some(order) = opts.robust_order {
+        st.begin("robust controller (D-K) and its co-simulations");
+        let ctx = robust::DemoContext {
+            config: cfg,
+            out,
+            hinf: &design.controller,
+            plant_fmu: &plant_fmu,
+            open: &open,
+            closed: &closed,
+            wind: &wind_series,
+            step: h,
+            duration,
+            tip: format!("w[{n}]"),
+            actuators: na,
+        };
+        let c = robust::run(&ctx, order)?;
+        st.end(&format!("order {order}, 4 co-simulations"));
+        summary.robust = Some(c);
+    }
     summary.timing = st.timing.clone();
     write_report(out, &summary)?;
     std::fs::write(
@@ -581,6 +609,9 @@ fn write_report(out: &Path, s: &DemoSummary) -> anyhow::Result<()> {
     }
     for (m, so) in &s.fmu_libraries {
         summary.push((format!("{m} library"), so.clone()));
+    }
+    if let Some(r) = &s.robust {
+        summary.extend(robust::report_rows(r));
     }
     let figures = [
         ("fig10_wind.png", "Fig. 10: wind speed and the wind load applied to the beam"),

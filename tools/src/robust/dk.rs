@@ -22,7 +22,7 @@
 //! each new controller is that of `P_D`: plant + Σ (fit orders of the z- and
 //! w-side scalings).
 
-use lti::mu::{mu_sweep, Block, MuOptions, MuSweep, SweepControl, UpperScalings};
+use lti::mu::{mu_sweep_responses, Block, MuOptions, MuSweep, SweepControl, UpperScalings};
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -65,9 +65,29 @@ pub struct DkIteration {
     pub controller_order: usize,
     /// Largest log-magnitude error of the D fits used for this K-step.
     pub fit_log_error: f64,
+    /// Peak of `σ̄(D N D⁻¹)` of the previous loop with the fitted scalings:
+    /// what the K-step starts from, so `gamma` is at most about this (0 for
+    /// iteration 0).
+    pub fit_scaled_peak: f64,
+    /// Reweighting passes of the D fit (0 for iteration 0).
+    pub fit_passes: usize,
     /// Frequency [Hz] where the scaled closed loop ‖F_l(P_D, K)‖∞ peaks
     /// (None for iteration 0): far from the μ peak, the fit misleads the K-step.
     pub scaled_peak_hz: Option<f64>,
+    /// Wall seconds of this iteration's parts: the D fits, the K-step
+    /// synthesis (with the scaled loop's peak) and the μ sweep of the result.
+    pub seconds: DkSeconds,
+}
+
+/// Where one D-K iteration's time went (wall seconds).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct DkSeconds {
+    /// Fitting the D-scalings.
+    pub fit: f64,
+    /// The K-step (H∞ synthesis on the scaled plant, its peak frequency).
+    pub synthesis: f64,
+    /// The D-step's μ sweep of the new closed loop.
+    pub mu: f64,
 }
 
 /// Result of the D-K iteration.
@@ -147,17 +167,16 @@ fn extended_grid(omega: &[f64]) -> Vec<f64> {
     g
 }
 
-/// D-step: fits every channel's scaling magnitude over the grid, weighted by
-/// μ(ω)/μ_peak. Returns the scalings and the largest weighted log error.
-fn fit_scalings(
+/// Fits every channel's scaling magnitude over the grid with frequency
+/// weights `weights`; returns the scalings and the largest log error
+/// weighted by `base`.
+fn fit_channels(
     up: &UncertainPlant,
-    sw: &MuSweep,
+    mags: &[Vec<Vec<f64>>],
     omega: &[f64],
+    (weights, base): (&[f64], &[f64]),
     order: usize,
 ) -> (ChannelScalings, f64) {
-    let peak = sw.peak_upper().max(1e-300);
-    let weights: Vec<f64> = sw.upper.iter().map(|u| (u / peak).max(1e-3)).collect();
-    let mags: Vec<Vec<Vec<f64>>> = sw.scalings.iter().map(|s| s.channel_magnitudes()).collect();
     let mut err: f64 = 0.0;
     let ds = up
         .blocks
@@ -173,14 +192,125 @@ fn fit_scalings(
                     // scalings far from the active range only matter where the
                     // weight is tiny; clamp so the fit stays well conditioned
                     let m: Vec<f64> = mags.iter().map(|mk| mk[i][c].clamp(1e-6, 1e6)).collect();
-                    let f = fit_magnitude_weighted(omega, &m, &weights, order);
-                    err = err.max(f.max_log_error);
+                    let f = fit_magnitude_weighted(omega, &m, weights, order);
+                    // the error in the base weights μ(ω)/μ_peak (comparable
+                    // across passes and iterations)
+                    for ((&w, &mk), &g) in omega.iter().zip(&m).zip(base) {
+                        if let Ok(v) = lti::mu::freq_response(&f.system, w) {
+                            err = err.max(g * (v[(0, 0)].norm() / mk).ln().abs());
+                        }
+                    }
                     f.system
                 })
                 .collect()
         })
         .collect();
     (ds, err)
+}
+
+/// `σ̄(D(jω) N(jω) D(jω)⁻¹)` at every grid point for fitted scalings `ds`
+/// (the performance block unscaled): with the controller that produced `N`,
+/// this is the scaled closed loop the K-step starts from, so its peak bounds
+/// the K-step's γ from above (up to the synthesis tolerance).
+pub fn scaled_sigma(
+    up: &UncertainPlant,
+    ds: &ChannelScalings,
+    responses: &[lti::mu::CMatrix],
+    omega: &[f64],
+) -> Vec<f64> {
+    use rayon::prelude::*;
+    omega
+        .par_iter()
+        .zip(responses)
+        .map(|(&w, n)| {
+            let mut dz = Vec::with_capacity(n.nrows());
+            let mut dw = Vec::with_capacity(n.ncols());
+            for (b, d) in up.blocks.iter().zip(ds) {
+                let at = |sys: &StateSpace| lti::mu::freq_response(sys, w).map(|m| m[(0, 0)]);
+                match b.block {
+                    Block::Full { z_dim, w_dim } => {
+                        let v = at(&d[0]).unwrap_or(num_complex::Complex64::new(f64::NAN, 0.0));
+                        dz.extend(std::iter::repeat_n(v, z_dim));
+                        dw.extend(std::iter::repeat_n(v, w_dim));
+                    }
+                    _ => {
+                        for dc in d {
+                            let v = at(dc).unwrap_or(num_complex::Complex64::new(f64::NAN, 0.0));
+                            dz.push(v);
+                            dw.push(v);
+                        }
+                    }
+                }
+            }
+            let one = num_complex::Complex64::new(1.0, 0.0);
+            dz.resize(n.nrows(), one);
+            dw.resize(n.ncols(), one);
+            let a = lti::mu::CMatrix::from_fn(n.nrows(), n.ncols(), |i, j| dz[i] * n[(i, j)] / dw[j]);
+            lti::mu::sigma_max(&a)
+        })
+        .collect()
+}
+
+/// The D fits of one D-step and what they promise.
+struct DStep {
+    scalings: ChannelScalings,
+    /// Largest log error of the fits, weighted by μ(ω)/μ_peak.
+    log_error: f64,
+    /// Peak over the grid of the current loop scaled by the fits.
+    scaled_peak: f64,
+    /// Reweighting passes used.
+    passes: usize,
+}
+
+/// Relative excess over the μ peak that the fitted scaled loop may have
+/// before the D-step reweights the fit (the K-step's γ then stays within
+/// about this much of the μ peak it starts from).
+const FIT_SLACK: f64 = 0.05;
+/// Reweighting passes of a D-step.
+const FIT_PASSES: usize = 6;
+
+/// D-step: fits every channel's scaling magnitude, weighted by μ(ω)/μ_peak,
+/// then checks the fitted scaled loop `σ̄(D N D⁻¹)` over the grid and, where
+/// it exceeds the μ peak by more than [`FIT_SLACK`], multiplies the weight
+/// of those frequencies by 10 and fits again (at most [`FIT_PASSES`]
+/// passes; the fits with the lowest scaled peak are kept). A misfit where μ
+/// is small is harmless until it lifts the scaled loop above the μ peak:
+/// that is what the K-step's γ sees.
+fn fit_scalings(
+    up: &UncertainPlant,
+    sw: &MuSweep,
+    responses: &[lti::mu::CMatrix],
+    omega: &[f64],
+    order: usize,
+) -> DStep {
+    let peak = sw.peak_upper().max(1e-300);
+    let base: Vec<f64> = sw.upper.iter().map(|u| (u / peak).max(1e-3)).collect();
+    let mut weights = base.clone();
+    let mags: Vec<Vec<Vec<f64>>> = sw.scalings.iter().map(|s| s.channel_magnitudes()).collect();
+    let target = peak * (1.0 + FIT_SLACK);
+    let mut best: Option<DStep> = None;
+    for pass in 1..=FIT_PASSES {
+        let (ds, err) = fit_channels(up, &mags, omega, (&weights, &base), order);
+        let sig = scaled_sigma(up, &ds, responses, omega);
+        let scaled_peak = sig.iter().cloned().fold(0.0, f64::max);
+        if best.as_ref().is_none_or(|b| scaled_peak < b.scaled_peak) {
+            best = Some(DStep {
+                scalings: ds,
+                log_error: err,
+                scaled_peak,
+                passes: pass,
+            });
+        }
+        if scaled_peak <= target {
+            break;
+        }
+        for (w, s) in weights.iter_mut().zip(&sig) {
+            if *s > target {
+                *w *= 10.0;
+            }
+        }
+    }
+    best.expect("at least one pass")
 }
 
 /// A D-K run: the result and whether cancellation cut it short.
@@ -206,8 +336,10 @@ pub fn dk_iteration(
     keep_best: bool,
 ) -> Result<DkRun, RobustError> {
     let structure = up.rp_structure()?.complexified();
+    // the D-step needs only the upper bound and its scalings
     let mu = MuOptions {
         scalings: UpperScalings::Diagonal,
+        lower_bound: false,
         ..opts.mu.clone()
     };
     // The fitted scalings act at every frequency, so the D-step also looks
@@ -219,9 +351,15 @@ pub fn dk_iteration(
         progress: None,
         cancel: Some(cancel),
     };
-    let sweep = |k: &StateSpace| -> Result<MuSweep, RobustError> {
+    let sweep = |k: &StateSpace| -> Result<(MuSweep, Vec<lti::mu::CMatrix>), RobustError> {
+        use rayon::prelude::*;
         let n = closed_loop(up, k)?;
-        Ok(mu_sweep(&n, &structure, &omega, &mu, &ctl)?)
+        let resp: Vec<lti::mu::CMatrix> = omega
+            .par_iter()
+            .map(|&w| lti::mu::freq_response(&n, w))
+            .collect::<Result<_, _>>()?;
+        let sw = mu_sweep_responses(&resp, &omega, &structure, &mu, &ctl)?;
+        Ok((sw, resp))
     };
     let mut iterations = Vec::new();
     let finish =
@@ -237,22 +375,34 @@ pub fn dk_iteration(
                 interrupted,
             }
         };
-    let mut sw = sweep(k0)?;
+    let t_mu = std::time::Instant::now();
+    let (mut sw, mut resp) = sweep(k0)?;
     iterations.push(DkIteration {
         iteration: 0,
         gamma: nominal_norm(up, k0)?.1,
         mu_peak: sw.peak_upper(),
         controller_order: k0.nstates(),
         fit_log_error: 0.0,
+        fit_scaled_peak: 0.0,
+        fit_passes: 0,
         scaled_peak_hz: None,
+        seconds: DkSeconds {
+            mu: t_mu.elapsed().as_secs_f64(),
+            ..Default::default()
+        },
     });
     observer.dk_iteration(&iterations[0]);
     let mut best = Some((sw.peak_upper(), k0.clone(), 0usize));
     let mut last_peak = sw.peak_upper();
     for it in 1..=opts.max_iterations {
-        let step = || -> Result<(DkIteration, StateSpace, MuSweep), RobustError> {
-            let (ds, fit_err) = fit_scalings(up, &sw, &omega, opts.fit_order);
-            let pd = scaled_plant(up, &ds)?;
+        type Swept = (MuSweep, Vec<lti::mu::CMatrix>);
+        let step = || -> Result<(DkIteration, StateSpace, Swept), RobustError> {
+            let t = std::time::Instant::now();
+            let dstep = fit_scalings(up, &sw, &resp, &omega, opts.fit_order);
+            let ds = &dstep.scalings;
+            let fit_s = t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            let pd = scaled_plant(up, ds)?;
             let hopts = lti::hinfsyn::HinfOptions {
                 gamma_rel_tol: opts.gamma_tol,
                 ..Default::default()
@@ -267,21 +417,31 @@ pub fn dk_iteration(
             let scaled_peak_hz = lti::hinfnorm::hinfnorm(&pd.lft(&k, up.nu, up.ny)?)
                 .ok()
                 .map(|h| h.peak_frequency / (2.0 * std::f64::consts::PI));
-            let nsw = sweep(&k)?;
+            let synthesis_s = t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            let (nsw, nresp) = sweep(&k)?;
+            let mu_s = t.elapsed().as_secs_f64();
             Ok((
                 DkIteration {
                     iteration: it,
                     gamma: syn.gamma,
                     mu_peak: nsw.peak_upper(),
                     controller_order: k.nstates(),
-                    fit_log_error: fit_err,
+                    fit_log_error: dstep.log_error,
+                    fit_scaled_peak: dstep.scaled_peak,
+                    fit_passes: dstep.passes,
                     scaled_peak_hz,
+                    seconds: DkSeconds {
+                        fit: fit_s,
+                        synthesis: synthesis_s,
+                        mu: mu_s,
+                    },
                 },
                 k,
-                nsw,
+                (nsw, nresp),
             ))
         };
-        let (record, k, nsw) = match step() {
+        let (record, k, (nsw, nresp)) = match step() {
             Ok(x) => x,
             Err(RobustError::Cancelled) if keep_best => return Ok(finish(best, iterations, true)),
             Err(e) => return Err(e),
@@ -290,6 +450,7 @@ pub fn dk_iteration(
         observer.dk_iteration(&record);
         iterations.push(record);
         sw = nsw;
+        resp = nresp;
         if best.as_ref().is_none_or(|(b, _, _)| peak < *b) {
             best = Some((peak, k, it));
         }

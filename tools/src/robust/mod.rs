@@ -22,7 +22,7 @@ pub mod workflow;
 use serde::{Deserialize, Serialize};
 
 pub use analysis::{analyze, sample_check, RobustReport, SampleCheck};
-pub use dk::{dk_iteration, DkIteration, DkOptions, DkResult, DkRun};
+pub use dk::{dk_iteration, DkIteration, DkOptions, DkResult, DkRun, DkSeconds};
 pub use lft::{UncertainParameter, UncertainPlant};
 pub use workflow::{robust_controller, run, RobustObserver, RobustRequest, RobustRun, Silent};
 

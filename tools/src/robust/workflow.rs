@@ -100,6 +100,26 @@ pub struct RobustRun {
     pub dk: Option<DkOutcome>,
     /// Reduction, if requested (not when D-K was interrupted).
     pub reduced: Option<ReducedOutcome>,
+    /// Wall seconds per stage, in order (where the run's time went).
+    pub timing: Vec<(String, f64)>,
+}
+
+/// Wall-clock time of each stage of a run.
+#[derive(Default)]
+struct StageTimes(std::cell::RefCell<Vec<(String, f64)>>);
+
+impl StageTimes {
+    fn time<T>(&self, name: &str, f: impl FnOnce() -> T) -> T {
+        let t = std::time::Instant::now();
+        let out = f();
+        self.0
+            .borrow_mut()
+            .push((name.to_string(), t.elapsed().as_secs_f64()));
+        out
+    }
+    fn take(&self) -> Vec<(String, f64)> {
+        self.0.take()
+    }
 }
 
 /// The H∞ controller of the configured design (the default starting point).
@@ -150,12 +170,13 @@ pub fn run(
     observer: &dyn RobustObserver,
     cancel: &AtomicBool,
 ) -> Result<RobustRun, RobustError> {
-    let up = build(beam, control, uncertainty)?;
+    let times = StageTimes::default();
+    let up = times.time("uncertain plant", || build(beam, control, uncertainty))?;
     let k = match controller {
         Some(k) => k,
         None => {
             observer.stage("H-inf synthesis", 0);
-            hinf_controller(beam, control)?
+            times.time("H-inf synthesis", || hinf_controller(beam, control))?
         }
     };
     let b = fmu_plant::Beam::from_config(beam).map_err(|source| RobustError::Model {
@@ -169,10 +190,14 @@ pub fn run(
     let analyse =
         |name: &str, k: &StateSpace| -> Result<(RobustReport, SampleCheck), RobustError> {
             observer.stage(&format!("mu analysis ({name})"), analysis_ticks(grid.len()));
-            let rep = analyze(&up, k, &grid, &mu_opts, &ticks.control(&tick, cancel))?;
+            let rep = times.time(&format!("mu analysis ({name})"), || {
+                analyze(&up, k, &grid, &mu_opts, &ticks.control(&tick, cancel))
+            })?;
             cancelled(cancel)?;
             observer.stage(&format!("sampled check ({name})"), 0);
-            let s = sample_check(beam, control, &up, k, uncertainty.samples, uncertainty.seed)?;
+            let s = times.time(&format!("sampled check ({name})"), || {
+                sample_check(beam, control, &up, k, uncertainty.samples, uncertainty.seed)
+            })?;
             Ok((rep, s))
         };
     let (report, samples) = analyse("H-inf", &k)?;
@@ -191,14 +216,16 @@ pub fn run(
             mu: mu_opts.clone(),
         };
         observer.stage("D-K iteration", uncertainty.dk.max_iterations as u64 + 1);
-        let dk = dk_iteration(
-            &up,
-            &k,
-            &dko,
-            observer,
-            cancel,
-            request.keep_best_on_interrupt,
-        )?;
+        let dk = times.time("D-K iteration", || {
+            dk_iteration(
+                &up,
+                &k,
+                &dko,
+                observer,
+                cancel,
+                request.keep_best_on_interrupt,
+            )
+        })?;
         if dk.interrupted {
             return Ok(RobustRun {
                 uncertain: up,
@@ -213,6 +240,7 @@ pub fn run(
                     interrupted: true,
                 }),
                 reduced: None,
+                timing: times.take(),
             });
         }
         let (rdk, sdk) = analyse("D-K", &dk.result.controller)?;
@@ -225,7 +253,7 @@ pub fn run(
         });
     }
     let reduced = match request.reduce {
-        Some(target) => Some(reduce(&up, &final_k, target, |k| {
+        Some(target) => Some(reduce(&up, &final_k, target, &times, |k| {
             Ok(analyse("reduced", k)?.0)
         })?),
         None => None,
@@ -238,6 +266,7 @@ pub fn run(
         samples,
         dk: dk_out,
         reduced,
+        timing: times.take(),
     })
 }
 
@@ -247,18 +276,22 @@ fn reduce(
     up: &UncertainPlant,
     k: &StateSpace,
     target: Target,
+    times: &StageTimes,
     analyse: impl Fn(&StateSpace) -> Result<RobustReport, RobustError>,
 ) -> Result<ReducedOutcome, RobustError> {
-    // A diagonal power-of-two similarity first (same transfer function): the
-    // fitted D-K scalings leave controller states that differ by orders of
-    // magnitude, on which the Lyapunov solver's Schur iteration can stall.
-    let red = lti::reduction::balanced_truncation(&k.balance().0, target)?;
-    let (stable, norm) = nominal_norm(up, &red.system)?;
-    let (_, norm_full) = nominal_norm(up, k)?;
-    // Only the stable part is truncated, so the difference is stable.
-    let error = lti::hinfnorm::hinfnorm(&k.difference(&red.system)?)
-        .map(|h| h.value)
-        .unwrap_or(f64::NAN);
+    let (red, stable, norm, norm_full, error) = times.time("reduction", || {
+        // A diagonal power-of-two similarity first (same transfer function): the
+        // fitted D-K scalings leave controller states that differ by orders of
+        // magnitude, on which the Lyapunov solver's Schur iteration can stall.
+        let red = lti::reduction::balanced_truncation(&k.balance().0, target)?;
+        let (stable, norm) = nominal_norm(up, &red.system)?;
+        let (_, norm_full) = nominal_norm(up, k)?;
+        // Only the stable part is truncated, so the difference is stable.
+        let error = lti::hinfnorm::hinfnorm(&k.difference(&red.system)?)
+            .map(|h| h.value)
+            .unwrap_or(f64::NAN);
+        Ok::<_, RobustError>((red, stable, norm, norm_full, error))
+    })?;
     let report = if stable {
         Some(analyse(&red.system)?)
     } else {
