@@ -20,6 +20,9 @@ commit in a temporary git worktree and times it in the same run (about 10
 minutes of build and 5 of analysis on 2 cores), so the ratio is measured on
 one machine state rather than against the stored figure.
 
+The machine may be shared: each run prints the load average before and
+after it, and the CPU time (user + system of the child) beside the wall time.
+
 Usage: python benches/robust_bench.py [--bin target/release/smartbeam]
            [--dk] [--order 40] [--baseline]
 """
@@ -42,13 +45,19 @@ def read_mu(path):
         return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
+def load():
+    return "load average %.2f %.2f %.2f" % os.getloadavg()
+
+
 def run(cmd, cwd=None):
+    print(f"[{load()} before: {' '.join(os.path.basename(c) if i == 0 else c for i, c in enumerate(cmd))}]")
     t0 = time.time()
     r0 = os.times()
     p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
     r1 = os.times()
     wall = time.time() - t0
     cpu = (r1.children_user - r0.children_user) + (r1.children_system - r0.children_system)
+    print(f"[{load()} after]")
     if p.returncode != 0:
         sys.exit(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stdout}\n{p.stderr}")
     return wall, cpu, p.stdout

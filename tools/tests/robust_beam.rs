@@ -189,8 +189,13 @@ fn dk_iteration_improves_on_the_hinf_controller() {
     assert_eq!(dk.iterations[dk.best].mu_peak, min);
     // sup_ω μ_diag(N) ≤ sup_ω σ̄(D_fit N D_fit⁻¹) ≤ γ (phases of a diagonal D
     // do not change σ̄), up to the descent's stopping error.
-    for it in &dk.iterations[1..] {
+    for (prev, it) in dk.iterations.iter().zip(&dk.iterations[1..]) {
         assert!(it.mu_peak <= it.gamma * 1.01, "{it:?}");
+        // The fitted D is one more diagonal scaling of the previous loop, so
+        // its scaled peak cannot undercut that loop's optimised diagonal-D
+        // bound (up to the same stopping error).
+        assert!(it.fit_scaled_peak >= prev.mu_peak * 0.99, "{prev:?} {it:?}");
+        assert!(it.fit_passes >= 1);
         // the order is the plant's plus one state per fitted z- and w-scaling
         assert!(it.controller_order > it0.controller_order);
     }
@@ -276,4 +281,70 @@ fn cancellation_stops_analysis_and_dk() {
     )
     .unwrap_err();
     assert!(matches!(e, RobustError::Cancelled), "{e}");
+}
+
+/// The D-step's check of its fits, `σ̄(D(jω) N(jω) D(jω)⁻¹)` evaluated
+/// pointwise from the fitted scalings, must equal the frequency response of
+/// the closed loop built the other way, by state-space interconnection:
+/// `F_l(P_D, K)` with `P_D = diag(D_z, I) P_Δ diag(D_w⁻¹, I)`. The two agree
+/// because the scalings act on the Δ channels only; the tolerance is
+/// round-off of a ~230-state resolvent (well-conditioned away from the
+/// poles, which are damped): 1e-8 relative.
+#[test]
+fn fitted_scaled_loop_matches_the_scaled_plant_interconnection() {
+    use lti::mu::{freq_response, sigma_max, Block};
+    use smartbeam::robust::dk::{scaled_plant, scaled_sigma, ChannelScalings};
+    use smartbeam::robust::fit::fit_magnitude;
+    let cfg = Config::default();
+    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
+    let k = smartbeam::robust::workflow::hinf_controller(&cfg.beam, &cfg.control).unwrap();
+    let omega = lti::freqresp::log_grid(2.0 * std::f64::consts::PI, 6e3, 40);
+    // distinct first-order scalings per channel: |d| = a (ω² + z²)^½ / (ω² + p²)^½
+    let mut c = 0usize;
+    let ds: ChannelScalings = up
+        .blocks
+        .iter()
+        .map(|b| {
+            let nch = match b.block {
+                Block::Full { .. } => 1,
+                _ => b.block.z_dim(),
+            };
+            (0..nch)
+                .map(|_| {
+                    c += 1;
+                    let (a, z, p) = (
+                        0.5 + 0.1 * c as f64,
+                        10.0 * c as f64,
+                        300.0 + 20.0 * c as f64,
+                    );
+                    let mag: Vec<f64> = omega
+                        .iter()
+                        .map(|w| a * ((w * w + z * z) / (w * w + p * p)).sqrt())
+                        .collect();
+                    fit_magnitude(&omega, &mag, 1).system
+                })
+                .collect()
+        })
+        .collect();
+    let n = up.system.lft(&k, up.nu, up.ny).unwrap();
+    let resp: Vec<_> = omega
+        .iter()
+        .map(|&w| freq_response(&n, w).unwrap())
+        .collect();
+    let pointwise = scaled_sigma(&up, &ds, &resp, &omega);
+    let scaled = scaled_plant(&up, &ds)
+        .unwrap()
+        .lft(&k, up.nu, up.ny)
+        .unwrap();
+    for (i, &w) in omega.iter().enumerate() {
+        let m = freq_response(&scaled, w).unwrap();
+        let rows = up.nzd() + up.nz;
+        let cols = up.nwd() + up.nw;
+        let direct = sigma_max(&m.view((0, 0), (rows, cols)).into_owned());
+        assert!(
+            (pointwise[i] / direct - 1.0).abs() < 1e-8,
+            "{w} rad/s: {} vs {direct}",
+            pointwise[i]
+        );
+    }
 }

@@ -77,6 +77,10 @@ fn report_line(name: &str, r: &RobustReport) -> String {
         "{name:<10} order {:>3}  nominal perf {:.4}  RS mu in [{:.4}, {:.4}] (margin >= {:.3})  RP mu in [{:.4}, {:.4}] (margin >= {:.3})",
         r.controller_order, r.nominal_performance, r.rs.peak_lower, r.rs.peak_upper, r.rs.margin_lower, r.rp.peak_lower, r.rp.peak_upper, r.rp.margin_lower
     );
+    s += &format!(
+        "\n{:<10} analysis time: vertex search {:.1} s, RP sweep {:.1} s, RS sweep {:.1} s",
+        "", r.seconds.vertex_search, r.seconds.rp_sweep, r.seconds.rs_sweep
+    );
     if let Some(d) = &r.destabilizer {
         s += &format!(
             "\n{:<10} destabilizing vertex delta {:?} at {:.4} x the modelled range ({:.2} Hz): RS mu >= {:.4}",
@@ -236,6 +240,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             serde_json::json!({"iterations": dk.result.iterations, "interrupted": dk.interrupted});
         if let Some(r) = &dk.report {
             println!("{}", report_line("D-K", r));
+            println!(
+                "{:<10} D-K objective (complex mu, diagonal D) peak {:.4}; mixed real/complex RP mu <= {:.4} of the same loop ({:.2}x less conservative)",
+                "",
+                dk.result.mu_peak,
+                r.rp.peak_upper,
+                dk.result.mu_peak / r.rp.peak_upper
+            );
+            extra["complex_mu_peak"] = dk.result.mu_peak.into();
             write(args.out.join("mu_dk.csv"), &r.to_csv())?;
             extra["mu_rp_upper"] = r.rp.peak_upper.into();
             extra["mu_rs_upper"] = r.rs.peak_upper.into();
@@ -266,7 +278,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             provenance("dk-iteration", k.nstates(), notes, extra, &hash),
         )?
         .save(args.out.join("controller_dk.json"))?;
-        summary["dk"] = serde_json::json!({"iterations": dk.result.iterations, "best": dk.result.best, "report": dk.report, "samples": dk.samples, "interrupted": dk.interrupted});
+        summary["dk"] = serde_json::json!({"iterations": dk.result.iterations, "best": dk.result.best, "complex_mu_peak": dk.result.mu_peak, "report": dk.report, "samples": dk.samples, "interrupted": dk.interrupted});
         if dk.interrupted {
             write(
                 args.out.join("robust_summary.json"),

@@ -55,6 +55,17 @@ pub struct Destabilizer {
     pub delta: lti::mu::CMatrix,
 }
 
+/// Where one analysis' time went (wall seconds).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct AnalysisSeconds {
+    /// [`destabilizing_vertex`].
+    pub vertex_search: f64,
+    /// The RP μ sweep (with the frequency responses).
+    pub rp_sweep: f64,
+    /// The RS μ sweep.
+    pub rs_sweep: f64,
+}
+
 /// Robustness report of one controller.
 #[derive(Debug, Clone, Serialize)]
 pub struct RobustReport {
@@ -71,6 +82,9 @@ pub struct RobustReport {
     /// The destabilizing vertex perturbation behind the RS lower bound, if
     /// one exists within the admissible scale (every parameter stays positive).
     pub destabilizer: Option<Destabilizer>,
+    /// Wall seconds of the analysis' parts: the destabilizing-vertex search,
+    /// the RP sweep and the RS sweep.
+    pub seconds: AnalysisSeconds,
     /// Grid [Hz].
     #[serde(skip)]
     pub freq_hz: Vec<f64>,
@@ -263,7 +277,10 @@ pub fn analyze(
     if max_re >= 0.0 {
         return Err(RobustError::NominallyUnstable { max_re });
     }
+    let t = std::time::Instant::now();
     let destabilizer = destabilizing_vertex(up, k)?;
+    let vertex_search = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
     let mut freq_hz = freq_hz.to_vec();
     if let Some(d) = &destabilizer {
         freq_hz.push(d.frequency_hz);
@@ -290,7 +307,14 @@ pub fn analyze(
         .map(|m| m.view((0, 0), (nzd, nwd)).into_owned())
         .collect();
     let mut rp_sweep = mu_sweep_responses(&rp_resp, &omega, &up.rp_structure()?, opts, ctl)?;
+    let rp_s = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
     let mut rs_sweep = mu_sweep_responses(&rs_resp, &omega, &up.rs_structure()?, opts, ctl)?;
+    let seconds = AnalysisSeconds {
+        vertex_search,
+        rp_sweep: rp_s,
+        rs_sweep: t.elapsed().as_secs_f64(),
+    };
     // An RP certificate restricted to the uncertainty rows/columns is an RS
     // certificate (D, G block diagonal), so RS ≤ the RP upper bound pointwise;
     // and a destabilizing Δ (performance block 0) bounds both from below.
@@ -328,6 +352,7 @@ pub fn analyze(
         rs: summary(&rs_sweep, freq_hz),
         rp: summary(&rp_sweep, freq_hz),
         destabilizer,
+        seconds,
         freq_hz: freq_hz.to_vec(),
         rs_sweep: Some(rs_sweep),
         rp_sweep: Some(rp_sweep),

@@ -245,7 +245,8 @@ pub fn scaled_sigma(
             let one = num_complex::Complex64::new(1.0, 0.0);
             dz.resize(n.nrows(), one);
             dw.resize(n.ncols(), one);
-            let a = lti::mu::CMatrix::from_fn(n.nrows(), n.ncols(), |i, j| dz[i] * n[(i, j)] / dw[j]);
+            let a =
+                lti::mu::CMatrix::from_fn(n.nrows(), n.ncols(), |i, j| dz[i] * n[(i, j)] / dw[j]);
             lti::mu::sigma_max(&a)
         })
         .collect()
