@@ -397,6 +397,23 @@ fn monte_carlo_never_destabilizes_below_the_mu_peak() {
         &SweepControl::default(),
     )
     .unwrap();
+    // Without the lower bound (what a D-K D-step asks for) the upper bounds
+    // and their certificates are the same computation, so they are equal
+    // bit for bit, and the lower bound is the trivial 0.
+    let upper_only = mu_sweep(
+        &sys,
+        &s,
+        &grid,
+        &MuOptions {
+            lower_bound: false,
+            ..MuOptions::default()
+        },
+        &SweepControl::default(),
+    )
+    .unwrap();
+    assert_eq!(upper_only.upper, sw.upper);
+    assert_eq!(upper_only.scalings, sw.scalings);
+    assert!(upper_only.lower.iter().all(|&l| l == 0.0) && upper_only.worst_lower == 0.0);
     let peak = sw.peak_upper();
     assert!(sw
         .lower

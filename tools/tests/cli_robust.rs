@@ -66,6 +66,18 @@ fn robust_dk_and_reduction_write_consistent_files() {
         .map(|i| i["mu_peak"].as_f64().unwrap())
         .fold(f64::INFINITY, f64::min);
     assert_eq!(its[best]["mu_peak"].as_f64().unwrap(), min);
+    // The complex-vs-mixed comparison reports the kept iteration's complex
+    // peak beside the D-K analysis' mixed RP bound.
+    assert_eq!(summary["dk"]["complex_mu_peak"].as_f64().unwrap(), min);
+    assert!(
+        summary["dk"]["report"]["rp"]["peak_upper"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    // Every stage's time is recorded, D-K included.
+    let stages = summary["stage_seconds"].as_array().unwrap();
+    assert!(stages.iter().any(|s| s[0] == "D-K iteration"), "{stages:?}");
     let dk = fmu_controller::ControllerFile::load(res.join("controller_dk.json")).unwrap();
     assert_eq!(
         dk.state_space().nstates() as u64,
