@@ -179,10 +179,10 @@ pub fn model_description_from_library(
     let lib = unsafe { libloading::Library::new(so) }.map_err(|e| lerr(e.to_string()))?;
     // SAFETY: the symbol types are those `fmi2::export_fmu2!` defines.
     let (describe, free) = unsafe {
-        let d: libloading::Symbol<DescribeFn> = lib
-            .get(b"smartbeam_fmu_model_description\0")
-            .map_err(|e| lerr(format!("not a smartbeam FMU library: {e}")))?;
-        let f: libloading::Symbol<FreeFn> = lib
+        let d: libloading::Symbol<'_, DescribeFn> =
+            lib.get(b"smartbeam_fmu_model_description\0")
+                .map_err(|e| lerr(format!("not a smartbeam FMU library: {e}")))?;
+        let f: libloading::Symbol<'_, FreeFn> = lib
             .get(b"smartbeam_fmu_free_string\0")
             .map_err(|e| lerr(e.to_string()))?;
         lib.get::<unsafe extern "C" fn()>(b"fmi2DoStep\0")
