@@ -37,6 +37,10 @@ smartbeam_cargo() {
     # relative to the working directory when it lies below it (the venv's zig does), and
     # cargo-zigbuild hands that relative path to bindgen, which runs elsewhere.
     mkdir -p "$SMARTBEAM_ROOT/target"
+    # pyo3's build script reads the interpreter description maturin writes: have it.
+    if [ ! -f "$PYO3_CONFIG_FILE" ]; then
+        smartbeam_python_package
+    fi
     (cd "$SMARTBEAM_ROOT/target" &&
         cargo-zigbuild "$sub" --manifest-path "$SMARTBEAM_ROOT/Cargo.toml" --release \
             --target "$SMARTBEAM_TARGET.$SMARTBEAM_GLIBC" "$@")
