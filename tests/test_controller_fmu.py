@@ -279,3 +279,20 @@ def test_two_instances_alternating_equal_each_alone(ctl):
         s.free()
         assert alone == together[i]
     assert together[1][-1][1] > 0 and together[0] != together[1]
+
+
+def test_designed_controller_declares_its_step_as_default_experiment(tmp_path):
+    """`smartbeam synth` records the config's [simulation] step as
+    provenance.communication_step, and the exported FMU declares it as its
+    DefaultExperiment: the controller's output depends on the communication step, so an
+    importer without a step of its own must run it at the design step (issue: fmi-sim
+    fell back to 4e-4 s). The config sets a step different from the default."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[simulation]\nstep = 0.0005\n")
+    fmu_build.run_smartbeam("synth", "--config", str(cfg), "--out", str(tmp_path))
+    kf = json.loads((tmp_path / "controller.json").read_text())
+    assert kf["provenance"]["communication_step"] == 0.0005
+    fmu_build.run_smartbeam("export", "controller", "--controller", str(tmp_path / "controller.json"),
+                            "--out", str(tmp_path))
+    md = read_model_description(str(tmp_path / "SmartBeamController.fmu"))
+    assert md.defaultExperiment is not None and float(md.defaultExperiment.stepSize) == 0.0005

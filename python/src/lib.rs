@@ -252,6 +252,7 @@ fn synthesize(py: Python<'_>, config: Option<PathBuf>) -> PyResult<String> {
         let k = d.controller_file(
             cfg.control.u_max,
             &format!("sha256:{}", cfg.beam.config_hash()),
+            cfg.simulation.step,
         )?;
         Ok(k.to_json_string())
     })

@@ -59,7 +59,7 @@ fn default_design_meets_spec_and_verifies() {
 
     // Sign convention: the file stores K for u = +K y. Flipping the sign
     // (u = −K y, the other common convention) must break the design.
-    let kf = d.controller_file(500.0, "sha256:test").unwrap();
+    let kf = d.controller_file(500.0, "sha256:test", 1e-3).unwrap();
     let back =
         fmu_controller::ControllerFile::from_json_str(&kf.to_json_string(), "k.json").unwrap();
     let k = back.state_space();

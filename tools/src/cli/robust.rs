@@ -51,26 +51,28 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+/// [`crate::export::controller::provenance`] of a controller this command designs.
 fn provenance(
     method: &str,
     order: usize,
     notes: String,
     extra: serde_json::Value,
     hash: &str,
+    communication_step: f64,
 ) -> fmu_controller::Provenance {
-    let mut map = serde_json::Map::new();
-    if let serde_json::Value::Object(m) = extra {
-        map = m;
-    }
-    fmu_controller::Provenance {
-        gamma: None,
-        method: method.into(),
-        created: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
-        plant_config_hash: hash.to_string(),
+    let map = match extra {
+        serde_json::Value::Object(m) => m,
+        _ => serde_json::Map::new(),
+    };
+    crate::export::controller::provenance(
+        method,
+        None,
         order,
+        hash.to_string(),
+        communication_step,
         notes,
-        extra: map,
-    }
+        map,
+    )
 }
 
 fn report_line(name: &str, r: &RobustReport) -> String {
@@ -276,7 +278,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         fmu_controller::ControllerFile::new(
             k,
             cfg.control.u_max,
-            provenance("dk-iteration", k.nstates(), notes, extra, &hash),
+            provenance(
+                "dk-iteration",
+                k.nstates(),
+                notes,
+                extra,
+                &hash,
+                cfg.simulation.step,
+            ),
         )
         .map_err(anyhow::Error::from)
         .and_then(|f| save_controller_file(&f, &args.out.join("controller_dk.json")))?;
@@ -319,6 +328,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 format!("balanced truncation of a order-{} controller", red.full_order),
                 serde_json::json!({"hankel_singular_values": r.hankel_singular_values, "error_bound": r.error_bound, "nominal_perf": red.nominal_perf, "nominal_perf_full": red.nominal_perf_full}),
                 &hash,
+                cfg.simulation.step,
             ),
         )
         .map_err(anyhow::Error::from)

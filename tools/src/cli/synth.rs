@@ -79,7 +79,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.out.join("plant_generalized.json"),
         &serde_json::to_string(&design.plant.to_file())?,
     )?;
-    let kf = design.controller_file(cfg.control.u_max, &plant_hash)?;
+    let kf = design.controller_file(cfg.control.u_max, &plant_hash, cfg.simulation.step)?;
     crate::export::controller::save_controller_file(&kf, &args.out.join("controller.json"))?;
     write(
         &args.out.join("fig14_sigma_weighted.csv"),

@@ -186,6 +186,7 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     let kf = design.controller_file(
         cfg.control.u_max,
         &format!("sha256:{}", cfg.beam.config_hash()),
+        cfg.simulation.step,
     )?;
     crate::export::controller::save_controller_file(&kf, &out.join("controller.json"))?;
     let fig14 = design.fig14(&grid);

@@ -182,20 +182,20 @@ pub fn run(ctx: &DemoContext<'_>, order: usize) -> anyhow::Result<RobustComparis
     let kf = fmu_controller::ControllerFile::new(
         k_r,
         cfg.control.u_max,
-        fmu_controller::Provenance {
-            gamma: None,
-            method: "dk-iteration+balanced-truncation".into(),
-            created: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
-            plant_config_hash: hash,
-            order: k_r.nstates(),
-            notes: format!(
+        crate::export::controller::provenance(
+            "dk-iteration+balanced-truncation",
+            None,
+            k_r.nstates(),
+            hash,
+            ctx.step,
+            format!(
                 "smartbeam demo --robust: D-K controller (order {}) truncated to {} states; RP mu <= {:.4}",
                 red.full_order,
                 k_r.nstates(),
                 red_report.rp.peak_upper
             ),
-            extra: Default::default(),
-        },
+            Default::default(),
+        ),
     )?;
     crate::export::controller::save_controller_file(&kf, &dir.join("controller_robust.json"))?;
     let dk_fmu = crate::export::controller::export_controller_file(&kf, &dir)?;

@@ -252,11 +252,14 @@ fn unit_weights(m: &BeamLti) -> Weights {
 impl Design {
     /// The controller as a `controller.json` document (u = K y, the paper's
     /// convention, no sign flip), with the measured/actuator channel names of
-    /// the model in the notes and the verification numbers in the provenance.
+    /// the model in the notes and the verification numbers in the provenance;
+    /// `communication_step` is the step it is to be sampled at (the FMU's
+    /// DefaultExperiment).
     pub fn controller_file(
         &self,
         u_max: f64,
         plant_config_hash: &str,
+        communication_step: f64,
     ) -> Result<fmu_controller::ControllerFile, fmu_controller::ControllerFileError> {
         let v = &self.verification;
         let mut extra = serde_json::Map::new();
@@ -279,19 +282,19 @@ impl Design {
         );
         extra.insert("measured".into(), serde_json::json!(self.plant.y_names));
         extra.insert("actuators".into(), serde_json::json!(self.plant.u_names));
-        let provenance = fmu_controller::Provenance {
-            gamma: Some(v.gamma),
-            method: "hinf-riccati".into(),
-            created: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
-            plant_config_hash: plant_config_hash.to_string(),
-            order: self.controller.nstates(),
-            notes: format!(
+        let provenance = crate::export::controller::provenance(
+            "hinf-riccati",
+            Some(v.gamma),
+            self.controller.nstates(),
+            plant_config_hash.to_string(),
+            communication_step,
+            format!(
                 "central H-infinity controller, u = K y (positive-feedback lower LFT, paper Eq. 24); \
                  inputs = measured {:?}, outputs = actuators {:?}",
                 self.plant.y_names, self.plant.u_names
             ),
             extra,
-        };
+        );
         fmu_controller::ControllerFile::new(&self.controller, u_max, provenance)
     }
 

@@ -22,6 +22,36 @@ pub fn export_controller(controller: &Path, out_dir: &Path) -> Result<PathBuf, E
     export_controller_file(&file, out_dir)
 }
 
+/// The provenance of a controller this tool designs (synth, robust, demo): `created`
+/// now, the hash of what it was designed from (`sha256:<hex>` of the beam config or
+/// of the generalized-plant file), and `communication_step` = the config's
+/// `[simulation] step`, which the controller FMU declares as its DefaultExperiment
+/// step (its output depends on the communication step; an importer falling back to
+/// its own default would run a different controller).
+pub fn provenance(
+    method: &str,
+    gamma: Option<f64>,
+    order: usize,
+    plant_config_hash: String,
+    communication_step: f64,
+    notes: String,
+    mut extra: serde_json::Map<String, serde_json::Value>,
+) -> fmu_controller::Provenance {
+    extra.insert(
+        fmu_controller::fmu::COMMUNICATION_STEP_KEY.into(),
+        serde_json::json!(communication_step),
+    );
+    fmu_controller::Provenance {
+        gamma,
+        method: method.into(),
+        created: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+        plant_config_hash,
+        order,
+        notes,
+        extra,
+    }
+}
+
 /// Validates `file` and writes it to `path` as JSON, atomically through
 /// [`crate::output::write_atomic`] (what every command that saves a controller uses).
 pub fn save_controller_file(file: &ControllerFile, path: &Path) -> anyhow::Result<()> {
