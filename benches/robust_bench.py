@@ -83,7 +83,8 @@ def check(new, old):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "smartbeam"))
+    ap.add_argument("--bin", default=os.path.join(ROOT, "target", "x86_64-unknown-linux-gnu", "release", "smartbeam"),
+                    help="the smartbeam binary (default: the product build of scripts/build.sh)")
     ap.add_argument("--dk", action="store_true", help="also time robust --dk --order N")
     ap.add_argument("--order", type=int, default=40)
     ap.add_argument("--baseline", action="store_true", help="rebuild and time the reference commit too")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import pathlib
 import subprocess
 
@@ -257,3 +258,25 @@ def test_huge_step_answers_instead_of_hanging(plant_fmu, ctrl_fmu, tmp_path, ste
                        capture_output=True, text=True, timeout=60)
     assert r.returncode != 0
     assert "fmi2DoStep" in r.stderr and "too long" in r.stderr, r.stderr
+
+
+def test_a_cosim_that_cannot_finish_its_csv_leaves_the_old_one_and_no_temporaries(
+        plant_fmu, ctrl_fmu, tmp_path):
+    """`smartbeam cosim` with the file-size limit below the CSV's size (`ulimit -f`,
+    SIGXFSZ ignored, so the write fails with EFBIG): the run fails, the existing
+    `cosim.csv` is byte for byte the old one, no `cosim.csv.tmp-*` is left in the output
+    directory and no `smartbeam-fmu-*` scratch directory in TMPDIR."""
+    out = tmp_path / "out"
+    out.mkdir()
+    old = b"time,p_wind\n0,0\n"
+    (out / "cosim.csv").write_bytes(old)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    cmd = (f"trap '' XFSZ; ulimit -f 64; exec '{fmu_build.smartbeam_bin()}' cosim "
+           f"--plant '{plant_fmu}' --controller '{ctrl_fmu}' --duration 5 --out '{out}'")
+    r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True,
+                       env={**os.environ, "TMPDIR": str(scratch)})
+    assert r.returncode != 0, r.stdout  # 5 s of every signal is ~1 MB > 64 blocks of 512 B
+    assert (out / "cosim.csv").read_bytes() == old
+    assert sorted(p.name for p in out.iterdir()) == ["cosim.csv"], list(out.iterdir())
+    assert list(scratch.iterdir()) == [], list(scratch.iterdir())
