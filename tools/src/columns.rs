@@ -87,6 +87,86 @@ pub(crate) fn name_and_unit(cell: &str, suffixes: &[&str]) -> (String, Option<St
     (c, None)
 }
 
+/// Where a record's time and value columns stand, and the units their header
+/// cells name (`None`: no unit given, the reader's default applies).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct TwoColumns {
+    /// 0-based index of the time column.
+    pub time: usize,
+    /// 0-based index of the value column.
+    pub value: usize,
+    /// The time column's unit as written.
+    pub time_unit: Option<String>,
+    /// The value column's unit as written.
+    pub value_unit: Option<String>,
+}
+
+/// Finds the time and value columns in header `cells` by name (see
+/// [`name_and_unit`] for `suffixes`); `value_what` names the value in the error
+/// ("speed", "acceleration"). The error is the message only: the caller adds
+/// the file and line.
+pub(crate) fn header_columns(
+    cells: &[&str],
+    suffixes: &[&str],
+    time_names: &[&str],
+    value_names: &[&str],
+    value_what: &str,
+) -> Result<TwoColumns, String> {
+    let parsed: Vec<(String, Option<String>)> =
+        cells.iter().map(|c| name_and_unit(c, suffixes)).collect();
+    let find = |names: &[&str]| parsed.iter().position(|(n, _)| names.contains(&n.as_str()));
+    let time = find(time_names).ok_or_else(|| {
+        format!("header {cells:?} has no time column (expected one of {time_names:?})")
+    })?;
+    let value = find(value_names).ok_or_else(|| {
+        format!("header {cells:?} has no {value_what} column (expected one of {value_names:?})")
+    })?;
+    Ok(TwoColumns {
+        time,
+        value,
+        time_unit: parsed[time].1.clone(),
+        value_unit: parsed[value].1.clone(),
+    })
+}
+
+/// Checks that a data line has at least `need` cells (message only).
+pub(crate) fn require_cells(cells: &[&str], need: usize) -> Result<(), String> {
+    if cells.len() < need {
+        return Err(format!(
+            "expected at least {need} columns, found {}",
+            cells.len()
+        ));
+    }
+    Ok(())
+}
+
+/// Checks that `time` [s] comes after the previous sample's, if any (message only).
+pub(crate) fn require_increasing(previous: Option<f64>, time: f64) -> Result<(), String> {
+    match previous {
+        Some(prev) if time <= prev => Err(format!(
+            "time {time} s does not increase (previous sample at {prev} s)"
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Linear interpolation of the samples (`t` increasing, at least two) onto the
+/// `n`-point grid `t[0] + k sample_time`; grid points past the last sample
+/// hold its value.
+pub(crate) fn resample_linear(t: &[f64], v: &[f64], sample_time: f64, n: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(n);
+    let mut j = 0;
+    for k in 0..n {
+        let tk = t[0] + k as f64 * sample_time;
+        while j + 2 < t.len() && t[j + 1] < tk {
+            j += 1;
+        }
+        let w = ((tk - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
+        out.push(v[j] + w * (v[j + 1] - v[j]));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,5 +214,26 @@ mod tests {
     fn data_lines_keep_file_line_numbers() {
         let l = data_lines("# c\n\n a,b \n1,2\n");
         assert_eq!(l, vec![(3, "a,b"), (4, "1,2")]);
+    }
+
+    #[test]
+    fn linear_resampling_matches_a_straight_line() {
+        // Samples of v = 2 t at irregular times: any grid point inside the span
+        // interpolates exactly (to rounding) onto the same line.
+        let t = [0.0, 0.3, 1.1, 2.0];
+        let v: Vec<f64> = t.iter().map(|x| 2.0 * x).collect();
+        let r = resample_linear(&t, &v, 0.25, 9);
+        for (k, x) in r.iter().enumerate() {
+            assert!((x - 0.5 * k as f64).abs() < 1e-12, "{k}: {x}");
+        }
+    }
+
+    #[test]
+    fn header_columns_by_name_with_units() {
+        let c = header_columns(&["v [km/h]", "t(s)"], &[], &["t"], &["v"], "speed").unwrap();
+        assert_eq!((c.time, c.value), (1, 0));
+        assert_eq!(c.value_unit.as_deref(), Some("km/h"));
+        let e = header_columns(&["t", "x"], &[], &["t"], &["v"], "speed").unwrap_err();
+        assert!(e.contains("no speed column"), "{e}");
     }
 }

@@ -31,7 +31,9 @@
 //! offending value.
 
 use super::{GroundMotion, GroundMotionError, STANDARD_GRAVITY};
-use crate::columns::{data_lines, name_and_unit, Dialect};
+use crate::columns::{
+    data_lines, header_columns, require_cells, require_increasing, resample_linear, Dialect,
+};
 use std::path::Path;
 
 /// How many leading lines of an `.AT2` file are searched for `NPTS`/`DT`.
@@ -249,30 +251,20 @@ pub fn parse_csv(
     let is_header = cells.iter().any(|c| dialect.number(c).is_none());
     let (mut t_col, mut a_col, mut t_factor, mut a_factor) = (0usize, 1usize, 1.0, 1.0);
     let data = if is_header {
-        let parsed: Vec<(String, Option<String>)> = cells
-            .iter()
-            .map(|c| name_and_unit(c, UNIT_SUFFIXES))
-            .collect();
-        let find = |names: &[&str]| parsed.iter().position(|(n, _)| names.contains(&n.as_str()));
-        t_col = find(TIME_NAMES).ok_or_else(|| {
-            err(
-                Some(first_no),
-                format!("header {cells:?} has no time column (expected one of {TIME_NAMES:?})"),
-            )
-        })?;
-        a_col = find(ACCEL_NAMES).ok_or_else(|| {
-            err(
-                Some(first_no),
-                format!(
-                    "header {cells:?} has no acceleration column (expected one of {ACCEL_NAMES:?})"
-                ),
-            )
-        })?;
-        if let Some(u) = &parsed[t_col].1 {
+        let columns = header_columns(
+            &cells,
+            UNIT_SUFFIXES,
+            TIME_NAMES,
+            ACCEL_NAMES,
+            "acceleration",
+        )
+        .map_err(|m| err(Some(first_no), m))?;
+        (t_col, a_col) = (columns.time, columns.value);
+        if let Some(u) = &columns.time_unit {
             t_factor = time_factor(u)
                 .ok_or_else(|| err(Some(first_no), format!("unknown time unit `{u}` (s, ms)")))?;
         }
-        if let Some(u) = &parsed[a_col].1 {
+        if let Some(u) = &columns.value_unit {
             a_factor = accel_factor(u).ok_or_else(|| {
                 err(
                     Some(first_no),
@@ -288,13 +280,7 @@ pub fn parse_csv(
     let mut a: Vec<f64> = Vec::with_capacity(data.len());
     for &(no, line) in data {
         let cells = dialect.split(line);
-        let need = t_col.max(a_col) + 1;
-        if cells.len() < need {
-            return Err(err(
-                Some(no),
-                format!("expected at least {need} columns, found {}", cells.len()),
-            ));
-        }
+        require_cells(&cells, t_col.max(a_col) + 1).map_err(|m| err(Some(no), m))?;
         let (tc, ac) = (cells[t_col], cells[a_col]);
         let time = dialect
             .number(tc)
@@ -311,14 +297,7 @@ pub fn parse_csv(
                 )
             })?
             * a_factor;
-        if let Some(&prev) = t.last() {
-            if time <= prev {
-                return Err(err(
-                    Some(no),
-                    format!("time {time} s does not increase (previous sample at {prev} s)"),
-                ));
-            }
-        }
+        require_increasing(t.last().copied(), time).map_err(|m| err(Some(no), m))?;
         t.push(time);
         a.push(acc);
     }
@@ -338,16 +317,7 @@ pub fn parse_csv(
         return Ok(GroundMotion { dt: mean, accel: a });
     }
     let m = (span / sample_time * (1.0 + 1e-12)).floor() as usize + 1;
-    let mut out = Vec::with_capacity(m);
-    let mut j = 0;
-    for k in 0..m {
-        let tk = t[0] + k as f64 * sample_time;
-        while j + 2 < n && t[j + 1] < tk {
-            j += 1;
-        }
-        let w = ((tk - t[j]) / (t[j + 1] - t[j])).clamp(0.0, 1.0);
-        out.push(a[j] + w * (a[j + 1] - a[j]));
-    }
+    let out = resample_linear(&t, &a, sample_time, m);
     Ok(GroundMotion {
         dt: sample_time,
         accel: out,

@@ -17,7 +17,9 @@
 //! then count as a gap.
 
 use super::{WindError, WindSeries};
-use crate::columns::{data_lines, name_and_unit, Dialect};
+use crate::columns::{
+    data_lines, header_columns, require_cells, require_increasing, resample_linear, Dialect,
+};
 use std::path::Path;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,24 +141,10 @@ pub(crate) fn parse_record(
         .any(|c| num(c).is_none() && parse_timestamp(c).is_none());
     let (mut t_col, mut v_col, mut t_unit, mut v_factor) = (0usize, 1usize, TimeUnit::Seconds, 1.0);
     let data = if is_header {
-        let parsed: Vec<(String, Option<String>)> = cells
-            .iter()
-            .map(|c| name_and_unit(c, UNIT_SUFFIXES))
-            .collect();
-        let find = |names: &[&str]| parsed.iter().position(|(n, _)| names.contains(&n.as_str()));
-        t_col = find(TIME_NAMES).ok_or_else(|| {
-            err(
-                Some(first_no),
-                format!("header {cells:?} has no time column (expected one of {TIME_NAMES:?})"),
-            )
-        })?;
-        v_col = find(SPEED_NAMES).ok_or_else(|| {
-            err(
-                Some(first_no),
-                format!("header {cells:?} has no speed column (expected one of {SPEED_NAMES:?})"),
-            )
-        })?;
-        if let Some(u) = &parsed[t_col].1 {
+        let columns = header_columns(&cells, UNIT_SUFFIXES, TIME_NAMES, SPEED_NAMES, "speed")
+            .map_err(|m| err(Some(first_no), m))?;
+        (t_col, v_col) = (columns.time, columns.value);
+        if let Some(u) = &columns.time_unit {
             t_unit = time_unit(u).ok_or_else(|| {
                 err(
                     Some(first_no),
@@ -164,7 +152,7 @@ pub(crate) fn parse_record(
                 )
             })?;
         }
-        if let Some(u) = &parsed[v_col].1 {
+        if let Some(u) = &columns.value_unit {
             v_factor = speed_factor(u).ok_or_else(|| {
                 err(
                     Some(first_no),
@@ -181,13 +169,7 @@ pub(crate) fn parse_record(
     let mut line_of: Vec<usize> = Vec::with_capacity(data.len());
     for &(no, line) in data {
         let cells = dialect.split(line);
-        let need = t_col.max(v_col) + 1;
-        if cells.len() < need {
-            return Err(err(
-                Some(no),
-                format!("expected at least {need} columns, found {}", cells.len()),
-            ));
-        }
+        require_cells(&cells, t_col.max(v_col) + 1).map_err(|m| err(Some(no), m))?;
         let tc = cells[t_col];
         let time = match num(tc) {
             Some(x) => x * t_unit.factor(),
@@ -227,13 +209,8 @@ pub(crate) fn parse_record(
                 ),
             ));
         }
+        require_increasing(t.last().copied(), time).map_err(|m| err(Some(no), m))?;
         if let Some(&prev) = t.last() {
-            if time <= prev {
-                return Err(err(
-                    Some(no),
-                    format!("time {time} s does not increase (previous sample at {prev} s)"),
-                ));
-            }
             if time - prev > max_gap {
                 let prev_line = *line_of.last().unwrap_or(&0);
                 return Err(err(
@@ -267,18 +244,7 @@ pub(crate) fn parse_record(
         crate::limits::RECORD_BYTES_PER_SAMPLE,
     )
     .map_err(|e| err(None, e.to_string()))?;
-    let n = samples as usize;
-    let mut out = Vec::with_capacity(n);
-    let mut j = 0;
-    for k in 0..n {
-        let tk = t0 + k as f64 * sample_time;
-        while j + 2 < t.len() && t[j + 1] < tk {
-            j += 1;
-        }
-        let (ta, tb) = (t[j], t[j + 1]);
-        let w = ((tk - ta) / (tb - ta)).clamp(0.0, 1.0);
-        out.push(v[j] + w * (v[j + 1] - v[j]));
-    }
+    let out = resample_linear(&t, &v, sample_time, samples as usize);
     Ok(WindSeries {
         dt: sample_time,
         speed: out,
