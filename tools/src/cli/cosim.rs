@@ -69,15 +69,12 @@ fn parse_set(items: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
 
 /// Runs `smartbeam cosim`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut cfg = crate::config::Config::load(args.config.as_deref())?;
-    if let Some(h) = args.step {
-        cfg.simulation.step = h;
-    }
-    if let Some(t) = args.duration {
-        cfg.simulation.duration = t;
-    }
-    let source = crate::config::source_with_options(args.config.as_deref());
-    cfg.validate(&source)?;
+    let (cfg, source) = super::config_with_options(args.config.as_deref(), |cfg| {
+        super::set_given([
+            (&mut cfg.simulation.step, args.step),
+            (&mut cfg.simulation.duration, args.duration),
+        ]);
+    })?;
     let sim = &cfg.simulation;
     let mut spec = CosimSpec::new(&args.plant, args.controller.clone());
     spec.step = sim.step;

@@ -2,7 +2,6 @@
 //! Kanai–Tajimi filtered white noise with an envelope), or a recorded one
 //! (PEER `.AT2`, CSV) converted, as `time [s],acceleration [m/s^2]`.
 
-use crate::config::Config;
 use crate::ground::{GroundMotion, STANDARD_GRAVITY};
 use anyhow::Context;
 use std::path::PathBuf;
@@ -11,12 +10,9 @@ use std::path::PathBuf;
 /// `[ground_motion]` section.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Config file (TOML); defaults when omitted.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Output CSV file.
-    #[arg(long)]
-    pub out: PathBuf,
+    /// Config file and output CSV.
+    #[command(flatten)]
+    pub io: super::SignalOutput,
     /// Peak ground acceleration [g].
     #[arg(long)]
     pub pga_g: Option<f64>,
@@ -42,34 +38,26 @@ pub struct Args {
 
 /// Runs `smartbeam ground-motion`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut all = Config::load(args.config.as_deref())?;
-    let cfg = &mut all.ground_motion;
-    let overrides = [
-        (&mut cfg.pga_g, args.pga_g),
-        (&mut cfg.duration, args.duration),
-        (&mut cfg.sample_time, args.sample_time),
-        (&mut cfg.site_frequency, args.site_frequency),
-        (&mut cfg.site_damping, args.site_damping),
-    ];
-    for (field, value) in overrides {
-        if let Some(v) = value {
-            *field = v;
+    let (all, source) = super::config_with_options(args.io.config.as_deref(), |all| {
+        let cfg = &mut all.ground_motion;
+        super::set_given([
+            (&mut cfg.pga_g, args.pga_g),
+            (&mut cfg.duration, args.duration),
+            (&mut cfg.sample_time, args.sample_time),
+            (&mut cfg.site_frequency, args.site_frequency),
+            (&mut cfg.site_damping, args.site_damping),
+        ]);
+        super::set_given([(&mut cfg.seed, args.seed)]);
+        if args.record.is_some() {
+            cfg.record = args.record;
         }
-    }
-    if let Some(s) = args.seed {
-        cfg.seed = s;
-    }
-    if args.record.is_some() {
-        cfg.record = args.record;
-    }
-    let source = crate::config::source_with_options(args.config.as_deref());
-    all.validate(&source)?;
+    })?;
     let motion: GroundMotion = crate::ground::load(&all.ground_motion)
         .with_context(|| format!("config file `{source}`"))?;
-    motion.write_csv(&args.out)?;
+    motion.write_csv(&args.io.out)?;
     println!(
         "wrote {} ({} samples, dt {} s, {:.3} s): PGA {:.4} g ({:.4} m/s^2), RMS {:.4} m/s^2, Arias intensity {:.4} m/s",
-        args.out.display(),
+        args.io.out.display(),
         motion.len(),
         motion.dt,
         motion.duration(),

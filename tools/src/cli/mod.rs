@@ -11,6 +11,43 @@ pub mod synth;
 pub mod weights;
 pub mod wind;
 
+use crate::config::{source_with_options, Config};
+use std::path::{Path, PathBuf};
+
+/// The options every signal generator (`wind`, `ground-motion`) starts with.
+#[derive(clap::Args, Debug)]
+pub struct SignalOutput {
+    /// Config file (TOML); defaults when omitted.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output CSV file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Overwrites each field whose command-line option was given (`Some`).
+pub fn set_given<'a, T: 'a>(overrides: impl IntoIterator<Item = (&'a mut T, Option<T>)>) {
+    for (field, value) in overrides {
+        if let Some(v) = value {
+            *field = v;
+        }
+    }
+}
+
+/// Loads the config file `path` (defaults when `None`), lets `apply` put the
+/// command-line options into it and validates the result. Returns the config
+/// and the name errors give it ([`source_with_options`]).
+pub fn config_with_options(
+    path: Option<&Path>,
+    apply: impl FnOnce(&mut Config),
+) -> anyhow::Result<(Config, String)> {
+    let mut config = Config::load(path)?;
+    apply(&mut config);
+    let source = source_with_options(path);
+    config.validate(&source)?;
+    Ok((config, source))
+}
+
 /// The message of an error and its causes, `outer: cause: …`, leaving out a cause
 /// whose text the message already ends with (error types that print their source
 /// in their own message, as `std::io::Error` wrappers do, would otherwise show the

@@ -1,19 +1,15 @@
 //! `smartbeam wind`: writes a synthetic turbulent wind-speed record (Kaimal
 //! spectrum), or a measured record resampled, as `time [s],speed [m/s],pressure [Pa]`.
 
-use crate::config::Config;
 use anyhow::Context;
 use std::path::PathBuf;
 
 /// Arguments of `smartbeam wind`; options override the config's `[wind]` section.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Config file (TOML); defaults when omitted.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Output CSV file.
-    #[arg(long)]
-    pub out: PathBuf,
+    /// Config file and output CSV.
+    #[command(flatten)]
+    pub io: super::SignalOutput,
     /// Mean wind speed U [m/s].
     #[arg(long)]
     pub mean_speed: Option<f64>,
@@ -39,34 +35,23 @@ pub struct Args {
 
 /// Runs `smartbeam wind`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut all = Config::load(args.config.as_deref())?;
-    let cfg = &mut all.wind;
-    if let Some(v) = args.mean_speed {
-        cfg.mean_speed = v;
-    }
-    if let Some(v) = args.turbulence_intensity {
-        cfg.turbulence_intensity = v;
-    }
-    if let Some(v) = args.length_scale {
-        cfg.length_scale = v;
-    }
-    if let Some(v) = args.duration {
-        cfg.duration = v;
-    }
-    if let Some(v) = args.sample_time {
-        cfg.sample_time = v;
-    }
-    if let Some(v) = args.seed {
-        cfg.seed = v;
-    }
-    if args.record.is_some() {
-        cfg.record = args.record;
-    }
-    let source = crate::config::source_with_options(args.config.as_deref());
-    all.validate(&source)?;
+    let (all, source) = super::config_with_options(args.io.config.as_deref(), |all| {
+        let cfg = &mut all.wind;
+        super::set_given([
+            (&mut cfg.mean_speed, args.mean_speed),
+            (&mut cfg.turbulence_intensity, args.turbulence_intensity),
+            (&mut cfg.length_scale, args.length_scale),
+            (&mut cfg.duration, args.duration),
+            (&mut cfg.sample_time, args.sample_time),
+        ]);
+        super::set_given([(&mut cfg.seed, args.seed)]);
+        if args.record.is_some() {
+            cfg.record = args.record;
+        }
+    })?;
     let cfg = &all.wind;
     let series = crate::wind::load(cfg).with_context(|| format!("config file `{source}`"))?;
-    series.write_csv(&args.out, cfg)?;
+    series.write_csv(&args.io.out, cfg)?;
     let n = series.len() as f64;
     let mean = series.speed.iter().sum::<f64>() / n;
     let std = (series.speed.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
@@ -74,7 +59,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let pmax = p.iter().cloned().fold(f64::MIN, f64::max);
     println!(
         "wrote {} ({} samples, {:.3} s): mean speed {:.3} m/s, std {:.3} m/s, peak pressure {:.2} Pa",
-        args.out.display(),
+        args.io.out.display(),
         series.len(),
         series.duration(),
         mean,
