@@ -17,4 +17,5 @@ pub mod output;
 pub mod plots;
 pub mod report;
 pub mod robust;
+pub(crate) mod settings;
 pub mod wind;

@@ -120,35 +120,29 @@ impl GroundMotionConfig {
                 reason,
             })
         };
-        for (k, v) in [
-            ("pga_g", self.pga_g),
-            ("duration", self.duration),
-            ("sample_time", self.sample_time),
-            ("site_frequency", self.site_frequency),
-            ("site_damping", self.site_damping),
-            ("highpass_damping", self.highpass_damping),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(k, v, "must be a positive number");
-            }
-        }
-        for (k, v) in [
-            ("highpass_frequency", self.highpass_frequency),
-            ("rise_time", self.rise_time),
-            ("strong_motion_end", self.strong_motion_end),
-            ("decay_rate", self.decay_rate),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(k, v, "must be a non-negative number");
-            }
-        }
-        if self.sample_time * 2.0 > self.duration {
-            return bad(
-                "sample_time",
-                self.sample_time,
-                "must be at most half the duration",
-            );
-        }
+        crate::settings::check_signal_settings(
+            &[
+                ("pga_g", self.pga_g),
+                ("duration", self.duration),
+                ("sample_time", self.sample_time),
+                ("site_frequency", self.site_frequency),
+                ("site_damping", self.site_damping),
+                ("highpass_damping", self.highpass_damping),
+            ],
+            &[
+                ("highpass_frequency", self.highpass_frequency),
+                ("rise_time", self.rise_time),
+                ("strong_motion_end", self.strong_motion_end),
+                ("decay_rate", self.decay_rate),
+            ],
+            self.sample_time,
+            self.duration,
+        )
+        .map_err(|e| GroundMotionError::InvalidSetting {
+            key: e.key,
+            value: e.value.to_string(),
+            reason: e.reason,
+        })?;
         let nyquist = 0.5 / self.sample_time;
         if self.site_frequency >= nyquist {
             return bad(

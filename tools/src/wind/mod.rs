@@ -108,41 +108,27 @@ pub enum WindError {
 impl WindConfig {
     /// Checks every setting; the error names the key and value.
     pub fn validate(&self) -> Result<(), WindError> {
-        let bad = |key, value: f64, reason| {
-            Err(WindError::InvalidSetting {
-                key,
-                value: value.to_string(),
-                reason,
-            })
-        };
-        let pos = [
-            ("length_scale", self.length_scale),
-            ("duration", self.duration),
-            ("sample_time", self.sample_time),
-            ("air_density", self.air_density),
-            ("pressure_coefficient", self.pressure_coefficient),
-            ("max_gap", self.max_gap),
-        ];
-        for (k, v) in pos {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(k, v, "must be a positive number");
-            }
-        }
-        for (k, v) in [
-            ("mean_speed", self.mean_speed),
-            ("turbulence_intensity", self.turbulence_intensity),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return bad(k, v, "must be a non-negative number");
-            }
-        }
-        if self.sample_time * 2.0 > self.duration {
-            return bad(
-                "sample_time",
-                self.sample_time,
-                "must be at most half the duration",
-            );
-        }
+        crate::settings::check_signal_settings(
+            &[
+                ("length_scale", self.length_scale),
+                ("duration", self.duration),
+                ("sample_time", self.sample_time),
+                ("air_density", self.air_density),
+                ("pressure_coefficient", self.pressure_coefficient),
+                ("max_gap", self.max_gap),
+            ],
+            &[
+                ("mean_speed", self.mean_speed),
+                ("turbulence_intensity", self.turbulence_intensity),
+            ],
+            self.sample_time,
+            self.duration,
+        )
+        .map_err(|e| WindError::InvalidSetting {
+            key: e.key,
+            value: e.value.to_string(),
+            reason: e.reason,
+        })?;
         Ok(())
     }
 
