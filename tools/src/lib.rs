@@ -18,4 +18,6 @@ pub mod plots;
 pub mod report;
 pub mod robust;
 pub(crate) mod settings;
+#[cfg(test)]
+mod welch;
 pub mod wind;

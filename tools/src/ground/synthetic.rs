@@ -192,34 +192,7 @@ pub fn synthesize(cfg: &GroundMotionConfig) -> Result<GroundMotion, GroundMotion
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rustfft::{num_complex::Complex64, FftPlanner};
-
-    /// One-sided Welch PSD (periodic Hann, 50 % overlap, `seg` samples per
-    /// segment) of `x` sampled at `fs`; returns (PSD per bin, segment count).
-    fn welch(x: &[f64], fs: f64, seg: usize) -> (Vec<f64>, usize) {
-        let hann: Vec<f64> = (0..seg)
-            .map(|i| 0.5 - 0.5 * (TAU * i as f64 / seg as f64).cos())
-            .collect();
-        let wpow: f64 = hann.iter().map(|w| w * w).sum();
-        let fft = FftPlanner::new().plan_fft_forward(seg);
-        let mut psd = vec![0.0; seg / 2 + 1];
-        let (mut nseg, mut start) = (0, 0);
-        while start + seg <= x.len() {
-            let mut buf: Vec<Complex64> = (0..seg)
-                .map(|i| Complex64::new(x[start + i] * hann[i], 0.0))
-                .collect();
-            fft.process(&mut buf);
-            for (k, p) in psd.iter_mut().enumerate() {
-                *p += buf[k].norm_sqr();
-            }
-            nseg += 1;
-            start += seg / 2;
-        }
-        for p in psd.iter_mut() {
-            *p *= 2.0 / (fs * wpow * nseg as f64);
-        }
-        (psd, nseg)
-    }
+    use crate::welch::welch;
 
     /// The sampled process's one-sided PSD: the continuous target folded at
     /// the sample rate, Σ_m G(|f + m fs|), |m| ≤ M, plus the tail |m| > M

@@ -199,36 +199,16 @@ mod tests {
         let s = synthesize(&c).unwrap();
         let seg = 4096;
         let x: Vec<f64> = s.speed.iter().map(|v| v - 6.0).collect();
-        let hann: Vec<f64> = (0..seg)
-            .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / seg as f64).cos())
-            .collect();
+        let hann = crate::welch::hann(seg);
         let wpow: f64 = hann.iter().map(|w| w * w).sum();
         let rho: f64 = (0..seg / 2)
             .map(|i| hann[i] * hann[i + seg / 2])
             .sum::<f64>()
             / wpow;
         assert!((rho - 1.0 / 6.0).abs() < 1e-3, "rho {rho}");
-        let mut planner = FftPlanner::new();
-        let fft = planner.plan_fft_forward(seg);
-        let mut psd = vec![0.0; seg / 2 + 1];
-        let mut nseg = 0;
-        let mut start = 0;
-        while start + seg <= x.len() {
-            let mut buf: Vec<Complex64> = (0..seg)
-                .map(|i| Complex64::new(x[start + i] * hann[i], 0.0))
-                .collect();
-            fft.process(&mut buf);
-            for (k, p) in psd.iter_mut().enumerate() {
-                *p += buf[k].norm_sqr();
-            }
-            nseg += 1;
-            start += seg / 2;
-        }
         let fs = 1.0 / c.sample_time;
         let df = fs / seg as f64;
-        for p in psd.iter_mut() {
-            *p *= 2.0 / (fs * wpow * nseg as f64);
-        }
+        let (psd, nseg) = crate::welch::welch(&x, fs, seg);
         let nu = 2.0 * nseg as f64 / (1.0 + 2.0 * rho * rho);
         let target = |k: usize| kaimal_psd(k as f64 * df, 6.0, c.sigma(), 150.0);
         // Bins k >= 10 up to 4 Hz (Nyquist 5 Hz), every third one.
