@@ -29,20 +29,49 @@ pub struct RunSummary {
     pub base_shear_peak: f64,
 }
 
+/// The peak and RMS of a run's tip deflection and its peak actuator voltage:
+/// the part of [`RunSummary`] the demo's robust comparison tabulates too.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TipPeaks {
+    /// Peak |w| of the tip [m].
+    pub tip_peak: f64,
+    /// RMS of w at the tip [m].
+    pub tip_rms: f64,
+    /// Peak |u| over all actuators [V] (0 without any).
+    pub peak_voltage: f64,
+}
+
+impl TipPeaks {
+    /// The peaks of the tip signal `tip` and of the actuator signals `u`
+    /// (one vector per actuator).
+    pub fn of(tip: &[f64], u: &[Vec<f64>]) -> TipPeaks {
+        let (tip_peak, tip_rms) = peak_rms(tip);
+        let peak_voltage = u.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        TipPeaks {
+            tip_peak,
+            tip_rms,
+            peak_voltage,
+        }
+    }
+}
+
 impl RunSummary {
     /// Summarizes `r` (recorded with communication step `h`); `u_max` is the
     /// controller's voltage limit (ignored without a controller).
     pub fn of(r: &CosimResult, h: f64, u_max: f64) -> RunSummary {
         let n_nodes = r.columns.iter().filter(|c| c.starts_with("w[")).count();
         let tip = r.column(&format!("w[{n_nodes}]")).unwrap_or_default();
-        let (tip_peak, tip_rms) = peak_rms(&tip);
         let u: Vec<Vec<f64>> = r
             .columns
             .iter()
             .filter(|c| c.starts_with("controller.u[") || (c.starts_with("u[")))
             .filter_map(|c| r.column(c))
             .collect();
-        let peak_voltage = u.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        let TipPeaks {
+            tip_peak,
+            tip_rms,
+            peak_voltage,
+        } = TipPeaks::of(&tip, &u);
         let limit = u_max * (1.0 - SATURATION_RTOL);
         let saturated = (0..r.rows)
             .filter(|&k| u.iter().any(|ui| ui[k].abs() >= limit))

@@ -24,8 +24,8 @@ use anyhow::Context;
 use serde::Serialize;
 
 use crate::config::Config;
+use crate::cosim::summary::TipPeaks;
 use crate::cosim::{self, CosimResult, CosimSpec, WindPressure};
-use crate::report::peak_rms;
 
 /// One controller's numbers in the comparison.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -75,19 +75,17 @@ pub struct RobustComparison {
     pub u_max: f64,
 }
 
-/// Tip peak, tip RMS and peak |u| over `na` actuators of one co-simulation.
-pub fn tip_stats(r: &CosimResult, tip: &str, na: usize) -> anyhow::Result<(f64, f64, f64)> {
+/// Tip peak, tip RMS and peak |u| over `na` actuators of one co-simulation
+/// (the columns `tip` and `u[1]` … `u[na]`; a missing actuator column is
+/// skipped, a missing tip column is an error).
+pub fn tip_stats(r: &CosimResult, tip: &str, na: usize) -> anyhow::Result<TipPeaks> {
     let w = r
         .column(tip)
         .with_context(|| format!("co-simulation result has no column `{tip}`"))?;
-    let (peak, rms) = peak_rms(&w);
-    let mut volt = 0.0f64;
-    for i in 1..=na {
-        if let Some(u) = r.column(&format!("u[{i}]")) {
-            volt = u.iter().fold(volt, |m, x| m.max(x.abs()));
-        }
-    }
-    Ok((peak, rms, volt))
+    let u: Vec<Vec<f64>> = (1..=na)
+        .filter_map(|i| r.column(&format!("u[{i}]")))
+        .collect();
+    Ok(TipPeaks::of(&w, &u))
 }
 
 /// The four co-simulations of each controller and the open loops, as the
@@ -99,23 +97,23 @@ pub fn compare(
     tip: &str,
     na: usize,
 ) -> anyhow::Result<(f64, f64, Vec<ControllerPeaks>)> {
-    let on = tip_stats(open_nominal, tip, na)?.0;
-    let ow = tip_stats(open_worst, tip, na)?.0;
+    let on = tip_stats(open_nominal, tip, na)?.tip_peak;
+    let ow = tip_stats(open_worst, tip, na)?.tip_peak;
     let rows = runs
         .iter()
         .map(|&(name, order, rp, nom, worst)| {
-            let (np, nr, nv) = tip_stats(nom, tip, na)?;
-            let (wp, wr, wv) = tip_stats(worst, tip, na)?;
+            let n = tip_stats(nom, tip, na)?;
+            let w = tip_stats(worst, tip, na)?;
             Ok(ControllerPeaks {
                 name: name.to_string(),
                 order,
                 rp_mu_upper: rp,
-                nominal_tip_peak: np,
-                nominal_tip_rms: nr,
-                nominal_peak_voltage: nv,
-                worst_tip_peak: wp,
-                worst_tip_rms: wr,
-                worst_peak_voltage: wv,
+                nominal_tip_peak: n.tip_peak,
+                nominal_tip_rms: n.tip_rms,
+                nominal_peak_voltage: n.peak_voltage,
+                worst_tip_peak: w.tip_peak,
+                worst_tip_rms: w.tip_rms,
+                worst_peak_voltage: w.peak_voltage,
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
