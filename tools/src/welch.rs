@@ -37,6 +37,15 @@ pub(crate) fn welch(x: &[f64], fs: f64, seg: usize) -> (Vec<f64>, usize) {
     (psd, nseg)
 }
 
+/// The entries of `bins` whose frequency k·`df` lies in [`lo`, `hi`): one
+/// band of a band-by-band spectrum check.
+pub(crate) fn bins_in(bins: &[usize], df: f64, lo: f64, hi: f64) -> Vec<usize> {
+    bins.iter()
+        .copied()
+        .filter(|&k| (lo..hi).contains(&(k as f64 * df)))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -268,11 +268,7 @@ mod tests {
             0.9 * nyq,
         ];
         for e in edges.windows(2) {
-            let band: Vec<usize> = bins
-                .iter()
-                .copied()
-                .filter(|&k| (e[0]..e[1]).contains(&(k as f64 * df)))
-                .collect();
+            let band = crate::welch::bins_in(&bins, df, e[0], e[1]);
             assert!(band.len() >= 10, "band {e:?}: {} bins", band.len());
             let (dev, tol) = stat(&band, &right);
             assert!(dev.abs() < tol, "band {e:?} Hz: dev {dev}, tol {tol}");

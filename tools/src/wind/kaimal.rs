@@ -238,11 +238,7 @@ mod tests {
         // Band by band (log-spaced), so a shape error cannot hide in the total.
         let edges = [10.0 * df, 0.1, 0.4, 1.6, 4.0];
         for e in edges.windows(2) {
-            let band: Vec<usize> = bins
-                .iter()
-                .copied()
-                .filter(|&k| (e[0]..e[1]).contains(&(k as f64 * df)))
-                .collect();
+            let band = crate::welch::bins_in(&bins, df, e[0], e[1]);
             assert!(band.len() >= 10, "band {e:?}: {} bins", band.len());
             let (dev, tol) = stat(&band, 1.0);
             assert!(
