@@ -14,7 +14,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use fmu_plant::BeamConfig;
-use lti::mu::SweepControl;
+use lti::mu::{MuOptions, SweepControl};
 use lti::reduction::{Reduced, Target};
 use lti::statespace::StateSpace;
 
@@ -204,17 +204,7 @@ pub fn run(
     let mut final_k = k.clone();
     let mut dk_out = None;
     if request.dk {
-        let dko = DkOptions {
-            max_iterations: uncertainty.dk.max_iterations,
-            fit_order: uncertainty.dk.fit_order,
-            min_improvement: uncertainty.dk.min_improvement,
-            omega: grid
-                .iter()
-                .map(|f| 2.0 * std::f64::consts::PI * f)
-                .collect(),
-            gamma_tol: control.gamma_tol.max(1e-3),
-            mu: mu_opts.clone(),
-        };
+        let dko = dk_options(uncertainty, control, &grid, mu_opts.clone());
         observer.stage("D-K iteration", uncertainty.dk.max_iterations as u64 + 1);
         let dk = times.time("D-K iteration", || {
             dk_iteration(
@@ -326,18 +316,29 @@ pub fn robust_controller(
         source,
     })?;
     let grid = uncertainty.mu_grid_hz(&b.modes().frequencies_hz);
-    let dko = DkOptions {
+    let dko = dk_options(uncertainty, control, &grid, analysis_mu_options());
+    let dk = dk_iteration(&up, &k0, &dko, &Silent, cancel, false)?;
+    let k = dk.result.controller.balance().0;
+    Ok(lti::reduction::balanced_truncation(&k, Target::Order(order))?.system)
+}
+
+/// The D-K options of the `[uncertainty.dk]` section on the μ grid `grid_hz` (one
+/// place for `robust::run` and `robust_controller`).
+fn dk_options(
+    uncertainty: &UncertaintyConfig,
+    control: &ControlConfig,
+    grid_hz: &[f64],
+    mu: MuOptions,
+) -> DkOptions {
+    DkOptions {
         max_iterations: uncertainty.dk.max_iterations,
         fit_order: uncertainty.dk.fit_order,
         min_improvement: uncertainty.dk.min_improvement,
-        omega: grid
+        omega: grid_hz
             .iter()
             .map(|f| 2.0 * std::f64::consts::PI * f)
             .collect(),
         gamma_tol: control.gamma_tol.max(1e-3),
-        mu: analysis_mu_options(),
-    };
-    let dk = dk_iteration(&up, &k0, &dko, &Silent, cancel, false)?;
-    let k = dk.result.controller.balance().0;
-    Ok(lti::reduction::balanced_truncation(&k, Target::Order(order))?.system)
+        mu,
+    }
 }
