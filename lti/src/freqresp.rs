@@ -144,6 +144,11 @@ impl FreqEvaluator {
         g
     }
 
+    /// `G(s)`, or `None` where it is not finite (`s` is numerically a pole).
+    pub fn try_eval_at(&self, s: Complex64) -> Option<DMatrix<Complex64>> {
+        Some(self.eval_at(s)).filter(|g| g.iter().all(|z| z.re.is_finite() && z.im.is_finite()))
+    }
+
     /// `G(jω)`.
     pub fn eval(&self, omega: f64) -> DMatrix<Complex64> {
         self.eval_at(Complex64::new(0.0, omega))
@@ -151,11 +156,8 @@ impl FreqEvaluator {
 
     /// σ̄(G(jω)), the largest singular value (infinite at a pole on the axis).
     pub fn sigma_max(&self, omega: f64) -> f64 {
-        let g = self.eval(omega);
-        if g.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
-            return f64::INFINITY;
-        }
-        dense::sigma_max_c(&g)
+        self.try_eval_at(Complex64::new(0.0, omega))
+            .map_or(f64::INFINITY, |g| dense::sigma_max_c(&g))
     }
 }
 

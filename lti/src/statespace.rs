@@ -26,6 +26,7 @@ use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
 use crate::balance::balance_scaling;
+use crate::freqresp::FreqEvaluator;
 
 /// Error building a state-space system.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -382,25 +383,12 @@ impl StateSpace {
         )
     }
 
-    /// Frequency response G(s) = C (sI − A)⁻¹ B + D at one complex point `s`
-    /// (dense LU; for sweeps use `crate::freqresp`). `None` if sI − A is singular.
+    /// Frequency response G(s) = C (sI − A)⁻¹ B + D at one complex point `s`,
+    /// by the one frequency-response kernel ([`FreqEvaluator`]: balance,
+    /// Hessenberg, O(n²) solve). For many points build the evaluator once
+    /// instead. `None` if `s` is (numerically) a pole: sI − A singular.
     pub fn eval(&self, s: Complex64) -> Option<DMatrix<Complex64>> {
-        let n = self.nstates();
-        if n == 0 {
-            // A static gain: G(s) = D.
-            return Some(self.d.map(|v| Complex64::new(v, 0.0)));
-        }
-        let m = DMatrix::from_fn(n, n, |i, j| {
-            let v = Complex64::new(-self.a[(i, j)], 0.0);
-            if i == j {
-                v + s
-            } else {
-                v
-            }
-        });
-        let bc = self.b.map(|v| Complex64::new(v, 0.0));
-        let x = m.lu().solve(&bc)?;
-        Some(self.c.map(|v| Complex64::new(v, 0.0)) * x + self.d.map(|v| Complex64::new(v, 0.0)))
+        FreqEvaluator::new(self).try_eval_at(s)
     }
 }
 

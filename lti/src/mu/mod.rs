@@ -36,7 +36,8 @@ pub use structure::{
     sigma_max, sigma_min, spectral_radius, Block, BlockStructure, CMatrix, MuError,
 };
 pub use sweep::{
-    freq_response, mu_sweep, mu_sweep_responses, MuSweep, SweepControl, TICKS_PER_POINT,
+    freq_response, freq_responses, mu_sweep, mu_sweep_responses, MuSweep, SweepControl,
+    TICKS_PER_POINT,
 };
 pub use upper::{mu_upper, Scalings, UpperBound, UpperScalings};
 

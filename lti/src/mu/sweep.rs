@@ -19,6 +19,7 @@ use super::lower::mu_lower_hinted;
 use super::structure::{BlockStructure, CMatrix, MuError};
 use super::upper::{mu_upper, Scalings, UpperBound};
 use super::MuOptions;
+use crate::freqresp::FreqEvaluator;
 use crate::statespace::StateSpace;
 
 /// μ bounds of a state-space system `M(jω)` over a frequency grid.
@@ -80,11 +81,24 @@ impl SweepControl<'_> {
     }
 }
 
-/// Frequency response `C (jωI − A)⁻¹ B + D` of a real state-space system.
+/// Frequency response `C (jωI − A)⁻¹ B + D` of a real state-space system at
+/// one frequency ([`StateSpace::eval`]); an error names ω if it is a pole.
 pub fn freq_response(sys: &StateSpace, omega: f64) -> Result<CMatrix, MuError> {
     sys.eval(Complex64::new(0.0, omega))
-        .filter(|g| g.iter().all(|v| v.re.is_finite() && v.im.is_finite()))
         .ok_or(MuError::SingularResolvent { omega })
+}
+
+/// [`freq_response`] at every frequency of `omega` (rad/s), in parallel, with
+/// the Hessenberg reduction of [`FreqEvaluator`] done once for the grid.
+pub fn freq_responses(sys: &StateSpace, omega: &[f64]) -> Result<Vec<CMatrix>, MuError> {
+    let ev = FreqEvaluator::new(sys);
+    omega
+        .par_iter()
+        .map(|&w| {
+            ev.try_eval_at(Complex64::new(0.0, w))
+                .ok_or(MuError::SingularResolvent { omega: w })
+        })
+        .collect()
 }
 
 fn check_grid(omega: &[f64]) -> Result<(), MuError> {
@@ -110,7 +124,8 @@ pub fn mu_sweep(
     ctl: &SweepControl<'_>,
 ) -> Result<MuSweep, MuError> {
     check_grid(omega)?;
-    sweep_with(omega, &|i| freq_response(sys, omega[i]), s, opts, ctl)
+    let responses = freq_responses(sys, omega)?;
+    sweep_with(omega, &|i| Ok(responses[i].clone()), s, opts, ctl)
 }
 
 /// μ bounds of given matrices `responses[i] = M(jω_i)`.

@@ -297,11 +297,7 @@ pub fn analyze(
         .map(|h| h.value)
         .unwrap_or(f64::NAN);
     // N(jω) once per frequency; RS reads its uncertainty block.
-    use rayon::prelude::*;
-    let rp_resp: Vec<lti::mu::CMatrix> = omega
-        .par_iter()
-        .map(|&w| lti::mu::freq_response(&n, w))
-        .collect::<Result<_, _>>()?;
+    let rp_resp = lti::mu::freq_responses(&n, &omega)?;
     let rs_resp: Vec<lti::mu::CMatrix> = rp_resp
         .iter()
         .map(|m| m.view((0, 0), (nzd, nwd)).into_owned())

@@ -353,12 +353,7 @@ pub fn dk_iteration(
         cancel: Some(cancel),
     };
     let sweep = |k: &StateSpace| -> Result<(MuSweep, Vec<lti::mu::CMatrix>), RobustError> {
-        use rayon::prelude::*;
-        let n = closed_loop(up, k)?;
-        let resp: Vec<lti::mu::CMatrix> = omega
-            .par_iter()
-            .map(|&w| lti::mu::freq_response(&n, w))
-            .collect::<Result<_, _>>()?;
+        let resp = lti::mu::freq_responses(&closed_loop(up, k)?, &omega)?;
         let sw = mu_sweep_responses(&resp, &omega, &structure, &mu, &ctl)?;
         Ok((sw, resp))
     };
