@@ -653,3 +653,43 @@ fn returned_scalings_certify_the_returned_bound_also_after_deflation() {
         }
     }
 }
+
+/// A sweep's bounds and certificates do not depend on the number of worker
+/// threads (the grid is cut into `MuOptions::segments` runs, not one run per
+/// thread): the same computation in 1-, 2- and 5-thread pools is equal bit
+/// for bit. Before the fix a 4-thread pool moved the beam's RP bound by up
+/// to 19 % at some frequencies.
+#[test]
+fn sweep_results_do_not_depend_on_the_thread_count() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let s = BlockStructure::new(vec![
+        Block::RepeatedReal { size: 2 },
+        Block::RepeatedComplex { size: 1 },
+        Block::Full { z_dim: 1, w_dim: 1 },
+    ])
+    .unwrap();
+    let sys = random_stable_system(&mut rng, 4, s.z_dim(), s.w_dim());
+    let grid = log_grid(0.1, 50.0, 40);
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                mu_sweep(
+                    &sys,
+                    &s,
+                    &grid,
+                    &MuOptions::default(),
+                    &SweepControl::default(),
+                )
+                .unwrap()
+            })
+    };
+    let one = run(1);
+    for threads in [2, 5] {
+        let other = run(threads);
+        assert_eq!(one.upper, other.upper, "{threads} threads");
+        assert_eq!(one.lower, other.lower, "{threads} threads");
+    }
+}

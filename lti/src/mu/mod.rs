@@ -45,8 +45,11 @@ pub use upper::{mu_upper, Scalings, UpperBound, UpperScalings};
 /// dozen rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuOptions {
-    /// L-BFGS iterations per smoothing stage of a warm-started upper bound.
-    pub upper_iters: usize,
+    /// L-BFGS iterations of each stage of a warm-started upper bound (one
+    /// per [`MuOptions::warm_temperatures`] entry): the first, smooth stage
+    /// only has to move the neighbour's scalings into this matrix's basin,
+    /// the last one resolves the bound.
+    pub warm_iters: Vec<usize>,
     /// L-BFGS iterations per smoothing stage of a cold start.
     pub cold_iters: usize,
     /// Relative smoothing temperatures `τ/λ_max` of a cold start, from
@@ -78,6 +81,10 @@ pub struct MuOptions {
     /// singular values are below this fraction of `σ̄(M)` are dropped
     /// ([`deflation`](self)); the lifted certificate is exact regardless.
     pub deflation_tol: f64,
+    /// In a sweep, the number of contiguous runs the grid is cut into (run in
+    /// parallel; each starts cold and warm-starts along itself). Fixed rather
+    /// than the thread count, so the bounds are the same on every machine.
+    pub segments: usize,
     /// In a sweep, also run the backward pass (each point warm-started from
     /// its right neighbour as well; see [`sweep`]).
     pub two_pass: bool,
@@ -93,7 +100,7 @@ pub struct MuOptions {
 impl Default for MuOptions {
     fn default() -> Self {
         MuOptions {
-            upper_iters: 80,
+            warm_iters: vec![20, 80],
             cold_iters: 400,
             temperatures: vec![1.0, 1e-1, 1e-2, 1e-3],
             warm_temperatures: vec![1.0, 3e-2],
@@ -105,6 +112,7 @@ impl Default for MuOptions {
             phase_points: 32,
             lower_undeflated: true,
             deflation_tol: 1e-11,
+            segments: 2,
             two_pass: true,
             cold_peak_points: 4,
             lower_bound: true,

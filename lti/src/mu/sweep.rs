@@ -1,8 +1,10 @@
 //! μ bounds over a frequency grid.
 //!
 //! At each grid frequency ω the bounds of `M(jω) = C (jωI − A)⁻¹ B + D` are
-//! computed. The grid is cut into one contiguous run per worker thread;
-//! along a run each frequency's upper-bound search starts from the previous
+//! computed. The grid is cut into [`MuOptions::segments`] contiguous runs,
+//! solved in parallel; the cut does not follow the thread count, because a
+//! warm start's result depends on where its run began, and the bounds must
+//! not change with the machine. Along a run each frequency's upper-bound search starts from the previous
 //! frequency's scalings (the optimal scalings are continuous in ω away from
 //! the few frequencies where the active constraints change), which leaves
 //! it only the last smoothing stages to do. Near the peak of the upper bound
@@ -162,8 +164,8 @@ fn sweep_with(
     ctl: &SweepControl<'_>,
 ) -> Result<MuSweep, MuError> {
     let idx: Vec<usize> = (0..omega.len()).collect();
-    let chunk = omega.len().div_ceil(rayon::current_num_threads().max(1));
-    // One run per thread: a forward pass (cold start at the run's first
+    let chunk = omega.len().div_ceil(opts.segments.max(1));
+    // `opts.segments` runs (in parallel): a forward pass (cold start at the run's first
     // point, then each point warm-started from its left neighbour) and a
     // backward pass (warm from the right neighbour's better certificate);
     // each point keeps the better of its two certificates. A warm start

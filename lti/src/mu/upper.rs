@@ -670,6 +670,7 @@ fn optimize(
         // Cold start: D alone at the first temperature (see the module doc).
         let mask = (trel >= 0.5 && has_g).then_some(&g_mask[..]);
         search.lbfgs(x, trel, mask)?;
+        search.stage += 1;
         // each stage restarts from the best certificate
         x = search.best_x.clone();
     }
@@ -835,6 +836,8 @@ struct Search<'a> {
     best_x: Vec<f64>,
     evaluations: usize,
     warm: bool,
+    /// Index of the current temperature stage.
+    stage: usize,
 }
 
 impl<'a> Search<'a> {
@@ -846,6 +849,7 @@ impl<'a> Search<'a> {
             best_x: Vec::new(),
             evaluations: 0,
             warm: false,
+            stage: 0,
         }
     }
 
@@ -890,7 +894,8 @@ impl<'a> Search<'a> {
             std::collections::VecDeque::with_capacity(mem);
         let mut small = 0;
         let iters = if self.warm {
-            self.opts.upper_iters
+            let w = &self.opts.warm_iters;
+            w.get(self.stage).or(w.last()).copied().unwrap_or(0)
         } else {
             self.opts.cold_iters
         };
