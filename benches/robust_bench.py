@@ -14,7 +14,9 @@ point against benches/data/mu_reference_ca5700e.csv:
 
     new upper <= old upper * 1.01   and   new lower >= old lower * 0.99
 
-for RP and RS. It prints every violation and says whether the check passed;
+for RP and RS, and that a 4-thread pool gives the same mu.csv byte for
+byte (the bounds must not depend on the machine). It prints every
+violation and says whether the check passed;
 the exit code is 1 if it did not. `--baseline` also rebuilds the reference
 commit in a temporary git worktree and times it in the same run (about 10
 minutes of build and 5 of analysis on 2 cores), so the ratio is measured on
@@ -49,11 +51,11 @@ def load():
     return "load average %.2f %.2f %.2f" % os.getloadavg()
 
 
-def run(cmd, cwd=None):
+def run(cmd, cwd=None, env=None):
     print(f"[{load()} before: {' '.join(os.path.basename(c) if i == 0 else c for i, c in enumerate(cmd))}]")
     t0 = time.time()
     r0 = os.times()
-    p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, env=env)
     r1 = os.times()
     wall = time.time() - t0
     cpu = (r1.children_user - r0.children_user) + (r1.children_system - r0.children_system)
@@ -96,6 +98,13 @@ def main():
     wall, cpu, stdout = run([args.bin, "robust", "--quiet", "--out", os.path.join(out, "an")])
     print(stdout.strip())
     new = read_mu(os.path.join(out, "an", "mu.csv"))
+    # The bounds must not depend on the machine: the same analysis in a
+    # 4-thread pool gives the same mu.csv, byte for byte.
+    run([args.bin, "robust", "--quiet", "--out", os.path.join(out, "an4")],
+        env=dict(os.environ, RAYON_NUM_THREADS="4"))
+    with open(os.path.join(out, "an", "mu.csv"), "rb") as a, open(os.path.join(out, "an4", "mu.csv"), "rb") as b:
+        same_on_4_threads = a.read() == b.read()
+    print(f"mu.csv with 4 worker threads {'identical' if same_on_4_threads else 'DIFFERS'} (default pool)")
     o = meta["analysis"]
     print(f"\nsmartbeam robust            new: {wall:7.1f} s wall {cpu:7.1f} s CPU"
           f"   old ({REF_COMMIT}): {o['wall_s']:7.1f} s wall {o['cpu_s']:7.1f} s CPU"
@@ -125,6 +134,8 @@ def main():
     peak = lambda rows, k: max(r[k] for r in rows)
     print(f"  RP upper peak new {peak(new, 'upper'):.4f} old {peak(old, 'upper'):.4f}; "
           f"RS upper peak new {peak(new, 'rs_upper'):.4f} old {peak(old, 'rs_upper'):.4f}")
+    if not same_on_4_threads:
+        bad.append("mu.csv differs between the default and a 4-thread pool")
     if bad:
         print(f"CHECK FAILED: {len(bad)} violations of new upper <= 1.01 old upper / new lower >= 0.99 old lower")
         sys.exit(1)
