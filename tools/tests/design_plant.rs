@@ -78,14 +78,14 @@ fn generalized_plant_matches_eq36_blocks() {
             |r0: usize, nr: usize, c0: usize, nc: usize| got.view((r0, c0), (nr, nc)).into_owned();
         // rows: u_w (nu), e_w (ne), y (ny); cols: d_w (nd), n_w (ny), u (nu)
         let z = |r, cc| DMatrix::<Complex64>::zeros(r, cc);
-        assert!(
-            blk(0, nu, 0, nd).iter().all(|v| v.norm() == 0.0),
-            "u_w <- d_w must be 0"
-        );
-        assert!(
-            blk(0, nu, nd, ny).iter().all(|v| v.norm() == 0.0),
-            "u_w <- n_w must be 0"
-        );
+        // Structural zeros: the evaluation reduces A to Hessenberg form by an
+        // orthogonal similarity, which mixes the states of the blocks, so a
+        // zero block comes back as round-off, n·eps·‖G(s)‖-sized (36 states:
+        // ~1e-14 relative), not as an exact 0.
+        let scale = got.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let is_zero = |b: DMatrix<Complex64>| b.iter().all(|v| v.norm() <= 1e-13 * scale);
+        assert!(is_zero(blk(0, nu, 0, nd)), "u_w <- d_w must be 0");
+        assert!(is_zero(blk(0, nu, nd, ny)), "u_w <- n_w must be 0");
         assert!(rel(&blk(0, nu, nd + ny, nu), &wu) < 1e-12, "W_u");
         assert!(
             rel(&blk(nu, ne, 0, nd), &(&we * &jhg * &wd)) < 1e-6,
