@@ -533,19 +533,16 @@ pub trait BaseType {
     const SET: Func;
     /// Fills `out` (one element per vr, every vr declared with this type) from the model.
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [Self::C]) -> Res;
-    /// Converts the host's `vals` (one per vr), checks them against the variable table
-    /// (declared, settable in `state`, in range) and hands them to the model's setter.
+    /// The host's value as the number the variable table's range check reads (None:
+    /// the type has no declared range, only declaration and settability are checked).
+    fn numeric(value: &Self::C) -> Option<f64>;
+    /// Converts the host's `vals` (one per vr, already checked against the variable
+    /// table by [`set`]) and hands them to the model's setter.
     ///
     /// # Safety
     /// The elements of `vals` satisfy the FMI 2.0 pointer contract (for String:
     /// NUL-terminated or NULL).
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        vals: &[Self::C],
-    ) -> SetRes;
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[Self::C]) -> SetRes;
 }
 
 /// fmi2Real: fmi2SetReal refuses NaN/inf and values outside the declared min/max before
@@ -587,14 +584,10 @@ impl BaseType for Real {
         }
         Ok(())
     }
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        vals: &[f64],
-    ) -> SetRes {
-        vars.check_set(Self::TYPE, vrs, state, |i| Some(vals[i]))?;
+    fn numeric(value: &f64) -> Option<f64> {
+        Some(*value)
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[f64]) -> SetRes {
         model.set_real(vrs, vals)
     }
 }
@@ -607,14 +600,10 @@ impl BaseType for Integer {
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [c_int]) -> Res {
         Ok(inst.model.get_integer(vrs, out)?)
     }
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        vals: &[c_int],
-    ) -> SetRes {
-        vars.check_set(Self::TYPE, vrs, state, |i| Some(f64::from(vals[i])))?;
+    fn numeric(value: &c_int) -> Option<f64> {
+        Some(f64::from(*value))
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[c_int]) -> SetRes {
         model.set_integer(vrs, vals)
     }
 }
@@ -632,14 +621,10 @@ impl BaseType for Boolean {
         }
         Ok(())
     }
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        vals: &[c_int],
-    ) -> SetRes {
-        vars.check_set(Self::TYPE, vrs, state, |_| None)?;
+    fn numeric(_: &c_int) -> Option<f64> {
+        None
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[c_int]) -> SetRes {
         let b: Vec<bool> = vals.iter().map(|&v| v != 0).collect();
         model.set_boolean(vrs, &b)
     }
@@ -673,14 +658,10 @@ impl BaseType for Str {
         out.copy_from_slice(&inst.string_ptrs);
         Ok(())
     }
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        ptrs: &[sys::fmi2String],
-    ) -> SetRes {
-        vars.check_set(Self::TYPE, vrs, state, |_| None)?;
+    fn numeric(_: &sys::fmi2String) -> Option<f64> {
+        None
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], ptrs: &[sys::fmi2String]) -> SetRes {
         let vals = vrs
             .iter()
             .zip(ptrs)
@@ -741,7 +722,9 @@ pub unsafe fn set<M: Model, T: BaseType>(
             }
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
-            T::write(&mut inst.model, &inst.vars, inst.state, vrs, vals)?;
+            inst.vars
+                .check_set(T::TYPE, vrs, inst.state, |i| T::numeric(&vals[i]))?;
+            T::write(&mut inst.model, vrs, vals)?;
             OK
         })
     }
