@@ -37,7 +37,8 @@ use std::sync::Arc;
 
 use fmi2::{BaseType, Model, ModelError, StateField};
 use modeldescription::{
-    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, Unit,
+    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable,
+    StructureList, Unit,
 };
 
 use crate::file::{ControllerFile, RESOURCE_FILE};
@@ -185,9 +186,9 @@ pub fn model_description(
             .filter(|&j| file.d[(i, j)] != 0.0)
             .map(|j| y_idx[j])
             .collect();
-        b.output_dependencies(ui, deps, None);
+        b.dependencies(StructureList::Outputs, ui, deps, None);
     }
-    b.output_dependencies(count, Vec::new(), None);
+    b.dependencies(StructureList::Outputs, count, Vec::new(), None);
     b.build().map_err(|e| e.to_string())
 }
 

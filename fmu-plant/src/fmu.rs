@@ -39,8 +39,8 @@ use crate::config::{limits, BeamConfig, DampingModel, Plausible, Zeta};
 use fmi2::{BaseType, Model, ModelError, StateField};
 use lti::discretize::ZohStepper;
 use modeldescription::{
-    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, Unit,
-    Variability,
+    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable,
+    StructureList, Unit, Variability,
 };
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
@@ -458,7 +458,7 @@ pub fn model_description(
             .filter(|&j| d[(k, j)] != 0.0)
             .map(|j| input_idx[j])
             .collect();
-        b.output_dependencies(idx, deps, None);
+        b.dependencies(StructureList::Outputs, idx, deps, None);
         vr += 1;
     }
     debug_assert_eq!(vr as usize, layout.n_vars());

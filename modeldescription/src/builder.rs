@@ -2,14 +2,14 @@
 //! content GUID and validate, in one `build()`.
 //!
 //! ```
-//! use modeldescription::{BaseUnit, ModelDescriptionBuilder, ScalarVariable, Unit};
+//! use modeldescription::{BaseUnit, ModelDescriptionBuilder, ScalarVariable, StructureList, Unit};
 //! let mut b = ModelDescriptionBuilder::new("Gain", "Gain");
 //! b.generation_tool("doc example");
 //! b.co_simulation_mut().can_handle_variable_communication_step_size = Some(true);
 //! b.unit(Unit::si("V", BaseUnit { kg: 1, m: 2, s: -3, a: -1, ..Default::default() }));
 //! let u = b.add_array("u", 2, 0, ScalarVariable::real("", 0).input().start(0.0).unit("V"));
 //! let y = b.add_variable(ScalarVariable::real("y", 2).output().unit("V"));
-//! b.output_dependencies(y, u.clone(), None);
+//! b.dependencies(StructureList::Outputs, y, u.clone(), None);
 //! let md = b.build().unwrap();
 //! assert_eq!(md.value_reference("u[2]"), Some(1));
 //! assert_eq!(md.model_structure.outputs[0].dependencies, Some(vec![1, 2]));
@@ -32,20 +32,12 @@ type Deps = (Vec<usize>, Option<Vec<DependencyKind>>);
 /// Unless [`Self::model_structure`] overrides it, `build()` derives `ModelStructure` as the
 /// standard prescribes: every output (in variable order), every state derivative, and the
 /// initial unknowns of FMI 2.0 §2.2.8 — each depending on all knowns unless dependencies
-/// were declared with [`Self::output_dependencies`] etc.
+/// were declared with [`Self::dependencies`].
 #[derive(Debug, Clone)]
 pub struct ModelDescriptionBuilder {
     md: ModelDescription,
     explicit_structure: Option<ModelStructure>,
-    deps: BTreeMap<(u8, usize), Deps>,
-}
-
-fn list_key(list: StructureList) -> u8 {
-    match list {
-        StructureList::Outputs => 0,
-        StructureList::Derivatives => 1,
-        StructureList::InitialUnknowns => 2,
-    }
+    deps: BTreeMap<(StructureList, usize), Deps>,
 }
 
 impl ModelDescriptionBuilder {
@@ -212,47 +204,18 @@ impl ModelDescriptionBuilder {
         self.md.variable_index(name)
     }
 
-    /// Declares that output `index` depends exactly on the knowns `dependencies` (1-based
-    /// indices of inputs / states / the independent variable), optionally with kinds.
-    pub fn output_dependencies(
+    /// Declares that the unknown `index` of `list` (an output, a state derivative or an
+    /// initial unknown) depends exactly on the knowns `dependencies` (1-based indices:
+    /// inputs, states and the independent variable; for an initial unknown also the
+    /// variables with initial exact, e.g. parameters), optionally with kinds.
+    pub fn dependencies(
         &mut self,
+        list: StructureList,
         index: usize,
         dependencies: Vec<usize>,
         kinds: Option<Vec<DependencyKind>>,
     ) -> &mut Self {
-        self.deps.insert(
-            (list_key(StructureList::Outputs), index),
-            (dependencies, kinds),
-        );
-        self
-    }
-
-    /// Declares the dependencies of state derivative `index`.
-    pub fn derivative_dependencies(
-        &mut self,
-        index: usize,
-        dependencies: Vec<usize>,
-        kinds: Option<Vec<DependencyKind>>,
-    ) -> &mut Self {
-        self.deps.insert(
-            (list_key(StructureList::Derivatives), index),
-            (dependencies, kinds),
-        );
-        self
-    }
-
-    /// Declares the dependencies of initial unknown `index` (on inputs, the independent
-    /// variable and variables with initial exact, e.g. parameters).
-    pub fn initial_unknown_dependencies(
-        &mut self,
-        index: usize,
-        dependencies: Vec<usize>,
-        kinds: Option<Vec<DependencyKind>>,
-    ) -> &mut Self {
-        self.deps.insert(
-            (list_key(StructureList::InitialUnknowns), index),
-            (dependencies, kinds),
-        );
+        self.deps.insert((list, index), (dependencies, kinds));
         self
     }
 
@@ -277,7 +240,7 @@ impl ModelDescriptionBuilder {
     fn derive_structure(&self, md: &ModelDescription) -> Result<ModelStructure, MdError> {
         let mk = |list: StructureList, index: usize| {
             let mut u = Unknown::new(index);
-            if let Some((d, k)) = self.deps.get(&(list_key(list), index)) {
+            if let Some((d, k)) = self.deps.get(&(list, index)) {
                 u.dependencies = Some(d.clone());
                 u.dependencies_kind = k.clone();
             }
@@ -293,11 +256,11 @@ impl ModelDescriptionBuilder {
         let initial = md.expected_initial_unknowns();
         // Dependencies declared for something that is not in the derived list would be
         // silently dropped: refuse them instead.
-        for &(key, index) in self.deps.keys() {
-            let (list, members) = match key {
-                0 => (StructureList::Outputs, &outputs),
-                1 => (StructureList::Derivatives, &derivatives),
-                _ => (StructureList::InitialUnknowns, &initial),
+        for &(list, index) in self.deps.keys() {
+            let members = match list {
+                StructureList::Outputs => &outputs,
+                StructureList::Derivatives => &derivatives,
+                StructureList::InitialUnknowns => &initial,
             };
             if !members.contains(&index) {
                 if index == 0 || index > vars.len() {

@@ -6,8 +6,9 @@ use thiserror::Error;
 
 use crate::types::{BaseType, Causality, DependencyKind, Initial, Variability};
 
-/// Which `ModelStructure` list an error refers to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// One of the three `ModelStructure` lists (what an error refers to, or where
+/// [`crate::ModelDescriptionBuilder::dependencies`] declares an unknown's dependencies).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum StructureList {
     /// `ModelStructure/Outputs`.
     Outputs,

@@ -162,15 +162,26 @@ pub fn sample() -> ModelDescription {
             .variability(Variability::Constant)
             .start(299792458.0),
     );
-    b.output_dependencies(
+    b.dependencies(
+        StructureList::Outputs,
         w[0],
         vec![u[0], u[1], x],
         Some(vec![DependencyKind::Fixed; 3]),
     );
-    b.output_dependencies(w[1], vec![], None);
-    b.output_dependencies(n, vec![p], Some(vec![DependencyKind::Discrete]));
-    b.derivative_dependencies(dx, vec![x, u[2]], None);
-    b.initial_unknown_dependencies(w[0], vec![x, 6], Some(vec![DependencyKind::Dependent; 2]));
+    b.dependencies(StructureList::Outputs, w[1], vec![], None);
+    b.dependencies(
+        StructureList::Outputs,
+        n,
+        vec![p],
+        Some(vec![DependencyKind::Discrete]),
+    );
+    b.dependencies(StructureList::Derivatives, dx, vec![x, u[2]], None);
+    b.dependencies(
+        StructureList::InitialUnknowns,
+        w[0],
+        vec![x, 6],
+        Some(vec![DependencyKind::Dependent; 2]),
+    );
     b.build().expect("sample is valid")
 }
 

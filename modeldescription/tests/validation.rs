@@ -552,7 +552,7 @@ fn forbidden_descriptions_are_rejected_with_a_named_error() {
 #[test]
 fn builder_rejects_dependencies_for_a_non_member() {
     let mut b = base();
-    b.output_dependencies(4, vec![2], None); // index 4 is the parameter k
+    b.dependencies(StructureList::Outputs, 4, vec![2], None); // index 4 is the parameter k
     let e = b.build().unwrap_err();
     assert!(
         matches!(e, MdError::WrongUnknown { index: 4, ref variable, .. } if variable == "k"),
@@ -575,7 +575,7 @@ fn derivatives_and_states_enter_the_structure() {
         }),
         ..ScalarVariable::real("der(x)", 7)
     });
-    b.derivative_dependencies(dx, vec![x, 2], None);
+    b.dependencies(StructureList::Derivatives, dx, vec![x, 2], None);
     let md = b.build().unwrap();
     assert_eq!(md.model_structure.derivatives.len(), 1);
     assert_eq!(md.model_structure.derivatives[0].index, dx);
