@@ -658,14 +658,7 @@ impl ModelDescription {
             generation_date_and_time,
             variable_naming_convention,
             number_of_event_indicators,
-            model_exchange: None,
-            co_simulation: None,
-            unit_definitions: Vec::new(),
-            type_definitions: Vec::new(),
-            log_categories: Vec::new(),
-            default_experiment: None,
-            model_variables: Vec::new(),
-            model_structure: ModelStructure::default(),
+            ..ModelDescription::default()
         };
         let mut last: Option<usize> = None;
         let mut seen_variables = false;

@@ -13,7 +13,11 @@ use std::fmt;
 /// Build one with [`crate::ModelDescriptionBuilder`] (which validates it and sets the GUID),
 /// write it with [`ModelDescription::to_xml_string`], read one with
 /// [`ModelDescription::from_xml_str`].
-#[derive(Debug, Clone, PartialEq)]
+///
+/// `Default` is the empty description (every string empty, every optional element absent,
+/// no variables): a base for struct-update syntax, not a valid file until `fmiVersion`,
+/// the names and the GUID are filled in.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ModelDescription {
     /// `fmiVersion`; always `"2.0"` for files this crate writes.
     pub fmi_version: String,

@@ -566,26 +566,13 @@ mod tests {
             fmi_version: "2.0".into(),
             model_name: name.into(),
             guid: "{0}".into(),
-            description: None,
-            author: None,
-            version: None,
-            copyright: None,
-            license: None,
-            generation_tool: None,
-            generation_date_and_time: None,
-            variable_naming_convention: None,
-            number_of_event_indicators: None,
-            model_exchange: None,
             co_simulation: Some(CoSimulation {
                 model_identifier: name.into(),
                 ..Default::default()
             }),
             unit_definitions: units,
-            type_definitions: vec![],
-            log_categories: vec![],
-            default_experiment: None,
             model_variables: vars,
-            model_structure: Default::default(),
+            ..Default::default()
         }
     }
 
