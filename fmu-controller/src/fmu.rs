@@ -117,9 +117,9 @@ pub fn model_description(
     {
         let cs = b.co_simulation_mut();
         cs.can_handle_variable_communication_step_size = Some(true);
-        cs.can_get_and_set_fmu_state = Some(true);
-        cs.can_serialize_fmu_state = Some(true);
-        cs.can_not_use_memory_management_functions = Some(true);
+        cs.capabilities.can_get_and_set_fmu_state = Some(true);
+        cs.capabilities.can_serialize_fmu_state = Some(true);
+        cs.capabilities.can_not_use_memory_management_functions = Some(true);
     }
     if let Some(h) = communication_step(file)? {
         b.default_experiment(DefaultExperiment {

@@ -107,7 +107,7 @@ impl ModelDescriptionBuilder {
         self
     }
 
-    /// The Co-Simulation capabilities, to set flags such as `can_get_and_set_fmu_state`.
+    /// The Co-Simulation capabilities, to set flags such as `can_handle_variable_communication_step_size`.
     pub fn co_simulation_mut(&mut self) -> &mut CoSimulation {
         self.md
             .co_simulation

@@ -294,19 +294,9 @@ fn read_co_simulation(node: &Node, path: &str) -> Result<CoSimulation, ReadError
         can_interpolate_inputs: a.boolean("canInterpolateInputs")?,
         max_output_derivative_order: a.uint("maxOutputDerivativeOrder")?,
         can_run_asynchronuously: a.boolean("canRunAsynchronuously")?,
-        can_be_instantiated_only_once_per_process: a
-            .boolean("canBeInstantiatedOnlyOncePerProcess")?,
-        can_not_use_memory_management_functions: a.boolean("canNotUseMemoryManagementFunctions")?,
-        can_get_and_set_fmu_state: a.boolean("canGetAndSetFMUstate")?,
-        can_serialize_fmu_state: a.boolean("canSerializeFMUstate")?,
-        provides_directional_derivative: a.boolean("providesDirectionalDerivative")?,
+        capabilities: read_capabilities(&mut a)?,
     };
-    a.finish()?;
-    for c in &node.children {
-        if c.name != "SourceFiles" {
-            return Err(unexpected(c, path));
-        }
-    }
+    finish_interface(a, node, path)?;
     Ok(cs)
 }
 
@@ -316,20 +306,32 @@ fn read_model_exchange(node: &Node, path: &str) -> Result<ModelExchange, ReadErr
         model_identifier: a.required("modelIdentifier")?,
         needs_execution_tool: a.boolean("needsExecutionTool")?,
         completed_integrator_step_not_needed: a.boolean("completedIntegratorStepNotNeeded")?,
+        capabilities: read_capabilities(&mut a)?,
+    };
+    finish_interface(a, node, path)?;
+    Ok(me)
+}
+
+/// The flags `ModelExchange` and `CoSimulation` share.
+fn read_capabilities(a: &mut Attrs<'_>) -> Result<Capabilities, ReadError> {
+    Ok(Capabilities {
         can_be_instantiated_only_once_per_process: a
             .boolean("canBeInstantiatedOnlyOncePerProcess")?,
         can_not_use_memory_management_functions: a.boolean("canNotUseMemoryManagementFunctions")?,
         can_get_and_set_fmu_state: a.boolean("canGetAndSetFMUstate")?,
         can_serialize_fmu_state: a.boolean("canSerializeFMUstate")?,
         provides_directional_derivative: a.boolean("providesDirectionalDerivative")?,
-    };
+    })
+}
+
+/// The end of a `ModelExchange` or `CoSimulation` element: no attribute left unread, and
+/// no child but `SourceFiles` (skipped).
+fn finish_interface(a: Attrs<'_>, node: &Node, path: &str) -> Result<(), ReadError> {
     a.finish()?;
-    for c in &node.children {
-        if c.name != "SourceFiles" {
-            return Err(unexpected(c, path));
-        }
+    match node.children.iter().find(|c| c.name != "SourceFiles") {
+        Some(c) => Err(unexpected(c, path)),
+        None => Ok(()),
     }
-    Ok(me)
 }
 
 fn read_units(node: &Node, path: &str) -> Result<Vec<Unit>, ReadError> {

@@ -88,16 +88,8 @@ pub struct CoSimulation {
     pub max_output_derivative_order: Option<u32>,
     /// `canRunAsynchronuously` (the standard's spelling).
     pub can_run_asynchronuously: Option<bool>,
-    /// `canBeInstantiatedOnlyOncePerProcess`.
-    pub can_be_instantiated_only_once_per_process: Option<bool>,
-    /// `canNotUseMemoryManagementFunctions`.
-    pub can_not_use_memory_management_functions: Option<bool>,
-    /// `canGetAndSetFMUstate`.
-    pub can_get_and_set_fmu_state: Option<bool>,
-    /// `canSerializeFMUstate`.
-    pub can_serialize_fmu_state: Option<bool>,
-    /// `providesDirectionalDerivative`.
-    pub provides_directional_derivative: Option<bool>,
+    /// The flags Co-Simulation shares with Model Exchange.
+    pub capabilities: Capabilities,
 }
 
 impl CoSimulation {
@@ -121,6 +113,15 @@ pub struct ModelExchange {
     pub needs_execution_tool: Option<bool>,
     /// `completedIntegratorStepNotNeeded`.
     pub completed_integrator_step_not_needed: Option<bool>,
+    /// The flags Model Exchange shares with Co-Simulation.
+    pub capabilities: Capabilities,
+}
+
+/// The capability flags FMI 2.0 gives both `ModelExchange` and `CoSimulation`: the last
+/// five attributes of either element, in schema order (FMI 2.0 §3.3.1, §4.3.1). As in
+/// those structs, `None` means "attribute not written" (false).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Capabilities {
     /// `canBeInstantiatedOnlyOncePerProcess`.
     pub can_be_instantiated_only_once_per_process: Option<bool>,
     /// `canNotUseMemoryManagementFunctions`.

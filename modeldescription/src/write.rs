@@ -90,6 +90,23 @@ impl El {
             None => self,
         }
     }
+    /// The flags `ModelExchange` and `CoSimulation` share, in schema order.
+    fn capabilities(self, c: &Capabilities) -> Self {
+        self.ob(
+            "canBeInstantiatedOnlyOncePerProcess",
+            c.can_be_instantiated_only_once_per_process,
+        )
+        .ob(
+            "canNotUseMemoryManagementFunctions",
+            c.can_not_use_memory_management_functions,
+        )
+        .ob("canGetAndSetFMUstate", c.can_get_and_set_fmu_state)
+        .ob("canSerializeFMUstate", c.can_serialize_fmu_state)
+        .ob(
+            "providesDirectionalDerivative",
+            c.provides_directional_derivative,
+        )
+    }
     fn start(&self) -> BytesStart<'static> {
         let mut b = BytesStart::new(self.name);
         for (k, v) in &self.attrs {
@@ -191,20 +208,7 @@ impl ModelDescription {
                         "completedIntegratorStepNotNeeded",
                         me.completed_integrator_step_not_needed,
                     )
-                    .ob(
-                        "canBeInstantiatedOnlyOncePerProcess",
-                        me.can_be_instantiated_only_once_per_process,
-                    )
-                    .ob(
-                        "canNotUseMemoryManagementFunctions",
-                        me.can_not_use_memory_management_functions,
-                    )
-                    .ob("canGetAndSetFMUstate", me.can_get_and_set_fmu_state)
-                    .ob("canSerializeFMUstate", me.can_serialize_fmu_state)
-                    .ob(
-                        "providesDirectionalDerivative",
-                        me.provides_directional_derivative,
-                    ),
+                    .capabilities(&me.capabilities),
             );
         }
         if let Some(cs) = &self.co_simulation {
@@ -219,20 +223,7 @@ impl ModelDescription {
                     .ob("canInterpolateInputs", cs.can_interpolate_inputs)
                     .od("maxOutputDerivativeOrder", cs.max_output_derivative_order)
                     .ob("canRunAsynchronuously", cs.can_run_asynchronuously)
-                    .ob(
-                        "canBeInstantiatedOnlyOncePerProcess",
-                        cs.can_be_instantiated_only_once_per_process,
-                    )
-                    .ob(
-                        "canNotUseMemoryManagementFunctions",
-                        cs.can_not_use_memory_management_functions,
-                    )
-                    .ob("canGetAndSetFMUstate", cs.can_get_and_set_fmu_state)
-                    .ob("canSerializeFMUstate", cs.can_serialize_fmu_state)
-                    .ob(
-                        "providesDirectionalDerivative",
-                        cs.provides_directional_derivative,
-                    ),
+                    .capabilities(&cs.capabilities),
             );
         }
 

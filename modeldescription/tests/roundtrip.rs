@@ -15,8 +15,8 @@ pub fn sample() -> ModelDescription {
     {
         let cs = b.co_simulation_mut();
         cs.can_handle_variable_communication_step_size = Some(true);
-        cs.can_get_and_set_fmu_state = Some(true);
-        cs.can_serialize_fmu_state = Some(true);
+        cs.capabilities.can_get_and_set_fmu_state = Some(true);
+        cs.capabilities.can_serialize_fmu_state = Some(true);
         cs.can_interpolate_inputs = Some(false);
         cs.max_output_derivative_order = Some(0);
     }

@@ -100,6 +100,7 @@ fn hand_written_example_reads_with_the_right_values() {
         md.model_exchange
             .as_ref()
             .unwrap()
+            .capabilities
             .can_get_and_set_fmu_state,
         Some(true)
     );
@@ -293,7 +294,11 @@ fn guid_is_stable_and_content_derived() {
             m.co_simulation.as_mut().unwrap().model_identifier = "Other".into()
         }),
         ("capability", |m| {
-            m.co_simulation.as_mut().unwrap().can_serialize_fmu_state = Some(false)
+            m.co_simulation
+                .as_mut()
+                .unwrap()
+                .capabilities
+                .can_serialize_fmu_state = Some(false)
         }),
         ("dependency", |m| {
             m.model_structure.outputs[0].dependencies = None
