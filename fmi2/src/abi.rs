@@ -24,7 +24,7 @@ use crate::serial::{self, Header};
 use crate::state::{Func, State};
 use crate::variables::VariableTable;
 use fmi_sys::fmi2 as sys;
-use modeldescription::BaseType as DeclaredType;
+use modeldescription::{BaseType as DeclaredType, Capabilities, CoSimulation};
 use std::collections::HashSet;
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -55,6 +55,30 @@ pub const COMMUNICATION_POINT_ULPS: f64 = 8.0;
 /// [`COMMUNICATION_POINT_ULPS`]).
 pub fn communication_point_tolerance(time: f64, start_time: f64) -> f64 {
     COMMUNICATION_POINT_ULPS * f64::EPSILON * time.abs().max(start_time.abs()).max(1.0)
+}
+
+/// Declares in `cs` what every FMU built on this module can do, so that its
+/// modelDescription.xml says what [`crate::export_fmu2!`] implements (each flag written
+/// out, the false ones too):
+/// - any communication step size > 0 ([`do_step`] passes every h to [`Model::do_step`]);
+/// - no input derivatives (fmi2SetRealInputDerivatives is refused), so no interpolation
+///   and output derivative order 0; no asynchronous steps ([`cancel_step`]);
+/// - fmi2Get/SetFMUstate and their serialization ([`get_fmu_state`],
+///   [`serialize_fmu_state`]); no directional derivatives;
+/// - any number of instances per process (an [`Instance`] owns all its state), and no
+///   use of the host's memory callbacks.
+pub fn declare_capabilities(cs: &mut CoSimulation) {
+    cs.can_handle_variable_communication_step_size = Some(true);
+    cs.can_interpolate_inputs = Some(false);
+    cs.max_output_derivative_order = Some(0);
+    cs.can_run_asynchronuously = Some(false);
+    cs.capabilities = Capabilities {
+        can_be_instantiated_only_once_per_process: Some(false),
+        can_not_use_memory_management_functions: Some(true),
+        can_get_and_set_fmu_state: Some(true),
+        can_serialize_fmu_state: Some(true),
+        provides_directional_derivative: Some(false),
+    };
 }
 
 /// A failed call: the status to return and the message to log.

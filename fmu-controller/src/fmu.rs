@@ -114,13 +114,7 @@ pub fn model_description(
         file.provenance.method
     ));
     fmi2::identity::package_metadata(&mut b);
-    {
-        let cs = b.co_simulation_mut();
-        cs.can_handle_variable_communication_step_size = Some(true);
-        cs.capabilities.can_get_and_set_fmu_state = Some(true);
-        cs.capabilities.can_serialize_fmu_state = Some(true);
-        cs.capabilities.can_not_use_memory_management_functions = Some(true);
-    }
+    fmi2::abi::declare_capabilities(b.co_simulation_mut());
     if let Some(h) = communication_step(file)? {
         b.default_experiment(DefaultExperiment {
             start_time: Some(0.0),

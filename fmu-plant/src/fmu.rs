@@ -353,18 +353,7 @@ pub fn model_description(
          exact zero-order-hold stepping",
     );
     fmi2::identity::package_metadata(&mut b);
-    {
-        let cs = b.co_simulation_mut();
-        cs.can_handle_variable_communication_step_size = Some(true);
-        cs.capabilities.can_get_and_set_fmu_state = Some(true);
-        cs.capabilities.can_serialize_fmu_state = Some(true);
-        cs.can_interpolate_inputs = Some(false);
-        cs.max_output_derivative_order = Some(0);
-        cs.can_run_asynchronuously = Some(false);
-        cs.capabilities.can_be_instantiated_only_once_per_process = Some(false);
-        cs.capabilities.can_not_use_memory_management_functions = Some(true);
-        cs.capabilities.provides_directional_derivative = Some(false);
-    }
+    fmi2::abi::declare_capabilities(b.co_simulation_mut());
     for u in [
         unit("m", 0, 1, 0, 0, 0),
         unit("rad", 0, 0, 0, 0, 1),
