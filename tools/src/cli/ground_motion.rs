@@ -4,11 +4,11 @@
 
 use crate::ground::{GroundMotion, STANDARD_GRAVITY};
 use anyhow::Context;
-use std::path::PathBuf;
 
 /// Arguments of `smartbeam ground-motion`; options override the config's
 /// `[ground_motion]` section.
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("record", |a| a.help("A recorded motion (PEER .AT2 or CSV) to convert instead")))]
 pub struct Args {
     /// Config file and output CSV.
     #[command(flatten)]
@@ -16,24 +16,15 @@ pub struct Args {
     /// Peak ground acceleration [g].
     #[arg(long)]
     pub pga_g: Option<f64>,
-    /// Duration [s].
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Sample time [s].
-    #[arg(long)]
-    pub sample_time: Option<f64>,
     /// Kanai-Tajimi site frequency [Hz].
     #[arg(long)]
     pub site_frequency: Option<f64>,
     /// Kanai-Tajimi site damping [-].
     #[arg(long)]
     pub site_damping: Option<f64>,
-    /// Random seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// A recorded motion (PEER .AT2 or CSV) to convert instead.
-    #[arg(long)]
-    pub record: Option<PathBuf>,
+    /// Duration, sample time, seed and record.
+    #[command(flatten)]
+    pub sampling: super::Sampling,
 }
 
 /// Runs `smartbeam ground-motion`.
@@ -42,15 +33,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let cfg = &mut all.ground_motion;
         super::set_given([
             (&mut cfg.pga_g, args.pga_g),
-            (&mut cfg.duration, args.duration),
-            (&mut cfg.sample_time, args.sample_time),
             (&mut cfg.site_frequency, args.site_frequency),
             (&mut cfg.site_damping, args.site_damping),
         ]);
-        super::set_given([(&mut cfg.seed, args.seed)]);
-        if args.record.is_some() {
-            cfg.record = args.record;
-        }
+        args.sampling.apply(cfg);
     })?;
     let motion: GroundMotion = crate::ground::load(&all.ground_motion)
         .with_context(|| format!("config file `{source}`"))?;

@@ -25,6 +25,57 @@ pub struct SignalOutput {
     pub out: PathBuf,
 }
 
+/// The options every signal generator ends with: the synthetic record's length, step
+/// and seed, or a recorded signal instead; they override its config section's
+/// `duration`, `sample_time`, `seed` and `record`. Each command words `--record`'s help
+/// for its own formats (`mut_arg`).
+#[derive(clap::Args, Debug)]
+pub struct Sampling {
+    /// Duration [s].
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Sample time [s].
+    #[arg(long)]
+    pub sample_time: Option<f64>,
+    /// Random seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// A recorded signal to use instead of the synthetic one.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+}
+
+impl Sampling {
+    /// Puts the given options into the section's `duration`, `sample_time`, `seed` and
+    /// `record`.
+    pub fn apply(self, section: &mut impl SignalSection) {
+        let (duration, sample_time, seed, record) = section.sampling_mut();
+        set_given([(duration, self.duration), (sample_time, self.sample_time)]);
+        set_given([(seed, self.seed)]);
+        if self.record.is_some() {
+            *record = self.record;
+        }
+    }
+}
+
+/// A config section with the settings [`Sampling`] overrides, under the same names.
+pub trait SignalSection {
+    /// Its `(duration, sample_time, seed, record)`.
+    fn sampling_mut(&mut self) -> (&mut f64, &mut f64, &mut u64, &mut Option<PathBuf>);
+}
+
+/// Implements [`SignalSection`] for sections whose fields carry its names.
+macro_rules! signal_sections {
+    ($($section:ty),*) => {$(
+        impl SignalSection for $section {
+            fn sampling_mut(&mut self) -> (&mut f64, &mut f64, &mut u64, &mut Option<PathBuf>) {
+                (&mut self.duration, &mut self.sample_time, &mut self.seed, &mut self.record)
+            }
+        }
+    )*};
+}
+signal_sections!(crate::wind::WindConfig, crate::ground::GroundMotionConfig);
+
 /// Overwrites each field whose command-line option was given (`Some`).
 pub fn set_given<'a, T: 'a>(overrides: impl IntoIterator<Item = (&'a mut T, Option<T>)>) {
     for (field, value) in overrides {

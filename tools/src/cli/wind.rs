@@ -2,10 +2,10 @@
 //! spectrum), or a measured record resampled, as `time [s],speed [m/s],pressure [Pa]`.
 
 use anyhow::Context;
-use std::path::PathBuf;
 
 /// Arguments of `smartbeam wind`; options override the config's `[wind]` section.
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("record", |a| a.help("A measured record (CSV: time, speed) to resample instead")))]
 pub struct Args {
     /// Config file and output CSV.
     #[command(flatten)]
@@ -19,18 +19,9 @@ pub struct Args {
     /// Kaimal length scale L_u [m].
     #[arg(long)]
     pub length_scale: Option<f64>,
-    /// Duration [s].
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Sample time [s].
-    #[arg(long)]
-    pub sample_time: Option<f64>,
-    /// Random seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// A measured record (CSV: time, speed) to resample instead.
-    #[arg(long)]
-    pub record: Option<PathBuf>,
+    /// Duration, sample time, seed and record.
+    #[command(flatten)]
+    pub sampling: super::Sampling,
 }
 
 /// Runs `smartbeam wind`.
@@ -41,13 +32,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             (&mut cfg.mean_speed, args.mean_speed),
             (&mut cfg.turbulence_intensity, args.turbulence_intensity),
             (&mut cfg.length_scale, args.length_scale),
-            (&mut cfg.duration, args.duration),
-            (&mut cfg.sample_time, args.sample_time),
         ]);
-        super::set_given([(&mut cfg.seed, args.seed)]);
-        if args.record.is_some() {
-            cfg.record = args.record;
-        }
+        args.sampling.apply(cfg);
     })?;
     let cfg = &all.wind;
     let series = crate::wind::load(cfg).with_context(|| format!("config file `{source}`"))?;
