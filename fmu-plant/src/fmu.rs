@@ -81,135 +81,121 @@ Each communication step is integrated exactly with the inputs held (zero-order h
 /// step sizes (e.g. a last shortened step) never recomputes an exponential.
 pub const ZOH_CACHE_SIZE: usize = 8;
 
-/// One beam parameter exposed as an FMI parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Param {
-    /// Host Young's modulus E [Pa].
-    E,
-    /// Host density ρ [kg/m³].
-    Rho,
-    /// Piezo Young's modulus E_p [Pa].
-    Ep,
-    /// Piezo strain constant d31 [m/V].
-    D31,
-    /// Piezo density ρ_p [kg/m³].
-    RhoP,
-    /// Piezo permittivity ξ33 [F/m].
-    Xi33,
-    /// Beam length L [m] (patch positions scale with it).
-    Length,
-    /// Host width b [m].
-    Width,
-    /// Host thickness h [m].
-    Thickness,
-    /// Sensor width b_S [m].
-    SensorWidth,
-    /// Sensor thickness h_S [m].
-    SensorThickness,
-    /// Actuator width b_A [m].
-    ActuatorWidth,
-    /// Actuator thickness h_A [m].
-    ActuatorThickness,
-    /// Rayleigh α [1/s].
-    Alpha,
-    /// Rayleigh β [s].
-    Beta,
-    /// Uniform modal damping ratio ζ [-].
-    Zeta,
+/// One beam parameter exposed as an FMI parameter: its modelDescription entry, the
+/// [`BeamConfig`] value it reads and writes, and the plausibility range it must lie in
+/// (declared as its min/max). The rows are [`Param::BEAM`], [`Param::RAYLEIGH`] and
+/// [`Param::MODAL`].
+#[derive(Debug, Clone, Copy)]
+pub struct Param {
+    /// The FMI variable name.
+    pub name: &'static str,
+    /// Its unit (declared in UnitDefinitions).
+    pub unit: &'static str,
+    /// Its description.
+    pub description: &'static str,
+    /// The plausibility range.
+    pub range: Plausible,
+    get: Get,
+    set: Set,
+}
+
+/// Reads a parameter's value from the configuration.
+type Get = fn(&BeamConfig) -> f64;
+/// Writes a parameter's value into the configuration.
+type Set = fn(&mut BeamConfig, f64);
+
+/// Two parameters are the same if they have the same FMI name.
+impl PartialEq for Param {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name
+    }
+}
+
+/// The `get` and `set` of a parameter that is one `f64` field of [`BeamConfig`].
+macro_rules! field {
+    ($($path:ident).+) => {
+        (|c: &BeamConfig| c.$($path).+, |c: &mut BeamConfig, v| c.$($path).+ = v)
+    };
+}
+
+/// One row of the parameter table.
+const fn row(
+    name: &'static str,
+    unit: &'static str,
+    description: &'static str,
+    range: Plausible,
+    (get, set): (Get, Set),
+) -> Param {
+    Param {
+        name,
+        unit,
+        description,
+        range,
+        get,
+        set,
+    }
+}
+
+/// `L`: the patches keep their relative positions.
+fn set_length(c: &mut BeamConfig, v: f64) {
+    let s = v / c.length;
+    for p in &mut c.patches {
+        p.start *= s;
+        p.end *= s;
+    }
+    c.length = v;
 }
 
 impl Param {
-    /// (FMI name, unit, description).
-    pub fn meta(self) -> (&'static str, &'static str, &'static str) {
-        match self {
-            Param::E => ("E", "Pa", "Young's modulus of the host beam"),
-            Param::Rho => ("rho", "kg/m3", "Density of the host beam"),
-            Param::Ep => ("E_p", "Pa", "Young's modulus of the piezo layers"),
-            Param::D31 => ("d31", "m/V", "Piezoelectric strain constant d31"),
-            Param::RhoP => ("rho_p", "kg/m3", "Density of the piezo layers"),
-            Param::Xi33 => ("xi33", "F/m", "Permittivity xi33 of the piezo layers"),
-            Param::Length => ("L", "m", "Beam length (patch positions scale with it)"),
-            Param::Width => ("b", "m", "Width of the host beam"),
-            Param::Thickness => ("h", "m", "Thickness of the host beam"),
-            Param::SensorWidth => ("b_S", "m", "Sensor layer width"),
-            Param::SensorThickness => ("h_S", "m", "Sensor layer thickness"),
-            Param::ActuatorWidth => ("b_A", "m", "Actuator layer width"),
-            Param::ActuatorThickness => ("h_A", "m", "Actuator layer thickness"),
-            Param::Alpha => ("alpha", "1/s", "Rayleigh damping: mass coefficient"),
-            Param::Beta => ("beta", "s", "Rayleigh damping: stiffness coefficient"),
-            Param::Zeta => ("zeta", "1", "Modal damping ratio (every mode)"),
-        }
-    }
+    /// The material and section parameters every beam has, in value-reference order.
+    #[rustfmt::skip]
+    pub const BEAM: [Param; 13] = {
+        use limits::*;
+        [
+            row("E", "Pa", "Young's modulus of the host beam", MODULUS, field!(host.youngs_modulus)),
+            row("rho", "kg/m3", "Density of the host beam", DENSITY, field!(host.density)),
+            row("E_p", "Pa", "Young's modulus of the piezo layers", MODULUS, field!(piezo.youngs_modulus)),
+            row("d31", "m/V", "Piezoelectric strain constant d31", D31, field!(piezo.d31)),
+            row("rho_p", "kg/m3", "Density of the piezo layers", DENSITY, field!(piezo.density)),
+            row("xi33", "F/m", "Permittivity xi33 of the piezo layers", PERMITTIVITY, field!(piezo.permittivity)),
+            row("L", "m", "Beam length (patch positions scale with it)", LENGTH, (|c| c.length, set_length)),
+            row("b", "m", "Width of the host beam", SECTION, field!(width)),
+            row("h", "m", "Thickness of the host beam", SECTION, field!(thickness)),
+            row("b_S", "m", "Sensor layer width", SECTION, field!(piezo.sensor_width)),
+            row("h_S", "m", "Sensor layer thickness", SECTION, field!(piezo.sensor_thickness)),
+            row("b_A", "m", "Actuator layer width", SECTION, field!(piezo.actuator_width)),
+            row("h_A", "m", "Actuator layer thickness", SECTION, field!(piezo.actuator_thickness)),
+        ]
+    };
+
+    /// The parameters of Rayleigh damping D = αM + βK (after [`Param::BEAM`]).
+    #[rustfmt::skip]
+    pub const RAYLEIGH: [Param; 2] = [
+        row("alpha", "1/s", "Rayleigh damping: mass coefficient", limits::RAYLEIGH_ALPHA, field!(damping.alpha)),
+        row("beta", "s", "Rayleigh damping: stiffness coefficient", limits::RAYLEIGH_BETA, field!(damping.beta)),
+    ];
+
+    /// The parameter of modal damping (after [`Param::BEAM`]): one ratio; setting it
+    /// makes the damping of every mode that ratio.
+    pub const MODAL: [Param; 1] = [row(
+        "zeta",
+        "1",
+        "Modal damping ratio (every mode)",
+        limits::ZETA,
+        (
+            |c| c.damping.zeta.of_mode(0),
+            |c, v| c.damping.zeta = Zeta::Uniform(v),
+        ),
+    )];
 
     /// The value in `c`.
-    pub fn get(self, c: &BeamConfig) -> f64 {
-        match self {
-            Param::E => c.host.youngs_modulus,
-            Param::Rho => c.host.density,
-            Param::Ep => c.piezo.youngs_modulus,
-            Param::D31 => c.piezo.d31,
-            Param::RhoP => c.piezo.density,
-            Param::Xi33 => c.piezo.permittivity,
-            Param::Length => c.length,
-            Param::Width => c.width,
-            Param::Thickness => c.thickness,
-            Param::SensorWidth => c.piezo.sensor_width,
-            Param::SensorThickness => c.piezo.sensor_thickness,
-            Param::ActuatorWidth => c.piezo.actuator_width,
-            Param::ActuatorThickness => c.piezo.actuator_thickness,
-            Param::Alpha => c.damping.alpha,
-            Param::Beta => c.damping.beta,
-            Param::Zeta => c.damping.zeta.of_mode(0),
-        }
+    pub fn get(&self, c: &BeamConfig) -> f64 {
+        (self.get)(c)
     }
 
     /// Writes `v` into `c` (for `L`, the patches scale along).
-    fn apply(self, c: &mut BeamConfig, v: f64) {
-        match self {
-            Param::E => c.host.youngs_modulus = v,
-            Param::Rho => c.host.density = v,
-            Param::Ep => c.piezo.youngs_modulus = v,
-            Param::D31 => c.piezo.d31 = v,
-            Param::RhoP => c.piezo.density = v,
-            Param::Xi33 => c.piezo.permittivity = v,
-            Param::Length => {
-                let s = v / c.length;
-                for p in &mut c.patches {
-                    p.start *= s;
-                    p.end *= s;
-                }
-                c.length = v;
-            }
-            Param::Width => c.width = v,
-            Param::Thickness => c.thickness = v,
-            Param::SensorWidth => c.piezo.sensor_width = v,
-            Param::SensorThickness => c.piezo.sensor_thickness = v,
-            Param::ActuatorWidth => c.piezo.actuator_width = v,
-            Param::ActuatorThickness => c.piezo.actuator_thickness = v,
-            Param::Alpha => c.damping.alpha = v,
-            Param::Beta => c.damping.beta = v,
-            Param::Zeta => c.damping.zeta = Zeta::Uniform(v),
-        }
-    }
-
-    /// The plausibility range the parameter must lie in (declared as its min/max).
-    pub fn range(self) -> Plausible {
-        match self {
-            Param::E | Param::Ep => limits::MODULUS,
-            Param::Rho | Param::RhoP => limits::DENSITY,
-            Param::D31 => limits::D31,
-            Param::Xi33 => limits::PERMITTIVITY,
-            Param::Length => limits::LENGTH,
-            Param::Width
-            | Param::Thickness
-            | Param::SensorWidth
-            | Param::SensorThickness
-            | Param::ActuatorWidth
-            | Param::ActuatorThickness => limits::SECTION,
-            Param::Alpha => limits::RAYLEIGH_ALPHA,
-            Param::Beta => limits::RAYLEIGH_BETA,
-            Param::Zeta => limits::ZETA,
-        }
+    fn apply(&self, c: &mut BeamConfig, v: f64) {
+        (self.set)(c, v)
     }
 }
 
@@ -229,26 +215,11 @@ pub struct PlantLayout {
 impl PlantLayout {
     /// The layout implied by a beam configuration.
     pub fn of(config: &BeamConfig) -> Self {
-        use Param::*;
-        let mut params = vec![
-            E,
-            Rho,
-            Ep,
-            D31,
-            RhoP,
-            Xi33,
-            Length,
-            Width,
-            Thickness,
-            SensorWidth,
-            SensorThickness,
-            ActuatorWidth,
-            ActuatorThickness,
-        ];
-        match config.damping.model {
-            DampingModel::Rayleigh => params.extend([Alpha, Beta]),
-            DampingModel::Modal => params.push(Zeta),
-        }
+        let damping: &[Param] = match config.damping.model {
+            DampingModel::Rayleigh => &Param::RAYLEIGH,
+            DampingModel::Modal => &Param::MODAL,
+        };
+        let params = [&Param::BEAM[..], damping].concat();
         let np = config.patches.len();
         PlantLayout {
             params,
@@ -300,7 +271,7 @@ impl PlantLayout {
 
     /// Variable names in vr order.
     pub fn names(&self) -> Vec<String> {
-        let mut v: Vec<String> = self.params.iter().map(|p| p.meta().0.to_string()).collect();
+        let mut v: Vec<String> = self.params.iter().map(|p| p.name.to_string()).collect();
         v.extend((1..=self.na).map(|i| format!("u[{i}]")));
         v.push("p_wind".into());
         v.extend((1..=2 * self.n).map(|i| format!("d[{i}]")));
@@ -383,17 +354,15 @@ pub fn model_description(
     let names = layout.names();
     let mut vr = 0u32;
     for p in &layout.params {
-        let (name, u, desc) = p.meta();
-        let range = p.range();
         b.add_variable(
-            ScalarVariable::real(name, vr)
-                .description(desc)
+            ScalarVariable::real(p.name, vr)
+                .description(p.description)
                 .parameter()
                 .variability(Variability::Fixed)
                 .start(p.get(config))
-                .min(range.min)
-                .max(range.max)
-                .unit(u),
+                .min(p.range.min)
+                .max(p.range.max)
+                .unit(p.unit),
         );
         vr += 1;
     }
@@ -676,13 +645,10 @@ impl Model for PlantFmu {
     /// for them.
     fn state_restored(&mut self) -> Result<(), ModelError> {
         for (p, &v) in self.layout.params.iter().zip(&self.params) {
-            let r = p.range();
-            if !r.contains(v) {
+            if !p.range.contains(v) {
                 return Err(ModelError::State(format!(
                     "parameter `{}` = {v} is outside [{:e}, {:e}]",
-                    p.meta().0,
-                    r.min,
-                    r.max
+                    p.name, p.range.min, p.range.max
                 )));
             }
         }
