@@ -84,6 +84,11 @@ pub struct Plausible {
 }
 
 impl Plausible {
+    /// The interval [`min`, `max`] in `unit`.
+    pub const fn new(min: f64, max: f64, unit: &'static str) -> Self {
+        Plausible { min, max, unit }
+    }
+
     /// Whether `v` lies in the interval (NaN does not).
     pub fn contains(&self, v: f64) -> bool {
         v >= self.min && v <= self.max
@@ -112,62 +117,26 @@ pub mod limits {
     use super::Plausible;
 
     /// Beam length: a 1 mm MEMS cantilever to a 100 m mast.
-    pub const LENGTH: Plausible = Plausible {
-        min: 1e-3,
-        max: 100.0,
-        unit: "m",
-    };
+    pub const LENGTH: Plausible = Plausible::new(1e-3, 100.0, "m");
     /// Widths and thicknesses of the host and the piezo layers: 1 µm films to 10 m.
-    pub const SECTION: Plausible = Plausible {
-        min: 1e-6,
-        max: 10.0,
-        unit: "m",
-    };
+    pub const SECTION: Plausible = Plausible::new(1e-6, 10.0, "m");
     /// Young's moduli: soft foams (~0.1 MPa) to 10⁴ times diamond (~1 TPa), so a
     /// near-rigid limit (every modulus × 10⁴) stays inside.
-    pub const MODULUS: Plausible = Plausible {
-        min: 1e5,
-        max: 1e16,
-        unit: "Pa",
-    };
+    pub const MODULUS: Plausible = Plausible::new(1e5, 1e16, "Pa");
     /// Densities: aerogels (~1 kg/m³) to four times osmium (~22600 kg/m³).
-    pub const DENSITY: Plausible = Plausible {
-        min: 1.0,
-        max: 1e5,
-        unit: "kg/m3",
-    };
+    pub const DENSITY: Plausible = Plausible::new(1.0, 1e5, "kg/m3");
     /// Piezoelectric d31: either sign, up to ~1000× the strongest relaxor crystals'
     /// |d31| ≈ 1e-9 m/V; 0 is a passive layer.
-    pub const D31: Plausible = Plausible {
-        min: -1e-6,
-        max: 1e-6,
-        unit: "m/V",
-    };
+    pub const D31: Plausible = Plausible::new(-1e-6, 1e-6, "m/V");
     /// Permittivity ξ33: at least the vacuum's ε₀ = 8.854e-12 F/m (relative
     /// permittivity ≥ 1), up to ~60× the highest relaxor values (~1.5e-7 F/m).
-    pub const PERMITTIVITY: Plausible = Plausible {
-        min: 8.8e-12,
-        max: 1e-5,
-        unit: "F/m",
-    };
+    pub const PERMITTIVITY: Plausible = Plausible::new(8.8e-12, 1e-5, "F/m");
     /// Rayleigh α: 0 to 1e4 1/s (ζ = α/(2ω) is then ≫ 1 for every mode below 1 kHz).
-    pub const RAYLEIGH_ALPHA: Plausible = Plausible {
-        min: 0.0,
-        max: 1e4,
-        unit: "1/s",
-    };
+    pub const RAYLEIGH_ALPHA: Plausible = Plausible::new(0.0, 1e4, "1/s");
     /// Rayleigh β: 0 to 1 s (ζ = βω/2 ≫ 1 for every mode above 1 Hz).
-    pub const RAYLEIGH_BETA: Plausible = Plausible {
-        min: 0.0,
-        max: 1.0,
-        unit: "s",
-    };
+    pub const RAYLEIGH_BETA: Plausible = Plausible::new(0.0, 1.0, "s");
     /// Modal damping ratio ζ: 0 to 10 (ten times critical).
-    pub const ZETA: Plausible = Plausible {
-        min: 0.0,
-        max: 10.0,
-        unit: "",
-    };
+    pub const ZETA: Plausible = Plausible::new(0.0, 10.0, "");
 }
 
 /// The memory the machine has available for a new allocation, in bytes (Linux
