@@ -430,9 +430,16 @@ impl BeamConfig {
     /// Checks every value; the error names the first offending key and value.
     pub fn validate(&self) -> Result<(), ConfigError> {
         use limits::*;
-        LENGTH.check("beam.length", self.length)?;
-        SECTION.check("beam.width", self.width)?;
-        SECTION.check("beam.thickness", self.thickness)?;
+        let check_all = |values: &[(Plausible, &str, f64)]| {
+            values
+                .iter()
+                .try_for_each(|(range, key, v)| range.check(key, *v))
+        };
+        check_all(&[
+            (LENGTH, "beam.length", self.length),
+            (SECTION, "beam.width", self.width),
+            (SECTION, "beam.thickness", self.thickness),
+        ])?;
         if self.elements < 1 || self.elements > Self::MAX_ELEMENTS {
             return Err(invalid(
                 "beam.elements",
@@ -443,17 +450,23 @@ impl BeamConfig {
                 ),
             ));
         }
-        MODULUS.check("beam.host.youngs_modulus", self.host.youngs_modulus)?;
-        DENSITY.check("beam.host.density", self.host.density)?;
-        let p = &self.piezo;
-        MODULUS.check("beam.piezo.youngs_modulus", p.youngs_modulus)?;
-        DENSITY.check("beam.piezo.density", p.density)?;
-        D31.check("beam.piezo.d31", p.d31)?;
-        PERMITTIVITY.check("beam.piezo.permittivity", p.permittivity)?;
-        SECTION.check("beam.piezo.sensor_width", p.sensor_width)?;
-        SECTION.check("beam.piezo.sensor_thickness", p.sensor_thickness)?;
-        SECTION.check("beam.piezo.actuator_width", p.actuator_width)?;
-        SECTION.check("beam.piezo.actuator_thickness", p.actuator_thickness)?;
+        let (h, p) = (&self.host, &self.piezo);
+        check_all(&[
+            (MODULUS, "beam.host.youngs_modulus", h.youngs_modulus),
+            (DENSITY, "beam.host.density", h.density),
+            (MODULUS, "beam.piezo.youngs_modulus", p.youngs_modulus),
+            (DENSITY, "beam.piezo.density", p.density),
+            (D31, "beam.piezo.d31", p.d31),
+            (PERMITTIVITY, "beam.piezo.permittivity", p.permittivity),
+            (SECTION, "beam.piezo.sensor_width", p.sensor_width),
+            (SECTION, "beam.piezo.sensor_thickness", p.sensor_thickness),
+            (SECTION, "beam.piezo.actuator_width", p.actuator_width),
+            (
+                SECTION,
+                "beam.piezo.actuator_thickness",
+                p.actuator_thickness,
+            ),
+        ])?;
         // Patches: inside [0, L], start < end, sorted by position not required
         // but no two may overlap.
         for (i, pa) in self.patches.iter().enumerate() {
