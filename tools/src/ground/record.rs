@@ -397,61 +397,27 @@ mod tests {
     fn at2_refusals_name_line_and_value() {
         let v = values(7);
         let good = at2_text(&v, 0.01, "NPTS=   {n}, DT=   {dt} SEC");
-        let cases: Vec<(String, &str, &str)> = vec![
-            (
-                good.replace("NPTS=   7", "NPTS=   9"),
-                "",
-                "NPTS = 9 (line 4) but the file has 7 values",
-            ),
-            (
-                good.replace("NPTS=   7", "NPTS=   5"),
-                "line 6",
-                "more values than NPTS = 5",
-            ),
-            (
-                good.replace("NPTS=   7", "NPTS=   x7"),
-                "line 4",
-                "NPTS `x7` is not an integer",
-            ),
-            (
-                good.replace("DT=   0.0100", "DT=   -0.0100"),
-                "line 4",
-                "DT `-0.0100` is not a positive",
-            ),
-            (
-                good.replace("DT=   0.0100", "DT=   zero"),
-                "line 4",
-                "DT `zero`",
-            ),
-            (
-                {
-                    let mut s = good.clone();
-                    let tail = s.rfind("  ").unwrap();
-                    s.replace_range(tail.., "  1.2.3\n");
-                    s
-                },
-                "line 6",
-                "value `1.2.3` is not a number",
-            ),
-            (
-                good.replace("UNITS OF G", "UNITS OF FURLONG/FORTNIGHT"),
-                "line 3",
-                "unknown units `FURLONG/FORTNIGHT`",
-            ),
-            (
-                good.replace(
-                    "ACCELERATION TIME SERIES IN UNITS OF G",
-                    "VELOCITY TIME SERIES IN UNITS OF CM/S",
-                ),
-                "line 3",
-                "not an acceleration record",
-            ),
-            (
-                good.replace("NPTS=   7, DT=   0.0100 SEC", "SEVEN POINTS"),
-                "",
-                "no `NPTS= n, DT= dt SEC`",
-            ),
+        // (replace, by, the line the error names, what it says)
+        #[rustfmt::skip]
+        let edits = [
+            ("NPTS=   7", "NPTS=   9", "", "NPTS = 9 (line 4) but the file has 7 values"),
+            ("NPTS=   7", "NPTS=   5", "line 6", "more values than NPTS = 5"),
+            ("NPTS=   7", "NPTS=   x7", "line 4", "NPTS `x7` is not an integer"),
+            ("DT=   0.0100", "DT=   -0.0100", "line 4", "DT `-0.0100` is not a positive"),
+            ("DT=   0.0100", "DT=   zero", "line 4", "DT `zero`"),
+            ("UNITS OF G", "UNITS OF FURLONG/FORTNIGHT", "line 3", "unknown units `FURLONG/FORTNIGHT`"),
+            ("ACCELERATION TIME SERIES IN UNITS OF G", "VELOCITY TIME SERIES IN UNITS OF CM/S",
+             "line 3", "not an acceleration record"),
+            ("NPTS=   7, DT=   0.0100 SEC", "SEVEN POINTS", "", "no `NPTS= n, DT= dt SEC`"),
         ];
+        let mut cases: Vec<(String, &str, &str)> = edits
+            .iter()
+            .map(|&(from, to, line, what)| (good.replace(from, to), line, what))
+            .collect();
+        let mut bad_value = good.clone();
+        let tail = bad_value.rfind("  ").unwrap();
+        bad_value.replace_range(tail.., "  1.2.3\n");
+        cases.push((bad_value, "line 6", "value `1.2.3` is not a number"));
         for (text, line, what) in cases {
             let msg = parse_at2(&text, "rec.AT2").unwrap_err().to_string();
             assert!(
