@@ -37,8 +37,8 @@ use std::sync::Arc;
 
 use fmi2::{BaseType, Model, ModelError, StateField};
 use modeldescription::{
-    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable,
-    StructureList, Unit,
+    DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, StructureList,
+    Unit,
 };
 
 use crate::file::{ControllerFile, RESOURCE_FILE};
@@ -123,23 +123,8 @@ pub fn model_description(
             step_size: Some(h),
         });
     }
-    b.unit(Unit::si(
-        "m",
-        BaseUnit {
-            m: 1,
-            ..Default::default()
-        },
-    ));
-    b.unit(Unit::si(
-        "V",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -3,
-            a: -1,
-            ..Default::default()
-        },
-    ));
+    b.unit(Unit::kg_m_s_a_rad("m", 0, 1, 0, 0, 0));
+    b.unit(Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0));
     for (name, desc) in fmi2::LOG_CATEGORIES {
         b.log_category(*name, *desc);
     }

@@ -39,8 +39,8 @@ use crate::config::{limits, BeamConfig, DampingModel, Plausible, Zeta};
 use fmi2::{BaseType, Model, ModelError, StateField};
 use lti::discretize::ZohStepper;
 use modeldescription::{
-    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable,
-    StructureList, Unit, Variability,
+    DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, StructureList,
+    Unit, Variability,
 };
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
@@ -296,20 +296,6 @@ pub enum Slot {
     Output(usize),
 }
 
-fn unit(name: &str, kg: i32, m: i32, s: i32, a: i32, rad: i32) -> Unit {
-    Unit::si(
-        name,
-        BaseUnit {
-            kg,
-            m,
-            s,
-            a,
-            rad,
-            ..Default::default()
-        },
-    )
-}
-
 /// Builds modelDescription.xml's content from the layout and the (resource) config whose
 /// values are the parameter start values; `d` is the plant's feedthrough matrix, whose
 /// nonzero pattern gives the output dependencies.
@@ -326,19 +312,19 @@ pub fn model_description(
     fmi2::identity::package_metadata(&mut b);
     fmi2::abi::declare_capabilities(b.co_simulation_mut());
     for u in [
-        unit("m", 0, 1, 0, 0, 0),
-        unit("rad", 0, 0, 0, 0, 1),
-        unit("V", 1, 2, -3, -1, 0),
-        unit("Pa", 1, -1, -2, 0, 0),
-        unit("N", 1, 1, -2, 0, 0),
-        unit("N.m", 1, 2, -2, 0, 0),
-        unit("m/s2", 0, 1, -2, 0, 0),
-        unit("kg/m3", 1, -3, 0, 0, 0),
-        unit("m/V", -1, -1, 3, 1, 0),
-        unit("F/m", -1, -3, 4, 2, 0),
-        unit("1/s", 0, 0, -1, 0, 0),
-        unit("s", 0, 0, 1, 0, 0),
-        unit("1", 0, 0, 0, 0, 0),
+        Unit::kg_m_s_a_rad("m", 0, 1, 0, 0, 0),
+        Unit::kg_m_s_a_rad("rad", 0, 0, 0, 0, 1),
+        Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0),
+        Unit::kg_m_s_a_rad("Pa", 1, -1, -2, 0, 0),
+        Unit::kg_m_s_a_rad("N", 1, 1, -2, 0, 0),
+        Unit::kg_m_s_a_rad("N.m", 1, 2, -2, 0, 0),
+        Unit::kg_m_s_a_rad("m/s2", 0, 1, -2, 0, 0),
+        Unit::kg_m_s_a_rad("kg/m3", 1, -3, 0, 0, 0),
+        Unit::kg_m_s_a_rad("m/V", -1, -1, 3, 1, 0),
+        Unit::kg_m_s_a_rad("F/m", -1, -3, 4, 2, 0),
+        Unit::kg_m_s_a_rad("1/s", 0, 0, -1, 0, 0),
+        Unit::kg_m_s_a_rad("s", 0, 0, 1, 0, 0),
+        Unit::kg_m_s_a_rad("1", 0, 0, 0, 0, 0),
     ] {
         b.unit(u);
     }

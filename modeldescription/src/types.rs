@@ -152,6 +152,30 @@ impl Unit {
             base_unit: Some(exponents),
         }
     }
+
+    /// `name` = kg^kg · m^m · s^s · A^a · rad^rad (the base units of mechanics and
+    /// electrics; kelvin, mole and candela 0, factor 1, offset 0), e.g.
+    /// `Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0)`.
+    pub fn kg_m_s_a_rad(
+        name: impl Into<String>,
+        kg: i32,
+        m: i32,
+        s: i32,
+        a: i32,
+        rad: i32,
+    ) -> Self {
+        Self::si(
+            name,
+            BaseUnit {
+                kg,
+                m,
+                s,
+                a,
+                rad,
+                ..BaseUnit::default()
+            },
+        )
+    }
 }
 
 /// `BaseUnit`: exponents of the seven SI base units plus `rad`, and the affine map.

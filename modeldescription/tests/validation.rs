@@ -176,16 +176,7 @@ fn non_real_types_cannot_be_continuous_or_independent() {
 
 fn base() -> ModelDescriptionBuilder {
     let mut b = ModelDescriptionBuilder::new("Base", "Base");
-    b.unit(Unit::si(
-        "V",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -3,
-            a: -1,
-            ..Default::default()
-        },
-    ));
+    b.unit(Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0));
     b.add_variable(ScalarVariable::real("time", 0).independent());
     b.add_array(
         "u",

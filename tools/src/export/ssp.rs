@@ -577,7 +577,6 @@ mod tests {
     }
 
     fn pair(n_w: usize, n_y: usize) -> (ModelDescription, ModelDescription) {
-        use modeldescription::BaseUnit;
         let mut pv = vec![
             var("E", Causality::Parameter, Some("Pa"), Some(1.5e11)),
             var("p_wind", Causality::Input, Some("Pa"), Some(0.0)),
@@ -600,51 +599,12 @@ mod tests {
                 Some(0.0),
             ));
         }
-        let u = |n: &str, b: BaseUnit| Unit::si(n, b);
         let units = vec![
-            u(
-                "Pa",
-                BaseUnit {
-                    kg: 1,
-                    m: -1,
-                    s: -2,
-                    ..Default::default()
-                },
-            ),
-            u(
-                "m/s2",
-                BaseUnit {
-                    m: 1,
-                    s: -2,
-                    ..Default::default()
-                },
-            ),
-            u(
-                "V",
-                BaseUnit {
-                    kg: 1,
-                    m: 2,
-                    s: -3,
-                    a: -1,
-                    ..Default::default()
-                },
-            ),
-            u(
-                "N",
-                BaseUnit {
-                    kg: 1,
-                    m: 1,
-                    s: -2,
-                    ..Default::default()
-                },
-            ),
-            u(
-                "m",
-                BaseUnit {
-                    m: 1,
-                    ..Default::default()
-                },
-            ),
+            Unit::kg_m_s_a_rad("Pa", 1, -1, -2, 0, 0),
+            Unit::kg_m_s_a_rad("m/s2", 0, 1, -2, 0, 0),
+            Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0),
+            Unit::kg_m_s_a_rad("N", 1, 1, -2, 0, 0),
+            Unit::kg_m_s_a_rad("m", 0, 1, 0, 0, 0),
         ];
         (
             md("SmartBeamPlant", pv, units.clone()),
