@@ -29,6 +29,7 @@ use std::sync::Arc;
 use nalgebra::{DMatrix, DVector};
 
 use crate::expm::{try_expm, ExpmError};
+use crate::shape::{expect_shape, ShapeMismatch};
 use crate::statespace::StateSpace;
 
 /// Error of [`zoh`].
@@ -40,20 +41,9 @@ pub enum DiscretizeError {
         /// The step given.
         h: f64,
     },
-    /// A matrix has the wrong shape.
-    #[error("zoh: matrix `{name}` is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}")]
-    DimensionMismatch {
-        /// `A` or `B`.
-        name: &'static str,
-        /// Rows expected.
-        expected_rows: usize,
-        /// Columns expected.
-        expected_cols: usize,
-        /// Rows found.
-        found_rows: usize,
-        /// Columns found.
-        found_cols: usize,
-    },
+    /// A matrix has the wrong shape (`A` or `B`).
+    #[error("zoh: {0}")]
+    DimensionMismatch(#[from] ShapeMismatch),
     /// A matrix entry is NaN or infinite.
     #[error("zoh: matrix `{name}` entry ({row}, {col}) is not finite ({value})")]
     NotFinite {
@@ -243,25 +233,8 @@ impl ZohStepper {
 /// Shapes (A n×n, B n×m) and finiteness of a pair.
 fn check_pair(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<(), DiscretizeError> {
     let n = a.nrows();
-    if a.ncols() != n {
-        return Err(DiscretizeError::DimensionMismatch {
-            name: "A",
-            expected_rows: n,
-            expected_cols: n,
-            found_rows: a.nrows(),
-            found_cols: a.ncols(),
-        });
-    }
-    let m = b.ncols();
-    if b.nrows() != n {
-        return Err(DiscretizeError::DimensionMismatch {
-            name: "B",
-            expected_rows: n,
-            expected_cols: m,
-            found_rows: b.nrows(),
-            found_cols: b.ncols(),
-        });
-    }
+    expect_shape("A", a, n, n)?;
+    expect_shape("B", b, n, b.ncols())?;
     check_finite("A", a)?;
     check_finite("B", b)
 }
@@ -486,11 +459,11 @@ mod tests {
         }
         assert!(matches!(
             zoh(&DMatrix::zeros(2, 3), &b, 0.1),
-            Err(DiscretizeError::DimensionMismatch { name: "A", .. })
+            Err(DiscretizeError::DimensionMismatch(s)) if s.name == "A"
         ));
         assert!(matches!(
             zoh(&a, &DMatrix::zeros(3, 1), 0.1),
-            Err(DiscretizeError::DimensionMismatch { name: "B", .. })
+            Err(DiscretizeError::DimensionMismatch(s)) if s.name == "B"
         ));
         let mut bad = b.clone();
         bad[(1, 0)] = f64::NAN;

@@ -17,4 +17,5 @@ pub mod mu;
 pub mod reduction;
 pub mod riccati;
 pub mod schur;
+pub mod shape;
 pub mod statespace;

@@ -21,25 +21,18 @@
 use nalgebra::DMatrix;
 
 use crate::schur::{block_size, real_schur, schur_eigenvalues, small_sylvester, SchurError};
+use crate::shape::{expect_shape, ShapeMismatch};
 
 /// Errors of the Lyapunov/Sylvester solvers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LyapunovError {
     /// A matrix has the wrong shape.
-    #[error("{op}: matrix `{name}` is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}")]
+    #[error("{op}: {shape}")]
     DimensionMismatch {
         /// The solver (`lyap`, `sylvester`).
         op: &'static str,
-        /// Which matrix.
-        name: &'static str,
-        /// Rows expected.
-        expected_rows: usize,
-        /// Columns expected.
-        expected_cols: usize,
-        /// Rows found.
-        found_rows: usize,
-        /// Columns found.
-        found_cols: usize,
+        /// Which matrix, and its shapes.
+        shape: ShapeMismatch,
     },
     /// λ_i(A) + λ_j(B) ≈ 0 for some i, j: no unique solution.
     #[error("{op}: equation is (nearly) singular, min |λ_i(A) + λ_j(B)| = {separation:e}")]
@@ -61,17 +54,7 @@ fn shape(
     r: usize,
     c: usize,
 ) -> Result<(), LyapunovError> {
-    if m.nrows() != r || m.ncols() != c {
-        return Err(LyapunovError::DimensionMismatch {
-            op,
-            name,
-            expected_rows: r,
-            expected_cols: c,
-            found_rows: m.nrows(),
-            found_cols: m.ncols(),
-        });
-    }
-    Ok(())
+    expect_shape(name, m, r, c).map_err(|shape| LyapunovError::DimensionMismatch { op, shape })
 }
 
 /// Block starts of a quasi-triangular matrix.
@@ -297,7 +280,7 @@ mod tests {
         ));
         assert!(matches!(
             lyap(&osc, &DMatrix::identity(3, 3)),
-            Err(LyapunovError::DimensionMismatch { name: "Q", .. })
+            Err(LyapunovError::DimensionMismatch { shape, .. }) if shape.name == "Q"
         ));
     }
 }

@@ -3,6 +3,8 @@
 
 use nalgebra::DMatrix;
 
+use crate::shape::ShapeMismatch;
+
 /// A matrix as row-major nested arrays (`rows[i][j]` is entry (i, j)).
 pub type Rows = Vec<Vec<f64>>;
 
@@ -22,21 +24,8 @@ pub enum MatrixIoError {
         found: usize,
     },
     /// The matrix does not have the shape the context demands.
-    #[error(
-        "matrix `{name}` is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}"
-    )]
-    Shape {
-        /// Name of the matrix in the file.
-        name: String,
-        /// Rows expected.
-        expected_rows: usize,
-        /// Columns expected.
-        expected_cols: usize,
-        /// Rows found.
-        found_rows: usize,
-        /// Columns found.
-        found_cols: usize,
-    },
+    #[error(transparent)]
+    Shape(#[from] ShapeMismatch),
     /// An entry is NaN or infinite.
     #[error("matrix `{name}`: entry ({row}, {col}) is not finite ({value})")]
     NotFinite {
@@ -98,16 +87,7 @@ pub fn expect_shape(
     rows: usize,
     cols: usize,
 ) -> Result<(), MatrixIoError> {
-    if m.nrows() != rows || m.ncols() != cols {
-        return Err(MatrixIoError::Shape {
-            name: name.to_string(),
-            expected_rows: rows,
-            expected_cols: cols,
-            found_rows: m.nrows(),
-            found_cols: m.ncols(),
-        });
-    }
-    Ok(())
+    Ok(crate::shape::expect_shape(name, m, rows, cols)?)
 }
 
 #[cfg(test)]

@@ -39,24 +39,14 @@ use num_complex::Complex64;
 use crate::balance::balance_matrix;
 use crate::lyapunov::{lyap_t, LyapunovError};
 use crate::schur::{ordered_schur, SchurError};
+use crate::shape::{expect_shape, ShapeMismatch};
 
 /// Errors of the Riccati solvers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RiccatiError {
     /// A matrix has the wrong shape.
-    #[error("care: matrix `{name}` is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}")]
-    DimensionMismatch {
-        /// Which matrix.
-        name: &'static str,
-        /// Rows expected.
-        expected_rows: usize,
-        /// Columns expected.
-        expected_cols: usize,
-        /// Rows found.
-        found_rows: usize,
-        /// Columns found.
-        found_cols: usize,
-    },
+    #[error("care: {0}")]
+    DimensionMismatch(#[from] ShapeMismatch),
     /// A matrix has NaN or infinite entries.
     #[error("care: matrix `{name}` has non-finite entries")]
     NotFinite {
@@ -150,15 +140,7 @@ fn check_shape(
     r: usize,
     c: usize,
 ) -> Result<(), RiccatiError> {
-    if m.nrows() != r || m.ncols() != c {
-        return Err(RiccatiError::DimensionMismatch {
-            name,
-            expected_rows: r,
-            expected_cols: c,
-            found_rows: m.nrows(),
-            found_cols: m.ncols(),
-        });
-    }
+    expect_shape(name, m, r, c)?;
     if !m.iter().all(|v| v.is_finite()) {
         return Err(RiccatiError::NotFinite { name });
     }
@@ -624,7 +606,7 @@ mod tests {
         let e = solve_care(&a, &DMatrix::identity(3, 3), &DMatrix::identity(2, 2));
         assert!(matches!(
             e,
-            Err(RiccatiError::DimensionMismatch { name: "G", .. })
+            Err(RiccatiError::DimensionMismatch(s)) if s.name == "G"
         ));
         let b = m(2, 1, &[0.0, 1.0]);
         let e = care(&a, &b, &DMatrix::identity(2, 2), &m(1, 1, &[-1.0]));

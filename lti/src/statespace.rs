@@ -26,24 +26,14 @@ use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
 use crate::balance::balance_scaling;
+use crate::shape::{expect_shape, ShapeMismatch};
 
 /// Error building a state-space system.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StateSpaceError {
-    /// A matrix has the wrong shape for the system.
-    #[error("state space: matrix `{name}` is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}")]
-    DimensionMismatch {
-        /// Which matrix (`A`, `B`, `C` or `D`).
-        name: &'static str,
-        /// Rows expected.
-        expected_rows: usize,
-        /// Columns expected.
-        expected_cols: usize,
-        /// Rows found.
-        found_rows: usize,
-        /// Columns found.
-        found_cols: usize,
-    },
+    /// A matrix has the wrong shape for the system (`A`, `B`, `C` or `D`).
+    #[error("state space: {0}")]
+    DimensionMismatch(#[from] ShapeMismatch),
     /// Two systems cannot be connected because their signal sizes differ.
     #[error("{op}: {what} has {found} signals, expected {expected}")]
     IncompatibleSizes {
@@ -92,25 +82,12 @@ impl StateSpace {
         d: DMatrix<f64>,
     ) -> Result<Self, StateSpaceError> {
         let n = a.nrows();
-        let check = |name, m: &DMatrix<f64>, r, c| {
-            if m.nrows() != r || m.ncols() != c {
-                Err(StateSpaceError::DimensionMismatch {
-                    name,
-                    expected_rows: r,
-                    expected_cols: c,
-                    found_rows: m.nrows(),
-                    found_cols: m.ncols(),
-                })
-            } else {
-                Ok(())
-            }
-        };
-        check("A", &a, n, n)?;
+        expect_shape("A", &a, n, n)?;
         let m = b.ncols();
-        check("B", &b, n, m)?;
+        expect_shape("B", &b, n, m)?;
         let p = c.nrows();
-        check("C", &c, p, n)?;
-        check("D", &d, p, m)?;
+        expect_shape("C", &c, p, n)?;
+        expect_shape("D", &d, p, m)?;
         Ok(StateSpace { a, b, c, d })
     }
 
