@@ -201,8 +201,7 @@ mod tests {
         let mut b = ModelDescriptionBuilder::new("T", "T");
         b.add_variable(
             ScalarVariable::real("k", 0)
-                .parameter()
-                .variability(Variability::Fixed)
+                .fixed_parameter()
                 .start(1.0)
                 .min(0.5)
                 .max(2.0),

@@ -7,7 +7,7 @@
 use fmi2::host::{HostCallbacks, Recorder};
 use fmi2::sys;
 use fmi2::{BaseType, Model, ModelError, StateField};
-use modeldescription::{ModelDescription, ModelDescriptionBuilder, ScalarVariable, Variability};
+use modeldescription::{ModelDescription, ModelDescriptionBuilder, ScalarVariable};
 use std::ffi::{c_char, CStr, CString};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -30,8 +30,7 @@ fn md() -> &'static ModelDescription {
         let mut b = ModelDescriptionBuilder::new("Decay", "Decay");
         b.add_variable(
             ScalarVariable::real("a", 0)
-                .parameter()
-                .variability(Variability::Fixed)
+                .fixed_parameter()
                 .start(2.0)
                 .min(1e-3)
                 .max(1e3),

@@ -40,7 +40,7 @@ use fmi2::{BaseType, Model, ModelError, StateField};
 use lti::discretize::ZohStepper;
 use modeldescription::{
     DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, StructureList,
-    Unit, Variability,
+    Unit,
 };
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
@@ -343,8 +343,7 @@ pub fn model_description(
         b.add_variable(
             ScalarVariable::real(p.name, vr)
                 .description(p.description)
-                .parameter()
-                .variability(Variability::Fixed)
+                .fixed_parameter()
                 .start(p.get(config))
                 .min(p.range.min)
                 .max(p.range.max)

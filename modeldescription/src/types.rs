@@ -589,10 +589,16 @@ impl ScalarVariable {
     }
 
     /// Shorthand: causality parameter with variability tunable (settable before
-    /// initialization and between steps) — use [`Self::variability`] afterwards for fixed.
+    /// initialization and between steps); [`Self::fixed_parameter`] for fixed.
     pub fn parameter(self) -> Self {
         self.causality(Causality::Parameter)
             .variability(Variability::Tunable)
+    }
+
+    /// Shorthand: causality parameter with variability fixed (settable only until
+    /// fmi2ExitInitializationMode).
+    pub fn fixed_parameter(self) -> Self {
+        self.parameter().variability(Variability::Fixed)
     }
 
     /// Shorthand: the independent variable (time); Real, no start.

@@ -101,8 +101,7 @@ pub fn sample() -> ModelDescription {
     );
     b.add_variable(
         ScalarVariable::real("E", 5)
-            .parameter()
-            .variability(Variability::Fixed)
+            .fixed_parameter()
             .start(2.1e11)
             .min(1.0)
             .max(f64::INFINITY)
@@ -145,8 +144,7 @@ pub fn sample() -> ModelDescription {
     );
     b.add_variable(
         ScalarVariable::string("label", 0)
-            .parameter()
-            .variability(Variability::Fixed)
+            .fixed_parameter()
             .start_string("a\"b'c<d>&e"),
     );
     b.add_variable(
