@@ -6,12 +6,9 @@ use std::path::PathBuf;
 /// Arguments of `smartbeam demo`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Config file (TOML); defaults when omitted.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Output directory.
-    #[arg(long, default_value = "out")]
-    pub out: PathBuf,
+    /// Config file and output directory.
+    #[command(flatten)]
+    pub io: super::ResultsDir,
     /// Co-simulate only this many seconds of the wind record.
     #[arg(long)]
     pub duration: Option<f64>,
@@ -36,14 +33,16 @@ pub struct Args {
 
 /// Runs `smartbeam demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut config = Config::load(args.config.as_deref())?;
+    let mut config = Config::load(args.io.config.as_deref())?;
     if args.wind.is_some() {
         config.wind.record = args.wind;
-        config.validate(&crate::config::source_with_options(args.config.as_deref()))?;
+        config.validate(&crate::config::source_with_options(
+            args.io.config.as_deref(),
+        ))?;
     }
     let opts = crate::demo::DemoOptions {
         config,
-        out: args.out.clone(),
+        out: args.io.out.clone(),
         duration: args.duration,
         ramp: args.ramp,
         quiet: args.quiet,
@@ -86,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
         println!("  time {:.2} s: {}", total, split.join(", "));
-        println!("  report: {}", args.out.join("report.html").display());
+        println!("  report: {}", args.io.out.join("report.html").display());
     }
     Ok(())
 }

@@ -25,6 +25,17 @@ pub struct SignalOutput {
     pub out: PathBuf,
 }
 
+/// The options of the commands that write a directory of results (`model`, `demo`).
+#[derive(clap::Args, Debug)]
+pub struct ResultsDir {
+    /// Config file (TOML); defaults when omitted.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output directory (created if missing).
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+}
+
 /// The options every signal generator ends with: the synthetic record's length, step
 /// and seed, or a recorded signal instead; they override its config section's
 /// `duration`, `sample_time`, `seed` and `record`. Each command words `--record`'s help

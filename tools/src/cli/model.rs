@@ -3,27 +3,19 @@
 
 use anyhow::Context;
 use fmu_plant::Beam;
-use std::path::PathBuf;
 
 /// Arguments of `smartbeam model`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Configuration file (TOML); the defaults when omitted.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Output directory (created if missing).
-    #[arg(long, default_value = "out")]
-    pub out: PathBuf,
+    /// Config file and output directory.
+    #[command(flatten)]
+    pub io: super::ResultsDir,
 }
 
 /// Runs `smartbeam model`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let config = crate::config::Config::load(args.config.as_deref())?;
-    let source = args
-        .config
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_else(|| "<defaults>".into());
+    let config = crate::config::Config::load(args.io.config.as_deref())?;
+    let source = crate::config::source_name(args.io.config.as_deref());
     let beam =
         Beam::from_config(&config.beam).with_context(|| format!("config file `{source}`"))?;
     let f = &beam.modes().frequencies_hz;
@@ -38,7 +30,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("  mode {:>2}: {fi:12.4}", i + 1);
     }
     let text = serde_json::to_string(&crate::model::model_json(&config, &beam))?;
-    let out = crate::output::OutputDir::create(&args.out)?;
+    let out = crate::output::OutputDir::create(&args.io.out)?;
     let path = out.join("model.json");
     crate::output::write_atomic(&path, text.as_bytes())?;
     println!("wrote {}", path.display());
