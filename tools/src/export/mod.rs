@@ -108,16 +108,61 @@ pub fn package_fmu(
         path: so_path.display().to_string(),
         source,
     })?;
-    // Removed again if the archive cannot be written and the directory stays empty.
+    write_zip_archive(out_dir, &identity.archive_file(), |zip, opts| {
+        zip.start_file("modelDescription.xml", opts)?;
+        zip.write_all(xml.as_bytes())?;
+        zip.add_directory("binaries/", opts)?;
+        zip.add_directory(format!("binaries/{}/", fmi2::identity::PLATFORM), opts)?;
+        zip.start_file(
+            identity.binary_path_in_archive(),
+            opts.unix_permissions(0o755),
+        )?;
+        zip.write_all(&so)?;
+        zip.add_directory("resources/", opts)?;
+        for (name, bytes) in resources {
+            zip.start_file(format!("resources/{name}"), opts)?;
+            zip.write_all(bytes)?;
+        }
+        zip.add_directory("documentation/", opts)?;
+        zip.start_file("documentation/index.html", opts)?;
+        zip.write_all(documentation_html.as_bytes())?;
+        Ok(())
+    })
+}
+
+/// The archive writer [`write_zip_archive`] hands its `fill`.
+pub(crate) type ArchiveWriter<'a> = zip::ZipWriter<&'a mut std::io::BufWriter<std::fs::File>>;
+
+/// Writes the zip archive `<out_dir>/<file>` atomically ([`crate::output`]): `fill` adds
+/// the entries to a fresh archive, given the entry options (deflate, mode 0644). A zip
+/// failure is an [`ExportError::Zip`] naming the archive, an I/O failure the writer's
+/// [`OutputError`]; `out_dir` is removed again if it was created and stays empty.
+pub(crate) fn write_zip_archive(
+    out_dir: &Path,
+    file: &str,
+    fill: impl FnOnce(
+        &mut ArchiveWriter<'_>,
+        zip::write::SimpleFileOptions,
+    ) -> zip::result::ZipResult<()>,
+) -> Result<PathBuf, ExportError> {
     let _out_dir = output::OutputDir::create(out_dir)?;
-    let target = out_dir.join(identity.archive_file());
+    let target = out_dir.join(file);
     let mut zip_error = None;
     let written = output::write_atomic_with(&target, |w| {
-        write_zip(w, identity, &so, xml, resources, documentation_html).map_err(|e| {
-            let msg = e.to_string();
-            zip_error = Some(e);
-            std::io::Error::other(msg)
-        })
+        let mut zip = zip::ZipWriter::new(w);
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        fill(&mut zip, opts)
+            .and_then(|()| zip.finish().map(drop))
+            .map_err(|e| match e {
+                zip::result::ZipError::Io(io) => io,
+                e => {
+                    let io = std::io::Error::other(e.to_string());
+                    zip_error = Some(e);
+                    io
+                }
+            })
     });
     match (written, zip_error) {
         (Ok(()), _) => Ok(target),
@@ -127,39 +172,6 @@ pub fn package_fmu(
         }),
         (Err(e), None) => Err(e.into()),
     }
-}
-
-fn write_zip<W: Write + std::io::Seek>(
-    w: W,
-    identity: &FmuIdentity,
-    so: &[u8],
-    xml: &str,
-    resources: &[Resource],
-    documentation_html: &str,
-) -> zip::result::ZipResult<()> {
-    let mut zip = zip::ZipWriter::new(w);
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .unix_permissions(0o644);
-    zip.start_file("modelDescription.xml", opts)?;
-    zip.write_all(xml.as_bytes())?;
-    zip.add_directory("binaries/", opts)?;
-    zip.add_directory(format!("binaries/{}/", fmi2::identity::PLATFORM), opts)?;
-    zip.start_file(
-        identity.binary_path_in_archive(),
-        opts.unix_permissions(0o755),
-    )?;
-    zip.write_all(so)?;
-    zip.add_directory("resources/", opts)?;
-    for (name, bytes) in resources {
-        zip.start_file(format!("resources/{name}"), opts)?;
-        zip.write_all(bytes)?;
-    }
-    zip.add_directory("documentation/", opts)?;
-    zip.start_file("documentation/index.html", opts)?;
-    zip.write_all(documentation_html.as_bytes())?;
-    zip.finish()?;
-    Ok(())
 }
 
 type DescribeFn = unsafe extern "C" fn(*const c_char, *mut *mut c_char) -> c_int;

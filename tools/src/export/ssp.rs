@@ -43,7 +43,7 @@ use quick_xml::Writer;
 
 use super::ExportError;
 use crate::config::Config;
-use crate::output::{self, ScratchDir};
+use crate::output::ScratchDir;
 
 /// File name of the archive.
 pub const SSP_FILE: &str = "SmartBeamSystem.ssp";
@@ -123,36 +123,14 @@ fn model_description(fmu: &Path, bytes: &[u8]) -> Result<ModelDescription, Expor
 /// Writes the zip entries to `<out_dir>/SmartBeamSystem.ssp` atomically
 /// ([`crate::output`]).
 fn write_archive(out_dir: &Path, entries: &[(String, Vec<u8>)]) -> Result<PathBuf, ExportError> {
-    // Removed again if the archive cannot be written and the directory stays empty.
-    let _out_dir = output::OutputDir::create(out_dir)?;
-    let target = out_dir.join(SSP_FILE);
-    let mut zip_error = None;
-    let written = output::write_atomic_with(&target, |w| {
-        let mut fail = |e: zip::result::ZipError| {
-            let io = std::io::Error::other(e.to_string());
-            zip_error = Some(e);
-            io
-        };
-        let mut zip = zip::ZipWriter::new(w);
-        let opts = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
-            .unix_permissions(0o644);
-        zip.add_directory("resources/", opts).map_err(&mut fail)?;
+    super::write_zip_archive(out_dir, SSP_FILE, |zip, opts| {
+        zip.add_directory("resources/", opts)?;
         for (name, bytes) in entries {
-            zip.start_file(name.as_str(), opts).map_err(&mut fail)?;
+            zip.start_file(name.as_str(), opts)?;
             zip.write_all(bytes)?;
         }
-        zip.finish().map_err(&mut fail)?;
         Ok(())
-    });
-    match (written, zip_error) {
-        (Ok(()), _) => Ok(target),
-        (Err(_), Some(e)) => Err(ExportError::Zip {
-            path: target.display().to_string(),
-            message: e.to_string(),
-        }),
-        (Err(e), None) => Err(e.into()),
-    }
+    })
 }
 
 /// A connector: name, kind, SSP type element and unit.
