@@ -45,6 +45,16 @@ fn next_serial() -> u64 {
     N.fetch_add(1, Ordering::Relaxed)
 }
 
+/// The names of the entries of `dir`, sorted: what a caller (or a test) checks to see
+/// that a failed write left no temporary file behind.
+pub fn entry_names(dir: &Path) -> std::io::Result<Vec<String>> {
+    let mut names = std::fs::read_dir(dir)?
+        .map(|e| Ok(e?.file_name().to_string_lossy().into_owned()))
+        .collect::<std::io::Result<Vec<String>>>()?;
+    names.sort();
+    Ok(names)
+}
+
 /// Whether process `pid` is alive (Linux: `/proc/<pid>` exists).
 fn process_alive(pid: u32) -> bool {
     pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists()
@@ -247,12 +257,7 @@ mod tests {
     use super::*;
 
     fn names(dir: &Path) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
+        entry_names(dir).unwrap()
     }
 
     #[test]

@@ -27,12 +27,7 @@ fn smartbeam(args: &[&str], cwd: &Path) -> Output {
 }
 
 fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
+    smartbeam::output::entry_names(dir).unwrap()
 }
 
 fn stderr(o: &Output) -> String {

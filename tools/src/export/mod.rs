@@ -347,11 +347,8 @@ mod tests {
         let before = std::fs::read(&p).unwrap();
         let e = package_fmu(&ID, &so, "<y/>", &[("../evil".into(), vec![])], "", &out);
         assert!(e.unwrap_err().to_string().contains("../evil"));
-        let names: Vec<_> = std::fs::read_dir(&out)
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, vec![std::ffi::OsString::from("M.fmu")]);
+        let names = crate::output::entry_names(&out).unwrap();
+        assert_eq!(names, ["M.fmu"]);
         assert_eq!(std::fs::read(&p).unwrap(), before);
         // missing library: clear error naming it, and no output directory made
         let out2 = dir.path().join("out2");

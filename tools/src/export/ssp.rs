@@ -645,11 +645,8 @@ mod tests {
         let dir = ScratchDir::new("ssp-test").unwrap();
         let p = write_archive(dir.path(), &[("a.txt".into(), b"x".to_vec())]).unwrap();
         assert_eq!(p, dir.path().join(SSP_FILE));
-        let names: Vec<_> = std::fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, vec![std::ffi::OsString::from(SSP_FILE)]);
+        let names = crate::output::entry_names(dir.path()).unwrap();
+        assert_eq!(names, [SSP_FILE]);
         // A failure half-way (a duplicate entry) leaves neither target nor temporary
         // file, nor the output directory it had to create.
         let sub = dir.path().join("sub");

@@ -350,11 +350,8 @@ mod tests {
         };
         let g = synthesize(&cfg).unwrap();
         g.write_csv(&path).unwrap();
-        let names: Vec<_> = std::fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, vec![std::ffi::OsString::from("gm.csv")]);
+        let names = crate::output::entry_names(dir.path()).unwrap();
+        assert_eq!(names, ["gm.csv"]);
         let back = read_record(&path, cfg.sample_time).unwrap();
         assert_eq!(back.len(), g.len());
         // Shortest round-trip numbers: the values come back bit for bit; dt is

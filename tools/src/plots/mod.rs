@@ -413,10 +413,7 @@ mod tests {
         write_png(&path, &[lin, log], 2).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
-        let names: Vec<_> = std::fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
+        let names = crate::output::entry_names(dir.path()).unwrap();
         assert_eq!(names, ["p.png"], "no temporary file left");
     }
 

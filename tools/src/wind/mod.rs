@@ -249,10 +249,7 @@ mod tests {
         };
         let s = synthesize(&cfg).unwrap();
         s.write_csv(&path, &cfg).unwrap();
-        let names: Vec<_> = std::fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
+        let names = crate::output::entry_names(dir.path()).unwrap();
         assert_eq!(names, ["w.csv"], "no temporary file left");
         let back = read_record(&path, cfg.sample_time, cfg.max_gap).unwrap();
         assert_eq!(back.len(), s.len());
