@@ -4,15 +4,9 @@
 //! validates the whole config, whichever sections it uses.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn smartbeam(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_smartbeam"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run smartbeam")
-}
+mod common;
+use common::smartbeam;
 
 /// Runs a command that must be refused; returns its stderr after checking the exit
 /// code, that every `needle` is in the message and that nothing was written.

@@ -1,16 +1,8 @@
 //! `smartbeam config` and `smartbeam model` as a user runs them: exit codes,
 //! messages, and the `model.json` contents.
 
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn smartbeam(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_smartbeam"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run smartbeam")
-}
+mod common;
+use common::smartbeam;
 
 #[test]
 fn config_prints_parseable_defaults() {

@@ -6,20 +6,15 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+mod common;
+use common::smartbeam;
+
 /// Runs `smartbeam ARGS` in `cwd` under a file-size limit of 8 KiB.
 fn smartbeam_limited(args: &[&str], cwd: &Path) -> Output {
     Command::new("bash")
         .arg("-c")
         .arg("trap '' XFSZ; ulimit -f 8; exec \"$0\" \"$@\"")
         .arg(env!("CARGO_BIN_EXE_smartbeam"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run smartbeam")
-}
-
-fn smartbeam(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_smartbeam"))
         .args(args)
         .current_dir(cwd)
         .output()
