@@ -67,7 +67,7 @@ pub fn communication_point_tolerance(time: f64, start_time: f64) -> f64 {
 ///   [`serialize_fmu_state`]); no directional derivatives;
 /// - any number of instances per process (an [`Instance`] owns all its state), and no
 ///   use of the host's memory callbacks.
-pub fn declare_capabilities(cs: &mut CoSimulation) {
+pub(crate) fn declare_capabilities(cs: &mut CoSimulation) {
     cs.can_handle_variable_communication_step_size = Some(true);
     cs.can_interpolate_inputs = Some(false);
     cs.max_output_derivative_order = Some(0);

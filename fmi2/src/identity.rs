@@ -50,12 +50,27 @@ impl FmuIdentity {
     pub fn cargo_cdylib_file(&self) -> String {
         format!("lib{}.so", self.cdylib_crate)
     }
+
+    /// A builder for this FMU's modelDescription.xml holding what every FMU built on this
+    /// crate declares: its names, the workspace package metadata, the Co-Simulation
+    /// capabilities of [`crate::abi`] and the log categories of [`crate::LOG_CATEGORIES`].
+    /// The model adds its description, units and variables.
+    pub fn description_builder(&self) -> modeldescription::ModelDescriptionBuilder {
+        let mut b =
+            modeldescription::ModelDescriptionBuilder::new(self.model_name, self.model_identifier);
+        package_metadata(&mut b);
+        crate::abi::declare_capabilities(b.co_simulation_mut());
+        for (name, desc) in crate::LOG_CATEGORIES {
+            b.log_category(*name, *desc);
+        }
+        b
+    }
 }
 
 /// The workspace package metadata every smartbeam FMU carries in its
 /// modelDescription.xml (`Cargo.toml`'s `[workspace.package]`, inherited by all crates):
 /// `author`, `version`, `copyright`, `license` and `generationTool`.
-pub fn package_metadata(b: &mut modeldescription::ModelDescriptionBuilder) {
+fn package_metadata(b: &mut modeldescription::ModelDescriptionBuilder) {
     let authors = env!("CARGO_PKG_AUTHORS").replace(':', ", ");
     b.author(authors.clone())
         .version(env!("CARGO_PKG_VERSION"))

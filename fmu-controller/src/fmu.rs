@@ -36,10 +36,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use fmi2::{BaseType, Model, ModelError, StateField};
-use modeldescription::{
-    DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, StructureList,
-    Unit,
-};
+use modeldescription::{DefaultExperiment, ModelDescription, ScalarVariable, StructureList, Unit};
 
 use crate::file::{ControllerFile, RESOURCE_FILE};
 use crate::runtime::{ControllerRuntime, RuntimeError};
@@ -104,7 +101,7 @@ pub fn model_description(
     file: &ControllerFile,
 ) -> Result<modeldescription::ModelDescription, String> {
     let (ny, nu) = (file.ninputs(), file.noutputs());
-    let mut b = ModelDescriptionBuilder::new(IDENTITY.model_name, IDENTITY.model_identifier);
+    let mut b = IDENTITY.description_builder();
     b.description(format!(
         "LTI controller u = sat(K(s) y) of order {} ({} inputs, {} outputs), exact ZOH \
          discretization at the communication step; design: {}",
@@ -113,8 +110,6 @@ pub fn model_description(
         nu,
         file.provenance.method
     ));
-    fmi2::identity::package_metadata(&mut b);
-    fmi2::abi::declare_capabilities(b.co_simulation_mut());
     if let Some(h) = communication_step(file)? {
         b.default_experiment(DefaultExperiment {
             start_time: Some(0.0),
@@ -125,9 +120,6 @@ pub fn model_description(
     }
     b.unit(Unit::kg_m_s_a_rad("m", 0, 1, 0, 0, 0));
     b.unit(Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0));
-    for (name, desc) in fmi2::LOG_CATEGORIES {
-        b.log_category(*name, *desc);
-    }
     let y_idx = b.add_array(
         "y",
         ny,

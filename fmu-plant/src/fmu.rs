@@ -38,10 +38,7 @@ use crate::beam::Beam;
 use crate::config::{limits, BeamConfig, DampingModel, Plausible, Zeta};
 use fmi2::{BaseType, Model, ModelError, StateField};
 use lti::discretize::ZohStepper;
-use modeldescription::{
-    DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, StructureList,
-    Unit,
-};
+use modeldescription::{DefaultExperiment, ModelDescription, ScalarVariable, StructureList, Unit};
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
 use std::sync::Arc;
@@ -304,13 +301,11 @@ pub fn model_description(
     config: &BeamConfig,
     d: &DMatrix<f64>,
 ) -> Result<modeldescription::ModelDescription, ModelError> {
-    let mut b = ModelDescriptionBuilder::new(IDENTITY.model_name, MODEL_IDENTIFIER);
+    let mut b = IDENTITY.description_builder();
     b.description(
         "Piezo-laminated smart cantilever beam (Euler-Bernoulli FE, piezo sensors/actuators), \
          exact zero-order-hold stepping",
     );
-    fmi2::identity::package_metadata(&mut b);
-    fmi2::abi::declare_capabilities(b.co_simulation_mut());
     for u in [
         Unit::kg_m_s_a_rad("m", 0, 1, 0, 0, 0),
         Unit::kg_m_s_a_rad("rad", 0, 0, 0, 0, 1),
@@ -327,9 +322,6 @@ pub fn model_description(
         Unit::kg_m_s_a_rad("1", 0, 0, 0, 0, 0),
     ] {
         b.unit(u);
-    }
-    for (name, desc) in fmi2::LOG_CATEGORIES {
-        b.log_category(*name, *desc);
     }
     b.default_experiment(DefaultExperiment {
         start_time: Some(0.0),
