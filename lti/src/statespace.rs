@@ -22,7 +22,7 @@
 //! Every interconnection eliminates its algebraic loop explicitly by one LU solve
 //! of the small feedthrough matrix, and errors if that matrix is singular.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{stack, DMatrix, DVector};
 use num_complex::Complex64;
 
 use crate::balance::balance_scaling;
@@ -107,6 +107,9 @@ impl StateSpace {
     }
 
     /// Series connection u → `self` → `next` → y (python-control `series(self, next)`).
+    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
+    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    #[allow(clippy::toplevel_ref_arg)]
     pub fn series(&self, next: &StateSpace) -> Result<StateSpace, StateSpaceError> {
         if next.ninputs() != self.noutputs() {
             return Err(StateSpaceError::IncompatibleSizes {
@@ -116,19 +119,18 @@ impl StateSpace {
                 found: next.ninputs(),
             });
         }
-        let (n1, n2) = (self.nstates(), next.nstates());
-        let mut a = DMatrix::zeros(n1 + n2, n1 + n2);
-        a.view_mut((0, 0), (n1, n1)).copy_from(&self.a);
-        a.view_mut((n1, 0), (n2, n1))
-            .copy_from(&(&next.b * &self.c));
-        a.view_mut((n1, n1), (n2, n2)).copy_from(&next.a);
-        let b = vstack(&self.b, &(&next.b * &self.d));
-        let c = hstack(&(&next.d * &self.c), &next.c);
-        let d = &next.d * &self.d;
-        Ok(StateSpace { a, b, c, d })
+        Ok(StateSpace {
+            a: stack![self.a, 0; &next.b * &self.c, next.a],
+            b: stack![self.b; &next.b * &self.d],
+            c: stack![&next.d * &self.c, next.c],
+            d: &next.d * &self.d,
+        })
     }
 
     /// Parallel connection: common input, outputs added.
+    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
+    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    #[allow(clippy::toplevel_ref_arg)]
     pub fn parallel(&self, other: &StateSpace) -> Result<StateSpace, StateSpaceError> {
         if other.ninputs() != self.ninputs() || other.noutputs() != self.noutputs() {
             return Err(StateSpaceError::IncompatibleSizes {
@@ -143,9 +145,9 @@ impl StateSpace {
             });
         }
         Ok(StateSpace {
-            a: blkdiag(&self.a, &other.a),
-            b: vstack(&self.b, &other.b),
-            c: hstack(&self.c, &other.c),
+            a: stack![self.a, 0; 0, other.a],
+            b: stack![self.b; other.b],
+            c: stack![self.c, other.c],
             d: &self.d + &other.d,
         })
     }
@@ -162,17 +164,23 @@ impl StateSpace {
     }
 
     /// Block-diagonal append: inputs [u1; u2], outputs [y1; y2], no coupling.
+    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
+    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    #[allow(clippy::toplevel_ref_arg)]
     pub fn append(&self, other: &StateSpace) -> StateSpace {
         StateSpace {
-            a: blkdiag(&self.a, &other.a),
-            b: blkdiag(&self.b, &other.b),
-            c: blkdiag(&self.c, &other.c),
-            d: blkdiag(&self.d, &other.d),
+            a: stack![self.a, 0; 0, other.a],
+            b: stack![self.b, 0; 0, other.b],
+            c: stack![self.c, 0; 0, other.c],
+            d: stack![self.d, 0; 0, other.d],
         }
     }
 
     /// Feedback loop u1 = r + `sign`·y2, y2 = `other`(y1); input r, output y1
     /// (python-control `feedback(self, other, sign)`; sign = −1 is negative feedback).
+    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
+    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    #[allow(clippy::toplevel_ref_arg)]
     pub fn feedback(&self, other: &StateSpace, sign: f64) -> Result<StateSpace, StateSpaceError> {
         if other.ninputs() != self.noutputs() || other.noutputs() != self.ninputs() {
             return Err(StateSpaceError::IncompatibleSizes {
@@ -182,11 +190,11 @@ impl StateSpace {
                 found: other.ninputs(),
             });
         }
-        let (n1, n2, m) = (self.nstates(), other.nstates(), self.ninputs());
+        let (n2, m) = (other.nstates(), self.ninputs());
         // Loop: (I − s D2 D1) u1 = r + s D2 C1 x1 + s C2 x2.
         let e = DMatrix::identity(m, m) - &other.d * &self.d * sign;
         let lu = e.lu();
-        let rhs_x = hstack(&(&other.d * &self.c * sign), &(&other.c * sign));
+        let rhs_x = stack![&other.d * &self.c * sign, &other.c * sign];
         let kx = lu
             .solve(&rhs_x)
             .ok_or(StateSpaceError::IllPosed { op: "feedback" })?;
@@ -194,13 +202,9 @@ impl StateSpace {
             .solve(&DMatrix::identity(m, m))
             .ok_or(StateSpaceError::IllPosed { op: "feedback" })?;
         // Open interconnection with u1 as input: x = [x1; x2].
-        let mut a0 = DMatrix::zeros(n1 + n2, n1 + n2);
-        a0.view_mut((0, 0), (n1, n1)).copy_from(&self.a);
-        a0.view_mut((n1, 0), (n2, n1))
-            .copy_from(&(&other.b * &self.c));
-        a0.view_mut((n1, n1), (n2, n2)).copy_from(&other.a);
-        let b0 = vstack(&self.b, &(&other.b * &self.d));
-        let c0 = hstack(&self.c, &DMatrix::zeros(self.noutputs(), n2));
+        let a0 = stack![self.a, 0; &other.b * &self.c, other.a];
+        let b0 = stack![self.b; &other.b * &self.d];
+        let c0 = stack![self.c, DMatrix::zeros(self.noutputs(), n2)];
         Ok(StateSpace {
             a: &a0 + &b0 * &kx,
             b: &b0 * &kr,
@@ -213,6 +217,9 @@ impl StateSpace {
     /// `self` are driven by k's outputs, and the last `ny` outputs of `self` feed k
     /// (u = K y, positive feedback; python-control `lft(other, nu, ny)`). The result
     /// maps the remaining inputs w to the remaining outputs z, states [x; x_k].
+    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
+    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    #[allow(clippy::toplevel_ref_arg)]
     pub fn lft(&self, k: &StateSpace, nu: usize, ny: usize) -> Result<StateSpace, StateSpaceError> {
         let op = "lft";
         if nu > self.ninputs() || ny > self.noutputs() {
@@ -255,22 +262,19 @@ impl StateSpace {
         let e = DMatrix::identity(nu, nu) - &k.d * &d22;
         let lu = e.lu();
         let ux = lu
-            .solve(&hstack(&(&k.d * &c2), &k.c))
+            .solve(&stack![&k.d * &c2, k.c])
             .ok_or(StateSpaceError::IllPosed { op })?;
         let uw = lu
             .solve(&(&k.d * &d21))
             .ok_or(StateSpaceError::IllPosed { op })?;
         // y = C2 x + D21 w + D22 u.
-        let yx = hstack(&c2, &DMatrix::zeros(ny, nk)) + &d22 * &ux;
+        let yx = stack![c2, DMatrix::zeros(ny, nk)] + &d22 * &ux;
         let yw = &d21 + &d22 * &uw;
-        let mut a = DMatrix::zeros(n + nk, n + nk);
-        a.view_mut((0, 0), (n, n)).copy_from(&self.a);
-        a.view_mut((n, n), (nk, nk)).copy_from(&k.a);
-        let bu = vstack(&b2, &DMatrix::zeros(nk, nu));
-        let by = vstack(&DMatrix::zeros(n, ny), &k.b);
-        let a = a + &bu * &ux + &by * &yx;
-        let b = vstack(&b1, &DMatrix::zeros(nk, nw)) + &bu * &uw + &by * &yw;
-        let c = hstack(&c1, &DMatrix::zeros(nz, nk)) + &d12 * &ux;
+        let bu = stack![b2; DMatrix::zeros(nk, nu)];
+        let by = stack![DMatrix::zeros(n, ny); k.b];
+        let a = stack![self.a, 0; 0, k.a] + &bu * &ux + &by * &yx;
+        let b = stack![b1; DMatrix::zeros(nk, nw)] + &bu * &uw + &by * &yw;
+        let c = stack![c1, DMatrix::zeros(nz, nk)] + &d12 * &ux;
         let d = &d11 + &d12 * &uw;
         Ok(StateSpace { a, b, c, d })
     }
@@ -394,30 +398,6 @@ pub fn min_damping(poles: &[Complex64]) -> f64 {
             }
         })
         .fold(1.0, f64::min)
-}
-
-/// [X; Y] (column counts must agree).
-pub fn vstack(x: &DMatrix<f64>, y: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(x.nrows() + y.nrows(), x.ncols());
-    m.view_mut((0, 0), x.shape()).copy_from(x);
-    m.view_mut((x.nrows(), 0), y.shape()).copy_from(y);
-    m
-}
-
-/// [X, Y] (row counts must agree).
-pub fn hstack(x: &DMatrix<f64>, y: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(x.nrows(), x.ncols() + y.ncols());
-    m.view_mut((0, 0), x.shape()).copy_from(x);
-    m.view_mut((0, x.ncols()), y.shape()).copy_from(y);
-    m
-}
-
-/// Block diagonal diag(X, Y).
-pub fn blkdiag(x: &DMatrix<f64>, y: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(x.nrows() + y.nrows(), x.ncols() + y.ncols());
-    m.view_mut((0, 0), x.shape()).copy_from(x);
-    m.view_mut(x.shape(), y.shape()).copy_from(y);
-    m
 }
 
 #[cfg(test)]
