@@ -72,7 +72,7 @@ use crate::dense;
 use crate::hinfnorm::{hinf_norm, HinfNorm, HinfNormOptions};
 use crate::riccati::{solve_care_with, CareOptions, CareSolution};
 use crate::statespace::StateSpace;
-use nalgebra::DMatrix;
+use nalgebra::{stack, DMatrix};
 use num_complex::Complex64;
 
 /// Relative floor of the γ search: below `1e-9 ×` the first feasible γ the
@@ -486,6 +486,9 @@ fn svd_sorted(mm: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>, DMatrix<f64>) {
     (us, s, vs)
 }
 
+// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
+// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+#[allow(clippy::toplevel_ref_arg)]
 fn normalize(
     p: &StateSpace,
     nmeas: usize,
@@ -536,17 +539,8 @@ fn normalize(
     }
     // Θ = [U⊥ U]ᵀ acting on z; W = [V⊥ V] acting on w.
     let u12c = complement(&u12);
-    let mut theta = DMatrix::zeros(p1, p1);
-    theta
-        .view_mut((0, 0), (p1 - m2, p1))
-        .copy_from(&u12c.transpose());
-    theta
-        .view_mut((p1 - m2, 0), (m2, p1))
-        .copy_from(&u12.transpose());
-    let v21c = complement(&v21);
-    let mut wmat = DMatrix::zeros(m1, m1);
-    wmat.view_mut((0, 0), (m1, m1 - p2)).copy_from(&v21c);
-    wmat.view_mut((0, m1 - p2), (m1, p2)).copy_from(&v21);
+    let theta = stack![u12c.transpose(); u12.transpose()];
+    let wmat = stack![complement(&v21), v21];
     let ru = &v12
         * DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
             m2,
@@ -591,6 +585,9 @@ fn rel_sigma_min(mm: &DMatrix<Complex64>) -> f64 {
 
 /// PBH tests: stabilizability of (A, B2), detectability of (C2, A) and the
 /// jω-axis rank conditions of P12 and P21.
+// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
+// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+#[allow(clippy::toplevel_ref_arg)]
 fn check_axis_conditions(nz: &Normalized, opts: &HinfOptions) -> Result<(), HinfError> {
     let n = nz.a.nrows();
     if n == 0 {
@@ -600,15 +597,11 @@ fn check_axis_conditions(nz: &Normalized, opts: &HinfOptions) -> Result<(), Hinf
     let ev = dense::eigenvalues(&nz.a).unwrap_or_default();
     for z in ev.iter().filter(|z| z.re >= -opts.imag_tol * z.norm()) {
         let shifted = cplx(&nz.a) - DMatrix::from_diagonal_element(n, n, *z);
-        let mut ab = DMatrix::zeros(n, n + nz.m2);
-        ab.view_mut((0, 0), (n, n)).copy_from(&shifted);
-        ab.view_mut((0, n), (n, nz.m2)).copy_from(&cplx(&nz.b2));
+        let ab = stack![shifted, cplx(&nz.b2)];
         if rel_sigma_min(&ab) <= opts.rank_tol.sqrt() * 1e-3 {
             return Err(HinfError::Unstabilizable { re: z.re, im: z.im });
         }
-        let mut ac = DMatrix::zeros(n + nz.p2, n);
-        ac.view_mut((0, 0), (n, n)).copy_from(&shifted);
-        ac.view_mut((n, 0), (nz.p2, n)).copy_from(&cplx(&nz.c2));
+        let ac = stack![shifted; cplx(&nz.c2)];
         if rel_sigma_min(&ac) <= opts.rank_tol.sqrt() * 1e-3 {
             return Err(HinfError::Undetectable { re: z.re, im: z.im });
         }
@@ -621,11 +614,8 @@ fn check_axis_conditions(nz: &Normalized, opts: &HinfOptions) -> Result<(), Hinf
     let abar = &nz.a - &nz.b2 * &c12;
     for z in dense::eigenvalues(&abar).unwrap_or_default() {
         if is_imag(&z, 1e-8) {
-            let mut m = DMatrix::zeros(n + q, n);
-            m.view_mut((0, 0), (n, n)).copy_from(
-                &(cplx(&abar) - DMatrix::from_diagonal_element(n, n, Complex64::new(0.0, z.im))),
-            );
-            m.view_mut((n, 0), (q, n)).copy_from(&cplx(&c11));
+            let jw = DMatrix::from_diagonal_element(n, n, Complex64::new(0.0, z.im));
+            let m = stack![cplx(&abar) - jw; cplx(&c11)];
             if rel_sigma_min(&m) <= 1e-8 {
                 return Err(HinfError::P12ImaginaryAxisZero { omega: z.im.abs() });
             }
@@ -637,11 +627,8 @@ fn check_axis_conditions(nz: &Normalized, opts: &HinfOptions) -> Result<(), Hinf
     let atil = &nz.a - &b12 * &nz.c2;
     for z in dense::eigenvalues(&atil).unwrap_or_default() {
         if is_imag(&z, 1e-8) {
-            let mut m = DMatrix::zeros(n, n + r);
-            m.view_mut((0, 0), (n, n)).copy_from(
-                &(cplx(&atil) - DMatrix::from_diagonal_element(n, n, Complex64::new(0.0, z.im))),
-            );
-            m.view_mut((0, n), (n, r)).copy_from(&cplx(&b11));
+            let jw = DMatrix::from_diagonal_element(n, n, Complex64::new(0.0, z.im));
+            let m = stack![cplx(&atil) - jw, cplx(&b11)];
             if rel_sigma_min(&m) <= 1e-8 {
                 return Err(HinfError::P21ImaginaryAxisZero { omega: z.im.abs() });
             }
@@ -690,6 +677,9 @@ fn care_checked(
 }
 
 /// The existence conditions and central controller at one γ.
+// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
+// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+#[allow(clippy::toplevel_ref_arg)]
 fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidate, String> {
     let n = nz.a.nrows();
     let (m1, m2, p1, p2) = (nz.m1, nz.m2, nz.p1, nz.p2);
@@ -700,13 +690,12 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
     if d11_bound(nz) >= gamma {
         return Err(format!("gamma {gamma} <= D11 bound"));
     }
-    let mut b = DMatrix::zeros(n, m1 + m2);
-    b.view_mut((0, 0), (n, m1)).copy_from(&nz.b1);
-    b.view_mut((0, m1), (n, m2)).copy_from(&nz.b2);
-    let mut d1 = DMatrix::zeros(p1, m1 + m2);
-    d1.view_mut((0, 0), (p1, m1)).copy_from(&nz.d11);
-    d1.view_mut((q, m1), (m2, m2))
-        .copy_from(&DMatrix::identity(m2, m2));
+    // [B1 B2] and [D11 D12] with the normalized D12 = [0; I].
+    let b = stack![nz.b1, nz.b2];
+    let d1 = stack![
+        nz.d11,
+        stack![DMatrix::zeros(q, m2); DMatrix::identity(m2, m2)]
+    ];
     let mut rr = d1.transpose() * &d1;
     for i in 0..m1 {
         rr[(i, i)] -= g2;
@@ -719,13 +708,9 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
     let xs = care_checked(&ax, &gx, &qx, opts.imag_tol, opts.riccati_tol)
         .map_err(|e| format!("X: {e}"))?;
     // Y (dual).
-    let mut cc = DMatrix::zeros(p1 + p2, n);
-    cc.view_mut((0, 0), (p1, n)).copy_from(&nz.c1);
-    cc.view_mut((p1, 0), (p2, n)).copy_from(&nz.c2);
-    let mut dd1 = DMatrix::zeros(p1 + p2, m1);
-    dd1.view_mut((0, 0), (p1, m1)).copy_from(&nz.d11);
-    dd1.view_mut((p1, r), (p2, p2))
-        .copy_from(&DMatrix::identity(p2, p2));
+    // [C1; C2] and [D11; D21] with the normalized D21 = [0 I].
+    let cc = stack![nz.c1; nz.c2];
+    let dd1 = stack![nz.d11; stack![DMatrix::zeros(p2, r), DMatrix::identity(p2, p2)]];
     let mut rt = &dd1 * dd1.transpose();
     for i in 0..p1 {
         rt[(i, i)] -= g2;
