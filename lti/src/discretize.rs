@@ -26,7 +26,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{stack, DMatrix, DVector};
 
 use crate::expm::{try_expm, ExpmError};
 use crate::shape::{expect_shape, ShapeMismatch};
@@ -120,15 +120,16 @@ fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), DiscretizeEr
 ///
 /// Errors for h ≤ 0 or non-finite, shape mismatch (A n×n, B n×m), non-finite
 /// entries, and an overflowing exponential.
+// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
+// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+#[allow(clippy::toplevel_ref_arg)]
 pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> Result<Zoh, DiscretizeError> {
     if !(h.is_finite() && h > 0.0) {
         return Err(DiscretizeError::InvalidStep { h });
     }
     check_pair(a, b)?;
     let (n, m) = (a.nrows(), b.ncols());
-    let mut aug = DMatrix::zeros(n + m, n + m);
-    aug.view_mut((0, 0), (n, n)).copy_from(&(a * h));
-    aug.view_mut((0, n), (n, m)).copy_from(&(b * h));
+    let aug = stack![a * h, b * h; 0, DMatrix::zeros(m, m)];
     let e = match try_expm(&aug) {
         Ok(e) => e,
         Err(ExpmError::Overflow { .. }) => return Err(DiscretizeError::Overflow { h }),

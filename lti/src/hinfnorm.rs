@@ -29,7 +29,7 @@
 use crate::dense;
 use crate::freqresp::FreqEvaluator;
 use crate::statespace::StateSpace;
-use nalgebra::DMatrix;
+use nalgebra::{stack, DMatrix};
 
 /// How many of the least damped poles seed the initial lower bound.
 const MAX_POLE_PROBES: usize = 40;
@@ -120,8 +120,10 @@ pub struct HinfNorm {
 ///
 /// The (2,1) block `−CᵀC + CᵀDR⁻¹DᵀC` equals `γ² Cᵀ(DDᵀ − γ²I)⁻¹C` by the
 /// push-through identity; this form needs only one inverse.
+// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
+// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+#[allow(clippy::toplevel_ref_arg)]
 pub fn hamiltonian(sys: &StateSpace, gamma: f64) -> Option<DMatrix<f64>> {
-    let n = sys.nstates();
     let m = sys.ninputs();
     let (a, b, c, d) = (&sys.a, &sys.b, &sys.c, &sys.d);
     let r = d.transpose() * d - DMatrix::identity(m, m) * (gamma * gamma);
@@ -129,12 +131,7 @@ pub fn hamiltonian(sys: &StateSpace, gamma: f64) -> Option<DMatrix<f64>> {
     let ae = a - b * &rinv * d.transpose() * c;
     let h12 = -(b * &rinv * b.transpose());
     let h21 = -(c.transpose() * c) + c.transpose() * d * &rinv * d.transpose() * c;
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(&ae);
-    h.view_mut((0, n), (n, n)).copy_from(&h12);
-    h.view_mut((n, 0), (n, n)).copy_from(&h21);
-    h.view_mut((n, n), (n, n)).copy_from(&(-ae.transpose()));
-    Some(h)
+    Some(stack![ae, h12; h21, -ae.transpose()])
 }
 
 /// Checks strict stability of `A` (all eigenvalues with Re λ < 0).

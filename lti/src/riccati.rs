@@ -33,7 +33,7 @@
 //! LQR form (`care`): Aᵀ X + X A − (X B + S) R⁻¹ (Bᵀ X + Sᵀ) + Q = 0 is reduced to the
 //! general form with A − B R⁻¹ Sᵀ, G = B R⁻¹ Bᵀ, Q − S R⁻¹ Sᵀ; gain K = R⁻¹(BᵀX + Sᵀ).
 
-use nalgebra::DMatrix;
+use nalgebra::{stack, DMatrix};
 use num_complex::Complex64;
 
 use crate::balance::balance_matrix;
@@ -199,6 +199,9 @@ pub fn solve_care(
 }
 
 /// Stabilizing solution of Aᵀ X + X A − X G X + Q = 0 (see module doc).
+// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
+// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+#[allow(clippy::toplevel_ref_arg)]
 pub fn solve_care_with(
     a: &DMatrix<f64>,
     g: &DMatrix<f64>,
@@ -221,11 +224,7 @@ pub fn solve_care_with(
         });
     }
     // 1. Hamiltonian and its symplectic diagonal scaling.
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-&g));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
-    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let h = stack![a, -&g; -&q, -a.transpose()];
     let s = balance_matrix(&h).scale;
     let d: Vec<f64> = (0..n)
         .map(|i| 2f64.powi((0.5 * (s[i] / s[n + i]).log2()).round() as i32))
@@ -233,11 +232,7 @@ pub fn solve_care_with(
     let at = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
     let gt = DMatrix::from_fn(n, n, |i, j| g[(i, j)] / (d[i] * d[j]));
     let qt = DMatrix::from_fn(n, n, |i, j| q[(i, j)] * d[i] * d[j]);
-    let mut ht = DMatrix::zeros(2 * n, 2 * n);
-    ht.view_mut((0, 0), (n, n)).copy_from(&at);
-    ht.view_mut((0, n), (n, n)).copy_from(&(-&gt));
-    ht.view_mut((n, 0), (n, n)).copy_from(&(-&qt));
-    ht.view_mut((n, n), (n, n)).copy_from(&(-at.transpose()));
+    let ht = stack![at, -&gt; -&qt, -at.transpose()];
 
     // 2. Ordered Schur, stable first, with the own-modulus imaginary-axis test.
     let (sch, k) = ordered_schur(&ht, |l| l.re < 0.0)?;
@@ -569,11 +564,8 @@ mod tests {
         // Second method, no Schur form involved: the stable eigenvectors
         // [V1; V2] of H = [A, −G; −Q, −Aᵀ] from faer's eigendecomposition give
         // X = V2 V1⁻¹ (complex arithmetic; the imaginary part is round-off).
-        let mut h = DMatrix::zeros(2 * n, 2 * n);
-        h.view_mut((0, 0), (n, n)).copy_from(&a);
-        h.view_mut((0, n), (n, n)).copy_from(&(-&g));
-        h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
-        h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+        #[allow(clippy::toplevel_ref_arg)] // stack!'s `let ref` (nalgebra#1422)
+        let h = stack![a, -&g; -&q, -a.transpose()];
         let e = crate::dense::to_faer(&h).eigen().unwrap();
         let stable: Vec<usize> = (0..2 * n).filter(|&i| e.S()[i].re < 0.0).collect();
         assert_eq!(stable.len(), n);
