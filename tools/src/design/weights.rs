@@ -376,7 +376,9 @@ impl ScalarWeight {
                     ss_scalar(p, sb, 1.0 / sb, 0.0)
                 }
             };
-            sys = series_siso(&sys, &sec);
+            sys = sys
+                .series(&sec)
+                .expect("first-order SISO sections always connect");
         }
         sys
     }
@@ -400,48 +402,17 @@ fn ss_scalar(a: f64, b: f64, c: f64, d: f64) -> StateSpace {
     }
 }
 
-/// `second ∘ first` (first's output drives second's input), states `[x1; x2]`.
-fn series_siso(first: &StateSpace, second: &StateSpace) -> StateSpace {
-    let (n1, n2) = (first.nstates(), second.nstates());
-    let n = n1 + n2;
-    let mut a = DMatrix::zeros(n, n);
-    a.view_mut((0, 0), (n1, n1)).copy_from(&first.a);
-    a.view_mut((n1, n1), (n2, n2)).copy_from(&second.a);
-    a.view_mut((n1, 0), (n2, n1))
-        .copy_from(&(&second.b * &first.c));
-    let mut b = DMatrix::zeros(n, first.ninputs());
-    b.view_mut((0, 0), (n1, first.ninputs()))
-        .copy_from(&first.b);
-    b.view_mut((n1, 0), (n2, first.ninputs()))
-        .copy_from(&(&second.b * &first.d));
-    let mut c = DMatrix::zeros(second.noutputs(), n);
-    c.view_mut((0, 0), (second.noutputs(), n1))
-        .copy_from(&(&second.d * &first.c));
-    c.view_mut((0, n1), (second.noutputs(), n2))
-        .copy_from(&second.c);
-    let d = &second.d * &first.d;
-    StateSpace { a, b, c, d }
-}
-
 /// The block-diagonal state-space realization of `diag(w_1, ..., w_k)`.
 pub fn diagonal_state_space(ws: &[ScalarWeight]) -> StateSpace {
-    let parts: Vec<StateSpace> = ws.iter().map(ScalarWeight::state_space).collect();
-    let n: usize = parts.iter().map(StateSpace::nstates).sum();
-    let k = ws.len();
-    let mut a = DMatrix::zeros(n, n);
-    let mut b = DMatrix::zeros(n, k);
-    let mut c = DMatrix::zeros(k, n);
-    let mut d = DMatrix::zeros(k, k);
-    let mut off = 0;
-    for (i, p) in parts.iter().enumerate() {
-        let ni = p.nstates();
-        a.view_mut((off, off), (ni, ni)).copy_from(&p.a);
-        b.view_mut((off, i), (ni, 1)).copy_from(&p.b);
-        c.view_mut((i, off), (1, ni)).copy_from(&p.c);
-        d[(i, i)] = p.d[(0, 0)];
-        off += ni;
-    }
-    StateSpace { a, b, c, d }
+    let none = StateSpace {
+        a: DMatrix::zeros(0, 0),
+        b: DMatrix::zeros(0, 0),
+        c: DMatrix::zeros(0, 0),
+        d: DMatrix::zeros(0, 0),
+    };
+    ws.iter()
+        .map(ScalarWeight::state_space)
+        .fold(none, |diag, w| diag.append(&w))
 }
 
 /// The `[control.weights]` section: the four diagonal weights of paper Fig. 7.
