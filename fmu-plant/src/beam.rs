@@ -48,7 +48,7 @@
 
 use crate::config::{BeamConfig, ConfigError, DampingModel};
 use lti::statespace::StateSpace;
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{stack, DMatrix, DVector, SymmetricEigen};
 
 /// Error building the beam model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -435,21 +435,17 @@ impl Beam {
     }
 
     /// The paper's state-space matrices A, B, G, C, J (+ wind and base columns).
+    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
+    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    #[allow(clippy::toplevel_ref_arg)]
     pub fn state_space(&self) -> BeamStateSpace {
         let n = self.n_nodes();
         let n2 = 2 * n;
         let minv_k = self.m_solve(&self.stiffness());
         let minv_d = self.m_solve(&self.damping());
-        let mut a = DMatrix::zeros(2 * n2, 2 * n2);
-        a.view_mut((0, n2), (n2, n2)).fill_with_identity();
-        a.view_mut((n2, 0), (n2, n2)).copy_from(&(-minv_k));
-        a.view_mut((n2, n2), (n2, n2)).copy_from(&(-minv_d));
-        let lower = |f: DMatrix<f64>| {
-            let mut out = DMatrix::zeros(2 * n2, f.ncols());
-            out.view_mut((n2, 0), (n2, f.ncols()))
-                .copy_from(&self.m_solve(&f));
-            out
-        };
+        let a = stack![0, DMatrix::identity(n2, n2); -minv_k, -minv_d];
+        // [0; M⁻¹ F]: a load acts on q̈ only.
+        let lower = |f: DMatrix<f64>| stack![DMatrix::zeros(n2, f.ncols()); self.m_solve(&f)];
         let b = lower(self.actuator_forces());
         let g = lower(DMatrix::identity(n2, n2));
         let b_wind = lower(DMatrix::from_column_slice(
