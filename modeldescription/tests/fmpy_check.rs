@@ -12,6 +12,8 @@ use std::process::Command;
 
 use modeldescription::*;
 
+mod support;
+
 #[path = "roundtrip.rs"]
 #[allow(dead_code)]
 mod roundtrip;
@@ -99,59 +101,18 @@ fn fmpy_accepts_what_we_write_and_agrees_on_every_combination() {
     ours.push(true);
     labels.push("sample".to_string());
 
-    for &c in Causality::ALL {
-        for &v in Variability::ALL {
-            for initial in [
-                None,
-                Some(Initial::Exact),
-                Some(Initial::Approx),
-                Some(Initial::Calculated),
-            ] {
-                for with_start in [false, true] {
-                    let mut var = ScalarVariable::real("x", 0).causality(c).variability(v);
-                    var.initial = initial;
-                    if with_start {
-                        var = var.start(1.5);
-                    }
-                    let mut b = ModelDescriptionBuilder::new("T", "T");
-                    b.add_variable(ScalarVariable::real("placeholder", 0));
-                    let mut md = b.build().unwrap();
-                    md.model_variables = vec![var];
-                    let out = c == Causality::Output;
-                    md.model_structure = ModelStructure {
-                        outputs: if out { vec![Unknown::new(1)] } else { vec![] },
-                        derivatives: vec![],
-                        initial_unknowns: md
-                            .expected_initial_unknowns()
-                            .into_iter()
-                            .map(Unknown::new)
-                            .collect(),
-                    };
-                    let label = format!("{c}-{v}-{initial:?}-{with_start}");
-                    let f = d.join(format!("{label}.xml"));
-                    std::fs::write(&f, md.to_xml_bytes()).unwrap();
-                    files.push(f);
-                    ours.push(md.validate().is_ok());
-                    labels.push(label);
-                }
-            }
-        }
+    for (c, v, initial, with_start, var) in support::variable_cases() {
+        let md = support::single(var);
+        let label = format!("{c}-{v}-{initial:?}-{with_start}");
+        let f = d.join(format!("{label}.xml"));
+        std::fs::write(&f, md.to_xml_bytes()).unwrap();
+        files.push(f);
+        ours.push(md.validate().is_ok());
+        labels.push(label);
     }
 
     // Structured names: one file of names we accept, one of names we reject.
-    let good = [
-        "u[1]",
-        "a.b[1,2].c",
-        "der(x)",
-        "der(a.b[3],2)",
-        "'quoted name'",
-        "'a\\'b'",
-        "_x1",
-    ];
-    let bad = [
-        "1x", "a..b", "a[", "a[]", "a[x]", "a b", "''", "a.", "u[1]x", "a-b", "y[ 1 ]",
-    ];
-    for (tag, names) in [("good", &good[..]), ("bad", &bad[..])] {
+    for (tag, names) in [("good", support::GOOD_NAMES), ("bad", support::BAD_NAMES)] {
         let mut b = ModelDescriptionBuilder::new("N", "N");
         b.add_variable(ScalarVariable::real("placeholder", 0));
         let mut md = b.build().unwrap();
@@ -185,7 +146,7 @@ fn fmpy_accepts_what_we_write_and_agrees_on_every_combination() {
         "fmpy rejects good names: {:?}",
         theirs[n - 2]
     );
-    for name in bad {
+    for name in support::BAD_NAMES {
         let quoted = format!("\\\"{name}\\\" (line");
         assert!(
             theirs[n - 1][0].contains(&quoted),

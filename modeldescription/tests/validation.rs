@@ -2,6 +2,9 @@
 
 use modeldescription::*;
 
+mod support;
+use support::{single, variable_cases};
+
 /// The causality × variability × initial table of FMI 2.0 §2.2.7, typed in independently of
 /// `validate.rs` from the standard: for each allowed pair, the allowed explicit `initial`
 /// values and the default. Pairs not listed are forbidden.
@@ -35,99 +38,50 @@ fn spec_table(c: Causality, v: Variability) -> Option<(&'static [Initial], Optio
         .map(|r| (r.2, r.3))
 }
 
-/// A one-variable description around `var` (plus what ModelStructure then needs).
-fn single(var: ScalarVariable) -> ModelDescription {
-    let mut b = ModelDescriptionBuilder::new("T", "T");
-    b.add_variable(var.clone());
-    // Derive the structure leniently: outputs and initial unknowns per the standard, so
-    // that only the variable itself can be at fault.
-    let mut md = b.build().unwrap_or_else(|_| {
-        let mut b = ModelDescriptionBuilder::new("T", "T");
-        b.add_variable(ScalarVariable::real("placeholder", 0));
-        let mut md = b.build().unwrap();
-        md.model_variables = vec![var.clone()];
-        md.model_structure = ModelStructure::default();
-        md
-    });
-    let is_out = var.effective_causality() == Causality::Output;
-    md.model_structure.outputs = if is_out {
-        vec![Unknown::new(1)]
-    } else {
-        vec![]
-    };
-    md.model_structure.initial_unknowns = md
-        .expected_initial_unknowns()
-        .into_iter()
-        .map(Unknown::new)
-        .collect();
-    md
-}
-
 #[test]
 fn every_causality_variability_initial_start_combination() {
     let mut checked = 0;
     let mut accepted = 0;
-    for &c in Causality::ALL {
-        for &v in Variability::ALL {
-            for initial in [
-                None,
-                Some(Initial::Exact),
-                Some(Initial::Approx),
-                Some(Initial::Calculated),
-            ] {
-                for with_start in [false, true] {
-                    let mut var = ScalarVariable::real("x", 0).causality(c).variability(v);
-                    var.initial = initial;
-                    if with_start {
-                        var = var.start(1.5);
-                    }
-                    let got = single(var).validate();
-                    let expected_ok = match spec_table(c, v) {
-                        None => false,
-                        Some((allowed, default)) => {
-                            let initial_ok = initial.is_none_or(|i| allowed.contains(&i));
-                            let eff = initial.or(default);
-                            // §2.2.7 start: required for exact/approx and inputs,
-                            // forbidden for calculated and independent.
-                            let start_required =
-                                matches!(eff, Some(Initial::Exact | Initial::Approx))
-                                    || c == Causality::Input;
-                            let start_forbidden =
-                                eff == Some(Initial::Calculated) || c == Causality::Independent;
-                            initial_ok
-                                && (!start_required || with_start)
-                                && (!start_forbidden || !with_start)
-                        }
-                    };
-                    assert_eq!(
-                        got.is_ok(),
-                        expected_ok,
-                        "causality={c} variability={v} initial={initial:?} start={with_start}: {got:?}"
-                    );
-                    // The error names the variable.
-                    if let Err(e) = &got {
-                        assert!(e.to_string().contains("\"x\""), "{e}");
-                        match spec_table(c, v) {
-                            None => assert!(matches!(e, MdError::IllegalCombination { .. }), "{e}"),
-                            Some((allowed, _))
-                                if initial.is_some_and(|i| !allowed.contains(&i)) =>
-                            {
-                                assert!(matches!(e, MdError::IllegalInitial { .. }), "{e}")
-                            }
-                            _ => assert!(
-                                matches!(
-                                    e,
-                                    MdError::MissingStart { .. } | MdError::ForbiddenStart { .. }
-                                ),
-                                "{e}"
-                            ),
-                        }
-                    }
-                    checked += 1;
-                    accepted += usize::from(expected_ok);
+    for (c, v, initial, with_start, var) in variable_cases() {
+        let got = single(var).validate();
+        let expected_ok = match spec_table(c, v) {
+            None => false,
+            Some((allowed, default)) => {
+                let initial_ok = initial.is_none_or(|i| allowed.contains(&i));
+                let eff = initial.or(default);
+                // §2.2.7 start: required for exact/approx and inputs,
+                // forbidden for calculated and independent.
+                let start_required =
+                    matches!(eff, Some(Initial::Exact | Initial::Approx)) || c == Causality::Input;
+                let start_forbidden =
+                    eff == Some(Initial::Calculated) || c == Causality::Independent;
+                initial_ok && (!start_required || with_start) && (!start_forbidden || !with_start)
+            }
+        };
+        assert_eq!(
+            got.is_ok(),
+            expected_ok,
+            "causality={c} variability={v} initial={initial:?} start={with_start}: {got:?}"
+        );
+        // The error names the variable.
+        if let Err(e) = &got {
+            assert!(e.to_string().contains("\"x\""), "{e}");
+            match spec_table(c, v) {
+                None => assert!(matches!(e, MdError::IllegalCombination { .. }), "{e}"),
+                Some((allowed, _)) if initial.is_some_and(|i| !allowed.contains(&i)) => {
+                    assert!(matches!(e, MdError::IllegalInitial { .. }), "{e}")
                 }
+                _ => assert!(
+                    matches!(
+                        e,
+                        MdError::MissingStart { .. } | MdError::ForbiddenStart { .. }
+                    ),
+                    "{e}"
+                ),
             }
         }
+        checked += 1;
+        accepted += usize::from(expected_ok);
     }
     assert_eq!(checked, 6 * 5 * 4 * 2);
     // 15 allowed cells; count the accepted (initial, start) variants by hand from the
@@ -597,22 +551,12 @@ fn derivatives_and_states_enter_the_structure() {
 #[test]
 fn structured_names() {
     use modeldescription::validate::check_structured_name as ok;
-    for good in [
-        "u[1]",
-        "a.b[1,2].c",
-        "der(x)",
-        "der(a.b[3],2)",
-        "'quoted name'",
-        "'a\\'b'",
-        "_x1",
-        "p_wind",
-    ] {
+    for good in support::GOOD_NAMES {
         assert!(ok(good).is_ok(), "{good}: {:?}", ok(good));
     }
-    for bad in [
-        "", "1x", "a..b", "a[", "a[]", "a[x]", "a b", "'", "''", "a.", "der(x", "u[1]x",
-        "'bad\\q'", "a-b", "y[ 1 ]",
-    ] {
+    // The shared bad names, and some fmpy is not asked about.
+    let more_bad = ["", "'", "der(x", "'bad\\q'"];
+    for bad in support::BAD_NAMES.iter().chain(&more_bad) {
         assert!(ok(bad).is_err(), "{bad} accepted");
     }
 }
