@@ -24,7 +24,7 @@ use crate::serial::{self, Header};
 use crate::state::{Func, State};
 use crate::variables::VariableTable;
 use fmi_sys::fmi2 as sys;
-use modeldescription::BaseType as DeclaredType;
+use modeldescription::{BaseType as DeclaredType, Capabilities, CoSimulation};
 use std::collections::HashSet;
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -55,6 +55,30 @@ pub const COMMUNICATION_POINT_ULPS: f64 = 8.0;
 /// [`COMMUNICATION_POINT_ULPS`]).
 pub fn communication_point_tolerance(time: f64, start_time: f64) -> f64 {
     COMMUNICATION_POINT_ULPS * f64::EPSILON * time.abs().max(start_time.abs()).max(1.0)
+}
+
+/// Declares in `cs` what every FMU built on this module can do, so that its
+/// modelDescription.xml says what [`crate::export_fmu2!`] implements (each flag written
+/// out, the false ones too):
+/// - any communication step size > 0 ([`do_step`] passes every h to [`Model::do_step`]);
+/// - no input derivatives (fmi2SetRealInputDerivatives is refused), so no interpolation
+///   and output derivative order 0; no asynchronous steps ([`cancel_step`]);
+/// - fmi2Get/SetFMUstate and their serialization ([`get_fmu_state`],
+///   [`serialize_fmu_state`]); no directional derivatives;
+/// - any number of instances per process (an [`Instance`] owns all its state), and no
+///   use of the host's memory callbacks.
+pub(crate) fn declare_capabilities(cs: &mut CoSimulation) {
+    cs.can_handle_variable_communication_step_size = Some(true);
+    cs.can_interpolate_inputs = Some(false);
+    cs.max_output_derivative_order = Some(0);
+    cs.can_run_asynchronuously = Some(false);
+    cs.capabilities = Capabilities {
+        can_be_instantiated_only_once_per_process: Some(false),
+        can_not_use_memory_management_functions: Some(true),
+        can_get_and_set_fmu_state: Some(true),
+        can_serialize_fmu_state: Some(true),
+        provides_directional_derivative: Some(false),
+    };
 }
 
 /// A failed call: the status to return and the message to log.
@@ -533,19 +557,16 @@ pub trait BaseType {
     const SET: Func;
     /// Fills `out` (one element per vr, every vr declared with this type) from the model.
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [Self::C]) -> Res;
-    /// Converts the host's `vals` (one per vr), checks them against the variable table
-    /// (declared, settable in `state`, in range) and hands them to the model's setter.
+    /// The host's value as the number the variable table's range check reads (None:
+    /// the type has no declared range, only declaration and settability are checked).
+    fn numeric(value: &Self::C) -> Option<f64>;
+    /// Converts the host's `vals` (one per vr, already checked against the variable
+    /// table by [`set`]) and hands them to the model's setter.
     ///
     /// # Safety
     /// The elements of `vals` satisfy the FMI 2.0 pointer contract (for String:
     /// NUL-terminated or NULL).
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        vals: &[Self::C],
-    ) -> SetRes;
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[Self::C]) -> SetRes;
 }
 
 /// fmi2Real: fmi2SetReal refuses NaN/inf and values outside the declared min/max before
@@ -587,14 +608,10 @@ impl BaseType for Real {
         }
         Ok(())
     }
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        vals: &[f64],
-    ) -> SetRes {
-        vars.check_set(Self::TYPE, vrs, state, |i| Some(vals[i]))?;
+    fn numeric(value: &f64) -> Option<f64> {
+        Some(*value)
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[f64]) -> SetRes {
         model.set_real(vrs, vals)
     }
 }
@@ -607,14 +624,10 @@ impl BaseType for Integer {
     fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [c_int]) -> Res {
         Ok(inst.model.get_integer(vrs, out)?)
     }
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        vals: &[c_int],
-    ) -> SetRes {
-        vars.check_set(Self::TYPE, vrs, state, |i| Some(f64::from(vals[i])))?;
+    fn numeric(value: &c_int) -> Option<f64> {
+        Some(f64::from(*value))
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[c_int]) -> SetRes {
         model.set_integer(vrs, vals)
     }
 }
@@ -632,14 +645,10 @@ impl BaseType for Boolean {
         }
         Ok(())
     }
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        vals: &[c_int],
-    ) -> SetRes {
-        vars.check_set(Self::TYPE, vrs, state, |_| None)?;
+    fn numeric(_: &c_int) -> Option<f64> {
+        None
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], vals: &[c_int]) -> SetRes {
         let b: Vec<bool> = vals.iter().map(|&v| v != 0).collect();
         model.set_boolean(vrs, &b)
     }
@@ -673,14 +682,10 @@ impl BaseType for Str {
         out.copy_from_slice(&inst.string_ptrs);
         Ok(())
     }
-    unsafe fn write<M: Model>(
-        model: &mut M,
-        vars: &VariableTable,
-        state: State,
-        vrs: &[u32],
-        ptrs: &[sys::fmi2String],
-    ) -> SetRes {
-        vars.check_set(Self::TYPE, vrs, state, |_| None)?;
+    fn numeric(_: &sys::fmi2String) -> Option<f64> {
+        None
+    }
+    unsafe fn write<M: Model>(model: &mut M, vrs: &[u32], ptrs: &[sys::fmi2String]) -> SetRes {
         let vals = vrs
             .iter()
             .zip(ptrs)
@@ -741,7 +746,9 @@ pub unsafe fn set<M: Model, T: BaseType>(
             }
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
-            T::write(&mut inst.model, &inst.vars, inst.state, vrs, vals)?;
+            inst.vars
+                .check_set(T::TYPE, vrs, inst.state, |i| T::numeric(&vals[i]))?;
+            T::write(&mut inst.model, vrs, vals)?;
             OK
         })
     }

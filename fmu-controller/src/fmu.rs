@@ -36,9 +36,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use fmi2::{BaseType, Model, ModelError, StateField};
-use modeldescription::{
-    BaseUnit, DefaultExperiment, ModelDescription, ModelDescriptionBuilder, ScalarVariable, Unit,
-};
+use modeldescription::{DefaultExperiment, ModelDescription, ScalarVariable, StructureList, Unit};
 
 use crate::file::{ControllerFile, RESOURCE_FILE};
 use crate::runtime::{ControllerRuntime, RuntimeError};
@@ -103,7 +101,7 @@ pub fn model_description(
     file: &ControllerFile,
 ) -> Result<modeldescription::ModelDescription, String> {
     let (ny, nu) = (file.ninputs(), file.noutputs());
-    let mut b = ModelDescriptionBuilder::new(IDENTITY.model_name, IDENTITY.model_identifier);
+    let mut b = IDENTITY.description_builder();
     b.description(format!(
         "LTI controller u = sat(K(s) y) of order {} ({} inputs, {} outputs), exact ZOH \
          discretization at the communication step; design: {}",
@@ -112,14 +110,6 @@ pub fn model_description(
         nu,
         file.provenance.method
     ));
-    fmi2::identity::package_metadata(&mut b);
-    {
-        let cs = b.co_simulation_mut();
-        cs.can_handle_variable_communication_step_size = Some(true);
-        cs.can_get_and_set_fmu_state = Some(true);
-        cs.can_serialize_fmu_state = Some(true);
-        cs.can_not_use_memory_management_functions = Some(true);
-    }
     if let Some(h) = communication_step(file)? {
         b.default_experiment(DefaultExperiment {
             start_time: Some(0.0),
@@ -128,26 +118,8 @@ pub fn model_description(
             step_size: Some(h),
         });
     }
-    b.unit(Unit::si(
-        "m",
-        BaseUnit {
-            m: 1,
-            ..Default::default()
-        },
-    ));
-    b.unit(Unit::si(
-        "V",
-        BaseUnit {
-            kg: 1,
-            m: 2,
-            s: -3,
-            a: -1,
-            ..Default::default()
-        },
-    ));
-    for (name, desc) in fmi2::LOG_CATEGORIES {
-        b.log_category(*name, *desc);
-    }
+    b.unit(Unit::kg_m_s_a_rad("m", 0, 1, 0, 0, 0));
+    b.unit(Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0));
     let y_idx = b.add_array(
         "y",
         ny,
@@ -185,9 +157,9 @@ pub fn model_description(
             .filter(|&j| file.d[(i, j)] != 0.0)
             .map(|j| y_idx[j])
             .collect();
-        b.output_dependencies(ui, deps, None);
+        b.dependencies(StructureList::Outputs, ui, deps, None);
     }
-    b.output_dependencies(count, Vec::new(), None);
+    b.dependencies(StructureList::Outputs, count, Vec::new(), None);
     b.build().map_err(|e| e.to_string())
 }
 

@@ -33,30 +33,20 @@
 //! LQR form (`care`): Aᵀ X + X A − (X B + S) R⁻¹ (Bᵀ X + Sᵀ) + Q = 0 is reduced to the
 //! general form with A − B R⁻¹ Sᵀ, G = B R⁻¹ Bᵀ, Q − S R⁻¹ Sᵀ; gain K = R⁻¹(BᵀX + Sᵀ).
 
-use nalgebra::DMatrix;
+use nalgebra::{stack, DMatrix};
 use num_complex::Complex64;
 
 use crate::balance::balance_matrix;
 use crate::lyapunov::{lyap_t, LyapunovError};
 use crate::schur::{ordered_schur, SchurError};
+use crate::shape::{expect_shape, ShapeMismatch};
 
 /// Errors of the Riccati solvers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RiccatiError {
     /// A matrix has the wrong shape.
-    #[error("care: matrix `{name}` is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}")]
-    DimensionMismatch {
-        /// Which matrix.
-        name: &'static str,
-        /// Rows expected.
-        expected_rows: usize,
-        /// Columns expected.
-        expected_cols: usize,
-        /// Rows found.
-        found_rows: usize,
-        /// Columns found.
-        found_cols: usize,
-    },
+    #[error("care: {0}")]
+    DimensionMismatch(#[from] ShapeMismatch),
     /// A matrix has NaN or infinite entries.
     #[error("care: matrix `{name}` has non-finite entries")]
     NotFinite {
@@ -150,15 +140,7 @@ fn check_shape(
     r: usize,
     c: usize,
 ) -> Result<(), RiccatiError> {
-    if m.nrows() != r || m.ncols() != c {
-        return Err(RiccatiError::DimensionMismatch {
-            name,
-            expected_rows: r,
-            expected_cols: c,
-            found_rows: m.nrows(),
-            found_cols: m.ncols(),
-        });
-    }
+    expect_shape(name, m, r, c)?;
     if !m.iter().all(|v| v.is_finite()) {
         return Err(RiccatiError::NotFinite { name });
     }
@@ -217,6 +199,9 @@ pub fn solve_care(
 }
 
 /// Stabilizing solution of Aᵀ X + X A − X G X + Q = 0 (see module doc).
+// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
+// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+#[allow(clippy::toplevel_ref_arg)]
 pub fn solve_care_with(
     a: &DMatrix<f64>,
     g: &DMatrix<f64>,
@@ -239,11 +224,7 @@ pub fn solve_care_with(
         });
     }
     // 1. Hamiltonian and its symplectic diagonal scaling.
-    let mut h = DMatrix::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-&g));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
-    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let h = stack![a, -&g; -&q, -a.transpose()];
     let s = balance_matrix(&h).scale;
     let d: Vec<f64> = (0..n)
         .map(|i| 2f64.powi((0.5 * (s[i] / s[n + i]).log2()).round() as i32))
@@ -251,11 +232,7 @@ pub fn solve_care_with(
     let at = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
     let gt = DMatrix::from_fn(n, n, |i, j| g[(i, j)] / (d[i] * d[j]));
     let qt = DMatrix::from_fn(n, n, |i, j| q[(i, j)] * d[i] * d[j]);
-    let mut ht = DMatrix::zeros(2 * n, 2 * n);
-    ht.view_mut((0, 0), (n, n)).copy_from(&at);
-    ht.view_mut((0, n), (n, n)).copy_from(&(-&gt));
-    ht.view_mut((n, 0), (n, n)).copy_from(&(-&qt));
-    ht.view_mut((n, n), (n, n)).copy_from(&(-at.transpose()));
+    let ht = stack![at, -&gt; -&qt, -at.transpose()];
 
     // 2. Ordered Schur, stable first, with the own-modulus imaginary-axis test.
     let (sch, k) = ordered_schur(&ht, |l| l.re < 0.0)?;
@@ -587,11 +564,8 @@ mod tests {
         // Second method, no Schur form involved: the stable eigenvectors
         // [V1; V2] of H = [A, −G; −Q, −Aᵀ] from faer's eigendecomposition give
         // X = V2 V1⁻¹ (complex arithmetic; the imaginary part is round-off).
-        let mut h = DMatrix::zeros(2 * n, 2 * n);
-        h.view_mut((0, 0), (n, n)).copy_from(&a);
-        h.view_mut((0, n), (n, n)).copy_from(&(-&g));
-        h.view_mut((n, 0), (n, n)).copy_from(&(-&q));
-        h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+        #[allow(clippy::toplevel_ref_arg)] // stack!'s `let ref` (nalgebra#1422)
+        let h = stack![a, -&g; -&q, -a.transpose()];
         let e = crate::dense::to_faer(&h).eigen().unwrap();
         let stable: Vec<usize> = (0..2 * n).filter(|&i| e.S()[i].re < 0.0).collect();
         assert_eq!(stable.len(), n);
@@ -624,7 +598,7 @@ mod tests {
         let e = solve_care(&a, &DMatrix::identity(3, 3), &DMatrix::identity(2, 2));
         assert!(matches!(
             e,
-            Err(RiccatiError::DimensionMismatch { name: "G", .. })
+            Err(RiccatiError::DimensionMismatch(s)) if s.name == "G"
         ));
         let b = m(2, 1, &[0.0, 1.0]);
         let e = care(&a, &b, &DMatrix::identity(2, 2), &m(1, 1, &[-1.0]));

@@ -13,7 +13,11 @@ use std::fmt;
 /// Build one with [`crate::ModelDescriptionBuilder`] (which validates it and sets the GUID),
 /// write it with [`ModelDescription::to_xml_string`], read one with
 /// [`ModelDescription::from_xml_str`].
-#[derive(Debug, Clone, PartialEq)]
+///
+/// `Default` is the empty description (every string empty, every optional element absent,
+/// no variables): a base for struct-update syntax, not a valid file until `fmiVersion`,
+/// the names and the GUID are filled in.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct ModelDescription {
     /// `fmiVersion`; always `"2.0"` for files this crate writes.
     pub fmi_version: String,
@@ -84,16 +88,8 @@ pub struct CoSimulation {
     pub max_output_derivative_order: Option<u32>,
     /// `canRunAsynchronuously` (the standard's spelling).
     pub can_run_asynchronuously: Option<bool>,
-    /// `canBeInstantiatedOnlyOncePerProcess`.
-    pub can_be_instantiated_only_once_per_process: Option<bool>,
-    /// `canNotUseMemoryManagementFunctions`.
-    pub can_not_use_memory_management_functions: Option<bool>,
-    /// `canGetAndSetFMUstate`.
-    pub can_get_and_set_fmu_state: Option<bool>,
-    /// `canSerializeFMUstate`.
-    pub can_serialize_fmu_state: Option<bool>,
-    /// `providesDirectionalDerivative`.
-    pub provides_directional_derivative: Option<bool>,
+    /// The flags Co-Simulation shares with Model Exchange.
+    pub capabilities: Capabilities,
 }
 
 impl CoSimulation {
@@ -117,6 +113,15 @@ pub struct ModelExchange {
     pub needs_execution_tool: Option<bool>,
     /// `completedIntegratorStepNotNeeded`.
     pub completed_integrator_step_not_needed: Option<bool>,
+    /// The flags Model Exchange shares with Co-Simulation.
+    pub capabilities: Capabilities,
+}
+
+/// The capability flags FMI 2.0 gives both `ModelExchange` and `CoSimulation`: the last
+/// five attributes of either element, in schema order (FMI 2.0 §3.3.1, §4.3.1). As in
+/// those structs, `None` means "attribute not written" (false).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Capabilities {
     /// `canBeInstantiatedOnlyOncePerProcess`.
     pub can_be_instantiated_only_once_per_process: Option<bool>,
     /// `canNotUseMemoryManagementFunctions`.
@@ -146,6 +151,30 @@ impl Unit {
             name: name.into(),
             base_unit: Some(exponents),
         }
+    }
+
+    /// `name` = kg^kg · m^m · s^s · A^a · rad^rad (the base units of mechanics and
+    /// electrics; kelvin, mole and candela 0, factor 1, offset 0), e.g.
+    /// `Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0)`.
+    pub fn kg_m_s_a_rad(
+        name: impl Into<String>,
+        kg: i32,
+        m: i32,
+        s: i32,
+        a: i32,
+        rad: i32,
+    ) -> Self {
+        Self::si(
+            name,
+            BaseUnit {
+                kg,
+                m,
+                s,
+                a,
+                rad,
+                ..BaseUnit::default()
+            },
+        )
     }
 }
 
@@ -560,10 +589,16 @@ impl ScalarVariable {
     }
 
     /// Shorthand: causality parameter with variability tunable (settable before
-    /// initialization and between steps) — use [`Self::variability`] afterwards for fixed.
+    /// initialization and between steps); [`Self::fixed_parameter`] for fixed.
     pub fn parameter(self) -> Self {
         self.causality(Causality::Parameter)
             .variability(Variability::Tunable)
+    }
+
+    /// Shorthand: causality parameter with variability fixed (settable only until
+    /// fmi2ExitInitializationMode).
+    pub fn fixed_parameter(self) -> Self {
+        self.parameter().variability(Variability::Fixed)
     }
 
     /// Shorthand: the independent variable (time); Real, no start.

@@ -15,8 +15,8 @@ pub fn sample() -> ModelDescription {
     {
         let cs = b.co_simulation_mut();
         cs.can_handle_variable_communication_step_size = Some(true);
-        cs.can_get_and_set_fmu_state = Some(true);
-        cs.can_serialize_fmu_state = Some(true);
+        cs.capabilities.can_get_and_set_fmu_state = Some(true);
+        cs.capabilities.can_serialize_fmu_state = Some(true);
         cs.can_interpolate_inputs = Some(false);
         cs.max_output_derivative_order = Some(0);
     }
@@ -101,8 +101,7 @@ pub fn sample() -> ModelDescription {
     );
     b.add_variable(
         ScalarVariable::real("E", 5)
-            .parameter()
-            .variability(Variability::Fixed)
+            .fixed_parameter()
             .start(2.1e11)
             .min(1.0)
             .max(f64::INFINITY)
@@ -145,8 +144,7 @@ pub fn sample() -> ModelDescription {
     );
     b.add_variable(
         ScalarVariable::string("label", 0)
-            .parameter()
-            .variability(Variability::Fixed)
+            .fixed_parameter()
             .start_string("a\"b'c<d>&e"),
     );
     b.add_variable(
@@ -162,15 +160,26 @@ pub fn sample() -> ModelDescription {
             .variability(Variability::Constant)
             .start(299792458.0),
     );
-    b.output_dependencies(
+    b.dependencies(
+        StructureList::Outputs,
         w[0],
         vec![u[0], u[1], x],
         Some(vec![DependencyKind::Fixed; 3]),
     );
-    b.output_dependencies(w[1], vec![], None);
-    b.output_dependencies(n, vec![p], Some(vec![DependencyKind::Discrete]));
-    b.derivative_dependencies(dx, vec![x, u[2]], None);
-    b.initial_unknown_dependencies(w[0], vec![x, 6], Some(vec![DependencyKind::Dependent; 2]));
+    b.dependencies(StructureList::Outputs, w[1], vec![], None);
+    b.dependencies(
+        StructureList::Outputs,
+        n,
+        vec![p],
+        Some(vec![DependencyKind::Discrete]),
+    );
+    b.dependencies(StructureList::Derivatives, dx, vec![x, u[2]], None);
+    b.dependencies(
+        StructureList::InitialUnknowns,
+        w[0],
+        vec![x, 6],
+        Some(vec![DependencyKind::Dependent; 2]),
+    );
     b.build().expect("sample is valid")
 }
 

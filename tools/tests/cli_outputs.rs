@@ -6,6 +6,9 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+mod common;
+use common::smartbeam;
+
 /// Runs `smartbeam ARGS` in `cwd` under a file-size limit of 8 KiB.
 fn smartbeam_limited(args: &[&str], cwd: &Path) -> Output {
     Command::new("bash")
@@ -18,21 +21,8 @@ fn smartbeam_limited(args: &[&str], cwd: &Path) -> Output {
         .expect("run smartbeam")
 }
 
-fn smartbeam(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_smartbeam"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run smartbeam")
-}
-
 fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
+    smartbeam::output::entry_names(dir).unwrap()
 }
 
 fn stderr(o: &Output) -> String {

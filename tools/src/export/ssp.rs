@@ -43,7 +43,7 @@ use quick_xml::Writer;
 
 use super::ExportError;
 use crate::config::Config;
-use crate::output::{self, ScratchDir};
+use crate::output::ScratchDir;
 
 /// File name of the archive.
 pub const SSP_FILE: &str = "SmartBeamSystem.ssp";
@@ -123,36 +123,14 @@ fn model_description(fmu: &Path, bytes: &[u8]) -> Result<ModelDescription, Expor
 /// Writes the zip entries to `<out_dir>/SmartBeamSystem.ssp` atomically
 /// ([`crate::output`]).
 fn write_archive(out_dir: &Path, entries: &[(String, Vec<u8>)]) -> Result<PathBuf, ExportError> {
-    // Removed again if the archive cannot be written and the directory stays empty.
-    let _out_dir = output::OutputDir::create(out_dir)?;
-    let target = out_dir.join(SSP_FILE);
-    let mut zip_error = None;
-    let written = output::write_atomic_with(&target, |w| {
-        let mut fail = |e: zip::result::ZipError| {
-            let io = std::io::Error::other(e.to_string());
-            zip_error = Some(e);
-            io
-        };
-        let mut zip = zip::ZipWriter::new(w);
-        let opts = zip::write::SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
-            .unix_permissions(0o644);
-        zip.add_directory("resources/", opts).map_err(&mut fail)?;
+    super::write_zip_archive(out_dir, SSP_FILE, |zip, opts| {
+        zip.add_directory("resources/", opts)?;
         for (name, bytes) in entries {
-            zip.start_file(name.as_str(), opts).map_err(&mut fail)?;
+            zip.start_file(name.as_str(), opts)?;
             zip.write_all(bytes)?;
         }
-        zip.finish().map_err(&mut fail)?;
         Ok(())
-    });
-    match (written, zip_error) {
-        (Ok(()), _) => Ok(target),
-        (Err(_), Some(e)) => Err(ExportError::Zip {
-            path: target.display().to_string(),
-            message: e.to_string(),
-        }),
-        (Err(e), None) => Err(e.into()),
-    }
+    })
 }
 
 /// A connector: name, kind, SSP type element and unit.
@@ -566,31 +544,17 @@ mod tests {
             fmi_version: "2.0".into(),
             model_name: name.into(),
             guid: "{0}".into(),
-            description: None,
-            author: None,
-            version: None,
-            copyright: None,
-            license: None,
-            generation_tool: None,
-            generation_date_and_time: None,
-            variable_naming_convention: None,
-            number_of_event_indicators: None,
-            model_exchange: None,
             co_simulation: Some(CoSimulation {
                 model_identifier: name.into(),
                 ..Default::default()
             }),
             unit_definitions: units,
-            type_definitions: vec![],
-            log_categories: vec![],
-            default_experiment: None,
             model_variables: vars,
-            model_structure: Default::default(),
+            ..Default::default()
         }
     }
 
     fn pair(n_w: usize, n_y: usize) -> (ModelDescription, ModelDescription) {
-        use modeldescription::BaseUnit;
         let mut pv = vec![
             var("E", Causality::Parameter, Some("Pa"), Some(1.5e11)),
             var("p_wind", Causality::Input, Some("Pa"), Some(0.0)),
@@ -613,51 +577,12 @@ mod tests {
                 Some(0.0),
             ));
         }
-        let u = |n: &str, b: BaseUnit| Unit::si(n, b);
         let units = vec![
-            u(
-                "Pa",
-                BaseUnit {
-                    kg: 1,
-                    m: -1,
-                    s: -2,
-                    ..Default::default()
-                },
-            ),
-            u(
-                "m/s2",
-                BaseUnit {
-                    m: 1,
-                    s: -2,
-                    ..Default::default()
-                },
-            ),
-            u(
-                "V",
-                BaseUnit {
-                    kg: 1,
-                    m: 2,
-                    s: -3,
-                    a: -1,
-                    ..Default::default()
-                },
-            ),
-            u(
-                "N",
-                BaseUnit {
-                    kg: 1,
-                    m: 1,
-                    s: -2,
-                    ..Default::default()
-                },
-            ),
-            u(
-                "m",
-                BaseUnit {
-                    m: 1,
-                    ..Default::default()
-                },
-            ),
+            Unit::kg_m_s_a_rad("Pa", 1, -1, -2, 0, 0),
+            Unit::kg_m_s_a_rad("m/s2", 0, 1, -2, 0, 0),
+            Unit::kg_m_s_a_rad("V", 1, 2, -3, -1, 0),
+            Unit::kg_m_s_a_rad("N", 1, 1, -2, 0, 0),
+            Unit::kg_m_s_a_rad("m", 0, 1, 0, 0, 0),
         ];
         (
             md("SmartBeamPlant", pv, units.clone()),
@@ -720,11 +645,8 @@ mod tests {
         let dir = ScratchDir::new("ssp-test").unwrap();
         let p = write_archive(dir.path(), &[("a.txt".into(), b"x".to_vec())]).unwrap();
         assert_eq!(p, dir.path().join(SSP_FILE));
-        let names: Vec<_> = std::fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, vec![std::ffi::OsString::from(SSP_FILE)]);
+        let names = crate::output::entry_names(dir.path()).unwrap();
+        assert_eq!(names, [SSP_FILE]);
         // A failure half-way (a duplicate entry) leaves neither target nor temporary
         // file, nor the output directory it had to create.
         let sub = dir.path().join("sub");
