@@ -277,31 +277,39 @@ pub fn report_rows(c: &RobustComparison) -> Vec<(String, String)> {
         ),
     ));
     for k in &c.controllers {
-        rows.push((
-            format!("{}: order, RP mu upper bound", k.name),
-            format!("{}, {:.4}", k.order, k.rp_mu_upper),
-        ));
-        rows.push((
-            format!("{}: tip peak nominal / worst beam [m]", k.name),
-            format!(
-                "{:.4e} ({:.1} % less) / {:.4e} ({:.1} % less)",
-                k.nominal_tip_peak,
-                100.0 * (1.0 - k.nominal_tip_peak / c.open_nominal_tip_peak),
-                k.worst_tip_peak,
-                100.0 * (1.0 - k.worst_tip_peak / c.open_worst_tip_peak)
+        let less = |peak: f64, open: f64| 100.0 * (1.0 - peak / open);
+        let per_controller = [
+            (
+                "order, RP mu upper bound",
+                format!("{}, {:.4}", k.order, k.rp_mu_upper),
             ),
-        ));
-        rows.push((
-            format!("{}: tip RMS nominal / worst beam [m]", k.name),
-            format!("{:.4e} / {:.4e}", k.nominal_tip_rms, k.worst_tip_rms),
-        ));
-        rows.push((
-            format!("{}: peak voltage nominal / worst beam [V]", k.name),
-            format!(
-                "{:.1} / {:.1} (limit {})",
-                k.nominal_peak_voltage, k.worst_peak_voltage, c.u_max
+            (
+                "tip peak nominal / worst beam [m]",
+                format!(
+                    "{:.4e} ({:.1} % less) / {:.4e} ({:.1} % less)",
+                    k.nominal_tip_peak,
+                    less(k.nominal_tip_peak, c.open_nominal_tip_peak),
+                    k.worst_tip_peak,
+                    less(k.worst_tip_peak, c.open_worst_tip_peak)
+                ),
             ),
-        ));
+            (
+                "tip RMS nominal / worst beam [m]",
+                format!("{:.4e} / {:.4e}", k.nominal_tip_rms, k.worst_tip_rms),
+            ),
+            (
+                "peak voltage nominal / worst beam [V]",
+                format!(
+                    "{:.1} / {:.1} (limit {})",
+                    k.nominal_peak_voltage, k.worst_peak_voltage, c.u_max
+                ),
+            ),
+        ];
+        rows.extend(
+            per_controller
+                .into_iter()
+                .map(|(what, value)| (format!("{}: {what}", k.name), value)),
+        );
     }
     rows.push((
         "D-K controller before truncation: order, RP mu upper bound".to_string(),

@@ -182,21 +182,12 @@ seed = 1
 
 # Each entry: parameter = p0 (1 + delta * relative), |delta| <= 1, a repeated
 # real scalar block. parameter: youngs_modulus | density | damping | d31.
-[[uncertainty.parameters]]
-parameter = "youngs_modulus"
-relative = 0.25
-
-[[uncertainty.parameters]]
-parameter = "density"
-relative = 0.25
-
-[[uncertainty.parameters]]
-parameter = "damping"
-relative = 0.25
-
-[[uncertainty.parameters]]
-parameter = "d31"
-relative = 0.25
+parameters = [
+  { parameter = "youngs_modulus", relative = 0.25 },
+  { parameter = "density", relative = 0.25 },
+  { parameter = "damping", relative = 0.25 },
+  { parameter = "d31", relative = 0.25 },
+]
 
 # Unmodelled dynamics: a full complex block with weight
 # W(s) = (hf_gain s/wc + dc_gain)/(s/wc + 1) per channel, wc = 2 pi crossover_hz.
