@@ -693,3 +693,116 @@ fn sweep_results_do_not_depend_on_the_thread_count() {
         assert_eq!(one.lower, other.lower, "{threads} threads");
     }
 }
+
+/// Nelder–Mead minimisation of `f` from `x0` (simplex edge `step`), restarted
+/// from its own best point until a restart no longer improves by 1e-13: a
+/// derivative-free method, independent of the upper bound's smoothed L-BFGS.
+fn nelder_mead(f: &dyn Fn(&[f64]) -> f64, x0: &[f64], step: f64) -> (Vec<f64>, f64) {
+    let n = x0.len();
+    let mut best = (x0.to_vec(), f(x0));
+    loop {
+        let mut simplex: Vec<(Vec<f64>, f64)> = (0..=n)
+            .map(|i| {
+                let mut x = best.0.clone();
+                if i > 0 {
+                    x[i - 1] += step;
+                }
+                let v = f(&x);
+                (x, v)
+            })
+            .collect();
+        for _ in 0..4000 {
+            simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+            if simplex[n].1 - simplex[0].1 <= 1e-15 * simplex[0].1.abs() {
+                break;
+            }
+            let centroid: Vec<f64> = (0..n)
+                .map(|j| simplex[..n].iter().map(|p| p.0[j]).sum::<f64>() / n as f64)
+                .collect();
+            let along = |t: f64| -> Vec<f64> {
+                (0..n)
+                    .map(|j| centroid[j] + t * (simplex[n].0[j] - centroid[j]))
+                    .collect()
+            };
+            let xr = along(-1.0);
+            let fr = f(&xr);
+            if fr < simplex[0].1 {
+                let xe = along(-2.0);
+                let fe = f(&xe);
+                simplex[n] = if fe < fr { (xe, fe) } else { (xr, fr) };
+            } else if fr < simplex[n - 1].1 {
+                simplex[n] = (xr, fr);
+            } else {
+                let xc = along(0.5);
+                let fc = f(&xc);
+                if fc < simplex[n].1 {
+                    simplex[n] = (xc, fc);
+                } else {
+                    let x0 = simplex[0].0.clone();
+                    for p in simplex.iter_mut().skip(1) {
+                        p.0 = (0..n).map(|j| 0.5 * (x0[j] + p.0[j])).collect();
+                        p.1 = f(&p.0);
+                    }
+                }
+            }
+        }
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let improved = simplex[0].1 < best.1 * (1.0 - 1e-13);
+        best = simplex.swap_remove(0);
+        if !improved {
+            return best;
+        }
+    }
+}
+
+/// Purely complex structures with a repeated complex scalar, where the
+/// D-scaled bound need not equal μ: it is the optimum of the LMI
+/// `M* X M ≤ β² X` over the structure's commutant (`X = D*D`, any Hermitian
+/// positive definite `X₁` on the repeated scalar, `x I` on the full blocks),
+/// a quasi-convex generalized-eigenvalue problem. The reference solves it
+/// independently: `X = L L*` with `L` lower triangular (log-diagonal),
+/// `β = σ̄(L* M L⁻*)`, minimised by Nelder–Mead. Every `L` gives a valid
+/// bound, so the reference is an upper bound too and the two must agree: the
+/// library's value is the exact bound of its own certificate, hence ≥ the
+/// LMI optimum (the 1e-7 allows the reference's own convergence), and its
+/// last smoothing stage (τ = 1e-3·λ_max) leaves it within τ·log n of the
+/// optimum in β², ≤ REL in β.
+#[test]
+fn repeated_complex_scalar_bound_matches_an_independent_lmi_solution() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let s = BlockStructure::new(vec![
+        Block::RepeatedComplex { size: 2 },
+        Block::Full { z_dim: 1, w_dim: 1 },
+        Block::Full { z_dim: 1, w_dim: 1 },
+    ])
+    .unwrap();
+    for trial in 0..4 {
+        let m = randc(&mut rng, 4, 4);
+        // x = (ln l11, ln l22, Re l21, Im l21, ln d2); the last full block has d = 1
+        let bound = |x: &[f64]| -> f64 {
+            let mut l = CMatrix::zeros(4, 4);
+            l[(0, 0)] = Complex64::new(x[0].exp(), 0.0);
+            l[(1, 1)] = Complex64::new(x[1].exp(), 0.0);
+            l[(1, 0)] = Complex64::new(x[2], x[3]);
+            l[(2, 2)] = Complex64::new(x[4].exp(), 0.0);
+            l[(3, 3)] = Complex64::new(1.0, 0.0);
+            let d = l.adjoint();
+            let dinv = d.clone().try_inverse().unwrap();
+            sigma_max(&(&d * &m * dinv))
+        };
+        let (_, reference) = nelder_mead(&bound, &[0.0; 5], 0.5);
+        let ours = lti::mu::mu_upper(&m, &s, &MuOptions::default(), None)
+            .unwrap()
+            .value;
+        assert!(
+            ours >= reference * (1.0 - 1e-7),
+            "trial {trial}: bound {ours} below the LMI optimum {reference}"
+        );
+        assert!(
+            ours <= reference * (1.0 + REL),
+            "trial {trial}: bound {ours} vs LMI optimum {reference}"
+        );
+        // and the scaled bound is strictly better than no scaling at all
+        assert!(ours <= sigma_max(&m) * (1.0 + 1e-12));
+    }
+}
