@@ -4,10 +4,11 @@
 //! computed. The grid is cut into [`MuOptions::segments`] contiguous runs,
 //! solved in parallel; the cut does not follow the thread count, because a
 //! warm start's result depends on where its run began, and the bounds must
-//! not change with the machine. Along a run each frequency's upper-bound search starts from the previous
-//! frequency's scalings (the optimal scalings are continuous in ω away from
-//! the few frequencies where the active constraints change), which leaves
-//! it only the last smoothing stages to do. Near the peak of the upper bound
+//! not change with the machine. Along a run each frequency's upper-bound
+//! search starts from the previous frequency's scalings (the optimal
+//! scalings are continuous in ω away from the few frequencies where the
+//! active constraints change), which leaves it only the last smoothing
+//! stages to do. Near the peak of the upper bound
 //! a cold start is also run and the better certificate kept, so a warm
 //! start dragged across a sharp real-μ peak cannot inflate the number that
 //! gets reported.
@@ -126,8 +127,7 @@ pub fn mu_sweep(
     ctl: &SweepControl<'_>,
 ) -> Result<MuSweep, MuError> {
     check_grid(omega)?;
-    let responses = freq_responses(sys, omega)?;
-    sweep_with(omega, &|i| Ok(responses[i].clone()), s, opts, ctl)
+    mu_sweep_responses(&freq_responses(sys, omega)?, omega, s, opts, ctl)
 }
 
 /// μ bounds of given matrices `responses[i] = M(jω_i)`.
