@@ -17,6 +17,7 @@ use lti::mu::{MuOptions, SweepControl};
 use smartbeam::config::Config;
 use smartbeam::design::GeneralizedPlant;
 use smartbeam::robust::analysis::{analysis_mu_options, analyze, grid_hz, sample_check};
+use smartbeam::robust::dk::DStep;
 use smartbeam::robust::lft::{build, close_uncertainty, parameter_delta, perturbed_beam_config};
 use smartbeam::robust::{dk_iteration, DkOptions};
 
@@ -173,6 +174,8 @@ fn dk_iteration_improves_on_the_hinf_controller() {
                 .collect(),
             gamma_tol: 1e-3,
             mu: mu.clone(),
+            d_step: DStep::Complex,
+            g_fit_order: 1,
         },
         &smartbeam::robust::Silent,
         &std::sync::atomic::AtomicBool::new(false),
@@ -265,6 +268,8 @@ fn cancellation_stops_analysis_and_dk() {
             .collect(),
         gamma_tol: 1e-3,
         mu: opts,
+        d_step: DStep::Complex,
+        g_fit_order: 1,
     };
     for keep_best in [false, true] {
         let e = dk_iteration(
@@ -339,7 +344,10 @@ fn fitted_scaled_loop_matches_the_scaled_plant_interconnection() {
         .iter()
         .map(|&w| freq_response(&n, w).unwrap())
         .collect();
-    let pointwise = scaled_sigma(&up, &ds, &resp, &omega);
+    // no G: the complex D step's scaled loop, whatever the level
+    let no_g: Vec<Vec<Option<smartbeam::robust::gscale::GFit>>> =
+        ds.iter().map(|d| vec![None; d.len()]).collect();
+    let pointwise = scaled_sigma(&up, (&ds, &no_g), 1.0, &resp, &omega);
     let scaled = scaled_plant(&up, &ds)
         .unwrap()
         .lft(&k, up.nu, up.ny)
@@ -355,4 +363,107 @@ fn fitted_scaled_loop_matches_the_scaled_plant_interconnection() {
             pointwise[i]
         );
     }
+}
+
+/// The mixed D,G-K step's scaled plant is what its formula says: closed with
+/// a controller, `σ̄(F_l(P_DG, K)(jω))` equals
+/// `σ̄((D N D⁻¹/β − jG)(I + G²)^{-1/2})` computed pointwise from the closed
+/// loop `N` and the fits' values (two independent routes: state-space
+/// interconnection of the realized `[g_h; T]` versus complex arithmetic on
+/// `g(ω)`). Arbitrary smooth D fits and one G bump of varying sign per real
+/// channel.
+#[test]
+fn mixed_scaled_plant_matches_the_pointwise_scaling() {
+    use smartbeam::robust::dk::{scaled_plant_mixed, scaled_sigma, ChannelG, ChannelScalings};
+    use smartbeam::robust::fit::fit_magnitude;
+    use smartbeam::robust::gscale::GFit;
+    let cfg = Config::default();
+    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
+    let k = smartbeam::robust::workflow::hinf_controller(&cfg.beam, &cfg.control).unwrap();
+    let omega = lti::freqresp::log_grid(2.0, 2e4, 25);
+    let mut seed = 0u32;
+    let mut next = || {
+        seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+        (seed >> 8) as f64 / (1u32 << 24) as f64
+    };
+    let (mut ds, mut gs): (ChannelScalings, ChannelG) = (vec![], vec![]);
+    for b in &up.blocks {
+        let n = b.block.z_dim();
+        let (mut d, mut g) = (vec![], vec![]);
+        for c in 0..n {
+            let (lo, hi) = (0.2 + next(), 10f64.powf(3.0 * next()));
+            let mag: Vec<f64> = omega
+                .iter()
+                .map(|w| lo * ((w * w + hi * hi) / (w * w + 100.0)).sqrt())
+                .collect();
+            d.push(fit_magnitude(&omega, &mag, 1).system);
+            g.push((c % 3 != 2).then(|| GFit {
+                poles: vec![10f64.powf(1.0 + 2.5 * next())],
+                coeffs: vec![2.0 * next() - 1.0],
+            }));
+        }
+        ds.push(d);
+        gs.push(g);
+    }
+    let beta = 0.8;
+    let n = smartbeam::robust::analysis::closed_loop(&up, &k).unwrap();
+    let resp = lti::mu::freq_responses(&n, &omega).unwrap();
+    let want = scaled_sigma(&up, (&ds, &gs), beta, &resp, &omega);
+    let pdg = scaled_plant_mixed(&up, (&ds, &gs), beta).unwrap();
+    let loop_dg = pdg.lft(&k, up.nu, up.ny).unwrap();
+    let got = lti::mu::freq_responses(&loop_dg, &omega).unwrap();
+    for ((w, g), s) in omega.iter().zip(&got).zip(&want) {
+        let sv = beta * lti::mu::sigma_max(g);
+        // both routes are backward stable on matrices of norm O(10): the
+        // difference is round-off amplified by the D fits' range (≤ 1e4)
+        assert!((sv / s - 1.0).abs() < 1e-9, "{w} rad/s: {sv} vs {s}");
+    }
+}
+
+/// One mixed D,G-K step from the H∞ controller (coarse grid). The old
+/// controller is feasible for the K-step's scaled plant, so the K-step's
+/// β₀·γ is at most the old loop's fitted scaled peak (up to the off-grid
+/// excess and the γ tolerance), the G filters add states, and the run keeps
+/// the best controller. Whether the step lowers μ depends on the fits: on
+/// this grid it does not (0.933 → 0.955), on the CLI grid it does
+/// (1.29 → 0.94); the README and the closing note of issue 15 give the
+/// measured comparison with the complex D-K iteration.
+#[test]
+fn mixed_dg_k_step_is_bounded_by_its_fitted_start() {
+    let cfg = Config::default();
+    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
+    let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
+    let k = smartbeam::robust::workflow::hinf_controller(&cfg.beam, &cfg.control).unwrap();
+    let (grid, mu) = coarse(&cfg, &beam);
+    let dk = dk_iteration(
+        &up,
+        &k,
+        &DkOptions {
+            max_iterations: 1,
+            fit_order: 1,
+            min_improvement: 0.01,
+            omega: grid
+                .iter()
+                .map(|f| 2.0 * std::f64::consts::PI * f)
+                .collect(),
+            gamma_tol: 1e-3,
+            mu: mu.clone(),
+            d_step: DStep::Mixed,
+            g_fit_order: 1,
+        },
+        &smartbeam::robust::Silent,
+        &std::sync::atomic::AtomicBool::new(false),
+        false,
+    )
+    .unwrap()
+    .result;
+    let (it0, it1) = (&dk.iterations[0], &dk.iterations[1]);
+    eprintln!("{it0:?}\n{it1:?}");
+    assert!(it1.gamma <= it1.fit_scaled_peak * 1.05, "{it1:?}");
+    // the fitted G filters add 2 states per real channel with a G
+    assert!(it1.controller_order > it0.controller_order);
+    assert_eq!(dk.mu_peak, it0.mu_peak.min(it1.mu_peak));
+    // the kept controller is iteration 0 or 1, and its μ is what was measured
+    let kept = &dk.iterations[dk.best];
+    assert_eq!(kept.mu_peak, dk.mu_peak);
 }

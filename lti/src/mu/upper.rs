@@ -98,17 +98,14 @@ impl Scalings {
             .collect()
     }
 
-    /// The real diagonal `G'ᵢ[j,j]` of each block divided by the performance
-    /// block's `d²` (the normalisation of [`Scalings::channel_magnitudes`]).
+    /// The real diagonal `G'ᵢ[j,j]` of each block (zero on non-real blocks).
+    /// `G'` pairs with `A = D M D⁻¹`, which a common factor of `D` leaves
+    /// unchanged, so it needs no normalisation; at a level β ≥ the bound,
+    /// Young's `G = G'/β` certifies `μ ≤ β` with the same `D`.
     pub fn channel_g(&self) -> Vec<Vec<f64>> {
-        let last = self.d.last().map(|d| d[(0, 0)].norm()).unwrap_or(1.0);
         self.g
             .iter()
-            .map(|g| {
-                (0..g.nrows())
-                    .map(|j| g[(j, j)].re / (last * last))
-                    .collect()
-            })
+            .map(|g| (0..g.nrows()).map(|j| g[(j, j)].re).collect())
             .collect()
     }
 }

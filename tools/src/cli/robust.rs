@@ -244,13 +244,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if let Some(r) = &dk.report {
             println!("{}", report_line("D-K", r));
             println!(
-                "{:<10} D-K objective (complex mu, diagonal D) peak {:.4}; mixed real/complex RP mu <= {:.4} of the same loop ({:.2}x less conservative)",
+                "{:<10} D-K objective ({}) peak {:.4}; mixed real/complex RP mu <= {:.4} of the same loop ({:.2}x less conservative)",
                 "",
+                match cfg.uncertainty.dk.d_step {
+                    crate::robust::dk::DStep::Complex => "complex mu, diagonal D",
+                    crate::robust::dk::DStep::Mixed => "mixed mu, diagonal D and G",
+                },
                 dk.result.mu_peak,
                 r.rp.peak_upper,
                 dk.result.mu_peak / r.rp.peak_upper
             );
-            extra["complex_mu_peak"] = dk.result.mu_peak.into();
+            // the D-K objective: complex or per-channel mixed μ (`d_step`)
+            extra["objective_mu_peak"] = dk.result.mu_peak.into();
+            extra["d_step"] = serde_json::to_value(cfg.uncertainty.dk.d_step)?;
             write(args.out.join("mu_dk.csv"), &r.to_csv())?;
             extra["mu_rp_upper"] = r.rp.peak_upper.into();
             extra["mu_rs_upper"] = r.rs.peak_upper.into();
@@ -289,7 +295,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
         .map_err(anyhow::Error::from)
         .and_then(|f| save_controller_file(&f, &args.out.join("controller_dk.json")))?;
-        summary["dk"] = serde_json::json!({"iterations": dk.result.iterations, "best": dk.result.best, "complex_mu_peak": dk.result.mu_peak, "report": dk.report, "samples": dk.samples, "interrupted": dk.interrupted});
+        summary["dk"] = serde_json::json!({"iterations": dk.result.iterations, "best": dk.result.best, "objective_mu_peak": dk.result.mu_peak, "d_step": cfg.uncertainty.dk.d_step, "report": dk.report, "samples": dk.samples, "interrupted": dk.interrupted});
         if dk.interrupted {
             write(
                 args.out.join("robust_summary.json"),

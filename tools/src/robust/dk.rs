@@ -29,6 +29,7 @@ use serde::Serialize;
 
 use super::analysis::{closed_loop, nominal_norm};
 use super::fit::{fit_magnitude_weighted, inverse};
+use super::gscale::{self, GFit};
 use super::lft::UncertainPlant;
 use super::RobustError;
 
@@ -47,6 +48,26 @@ pub struct DkOptions {
     pub gamma_tol: f64,
     /// μ options of the D-step.
     pub mu: MuOptions,
+    /// Which μ upper bound the D-step fits: complex (D only) or mixed (D and,
+    /// on the real channels, G).
+    pub d_step: DStep,
+    /// Largest number of bumps in each channel's G fit ([`DStep::Mixed`]).
+    pub g_fit_order: usize,
+}
+
+/// The μ upper bound a D-step computes and fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DStep {
+    /// Real blocks treated as complex, real diagonal D per channel
+    /// ([`UpperScalings::Diagonal`]): the classical D-K iteration.
+    #[default]
+    Complex,
+    /// Mixed real/complex bound with real diagonal D and, on the channels of
+    /// the real blocks, real diagonal G ([`UpperScalings::DiagonalMixed`]):
+    /// the D,G-K iteration. Each K-step certifies `μ < β₀` (β₀ the D-step's
+    /// μ peak) when its scaled γ is below 1; see [`super::gscale`].
+    Mixed,
 }
 
 /// One iteration's numbers.
@@ -56,9 +77,12 @@ pub struct DkIteration {
     pub iteration: usize,
     /// γ of the K-step on the scaled plant (for iteration 0: the γ the
     /// starting controller achieves on the unscaled nominal plant, ‖F_l(P, K₀)‖∞).
+    /// In a mixed step it is β₀·γ_K, β₀ the level of [`scaled_plant_mixed`]:
+    /// below β₀ it certifies μ < β₀; with G = 0 it is the complex γ.
     pub gamma: f64,
-    /// Peak of the complex diagonal-D μ upper bound of the closed loop (the
-    /// D-K objective; the mixed real/complex μ of the result is reported by
+    /// Peak of the D-step's μ upper bound of the closed loop (the D-K
+    /// objective: complex with diagonal D, or mixed with diagonal D and G, by
+    /// [`DkOptions::d_step`]; the full mixed μ of the result is reported by
     /// the analysis).
     pub mu_peak: f64,
     /// Controller order.
@@ -104,13 +128,19 @@ pub struct DkResult {
 }
 
 fn identity(k: usize) -> StateSpace {
+    static_gain(DMatrix::identity(k, k))
+}
+
+/// The static system `y = k u`.
+fn static_gain(k: DMatrix<f64>) -> StateSpace {
+    let (p, m) = k.shape();
     StateSpace::new(
         DMatrix::zeros(0, 0),
-        DMatrix::zeros(0, k),
-        DMatrix::zeros(k, 0),
-        DMatrix::identity(k, k),
+        DMatrix::zeros(0, m),
+        DMatrix::zeros(p, 0),
+        k,
     )
-    .unwrap()
+    .expect("consistent shapes")
 }
 
 /// One fitted scaling per channel of each uncertainty block: `ds[i][c]` for
@@ -208,36 +238,48 @@ fn fit_channels(
     (ds, err)
 }
 
-/// `σ̄(D(jω) N(jω) D(jω)⁻¹)` at every grid point for fitted scalings `ds`
-/// (the performance block unscaled): with the controller that produced `N`,
-/// this is the scaled closed loop the K-step starts from, so its peak bounds
-/// the K-step's γ from above (up to the synthesis tolerance).
+/// The G fits of a mixed D-step: per block, per channel, the fitted odd
+/// `g(ω)` of Young's form at the D-step's level β₀ (`None`: no G there, as on
+/// full blocks and on real channels whose G is negligible).
+pub type ChannelG = Vec<Vec<Option<GFit>>>;
+
+/// `β·σ̄((D N D⁻¹/β − jG)(I + G²)^{-1/2})` at every grid point for fitted
+/// scalings `ds`, `gs` at level `beta` (the performance block unscaled; for
+/// `G = 0` this is `σ̄(D N D⁻¹)` whatever β). With the controller that
+/// produced `N`, this is the scaled closed loop the K-step starts from, so
+/// its peak bounds the K-step's `β·γ` from above (up to the synthesis
+/// tolerance).
 pub fn scaled_sigma(
     up: &UncertainPlant,
-    ds: &ChannelScalings,
+    (ds, gs): (&ChannelScalings, &ChannelG),
+    beta: f64,
     responses: &[lti::mu::CMatrix],
     omega: &[f64],
 ) -> Vec<f64> {
     use rayon::prelude::*;
+    let nan = num_complex::Complex64::new(f64::NAN, 0.0);
     omega
         .par_iter()
         .zip(responses)
         .map(|(&w, n)| {
             let mut dz = Vec::with_capacity(n.nrows());
             let mut dw = Vec::with_capacity(n.ncols());
-            for (b, d) in up.blocks.iter().zip(ds) {
+            let mut g = Vec::with_capacity(n.ncols());
+            for ((b, d), gb) in up.blocks.iter().zip(ds).zip(gs) {
                 let at = |sys: &StateSpace| lti::mu::freq_response(sys, w).map(|m| m[(0, 0)]);
                 match b.block {
                     Block::Full { z_dim, w_dim } => {
-                        let v = at(&d[0]).unwrap_or(num_complex::Complex64::new(f64::NAN, 0.0));
+                        let v = at(&d[0]).unwrap_or(nan);
                         dz.extend(std::iter::repeat_n(v, z_dim));
                         dw.extend(std::iter::repeat_n(v, w_dim));
+                        g.extend(std::iter::repeat_n(None, w_dim));
                     }
                     _ => {
-                        for dc in d {
-                            let v = at(dc).unwrap_or(num_complex::Complex64::new(f64::NAN, 0.0));
+                        for (dc, gc) in d.iter().zip(gb) {
+                            let v = at(dc).unwrap_or(nan);
                             dz.push(v);
                             dw.push(v);
+                            g.push(gc.as_ref().map(|f| f.value(w)));
                         }
                     }
                 }
@@ -245,19 +287,129 @@ pub fn scaled_sigma(
             let one = num_complex::Complex64::new(1.0, 0.0);
             dz.resize(n.nrows(), one);
             dw.resize(n.ncols(), one);
-            let a =
-                lti::mu::CMatrix::from_fn(n.nrows(), n.ncols(), |i, j| dz[i] * n[(i, j)] / dw[j]);
-            lti::mu::sigma_max(&a)
+            g.resize(n.ncols(), None);
+            let mut a = lti::mu::CMatrix::from_fn(n.nrows(), n.ncols(), |i, j| {
+                dz[i] * n[(i, j)] / dw[j] / beta
+            });
+            for (c, gc) in g.iter().enumerate() {
+                if let Some(gv) = gc {
+                    a[(c, c)] -= num_complex::Complex64::new(0.0, *gv);
+                    let v = 1.0 / (1.0 + gv * gv).sqrt();
+                    for i in 0..a.nrows() {
+                        a[(i, c)] *= v;
+                    }
+                }
+            }
+            beta * lti::mu::sigma_max(&a)
         })
         .collect()
 }
 
-/// The D fits of one D-step and what they promise.
-struct DStep {
+/// The scaled plant of a mixed D,G step at level `beta`:
+///
+/// ```text
+/// P_DG = diag(D_z(s)/β, I_z/β, I_y) · P_Δ · diag(D_w(s)⁻¹ G_h(s), I_w, I_u) − T(s)
+/// ```
+///
+/// with `G_h`, `T` the per-channel `[g_h; T]` of [`GFit::realize`] (`T` from
+/// a real channel's w to its own z; 1 and 0 on channels without G). Its H∞
+/// norm with a controller K is `sup_ω σ̄((D N D⁻¹/β − jG)(I + G²)^{-1/2})`.
+pub fn scaled_plant_mixed(
+    up: &UncertainPlant,
+    (ds, gs): (&ChannelScalings, &ChannelG),
+    beta: f64,
+) -> Result<StateSpace, RobustError> {
+    let nwd = up.nwd();
+    // left: D_z/β on z_Δ, 1/β on z, 1 on y
+    let mut left = identity(0);
+    // right: per w_Δ channel a SISO-in, 2-out [d⁻¹ g_h; −T] (or [d⁻¹; 0])
+    let mut right = identity(0);
+    for ((b, d), gb) in up.blocks.iter().zip(ds).zip(gs) {
+        let chans: Vec<(&StateSpace, Option<&GFit>)> = match b.block {
+            Block::Full { z_dim, w_dim } => {
+                for _ in 0..z_dim {
+                    left = left.append(&d[0]);
+                }
+                std::iter::repeat_n((&d[0], None), w_dim).collect()
+            }
+            _ => {
+                for dc in d {
+                    left = left.append(dc);
+                }
+                d.iter().zip(gb).map(|(dc, g)| (dc, g.as_ref())).collect()
+            }
+        };
+        for (dc, g) in chans {
+            let inv = inverse(dc);
+            let col = match g {
+                // [d⁻¹; 0]
+                None => inv.series(&static_gain(DMatrix::from_column_slice(2, 1, &[1.0, 0.0])))?,
+                // [d⁻¹ g_h; −T]
+                Some(f) => f
+                    .realize()?
+                    .series(&inv.append(&static_gain(DMatrix::from_element(1, 1, -1.0))))?,
+            };
+            right = right.append(&col);
+        }
+    }
+    let left = left
+        .append(&identity(up.nz))
+        .series(&static_gain(
+            DMatrix::identity(nwd + up.nz, nwd + up.nz) / beta,
+        ))?
+        .append(&identity(up.ny));
+    // right's outputs alternate (plant input, t) per w_Δ channel: sort them
+    let perm = DMatrix::from_fn(2 * nwd, 2 * nwd, |i, j| {
+        let src = if i < nwd { 2 * i } else { 2 * (i - nwd) + 1 };
+        if j == src {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let right = right.series(&static_gain(perm))?;
+    // inputs [w̃_Δ; w; u] → [P's w_Δ; t; w; u]: reorder to [P inputs; t]
+    let nin = up.nw + up.nu;
+    let right = right.append(&identity(nin));
+    let order = DMatrix::from_fn(2 * nwd + nin, 2 * nwd + nin, |i, j| {
+        // output i of the reordered = input j of the unordered:
+        // unordered = [Pw_Δ (nwd); t (nwd); w,u (nin)], wanted [Pw_Δ; w,u; t]
+        let src = if i < nwd {
+            i
+        } else if i < nwd + nin {
+            2 * nwd + (i - nwd)
+        } else {
+            nwd + (i - nwd - nin)
+        };
+        if j == src {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let right = right.series(&static_gain(order))?;
+    // [scaled P outputs; t] → scaled P outputs with t added to z_Δ
+    let nout = nwd + up.nz + up.ny;
+    let sum = DMatrix::from_fn(nout, nout + nwd, |i, j| {
+        if i == j || (i < nwd && j == nout + i) {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let body = up.system.series(&left)?.append(&identity(nwd));
+    Ok(right.series(&body)?.series(&static_gain(sum))?)
+}
+
+/// The fits of one D-step and what they promise.
+struct Fits {
     scalings: ChannelScalings,
-    /// Largest log error of the fits, weighted by μ(ω)/μ_peak.
+    /// G fits (all `None` in a complex D-step).
+    g: ChannelG,
+    /// Largest log error of the D fits, weighted by μ(ω)/μ_peak.
     log_error: f64,
-    /// Peak over the grid of the current loop scaled by the fits.
+    /// Peak over the grid of the current loop scaled by the fits
+    /// ([`scaled_sigma`]).
     scaled_peak: f64,
     /// Reweighting passes used.
     passes: usize,
@@ -270,33 +422,65 @@ const FIT_SLACK: f64 = 0.05;
 /// Reweighting passes of a D-step.
 const FIT_PASSES: usize = 6;
 
-/// D-step: fits every channel's scaling magnitude, weighted by μ(ω)/μ_peak,
-/// then checks the fitted scaled loop `σ̄(D N D⁻¹)` over the grid and, where
-/// it exceeds the μ peak by more than [`FIT_SLACK`], multiplies the weight
-/// of those frequencies by 10 and fits again (at most [`FIT_PASSES`]
-/// passes; the fits with the lowest scaled peak are kept). A misfit where μ
-/// is small is harmless until it lifts the scaled loop above the μ peak:
-/// that is what the K-step's γ sees.
+/// Candidate G-bump centres: 3 per decade over the μ grid `omega`.
+fn g_candidates(omega: &[f64]) -> Vec<f64> {
+    let (lo, hi) = omega
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
+    let n = ((hi / lo).log10() * 3.0).ceil().max(1.0) as usize + 1;
+    lti::freqresp::log_grid(lo, hi, n)
+}
+
+/// D-step: fits every channel's scaling magnitude (and in a mixed step its
+/// G), weighted by μ(ω)/μ_peak, then checks the fitted scaled loop
+/// ([`scaled_sigma`] at level β₀ = μ peak) over the grid and, where it
+/// exceeds the μ peak by more than [`FIT_SLACK`], multiplies the weight of
+/// those frequencies by 10 and fits again (at most [`FIT_PASSES`] passes; the
+/// fits with the lowest scaled peak are kept). A misfit where μ is small is
+/// harmless until it lifts the scaled loop above the μ peak: that is what the
+/// K-step's γ sees.
 fn fit_scalings(
     up: &UncertainPlant,
     sw: &MuSweep,
     responses: &[lti::mu::CMatrix],
-    omega: &[f64],
-    order: usize,
-) -> DStep {
+    (omega, candidates): (&[f64], &[f64]),
+    opts: &DkOptions,
+) -> Fits {
     let peak = sw.peak_upper().max(1e-300);
+    let mixed = opts.d_step == DStep::Mixed;
+    let level = if mixed { peak } else { 1.0 };
     let base: Vec<f64> = sw.upper.iter().map(|u| (u / peak).max(1e-3)).collect();
     let mut weights = base.clone();
     let mags: Vec<Vec<Vec<f64>>> = sw.scalings.iter().map(|s| s.channel_magnitudes()).collect();
+    // Young's g at level β₀ is G'/β₀ (G' the certificate's, level-free)
+    let gvals: Vec<Vec<Vec<f64>>> = sw.scalings.iter().map(|s| s.channel_g()).collect();
     let target = peak * (1.0 + FIT_SLACK);
-    let mut best: Option<DStep> = None;
+    let mut best: Option<Fits> = None;
     for pass in 1..=FIT_PASSES {
-        let (ds, err) = fit_channels(up, &mags, omega, (&weights, &base), order);
-        let sig = scaled_sigma(up, &ds, responses, omega);
+        let (ds, err) = fit_channels(up, &mags, omega, (&weights, &base), opts.fit_order);
+        let gs: ChannelG = up
+            .blocks
+            .iter()
+            .enumerate()
+            .map(|(i, b)| match b.block {
+                Block::Full { .. } => vec![None],
+                _ => (0..b.block.z_dim())
+                    .map(|c| {
+                        if !mixed {
+                            return None;
+                        }
+                        let g: Vec<f64> = gvals.iter().map(|gk| gk[i][c] / peak).collect();
+                        gscale::fit_odd(omega, &g, &weights, candidates, opts.g_fit_order)
+                    })
+                    .collect(),
+            })
+            .collect();
+        let sig = scaled_sigma(up, (&ds, &gs), level, responses, omega);
         let scaled_peak = sig.iter().cloned().fold(0.0, f64::max);
         if best.as_ref().is_none_or(|b| scaled_peak < b.scaled_peak) {
-            best = Some(DStep {
+            best = Some(Fits {
                 scalings: ds,
+                g: gs,
                 log_error: err,
                 scaled_peak,
                 passes: pass,
@@ -336,13 +520,21 @@ pub fn dk_iteration(
     cancel: &std::sync::atomic::AtomicBool,
     keep_best: bool,
 ) -> Result<DkRun, RobustError> {
-    let structure = up.rp_structure()?.complexified();
+    let mixed = opts.d_step == DStep::Mixed;
+    let structure = match mixed {
+        true => up.rp_structure()?,
+        false => up.rp_structure()?.complexified(),
+    };
     // the D-step needs only the upper bound and its scalings
     let mu = MuOptions {
-        scalings: UpperScalings::Diagonal,
+        scalings: match mixed {
+            true => UpperScalings::DiagonalMixed,
+            false => UpperScalings::Diagonal,
+        },
         lower_bound: false,
         ..opts.mu.clone()
     };
+    let candidates = g_candidates(&opts.omega);
     // The fitted scalings act at every frequency, so the D-step also looks
     // two decades beyond each end of the grid (4 points per decade): without
     // them the fits extrapolate, and the scaled plant's peak can sit at DC or
@@ -394,13 +586,27 @@ pub fn dk_iteration(
         type Swept = (MuSweep, Vec<lti::mu::CMatrix>);
         let step = || -> Result<(DkIteration, StateSpace, Swept), RobustError> {
             let t = std::time::Instant::now();
-            let dstep = fit_scalings(up, &sw, &resp, &omega, opts.fit_order);
+            let dstep = fit_scalings(up, &sw, &resp, (&omega, &candidates), opts);
             let ds = &dstep.scalings;
             let fit_s = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let pd = scaled_plant(up, ds)?;
+            // the level β₀ of a mixed step (the scaled plant's γ < 1 certifies
+            // μ < β₀); 1 for a complex step, whose γ bounds μ directly
+            let level = if mixed { sw.peak_upper() } else { 1.0 };
+            let pd = match mixed {
+                true => scaled_plant_mixed(up, (ds, &dstep.g), level)?,
+                false => scaled_plant(up, ds)?,
+            };
+            // The scaled plants carry D fits spanning decades (and in a mixed
+            // step the G filters), so their Riccati solutions are solved
+            // only to a relative residual of ~1e-8 at γ near the optimum: the
+            // default acceptance of 1e-8 then rejects feasible γ (measured:
+            // γ 1.81 returned where the previous controller already reached
+            // 0.99). 1e-6 accepts them; every controller is still verified
+            // by its closed-loop norm (`verify_tol`), which is what γ promises.
             let hopts = lti::hinfsyn::HinfOptions {
                 gamma_rel_tol: opts.gamma_tol,
+                riccati_tol: 1e-6,
                 ..Default::default()
             };
             let syn = lti::hinfsyn::hinfsyn(&pd, up.ny, up.nu, &hopts).map_err(|e| {
@@ -420,7 +626,7 @@ pub fn dk_iteration(
             Ok((
                 DkIteration {
                     iteration: it,
-                    gamma: syn.gamma,
+                    gamma: syn.gamma * level,
                     mu_peak: nsw.peak_upper(),
                     controller_order: k.nstates(),
                     fit_log_error: dstep.log_error,

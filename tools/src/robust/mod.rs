@@ -11,11 +11,13 @@
 //!   computes μ over frequency for RS (the uncertainty blocks of `N_ΔΔ`) and RP
 //!   (uncertainty + the full performance block `w ← z`). Margins are `1/μ_peak`:
 //!   RS holds for all perturbations up to `1/μ_RS` times the modelled size.
-//! * [`dk`] is the D-K iteration, [`fit`] the D-scaling fits.
+//! * [`dk`] is the D-K iteration, [`fit`] the D-scaling fits, [`gscale`] the
+//!   G-scalings of its mixed-μ D,G step.
 
 pub mod analysis;
 pub mod dk;
 pub mod fit;
+pub mod gscale;
 pub mod lft;
 pub mod workflow;
 
@@ -100,6 +102,12 @@ pub struct DkConfig {
     pub fit_order: usize,
     /// Stop when the μ peak improves by less than this fraction.
     pub min_improvement: f64,
+    /// The D-step's μ: `complex` (real parameters treated as complex, D
+    /// only) or `mixed` (D and G on the real parameters' channels: the
+    /// D,G-K iteration).
+    pub d_step: dk::DStep,
+    /// Largest number of bumps in each real channel's G fit (`d_step = "mixed"`).
+    pub g_fit_order: usize,
 }
 
 impl Default for DkConfig {
@@ -108,6 +116,8 @@ impl Default for DkConfig {
             max_iterations: 10,
             fit_order: 1,
             min_improvement: 0.01,
+            d_step: dk::DStep::Complex,
+            g_fit_order: 1,
         }
     }
 }
@@ -203,6 +213,8 @@ crossover_hz = 500.0
 max_iterations = 10     # safety cap; the iteration stops on min_improvement
 fit_order = 1           # order of each stable minimum-phase D(s) fit
 min_improvement = 0.01  # stop when the mu peak improves by less than 1 %
+d_step = "complex"      # complex (D scalings) | mixed (D,G scalings on the real parameters)
+g_fit_order = 1         # bumps per real channel's G(s) fit (d_step = "mixed")
 "#;
 
 /// Errors of the robustness tools.
@@ -244,6 +256,9 @@ pub enum RobustError {
     /// Reduction failed.
     #[error("reduction: {0}")]
     Reduction(#[from] lti::reduction::ReductionError),
+    /// A D,G-K step's G-scaling could not be realized.
+    #[error("G-scaling: {0}")]
+    GScale(#[from] gscale::GScaleError),
     /// The controller does not fit the plant.
     #[error("controller has {found_in} inputs / {found_out} outputs, the plant needs {ny} / {nu}")]
     ControllerShape {
@@ -323,6 +338,12 @@ impl UncertaintyConfig {
         }
         if self.freq_points < 2 {
             return bad("freq_points", format!("{} < 2", self.freq_points));
+        }
+        if self.dk.g_fit_order > 3 {
+            return bad(
+                "dk.g_fit_order",
+                format!("{} > 3 is not supported", self.dk.g_fit_order),
+            );
         }
         if self.dk.fit_order > 4 {
             return bad(

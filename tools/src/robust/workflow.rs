@@ -333,6 +333,8 @@ fn dk_options(
     DkOptions {
         max_iterations: uncertainty.dk.max_iterations,
         fit_order: uncertainty.dk.fit_order,
+        d_step: uncertainty.dk.d_step,
+        g_fit_order: uncertainty.dk.g_fit_order,
         min_improvement: uncertainty.dk.min_improvement,
         omega: grid_hz
             .iter()

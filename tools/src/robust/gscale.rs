@@ -1,0 +1,382 @@
+//! G-scalings of the mixed-μ D,G-K step: a fitted odd `g(ω)` per real
+//! channel and the stable system that carries it into the K-step.
+//!
+//! At a level β the mixed upper bound with real positive `D` and real `G`
+//! (Young's form) is
+//!
+//! ```text
+//! σ̄((D M D⁻¹/β − jG)(I + G²)^{-1/2}) ≤ 1   ⇒   μ(M) ≤ β.
+//! ```
+//!
+//! For a real system `G(−ω) = −G(ω)` (the conjugate of a certificate at ω
+//! certifies −ω), so per channel `g` is odd. A rational `F` with
+//! `F(jω) = j g(ω)` is then para-skew (`F~ = −F`) and cannot be stable: the
+//! term `jG` cannot be put into a plant as it stands. What can: the right
+//! factor `(I + G²)^{-1/2}` is only fixed up to a unitary (phase) factor per
+//! channel, and a phase can be chosen that cancels `F`'s unstable poles.
+//! With
+//!
+//! ```text
+//! g(ω) = Σ_k a_k · 2 p_k ω/(p_k² + ω²),   F(s) = Σ_k 2 a_k p_k s/(p_k² − s²) = N(s)/(a(s) a(−s)),
+//! ```
+//!
+//! `a(s) = Π (s + p_k)`, let `e(s)` be the Hurwitz spectral factor of the
+//! even polynomial `a² a~² − N²` (positive on the jω axis). Then
+//!
+//! ```text
+//! g_h = a a~/e,  T = N/e   (both stable),   |g_h|² = 1/(1 + g²),   T = j g · g_h,
+//! ```
+//!
+//! and `(D M D⁻¹/β − jG) G_h = D M D⁻¹ G_h/β − T`: a stable input filter
+//! `g_h` on the channel and a stable additive term `−T` from its w to its z.
+//! `[g_h; T]` is inner (`|g_h|² + |T|² = 1`). `g_h` has the right half-plane
+//! zeros `p_k`; it sits outside the feedback loop, so the K-step's internal
+//! stability is that of the unscaled loop.
+
+use lti::statespace::StateSpace;
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+/// A fitted odd G-scaling `g(ω) = Σ a_k · 2 p_k ω/(p_k² + ω²)`: each term a
+/// bump of height `a_k` at `ω = p_k`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GFit {
+    /// Bump centres `p_k` [rad/s].
+    pub poles: Vec<f64>,
+    /// Heights `a_k`.
+    pub coeffs: Vec<f64>,
+}
+
+/// Errors of the G-scaling realization.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GScaleError {
+    /// The fit has no terms or a non-positive or non-finite pole or coefficient.
+    #[error("G fit is not admissible: {0}")]
+    Inadmissible(String),
+    /// The realized `[g_h; T]` does not satisfy its defining identities.
+    #[error("G-scaling realization lost accuracy: |g_h|² + |T|² − 1 = {0:.3e} at its centre")]
+    Inaccurate(f64),
+}
+
+impl GFit {
+    /// `g(ω)`.
+    pub fn value(&self, w: f64) -> f64 {
+        self.poles
+            .iter()
+            .zip(&self.coeffs)
+            .map(|(&p, &a)| a * 2.0 * p * w / (p * p + w * w))
+            .sum()
+    }
+
+    /// The stable SISO-in, two-out system `[g_h; T]` (see the module doc),
+    /// with `2·len` states.
+    pub fn realize(&self) -> Result<StateSpace, GScaleError> {
+        let k = self.poles.len();
+        if k == 0
+            || k != self.coeffs.len()
+            || self.poles.iter().any(|p| !(p.is_finite() && *p > 0.0))
+            || self.coeffs.iter().any(|a| !a.is_finite())
+        {
+            return Err(GScaleError::Inadmissible(format!(
+                "poles {:?}, coefficients {:?}",
+                self.poles, self.coeffs
+            )));
+        }
+        // work in s̃ = s/ω_c (ω_c the geometric mean of the poles): the
+        // polynomial coefficients then stay O(1) for poles within decades
+        let wc = (self.poles.iter().map(|p| p.ln()).sum::<f64>() / k as f64).exp();
+        let pn: Vec<f64> = self.poles.iter().map(|p| p / wc).collect();
+        let cn: Vec<f64> = pn
+            .iter()
+            .zip(&self.coeffs)
+            .map(|(p, a)| 2.0 * a * p)
+            .collect();
+        // polynomials in z = s̃² (ascending coefficients)
+        let a2 = pn
+            .iter()
+            .fold(vec![1.0], |acc, &p| poly_mul(&acc, &[p * p, -1.0]));
+        let mut n = vec![0.0; k];
+        for (i, &c) in cn.iter().enumerate() {
+            let term = pn
+                .iter()
+                .enumerate()
+                .filter(|&(l, _)| l != i)
+                .fold(vec![c], |acc, (_, &p)| poly_mul(&acc, &[p * p, -1.0]));
+            n = poly_add(&n, &term);
+        }
+        // q(z) = a2(z)² − z n(z)², monic of degree 2k
+        let q = poly_add(
+            &poly_mul(&a2, &a2),
+            &poly_mul(&[0.0, -1.0], &poly_mul(&n, &n)),
+        );
+        let roots = monic_roots(&q);
+        // e(s̃) = Π (s̃ − s̃_i), s̃_i = −√z_i in the open left half plane
+        // (q > 0 on z ≤ 0, so no root is on the negative real axis)
+        let e = roots
+            .iter()
+            .fold(vec![Complex64::new(1.0, 0.0)], |acc, z| {
+                cpoly_mul(&acc, &[z.sqrt(), Complex64::new(1.0, 0.0)])
+            })
+            .into_iter()
+            .map(|c| c.re)
+            .collect::<Vec<f64>>();
+        // numerators in s̃: a a~ = a2(s̃²), N = s̃ n(s̃²)
+        let num_gh = in_s_squared(&a2, 0);
+        let num_t = in_s_squared(&n, 1);
+        let sys = controllable_form(&e, &[num_gh, num_t], wc);
+        let at = |w: f64| {
+            sys.eval(Complex64::new(0.0, w))
+                .map(|h| (h[(0, 0)], h[(1, 0)]))
+        };
+        let (gh, t) = at(wc).ok_or(GScaleError::Inaccurate(f64::NAN))?;
+        let res = gh.norm_sqr() + t.norm_sqr() - 1.0;
+        let jg_gh = Complex64::new(0.0, self.value(wc)) * gh;
+        if !(res.abs() < 1e-8 && (t - jg_gh).norm() < 1e-8) {
+            return Err(GScaleError::Inaccurate(res));
+        }
+        Ok(sys)
+    }
+}
+
+fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut r = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            r[i + j] += x * y;
+        }
+    }
+    r
+}
+
+fn cpoly_mul(a: &[Complex64], b: &[Complex64]) -> Vec<Complex64> {
+    let mut r = vec![Complex64::new(0.0, 0.0); a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            r[i + j] += x * y;
+        }
+    }
+    r
+}
+
+fn poly_add(a: &[f64], b: &[f64]) -> Vec<f64> {
+    (0..a.len().max(b.len()))
+        .map(|i| a.get(i).unwrap_or(&0.0) + b.get(i).unwrap_or(&0.0))
+        .collect()
+}
+
+/// `p(s²)·s^shift` as a polynomial in s.
+fn in_s_squared(p: &[f64], shift: usize) -> Vec<f64> {
+    let mut r = vec![0.0; 2 * p.len() - 1 + shift];
+    for (i, c) in p.iter().enumerate() {
+        r[2 * i + shift] = *c;
+    }
+    r
+}
+
+/// Roots of a monic polynomial (ascending coefficients, last = 1): companion
+/// eigenvalues, each polished by Newton steps on the polynomial itself.
+fn monic_roots(p: &[f64]) -> Vec<Complex64> {
+    let m = p.len() - 1;
+    let comp = DMatrix::from_fn(m, m, |i, j| {
+        if i + 1 == j {
+            1.0
+        } else if i == m - 1 {
+            -p[j] / p[m]
+        } else {
+            0.0
+        }
+    });
+    let horner = |z: Complex64| {
+        let (mut v, mut d) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+        for &c in p.iter().rev() {
+            d = d * z + v;
+            v = v * z + c;
+        }
+        (v, d)
+    };
+    comp.complex_eigenvalues()
+        .iter()
+        .map(|&z0| {
+            let mut z = z0;
+            for _ in 0..5 {
+                let (v, d) = horner(z);
+                if d.norm() == 0.0 {
+                    break;
+                }
+                let step = v / d;
+                z -= step;
+                if step.norm() <= 1e-15 * z.norm() {
+                    break;
+                }
+            }
+            z
+        })
+        .collect()
+}
+
+/// `[num_i(s̃)/e(s̃)]` (e monic, deg num_i ≤ deg e) in controllable canonical
+/// form, un-normalised to s = ω_c s̃.
+fn controllable_form(e: &[f64], nums: &[Vec<f64>], wc: f64) -> StateSpace {
+    let m = e.len() - 1;
+    let a = DMatrix::from_fn(m, m, |i, j| {
+        if i + 1 == j {
+            wc
+        } else if i == m - 1 {
+            -e[j] * wc
+        } else {
+            0.0
+        }
+    });
+    let mut b = DMatrix::zeros(m, 1);
+    b[(m - 1, 0)] = wc;
+    let mut c = DMatrix::zeros(nums.len(), m);
+    let mut d = DMatrix::zeros(nums.len(), 1);
+    for (r, num) in nums.iter().enumerate() {
+        let lead = num.get(m).copied().unwrap_or(0.0);
+        d[(r, 0)] = lead;
+        for j in 0..m {
+            c[(r, j)] = num.get(j).copied().unwrap_or(0.0) - lead * e[j];
+        }
+    }
+    StateSpace::new(a, b, c, d).expect("consistent shapes")
+}
+
+/// Fits the odd `g` samples at `omega` (weights `weights`) by at most
+/// `order` bumps with centres chosen among `candidates` (weighted linear
+/// least squares for each subset; the best subset wins). `None` when the
+/// best fit is negligible (`|g| < 1e-3` everywhere on the grid): the channel
+/// then needs no G.
+pub fn fit_odd(
+    omega: &[f64],
+    g: &[f64],
+    weights: &[f64],
+    candidates: &[f64],
+    order: usize,
+) -> Option<GFit> {
+    let basis = |p: f64, w: f64| 2.0 * p * w / (p * p + w * w);
+    let mut best: Option<(f64, GFit)> = None;
+    let mut subsets: Vec<Vec<usize>> = vec![vec![]];
+    for _ in 0..order.min(candidates.len()) {
+        subsets = subsets
+            .iter()
+            .flat_map(|s| {
+                let from = s.last().map_or(0, |l| l + 1);
+                (from..candidates.len()).map(move |i| {
+                    let mut t = s.clone();
+                    t.push(i);
+                    t
+                })
+            })
+            .collect();
+        for s in &subsets {
+            let k = s.len();
+            let mut ata = DMatrix::<f64>::zeros(k, k);
+            let mut atb = DVector::<f64>::zeros(k);
+            for ((&w, &gv), &wt) in omega.iter().zip(g).zip(weights) {
+                for (i, &ci) in s.iter().enumerate() {
+                    let bi = basis(candidates[ci], w);
+                    atb[i] += wt * bi * gv;
+                    for (j, &cj) in s.iter().enumerate() {
+                        ata[(i, j)] += wt * bi * basis(candidates[cj], w);
+                    }
+                }
+            }
+            let Some(x) = ata.cholesky().map(|c| c.solve(&atb)) else {
+                continue;
+            };
+            let fit = GFit {
+                poles: s.iter().map(|&i| candidates[i]).collect(),
+                coeffs: x.iter().copied().collect(),
+            };
+            let cost: f64 = omega
+                .iter()
+                .zip(g)
+                .zip(weights)
+                .map(|((&w, &gv), &wt)| wt * (fit.value(w) - gv).powi(2))
+                .sum();
+            if cost.is_finite() && best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                best = Some((cost, fit));
+            }
+        }
+    }
+    let (_, fit) = best?;
+    let peak = omega
+        .iter()
+        .map(|&w| fit.value(w).abs())
+        .fold(0.0, f64::max);
+    (peak >= 1e-3).then_some(fit)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(sys: &StateSpace, w: f64) -> (Complex64, Complex64) {
+        let h = sys.eval(Complex64::new(0.0, w)).unwrap();
+        (h[(0, 0)], h[(1, 0)])
+    }
+
+    /// The defining identities on a grid three decades wide, for one, two and
+    /// three bumps of either sign and widely spread centres.
+    #[test]
+    fn realization_is_inner_stable_and_carries_jg() {
+        let cases = [
+            GFit {
+                poles: vec![100.0],
+                coeffs: vec![0.8],
+            },
+            GFit {
+                poles: vec![3.0, 2000.0],
+                coeffs: vec![-1.5, 0.4],
+            },
+            GFit {
+                poles: vec![10.0, 60.0, 900.0],
+                coeffs: vec![0.3, -2.0, 5.0],
+            },
+        ];
+        for f in &cases {
+            let sys = f.realize().unwrap();
+            assert_eq!(sys.nstates(), 2 * f.poles.len());
+            assert!(sys.is_stable());
+            for w in lti::freqresp::log_grid(0.1, 1e5, 61) {
+                let (gh, t) = at(&sys, w);
+                let g = f.value(w);
+                // |g_h|² = 1/(1 + g²) and T = j g g_h, to round-off of the
+                // degree-2k polynomial arithmetic (O(1) coefficients)
+                assert!(
+                    (gh.norm_sqr() * (1.0 + g * g) - 1.0).abs() < 1e-10,
+                    "{w}: {gh}"
+                );
+                assert!((t - Complex64::new(0.0, g) * gh).norm() < 1e-10, "{w}: {t}");
+            }
+        }
+    }
+
+    /// The fit recovers bumps whose centres are among the candidates, and
+    /// reports a negligible G as none.
+    #[test]
+    fn odd_fit_recovers_its_own_family() {
+        let omega = lti::freqresp::log_grid(1.0, 1e4, 120);
+        let truth = GFit {
+            poles: vec![10f64.powf(1.5), 1000.0],
+            coeffs: vec![0.7, -0.2],
+        };
+        let g: Vec<f64> = omega.iter().map(|&w| truth.value(w)).collect();
+        let cands = lti::freqresp::log_grid(1.0, 1e4, 17);
+        let f = fit_odd(&omega, &g, &vec![1.0; omega.len()], &cands, 2).unwrap();
+        for (p, a) in f.poles.iter().zip(&f.coeffs) {
+            let (tp, ta) = truth
+                .poles
+                .iter()
+                .zip(&truth.coeffs)
+                .min_by(|x, y| (x.0 / p).ln().abs().total_cmp(&(y.0 / p).ln().abs()))
+                .unwrap();
+            assert!(
+                (p / tp - 1.0).abs() < 1e-3 && (a - ta).abs() < 1e-9,
+                "{p} {a}"
+            );
+        }
+        let tiny: Vec<f64> = g.iter().map(|v| v * 1e-4).collect();
+        assert!(fit_odd(&omega, &tiny, &vec![1.0; omega.len()], &cands, 2).is_none());
+    }
+}
