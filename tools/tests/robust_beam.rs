@@ -150,6 +150,24 @@ fn check_destabilizer(rep: &smartbeam::robust::RobustReport, s: &smartbeam::robu
     }
 }
 
+/// D-K options of these tests: order-1 D fits (and one G bump per real
+/// channel in a mixed step), 1 % stopping rule, on the grid `grid_hz`.
+fn dk_options(grid_hz: &[f64], mu: &MuOptions, max_iterations: usize, d_step: DStep) -> DkOptions {
+    DkOptions {
+        max_iterations,
+        fit_order: 1,
+        min_improvement: 0.01,
+        omega: grid_hz
+            .iter()
+            .map(|f| 2.0 * std::f64::consts::PI * f)
+            .collect(),
+        gamma_tol: 1e-3,
+        mu: mu.clone(),
+        d_step,
+        g_fit_order: 1,
+    }
+}
+
 #[test]
 fn dk_iteration_improves_on_the_hinf_controller() {
     let cfg = Config::default();
@@ -164,19 +182,7 @@ fn dk_iteration_improves_on_the_hinf_controller() {
     let dk = dk_iteration(
         &up,
         &design.controller,
-        &DkOptions {
-            max_iterations: 2,
-            fit_order: 1,
-            min_improvement: 0.01,
-            omega: grid
-                .iter()
-                .map(|f| 2.0 * std::f64::consts::PI * f)
-                .collect(),
-            gamma_tol: 1e-3,
-            mu: mu.clone(),
-            d_step: DStep::Complex,
-            g_fit_order: 1,
-        },
+        &dk_options(&grid, &mu, 2, DStep::Complex),
         &smartbeam::robust::Silent,
         &std::sync::atomic::AtomicBool::new(false),
         false,
@@ -258,19 +264,7 @@ fn cancellation_stops_analysis_and_dk() {
     };
     let e = analyze(&up, &k, &grid, &opts, &ctl).unwrap_err();
     assert!(matches!(e, RobustError::Cancelled), "{e}");
-    let dko = DkOptions {
-        max_iterations: 2,
-        fit_order: 1,
-        min_improvement: 0.01,
-        omega: grid
-            .iter()
-            .map(|f| 2.0 * std::f64::consts::PI * f)
-            .collect(),
-        gamma_tol: 1e-3,
-        mu: opts,
-        d_step: DStep::Complex,
-        g_fit_order: 1,
-    };
+    let dko = dk_options(&grid, &opts, 2, DStep::Complex);
     for keep_best in [false, true] {
         let e = dk_iteration(
             &up,
@@ -438,19 +432,7 @@ fn mixed_dg_k_step_is_bounded_by_its_fitted_start() {
     let dk = dk_iteration(
         &up,
         &k,
-        &DkOptions {
-            max_iterations: 1,
-            fit_order: 1,
-            min_improvement: 0.01,
-            omega: grid
-                .iter()
-                .map(|f| 2.0 * std::f64::consts::PI * f)
-                .collect(),
-            gamma_tol: 1e-3,
-            mu: mu.clone(),
-            d_step: DStep::Mixed,
-            g_fit_order: 1,
-        },
+        &dk_options(&grid, &mu, 1, DStep::Mixed),
         &smartbeam::robust::Silent,
         &std::sync::atomic::AtomicBool::new(false),
         false,
