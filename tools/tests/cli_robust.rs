@@ -66,9 +66,10 @@ fn robust_dk_and_reduction_write_consistent_files() {
         .map(|i| i["mu_peak"].as_f64().unwrap())
         .fold(f64::INFINITY, f64::min);
     assert_eq!(its[best]["mu_peak"].as_f64().unwrap(), min);
-    // The complex-vs-mixed comparison reports the kept iteration's complex
-    // peak beside the D-K analysis' mixed RP bound.
-    assert_eq!(summary["dk"]["complex_mu_peak"].as_f64().unwrap(), min);
+    // The complex-vs-mixed comparison reports the kept iteration's D-K
+    // objective (complex μ by default) beside the D-K analysis' mixed RP bound.
+    assert_eq!(summary["dk"]["objective_mu_peak"].as_f64().unwrap(), min);
+    assert_eq!(summary["dk"]["d_step"], "complex");
     assert!(
         summary["dk"]["report"]["rp"]["peak_upper"]
             .as_f64()
