@@ -342,7 +342,7 @@ fn fitted_scaled_loop_matches_the_scaled_plant_interconnection() {
     let no_g: Vec<Vec<Option<smartbeam::robust::gscale::GFit>>> =
         ds.iter().map(|d| vec![None; d.len()]).collect();
     let pointwise = scaled_sigma(&up, (&ds, &no_g), 1.0, &resp, &omega);
-    let scaled = scaled_plant(&up, &ds)
+    let scaled = scaled_plant(&up, (&ds, &no_g), 1.0)
         .unwrap()
         .lft(&k, up.nu, up.ny)
         .unwrap();
@@ -368,7 +368,7 @@ fn fitted_scaled_loop_matches_the_scaled_plant_interconnection() {
 /// channel.
 #[test]
 fn mixed_scaled_plant_matches_the_pointwise_scaling() {
-    use smartbeam::robust::dk::{scaled_plant_mixed, scaled_sigma, ChannelG, ChannelScalings};
+    use smartbeam::robust::dk::{scaled_plant, scaled_sigma, ChannelG, ChannelScalings};
     use smartbeam::robust::fit::fit_magnitude;
     use smartbeam::robust::gscale::GFit;
     let cfg = Config::default();
@@ -403,7 +403,7 @@ fn mixed_scaled_plant_matches_the_pointwise_scaling() {
     let n = smartbeam::robust::analysis::closed_loop(&up, &k).unwrap();
     let resp = lti::mu::freq_responses(&n, &omega).unwrap();
     let want = scaled_sigma(&up, (&ds, &gs), beta, &resp, &omega);
-    let pdg = scaled_plant_mixed(&up, (&ds, &gs), beta).unwrap();
+    let pdg = scaled_plant(&up, (&ds, &gs), beta).unwrap();
     let loop_dg = pdg.lft(&k, up.nu, up.ny).unwrap();
     let got = lti::mu::freq_responses(&loop_dg, &omega).unwrap();
     for ((w, g), s) in omega.iter().zip(&got).zip(&want) {

@@ -17,7 +17,10 @@
 //! ```
 //!
 //! and the K-step is `lti::hinfsyn` on `P_D` (its γ bounds
-//! `sup_ω σ̄(D N D⁻¹) ≥ μ`). The iteration stops when the μ peak improves by
+//! `sup_ω σ̄(D N D⁻¹) ≥ μ`). With [`DStep::Mixed`] the D-step is the mixed
+//! bound with diagonal D and G ([`UpperScalings::DiagonalMixed`]), each real
+//! channel's odd `g(ω)` is fitted as well, and the K-step's plant carries it
+//! at the level β₀ of the μ peak ([`scaled_plant`], [`super::gscale`]). The iteration stops when the μ peak improves by
 //! less than `min_improvement` or after `max_iterations` K-steps. The order of
 //! each new controller is that of `P_D`: plant + Σ (fit orders of the z- and
 //! w-side scalings).
@@ -77,7 +80,7 @@ pub struct DkIteration {
     pub iteration: usize,
     /// γ of the K-step on the scaled plant (for iteration 0: the γ the
     /// starting controller achieves on the unscaled nominal plant, ‖F_l(P, K₀)‖∞).
-    /// In a mixed step it is β₀·γ_K, β₀ the level of [`scaled_plant_mixed`]:
+    /// In a mixed step it is β₀·γ_K, β₀ the level of [`scaled_plant`]:
     /// below β₀ it certifies μ < β₀; with G = 0 it is the complex γ.
     pub gamma: f64,
     /// Peak of the D-step's μ upper bound of the closed loop (the D-K
@@ -147,34 +150,6 @@ fn static_gain(k: DMatrix<f64>) -> StateSpace {
 /// the c-th z/w channel of block i (a full block has a single entry used for
 /// all its channels).
 pub type ChannelScalings = Vec<Vec<StateSpace>>;
-
-/// The scaled plant `P_D` for per-channel scalings.
-pub fn scaled_plant(up: &UncertainPlant, ds: &ChannelScalings) -> Result<StateSpace, RobustError> {
-    let mut left = identity(0);
-    let mut right = identity(0);
-    for (b, d) in up.blocks.iter().zip(ds) {
-        match b.block {
-            Block::Full { z_dim, w_dim } => {
-                for _ in 0..z_dim {
-                    left = left.append(&d[0]);
-                }
-                let inv = inverse(&d[0]);
-                for _ in 0..w_dim {
-                    right = right.append(&inv);
-                }
-            }
-            _ => {
-                for dc in d {
-                    left = left.append(dc);
-                    right = right.append(&inverse(dc));
-                }
-            }
-        }
-    }
-    let left = left.append(&identity(up.nz + up.ny));
-    let right = right.append(&identity(up.nw + up.nu));
-    Ok(right.series(&up.system)?.series(&left)?)
-}
 
 /// `omega` plus 8 log-spaced points over the two decades below its lowest
 /// and above its highest frequency.
@@ -305,7 +280,7 @@ pub fn scaled_sigma(
         .collect()
 }
 
-/// The scaled plant of a mixed D,G step at level `beta`:
+/// The K-step's scaled plant for per-channel fits at level `beta`:
 ///
 /// ```text
 /// P_DG = diag(D_z(s)/β, I_z/β, I_y) · P_Δ · diag(D_w(s)⁻¹ G_h(s), I_w, I_u) − T(s)
@@ -314,7 +289,9 @@ pub fn scaled_sigma(
 /// with `G_h`, `T` the per-channel `[g_h; T]` of [`GFit::realize`] (`T` from
 /// a real channel's w to its own z; 1 and 0 on channels without G). Its H∞
 /// norm with a controller K is `sup_ω σ̄((D N D⁻¹/β − jG)(I + G²)^{-1/2})`.
-pub fn scaled_plant_mixed(
+/// Without G and at β = 1 it is the complex step's `P_D` (bit for bit: the
+/// added outputs are zero and the products are grouped the same way).
+pub fn scaled_plant(
     up: &UncertainPlant,
     (ds, gs): (&ChannelScalings, &ChannelG),
     beta: f64,
@@ -358,28 +335,16 @@ pub fn scaled_plant_mixed(
             DMatrix::identity(nwd + up.nz, nwd + up.nz) / beta,
         ))?
         .append(&identity(up.ny));
-    // right's outputs alternate (plant input, t) per w_Δ channel: sort them
-    let perm = DMatrix::from_fn(2 * nwd, 2 * nwd, |i, j| {
-        let src = if i < nwd { 2 * i } else { 2 * (i - nwd) + 1 };
-        if j == src {
-            1.0
-        } else {
-            0.0
-        }
-    });
-    let right = right.series(&static_gain(perm))?;
-    // inputs [w̃_Δ; w; u] → [P's w_Δ; t; w; u]: reorder to [P inputs; t]
+    // right ⊕ I_{w,u} has outputs [w_Δ,1; t_1; w_Δ,2; t_2; …; w; u]:
+    // reorder them to P's inputs, then t: [w_Δ; w; u; t]
     let nin = up.nw + up.nu;
-    let right = right.append(&identity(nin));
-    let order = DMatrix::from_fn(2 * nwd + nin, 2 * nwd + nin, |i, j| {
-        // output i of the reordered = input j of the unordered:
-        // unordered = [Pw_Δ (nwd); t (nwd); w,u (nin)], wanted [Pw_Δ; w,u; t]
+    let reorder = DMatrix::from_fn(2 * nwd + nin, 2 * nwd + nin, |i, j| {
         let src = if i < nwd {
-            i
+            2 * i
         } else if i < nwd + nin {
             2 * nwd + (i - nwd)
         } else {
-            nwd + (i - nwd - nin)
+            2 * (i - nwd - nin) + 1
         };
         if j == src {
             1.0
@@ -387,7 +352,7 @@ pub fn scaled_plant_mixed(
             0.0
         }
     });
-    let right = right.series(&static_gain(order))?;
+    let right = right.append(&identity(nin)).series(&static_gain(reorder))?;
     // [scaled P outputs; t] → scaled P outputs with t added to z_Δ
     let nout = nwd + up.nz + up.ny;
     let sum = DMatrix::from_fn(nout, nout + nwd, |i, j| {
@@ -397,8 +362,11 @@ pub fn scaled_plant_mixed(
             0.0
         }
     });
-    let body = up.system.series(&left)?.append(&identity(nwd));
-    Ok(right.series(&body)?.series(&static_gain(sum))?)
+    // (right, then P, then left: the grouping of the complex step's products)
+    Ok(right
+        .series(&up.system.append(&identity(nwd)))?
+        .series(&left.append(&identity(nwd)))?
+        .series(&static_gain(sum))?)
 }
 
 /// The fits of one D-step and what they promise.
@@ -406,6 +374,9 @@ struct Fits {
     scalings: ChannelScalings,
     /// G fits (all `None` in a complex D-step).
     g: ChannelG,
+    /// The level β of [`scaled_sigma`] and [`scaled_plant`]: the μ peak in a
+    /// mixed step, 1 in a complex one (whose γ bounds μ directly).
+    level: f64,
     /// Largest log error of the D fits, weighted by μ(ω)/μ_peak.
     log_error: f64,
     /// Peak over the grid of the current loop scaled by the fits
@@ -481,6 +452,7 @@ fn fit_scalings(
             best = Some(Fits {
                 scalings: ds,
                 g: gs,
+                level,
                 log_error: err,
                 scaled_peak,
                 passes: pass,
@@ -590,13 +562,8 @@ pub fn dk_iteration(
             let ds = &dstep.scalings;
             let fit_s = t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            // the level β₀ of a mixed step (the scaled plant's γ < 1 certifies
-            // μ < β₀); 1 for a complex step, whose γ bounds μ directly
-            let level = if mixed { sw.peak_upper() } else { 1.0 };
-            let pd = match mixed {
-                true => scaled_plant_mixed(up, (ds, &dstep.g), level)?,
-                false => scaled_plant(up, ds)?,
-            };
+            let level = dstep.level;
+            let pd = scaled_plant(up, (ds, &dstep.g), level)?;
             // The scaled plants carry D fits spanning decades (and in a mixed
             // step the G filters), so their Riccati solutions are solved
             // only to a relative residual of ~1e-8 at γ near the optimum: the
