@@ -283,6 +283,31 @@ pub fn balanced_truncation(sys: &StateSpace, target: Target) -> Result<Reduced, 
     })
 }
 
+/// The actual error `‖G − G_r‖∞` of a truncation `red` of `sys`. The
+/// unstable part is kept exactly, so it cancels in the transfer function, but
+/// not in a state-space difference (whose unstable modes would make the H∞
+/// norm undefined): the error is that of the stable parts, `sys`'s stable
+/// part against `red`'s leading `stable_order` states (its balanced stable
+/// part, block diagonal from the unstable one).
+pub fn truncation_error(sys: &StateSpace, red: &Reduced) -> Result<f64, ReductionError> {
+    let (gs, _) = stable_unstable_split(sys)?;
+    let r = red.stable_order;
+    let s = &red.system;
+    let grs = StateSpace::new(
+        s.a.view((0, 0), (r, r)).into_owned(),
+        s.b.rows(0, r).into_owned(),
+        s.c.columns(0, r).into_owned(),
+        s.d.clone(),
+    )
+    .map_err(|_| ReductionError::Numerical("stable part of the reduced system"))?;
+    let diff = gs
+        .difference(&grs)
+        .map_err(|_| ReductionError::Numerical("difference of the stable parts"))?;
+    crate::hinfnorm::hinfnorm(&diff)
+        .map(|h| h.value)
+        .map_err(|_| ReductionError::Numerical("H-infinity norm of the error"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,8 @@
 //! bound checked by a dense frequency sweep, and preservation of unstable poles.
 
 use lti::reduction::{
-    balanced_truncation, hankel_singular_values, lyap_stable, stable_unstable_split, Target,
+    balanced_truncation, hankel_singular_values, lyap_stable, stable_unstable_split,
+    truncation_error, Target,
 };
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
@@ -222,6 +223,17 @@ fn unstable_poles_are_kept_exactly() {
         peak <= red.error_bound * (1.0 + 1e-6) + 1e-12,
         "{peak} > {}",
         red.error_bound
+    );
+    // The actual error of an unstable system is defined (the state-space
+    // difference is not stable): it is the H∞ norm of the stable parts'
+    // difference, so the dense sweep of G − G_r on jω (a second route, its
+    // 1500 points missing the exact peak by at most a little) is at most it,
+    // and close below it.
+    let actual = truncation_error(&sys, &red).unwrap();
+    assert!(actual.is_finite() && actual <= red.error_bound * (1.0 + 1e-9));
+    assert!(
+        peak <= actual * (1.0 + 1e-9) && peak >= actual * 0.98,
+        "sweep {peak} vs norm {actual}"
     );
     assert!(balanced_truncation(&sys, Target::Order(2)).is_err());
 }

@@ -273,13 +273,13 @@ fn reduce(
         // A diagonal power-of-two similarity first (same transfer function): the
         // fitted D-K scalings leave controller states that differ by orders of
         // magnitude, on which the Lyapunov solver's Schur iteration can stall.
-        let red = lti::reduction::balanced_truncation(&k.balance().0, target)?;
+        let kb = k.balance().0;
+        let red = lti::reduction::balanced_truncation(&kb, target)?;
         let (stable, norm) = nominal_norm(up, &red.system)?;
         let (_, norm_full) = nominal_norm(up, k)?;
-        // Only the stable part is truncated, so the difference is stable.
-        let error = lti::hinfnorm::hinfnorm(&k.difference(&red.system)?)
-            .map(|h| h.value)
-            .unwrap_or(f64::NAN);
+        // Only the stable part is truncated: the error is that of the stable
+        // parts (a D-K controller can be unstable).
+        let error = lti::reduction::truncation_error(&kb, &red).unwrap_or(f64::NAN);
         Ok::<_, RobustError>((red, stable, norm, norm_full, error))
     })?;
     let report = if stable {
