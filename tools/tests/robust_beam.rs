@@ -158,6 +158,7 @@ fn dk_options(grid_hz: &[f64], mu: &MuOptions, max_iterations: usize, d_step: DS
         max_iterations,
         fit_order: 1,
         min_improvement: 0.01,
+        patience: 1,
         omega: grid_hz
             .iter()
             .map(|f| 2.0 * std::f64::consts::PI * f)
@@ -217,6 +218,14 @@ fn dk_iteration_improves_on_the_hinf_controller() {
         // the order is the plant's plus one state per fitted z- and w-scaling
         assert!(it.controller_order > it0.controller_order);
     }
+    // The first D-step's fits, refined against the scaled loop, bring the
+    // H∞ loop scaled by them within 5 % of its diagonal-D μ peak (least
+    // squares alone left it 20 % above on the CLI grid: 2.72 vs 2.26).
+    assert!(
+        dk.iterations[1].fit_scaled_peak <= 1.05 * it0.mu_peak,
+        "{:?}",
+        dk.iterations[1]
+    );
     // One K-step already removes a large part of the H∞ controller's excess
     // μ (measured 2.24 -> 1.25 on the CLI grid): require at least 25 %.
     assert!(
@@ -442,7 +451,10 @@ fn mixed_scaled_plant_matches_the_pointwise_scaling() {
 }
 
 /// One D-K step with `d_step` from the H∞ controller on the coarse grid,
-/// and (with `lower`) the RP μ lower bound of the H∞ loop on that grid.
+/// and (with `lower`) the RP μ lower bound of the H∞ loop on that grid's
+/// points (the analysis also evaluates the destabilizing vertex's own
+/// frequency, off this grid, where a sharp resonance peak can exceed every
+/// grid point).
 fn one_step_from_hinf(
     d_step: DStep,
     lower: bool,
@@ -465,7 +477,17 @@ fn one_step_from_hinf(
     eprintln!("{:?}\n{:?}", dk.iterations[0], dk.iterations[1]);
     let lower = lower.then(|| {
         let rep = analyze(&up, &k, &grid, &mu, &SweepControl::default()).unwrap();
-        rep.rp_sweep.as_ref().unwrap().peak_lower()
+        let sw = rep.rp_sweep.unwrap();
+        let on_grid = |w: f64| {
+            grid.iter()
+                .any(|f| (2.0 * std::f64::consts::PI * f / w - 1.0).abs() < 1e-12)
+        };
+        sw.omega
+            .iter()
+            .zip(&sw.lower)
+            .filter(|(&w, _)| on_grid(w))
+            .map(|(_, &l)| l)
+            .fold(0.0, f64::max)
     });
     (dk, lower)
 }

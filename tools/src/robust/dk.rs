@@ -26,8 +26,9 @@
 //! those fitted D at each grid point ([`lti::mu::mu_upper_fixed_d`]), fitted
 //! as a [`MatrixGFit`] and refined against the scaled bound
 //! ([`super::gfit`]); the objective is the peak of that bound. The iteration
-//! stops when the objective improves by less than `min_improvement` or after
-//! `max_iterations` K-steps. The order of
+//! stops when the best objective of the last `patience` iterations is not
+//! `min_improvement` below the best before them, or after `max_iterations`
+//! K-steps. The order of
 //! each new controller is that of `P_D`: plant + Σ (fit orders of the z- and
 //! w-side scalings).
 
@@ -37,7 +38,8 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::analysis::{closed_loop, nominal_norm};
-use super::fit::{fit_magnitude_weighted, inverse};
+use super::dfit;
+use super::fit::{corner_bounds, fit_magnitude_weighted, from_parameters, inverse};
 use super::gfit;
 use super::gscale::{self, GFit, MatrixGFit};
 use super::lft::UncertainPlant;
@@ -52,6 +54,11 @@ pub struct DkOptions {
     pub fit_order: usize,
     /// Relative μ-peak improvement below which the iteration stops.
     pub min_improvement: f64,
+    /// The iteration stops when the best objective of the last `patience`
+    /// iterations is not `min_improvement` below the best before them (1:
+    /// stop at the first step that does not improve; 2 lets one step that
+    /// makes the loop worse be followed by another from its scalings).
+    pub patience: usize,
     /// μ grid [rad/s].
     pub omega: Vec<f64>,
     /// Relative γ tolerance of each synthesis.
@@ -190,45 +197,131 @@ fn extended_grid(omega: &[f64]) -> Vec<f64> {
     g
 }
 
+/// The fit parameters `θ` ([`super::fit::DFit::theta`]) of every channel,
+/// laid out as [`ChannelScalings`].
+type ChannelParameters = Vec<Vec<Vec<f64>>>;
+
+/// Number of scaled channels of a block: one per z/w channel, one for a
+/// full block.
+fn channel_count(block: &Block) -> usize {
+    match block {
+        Block::Full { .. } => 1,
+        _ => block.z_dim(),
+    }
+}
+
+/// Channel `c` of block `i`'s sampled scaling magnitudes over the grid,
+/// clamped: scalings far from the active range only matter where the weight
+/// is tiny, and the clamp keeps the fit well conditioned.
+fn channel_magnitudes(mags: &[Vec<Vec<f64>>], i: usize, c: usize) -> Vec<f64> {
+    mags.iter().map(|mk| mk[i][c].clamp(1e-6, 1e6)).collect()
+}
+
+/// The largest log error of fitted scalings against the sampled magnitudes,
+/// weighted by `base` (μ(ω)/μ_peak: comparable across passes and iterations).
+fn fit_log_error(ds: &ChannelScalings, mags: &[Vec<Vec<f64>>], omega: &[f64], base: &[f64]) -> f64 {
+    let mut err: f64 = 0.0;
+    for (i, d) in ds.iter().enumerate() {
+        for (c, f) in d.iter().enumerate() {
+            let m = channel_magnitudes(mags, i, c);
+            for ((&w, &mk), &g) in omega.iter().zip(&m).zip(base) {
+                if let Ok(v) = lti::mu::freq_response(f, w) {
+                    err = err.max(g * (v[(0, 0)].norm() / mk).ln().abs());
+                }
+            }
+        }
+    }
+    err
+}
+
 /// Fits every channel's scaling magnitude over the grid with frequency
-/// weights `weights`; returns the scalings and the largest log error
-/// weighted by `base`.
+/// weights `weights`; returns the scalings and their parameters.
 fn fit_channels(
     up: &UncertainPlant,
     mags: &[Vec<Vec<f64>>],
     omega: &[f64],
-    (weights, base): (&[f64], &[f64]),
+    weights: &[f64],
     order: usize,
-) -> (ChannelScalings, f64) {
-    let mut err: f64 = 0.0;
-    let ds = up
-        .blocks
+) -> (ChannelScalings, ChannelParameters) {
+    up.blocks
         .iter()
         .enumerate()
         .map(|(i, b)| {
-            let nch = match b.block {
-                Block::Full { .. } => 1,
-                _ => b.block.z_dim(),
-            };
-            (0..nch)
+            (0..channel_count(&b.block))
                 .map(|c| {
-                    // scalings far from the active range only matter where the
-                    // weight is tiny; clamp so the fit stays well conditioned
-                    let m: Vec<f64> = mags.iter().map(|mk| mk[i][c].clamp(1e-6, 1e6)).collect();
+                    let m = channel_magnitudes(mags, i, c);
                     let f = fit_magnitude_weighted(omega, &m, weights, order);
-                    // the error in the base weights μ(ω)/μ_peak (comparable
-                    // across passes and iterations)
-                    for ((&w, &mk), &g) in omega.iter().zip(&m).zip(base) {
-                        if let Ok(v) = lti::mu::freq_response(&f.system, w) {
-                            err = err.max(g * (v[(0, 0)].norm() / mk).ln().abs());
-                        }
-                    }
-                    f.system
+                    (f.system, f.theta)
                 })
-                .collect()
+                .unzip()
+        })
+        .unzip()
+}
+
+/// L-BFGS steps per temperature of the D-fit refinement.
+const D_REFINE_ITERS: usize = 60;
+/// Its relative temperatures (a third, 1e-3, gains under 0.5 % on the
+/// default beam and costs a third more time).
+const D_REFINE_TEMPERATURES: [f64; 2] = [1e-1, 1e-2];
+/// The per-point scale of both fit refinements is the point's bound floored
+/// at this fraction of the peak: close to the pointwise optimum where the
+/// bound is large, merely below the floor elsewhere.
+const REFINE_SCALE_FLOOR: f64 = 0.5;
+
+/// Refines complex D fits against the loops they scale
+/// ([`dfit::refine_d_fits`], each point's scale the sweep's μ upper bound
+/// floored at half its peak). Returns the refined scalings.
+fn refine_complex_fits(
+    up: &UncertainPlant,
+    theta: &ChannelParameters,
+    (responses, omega): (&[lti::mu::CMatrix], &[f64]),
+    upper: &[f64],
+) -> ChannelScalings {
+    let peak = upper.iter().cloned().fold(0.0, f64::max);
+    let mut chans = Vec::new();
+    let (mut zoff, mut woff) = (0, 0);
+    for (b, th) in up.blocks.iter().zip(theta) {
+        let (zd, wd) = (b.block.z_dim(), b.block.w_dim());
+        match b.block {
+            Block::Full { .. } => chans.push(dfit::ScaledChannel {
+                rows: (zoff..zoff + zd).collect(),
+                cols: (woff..woff + wd).collect(),
+                theta: th[0].clone(),
+            }),
+            _ => chans.extend(th.iter().enumerate().map(|(c, t)| dfit::ScaledChannel {
+                rows: vec![zoff + c],
+                cols: vec![woff + c],
+                theta: t.clone(),
+            })),
+        }
+        zoff += zd;
+        woff += wd;
+    }
+    let points: Vec<dfit::DPoint> = omega
+        .iter()
+        .zip(responses)
+        .zip(upper)
+        .map(|((&w, n), &u)| dfit::DPoint {
+            omega: w,
+            n: n.clone(),
+            scale: u.max(REFINE_SCALE_FLOOR * peak).max(1e-300).powi(2),
         })
         .collect();
-    (ds, err)
+    dfit::refine_d_fits(
+        &points,
+        &mut chans,
+        corner_bounds(omega),
+        (&D_REFINE_TEMPERATURES, D_REFINE_ITERS),
+    );
+    let mut it = chans.into_iter();
+    theta
+        .iter()
+        .map(|th| {
+            th.iter()
+                .map(|_| from_parameters(&it.next().expect("one channel per fit").theta))
+                .collect()
+        })
+        .collect()
 }
 
 /// The G fits of one block in a mixed D-step (at the D-step's level β₀).
@@ -362,7 +455,7 @@ fn refine_block_g(
             scale: c
                 .as_ref()
                 .map_or(cpeak, |c| c.value)
-                .max(0.5 * cpeak)
+                .max(REFINE_SCALE_FLOOR * cpeak)
                 .powi(2),
         })
         .collect();
@@ -619,8 +712,10 @@ fn fit_scalings(
     let gvals: Vec<Vec<Vec<f64>>> = sw.scalings.iter().map(|s| s.channel_g()).collect();
     let target = peak * (1.0 + FIT_SLACK);
     let mut best: Option<Fits> = None;
+    let mut best_theta = Vec::new();
     for pass in 1..=FIT_PASSES {
-        let (ds, err) = fit_channels(up, &mags, omega, (&weights, &base), opts.fit_order);
+        let (ds, theta) = fit_channels(up, &mags, omega, &weights, opts.fit_order);
+        let err = fit_log_error(&ds, &mags, omega, &base);
         let gs: GScalings = up
             .blocks
             .iter()
@@ -645,6 +740,7 @@ fn fit_scalings(
         let sig = scaled_sigma(up, (&ds, &gs), level, responses, omega);
         let scaled_peak = sig.iter().cloned().fold(0.0, f64::max);
         if best.as_ref().is_none_or(|b| scaled_peak < b.scaled_peak) {
+            best_theta = theta;
             best = Some(Fits {
                 scalings: ds,
                 g: gs,
@@ -665,7 +761,18 @@ fn fit_scalings(
             }
         }
     }
-    best.expect("at least one pass")
+    let mut best = best.expect("at least one pass");
+    if opts.d_step == DStep::Complex {
+        let ds = refine_complex_fits(up, &best_theta, (responses, omega), &sw.upper);
+        let sig = scaled_sigma(up, (&ds, &best.g), level, responses, omega);
+        let scaled_peak = sig.iter().cloned().fold(0.0, f64::max);
+        if scaled_peak < best.scaled_peak {
+            best.log_error = fit_log_error(&ds, &mags, omega, &base);
+            best.scalings = ds;
+            best.scaled_peak = scaled_peak;
+        }
+    }
+    best
 }
 
 /// The D-step of [`DStep::MixedFullG`]: the complex D-step's D fits
@@ -743,6 +850,18 @@ fn fit_scalings_full_g(
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .map_or(omega[0], |(_, w)| w);
     fits
+}
+
+/// Whether the iteration has stalled: the best objective of the last
+/// `patience` iterations is not `min_improvement` below the best of the
+/// iterations before them (never before `patience` K-steps).
+fn stalled(iterations: &[DkIteration], patience: usize, min_improvement: f64) -> bool {
+    let n = iterations.len();
+    if n <= patience {
+        return false;
+    }
+    let best = |its: &[DkIteration]| its.iter().map(|i| i.mu_peak).fold(f64::INFINITY, f64::min);
+    best(&iterations[n - patience..]) >= best(&iterations[..n - patience]) * (1.0 - min_improvement)
 }
 
 /// A D-K run: the result and whether cancellation cut it short.
@@ -859,7 +978,6 @@ pub fn dk_iteration(
     });
     observer.dk_iteration(&iterations[0]);
     let mut best = Some((peak0, k0.clone(), 0usize));
-    let mut last_peak = peak0;
     for it in 1..=opts.max_iterations {
         type Swept = (MuSweep, Vec<lti::mu::CMatrix>, Option<(Fits, f64)>);
         let step =
@@ -938,10 +1056,9 @@ pub fn dk_iteration(
             }
             return Err(RobustError::Cancelled);
         }
-        if peak >= last_peak * (1.0 - opts.min_improvement) {
+        if stalled(&iterations, opts.patience.max(1), opts.min_improvement) {
             break;
         }
-        last_peak = peak;
     }
     Ok(finish(best, iterations, false))
 }

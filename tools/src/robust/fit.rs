@@ -33,6 +33,9 @@ pub struct DFit {
     pub order: usize,
     /// Largest weighted log error `wₖ·|ln(|d(jω_k)|/m_k)|` over the samples.
     pub max_log_error: f64,
+    /// The parameters `θ = (ln k, ln z₁..ₙ, ln p₁..ₙ)` of `system`
+    /// ([`log_magnitude`], [`from_parameters`]).
+    pub theta: Vec<f64>,
 }
 
 /// `k Π (s + zᵢ)/(s + pᵢ)` as a cascade of first-order sections
@@ -58,8 +61,17 @@ fn realize(k: f64, zeros: &[f64], poles: &[f64]) -> StateSpace {
     sys
 }
 
-/// ln|d(jω)| for parameters θ = (ln k, ln z₁..ₙ, ln p₁..ₙ).
-fn log_mag(theta: &[f64], n: usize, w: f64) -> f64 {
+/// `d(s)` of the parameters `θ = (ln k, ln z₁..ₙ, ln p₁..ₙ)`.
+pub fn from_parameters(theta: &[f64]) -> StateSpace {
+    let n = (theta.len() - 1) / 2;
+    let zs: Vec<f64> = theta[1..=n].iter().map(|v| v.exp()).collect();
+    let ps: Vec<f64> = theta[n + 1..].iter().map(|v| v.exp()).collect();
+    realize(theta[0].exp(), &zs, &ps)
+}
+
+/// `ln|d(jω)|` for parameters `θ = (ln k, ln z₁..ₙ, ln p₁..ₙ)`.
+pub fn log_magnitude(theta: &[f64], w: f64) -> f64 {
+    let n = (theta.len() - 1) / 2;
     let w2 = w * w;
     let mut v = theta[0];
     for i in 0..n {
@@ -69,13 +81,37 @@ fn log_mag(theta: &[f64], n: usize, w: f64) -> f64 {
     v
 }
 
+/// The gradient of [`log_magnitude`] with respect to `θ`:
+/// `∂/∂ln k = 1`, `∂/∂ln z = z²/(ω² + z²)`, `∂/∂ln p = −p²/(ω² + p²)`.
+pub fn log_magnitude_gradient(theta: &[f64], w: f64) -> Vec<f64> {
+    let n = (theta.len() - 1) / 2;
+    let w2 = w * w;
+    let mut row = vec![0.0; 2 * n + 1];
+    row[0] = 1.0;
+    for i in 0..n {
+        let (z2, p2) = ((2.0 * theta[1 + i]).exp(), (2.0 * theta[1 + n + i]).exp());
+        row[1 + i] = z2 / (w2 + z2);
+        row[1 + n + i] = -p2 / (w2 + p2);
+    }
+    row
+}
+
+/// The admissible range of the log corner frequencies for a fit over
+/// `omega`: a decade beyond each end of the grid.
+pub fn corner_bounds(omega: &[f64]) -> (f64, f64) {
+    let (wmin, wmax) = omega
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
+    ((wmin / 10.0).ln(), (wmax * 10.0).ln())
+}
+
 /// Weighted least-squares cost of θ.
-fn cost(theta: &[f64], n: usize, omega: &[f64], logm: &[f64], weights: &[f64]) -> f64 {
+fn cost(theta: &[f64], omega: &[f64], logm: &[f64], weights: &[f64]) -> f64 {
     omega
         .iter()
         .zip(logm)
         .zip(weights)
-        .map(|((&w, &l), &g)| g * (log_mag(theta, n, w) - l).powi(2))
+        .map(|((&w, &l), &g)| g * (log_magnitude(theta, w) - l).powi(2))
         .sum()
 }
 
@@ -89,21 +125,14 @@ fn levenberg_marquardt(
     (lo, hi): (f64, f64),
 ) -> Vec<f64> {
     let np = 2 * n + 1;
-    let mut c = cost(&theta, n, omega, logm, weights);
+    let mut c = cost(&theta, omega, logm, weights);
     let mut lambda = 1e-2;
     for _ in 0..200 {
         let mut jtj = DMatrix::<f64>::zeros(np, np);
         let mut jtr = DVector::<f64>::zeros(np);
         for ((&w, &l), &g) in omega.iter().zip(logm).zip(weights) {
-            let w2 = w * w;
-            let mut row = vec![0.0; np];
-            row[0] = 1.0;
-            for i in 0..n {
-                let (z2, p2) = ((2.0 * theta[1 + i]).exp(), (2.0 * theta[1 + n + i]).exp());
-                row[1 + i] = z2 / (w2 + z2);
-                row[1 + n + i] = -p2 / (w2 + p2);
-            }
-            let r = log_mag(&theta, n, w) - l;
+            let row = log_magnitude_gradient(&theta, w);
+            let r = log_magnitude(&theta, w) - l;
             for a in 0..np {
                 jtr[a] += g * row[a] * r;
                 for b in 0..np {
@@ -128,7 +157,7 @@ fn levenberg_marquardt(
                     trial[a] = trial[a].clamp(lo, hi);
                 }
             }
-            let ct = cost(&trial, n, omega, logm, weights);
+            let ct = cost(&trial, omega, logm, weights);
             if ct < c {
                 let rel = (c - ct) / c.max(1e-300);
                 theta = trial;
@@ -179,11 +208,12 @@ pub fn fit_magnitude_weighted(omega: &[f64], mag: &[f64], weights: &[f64], order
         system: sys0,
         order: 0,
         max_log_error: e0,
+        theta: vec![lk0],
     };
     let (wmin, wmax) = omega
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
-    let (lo, hi) = ((wmin / 10.0).ln(), (wmax * 10.0).ln());
+    let (lo, hi) = corner_bounds(omega);
     let mut best_cost = f64::INFINITY;
     for n in 1..=order {
         // Starts: corners log-spread over the grid, flat (z = p) and tilted
@@ -199,10 +229,8 @@ pub fn fit_magnitude_weighted(omega: &[f64], mag: &[f64], weights: &[f64], order
             theta.extend(centres.iter().map(|c| c + tilt));
             theta.extend(centres.iter().map(|c| c - tilt));
             let theta = levenberg_marquardt(theta, n, omega, &logm, weights, (lo, hi));
-            let c = cost(&theta, n, omega, &logm, weights);
-            let zs: Vec<f64> = theta[1..=n].iter().map(|v| v.exp()).collect();
-            let ps: Vec<f64> = theta[n + 1..].iter().map(|v| v.exp()).collect();
-            let sys = realize(theta[0].exp(), &zs, &ps);
+            let c = cost(&theta, omega, &logm, weights);
+            let sys = from_parameters(&theta);
             let e = err(&sys);
             if e.is_finite() && c < best_cost && e <= best.max_log_error {
                 best_cost = c;
@@ -210,6 +238,7 @@ pub fn fit_magnitude_weighted(omega: &[f64], mag: &[f64], weights: &[f64], order
                     system: sys,
                     order: n,
                     max_log_error: e,
+                    theta,
                 };
             }
         }

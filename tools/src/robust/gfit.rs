@@ -32,6 +32,7 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use super::gscale::MatrixGFit;
+use super::minimax::{minimize_peak, soft_max, Evaluation};
 
 /// One grid point of [`refine_matrix_g`].
 #[derive(Debug, Clone)]
@@ -51,13 +52,6 @@ struct Prepared {
     a: Mat<c64>,
     ata: Mat<c64>,
     inv_scale: f64,
-}
-
-/// The objective at one coefficient vector: value, exact peak ratio and gradient.
-struct Objective {
-    soft: f64,
-    peak: f64,
-    grad: Vec<f64>,
 }
 
 /// Coefficient layout: per block `Q₀`, then per pole `S_k` and `Q_k`, n²
@@ -96,7 +90,7 @@ fn evaluate(
     beta: f64,
     tau: f64,
     want_grad: bool,
-) -> Objective {
+) -> Evaluation {
     let nparams: usize = fits
         .iter()
         .map(|(_, f)| (1 + 2 * f.poles.len()) * f.size().pow(2))
@@ -128,17 +122,10 @@ fn evaluate(
             (lam, e.U().to_owned())
         })
         .collect();
-    let peak = eig
-        .iter()
-        .flat_map(|(l, _)| l.iter().copied())
-        .fold(f64::NEG_INFINITY, f64::max);
-    let mut sum = 0.0;
-    for (l, _) in &eig {
-        sum += l.iter().map(|v| ((v - peak) / tau).exp()).sum::<f64>();
-    }
-    let soft = peak + tau * sum.ln();
+    let lams: Vec<Vec<f64>> = eig.iter().map(|(l, _)| l.clone()).collect();
+    let (peak, soft, sum) = soft_max(&lams, tau);
     if !want_grad {
-        return Objective {
+        return Evaluation {
             soft,
             peak,
             grad: Vec::new(),
@@ -191,11 +178,7 @@ fn evaluate(
     for g in grads {
         grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
     }
-    Objective { soft, peak, grad }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    Evaluation { soft, peak, grad }
 }
 
 /// Refines the coefficients of the matrix G fits `fits` (each with the row
@@ -232,75 +215,13 @@ pub fn refine_matrix_g(
             }
         })
         .collect();
-    let mut x = pack(fits);
-    let mut work = fits.to_vec();
-    let start = evaluate(&pts, &work, beta, 1.0, false).peak;
-    let (mut best_peak, mut best_x) = (start, x.clone());
-    for trel in [1e-1, 1e-2, 1e-3] {
-        let tau = trel * best_peak.abs().max(1e-12);
-        x = best_x.clone();
-        unpack(&x, &mut work);
-        let mut e = evaluate(&pts, &work, beta, tau, true);
-        let mut hist: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)> =
-            std::collections::VecDeque::new();
-        for _ in 0..iters {
-            // two-loop recursion
-            let mut d: Vec<f64> = e.grad.iter().map(|v| -v).collect();
-            let mut alphas = Vec::with_capacity(hist.len());
-            for (s, y, rho) in hist.iter().rev() {
-                let a = rho * dot(s, &d);
-                d.iter_mut().zip(y).for_each(|(di, yi)| *di -= a * yi);
-                alphas.push(a);
-            }
-            let h0 = hist.back().map_or_else(
-                || trel / dot(&e.grad, &e.grad).sqrt().max(1e-300),
-                |(s, y, _)| dot(s, y) / dot(y, y),
-            );
-            d.iter_mut().for_each(|v| *v *= h0);
-            for ((s, y, rho), a) in hist.iter().zip(alphas.iter().rev()) {
-                let b = rho * dot(y, &d);
-                d.iter_mut().zip(s).for_each(|(di, si)| *di += (a - b) * si);
-            }
-            let slope = dot(&e.grad, &d);
-            if slope >= 0.0 {
-                hist.clear();
-                continue;
-            }
-            // Armijo backtracking
-            let mut step = 1.0;
-            let mut accepted = None;
-            for _ in 0..30 {
-                let xt: Vec<f64> = x.iter().zip(&d).map(|(a, b)| a + step * b).collect();
-                unpack(&xt, &mut work);
-                let et = evaluate(&pts, &work, beta, tau, true);
-                if et.soft <= e.soft + 1e-4 * step * slope {
-                    accepted = Some((xt, et));
-                    break;
-                }
-                step *= 0.5;
-            }
-            let Some((xt, et)) = accepted else { break };
-            let s: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
-            let y: Vec<f64> = et.grad.iter().zip(&e.grad).map(|(a, b)| a - b).collect();
-            let sy = dot(&s, &y);
-            if sy > 1e-300 {
-                if hist.len() == 12 {
-                    hist.pop_front();
-                }
-                hist.push_back((s, y, 1.0 / sy));
-            }
-            let small = (e.soft - et.soft).abs() <= 1e-9 * e.soft.abs().max(1e-300);
-            x = xt;
-            e = et;
-            if e.peak < best_peak {
-                best_peak = e.peak;
-                best_x = x.clone();
-            }
-            if small {
-                break;
-            }
-        }
-    }
+    let eval = |x: &[f64], tau: f64, want_grad: bool| {
+        let mut work = fits.to_vec();
+        unpack(x, &mut work);
+        evaluate(&pts, &work, beta, tau, want_grad)
+    };
+    let (start, best_peak, best_x) =
+        minimize_peak(pack(fits), (&[1e-1, 1e-2, 1e-3], iters), eval, |_| ());
     unpack(&best_x, fits);
     (start, best_peak)
 }
@@ -391,7 +312,7 @@ mod tests {
                 evaluate(&points, fits, beta, tau, false).soft
             };
             let fd = (at(h, &mut fits) - at(-h, &mut fits)) / (2.0 * h);
-            let an = dot(&e.grad, &dir);
+            let an: f64 = e.grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
             assert!(
                 (fd - an).abs() <= 1e-6 * (1.0 + fd.abs()),
                 "direction {trial}: fd {fd} analytic {an}"

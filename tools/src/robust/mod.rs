@@ -11,15 +11,19 @@
 //!   computes μ over frequency for RS (the uncertainty blocks of `N_ΔΔ`) and RP
 //!   (uncertainty + the full performance block `w ← z`). Margins are `1/μ_peak`:
 //!   RS holds for all perturbations up to `1/μ_RS` times the modelled size.
-//! * [`dk`] is the D-K iteration, [`fit`] the D-scaling fits, [`gscale`] the
-//!   G-scalings of its mixed-μ D,G step.
+//! * [`dk`] is the D-K iteration, [`fit`] the D-scaling fits (refined against
+//!   the scaled loop by [`dfit`]), [`gscale`] the G-scalings of its mixed-μ
+//!   D,G step (refined by [`gfit`]); [`minimax`] is the soft-maximum L-BFGS
+//!   both refinements use.
 
 pub mod analysis;
+pub mod dfit;
 pub mod dk;
 pub mod fit;
 pub mod gfit;
 pub mod gscale;
 pub mod lft;
+pub mod minimax;
 pub mod workflow;
 
 use serde::{Deserialize, Serialize};
@@ -103,6 +107,10 @@ pub struct DkConfig {
     pub fit_order: usize,
     /// Stop when the μ peak improves by less than this fraction.
     pub min_improvement: f64,
+    /// Stop when the best μ peak of the last `patience` iterations is not
+    /// `min_improvement` below the best before them (≥ 1; 1 stops at the
+    /// first step that does not improve).
+    pub patience: usize,
     /// The D-step's μ: `complex` (real parameters treated as complex, D
     /// only), `mixed` (D and G on the real parameters' channels: the
     /// D,G-K iteration) or `mixed_full_g` (D per channel, a full matrix G
@@ -120,6 +128,7 @@ impl Default for DkConfig {
             max_iterations: 10,
             fit_order: 1,
             min_improvement: 0.01,
+            patience: 1,
             d_step: dk::DStep::Complex,
             g_fit_order: 1,
         }
@@ -216,7 +225,8 @@ crossover_hz = 500.0
 [uncertainty.dk]
 max_iterations = 10     # safety cap; the iteration stops on min_improvement
 fit_order = 1           # order of each stable minimum-phase D(s) fit
-min_improvement = 0.01  # stop when the mu peak improves by less than 1 %
+min_improvement = 0.01  # stop when the mu peak improves by less than 1 % ...
+patience = 1            # ... over the last `patience` iterations (1: the first step that does not improve stops it)
 d_step = "complex"      # complex (D scalings) | mixed (D,G per channel on the real parameters) | mixed_full_g (D per channel, full G per real block)
 g_fit_order = 1         # poles of each G(s) fit: per channel (mixed), beside a constant matrix G per real block (mixed_full_g; 0 = constant only)
 "#;
@@ -349,6 +359,9 @@ impl UncertaintyConfig {
                 format!("{} > 3 is not supported", self.dk.g_fit_order),
             );
         }
+        if self.dk.patience == 0 {
+            return bad("dk.patience", "0 must be at least 1".to_string());
+        }
         if self.dk.fit_order > 4 {
             return bad(
                 "dk.fit_order",
@@ -425,5 +438,9 @@ mod tests {
         let mut c = UncertaintyConfig::default();
         c.parameters[2].parameter = Parameter::YoungsModulus;
         assert!(c.validate().unwrap_err().to_string().contains("twice"));
+        let mut c = UncertaintyConfig::default();
+        c.dk.patience = 0;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("dk.patience") && e.contains('0'), "{e}");
     }
 }

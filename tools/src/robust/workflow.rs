@@ -336,6 +336,7 @@ fn dk_options(
         d_step: uncertainty.dk.d_step,
         g_fit_order: uncertainty.dk.g_fit_order,
         min_improvement: uncertainty.dk.min_improvement,
+        patience: uncertainty.dk.patience,
         omega: grid_hz
             .iter()
             .map(|f| 2.0 * std::f64::consts::PI * f)

@@ -1,0 +1,362 @@
+//! D fits refined against the scaled loop they produce.
+//!
+//! The D-step fits each channel's scaling magnitude by least squares in log
+//! magnitude ([`super::fit`]). What the K-step sees, though, is the previous
+//! loop scaled by the fits, `B_ω = D(jω) N(jω) D(jω)⁻¹`, whose peak bounds
+//! its γ: a log error where the loop does not care costs nothing, a small one
+//! where it is sensitive costs a lot, and a channel's optimal scaling can be
+//! steep and ill-determined where the loop barely uses it. So the fits'
+//! parameters `θ_c = (ln k, ln z_i, ln p_i)` are refined, poles and zeros
+//! kept real and inside their bounds (stable, minimum phase), against the
+//! soft maximum over the grid of `λ_i(B_ω* B_ω)/c_ω²` ([`super::minimax`]),
+//! with `c_ω` the point's μ upper bound floored at half the peak (the fitted
+//! loop is pushed towards the pointwise optimum where μ is large and merely
+//! below it elsewhere, as the matrix-G refinement does).
+//!
+//! For a diagonal positive `D` (the phase of a scalar `d(jω)` cancels between
+//! the rows and columns it scales) and a singular triple `B v = σ u`,
+//! `∂σ²/∂ln|d_c| = 2σ²(‖u_{rows(c)}‖² − ‖v_{cols(c)}‖²)`, and the chain rule
+//! through [`super::fit::log_magnitude_gradient`] gives `∂/∂θ_c`. The loop
+//! is factored once per point (`N = L R`, its numerical rank), so each
+//! evaluation needs only a QR of `D_z L` and an r×r eigenproblem.
+
+use faer::{c64, Mat, Side};
+use rayon::prelude::*;
+
+use super::fit::{log_magnitude, log_magnitude_gradient};
+use super::minimax::{minimize_peak, soft_max, Evaluation};
+
+/// One grid point of [`refine_d_fits`].
+#[derive(Debug, Clone)]
+pub struct DPoint {
+    /// Frequency [rad/s].
+    pub omega: f64,
+    /// The unscaled closed loop `N(jω)` (rows z, columns w).
+    pub n: lti::mu::CMatrix,
+    /// The scale `c_ω² > 0` the point's eigenvalues are divided by.
+    pub scale: f64,
+}
+
+/// One scaled channel: the rows (z) and columns (w) of `N` its scaling
+/// `d(s)` multiplies resp. divides, and the parameters of its fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScaledChannel {
+    /// Row indices of `N` scaled by `|d|`.
+    pub rows: Vec<usize>,
+    /// Column indices of `N` scaled by `1/|d|`.
+    pub cols: Vec<usize>,
+    /// `(ln k, ln z₁..ₙ, ln p₁..ₙ)` of the fit ([`super::fit::from_parameters`]).
+    pub theta: Vec<f64>,
+}
+
+/// A point's loop in factored form `N = L R` (its thin SVD truncated at
+/// relative 1e-13: the beam's loop has rank ~20 of ~50, and `B = D_z L R D_w⁻¹`
+/// then has its singular values from an r×r problem).
+struct Prepared {
+    omega: f64,
+    l: Mat<c64>,
+    r: Mat<c64>,
+    inv_scale: f64,
+}
+
+fn prepare(points: &[DPoint]) -> Vec<Prepared> {
+    points
+        .par_iter()
+        .map(|p| {
+            let n = Mat::<c64>::from_fn(p.n.nrows(), p.n.ncols(), |i, j| {
+                c64::new(p.n[(i, j)].re, p.n[(i, j)].im)
+            });
+            let svd = n.thin_svd().expect("SVD of the loop response");
+            let s: Vec<f64> = (0..svd.S().dim()).map(|i| svd.S()[i].re).collect();
+            let top = s.iter().cloned().fold(0.0, f64::max);
+            let rank = s.iter().filter(|&&v| v > 1e-13 * top).count().max(1);
+            let l = Mat::<c64>::from_fn(n.nrows(), rank, |i, j| {
+                svd.U()[(i, j)] * c64::new(s[j], 0.0)
+            });
+            let r = Mat::<c64>::from_fn(rank, n.ncols(), |i, j| svd.V()[(j, i)].conj());
+            Prepared {
+                omega: p.omega,
+                l,
+                r,
+                inv_scale: 1.0 / p.scale,
+            }
+        })
+        .collect()
+}
+
+fn pack(channels: &[ScaledChannel]) -> Vec<f64> {
+    channels
+        .iter()
+        .flat_map(|c| c.theta.iter().copied())
+        .collect()
+}
+
+fn unpack(x: &[f64], channels: &mut [ScaledChannel]) {
+    let mut at = 0;
+    for c in channels {
+        let k = c.theta.len();
+        c.theta.copy_from_slice(&x[at..at + k]);
+        at += k;
+    }
+}
+
+/// At one point for log magnitudes `ell` per channel: `B = D N D⁻¹ = Q C`
+/// with `Q` (orthonormal columns) from the QR of `D_z L` and `C = R₁ R D_w⁻¹`.
+fn factored(p: &Prepared, channels: &[ScaledChannel], ell: &[f64]) -> (Mat<c64>, Mat<c64>) {
+    let mut dz = vec![1.0; p.l.nrows()];
+    let mut dw = vec![1.0; p.r.ncols()];
+    for (c, &l) in channels.iter().zip(ell) {
+        let m = l.exp();
+        c.rows.iter().for_each(|&r| dz[r] = m);
+        c.cols.iter().for_each(|&k| dw[k] = 1.0 / m);
+    }
+    let lz = Mat::<c64>::from_fn(p.l.nrows(), p.l.ncols(), |i, j| {
+        p.l[(i, j)] * c64::new(dz[i], 0.0)
+    });
+    let rw = Mat::<c64>::from_fn(p.r.nrows(), p.r.ncols(), |i, j| {
+        p.r[(i, j)] * c64::new(dw[j], 0.0)
+    });
+    let qr = lz.qr();
+    let c = qr.thin_R() * &rw;
+    (qr.compute_thin_Q(), c)
+}
+
+fn evaluate(pts: &[Prepared], channels: &[ScaledChannel], tau: f64, want_grad: bool) -> Evaluation {
+    // per point: eigenvalues of C C* / c² (those of B B*) and vectors, Q, C
+    type PointEig = (Vec<f64>, Mat<c64>, (Mat<c64>, Mat<c64>));
+    let eig: Vec<PointEig> = pts
+        .par_iter()
+        .map(|p| {
+            let ell: Vec<f64> = channels
+                .iter()
+                .map(|c| log_magnitude(&c.theta, p.omega))
+                .collect();
+            let (q, c) = factored(p, channels, &ell);
+            let cc = &c * c.adjoint();
+            let e = cc
+                .self_adjoint_eigen(Side::Lower)
+                .expect("Hermitian eigendecomposition");
+            let lam: Vec<f64> = (0..cc.nrows())
+                .map(|i| e.S()[i].re.max(0.0) * p.inv_scale)
+                .collect();
+            (lam, e.U().to_owned(), (q, c))
+        })
+        .collect();
+    let lams: Vec<Vec<f64>> = eig.iter().map(|(l, _, _)| l.clone()).collect();
+    let (peak, soft, sum) = soft_max(&lams, tau);
+    if !want_grad {
+        return Evaluation {
+            soft,
+            peak,
+            grad: Vec::new(),
+        };
+    }
+    let nparams: usize = channels.iter().map(|c| c.theta.len()).sum();
+    let per_point: Vec<Vec<f64>> = pts
+        .par_iter()
+        .zip(&eig)
+        .map(|(p, (l, y, (q, c)))| {
+            let mut g = vec![0.0; nparams];
+            // ∂soft/∂ln|d_c| at this point: with u = Q y and σv = C* y,
+            // ∂λ/∂ln|d_c| = 2(λ‖u_rows‖² − ‖(C* y)_cols‖²)
+            let mut dl = vec![0.0; channels.len()];
+            for (j, &lj) in l.iter().enumerate() {
+                let pi = ((lj - peak) / tau).exp() / sum;
+                if pi < 1e-16 {
+                    continue;
+                }
+                let yj = y.as_ref().col(j);
+                let u = q * yj;
+                let cy = c.adjoint() * yj;
+                let lam = lj / p.inv_scale;
+                for (k, ch) in channels.iter().enumerate() {
+                    let rows: f64 = ch.rows.iter().map(|&r| u[r].norm_sqr()).sum();
+                    let cols: f64 = ch.cols.iter().map(|&i| cy[i].norm_sqr()).sum();
+                    dl[k] += pi * p.inv_scale * 2.0 * (lam * rows - cols);
+                }
+            }
+            let mut at = 0;
+            for (ch, d) in channels.iter().zip(&dl) {
+                let row = log_magnitude_gradient(&ch.theta, p.omega);
+                for (gi, ri) in g[at..at + row.len()].iter_mut().zip(&row) {
+                    *gi += d * ri;
+                }
+                at += row.len();
+            }
+            g
+        })
+        .collect();
+    // summed in grid order: bit-identical on any number of threads
+    let mut grad = vec![0.0; nparams];
+    for g in per_point {
+        grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
+    }
+    Evaluation { soft, peak, grad }
+}
+
+/// Refines the D fits `channels` against the loops `points` (see the module
+/// doc), at most `iters` L-BFGS steps at each relative temperature of
+/// `temperatures` ([`minimize_peak`]), each corner's log kept in `corners`
+/// (the fit's [`super::fit::corner_bounds`]). Returns the
+/// exact `max_ω λ_max(B_ω*B_ω)/c_ω²` before and after; `channels` hold the
+/// best parameters seen.
+pub fn refine_d_fits(
+    points: &[DPoint],
+    channels: &mut [ScaledChannel],
+    corners: (f64, f64),
+    (temperatures, iters): (&[f64], usize),
+) -> (f64, f64) {
+    let pts = prepare(points);
+    let layout: Vec<usize> = channels.iter().map(|c| c.theta.len()).collect();
+    let eval = |x: &[f64], tau: f64, want_grad: bool| {
+        let mut work = channels.to_vec();
+        unpack(x, &mut work);
+        evaluate(&pts, &work, tau, want_grad)
+    };
+    // corners inside their bounds; the gains are free
+    let project = |x: &mut [f64]| {
+        let mut at = 0;
+        for &k in &layout {
+            for v in &mut x[at + 1..at + k] {
+                *v = v.clamp(corners.0, corners.1);
+            }
+            at += k;
+        }
+    };
+    let (start, best, best_x) = minimize_peak(pack(channels), (temperatures, iters), eval, project);
+    unpack(&best_x, channels);
+    (start, best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use lti::mu::CMatrix;
+    use num_complex::Complex64;
+
+    fn rng(seed: &mut u64) -> f64 {
+        *seed ^= *seed << 13;
+        *seed ^= *seed >> 7;
+        *seed ^= *seed << 17;
+        (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+
+    fn randc(seed: &mut u64, r: usize, c: usize) -> CMatrix {
+        CMatrix::from_fn(r, c, |_, _| Complex64::new(rng(seed), rng(seed)))
+    }
+
+    /// Three channels (one scaling two rows and two columns, as a full block
+    /// does) of first and second order on a non-square N, beside unscaled
+    /// rows: the analytic gradient of the soft maximum against central
+    /// differences (O(h²) ≈ 1e-9 relative; a wrong sign or factor in the
+    /// module doc's formula is an O(1) error).
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let mut seed = 0x2545_f491_4f6c_dd1d;
+        let points: Vec<DPoint> = [2.0, 30.0, 500.0]
+            .iter()
+            .map(|&w| DPoint {
+                omega: w,
+                n: randc(&mut seed, 7, 6),
+                scale: 1.0 + w.ln(),
+            })
+            .collect();
+        let pts = prepare(&points);
+        let channels = vec![
+            ScaledChannel {
+                rows: vec![0, 1],
+                cols: vec![0, 1],
+                theta: vec![0.3, 2.0, 4.0],
+            },
+            ScaledChannel {
+                rows: vec![2],
+                cols: vec![2],
+                theta: vec![-0.4, 1.0, 5.0, 3.0, 2.5],
+            },
+            ScaledChannel {
+                rows: vec![3],
+                cols: vec![3],
+                theta: vec![0.1],
+            },
+        ];
+        let tau = 0.05;
+        let x = pack(&channels);
+        let e = evaluate(&pts, &channels, tau, true);
+        let h = 1e-6;
+        for i in 0..x.len() {
+            let at = |t: f64| {
+                let mut xt = x.clone();
+                xt[i] += t;
+                let mut work = channels.clone();
+                unpack(&xt, &mut work);
+                evaluate(&pts, &work, tau, false).soft
+            };
+            let fd = (at(h) - at(-h)) / (2.0 * h);
+            assert!(
+                (fd - e.grad[i]).abs() <= 1e-6 * (1.0 + fd.abs()),
+                "parameter {i}: fd {fd} analytic {}",
+                e.grad[i]
+            );
+        }
+    }
+
+    /// At one frequency, a constant scaling per channel reaches every
+    /// diagonal D, so refining from D = I must reach the pointwise optimum
+    /// of the diagonal complex bound `inf_D σ̄(D N D⁻¹)` that the μ module
+    /// finds by its own search (a second algorithm): at scale v² the refined
+    /// ratio is 1 within the last temperature's bias and the stopping rule
+    /// (2e-3), and it never goes below the bound.
+    #[test]
+    fn refined_constants_reach_the_pointwise_diagonal_bound() {
+        use lti::mu::{Block, BlockStructure, MuOptions, UpperScalings};
+        let s = BlockStructure::new(vec![
+            Block::Full { z_dim: 1, w_dim: 1 },
+            Block::Full { z_dim: 1, w_dim: 1 },
+            Block::Full { z_dim: 1, w_dim: 1 },
+            Block::Full { z_dim: 2, w_dim: 2 },
+        ])
+        .unwrap();
+        let mut seed = 0x0bad_5eed_1234_5678;
+        for trial in 0..5 {
+            // rows of very different size: D = I is far from optimal
+            let mut n = randc(&mut seed, 5, 5);
+            for j in 0..5 {
+                n[(0, j)] *= 20.0;
+                n[(j, 2)] *= 0.05;
+            }
+            let opts = MuOptions {
+                scalings: UpperScalings::Diagonal,
+                ..MuOptions::default()
+            };
+            let v = lti::mu::mu_upper(&n, &s, &opts, None).unwrap().value;
+            let pt = DPoint {
+                omega: 10.0,
+                n: n.clone(),
+                scale: v * v,
+            };
+            // the last block is the unscaled one (the performance block's
+            // role): the first three get a constant d each
+            let mut chans: Vec<ScaledChannel> = (0..3)
+                .map(|c| ScaledChannel {
+                    rows: vec![c],
+                    cols: vec![c],
+                    theta: vec![0.0],
+                })
+                .collect();
+            let (before, after) =
+                refine_d_fits(&[pt], &mut chans, (-20.0, 20.0), (&[1e-1, 1e-2, 1e-3], 300));
+            assert!(
+                before > 1.5,
+                "trial {trial}: D = I already near optimal ({before})"
+            );
+            assert!(
+                after >= 1.0 - 1e-9,
+                "trial {trial}: below the bound: {after}"
+            );
+            assert!(
+                after - 1.0 < 2e-3 * 2.0,
+                "trial {trial}: refined ratio {after} (from {before})"
+            );
+        }
+    }
+}

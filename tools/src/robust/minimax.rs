@@ -1,0 +1,193 @@
+//! Minimising a maximum over a frequency grid: L-BFGS on its soft maximum.
+//!
+//! The D-K fits are judged by the peak over the grid of a per-point value
+//! (the scaled loop's largest eigen- or singular value, relative to a
+//! per-point scale). That peak is not smooth, so it is replaced by the soft
+//! maximum `τ ln Σ exp(v_i/τ)` (within `τ ln(count)` above the peak), which
+//! L-BFGS minimises at decreasing temperatures `τ` (e.g. 1e-1, 1e-2, 1e-3
+//! times the best peak so far); the point kept is the one with the lowest
+//! *exact* peak seen. Used by the matrix-G refinement ([`super::gfit`]) and the
+//! D-fit refinement ([`super::dfit`]).
+
+/// The soft maximum of a set of values at one parameter vector.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// `peak + τ ln Σ exp((v_i − peak)/τ)`.
+    pub soft: f64,
+    /// The exact maximum of the values.
+    pub peak: f64,
+    /// Gradient of `soft` (empty when not asked for).
+    pub grad: Vec<f64>,
+}
+
+/// The peak, the soft maximum and the normalising sum `Σ exp((v − peak)/τ)`
+/// of `values` (grouped per grid point) at temperature `tau`; the weight of a
+/// value `v` in the soft maximum's gradient is `exp((v − peak)/τ)/sum`.
+pub fn soft_max(values: &[Vec<f64>], tau: f64) -> (f64, f64, f64) {
+    let peak = values
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let sum: f64 = values
+        .iter()
+        .map(|g| g.iter().map(|v| ((v - peak) / tau).exp()).sum::<f64>())
+        .sum();
+    (peak, peak + tau * sum.ln(), sum)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Minimises the peak of `eval` from `x0`. `eval(x, τ, want_grad)` returns
+/// the soft maximum at temperature `τ` (and its gradient when asked);
+/// `project` maps a trial point back into the admissible set (identity when
+/// every point is admissible). The temperatures are `temperatures` times the
+/// best peak so far, in turn; at most `iters` L-BFGS steps (12 pairs,
+/// Armijo backtracking) at each. Returns the exact peak at `x0`, the lowest
+/// exact peak seen, and the point where it was seen.
+pub fn minimize_peak(
+    x0: Vec<f64>,
+    (temperatures, iters): (&[f64], usize),
+    eval: impl Fn(&[f64], f64, bool) -> Evaluation,
+    project: impl Fn(&mut [f64]),
+) -> (f64, f64, Vec<f64>) {
+    let start = eval(&x0, 1.0, false).peak;
+    let (mut best_peak, mut best_x) = (start, x0);
+    for &trel in temperatures {
+        let tau = trel * best_peak.abs().max(1e-12);
+        let mut x = best_x.clone();
+        let mut e = eval(&x, tau, true);
+        let mut hist: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)> =
+            std::collections::VecDeque::new();
+        for _ in 0..iters {
+            // two-loop recursion
+            let mut d: Vec<f64> = e.grad.iter().map(|v| -v).collect();
+            let mut alphas = Vec::with_capacity(hist.len());
+            for (s, y, rho) in hist.iter().rev() {
+                let a = rho * dot(s, &d);
+                d.iter_mut().zip(y).for_each(|(di, yi)| *di -= a * yi);
+                alphas.push(a);
+            }
+            let h0 = hist.back().map_or_else(
+                || trel / dot(&e.grad, &e.grad).sqrt().max(1e-300),
+                |(s, y, _)| dot(s, y) / dot(y, y),
+            );
+            d.iter_mut().for_each(|v| *v *= h0);
+            for ((s, y, rho), a) in hist.iter().zip(alphas.iter().rev()) {
+                let b = rho * dot(y, &d);
+                d.iter_mut().zip(s).for_each(|(di, si)| *di += (a - b) * si);
+            }
+            let slope = dot(&e.grad, &d);
+            if slope >= 0.0 {
+                if hist.is_empty() {
+                    break;
+                }
+                hist.clear();
+                continue;
+            }
+            // Armijo backtracking
+            let mut step = 1.0;
+            let mut accepted = None;
+            for _ in 0..30 {
+                let mut xt: Vec<f64> = x.iter().zip(&d).map(|(a, b)| a + step * b).collect();
+                project(&mut xt);
+                let et = eval(&xt, tau, true);
+                if et.soft <= e.soft + 1e-4 * step * slope {
+                    accepted = Some((xt, et));
+                    break;
+                }
+                step *= 0.5;
+            }
+            let Some((xt, et)) = accepted else { break };
+            let s: Vec<f64> = xt.iter().zip(&x).map(|(a, b)| a - b).collect();
+            let y: Vec<f64> = et.grad.iter().zip(&e.grad).map(|(a, b)| a - b).collect();
+            let sy = dot(&s, &y);
+            if sy > 1e-300 {
+                if hist.len() == 12 {
+                    hist.pop_front();
+                }
+                hist.push_back((s, y, 1.0 / sy));
+            }
+            let small = (e.soft - et.soft).abs() <= 1e-9 * e.soft.abs().max(1e-300);
+            x = xt;
+            e = et;
+            if e.peak < best_peak {
+                best_peak = e.peak;
+                best_x = x.clone();
+            }
+            if small {
+                break;
+            }
+        }
+    }
+    (start, best_peak, best_x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `max_i |x − c_i|` over points on a line has its minimum at the middle
+    /// of the extreme points, with value half their distance (a closed form):
+    /// the soft maximum's bias at the last temperature (`τ ln 2` at most for
+    /// two active values, τ = 1e-3·peak) bounds the gap.
+    #[test]
+    fn reaches_the_minimax_point_of_a_piecewise_linear_maximum() {
+        let centres = [-1.5, 0.2, 2.5, 0.9];
+        let eval = |x: &[f64], tau: f64, grad: bool| {
+            // |x − c| as the maximum of ±(x − c): smooth pieces
+            let vals: Vec<Vec<f64>> = centres.iter().map(|c| vec![x[0] - c, c - x[0]]).collect();
+            let (peak, soft, sum) = soft_max(&vals, tau);
+            let g = if grad {
+                let d: f64 = vals
+                    .iter()
+                    .flat_map(|v| [(v[0], 1.0), (v[1], -1.0)])
+                    .map(|(v, s)| s * ((v - peak) / tau).exp() / sum)
+                    .sum();
+                vec![d]
+            } else {
+                Vec::new()
+            };
+            Evaluation {
+                soft,
+                peak,
+                grad: g,
+            }
+        };
+        let (start, best, x) = minimize_peak(vec![7.0], (&[1e-1, 1e-2, 1e-3], 200), eval, |_| ());
+        assert!((start - 8.5).abs() < 1e-12);
+        assert!((x[0] - 0.5).abs() < 2e-3 * 2.0, "x {}", x[0]);
+        assert!(best >= 2.0 && best - 2.0 < 2e-3 * 2.0, "peak {best}");
+    }
+
+    /// A projection onto a box is respected: the unconstrained minimum of the
+    /// maximum lies outside, so the result sits on the box's bound.
+    #[test]
+    fn projection_keeps_the_iterates_admissible() {
+        let eval = |x: &[f64], tau: f64, grad: bool| {
+            let vals = vec![vec![(x[0] - 3.0).powi(2), (x[1] + 1.0).powi(2)]];
+            let (peak, soft, sum) = soft_max(&vals, tau);
+            let w: Vec<f64> = vals[0]
+                .iter()
+                .map(|v| ((v - peak) / tau).exp() / sum)
+                .collect();
+            Evaluation {
+                soft,
+                peak,
+                grad: if grad {
+                    vec![w[0] * 2.0 * (x[0] - 3.0), w[1] * 2.0 * (x[1] + 1.0)]
+                } else {
+                    Vec::new()
+                },
+            }
+        };
+        let clamp = |x: &mut [f64]| x.iter_mut().for_each(|v| *v = v.clamp(-0.5, 1.0));
+        let (_, best, x) = minimize_peak(vec![0.0, 0.0], (&[1e-1, 1e-2, 1e-3], 200), eval, clamp);
+        assert!(x.iter().all(|v| (-0.5..=1.0).contains(v)));
+        // the box's best point: x0 = 1 (value 4), x1 anywhere with (x1+1)² ≤ 4
+        assert!((x[0] - 1.0).abs() < 1e-9, "x0 {}", x[0]);
+        assert!((best - 4.0).abs() < 1e-9, "peak {best}");
+    }
+}
