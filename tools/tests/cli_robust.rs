@@ -110,3 +110,41 @@ fn robust_dk_and_reduction_write_consistent_files() {
         "error below sigma_31"
     );
 }
+
+/// `--order N` at or above the controller's order (the H∞ controller here,
+/// as when D-K keeps its start) keeps the controller whole instead of
+/// refusing after the analysis: the reduced file is the controller, with
+/// error and a-priori bound zero.
+#[test]
+fn order_above_the_controllers_keeps_it_whole() {
+    let dir = smartbeam::output::ScratchDir::new("test").unwrap();
+    std::fs::write(dir.path().join("cfg.toml"), CONFIG).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_smartbeam"))
+        .args([
+            "robust", "--config", "cfg.toml", "--order", "50", "--quiet", "--out", "res",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let res = dir.path().join("res");
+    let red = fmu_controller::ControllerFile::load(res.join("controller_reduced.json")).unwrap();
+    let hinf = smartbeam::robust::workflow::hinf_controller(
+        &smartbeam::config::Config::default().beam,
+        &smartbeam::config::Config::default().control,
+    )
+    .unwrap();
+    assert_eq!(red.state_space(), hinf);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(res.join("robust_summary.json")).unwrap())
+            .unwrap();
+    let r = &summary["reduced"];
+    assert_eq!(r["error_bound"].as_f64().unwrap(), 0.0, "{r}");
+    assert_eq!(r["error"].as_f64().unwrap(), 0.0, "{r}");
+    assert_eq!(r["order"].as_u64().unwrap(), 36, "{r}");
+}

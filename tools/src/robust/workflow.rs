@@ -260,6 +260,19 @@ pub fn run(
     })
 }
 
+/// `k` itself as its own "reduction" (nothing discarded: error bound 0),
+/// with its Hankel singular values and unstable count for the report.
+fn keep_whole(k: &StateSpace) -> Result<Reduced, RobustError> {
+    let (_, gu) = lti::reduction::stable_unstable_split(k)?;
+    Ok(Reduced {
+        system: k.clone(),
+        hankel_singular_values: lti::reduction::hankel_singular_values(k)?,
+        unstable: gu.nstates(),
+        stable_order: k.nstates() - gu.nstates(),
+        error_bound: 0.0,
+    })
+}
+
 /// Balanced truncation of `k` with the actual error, the nominal loop and a
 /// fresh analysis (by `analyse`) of the reduced loop when it is stable.
 fn reduce(
@@ -274,12 +287,20 @@ fn reduce(
         // fitted D-K scalings leave controller states that differ by orders of
         // magnitude, on which the Lyapunov solver's Schur iteration can stall.
         let kb = k.balance().0;
-        let red = lti::reduction::balanced_truncation(&kb, target)?;
+        // A controller already within the order asked for (D-K can keep the
+        // H∞ start) is kept whole, exactly.
+        let (red, error) = match target {
+            Target::Order(n) if n >= kb.nstates() => (keep_whole(k)?, 0.0),
+            t => {
+                let red = lti::reduction::balanced_truncation(&kb, t)?;
+                // Only the stable part is truncated: the error is that of the
+                // stable parts (a D-K controller can be unstable).
+                let error = lti::reduction::truncation_error(&kb, &red).unwrap_or(f64::NAN);
+                (red, error)
+            }
+        };
         let (stable, norm) = nominal_norm(up, &red.system)?;
         let (_, norm_full) = nominal_norm(up, k)?;
-        // Only the stable part is truncated: the error is that of the stable
-        // parts (a D-K controller can be unstable).
-        let error = lti::reduction::truncation_error(&kb, &red).unwrap_or(f64::NAN);
         Ok::<_, RobustError>((red, stable, norm, norm_full, error))
     })?;
     let report = if stable {
