@@ -24,7 +24,7 @@ use faer::{c64, Mat, Side};
 use rayon::prelude::*;
 
 use super::fit::{log_magnitude, log_magnitude_gradient};
-use super::minimax::{minimize_peak, soft_max, Evaluation};
+use super::minimax::{minimize_peak, soft_max, sum_gradients, Evaluation};
 
 /// One grid point of [`refine_d_fits`].
 #[derive(Debug, Clone)]
@@ -186,12 +186,11 @@ fn evaluate(pts: &[Prepared], channels: &[ScaledChannel], tau: f64, want_grad: b
             g
         })
         .collect();
-    // summed in grid order: bit-identical on any number of threads
-    let mut grad = vec![0.0; nparams];
-    for g in per_point {
-        grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
+    Evaluation {
+        soft,
+        peak,
+        grad: sum_gradients(per_point, nparams),
     }
-    Evaluation { soft, peak, grad }
 }
 
 /// Refines the D fits `channels` against the loops `points` (see the module
@@ -231,19 +230,7 @@ pub fn refine_d_fits(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lti::mu::CMatrix;
-    use num_complex::Complex64;
-
-    fn rng(seed: &mut u64) -> f64 {
-        *seed ^= *seed << 13;
-        *seed ^= *seed >> 7;
-        *seed ^= *seed << 17;
-        (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
-
-    fn randc(seed: &mut u64, r: usize, c: usize) -> CMatrix {
-        CMatrix::from_fn(r, c, |_, _| Complex64::new(rng(seed), rng(seed)))
-    }
+    use crate::robust::testing::randc;
 
     /// Three channels (one scaling two rows and two columns, as a full block
     /// does) of first and second order on a non-square N, beside unscaled

@@ -32,7 +32,7 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use super::gscale::MatrixGFit;
-use super::minimax::{minimize_peak, soft_max, Evaluation};
+use super::minimax::{minimize_peak, soft_max, sum_gradients, Evaluation};
 
 /// One grid point of [`refine_matrix_g`].
 #[derive(Debug, Clone)]
@@ -174,11 +174,11 @@ fn evaluate(
             g
         })
         .collect();
-    let mut grad = vec![0.0; nparams];
-    for g in grads {
-        grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
+    Evaluation {
+        soft,
+        peak,
+        grad: sum_gradients(grads, nparams),
     }
-    Evaluation { soft, peak, grad }
 }
 
 /// Refines the coefficients of the matrix G fits `fits` (each with the row
@@ -229,19 +229,8 @@ pub fn refine_matrix_g(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use lti::mu::{Block, BlockStructure, CMatrix};
-    use num_complex::Complex64;
-
-    fn rng(seed: &mut u64) -> f64 {
-        *seed ^= *seed << 13;
-        *seed ^= *seed >> 7;
-        *seed ^= *seed << 17;
-        (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
-
-    fn randc(seed: &mut u64, r: usize, c: usize) -> CMatrix {
-        CMatrix::from_fn(r, c, |_, _| Complex64::new(rng(seed), rng(seed)))
-    }
+    use crate::robust::testing::{randc, rng};
+    use lti::mu::{Block, BlockStructure};
 
     fn fit(seed: &mut u64, n: usize, poles: &[f64], scale: f64) -> MatrixGFit {
         let anti = |seed: &mut u64| {

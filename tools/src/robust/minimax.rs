@@ -36,6 +36,16 @@ pub fn soft_max(values: &[Vec<f64>], tau: f64) -> (f64, f64, f64) {
     (peak, peak + tau * sum.ln(), sum)
 }
 
+/// The sum of per-point gradients of length `n`, in grid order (so the
+/// result is bit-identical whatever the threads that computed them).
+pub fn sum_gradients(per_point: Vec<Vec<f64>>, n: usize) -> Vec<f64> {
+    let mut grad = vec![0.0; n];
+    for g in per_point {
+        grad.iter_mut().zip(g).for_each(|(a, b)| *a += b);
+    }
+    grad
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
