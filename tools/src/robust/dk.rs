@@ -265,17 +265,26 @@ const D_REFINE_ITERS: usize = 60;
 const D_REFINE_TEMPERATURES: [f64; 2] = [1e-1, 1e-2];
 /// The per-point scale of both fit refinements is the point's bound floored
 /// at this fraction of the peak: close to the pointwise optimum where the
-/// bound is large, merely below the floor elsewhere.
+/// bound is large, merely below the floor elsewhere. The floor should lie
+/// below the μ the next loop reaches, where the K-step's γ will be decided:
+/// later D-K steps lower the peak by under 20 %.
 const REFINE_SCALE_FLOOR: f64 = 0.5;
+/// The floor of the first D-step's D-fit refinement, from the starting
+/// controller: the first K-step typically halves the μ peak (the default
+/// beam's H∞ loop: 2.26 → 0.93), so its fits must follow the pointwise
+/// optimum further down (measured on the default beam: γ/μ of the first
+/// K-step 1.12 with the floor at 0.5, 1.07 at 0.3, 1.09 at 0.25).
+const FIRST_REFINE_SCALE_FLOOR: f64 = 0.3;
 
 /// Refines complex D fits against the loops they scale
 /// ([`dfit::refine_d_fits`], each point's scale the sweep's μ upper bound
-/// floored at half its peak). Returns the refined scalings.
+/// floored at `floor` times its peak). Returns the refined scalings.
 fn refine_complex_fits(
     up: &UncertainPlant,
     theta: &ChannelParameters,
     (responses, omega): (&[lti::mu::CMatrix], &[f64]),
     upper: &[f64],
+    floor: f64,
 ) -> ChannelScalings {
     let peak = upper.iter().cloned().fold(0.0, f64::max);
     let mut chans = Vec::new();
@@ -304,7 +313,7 @@ fn refine_complex_fits(
         .map(|((&w, n), &u)| dfit::DPoint {
             omega: w,
             n: n.clone(),
-            scale: u.max(REFINE_SCALE_FLOOR * peak).max(1e-300).powi(2),
+            scale: u.max(floor * peak).max(1e-300).powi(2),
         })
         .collect();
     dfit::refine_d_fits(
@@ -696,9 +705,18 @@ fn fit_scalings(
     (omega, candidates): (&[f64], &[f64]),
     dstep_mu: (&lti::mu::BlockStructure, &MuOptions),
     opts: &DkOptions,
+    first: bool,
 ) -> Fits {
     if opts.d_step == DStep::MixedFullG {
-        return fit_scalings_full_g(up, sw, responses, (omega, candidates), dstep_mu, opts);
+        return fit_scalings_full_g(
+            up,
+            sw,
+            responses,
+            (omega, candidates),
+            dstep_mu,
+            opts,
+            first,
+        );
     }
     let peak = sw.peak_upper().max(1e-300);
     let level = match opts.d_step {
@@ -763,7 +781,11 @@ fn fit_scalings(
     }
     let mut best = best.expect("at least one pass");
     if opts.d_step == DStep::Complex {
-        let ds = refine_complex_fits(up, &best_theta, (responses, omega), &sw.upper);
+        let floor = match first {
+            true => FIRST_REFINE_SCALE_FLOOR,
+            false => REFINE_SCALE_FLOOR,
+        };
+        let ds = refine_complex_fits(up, &best_theta, (responses, omega), &sw.upper, floor);
         let sig = scaled_sigma(up, (&ds, &best.g), level, responses, omega);
         let scaled_peak = sig.iter().cloned().fold(0.0, f64::max);
         if scaled_peak < best.scaled_peak {
@@ -791,12 +813,21 @@ fn fit_scalings_full_g(
     (omega, candidates): (&[f64], &[f64]),
     dstep_mu: (&lti::mu::BlockStructure, &MuOptions),
     opts: &DkOptions,
+    first: bool,
 ) -> Fits {
     let complex = DkOptions {
         d_step: DStep::Complex,
         ..opts.clone()
     };
-    let mut fits = fit_scalings(up, sw, responses, (omega, candidates), dstep_mu, &complex);
+    let mut fits = fit_scalings(
+        up,
+        sw,
+        responses,
+        (omega, candidates),
+        dstep_mu,
+        &complex,
+        first,
+    );
     let scaled: Vec<lti::mu::CMatrix> = omega
         .iter()
         .zip(responses)
@@ -912,7 +943,8 @@ pub fn dk_iteration(
     // them the fits extrapolate, and the scaled plant's peak can sit at DC or
     // at ω → ∞ (the mass loop's feedthrough), far from the μ peak.
     let omega = extended_grid(&opts.omega);
-    let dstep_of = |sw: &MuSweep, resp: &[lti::mu::CMatrix]| {
+    // `first`: the D-step on the starting controller's loop
+    let dstep_of = |sw: &MuSweep, resp: &[lti::mu::CMatrix], first: bool| {
         let t = std::time::Instant::now();
         let f = fit_scalings(
             up,
@@ -921,6 +953,7 @@ pub fn dk_iteration(
             (&omega, &candidates),
             (&real_structure, &g_mu),
             opts,
+            first,
         );
         (f, t.elapsed().as_secs_f64())
     };
@@ -953,7 +986,7 @@ pub fn dk_iteration(
     let eager = opts.d_step == DStep::MixedFullG;
     let t_mu = std::time::Instant::now();
     let (mut sw, mut resp) = sweep(k0)?;
-    let mut dstep = eager.then(|| dstep_of(&sw, &resp));
+    let mut dstep = eager.then(|| dstep_of(&sw, &resp, true));
     let objective = |sw: &MuSweep, d: &Option<(Fits, f64)>| {
         d.as_ref()
             .map_or((sw.peak_upper(), omega[sw.peak_index]), |d| {
@@ -982,7 +1015,7 @@ pub fn dk_iteration(
         type Swept = (MuSweep, Vec<lti::mu::CMatrix>, Option<(Fits, f64)>);
         let step =
             |dstep: Option<(Fits, f64)>| -> Result<(DkIteration, StateSpace, Swept), RobustError> {
-                let (dstep, fit_s) = dstep.unwrap_or_else(|| dstep_of(&sw, &resp));
+                let (dstep, fit_s) = dstep.unwrap_or_else(|| dstep_of(&sw, &resp, it == 1));
                 let ds = &dstep.scalings;
                 let t = std::time::Instant::now();
                 let level = dstep.level;
@@ -1012,7 +1045,7 @@ pub fn dk_iteration(
                 let synthesis_s = t.elapsed().as_secs_f64();
                 let t = std::time::Instant::now();
                 let (nsw, nresp) = sweep(&k)?;
-                let ndstep = eager.then(|| dstep_of(&nsw, &nresp));
+                let ndstep = eager.then(|| dstep_of(&nsw, &nresp, false));
                 let nobj = objective(&nsw, &ndstep);
                 let mu_s = t.elapsed().as_secs_f64();
                 Ok((
