@@ -7,7 +7,9 @@ Runs the release binary on the default beam and grid,
     smartbeam robust --quiet --out OUT            (analysis of the H-inf controller)
     smartbeam robust --quiet --dk --order N ...   (with --dk)
 
-times each run, prints the old figures stored beside the reference data
+times each run (with --dk also printing every K-step's γ over the μ peak
+of the loop it produced, against the 1.10 target), prints the old figures
+stored beside the reference data
 (benches/data/mu_reference_ca5700e.json: wall and CPU time of the same
 commands at commit ca5700e) and checks the μ bounds of `mu.csv` at every grid
 point against benches/data/mu_reference_ca5700e.csv:
@@ -116,6 +118,12 @@ def main():
         d = meta["dk"]
         print(f"smartbeam robust --dk --order {args.order}  new: {wall_dk:7.1f} s wall {cpu_dk:7.1f} s CPU"
               f"   old (--order {d['order']}): {d['wall_s']:7.1f} s wall {d['cpu_s']:7.1f} s CPU   target <= 90 s wall")
+        # every K-step's gamma against the mu peak of the loop it produced
+        with open(os.path.join(out, "dk", "robust_summary.json")) as f:
+            its = json.load(f)["dk"]["iterations"][1:]
+        ratios = [it["gamma"] / it["mu_peak"] for it in its]
+        print("K-step gamma / mu peak it produces: " + ", ".join(f"{r:.3f}" for r in ratios)
+              + f"   target <= 1.10 at every K-step: {'met' if max(ratios) <= 1.10 else 'NOT met'}")
     if args.baseline:
         wt = tempfile.mkdtemp(prefix="robust_bench_ref_")
         subprocess.run(["git", "-C", ROOT, "worktree", "add", "--detach", wt, REF_COMMIT], check=True)
