@@ -868,3 +868,39 @@ fn repeated_complex_scalar_bound_matches_an_independent_lmi_solution() {
         assert!(ours <= sigma_max(&m) * (1.0 + 1e-12));
     }
 }
+
+/// The sweep reports at its peak point a bound no looser than a cold start
+/// there: the cold starts near the peak run in rounds, because a cold start
+/// can lower the peak point below a neighbour that was outside the first
+/// round's 0.9 × peak band, which then becomes the peak. (On a D-K loop of
+/// the beam the single round left that neighbour at 0.6508 where a cold start
+/// gives 0.6069, over a lower bound of 0.6068.) Random lightly damped
+/// mixed-structure systems, fine grids.
+#[test]
+fn sweep_peak_is_never_above_a_cold_start_there() {
+    let s = BlockStructure::new(vec![
+        Block::RepeatedReal { size: 2 },
+        Block::RepeatedReal { size: 1 },
+        Block::Full { z_dim: 1, w_dim: 1 },
+    ])
+    .unwrap();
+    let opts = MuOptions {
+        lower_bound: false,
+        ..MuOptions::default()
+    };
+    let grid = log_grid(0.1, 50.0, 60);
+    for seed in 0..12 {
+        let mut rng = ChaCha8Rng::seed_from_u64(100 + seed);
+        let sys = random_stable_system(&mut rng, 6, s.z_dim(), s.w_dim());
+        let sw = mu_sweep(&sys, &s, &grid, &opts, &SweepControl::default()).unwrap();
+        let i = sw.peak_index;
+        let m = lti::mu::freq_response(&sys, grid[i]).unwrap();
+        let cold = lti::mu::mu_upper(&m, &s, &opts, None).unwrap().value;
+        assert!(
+            sw.upper[i] <= cold * (1.0 + 1e-12),
+            "seed {seed}: sweep peak {} at {} rad/s above its cold start {cold}",
+            sw.upper[i],
+            grid[i]
+        );
+    }
+}

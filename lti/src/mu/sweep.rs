@@ -8,10 +8,10 @@
 //! search starts from the previous frequency's scalings (the optimal
 //! scalings are continuous in ω away from the few frequencies where the
 //! active constraints change), which leaves it only the last smoothing
-//! stages to do. Near the peak of the upper bound
-//! a cold start is also run and the better certificate kept, so a warm
-//! start dragged across a sharp real-μ peak cannot inflate the number that
-//! gets reported.
+//! stages to do. Near the peak of the upper bound a cold start is also run
+//! and the better certificate kept, in rounds until the peak point has had
+//! one, so a warm start dragged across a sharp real-μ peak cannot inflate
+//! the number that gets reported.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -226,25 +226,39 @@ fn sweep_with(
             scalings.push(ub.scalings);
         }
     }
-    let peak = upper.iter().cloned().fold(0.0, f64::max);
-    let mut near: Vec<usize> = (0..upper.len())
-        .filter(|&i| upper[i] >= 0.9 * peak)
-        .collect();
-    near.sort_by(|&a, &b| upper[b].total_cmp(&upper[a]));
-    near.truncate(opts.cold_peak_points);
-    let refined: Vec<Result<(usize, UpperBound), MuError>> = near
-        .par_iter()
-        .map(|&i| {
-            ctl.check()?;
-            Ok((i, mu_upper(&response(i)?, s, opts, None)?))
-        })
-        .collect();
-    for r in refined {
-        let (i, cold) = r?;
-        evaluations += cold.evaluations;
-        if cold.value < upper[i] {
-            upper[i] = cold.value;
-            scalings[i] = cold.scalings;
+    // Cold starts near the peak: the points within 0.9 of the peak (at most
+    // `cold_peak_points`), then again while the peak point itself has not
+    // had one (a cold start can lower the peak point below a neighbour that
+    // was outside the band, which then becomes the peak; at most 4 rounds).
+    let mut tried = vec![false; upper.len()];
+    for round in 0..4 {
+        let peak_at = (0..upper.len())
+            .max_by(|&a, &b| upper[a].total_cmp(&upper[b]))
+            .unwrap_or(0);
+        if round > 0 && tried[peak_at] {
+            break;
+        }
+        let peak = upper[peak_at];
+        let mut near: Vec<usize> = (0..upper.len())
+            .filter(|&i| !tried[i] && upper[i] >= 0.9 * peak)
+            .collect();
+        near.sort_by(|&a, &b| upper[b].total_cmp(&upper[a]));
+        near.truncate(opts.cold_peak_points);
+        let refined: Vec<Result<(usize, UpperBound), MuError>> = near
+            .par_iter()
+            .map(|&i| {
+                ctl.check()?;
+                Ok((i, mu_upper(&response(i)?, s, opts, None)?))
+            })
+            .collect();
+        for r in refined {
+            let (i, cold) = r?;
+            tried[i] = true;
+            evaluations += cold.evaluations;
+            if cold.value < upper[i] {
+                upper[i] = cold.value;
+                scalings[i] = cold.scalings;
+            }
         }
     }
     let peak_index = (0..upper.len())
