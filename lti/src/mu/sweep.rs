@@ -156,6 +156,13 @@ pub const TICKS_PER_POINT: u64 = 2;
 
 type Point = (f64, UpperBound, f64, CMatrix, usize);
 
+/// Index of the largest value (0 for an empty slice).
+fn argmax(v: &[f64]) -> usize {
+    (0..v.len())
+        .max_by(|&a, &b| v[a].total_cmp(&v[b]))
+        .unwrap_or(0)
+}
+
 fn sweep_with(
     omega: &[f64],
     response: &(dyn Fn(usize) -> Result<CMatrix, MuError> + Sync),
@@ -232,9 +239,7 @@ fn sweep_with(
     // was outside the band, which then becomes the peak; at most 4 rounds).
     let mut tried = vec![false; upper.len()];
     for round in 0..4 {
-        let peak_at = (0..upper.len())
-            .max_by(|&a, &b| upper[a].total_cmp(&upper[b]))
-            .unwrap_or(0);
+        let peak_at = argmax(&upper);
         if round > 0 && tried[peak_at] {
             break;
         }
@@ -261,9 +266,7 @@ fn sweep_with(
             }
         }
     }
-    let peak_index = (0..upper.len())
-        .max_by(|&a, &b| upper[a].total_cmp(&upper[b]))
-        .unwrap();
+    let peak_index = argmax(&upper);
     Ok(MuSweep {
         omega: omega.to_vec(),
         lower,

@@ -690,6 +690,21 @@ fn g_candidates(omega: &[f64]) -> Vec<f64> {
     lti::freqresp::log_grid(lo, hi, n)
 }
 
+/// What a D-step works on: the previous loop's sweep and responses on the
+/// D-step's grid, the G candidates, the real-block structure and μ options
+/// of the consistent G, and whether the loop is the starting controller's.
+#[derive(Clone, Copy)]
+struct DStepInput<'a> {
+    up: &'a UncertainPlant,
+    sw: &'a MuSweep,
+    responses: &'a [lti::mu::CMatrix],
+    omega: &'a [f64],
+    candidates: &'a [f64],
+    dstep_mu: (&'a lti::mu::BlockStructure, &'a MuOptions),
+    /// The D-step on the starting controller's loop.
+    first: bool,
+}
+
 /// D-step: fits every channel's scaling magnitude (and in a mixed step its
 /// G), weighted by μ(ω)/μ_peak, then checks the fitted scaled loop
 /// ([`scaled_sigma`] at level β₀ = μ peak) over the grid and, where it
@@ -698,26 +713,19 @@ fn g_candidates(omega: &[f64]) -> Vec<f64> {
 /// fits with the lowest scaled peak are kept). A misfit where μ is small is
 /// harmless until it lifts the scaled loop above the μ peak: that is what the
 /// K-step's γ sees.
-fn fit_scalings(
-    up: &UncertainPlant,
-    sw: &MuSweep,
-    responses: &[lti::mu::CMatrix],
-    (omega, candidates): (&[f64], &[f64]),
-    dstep_mu: (&lti::mu::BlockStructure, &MuOptions),
-    opts: &DkOptions,
-    first: bool,
-) -> Fits {
+fn fit_scalings(input: &DStepInput<'_>, opts: &DkOptions) -> Fits {
     if opts.d_step == DStep::MixedFullG {
-        return fit_scalings_full_g(
-            up,
-            sw,
-            responses,
-            (omega, candidates),
-            dstep_mu,
-            opts,
-            first,
-        );
+        return fit_scalings_full_g(input, opts);
     }
+    let DStepInput {
+        up,
+        sw,
+        responses,
+        omega,
+        candidates,
+        first,
+        ..
+    } = *input;
     let peak = sw.peak_upper().max(1e-300);
     let level = match opts.d_step {
         DStep::Complex => 1.0,
@@ -806,28 +814,20 @@ fn fit_scalings(
 /// matrix G of each real block is fitted to the consistent G'/β₁ by least
 /// squares and then refined against the scaled bound itself
 /// ([`refine_block_g`]).
-fn fit_scalings_full_g(
-    up: &UncertainPlant,
-    sw: &MuSweep,
-    responses: &[lti::mu::CMatrix],
-    (omega, candidates): (&[f64], &[f64]),
-    dstep_mu: (&lti::mu::BlockStructure, &MuOptions),
-    opts: &DkOptions,
-    first: bool,
-) -> Fits {
+fn fit_scalings_full_g(input: &DStepInput<'_>, opts: &DkOptions) -> Fits {
+    let DStepInput {
+        up,
+        responses,
+        omega,
+        candidates,
+        dstep_mu,
+        ..
+    } = *input;
     let complex = DkOptions {
         d_step: DStep::Complex,
         ..opts.clone()
     };
-    let mut fits = fit_scalings(
-        up,
-        sw,
-        responses,
-        (omega, candidates),
-        dstep_mu,
-        &complex,
-        first,
-    );
+    let mut fits = fit_scalings(input, &complex);
     let scaled: Vec<lti::mu::CMatrix> = omega
         .iter()
         .zip(responses)
@@ -946,15 +946,16 @@ pub fn dk_iteration(
     // `first`: the D-step on the starting controller's loop
     let dstep_of = |sw: &MuSweep, resp: &[lti::mu::CMatrix], first: bool| {
         let t = std::time::Instant::now();
-        let f = fit_scalings(
+        let input = DStepInput {
             up,
             sw,
-            resp,
-            (&omega, &candidates),
-            (&real_structure, &g_mu),
-            opts,
+            responses: resp,
+            omega: &omega,
+            candidates: &candidates,
+            dstep_mu: (&real_structure, &g_mu),
             first,
-        );
+        };
+        let f = fit_scalings(&input, opts);
         (f, t.elapsed().as_secs_f64())
     };
     let ctl = SweepControl {
