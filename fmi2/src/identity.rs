@@ -5,6 +5,7 @@
 //! <model_identifier>.fmu
 //! ├── modelDescription.xml          modelName, modelIdentifier
 //! ├── binaries/linux64/<model_identifier>.so   ← lib<cdylib_crate>.so of the cdylib crate
+//! ├── binaries/win64/<model_identifier>.dll   ← <cdylib_crate>.dll (x86_64-pc-windows-gnu)
 //! ├── resources/<resource_file>     read at fmi2Instantiate
 //! └── documentation/index.html
 //! ```
@@ -13,8 +14,64 @@
 //! time by [`crate::export_fmu2!`], so the exporter never looks for a library file that
 //! the build does not produce.
 
-/// The platform directory of FMI 2.0 binaries this project builds (FMI 2.0 §2.3).
-pub const PLATFORM: &str = "linux64";
+/// A platform an FMU carries a binary for (FMI 2.0 §2.3: `binaries/<platform>/`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Platform {
+    /// 64-bit Linux: `binaries/linux64/<id>.so`, built for `x86_64-unknown-linux-gnu`.
+    Linux64,
+    /// 64-bit Windows: `binaries/win64/<id>.dll`, built for `x86_64-pc-windows-gnu`.
+    Win64,
+}
+
+impl Platform {
+    /// Every platform the product build makes, in archive order.
+    pub const ALL: [Platform; 2] = [Platform::Linux64, Platform::Win64];
+
+    /// The platform this code was compiled for: the one whose libraries it can load.
+    pub const HOST: Platform = if cfg!(windows) {
+        Platform::Win64
+    } else {
+        Platform::Linux64
+    };
+
+    /// The FMI 2.0 platform directory name: `linux64`, `win64`.
+    pub const fn fmi2_dir(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+        }
+    }
+
+    /// The shared-library file extension: `so`, `dll`.
+    pub const fn library_extension(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "so",
+            Platform::Win64 => "dll",
+        }
+    }
+
+    /// The Rust target triple the platform's libraries are built for.
+    pub const fn rust_target(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-unknown-linux-gnu",
+            Platform::Win64 => "x86_64-pc-windows-gnu",
+        }
+    }
+
+    /// The platform of an FMI 2.0 directory name (`linux64`, `win64`).
+    pub fn from_fmi2_dir(name: &str) -> Option<Platform> {
+        Platform::ALL.into_iter().find(|p| p.fmi2_dir() == name)
+    }
+}
+
+impl std::fmt::Display for Platform {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.fmi2_dir())
+    }
+}
+
+/// The platform directory of the FMI 2.0 binaries this build can load (FMI 2.0 §2.3).
+pub const PLATFORM: &str = Platform::HOST.fmi2_dir();
 
 /// The fixed names of one FMU (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,20 +92,29 @@ impl FmuIdentity {
         format!("{}.fmu", self.model_identifier)
     }
 
-    /// `<modelIdentifier>.so`: the library's name inside the archive and in an install
-    /// prefix.
-    pub fn binary_file(&self) -> String {
-        format!("{}.so", self.model_identifier)
+    /// `<modelIdentifier>.so` / `.dll`: the library's name inside the archive and in an
+    /// install prefix.
+    pub fn binary_file(&self, platform: Platform) -> String {
+        format!("{}.{}", self.model_identifier, platform.library_extension())
     }
 
-    /// `binaries/linux64/<modelIdentifier>.so`: the library's path inside the archive.
-    pub fn binary_path_in_archive(&self) -> String {
-        format!("binaries/{PLATFORM}/{}", self.binary_file())
+    /// `binaries/<platform>/<modelIdentifier>.<ext>`: the library's path inside the
+    /// archive.
+    pub fn binary_path_in_archive(&self, platform: Platform) -> String {
+        format!(
+            "binaries/{}/{}",
+            platform.fmi2_dir(),
+            self.binary_file(platform)
+        )
     }
 
-    /// `lib<cdylib_crate>.so`: the file cargo writes for the cdylib crate.
-    pub fn cargo_cdylib_file(&self) -> String {
-        format!("lib{}.so", self.cdylib_crate)
+    /// The file cargo writes for the cdylib crate: `lib<cdylib_crate>.so` on Linux,
+    /// `<cdylib_crate>.dll` on Windows.
+    pub fn cargo_cdylib_file(&self, platform: Platform) -> String {
+        match platform {
+            Platform::Linux64 => format!("lib{}.so", self.cdylib_crate),
+            Platform::Win64 => format!("{}.dll", self.cdylib_crate),
+        }
     }
 
     /// A builder for this FMU's modelDescription.xml holding what every FMU built on this
@@ -110,8 +176,18 @@ mod tests {
     #[test]
     fn file_names_follow_the_fmi_layout() {
         assert_eq!(ID.archive_file(), "ToyFmu.fmu");
-        assert_eq!(ID.binary_path_in_archive(), "binaries/linux64/ToyFmu.so");
-        assert_eq!(ID.cargo_cdylib_file(), "libtoy_cdylib.so");
+        assert_eq!(
+            ID.binary_path_in_archive(Platform::Linux64),
+            "binaries/linux64/ToyFmu.so"
+        );
+        assert_eq!(
+            ID.binary_path_in_archive(Platform::Win64),
+            "binaries/win64/ToyFmu.dll"
+        );
+        assert_eq!(ID.cargo_cdylib_file(Platform::Linux64), "libtoy_cdylib.so");
+        assert_eq!(ID.cargo_cdylib_file(Platform::Win64), "toy_cdylib.dll");
+        assert_eq!(Platform::from_fmi2_dir("win64"), Some(Platform::Win64));
+        assert_eq!(Platform::from_fmi2_dir("darwin64"), None);
     }
 
     #[test]

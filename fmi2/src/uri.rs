@@ -4,6 +4,14 @@
 //! differ in spelling: `file:///abs/path`, `file:/abs/path`, `file://localhost/abs/path`,
 //! with or without a trailing slash, with reserved characters percent-encoded (`%20`).
 //! A bare absolute path is also accepted (some importers pass one).
+//!
+//! On Windows the path of a `file:` URI starts with a drive letter (RFC 8089 Appendix E):
+//! `file:///C:/dir`, `file:/C:/dir`, `file://localhost/C:/dir`, and the non-standard
+//! `file://C:/dir` some importers write all mean `C:/dir`; `file://server/share/dir` is
+//! the UNC path `\\server\share\dir`, and a bare `C:\dir` is accepted too. Which rules
+//! apply is a [`PathStyle`]: [`resource_dir_from_uri`] uses the one of the platform it
+//! was compiled for, and [`resource_dir_from_uri_in`] takes it as an argument, so both
+//! rule sets are tested on any machine.
 
 use std::path::PathBuf;
 
@@ -38,6 +46,26 @@ pub enum ResourceUriError {
     },
 }
 
+/// The file-system path rules a resource location is read with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PathStyle {
+    /// POSIX: absolute paths start with `/`; a URI naming a host other than
+    /// `localhost` is refused.
+    Posix,
+    /// Windows: absolute paths start with a drive letter (`C:/`) or are UNC paths
+    /// (`//server/share`); a URI's host becomes the UNC server.
+    Windows,
+}
+
+impl PathStyle {
+    /// The rules of the platform this code was compiled for.
+    pub const HOST: PathStyle = if cfg!(windows) {
+        PathStyle::Windows
+    } else {
+        PathStyle::Posix
+    };
+}
+
 /// Decodes `%XX` escapes (RFC 3986 §2.1) into bytes and then UTF-8.
 pub fn percent_decode(s: &str) -> Option<String> {
     let bytes = s.as_bytes();
@@ -57,31 +85,46 @@ pub fn percent_decode(s: &str) -> Option<String> {
     String::from_utf8(out).ok()
 }
 
-/// Turns an FMI 2.0 resource location into a local directory path (no trailing slash,
-/// except for the root `/`).
+/// Turns an FMI 2.0 resource location into a local directory path by the rules of the
+/// platform this code runs on (see [`resource_dir_from_uri_in`]).
 pub fn resource_dir_from_uri(uri: &str) -> Result<PathBuf, ResourceUriError> {
+    resource_dir_from_uri_in(uri, PathStyle::HOST).map(PathBuf::from)
+}
+
+/// Turns an FMI 2.0 resource location into a directory path of `style`, without a
+/// trailing separator except for a root (`/`, `C:/`). Windows paths keep the URI's
+/// forward slashes (the Windows API accepts both separators), UNC paths start with `//`.
+pub fn resource_dir_from_uri_in(uri: &str, style: PathStyle) -> Result<String, ResourceUriError> {
     let err_abs = || ResourceUriError::NotAbsolute {
         uri: uri.to_string(),
     };
-    let path_part = if let Some(rest) = strip_prefix_ci(uri, "file:") {
+    let windows = style == PathStyle::Windows;
+    // (UNC server, path) of the location.
+    let (server, path_part) = if let Some(rest) = strip_prefix_ci(uri, "file:") {
         if let Some(after) = rest.strip_prefix("//") {
             // authority: everything up to the next '/'
             let (host, path) = match after.find('/') {
                 Some(k) => (&after[..k], &after[k..]),
                 None => (after, ""),
             };
-            if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
+            if host.is_empty() || host.eq_ignore_ascii_case("localhost") {
+                (None, path)
+            } else if windows && is_drive(host) {
+                // `file://C:/dir`: the drive letter where the host belongs.
+                (None, &after[..])
+            } else if windows {
+                (Some(host), path)
+            } else {
                 return Err(ResourceUriError::RemoteHost {
                     uri: uri.to_string(),
                     host: host.to_string(),
                 });
             }
-            path
         } else {
-            rest
+            (None, rest)
         }
-    } else if uri.starts_with('/') {
-        uri
+    } else if uri.starts_with('/') || (windows && (is_drive_path(uri) || uri.starts_with('\\'))) {
+        (None, uri)
     } else {
         return Err(ResourceUriError::UnsupportedScheme {
             uri: uri.to_string(),
@@ -93,15 +136,58 @@ pub fn resource_dir_from_uri(uri: &str) -> Result<PathBuf, ResourceUriError> {
         percent_decode(path_part).ok_or_else(|| ResourceUriError::BadPercentEncoding {
             uri: uri.to_string(),
         })?;
-    if !decoded.starts_with('/') {
-        return Err(err_abs());
+    if !windows {
+        if !decoded.starts_with('/') {
+            return Err(err_abs());
+        }
+        let trimmed = decoded.trim_end_matches('/');
+        return Ok(if trimmed.is_empty() { "/" } else { trimmed }.to_string());
     }
-    let trimmed = decoded.trim_end_matches('/');
-    Ok(PathBuf::from(if trimmed.is_empty() {
-        "/"
-    } else {
-        trimmed
-    }))
+    let slashed = decoded.replace('\\', "/");
+    let path = match server {
+        Some(host) => {
+            if !slashed.starts_with('/') || slashed.trim_matches('/').is_empty() {
+                return Err(err_abs());
+            }
+            format!("//{host}{}", slashed.trim_end_matches('/'))
+        }
+        None => {
+            // `/C:/dir` (the URI form) or `C:/dir` (a bare path): the drive begins the path.
+            let local = match slashed.strip_prefix('/') {
+                Some(rest) if is_drive_path(rest) => rest,
+                _ => slashed.as_str(),
+            };
+            if is_drive_path(local) {
+                let trimmed = local.trim_end_matches('/');
+                if trimmed.len() == 2 {
+                    format!("{trimmed}/")
+                } else {
+                    trimmed.to_string()
+                }
+            } else if local.starts_with("//") && local.len() > 2 {
+                // A bare UNC path.
+                local.trim_end_matches('/').to_string()
+            } else {
+                return Err(err_abs());
+            }
+        }
+    };
+    Ok(path)
+}
+
+/// `C:` (a drive letter and a colon, nothing else).
+fn is_drive(s: &str) -> bool {
+    let b = s.as_bytes();
+    b.len() == 2 && b[0].is_ascii_alphabetic() && b[1] == b':'
+}
+
+/// `C:` or `C:/…` (a drive-absolute path; a drive-relative `C:dir` is not absolute).
+fn is_drive_path(s: &str) -> bool {
+    let b = s.as_bytes();
+    b.len() >= 2
+        && b[0].is_ascii_alphabetic()
+        && b[1] == b':'
+        && (b.len() == 2 || b[2] == b'/' || b[2] == b'\\')
 }
 
 fn strip_prefix_ci<'a>(s: &'a str, prefix: &str) -> Option<&'a str> {
@@ -172,6 +258,77 @@ mod tests {
         assert!(matches!(
             resource_dir_from_uri("file:relative/x"),
             Err(ResourceUriError::NotAbsolute { .. })
+        ));
+    }
+
+    fn win(s: &str) -> Result<String, ResourceUriError> {
+        resource_dir_from_uri_in(s, PathStyle::Windows)
+    }
+
+    #[test]
+    fn windows_drive_letter_uris() {
+        let want = "C:/Program Files/fmu x/resources";
+        for uri in [
+            "file:///C:/Program%20Files/fmu%20x/resources",
+            "file:///C:/Program%20Files/fmu%20x/resources/",
+            "file:/C:/Program%20Files/fmu%20x/resources",
+            "file://localhost/C:/Program%20Files/fmu%20x/resources/",
+            "file://C:/Program%20Files/fmu%20x/resources",
+            "file:///C:%5CProgram%20Files%5Cfmu%20x%5Cresources",
+            "C:\\Program Files\\fmu x\\resources\\",
+            "C:/Program Files/fmu x/resources",
+        ] {
+            assert_eq!(win(uri).unwrap(), want, "{uri}");
+        }
+        assert_eq!(win("file:///z:/").unwrap(), "z:/");
+        assert_eq!(win("file:///Z:").unwrap(), "Z:/");
+    }
+
+    #[test]
+    fn windows_unc_uris() {
+        assert_eq!(
+            win("file://server/share/fmu%20x/resources/").unwrap(),
+            "//server/share/fmu x/resources"
+        );
+        assert_eq!(
+            win("\\\\server\\share\\res").unwrap(),
+            "//server/share/res"
+        );
+        assert!(matches!(
+            win("file://server/"),
+            Err(ResourceUriError::NotAbsolute { .. })
+        ));
+    }
+
+    #[test]
+    fn windows_rejects_what_is_not_absolute() {
+        for uri in ["file:///tmp/res", "file:relative/x", "file:///C:relative", "/tmp/x"] {
+            assert!(
+                matches!(win(uri), Err(ResourceUriError::NotAbsolute { .. })),
+                "{uri}: {:?}",
+                win(uri)
+            );
+        }
+        assert!(matches!(
+            win("http://x/y"),
+            Err(ResourceUriError::UnsupportedScheme { .. })
+        ));
+        assert!(matches!(
+            win("file:///C:/a%2"),
+            Err(ResourceUriError::BadPercentEncoding { .. })
+        ));
+    }
+
+    #[test]
+    fn posix_style_refuses_drive_letters_as_hosts() {
+        let posix = |s: &str| resource_dir_from_uri_in(s, PathStyle::Posix);
+        assert!(matches!(
+            posix("file://C:/x"),
+            Err(ResourceUriError::RemoteHost { .. })
+        ));
+        assert!(matches!(
+            posix("C:/x"),
+            Err(ResourceUriError::UnsupportedScheme { .. })
         ));
     }
 
