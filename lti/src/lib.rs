@@ -2,20 +2,34 @@
 //!
 //! Dense real matrices are `nalgebra::DMatrix<f64>` throughout. One file per
 //! algorithm, each with a `//!` math note and its own tests.
+//!
+//! The state-space and exact-discretization core (`statespace`, `expm`, `discretize`,
+//! `balance`, `matrix_io`, `shape`) is always built: it is what the FMU libraries link.
+//! The design and analysis kernels need the `synthesis` feature (on by default), which
+//! brings faer and rayon.
 
 pub mod matrix_io;
 
 pub mod balance;
+#[cfg(feature = "synthesis")]
 pub mod dense;
 pub mod discretize;
 pub mod expm;
+#[cfg(feature = "synthesis")]
 pub mod freqresp;
+#[cfg(feature = "synthesis")]
 pub mod hinfnorm;
+#[cfg(feature = "synthesis")]
 pub mod hinfsyn;
+#[cfg(feature = "synthesis")]
 pub mod lyapunov;
+#[cfg(feature = "synthesis")]
 pub mod mu;
+#[cfg(feature = "synthesis")]
 pub mod reduction;
+#[cfg(feature = "synthesis")]
 pub mod riccati;
+#[cfg(feature = "synthesis")]
 pub mod schur;
 pub mod shape;
 pub mod statespace;

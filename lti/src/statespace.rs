@@ -26,6 +26,7 @@ use nalgebra::{stack, DMatrix, DVector};
 use num_complex::Complex64;
 
 use crate::balance::balance_scaling;
+#[cfg(feature = "synthesis")]
 use crate::freqresp::FreqEvaluator;
 use crate::shape::{expect_shape, ShapeMismatch};
 
@@ -280,6 +281,7 @@ impl StateSpace {
         Ok(StateSpace { a, b, c, d })
     }
 
+    #[cfg(feature = "synthesis")]
     /// Poles: eigenvalues of A ([`crate::dense::eigenvalues`]: balanced, faer's
     /// QR). Should the QR iteration ever fail, every pole is reported as NaN, so
     /// [`StateSpace::is_stable`] is false rather than wrong.
@@ -305,6 +307,7 @@ impl StateSpace {
         }
     }
 
+    #[cfg(feature = "synthesis")]
     /// The spectral abscissa: the largest real part of the poles (−∞ without
     /// states). A failed eigenvalue computation (NaN poles) gives +∞, so any
     /// `max_real_pole() < 0` stability test is false rather than wrong.
@@ -316,6 +319,7 @@ impl StateSpace {
         poles.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max)
     }
 
+    #[cfg(feature = "synthesis")]
     /// True if every pole has a strictly negative real part.
     pub fn is_stable(&self) -> bool {
         self.poles().iter().all(|p| p.re < 0.0)
@@ -364,6 +368,7 @@ impl StateSpace {
         )
     }
 
+    #[cfg(feature = "synthesis")]
     /// Frequency response G(s) = C (sI − A)⁻¹ B + D at one complex point `s`,
     /// by the one frequency-response kernel ([`FreqEvaluator`]: balance,
     /// Hessenberg, O(n²) solve). For many points build the evaluator once
