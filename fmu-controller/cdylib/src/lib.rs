@@ -2,6 +2,7 @@
 //! functions (and the packaging hook) for [`fmu_controller::fmu::ControllerModel`],
 //! defined by the shared `fmi2` layer. The model is in `fmu-controller`, the C-ABI
 //! plumbing in `fmi2`. `smartbeam export` packs this library as
-//! `binaries/linux64/SmartBeamController.so`.
+//! `binaries/linux64/SmartBeamController.so`, and its Windows build (`x86_64-pc-windows-gnu`) as
+//! `binaries/win64/SmartBeamController.dll`.
 
 fmi2::export_fmu2!(fmu_controller::fmu::ControllerModel);

@@ -2,6 +2,7 @@
 //! (and the packaging hook) for [`fmu_plant::fmu::PlantFmu`], defined by the shared
 //! `fmi2` layer. Nothing else lives here: the model is in `fmu-plant`, the C-ABI
 //! plumbing in `fmi2`. `smartbeam export` packs this library as
-//! `binaries/linux64/SmartBeamPlant.so`.
+//! `binaries/linux64/SmartBeamPlant.so`, and its Windows build (`x86_64-pc-windows-gnu`) as
+//! `binaries/win64/SmartBeamPlant.dll`.
 
 fmi2::export_fmu2!(fmu_plant::fmu::PlantFmu);

@@ -217,13 +217,15 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     if !(opts.ramp.is_finite() && opts.ramp >= 0.0) {
         anyhow::bail!("ramp = {} s must be finite and >= 0", opts.ramp);
     }
+    let identities = [fmu_plant::fmu::IDENTITY, fmu_controller::fmu::IDENTITY];
     let mut fmu_libraries = Vec::new();
-    for id in [fmu_plant::fmu::IDENTITY, fmu_controller::fmu::IDENTITY] {
-        let so = crate::export::library::locate(&id)?;
+    for id in identities {
+        let so = crate::export::library::locate(&id, fmi2::identity::Platform::HOST)?;
         fmu_libraries.push((id.model_identifier.to_string(), so.display().to_string()));
     }
-    let plant_fmu = crate::export::export_plant(&cfg.beam, out)?;
-    let ctrl_fmu = crate::export::controller::export_controller_file(&kf, out)?;
+    let platforms = crate::export::library::available_platforms(&identities);
+    let plant_fmu = crate::export::export_plant(&cfg.beam, &platforms, out)?;
+    let ctrl_fmu = crate::export::controller::export_controller_file(&kf, &platforms, out)?;
     st.end("SmartBeamPlant.fmu, SmartBeamController.fmu");
 
     st.begin("wind");
@@ -327,6 +329,7 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
             out,
             hinf: &design.controller,
             plant_fmu: &plant_fmu,
+            platforms: &platforms,
             open: &open,
             closed: &closed,
             wind: &wind_series,

@@ -130,6 +130,8 @@ pub struct DemoContext<'a> {
     pub hinf: &'a lti::statespace::StateSpace,
     /// The nominal plant FMU.
     pub plant_fmu: &'a Path,
+    /// The platforms the demo's FMUs carry binaries for.
+    pub platforms: &'a [fmi2::identity::Platform],
     /// The demo's open- and closed-loop (H∞) co-simulations.
     pub open: &'a CosimResult,
     /// See `open`.
@@ -196,13 +198,13 @@ pub fn run(ctx: &DemoContext<'_>, order: usize) -> anyhow::Result<RobustComparis
         ),
     )?;
     crate::export::controller::save_controller_file(&kf, &dir.join("controller_robust.json"))?;
-    let dk_fmu = crate::export::controller::export_controller_file(&kf, &dir)?;
+    let dk_fmu = crate::export::controller::export_controller_file(&kf, ctx.platforms, &dir)?;
     let worst_deltas = r.samples.worst_delta.clone();
     let worst_cfg =
         crate::robust::lft::perturbed_beam_config(&cfg.beam, &r.uncertain, &worst_deltas);
     let worst_dir = dir.join("worst_beam");
     crate::output::create_dir(&worst_dir)?;
-    let worst_plant = crate::export::export_plant(&worst_cfg, &worst_dir)?;
+    let worst_plant = crate::export::export_plant(&worst_cfg, ctx.platforms, &worst_dir)?;
     let spec = |plant: &Path, controller: Option<PathBuf>| CosimSpec {
         wind: Some(ctx.wind.clone()),
         step: ctx.step,

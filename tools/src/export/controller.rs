@@ -8,6 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
+use fmi2::identity::Platform;
 use fmu_controller::ControllerFile;
 
 use super::{export_fmu, ExportError};
@@ -16,10 +17,15 @@ use super::{export_fmu, ExportError};
 pub const MODEL_IDENTIFIER: &str = fmu_controller::fmu::IDENTITY.model_identifier;
 
 /// Validates the controller file at `controller` and writes
-/// `<out_dir>/SmartBeamController.fmu` (atomically); returns its path.
-pub fn export_controller(controller: &Path, out_dir: &Path) -> Result<PathBuf, ExportError> {
+/// `<out_dir>/SmartBeamController.fmu` with the libraries of `platforms` (atomically);
+/// returns its path.
+pub fn export_controller(
+    controller: &Path,
+    platforms: &[Platform],
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
     let file = ControllerFile::load(controller).map_err(|e| ExportError::Model(e.to_string()))?;
-    export_controller_file(&file, out_dir)
+    export_controller_file(&file, platforms, out_dir)
 }
 
 /// The provenance of a controller this tool designs (synth, robust, demo): `created`
@@ -64,6 +70,7 @@ pub fn save_controller_file(file: &ControllerFile, path: &Path) -> anyhow::Resul
 /// As [`export_controller`], from an in-memory controller.
 pub fn export_controller_file(
     file: &ControllerFile,
+    platforms: &[Platform],
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
     file.validate()
@@ -86,6 +93,7 @@ pub fn export_controller_file(
     let id = fmu_controller::fmu::IDENTITY;
     export_fmu(
         &id,
+        platforms,
         &[(
             id.resource_file.to_string(),
             file.to_json_string().into_bytes(),

@@ -1,23 +1,51 @@
 //! `documentation/index.html` of an FMU (FMI 2.0 §2.3 reserves the folder for it): what
 //! an engineer importing the FMU into a tool needs without opening the XML — the model
 //! equations in brief, every variable with causality, unit, start value and
-//! description, the configuration the FMU was exported from, and for a controller its
-//! provenance.
+//! description, the platforms it carries binaries for, the configuration the FMU was
+//! exported from, and for a controller its provenance.
 
 use std::fmt::Write as _;
 
+use fmi2::identity::Platform;
 use modeldescription::{ModelDescription, VariableType};
 
 use crate::report::esc;
 
 /// What goes on the page besides the model description.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct DocExtras<'a> {
     /// The model equations in brief (an HTML fragment from the model crate).
     pub equations_html: &'a str,
     /// Titled text blocks shown verbatim (the exported configuration, the
     /// controller's provenance).
     pub blocks: Vec<(&'a str, String)>,
+    /// The platforms whose binaries the archive carries.
+    pub platforms: &'a [Platform],
+}
+
+/// How each platform's binary is built and what it was tested with.
+fn platform_row(p: Platform, identifier: &str) -> String {
+    let file = format!("binaries/{}/{identifier}.{}", p.fmi2_dir(), p.library_extension());
+    let (built, tested) = match p {
+        Platform::Linux64 => (
+            "x86_64-unknown-linux-gnu, linked against glibc 2.17 (loads on RHEL 7 / Ubuntu \
+             18.04 and newer)",
+            "fmpy (validate, simulate), the native and the fmpy master, a C master, fuzzing",
+        ),
+        Platform::Win64 => (
+            "x86_64-pc-windows-gnu, C runtime linked in: imports only Windows system DLLs \
+             (Windows 10 and newer)",
+            "the same C master and call sequences as linux64 under wine64, outputs equal to \
+             the linux64 library's; misuse and fuzzing",
+        ),
+    };
+    format!(
+        "<tr><td>{}</td><td><code>{}</code></td><td>{}</td><td>{}</td></tr>\n",
+        p.fmi2_dir(),
+        esc(&file),
+        built,
+        tested
+    )
 }
 
 fn start_text(t: &VariableType) -> String {
@@ -69,6 +97,19 @@ pub fn index_html(md: &ModelDescription, extras: &DocExtras<'_>) -> String {
         opt(&md.generation_tool),
         opt(&md.generation_date_and_time),
     );
+    h.push_str(
+        "<h2>Platforms</h2>\n<table>\n<tr><th>platform</th><th>binary</th><th>built for</th>\
+         <th>tested with</th></tr>\n",
+    );
+    for p in extras.platforms {
+        let id = md
+            .co_simulation
+            .as_ref()
+            .map(|c| c.model_identifier.as_str())
+            .unwrap_or(md.model_name.as_str());
+        h.push_str(&platform_row(*p, id));
+    }
+    h.push_str("</table>\n");
     let _ = write!(h, "<h2>Model</h2>\n{}\n", extras.equations_html);
     if let Some(e) = &md.default_experiment {
         let f = |v: Option<f64>| v.map(|x| format!("{x}")).unwrap_or_else(|| "–".into());
@@ -139,6 +180,7 @@ mod tests {
             &DocExtras {
                 equations_html: "<p>x' = -x</p>",
                 blocks: vec![("Configuration", "a = \"<b>\"".into())],
+                platforms: &Platform::ALL,
             },
         );
         assert!(page.contains("<h1>M&lt;1&gt;</h1>"));

@@ -6,20 +6,25 @@
 //!
 //! ```text
 //! install prefix (scripts/install.sh PREFIX)      cargo target directory
-//! PREFIX/bin/smartbeam                            target/<profile>/smartbeam
-//! PREFIX/lib/smartbeam/linux64/SmartBeamPlant.so  target/<profile>/libfmu_plant_cdylib.so
+//! PREFIX/bin/smartbeam                            target/<triple>/<profile>/smartbeam
+//! PREFIX/lib/smartbeam/linux64/SmartBeamPlant.so  target/<triple>/<profile>/libfmu_plant_cdylib.so
 //! PREFIX/lib/smartbeam/linux64/SmartBeamController.so
-//!                                                 target/<profile>/libfmu_controller_cdylib.so
+//!                                                 target/<triple>/<profile>/libfmu_controller_cdylib.so
+//! PREFIX/lib/smartbeam/win64/SmartBeamPlant.dll   target/cross/x86_64-pc-windows-gnu/<profile>/fmu_plant_cdylib.dll
+//! PREFIX/lib/smartbeam/win64/SmartBeamController.dll
+//!                                                 target/cross/x86_64-pc-windows-gnu/<profile>/fmu_controller_cdylib.dll
 //! ```
 //!
-//! (test executables live one level down, in `target/<profile>/deps/`, and find the
-//! cargo layout above them). The file names come from each FMU's
-//! [`fmi2::FmuIdentity`]; one cargo build of the workspace produces the binary and both
-//! libraries together, so they always belong to each other.
+//! The libraries of the platform the tool runs on sit beside it; those of the other
+//! platforms come from the cross build (scripts/build.sh), whose cargo target directory
+//! is `target/cross/` (test executables live one level down, in `<profile>/deps/`, and
+//! find the cargo layout above them). The file names come from each FMU's
+//! [`fmi2::FmuIdentity`] and [`Platform`]; the one product build makes the binary and
+//! every library together, so they always belong to each other.
 
 use std::path::{Path, PathBuf};
 
-use fmi2::identity::PLATFORM;
+use fmi2::identity::Platform;
 use fmi2::FmuIdentity;
 
 use super::ExportError;
@@ -27,8 +32,11 @@ use super::ExportError;
 /// The install layout's library directory relative to the prefix.
 pub const INSTALL_LIB_DIR: &str = "lib/smartbeam";
 
-/// The places a library may be, in the order they are tried.
-pub fn candidates(identity: &FmuIdentity, exe: &Path) -> Vec<PathBuf> {
+/// The cargo target directory of the cross build, below the main target directory.
+pub const CROSS_TARGET_DIR: &str = "cross";
+
+/// The places `platform`'s library may be, in the order they are tried.
+pub fn candidates(identity: &FmuIdentity, platform: Platform, exe: &Path) -> Vec<PathBuf> {
     let Some(bin) = exe.parent() else {
         return Vec::new();
     };
@@ -37,21 +45,51 @@ pub fn candidates(identity: &FmuIdentity, exe: &Path) -> Vec<PathBuf> {
         v.push(
             prefix
                 .join(INSTALL_LIB_DIR)
-                .join(PLATFORM)
-                .join(identity.binary_file()),
+                .join(platform.fmi2_dir())
+                .join(identity.binary_file(platform)),
         );
     }
-    v.push(bin.join(identity.cargo_cdylib_file()));
-    if bin.file_name().is_some_and(|n| n == "deps") {
-        if let Some(profile) = bin.parent() {
-            v.push(profile.join(identity.cargo_cdylib_file()));
+    let file = identity.cargo_cdylib_file(platform);
+    let profile_dir = if bin.file_name().is_some_and(|n| n == "deps") {
+        bin.parent()
+    } else {
+        Some(bin)
+    };
+    if platform == Platform::HOST {
+        v.push(bin.join(&file));
+        if let Some(profile_dir) = profile_dir.filter(|p| *p != bin) {
+            v.push(profile_dir.join(&file));
+        }
+    } else if let Some((profile_dir, profile)) =
+        profile_dir.and_then(|p| Some((p, p.file_name()?)))
+    {
+        // target/<triple>/<profile> (the product build) or target/<profile> (a plain
+        // cargo build): the cross build's directory is below `target/`.
+        for target in profile_dir.ancestors().skip(1).take(2) {
+            v.push(
+                target
+                    .join(CROSS_TARGET_DIR)
+                    .join(platform.rust_target())
+                    .join(profile)
+                    .join(&file),
+            );
         }
     }
     v
 }
 
-/// The prebuilt library of `identity` for the running executable (see the module doc).
-pub fn locate(identity: &FmuIdentity) -> Result<PathBuf, ExportError> {
+/// The platforms whose libraries of every identity in `identities` are found for the
+/// running executable, in [`Platform::ALL`] order.
+pub fn available_platforms(identities: &[FmuIdentity]) -> Vec<Platform> {
+    Platform::ALL
+        .into_iter()
+        .filter(|&p| identities.iter().all(|id| locate(id, p).is_ok()))
+        .collect()
+}
+
+/// The prebuilt `platform` library of `identity` for the running executable (see the
+/// module doc).
+pub fn locate(identity: &FmuIdentity, platform: Platform) -> Result<PathBuf, ExportError> {
     let exe = std::env::current_exe()
         .and_then(|p| p.canonicalize())
         .map_err(|source| ExportError::Io {
@@ -59,18 +97,23 @@ pub fn locate(identity: &FmuIdentity) -> Result<PathBuf, ExportError> {
             path: "/proc/self/exe".into(),
             source,
         })?;
-    locate_for(identity, &exe)
+    locate_for(identity, platform, &exe)
 }
 
 /// [`locate`] for an executable at `exe`.
-pub fn locate_for(identity: &FmuIdentity, exe: &Path) -> Result<PathBuf, ExportError> {
-    let tried = candidates(identity, exe);
+pub fn locate_for(
+    identity: &FmuIdentity,
+    platform: Platform,
+    exe: &Path,
+) -> Result<PathBuf, ExportError> {
+    let tried = candidates(identity, platform, exe);
     tried
         .iter()
         .find(|p| p.is_file())
         .cloned()
         .ok_or_else(|| ExportError::LibraryNotFound {
             model_identifier: identity.model_identifier.to_string(),
+            platform,
             tried: tried
                 .iter()
                 .map(|p| p.display().to_string())
@@ -90,34 +133,58 @@ mod tests {
         let d = crate::output::ScratchDir::new("test").unwrap();
         let exe = d.path().join("bin/smartbeam");
         assert_eq!(
-            candidates(&ID, &exe),
+            candidates(&ID, Platform::Linux64, &exe),
             [
                 d.path().join("lib/smartbeam/linux64/SmartBeamPlant.so"),
                 d.path().join("bin/libfmu_plant_cdylib.so"),
             ]
         );
-        let e = locate_for(&ID, &exe).unwrap_err().to_string();
+        let e = locate_for(&ID, Platform::Linux64, &exe)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("SmartBeamPlant"), "{e}");
         assert!(e.contains("lib/smartbeam/linux64/SmartBeamPlant.so"), "{e}");
         std::fs::create_dir_all(d.path().join("bin")).unwrap();
         std::fs::write(d.path().join("bin/libfmu_plant_cdylib.so"), b"x").unwrap();
         assert_eq!(
-            locate_for(&ID, &exe).unwrap(),
+            locate_for(&ID, Platform::Linux64, &exe).unwrap(),
             d.path().join("bin/libfmu_plant_cdylib.so")
         );
         let inst = d.path().join("lib/smartbeam/linux64");
         std::fs::create_dir_all(&inst).unwrap();
         std::fs::write(inst.join("SmartBeamPlant.so"), b"x").unwrap();
         assert_eq!(
-            locate_for(&ID, &exe).unwrap(),
+            locate_for(&ID, Platform::Linux64, &exe).unwrap(),
             inst.join("SmartBeamPlant.so")
         );
+        let e = locate_for(&ID, Platform::Win64, &exe)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("lib/smartbeam/win64/SmartBeamPlant.dll"), "{e}");
+        assert!(e.contains("--platform linux64"), "{e}");
+    }
+
+    #[test]
+    fn windows_libraries_come_from_the_cross_target_directory() {
+        let exe = Path::new("/w/target/x86_64-unknown-linux-gnu/release/smartbeam");
+        assert_eq!(
+            candidates(&ID, Platform::Win64, exe),
+            [
+                PathBuf::from("/w/target/x86_64-unknown-linux-gnu/lib/smartbeam/win64/SmartBeamPlant.dll"),
+                PathBuf::from("/w/target/x86_64-unknown-linux-gnu/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib.dll"),
+                PathBuf::from("/w/target/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib.dll"),
+            ]
+        );
+        let test_exe = Path::new("/w/target/x86_64-unknown-linux-gnu/release/deps/smartbeam-0123");
+        assert!(candidates(&ID, Platform::Win64, test_exe).contains(&PathBuf::from(
+            "/w/target/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib.dll"
+        )));
     }
 
     #[test]
     fn test_executables_in_deps_find_the_profile_directory() {
         let exe = Path::new("/w/target/release/deps/smartbeam-0123");
-        let c = candidates(&ID, exe);
+        let c = candidates(&ID, Platform::Linux64, exe);
         assert_eq!(
             c.last().unwrap(),
             Path::new("/w/target/release/libfmu_plant_cdylib.so")

@@ -4,11 +4,14 @@
 //! ```text
 //! modelDescription.xml
 //! binaries/linux64/<modelIdentifier>.so
+//! binaries/win64/<modelIdentifier>.dll
 //! resources/…
 //! documentation/index.html
 //! ```
-//! The shared library is the FMU's prebuilt cdylib, found next to the running program
-//! ([`library`]); exporting only zips, it never compiles. modelDescription.xml is not
+//! The shared libraries are the FMU's prebuilt cdylibs, one per [`Platform`], found next
+//! to the running program ([`library`]); exporting only zips, it never compiles. An
+//! export names the platforms it packs; a platform whose library is missing is an error
+//! naming the paths tried, never an archive without it. modelDescription.xml is not
 //! written here: it is asked from that library itself ([`model_description_from_library`],
 //! through the non-FMI symbol `smartbeam_fmu_model_description`) for the same resources
 //! the FMU will carry, so XML, GUID and binary come from one value-reference table. The
@@ -25,6 +28,7 @@ use std::ffi::{c_char, c_int, CStr, CString};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use fmi2::identity::Platform;
 use fmi2::FmuIdentity;
 use modeldescription::ModelDescription;
 
@@ -48,16 +52,33 @@ pub enum ExportError {
     Output(#[from] OutputError),
     /// The prebuilt FMU library is not where the running program expects it.
     #[error(
-        "the prebuilt {model_identifier} library was not found (tried {tried}); build the \
-         workspace (`cargo build --release --workspace`) or install smartbeam with \
-         `scripts/install.sh PREFIX`, which put it next to the smartbeam binary"
+        "the prebuilt {platform} {model_identifier} library was not found (tried {tried}); \
+         build it with `bash scripts/build.sh` (the Windows libraries need the cross \
+         toolchain the build names) or install smartbeam with `scripts/install.sh PREFIX`, \
+         which put the libraries next to the smartbeam binary; to export for Linux only, \
+         pass `--platform linux64`"
     )]
     LibraryNotFound {
         /// The FMU.
         model_identifier: String,
+        /// The platform whose library is missing.
+        platform: Platform,
         /// The paths tried, in order.
         tried: String,
     },
+    /// A file given as a platform's library is not a library of that platform.
+    #[error("`{path}` is not a {platform} shared library (its first bytes are not {magic})")]
+    WrongBinaryFormat {
+        /// The file.
+        path: String,
+        /// The platform it was meant for.
+        platform: Platform,
+        /// The file format expected.
+        magic: &'static str,
+    },
+    /// An export was asked for no platform at all.
+    #[error("no platform to export for: name at least one with --platform")]
+    NoPlatform,
     /// The shared library could not be loaded or lacks the smartbeam symbols.
     #[error("shared library `{path}`: {message}")]
     Library {
@@ -82,12 +103,21 @@ pub enum ExportError {
 /// One file of an FMU's `resources/` folder: (path relative to `resources/`, content).
 pub type Resource = (String, Vec<u8>);
 
-/// Writes `<out_dir>/<modelIdentifier>.fmu` from the library at `so_path`, the XML text,
-/// the resource files and the documentation page; atomic, `out_dir` is created if
-/// missing. Returns the path of the archive.
+/// The first bytes of a shared library of `platform` (ELF, PE/COFF) and their name.
+fn library_magic(platform: Platform) -> (&'static [u8], &'static str) {
+    match platform {
+        Platform::Linux64 => (b"\x7fELF", "ELF"),
+        Platform::Win64 => (b"MZ", "a PE/COFF (MZ) header"),
+    }
+}
+
+/// Writes `<out_dir>/<modelIdentifier>.fmu` from the libraries in `binaries` (one per
+/// platform, each checked to be that platform's format), the XML text, the resource
+/// files and the documentation page; atomic, `out_dir` is created if missing. Returns
+/// the path of the archive.
 pub fn package_fmu(
     identity: &FmuIdentity,
-    so_path: &Path,
+    binaries: &[(Platform, PathBuf)],
     xml: &str,
     resources: &[Resource],
     documentation_html: &str,
@@ -103,21 +133,38 @@ pub fn package_fmu(
             });
         }
     }
-    let so = std::fs::read(so_path).map_err(|source| ExportError::Io {
-        action: "reading shared library",
-        path: so_path.display().to_string(),
-        source,
-    })?;
+    if binaries.is_empty() {
+        return Err(ExportError::NoPlatform);
+    }
+    let mut libraries = Vec::with_capacity(binaries.len());
+    for (platform, path) in binaries {
+        let bytes = std::fs::read(path).map_err(|source| ExportError::Io {
+            action: "reading shared library",
+            path: path.display().to_string(),
+            source,
+        })?;
+        let (magic, name) = library_magic(*platform);
+        if !bytes.starts_with(magic) {
+            return Err(ExportError::WrongBinaryFormat {
+                path: path.display().to_string(),
+                platform: *platform,
+                magic: name,
+            });
+        }
+        libraries.push((*platform, bytes));
+    }
     write_zip_archive(out_dir, &identity.archive_file(), |zip, opts| {
         zip.start_file("modelDescription.xml", opts)?;
         zip.write_all(xml.as_bytes())?;
         zip.add_directory("binaries/", opts)?;
-        zip.add_directory(format!("binaries/{}/", fmi2::identity::PLATFORM), opts)?;
-        zip.start_file(
-            identity.binary_path_in_archive(),
-            opts.unix_permissions(0o755),
-        )?;
-        zip.write_all(&so)?;
+        for (platform, bytes) in &libraries {
+            zip.add_directory(format!("binaries/{}/", platform.fmi2_dir()), opts)?;
+            zip.start_file(
+                identity.binary_path_in_archive(*platform),
+                opts.unix_permissions(0o755),
+            )?;
+            zip.write_all(bytes)?;
+        }
         zip.add_directory("resources/", opts)?;
         for (name, bytes) in resources {
             zip.start_file(format!("resources/{name}"), opts)?;
@@ -237,17 +284,25 @@ fn date_and_time(source_date_epoch: Option<&str>) -> String {
     t.format("%Y-%m-%dT%H:%M:%SZ").to_string()
 }
 
-/// Exports one FMU: its library (located next to the program), the XML the library
-/// gives for `resources`, the generation date, and the documentation page built from
-/// that XML, the model's equations and `doc_blocks`.
+/// Exports one FMU: its libraries for `platforms` (located next to the program), the
+/// XML the host platform's library gives for `resources`, the generation date, and the
+/// documentation page built from that XML, the model's equations and `doc_blocks`.
 fn export_fmu(
     identity: &FmuIdentity,
+    platforms: &[Platform],
     resources: &[Resource],
     equations_html: &str,
     doc_blocks: Vec<(&str, String)>,
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
-    let so = library::locate(identity)?;
+    if platforms.is_empty() {
+        return Err(ExportError::NoPlatform);
+    }
+    let binaries = platforms
+        .iter()
+        .map(|&p| Ok((p, library::locate(identity, p)?)))
+        .collect::<Result<Vec<_>, ExportError>>()?;
+    let so = library::locate(identity, Platform::HOST)?;
     let scratch = ScratchDir::new(&format!("export-{}", identity.model_identifier))?;
     let res_dir = scratch.path().join("resources");
     output::create_dir(&res_dir)?;
@@ -269,11 +324,12 @@ fn export_fmu(
         &docs::DocExtras {
             equations_html,
             blocks: doc_blocks,
+            platforms,
         },
     );
     package_fmu(
         identity,
-        &so,
+        &binaries,
         &md.to_xml_string(),
         resources,
         &page,
@@ -281,9 +337,11 @@ fn export_fmu(
     )
 }
 
-/// Writes `<out_dir>/SmartBeamPlant.fmu` with `resources/beam.toml` = `config`.
+/// Writes `<out_dir>/SmartBeamPlant.fmu` with `resources/beam.toml` = `config` and the
+/// libraries of `platforms`.
 pub fn export_plant(
     config: &fmu_plant::config::BeamConfig,
+    platforms: &[Platform],
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
     config
@@ -298,6 +356,7 @@ pub fn export_plant(
     let id = fmu_plant::fmu::IDENTITY;
     export_fmu(
         &id,
+        platforms,
         &[(id.resource_file.to_string(), toml.into_bytes())],
         fmu_plant::fmu::EQUATIONS_HTML,
         vec![("Beam configuration (resources/beam.toml)", body)],
@@ -322,10 +381,13 @@ mod tests {
         let dir = crate::output::ScratchDir::new("test").unwrap();
         let so = dir.path().join("x.so");
         std::fs::write(&so, b"\x7fELF fake").unwrap();
+        let dll = dir.path().join("x.dll");
+        std::fs::write(&dll, b"MZ fake").unwrap();
+        let both = [(Platform::Linux64, so.clone()), (Platform::Win64, dll.clone())];
         let out = dir.path().join("out");
         let p = package_fmu(
             &ID,
-            &so,
+            &both,
             "<xml/>",
             &[("a/b.txt".into(), b"hi".to_vec())],
             "<html/>",
@@ -341,19 +403,31 @@ mod tests {
         };
         assert_eq!(read("modelDescription.xml"), b"<xml/>");
         assert_eq!(read("binaries/linux64/M.so"), b"\x7fELF fake");
+        assert_eq!(read("binaries/win64/M.dll"), b"MZ fake");
         assert_eq!(read("resources/a/b.txt"), b"hi");
         assert_eq!(read("documentation/index.html"), b"<html/>");
         // failure (bad resource name) leaves the old archive and no temp file behind
         let before = std::fs::read(&p).unwrap();
-        let e = package_fmu(&ID, &so, "<y/>", &[("../evil".into(), vec![])], "", &out);
+        let e = package_fmu(&ID, &both, "<y/>", &[("../evil".into(), vec![])], "", &out);
         assert!(e.unwrap_err().to_string().contains("../evil"));
         let names = crate::output::entry_names(&out).unwrap();
         assert_eq!(names, ["M.fmu"]);
         assert_eq!(std::fs::read(&p).unwrap(), before);
         // missing library: clear error naming it, and no output directory made
         let out2 = dir.path().join("out2");
-        let e = package_fmu(&ID, &dir.path().join("nope.so"), "", &[], "", &out2).unwrap_err();
+        let missing = [(Platform::Linux64, dir.path().join("nope.so"))];
+        let e = package_fmu(&ID, &missing, "", &[], "", &out2).unwrap_err();
         assert!(e.to_string().contains("nope.so"));
+        assert!(!out2.exists());
+        // a Linux library given for Windows, or no platform at all: refused, nothing written
+        let swapped = [(Platform::Win64, so.clone())];
+        let e = package_fmu(&ID, &swapped, "", &[], "", &out2).unwrap_err();
+        assert!(matches!(e, ExportError::WrongBinaryFormat { platform: Platform::Win64, .. }), "{e}");
+        assert!(e.to_string().contains("x.so"), "{e}");
+        assert!(matches!(
+            package_fmu(&ID, &[], "", &[], "", &out2),
+            Err(ExportError::NoPlatform)
+        ));
         assert!(!out2.exists());
     }
 

@@ -63,11 +63,12 @@ const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValue
 pub fn export_ssp(
     config: &Config,
     controller: &Path,
+    platforms: &[fmi2::identity::Platform],
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
     let scratch = ScratchDir::new("export-ssp")?;
-    let plant = super::export_plant(&config.beam, scratch.path())?;
-    let ctrl = super::controller::export_controller(controller, scratch.path())?;
+    let plant = super::export_plant(&config.beam, platforms, scratch.path())?;
+    let ctrl = super::controller::export_controller(controller, platforms, scratch.path())?;
     let plant_bytes = read(&plant)?;
     let ctrl_bytes = read(&ctrl)?;
     let ssd = system_structure(
