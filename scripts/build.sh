@@ -1,11 +1,13 @@
 # shellcheck shell=bash
 # The one build of the product, sourced by demo.sh, install.sh and test.sh after env.sh:
 # a single cargo invocation builds the `smartbeam` binary and both FMU shared libraries
-# (fmu-plant/cdylib, fmu-controller/cdylib) in one dependency graph.
+# (fmu-plant/cdylib, fmu-controller/cdylib) for Linux in one dependency graph, and a
+# second one builds the two FMU libraries for Windows (smartbeam_win64_build).
 #
-# It links with zig (cargo-zigbuild, from the venv) against glibc 2.17, so the FMU
-# binaries load on old Linux distributions and HIL targets (RHEL 7/8, Ubuntu 18.04+),
-# not only on the machine that built them. The artefacts land in $SMARTBEAM_BUILD_DIR.
+# The Linux build links with zig (cargo-zigbuild, from the venv) against glibc 2.17, so
+# the FMU binaries load on old Linux distributions and HIL targets (RHEL 7/8, Ubuntu
+# 18.04+), not only on the machine that built them. Its artefacts land in
+# $SMARTBEAM_BUILD_DIR, the Windows DLLs in $SMARTBEAM_WIN64_DIR.
 SMARTBEAM_TARGET="x86_64-unknown-linux-gnu"
 SMARTBEAM_GLIBC="2.17"
 SMARTBEAM_BUILD_DIR="$SMARTBEAM_ROOT/target/$SMARTBEAM_TARGET/release"
@@ -47,10 +49,97 @@ smartbeam_cargo() {
 }
 
 # The product build: the Python package first (maturin writes the pyo3 configuration the
-# workspace build then reads), then the binary and both FMU libraries.
+# workspace build then reads), then the binary and both FMU libraries; beside them, in
+# a second process, the FMU libraries for Windows (their own toolchain and target
+# directory: the two builds share no lock, and the Windows one fills the cores the
+# Linux build leaves idle). Its output goes to target/cross/build.log, shown when it
+# fails or says something.
 smartbeam_build() {
-    smartbeam_python_package
-    smartbeam_cargo build --workspace
+    local log="$SMARTBEAM_CROSS_DIR/build.log" pid status=0
+    mkdir -p "$SMARTBEAM_CROSS_DIR"
+    smartbeam_win64_build >"$log" 2>&1 &
+    pid=$!
+    smartbeam_python_package && smartbeam_cargo build --workspace || status=$?
+    if [ "$status" != 0 ]; then
+        kill "$pid" 2>/dev/null || true
+        wait "$pid" 2>/dev/null || true
+        return "$status"
+    fi
+    wait "$pid" || {
+        echo "[build] the win64 build failed; its log ($log):" >&2
+        cat "$log" >&2
+        return 1
+    }
+    grep -E '^\[(build|setup)\]|^(warning|error)' "$log" >&2 || true
+    return "$status"
+}
+
+# The Windows build of the FMU libraries: x86_64-pc-windows-gnu, linked by mingw-w64's
+# gcc with its C runtime and libgcc linked in (the DLLs import only Windows system DLLs),
+# stripped, and exporting only the FMI API (scripts/win64-linker). Only the two cdylib
+# crates and what they link are compiled, into the cargo target directory target/cross/
+# (which `smartbeam export` looks in, beside target/<triple>/release/).
+#
+# The Windows standard library comes from one of two toolchains:
+# - rustup's, where `rustup target add x86_64-pc-windows-gnu` was possible (a developer's
+#   machine): the prebuilt standard library of the project's own Rust;
+# - Debian's rustc-web/cargo-web (Rust 1.96) with rust-web-src (the standard library's
+#   source), which `-Zbuild-std` compiles for the target. The scripts use it where rustup
+#   cannot download targets (this project's CI machines); as root they install it (and
+#   the mingw-w64 linker) with apt-get, otherwise they say what to install.
+# The test suite checks the DLLs it packs under wine, whichever toolchain built them.
+SMARTBEAM_WIN64_TARGET="x86_64-pc-windows-gnu"
+SMARTBEAM_CROSS_DIR="$SMARTBEAM_ROOT/target/cross"
+SMARTBEAM_WIN64_DIR="$SMARTBEAM_CROSS_DIR/$SMARTBEAM_WIN64_TARGET/release"
+SMARTBEAM_WIN64_PACKAGES="gcc-mingw-w64-x86-64 rustc-web cargo-web rust-web-src"
+export SMARTBEAM_WIN64_TARGET SMARTBEAM_WIN64_DIR
+
+# Prints the Windows toolchain to use (`rustup` or `debian`), nothing if there is none.
+smartbeam_win64_toolchain() {
+    command -v x86_64-w64-mingw32-gcc >/dev/null 2>&1 || return 0
+    if rustup target list --installed 2>/dev/null | grep -qx "$SMARTBEAM_WIN64_TARGET"; then
+        echo rustup
+    elif [ -x /usr/bin/rustc ] && [ -x /usr/bin/cargo ] &&
+        [ -f /usr/lib/rustlib/src/rust/library/Cargo.lock ]; then
+        echo debian
+    fi
+}
+
+# Builds the win64 DLLs of both FMUs (see above); without a toolchain it says what to
+# install and leaves them out (`smartbeam export` then needs `--platform linux64`).
+smartbeam_win64_build() {
+    local toolchain
+    toolchain="$(smartbeam_win64_toolchain)"
+    if [ -z "$toolchain" ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+        echo "[setup] installing the Windows cross toolchain: $SMARTBEAM_WIN64_PACKAGES" >&2
+        # shellcheck disable=SC2086
+        apt-get update -qq >&2 &&
+            DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $SMARTBEAM_WIN64_PACKAGES >&2 ||
+            echo "[setup] apt-get could not install $SMARTBEAM_WIN64_PACKAGES" >&2
+        toolchain="$(smartbeam_win64_toolchain)"
+    fi
+    if [ -z "$toolchain" ]; then
+        cat >&2 <<EOF
+[build] the win64 FMU libraries were NOT built: no Windows cross toolchain here.
+[build]   install it as root:  apt-get install $SMARTBEAM_WIN64_PACKAGES
+[build]   or, with rustup:     rustup target add $SMARTBEAM_WIN64_TARGET  (and a mingw-w64 gcc)
+[build] until then, export Linux-only FMUs: smartbeam export ... --platform linux64
+EOF
+        return 0
+    fi
+    local -a cargo=(cargo build)
+    if [ "$toolchain" = debian ]; then
+        cargo=(env RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 /usr/bin/cargo build
+            -Zbuild-std=std,panic_abort)
+    fi
+    echo "[build] win64 FMU libraries ($toolchain toolchain)" >&2
+    mkdir -p "$SMARTBEAM_CROSS_DIR"
+    (cd "$SMARTBEAM_ROOT/target" &&
+        CARGO_TARGET_DIR="$SMARTBEAM_CROSS_DIR" \
+            CARGO_PROFILE_RELEASE_STRIP=symbols \
+            CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER="$SMARTBEAM_ROOT/scripts/win64-linker" \
+            "${cargo[@]}" --manifest-path "$SMARTBEAM_ROOT/Cargo.toml" --release \
+            --target "$SMARTBEAM_WIN64_TARGET" -p fmu-plant-cdylib -p fmu-controller-cdylib)
 }
 
 # Builds the Python package `smartbeam` as a wheel in target/wheels and installs it into
