@@ -23,6 +23,8 @@ from fmu_build import ROOT
 
 BUILD_DIR = pathlib.Path(os.environ.get(
     "SMARTBEAM_BUILD_DIR", ROOT / "target" / "x86_64-unknown-linux-gnu" / "release"))
+WIN64_DIR = pathlib.Path(os.environ.get(
+    "SMARTBEAM_WIN64_DIR", ROOT / "target" / "cross" / "x86_64-pc-windows-gnu" / "release"))
 
 #: The libraries an FMU binary may need at run time: the C runtime and nothing else
 #: (FMI tools load FMUs on machines that have no Rust, no zig and no libclang).
@@ -32,13 +34,17 @@ ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "libpthread.so.0", 
 MAX_GLIBC = (2, 17)
 
 
-def _bare_env() -> dict[str, str]:
-    """An environment with no cargo, rustc, zig or libclang: PATH has only the system
-    directories, and nothing from the build (SMARTBEAM_*, LIBCLANG_PATH, CARGO_*) leaks."""
+def _bare_env(tmp: pathlib.Path) -> dict[str, str]:
+    """An environment in which no toolchain can be found, on any machine: PATH is one
+    empty directory made here (the installed tool is started by its absolute path and
+    starts no other program), and nothing from the build (SMARTBEAM_*, LIBCLANG_PATH,
+    CARGO_*, RUSTC*) leaks."""
     keep = {"HOME", "LANG", "LC_ALL", "TMPDIR", "USER"}
     env = {k: v for k, v in os.environ.items() if k in keep}
-    env["PATH"] = "/usr/bin:/bin"
-    for tool in ("cargo", "rustc", "zig", "cargo-zigbuild"):
+    bare_bin = tmp / "bare-bin"
+    bare_bin.mkdir(exist_ok=True)
+    env["PATH"] = str(bare_bin)
+    for tool in ("cargo", "rustc", "zig", "cargo-zigbuild", "gcc", "cc", "x86_64-w64-mingw32-gcc"):
         assert shutil.which(tool, path=env["PATH"]) is None, f"{tool} is on the bare PATH"
     return env
 
@@ -64,7 +70,7 @@ def installed_run(installed, tmp_path_factory):
     """From an empty directory with a bare environment: `smartbeam demo --out D2`, then
     `smartbeam export all --controller D2/controller.json --out D`."""
     work = tmp_path_factory.mktemp("empty cwd")
-    env = _bare_env()
+    env = _bare_env(tmp_path_factory.mktemp("bare"))
     exe = installed / "bin" / "smartbeam"
     _run(exe, ["demo", "--out", "D2", "--quiet"], work, env)
     _run(exe, ["export", "all", "--controller", "D2/controller.json", "--out", "D"], work, env)
@@ -77,9 +83,20 @@ def test_install_layout(installed):
     assert (installed / "bin" / "smartbeam").stat().st_mode & 0o111
     libs = sorted(p.name for p in (installed / "lib" / "smartbeam" / "linux64").iterdir())
     assert libs == ["SmartBeamController.so", "SmartBeamPlant.so"]
+    dlls = sorted(p.name for p in (installed / "lib" / "smartbeam" / "win64").iterdir())
+    assert dlls == ["SmartBeamController.dll", "SmartBeamPlant.dll"]
     # The installed libraries are the ones the build produced, byte for byte.
     assert (installed / "lib/smartbeam/linux64/SmartBeamPlant.so").read_bytes() == \
         (BUILD_DIR / "libfmu_plant_cdylib.so").read_bytes()
+    assert (installed / "lib/smartbeam/win64/SmartBeamController.dll").read_bytes() == \
+        (WIN64_DIR / "fmu_controller_cdylib.dll").read_bytes()
+
+
+def test_installed_fmus_carry_both_platforms(installed_run):
+    for ident in ("SmartBeamPlant", "SmartBeamController"):
+        with zipfile.ZipFile(installed_run / "D" / f"{ident}.fmu") as z:
+            names = set(z.namelist())
+        assert {f"binaries/linux64/{ident}.so", f"binaries/win64/{ident}.dll"} <= names
 
 
 def test_installed_fmus_pass_fmpy_validate(installed_run):
@@ -167,8 +184,31 @@ def test_export_without_libraries_says_what_to_do(installed, tmp_path):
     lonely.parent.mkdir()
     shutil.copy2(installed / "bin" / "smartbeam", lonely)
     r = subprocess.run([str(lonely), "export", "plant", "--out", "o"], capture_output=True,
-                       text=True, cwd=tmp_path, env=_bare_env())
+                       text=True, cwd=tmp_path, env=_bare_env(tmp_path))
     assert r.returncode != 0
     assert "SmartBeamPlant" in r.stderr and "install.sh" in r.stderr, r.stderr
     assert "lib/smartbeam/linux64/SmartBeamPlant.so" in r.stderr, r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_export_without_the_windows_libraries_is_an_error_not_a_linux_only_fmu(
+        installed, tmp_path):
+    """An install whose win64 DLLs are missing refuses the default export (naming the
+    missing path and `--platform linux64`) and writes nothing; `--platform linux64`
+    then exports a Linux-only FMU, as asked."""
+    prefix = tmp_path / "linux only"
+    shutil.copytree(installed / "bin", prefix / "bin")
+    shutil.copytree(installed / "lib" / "smartbeam" / "linux64",
+                    prefix / "lib" / "smartbeam" / "linux64")
+    exe = prefix / "bin" / "smartbeam"
+    env = _bare_env(tmp_path)
+    r = subprocess.run([str(exe), "export", "plant", "--out", "o"], capture_output=True,
+                       text=True, cwd=tmp_path, env=env)
+    assert r.returncode != 0
+    assert "lib/smartbeam/win64/SmartBeamPlant.dll" in r.stderr, r.stderr
+    assert "--platform linux64" in r.stderr, r.stderr
+    assert not (tmp_path / "o").exists()
+    _run(exe, ["export", "plant", "--platform", "linux64", "--out", "o"], tmp_path, env)
+    with zipfile.ZipFile(tmp_path / "o" / "SmartBeamPlant.fmu") as z:
+        binaries = sorted(n for n in z.namelist() if n.startswith("binaries/") and not n.endswith("/"))
+    assert binaries == ["binaries/linux64/SmartBeamPlant.so"]
