@@ -264,7 +264,12 @@ class OpenSeesBuilding:
 
     def __init__(self, building: ShearBuilding, ground: GroundMotion | None = None,
                  substeps: int = 1):
-        import openseespy.opensees as ops  # imported here: only this class needs it
+        try:  # imported here: only this class needs it
+            import openseespy.opensees as ops
+        except (ImportError, OSError) as e:
+            raise RuntimeError(
+                f"openseespy cannot be loaded ({e}); it needs the system's BLAS and LAPACK: "
+                "install, as root, apt-get install libblas3 liblapack3") from e
         if int(substeps) != substeps or substeps < 1:
             raise ValueError(f"substeps = {substeps!r}: must be an integer >= 1")
         self.ops = ops

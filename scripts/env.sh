@@ -28,6 +28,24 @@ smartbeam_requirements() {
 }
 smartbeam_requirements "$SMARTBEAM_ROOT/scripts/requirements-build.txt"
 
+# openseespy (the building example and its tests) loads the system's BLAS and LAPACK
+# (libblas.so.3, liblapack.so.3): installs Debian's libblas3/liblapack3 when the dynamic
+# linker does not know them yet (as root); without root it says what to install. Only
+# the commands that run openseespy call it (scripts/test.sh).
+smartbeam_openseespy_libraries() {
+    local libs
+    libs="$(PATH="$PATH:/sbin:/usr/sbin" ldconfig -p)"
+    if grep -q 'libblas\.so\.3 ' <<<"$libs" && grep -q 'liblapack\.so\.3 ' <<<"$libs"; then
+        return 0
+    fi
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+        echo "[setup] installing libblas3 liblapack3 for openseespy" >&2
+        apt-get update -qq >&2 && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libblas3 liblapack3 >&2 && return 0
+    fi
+    echo "[setup] openseespy needs BLAS and LAPACK: install, as root, apt-get install libblas3 liblapack3" >&2
+    return 1
+}
+
 # Installs the Debian packages PACKAGE... with apt-get when the command CMD is missing
 # (as root; `apt-get update` first). Without root it says what to install and returns 1.
 smartbeam_system_packages() { # CMD PACKAGE...
@@ -43,15 +61,6 @@ smartbeam_system_packages() { # CMD PACKAGE...
     echo "[setup] $cmd is missing: install, as root, apt-get install $*" >&2
     return 1
 }
-# openseespy (the building example and its tests) loads the system's BLAS and
-# LAPACK (libblas.so.3, liblapack.so.3): install Debian's libblas3/liblapack3,
-# as root, only when the dynamic linker does not know them yet.
-SMARTBEAM_LIBS="$(PATH="$PATH:/sbin:/usr/sbin" ldconfig -p)"
-if ! grep -q 'libblas\.so\.3 ' <<<"$SMARTBEAM_LIBS" || ! grep -q 'liblapack\.so\.3 ' <<<"$SMARTBEAM_LIBS"; then
-    echo "[setup] installing libblas3 liblapack3 for openseespy" >&2
-    apt-get update -qq >&2 && apt-get install -y -qq libblas3 liblapack3 >&2
-fi
-unset SMARTBEAM_LIBS
 
 # libclang for bindgen (fmi-sys): the shared object shipped inside the wheel.
 if [ -z "${LIBCLANG_PATH:-}" ]; then

@@ -7,8 +7,10 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 smartbeam_requirements "$SMARTBEAM_ROOT/scripts/requirements.txt"
-# tests/test_win64.py runs the Windows DLLs under wine64 (Debian's wine64 package).
+# tests/test_win64.py runs the Windows DLLs under wine64 (Debian's wine64 package);
+# the building tests run openseespy, which needs the system's BLAS and LAPACK.
 smartbeam_system_packages wine wine64
+smartbeam_openseespy_libraries
 cd "$SMARTBEAM_ROOT"
 t0=$SECONDS
 phase() { echo "[test] $1 ($((SECONDS - t0)) s so far)" >&2; }
