@@ -14,10 +14,10 @@
 //!    sampled beams.
 
 use lti::mu::{MuOptions, SweepControl};
+use lti::musyn::dk::DStep;
 use smartbeam::config::Config;
 use smartbeam::design::GeneralizedPlant;
 use smartbeam::robust::analysis::{analysis_mu_options, analyze, grid_hz, sample_check};
-use smartbeam::robust::dk::DStep;
 use smartbeam::robust::lft::{build, close_uncertainty, parameter_delta, perturbed_beam_config};
 use smartbeam::robust::{dk_iteration, DkOptions};
 
@@ -182,7 +182,7 @@ fn dk_iteration_improves_on_the_hinf_controller() {
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
     let (grid, mu) = coarse(&cfg, &beam);
     let dk = dk_iteration(
-        &up,
+        &up.lft,
         &design.controller,
         &dk_options(&grid, &mu, 2, DStep::Complex),
         &smartbeam::robust::Silent,
@@ -277,7 +277,7 @@ fn cancellation_stops_analysis_and_dk() {
     let dko = dk_options(&grid, &opts, 2, DStep::Complex);
     for keep_best in [false, true] {
         let e = dk_iteration(
-            &up,
+            &up.lft,
             &k,
             &dko,
             &smartbeam::robust::Silent,
@@ -285,7 +285,7 @@ fn cancellation_stops_analysis_and_dk() {
             keep_best,
         )
         .unwrap_err();
-        assert!(matches!(e, RobustError::Cancelled), "{e}");
+        assert!(matches!(e, lti::musyn::MusynError::Cancelled), "{e}");
     }
     let e = smartbeam::robust::run(
         &cfg.beam,
@@ -310,8 +310,8 @@ fn cancellation_stops_analysis_and_dk() {
 #[test]
 fn fitted_scaled_loop_matches_the_scaled_plant_interconnection() {
     use lti::mu::{freq_response, sigma_max, Block};
-    use smartbeam::robust::dk::{scaled_plant, scaled_sigma, ChannelScalings};
-    use smartbeam::robust::fit::fit_magnitude;
+    use lti::musyn::dk::{scaled_plant, scaled_sigma, ChannelScalings};
+    use lti::musyn::rational_fit::fit_magnitude;
     let cfg = Config::default();
     let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
     let k = smartbeam::robust::workflow::hinf_controller(&cfg.beam, &cfg.control).unwrap();
@@ -343,25 +343,25 @@ fn fitted_scaled_loop_matches_the_scaled_plant_interconnection() {
                 .collect()
         })
         .collect();
-    let n = up.system.lft(&k, up.nu, up.ny).unwrap();
+    let n = up.lft.system.lft(&k, up.lft.nu, up.lft.ny).unwrap();
     let resp: Vec<_> = omega
         .iter()
         .map(|&w| freq_response(&n, w).unwrap())
         .collect();
     // no G: the complex D step's scaled loop, whatever the level
-    let no_g: smartbeam::robust::dk::GScalings = ds
+    let no_g: lti::musyn::dk::GScalings = ds
         .iter()
-        .map(|d| smartbeam::robust::dk::BlockG::Channels(vec![None; d.len()]))
+        .map(|d| lti::musyn::dk::BlockG::Channels(vec![None; d.len()]))
         .collect();
-    let pointwise = scaled_sigma(&up, (&ds, &no_g), 1.0, &resp, &omega);
-    let scaled = scaled_plant(&up, (&ds, &no_g), 1.0)
+    let pointwise = scaled_sigma(&up.lft, (&ds, &no_g), 1.0, &resp, &omega);
+    let scaled = scaled_plant(&up.lft, (&ds, &no_g), 1.0)
         .unwrap()
-        .lft(&k, up.nu, up.ny)
+        .lft(&k, up.lft.nu, up.lft.ny)
         .unwrap();
     for (i, &w) in omega.iter().enumerate() {
         let m = freq_response(&scaled, w).unwrap();
-        let rows = up.nzd() + up.nz;
-        let cols = up.nwd() + up.nw;
+        let rows = up.lft.uncertainty_outputs() + up.lft.nz;
+        let cols = up.lft.uncertainty_inputs() + up.lft.nw;
         let direct = sigma_max(&m.view((0, 0), (rows, cols)).into_owned());
         assert!(
             (pointwise[i] / direct - 1.0).abs() < 1e-8,
@@ -382,10 +382,10 @@ fn fitted_scaled_loop_matches_the_scaled_plant_interconnection() {
 /// bump of varying sign per channel.
 #[test]
 fn mixed_scaled_plant_matches_the_pointwise_scaling() {
+    use lti::musyn::dk::{scaled_plant, scaled_sigma, BlockG, ChannelScalings, GScalings};
+    use lti::musyn::g_scaling::{GFit, MatrixGFit};
+    use lti::musyn::rational_fit::fit_magnitude;
     use nalgebra::DMatrix;
-    use smartbeam::robust::dk::{scaled_plant, scaled_sigma, BlockG, ChannelScalings, GScalings};
-    use smartbeam::robust::fit::fit_magnitude;
-    use smartbeam::robust::gscale::{GFit, MatrixGFit};
     let cfg = Config::default();
     let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
     let k = smartbeam::robust::workflow::hinf_controller(&cfg.beam, &cfg.control).unwrap();
@@ -438,9 +438,9 @@ fn mixed_scaled_plant_matches_the_pointwise_scaling() {
     let beta = 0.8;
     let n = smartbeam::robust::analysis::closed_loop(&up, &k).unwrap();
     let resp = lti::mu::freq_responses(&n, &omega).unwrap();
-    let want = scaled_sigma(&up, (&ds, &gs), beta, &resp, &omega);
-    let pdg = scaled_plant(&up, (&ds, &gs), beta).unwrap();
-    let loop_dg = pdg.lft(&k, up.nu, up.ny).unwrap();
+    let want = scaled_sigma(&up.lft, (&ds, &gs), beta, &resp, &omega);
+    let pdg = scaled_plant(&up.lft, (&ds, &gs), beta).unwrap();
+    let loop_dg = pdg.lft(&k, up.lft.nu, up.lft.ny).unwrap();
     let got = lti::mu::freq_responses(&loop_dg, &omega).unwrap();
     for ((w, g), s) in omega.iter().zip(&got).zip(&want) {
         let sv = beta * lti::mu::sigma_max(g);
@@ -455,17 +455,14 @@ fn mixed_scaled_plant_matches_the_pointwise_scaling() {
 /// points (the analysis also evaluates the destabilizing vertex's own
 /// frequency, off this grid, where a sharp resonance peak can exceed every
 /// grid point).
-fn one_step_from_hinf(
-    d_step: DStep,
-    lower: bool,
-) -> (smartbeam::robust::dk::DkResult, Option<f64>) {
+fn one_step_from_hinf(d_step: DStep, lower: bool) -> (lti::musyn::dk::DkResult, Option<f64>) {
     let cfg = Config::default();
     let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
     let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
     let k = smartbeam::robust::workflow::hinf_controller(&cfg.beam, &cfg.control).unwrap();
     let (grid, mu) = coarse(&cfg, &beam);
     let dk = dk_iteration(
-        &up,
+        &up.lft,
         &k,
         &dk_options(&grid, &mu, 1, d_step),
         &smartbeam::robust::Silent,

@@ -52,6 +52,7 @@ use serde::{Deserialize, Serialize};
 use super::deflation::Deflation;
 use super::structure::{Block, BlockStructure, CMatrix, MuError};
 use super::MuOptions;
+use crate::minimax::{dot, LbfgsHistory};
 
 /// The scaling family of the upper bound. Every family gives a valid bound;
 /// the restricted ones are what a D-K iteration can carry into a K-step as
@@ -626,10 +627,6 @@ impl Problem {
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 /// True when warm-start scalings `w` have one D of the padded size per block
 /// of `s` (scalings from another structure are ignored; every [`Scalings`]
 /// built here has a G beside each D).
@@ -962,8 +959,7 @@ impl<'a> Search<'a> {
             e.grad.iter().map(|v| v / scale).collect::<Vec<_>>(),
         );
         let mem = self.opts.lbfgs_memory.max(1);
-        let mut hist: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)> =
-            std::collections::VecDeque::with_capacity(mem);
+        let mut hist = LbfgsHistory::new(mem);
         let mut small = 0;
         let iters = if self.warm {
             let w = &self.opts.warm_iters;
@@ -975,27 +971,11 @@ impl<'a> Search<'a> {
             if self.best_lmax <= 0.0 {
                 break;
             }
-            // two-loop recursion
-            let mut d: Vec<f64> = g.iter().map(|v| -v).collect();
-            let mut alphas = Vec::with_capacity(hist.len());
-            for (s, y, rho) in hist.iter().rev() {
-                let a = rho * dot(s, &d);
-                d.iter_mut().zip(y).for_each(|(di, yi)| *di -= a * yi);
-                alphas.push(a);
-            }
-            let h0 = hist
-                .back()
-                .map(|(s, y, _)| dot(s, y) / dot(y, y))
-                .unwrap_or_else(|| {
-                    // first step: a move of ~trel·(1/|g|) in the parameters
-                    let gn = dot(&g, &g).sqrt().max(1e-300);
-                    (0.5 / gn).min(1.0 / gn.max(1.0))
-                });
-            d.iter_mut().for_each(|di| *di *= h0);
-            for ((s, y, rho), a) in hist.iter().zip(alphas.iter().rev()) {
-                let b = rho * dot(y, &d);
-                d.iter_mut().zip(s).for_each(|(di, si)| *di += (a - b) * si);
-            }
+            let mut d = hist.direction(&g, || {
+                // first step: a move of ~trel·(1/|g|) in the parameters
+                let gn = dot(&g, &g).sqrt().max(1e-300);
+                (0.5 / gn).min(1.0 / gn.max(1.0))
+            });
             let mut slope = dot(&g, &d);
             if slope >= 0.0 {
                 hist.clear();
@@ -1037,10 +1017,7 @@ impl<'a> Search<'a> {
             let y: Vec<f64> = gt.iter().zip(&g).map(|(a, b)| a - b).collect();
             let sy = dot(&s, &y);
             if sy > 1e-12 * dot(&s, &s).sqrt() * dot(&y, &y).sqrt() {
-                if hist.len() == mem {
-                    hist.pop_front();
-                }
-                hist.push_back((s, y, 1.0 / sy));
+                hist.push(s, y, sy);
             }
             let decrease = f - ft;
             x = xt;

@@ -18,6 +18,7 @@ use crate::export::controller::save_controller_file;
 use crate::output::write_atomic;
 use crate::robust::analysis::RobustReport;
 use crate::robust::{DkIteration, RobustError, RobustObserver, RobustRequest};
+use lti::musyn::DkObserver;
 
 /// Arguments of `smartbeam robust`.
 #[derive(clap::Args, Debug)]
@@ -145,6 +146,9 @@ impl RobustObserver for Bars {
             b.inc(1);
         }
     }
+}
+
+impl DkObserver for Bars {
     fn dk_iteration(&self, it: &DkIteration) {
         match self.bar.lock().expect("bar lock").as_ref() {
             Some(b) => b.println(dk_line(it)),
@@ -213,7 +217,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let up = &out.uncertain;
     println!(
         "uncertain plant: {} states, blocks {}",
-        up.system.nstates(),
+        up.lft.system.nstates(),
         up.blocks
             .iter()
             .map(|b| format!("{}:{:?}", b.name, b.block))
@@ -244,9 +248,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if let Some(r) = &dk.report {
             println!("{}", report_line("D-K", r));
             let kind = match cfg.uncertainty.dk.d_step {
-                crate::robust::dk::DStep::Complex => "complex mu, diagonal D",
-                crate::robust::dk::DStep::Mixed => "mixed mu, diagonal D and G",
-                crate::robust::dk::DStep::MixedFullG => "mixed mu, diagonal D, full G",
+                crate::robust::DStep::Complex => "complex mu, diagonal D",
+                crate::robust::DStep::Mixed => "mixed mu, diagonal D and G",
+                crate::robust::DStep::MixedFullG => "mixed mu, diagonal D, full G",
             };
             let at_hz = dk.result.iterations[dk.result.best].mu_peak_hz;
             let (lo, hi) = (cfg.uncertainty.freq_min_hz, cfg.uncertainty.freq_max_hz);

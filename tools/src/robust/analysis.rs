@@ -126,15 +126,7 @@ fn summary(sw: &MuSweep, freq_hz: &[f64]) -> MuSummary {
 
 /// `N = F_l(P_Δ, K)`.
 pub fn closed_loop(up: &UncertainPlant, k: &StateSpace) -> Result<StateSpace, RobustError> {
-    if k.ninputs() != up.ny || k.noutputs() != up.nu {
-        return Err(RobustError::ControllerShape {
-            found_in: k.ninputs(),
-            found_out: k.noutputs(),
-            ny: up.ny,
-            nu: up.nu,
-        });
-    }
-    Ok(up.system.lft(k, up.nu, up.ny)?)
+    Ok(up.lft.closed_loop(k)?)
 }
 
 /// The μ grid: `n` log-spaced points, the nominal natural frequencies with
@@ -212,7 +204,7 @@ pub fn destabilizing_vertex(
     let closed = |deltas: &[f64], a: f64| -> Result<StateSpace, RobustError> {
         let sc: Vec<f64> = deltas.iter().map(|d| d * a).collect();
         let p = super::lft::close_uncertainty(up, &super::lft::parameter_delta(up, &sc))?;
-        Ok(p.lft(k, up.nu, up.ny)?)
+        Ok(p.lft(k, up.lft.nu, up.lft.ny)?)
     };
     let mut best: Option<(f64, Vec<f64>)> = None;
     for v in 0..(1usize << np) {
@@ -246,7 +238,13 @@ pub fn destabilizing_vertex(
         .expect("closed loop has states");
     let omega = pole.im.abs();
     let n = closed_loop(up, k)?;
-    let m = lti::mu::freq_response(&n.subsystem(0..up.nzd(), 0..up.nwd()), omega)?;
+    let m = lti::mu::freq_response(
+        &n.subsystem(
+            0..up.lft.uncertainty_outputs(),
+            0..up.lft.uncertainty_inputs(),
+        ),
+        omega,
+    )?;
     let sc: Vec<f64> = deltas.iter().map(|d| d * alpha).collect();
     let delta = super::lft::parameter_delta(up, &sc).map(|v| num_complex::Complex64::new(v, 0.0));
     let i = lti::mu::CMatrix::identity(m.nrows(), m.nrows());
@@ -291,8 +289,8 @@ pub fn analyze(
         .iter()
         .map(|f| 2.0 * std::f64::consts::PI * f)
         .collect();
-    let (nzd, nwd) = (up.nzd(), up.nwd());
-    let nperf = n.subsystem(nzd..nzd + up.nz, nwd..nwd + up.nw);
+    let (nzd, nwd) = (up.lft.uncertainty_outputs(), up.lft.uncertainty_inputs());
+    let nperf = n.subsystem(nzd..nzd + up.lft.nz, nwd..nwd + up.lft.nw);
     let nominal_performance = lti::hinfnorm::hinfnorm(&nperf)
         .map(|h| h.value)
         .unwrap_or(f64::NAN);
@@ -302,10 +300,10 @@ pub fn analyze(
         .iter()
         .map(|m| m.view((0, 0), (nzd, nwd)).into_owned())
         .collect();
-    let mut rp_sweep = mu_sweep_responses(&rp_resp, &omega, &up.rp_structure()?, opts, ctl)?;
+    let mut rp_sweep = mu_sweep_responses(&rp_resp, &omega, &up.lft.rp_structure()?, opts, ctl)?;
     let rp_s = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
-    let mut rs_sweep = mu_sweep_responses(&rs_resp, &omega, &up.rs_structure()?, opts, ctl)?;
+    let mut rs_sweep = mu_sweep_responses(&rs_resp, &omega, &up.lft.rs_structure()?, opts, ctl)?;
     let seconds = AnalysisSeconds {
         vertex_search,
         rp_sweep: rp_s,
@@ -324,7 +322,7 @@ pub fn analyze(
             .expect("frequency added above");
         for (sw, rows, cols) in [
             (&mut rs_sweep, nwd, nzd),
-            (&mut rp_sweep, nwd + up.nw, nzd + up.nz),
+            (&mut rp_sweep, nwd + up.lft.nw, nzd + up.lft.nz),
         ] {
             sw.lower[i] = sw.lower[i].max(d.mu_lower);
             if d.mu_lower > sw.worst_lower {
@@ -410,7 +408,7 @@ pub fn sample_check(
         })?;
         let m = control.beam_lti(&beam)?;
         let p = GeneralizedPlant::build(&m, &w).packed();
-        let cl = p.lft(k, up.nu, up.ny)?;
+        let cl = p.lft(k, up.lft.nu, up.lft.ny)?;
         let re = cl.max_real_pole();
         out.samples += 1;
         if re >= 0.0 {
@@ -426,14 +424,5 @@ pub fn sample_check(
 
 /// Nominal weighted-performance H∞ norm of `F_l(P, K)` (P nominal, no Δ channels).
 pub fn nominal_norm(up: &UncertainPlant, k: &StateSpace) -> Result<(bool, f64), RobustError> {
-    let cl = up.nominal.packed().lft(k, up.nu, up.ny)?;
-    let stable = cl.is_stable();
-    let norm = if stable {
-        lti::hinfnorm::hinfnorm(&cl)
-            .map(|h| h.value)
-            .unwrap_or(f64::NAN)
-    } else {
-        f64::INFINITY
-    };
-    Ok((stable, norm))
+    Ok(up.lft.nominal_norm(k)?)
 }

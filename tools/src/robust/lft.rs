@@ -27,7 +27,8 @@
 //! `z_o = W(s) C x_F`; one full complex block. The performance block is the
 //! full block `w ← z` of P.
 
-use lti::mu::{Block, BlockStructure};
+use lti::mu::Block;
+use lti::musyn::UncertainLft;
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
 
@@ -49,59 +50,24 @@ pub struct UncertainParameter {
     pub relative: f64,
 }
 
-/// The generalized plant with the uncertainty pulled out.
+/// The generalized plant with the uncertainty pulled out: the generic LFT the
+/// μ analysis and D-K iteration work on, with what each block stands for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UncertainPlant {
-    /// Inputs `[w_Δ; w; u]`, outputs `[z_Δ; z; y]`.
-    pub system: StateSpace,
-    /// The uncertainty blocks, in the order of `w_Δ` / `z_Δ`.
+    /// `P_Δ`: inputs `[w_Δ; w; u]`, outputs `[z_Δ; z; y]`, its blocks and partition.
+    pub lft: UncertainLft,
+    /// What each uncertainty block stands for, in the order of `w_Δ` / `z_Δ`.
     pub blocks: Vec<UncertainParameter>,
-    /// Sizes of the performance channels and controls.
-    pub nw: usize,
-    /// Regulated outputs z of the performance block.
-    pub nz: usize,
-    /// Controls u.
-    pub nu: usize,
-    /// Measurements y.
-    pub ny: usize,
     /// The nominal generalized plant it was built from.
     pub nominal: GeneralizedPlant,
 }
 
 impl UncertainPlant {
-    /// Total size of z_Δ.
-    pub fn nzd(&self) -> usize {
-        self.blocks.iter().map(|b| b.block.z_dim()).sum()
-    }
-    /// Total size of w_Δ.
-    pub fn nwd(&self) -> usize {
-        self.blocks.iter().map(|b| b.block.w_dim()).sum()
-    }
-    /// The robust-stability structure (uncertainty blocks only).
-    pub fn rs_structure(&self) -> Result<BlockStructure, RobustError> {
-        Ok(BlockStructure::new(
-            self.blocks.iter().map(|b| b.block).collect(),
-        )?)
-    }
-    /// The robust-performance structure (uncertainty + full performance block).
-    pub fn rp_structure(&self) -> Result<BlockStructure, RobustError> {
-        let mut v: Vec<Block> = self.blocks.iter().map(|b| b.block).collect();
-        v.push(Block::Full {
-            z_dim: self.nz,
-            w_dim: self.nw,
-        });
-        Ok(BlockStructure::new(v)?)
-    }
-    /// The nominal plant packed as `[w_Δ; w; u] → [z_Δ; z; y]` (same as `system`).
-    pub fn packed(&self) -> &StateSpace {
-        &self.system
-    }
-
     /// The public `uncertain_plant.json` form (see the README), with the μ
     /// grid it is analysed on.
     pub fn to_file(&self, grid_hz: &[f64]) -> UncertainPlantFile {
         use lti::matrix_io::to_rows;
-        let s = &self.system;
+        let s = &self.lft.system;
         UncertainPlantFile {
             format: "smartbeam-uncertain-plant".into(),
             version: 1,
@@ -110,12 +76,12 @@ impl UncertainPlant {
             c: to_rows(&s.c),
             d: to_rows(&s.d),
             partition: Partition {
-                w_delta: self.nwd(),
-                w: self.nw,
-                u: self.nu,
-                z_delta: self.nzd(),
-                z: self.nz,
-                y: self.ny,
+                w_delta: self.lft.uncertainty_inputs(),
+                w: self.lft.nw,
+                u: self.lft.nu,
+                z_delta: self.lft.uncertainty_outputs(),
+                z: self.lft.nz,
+                y: self.lft.ny,
             },
             blocks: self
                 .blocks
@@ -127,8 +93,8 @@ impl UncertainPlant {
                 })
                 .collect(),
             performance_block: Block::Full {
-                z_dim: self.nz,
-                w_dim: self.nw,
+                z_dim: self.lft.nz,
+                w_dim: self.lft.nw,
             },
             frequencies_hz: grid_hz.to_vec(),
         }
@@ -500,13 +466,18 @@ pub fn build_from(
         }
     }
     let system = StateSpace::new(a, b, c, d)?;
+    let blocks: Vec<UncertainParameter> = groups.into_iter().map(|g| g.info).collect();
     Ok(UncertainPlant {
-        system,
-        blocks: groups.into_iter().map(|g| g.info).collect(),
-        nw,
-        nz,
-        nu,
-        ny,
+        lft: UncertainLft {
+            system,
+            blocks: blocks.iter().map(|b| b.block).collect(),
+            nominal: p.packed(),
+            nw,
+            nz,
+            nu,
+            ny,
+        },
+        blocks,
         nominal: p.clone(),
     })
 }
@@ -517,8 +488,8 @@ pub fn close_uncertainty(
     up: &UncertainPlant,
     delta: &DMatrix<f64>,
 ) -> Result<StateSpace, RobustError> {
-    let s = &up.system;
-    let (nzd, nwd) = (up.nzd(), up.nwd());
+    let s = &up.lft.system;
+    let (nzd, nwd) = (up.lft.uncertainty_outputs(), up.lft.uncertainty_inputs());
     let (ni, no) = (s.ninputs() - nwd, s.noutputs() - nzd);
     let b1 = s.b.columns(0, nwd).into_owned();
     let b2 = s.b.columns(nwd, ni).into_owned();
@@ -546,7 +517,7 @@ pub fn close_uncertainty(
 
 /// `Δ` (real, nwd × nzd) for given per-block real values δ (unmodelled block zero).
 pub fn parameter_delta(up: &UncertainPlant, deltas: &[f64]) -> DMatrix<f64> {
-    let mut d = DMatrix::zeros(up.nwd(), up.nzd());
+    let mut d = DMatrix::zeros(up.lft.uncertainty_inputs(), up.lft.uncertainty_outputs());
     let mut o = 0;
     for (b, &v) in up
         .blocks

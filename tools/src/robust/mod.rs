@@ -11,46 +11,19 @@
 //!   computes μ over frequency for RS (the uncertainty blocks of `N_ΔΔ`) and RP
 //!   (uncertainty + the full performance block `w ← z`). Margins are `1/μ_peak`:
 //!   RS holds for all perturbations up to `1/μ_RS` times the modelled size.
-//! * [`dk`] is the D-K iteration, [`fit`] the D-scaling fits (refined against
-//!   the scaled loop by [`dfit`]), [`gscale`] the G-scalings of its mixed-μ
-//!   D,G step (refined by [`gfit`]); [`minimax`] is the soft-maximum L-BFGS
-//!   both refinements use.
+//! * [`workflow`] runs the stages: the analysis of the starting controller, the
+//!   D-K iteration ([`lti::musyn`], on the generic [`lti::musyn::UncertainLft`]
+//!   inside [`UncertainPlant`]) and the order reduction.
 
 pub mod analysis;
-pub mod dfit;
-pub mod dk;
-pub mod fit;
-pub mod gfit;
-pub mod gscale;
 pub mod lft;
-pub mod minimax;
 pub mod workflow;
-
-/// Random test data shared by the refinements' unit tests.
-#[cfg(test)]
-pub(crate) mod testing {
-    use lti::mu::CMatrix;
-    use num_complex::Complex64;
-
-    /// xorshift64 in [−0.5, 0.5).
-    pub fn rng(seed: &mut u64) -> f64 {
-        *seed ^= *seed << 13;
-        *seed ^= *seed >> 7;
-        *seed ^= *seed << 17;
-        (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
-
-    /// An r×c complex matrix with entries from [`rng`].
-    pub fn randc(seed: &mut u64, r: usize, c: usize) -> CMatrix {
-        CMatrix::from_fn(r, c, |_, _| Complex64::new(rng(seed), rng(seed)))
-    }
-}
 
 use serde::{Deserialize, Serialize};
 
 pub use analysis::{analyze, sample_check, RobustReport, SampleCheck};
-pub use dk::{dk_iteration, DkIteration, DkOptions, DkResult, DkRun, DkSeconds};
 pub use lft::{UncertainParameter, UncertainPlant};
+pub use lti::musyn::{dk_iteration, DStep, DkIteration, DkOptions, DkResult, DkRun, DkSeconds};
 pub use workflow::{robust_controller, run, RobustObserver, RobustRequest, RobustRun, Silent};
 
 /// A beam parameter whose relative uncertainty is pulled out into Δ.
@@ -135,7 +108,7 @@ pub struct DkConfig {
     /// only), `mixed` (D and G on the real parameters' channels: the
     /// D,G-K iteration) or `mixed_full_g` (D per channel, a full matrix G
     /// per real block).
-    pub d_step: dk::DStep,
+    pub d_step: DStep,
     /// Largest number of bumps (poles) in each G fit: per real channel for
     /// `d_step = "mixed"`, beside the constant in each real block's matrix G
     /// for `"mixed_full_g"` (0: a constant G, no states).
@@ -149,7 +122,7 @@ impl Default for DkConfig {
             fit_order: 1,
             min_improvement: 0.01,
             patience: 1,
-            d_step: dk::DStep::Complex,
+            d_step: DStep::Complex,
             g_fit_order: 1,
         }
     }
@@ -279,20 +252,12 @@ pub enum RobustError {
     /// Interconnection failed.
     #[error("interconnection: {0}")]
     StateSpace(#[from] lti::statespace::StateSpaceError),
-    /// H∞ synthesis failed inside D-K.
-    #[error("D-K iteration {iteration}: H-infinity synthesis: {message}")]
-    Synthesis {
-        /// Iteration number.
-        iteration: usize,
-        /// The synthesis error.
-        message: String,
-    },
+    /// The D-K iteration failed (its synthesis or a G-scaling realization).
+    #[error(transparent)]
+    Dk(lti::musyn::MusynError),
     /// Reduction failed.
     #[error("reduction: {0}")]
     Reduction(#[from] lti::reduction::ReductionError),
-    /// A D,G-K step's G-scaling could not be realized.
-    #[error("G-scaling: {0}")]
-    GScale(#[from] gscale::GScaleError),
     /// The controller does not fit the plant.
     #[error("controller has {found_in} inputs / {found_out} outputs, the plant needs {ny} / {nu}")]
     ControllerShape {
@@ -314,6 +279,29 @@ pub enum RobustError {
         /// Largest real part.
         max_re: f64,
     },
+}
+
+impl From<lti::musyn::MusynError> for RobustError {
+    fn from(e: lti::musyn::MusynError) -> Self {
+        use lti::musyn::MusynError;
+        match e {
+            MusynError::Cancelled => RobustError::Cancelled,
+            MusynError::Mu(e) => RobustError::Mu(e),
+            MusynError::StateSpace(e) => RobustError::StateSpace(e),
+            MusynError::ControllerShape {
+                found_in,
+                found_out,
+                ny,
+                nu,
+            } => RobustError::ControllerShape {
+                found_in,
+                found_out,
+                ny,
+                nu,
+            },
+            e => RobustError::Dk(e),
+        }
+    }
 }
 
 impl From<lti::mu::MuError> for RobustError {

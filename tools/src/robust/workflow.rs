@@ -20,10 +20,10 @@ use lti::statespace::StateSpace;
 
 use super::analysis::{analysis_mu_options, analysis_ticks, analyze, nominal_norm, sample_check};
 use super::analysis::{RobustReport, SampleCheck};
-use super::dk::{dk_iteration, DkIteration, DkOptions, DkResult};
 use super::lft::{build, UncertainPlant};
 use super::{RobustError, UncertaintyConfig};
 use crate::design::{ControlConfig, GeneralizedPlant};
+use lti::musyn::{dk_iteration, DkObserver, DkOptions, DkResult};
 
 /// What to run besides the analysis of the starting controller.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -37,18 +37,17 @@ pub struct RobustRequest {
 }
 
 /// Progress reports of [`run`]; every method has a do-nothing default.
-pub trait RobustObserver: Sync {
+pub trait RobustObserver: DkObserver {
     /// A stage starts; `ticks` calls of [`RobustObserver::tick`] will follow
     /// (0 for a stage without a count).
     fn stage(&self, _name: &str, _ticks: u64) {}
     /// One unit of the current stage is done.
     fn tick(&self) {}
-    /// A D-K iteration finished.
-    fn dk_iteration(&self, _it: &DkIteration) {}
 }
 
 /// An observer that ignores everything.
 pub struct Silent;
+impl DkObserver for Silent {}
 impl RobustObserver for Silent {}
 
 /// The D-K part of a run.
@@ -208,7 +207,7 @@ pub fn run(
         observer.stage("D-K iteration", uncertainty.dk.max_iterations as u64 + 1);
         let dk = times.time("D-K iteration", || {
             dk_iteration(
-                &up,
+                &up.lft,
                 &k,
                 &dko,
                 observer,
@@ -338,7 +337,7 @@ pub fn robust_controller(
     })?;
     let grid = uncertainty.mu_grid_hz(&b.modes().frequencies_hz);
     let dko = dk_options(uncertainty, control, &grid, analysis_mu_options());
-    let dk = dk_iteration(&up, &k0, &dko, &Silent, cancel, false)?;
+    let dk = dk_iteration(&up.lft, &k0, &dko, &Silent, cancel, false)?;
     let k = dk.result.controller.balance().0;
     Ok(lti::reduction::balanced_truncation(&k, Target::Order(order))?.system)
 }

@@ -45,7 +45,7 @@
 //! Riccati equation): `M Mᴴ = (I + Γ²)⁻¹` on the jω axis, so `M` is a
 //! valid right factor and `(D M D⁻¹/β − jΓ) M = D M D⁻¹ M/β − N`.
 
-use lti::statespace::StateSpace;
+use crate::statespace::StateSpace;
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
@@ -61,7 +61,7 @@ pub struct GFit {
 
 /// Errors of the G-scaling realization.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum GScaleError {
+pub enum GScalingError {
     /// The fit has no terms or a non-positive or non-finite pole or coefficient.
     #[error("G fit is not admissible: {0}")]
     Inadmissible(String),
@@ -85,14 +85,14 @@ impl GFit {
 
     /// The stable SISO-in, two-out system `[g_h; T]` (see the module doc),
     /// with `2·len` states.
-    pub fn realize(&self) -> Result<StateSpace, GScaleError> {
+    pub fn realize(&self) -> Result<StateSpace, GScalingError> {
         let k = self.poles.len();
         if k == 0
             || k != self.coeffs.len()
             || self.poles.iter().any(|p| !(p.is_finite() && *p > 0.0))
             || self.coeffs.iter().any(|a| !a.is_finite())
         {
-            return Err(GScaleError::Inadmissible(format!(
+            return Err(GScalingError::Inadmissible(format!(
                 "poles {:?}, coefficients {:?}",
                 self.poles, self.coeffs
             )));
@@ -143,11 +143,11 @@ impl GFit {
             sys.eval(Complex64::new(0.0, w))
                 .map(|h| (h[(0, 0)], h[(1, 0)]))
         };
-        let (gh, t) = at(wc).ok_or(GScaleError::Inaccurate(f64::NAN))?;
+        let (gh, t) = at(wc).ok_or(GScalingError::Inaccurate(f64::NAN))?;
         let res = gh.norm_sqr() + t.norm_sqr() - 1.0;
         let jg_gh = Complex64::new(0.0, self.value(wc)) * gh;
         if !(res.abs() < 1e-8 && (t - jg_gh).norm() < 1e-8) {
-            return Err(GScaleError::Inaccurate(res));
+            return Err(GScalingError::Inaccurate(res));
         }
         Ok(sys)
     }
@@ -371,7 +371,7 @@ impl MatrixGFit {
     /// (`Ã = A − B R⁻¹ Dᵀ C`), `L = −R⁻¹(BᵀX + DᵀC)`:
     /// `M = (A + BL, B R^{-1/2}, L, R^{-1/2})`, `N = (A + BL, B R^{-1/2}, C + DL, D R^{-1/2})`.
     #[allow(clippy::toplevel_ref_arg)]
-    pub fn realize(&self) -> Result<StateSpace, GScaleError> {
+    pub fn realize(&self) -> Result<StateSpace, GScalingError> {
         let (n, k) = (self.size(), self.poles.len());
         let ok = |m: &DMatrix<f64>| m.shape() == (n, n) && m.iter().all(|v| v.is_finite());
         if n == 0
@@ -385,7 +385,7 @@ impl MatrixGFit {
                 .chain([&self.skew0])
                 .all(ok)
         {
-            return Err(GScaleError::Inadmissible(format!(
+            return Err(GScalingError::Inadmissible(format!(
                 "matrix G fit with {k} poles {:?} on {n} channels",
                 self.poles
             )));
@@ -417,8 +417,9 @@ impl MatrixGFit {
         let (r_inv, rt_inv) = (
             r.clone()
                 .try_inverse()
-                .ok_or(GScaleError::Inaccurate(f64::NAN))?,
-            rt.try_inverse().ok_or(GScaleError::Inaccurate(f64::NAN))?,
+                .ok_or(GScalingError::Inaccurate(f64::NAN))?,
+            rt.try_inverse()
+                .ok_or(GScalingError::Inaccurate(f64::NAN))?,
         );
         let r_isqrt = {
             let e = r.symmetric_eigen();
@@ -429,12 +430,12 @@ impl MatrixGFit {
             v * e.eigenvectors.transpose()
         };
         let at = &a - &b * &r_inv * d.transpose() * &c;
-        let care = lti::riccati::solve_care(
+        let care = crate::riccati::solve_care(
             &at,
             &(&b * &r_inv * b.transpose()),
             &(c.transpose() * &rt_inv * &c),
         )
-        .map_err(|e| GScaleError::Factorization(e.to_string()))?;
+        .map_err(|e| GScalingError::Factorization(e.to_string()))?;
         let l = -&r_inv * (b.transpose() * &care.x + d.transpose() * &c);
         let ac = (&a + &b * &l) * wc;
         let cout = nalgebra::stack![l; &c + &d * &l];
@@ -443,13 +444,13 @@ impl MatrixGFit {
         // self-check at the centre: [M; N] is inner and N = jΓ M
         let h = sys
             .eval(Complex64::new(0.0, wc))
-            .ok_or(GScaleError::Inaccurate(f64::NAN))?;
+            .ok_or(GScalingError::Inaccurate(f64::NAN))?;
         let (m, nn) = (h.rows(0, n).into_owned(), h.rows(n, n).into_owned());
         let inner = (m.adjoint() * &m + nn.adjoint() * &nn - DMatrix::identity(n, n)).norm();
         let jg = self.value(wc) * Complex64::new(0.0, 1.0);
         let carry = (&nn - jg * &m).norm() / (1.0 + nn.norm());
         if !(inner < 1e-8 && carry < 1e-8) {
-            return Err(GScaleError::Inaccurate(inner.max(carry)));
+            return Err(GScalingError::Inaccurate(inner.max(carry)));
         }
         Ok(sys)
     }
@@ -604,7 +605,7 @@ mod tests {
             let sys = f.realize().unwrap();
             assert_eq!(sys.nstates(), 2 * f.poles.len());
             assert!(sys.is_stable());
-            for w in lti::freqresp::log_grid(0.1, 1e5, 61) {
+            for w in crate::freqresp::log_grid(0.1, 1e5, 61) {
                 let (gh, t) = at(&sys, w);
                 let g = f.value(w);
                 // |g_h|² = 1/(1 + g²) and T = j g g_h, to round-off of the
@@ -622,13 +623,13 @@ mod tests {
     /// reports a negligible G as none.
     #[test]
     fn odd_fit_recovers_its_own_family() {
-        let omega = lti::freqresp::log_grid(1.0, 1e4, 120);
+        let omega = crate::freqresp::log_grid(1.0, 1e4, 120);
         let truth = GFit {
             poles: vec![10f64.powf(1.5), 1000.0],
             coeffs: vec![0.7, -0.2],
         };
         let g: Vec<f64> = omega.iter().map(|&w| truth.value(w)).collect();
-        let cands = lti::freqresp::log_grid(1.0, 1e4, 17);
+        let cands = crate::freqresp::log_grid(1.0, 1e4, 17);
         let f = fit_odd(&omega, &g, &vec![1.0; omega.len()], &cands, 2).unwrap();
         for (p, a) in f.poles.iter().zip(&f.coeffs) {
             let (tp, ta) = truth
@@ -691,7 +692,7 @@ mod tests {
             assert_eq!(sys.nstates(), 2 * n * poles.len());
             assert_eq!((sys.noutputs(), sys.ninputs()), (2 * n, n));
             assert!(sys.is_stable());
-            for w in lti::freqresp::log_grid(0.1, 1e5, 41) {
+            for w in crate::freqresp::log_grid(0.1, 1e5, 41) {
                 let g = f.value(w);
                 assert!((&g - g.adjoint()).norm() < 1e-12 * (1.0 + g.norm()));
                 let gm = f.value(-w);
@@ -713,8 +714,8 @@ mod tests {
     /// among the candidates, and reports a negligible one as none.
     #[test]
     fn hermitian_fit_recovers_its_own_family() {
-        let omega = lti::freqresp::log_grid(1.0, 1e4, 120);
-        let cands = lti::freqresp::log_grid(1.0, 1e4, 13);
+        let omega = crate::freqresp::log_grid(1.0, 1e4, 120);
+        let cands = crate::freqresp::log_grid(1.0, 1e4, 13);
         let truth = matrix_fit(5, &[cands[4], cands[9]], 3.0, 11);
         let g: Vec<DMatrix<Complex64>> = omega.iter().map(|&w| truth.value(w)).collect();
         let f = fit_hermitian(&omega, &g, &vec![1.0; omega.len()], &cands, 2).unwrap();

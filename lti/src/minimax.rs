@@ -1,13 +1,24 @@
 //! Minimising a maximum over a frequency grid: L-BFGS on its soft maximum.
 //!
-//! The D-K fits are judged by the peak over the grid of a per-point value
-//! (the scaled loop's largest eigen- or singular value, relative to a
-//! per-point scale). That peak is not smooth, so it is replaced by the soft
-//! maximum `τ ln Σ exp(v_i/τ)` (within `τ ln(count)` above the peak), which
-//! L-BFGS minimises at decreasing temperatures `τ` (e.g. 1e-1, 1e-2, 1e-3
-//! times the best peak so far); the point kept is the one with the lowest
-//! *exact* peak seen. Used by the matrix-G refinement ([`super::gfit`]) and the
-//! D-fit refinement ([`super::dfit`]).
+//! A peak over a grid of a per-point value (a scaled loop's largest eigen- or
+//! singular value, relative to a per-point scale) is not smooth, so it is
+//! replaced by the soft maximum
+//!
+//! ```text
+//! f_τ(x) = τ ln Σ_i exp(v_i(x)/τ),   max_i v_i ≤ f_τ ≤ max_i v_i + τ ln(count),
+//! ```
+//!
+//! which L-BFGS minimises at decreasing temperatures `τ` (e.g. 1e-1, 1e-2, 1e-3
+//! times the best peak so far); the point kept is the one with the lowest *exact*
+//! peak seen. The quasi-Newton part is [`LbfgsHistory`]: the curvature pairs and
+//! the two-loop recursion, with `H₀ = sᵀy/yᵀy` of the newest pair.
+//!
+//! One module serves every minimax search of the crate: [`minimize_peak`] (Armijo
+//! backtracking) drives the D-fit refinement ([`crate::musyn::d_refinement`]) and the
+//! matrix-G refinement ([`crate::musyn::g_refinement`]); the μ upper bound
+//! ([`crate::mu::mu_upper`]) runs its own line search and stopping rule over the same
+//! [`LbfgsHistory`] and [`dot`]. The tests check the recursion against the exact
+//! inverse Hessian of a quadratic and the search against known minima.
 
 /// The soft maximum of a set of values at one parameter vector.
 #[derive(Debug, Clone)]
@@ -46,8 +57,68 @@ pub fn sum_gradients(per_point: Vec<Vec<f64>>, n: usize) -> Vec<f64> {
     grad
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// The inner product `aᵀb`, summed in index order.
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The curvature pairs of L-BFGS, `(s, y, ρ = 1/(sᵀy))`, newest last; beyond
+/// `memory` pairs the oldest is dropped.
+#[derive(Debug, Clone)]
+pub struct LbfgsHistory {
+    pairs: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)>,
+    memory: usize,
+}
+
+impl LbfgsHistory {
+    /// An empty history keeping at most `memory` pairs.
+    pub fn new(memory: usize) -> Self {
+        LbfgsHistory {
+            pairs: std::collections::VecDeque::with_capacity(memory),
+            memory,
+        }
+    }
+
+    /// True before the first pair (and after [`LbfgsHistory::clear`]).
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// Forgets every pair (a restart from steepest descent).
+    pub fn clear(&mut self) {
+        self.pairs.clear();
+    }
+
+    /// Records the step `s` and gradient change `y` with `sy = sᵀy > 0`.
+    pub fn push(&mut self, s: Vec<f64>, y: Vec<f64>, sy: f64) {
+        if self.pairs.len() == self.memory {
+            self.pairs.pop_front();
+        }
+        self.pairs.push_back((s, y, 1.0 / sy));
+    }
+
+    /// The quasi-Newton direction `−H g` by the two-loop recursion, with the
+    /// initial inverse Hessian `H₀ = (sᵀy / yᵀy) I` of the newest pair, or
+    /// `first_scale() I` while there is none.
+    pub fn direction(&self, grad: &[f64], first_scale: impl FnOnce() -> f64) -> Vec<f64> {
+        let mut d: Vec<f64> = grad.iter().map(|v| -v).collect();
+        let mut alphas = Vec::with_capacity(self.pairs.len());
+        for (s, y, rho) in self.pairs.iter().rev() {
+            let a = rho * dot(s, &d);
+            d.iter_mut().zip(y).for_each(|(di, yi)| *di -= a * yi);
+            alphas.push(a);
+        }
+        let h0 = self
+            .pairs
+            .back()
+            .map_or_else(first_scale, |(s, y, _)| dot(s, y) / dot(y, y));
+        d.iter_mut().for_each(|v| *v *= h0);
+        for ((s, y, rho), a) in self.pairs.iter().zip(alphas.iter().rev()) {
+            let b = rho * dot(y, &d);
+            d.iter_mut().zip(s).for_each(|(di, si)| *di += (a - b) * si);
+        }
+        d
+    }
 }
 
 /// Minimises the peak of `eval` from `x0`. `eval(x, τ, want_grad)` returns
@@ -69,26 +140,9 @@ pub fn minimize_peak(
         let tau = trel * best_peak.abs().max(1e-12);
         let mut x = best_x.clone();
         let mut e = eval(&x, tau, true);
-        let mut hist: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)> =
-            std::collections::VecDeque::new();
+        let mut hist = LbfgsHistory::new(12);
         for _ in 0..iters {
-            // two-loop recursion
-            let mut d: Vec<f64> = e.grad.iter().map(|v| -v).collect();
-            let mut alphas = Vec::with_capacity(hist.len());
-            for (s, y, rho) in hist.iter().rev() {
-                let a = rho * dot(s, &d);
-                d.iter_mut().zip(y).for_each(|(di, yi)| *di -= a * yi);
-                alphas.push(a);
-            }
-            let h0 = hist.back().map_or_else(
-                || trel / dot(&e.grad, &e.grad).sqrt().max(1e-300),
-                |(s, y, _)| dot(s, y) / dot(y, y),
-            );
-            d.iter_mut().for_each(|v| *v *= h0);
-            for ((s, y, rho), a) in hist.iter().zip(alphas.iter().rev()) {
-                let b = rho * dot(y, &d);
-                d.iter_mut().zip(s).for_each(|(di, si)| *di += (a - b) * si);
-            }
+            let d = hist.direction(&e.grad, || trel / dot(&e.grad, &e.grad).sqrt().max(1e-300));
             let slope = dot(&e.grad, &d);
             if slope >= 0.0 {
                 if hist.is_empty() {
@@ -115,10 +169,7 @@ pub fn minimize_peak(
             let y: Vec<f64> = et.grad.iter().zip(&e.grad).map(|(a, b)| a - b).collect();
             let sy = dot(&s, &y);
             if sy > 1e-300 {
-                if hist.len() == 12 {
-                    hist.pop_front();
-                }
-                hist.push_back((s, y, 1.0 / sy));
+                hist.push(s, y, sy);
             }
             let small = (e.soft - et.soft).abs() <= 1e-9 * e.soft.abs().max(1e-300);
             x = xt;
@@ -170,6 +221,26 @@ mod tests {
         assert!((start - 8.5).abs() < 1e-12);
         assert!((x[0] - 0.5).abs() < 2e-3 * 2.0, "x {}", x[0]);
         assert!(best >= 2.0 && best - 2.0 < 2e-3 * 2.0, "peak {best}");
+    }
+
+    /// On a quadratic `½ xᵀ A x` with A = diag(2, 5), the pairs of the two
+    /// coordinate steps determine A exactly, so the two-loop direction is the
+    /// Newton step `−A⁻¹ g` (an independent closed form).
+    #[test]
+    fn two_loop_recursion_is_the_newton_step_of_a_quadratic() {
+        let a = [2.0, 5.0];
+        let mut hist = LbfgsHistory::new(2);
+        hist.push(vec![1.0, 0.0], vec![a[0], 0.0], a[0]);
+        hist.push(vec![0.0, 1.0], vec![0.0, a[1]], a[1]);
+        let g = [0.7, -1.3];
+        let d = hist.direction(&g, || unreachable!("pairs exist"));
+        assert!((d[0] + g[0] / a[0]).abs() < 1e-15, "d {d:?}");
+        assert!((d[1] + g[1] / a[1]).abs() < 1e-15, "d {d:?}");
+        // beyond its memory the oldest pair goes; without pairs H₀ is the given scale
+        hist.push(vec![1.0, 1.0], vec![a[0], a[1]], a[0] + a[1]);
+        assert_eq!(hist.pairs.len(), 2);
+        hist.clear();
+        assert_eq!(hist.direction(&g, || 0.5), vec![-0.35, 0.65]);
     }
 
     /// A projection onto a box is respected: the unconstrained minimum of the

@@ -9,41 +9,39 @@
 //! block ([`UpperScalings::Diagonal`]; any invertible matrix commutes with a
 //! repeated scalar `δI`, so a diagonal one does too). They are normalised so the
 //! performance block has `d = 1`. Each `|d_c(jω)|` is fitted by a stable
-//! minimum-phase `d_c(s)` ([`super::fit`]), weighted by μ(ω)/μ_peak so the fit
+//! minimum-phase `d_c(s)` ([`super::rational_fit`]), weighted by μ(ω)/μ_peak so the fit
 //! is tight where the bound is active. The scaled plant is
 //!
 //! ```text
 //! P_D = diag(D_z(s), I_z, I_y) · P_Δ · diag(D_w(s)⁻¹, I_w, I_u)
 //! ```
 //!
-//! and the K-step is `lti::hinfsyn` on `P_D` (its γ bounds
+//! and the K-step is `crate::hinfsyn` on `P_D` (its γ bounds
 //! `sup_ω σ̄(D N D⁻¹) ≥ μ`). With [`DStep::Mixed`] the D-step is the mixed
 //! bound with diagonal D and G ([`UpperScalings::DiagonalMixed`]), each real
 //! channel's odd `g(ω)` is fitted as well, and the K-step's plant carries it
-//! at the level β₀ of the μ peak ([`scaled_plant`], [`super::gscale`]).
+//! at the level β₀ of the μ peak ([`scaled_plant`], [`super::g_scaling`]).
 //! With [`DStep::MixedFullG`] the D fits are the complex step's, and on each
 //! repeated real block a full matrix G is added: the G that is best with
-//! those fitted D at each grid point ([`lti::mu::mu_upper_fixed_d`]), fitted
+//! those fitted D at each grid point ([`crate::mu::mu_upper_fixed_d`]), fitted
 //! as a [`MatrixGFit`] and refined against the scaled bound
-//! ([`super::gfit`]); the objective is the peak of that bound. The iteration
+//! ([`super::g_refinement`]); the objective is the peak of that bound. The iteration
 //! stops when the best objective of the last `patience` iterations is not
 //! `min_improvement` below the best before them, or after `max_iterations`
 //! K-steps. The order of
 //! each new controller is that of `P_D`: plant + Σ (fit orders of the z- and
 //! w-side scalings).
 
-use lti::mu::{mu_sweep_responses, Block, MuOptions, MuSweep, SweepControl, UpperScalings};
-use lti::statespace::StateSpace;
+use crate::mu::{mu_sweep_responses, Block, MuOptions, MuSweep, SweepControl, UpperScalings};
+use crate::statespace::StateSpace;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use super::analysis::{closed_loop, nominal_norm};
-use super::dfit;
-use super::fit::{corner_bounds, fit_magnitude_weighted, from_parameters, inverse};
-use super::gfit;
-use super::gscale::{self, GFit, MatrixGFit};
-use super::lft::UncertainPlant;
-use super::RobustError;
+use super::d_refinement;
+use super::g_refinement;
+use super::g_scaling::{self, GFit, MatrixGFit};
+use super::rational_fit::{corner_bounds, fit_magnitude_weighted, from_parameters, inverse};
+use super::{DkObserver, MusynError, UncertainLft};
 
 /// Options of [`dk_iteration`].
 #[derive(Debug, Clone, PartialEq)]
@@ -85,7 +83,7 @@ pub enum DStep {
     /// Mixed real/complex bound with real diagonal D and, on the channels of
     /// the real blocks, real diagonal G ([`UpperScalings::DiagonalMixed`]):
     /// the D,G-K iteration. Each K-step certifies `μ < β₀` (β₀ the D-step's
-    /// μ peak) when its scaled γ is below 1; see [`super::gscale`].
+    /// μ peak) when its scaled γ is below 1; see [`super::g_scaling`].
     Mixed,
     /// Mixed bound with real diagonal D and a full Hermitian G on each
     /// repeated real block ([`UpperScalings::DiagonalDFullG`]), G fitted as a
@@ -184,12 +182,12 @@ fn extended_grid(omega: &[f64]) -> Vec<f64> {
         .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
     let mut g = omega.to_vec();
     g.extend(
-        lti::freqresp::log_grid(lo / 100.0, lo, 9)
+        crate::freqresp::log_grid(lo / 100.0, lo, 9)
             .into_iter()
             .take(8),
     );
     g.extend(
-        lti::freqresp::log_grid(hi, hi * 100.0, 9)
+        crate::freqresp::log_grid(hi, hi * 100.0, 9)
             .into_iter()
             .skip(1),
     );
@@ -197,7 +195,7 @@ fn extended_grid(omega: &[f64]) -> Vec<f64> {
     g
 }
 
-/// The fit parameters `θ` ([`super::fit::DFit::theta`]) of every channel,
+/// The fit parameters `θ` ([`super::rational_fit::DFit::theta`]) of every channel,
 /// laid out as [`ChannelScalings`].
 type ChannelParameters = Vec<Vec<Vec<f64>>>;
 
@@ -225,7 +223,7 @@ fn fit_log_error(ds: &ChannelScalings, mags: &[Vec<Vec<f64>>], omega: &[f64], ba
         for (c, f) in d.iter().enumerate() {
             let m = channel_magnitudes(mags, i, c);
             for ((&w, &mk), &g) in omega.iter().zip(&m).zip(base) {
-                if let Ok(v) = lti::mu::freq_response(f, w) {
+                if let Ok(v) = crate::mu::freq_response(f, w) {
                     err = err.max(g * (v[(0, 0)].norm() / mk).ln().abs());
                 }
             }
@@ -237,7 +235,7 @@ fn fit_log_error(ds: &ChannelScalings, mags: &[Vec<Vec<f64>>], omega: &[f64], ba
 /// Fits every channel's scaling magnitude over the grid with frequency
 /// weights `weights`; returns the scalings and their parameters.
 fn fit_channels(
-    up: &UncertainPlant,
+    up: &UncertainLft,
     mags: &[Vec<Vec<f64>>],
     omega: &[f64],
     weights: &[f64],
@@ -247,7 +245,7 @@ fn fit_channels(
         .iter()
         .enumerate()
         .map(|(i, b)| {
-            (0..channel_count(&b.block))
+            (0..channel_count(b))
                 .map(|c| {
                     let m = channel_magnitudes(mags, i, c);
                     let f = fit_magnitude_weighted(omega, &m, weights, order);
@@ -277,12 +275,12 @@ const REFINE_SCALE_FLOOR: f64 = 0.5;
 const FIRST_REFINE_SCALE_FLOOR: f64 = 0.3;
 
 /// Refines complex D fits against the loops they scale
-/// ([`dfit::refine_d_fits`], each point's scale the sweep's μ upper bound
+/// ([`d_refinement::refine_d_fits`], each point's scale the sweep's μ upper bound
 /// floored at `floor` times its peak). Returns the refined scalings.
 fn refine_complex_fits(
-    up: &UncertainPlant,
+    up: &UncertainLft,
     theta: &ChannelParameters,
-    (responses, omega): (&[lti::mu::CMatrix], &[f64]),
+    (responses, omega): (&[crate::mu::CMatrix], &[f64]),
     upper: &[f64],
     floor: f64,
 ) -> ChannelScalings {
@@ -290,33 +288,37 @@ fn refine_complex_fits(
     let mut chans = Vec::new();
     let (mut zoff, mut woff) = (0, 0);
     for (b, th) in up.blocks.iter().zip(theta) {
-        let (zd, wd) = (b.block.z_dim(), b.block.w_dim());
-        match b.block {
-            Block::Full { .. } => chans.push(dfit::ScaledChannel {
+        let (zd, wd) = (b.z_dim(), b.w_dim());
+        match *b {
+            Block::Full { .. } => chans.push(d_refinement::ScaledChannel {
                 rows: (zoff..zoff + zd).collect(),
                 cols: (woff..woff + wd).collect(),
                 theta: th[0].clone(),
             }),
-            _ => chans.extend(th.iter().enumerate().map(|(c, t)| dfit::ScaledChannel {
-                rows: vec![zoff + c],
-                cols: vec![woff + c],
-                theta: t.clone(),
-            })),
+            _ => chans.extend(
+                th.iter()
+                    .enumerate()
+                    .map(|(c, t)| d_refinement::ScaledChannel {
+                        rows: vec![zoff + c],
+                        cols: vec![woff + c],
+                        theta: t.clone(),
+                    }),
+            ),
         }
         zoff += zd;
         woff += wd;
     }
-    let points: Vec<dfit::DPoint> = omega
+    let points: Vec<d_refinement::DPoint> = omega
         .iter()
         .zip(responses)
         .zip(upper)
-        .map(|((&w, n), &u)| dfit::DPoint {
+        .map(|((&w, n), &u)| d_refinement::DPoint {
             omega: w,
             n: n.clone(),
             scale: u.max(floor * peak).max(1e-300).powi(2),
         })
         .collect();
-    dfit::refine_d_fits(
+    d_refinement::refine_d_fits(
         &points,
         &mut chans,
         corner_bounds(omega),
@@ -349,7 +351,7 @@ pub enum BlockG {
 pub type GScalings = Vec<BlockG>;
 
 /// `(I + Γ²)^{-1/2}` of a Hermitian `Γ` (its eigendecomposition).
-fn inverse_sqrt_one_plus_square(g: &lti::mu::CMatrix) -> lti::mu::CMatrix {
+fn inverse_sqrt_one_plus_square(g: &crate::mu::CMatrix) -> crate::mu::CMatrix {
     let e = g.clone().symmetric_eigen();
     let mut v = e.eigenvectors.clone();
     for (j, &l) in e.eigenvalues.iter().enumerate() {
@@ -362,18 +364,18 @@ fn inverse_sqrt_one_plus_square(g: &lti::mu::CMatrix) -> lti::mu::CMatrix {
 /// `D(jω) N D(jω)⁻¹/β` for the fitted per-channel scalings `ds` (the
 /// performance channels unscaled).
 fn d_scaled(
-    up: &UncertainPlant,
+    up: &UncertainLft,
     ds: &ChannelScalings,
     w: f64,
-    n: &lti::mu::CMatrix,
+    n: &crate::mu::CMatrix,
     beta: f64,
-) -> lti::mu::CMatrix {
+) -> crate::mu::CMatrix {
     let nan = num_complex::Complex64::new(f64::NAN, 0.0);
     let mut dz = Vec::with_capacity(n.nrows());
     let mut dw = Vec::with_capacity(n.ncols());
     for (b, d) in up.blocks.iter().zip(ds) {
-        let at = |sys: &StateSpace| lti::mu::freq_response(sys, w).map(|m| m[(0, 0)]);
-        match b.block {
+        let at = |sys: &StateSpace| crate::mu::freq_response(sys, w).map(|m| m[(0, 0)]);
+        match *b {
             Block::Full { z_dim, w_dim } => {
                 let v = at(&d[0]).unwrap_or(nan);
                 dz.extend(std::iter::repeat_n(v, z_dim));
@@ -391,29 +393,29 @@ fn d_scaled(
     let one = num_complex::Complex64::new(1.0, 0.0);
     dz.resize(n.nrows(), one);
     dw.resize(n.ncols(), one);
-    lti::mu::CMatrix::from_fn(n.nrows(), n.ncols(), |i, j| {
+    crate::mu::CMatrix::from_fn(n.nrows(), n.ncols(), |i, j| {
         dz[i] * n[(i, j)] / dw[j] / beta
     })
 }
 
 /// The G' consistent with fitted D's: at every grid point, the fixed-D
-/// bound ([`lti::mu::mu_upper_fixed_d`]) of the D-scaled loop
+/// bound ([`crate::mu::mu_upper_fixed_d`]) of the D-scaled loop
 /// `D(jω) N D(jω)⁻¹` (`scaled`, see [`d_scaled`]), warm-started along the
 /// grid in two parallel halves. Returns per point the bound and its G' (None
 /// where the solve failed: that point then gets no G target).
 fn consistent_g(
-    scaled: &[lti::mu::CMatrix],
-    (structure, mu): (&lti::mu::BlockStructure, &MuOptions),
-) -> Vec<Option<lti::mu::UpperBound>> {
+    scaled: &[crate::mu::CMatrix],
+    (structure, mu): (&crate::mu::BlockStructure, &MuOptions),
+) -> Vec<Option<crate::mu::UpperBound>> {
     use rayon::prelude::*;
     let half = scaled.len().div_ceil(2).max(1);
     scaled
         .par_chunks(half)
         .flat_map_iter(|part| {
-            let mut warm: Option<lti::mu::Scalings> = None;
+            let mut warm: Option<crate::mu::Scalings> = None;
             part.iter()
                 .map(|a| {
-                    let r = lti::mu::mu_upper_fixed_d(a, structure, mu, warm.as_ref()).ok();
+                    let r = crate::mu::mu_upper_fixed_d(a, structure, mu, warm.as_ref()).ok();
                     warm = r.as_ref().map(|r| r.scalings.clone());
                     r
                 })
@@ -427,15 +429,15 @@ fn consistent_g(
 const REFINE_ITERS: usize = 40;
 
 /// Refines the matrix G fits of `gs` jointly against the scaled bound of the
-/// D-scaled loop `scaled` at `level` ([`gfit::refine_matrix_g`]), each point
+/// D-scaled loop `scaled` at `level` ([`g_refinement::refine_matrix_g`]), each point
 /// scaled by the best bound
 /// any G reaches there with these D fits (`consistent`, floored at half its
 /// peak).
 fn refine_block_g(
-    up: &UncertainPlant,
+    up: &UncertainLft,
     mut gs: GScalings,
-    consistent: &[Option<lti::mu::UpperBound>],
-    (scaled, omega): (&[lti::mu::CMatrix], &[f64]),
+    consistent: &[Option<crate::mu::UpperBound>],
+    (scaled, omega): (&[crate::mu::CMatrix], &[f64]),
     level: f64,
 ) -> GScalings {
     let cpeak = consistent
@@ -449,16 +451,16 @@ fn refine_block_g(
         if let BlockG::Matrix(Some(f)) = g {
             fits.push((off, f.clone()));
         }
-        off += b.block.w_dim();
+        off += b.w_dim();
     }
     if fits.is_empty() || cpeak <= 0.0 {
         return gs;
     }
-    let points: Vec<gfit::GridPoint> = omega
+    let points: Vec<g_refinement::GridPoint> = omega
         .iter()
         .zip(scaled)
         .zip(consistent)
-        .map(|((&w, a), c)| gfit::GridPoint {
+        .map(|((&w, a), c)| g_refinement::GridPoint {
             omega: w,
             a: a.clone(),
             scale: c
@@ -468,7 +470,7 @@ fn refine_block_g(
                 .powi(2),
         })
         .collect();
-    gfit::refine_matrix_g(&points, &mut fits, level, REFINE_ITERS);
+    g_refinement::refine_matrix_g(&points, &mut fits, level, REFINE_ITERS);
     let mut it = fits.into_iter();
     for g in gs.iter_mut() {
         if let BlockG::Matrix(Some(f)) = g {
@@ -486,10 +488,10 @@ fn refine_block_g(
 /// tolerance). A matrix G acts on its block's columns, with `jG` on the
 /// block's diagonal rows and `(I + G²)^{-1/2}` its Hermitian inverse root.
 pub fn scaled_sigma(
-    up: &UncertainPlant,
+    up: &UncertainLft,
     (ds, gs): (&ChannelScalings, &GScalings),
     beta: f64,
-    responses: &[lti::mu::CMatrix],
+    responses: &[crate::mu::CMatrix],
     omega: &[f64],
 ) -> Vec<f64> {
     use rayon::prelude::*;
@@ -500,7 +502,7 @@ pub fn scaled_sigma(
             let mut g = Vec::with_capacity(n.ncols());
             let mut mats = Vec::new();
             for (b, gb) in up.blocks.iter().zip(gs) {
-                match (b.block, gb) {
+                match (*b, gb) {
                     (Block::Full { w_dim, .. }, _) => g.extend(std::iter::repeat_n(None, w_dim)),
                     (_, BlockG::Channels(gc)) => {
                         g.extend(gc.iter().map(|f| f.as_ref().map(|f| f.value(w))))
@@ -509,7 +511,7 @@ pub fn scaled_sigma(
                         if let Some(f) = f {
                             mats.push((g.len(), f.value(w)));
                         }
-                        g.extend(std::iter::repeat_n(None, b.block.w_dim()));
+                        g.extend(std::iter::repeat_n(None, b.w_dim()));
                     }
                 }
             }
@@ -532,7 +534,7 @@ pub fn scaled_sigma(
                 a.columns_mut(*o, k)
                     .copy_from(&(cols * inverse_sqrt_one_plus_square(gm)));
             }
-            beta * lti::mu::sigma_max(&a)
+            beta * crate::mu::sigma_max(&a)
         })
         .collect()
 }
@@ -551,11 +553,11 @@ pub fn scaled_sigma(
 /// Without G and at β = 1 it is the complex step's `P_D` (bit for bit: the
 /// added outputs are zero and the products are grouped the same way).
 pub fn scaled_plant(
-    up: &UncertainPlant,
+    up: &UncertainLft,
     (ds, gs): (&ChannelScalings, &GScalings),
     beta: f64,
-) -> Result<StateSpace, RobustError> {
-    let nwd = up.nwd();
+) -> Result<StateSpace, MusynError> {
+    let nwd = up.uncertainty_inputs();
     // left: D_z/β on z_Δ, 1/β on z, 1 on y
     let mut left = identity(0);
     // right: the w_Δ side; `labels` says which output is which:
@@ -564,7 +566,7 @@ pub fn scaled_plant(
     let mut labels: Vec<(usize, bool)> = Vec::with_capacity(2 * nwd);
     for ((b, d), gb) in up.blocks.iter().zip(ds).zip(gs) {
         let first = labels.len() / 2;
-        let chans: Vec<(&StateSpace, Option<&GFit>)> = match b.block {
+        let chans: Vec<(&StateSpace, Option<&GFit>)> = match *b {
             Block::Full { z_dim, w_dim } => {
                 for _ in 0..z_dim {
                     left = left.append(&d[0]);
@@ -687,7 +689,7 @@ fn g_candidates(omega: &[f64]) -> Vec<f64> {
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
     let n = ((hi / lo).log10() * 3.0).ceil().max(1.0) as usize + 1;
-    lti::freqresp::log_grid(lo, hi, n)
+    crate::freqresp::log_grid(lo, hi, n)
 }
 
 /// What a D-step works on: the previous loop's sweep and responses on the
@@ -695,12 +697,12 @@ fn g_candidates(omega: &[f64]) -> Vec<f64> {
 /// of the consistent G, and whether the loop is the starting controller's.
 #[derive(Clone, Copy)]
 struct DStepInput<'a> {
-    up: &'a UncertainPlant,
+    up: &'a UncertainLft,
     sw: &'a MuSweep,
-    responses: &'a [lti::mu::CMatrix],
+    responses: &'a [crate::mu::CMatrix],
     omega: &'a [f64],
     candidates: &'a [f64],
-    dstep_mu: (&'a lti::mu::BlockStructure, &'a MuOptions),
+    dstep_mu: (&'a crate::mu::BlockStructure, &'a MuOptions),
     /// The D-step on the starting controller's loop.
     first: bool,
 }
@@ -746,18 +748,16 @@ fn fit_scalings(input: &DStepInput<'_>, opts: &DkOptions) -> Fits {
             .blocks
             .iter()
             .enumerate()
-            .map(|(i, b)| match (b.block, opts.d_step) {
+            .map(|(i, b)| match (*b, opts.d_step) {
                 (Block::Full { .. }, _) => BlockG::Channels(vec![None]),
                 // (a full-G step's D fits are the complex step's; its G
                 // comes after, in fit_scalings_full_g)
-                (_, DStep::Complex | DStep::MixedFullG) => {
-                    BlockG::Channels(vec![None; b.block.z_dim()])
-                }
+                (_, DStep::Complex | DStep::MixedFullG) => BlockG::Channels(vec![None; b.z_dim()]),
                 (_, DStep::Mixed) => BlockG::Channels(
-                    (0..b.block.z_dim())
+                    (0..b.z_dim())
                         .map(|c| {
                             let g: Vec<f64> = gvals.iter().map(|gk| gk[i][c] / peak).collect();
-                            gscale::fit_odd(omega, &g, &weights, candidates, opts.g_fit_order)
+                            g_scaling::fit_odd(omega, &g, &weights, candidates, opts.g_fit_order)
                         })
                         .collect(),
                 ),
@@ -828,7 +828,7 @@ fn fit_scalings_full_g(input: &DStepInput<'_>, opts: &DkOptions) -> Fits {
         ..opts.clone()
     };
     let mut fits = fit_scalings(input, &complex);
-    let scaled: Vec<lti::mu::CMatrix> = omega
+    let scaled: Vec<crate::mu::CMatrix> = omega
         .iter()
         .zip(responses)
         .map(|(&w, n)| d_scaled(up, &fits.scalings, w, n, 1.0))
@@ -847,18 +847,18 @@ fn fit_scalings_full_g(input: &DStepInput<'_>, opts: &DkOptions) -> Fits {
         .blocks
         .iter()
         .enumerate()
-        .map(|(i, b)| match b.block {
+        .map(|(i, b)| match *b {
             Block::Full { .. } => BlockG::Channels(vec![None]),
             _ => {
-                let k = b.block.z_dim();
-                let targets: Vec<lti::mu::CMatrix> = cons
+                let k = b.z_dim();
+                let targets: Vec<crate::mu::CMatrix> = cons
                     .iter()
                     .map(|r| match r {
                         Some(r) => &r.scalings.g[i] / num_complex::Complex64::new(level, 0.0),
-                        None => lti::mu::CMatrix::zeros(k, k),
+                        None => crate::mu::CMatrix::zeros(k, k),
                     })
                     .collect();
-                BlockG::Matrix(gscale::fit_hermitian(
+                BlockG::Matrix(g_scaling::fit_hermitian(
                     omega,
                     &targets,
                     &weights,
@@ -908,15 +908,15 @@ pub struct DkRun {
 /// Runs the D-K iteration from controller `k0` (iteration 0), reporting each
 /// iteration to `observer`. When `cancel` is raised the iteration stops: with
 /// `keep_best` the best controller of the finished iterations is returned
-/// (`interrupted`), otherwise [`RobustError::Cancelled`].
+/// (`interrupted`), otherwise [`MusynError::Cancelled`].
 pub fn dk_iteration(
-    up: &UncertainPlant,
+    up: &UncertainLft,
     k0: &StateSpace,
     opts: &DkOptions,
-    observer: &dyn super::workflow::RobustObserver,
+    observer: &dyn DkObserver,
     cancel: &std::sync::atomic::AtomicBool,
     keep_best: bool,
-) -> Result<DkRun, RobustError> {
+) -> Result<DkRun, MusynError> {
     // the sweep of a full-G step is the complex one (its D fits); the real
     // structure then carries the consistent G
     let real_structure = up.rp_structure()?;
@@ -944,7 +944,7 @@ pub fn dk_iteration(
     // at ω → ∞ (the mass loop's feedthrough), far from the μ peak.
     let omega = extended_grid(&opts.omega);
     // `first`: the D-step on the starting controller's loop
-    let dstep_of = |sw: &MuSweep, resp: &[lti::mu::CMatrix], first: bool| {
+    let dstep_of = |sw: &MuSweep, resp: &[crate::mu::CMatrix], first: bool| {
         let t = std::time::Instant::now();
         let input = DStepInput {
             up,
@@ -962,8 +962,8 @@ pub fn dk_iteration(
         progress: None,
         cancel: Some(cancel),
     };
-    let sweep = |k: &StateSpace| -> Result<(MuSweep, Vec<lti::mu::CMatrix>), RobustError> {
-        let resp = lti::mu::freq_responses(&closed_loop(up, k)?, &omega)?;
+    let sweep = |k: &StateSpace| -> Result<(MuSweep, Vec<crate::mu::CMatrix>), MusynError> {
+        let resp = crate::mu::freq_responses(&up.closed_loop(k)?, &omega)?;
         let sw = mu_sweep_responses(&resp, &omega, &structure, &mu, &ctl)?;
         Ok((sw, resp))
     };
@@ -997,7 +997,7 @@ pub fn dk_iteration(
     let (peak0, peak0_w) = objective(&sw, &dstep);
     iterations.push(DkIteration {
         iteration: 0,
-        gamma: nominal_norm(up, k0)?.1,
+        gamma: up.nominal_norm(k0)?.1,
         mu_peak: peak0,
         mu_peak_hz: peak0_w / (2.0 * std::f64::consts::PI),
         controller_order: k0.nstates(),
@@ -1013,9 +1013,9 @@ pub fn dk_iteration(
     observer.dk_iteration(&iterations[0]);
     let mut best = Some((peak0, k0.clone(), 0usize));
     for it in 1..=opts.max_iterations {
-        type Swept = (MuSweep, Vec<lti::mu::CMatrix>, Option<(Fits, f64)>);
+        type Swept = (MuSweep, Vec<crate::mu::CMatrix>, Option<(Fits, f64)>);
         let step =
-            |dstep: Option<(Fits, f64)>| -> Result<(DkIteration, StateSpace, Swept), RobustError> {
+            |dstep: Option<(Fits, f64)>| -> Result<(DkIteration, StateSpace, Swept), MusynError> {
                 let (dstep, fit_s) = dstep.unwrap_or_else(|| dstep_of(&sw, &resp, it == 1));
                 let ds = &dstep.scalings;
                 let t = std::time::Instant::now();
@@ -1028,19 +1028,19 @@ pub fn dk_iteration(
                 // γ 1.81 returned where the previous controller already reached
                 // 0.99). 1e-6 accepts them; every controller is still verified
                 // by its closed-loop norm (`verify_tol`), which is what γ promises.
-                let hopts = lti::hinfsyn::HinfOptions {
+                let hopts = crate::hinfsyn::HinfOptions {
                     gamma_rel_tol: opts.gamma_tol,
                     riccati_tol: 1e-6,
                     ..Default::default()
                 };
-                let syn = lti::hinfsyn::hinfsyn(&pd, up.ny, up.nu, &hopts).map_err(|e| {
-                    RobustError::Synthesis {
+                let syn = crate::hinfsyn::hinfsyn(&pd, up.ny, up.nu, &hopts).map_err(|e| {
+                    MusynError::Synthesis {
                         iteration: it,
-                        message: e.to_string(),
+                        source: e,
                     }
                 })?;
                 let k = syn.controller;
-                let scaled_peak_hz = lti::hinfnorm::hinfnorm(&pd.lft(&k, up.nu, up.ny)?)
+                let scaled_peak_hz = crate::hinfnorm::hinfnorm(&pd.lft(&k, up.nu, up.ny)?)
                     .ok()
                     .map(|h| h.peak_frequency / (2.0 * std::f64::consts::PI));
                 let synthesis_s = t.elapsed().as_secs_f64();
@@ -1072,7 +1072,7 @@ pub fn dk_iteration(
             };
         let (record, k, (nsw, nresp, ndstep)) = match step(dstep.take()) {
             Ok(x) => x,
-            Err(RobustError::Cancelled) if keep_best => return Ok(finish(best, iterations, true)),
+            Err(MusynError::Cancelled) if keep_best => return Ok(finish(best, iterations, true)),
             Err(e) => return Err(e),
         };
         let peak = record.mu_peak;
@@ -1088,7 +1088,7 @@ pub fn dk_iteration(
             if keep_best {
                 return Ok(finish(best, iterations, true));
             }
-            return Err(RobustError::Cancelled);
+            return Err(MusynError::Cancelled);
         }
         if stalled(&iterations, opts.patience.max(1), opts.min_improvement) {
             break;

@@ -1,14 +1,14 @@
 //! D fits refined against the scaled loop they produce.
 //!
 //! The D-step fits each channel's scaling magnitude by least squares in log
-//! magnitude ([`super::fit`]). What the K-step sees, though, is the previous
+//! magnitude ([`super::rational_fit`]). What the K-step sees, though, is the previous
 //! loop scaled by the fits, `B_ω = D(jω) N(jω) D(jω)⁻¹`, whose peak bounds
 //! its γ: a log error where the loop does not care costs nothing, a small one
 //! where it is sensitive costs a lot, and a channel's optimal scaling can be
 //! steep and ill-determined where the loop barely uses it. So the fits'
 //! parameters `θ_c = (ln k, ln z_i, ln p_i)` are refined, poles and zeros
 //! kept real and inside their bounds (stable, minimum phase), against the
-//! soft maximum over the grid of `λ_i(B_ω* B_ω)/c_ω²` ([`super::minimax`]),
+//! soft maximum over the grid of `λ_i(B_ω* B_ω)/c_ω²` ([`crate::minimax`]),
 //! with `c_ω` the point's μ upper bound floored at half the peak (the fitted
 //! loop is pushed towards the pointwise optimum where μ is large and merely
 //! below it elsewhere, as the matrix-G refinement does).
@@ -16,15 +16,15 @@
 //! For a diagonal positive `D` (the phase of a scalar `d(jω)` cancels between
 //! the rows and columns it scales) and a singular triple `B v = σ u`,
 //! `∂σ²/∂ln|d_c| = 2σ²(‖u_{rows(c)}‖² − ‖v_{cols(c)}‖²)`, and the chain rule
-//! through [`super::fit::log_magnitude_gradient`] gives `∂/∂θ_c`. The loop
+//! through [`super::rational_fit::log_magnitude_gradient`] gives `∂/∂θ_c`. The loop
 //! is factored once per point (`N = L R`, its numerical rank), so each
 //! evaluation needs only a QR of `D_z L` and an r×r eigenproblem.
 
 use faer::{c64, Mat, Side};
 use rayon::prelude::*;
 
-use super::fit::{log_magnitude, log_magnitude_gradient};
-use super::minimax::{minimize_peak, soft_max, sum_gradients, Evaluation};
+use super::rational_fit::{log_magnitude, log_magnitude_gradient};
+use crate::minimax::{minimize_peak, soft_max, sum_gradients, Evaluation};
 
 /// One grid point of [`refine_d_fits`].
 #[derive(Debug, Clone)]
@@ -32,7 +32,7 @@ pub struct DPoint {
     /// Frequency [rad/s].
     pub omega: f64,
     /// The unscaled closed loop `N(jω)` (rows z, columns w).
-    pub n: lti::mu::CMatrix,
+    pub n: crate::mu::CMatrix,
     /// The scale `c_ω² > 0` the point's eigenvalues are divided by.
     pub scale: f64,
 }
@@ -45,7 +45,7 @@ pub struct ScaledChannel {
     pub rows: Vec<usize>,
     /// Column indices of `N` scaled by `1/|d|`.
     pub cols: Vec<usize>,
-    /// `(ln k, ln z₁..ₙ, ln p₁..ₙ)` of the fit ([`super::fit::from_parameters`]).
+    /// `(ln k, ln z₁..ₙ, ln p₁..ₙ)` of the fit ([`super::rational_fit::from_parameters`]).
     pub theta: Vec<f64>,
 }
 
@@ -196,7 +196,7 @@ fn evaluate(pts: &[Prepared], channels: &[ScaledChannel], tau: f64, want_grad: b
 /// Refines the D fits `channels` against the loops `points` (see the module
 /// doc), at most `iters` L-BFGS steps at each relative temperature of
 /// `temperatures` ([`minimize_peak`]), each corner's log kept in `corners`
-/// (the fit's [`super::fit::corner_bounds`]). Returns the
+/// (the fit's [`super::rational_fit::corner_bounds`]). Returns the
 /// exact `max_ω λ_max(B_ω*B_ω)/c_ω²` before and after; `channels` hold the
 /// best parameters seen.
 pub fn refine_d_fits(
@@ -230,7 +230,7 @@ pub fn refine_d_fits(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robust::testing::randc;
+    use crate::musyn::testing::randc;
 
     /// Three channels (one scaling two rows and two columns, as a full block
     /// does) of first and second order on a non-square N, beside unscaled
@@ -295,7 +295,7 @@ mod tests {
     /// (2e-3), and it never goes below the bound.
     #[test]
     fn refined_constants_reach_the_pointwise_diagonal_bound() {
-        use lti::mu::{Block, BlockStructure, MuOptions, UpperScalings};
+        use crate::mu::{Block, BlockStructure, MuOptions, UpperScalings};
         let s = BlockStructure::new(vec![
             Block::Full { z_dim: 1, w_dim: 1 },
             Block::Full { z_dim: 1, w_dim: 1 },
@@ -315,7 +315,7 @@ mod tests {
                 scalings: UpperScalings::Diagonal,
                 ..MuOptions::default()
             };
-            let v = lti::mu::mu_upper(&n, &s, &opts, None).unwrap().value;
+            let v = crate::mu::mu_upper(&n, &s, &opts, None).unwrap().value;
             let pt = DPoint {
                 omega: 10.0,
                 n: n.clone(),

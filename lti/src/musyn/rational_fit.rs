@@ -21,7 +21,7 @@
 //! (the μ-relevant trend) are what real corners describe; a sharp resonant
 //! feature is approximated, and the reported error says by how much.
 
-use lti::statespace::StateSpace;
+use crate::statespace::StateSpace;
 use nalgebra::{DMatrix, DVector};
 
 /// A fitted scaling.
@@ -176,7 +176,7 @@ fn levenberg_marquardt(
 }
 
 fn magnitude(sys: &StateSpace, w: f64) -> f64 {
-    lti::mu::freq_response(sys, w)
+    crate::mu::freq_response(sys, w)
         .map(|m| m[(0, 0)].norm())
         .unwrap_or(f64::NAN)
 }
@@ -277,7 +277,7 @@ mod tests {
 
     #[test]
     fn recovers_first_and_second_order_scalings_exactly() {
-        let omega = lti::freqresp::log_grid(1.0, 1e4, 80);
+        let omega = crate::freqresp::log_grid(1.0, 1e4, 80);
         // d(s) = 3 (s + 10)/(s + 300): |d| from 0.1 to 3.
         let mag: Vec<f64> = omega
             .iter()
@@ -305,7 +305,7 @@ mod tests {
     fn resonant_shape_is_approximated_stably_and_better_than_a_constant() {
         // |d| with a lightly damped pole pair: not representable by real
         // corners; the fit must stay stable and minimum phase and beat order 0.
-        let omega = lti::freqresp::log_grid(1.0, 1e4, 80);
+        let omega = crate::freqresp::log_grid(1.0, 1e4, 80);
         let mag: Vec<f64> = omega
             .iter()
             .map(|&w| {
@@ -326,7 +326,7 @@ mod tests {
 
     #[test]
     fn weights_let_the_fit_ignore_unimportant_samples() {
-        let omega = lti::freqresp::log_grid(1.0, 1e4, 60);
+        let omega = crate::freqresp::log_grid(1.0, 1e4, 60);
         let mut mag: Vec<f64> = omega
             .iter()
             .map(|&w| analytic(2.0, &[30.0], &[3.0], w))

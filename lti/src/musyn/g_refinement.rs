@@ -31,8 +31,8 @@ use faer::{c64, Mat, Side};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
-use super::gscale::MatrixGFit;
-use super::minimax::{minimize_peak, soft_max, sum_gradients, Evaluation};
+use super::g_scaling::MatrixGFit;
+use crate::minimax::{minimize_peak, soft_max, sum_gradients, Evaluation};
 
 /// One grid point of [`refine_matrix_g`].
 #[derive(Debug, Clone)]
@@ -41,7 +41,7 @@ pub struct GridPoint {
     pub omega: f64,
     /// The D-scaled closed loop `A_ω` (rows z, columns w; blocks with G at
     /// equal row and column offsets).
-    pub a: lti::mu::CMatrix,
+    pub a: crate::mu::CMatrix,
     /// The scale `c_ω > 0` the point's `λ_max(H_ω)` is divided by.
     pub scale: f64,
 }
@@ -229,8 +229,8 @@ pub fn refine_matrix_g(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robust::testing::{randc, rng};
-    use lti::mu::{Block, BlockStructure};
+    use crate::mu::{Block, BlockStructure};
+    use crate::musyn::testing::{randc, rng};
 
     fn fit(seed: &mut u64, n: usize, poles: &[f64], scale: f64) -> MatrixGFit {
         let anti = |seed: &mut u64| {
@@ -327,8 +327,8 @@ mod tests {
         let mut helped = 0;
         for trial in 0..5 {
             let a = randc(&mut seed, 7, 7);
-            let opts = lti::mu::MuOptions::default();
-            let v = lti::mu::mu_upper_fixed_d(&a, &s, &opts, None)
+            let opts = crate::mu::MuOptions::default();
+            let v = crate::mu::mu_upper_fixed_d(&a, &s, &opts, None)
                 .unwrap()
                 .value;
             let pt = GridPoint {
