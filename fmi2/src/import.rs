@@ -10,21 +10,32 @@
 //! sees it ([`LogSink`]), so an FMU that passes arguments is shown correctly and one
 //! that escapes `%` as `%%` (ours do) gets its `%` back.
 //!
-//! Each loaded FMU owns its temporary directory (removed on drop) and its
-//! library handle (opened `RTLD_LOCAL`, so the plant's and the controller's
-//! identically named `fmi2*` symbols never clash).
+//! Each loaded FMU owns the directory it was unpacked into (an [`UnpackDir`], removed
+//! on drop by its owner) and its library handle (opened `RTLD_LOCAL`, so the plant's
+//! and the controller's identically named `fmi2*` symbols never clash).
+//!
+//! [`model_description_from_library`] is the other import: it loads a built FMU
+//! library (not an archive) and asks its packaging hook
+//! `smartbeam_fmu_model_description` for the modelDescription.xml of a resources
+//! directory, the XML an exporter packs beside that library.
 
-use std::ffi::CString;
+use std::ffi::{c_char, c_int, CStr, CString};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use fmi2::host::{HostCallbacks, LogRecord, MessageSink};
-use fmi2::sys;
+use crate::host::{HostCallbacks, LogRecord, MessageSink};
+use crate::sys;
 pub use modeldescription::{BaseType, Causality};
 use modeldescription::{ModelDescription, ReadError};
 
-use crate::output::ScratchDir;
+/// The directory an archive is unpacked into: it must exist, be empty and outlive the
+/// [`Fmu`] (which keeps it and drops it after closing the library); removing it on drop
+/// is its owner's business.
+pub trait UnpackDir: Send + Sync {
+    /// The directory.
+    fn path(&self) -> &Path;
+}
 
 /// `fmi2Status` as the binding returns it: 0 OK, 1 Warning, 2 Discard, 3 Error, 4 Fatal,
 /// 5 Pending.
@@ -207,7 +218,7 @@ pub struct Fmu {
     resource_uri: CString,
     // Field order = drop order: the library is closed before the directory goes.
     lib: sys::Fmi2Binding,
-    _dir: ScratchDir,
+    _dir: Box<dyn UnpackDir>,
 }
 
 impl std::fmt::Debug for Fmu {
@@ -220,8 +231,9 @@ impl std::fmt::Debug for Fmu {
 }
 
 impl Fmu {
-    /// Unzips `path`, reads its model description and loads its linux64 binary.
-    pub fn open(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
+    /// Unzips `path` into `dir`, reads its model description and loads its linux64
+    /// binary.
+    pub fn open_in(path: impl AsRef<Path>, dir: Box<dyn UnpackDir>) -> Result<Fmu, ImportError> {
         let path = path.as_ref().to_path_buf();
         let io = |what, err| ImportError::Io {
             path: path.clone(),
@@ -229,7 +241,6 @@ impl Fmu {
             err,
         };
         let file = fs::File::open(&path).map_err(|e| io("open", e))?;
-        let dir = ScratchDir::new("fmu").map_err(|e| io("create temporary directory", e.source))?;
         let mut zip = zip::ZipArchive::new(file).map_err(|err| ImportError::Zip {
             path: path.clone(),
             err,
@@ -267,7 +278,7 @@ impl Fmu {
         if let Some((name, e)) = missing_function(&lib) {
             return Err(lib_err(format!("missing function {name}: {e}")));
         }
-        let resource_uri = CString::new(fmi2::uri::uri_from_dir(&dir.path().join("resources")))
+        let resource_uri = CString::new(crate::uri::uri_from_dir(&dir.path().join("resources")))
             .map_err(|_| lib_err("temporary path contains NUL".into()))?;
         Ok(Fmu {
             path,
@@ -303,25 +314,6 @@ impl Fmu {
             })
             .map(|v| (v.name.clone(), v.value_reference))
             .collect()
-    }
-
-    /// The names `prefix[1]`, `prefix[2]`, … among the variables, sorted by index.
-    pub fn indexed(&self, prefix: &str) -> Vec<String> {
-        let mut found: Vec<(usize, String)> = self
-            .md
-            .model_variables
-            .iter()
-            .filter_map(|v| {
-                let rest = v
-                    .name
-                    .strip_prefix(prefix)?
-                    .strip_prefix('[')?
-                    .strip_suffix(']')?;
-                Some((rest.parse().ok()?, v.name.clone()))
-            })
-            .collect();
-        found.sort();
-        found.into_iter().map(|(_, n)| n).collect()
     }
 
     /// Instantiates a Co-Simulation slave named `instance_name`.
@@ -512,69 +504,66 @@ impl Drop for Slave<'_> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// Error of [`model_description_from_library`].
+#[derive(Debug, thiserror::Error)]
+pub enum DescribeError {
+    /// The library could not be loaded, lacks the hook, or the call failed.
+    #[error("{path}: {message}")]
+    Library {
+        /// The library file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// The library's model rejected the resources (its message).
+    #[error("{0}")]
+    Model(String),
+}
 
-    #[test]
-    fn open_errors_name_the_file() {
-        let e = Fmu::open("/nonexistent/x.fmu").unwrap_err().to_string();
-        assert!(
-            e.contains("/nonexistent/x.fmu") && e.contains("open"),
-            "{e}"
-        );
-        let dir = ScratchDir::new("test").unwrap();
-        let bogus = dir.path().join("bogus.fmu");
-        fs::write(&bogus, b"not a zip").unwrap();
-        let e = Fmu::open(&bogus).unwrap_err().to_string();
-        assert!(e.contains("bogus.fmu") && e.contains("zip"), "{e}");
-    }
+type DescribeFn = unsafe extern "C" fn(*const c_char, *mut *mut c_char) -> c_int;
+type FreeFn = unsafe extern "C" fn(*mut c_char);
 
-    /// A zip holding only `modelDescription.xml` with the given text.
-    fn fmu_with_xml(dir: &Path, name: &str, xml: &str) -> PathBuf {
-        use std::io::Write;
-        let p = dir.join(name);
-        let mut z = zip::ZipWriter::new(fs::File::create(&p).unwrap());
-        z.start_file(
-            "modelDescription.xml",
-            zip::write::SimpleFileOptions::default(),
-        )
-        .unwrap();
-        z.write_all(xml.as_bytes()).unwrap();
-        z.finish().unwrap();
-        p
+/// Loads the FMU library `so` and asks it for its modelDescription.xml given the
+/// resources in `resources_dir` (the same files that will be packed).
+pub fn model_description_from_library(
+    so: &Path,
+    resources_dir: &Path,
+) -> Result<String, DescribeError> {
+    let lerr = |message: String| DescribeError::Library {
+        path: so.to_path_buf(),
+        message,
+    };
+    // SAFETY: loading our own FMU library; its initializers are Rust std only.
+    let lib = unsafe { libloading::Library::new(so) }.map_err(|e| lerr(e.to_string()))?;
+    // SAFETY: the symbol types are those `export_fmu2!` defines.
+    let (describe, free) = unsafe {
+        let d: libloading::Symbol<'_, DescribeFn> =
+            lib.get(b"smartbeam_fmu_model_description\0")
+                .map_err(|e| lerr(format!("not a smartbeam FMU library: {e}")))?;
+        let f: libloading::Symbol<'_, FreeFn> = lib
+            .get(b"smartbeam_fmu_free_string\0")
+            .map_err(|e| lerr(e.to_string()))?;
+        lib.get::<unsafe extern "C" fn()>(b"fmi2DoStep\0")
+            .map_err(|e| lerr(format!("no FMI symbols: {e}")))?;
+        (*d, *f)
+    };
+    let uri =
+        CString::new(crate::uri::uri_from_dir(resources_dir)).map_err(|e| lerr(e.to_string()))?;
+    let mut out: *mut c_char = std::ptr::null_mut();
+    // SAFETY: valid C string in, out-pointer to our local.
+    let code = unsafe { describe(uri.as_ptr(), &mut out) };
+    if out.is_null() {
+        return Err(lerr("smartbeam_fmu_model_description returned NULL".into()));
     }
-
-    #[test]
-    fn model_description_errors_come_from_the_reader() {
-        let dir = ScratchDir::new("test").unwrap();
-        // Malformed XML: the modeldescription reader's error, with the archive named.
-        let p = fmu_with_xml(dir.path(), "bad.fmu", "<fmiModelDescription fmiVersion=");
-        let e = Fmu::open(&p).unwrap_err();
-        assert!(matches!(e, ImportError::ModelDescription { .. }), "{e}");
-        let e = e.to_string();
-        assert!(
-            e.contains("bad.fmu") && e.contains("modelDescription.xml"),
-            "{e}"
-        );
-        // Wrong root element.
-        let p = fmu_with_xml(dir.path(), "root.fmu", "<notAModel/>");
-        let e = Fmu::open(&p).unwrap_err().to_string();
-        assert!(
-            e.contains("root.fmu") && e.contains("fmiModelDescription"),
-            "{e}"
-        );
-        // A well-formed Model Exchange-only description: no Co-Simulation interface.
-        let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{0}">
-  <ModelExchange modelIdentifier="m"/>
-  <ModelVariables>
-    <ScalarVariable name="x" valueReference="0" causality="output"><Real/></ScalarVariable>
-  </ModelVariables>
-  <ModelStructure><Outputs><Unknown index="1"/></Outputs></ModelStructure>
-</fmiModelDescription>"#;
-        let p = fmu_with_xml(dir.path(), "me.fmu", xml);
-        let e = Fmu::open(&p).unwrap_err();
-        assert!(matches!(e, ImportError::NotCoSimulation { .. }), "{e}");
+    // SAFETY: a NUL-terminated string owned by the library until freed below.
+    let text = unsafe { CStr::from_ptr(out) }
+        .to_string_lossy()
+        .into_owned();
+    // SAFETY: `out` came from the library's allocator; it frees it.
+    unsafe { free(out) };
+    drop(lib);
+    if code != 0 {
+        return Err(DescribeError::Model(text));
     }
+    Ok(text)
 }

@@ -12,7 +12,13 @@
 //! - [`Model`] is what a model implements: its description, variable values by value
 //!   reference, initialization, `do_step`, its FMU state as named fields;
 //! - [`host`] is the importer's side: the callbacks (a C-variadic logger) that the native
-//!   master, the fuzz harness and the in-process tests pass to fmi2Instantiate.
+//!   master, the fuzz harness and the in-process tests pass to fmi2Instantiate;
+//! - [`import`] is the importer itself: an unpacked `.fmu` with its loaded library and
+//!   typed calls ([`import::Fmu`], [`import::Slave`]), and the describe hook an exporter
+//!   asks a built library for its modelDescription.xml with.
+//!
+//! This crate holds every `unsafe` block and `extern "C"` item of the workspace; the other
+//! crates forbid `unsafe` code.
 //!
 //! Unsupported optional functions (directional derivatives, input/output derivatives,
 //! asynchronous steps) log and return fmi2Error; status queries without a meaning for a
@@ -22,6 +28,7 @@ pub mod abi;
 pub mod export;
 pub mod host;
 pub mod identity;
+pub mod import;
 pub mod logging;
 pub mod model;
 pub mod serial;

@@ -7,6 +7,7 @@
 //! - [`fmu`]: the controller FMU's model ([`fmu::ControllerModel`], an
 //!   [`fmi2::Model`]); its C ABI is one `fmi2::export_fmu2!` call in the thin cdylib
 //!   crate `fmu-controller/cdylib`.
+#![forbid(unsafe_code)]
 
 pub mod file;
 pub mod runtime;

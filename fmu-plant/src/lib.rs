@@ -20,6 +20,7 @@
 //! ```
 //! with x = [q; q̇], q = [w₁, ψ₁, …, wₙ, ψₙ]; names from
 //! [`Beam::plant_input_names`] / [`Beam::plant_output_names`].
+#![forbid(unsafe_code)]
 
 pub mod beam;
 pub mod config;

@@ -2,6 +2,7 @@
 //!
 //! Dense real matrices are `nalgebra::DMatrix<f64>` throughout. One file per
 //! algorithm, each with a `//!` math note and its own tests.
+#![forbid(unsafe_code)]
 
 pub mod matrix_io;
 

@@ -312,6 +312,24 @@ impl ModelDescription {
         self.variable(name).map(|v| v.value_reference)
     }
 
+    /// The variables `prefix[1]`, `prefix[2]`, … of causality `c` (defaults applied),
+    /// in index order: the inverse of [`array_names`]. Names with another prefix, a
+    /// non-numeric index or another causality are not among them.
+    pub fn indexed_variables(&self, prefix: &str, c: Causality) -> Vec<&ScalarVariable> {
+        let mut found: Vec<(usize, &ScalarVariable)> = self
+            .model_variables
+            .iter()
+            .filter(|v| v.effective_causality() == c)
+            .filter_map(|v| {
+                let inner = v.name.strip_prefix(prefix)?.strip_prefix('[')?;
+                let i = inner.strip_suffix(']')?.parse::<usize>().ok()?;
+                Some((i, v))
+            })
+            .collect();
+        found.sort_by_key(|(i, _)| *i);
+        found.into_iter().map(|(_, v)| v).collect()
+    }
+
     /// The variables with the given causality (defaults applied), in file order.
     pub fn variables_with_causality(&self, c: Causality) -> Vec<&ScalarVariable> {
         self.model_variables

@@ -14,6 +14,7 @@
 //! The FMU crates build their description from the same value-reference table that drives
 //! their `fmi2Get*/fmi2Set*`, embed the GUID in the binary, and check it at
 //! `fmi2Instantiate`.
+#![forbid(unsafe_code)]
 
 pub mod builder;
 pub mod error;

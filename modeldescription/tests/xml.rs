@@ -453,3 +453,60 @@ fn malformed_input_is_reported_with_element_and_attribute() {
         "{e}"
     );
 }
+
+/// `indexed_variables` is the inverse of `array_names`: it finds `u[1]..u[n]` of one
+/// causality in index order (not file order, not lexical order), and leaves out other
+/// prefixes, non-numeric indices and other causalities.
+#[test]
+fn indexed_variables_invert_array_names() {
+    let var = |name: &str, vr: u32, causality: &str| {
+        format!(
+            r#"<ScalarVariable name="{name}" valueReference="{vr}" causality="{causality}" variability="continuous"{init}><Real{start}/></ScalarVariable>"#,
+            init = if causality == "output" {
+                r#" initial="calculated""#
+            } else {
+                ""
+            },
+            start = if causality == "input" {
+                r#" start="0""#
+            } else {
+                ""
+            },
+        )
+    };
+    let mut vars = Vec::new();
+    let names = array_names("u", 10);
+    for (i, n) in names.iter().enumerate().rev() {
+        vars.push(var(n, i as u32, "input"));
+    }
+    vars.push(var("u_max", 20, "input"));
+    vars.push(var("u[x]", 21, "input"));
+    vars.push(var("w[1]", 22, "output"));
+    let outputs: String = (0..vars.len())
+        .filter(|&i| vars[i].contains("output"))
+        .map(|i| format!(r#"<Unknown index="{}"/>"#, i + 1))
+        .collect();
+    let xml = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{{0}}" variableNamingConvention="structured">
+  <CoSimulation modelIdentifier="M"/>
+  <ModelVariables>{}</ModelVariables>
+  <ModelStructure><Outputs>{outputs}</Outputs></ModelStructure>
+</fmiModelDescription>"#,
+        vars.concat()
+    );
+    let md = ModelDescription::from_xml_bytes(xml.as_bytes()).unwrap();
+    let found: Vec<&str> = md
+        .indexed_variables("u", Causality::Input)
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect();
+    assert_eq!(found, names.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(md.indexed_variables("u", Causality::Output).is_empty());
+    let w: Vec<&str> = md
+        .indexed_variables("w", Causality::Output)
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect();
+    assert_eq!(w, ["w[1]"]);
+}

@@ -7,6 +7,7 @@
 //! Long computations release the GIL, so Dask's threads and the dashboard keep running.
 //! Errors become `RuntimeError` with the library's message (which names the file, key
 //! and value).
+#![forbid(unsafe_code)]
 
 use std::path::PathBuf;
 
@@ -15,9 +16,9 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use smartbeam::cosim::importer::{BaseType, Fmu};
 use smartbeam::cosim::summary::RunSummary;
 use smartbeam::cosim::{self as master, CosimResult, CosimSpec, WindPressure};
+use smartbeam::cosim::{open_fmu, BaseType, Fmu};
 use smartbeam::wind::{self, WindConfig};
 
 fn err(e: impl std::fmt::Display) -> PyErr {
@@ -108,8 +109,8 @@ impl Master {
     #[pyo3(signature = (plant, controller=None))]
     fn new(py: Python<'_>, plant: PathBuf, controller: Option<PathBuf>) -> PyResult<Self> {
         py.detach(|| {
-            let plant = Fmu::open(&plant)?;
-            let controller = controller.as_ref().map(Fmu::open).transpose()?;
+            let plant = open_fmu(&plant)?;
+            let controller = controller.as_ref().map(open_fmu).transpose()?;
             let u_max = controller
                 .as_ref()
                 .and_then(|c| start_value(c, "u_max"))
@@ -120,7 +121,7 @@ impl Master {
                 u_max,
             })
         })
-        .map_err(|e: smartbeam::cosim::importer::ImportError| err(e))
+        .map_err(|e: smartbeam::cosim::ImportError| err(e))
     }
 
     /// The plant's parameters and their start values.

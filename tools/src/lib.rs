@@ -2,11 +2,13 @@
 //!
 //! Each concern is a module; `cli::*` holds one thin `Args` + `run()` per
 //! subcommand that calls into the others.
+#![forbid(unsafe_code)]
 
 pub mod cli;
 pub(crate) mod columns;
 pub mod config;
 pub mod cosim;
+pub mod coupling;
 pub mod demo;
 pub mod design;
 pub mod export;

@@ -1,5 +1,6 @@
 //! `smartbeam` command-line entry point: parses arguments, dispatches to the
 //! library's subcommand modules (`smartbeam::cli::*`) and maps errors to exit codes.
+#![forbid(unsafe_code)]
 use clap::{Parser, Subcommand};
 use smartbeam::cli;
 

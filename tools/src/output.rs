@@ -246,6 +246,12 @@ impl ScratchDir {
     }
 }
 
+impl fmi2::import::UnpackDir for ScratchDir {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
 impl Drop for ScratchDir {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);

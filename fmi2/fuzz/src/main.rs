@@ -14,6 +14,10 @@
 //!
 //! The last line of the output is a JSON summary: trials, calls, failures, seconds and
 //! calls per second. The exit status is 1 if anything failed.
+//!
+//! Like `fmi2`, whose harness it is, this crate does not forbid `unsafe` code: it calls
+//! the FMUs' C functions with deliberately wrong sequences and arguments (null and
+//! dangling handles among them), which no safe wrapper would let through.
 
 mod target;
 mod trial;

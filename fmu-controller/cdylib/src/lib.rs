@@ -3,5 +3,8 @@
 //! defined by the shared `fmi2` layer. The model is in `fmu-controller`, the C-ABI
 //! plumbing in `fmi2`. `smartbeam export` packs this library as
 //! `binaries/linux64/SmartBeamController.so`.
+//!
+//! The crate does not forbid `unsafe` code as the others do: `export_fmu2!` expands to
+//! the `extern "C"` functions and their pointer handling here, in this crate.
 
 fmi2::export_fmu2!(fmu_controller::fmu::ControllerModel);

@@ -25,7 +25,6 @@
 //! read by [`crate::wind::read_record`]) with the `[wind]` section's
 //! p = ½ ρ_air C_u V|V| ([`crate::wind::WindSeries::pressure`]).
 
-pub mod importer;
 pub mod summary;
 
 use std::path::{Path, PathBuf};
@@ -33,8 +32,21 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::coupling::Coupling;
 use crate::wind::{read_record, WindConfig, WindError, WindSeries};
-use importer::{BaseType, Fmu, ImportError, LogSink, Slave};
+pub use fmi2::import::{BaseType, Fmu, ImportError, LogSink, Slave};
+
+/// Unzips the `.fmu` at `path` into a scratch directory (removed when the [`Fmu`]
+/// goes) and loads it ([`Fmu::open_in`]).
+pub fn open_fmu(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
+    let path = path.as_ref();
+    let dir = crate::output::ScratchDir::new("fmu").map_err(|e| ImportError::Io {
+        path: path.to_path_buf(),
+        what: "create temporary directory",
+        err: e.source,
+    })?;
+    Fmu::open_in(path, Box::new(dir))
+}
 
 /// The `[simulation]` section of the config: communication step, duration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -170,14 +182,14 @@ pub enum CosimError {
     #[error(transparent)]
     Wind(#[from] WindError),
     /// The two FMUs do not fit together.
-    #[error("cannot couple {plant} and {controller}: {message}")]
+    #[error("cannot couple {plant} and {controller}: {source}")]
     Mismatch {
         /// The plant FMU.
         plant: PathBuf,
         /// The controller FMU.
         controller: PathBuf,
         /// What does not match.
-        message: String,
+        source: crate::coupling::CouplingError,
     },
     /// An FMU refused a start value given by name (`--plant-set`, `--controller-set`).
     #[error("setting {name} = {value}: {source}")]
@@ -375,16 +387,81 @@ fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(),
     Ok(())
 }
 
-/// The controller's side of the wiring.
+/// The exchange between the plant and the controller ([`Coupling`]): value references
+/// and buffers of one communication point.
 struct ControllerIo {
+    /// Plant `w[i]`, read into `y`.
+    w_vr: Vec<u32>,
+    /// Controller `y[i]`, set from `y`.
     y_vr: Vec<u32>,
+    /// Every Real output of the controller, read into `real`.
     real_vr: Vec<u32>,
+    /// Every Integer output of the controller, read into `int`.
     int_vr: Vec<u32>,
     /// Index of each controller `u[i]` within `real_vr`.
     u_idx: Vec<usize>,
+    /// Plant `u[i]`, set from `u`.
+    pu_vr: Vec<u32>,
     real: Vec<f64>,
     int: Vec<i32>,
     y: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl ControllerIo {
+    /// Wires `controller` to `plant` by [`Coupling`] and appends the controller's
+    /// output columns to `columns` (prefixed `controller.` where a plant column has
+    /// the same name).
+    fn wire(
+        plant: &Fmu,
+        controller: &Fmu,
+        spec: &CosimSpec,
+        columns: &mut Vec<String>,
+    ) -> Result<ControllerIo, CosimError> {
+        let coupling =
+            Coupling::new(&plant.md, &controller.md).map_err(|e| CosimError::Mismatch {
+                plant: spec.plant.clone(),
+                controller: spec
+                    .controller
+                    .clone()
+                    .unwrap_or_else(|| controller.path.clone()),
+                source: e,
+            })?;
+        let real = controller.outputs(BaseType::Real);
+        let int = controller.outputs(BaseType::Integer);
+        let u_idx = coupling
+            .actuators
+            .iter()
+            .map(|(cu, _)| {
+                real.iter()
+                    .position(|(m, _)| *m == cu.name)
+                    .expect("the coupling's u[i] are Real outputs")
+            })
+            .collect();
+        for (n, _) in real.iter().chain(int.iter()) {
+            let name = if columns.contains(n) {
+                format!("controller.{n}")
+            } else {
+                n.clone()
+            };
+            columns.push(name);
+        }
+        let vrs = |v: &mut dyn Iterator<Item = &modeldescription::ScalarVariable>| {
+            v.map(|v| v.value_reference).collect::<Vec<u32>>()
+        };
+        Ok(ControllerIo {
+            w_vr: vrs(&mut coupling.measurements.iter().map(|(w, _)| *w)),
+            y_vr: vrs(&mut coupling.measurements.iter().map(|(_, y)| *y)),
+            real: vec![0.0; real.len()],
+            int: vec![0; int.len()],
+            real_vr: real.iter().map(|(_, vr)| *vr).collect(),
+            int_vr: int.iter().map(|(_, vr)| *vr).collect(),
+            u_idx,
+            pu_vr: vrs(&mut coupling.actuators.iter().map(|(_, u)| *u)),
+            y: vec![0.0; coupling.measurements.len()],
+            u: vec![0.0; coupling.actuators.len()],
+        })
+    }
 }
 
 /// Where the loop puts the record: the column names once, then row by row.
@@ -535,8 +612,8 @@ fn run_loop(
 ) -> Result<(Vec<String>, usize, f64), CosimError> {
     // The step count is checked before anything is unzipped.
     spec.n_steps()?;
-    let plant_fmu = Fmu::open(&spec.plant)?;
-    let ctrl_fmu = spec.controller.as_ref().map(Fmu::open).transpose()?;
+    let plant_fmu = open_fmu(&spec.plant)?;
+    let ctrl_fmu = spec.controller.as_ref().map(open_fmu).transpose()?;
     run_instances(&plant_fmu, ctrl_fmu.as_ref(), spec, step_fmus, rec)
 }
 
@@ -571,84 +648,14 @@ fn run_instances(
 
     let plant_out = plant_fmu.outputs(BaseType::Real);
     let out_vr: Vec<u32> = plant_out.iter().map(|(_, vr)| *vr).collect();
-    let w_names = plant_fmu.indexed("w");
-    let pu_names = plant_fmu.indexed("u");
-    let w_idx: Vec<usize> = w_names
-        .iter()
-        .map(|n| {
-            plant_out
-                .iter()
-                .position(|(m, _)| m == n)
-                .unwrap_or(usize::MAX)
-        })
-        .collect();
-    let w_vr = w_names
-        .iter()
-        .map(|n| plant_fmu.value_reference(n))
-        .collect::<Result<Vec<_>, _>>()?;
-    let pu_vr = pu_names
-        .iter()
-        .map(|n| plant_fmu.value_reference(n))
-        .collect::<Result<Vec<_>, _>>()?;
     let p_vr = [plant_fmu.value_reference("p_wind")?];
 
     let mut columns = vec!["time".to_string(), "p_wind".to_string()];
     columns.extend(plant_out.iter().map(|(n, _)| n.clone()));
-    let mut cio = None;
+    let mut wiring = None;
     if let Some(f) = ctrl_fmu {
-        let cpath = spec.controller.clone().unwrap_or_else(|| f.path.clone());
-        let mismatch = |message: String| CosimError::Mismatch {
-            plant: spec.plant.clone(),
-            controller: cpath.clone(),
-            message,
-        };
-        let cy = f.indexed("y");
-        let creal = f.outputs(BaseType::Real);
-        let cint = f.outputs(BaseType::Integer);
-        let cu: Vec<String> = f.indexed("u");
-        if cy.len() != w_names.len() || w_idx.contains(&usize::MAX) {
-            return Err(mismatch(format!(
-                "controller has {} inputs y[i], plant has {} deflection outputs w[i]",
-                cy.len(),
-                w_names.len()
-            )));
-        }
-        if cu.len() != pu_names.len() {
-            return Err(mismatch(format!(
-                "controller has {} outputs u[i], plant has {} actuator inputs u[i]",
-                cu.len(),
-                pu_names.len()
-            )));
-        }
-        let u_idx = cu
-            .iter()
-            .map(|n| {
-                creal
-                    .iter()
-                    .position(|(m, _)| m == n)
-                    .ok_or_else(|| mismatch(format!("controller `{n}` is not a Real output")))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        for (n, _) in creal.iter().chain(cint.iter()) {
-            let name = if columns.contains(n) {
-                format!("controller.{n}")
-            } else {
-                n.clone()
-            };
-            columns.push(name);
-        }
-        cio = Some(ControllerIo {
-            y_vr: cy
-                .iter()
-                .map(|n| f.value_reference(n))
-                .collect::<Result<_, _>>()?,
-            real: vec![0.0; creal.len()],
-            int: vec![0; cint.len()],
-            real_vr: creal.iter().map(|(_, vr)| *vr).collect(),
-            int_vr: cint.iter().map(|(_, vr)| *vr).collect(),
-            u_idx,
-            y: vec![0.0; cy.len()],
-        });
+        let io = ControllerIo::wire(plant_fmu, f, spec, &mut columns)?;
+        wiring = Some(io);
     }
 
     let nc = columns.len();
@@ -656,22 +663,21 @@ fn run_instances(
     rec.begin(&columns, rows)?;
     let mut row = vec![0.0; nc];
     let mut y = vec![0.0; out_vr.len()];
-    let mut u = vec![0.0; pu_vr.len()];
     let h = spec.step;
     let began = Instant::now();
     for k in 0..rows {
         let t = spec.start_time + k as f64 * h;
         let p = spec.wind.as_ref().map_or(0.0, |w| w.at(t));
         plant.set_real(&p_vr, &[p])?;
-        if let (Some(c), Some(io)) = (ctrl.as_mut(), cio.as_mut()) {
-            plant.get_real(&w_vr, &mut io.y)?;
+        if let (Some(c), Some(io)) = (ctrl.as_mut(), wiring.as_mut()) {
+            plant.get_real(&io.w_vr, &mut io.y)?;
             c.set_real(&io.y_vr, &io.y)?;
             c.get_real(&io.real_vr, &mut io.real)?;
             c.get_integer(&io.int_vr, &mut io.int)?;
-            for (ui, &j) in u.iter_mut().zip(&io.u_idx) {
+            for (ui, &j) in io.u.iter_mut().zip(&io.u_idx) {
                 *ui = io.real[j];
             }
-            plant.set_real(&pu_vr, &u)?;
+            plant.set_real(&io.pu_vr, &io.u)?;
             let base = 2 + y.len();
             row[base..base + io.real.len()].copy_from_slice(&io.real);
             for (dst, &v) in row[base + io.real.len()..].iter_mut().zip(&io.int) {
@@ -702,7 +708,7 @@ fn run_instances(
 /// their start values) for `n` steps of size `h`: the floor the master's own
 /// per-step overhead is compared against.
 pub fn bare_do_step_seconds(fmu: &Path, h: f64, n: usize) -> Result<f64, CosimError> {
-    let f = Fmu::open(fmu)?;
+    let f = open_fmu(fmu)?;
     let mut s = f.instantiate("bench", LogSink::default())?;
     start(&mut s, 0.0, &[])?;
     let began = Instant::now();
@@ -717,6 +723,68 @@ pub fn bare_do_step_seconds(fmu: &Path, h: f64, n: usize) -> Result<f64, CosimEr
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn open_errors_name_the_file() {
+        let e = open_fmu("/nonexistent/x.fmu").unwrap_err().to_string();
+        assert!(
+            e.contains("/nonexistent/x.fmu") && e.contains("open"),
+            "{e}"
+        );
+        let dir = crate::output::ScratchDir::new("test").unwrap();
+        let bogus = dir.path().join("bogus.fmu");
+        std::fs::write(&bogus, b"not a zip").unwrap();
+        let e = open_fmu(&bogus).unwrap_err().to_string();
+        assert!(e.contains("bogus.fmu") && e.contains("zip"), "{e}");
+    }
+
+    /// A zip holding only `modelDescription.xml` with the given text.
+    fn fmu_with_xml(dir: &Path, name: &str, xml: &str) -> PathBuf {
+        use std::io::Write;
+        let p = dir.join(name);
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&p).unwrap());
+        z.start_file(
+            "modelDescription.xml",
+            zip::write::SimpleFileOptions::default(),
+        )
+        .unwrap();
+        z.write_all(xml.as_bytes()).unwrap();
+        z.finish().unwrap();
+        p
+    }
+
+    #[test]
+    fn model_description_errors_come_from_the_reader() {
+        let dir = crate::output::ScratchDir::new("test").unwrap();
+        // Malformed XML: the modeldescription reader's error, with the archive named.
+        let p = fmu_with_xml(dir.path(), "bad.fmu", "<fmiModelDescription fmiVersion=");
+        let e = open_fmu(&p).unwrap_err();
+        assert!(matches!(e, ImportError::ModelDescription { .. }), "{e}");
+        let e = e.to_string();
+        assert!(
+            e.contains("bad.fmu") && e.contains("modelDescription.xml"),
+            "{e}"
+        );
+        // Wrong root element.
+        let p = fmu_with_xml(dir.path(), "root.fmu", "<notAModel/>");
+        let e = open_fmu(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("root.fmu") && e.contains("fmiModelDescription"),
+            "{e}"
+        );
+        // A well-formed Model Exchange-only description: no Co-Simulation interface.
+        let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{0}">
+  <ModelExchange modelIdentifier="m"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="1"/></Outputs></ModelStructure>
+</fmiModelDescription>"#;
+        let p = fmu_with_xml(dir.path(), "me.fmu", xml);
+        let e = open_fmu(&p).unwrap_err();
+        assert!(matches!(e, ImportError::NotCoSimulation { .. }), "{e}");
+    }
 
     #[test]
     fn unpacked_paths_are_named_by_their_archive() {

@@ -21,7 +21,6 @@ pub mod docs;
 pub mod library;
 pub mod ssp;
 
-use std::ffi::{c_char, c_int, CStr, CString};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -69,6 +68,9 @@ pub enum ExportError {
     /// The model refused its resources (e.g. an invalid beam config).
     #[error("the FMU model rejected its resources: {0}")]
     Model(String),
+    /// The controller cannot be wired to the plant.
+    #[error(transparent)]
+    Coupling(#[from] crate::coupling::CouplingError),
     /// Writing the zip archive failed.
     #[error("writing `{path}`: {message}")]
     Zip {
@@ -174,52 +176,19 @@ pub(crate) fn write_zip_archive(
     }
 }
 
-type DescribeFn = unsafe extern "C" fn(*const c_char, *mut *mut c_char) -> c_int;
-type FreeFn = unsafe extern "C" fn(*mut c_char);
-
 /// Loads the FMU library and asks it for its modelDescription.xml given the resources in
-/// `resources_dir` (the same files that will be packed).
+/// `resources_dir` (the same files that will be packed): [`fmi2::import`]'s describe hook.
 pub fn model_description_from_library(
     so: &Path,
     resources_dir: &Path,
 ) -> Result<String, ExportError> {
-    let lerr = |message: String| ExportError::Library {
-        path: so.display().to_string(),
-        message,
-    };
-    // SAFETY: loading our own FMU library; its initializers are Rust std only.
-    let lib = unsafe { libloading::Library::new(so) }.map_err(|e| lerr(e.to_string()))?;
-    // SAFETY: the symbol types are those `fmi2::export_fmu2!` defines.
-    let (describe, free) = unsafe {
-        let d: libloading::Symbol<'_, DescribeFn> =
-            lib.get(b"smartbeam_fmu_model_description\0")
-                .map_err(|e| lerr(format!("not a smartbeam FMU library: {e}")))?;
-        let f: libloading::Symbol<'_, FreeFn> = lib
-            .get(b"smartbeam_fmu_free_string\0")
-            .map_err(|e| lerr(e.to_string()))?;
-        lib.get::<unsafe extern "C" fn()>(b"fmi2DoStep\0")
-            .map_err(|e| lerr(format!("no FMI symbols: {e}")))?;
-        (*d, *f)
-    };
-    let uri =
-        CString::new(fmi2::uri::uri_from_dir(resources_dir)).map_err(|e| lerr(e.to_string()))?;
-    let mut out: *mut c_char = std::ptr::null_mut();
-    // SAFETY: valid C string in, out-pointer to our local.
-    let code = unsafe { describe(uri.as_ptr(), &mut out) };
-    if out.is_null() {
-        return Err(lerr("smartbeam_fmu_model_description returned NULL".into()));
-    }
-    // SAFETY: a NUL-terminated string owned by the library until freed below.
-    let text = unsafe { CStr::from_ptr(out) }
-        .to_string_lossy()
-        .into_owned();
-    // SAFETY: `out` came from the library's allocator; it frees it.
-    unsafe { free(out) };
-    drop(lib);
-    if code != 0 {
-        return Err(ExportError::Model(text));
-    }
-    Ok(text)
+    fmi2::import::model_description_from_library(so, resources_dir).map_err(|e| match e {
+        fmi2::import::DescribeError::Library { path, message } => ExportError::Library {
+            path: path.display().to_string(),
+            message,
+        },
+        fmi2::import::DescribeError::Model(text) => ExportError::Model(text),
+    })
 }
 
 /// The `generationDateAndTime` stamped on exported FMUs: `$SOURCE_DATE_EPOCH` (the

@@ -43,6 +43,7 @@ use quick_xml::Writer;
 
 use super::ExportError;
 use crate::config::Config;
+use crate::coupling::Coupling;
 use crate::output::ScratchDir;
 
 /// File name of the archive.
@@ -164,22 +165,6 @@ impl Connector {
     }
 }
 
-/// Indexed variables `prefix[1]`, `prefix[2]`, … of a causality, in index order.
-fn indexed<'a>(md: &'a ModelDescription, prefix: &str, c: Causality) -> Vec<&'a ScalarVariable> {
-    let mut found: Vec<(usize, &ScalarVariable)> = md
-        .model_variables
-        .iter()
-        .filter(|v| v.causality == Some(c))
-        .filter_map(|v| {
-            let inner = v.name.strip_prefix(prefix)?.strip_prefix('[')?;
-            let i = inner.strip_suffix(']')?.parse::<usize>().ok()?;
-            Some((i, v))
-        })
-        .collect();
-    found.sort_by_key(|(i, _)| *i);
-    found.into_iter().map(|(_, v)| v).collect()
-}
-
 fn with_causality(md: &ModelDescription, c: Causality) -> Vec<&ScalarVariable> {
     md.model_variables
         .iter()
@@ -249,27 +234,18 @@ pub fn system_structure(
     controller: &ModelDescription,
     stop_time: f64,
 ) -> Result<String, ExportError> {
-    let w = indexed(plant, "w", Causality::Output);
-    let pu = indexed(plant, "u", Causality::Input);
-    let y = indexed(controller, "y", Causality::Input);
-    let cu = indexed(controller, "u", Causality::Output);
-    if w.len() != y.len() || pu.len() != cu.len() || w.is_empty() || pu.is_empty() {
-        return Err(ExportError::Model(format!(
-            "cannot wire the controller ({} inputs y[i], {} outputs u[i]) to the plant \
-             ({} deflections w[i], {} actuator inputs u[i])",
-            y.len(),
-            cu.len(),
-            w.len(),
-            pu.len()
-        )));
-    }
+    let coupling = Coupling::new(plant, controller)?;
     let p_wind = find(plant, "p_wind", Causality::Input)?;
     let a_base = find(plant, "a_base", Causality::Input)?;
     let plant_outputs = with_causality(plant, Causality::Output);
     let ctrl_outputs = with_causality(controller, Causality::Output);
 
     // Component connectors: the connected inputs, every output, every parameter.
-    let mut plant_conn: Vec<Connector> = pu.iter().map(|v| Connector::of(v, "input")).collect();
+    let mut plant_conn: Vec<Connector> = coupling
+        .actuators
+        .iter()
+        .map(|(_, pu)| Connector::of(pu, "input"))
+        .collect();
     plant_conn.push(Connector::of(p_wind, "input"));
     plant_conn.push(Connector::of(a_base, "input"));
     plant_conn.extend(plant_outputs.iter().map(|v| Connector::of(v, "output")));
@@ -278,7 +254,11 @@ pub fn system_structure(
             .iter()
             .map(|v| Connector::of(v, "parameter")),
     );
-    let mut ctrl_conn: Vec<Connector> = y.iter().map(|v| Connector::of(v, "input")).collect();
+    let mut ctrl_conn: Vec<Connector> = coupling
+        .measurements
+        .iter()
+        .map(|(_, y)| Connector::of(y, "input"))
+        .collect();
     ctrl_conn.extend(ctrl_outputs.iter().map(|v| Connector::of(v, "output")));
     ctrl_conn.extend(
         with_causality(controller, Causality::Parameter)
@@ -296,10 +276,10 @@ pub fn system_structure(
         ("", p_wind.name.clone(), PLANT, p_wind.name.clone()),
         ("", a_base.name.clone(), PLANT, a_base.name.clone()),
     ];
-    for (wv, yv) in w.iter().zip(&y) {
+    for (wv, yv) in &coupling.measurements {
         links.push((PLANT, wv.name.clone(), CONTROLLER, yv.name.clone()));
     }
-    for (cv, pv) in cu.iter().zip(&pu) {
+    for (cv, pv) in &coupling.actuators {
         links.push((CONTROLLER, cv.name.clone(), PLANT, pv.name.clone()));
     }
     let mut seen: BTreeMap<String, &str> = BTreeMap::new();
@@ -621,7 +601,7 @@ mod tests {
         let (p, c) = pair(2, 3);
         let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
         assert!(
-            e.contains("3 inputs y[i]") && e.contains("2 deflections w[i]"),
+            e.contains("3 inputs y[i]") && e.contains("2 deflection outputs w[i]"),
             "{e}"
         );
         let (mut p, c) = pair(1, 1);
