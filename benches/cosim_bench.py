@@ -9,7 +9,7 @@ runs, measured by the same binary in the same run) its time per step split into
 with the ratios loop / doStep and loop / (doStep + exchange). The second near 1 means
 the loop costs what its FMU calls cost and nothing more.
 
-Usage (after `cargo build --release -p smartbeam-tools`):
+Usage (after `cargo build --release -p smartbeam-cli`):
     python benches/cosim_bench.py [--steps 200000] [--fmpy-steps 5000]
 """
 from __future__ import annotations

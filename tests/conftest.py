@@ -1,5 +1,5 @@
 """Session fixtures for the fmpy tests: the plant FMU is exported once per session with
-the release `smartbeam` binary (`cargo build --release -p smartbeam-tools` first)."""
+the release `smartbeam` binary (`cargo build --release -p smartbeam-cli` first)."""
 from __future__ import annotations
 
 import pathlib

@@ -23,7 +23,7 @@ FMUs the same communication points. After the last step 1–6 run once more so
 the record ends at t_N. ``order="step_first"`` deliberately reads the outputs,
 steps, and only then sets the inputs (so over [t_k, t_k+h) each FMU sees the
 other's outputs of t_{k-1}): the one-step-delay mistake the tests must detect.
-The native master (``smartbeam cosim``, ``tools/src/cosim``) runs the same
+The native master (``smartbeam cosim``, ``smartbeam/src/cosim``) runs the same
 sequence of calls, so the two give identical numbers.
 
 Without a controller (``controller_fmu=None``) the plant's ``u[i]`` stay 0.

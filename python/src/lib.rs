@@ -1,6 +1,6 @@
 //! `smartbeam._native`: the PyO3 extension module behind the `smartbeam` Python package.
 //!
-//! Thin bindings over the `smartbeam` library (the `smartbeam-tools` crate): the
+//! Thin bindings over the `smartbeam` library crate (never the command-line tool): the
 //! native co-simulation master ([`cosim`], the same code path as `smartbeam cosim`, so
 //! the same bits), a reusable [`Master`] for sweep workers (FMUs opened once, seeded
 //! Kaimal wind, summary computed natively), the beam model and the H∞ synthesis.
@@ -165,7 +165,7 @@ impl Master {
                 if let Some(cfg) = &wind_cfg {
                     let series = wind::synthesize(cfg)?;
                     let mut p = WindPressure::from_speed(&series, cfg);
-                    smartbeam::demo::apply_ramp(&mut p, ramp);
+                    p.fade_in(ramp);
                     spec.wind = Some(p);
                 }
                 Ok(master::run_opened(

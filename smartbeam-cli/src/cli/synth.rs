@@ -1,0 +1,142 @@
+//! `smartbeam synth`: build the beam model and the weighted generalized plant,
+//! synthesize the H∞ controller, verify it, and write the results.
+
+use anyhow::Context;
+use sha2::Digest;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `smartbeam synth`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Config file (TOML); defaults when omitted.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Synthesize for this generalized plant (plant_generalized.json) instead
+    /// of building one from the config (no Fig. 16 data then).
+    #[arg(long)]
+    pub plant: Option<PathBuf>,
+    /// Output directory (created).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Only build and write plant_generalized.json (for external tools).
+    #[arg(long, conflicts_with = "plant")]
+    pub plant_only: bool,
+}
+
+fn write(path: &Path, text: &str) -> anyhow::Result<()> {
+    Ok(smartbeam::output::write_atomic(path, text.as_bytes())?)
+}
+
+/// Runs `smartbeam synth`: writes `plant_generalized.json`, `controller.json`,
+/// `synth_summary.json`, `fig14_sigma_weighted.csv` and (config mode)
+/// `fig16_sigma.csv` into `--out`, and prints a summary.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let cfg = smartbeam::config::Config::load(args.config.as_deref())?;
+    let in_config = || {
+        format!(
+            "config file `{}`",
+            smartbeam::config::source_name(args.config.as_deref())
+        )
+    };
+    let grid = cfg.control.freq_grid_hz();
+    if args.plant_only {
+        let beam = fmu_plant::Beam::from_config(&cfg.beam).with_context(in_config)?;
+        let (_, _, p) =
+            smartbeam::design::generalized_plant(&cfg.control, &beam).with_context(in_config)?;
+        let _out_dir = smartbeam::output::OutputDir::create(&args.out)?;
+        let path = args.out.join("plant_generalized.json");
+        write(&path, &serde_json::to_string(&p.to_file())?)?;
+        println!(
+            "wrote {} ({} states, blocks {:?})",
+            path.display(),
+            p.nstates(),
+            p.blocks
+        );
+        return Ok(());
+    }
+    let (design, plant_hash, source) = match &args.plant {
+        Some(pf) => {
+            let text = std::fs::read_to_string(pf)
+                .with_context(|| format!("reading `{}`", pf.display()))?;
+            let p =
+                smartbeam::design::GeneralizedPlant::from_json(&text, &pf.display().to_string())?;
+            let hash = format!("sha256:{:x}", sha2::Sha256::digest(text.as_bytes()));
+            let d = smartbeam::design::synthesize_plant(&p, cfg.control.gamma_tol, &grid)?;
+            (d, hash, format!("plant file {}", pf.display()))
+        }
+        None => {
+            let beam = fmu_plant::Beam::from_config(&cfg.beam).with_context(in_config)?;
+            let d = smartbeam::design::synthesize(&cfg.control, &beam).with_context(in_config)?;
+            (
+                d,
+                format!("sha256:{}", cfg.beam.config_hash()),
+                "config".to_string(),
+            )
+        }
+    };
+    let v = &design.verification;
+    let _out_dir = smartbeam::output::OutputDir::create(&args.out)?;
+    write(
+        &args.out.join("plant_generalized.json"),
+        &serde_json::to_string(&design.plant.to_file())?,
+    )?;
+    let kf = design.controller_file(cfg.control.u_max, &plant_hash, cfg.simulation.step)?;
+    smartbeam::export::controller::save_controller_file(&kf, &args.out.join("controller.json"))?;
+    write(
+        &args.out.join("fig14_sigma_weighted.csv"),
+        &design.fig14(&grid).to_csv(),
+    )?;
+    let mut peak = serde_json::Value::Null;
+    if let Some(f16) = design.fig16(&grid) {
+        let f16 = f16?;
+        let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+        peak = serde_json::json!({
+            "d_to_e_open": max(&f16.d_to_e_open),
+            "d_to_e_closed": max(&f16.d_to_e_closed),
+            "n_to_e_closed": max(&f16.n_to_e_closed),
+            "d_to_u_closed": max(&f16.d_to_u_closed),
+        });
+        write(&args.out.join("fig16_sigma.csv"), &f16.to_csv())?;
+    }
+    let summary = serde_json::json!({
+        "source": source,
+        "plant_states": design.plant.nstates(),
+        "plant_blocks": design.plant.blocks,
+        "controller_order": design.controller.nstates(),
+        "verification": v,
+        "fig16_peaks": peak,
+    });
+    write(
+        &args.out.join("synth_summary.json"),
+        &serde_json::to_string_pretty(&summary)?,
+    )?;
+    println!("H-infinity synthesis ({source})");
+    println!("  generalized plant states  {}", design.plant.nstates());
+    println!("  gamma                     {:.6}", v.gamma);
+    println!(
+        "  verified ||F_l(P,K)||_inf {:.6} (upper bound {:.6}, peak at {:.3} Hz)",
+        v.closed_loop_norm, v.closed_loop_norm_upper, v.peak_frequency_hz
+    );
+    println!(
+        "  controller order          {}",
+        design.controller.nstates()
+    );
+    println!(
+        "  closed-loop min damping   {:.4e} (max Re pole {:.4e})",
+        v.min_damping, v.max_real_pole
+    );
+    println!(
+        "  Riccati residuals X, Y    {:.3e}, {:.3e}",
+        v.riccati_residual_x, v.riccati_residual_y
+    );
+    println!("  synthesis time            {:.3} s", v.synthesis_time_s);
+    if let serde_json::Value::Object(m) = &peak {
+        println!(
+            "  peak sigma d->e open/closed {:.4e} / {:.4e}",
+            m["d_to_e_open"].as_f64().unwrap_or(f64::NAN),
+            m["d_to_e_closed"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    println!("  wrote {}", args.out.display());
+    Ok(())
+}

@@ -1,0 +1,905 @@
+//! Native co-simulation master: loads the plant and controller `.fmu` files
+//! through their C ABI ([`importer`]) and runs the sampled-data loop.
+//!
+//! With communication step h and t_k = t_0 + k h (computed from k, never
+//! accumulated), the order of operations at every t_k — the same as the fmpy
+//! master in `tests/master.py` — is:
+//!
+//! 1. set the plant's `p_wind` ← p(t_k), the wind series held (zero order)
+//!    at the communication points;
+//! 2. read the plant deflections `w[i]` = y_k (no direct feedthrough);
+//! 3. set the controller inputs `y[i]` ← y_k;
+//! 4. read the controller's Real outputs `u[i]` (after 3: the controller may
+//!    have direct feedthrough D) and its Integer outputs (`saturation_count`);
+//! 5. set the plant inputs `u[i]` ← u_k;
+//! 6. read every plant output (consistent with the inputs of t_k, including the
+//!    support reactions, which have feedthrough) and record the row;
+//! 7. `fmi2DoStep(t_k, h)` on the plant, then on the controller.
+//!
+//! After the last step 1–6 run once more, so the record covers t_0 … t_N with
+//! N = round(T / h). Without a controller the plant's `u[i]` stay 0
+//! (the uncontrolled beam).
+//!
+//! The wind input is a pressure series p [Pa] on a uniform grid
+//! ([`WindPressure`]), made from a wind-speed record ([`crate::wind::WindSeries`],
+//! read by [`crate::wind::read_record`]) with the `[wind]` section's
+//! p = ½ ρ_air C_u V|V| ([`crate::wind::WindSeries::pressure`]).
+
+pub mod summary;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::coupling::Coupling;
+use crate::wind::{read_record, WindConfig, WindError, WindSeries};
+pub use fmi2::import::{BaseType, Fmu, ImportError, LogSink, Slave};
+
+/// Unzips the `.fmu` at `path` into a scratch directory (removed when the [`Fmu`]
+/// goes) and loads it ([`Fmu::open_in`]).
+pub fn open_fmu(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
+    let path = path.as_ref();
+    let dir = crate::output::ScratchDir::new("fmu").map_err(|e| ImportError::Io {
+        path: path.to_path_buf(),
+        what: "create temporary directory",
+        err: e.source,
+    })?;
+    Fmu::open_in(path, Box::new(dir))
+}
+
+/// The `[simulation]` section of the config: communication step, duration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationConfig {
+    /// Communication step h [s] of the co-simulation master.
+    pub step: f64,
+    /// Simulated duration T [s].
+    pub duration: f64,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        SimulationConfig {
+            step: 1e-3,
+            duration: 10.0,
+        }
+    }
+}
+
+impl SimulationConfig {
+    /// Checks the step and duration and the number of steps against
+    /// [`crate::limits::MAX_COSIM_STEPS`]; the error names the key and value.
+    pub fn validate(&self) -> Result<(), CosimError> {
+        checked_steps(self.step, self.duration, "simulation.")?;
+        Ok(())
+    }
+}
+
+/// N = round(T / h) after checking h > 0, T >= 0 (both finite) and N against
+/// [`crate::limits::MAX_COSIM_STEPS`]; `prefix` goes before the key names.
+fn checked_steps(step: f64, duration: f64, prefix: &str) -> Result<usize, CosimError> {
+    if !(step.is_finite() && step > 0.0) {
+        return Err(CosimError::Spec(format!(
+            "{prefix}step = {step} must be finite and > 0"
+        )));
+    }
+    if !(duration.is_finite() && duration >= 0.0) {
+        return Err(CosimError::Spec(format!(
+            "{prefix}duration = {duration} must be finite and >= 0"
+        )));
+    }
+    let n = (duration / step).round();
+    crate::limits::check(
+        &format!("{prefix}duration"),
+        duration,
+        n,
+        "steps",
+        crate::limits::MAX_COSIM_STEPS,
+        0.0,
+    )
+    .map_err(|e| CosimError::Spec(format!("{e} (at {prefix}step = {step})")))?;
+    Ok(n as usize)
+}
+
+/// The commented default `[simulation]` section, as printed by `smartbeam config`.
+pub const DEFAULT_TOML: &str = "\
+[simulation]
+# Communication step h [s] of the co-simulation master (both FMUs discretize
+# exactly over it, so it sets the sampling of the controller, not an accuracy).
+# 1 ms is ~80 samples per period of the 12 Hz first mode.
+step = 0.001
+# Simulated duration [s].
+duration = 10.0
+";
+
+/// A uniformly sampled wind pressure p(i·dt) [Pa], held (zero order) between
+/// samples and after the last one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindPressure {
+    /// Sample time [s] (> 0).
+    pub dt: f64,
+    /// Pressure at t = i·dt [Pa] (at least one sample).
+    pub pressure: Vec<f64>,
+}
+
+/// The default fade-in of the wind pressure \[s\]: a dozen periods of the 12 Hz
+/// first mode, so the onset excites no free vibration to speak of.
+pub const DEFAULT_RAMP: f64 = 1.0;
+
+/// The fade-in factor r(t) = ½(1 − cos(π t / T_r)) for t < T_r, else 1.
+pub fn ramp_factor(t: f64, ramp: f64) -> f64 {
+    if ramp <= 0.0 || t >= ramp {
+        1.0
+    } else if t <= 0.0 {
+        0.0
+    } else {
+        0.5 * (1.0 - (std::f64::consts::PI * t / ramp).cos())
+    }
+}
+
+impl WindPressure {
+    /// Fades the pressure in with [`ramp_factor`] over `ramp` seconds.
+    pub fn fade_in(&mut self, ramp: f64) {
+        let dt = self.dt;
+        for (k, v) in self.pressure.iter_mut().enumerate() {
+            *v *= ramp_factor(k as f64 * dt, ramp);
+        }
+    }
+
+    /// The pressure of a wind-speed record under the `[wind]` settings
+    /// (p = ½ ρ_air C_u V|V|, [`crate::wind::WindSeries::pressure`]).
+    pub fn from_speed(series: &WindSeries, cfg: &WindConfig) -> WindPressure {
+        WindPressure {
+            dt: series.dt,
+            pressure: series.pressure(cfg),
+        }
+    }
+
+    /// Reads a measured wind-speed record (any format [`crate::wind::read_record`]
+    /// accepts, e.g. `time,speed` or `smartbeam wind`'s CSV), resampled by linear
+    /// interpolation at `step` (the communication step, so the master samples
+    /// exactly the interpolated record at every t_k), and converts it to pressure.
+    pub fn read(path: &Path, step: f64, cfg: &WindConfig) -> Result<WindPressure, CosimError> {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(CosimError::Spec(format!(
+                "step = {step} must be finite and > 0"
+            )));
+        }
+        let series = read_record(path, step, cfg.max_gap)?;
+        Ok(WindPressure::from_speed(&series, cfg))
+    }
+
+    /// The value of the last sample at or before `t` (the first before the
+    /// series starts, the last after it ends). Sample i is at t_i = i·dt; a
+    /// relative slack of 1e-12 lets t_k = k h hit the sample at k h despite
+    /// round-off (the fmpy master's `zoh_series` uses the same rule).
+    pub fn at(&self, t: f64) -> f64 {
+        let n = self.pressure.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let lim = t + 1e-12 * t.abs().max(1.0);
+        if lim < 0.0 {
+            return self.pressure[0];
+        }
+        // An estimate, then the exact rule "largest i with i·dt <= lim".
+        let mut i = ((lim / self.dt).floor() as usize).min(n - 1);
+        while i > 0 && i as f64 * self.dt > lim {
+            i -= 1;
+        }
+        while i + 1 < n && (i + 1) as f64 * self.dt <= lim {
+            i += 1;
+        }
+        self.pressure[i]
+    }
+}
+
+/// Error of the native master.
+#[derive(Debug, thiserror::Error)]
+pub enum CosimError {
+    /// Loading or calling an FMU failed.
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    /// The wind record is unreadable or malformed.
+    #[error(transparent)]
+    Wind(#[from] WindError),
+    /// The two FMUs do not fit together.
+    #[error("cannot couple {plant} and {controller}: {source}")]
+    Mismatch {
+        /// The plant FMU.
+        plant: PathBuf,
+        /// The controller FMU.
+        controller: PathBuf,
+        /// What does not match.
+        source: crate::coupling::CouplingError,
+    },
+    /// An FMU refused a start value given by name (`--plant-set`, `--controller-set`).
+    #[error("setting {name} = {value}: {source}")]
+    Start {
+        /// The variable name given.
+        name: String,
+        /// The value given.
+        value: f64,
+        /// The FMU's refusal.
+        source: Box<ImportError>,
+    },
+    /// A bad step, duration or start value.
+    #[error("co-simulation setup: {0}")]
+    Spec(String),
+    /// Writing the CSV failed.
+    #[error(transparent)]
+    Write(#[from] crate::output::OutputError),
+    /// Writing a streamed record failed (reported as a [`CosimError::Write`] of
+    /// the file by [`run_to_csv`]).
+    #[error("writing the co-simulation record: {0}")]
+    Io(#[source] std::io::Error),
+}
+
+/// What to co-simulate.
+#[derive(Debug, Clone)]
+pub struct CosimSpec {
+    /// The plant `.fmu` (SmartBeamPlant).
+    pub plant: PathBuf,
+    /// The controller `.fmu` (SmartBeamController); `None` = uncontrolled (u = 0).
+    pub controller: Option<PathBuf>,
+    /// The wind pressure; `None` = no wind.
+    pub wind: Option<WindPressure>,
+    /// Communication step h [s].
+    pub step: f64,
+    /// Duration T [s]; N = round(T / h) steps.
+    pub duration: f64,
+    /// Start time t_0 [s].
+    pub start_time: f64,
+    /// Real start values / parameters of the plant, set before initialization.
+    pub plant_start: Vec<(String, f64)>,
+    /// Real start values / parameters of the controller (e.g. `u_max`).
+    pub controller_start: Vec<(String, f64)>,
+    /// Echo every FMU log message to stderr (warnings and errors always are).
+    pub verbose: bool,
+}
+
+impl CosimSpec {
+    /// A spec with the default step and duration, no wind and no start values.
+    pub fn new(plant: impl Into<PathBuf>, controller: Option<PathBuf>) -> Self {
+        let sim = SimulationConfig::default();
+        CosimSpec {
+            plant: plant.into(),
+            controller,
+            wind: None,
+            step: sim.step,
+            duration: sim.duration,
+            start_time: 0.0,
+            plant_start: Vec::new(),
+            controller_start: Vec::new(),
+            verbose: false,
+        }
+    }
+
+    /// The number of steps N = round(T / h), after checking h and T
+    /// (see [`SimulationConfig::validate`]).
+    pub fn n_steps(&self) -> Result<usize, CosimError> {
+        checked_steps(self.step, self.duration, "")
+    }
+}
+
+/// The recorded signals: one row per communication point t_0 … t_N.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CosimResult {
+    /// Column names: `time`, `p_wind`, every plant output, every controller
+    /// output (a controller output whose name a plant output already uses is
+    /// prefixed `controller.`).
+    pub columns: Vec<String>,
+    /// Row-major data, `rows × columns.len()`.
+    pub data: Vec<f64>,
+    /// Number of rows (N + 1).
+    pub rows: usize,
+    /// Wall-clock seconds spent in the stepping loop (after initialization).
+    pub loop_seconds: f64,
+}
+
+impl CosimResult {
+    /// The column named `name`, if any.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.columns.iter().position(|c| c == name)?;
+        let nc = self.columns.len();
+        Some((0..self.rows).map(|i| self.data[i * nc + j]).collect())
+    }
+
+    /// The CSV text: a header line, then one line per row; numbers in Rust's
+    /// shortest round-trip form (reading them back gives the same bits).
+    pub fn to_csv(&self) -> String {
+        let nc = self.columns.len();
+        let mut s = self.columns.join(",");
+        s.push('\n');
+        for row in self.data.chunks(nc.max(1)) {
+            let mut first = true;
+            for v in row {
+                if !first {
+                    s.push(',');
+                }
+                first = false;
+                s.push_str(&format!("{v}"));
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Writes [`CosimResult::to_csv`] to `path` atomically
+    /// ([`crate::output::write_atomic_with`]), row by row (no second copy of the
+    /// record as text).
+    pub fn write_csv(&self, path: &Path) -> Result<(), CosimError> {
+        use std::io::Write as _;
+        let nc = self.columns.len().max(1);
+        Ok(crate::output::write_atomic_with(path, |w| {
+            writeln!(w, "{}", self.columns.join(","))?;
+            for row in self.data.chunks(nc) {
+                write_csv_row(w, row)?;
+            }
+            Ok(())
+        })?)
+    }
+}
+
+/// One CSV line of numbers in Rust's shortest round-trip form.
+fn write_csv_row(w: &mut impl std::io::Write, row: &[f64]) -> std::io::Result<()> {
+    for (i, v) in row.iter().enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        write!(w, "{v}")?;
+    }
+    w.write_all(b"\n")
+}
+
+/// An FMU's error with the paths into its unpacked copy (a scratch directory that
+/// is gone when the user reads the message) written as `<archive>!/<path inside>`.
+fn in_archive(e: ImportError, archive: &Path) -> ImportError {
+    match e {
+        ImportError::Call {
+            fmu,
+            function,
+            status,
+            log,
+        } => ImportError::Call {
+            fmu,
+            function,
+            status,
+            log: name_the_archive(&log, archive),
+        },
+        e => e,
+    }
+}
+
+/// Replaces every `<dir>/.smartbeam-scratch-…` directory in `text` by `archive!`.
+fn name_the_archive(text: &str, archive: &Path) -> String {
+    let marker = format!("/{}", crate::output::SCRATCH_PREFIX);
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find(&marker) {
+        // The path starts after the last delimiter before the marker.
+        let start = rest[..i]
+            .rfind(|c: char| c.is_whitespace() || "`'\"(".contains(c))
+            .map_or(0, |k| k + 1);
+        let after = &rest[i + marker.len()..];
+        let end = i + marker.len() + after.find('/').unwrap_or(after.len());
+        out.push_str(&rest[..start]);
+        out.push_str(&format!("{}!", archive.display()));
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {
+    slave.setup_experiment(t0)?;
+    for (name, v) in values {
+        let vr = slave.fmu.value_reference(name)?;
+        // The importer's error names the value reference; the user gave a name.
+        slave
+            .set_real(&[vr], &[*v])
+            .map_err(|e| CosimError::Start {
+                name: name.clone(),
+                value: *v,
+                source: Box::new(e),
+            })?;
+    }
+    slave.enter_initialization_mode()?;
+    slave.exit_initialization_mode()?;
+    Ok(())
+}
+
+/// The exchange between the plant and the controller ([`Coupling`]): value references
+/// and buffers of one communication point.
+struct ControllerIo {
+    /// Plant `w[i]`, read into `y`.
+    w_vr: Vec<u32>,
+    /// Controller `y[i]`, set from `y`.
+    y_vr: Vec<u32>,
+    /// Every Real output of the controller, read into `real`.
+    real_vr: Vec<u32>,
+    /// Every Integer output of the controller, read into `int`.
+    int_vr: Vec<u32>,
+    /// Index of each controller `u[i]` within `real_vr`.
+    u_idx: Vec<usize>,
+    /// Plant `u[i]`, set from `u`.
+    pu_vr: Vec<u32>,
+    real: Vec<f64>,
+    int: Vec<i32>,
+    y: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl ControllerIo {
+    /// Wires `controller` to `plant` by [`Coupling`] and appends the controller's
+    /// output columns to `columns` (prefixed `controller.` where a plant column has
+    /// the same name).
+    fn wire(
+        plant: &Fmu,
+        controller: &Fmu,
+        spec: &CosimSpec,
+        columns: &mut Vec<String>,
+    ) -> Result<ControllerIo, CosimError> {
+        let coupling =
+            Coupling::new(&plant.md, &controller.md).map_err(|e| CosimError::Mismatch {
+                plant: spec.plant.clone(),
+                controller: spec
+                    .controller
+                    .clone()
+                    .unwrap_or_else(|| controller.path.clone()),
+                source: e,
+            })?;
+        let real = controller.outputs(BaseType::Real);
+        let int = controller.outputs(BaseType::Integer);
+        let u_idx = coupling
+            .actuators
+            .iter()
+            .map(|(cu, _)| {
+                real.iter()
+                    .position(|(m, _)| *m == cu.name)
+                    .expect("the coupling's u[i] are Real outputs")
+            })
+            .collect();
+        for (n, _) in real.iter().chain(int.iter()) {
+            let name = if columns.contains(n) {
+                format!("controller.{n}")
+            } else {
+                n.clone()
+            };
+            columns.push(name);
+        }
+        let vrs = |v: &mut dyn Iterator<Item = &modeldescription::ScalarVariable>| {
+            v.map(|v| v.value_reference).collect::<Vec<u32>>()
+        };
+        Ok(ControllerIo {
+            w_vr: vrs(&mut coupling.measurements.iter().map(|(w, _)| *w)),
+            y_vr: vrs(&mut coupling.measurements.iter().map(|(_, y)| *y)),
+            real: vec![0.0; real.len()],
+            int: vec![0; int.len()],
+            real_vr: real.iter().map(|(_, vr)| *vr).collect(),
+            int_vr: int.iter().map(|(_, vr)| *vr).collect(),
+            u_idx,
+            pu_vr: vrs(&mut coupling.actuators.iter().map(|(_, u)| *u)),
+            y: vec![0.0; coupling.measurements.len()],
+            u: vec![0.0; coupling.actuators.len()],
+        })
+    }
+}
+
+/// Where the loop puts the record: the column names once, then row by row.
+trait Record {
+    /// Called once before the loop with the column names and the row count.
+    fn begin(&mut self, columns: &[String], rows: usize) -> Result<(), CosimError>;
+    /// One row (`columns.len()` values).
+    fn row(&mut self, row: &[f64]) -> Result<(), CosimError>;
+    /// Wall-clock seconds spent in [`Record::row`], left out of the loop time.
+    fn seconds(&self) -> f64 {
+        0.0
+    }
+}
+
+/// The record in memory ([`CosimResult::data`]).
+#[derive(Default)]
+struct InMemory {
+    data: Vec<f64>,
+}
+
+impl Record for InMemory {
+    fn begin(&mut self, columns: &[String], rows: usize) -> Result<(), CosimError> {
+        let values = rows as f64 * columns.len() as f64;
+        crate::limits::check_memory(
+            "duration / step",
+            rows.saturating_sub(1),
+            values * 8.0,
+            "the co-simulation record in memory",
+            crate::limits::available_memory(),
+        )
+        .map_err(|e| CosimError::Spec(e.to_string()))?;
+        self.data
+            .try_reserve_exact(rows * columns.len())
+            .map_err(|e| CosimError::Spec(format!("co-simulation record of {rows} rows: {e}")))
+    }
+    fn row(&mut self, row: &[f64]) -> Result<(), CosimError> {
+        self.data.extend_from_slice(row);
+        Ok(())
+    }
+}
+
+/// The record streamed as CSV lines (the format of [`CosimResult::to_csv`]).
+struct CsvLines<'w, W: std::io::Write> {
+    w: &'w mut W,
+    seconds: f64,
+}
+
+impl<W: std::io::Write> Record for CsvLines<'_, W> {
+    fn begin(&mut self, columns: &[String], _rows: usize) -> Result<(), CosimError> {
+        writeln!(self.w, "{}", columns.join(",")).map_err(CosimError::Io)
+    }
+    fn row(&mut self, row: &[f64]) -> Result<(), CosimError> {
+        let t = Instant::now();
+        write_csv_row(self.w, row).map_err(CosimError::Io)?;
+        self.seconds += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+    fn seconds(&self) -> f64 {
+        self.seconds
+    }
+}
+
+/// What a streamed run ([`run_to_csv`]) reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CosimRun {
+    /// Number of rows written (N + 1).
+    pub rows: usize,
+    /// Wall-clock seconds spent in the stepping loop, without the CSV writing.
+    pub loop_seconds: f64,
+}
+
+/// Runs the co-simulation described by `spec` (see the module doc), keeping the
+/// record in memory (refused, before the loop, when it would not fit).
+pub fn run(spec: &CosimSpec) -> Result<CosimResult, CosimError> {
+    let mut rec = InMemory::default();
+    let (columns, rows, loop_seconds) = run_loop(spec, true, &mut rec)?;
+    Ok(CosimResult {
+        columns,
+        data: rec.data,
+        rows,
+        loop_seconds,
+    })
+}
+
+/// Runs the co-simulation and streams the record into the CSV file `path`
+/// (atomically, [`crate::output::write_atomic_with`]; the same text as
+/// [`CosimResult::write_csv`]), so the record never has to fit in memory.
+/// On any failure an existing `path` is left as it was.
+pub fn run_to_csv(spec: &CosimSpec, path: &Path) -> Result<CosimRun, CosimError> {
+    let mut failure = None;
+    let mut done = None;
+    let written = crate::output::write_atomic_with(path, |w| {
+        let mut rec = CsvLines { w, seconds: 0.0 };
+        match run_loop(spec, true, &mut rec) {
+            Ok((_, rows, loop_seconds)) => {
+                done = Some(CosimRun { rows, loop_seconds });
+                Ok(())
+            }
+            Err(CosimError::Io(e)) => Err(e),
+            Err(e) => {
+                failure = Some(e);
+                Err(std::io::Error::other("co-simulation failed"))
+            }
+        }
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    written?;
+    Ok(done.expect("a successful write ran the loop"))
+}
+
+/// Wall-clock seconds per communication point of the loop of [`run`] with the
+/// `fmi2DoStep` calls left out: every get/set exchange between the FMUs (and the
+/// master's bookkeeping around it) at the same N + 1 points, on the same two
+/// instances, without advancing them. With [`bare_do_step_seconds`] of both FMUs it
+/// splits a step of [`run`] into the FMUs' stepping and the exchange.
+pub fn exchange_only_seconds(spec: &CosimSpec) -> Result<f64, CosimError> {
+    let (_, rows, loop_seconds) = run_loop(spec, false, &mut InMemory::default())?;
+    Ok(loop_seconds / rows.max(1) as f64)
+}
+
+/// [`run`] on FMUs that are already open (`spec.plant` / `spec.controller` only name
+/// them in errors): a caller running many co-simulations of the same FMUs (a sweep
+/// worker) unzips and loads each library once. Each call instantiates afresh, so runs
+/// are independent.
+pub fn run_opened(
+    plant: &Fmu,
+    controller: Option<&Fmu>,
+    spec: &CosimSpec,
+) -> Result<CosimResult, CosimError> {
+    let mut rec = InMemory::default();
+    let (columns, rows, loop_seconds) = run_instances(plant, controller, spec, true, &mut rec)?;
+    Ok(CosimResult {
+        columns,
+        data: rec.data,
+        rows,
+        loop_seconds,
+    })
+}
+
+/// The loop of [`run`] into `rec`; returns the columns, the row count and the loop
+/// time. `step_fmus = false` skips the doStep calls (timing only).
+fn run_loop(
+    spec: &CosimSpec,
+    step_fmus: bool,
+    rec: &mut dyn Record,
+) -> Result<(Vec<String>, usize, f64), CosimError> {
+    // The step count is checked before anything is unzipped.
+    spec.n_steps()?;
+    let plant_fmu = open_fmu(&spec.plant)?;
+    let ctrl_fmu = spec.controller.as_ref().map(open_fmu).transpose()?;
+    run_instances(&plant_fmu, ctrl_fmu.as_ref(), spec, step_fmus, rec)
+}
+
+/// Instantiates the opened FMUs and runs the loop of [`run`] into `rec`.
+fn run_instances(
+    plant_fmu: &Fmu,
+    ctrl_fmu: Option<&Fmu>,
+    spec: &CosimSpec,
+    step_fmus: bool,
+    rec: &mut dyn Record,
+) -> Result<(Vec<String>, usize, f64), CosimError> {
+    let n_steps = spec.n_steps()?;
+
+    let sink = || LogSink::new(spec.verbose);
+    let mut plant = plant_fmu
+        .instantiate("plant", sink())
+        .map_err(|e| in_archive(e, &spec.plant))?;
+    start(&mut plant, spec.start_time, &spec.plant_start)?;
+    let mut ctrl = match ctrl_fmu {
+        Some(f) => {
+            let mut c =
+                f.instantiate("controller", sink())
+                    .map_err(|e| match &spec.controller {
+                        Some(path) => in_archive(e, path),
+                        None => e,
+                    })?;
+            start(&mut c, spec.start_time, &spec.controller_start)?;
+            Some(c)
+        }
+        None => None,
+    };
+
+    let plant_out = plant_fmu.outputs(BaseType::Real);
+    let out_vr: Vec<u32> = plant_out.iter().map(|(_, vr)| *vr).collect();
+    let p_vr = [plant_fmu.value_reference("p_wind")?];
+
+    let mut columns = vec!["time".to_string(), "p_wind".to_string()];
+    columns.extend(plant_out.iter().map(|(n, _)| n.clone()));
+    let mut wiring = None;
+    if let Some(f) = ctrl_fmu {
+        let io = ControllerIo::wire(plant_fmu, f, spec, &mut columns)?;
+        wiring = Some(io);
+    }
+
+    let nc = columns.len();
+    let rows = n_steps + 1;
+    rec.begin(&columns, rows)?;
+    let mut row = vec![0.0; nc];
+    let mut y = vec![0.0; out_vr.len()];
+    let h = spec.step;
+    let began = Instant::now();
+    for k in 0..rows {
+        let t = spec.start_time + k as f64 * h;
+        let p = spec.wind.as_ref().map_or(0.0, |w| w.at(t));
+        plant.set_real(&p_vr, &[p])?;
+        if let (Some(c), Some(io)) = (ctrl.as_mut(), wiring.as_mut()) {
+            plant.get_real(&io.w_vr, &mut io.y)?;
+            c.set_real(&io.y_vr, &io.y)?;
+            c.get_real(&io.real_vr, &mut io.real)?;
+            c.get_integer(&io.int_vr, &mut io.int)?;
+            for (ui, &j) in io.u.iter_mut().zip(&io.u_idx) {
+                *ui = io.real[j];
+            }
+            plant.set_real(&io.pu_vr, &io.u)?;
+            let base = 2 + y.len();
+            row[base..base + io.real.len()].copy_from_slice(&io.real);
+            for (dst, &v) in row[base + io.real.len()..].iter_mut().zip(&io.int) {
+                *dst = f64::from(v);
+            }
+        }
+        plant.get_real(&out_vr, &mut y)?;
+        row[0] = t;
+        row[1] = p;
+        row[2..2 + y.len()].copy_from_slice(&y);
+        rec.row(&row)?;
+        if step_fmus && k < n_steps {
+            plant.do_step(t, h)?;
+            if let Some(c) = ctrl.as_mut() {
+                c.do_step(t, h)?;
+            }
+        }
+    }
+    let loop_seconds = began.elapsed().as_secs_f64() - rec.seconds();
+    plant.terminate()?;
+    if let Some(c) = ctrl.as_mut() {
+        c.terminate()?;
+    }
+    Ok((columns, rows, loop_seconds))
+}
+
+/// Wall-clock seconds per `fmi2DoStep` of one FMU stepped alone (inputs at
+/// their start values) for `n` steps of size `h`: the floor the master's own
+/// per-step overhead is compared against.
+pub fn bare_do_step_seconds(fmu: &Path, h: f64, n: usize) -> Result<f64, CosimError> {
+    let f = open_fmu(fmu)?;
+    let mut s = f.instantiate("bench", LogSink::default())?;
+    start(&mut s, 0.0, &[])?;
+    let began = Instant::now();
+    for k in 0..n {
+        s.do_step(k as f64 * h, h)?;
+    }
+    let per = began.elapsed().as_secs_f64() / n.max(1) as f64;
+    s.terminate()?;
+    Ok(per)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn open_errors_name_the_file() {
+        let e = open_fmu("/nonexistent/x.fmu").unwrap_err().to_string();
+        assert!(
+            e.contains("/nonexistent/x.fmu") && e.contains("open"),
+            "{e}"
+        );
+        let dir = crate::output::ScratchDir::new("test").unwrap();
+        let bogus = dir.path().join("bogus.fmu");
+        std::fs::write(&bogus, b"not a zip").unwrap();
+        let e = open_fmu(&bogus).unwrap_err().to_string();
+        assert!(e.contains("bogus.fmu") && e.contains("zip"), "{e}");
+    }
+
+    /// A zip holding only `modelDescription.xml` with the given text.
+    fn fmu_with_xml(dir: &Path, name: &str, xml: &str) -> PathBuf {
+        use std::io::Write;
+        let p = dir.join(name);
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&p).unwrap());
+        z.start_file(
+            "modelDescription.xml",
+            zip::write::SimpleFileOptions::default(),
+        )
+        .unwrap();
+        z.write_all(xml.as_bytes()).unwrap();
+        z.finish().unwrap();
+        p
+    }
+
+    #[test]
+    fn model_description_errors_come_from_the_reader() {
+        let dir = crate::output::ScratchDir::new("test").unwrap();
+        // Malformed XML: the modeldescription reader's error, with the archive named.
+        let p = fmu_with_xml(dir.path(), "bad.fmu", "<fmiModelDescription fmiVersion=");
+        let e = open_fmu(&p).unwrap_err();
+        assert!(matches!(e, ImportError::ModelDescription { .. }), "{e}");
+        let e = e.to_string();
+        assert!(
+            e.contains("bad.fmu") && e.contains("modelDescription.xml"),
+            "{e}"
+        );
+        // Wrong root element.
+        let p = fmu_with_xml(dir.path(), "root.fmu", "<notAModel/>");
+        let e = open_fmu(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("root.fmu") && e.contains("fmiModelDescription"),
+            "{e}"
+        );
+        // A well-formed Model Exchange-only description: no Co-Simulation interface.
+        let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{0}">
+  <ModelExchange modelIdentifier="m"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="1"/></Outputs></ModelStructure>
+</fmiModelDescription>"#;
+        let p = fmu_with_xml(dir.path(), "me.fmu", xml);
+        let e = open_fmu(&p).unwrap_err();
+        assert!(matches!(e, ImportError::NotCoSimulation { .. }), "{e}");
+    }
+
+    #[test]
+    fn unpacked_paths_are_named_by_their_archive() {
+        let text = "resource `/tmp/.smartbeam-scratch-15680-2-fmu/resources/controller.json`: \
+                    /tmp/.smartbeam-scratch-15680-2-fmu/resources/controller.json: not valid";
+        assert_eq!(
+            name_the_archive(text, Path::new("out/K.fmu")),
+            "resource `out/K.fmu!/resources/controller.json`: \
+             out/K.fmu!/resources/controller.json: not valid"
+        );
+        assert_eq!(name_the_archive("no path", Path::new("k.fmu")), "no path");
+    }
+
+    #[test]
+    fn wind_pressure_holds_at_the_communication_points() {
+        let cfg = WindConfig::default();
+        let h = 1e-3;
+        // Samples at k h for k = 0..=300, a different speed at each: 5 m/s + k cm/s.
+        let speed = |k: usize| 5.0 + 0.01 * k as f64;
+        let mut text = String::from("time,speed\n");
+        for k in 0..=300 {
+            text.push_str(&format!("{},{}\n", k as f64 * h, speed(k)));
+        }
+        let dir = crate::output::ScratchDir::new("wind-test").unwrap();
+        let p = dir.path().join("w.csv");
+        std::fs::write(&p, &text).unwrap();
+        let w = WindPressure::read(&p, h, &cfg).unwrap();
+        assert_eq!(w.pressure.len(), 301);
+        // ½ · 1.225 · 1.5 · 5² = 22.96875 Pa (to round-off: 1.225 is not exact in binary).
+        assert!((w.pressure[0] - 22.96875).abs() < 1e-12);
+        for (k, &pk) in w.pressure.iter().enumerate() {
+            let want = 0.5 * 1.225 * 1.5 * speed(k) * speed(k);
+            assert!((pk - want).abs() < 1e-12 * want, "k = {k}: {pk} vs {want}");
+        }
+        // Every communication point t_k = k h picks sample k (not k - 1 or k + 1),
+        // and so does every time up to the next point.
+        for k in 0..=300 {
+            let t = k as f64 * h;
+            assert_eq!(w.at(t), w.pressure[k], "k = {k}");
+            assert_eq!(w.at(t + 0.999 * h), w.pressure[k], "k = {k} + h");
+        }
+        assert_eq!(w.at(-1.0), w.pressure[0]);
+        assert_eq!(w.at(7.0), w.pressure[300]);
+        // A point computed another way (accumulated) still lands on its sample.
+        let acc: f64 = (0..200).map(|_| h).sum();
+        assert_eq!(w.at(acc), w.pressure[200]);
+        // Errors come from the wind reader and name the file; a bad step is refused.
+        std::fs::write(&p, "time,speed\n0,1\n0,2\n").unwrap();
+        let e = WindPressure::read(&p, h, &cfg).unwrap_err().to_string();
+        assert!(
+            e.contains("w.csv") && e.contains("does not increase"),
+            "{e}"
+        );
+        let e = WindPressure::read(&p, 0.0, &cfg).unwrap_err().to_string();
+        assert!(e.contains("step = 0"), "{e}");
+    }
+
+    #[test]
+    fn spec_checks_step_and_duration() {
+        let mut s = CosimSpec::new("p.fmu", None);
+        s.step = 1e-3;
+        s.duration = 0.25;
+        assert_eq!(s.n_steps().unwrap(), 250);
+        s.step = 0.0;
+        assert!(s.n_steps().unwrap_err().to_string().contains("step = 0"));
+        s.step = 1e-3;
+        s.duration = f64::NAN;
+        assert!(s.n_steps().is_err());
+    }
+
+    #[test]
+    fn csv_round_trips_exactly() {
+        let r = CosimResult {
+            columns: vec!["time".into(), "w[1]".into()],
+            data: vec![0.0, 0.1 + 0.2, 1e-3, -1.234_567_890_123_456_7e-300],
+            rows: 2,
+            loop_seconds: 0.0,
+        };
+        let text = r.to_csv();
+        let back: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .flat_map(|l| {
+                l.split(',')
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        assert_eq!(back, r.data);
+        assert_eq!(
+            r.column("w[1]").unwrap(),
+            vec![0.1 + 0.2, -1.234_567_890_123_456_7e-300]
+        );
+    }
+}

@@ -1,0 +1,103 @@
+//! Packaging of the controller FMU: `SmartBeamController.fmu` with the controller file
+//! as `resources/controller.json`.
+//!
+//! The file is validated and re-written in canonical form; the prebuilt controller
+//! library is asked for its modelDescription.xml for exactly those resources, so the
+//! XML, the binary and the resources always agree. The documentation page carries the
+//! controller's provenance.
+
+use std::path::{Path, PathBuf};
+
+use fmu_controller::ControllerFile;
+
+use super::{export_fmu, ExportError};
+
+/// The model identifier of the controller FMU.
+pub const MODEL_IDENTIFIER: &str = fmu_controller::fmu::IDENTITY.model_identifier;
+
+/// Validates the controller file at `controller` and writes
+/// `<out_dir>/SmartBeamController.fmu` (atomically); returns its path.
+pub fn export_controller(controller: &Path, out_dir: &Path) -> Result<PathBuf, ExportError> {
+    let file = ControllerFile::load(controller).map_err(|e| ExportError::Model(e.to_string()))?;
+    export_controller_file(&file, out_dir)
+}
+
+/// The provenance of a controller this tool designs (synth, robust, demo): `created`
+/// now, the hash of what it was designed from (`sha256:<hex>` of the beam config or
+/// of the generalized-plant file), and `communication_step` = the config's
+/// `[simulation] step`, which the controller FMU declares as its DefaultExperiment
+/// step (its output depends on the communication step; an importer falling back to
+/// its own default would run a different controller).
+pub fn provenance(
+    method: &str,
+    gamma: Option<f64>,
+    order: usize,
+    plant_config_hash: String,
+    communication_step: f64,
+    notes: String,
+    mut extra: serde_json::Map<String, serde_json::Value>,
+) -> fmu_controller::Provenance {
+    extra.insert(
+        fmu_controller::fmu::COMMUNICATION_STEP_KEY.into(),
+        serde_json::json!(communication_step),
+    );
+    fmu_controller::Provenance {
+        gamma,
+        method: method.into(),
+        created: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+        plant_config_hash,
+        order,
+        notes,
+        extra,
+    }
+}
+
+/// Validates `file` and writes it to `path` as JSON, atomically through
+/// [`crate::output::write_atomic`] (what every command that saves a controller uses).
+pub fn save_controller_file(file: &ControllerFile, path: &Path) -> Result<(), ExportError> {
+    file.validate()
+        .map_err(|source| ExportError::InvalidController {
+            path: path.display().to_string(),
+            source,
+        })?;
+    crate::output::write_atomic(path, file.to_json_string().as_bytes())?;
+    Ok(())
+}
+
+/// As [`export_controller`], from an in-memory controller.
+pub fn export_controller_file(
+    file: &ControllerFile,
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
+    file.validate()
+        .map_err(|e| ExportError::Model(e.to_string()))?;
+    let p = &file.provenance;
+    let provenance = format!(
+        "method:            {}\ngamma:             {}\norder:             {}\n\
+         created:           {}\nplant config hash: {}\nu_max:             {} V\n\
+         inputs:            {}\noutputs:           {}\nnotes:             {}",
+        p.method,
+        p.gamma.map(|g| g.to_string()).unwrap_or_else(|| "–".into()),
+        p.order,
+        p.created,
+        p.plant_config_hash,
+        file.u_max,
+        file.inputs.join(", "),
+        file.outputs.join(", "),
+        p.notes,
+    );
+    let id = fmu_controller::fmu::IDENTITY;
+    export_fmu(
+        &id,
+        &[(
+            id.resource_file.to_string(),
+            file.to_json_string().into_bytes(),
+        )],
+        fmu_controller::fmu::EQUATIONS_HTML,
+        vec![(
+            "Controller provenance (resources/controller.json)",
+            provenance,
+        )],
+        out_dir,
+    )
+}
