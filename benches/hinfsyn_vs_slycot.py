@@ -17,7 +17,7 @@ For the default beam (ne = 4, the paper's problem) and refined meshes
    norm; resonance peaks are resolved by the refinement);
 5. prints gamma from each, each verified norm, and the time ratio.
 
-Targets (issue 5): our gamma within 1 % of slycot's wherever slycot's
+Targets: our gamma within 1 % of slycot's wherever slycot's
 controller verifies; ours verifies everywhere; ours >= 5x faster on the
 default; ne = 50 under 10 s.
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Benchmark of `smartbeam robust` against the stored result of the code before
-the fast μ bounds (issue 15).
+the fast μ bounds.
 
 Runs the release binary on the default beam and grid,
 

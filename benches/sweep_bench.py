@@ -3,8 +3,7 @@
     python benches/sweep_bench.py [--runs N] [--duration S] [--fmpy-runs M]
 
 Builds the default plant and H∞ controller FMUs, writes a sweep of N runs (seeds x the
-vertices of the uncertainty box, closed loop, `--duration` s at 1 kHz, default 60 s as
-in the issue), and times it three ways in this one process:
+vertices of the uncertainty box, closed loop, `--duration` s at 1 kHz, default 60 s), and times it three ways in this one process:
 
 - serially in this process (`smartbeam.sweep.run(serial=True)`);
 - on a `LocalCluster` of 1 worker and of 2 workers (one thread each), started and

@@ -249,7 +249,7 @@ def test_native_master_bench_report(plant_fmu, ctrl_fmu, tmp_path):
 
 @pytest.mark.parametrize("step", ["6e298", "7.94e302"])
 def test_huge_step_answers_instead_of_hanging(plant_fmu, ctrl_fmu, tmp_path, step):
-    """Issue 13 item 1: `cosim --step 6e298` ran expm's squaring loop 2^31 times. Now the
+    """`cosim --step 6e298` would run expm's squaring loop 2^31 times: the
     plant refuses the step (‖[A B]·h‖₁ overflows) with fmi2Error, and cosim exits with an
     error naming it. The 60 s timeout is a hang detector (the answer takes milliseconds)."""
     r = subprocess.run([str(fmu_build.smartbeam_bin()), "cosim", "--plant", str(plant_fmu),

@@ -1,4 +1,4 @@
-"""End-to-end demo (issue 7): `smartbeam demo` on a short wind record.
+"""End-to-end demo: `smartbeam demo` on a short wind record.
 
 The demo's numbers are recomputed here from its own CSVs (independently of the Rust
 code that wrote the report), the controlled tip deflection must be clearly below the

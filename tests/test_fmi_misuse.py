@@ -1,5 +1,5 @@
 """Misuse of SmartBeamPlant.fmu through fmpy: each error gives fmpy's exception and a
-log line through the logger callback, and the process survives (issue 3, item 5)."""
+log line through the logger callback, and the process survives."""
 from __future__ import annotations
 
 import math

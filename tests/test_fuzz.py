@@ -1,4 +1,4 @@
-"""The bounded FMI fuzz run of the suite (issue 13): random call sequences over all 34 FMI
+"""The bounded FMI fuzz run of the suite: random call sequences over all 34 FMI
 2.0 functions against both FMUs as the installed tool packages them, each batch of trials
 in a child process of `smartbeam-fuzz` (fmi2/fuzz), so a crash or a hang is reported with
 the seed of the trial that caused it. Invariants (fmi2/fuzz/src/trial.rs): no crash, no

@@ -1,4 +1,4 @@
-"""fmpy-driven tests of SmartBeamPlant.fmu (issue 3, item 5).
+"""fmpy-driven tests of SmartBeamPlant.fmu.
 
 Truths used: an independent exact-ZOH solution of the same continuous-time system
 (model.json's `plant` A, B, C, D; scipy.linalg.expm of the augmented matrix), the
@@ -16,7 +16,7 @@ from fmu_build import LoggedSlave, free_all, plant_matrices, reference_run, mode
 
 # Exact ZOH on both sides: the FMU (Padé-13 expm in Rust) and the reference (scipy's
 # expm) differ only by round-off amplified by the scaling-and-squaring of ‖A h‖ ~ 1e8
-# (≈27 squarings) — ~1e-13 relative in practice; 1e-9 is the issue's bound.
+# (≈27 squarings) — ~1e-13 relative in practice; 1e-9 is the bound asked of it.
 RTOL = 1e-9
 
 
@@ -31,7 +31,7 @@ def test_validate_reports_no_problems(plant_fmu):
     assert validate_fmu(str(plant_fmu)) == []
 
 
-def test_description_is_what_the_issue_asks(plant_fmu, plant_model):
+def test_description_declares_every_variable_and_attribute(plant_fmu, plant_model):
     md = fmpy.read_model_description(str(plant_fmu))
     cs = md.coSimulation
     assert cs.modelIdentifier == "SmartBeamPlant"

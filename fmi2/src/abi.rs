@@ -38,9 +38,10 @@ const SNAP_TAG: u64 = 0x534D_4152_5453_4E31; // "SMARTSN1"
 ///
 /// The FMU keeps t_{k+1} = fl(t_k + h_k) with the t_k the master passed, so the check
 /// only ever compares the master's next time with one rounded sum of its own numbers.
-/// - A master that accumulates `t += h` (the native master, tests/master.py) computes
-///   the same sum: bit-identical, difference 0.
-/// - A master that computes t_k = fl(t₀ + fl(k·h)) afresh (fmpy's way): with u = ε/2,
+/// - A master that accumulates `t += h` computes the same sum: bit-identical,
+///   difference 0.
+/// - A master that computes t_k = fl(t₀ + fl(k·h)) afresh (the native master,
+///   tests/master.py and fmpy all do): with u = ε/2,
 ///   |m_k − τ_k| ≤ u(2|m_k| + |t₀|) for τ_k = t₀ + k·h exactly, and the FMU's
 ///   f_k = fl(m_{k−1} + h) is within u|f_k| + u(2|m_{k−1}| + |t₀|) of τ_k. For times
 ///   moving from t₀ towards f_k every |·| is ≤ S = max(|f_k|, |t₀|), so

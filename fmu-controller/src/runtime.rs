@@ -506,7 +506,7 @@ mod tests {
     }
 
     /// A static gain whose products overflow still saturates with the right sign and
-    /// counts (issue 13, item 3: it used to give NaN and count nothing).
+    /// counts (not NaN, and the saturation is counted).
     #[test]
     fn huge_inputs_saturate_with_the_right_sign() {
         let ss = StateSpace::new(

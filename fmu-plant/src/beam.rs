@@ -435,8 +435,7 @@ impl Beam {
     }
 
     /// The paper's state-space matrices A, B, G, C, J (+ wind and base columns).
-    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
-    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
     #[allow(clippy::toplevel_ref_arg)]
     pub fn state_space(&self) -> BeamStateSpace {
         let n = self.n_nodes();

@@ -8,7 +8,7 @@
 //! modal input/output participation for 2 disturbances, 2 actuators, 2
 //! sensors, 2 regulated deflections; first-order weights on the two errors
 //! (W_e, 2 states) and on the two control signals (W_u high-pass, 2 states).
-//! n = 2k + 4. Targets (issue 5): 230 states in < 10 s; 36 states ≥ 5× faster
+//! n = 2k + 4. Targets: 230 states in < 10 s; 36 states ≥ 5× faster
 //! than SLICOT (that comparison runs in Python on the real beam:
 //! `benches/hinfsyn_vs_slycot.py`).
 //!

@@ -120,8 +120,7 @@ fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), DiscretizeEr
 ///
 /// Errors for h ≤ 0 or non-finite, shape mismatch (A n×n, B n×m), non-finite
 /// entries, and an overflowing exponential.
-// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
-// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
 #[allow(clippy::toplevel_ref_arg)]
 pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> Result<Zoh, DiscretizeError> {
     if !(h.is_finite() && h > 0.0) {
@@ -413,9 +412,8 @@ mod tests {
         assert_eq!((st.nstates(), st.ninputs()), (2, 1));
     }
 
-    /// A step whose result leaves double range is refused and keeps the state (issue
-    /// 13, item 3); a step so long that [A B]·h overflows is refused before any work
-    /// (item 1).
+    /// A step whose result leaves double range is refused and keeps the state; a
+    /// step so long that [A B]·h overflows is refused before any work.
     #[test]
     fn stepper_refuses_overflow_and_keeps_the_state() {
         let a = DMatrix::from_element(1, 1, 1.0);

@@ -427,8 +427,8 @@ mod tests {
         );
     }
 
-    /// The work is bounded for any finite input (issue 13, item 1: ‖A‖₁ = inf used to ask
-    /// for 2³¹ squarings). Exact truths at huge scales: for A = [[−1, 1], [0, 0]]·h, e^A =
+    /// The work is bounded for any finite input (an infinite ‖A‖₁ would ask for 2³¹
+    /// squarings). Exact truths at huge scales: for A = [[−1, 1], [0, 0]]·h, e^A =
     /// [[e^{−h}, 1 − e^{−h}], [0, 1]] → [[0, 1], [0, 1]] exactly once e^{−h} underflows; a
     /// scalar −f64::MAX needs the maximal 1022 squarings and gives e^{−MAX} = 0. Run on a
     /// thread with a 60 s hang detector (the answers take microseconds).

@@ -120,8 +120,7 @@ pub struct HinfNorm {
 ///
 /// The (2,1) block `−CᵀC + CᵀDR⁻¹DᵀC` equals `γ² Cᵀ(DDᵀ − γ²I)⁻¹C` by the
 /// push-through identity; this form needs only one inverse.
-// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
-// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
 #[allow(clippy::toplevel_ref_arg)]
 pub fn hamiltonian(sys: &StateSpace, gamma: f64) -> Option<DMatrix<f64>> {
     let m = sys.ninputs();

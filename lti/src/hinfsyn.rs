@@ -486,8 +486,7 @@ fn svd_sorted(mm: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>, DMatrix<f64>) {
     (us, s, vs)
 }
 
-// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
-// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
 #[allow(clippy::toplevel_ref_arg)]
 fn normalize(
     p: &StateSpace,
@@ -585,8 +584,7 @@ fn rel_sigma_min(mm: &DMatrix<Complex64>) -> f64 {
 
 /// PBH tests: stabilizability of (A, B2), detectability of (C2, A) and the
 /// jω-axis rank conditions of P12 and P21.
-// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
-// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
 #[allow(clippy::toplevel_ref_arg)]
 fn check_axis_conditions(nz: &Normalized, opts: &HinfOptions) -> Result<(), HinfError> {
     let n = nz.a.nrows();
@@ -677,8 +675,7 @@ fn care_checked(
 }
 
 /// The existence conditions and central controller at one γ.
-// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
-// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
 #[allow(clippy::toplevel_ref_arg)]
 fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidate, String> {
     let n = nz.a.nrows();

@@ -18,7 +18,7 @@
 //!    eigenvalues first. Before that every eigenvalue is checked against the
 //!    imaginary axis *relative to its own modulus*, |Re λ| ≤ tol·|λ| + floor with
 //!    floor = 1e3·eps·‖H̃‖ only for λ ≈ 0 — never relative to ‖H‖, which would flag
-//!    slow weight poles when ‖H‖ ≈ 1e10 (issue 5).
+//!    slow weight poles when ‖H‖ ≈ 1e10.
 //! 3. X̃ = U2 U1⁻¹ (U1 must be invertible; its reciprocal condition is reported),
 //!    symmetrized.
 //! 4. **Newton–Kleinman refinement** on the scaled equation: with Ac = Ã − G̃X̃,
@@ -199,8 +199,7 @@ pub fn solve_care(
 }
 
 /// Stabilizing solution of Aᵀ X + X A − X G X + Q = 0 (see module doc).
-// `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports at
-// the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
 #[allow(clippy::toplevel_ref_arg)]
 pub fn solve_care_with(
     a: &DMatrix<f64>,
@@ -564,7 +563,7 @@ mod tests {
         // Second method, no Schur form involved: the stable eigenvectors
         // [V1; V2] of H = [A, −G; −Q, −Aᵀ] from faer's eigendecomposition give
         // X = V2 V1⁻¹ (complex arithmetic; the imaginary part is round-off).
-        #[allow(clippy::toplevel_ref_arg)] // stack!'s `let ref` (nalgebra#1422)
+        #[allow(clippy::toplevel_ref_arg)] // `stack!`: see `lti`'s crate doc
         let h = stack![a, -&g; -&q, -a.transpose()];
         let e = crate::dense::to_faer(&h).eigen().unwrap();
         let stable: Vec<usize> = (0..2 * n).filter(|&i| e.S()[i].re < 0.0).collect();

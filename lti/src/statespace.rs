@@ -108,8 +108,7 @@ impl StateSpace {
     }
 
     /// Series connection u → `self` → `next` → y (python-control `series(self, next)`).
-    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
-    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
     #[allow(clippy::toplevel_ref_arg)]
     pub fn series(&self, next: &StateSpace) -> Result<StateSpace, StateSpaceError> {
         if next.ninputs() != self.noutputs() {
@@ -129,8 +128,7 @@ impl StateSpace {
     }
 
     /// Parallel connection: common input, outputs added.
-    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
-    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
     #[allow(clippy::toplevel_ref_arg)]
     pub fn parallel(&self, other: &StateSpace) -> Result<StateSpace, StateSpaceError> {
         if other.ninputs() != self.ninputs() || other.noutputs() != self.noutputs() {
@@ -165,8 +163,7 @@ impl StateSpace {
     }
 
     /// Block-diagonal append: inputs [u1; u2], outputs [y1; y2], no coupling.
-    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
-    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
     #[allow(clippy::toplevel_ref_arg)]
     pub fn append(&self, other: &StateSpace) -> StateSpace {
         StateSpace {
@@ -179,8 +176,7 @@ impl StateSpace {
 
     /// Feedback loop u1 = r + `sign`·y2, y2 = `other`(y1); input r, output y1
     /// (python-control `feedback(self, other, sign)`; sign = −1 is negative feedback).
-    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
-    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
     #[allow(clippy::toplevel_ref_arg)]
     pub fn feedback(&self, other: &StateSpace, sign: f64) -> Result<StateSpace, StateSpaceError> {
         if other.ninputs() != self.noutputs() || other.noutputs() != self.ninputs() {
@@ -218,8 +214,7 @@ impl StateSpace {
     /// `self` are driven by k's outputs, and the last `ny` outputs of `self` feed k
     /// (u = K y, positive feedback; python-control `lft(other, nu, ny)`). The result
     /// maps the remaining inputs w to the remaining outputs z, states [x; x_k].
-    // `stack!` binds each block with `let ref` (nalgebra-macros 0.3), which clippy reports
-    // at the call site: a false positive of the expansion (dimforge/nalgebra#1422).
+    // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
     #[allow(clippy::toplevel_ref_arg)]
     pub fn lft(&self, k: &StateSpace, nu: usize, ny: usize) -> Result<StateSpace, StateSpaceError> {
         let op = "lft";

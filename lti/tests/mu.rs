@@ -719,8 +719,8 @@ fn fixed_d_bound_recovers_the_optimal_g_and_certifies_it() {
 /// A sweep's bounds and certificates do not depend on the number of worker
 /// threads (the grid is cut into `MuOptions::segments` runs, not one run per
 /// thread): the same computation in 1-, 2- and 5-thread pools is equal bit
-/// for bit. Before the fix a 4-thread pool moved the beam's RP bound by up
-/// to 19 % at some frequencies.
+/// for bit (one run per thread would move the beam's RP bound by up to 19 %
+/// at some frequencies).
 #[test]
 fn sweep_results_do_not_depend_on_the_thread_count() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);

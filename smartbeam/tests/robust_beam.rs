@@ -495,7 +495,7 @@ fn one_step_from_hinf(d_step: DStep, lower: bool) -> (lti::musyn::dk::DkResult, 
 /// excess and the γ tolerance), the G filters add states, and the run keeps
 /// the best controller. Whether the step lowers μ depends on the fits: on
 /// this grid it does not (0.933 → 0.955), on the CLI grid it does
-/// (1.29 → 0.94); the README and the closing note of issue 15 give the
+/// (1.29 → 0.94); the README gives the
 /// measured comparison with the complex D-K iteration.
 #[test]
 fn mixed_dg_k_step_is_bounded_by_its_fitted_start() {

@@ -1,4 +1,4 @@
-//! The controller FMU under hostile use (issue 13, items 1–8), through its C symbols.
+//! The controller FMU under hostile use, through its C symbols.
 //!
 //! Truths: the FMI 2.0 contract (empty calls are legal, fmi2Error comes with a message,
 //! fmi2SetFMUstate restarts after fmi2Error, declared minimums are inclusive), and the
@@ -174,7 +174,7 @@ fn stiff() -> String {
     )
 }
 
-/// Item 1: the step sizes that used to hang (e^{Ah} with ‖A h‖₁ = inf) get an answer.
+/// The step sizes that would hang a naive expm (e^{Ah} with ‖A h‖₁ = inf) get an answer.
 #[test]
 fn huge_finite_steps_get_an_answer() {
     for (json, h) in [
@@ -203,7 +203,7 @@ fn huge_finite_steps_get_an_answer() {
     }
 }
 
-/// Item 2: nvr = 0 for every type returns fmi2OK and changes nothing.
+/// Nvr = 0 for every type returns fmi2OK and changes nothing.
 #[test]
 fn empty_calls_are_ok_and_change_nothing() {
     let k = Ctl::initialized(&two_state(json!({})));
@@ -218,7 +218,7 @@ fn empty_calls_are_ok_and_change_nothing() {
     assert_eq!(k.step(0.01, 0.01), OK);
 }
 
-/// Item 3: a static gain u = 1e10·y₁ − 1e10·y₂ at y = (1e300, 5e299) has the exact value
+/// A static gain u = 1e10·y₁ − 1e10·y₂ at y = (1e300, 5e299) has the exact value
 /// 5e309 > u_max, although both products overflow (inf − inf = NaN in a naive sum): the
 /// output saturates at +u_max and the step counts it. With y = (5e299, 1e300) it is
 /// −u_max; with y = (1e300, 1e300) the exact value is 0.
@@ -253,7 +253,7 @@ fn huge_finite_inputs_still_saturate() {
     }
 }
 
-/// Item 3, with dynamics: y = 1.7e308 into the 2-state controller. Every call either
+/// Y = 1.7e308 into the 2-state controller. Every call either
 /// succeeds with a finite, saturated-or-within-limit u, or is an fmi2Error with a
 /// message that leaves the state before it.
 #[test]
@@ -281,7 +281,7 @@ fn the_largest_double_as_input_never_gives_nan_with_ok() {
     }
 }
 
-/// Item 5: a serialized state whose time is NaN or ±inf is refused.
+/// A serialized state whose time is NaN or ±inf is refused.
 #[test]
 fn a_state_with_non_finite_time_is_refused() {
     let k = Ctl::initialized(&two_state(json!({})));
@@ -308,7 +308,7 @@ fn a_state_with_non_finite_time_is_refused() {
     }
 }
 
-/// Item 6: at t = 1e9 s a start 0.5 s off is refused, whatever h is.
+/// At t = 1e9 s a start 0.5 s off is refused, whatever h is.
 #[test]
 fn the_communication_point_check_is_relative_to_the_time() {
     let k = Ctl::initialized(&two_state(json!({})));
@@ -317,7 +317,7 @@ fn the_communication_point_check_is_relative_to_the_time() {
     assert!(k.last_error().contains("contiguous"));
 }
 
-/// Item 8: the declared minimum of `u_max` is what the FMU enforces: the minimum itself
+/// The declared minimum of `u_max` is what the FMU enforces: the minimum itself
 /// is accepted (FMI minimums are inclusive), anything below is refused.
 #[test]
 fn u_max_declares_what_is_enforced() {
@@ -341,7 +341,7 @@ fn u_max_declares_what_is_enforced() {
     assert!(k2.last_error().contains("u_max"), "{}", k2.last_error());
 }
 
-/// Item 8: the controller declares the communication step it was designed for as its
+/// The controller declares the communication step it was designed for as its
 /// DefaultExperiment (from `provenance.communication_step`); a file without it (every
 /// file written before) still loads and declares no step.
 #[test]
@@ -360,7 +360,7 @@ fn the_design_step_is_the_default_experiment() {
         .is_none_or(|d| d.step_size.is_none()));
 }
 
-/// Item 8: after fmi2Error, fmi2SetFMUstate to a state taken before restarts the
+/// After fmi2Error, fmi2SetFMUstate to a state taken before restarts the
 /// instance (FMI 2.0 §2.1.3); the run continues bit-identically to one that never failed.
 #[test]
 fn set_fmu_state_restarts_after_an_error() {

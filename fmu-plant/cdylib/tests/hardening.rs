@@ -1,4 +1,4 @@
-//! The plant FMU under hostile use (issue 13, items 1–8), through its C symbols.
+//! The plant FMU under hostile use, through its C symbols.
 //!
 //! Each test names its item. The truths are the FMI 2.0 contract (an empty call is legal
 //! and changes nothing; fmi2Error comes with a log message; a step that fails leaves the
@@ -161,8 +161,8 @@ impl Drop for Plant {
     }
 }
 
-/// Item 1: fmi2DoStep answers for the step sizes that used to run away in expm's
-/// scaling-and-squaring (‖A h‖₁ overflowed to inf → 2³¹ squarings). 60 s is a hang
+/// Fmi2DoStep answers for the step sizes that would run away in a naive expm's
+/// scaling-and-squaring (‖A h‖₁ overflows to inf → 2³¹ squarings). 60 s is a hang
 /// detector, not a speed target (the answer takes milliseconds).
 #[test]
 fn huge_finite_steps_get_an_answer() {
@@ -192,7 +192,7 @@ fn huge_finite_steps_get_an_answer() {
     }
 }
 
-/// Item 2: nvr = 0 is a legal empty call for every type, in every phase a setter or
+/// Nvr = 0 is a legal empty call for every type, in every phase a setter or
 /// getter may be called; it returns fmi2OK and changes nothing.
 #[test]
 fn empty_calls_are_ok_and_change_nothing() {
@@ -222,7 +222,7 @@ fn empty_calls_are_ok_and_change_nothing() {
     assert_eq!(p.step(1e-3, 1e-3), OK, "the instance is still usable");
 }
 
-/// Items 3 and 4: a base acceleration of 1.7e308 m/s² drives the floating-point state
+/// A base acceleration of 1.7e308 m/s² drives the floating-point state
 /// out of double range (A_d x overflows long before the exact solution would). Every
 /// step either succeeds with finite outputs, or returns fmi2Error with a message and
 /// leaves the state before it; the state the FMU then holds serializes into bytes the
@@ -263,7 +263,7 @@ fn a_step_leaving_double_range_is_an_error_and_keeps_the_state() {
         }
     }
     assert!(failed, "1.7e308 m/s² never left double range in 300 steps");
-    // Item 4: the state held now round-trips through the FMU's own serialization.
+    // The state held now round-trips through the FMU's own serialization.
     let s = p.get_state();
     let buf = p.serialize(s);
     let (st, s2) = p.deserialize(&buf);
@@ -271,7 +271,7 @@ fn a_step_leaving_double_range_is_an_error_and_keeps_the_state() {
     assert_eq!(p.serialize(s2), buf);
 }
 
-/// Item 5: a serialized state whose time is NaN or ±inf is refused (so fmi2DoStep can
+/// A serialized state whose time is NaN or ±inf is refused (so fmi2DoStep can
 /// never be asked to continue from t = inf); the bytes are otherwise well formed.
 #[test]
 fn a_state_with_non_finite_time_is_refused() {
@@ -296,7 +296,7 @@ fn a_state_with_non_finite_time_is_refused() {
     }
 }
 
-/// Item 6: the communication-point check is relative to the time, not to h. At
+/// The communication-point check is relative to the time, not to h. At
 /// t = 1e9 s a start 0.5 s off is a skipped or repeated half second: refused, whatever
 /// h is. A master that computes t_k = t₀ + k·h afresh (fmpy's way) stays within a few
 /// ulps of the FMU's accumulated t + h and is accepted.
@@ -322,7 +322,7 @@ fn the_communication_point_check_is_relative_to_the_time() {
     assert_eq!(q.step(t * (1.0 + 1e-12), h), ERR, "a 1e-12 relative jump");
 }
 
-/// Item 7: a beam far beyond the size limit is refused at fmi2Instantiate with a
+/// A beam far beyond the size limit is refused at fmi2Instantiate with a
 /// message naming `elements`; the host process survives.
 #[test]
 fn an_oversized_beam_is_refused_at_instantiate() {
@@ -336,7 +336,7 @@ fn an_oversized_beam_is_refused_at_instantiate() {
     assert_eq!(p.step(0.0, 1e-3), OK);
 }
 
-/// Item 8: after fmi2Error, fmi2SetFMUstate to a state taken before restores a usable
+/// After fmi2Error, fmi2SetFMUstate to a state taken before restores a usable
 /// instance (FMI 2.0 §2.1.3), and the run continues bit-identically to one that never
 /// failed.
 #[test]

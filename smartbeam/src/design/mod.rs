@@ -162,7 +162,7 @@ fn beam_model_message(e: &fmu_plant::ModelError) -> String {
     }
 }
 
-/// The scaled modal realization of the beam used for synthesis (issue 5: in
+/// The scaled modal realization of the beam used for synthesis (in
 /// the physical coordinates x = [q; q̇] ‖A‖ grows like ω_max² — 1e11 at 50
 /// elements — and the Riccati solutions lose all accuracy).
 ///
