@@ -7,6 +7,12 @@
 //! `balance`, `matrix_io`, `shape`) is always built: it is what the FMU libraries link.
 //! The design and analysis kernels need the `synthesis` feature (on by default), which
 //! brings faer and rayon.
+//!
+//! Block matrices are built with nalgebra's `stack!`, which binds each block with
+//! `let ref` (nalgebra-macros 0.3); clippy reports that as `toplevel_ref_arg` at the call
+//! site, a false positive of the expansion (dimforge/nalgebra#1422). The functions that
+//! use `stack!`, here and in `fmu-plant`, allow that one lint and point to this note.
+#![forbid(unsafe_code)]
 
 pub mod matrix_io;
 
@@ -24,7 +30,11 @@ pub mod hinfsyn;
 #[cfg(feature = "synthesis")]
 pub mod lyapunov;
 #[cfg(feature = "synthesis")]
+pub mod minimax;
+#[cfg(feature = "synthesis")]
 pub mod mu;
+#[cfg(feature = "synthesis")]
+pub mod musyn;
 #[cfg(feature = "synthesis")]
 pub mod reduction;
 #[cfg(feature = "synthesis")]

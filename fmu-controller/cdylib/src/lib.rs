@@ -4,5 +4,8 @@
 //! plumbing in `fmi2`. `smartbeam export` packs this library as
 //! `binaries/linux64/SmartBeamController.so`, and its Windows build (`x86_64-pc-windows-gnu`) as
 //! `binaries/win64/SmartBeamController.dll`.
+//!
+//! The crate does not forbid `unsafe` code as the others do: `export_fmu2!` expands to
+//! the `extern "C"` functions and their pointer handling here, in this crate.
 
 fmi2::export_fmu2!(fmu_controller::fmu::ControllerModel);

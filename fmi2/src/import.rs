@@ -1,0 +1,569 @@
+//! A minimal FMI 2.0 Co-Simulation importer: unzip a `.fmu`, read its
+//! `modelDescription.xml` with the `modeldescription` crate's reader (GUID,
+//! model identifier, variables with value reference, causality and type), load
+//! `binaries/linux64/<modelIdentifier>.so` through fmi-sys's dynamic binding
+//! (`fmi2::sys::Fmi2Binding`: every function typed by the standard's header, none
+//! re-declared here) and call it with the callbacks of [`fmi2::host`].
+//!
+//! The logger of those callbacks is C-variadic, as FMI 2.0 declares it (`message` is a
+//! printf format followed by its arguments): it formats the message before this module
+//! sees it ([`LogSink`]), so an FMU that passes arguments is shown correctly and one
+//! that escapes `%` as `%%` (ours do) gets its `%` back.
+//!
+//! Each loaded FMU owns the directory it was unpacked into (an [`UnpackDir`], removed
+//! on drop by its owner) and its library handle (opened `RTLD_LOCAL`, so the plant's
+//! and the controller's identically named `fmi2*` symbols never clash).
+//!
+//! [`model_description_from_library`] is the other import: it loads a built FMU
+//! library (not an archive) and asks its packaging hook
+//! `smartbeam_fmu_model_description` for the modelDescription.xml of a resources
+//! directory, the XML an exporter packs beside that library.
+
+use std::ffi::{c_char, c_int, CStr, CString};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use crate::host::{HostCallbacks, LogRecord, MessageSink};
+use crate::sys;
+pub use modeldescription::{BaseType, Causality};
+use modeldescription::{ModelDescription, ReadError};
+
+/// The directory an archive is unpacked into: it must exist, be empty and outlive the
+/// [`Fmu`] (which keeps it and drops it after closing the library); removing it on drop
+/// is its owner's business.
+pub trait UnpackDir: Send + Sync {
+    /// The directory.
+    fn path(&self) -> &Path;
+}
+
+/// `fmi2Status` as the binding returns it: 0 OK, 1 Warning, 2 Discard, 3 Error, 4 Fatal,
+/// 5 Pending.
+pub type Status = sys::fmi2Status;
+
+/// Error importing or driving an FMU.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    /// File-system trouble (open, extract, read).
+    #[error("{path}: {what}: {err}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// What was being done.
+        what: &'static str,
+        /// The error.
+        #[source]
+        err: std::io::Error,
+    },
+    /// The archive is not a readable zip file.
+    #[error("{path}: not a valid .fmu (zip) archive: {err}")]
+    Zip {
+        /// The archive.
+        path: PathBuf,
+        /// The zip error.
+        #[source]
+        err: zip::result::ZipError,
+    },
+    /// `modelDescription.xml` could not be parsed.
+    #[error("{path}: modelDescription.xml: {source}")]
+    ModelDescription {
+        /// The archive.
+        path: PathBuf,
+        /// The reader's error (names element and attribute).
+        #[source]
+        source: ReadError,
+    },
+    /// The FMU has no Co-Simulation interface.
+    #[error("{path}: the FMU does not support Co-Simulation")]
+    NotCoSimulation {
+        /// The archive.
+        path: PathBuf,
+    },
+    /// The shared library could not be loaded or lacks a function.
+    #[error("{path}: {message}")]
+    Library {
+        /// The library file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// A variable the master needs does not exist.
+    #[error("{fmu}: no variable named `{name}`")]
+    NoVariable {
+        /// The FMU (model identifier).
+        fmu: String,
+        /// The name looked for.
+        name: String,
+    },
+    /// An fmi2 call returned Discard, Error or Fatal (or instantiate returned NULL).
+    #[error("{fmu}: {function} returned {status}{log}")]
+    Call {
+        /// The FMU (instance name).
+        fmu: String,
+        /// The fmi2 function.
+        function: &'static str,
+        /// The status name.
+        status: &'static str,
+        /// The FMU's last log messages, if any (`: ...`).
+        log: String,
+    },
+}
+
+fn status_name(s: Status) -> &'static str {
+    match s {
+        sys::fmi2Status_fmi2OK => "fmi2OK",
+        sys::fmi2Status_fmi2Warning => "fmi2Warning",
+        sys::fmi2Status_fmi2Discard => "fmi2Discard",
+        sys::fmi2Status_fmi2Error => "fmi2Error",
+        sys::fmi2Status_fmi2Fatal => "fmi2Fatal",
+        sys::fmi2Status_fmi2Pending => "fmi2Pending",
+        _ => "an unknown status",
+    }
+}
+
+/// Messages the FMU logged, collected for error reports (the last few are kept)
+/// and echoed to stderr when `echo` is set or the status is Warning or worse.
+#[derive(Debug, Default)]
+pub struct LogSink {
+    echo: bool,
+    messages: Mutex<Vec<String>>,
+}
+
+impl LogSink {
+    const KEEP: usize = 20;
+
+    /// A sink that echoes every message to stderr if `echo` (warnings and
+    /// errors are always echoed).
+    pub fn new(echo: bool) -> LogSink {
+        LogSink {
+            echo,
+            messages: Mutex::new(Vec::new()),
+        }
+    }
+
+    fn push(&self, line: String) {
+        if let Ok(mut m) = self.messages.lock() {
+            if m.len() == Self::KEEP {
+                m.remove(0);
+            }
+            m.push(line);
+        }
+    }
+
+    /// The last messages logged (at most 20).
+    pub fn messages(&self) -> Vec<String> {
+        self.messages.lock().map(|m| m.clone()).unwrap_or_default()
+    }
+}
+
+impl MessageSink for LogSink {
+    fn message(&self, r: LogRecord) {
+        let line = format!(
+            "[{}] {} {}: {}",
+            r.instance,
+            status_name(r.status),
+            r.category,
+            r.message
+        );
+        if self.echo || r.status >= sys::fmi2Status_fmi2Warning {
+            eprintln!("{line}");
+        }
+        self.push(line);
+    }
+}
+
+/// The fmi2 functions the master calls (checked to exist when the FMU is opened, so
+/// the binding's calls never meet a missing symbol).
+const REQUIRED: &[&str] = &[
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2GetReal",
+    "fmi2SetReal",
+    "fmi2GetInteger",
+    "fmi2DoStep",
+];
+
+/// The error of a missing function in `lib`, if any of [`REQUIRED`] is missing.
+fn missing_function(lib: &sys::Fmi2Binding) -> Option<(&'static str, String)> {
+    let found = [
+        lib.fmi2Instantiate.as_ref().err(),
+        lib.fmi2FreeInstance.as_ref().err(),
+        lib.fmi2SetupExperiment.as_ref().err(),
+        lib.fmi2EnterInitializationMode.as_ref().err(),
+        lib.fmi2ExitInitializationMode.as_ref().err(),
+        lib.fmi2Terminate.as_ref().err(),
+        lib.fmi2GetReal.as_ref().err(),
+        lib.fmi2SetReal.as_ref().err(),
+        lib.fmi2GetInteger.as_ref().err(),
+        lib.fmi2DoStep.as_ref().err(),
+    ];
+    REQUIRED
+        .iter()
+        .zip(found)
+        .find_map(|(name, e)| e.map(|e| (*name, e.to_string())))
+}
+
+/// An extracted `.fmu`: its model description and loaded shared library.
+pub struct Fmu {
+    /// The archive it came from.
+    pub path: PathBuf,
+    /// The model description, as read by the `modeldescription` crate.
+    pub md: ModelDescription,
+    /// `CoSimulation/@modelIdentifier`.
+    pub model_identifier: String,
+    resource_uri: CString,
+    // Field order = drop order: the library is closed before the directory goes.
+    lib: sys::Fmi2Binding,
+    _dir: Box<dyn UnpackDir>,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("path", &self.path)
+            .field("model_identifier", &self.model_identifier)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Fmu {
+    /// Unzips `path` into `dir`, reads its model description and loads its linux64
+    /// binary.
+    pub fn open_in(path: impl AsRef<Path>, dir: Box<dyn UnpackDir>) -> Result<Fmu, ImportError> {
+        let path = path.as_ref().to_path_buf();
+        let io = |what, err| ImportError::Io {
+            path: path.clone(),
+            what,
+            err,
+        };
+        let file = fs::File::open(&path).map_err(|e| io("open", e))?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|err| ImportError::Zip {
+            path: path.clone(),
+            err,
+        })?;
+        zip.extract(dir.path()).map_err(|err| ImportError::Zip {
+            path: path.clone(),
+            err,
+        })?;
+        let xml_path = dir.path().join("modelDescription.xml");
+        let xml = fs::read(&xml_path).map_err(|e| io("read modelDescription.xml", e))?;
+        let md = ModelDescription::from_xml_bytes(&xml).map_err(|source| {
+            ImportError::ModelDescription {
+                path: path.clone(),
+                source,
+            }
+        })?;
+        let model_identifier = md
+            .co_simulation
+            .as_ref()
+            .map(|cs| cs.model_identifier.clone())
+            .ok_or_else(|| ImportError::NotCoSimulation { path: path.clone() })?;
+        let so = dir
+            .path()
+            .join("binaries")
+            .join("linux64")
+            .join(format!("{model_identifier}.so"));
+        let lib_err = |message: String| ImportError::Library {
+            path: so.clone(),
+            message,
+        };
+        // SAFETY: loading a library runs its initializers; an FMU binary is trusted
+        // code by the nature of FMI. The binding types every symbol by the header.
+        let lib = unsafe { sys::Fmi2Binding::new(&so) }
+            .map_err(|e| lib_err(format!("cannot load: {e}")))?;
+        if let Some((name, e)) = missing_function(&lib) {
+            return Err(lib_err(format!("missing function {name}: {e}")));
+        }
+        let resource_uri = CString::new(crate::uri::uri_from_dir(&dir.path().join("resources")))
+            .map_err(|_| lib_err("temporary path contains NUL".into()))?;
+        Ok(Fmu {
+            path,
+            md,
+            model_identifier,
+            resource_uri,
+            lib,
+            _dir: dir,
+        })
+    }
+
+    /// The value reference of variable `name`.
+    pub fn value_reference(&self, name: &str) -> Result<u32, ImportError> {
+        self.md
+            .model_variables
+            .iter()
+            .find(|v| v.name == name)
+            .map(|v| v.value_reference)
+            .ok_or_else(|| ImportError::NoVariable {
+                fmu: self.model_identifier.clone(),
+                name: name.to_string(),
+            })
+    }
+
+    /// Names and value references of the output variables of base type `ty`, in
+    /// model-description order.
+    pub fn outputs(&self, ty: BaseType) -> Vec<(String, u32)> {
+        self.md
+            .model_variables
+            .iter()
+            .filter(|v| {
+                v.effective_causality() == Causality::Output && v.var_type.base_type() == ty
+            })
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect()
+    }
+
+    /// Instantiates a Co-Simulation slave named `instance_name`.
+    pub fn instantiate(&self, instance_name: &str, log: LogSink) -> Result<Slave<'_>, ImportError> {
+        let echo = log.echo;
+        let callbacks = HostCallbacks::new(log);
+        let call_err = |function, status: &'static str, log: &LogSink| ImportError::Call {
+            fmu: instance_name.to_string(),
+            function,
+            status,
+            log: format_log(log),
+        };
+        let name = CString::new(instance_name).map_err(|_| {
+            call_err(
+                "fmi2Instantiate",
+                "(instance name contains NUL)",
+                callbacks.sink(),
+            )
+        })?;
+        let guid = CString::new(self.md.guid.as_str())
+            .map_err(|_| call_err("fmi2Instantiate", "(GUID contains NUL)", callbacks.sink()))?;
+        // SAFETY: all pointers are valid NUL-terminated strings / a live callback
+        // struct; the callbacks stay alive (in the Slave) as long as the instance.
+        let comp = unsafe {
+            self.lib.fmi2Instantiate(
+                name.as_ptr(),
+                sys::fmi2Type_fmi2CoSimulation,
+                guid.as_ptr(),
+                self.resource_uri.as_ptr(),
+                callbacks.functions(),
+                sys::fmi2False as sys::fmi2Boolean,
+                (if echo { sys::fmi2True } else { sys::fmi2False }) as sys::fmi2Boolean,
+            )
+        };
+        if comp.is_null() {
+            return Err(call_err("fmi2Instantiate", "NULL", callbacks.sink()));
+        }
+        Ok(Slave {
+            fmu: self,
+            name: instance_name.to_string(),
+            comp,
+            callbacks,
+        })
+    }
+}
+
+fn format_log(log: &LogSink) -> String {
+    match log.messages().last() {
+        Some(m) => format!(": {m}"),
+        None => String::new(),
+    }
+}
+
+/// A live FMU instance; freed (fmi2FreeInstance) on drop.
+pub struct Slave<'a> {
+    /// The FMU it is an instance of.
+    pub fmu: &'a Fmu,
+    name: String,
+    comp: sys::fmi2Component,
+    callbacks: HostCallbacks<LogSink>,
+}
+
+impl Slave<'_> {
+    #[inline]
+    fn check(&self, function: &'static str, status: Status) -> Result<(), ImportError> {
+        if status == sys::fmi2Status_fmi2OK || status == sys::fmi2Status_fmi2Warning {
+            Ok(())
+        } else {
+            Err(ImportError::Call {
+                fmu: self.name.clone(),
+                function,
+                status: status_name(status),
+                log: format_log(self.callbacks.sink()),
+            })
+        }
+    }
+
+    #[inline]
+    fn lib(&self) -> &sys::Fmi2Binding {
+        &self.fmu.lib
+    }
+
+    /// The instance's collected log messages.
+    pub fn log(&self) -> Vec<String> {
+        self.callbacks.sink().messages()
+    }
+
+    /// fmi2SetupExperiment (no tolerance, no stop time).
+    pub fn setup_experiment(&mut self, start_time: f64) -> Result<(), ImportError> {
+        // SAFETY: comp is a live instance of this library.
+        let no = sys::fmi2False as sys::fmi2Boolean;
+        let s = unsafe {
+            self.lib()
+                .fmi2SetupExperiment(self.comp, no, 0.0, start_time, no, 0.0)
+        };
+        self.check("fmi2SetupExperiment", s)
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) -> Result<(), ImportError> {
+        // SAFETY: as above.
+        let s = unsafe { self.lib().fmi2EnterInitializationMode(self.comp) };
+        self.check("fmi2EnterInitializationMode", s)
+    }
+
+    /// fmi2ExitInitializationMode.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), ImportError> {
+        // SAFETY: as above.
+        let s = unsafe { self.lib().fmi2ExitInitializationMode(self.comp) };
+        self.check("fmi2ExitInitializationMode", s)
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) -> Result<(), ImportError> {
+        // SAFETY: as above.
+        let s = unsafe { self.lib().fmi2Terminate(self.comp) };
+        self.check("fmi2Terminate", s)
+    }
+
+    /// fmi2GetReal: `values[i]` ← variable `vrs[i]`.
+    #[inline]
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ImportError> {
+        assert_eq!(
+            vrs.len(),
+            values.len(),
+            "get_real: vrs and values differ in length"
+        );
+        // SAFETY: both buffers hold vrs.len() elements.
+        let s = unsafe {
+            self.lib()
+                .fmi2GetReal(self.comp, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
+        self.check("fmi2GetReal", s)
+    }
+
+    /// fmi2SetReal: variable `vrs[i]` ← `values[i]`.
+    #[inline]
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ImportError> {
+        assert_eq!(
+            vrs.len(),
+            values.len(),
+            "set_real: vrs and values differ in length"
+        );
+        // SAFETY: both buffers hold vrs.len() elements.
+        let s = unsafe {
+            self.lib()
+                .fmi2SetReal(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        };
+        self.check("fmi2SetReal", s)
+    }
+
+    /// fmi2GetInteger.
+    #[inline]
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ImportError> {
+        assert_eq!(
+            vrs.len(),
+            values.len(),
+            "get_integer: vrs and values differ in length"
+        );
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: both buffers hold vrs.len() elements.
+        let s = unsafe {
+            self.lib()
+                .fmi2GetInteger(self.comp, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
+        self.check("fmi2GetInteger", s)
+    }
+
+    /// fmi2DoStep from `t` over `h` (noSetFMUStatePriorToCurrentPoint = true).
+    #[inline]
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), ImportError> {
+        // SAFETY: as above.
+        let s = unsafe {
+            self.lib()
+                .fmi2DoStep(self.comp, t, h, sys::fmi2True as sys::fmi2Boolean)
+        };
+        self.check("fmi2DoStep", s)
+    }
+}
+
+impl Drop for Slave<'_> {
+    fn drop(&mut self) {
+        // SAFETY: comp is live and freed exactly once; the library outlives it
+        // (the Slave borrows the Fmu).
+        unsafe { self.lib().fmi2FreeInstance(self.comp) }
+    }
+}
+
+/// Error of [`model_description_from_library`].
+#[derive(Debug, thiserror::Error)]
+pub enum DescribeError {
+    /// The library could not be loaded, lacks the hook, or the call failed.
+    #[error("{path}: {message}")]
+    Library {
+        /// The library file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+    /// The library's model rejected the resources (its message).
+    #[error("{0}")]
+    Model(String),
+}
+
+type DescribeFn = unsafe extern "C" fn(*const c_char, *mut *mut c_char) -> c_int;
+type FreeFn = unsafe extern "C" fn(*mut c_char);
+
+/// Loads the FMU library `so` and asks it for its modelDescription.xml given the
+/// resources in `resources_dir` (the same files that will be packed).
+pub fn model_description_from_library(
+    so: &Path,
+    resources_dir: &Path,
+) -> Result<String, DescribeError> {
+    let lerr = |message: String| DescribeError::Library {
+        path: so.to_path_buf(),
+        message,
+    };
+    // SAFETY: loading our own FMU library; its initializers are Rust std only.
+    let lib = unsafe { libloading::Library::new(so) }.map_err(|e| lerr(e.to_string()))?;
+    // SAFETY: the symbol types are those `export_fmu2!` defines.
+    let (describe, free) = unsafe {
+        let d: libloading::Symbol<'_, DescribeFn> =
+            lib.get(b"smartbeam_fmu_model_description\0")
+                .map_err(|e| lerr(format!("not a smartbeam FMU library: {e}")))?;
+        let f: libloading::Symbol<'_, FreeFn> = lib
+            .get(b"smartbeam_fmu_free_string\0")
+            .map_err(|e| lerr(e.to_string()))?;
+        lib.get::<unsafe extern "C" fn()>(b"fmi2DoStep\0")
+            .map_err(|e| lerr(format!("no FMI symbols: {e}")))?;
+        (*d, *f)
+    };
+    let uri =
+        CString::new(crate::uri::uri_from_dir(resources_dir)).map_err(|e| lerr(e.to_string()))?;
+    let mut out: *mut c_char = std::ptr::null_mut();
+    // SAFETY: valid C string in, out-pointer to our local.
+    let code = unsafe { describe(uri.as_ptr(), &mut out) };
+    if out.is_null() {
+        return Err(lerr("smartbeam_fmu_model_description returned NULL".into()));
+    }
+    // SAFETY: a NUL-terminated string owned by the library until freed below.
+    let text = unsafe { CStr::from_ptr(out) }
+        .to_string_lossy()
+        .into_owned();
+    // SAFETY: `out` came from the library's allocator; it frees it.
+    unsafe { free(out) };
+    drop(lib);
+    if code != 0 {
+        return Err(DescribeError::Model(text));
+    }
+    Ok(text)
+}

@@ -1,0 +1,420 @@
+//! Packaging of the plant and controller as FMI 2.0 Co-Simulation `.fmu` archives.
+//!
+//! An FMU is a zip archive (FMI 2.0 §2.3):
+//! ```text
+//! modelDescription.xml
+//! binaries/linux64/<modelIdentifier>.so
+//! binaries/win64/<modelIdentifier>.dll
+//! resources/…
+//! documentation/index.html
+//! ```
+//! The shared libraries are the FMU's prebuilt cdylibs, one per [`Platform`], found next
+//! to the running program ([`library`]); exporting only zips, it never compiles. An
+//! export names the platforms it packs; a platform whose library is missing is an error
+//! naming the paths tried, never an archive without it. modelDescription.xml is not
+//! written here: it is asked from that library itself ([`model_description_from_library`],
+//! through the non-FMI symbol `smartbeam_fmu_model_description`) for the same resources
+//! the FMU will carry, so XML, GUID and binary come from one value-reference table. The
+//! exporter only stamps `generationDateAndTime` (the GUID does not depend on it) and
+//! adds `documentation/index.html` ([`docs`]). [`package_fmu`] writes the archive
+//! atomically ([`crate::output`]): a failure never leaves a half-written `.fmu`.
+
+pub mod controller;
+pub mod docs;
+pub mod library;
+pub mod ssp;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The platforms an FMU carries binaries for (re-exported for the exporter's callers).
+pub use fmi2::identity::Platform;
+use fmi2::FmuIdentity;
+use modeldescription::ModelDescription;
+
+use crate::output::{self, OutputError, ScratchDir};
+
+/// What can go wrong while packaging an FMU.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// A file or directory operation failed.
+    #[error("{action} `{path}`: {source}")]
+    Io {
+        /// What was being done.
+        action: &'static str,
+        /// The path concerned.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Writing an output failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The prebuilt FMU library is not where the running program expects it.
+    #[error(
+        "the prebuilt {platform} {model_identifier} library was not found (tried {tried}); \
+         build it with `bash scripts/build.sh` (the Windows libraries need the cross \
+         toolchain the build names) or install smartbeam with `scripts/install.sh PREFIX`, \
+         which put the libraries next to the smartbeam binary; to export for Linux only, \
+         pass `--platform linux64`"
+    )]
+    LibraryNotFound {
+        /// The FMU.
+        model_identifier: String,
+        /// The platform whose library is missing.
+        platform: Platform,
+        /// The paths tried, in order.
+        tried: String,
+    },
+    /// A file given as a platform's library is not a library of that platform.
+    #[error("`{path}` is not a {platform} shared library (its first bytes are not {magic})")]
+    WrongBinaryFormat {
+        /// The file.
+        path: String,
+        /// The platform it was meant for.
+        platform: Platform,
+        /// The file format expected.
+        magic: &'static str,
+    },
+    /// An export was asked for no platform at all.
+    #[error("no platform to export for: name at least one with --platform")]
+    NoPlatform,
+    /// The shared library could not be loaded or lacks the smartbeam symbols.
+    #[error("shared library `{path}`: {message}")]
+    Library {
+        /// The library.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The model refused its resources (e.g. an invalid beam config).
+    #[error("the FMU model rejected its resources: {0}")]
+    Model(String),
+    /// A controller file to be saved is not valid.
+    #[error("controller for `{path}`: {source}")]
+    InvalidController {
+        /// Where it was to be written.
+        path: String,
+        /// What is wrong with it.
+        source: fmu_controller::ControllerFileError,
+    },
+    /// The controller cannot be wired to the plant.
+    #[error(transparent)]
+    Coupling(#[from] crate::coupling::CouplingError),
+    /// Writing the zip archive failed.
+    #[error("writing `{path}`: {message}")]
+    Zip {
+        /// The archive.
+        path: String,
+        /// The zip error.
+        message: String,
+    },
+}
+
+/// One file of an FMU's `resources/` folder: (path relative to `resources/`, content).
+pub type Resource = (String, Vec<u8>);
+
+/// The first bytes of a shared library of `platform` (ELF, PE/COFF) and their name.
+fn library_magic(platform: Platform) -> (&'static [u8], &'static str) {
+    match platform {
+        Platform::Linux64 => (b"\x7fELF", "ELF"),
+        Platform::Win64 => (b"MZ", "a PE/COFF (MZ) header"),
+    }
+}
+
+/// Writes `<out_dir>/<modelIdentifier>.fmu` from the libraries in `binaries` (one per
+/// platform, each checked to be that platform's format), the XML text, the resource
+/// files and the documentation page; atomic, `out_dir` is created if missing. Returns
+/// the path of the archive.
+pub fn package_fmu(
+    identity: &FmuIdentity,
+    binaries: &[(Platform, PathBuf)],
+    xml: &str,
+    resources: &[Resource],
+    documentation_html: &str,
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
+    for (name, _) in resources {
+        if name.is_empty() || name.starts_with('/') || name.split('/').any(|c| c == "..") {
+            return Err(ExportError::Zip {
+                path: out_dir.join(identity.archive_file()).display().to_string(),
+                message: format!(
+                    "resource name `{name}` must be a relative path inside resources/"
+                ),
+            });
+        }
+    }
+    if binaries.is_empty() {
+        return Err(ExportError::NoPlatform);
+    }
+    let mut libraries = Vec::with_capacity(binaries.len());
+    for (platform, path) in binaries {
+        let bytes = std::fs::read(path).map_err(|source| ExportError::Io {
+            action: "reading shared library",
+            path: path.display().to_string(),
+            source,
+        })?;
+        let (magic, name) = library_magic(*platform);
+        if !bytes.starts_with(magic) {
+            return Err(ExportError::WrongBinaryFormat {
+                path: path.display().to_string(),
+                platform: *platform,
+                magic: name,
+            });
+        }
+        libraries.push((*platform, bytes));
+    }
+    write_zip_archive(out_dir, &identity.archive_file(), |zip, opts| {
+        zip.start_file("modelDescription.xml", opts)?;
+        zip.write_all(xml.as_bytes())?;
+        zip.add_directory("binaries/", opts)?;
+        for (platform, bytes) in &libraries {
+            zip.add_directory(format!("binaries/{}/", platform.fmi2_dir()), opts)?;
+            zip.start_file(
+                identity.binary_path_in_archive(*platform),
+                opts.unix_permissions(0o755),
+            )?;
+            zip.write_all(bytes)?;
+        }
+        zip.add_directory("resources/", opts)?;
+        for (name, bytes) in resources {
+            zip.start_file(format!("resources/{name}"), opts)?;
+            zip.write_all(bytes)?;
+        }
+        zip.add_directory("documentation/", opts)?;
+        zip.start_file("documentation/index.html", opts)?;
+        zip.write_all(documentation_html.as_bytes())?;
+        Ok(())
+    })
+}
+
+/// The archive writer [`write_zip_archive`] hands its `fill`.
+pub(crate) type ArchiveWriter<'a> = zip::ZipWriter<&'a mut std::io::BufWriter<std::fs::File>>;
+
+/// Writes the zip archive `<out_dir>/<file>` atomically ([`crate::output`]): `fill` adds
+/// the entries to a fresh archive, given the entry options (deflate, mode 0644). A zip
+/// failure is an [`ExportError::Zip`] naming the archive, an I/O failure the writer's
+/// [`OutputError`]; `out_dir` is removed again if it was created and stays empty.
+pub(crate) fn write_zip_archive(
+    out_dir: &Path,
+    file: &str,
+    fill: impl FnOnce(
+        &mut ArchiveWriter<'_>,
+        zip::write::SimpleFileOptions,
+    ) -> zip::result::ZipResult<()>,
+) -> Result<PathBuf, ExportError> {
+    let _out_dir = output::OutputDir::create(out_dir)?;
+    let target = out_dir.join(file);
+    let mut zip_error = None;
+    let written = output::write_atomic_with(&target, |w| {
+        let mut zip = zip::ZipWriter::new(w);
+        let opts = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .unix_permissions(0o644);
+        fill(&mut zip, opts)
+            .and_then(|()| zip.finish().map(drop))
+            .map_err(|e| match e {
+                zip::result::ZipError::Io(io) => io,
+                e => {
+                    let io = std::io::Error::other(e.to_string());
+                    zip_error = Some(e);
+                    io
+                }
+            })
+    });
+    match (written, zip_error) {
+        (Ok(()), _) => Ok(target),
+        (Err(_), Some(e)) => Err(ExportError::Zip {
+            path: target.display().to_string(),
+            message: e.to_string(),
+        }),
+        (Err(e), None) => Err(e.into()),
+    }
+}
+
+/// Loads the FMU library and asks it for its modelDescription.xml given the resources in
+/// `resources_dir` (the same files that will be packed): [`fmi2::import`]'s describe hook.
+pub fn model_description_from_library(
+    so: &Path,
+    resources_dir: &Path,
+) -> Result<String, ExportError> {
+    fmi2::import::model_description_from_library(so, resources_dir).map_err(|e| match e {
+        fmi2::import::DescribeError::Library { path, message } => ExportError::Library {
+            path: path.display().to_string(),
+            message,
+        },
+        fmi2::import::DescribeError::Model(text) => ExportError::Model(text),
+    })
+}
+
+/// The `generationDateAndTime` stamped on exported FMUs: `$SOURCE_DATE_EPOCH` (the
+/// reproducible-builds convention, seconds since 1970) if set, else now; UTC, seconds.
+pub fn generation_date_and_time() -> String {
+    date_and_time(std::env::var("SOURCE_DATE_EPOCH").ok().as_deref())
+}
+
+/// The stamp for a `SOURCE_DATE_EPOCH` value (now if absent or not an integer).
+fn date_and_time(source_date_epoch: Option<&str>) -> String {
+    let t = source_date_epoch
+        .and_then(|s| s.trim().parse::<i64>().ok())
+        .and_then(|s| chrono::DateTime::from_timestamp(s, 0))
+        .unwrap_or_else(chrono::Utc::now);
+    t.format("%Y-%m-%dT%H:%M:%SZ").to_string()
+}
+
+/// Exports one FMU: its libraries for `platforms` (located next to the program), the
+/// XML the host platform's library gives for `resources`, the generation date, and the
+/// documentation page built from that XML, the model's equations and `doc_blocks`.
+fn export_fmu(
+    identity: &FmuIdentity,
+    platforms: &[Platform],
+    resources: &[Resource],
+    equations_html: &str,
+    doc_blocks: Vec<(&str, String)>,
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
+    if platforms.is_empty() {
+        return Err(ExportError::NoPlatform);
+    }
+    let binaries = platforms
+        .iter()
+        .map(|&p| Ok((p, library::locate(identity, p)?)))
+        .collect::<Result<Vec<_>, ExportError>>()?;
+    let so = library::locate(identity, Platform::HOST)?;
+    let scratch = ScratchDir::new(&format!("export-{}", identity.model_identifier))?;
+    let res_dir = scratch.path().join("resources");
+    output::create_dir(&res_dir)?;
+    for (name, bytes) in resources {
+        output::write_atomic(&res_dir.join(name), bytes)?;
+    }
+    let xml = model_description_from_library(&so, &res_dir)?;
+    let mut md = ModelDescription::from_xml_str(&xml).map_err(|e| ExportError::Library {
+        path: so.display().to_string(),
+        message: format!("its modelDescription.xml does not read back: {e}"),
+    })?;
+    md.generation_date_and_time = Some(generation_date_and_time());
+    md.check_guid().map_err(|e| ExportError::Library {
+        path: so.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let page = docs::index_html(
+        &md,
+        &docs::DocExtras {
+            equations_html,
+            blocks: doc_blocks,
+            platforms,
+        },
+    );
+    package_fmu(
+        identity,
+        &binaries,
+        &md.to_xml_string(),
+        resources,
+        &page,
+        out_dir,
+    )
+}
+
+/// Writes `<out_dir>/SmartBeamPlant.fmu` with `resources/beam.toml` = `config` and the
+/// libraries of `platforms`.
+pub fn export_plant(
+    config: &fmu_plant::config::BeamConfig,
+    platforms: &[Platform],
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
+    config
+        .validate()
+        .map_err(|e| ExportError::Model(e.to_string()))?;
+    let body = config.to_toml_string();
+    let toml = format!(
+        "# Beam configuration of this SmartBeamPlant FMU (read at fmi2Instantiate).\n\
+         # The mesh and patch layout fix the variable list; the values are the\n\
+         # parameters' start values.\n{body}"
+    );
+    let id = fmu_plant::fmu::IDENTITY;
+    export_fmu(
+        &id,
+        platforms,
+        &[(id.resource_file.to_string(), toml.into_bytes())],
+        fmu_plant::fmu::EQUATIONS_HTML,
+        vec![("Beam configuration (resources/beam.toml)", body)],
+        out_dir,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Read;
+
+    const ID: FmuIdentity = FmuIdentity {
+        model_name: "M",
+        model_identifier: "M",
+        cdylib_crate: "m_cdylib",
+        resource_file: "m.txt",
+    };
+
+    #[test]
+    fn package_layout_and_atomicity() {
+        let dir = crate::output::ScratchDir::new("test").unwrap();
+        let so = dir.path().join("x.so");
+        std::fs::write(&so, b"\x7fELF fake").unwrap();
+        let dll = dir.path().join("x.dll");
+        std::fs::write(&dll, b"MZ fake").unwrap();
+        let both = [(Platform::Linux64, so.clone()), (Platform::Win64, dll.clone())];
+        let out = dir.path().join("out");
+        let p = package_fmu(
+            &ID,
+            &both,
+            "<xml/>",
+            &[("a/b.txt".into(), b"hi".to_vec())],
+            "<html/>",
+            &out,
+        )
+        .unwrap();
+        assert_eq!(p, out.join("M.fmu"));
+        let mut z = zip::ZipArchive::new(std::fs::File::open(&p).unwrap()).unwrap();
+        let mut read = |name: &str| {
+            let mut b = Vec::new();
+            z.by_name(name).unwrap().read_to_end(&mut b).unwrap();
+            b
+        };
+        assert_eq!(read("modelDescription.xml"), b"<xml/>");
+        assert_eq!(read("binaries/linux64/M.so"), b"\x7fELF fake");
+        assert_eq!(read("binaries/win64/M.dll"), b"MZ fake");
+        assert_eq!(read("resources/a/b.txt"), b"hi");
+        assert_eq!(read("documentation/index.html"), b"<html/>");
+        // failure (bad resource name) leaves the old archive and no temp file behind
+        let before = std::fs::read(&p).unwrap();
+        let e = package_fmu(&ID, &both, "<y/>", &[("../evil".into(), vec![])], "", &out);
+        assert!(e.unwrap_err().to_string().contains("../evil"));
+        let names = crate::output::entry_names(&out).unwrap();
+        assert_eq!(names, ["M.fmu"]);
+        assert_eq!(std::fs::read(&p).unwrap(), before);
+        // missing library: clear error naming it, and no output directory made
+        let out2 = dir.path().join("out2");
+        let missing = [(Platform::Linux64, dir.path().join("nope.so"))];
+        let e = package_fmu(&ID, &missing, "", &[], "", &out2).unwrap_err();
+        assert!(e.to_string().contains("nope.so"));
+        assert!(!out2.exists());
+        // a Linux library given for Windows, or no platform at all: refused, nothing written
+        let swapped = [(Platform::Win64, so.clone())];
+        let e = package_fmu(&ID, &swapped, "", &[], "", &out2).unwrap_err();
+        assert!(matches!(e, ExportError::WrongBinaryFormat { platform: Platform::Win64, .. }), "{e}");
+        assert!(e.to_string().contains("x.so"), "{e}");
+        assert!(matches!(
+            package_fmu(&ID, &[], "", &[], "", &out2),
+            Err(ExportError::NoPlatform)
+        ));
+        assert!(!out2.exists());
+    }
+
+    #[test]
+    fn generation_date_honours_source_date_epoch() {
+        assert_eq!(date_and_time(Some("1700000000")), "2023-11-14T22:13:20Z");
+        let now = date_and_time(None);
+        assert_eq!(date_and_time(Some("not a number")).len(), 20);
+        assert_eq!(now.len(), 20);
+        assert!(now.ends_with('Z'));
+    }
+}
