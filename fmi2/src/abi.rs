@@ -17,11 +17,24 @@
 //! Every get/set is checked against the model's variable table ([`VariableTable`]) before
 //! the model sees it; an empty call (`nvr = 0`) is legal and returns fmi2OK at once.
 //! fmi2GetReal never returns fmi2OK with a non-finite value.
+//!
+//! **Model Exchange.** A model whose [`Model::INTERFACES`] offers Model Exchange can be
+//! instantiated with fmi2ModelExchange; its instance then follows the ME state machine
+//! (EventMode after initialization, ContinuousTimeMode between events) and the ME
+//! functions check their array lengths against [`Model::continuous_state_count`], refuse
+//! non-finite states and never return fmi2OK with a non-finite derivative. There are no
+//! event indicators, so fmi2NewDiscreteStates asks for nothing. A function of the other
+//! interface type is an illegal call for the instance (fmi2Error, logged).
+//!
+//! **Partial derivatives.** fmi2GetDirectionalDerivative asks the model for the block
+//! J = ∂unknowns/∂knowns ([`Model::jacobian`]) and returns J·v; with one seed entry 1 and
+//! the others 0 this is a column of J exactly.
 
 use crate::logging::{Category, Logger};
+use crate::model::Interfaces;
 use crate::model::{Model, ModelError};
 use crate::serial::{self, Header};
-use crate::state::{Func, State};
+use crate::state::{Func, Interface, State};
 use crate::variables::VariableTable;
 use fmi_sys::fmi2 as sys;
 use modeldescription::{BaseType as DeclaredType, Capabilities, CoSimulation};
@@ -57,17 +70,36 @@ pub fn communication_point_tolerance(time: f64, start_time: f64) -> f64 {
     COMMUNICATION_POINT_ULPS * f64::EPSILON * time.abs().max(start_time.abs()).max(1.0)
 }
 
-/// Declares in `cs` what every FMU built on this module can do, so that its
-/// modelDescription.xml says what [`crate::export_fmu2!`] implements (each flag written
-/// out, the false ones too):
+/// Declares in `cs` (and, when offered, a `ModelExchange` element in `md`) what every
+/// FMU built on this module can do, so that its modelDescription.xml says what
+/// [`crate::export_fmu2!`] implements (each flag written out, the false ones too):
 /// - any communication step size > 0 ([`do_step`] passes every h to [`Model::do_step`]);
 /// - no input derivatives (fmi2SetRealInputDerivatives is refused), so no interpolation
 ///   and output derivative order 0; no asynchronous steps ([`cancel_step`]);
 /// - fmi2Get/SetFMUstate and their serialization ([`get_fmu_state`],
-///   [`serialize_fmu_state`]); no directional derivatives;
+///   [`serialize_fmu_state`]); directional derivatives as `offered` says;
 /// - any number of instances per process (an [`Instance`] owns all its state), and no
-///   use of the host's memory callbacks.
-pub(crate) fn declare_capabilities(cs: &mut CoSimulation) {
+///   use of the host's memory callbacks;
+/// - Model Exchange as `offered` says, without the need of fmi2CompletedIntegratorStep
+///   (it does nothing: there are no step events).
+pub(crate) fn declare_interfaces(
+    md: &mut modeldescription::ModelDescriptionBuilder,
+    offered: Interfaces,
+) {
+    let cs = md.co_simulation_mut();
+    declare_capabilities(cs);
+    if offered.directional_derivatives {
+        cs.capabilities.provides_directional_derivative = Some(true);
+    }
+    if offered.model_exchange {
+        let capabilities = cs.capabilities.clone();
+        let me = md.model_exchange_mut();
+        me.completed_integrator_step_not_needed = Some(true);
+        me.capabilities = capabilities;
+    }
+}
+
+fn declare_capabilities(cs: &mut CoSimulation) {
     cs.can_handle_variable_communication_step_size = Some(true);
     cs.can_interpolate_inputs = Some(false);
     cs.max_output_derivative_order = Some(0);
@@ -128,6 +160,7 @@ struct Snapshot<M> {
 pub struct Instance<M: Model> {
     tag: u64,
     logger: Logger,
+    interface: Interface,
     state: State,
     model: M,
     pristine: M,
@@ -162,6 +195,11 @@ impl<M: Model> Instance<M> {
     /// The current lifecycle state.
     pub fn state(&self) -> State {
         self.state
+    }
+
+    /// The interface type it was instantiated as.
+    pub fn interface(&self) -> Interface {
+        self.interface
     }
 
     /// The current simulation time.
@@ -205,6 +243,19 @@ pub unsafe fn guard<M: Model>(
     let outer = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: checked above; FMI forbids concurrent calls on one instance.
         let inst = unsafe { &mut *ptr };
+        if !func.belongs_to(inst.interface) {
+            inst.logger.log(
+                sys::fmi2Status_fmi2Error,
+                Category::StatusError,
+                &format!(
+                    "illegal call: {} is not a function of {}, the interface type this \
+                     instance was instantiated as",
+                    func.name(),
+                    inst.interface.name()
+                ),
+            );
+            return sys::fmi2Status_fmi2Error;
+        }
         if !func.allowed_in(inst.state) {
             inst.logger.log(
                 sys::fmi2Status_fmi2Error,
@@ -299,7 +350,8 @@ pub fn get_version() -> *const c_char {
     sys::fmi2Version.as_ptr() as *const c_char
 }
 
-/// fmi2Instantiate: checks fmuType, builds the model from its resources, checks the GUID.
+/// fmi2Instantiate: checks fmuType (Co-Simulation, or Model Exchange if the model offers
+/// it), builds the model from its resources, checks the GUID.
 ///
 /// # Safety
 /// Pointer arguments must be null or valid per FMI 2.0.
@@ -351,12 +403,16 @@ unsafe fn instantiate_inner<M: Model>(
     if name.is_empty() {
         return fail("instanceName is NULL or empty".into());
     }
-    if fmu_type != sys::fmi2Type_fmi2CoSimulation {
-        return fail(format!(
-            "fmuType {fmu_type} is not supported: {} is a Co-Simulation FMU only",
-            M::IDENTITY.model_identifier
-        ));
-    }
+    let interface = match fmu_type {
+        sys::fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+        sys::fmi2Type_fmi2ModelExchange if M::INTERFACES.model_exchange => Interface::ModelExchange,
+        _ => {
+            return fail(format!(
+                "fmuType {fmu_type} is not supported: {} is a Co-Simulation FMU only",
+                M::IDENTITY.model_identifier
+            ))
+        }
+    };
     let Some(host_guid) = (unsafe { cstr_opt(guid) }) else {
         return fail("fmuGUID is NULL".into());
     };
@@ -372,6 +428,14 @@ unsafe fn instantiate_inner<M: Model>(
         Ok(m) => m,
         Err(e) => return fail(e.to_string()),
     };
+    if model.description().model_exchange.is_some() != M::INTERFACES.model_exchange {
+        return fail(format!(
+            "the model's description and its INTERFACES disagree on Model Exchange \
+             (description: {}, INTERFACES: {})",
+            model.description().model_exchange.is_some(),
+            M::INTERFACES.model_exchange
+        ));
+    }
     let my_guid = model.description().guid.clone();
     if my_guid != host_guid {
         return fail(format!(
@@ -382,6 +446,7 @@ unsafe fn instantiate_inner<M: Model>(
     let inst = Instance {
         tag: TAG,
         logger,
+        interface,
         state: State::Instantiated,
         vars: Arc::new(VariableTable::from_description(model.description())),
         pristine: model.clone(),
@@ -394,8 +459,9 @@ unsafe fn instantiate_inner<M: Model>(
         string_ptrs: Vec::new(),
     };
     inst.log_event(&format!(
-        "instantiated {} (resources: {})",
+        "instantiated {} as {} (resources: {})",
         M::IDENTITY.model_identifier,
+        interface.name(),
         res_dir
             .as_ref()
             .map(|p| p.display().to_string())
@@ -505,7 +571,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: sys::fmi2Component) -> sys::
     unsafe {
         guard::<M>(c, Func::ExitInitializationMode, |inst| {
             inst.model.exit_initialization()?;
-            inst.state = State::StepComplete;
+            inst.state = inst.interface.after_initialization();
             inst.log_event("initialization done, model built");
             OK
         })
@@ -817,6 +883,7 @@ pub unsafe fn set_fmu_state<M: Model>(
     unsafe {
         guard::<M>(c, Func::SetFMUstate, |inst| {
             let snap = snapshot_ref(inst, state)?;
+            check_snapshot_interface(inst, snap.header.state)?;
             let from = inst.state;
             inst.model.clone_from(&snap.model);
             inst.time = snap.header.time;
@@ -852,6 +919,19 @@ pub unsafe fn free_fmu_state<M: Model>(
             *state = std::ptr::null_mut();
             OK
         })
+    }
+}
+
+/// Refuses a snapshot whose lifecycle state is one of the other interface type (a
+/// Co-Simulation state restored into a Model Exchange instance, or back).
+fn check_snapshot_interface<M: Model>(inst: &Instance<M>, state: State) -> Res {
+    if state.belongs_to(inst.interface) {
+        Ok(())
+    } else {
+        Err(Failure::error(format!(
+            "the FMU state was taken in state {state}, which a {} instance cannot be in",
+            inst.interface.name()
+        )))
     }
 }
 
@@ -929,6 +1009,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             let data = slice(bytes as *const u8, size, "serializedState")?;
             let (header, payload) =
                 serial::decode(data, &inst.guid).map_err(|e| Failure::error(e.to_string()))?;
+            check_snapshot_interface(inst, header.state)?;
             // Restore into a copy: on any error the instance and its snapshots are as
             // they were.
             let mut model = inst.model.clone();
@@ -1027,6 +1108,323 @@ pub unsafe fn unsupported<M: Model>(
     unsafe {
         guard::<M>(c, func, |_| {
             Err(Failure::error(format!("not supported: {why}")))
+        })
+    }
+}
+
+/// Checks an ME array length against the model's number of continuous states.
+fn check_state_count<M: Model>(inst: &Instance<M>, n: usize, what: &str) -> Res {
+    let nx = inst.model.continuous_state_count();
+    if n == nx {
+        Ok(())
+    } else {
+        Err(Failure::error(format!(
+            "{what} has {n} elements, the model has {nx} continuous states"
+        )))
+    }
+}
+
+/// Fails naming the first non-finite element of `values` (`what[k]`).
+fn check_finite_out(values: &[f64], what: &str) -> Res {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(Failure::error(format!(
+            "{what}[{k}] = {} is beyond double range for the current states and inputs",
+            values[k]
+        ))),
+    }
+}
+
+/// fmi2SetTime (Model Exchange): `t` must be finite.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn set_time<M: Model>(c: sys::fmi2Component, t: f64) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetTime, |inst| {
+            if !t.is_finite() {
+                return Err(Failure::error(format!("time = {t} is not finite")));
+            }
+            inst.model.set_time(t)?;
+            inst.time = t;
+            OK
+        })
+    }
+}
+
+/// fmi2SetContinuousStates (Model Exchange): `nx` states, every one finite.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn set_continuous_states<M: Model>(
+    c: sys::fmi2Component,
+    x: *const f64,
+    nx: usize,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::SetContinuousStates, |inst| {
+            check_state_count(inst, nx, "x")?;
+            let x = slice(x, nx, "x")?;
+            if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+                return Err(Failure::error(format!("x[{k}] = {} is not finite", x[k])));
+            }
+            inst.model.set_continuous_states(x)?;
+            OK
+        })
+    }
+}
+
+/// The body of fmi2GetContinuousStates, fmi2GetDerivatives and
+/// fmi2GetNominalsOfContinuousStates: checks the length and the pointer, lets the model
+/// fill the array, refuses non-finite results.
+unsafe fn state_vector<M: Model>(
+    c: sys::fmi2Component,
+    func: Func,
+    out: *mut f64,
+    n: usize,
+    what: &'static str,
+    fill: impl FnOnce(&mut M, &mut [f64]) -> Result<(), ModelError>,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, func, |inst| {
+            check_state_count(inst, n, what)?;
+            let out = slice_mut(out, n, what)?;
+            fill(&mut inst.model, out)?;
+            check_finite_out(out, what)?;
+            OK
+        })
+    }
+}
+
+/// fmi2GetContinuousStates (Model Exchange).
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_continuous_states<M: Model>(
+    c: sys::fmi2Component,
+    x: *mut f64,
+    nx: usize,
+) -> sys::fmi2Status {
+    unsafe {
+        state_vector::<M>(c, Func::GetContinuousStates, x, nx, "x", |m, x| {
+            m.get_continuous_states(x)
+        })
+    }
+}
+
+/// fmi2GetDerivatives (Model Exchange).
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_derivatives<M: Model>(
+    c: sys::fmi2Component,
+    dx: *mut f64,
+    nx: usize,
+) -> sys::fmi2Status {
+    unsafe {
+        state_vector::<M>(c, Func::GetDerivatives, dx, nx, "derivatives", |m, dx| {
+            m.get_derivatives(dx)
+        })
+    }
+}
+
+/// fmi2GetNominalsOfContinuousStates (Model Exchange).
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_nominals_of_continuous_states<M: Model>(
+    c: sys::fmi2Component,
+    nominals: *mut f64,
+    nx: usize,
+) -> sys::fmi2Status {
+    unsafe {
+        state_vector::<M>(
+            c,
+            Func::GetNominalsOfContinuousStates,
+            nominals,
+            nx,
+            "x_nominal",
+            |m, v| m.get_nominals_of_continuous_states(v),
+        )
+    }
+}
+
+/// fmi2GetEventIndicators (Model Exchange): the FMU declares none
+/// (`numberOfEventIndicators="0"`), so only `ni = 0` is accepted.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_event_indicators<M: Model>(
+    c: sys::fmi2Component,
+    _indicators: *mut f64,
+    ni: usize,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetEventIndicators, |_| {
+            if ni != 0 {
+                return Err(Failure::error(format!(
+                    "ni = {ni}: the model has no event indicators (numberOfEventIndicators=0)"
+                )));
+            }
+            OK
+        })
+    }
+}
+
+/// fmi2EnterEventMode (Model Exchange).
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn enter_event_mode<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::EnterEventMode, |inst| {
+            inst.state = State::EventMode;
+            OK
+        })
+    }
+}
+
+/// fmi2NewDiscreteStates (Model Exchange): the model has no discrete states and no time
+/// events, so one iteration settles everything and nothing changed.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn new_discrete_states<M: Model>(
+    c: sys::fmi2Component,
+    info: *mut sys::fmi2EventInfo,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::NewDiscreteStates, |_| {
+            if info.is_null() {
+                return Err(Failure::error("NULL pointer argument `fmi2eventInfo`"));
+            }
+            *info = sys::fmi2EventInfo::default();
+            OK
+        })
+    }
+}
+
+/// fmi2EnterContinuousTimeMode (Model Exchange).
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn enter_continuous_time_mode<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::EnterContinuousTimeMode, |inst| {
+            inst.state = State::ContinuousTimeMode;
+            OK
+        })
+    }
+}
+
+/// fmi2CompletedIntegratorStep (Model Exchange): no step events, no termination request.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: sys::fmi2Component,
+    _no_set_prior: sys::fmi2Boolean,
+    enter_event_mode: *mut sys::fmi2Boolean,
+    terminate_simulation: *mut sys::fmi2Boolean,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::CompletedIntegratorStep, |_| {
+            if enter_event_mode.is_null() || terminate_simulation.is_null() {
+                return Err(Failure::error(
+                    "NULL pointer argument `enterEventMode` or `terminateSimulation`",
+                ));
+            }
+            *enter_event_mode = sys::fmi2False as sys::fmi2Boolean;
+            *terminate_simulation = sys::fmi2False as sys::fmi2Boolean;
+            OK
+        })
+    }
+}
+
+/// The directional derivative J·v of the block J = ∂unknowns/∂knowns the model gives,
+/// after checking that the model offers partial derivatives and that every vr is a
+/// declared Real and every seed finite: `out[i] = Σ_j J[i][j] · seed[j]`.
+pub fn directional_derivative<M: Model>(
+    model: &mut M,
+    vars: &VariableTable,
+    unknowns: &[u32],
+    knowns: &[u32],
+    seed: &[f64],
+    out: &mut [f64],
+) -> Result<(), Failure> {
+    let j = jacobian_block(model, vars, unknowns, knowns, seed)?;
+    let nk = knowns.len();
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = (0..nk).map(|k| j[i * nk + k] * seed[k]).sum();
+    }
+    check_finite_out(out, "dvUnknown")
+}
+
+/// The adjoint derivative vᵀ·J of the same block: `out[j] = Σ_i seed[i] · J[i][j]` (with
+/// `seed` one value per unknown).
+pub fn adjoint_derivative<M: Model>(
+    model: &mut M,
+    vars: &VariableTable,
+    unknowns: &[u32],
+    knowns: &[u32],
+    seed: &[f64],
+    out: &mut [f64],
+) -> Result<(), Failure> {
+    let j = jacobian_block(model, vars, unknowns, knowns, seed)?;
+    let nk = knowns.len();
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = (0..unknowns.len()).map(|i| seed[i] * j[i * nk + k]).sum();
+    }
+    check_finite_out(out, "sensitivity")
+}
+
+fn jacobian_block<M: Model>(
+    model: &mut M,
+    vars: &VariableTable,
+    unknowns: &[u32],
+    knowns: &[u32],
+    seed: &[f64],
+) -> Result<Vec<f64>, Failure> {
+    if !M::INTERFACES.directional_derivatives {
+        return Err(Failure::error(
+            "not supported: providesDirectionalDerivative=false",
+        ));
+    }
+    vars.check_get(DeclaredType::Real, unknowns)?;
+    vars.check_get(DeclaredType::Real, knowns)?;
+    if let Some(k) = seed.iter().position(|v| !v.is_finite()) {
+        return Err(Failure::error(format!(
+            "seed[{k}] = {} is not finite",
+            seed[k]
+        )));
+    }
+    let mut j = vec![0.0; unknowns.len() * knowns.len()];
+    model.jacobian(unknowns, knowns, &mut j)?;
+    Ok(j)
+}
+
+/// fmi2GetDirectionalDerivative: J·dvKnown for the unknowns (state derivatives and
+/// outputs) and knowns (states and inputs) given.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_directional_derivative<M: Model>(
+    c: sys::fmi2Component,
+    unknown: *const u32,
+    n_unknown: usize,
+    known: *const u32,
+    n_known: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
+) -> sys::fmi2Status {
+    unsafe {
+        guard::<M>(c, Func::GetDirectionalDerivative, |inst| {
+            let unknowns = slice(unknown, n_unknown, "vUnknown_ref")?;
+            let knowns = slice(known, n_known, "vKnown_ref")?;
+            let seed = slice(dv_known, n_known, "dvKnown")?;
+            let out = slice_mut(dv_unknown, n_unknown, "dvUnknown")?;
+            directional_derivative(&mut inst.model, &inst.vars, unknowns, knowns, seed, out)?;
+            OK
         })
     }
 }

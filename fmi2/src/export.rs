@@ -1,5 +1,8 @@
-//! The `export_fmu2!` macro: defines all 34 FMI 2.0 common and Co-Simulation C
-//! symbols (plus the packaging hook) for one [`crate::Model`] type. An FMU crate calls it
+//! The `export_fmu2!` macro: defines all 44 FMI 2.0 C symbols (common, Co-Simulation
+//! and Model Exchange) plus the packaging hook for one [`crate::Model`] type. The Model
+//! Exchange functions refuse every call on a Co-Simulation instance, and only a model
+//! that offers Model Exchange can be instantiated as one, so a Co-Simulation-only model
+//! behaves exactly as if they were absent. An FMU crate calls it
 //! once; it never writes `extern "C"` by hand. Each symbol is type-checked against the
 //! `fmi-sys` function-pointer type of the standard's header.
 
@@ -239,24 +242,101 @@ macro_rules! export_fmu2 {
             ) -> sys::fmi2Status {
                 unsafe { abi::deserialize_fmu_state::<M>(c, b, size, s) }
             }
-            /// `fmi2GetDirectionalDerivative`: unsupported: logs and returns fmi2Error.
+            /// `fmi2GetDirectionalDerivative`: exact partial derivatives if the model
+            /// offers them, else logs and returns fmi2Error.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: sys::fmi2Component,
-                _u: *const u32,
-                _nu: usize,
-                _k: *const u32,
-                _nk: usize,
-                _dk: *const f64,
-                _du: *mut f64,
+                u: *const u32,
+                nu: usize,
+                k: *const u32,
+                nk: usize,
+                dk: *const f64,
+                du: *mut f64,
+            ) -> sys::fmi2Status {
+                unsafe { abi::get_directional_derivative::<M>(c, u, nu, k, nk, dk, du) }
+            }
+            /// `fmi2SetTime` (Model Exchange): the integrator's time.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetTime(c: sys::fmi2Component, t: f64) -> sys::fmi2Status {
+                unsafe { abi::set_time::<M>(c, t) }
+            }
+            /// `fmi2SetContinuousStates` (Model Exchange): the state vector.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(
+                c: sys::fmi2Component,
+                x: *const f64,
+                nx: usize,
+            ) -> sys::fmi2Status {
+                unsafe { abi::set_continuous_states::<M>(c, x, nx) }
+            }
+            /// `fmi2EnterEventMode` (Model Exchange).
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: sys::fmi2Component) -> sys::fmi2Status {
+                unsafe { abi::enter_event_mode::<M>(c) }
+            }
+            /// `fmi2NewDiscreteStates` (Model Exchange): nothing to iterate.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(
+                c: sys::fmi2Component,
+                info: *mut sys::fmi2EventInfo,
+            ) -> sys::fmi2Status {
+                unsafe { abi::new_discrete_states::<M>(c, info) }
+            }
+            /// `fmi2EnterContinuousTimeMode` (Model Exchange).
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(
+                c: sys::fmi2Component,
+            ) -> sys::fmi2Status {
+                unsafe { abi::enter_continuous_time_mode::<M>(c) }
+            }
+            /// `fmi2CompletedIntegratorStep` (Model Exchange): no step events.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: sys::fmi2Component,
+                no_prior: sys::fmi2Boolean,
+                enter_event_mode: *mut sys::fmi2Boolean,
+                terminate: *mut sys::fmi2Boolean,
             ) -> sys::fmi2Status {
                 unsafe {
-                    abi::unsupported::<M>(
-                        c,
-                        Func::GetDirectionalDerivative,
-                        "providesDirectionalDerivative=false",
-                    )
+                    abi::completed_integrator_step::<M>(c, no_prior, enter_event_mode, terminate)
                 }
+            }
+            /// `fmi2GetDerivatives` (Model Exchange): dx/dt.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetDerivatives(
+                c: sys::fmi2Component,
+                dx: *mut f64,
+                nx: usize,
+            ) -> sys::fmi2Status {
+                unsafe { abi::get_derivatives::<M>(c, dx, nx) }
+            }
+            /// `fmi2GetEventIndicators` (Model Exchange): there are none.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(
+                c: sys::fmi2Component,
+                z: *mut f64,
+                ni: usize,
+            ) -> sys::fmi2Status {
+                unsafe { abi::get_event_indicators::<M>(c, z, ni) }
+            }
+            /// `fmi2GetContinuousStates` (Model Exchange): the state vector.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(
+                c: sys::fmi2Component,
+                x: *mut f64,
+                nx: usize,
+            ) -> sys::fmi2Status {
+                unsafe { abi::get_continuous_states::<M>(c, x, nx) }
+            }
+            /// `fmi2GetNominalsOfContinuousStates` (Model Exchange).
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+                c: sys::fmi2Component,
+                x: *mut f64,
+                nx: usize,
+            ) -> sys::fmi2Status {
+                unsafe { abi::get_nominals_of_continuous_states::<M>(c, x, nx) }
             }
             /// `fmi2SetRealInputDerivatives`: unsupported (inputs are held over a step): fmi2Error.
             #[no_mangle]
@@ -402,6 +482,17 @@ macro_rules! export_fmu2 {
             const _: sys::fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
             const _: sys::fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
             const _: sys::fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+            const _: sys::fmi2SetTimeTYPE = Some(fmi2SetTime);
+            const _: sys::fmi2SetContinuousStatesTYPE = Some(fmi2SetContinuousStates);
+            const _: sys::fmi2EnterEventModeTYPE = Some(fmi2EnterEventMode);
+            const _: sys::fmi2NewDiscreteStatesTYPE = Some(fmi2NewDiscreteStates);
+            const _: sys::fmi2EnterContinuousTimeModeTYPE = Some(fmi2EnterContinuousTimeMode);
+            const _: sys::fmi2CompletedIntegratorStepTYPE = Some(fmi2CompletedIntegratorStep);
+            const _: sys::fmi2GetDerivativesTYPE = Some(fmi2GetDerivatives);
+            const _: sys::fmi2GetEventIndicatorsTYPE = Some(fmi2GetEventIndicators);
+            const _: sys::fmi2GetContinuousStatesTYPE = Some(fmi2GetContinuousStates);
+            const _: sys::fmi2GetNominalsOfContinuousStatesTYPE =
+                Some(fmi2GetNominalsOfContinuousStates);
         }
         pub use __fmi2_export::*;
     };

@@ -122,10 +122,20 @@ impl FmuIdentity {
     /// capabilities of [`crate::abi`] and the log categories of [`crate::LOG_CATEGORIES`].
     /// The model adds its description, units and variables.
     pub fn description_builder(&self) -> modeldescription::ModelDescriptionBuilder {
+        self.description_builder_for(crate::Interfaces::CO_SIMULATION)
+    }
+
+    /// [`Self::description_builder`] for a model offering `interfaces`: a
+    /// `ModelExchange` element beside `CoSimulation` if it offers Model Exchange, and
+    /// `providesDirectionalDerivative="true"` in both if it offers partial derivatives.
+    pub fn description_builder_for(
+        &self,
+        interfaces: crate::Interfaces,
+    ) -> modeldescription::ModelDescriptionBuilder {
         let mut b =
             modeldescription::ModelDescriptionBuilder::new(self.model_name, self.model_identifier);
         package_metadata(&mut b);
-        crate::abi::declare_capabilities(b.co_simulation_mut());
+        crate::abi::declare_interfaces(&mut b, interfaces);
         for (name, desc) in crate::LOG_CATEGORIES {
             b.log_category(*name, *desc);
         }

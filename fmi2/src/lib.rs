@@ -1,4 +1,16 @@
-//! `fmi2`: the FMI 2.0 Co-Simulation C-ABI layer shared by the plant and controller FMUs.
+//! `fmi2`: the FMI 2.0 C-ABI layer (Co-Simulation, and Model Exchange for models that
+//! offer it) shared by the plant and controller FMUs, and the version-independent
+//! machinery the FMI 3.0 layer (`fmi3`) builds on.
+//!
+//! **Why `fmi3` depends on this crate instead of both depending on a third one.** The
+//! parts below the C ABI that do not depend on the standard's version live here once and
+//! `fmi3` reuses them: the [`Model`] trait, the state bits of [`state`] (the FMI 3.0
+//! states are a superset naming the same lifecycle), the checks of [`variables`], the
+//! FMU-state byte format of [`serial`], the log categories and escaping of [`logging`],
+//! [`identity`] (names and platform directories of both versions) and the
+//! `catch_unwind`/tag discipline of [`abi::guard`]. A separate core crate would move most
+//! of this crate into it and leave `fmi2` a shell, for no gain in separation: the FMI 2.0
+//! ABI and the shared core change together.
 //!
 //! Layers (top to bottom):
 //! - [`export_fmu2!`] defines the 34 `extern "C"` functions of FMI 2.0 (common +
@@ -32,5 +44,5 @@ pub mod variables;
 pub use fmi_sys::fmi2 as sys;
 pub use identity::FmuIdentity;
 pub use logging::LOG_CATEGORIES;
-pub use model::{FieldValue, Model, ModelError, StateField};
+pub use model::{FieldValue, Interfaces, Model, ModelError, StateField};
 pub use modeldescription::BaseType;

@@ -1,4 +1,14 @@
-//! The trait a model implements to become an FMI 2.0 Co-Simulation FMU.
+//! The one trait a model implements to become an FMU of every interface type and
+//! standard version this workspace exports: FMI 2.0 Co-Simulation ([`crate::export_fmu2!`]),
+//! FMI 2.0 Model Exchange (same library, when [`Model::INTERFACES`] says so) and FMI 3.0
+//! Co-Simulation / Model Exchange (the `fmi3` crate wraps the same trait). The physics is
+//! written once; each ABI layer maps its calls onto these methods.
+//!
+//! Model Exchange is an optional capability: the continuous-state methods
+//! ([`Model::continuous_state_count`], [`Model::get_continuous_states`],
+//! [`Model::set_continuous_states`], [`Model::get_derivatives`]) and the partial
+//! derivatives ([`Model::jacobian`]) default to "not offered", and [`Interfaces`] says
+//! what the model offers, so its description and the ABI agree.
 //!
 //! The `fmi2` layer owns everything FMI-generic (state machine, pointer checks, logging,
 //! time keeping, FMU-state snapshots and their byte format, panics) and checks every
@@ -106,17 +116,53 @@ impl<'a> StateField<'a> {
     }
 }
 
+/// The interface types and optional capabilities a model offers beyond Co-Simulation.
+/// The ABI layers refuse what is not offered (fmi2Instantiate of a Model Exchange
+/// instance, fmi2GetDirectionalDerivative), and [`crate::FmuIdentity::description_builder_for`]
+/// declares exactly this in modelDescription.xml.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Interfaces {
+    /// Model Exchange: the importer integrates [`Model::get_derivatives`].
+    pub model_exchange: bool,
+    /// `providesDirectionalDerivative`: [`Model::jacobian`] gives exact partial
+    /// derivatives of derivatives and outputs with respect to states and inputs.
+    pub directional_derivatives: bool,
+}
+
+impl Interfaces {
+    /// Co-Simulation only, no partial derivatives (the default).
+    pub const CO_SIMULATION: Interfaces = Interfaces {
+        model_exchange: false,
+        directional_derivatives: false,
+    };
+    /// Co-Simulation and Model Exchange, with exact partial derivatives.
+    pub const ALL: Interfaces = Interfaces {
+        model_exchange: true,
+        directional_derivatives: true,
+    };
+}
+
+fn not_offered(what: &str) -> ModelError {
+    ModelError::Other(format!("this model does not offer {what}"))
+}
+
 fn not_declared(ty: BaseType) -> ModelError {
     ModelError::Other(format!(
         "the model declares {ty} variables but does not implement their access"
     ))
 }
 
-/// A model behind the FMI 2.0 Co-Simulation interface. `Clone` is used for
-/// fmi2GetFMUstate snapshots and to remember the post-instantiate model for fmi2Reset.
+/// A model behind the FMI interfaces (see the module doc). `Clone` is used for FMU-state
+/// snapshots and to remember the post-instantiate model for fmi2Reset / fmi3Reset.
+/// Value references are those of the FMI 2.0 description (one per scalar); the FMI 3.0
+/// layer maps its array variables onto them.
 pub trait Model: Clone + Send + 'static {
     /// The FMU's fixed names (model identifier, cdylib crate, resource file).
     const IDENTITY: crate::FmuIdentity;
+
+    /// The interface types and capabilities offered beyond Co-Simulation (default:
+    /// none).
+    const INTERFACES: Interfaces = Interfaces::CO_SIMULATION;
 
     /// Creates the model at fmi2Instantiate from its unpacked `resources/` directory
     /// (None if the host gave no location).
@@ -194,6 +240,57 @@ pub trait Model: Clone + Send + 'static {
     /// the fields, deserializing overwrites them in a copy of the model, which is then
     /// handed to [`Model::state_restored`]. Lengths must not depend on the values.
     fn state_fields(&mut self) -> Vec<StateField<'_>>;
+
+    /// Model Exchange: the number of continuous states (0 when not offered).
+    fn continuous_state_count(&self) -> usize {
+        0
+    }
+
+    /// Model Exchange: the current time of the importer's integrator (fmi2SetTime).
+    fn set_time(&mut self, _t: f64) -> Result<(), ModelError> {
+        Ok(())
+    }
+
+    /// Model Exchange: writes the continuous states x into `x`
+    /// (`x.len() == continuous_state_count()`, checked by the layer).
+    fn get_continuous_states(&mut self, _x: &mut [f64]) -> Result<(), ModelError> {
+        Err(not_offered("Model Exchange (continuous states)"))
+    }
+
+    /// Model Exchange: sets the continuous states (length checked, every value finite).
+    /// On error the model must be unchanged.
+    fn set_continuous_states(&mut self, _x: &[f64]) -> Result<(), ModelError> {
+        Err(not_offered("Model Exchange (continuous states)"))
+    }
+
+    /// Model Exchange: the state derivatives dx/dt at the current time, states and
+    /// inputs (length checked; the layer refuses a non-finite value).
+    fn get_derivatives(&mut self, _dx: &mut [f64]) -> Result<(), ModelError> {
+        Err(not_offered("Model Exchange (state derivatives)"))
+    }
+
+    /// Model Exchange: the nominal values of the continuous states (default 1.0 each).
+    fn get_nominals_of_continuous_states(
+        &mut self,
+        nominals: &mut [f64],
+    ) -> Result<(), ModelError> {
+        nominals.fill(1.0);
+        Ok(())
+    }
+
+    /// The partial derivatives ∂unknowns/∂knowns at the current point as a row-major
+    /// block, `out[i * knowns.len() + j] = ∂ unknowns[i] / ∂ knowns[j]`. Unknowns are
+    /// Real value references of state derivatives and outputs, knowns of states and
+    /// inputs (every vr is a declared Real, checked by the layer). The layer forms
+    /// directional (J·v) and adjoint (vᵀ·J) derivatives from the block.
+    fn jacobian(
+        &mut self,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        Err(not_offered("directional derivatives"))
+    }
 
     /// Called on the copy whose [`Model::state_fields`] were just overwritten by a
     /// deserialized state: check cross-field rules and rebuild derived data. On error the

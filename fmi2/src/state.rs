@@ -1,9 +1,13 @@
-//! The FMI 2.0 Co-Simulation state machine (FMI 2.0 §4.2.4, Fig. 8).
+//! The FMI 2.0 state machines of Co-Simulation (FMI 2.0 §4.2.4, Fig. 8) and Model
+//! Exchange (§3.2.3, Fig. 6), as one set of states.
 //!
 //! Each state is one bit; each function carries the mask of the states it may be called
-//! in (the table of the FMI 2.0 standard, the same one Modelica's Reference-FMUs use).
-//! A call outside its mask is an illegal call sequence: fmi2Error, logged, and the
-//! instance keeps its state.
+//! in (the tables of the FMI 2.0 standard, the same ones Modelica's Reference-FMUs use)
+//! and the interface types it belongs to ([`Func::interfaces`]). The two machines share
+//! Instantiated, InitializationMode, Terminated, Error and Fatal; a Co-Simulation
+//! instance never enters EventMode or ContinuousTimeMode, a Model Exchange instance never
+//! enters the Step* states. A call outside its mask, or a function of the other interface
+//! type, is an illegal call sequence: fmi2Error, logged, and the instance keeps its state.
 
 use std::fmt;
 
@@ -29,7 +33,48 @@ pub enum State {
     Error = 1 << 7,
     /// A function returned fmi2Fatal: only fmi2FreeInstance is meaningful.
     Fatal = 1 << 8,
+    /// Model Exchange: event mode (after initialization, fmi2EnterEventMode).
+    EventMode = 1 << 9,
+    /// Model Exchange: continuous-time mode (the importer integrates the states).
+    ContinuousTimeMode = 1 << 10,
 }
+
+/// The FMI interface type of an instance (fmi2Type at fmi2Instantiate).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    /// Co-Simulation: the FMU steps itself (fmi2DoStep).
+    CoSimulation,
+    /// Model Exchange: the importer integrates the continuous states.
+    ModelExchange,
+}
+
+impl Interface {
+    /// The name used in log messages.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
+
+    /// The state an instance enters at fmi2ExitInitializationMode.
+    pub const fn after_initialization(self) -> State {
+        match self {
+            Interface::CoSimulation => State::StepComplete,
+            Interface::ModelExchange => State::EventMode,
+        }
+    }
+
+    const fn bit(self) -> u8 {
+        match self {
+            Interface::CoSimulation => CS,
+            Interface::ModelExchange => ME,
+        }
+    }
+}
+
+const CS: u8 = 1;
+const ME: u8 = 2;
 
 impl State {
     /// The state's bit.
@@ -49,6 +94,8 @@ impl State {
             State::Terminated,
             State::Error,
             State::Fatal,
+            State::EventMode,
+            State::ContinuousTimeMode,
         ]
         .into_iter()
         .find(|s| s.bit() == bit)
@@ -66,6 +113,20 @@ impl State {
             State::Terminated => "Terminated",
             State::Error => "Error",
             State::Fatal => "Fatal",
+            State::EventMode => "EventMode",
+            State::ContinuousTimeMode => "ContinuousTimeMode",
+        }
+    }
+
+    /// Whether an instance of interface type `i` can be in this state.
+    pub const fn belongs_to(self, i: Interface) -> bool {
+        match self {
+            State::StepComplete
+            | State::StepInProgress
+            | State::StepFailed
+            | State::StepCanceled => matches!(i, Interface::CoSimulation),
+            State::EventMode | State::ContinuousTimeMode => matches!(i, Interface::ModelExchange),
+            _ => true,
         }
     }
 }
@@ -85,6 +146,8 @@ const CANC: u32 = State::StepCanceled.bit();
 const TERM: u32 = State::Terminated.bit();
 const ERR: u32 = State::Error.bit();
 const FAT: u32 = State::Fatal.bit();
+const EVT: u32 = State::EventMode.bit();
+const CTM: u32 = State::ContinuousTimeMode.bit();
 
 /// Every FMI 2.0 function that takes an instance, with its allowed-state mask.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -151,6 +214,26 @@ pub enum Func {
     GetBooleanStatus,
     /// `fmi2GetStringStatus`: queries a String status value (e.g. pending-step text).
     GetStringStatus,
+    /// `fmi2SetTime` (Model Exchange): the time of the next evaluation.
+    SetTime,
+    /// `fmi2SetContinuousStates` (Model Exchange): the state vector x.
+    SetContinuousStates,
+    /// `fmi2EnterEventMode` (Model Exchange): from continuous-time to event mode.
+    EnterEventMode,
+    /// `fmi2NewDiscreteStates` (Model Exchange): one event iteration.
+    NewDiscreteStates,
+    /// `fmi2EnterContinuousTimeMode` (Model Exchange): from event to continuous-time mode.
+    EnterContinuousTimeMode,
+    /// `fmi2CompletedIntegratorStep` (Model Exchange): the integrator accepted a step.
+    CompletedIntegratorStep,
+    /// `fmi2GetDerivatives` (Model Exchange): the state derivatives dx/dt.
+    GetDerivatives,
+    /// `fmi2GetEventIndicators` (Model Exchange): the event indicators (none here).
+    GetEventIndicators,
+    /// `fmi2GetContinuousStates` (Model Exchange): the state vector x.
+    GetContinuousStates,
+    /// `fmi2GetNominalsOfContinuousStates` (Model Exchange): the states' nominal values.
+    GetNominalsOfContinuousStates,
 }
 
 impl Func {
@@ -188,30 +271,80 @@ impl Func {
             Func::GetIntegerStatus => "fmi2GetIntegerStatus",
             Func::GetBooleanStatus => "fmi2GetBooleanStatus",
             Func::GetStringStatus => "fmi2GetStringStatus",
+            Func::SetTime => "fmi2SetTime",
+            Func::SetContinuousStates => "fmi2SetContinuousStates",
+            Func::EnterEventMode => "fmi2EnterEventMode",
+            Func::NewDiscreteStates => "fmi2NewDiscreteStates",
+            Func::EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            Func::CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
+            Func::GetDerivatives => "fmi2GetDerivatives",
+            Func::GetEventIndicators => "fmi2GetEventIndicators",
+            Func::GetContinuousStates => "fmi2GetContinuousStates",
+            Func::GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
         }
     }
 
-    /// The states in which the function may be called (FMI 2.0 Co-Simulation table).
+    /// The interface types the function belongs to (a bit set of Co-Simulation and
+    /// Model Exchange); see [`Func::belongs_to`].
+    const fn interfaces(self) -> u8 {
+        match self {
+            Func::SetRealInputDerivatives
+            | Func::GetRealOutputDerivatives
+            | Func::DoStep
+            | Func::CancelStep
+            | Func::GetStatus
+            | Func::GetRealStatus
+            | Func::GetIntegerStatus
+            | Func::GetBooleanStatus
+            | Func::GetStringStatus => CS,
+            Func::SetTime
+            | Func::SetContinuousStates
+            | Func::EnterEventMode
+            | Func::NewDiscreteStates
+            | Func::EnterContinuousTimeMode
+            | Func::CompletedIntegratorStep
+            | Func::GetDerivatives
+            | Func::GetEventIndicators
+            | Func::GetContinuousStates
+            | Func::GetNominalsOfContinuousStates => ME,
+            _ => CS | ME,
+        }
+    }
+
+    /// Whether the function is part of interface type `i` (the common functions are
+    /// part of both).
+    pub const fn belongs_to(self, i: Interface) -> bool {
+        self.interfaces() & i.bit() != 0
+    }
+
+    /// The states in which the function may be called (the FMI 2.0 Co-Simulation and
+    /// Model Exchange tables; the ME states only ever occur in ME instances).
     pub const fn mask(self) -> u32 {
         match self {
-            Func::SetDebugLogging => INST | INIT | STEP | PROG | FAIL | CANC | TERM | ERR,
-            Func::FreeInstance | Func::Reset => INST | INIT | STEP | FAIL | CANC | TERM | ERR | FAT,
+            Func::SetDebugLogging => {
+                INST | INIT | EVT | CTM | STEP | PROG | FAIL | CANC | TERM | ERR
+            }
+            Func::FreeInstance | Func::Reset => {
+                INST | INIT | EVT | CTM | STEP | FAIL | CANC | TERM | ERR | FAT
+            }
             Func::SetupExperiment | Func::EnterInitializationMode => INST,
             Func::ExitInitializationMode => INIT,
-            Func::Terminate => STEP | FAIL,
+            Func::Terminate => EVT | CTM | STEP | FAIL,
             Func::GetReal | Func::GetInteger | Func::GetBoolean | Func::GetString => {
-                INIT | STEP | FAIL | CANC | TERM | ERR
+                INIT | EVT | CTM | STEP | FAIL | CANC | TERM | ERR
             }
             Func::SetReal | Func::SetInteger | Func::SetBoolean | Func::SetString => {
-                INST | INIT | STEP
+                INST | INIT | EVT | CTM | STEP
             }
             Func::GetFMUstate
             | Func::SetFMUstate
             | Func::FreeFMUstate
             | Func::SerializedFMUstateSize
             | Func::SerializeFMUstate
-            | Func::DeSerializeFMUstate => INST | INIT | STEP | FAIL | CANC | TERM | ERR,
-            Func::GetDirectionalDerivative => INIT | STEP | FAIL | CANC | TERM | ERR,
+            | Func::DeSerializeFMUstate => {
+                INST | INIT | EVT | CTM | STEP | FAIL | CANC | TERM | ERR
+            }
+            Func::GetDirectionalDerivative => INIT | EVT | CTM | STEP | FAIL | CANC | TERM | ERR,
             Func::SetRealInputDerivatives => INST | INIT | STEP,
             Func::GetRealOutputDerivatives => STEP | FAIL | CANC | TERM | ERR,
             Func::DoStep => STEP,
@@ -221,6 +354,15 @@ impl Func {
             | Func::GetIntegerStatus
             | Func::GetBooleanStatus
             | Func::GetStringStatus => STEP | PROG | FAIL | TERM,
+            Func::SetTime => EVT | CTM,
+            Func::SetContinuousStates => CTM,
+            Func::EnterEventMode => EVT | CTM,
+            Func::NewDiscreteStates | Func::EnterContinuousTimeMode => EVT,
+            Func::CompletedIntegratorStep => CTM,
+            Func::GetDerivatives | Func::GetEventIndicators | Func::GetContinuousStates => {
+                INIT | EVT | CTM | TERM | ERR
+            }
+            Func::GetNominalsOfContinuousStates => INST | EVT | CTM | TERM | ERR,
         }
     }
 
@@ -250,5 +392,25 @@ mod tests {
         assert!(Func::ExitInitializationMode.allowed_in(State::InitializationMode));
         assert_eq!(State::from_bit(State::Error.bit()), Some(State::Error));
         assert_eq!(State::from_bit(3), None);
+    }
+
+    #[test]
+    fn model_exchange_masks_follow_the_standard() {
+        assert!(Func::SetContinuousStates.allowed_in(State::ContinuousTimeMode));
+        assert!(!Func::SetContinuousStates.allowed_in(State::EventMode));
+        assert!(Func::NewDiscreteStates.allowed_in(State::EventMode));
+        assert!(!Func::CompletedIntegratorStep.allowed_in(State::EventMode));
+        assert!(Func::Terminate.allowed_in(State::ContinuousTimeMode));
+        assert!(Func::GetFMUstate.allowed_in(State::EventMode));
+        assert!(Func::DoStep.belongs_to(Interface::CoSimulation));
+        assert!(!Func::DoStep.belongs_to(Interface::ModelExchange));
+        assert!(!Func::GetDerivatives.belongs_to(Interface::CoSimulation));
+        assert!(Func::GetReal.belongs_to(Interface::ModelExchange));
+        assert!(!State::StepComplete.belongs_to(Interface::ModelExchange));
+        assert!(State::Terminated.belongs_to(Interface::ModelExchange));
+        assert_eq!(
+            Interface::ModelExchange.after_initialization(),
+            State::EventMode
+        );
     }
 }

@@ -111,7 +111,7 @@ pub fn resource_dir_from_uri_in(uri: &str, style: PathStyle) -> Result<String, R
                 (None, path)
             } else if windows && is_drive(host) {
                 // `file://C:/dir`: the drive letter where the host belongs.
-                (None, &after[..])
+                (None, after)
             } else if windows {
                 (Some(host), path)
             } else {
@@ -290,10 +290,7 @@ mod tests {
             win("file://server/share/fmu%20x/resources/").unwrap(),
             "//server/share/fmu x/resources"
         );
-        assert_eq!(
-            win("\\\\server\\share\\res").unwrap(),
-            "//server/share/res"
-        );
+        assert_eq!(win("\\\\server\\share\\res").unwrap(), "//server/share/res");
         assert!(matches!(
             win("file://server/"),
             Err(ResourceUriError::NotAbsolute { .. })
@@ -302,7 +299,12 @@ mod tests {
 
     #[test]
     fn windows_rejects_what_is_not_absolute() {
-        for uri in ["file:///tmp/res", "file:relative/x", "file:///C:relative", "/tmp/x"] {
+        for uri in [
+            "file:///tmp/res",
+            "file:relative/x",
+            "file:///C:relative",
+            "/tmp/x",
+        ] {
             assert!(
                 matches!(win(uri), Err(ResourceUriError::NotAbsolute { .. })),
                 "{uri}: {:?}",

@@ -114,6 +114,22 @@ impl ModelDescriptionBuilder {
             .get_or_insert_with(CoSimulation::default)
     }
 
+    /// The Model Exchange capabilities, created (with this FMU's model identifier and
+    /// every flag absent) on first use: a description with this element offers Model
+    /// Exchange beside Co-Simulation.
+    pub fn model_exchange_mut(&mut self) -> &mut ModelExchange {
+        let id = self
+            .md
+            .co_simulation
+            .as_ref()
+            .map(|c| c.model_identifier.clone())
+            .unwrap_or_default();
+        self.md.model_exchange.get_or_insert_with(|| ModelExchange {
+            model_identifier: id,
+            ..ModelExchange::default()
+        })
+    }
+
     /// Adds a `UnitDefinitions/Unit`.
     pub fn unit(&mut self, unit: Unit) -> &mut Self {
         self.md.unit_definitions.push(unit);
@@ -172,6 +188,11 @@ impl ModelDescriptionBuilder {
                 self.add_variable(v)
             })
             .collect()
+    }
+
+    /// The 1-based `ModelVariables` index the next added variable gets.
+    pub fn next_index(&self) -> usize {
+        self.md.model_variables.len() + 1
     }
 
     /// The smallest value reference above all used so far for `base_type` (0 if none).

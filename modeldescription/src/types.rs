@@ -104,7 +104,7 @@ impl CoSimulation {
 
 /// Capabilities of the Model Exchange interface (`ModelExchange` element, FMI 2.0 §3.3.1).
 ///
-/// Supported so that third-party descriptions read back; our FMUs are Co-Simulation only.
+/// The plant FMU offers it beside Co-Simulation; the controller is Co-Simulation only.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ModelExchange {
     /// `modelIdentifier`.
@@ -653,6 +653,13 @@ impl ScalarVariable {
     /// Sets the Real `nominal`; panics if the variable is not Real.
     pub fn nominal(mut self, value: f64) -> Self {
         self.real_mut("nominal").nominal = Some(value);
+        self
+    }
+
+    /// Sets the Real `derivative`: this variable is the derivative of the state at 1-based
+    /// `ModelVariables` index `state`; panics if the variable is not Real.
+    pub fn derivative_of(mut self, state: usize) -> Self {
+        self.real_mut("derivative").derivative = Some(state);
         self
     }
 
