@@ -13,6 +13,8 @@
 //! | 0..np | beam parameters `E`, `rho`, `E_p`, `d31`, `rho_p`, `xi33`, `L`, `b`, `h`, `b_S`, `h_S`, `b_A`, `h_A`, `alpha`, `beta` (Rayleigh) or `zeta` (modal) | parameter / fixed |
 //! | then | `u[1..n_a]`, `p_wind`, `d[1..2n]`, `a_base` | input / continuous |
 //! | then | `w[1..n]`, `psi[1..n]`, `v_sensor[1..n_s]`, `base_shear`, `base_moment` | output / continuous |
+//! | then | `x[1..4n]`: the continuous states x = [q; q̇] | local / continuous, initial exact, start 0 |
+//! | then | `der(x[1..4n])`: their derivatives ẋ = A x + B u (`derivative=` the state) | local / continuous |
 //!
 //! Changing `L` scales the patch positions with it (the layout is fixed in element
 //! terms). Parameters are settable until fmi2ExitInitializationMode, where the beam is
@@ -31,12 +33,20 @@
 //! state kept. Outputs are y = C x + D u, computed lazily when read (D ≠ 0 only in the
 //! support-reaction rows); one beyond double range is an fmi2Error of fmi2GetReal.
 //!
+//! # Model Exchange and partial derivatives
+//! The same archive offers Model Exchange: the importer integrates ẋ = A x + B u itself
+//! ([`Model::get_derivatives`], no event indicators), and both interfaces give the
+//! exact Jacobian blocks of the LTI model ([`Model::jacobian`]): ∂ẋ/∂x = A,
+//! ∂ẋ/∂u = B, ∂y/∂x = C, ∂y/∂u = D, entries of the built matrices themselves. The
+//! `ModelStructure` dependencies are the nonzero patterns of the same four matrices.
+//! Setting `x[k]` before initialization ends sets the initial state of either interface.
+//!
 //! # FMU state
 //! The parameters, the inputs and the state x, as three [`fmi2::StateField`]s.
 
 use crate::beam::Beam;
 use crate::config::{limits, BeamConfig, DampingModel, Plausible, Zeta};
-use fmi2::{BaseType, Model, ModelError, StateField};
+use fmi2::{BaseType, Interfaces, Model, ModelError, StateField};
 use lti::discretize::ZohStepper;
 use modeldescription::{DefaultExperiment, ModelDescription, ScalarVariable, StructureList, Unit};
 use nalgebra::{DMatrix, DVector};
@@ -246,21 +256,42 @@ impl PlantLayout {
         (self.params.len() + self.n_inputs()) as u32
     }
 
+    /// Number of continuous states: x = [q; q̇], 4n.
+    pub fn n_states(&self) -> usize {
+        4 * self.n
+    }
+
+    /// First state vr (`x[1]`); the derivatives follow the states.
+    pub fn state_vr0(&self) -> u32 {
+        self.output_vr0() + self.n_outputs() as u32
+    }
+
+    /// First state-derivative vr (`der(x[1])`).
+    pub fn derivative_vr0(&self) -> u32 {
+        self.state_vr0() + self.n_states() as u32
+    }
+
     /// Total number of Real variables.
     pub fn n_vars(&self) -> usize {
-        self.params.len() + self.n_inputs() + self.n_outputs()
+        self.params.len() + self.n_inputs() + self.n_outputs() + 2 * self.n_states()
     }
 
     /// What `vr` is.
     pub fn classify(&self, vr: u32) -> Option<Slot> {
         let v = vr as usize;
         let np = self.params.len();
+        let x0 = self.state_vr0() as usize;
+        let dx0 = self.derivative_vr0() as usize;
         if v < np {
             Some(Slot::Param(v))
         } else if v < np + self.n_inputs() {
             Some(Slot::Input(v - np))
-        } else if v < self.n_vars() {
+        } else if v < x0 {
             Some(Slot::Output(v - np - self.n_inputs()))
+        } else if v < dx0 {
+            Some(Slot::State(v - x0))
+        } else if v < self.n_vars() {
+            Some(Slot::Derivative(v - dx0))
         } else {
             None
         }
@@ -278,6 +309,8 @@ impl PlantLayout {
         v.extend((1..=self.ns).map(|i| format!("v_sensor[{i}]")));
         v.push("base_shear".into());
         v.push("base_moment".into());
+        v.extend((1..=self.n_states()).map(|i| format!("x[{i}]")));
+        v.extend((1..=self.n_states()).map(|i| format!("der(x[{i}])")));
         v
     }
 }
@@ -291,17 +324,56 @@ pub enum Slot {
     Input(usize),
     /// Output index (into the plant output vector).
     Output(usize),
+    /// State index (into x).
+    State(usize),
+    /// State-derivative index (into ẋ).
+    Derivative(usize),
+}
+
+/// The continuous-time plant ẋ = A x + B u, y = C x + D u, shared by the model and its
+/// description (whose dependencies are the matrices' nonzero patterns).
+#[derive(Debug, Clone, Copy)]
+pub struct PlantMatrices<'a> {
+    /// A, 4n × 4n.
+    pub a: &'a DMatrix<f64>,
+    /// B, 4n × inputs.
+    pub b: &'a DMatrix<f64>,
+    /// C, outputs × 4n.
+    pub c: &'a DMatrix<f64>,
+    /// D, outputs × inputs.
+    pub d: &'a DMatrix<f64>,
+}
+
+/// The unit and the description of state `k` (0-based) of x = [q; q̇], q = [w₁, ψ₁, …],
+/// and the unit of its derivative.
+fn state_meaning(k: usize, n2: usize) -> (&'static str, &'static str, String) {
+    let dof = k % n2;
+    let node = dof / 2 + 1;
+    let rate = k >= n2;
+    let what = match (dof.is_multiple_of(2), rate) {
+        (true, false) => format!("State: deflection w of node {node}"),
+        (false, false) => format!("State: rotation psi of node {node}"),
+        (true, true) => format!("State: deflection rate dw/dt of node {node}"),
+        (false, true) => format!("State: rotation rate dpsi/dt of node {node}"),
+    };
+    let (u, du) = match (dof.is_multiple_of(2), rate) {
+        (true, false) => ("m", "m/s"),
+        (false, false) => ("rad", "rad/s"),
+        (true, true) => ("m/s", "m/s2"),
+        (false, true) => ("rad/s", "rad/s2"),
+    };
+    (u, du, what)
 }
 
 /// Builds modelDescription.xml's content from the layout and the (resource) config whose
-/// values are the parameter start values; `d` is the plant's feedthrough matrix, whose
-/// nonzero pattern gives the output dependencies.
+/// values are the parameter start values; the nonzero patterns of the plant's matrices
+/// give the dependencies of the outputs (C, D) and of the state derivatives (A, B).
 pub fn model_description(
     layout: &PlantLayout,
     config: &BeamConfig,
-    d: &DMatrix<f64>,
+    m: PlantMatrices<'_>,
 ) -> Result<modeldescription::ModelDescription, ModelError> {
-    let mut b = IDENTITY.description_builder();
+    let mut b = IDENTITY.description_builder_for(<PlantFmu as Model>::INTERFACES);
     b.description(
         "Piezo-laminated smart cantilever beam (Euler-Bernoulli FE, piezo sensors/actuators), \
          exact zero-order-hold stepping",
@@ -320,6 +392,9 @@ pub fn model_description(
         Unit::kg_m_s_a_rad("1/s", 0, 0, -1, 0, 0),
         Unit::kg_m_s_a_rad("s", 0, 0, 1, 0, 0),
         Unit::kg_m_s_a_rad("1", 0, 0, 0, 0, 0),
+        Unit::kg_m_s_a_rad("m/s", 0, 1, -1, 0, 0),
+        Unit::kg_m_s_a_rad("rad/s", 0, 0, -1, 0, 1),
+        Unit::kg_m_s_a_rad("rad/s2", 0, 0, -2, 0, 1),
     ] {
         b.unit(u);
     }
@@ -371,6 +446,20 @@ pub fn model_description(
         );
         vr += 1;
     }
+    let nx = layout.n_states();
+    let state_idx0 = b.next_index() + layout.n_outputs();
+    let state_idx: Vec<usize> = (state_idx0..state_idx0 + nx).collect();
+    let deps_of = |row: usize, xm: &DMatrix<f64>, um: &DMatrix<f64>| -> Vec<usize> {
+        let states = (0..nx)
+            .filter(|&j| xm[(row, j)] != 0.0)
+            .map(|j| state_idx[j]);
+        let inputs = (0..layout.n_inputs())
+            .filter(|&j| um[(row, j)] != 0.0)
+            .map(|j| input_idx[j]);
+        let mut v: Vec<usize> = inputs.chain(states).collect();
+        v.sort_unstable();
+        v
+    };
     for k in 0..layout.n_outputs() {
         let (u, desc) = if k < layout.n {
             ("m", "Nodal deflection (relative to the support)")
@@ -389,11 +478,31 @@ pub fn model_description(
                 .output()
                 .unit(u),
         );
-        let deps: Vec<usize> = (0..layout.n_inputs())
-            .filter(|&j| d[(k, j)] != 0.0)
-            .map(|j| input_idx[j])
-            .collect();
-        b.dependencies(StructureList::Outputs, idx, deps, None);
+        b.dependencies(StructureList::Outputs, idx, deps_of(k, m.c, m.d), None);
+        vr += 1;
+    }
+    let n2 = 2 * layout.n;
+    for (k, &state) in state_idx.iter().enumerate() {
+        let (u, _, desc) = state_meaning(k, n2);
+        let idx = b.add_variable(
+            ScalarVariable::real(names[vr as usize].clone(), vr)
+                .description(desc)
+                .initial(modeldescription::Initial::Exact)
+                .start(0.0)
+                .unit(u),
+        );
+        debug_assert_eq!(idx, state);
+        vr += 1;
+    }
+    for (k, &state) in state_idx.iter().enumerate() {
+        let (_, du, desc) = state_meaning(k, n2);
+        let idx = b.add_variable(
+            ScalarVariable::real(names[vr as usize].clone(), vr)
+                .description(format!("Derivative of x[{}] ({})", k + 1, &desc[7..]))
+                .unit(du)
+                .derivative_of(state),
+        );
+        b.dependencies(StructureList::Derivatives, idx, deps_of(k, m.a, m.b), None);
         vr += 1;
     }
     debug_assert_eq!(vr as usize, layout.n_vars());
@@ -406,10 +515,23 @@ pub fn model_description(
 struct Built {
     /// Parameter values it was built with (bit-compared to decide on a rebuild).
     params: Vec<f64>,
+    a: Arc<DMatrix<f64>>,
+    b: Arc<DMatrix<f64>>,
     c: Arc<DMatrix<f64>>,
     d: Arc<DMatrix<f64>>,
     /// x⁺ = A_d x + B_d u with the per-step-size cache (cheap to clone: shared).
     stepper: ZohStepper,
+}
+
+impl Built {
+    fn matrices(&self) -> PlantMatrices<'_> {
+        PlantMatrices {
+            a: &self.a,
+            b: &self.b,
+            c: &self.c,
+            d: &self.d,
+        }
+    }
 }
 
 /// The plant FMU model (implements [`fmi2::Model`]).
@@ -459,10 +581,12 @@ fn build(config: &BeamConfig, params: Vec<f64>) -> Result<Built, ModelError> {
             "beam model: non-finite output matrices C, D".into(),
         ));
     }
-    let stepper = ZohStepper::new(ss.a, ss.b, ZOH_CACHE_SIZE)
+    let stepper = ZohStepper::new(ss.a.clone(), ss.b.clone(), ZOH_CACHE_SIZE)
         .map_err(|e| ModelError::Other(format!("beam model: {e}")))?;
     Ok(Built {
         params,
+        a: Arc::new(ss.a),
+        b: Arc::new(ss.b),
         c: Arc::new(ss.c),
         d: Arc::new(ss.d),
         stepper,
@@ -476,7 +600,7 @@ impl PlantFmu {
         let layout = PlantLayout::of(&config);
         let params: Vec<f64> = layout.params.iter().map(|p| p.get(&config)).collect();
         let built = build(&config, params.clone())?;
-        let md = model_description(&layout, &config, &built.d)?;
+        let md = model_description(&layout, &config, built.matrices())?;
         Ok(PlantFmu {
             md: Arc::new(md),
             x: DVector::zeros(built.stepper.nstates()),
@@ -527,6 +651,22 @@ impl PlantFmu {
         &self.x
     }
 
+    /// The matrices A, B, C, D of the plant built for the current parameters (rebuilt
+    /// first if they changed).
+    pub fn matrices(&mut self) -> Result<PlantMatrices<'_>, ModelError> {
+        self.ensure_built()?;
+        Ok(self.built.matrices())
+    }
+
+    /// ẋ = A x + B u for the current state and inputs.
+    fn derivatives(&mut self) -> Result<DVector<f64>, ModelError> {
+        self.ensure_built()?;
+        let mut dx = DVector::zeros(self.x.len());
+        dx.gemv(1.0, &self.built.a, &self.x, 0.0);
+        dx.gemv(1.0, &self.built.b, &self.u, 1.0);
+        Ok(dx)
+    }
+
     fn outputs(&mut self) -> Result<&DVector<f64>, ModelError> {
         if !self.y_valid {
             self.ensure_built()?;
@@ -547,6 +687,7 @@ fn undeclared(vr: u32) -> ModelError {
 
 impl Model for PlantFmu {
     const IDENTITY: fmi2::FmuIdentity = IDENTITY;
+    const INTERFACES: Interfaces = Interfaces::ALL;
 
     fn instantiate(resources: Option<&Path>) -> Result<Self, ModelError> {
         PlantFmu::from_config(read_config(resources)?)
@@ -561,30 +702,43 @@ impl Model for PlantFmu {
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
-        if vrs
-            .iter()
-            .any(|&vr| matches!(self.layout.classify(vr), Some(Slot::Output(_))))
-        {
+        let layout = &self.layout;
+        let wants = |f: fn(&Slot) -> bool| {
+            vrs.iter()
+                .any(|&vr| layout.classify(vr).as_ref().is_some_and(f))
+        };
+        let (outputs, derivatives) = (
+            wants(|s| matches!(s, Slot::Output(_))),
+            wants(|s| matches!(s, Slot::Derivative(_))),
+        );
+        if outputs {
             self.outputs()?;
         }
+        let dx = if derivatives {
+            Some(self.derivatives()?)
+        } else {
+            None
+        };
         for (v, &vr) in values.iter_mut().zip(vrs) {
-            *v = match self.layout.classify(vr) {
-                Some(Slot::Param(k)) => self.params[k],
-                Some(Slot::Input(k)) => self.u[k],
-                Some(Slot::Output(k)) => self.y[k],
-                None => return Err(undeclared(vr)),
+            *v = match (self.layout.classify(vr), &dx) {
+                (Some(Slot::Param(k)), _) => self.params[k],
+                (Some(Slot::Input(k)), _) => self.u[k],
+                (Some(Slot::Output(k)), _) => self.y[k],
+                (Some(Slot::State(k)), _) => self.x[k],
+                (Some(Slot::Derivative(k)), Some(dx)) => dx[k],
+                _ => return Err(undeclared(vr)),
             };
         }
         Ok(())
     }
 
-    /// The layer has checked every vr (a parameter before initialization ends, or an
-    /// input) and every value (finite, within the parameter's range).
+    /// The layer has checked every vr (a parameter or a state before initialization
+    /// ends, or an input) and every value (finite, within the parameter's range).
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ModelError> {
         if let Some(&vr) = vrs.iter().find(|&&vr| {
             !matches!(
                 self.layout.classify(vr),
-                Some(Slot::Param(_) | Slot::Input(_))
+                Some(Slot::Param(_) | Slot::Input(_) | Slot::State(_))
             )
         }) {
             return Err(undeclared(vr));
@@ -593,6 +747,7 @@ impl Model for PlantFmu {
             match self.layout.classify(vr) {
                 Some(Slot::Param(k)) => self.params[k] = v,
                 Some(Slot::Input(k)) => self.u[k] = v,
+                Some(Slot::State(k)) => self.x[k] = v,
                 _ => {}
             }
         }
@@ -607,6 +762,65 @@ impl Model for PlantFmu {
             .step(&mut self.x, &self.u, h)
             .map_err(|e| ModelError::Other(e.to_string()))?;
         self.y_valid = false;
+        Ok(())
+    }
+
+    fn continuous_state_count(&self) -> usize {
+        self.x.len()
+    }
+
+    fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), ModelError> {
+        x.copy_from_slice(self.x.as_slice());
+        Ok(())
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), ModelError> {
+        self.x.as_mut_slice().copy_from_slice(x);
+        self.y_valid = false;
+        Ok(())
+    }
+
+    fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), ModelError> {
+        dx.copy_from_slice(self.derivatives()?.as_slice());
+        Ok(())
+    }
+
+    /// ∂ẋ/∂x = A, ∂ẋ/∂u = B, ∂y/∂x = C, ∂y/∂u = D, entry by entry.
+    fn jacobian(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        out: &mut [f64],
+    ) -> Result<(), ModelError> {
+        self.ensure_built()?;
+        let m = self.built.matrices();
+        let names = self.layout.names();
+        let nk = knowns.len();
+        for (i, &uv) in unknowns.iter().enumerate() {
+            for (j, &kv) in knowns.iter().enumerate() {
+                let (u, k) = (self.layout.classify(uv), self.layout.classify(kv));
+                out[i * nk + j] = match (u, k) {
+                    (Some(Slot::Derivative(r)), Some(Slot::State(c))) => m.a[(r, c)],
+                    (Some(Slot::Derivative(r)), Some(Slot::Input(c))) => m.b[(r, c)],
+                    (Some(Slot::Output(r)), Some(Slot::State(c))) => m.c[(r, c)],
+                    (Some(Slot::Output(r)), Some(Slot::Input(c))) => m.d[(r, c)],
+                    _ => {
+                        let name = |vr: u32| {
+                            names
+                                .get(vr as usize)
+                                .cloned()
+                                .unwrap_or_else(|| format!("vr {vr}"))
+                        };
+                        return Err(ModelError::Other(format!(
+                            "d {} / d {} is not offered: the unknowns are state derivatives \
+                             and outputs, the knowns states and inputs",
+                            name(uv),
+                            name(kv)
+                        )));
+                    }
+                };
+            }
+        }
         Ok(())
     }
 
