@@ -20,20 +20,7 @@ impl ModelDescription {
         let mut canonical = self.clone();
         canonical.guid.clear();
         canonical.generation_date_and_time = None;
-        let digest = Sha256::digest(canonical.to_xml_bytes());
-        let mut b = [0u8; 16];
-        b.copy_from_slice(&digest[..16]);
-        b[6] = (b[6] & 0x0f) | 0x80; // version 8
-        b[8] = (b[8] & 0x3f) | 0x80; // RFC 4122/9562 variant
-        let h: String = b.iter().map(|x| format!("{x:02x}")).collect();
-        format!(
-            "{{{}-{}-{}-{}-{}}}",
-            &h[0..8],
-            &h[8..12],
-            &h[12..16],
-            &h[16..20],
-            &h[20..32]
-        )
+        format_digest(&canonical.to_xml_bytes())
     }
 
     /// Sets `guid` to [`Self::compute_guid`].
@@ -54,4 +41,24 @@ impl ModelDescription {
             })
         }
     }
+}
+
+/// The SHA-256 of `bytes`, truncated to 128 bits and formatted as an RFC 9562 version-8
+/// UUID in braces: the GUID of FMI 2.0 and the instantiation token of FMI 3.0.
+pub(crate) fn format_digest(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    let mut b = [0u8; 16];
+
+    b.copy_from_slice(&digest[..16]);
+    b[6] = (b[6] & 0x0f) | 0x80; // version 8
+    b[8] = (b[8] & 0x3f) | 0x80; // RFC 4122/9562 variant
+    let h: String = b.iter().map(|x| format!("{x:02x}")).collect();
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &h[0..8],
+        &h[8..12],
+        &h[12..16],
+        &h[16..20],
+        &h[20..32]
+    )
 }

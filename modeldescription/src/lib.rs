@@ -1,4 +1,4 @@
-//! `modeldescription`: FMI 2.0 `modelDescription.xml` as Rust types, with a validating
+//! `modeldescription`: FMI 2.0 and 3.0 `modelDescription.xml` as Rust types, with a validating
 //! builder, a deterministic writer, a reader and a content-derived GUID.
 //!
 //! * [`types`] — the element tree ([`ModelDescription`], [`ScalarVariable`], …);
@@ -9,7 +9,10 @@
 //!   §2.2.8 ModelStructure rules, reported as [`MdError`];
 //! * [`guid`] — SHA-256 of the canonical content, formatted `{8-4-4-4-12}`;
 //! * [`write`] / [`read`] — quick-xml writer (schema element order, round-trippable reals)
-//!   and reader ([`ReadError`] names element and attribute).
+//!   and reader ([`ReadError`] names element and attribute);
+//! * [`fmi3`] — the FMI 3.0 schema: element tree, writer, reader, the 3.0 rules, the
+//!   instantiation token, and [`fmi3::from_fmi2`], the 3.0 form (with arrays) of a 2.0
+//!   description.
 //!
 //! The FMU crates build their description from the same value-reference table that drives
 //! their `fmi2Get*/fmi2Set*`, embed the GUID in the binary, and check it at
@@ -17,6 +20,7 @@
 
 pub mod builder;
 pub mod error;
+pub mod fmi3;
 pub mod guid;
 pub mod read;
 pub mod types;

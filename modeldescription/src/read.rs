@@ -19,14 +19,14 @@ use crate::error::ReadError;
 use crate::types::*;
 
 /// One parsed element.
-struct Node {
-    name: String,
-    attrs: Vec<(String, String)>,
-    children: Vec<Node>,
-    position: u64,
+pub(crate) struct Node {
+    pub(crate) name: String,
+    pub(crate) attrs: Vec<(String, String)>,
+    pub(crate) children: Vec<Node>,
+    pub(crate) position: u64,
 }
 
-fn parse_tree(xml: &str) -> Result<Node, ReadError> {
+pub(crate) fn parse_tree(xml: &str) -> Result<Node, ReadError> {
     let mut reader = Reader::from_str(xml);
     reader.config_mut().trim_text(true);
     let mut stack: Vec<Node> = Vec::new();
@@ -149,13 +149,13 @@ fn parse_tree(xml: &str) -> Result<Node, ReadError> {
 
 /// Attribute access for one element: each attribute is taken at most once, and
 /// [`Attrs::finish`] reports any the element does not define.
-struct Attrs<'a> {
-    element: String,
+pub(crate) struct Attrs<'a> {
+    pub(crate) element: String,
     items: Vec<(&'a str, &'a str, bool)>,
 }
 
 impl<'a> Attrs<'a> {
-    fn new(node: &'a Node, element: String) -> Result<Self, ReadError> {
+    pub(crate) fn new(node: &'a Node, element: String) -> Result<Self, ReadError> {
         let mut items: Vec<(&str, &str, bool)> = Vec::new();
         for (k, v) in &node.attrs {
             if items.iter().any(|(k2, _, _)| k2 == k) {
@@ -169,13 +169,13 @@ impl<'a> Attrs<'a> {
         Ok(Self { element, items })
     }
 
-    fn raw(&mut self, key: &'static str) -> Option<&'a str> {
+    pub(crate) fn raw(&mut self, key: &'static str) -> Option<&'a str> {
         let item = self.items.iter_mut().find(|(k, _, _)| *k == key)?;
         item.2 = true;
         Some(item.1)
     }
 
-    fn invalid(&self, key: &str, value: &str, expected: &'static str) -> ReadError {
+    pub(crate) fn invalid(&self, key: &str, value: &str, expected: &'static str) -> ReadError {
         ReadError::InvalidValue {
             element: self.element.clone(),
             attribute: key.to_string(),
@@ -184,18 +184,18 @@ impl<'a> Attrs<'a> {
         }
     }
 
-    fn string(&mut self, key: &'static str) -> Option<String> {
+    pub(crate) fn string(&mut self, key: &'static str) -> Option<String> {
         self.raw(key).map(str::to_string)
     }
 
-    fn required(&mut self, key: &'static str) -> Result<String, ReadError> {
+    pub(crate) fn required(&mut self, key: &'static str) -> Result<String, ReadError> {
         self.string(key).ok_or_else(|| ReadError::MissingAttribute {
             element: self.element.clone(),
             attribute: key,
         })
     }
 
-    fn parsed<T>(
+    pub(crate) fn parsed<T>(
         &mut self,
         key: &'static str,
         expected: &'static str,
@@ -209,7 +209,7 @@ impl<'a> Attrs<'a> {
         }
     }
 
-    fn real(&mut self, key: &'static str) -> Result<Option<f64>, ReadError> {
+    pub(crate) fn real(&mut self, key: &'static str) -> Result<Option<f64>, ReadError> {
         self.parsed(key, "an xs:double", parse_real)
     }
 
@@ -217,7 +217,7 @@ impl<'a> Attrs<'a> {
         self.parsed(key, "a 32-bit integer", |s| s.parse().ok())
     }
 
-    fn uint(&mut self, key: &'static str) -> Result<Option<u32>, ReadError> {
+    pub(crate) fn uint(&mut self, key: &'static str) -> Result<Option<u32>, ReadError> {
         self.parsed(key, "an unsigned 32-bit integer", |s| s.parse().ok())
     }
 
@@ -225,7 +225,7 @@ impl<'a> Attrs<'a> {
         self.parsed(key, "an unsigned integer", |s| s.parse().ok())
     }
 
-    fn boolean(&mut self, key: &'static str) -> Result<Option<bool>, ReadError> {
+    pub(crate) fn boolean(&mut self, key: &'static str) -> Result<Option<bool>, ReadError> {
         self.parsed(key, "an xs:boolean (true, false, 1, 0)", |s| match s {
             "true" | "1" => Some(true),
             "false" | "0" => Some(false),
@@ -233,7 +233,7 @@ impl<'a> Attrs<'a> {
         })
     }
 
-    fn finish(self) -> Result<(), ReadError> {
+    pub(crate) fn finish(self) -> Result<(), ReadError> {
         match self.items.iter().find(|(_, _, used)| !used) {
             None => Ok(()),
             Some((k, _, _)) => Err(ReadError::UnknownAttribute {
@@ -260,7 +260,7 @@ pub fn parse_real(s: &str) -> Option<f64> {
     }
 }
 
-fn enum_attr<T>(
+pub(crate) fn enum_attr<T>(
     a: &mut Attrs<'_>,
     key: &'static str,
     expected: &'static str,
@@ -269,7 +269,7 @@ fn enum_attr<T>(
     a.parsed(key, expected, parse)
 }
 
-fn unexpected(child: &Node, parent: &str) -> ReadError {
+pub(crate) fn unexpected(child: &Node, parent: &str) -> ReadError {
     ReadError::UnexpectedElement {
         element: child.name.clone(),
         parent: parent.to_string(),
@@ -277,7 +277,7 @@ fn unexpected(child: &Node, parent: &str) -> ReadError {
     }
 }
 
-fn no_children(node: &Node, path: &str) -> Result<(), ReadError> {
+pub(crate) fn no_children(node: &Node, path: &str) -> Result<(), ReadError> {
     match node.children.first() {
         Some(c) => Err(unexpected(c, path)),
         None => Ok(()),
@@ -334,7 +334,7 @@ fn finish_interface(a: Attrs<'_>, node: &Node, path: &str) -> Result<(), ReadErr
     }
 }
 
-fn read_units(node: &Node, path: &str) -> Result<Vec<Unit>, ReadError> {
+pub(crate) fn read_units(node: &Node, path: &str) -> Result<Vec<Unit>, ReadError> {
     Attrs::new(node, path.to_string())?.finish()?;
     let mut units = Vec::new();
     for (i, u) in node.children.iter().enumerate() {
@@ -419,7 +419,7 @@ fn read_types(node: &Node, path: &str) -> Result<Vec<SimpleType>, ReadError> {
     Ok(types)
 }
 
-fn read_log_categories(node: &Node, path: &str) -> Result<Vec<LogCategory>, ReadError> {
+pub(crate) fn read_log_categories(node: &Node, path: &str) -> Result<Vec<LogCategory>, ReadError> {
     Attrs::new(node, path.to_string())?.finish()?;
     let mut out = Vec::new();
     for (i, c) in node.children.iter().enumerate() {
@@ -438,7 +438,10 @@ fn read_log_categories(node: &Node, path: &str) -> Result<Vec<LogCategory>, Read
     Ok(out)
 }
 
-fn read_default_experiment(node: &Node, path: &str) -> Result<DefaultExperiment, ReadError> {
+pub(crate) fn read_default_experiment(
+    node: &Node,
+    path: &str,
+) -> Result<DefaultExperiment, ReadError> {
     no_children(node, path)?;
     let mut a = Attrs::new(node, path.to_string())?;
     let e = DefaultExperiment {

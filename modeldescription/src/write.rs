@@ -31,7 +31,7 @@ pub fn format_real(v: f64) -> String {
     }
 }
 
-fn escape_attr(v: &str) -> String {
+pub(crate) fn escape_attr(v: &str) -> String {
     let mut out = String::with_capacity(v.len());
     for c in v.chars() {
         match c {
@@ -50,41 +50,41 @@ fn escape_attr(v: &str) -> String {
 }
 
 /// An element under construction: name plus already-escaped attributes.
-struct El {
-    name: &'static str,
-    attrs: Vec<(&'static str, String)>,
+pub(crate) struct El {
+    pub(crate) name: &'static str,
+    pub(crate) attrs: Vec<(&'static str, String)>,
 }
 
 impl El {
-    fn new(name: &'static str) -> Self {
+    pub(crate) fn new(name: &'static str) -> Self {
         Self {
             name,
             attrs: Vec::new(),
         }
     }
-    fn s(mut self, key: &'static str, v: &str) -> Self {
+    pub(crate) fn s(mut self, key: &'static str, v: &str) -> Self {
         self.attrs.push((key, escape_attr(v)));
         self
     }
-    fn os(self, key: &'static str, v: &Option<String>) -> Self {
+    pub(crate) fn os(self, key: &'static str, v: &Option<String>) -> Self {
         match v {
             Some(v) => self.s(key, v),
             None => self,
         }
     }
-    fn of(self, key: &'static str, v: Option<f64>) -> Self {
+    pub(crate) fn of(self, key: &'static str, v: Option<f64>) -> Self {
         match v {
             Some(v) => self.s(key, &format_real(v)),
             None => self,
         }
     }
-    fn ob(self, key: &'static str, v: Option<bool>) -> Self {
+    pub(crate) fn ob(self, key: &'static str, v: Option<bool>) -> Self {
         match v {
             Some(v) => self.s(key, if v { "true" } else { "false" }),
             None => self,
         }
     }
-    fn od<T: std::fmt::Display>(self, key: &'static str, v: Option<T>) -> Self {
+    pub(crate) fn od<T: std::fmt::Display>(self, key: &'static str, v: Option<T>) -> Self {
         match v {
             Some(v) => self.s(key, &v.to_string()),
             None => self,
@@ -117,29 +117,29 @@ impl El {
     }
 }
 
-struct Out {
-    w: Writer<Vec<u8>>,
+pub(crate) struct Out {
+    pub(crate) w: Writer<Vec<u8>>,
 }
 
 impl Out {
-    fn empty(&mut self, el: El) {
+    pub(crate) fn empty(&mut self, el: El) {
         self.w
             .write_event(Event::Empty(el.start()))
             .expect("writing to a Vec cannot fail");
     }
-    fn open(&mut self, el: &El) {
+    pub(crate) fn open(&mut self, el: &El) {
         self.w
             .write_event(Event::Start(el.start()))
             .expect("writing to a Vec cannot fail");
     }
-    fn close(&mut self, name: &'static str) {
+    pub(crate) fn close(&mut self, name: &'static str) {
         self.w
             .write_event(Event::End(BytesEnd::new(name)))
             .expect("writing to a Vec cannot fail");
     }
 }
 
-fn list_str<T: std::fmt::Display>(items: &[T]) -> String {
+pub(crate) fn list_str<T: std::fmt::Display>(items: &[T]) -> String {
     items
         .iter()
         .map(|x| x.to_string())
@@ -227,34 +227,7 @@ impl ModelDescription {
             );
         }
 
-        if !self.unit_definitions.is_empty() {
-            out.open(&El::new("UnitDefinitions"));
-            for u in &self.unit_definitions {
-                let el = El::new("Unit").s("name", &u.name);
-                match &u.base_unit {
-                    None => out.empty(el),
-                    Some(b) => {
-                        out.open(&el);
-                        let nz = |v: i32| (v != 0).then_some(v);
-                        out.empty(
-                            El::new("BaseUnit")
-                                .od("kg", nz(b.kg))
-                                .od("m", nz(b.m))
-                                .od("s", nz(b.s))
-                                .od("A", nz(b.a))
-                                .od("K", nz(b.k))
-                                .od("mol", nz(b.mol))
-                                .od("cd", nz(b.cd))
-                                .od("rad", nz(b.rad))
-                                .of("factor", b.factor)
-                                .of("offset", b.offset),
-                        );
-                        out.close("Unit");
-                    }
-                }
-            }
-            out.close("UnitDefinitions");
-        }
+        write_units(&mut out, &self.unit_definitions);
 
         if !self.type_definitions.is_empty() {
             out.open(&El::new("TypeDefinitions"));
@@ -277,27 +250,8 @@ impl ModelDescription {
             out.close("TypeDefinitions");
         }
 
-        if !self.log_categories.is_empty() {
-            out.open(&El::new("LogCategories"));
-            for c in &self.log_categories {
-                out.empty(
-                    El::new("Category")
-                        .s("name", &c.name)
-                        .os("description", &c.description),
-                );
-            }
-            out.close("LogCategories");
-        }
-
-        if let Some(e) = &self.default_experiment {
-            out.empty(
-                El::new("DefaultExperiment")
-                    .of("startTime", e.start_time)
-                    .of("stopTime", e.stop_time)
-                    .of("tolerance", e.tolerance)
-                    .of("stepSize", e.step_size),
-            );
-        }
+        write_log_categories(&mut out, &self.log_categories);
+        write_default_experiment(&mut out, &self.default_experiment);
 
         out.open(&El::new("ModelVariables"));
         for v in &self.model_variables {
@@ -351,5 +305,65 @@ impl ModelDescription {
         let mut bytes = out.w.into_inner();
         bytes.push(b'\n');
         bytes
+    }
+}
+
+/// `UnitDefinitions` (omitted when empty); the same element in FMI 2.0 and 3.0.
+pub(crate) fn write_units(out: &mut Out, units: &[Unit]) {
+    if !units.is_empty() {
+        out.open(&El::new("UnitDefinitions"));
+        for u in units {
+            let el = El::new("Unit").s("name", &u.name);
+            match &u.base_unit {
+                None => out.empty(el),
+                Some(b) => {
+                    out.open(&el);
+                    let nz = |v: i32| (v != 0).then_some(v);
+                    out.empty(
+                        El::new("BaseUnit")
+                            .od("kg", nz(b.kg))
+                            .od("m", nz(b.m))
+                            .od("s", nz(b.s))
+                            .od("A", nz(b.a))
+                            .od("K", nz(b.k))
+                            .od("mol", nz(b.mol))
+                            .od("cd", nz(b.cd))
+                            .od("rad", nz(b.rad))
+                            .of("factor", b.factor)
+                            .of("offset", b.offset),
+                    );
+                    out.close("Unit");
+                }
+            }
+        }
+        out.close("UnitDefinitions");
+    }
+}
+
+/// `LogCategories` (omitted when empty); the same element in FMI 2.0 and 3.0.
+pub(crate) fn write_log_categories(out: &mut Out, categories: &[LogCategory]) {
+    if !categories.is_empty() {
+        out.open(&El::new("LogCategories"));
+        for c in categories {
+            out.empty(
+                El::new("Category")
+                    .s("name", &c.name)
+                    .os("description", &c.description),
+            );
+        }
+        out.close("LogCategories");
+    }
+}
+
+/// `DefaultExperiment` (omitted when absent); the same element in FMI 2.0 and 3.0.
+pub(crate) fn write_default_experiment(out: &mut Out, experiment: &Option<DefaultExperiment>) {
+    if let Some(e) = experiment {
+        out.empty(
+            El::new("DefaultExperiment")
+                .of("startTime", e.start_time)
+                .of("stopTime", e.stop_time)
+                .of("tolerance", e.tolerance)
+                .of("stepSize", e.step_size),
+        );
     }
 }
