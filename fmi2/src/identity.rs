@@ -42,6 +42,20 @@ impl Platform {
         }
     }
 
+    /// The FMI 3.0 platform tuple (FMI 3.0 §2.5.1.4, `binaries/<tuple>/`):
+    /// `x86_64-linux`, `x86_64-windows`.
+    pub const fn fmi3_dir(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-linux",
+            Platform::Win64 => "x86_64-windows",
+        }
+    }
+
+    /// The platform of an FMI 3.0 platform tuple (`x86_64-linux`, `x86_64-windows`).
+    pub fn from_fmi3_dir(name: &str) -> Option<Platform> {
+        Platform::ALL.into_iter().find(|p| p.fmi3_dir() == name)
+    }
+
     /// The shared-library file extension: `so`, `dll`.
     pub const fn library_extension(self) -> &'static str {
         match self {
@@ -104,6 +118,16 @@ impl FmuIdentity {
         format!(
             "binaries/{}/{}",
             platform.fmi2_dir(),
+            self.binary_file(platform)
+        )
+    }
+
+    /// `binaries/<tuple>/<modelIdentifier>.<ext>`: the library's path inside an FMI 3.0
+    /// archive.
+    pub fn fmi3_binary_path_in_archive(&self, platform: Platform) -> String {
+        format!(
+            "binaries/{}/{}",
+            platform.fmi3_dir(),
             self.binary_file(platform)
         )
     }
@@ -198,6 +222,43 @@ mod tests {
         assert_eq!(ID.cargo_cdylib_file(Platform::Win64), "toy_cdylib.dll");
         assert_eq!(Platform::from_fmi2_dir("win64"), Some(Platform::Win64));
         assert_eq!(Platform::from_fmi2_dir("darwin64"), None);
+        assert_eq!(
+            ID.fmi3_binary_path_in_archive(Platform::Linux64),
+            "binaries/x86_64-linux/ToyFmu.so"
+        );
+        assert_eq!(
+            ID.fmi3_binary_path_in_archive(Platform::Win64),
+            "binaries/x86_64-windows/ToyFmu.dll"
+        );
+        assert_eq!(
+            Platform::from_fmi3_dir("x86_64-windows"),
+            Some(Platform::Win64)
+        );
+        assert_eq!(Platform::from_fmi3_dir("linux64"), None);
+    }
+
+    /// A Co-Simulation-only model's builder declares exactly what it did before Model
+    /// Exchange existed: no `ModelExchange` element, no directional derivatives; a model
+    /// offering everything gets both interfaces with the flag set in each.
+    #[test]
+    fn builders_declare_the_offered_interfaces() {
+        let cs = ID.description_builder().build().unwrap();
+        assert!(cs.model_exchange.is_none());
+        let flags = &cs.co_simulation.as_ref().unwrap().capabilities;
+        assert_eq!(flags.provides_directional_derivative, Some(false));
+        let xml = cs.to_xml_string();
+        assert!(!xml.contains("ModelExchange"));
+        assert!(xml.contains(r#"providesDirectionalDerivative="false""#));
+        let all = ID
+            .description_builder_for(crate::Interfaces::ALL)
+            .build()
+            .unwrap();
+        let me = all.model_exchange.as_ref().unwrap();
+        assert_eq!(me.model_identifier, "ToyFmu");
+        assert_eq!(me.capabilities.provides_directional_derivative, Some(true));
+        assert_eq!(me.completed_integrator_step_not_needed, Some(true));
+        let cs = all.co_simulation.as_ref().unwrap();
+        assert_eq!(cs.capabilities.provides_directional_derivative, Some(true));
     }
 
     #[test]
