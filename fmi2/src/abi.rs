@@ -34,7 +34,7 @@ use crate::logging::{Category, Logger};
 use crate::model::Interfaces;
 use crate::model::{Model, ModelError};
 use crate::serial::{self, Header};
-use crate::state::{Func, Interface, State};
+use crate::state::{Func, Function, Interface, State};
 use crate::variables::VariableTable;
 use fmi_sys::fmi2 as sys;
 use modeldescription::{BaseType as DeclaredType, Capabilities, CoSimulation};
@@ -145,7 +145,8 @@ impl From<ModelError> for Failure {
     }
 }
 
-type Res<T = ()> = Result<T, Failure>;
+/// What a body returns: a value or the failure to log and return.
+pub type Res<T = ()> = Result<T, Failure>;
 /// What a model setter returns.
 type SetRes = Result<(), ModelError>;
 
@@ -156,8 +157,10 @@ struct Snapshot<M> {
     header: Header,
 }
 
-/// One FMU instance (what `fmi2Component` points to).
-pub struct Instance<M: Model> {
+/// One FMU instance (what `fmi2Component` / `fmi3Instance` points to). `X` is what a
+/// standard version keeps beside the shared parts (nothing for FMI 2.0; the array map
+/// for FMI 3.0).
+pub struct Instance<M: Model, X = ()> {
     tag: u64,
     logger: Logger,
     interface: Interface,
@@ -171,12 +174,45 @@ pub struct Instance<M: Model> {
     snapshots: HashSet<usize>,
     strings: Vec<CString>,
     string_ptrs: Vec<*const c_char>,
+    snapshot_states: fn(State) -> bool,
+    ext: X,
 }
 
-impl<M: Model> Instance<M> {
-    fn log_event(&self, msg: &str) {
+impl<M: Model, X> Instance<M, X> {
+    /// Logs `msg` under `logEvents`.
+    pub fn log_event(&self, msg: &str) {
         self.logger
             .log(sys::fmi2Status_fmi2OK, Category::Events, msg);
+    }
+
+    /// The model, for a version's own bodies.
+    pub fn model_mut(&mut self) -> &mut M {
+        &mut self.model
+    }
+
+    /// Moves the instance to `state` (a version's mode transitions).
+    pub fn set_state(&mut self, state: State) {
+        self.state = state;
+    }
+
+    /// The logger.
+    pub fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    /// What the standard version keeps beside the shared parts.
+    pub fn ext(&self) -> &X {
+        &self.ext
+    }
+
+    /// The model and the variable table at once (a partial-derivative body needs both).
+    pub fn model_and_variables(&mut self) -> (&mut M, &VariableTable) {
+        (&mut self.model, &self.vars)
+    }
+
+    /// The instance's token (the GUID or instantiationToken it was created with).
+    pub fn token(&self) -> &str {
+        &self.guid
     }
 
     fn header(&self) -> Header {
@@ -232,10 +268,26 @@ pub unsafe fn guard<M: Model>(
     func: Func,
     body: impl FnOnce(&mut Instance<M>) -> Res<sys::fmi2Status>,
 ) -> sys::fmi2Status {
+    unsafe { guard_with::<M, (), Func>(c, func, body) }
+}
+
+/// [`guard`] for the functions `F` of any standard version over instances
+/// `Instance<M, X>`: the same pointer, interface and state checks, the same
+/// `catch_unwind`, logging and status escalation. FMI 2.0 and 3.0 status codes are the
+/// same numbers, so the result is returned as either.
+///
+/// # Safety
+/// `c` must be null or a pointer returned by [`create_instance`] for the same `M` and
+/// `X`, not freed.
+pub unsafe fn guard_with<M: Model, X, F: Function>(
+    c: *mut std::ffi::c_void,
+    func: F,
+    body: impl FnOnce(&mut Instance<M, X>) -> Res<sys::fmi2Status>,
+) -> sys::fmi2Status {
     if c.is_null() {
         return sys::fmi2Status_fmi2Error;
     }
-    let ptr = c as *mut Instance<M>;
+    let ptr = c as *mut Instance<M, X>;
     // SAFETY: per the contract the pointer is ours; the tag catches most stale/foreign ones.
     if unsafe { (*ptr).tag } != TAG {
         return sys::fmi2Status_fmi2Error;
@@ -282,10 +334,12 @@ pub unsafe fn guard<M: Model>(
                     .log(f.status, cat, &format!("{}: {}", func.name(), f.message));
                 if f.status == sys::fmi2Status_fmi2Fatal {
                     inst.state = State::Fatal;
-                } else if f.status == sys::fmi2Status_fmi2Error && func != Func::FreeInstance {
+                } else if f.status == sys::fmi2Status_fmi2Error && !func.frees_instance() {
                     inst.state = State::Error;
-                } else if f.status == sys::fmi2Status_fmi2Discard && func == Func::DoStep {
-                    inst.state = State::StepFailed;
+                } else if f.status == sys::fmi2Status_fmi2Discard {
+                    if let Some(next) = func.state_after_discard() {
+                        inst.state = next;
+                    }
                 }
                 f.status
             }
@@ -303,7 +357,11 @@ pub unsafe fn guard<M: Model>(
     outer.unwrap_or(sys::fmi2Status_fmi2Fatal)
 }
 
-unsafe fn cstr_opt(p: *const c_char) -> Option<String> {
+/// The host's C string, None for NULL.
+///
+/// # Safety
+/// `p` null or NUL-terminated.
+pub unsafe fn cstr_opt(p: *const c_char) -> Option<String> {
     if p.is_null() {
         None
     } else {
@@ -312,7 +370,12 @@ unsafe fn cstr_opt(p: *const c_char) -> Option<String> {
     }
 }
 
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
+/// The host's array of `n` elements (empty for n = 0; a NULL pointer with n > 0 fails
+/// naming `what`).
+///
+/// # Safety
+/// `p` null or valid for `n` reads for `'a`.
+pub unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -325,7 +388,11 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> {
+/// The host's writable array of `n` elements (as [`slice`]).
+///
+/// # Safety
+/// `p` null or valid for `n` writes for `'a`.
+pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -338,7 +405,8 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> 
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
-const OK: Res<sys::fmi2Status> = Ok(sys::fmi2Status_fmi2OK);
+/// A body's success.
+pub const OK: Res<sys::fmi2Status> = Ok(sys::fmi2Status_fmi2OK);
 
 /// fmi2GetTypesPlatform.
 pub fn get_types_platform() -> *const c_char {
@@ -424,6 +492,62 @@ unsafe fn instantiate_inner<M: Model>(
             Err(e) => return fail(e.to_string()),
         },
     };
+    let spec = InstanceSpec {
+        func_name: "fmi2Instantiate",
+        token_name: "GUID",
+        logger,
+        interface,
+        host_token: host_guid,
+        res_dir,
+        snapshot_states: serial::fmi2_snapshot_state,
+    };
+    create_instance::<M, ()>(spec, |m| Ok((m.description().guid.clone(), ())))
+}
+
+/// What [`create_instance`] needs from a standard version's instantiate function, whose
+/// own argument checks have passed.
+pub struct InstanceSpec {
+    /// The C function's name, prefixed to failure messages.
+    pub func_name: &'static str,
+    /// What the token is called in messages (`GUID`, `instantiationToken`).
+    pub token_name: &'static str,
+    /// The instance's logger.
+    pub logger: Logger,
+    /// The interface type to instantiate (offered by the model, checked by the caller).
+    pub interface: Interface,
+    /// The token the host passed.
+    pub host_token: String,
+    /// The resources directory, if the host gave one.
+    pub res_dir: Option<std::path::PathBuf>,
+    /// The lifecycle states this version's FMU states can be taken in.
+    pub snapshot_states: fn(State) -> bool,
+}
+
+/// The shared end of every instantiate function: builds the model from its resources,
+/// checks that its description agrees with [`Model::INTERFACES`], asks `token` for this
+/// model's token and the version's extra data, compares the token with the host's and
+/// returns the new instance (NULL after logging the reason).
+pub fn create_instance<M: Model, X>(
+    spec: InstanceSpec,
+    token: impl FnOnce(&M) -> Result<(String, X), String>,
+) -> *mut std::ffi::c_void {
+    let InstanceSpec {
+        func_name,
+        token_name,
+        logger,
+        interface,
+        host_token,
+        res_dir,
+        snapshot_states,
+    } = spec;
+    let fail = |msg: String| {
+        logger.log(
+            sys::fmi2Status_fmi2Error,
+            Category::StatusError,
+            &format!("{func_name}: {msg}"),
+        );
+        std::ptr::null_mut()
+    };
     let model = match M::instantiate(res_dir.as_deref()) {
         Ok(m) => m,
         Err(e) => return fail(e.to_string()),
@@ -436,11 +560,15 @@ unsafe fn instantiate_inner<M: Model>(
             M::INTERFACES.model_exchange
         ));
     }
-    let my_guid = model.description().guid.clone();
-    if my_guid != host_guid {
+    let (my_token, ext) = match token(&model) {
+        Ok(t) => t,
+        Err(e) => return fail(e),
+    };
+    if my_token != host_token {
         return fail(format!(
-            "GUID mismatch: the host passed {host_guid}, this binary with these resources is \
-             {my_guid} (modelDescription.xml and binary/resources do not belong together)"
+            "{token_name} mismatch: the host passed {host_token}, this binary with these \
+             resources is {my_token} (modelDescription.xml and binary/resources do not \
+             belong together)"
         ));
     }
     let inst = Instance {
@@ -451,12 +579,14 @@ unsafe fn instantiate_inner<M: Model>(
         vars: Arc::new(VariableTable::from_description(model.description())),
         pristine: model.clone(),
         model,
-        guid: my_guid,
+        guid: my_token,
         time: 0.0,
         start_time: 0.0,
         snapshots: HashSet::new(),
         strings: Vec::new(),
         string_ptrs: Vec::new(),
+        snapshot_states,
+        ext,
     };
     inst.log_event(&format!(
         "instantiated {} as {} (resources: {})",
@@ -467,7 +597,7 @@ unsafe fn instantiate_inner<M: Model>(
             .map(|p| p.display().to_string())
             .unwrap_or_else(|| "none".into())
     ));
-    Box::into_raw(Box::new(inst)) as sys::fmi2Component
+    Box::into_raw(Box::new(inst)) as *mut std::ffi::c_void
 }
 
 /// fmi2FreeInstance: frees the instance and every FMU state it still owns.
@@ -475,13 +605,21 @@ unsafe fn instantiate_inner<M: Model>(
 /// # Safety
 /// `c` must be null or a live instance of `M`.
 pub unsafe fn free_instance<M: Model>(c: sys::fmi2Component) {
-    let status = unsafe { guard::<M>(c, Func::FreeInstance, |_| OK) };
+    unsafe { free_instance_with::<M, (), Func>(c, Func::FreeInstance) }
+}
+
+/// The free function of any version (`func` its FreeInstance).
+///
+/// # Safety
+/// `c` must be null or a live instance of `M` and `X`.
+pub unsafe fn free_instance_with<M: Model, X, F: Function>(c: *mut std::ffi::c_void, func: F) {
+    let status = unsafe { guard_with::<M, X, F>(c, func, |_| OK) };
     if status != sys::fmi2Status_fmi2OK {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: guard accepted the pointer; ownership goes back to a Box here.
-        let mut inst = unsafe { Box::from_raw(c as *mut Instance<M>) };
+        let mut inst = unsafe { Box::from_raw(c as *mut Instance<M, X>) };
         inst.tag = 0;
         for s in inst.snapshots.drain() {
             // SAFETY: every registered pointer came from Box::into_raw in get_fmu_state.
@@ -502,17 +640,30 @@ pub unsafe fn set_debug_logging<M: Model>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::SetDebugLogging, |inst| {
-            let cats = slice(categories, n, "categories")?;
-            let mut names = Vec::with_capacity(n);
-            for &p in cats {
-                names.push(cstr_opt(p).ok_or_else(|| Failure::error("NULL category name"))?);
-            }
-            inst.logger
-                .set_debug_logging(on != 0, &names)
-                .map_err(|bad| Failure::error(format!("unknown log category `{bad}`")))?;
-            OK
+            set_debug_logging_body(inst, on != 0, n, categories)
         })
     }
+}
+
+/// The body of fmi2SetDebugLogging / fmi3SetDebugLogging.
+///
+/// # Safety
+/// `categories` null or valid for `n` C strings.
+pub unsafe fn set_debug_logging_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    on: bool,
+    n: usize,
+    categories: *const *const c_char,
+) -> Res<sys::fmi2Status> {
+    let cats = unsafe { slice(categories, n, "categories") }?;
+    let mut names = Vec::with_capacity(n);
+    for &p in cats {
+        names.push(unsafe { cstr_opt(p) }.ok_or_else(|| Failure::error("NULL category name"))?);
+    }
+    inst.logger
+        .set_debug_logging(on, &names)
+        .map_err(|bad| Failure::error(format!("unknown log category `{bad}`")))?;
+    OK
 }
 
 /// fmi2SetupExperiment.
@@ -529,24 +680,34 @@ pub unsafe fn setup_experiment<M: Model>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::SetupExperiment, |inst| {
-            if !start.is_finite() {
-                return Err(Failure::error(format!("startTime = {start} is not finite")));
-            }
             let stop = (stop_defined != 0).then_some(stop);
-            if let Some(s) = stop {
-                if s.is_nan() || s < start {
-                    return Err(Failure::error(format!(
-                        "stopTime = {s} < startTime = {start}"
-                    )));
-                }
-            }
-            inst.model
-                .setup_experiment(start, stop, (tol_defined != 0).then_some(tol))?;
-            inst.start_time = start;
-            inst.time = start;
-            OK
+            setup_experiment_body(inst, (tol_defined != 0).then_some(tol), start, stop)
         })
     }
+}
+
+/// The body of fmi2SetupExperiment (and of the experiment part of
+/// fmi3EnterInitializationMode): a finite start time, a stop time not before it.
+pub fn setup_experiment_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    tol: Option<f64>,
+    start: f64,
+    stop: Option<f64>,
+) -> Res<sys::fmi2Status> {
+    if !start.is_finite() {
+        return Err(Failure::error(format!("startTime = {start} is not finite")));
+    }
+    if let Some(s) = stop {
+        if s.is_nan() || s < start {
+            return Err(Failure::error(format!(
+                "stopTime = {s} < startTime = {start}"
+            )));
+        }
+    }
+    inst.model.setup_experiment(start, stop, tol)?;
+    inst.start_time = start;
+    inst.time = start;
+    OK
 }
 
 /// fmi2EnterInitializationMode.
@@ -554,13 +715,14 @@ pub unsafe fn setup_experiment<M: Model>(
 /// # Safety
 /// FMI 2.0 pointer contract.
 pub unsafe fn enter_initialization_mode<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::EnterInitializationMode, |inst| {
-            inst.model.enter_initialization()?;
-            inst.state = State::InitializationMode;
-            OK
-        })
-    }
+    unsafe { guard::<M>(c, Func::EnterInitializationMode, enter_initialization_body) }
+}
+
+/// The body of fmi2EnterInitializationMode.
+pub fn enter_initialization_body<M: Model, X>(inst: &mut Instance<M, X>) -> Res<sys::fmi2Status> {
+    inst.model.enter_initialization()?;
+    inst.state = State::InitializationMode;
+    OK
 }
 
 /// fmi2ExitInitializationMode: the model rebuilds from its parameters.
@@ -570,12 +732,22 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: sys::fmi2Component) -> sys:
 pub unsafe fn exit_initialization_mode<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::ExitInitializationMode, |inst| {
-            inst.model.exit_initialization()?;
-            inst.state = inst.interface.after_initialization();
-            inst.log_event("initialization done, model built");
-            OK
+            let next = inst.interface.after_initialization();
+            exit_initialization_body(inst, next)
         })
     }
+}
+
+/// The body of fmi2ExitInitializationMode / fmi3ExitInitializationMode: the model
+/// builds, the instance enters `next`.
+pub fn exit_initialization_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    next: State,
+) -> Res<sys::fmi2Status> {
+    inst.model.exit_initialization()?;
+    inst.state = next;
+    inst.log_event("initialization done, model built");
+    OK
 }
 
 /// fmi2Terminate.
@@ -596,16 +768,17 @@ pub unsafe fn terminate<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
 /// # Safety
 /// FMI 2.0 pointer contract.
 pub unsafe fn reset<M: Model>(c: sys::fmi2Component) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::Reset, |inst| {
-            inst.model = inst.pristine.clone();
-            inst.time = 0.0;
-            inst.start_time = 0.0;
-            inst.state = State::Instantiated;
-            inst.log_event("reset to the instantiated state");
-            OK
-        })
-    }
+    unsafe { guard::<M>(c, Func::Reset, reset_body) }
+}
+
+/// The body of fmi2Reset / fmi3Reset.
+pub fn reset_body<M: Model, X>(inst: &mut Instance<M, X>) -> Res<sys::fmi2Status> {
+    inst.model = inst.pristine.clone();
+    inst.time = 0.0;
+    inst.start_time = 0.0;
+    inst.state = State::Instantiated;
+    inst.log_event("reset to the instantiated state");
+    OK
 }
 
 /// An FMI 2.0 base type as it crosses the C ABI: the element type of the host's value
@@ -622,7 +795,7 @@ pub trait BaseType {
     /// The fmi2Set function of this type.
     const SET: Func;
     /// Fills `out` (one element per vr, every vr declared with this type) from the model.
-    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [Self::C]) -> Res;
+    fn read<M: Model, X>(inst: &mut Instance<M, X>, vrs: &[u32], out: &mut [Self::C]) -> Res;
     /// The host's value as the number the variable table's range check reads (None:
     /// the type has no declared range, only declaration and settability are checked).
     fn numeric(value: &Self::C) -> Option<f64>;
@@ -661,7 +834,7 @@ impl BaseType for Real {
     const TYPE: DeclaredType = DeclaredType::Real;
     const GET: Func = Func::GetReal;
     const SET: Func = Func::SetReal;
-    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [f64]) -> Res {
+    fn read<M: Model, X>(inst: &mut Instance<M, X>, vrs: &[u32], out: &mut [f64]) -> Res {
         inst.model.get_real(vrs, out)?;
         if let Some(k) = out.iter().position(|v| !v.is_finite()) {
             return Err(Failure::error(format!(
@@ -687,7 +860,7 @@ impl BaseType for Integer {
     const TYPE: DeclaredType = DeclaredType::Integer;
     const GET: Func = Func::GetInteger;
     const SET: Func = Func::SetInteger;
-    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [c_int]) -> Res {
+    fn read<M: Model, X>(inst: &mut Instance<M, X>, vrs: &[u32], out: &mut [c_int]) -> Res {
         Ok(inst.model.get_integer(vrs, out)?)
     }
     fn numeric(value: &c_int) -> Option<f64> {
@@ -703,7 +876,7 @@ impl BaseType for Boolean {
     const TYPE: DeclaredType = DeclaredType::Boolean;
     const GET: Func = Func::GetBoolean;
     const SET: Func = Func::SetBoolean;
-    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [c_int]) -> Res {
+    fn read<M: Model, X>(inst: &mut Instance<M, X>, vrs: &[u32], out: &mut [c_int]) -> Res {
         let mut b = vec![false; vrs.len()];
         inst.model.get_boolean(vrs, &mut b)?;
         for (o, v) in out.iter_mut().zip(b) {
@@ -725,7 +898,11 @@ impl BaseType for Str {
     const TYPE: DeclaredType = DeclaredType::String;
     const GET: Func = Func::GetString;
     const SET: Func = Func::SetString;
-    fn read<M: Model>(inst: &mut Instance<M>, vrs: &[u32], out: &mut [sys::fmi2String]) -> Res {
+    fn read<M: Model, X>(
+        inst: &mut Instance<M, X>,
+        vrs: &[u32],
+        out: &mut [sys::fmi2String],
+    ) -> Res {
         let mut s = Vec::with_capacity(vrs.len());
         inst.model.get_string(vrs, &mut s)?;
         if s.len() != vrs.len() {
@@ -785,11 +962,21 @@ pub unsafe fn get<M: Model, T: BaseType>(
             }
             let vrs = slice(vr, n, "vr")?;
             let out = slice_mut(value, n, "value")?;
-            inst.vars.check_get(T::TYPE, vrs)?;
-            T::read(inst, vrs, out)?;
-            OK
+            get_checked::<M, (), T>(inst, vrs, out)
         })
     }
+}
+
+/// The checked part of a get: every vr a declared variable of `T`, then the model fills
+/// `out` (one value per vr).
+pub fn get_checked<M: Model, X, T: BaseType>(
+    inst: &mut Instance<M, X>,
+    vrs: &[u32],
+    out: &mut [T::C],
+) -> Res<sys::fmi2Status> {
+    inst.vars.check_get(T::TYPE, vrs)?;
+    T::read(inst, vrs, out)?;
+    OK
 }
 
 /// fmi2SetReal, fmi2SetInteger, fmi2SetBoolean, fmi2SetString (`T` as for [`get`]):
@@ -812,17 +999,30 @@ pub unsafe fn set<M: Model, T: BaseType>(
             }
             let vrs = slice(vr, n, "vr")?;
             let vals = slice(value, n, "value")?;
-            inst.vars
-                .check_set(T::TYPE, vrs, inst.state, |i| T::numeric(&vals[i]))?;
-            T::write(&mut inst.model, vrs, vals)?;
-            OK
+            set_checked::<M, (), T>(inst, vrs, vals)
         })
     }
 }
 
-unsafe fn snapshot_ref<'a, M: Model>(
-    inst: &Instance<M>,
-    s: sys::fmi2FMUstate,
+/// The checked part of a set: every vr and value against the variable table in the
+/// instance's state, then the model's setter (one value per vr).
+///
+/// # Safety
+/// As [`BaseType::write`].
+pub unsafe fn set_checked<M: Model, X, T: BaseType>(
+    inst: &mut Instance<M, X>,
+    vrs: &[u32],
+    vals: &[T::C],
+) -> Res<sys::fmi2Status> {
+    inst.vars
+        .check_set(T::TYPE, vrs, inst.state, |i| T::numeric(&vals[i]))?;
+    unsafe { T::write(&mut inst.model, vrs, vals) }?;
+    OK
+}
+
+unsafe fn snapshot_ref<'a, M: Model, X>(
+    inst: &Instance<M, X>,
+    s: *mut std::ffi::c_void,
 ) -> Res<&'a mut Snapshot<M>> {
     if s.is_null() {
         return Err(Failure::error("FMUstate is NULL"));
@@ -846,27 +1046,36 @@ pub unsafe fn get_fmu_state<M: Model>(
     c: sys::fmi2Component,
     state: *mut sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
+    unsafe { guard::<M>(c, Func::GetFMUstate, |inst| get_fmu_state_body(inst, state)) }
+}
+
+/// The body of fmi2GetFMUstate / fmi3GetFMUState.
+///
+/// # Safety
+/// `state` null or valid for reading and writing one pointer.
+pub unsafe fn get_fmu_state_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    state: *mut *mut std::ffi::c_void,
+) -> Res<sys::fmi2Status> {
     unsafe {
-        guard::<M>(c, Func::GetFMUstate, |inst| {
-            if state.is_null() {
-                return Err(Failure::error("NULL pointer argument `FMUstate`"));
-            }
-            if (*state).is_null() {
-                let snap = Box::new(Snapshot {
-                    tag: SNAP_TAG,
-                    model: inst.model.clone(),
-                    header: inst.header(),
-                });
-                let p = Box::into_raw(snap) as sys::fmi2FMUstate;
-                inst.snapshots.insert(p as usize);
-                *state = p;
-            } else {
-                let snap = snapshot_ref(inst, *state)?;
-                snap.model.clone_from(&inst.model);
-                snap.header = inst.header();
-            }
-            OK
-        })
+        if state.is_null() {
+            return Err(Failure::error("NULL pointer argument `FMUstate`"));
+        }
+        if (*state).is_null() {
+            let snap = Box::new(Snapshot {
+                tag: SNAP_TAG,
+                model: inst.model.clone(),
+                header: inst.header(),
+            });
+            let p = Box::into_raw(snap) as *mut std::ffi::c_void;
+            inst.snapshots.insert(p as usize);
+            *state = p;
+        } else {
+            let snap = snapshot_ref(inst, *state)?;
+            snap.model.clone_from(&inst.model);
+            snap.header = inst.header();
+        }
+        OK
     }
 }
 
@@ -880,24 +1089,31 @@ pub unsafe fn set_fmu_state<M: Model>(
     c: sys::fmi2Component,
     state: sys::fmi2FMUstate,
 ) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::SetFMUstate, |inst| {
-            let snap = snapshot_ref(inst, state)?;
-            check_snapshot_interface(inst, snap.header.state)?;
-            let from = inst.state;
-            inst.model.clone_from(&snap.model);
-            inst.time = snap.header.time;
-            inst.start_time = snap.header.start_time;
-            inst.state = snap.header.state;
-            if from != inst.state {
-                inst.log_event(&format!(
-                    "FMU state restored: {from} -> {} at t = {}",
-                    inst.state, inst.time
-                ));
-            }
-            OK
-        })
+    unsafe { guard::<M>(c, Func::SetFMUstate, |inst| set_fmu_state_body(inst, state)) }
+}
+
+/// The body of fmi2SetFMUstate / fmi3SetFMUState.
+///
+/// # Safety
+/// `state` null or any pointer (only registered snapshots are used).
+pub unsafe fn set_fmu_state_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    state: *mut std::ffi::c_void,
+) -> Res<sys::fmi2Status> {
+    let snap = unsafe { snapshot_ref(inst, state) }?;
+    check_snapshot_interface(inst, snap.header.state)?;
+    let from = inst.state;
+    inst.model.clone_from(&snap.model);
+    inst.time = snap.header.time;
+    inst.start_time = snap.header.start_time;
+    inst.state = snap.header.state;
+    if from != inst.state {
+        inst.log_event(&format!(
+            "FMU state restored: {from} -> {} at t = {}",
+            inst.state, inst.time
+        ));
     }
+    OK
 }
 
 /// fmi2FreeFMUstate (a NULL `*state` is a no-op, per the standard).
@@ -910,21 +1126,34 @@ pub unsafe fn free_fmu_state<M: Model>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::FreeFMUstate, |inst| {
-            if state.is_null() || (*state).is_null() {
-                return OK;
-            }
-            snapshot_ref(inst, *state)?;
-            inst.snapshots.remove(&(*state as usize));
-            drop(Box::from_raw(*state as *mut Snapshot<M>));
-            *state = std::ptr::null_mut();
-            OK
+            free_fmu_state_body(inst, state)
         })
+    }
+}
+
+/// The body of fmi2FreeFMUstate / fmi3FreeFMUState.
+///
+/// # Safety
+/// `state` null or valid for reading and writing one pointer.
+pub unsafe fn free_fmu_state_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    state: *mut *mut std::ffi::c_void,
+) -> Res<sys::fmi2Status> {
+    unsafe {
+        if state.is_null() || (*state).is_null() {
+            return OK;
+        }
+        snapshot_ref(inst, *state)?;
+        inst.snapshots.remove(&(*state as usize));
+        drop(Box::from_raw(*state as *mut Snapshot<M>));
+        *state = std::ptr::null_mut();
+        OK
     }
 }
 
 /// Refuses a snapshot whose lifecycle state is one of the other interface type (a
 /// Co-Simulation state restored into a Model Exchange instance, or back).
-fn check_snapshot_interface<M: Model>(inst: &Instance<M>, state: State) -> Res {
+fn check_snapshot_interface<M: Model, X>(inst: &Instance<M, X>, state: State) -> Res {
     if state.belongs_to(inst.interface) {
         Ok(())
     } else {
@@ -936,10 +1165,14 @@ fn check_snapshot_interface<M: Model>(inst: &Instance<M>, state: State) -> Res {
 }
 
 /// The serialized bytes of a snapshot: its header and the model's state fields.
-fn encode_snapshot<M: Model>(guid: &str, snap: &mut Snapshot<M>) -> Res<Vec<u8>> {
+fn encode_snapshot<M: Model>(
+    guid: &str,
+    snap: &mut Snapshot<M>,
+    allowed: fn(State) -> bool,
+) -> Res<Vec<u8>> {
     let payload = serial::encode_payload(&snap.model.state_fields());
     payload
-        .and_then(|p| serial::encode(guid, &snap.header, &p))
+        .and_then(|p| serial::encode_with(guid, &snap.header, &p, allowed))
         .map_err(|e| Failure::error(format!("cannot serialize this FMU state: {e}")))
 }
 
@@ -954,13 +1187,27 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::SerializedFMUstateSize, |inst| {
-            if size.is_null() {
-                return Err(Failure::error("NULL pointer argument `size`"));
-            }
-            let snap = snapshot_ref(inst, state)?;
-            *size = encode_snapshot(&inst.guid, snap)?.len();
-            OK
+            serialized_fmu_state_size_body(inst, state, size)
         })
+    }
+}
+
+/// The body of fmi2SerializedFMUstateSize / fmi3SerializedFMUStateSize.
+///
+/// # Safety
+/// `size` null or valid for writing.
+pub unsafe fn serialized_fmu_state_size_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    state: *mut std::ffi::c_void,
+    size: *mut usize,
+) -> Res<sys::fmi2Status> {
+    unsafe {
+        if size.is_null() {
+            return Err(Failure::error("NULL pointer argument `size`"));
+        }
+        let snap = snapshot_ref(inst, state)?;
+        *size = encode_snapshot(&inst.guid, snap, inst.snapshot_states)?.len();
+        OK
     }
 }
 
@@ -976,18 +1223,33 @@ pub unsafe fn serialize_fmu_state<M: Model>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::SerializeFMUstate, |inst| {
-            let snap = snapshot_ref(inst, state)?;
-            let data = encode_snapshot(&inst.guid, snap)?;
-            if size < data.len() {
-                return Err(Failure::error(format!(
-                    "buffer of {size} bytes is too small for the serialized state ({} bytes)",
-                    data.len()
-                )));
-            }
-            let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
-            out.copy_from_slice(&data);
-            OK
+            serialize_fmu_state_body(inst, state, bytes as *mut u8, size)
         })
+    }
+}
+
+/// The body of fmi2SerializeFMUstate / fmi3SerializeFMUState.
+///
+/// # Safety
+/// `bytes` null or valid for `size` writes.
+pub unsafe fn serialize_fmu_state_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    state: *mut std::ffi::c_void,
+    bytes: *mut u8,
+    size: usize,
+) -> Res<sys::fmi2Status> {
+    unsafe {
+        let snap = snapshot_ref(inst, state)?;
+        let data = encode_snapshot(&inst.guid, snap, inst.snapshot_states)?;
+        if size < data.len() {
+            return Err(Failure::error(format!(
+                "buffer of {size} bytes is too small for the serialized state ({} bytes)",
+                data.len()
+            )));
+        }
+        let out = slice_mut(bytes, data.len(), "serializedState")?;
+        out.copy_from_slice(&data);
+        OK
     }
 }
 
@@ -1003,34 +1265,49 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::DeSerializeFMUstate, |inst| {
-            if state.is_null() {
-                return Err(Failure::error("NULL pointer argument `FMUstate`"));
-            }
-            let data = slice(bytes as *const u8, size, "serializedState")?;
-            let (header, payload) =
-                serial::decode(data, &inst.guid).map_err(|e| Failure::error(e.to_string()))?;
-            check_snapshot_interface(inst, header.state)?;
-            // Restore into a copy: on any error the instance and its snapshots are as
-            // they were.
-            let mut model = inst.model.clone();
-            serial::decode_payload(payload, &mut model.state_fields())
-                .map_err(|e| Failure::error(e.to_string()))?;
-            model.state_restored()?;
-            if (*state).is_null() {
-                let p = Box::into_raw(Box::new(Snapshot {
-                    tag: SNAP_TAG,
-                    model,
-                    header,
-                })) as sys::fmi2FMUstate;
-                inst.snapshots.insert(p as usize);
-                *state = p;
-            } else {
-                let snap = snapshot_ref(inst, *state)?;
-                snap.model = model;
-                snap.header = header;
-            }
-            OK
+            deserialize_fmu_state_body(inst, bytes as *const u8, size, state)
         })
+    }
+}
+
+/// The body of fmi2DeSerializeFMUstate / fmi3DeserializeFMUState.
+///
+/// # Safety
+/// `bytes` null or valid for `size` reads; `state` null or valid for one pointer.
+pub unsafe fn deserialize_fmu_state_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    bytes: *const u8,
+    size: usize,
+    state: *mut *mut std::ffi::c_void,
+) -> Res<sys::fmi2Status> {
+    unsafe {
+        if state.is_null() {
+            return Err(Failure::error("NULL pointer argument `FMUstate`"));
+        }
+        let data = slice(bytes, size, "serializedState")?;
+        let (header, payload) = serial::decode_with(data, &inst.guid, inst.snapshot_states)
+            .map_err(|e| Failure::error(e.to_string()))?;
+        check_snapshot_interface(inst, header.state)?;
+        // Restore into a copy: on any error the instance and its snapshots are as
+        // they were.
+        let mut model = inst.model.clone();
+        serial::decode_payload(payload, &mut model.state_fields())
+            .map_err(|e| Failure::error(e.to_string()))?;
+        model.state_restored()?;
+        if (*state).is_null() {
+            let p = Box::into_raw(Box::new(Snapshot {
+                tag: SNAP_TAG,
+                model,
+                header,
+            })) as *mut std::ffi::c_void;
+            inst.snapshots.insert(p as usize);
+            *state = p;
+        } else {
+            let snap = snapshot_ref(inst, *state)?;
+            snap.model = model;
+            snap.header = header;
+        }
+        OK
     }
 }
 
@@ -1047,38 +1324,43 @@ pub unsafe fn do_step<M: Model>(
     h: f64,
     _no_set_prior: sys::fmi2Boolean,
 ) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::DoStep, |inst| {
-            if !(h.is_finite() && h > 0.0) {
-                return Err(Failure::error(format!(
-                    "communicationStepSize = {h} must be > 0 and finite"
-                )));
-            }
-            if !t.is_finite() {
-                return Err(Failure::error(format!(
-                    "currentCommunicationPoint = {t} is not finite"
-                )));
-            }
-            let tol = communication_point_tolerance(inst.time, inst.start_time);
-            if (t - inst.time).abs() > tol {
-                return Err(Failure::error(format!(
-                    "currentCommunicationPoint = {t} does not match the FMU time {} (steps \
-                     must be contiguous; tolerance {tol:e} s)",
-                    inst.time
-                )));
-            }
-            let end = t + h;
-            if !end.is_finite() {
-                return Err(Failure::error(format!(
-                    "currentCommunicationPoint + communicationStepSize = {t} + {h} is beyond \
-                     double range"
-                )));
-            }
-            inst.model.do_step(inst.time, h)?;
-            inst.time = end;
-            OK
-        })
+    unsafe { guard::<M>(c, Func::DoStep, |inst| do_step_body(inst, t, h)) }
+}
+
+/// The body of fmi2DoStep / fmi3DoStep (see [`do_step`]).
+pub fn do_step_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    t: f64,
+    h: f64,
+) -> Res<sys::fmi2Status> {
+    if !(h.is_finite() && h > 0.0) {
+        return Err(Failure::error(format!(
+            "communicationStepSize = {h} must be > 0 and finite"
+        )));
     }
+    if !t.is_finite() {
+        return Err(Failure::error(format!(
+            "currentCommunicationPoint = {t} is not finite"
+        )));
+    }
+    let tol = communication_point_tolerance(inst.time, inst.start_time);
+    if (t - inst.time).abs() > tol {
+        return Err(Failure::error(format!(
+            "currentCommunicationPoint = {t} does not match the FMU time {} (steps \
+             must be contiguous; tolerance {tol:e} s)",
+            inst.time
+        )));
+    }
+    let end = t + h;
+    if !end.is_finite() {
+        return Err(Failure::error(format!(
+            "currentCommunicationPoint + communicationStepSize = {t} + {h} is beyond \
+             double range"
+        )));
+    }
+    inst.model.do_step(inst.time, h)?;
+    inst.time = end;
+    OK
 }
 
 /// fmi2CancelStep (steps are synchronous, so this is never legal: its mask is
@@ -1113,7 +1395,7 @@ pub unsafe fn unsupported<M: Model>(
 }
 
 /// Checks an ME array length against the model's number of continuous states.
-fn check_state_count<M: Model>(inst: &Instance<M>, n: usize, what: &str) -> Res {
+fn check_state_count<M: Model, X>(inst: &Instance<M, X>, n: usize, what: &str) -> Res {
     let nx = inst.model.continuous_state_count();
     if n == nx {
         Ok(())
@@ -1140,16 +1422,17 @@ fn check_finite_out(values: &[f64], what: &str) -> Res {
 /// # Safety
 /// FMI 2.0 pointer contract.
 pub unsafe fn set_time<M: Model>(c: sys::fmi2Component, t: f64) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, Func::SetTime, |inst| {
-            if !t.is_finite() {
-                return Err(Failure::error(format!("time = {t} is not finite")));
-            }
-            inst.model.set_time(t)?;
-            inst.time = t;
-            OK
-        })
+    unsafe { guard::<M>(c, Func::SetTime, |inst| set_time_body(inst, t)) }
+}
+
+/// The body of fmi2SetTime / fmi3SetTime.
+pub fn set_time_body<M: Model, X>(inst: &mut Instance<M, X>, t: f64) -> Res<sys::fmi2Status> {
+    if !t.is_finite() {
+        return Err(Failure::error(format!("time = {t} is not finite")));
     }
+    inst.model.set_time(t)?;
+    inst.time = t;
+    OK
 }
 
 /// fmi2SetContinuousStates (Model Exchange): `nx` states, every one finite.
@@ -1163,15 +1446,27 @@ pub unsafe fn set_continuous_states<M: Model>(
 ) -> sys::fmi2Status {
     unsafe {
         guard::<M>(c, Func::SetContinuousStates, |inst| {
-            check_state_count(inst, nx, "x")?;
-            let x = slice(x, nx, "x")?;
-            if let Some(k) = x.iter().position(|v| !v.is_finite()) {
-                return Err(Failure::error(format!("x[{k}] = {} is not finite", x[k])));
-            }
-            inst.model.set_continuous_states(x)?;
-            OK
+            set_continuous_states_body(inst, x, nx)
         })
     }
+}
+
+/// The body of fmi2SetContinuousStates / fmi3SetContinuousStates.
+///
+/// # Safety
+/// `x` null or valid for `nx` reads.
+pub unsafe fn set_continuous_states_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    x: *const f64,
+    nx: usize,
+) -> Res<sys::fmi2Status> {
+    check_state_count(inst, nx, "x")?;
+    let x = unsafe { slice(x, nx, "x") }?;
+    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+        return Err(Failure::error(format!("x[{k}] = {} is not finite", x[k])));
+    }
+    inst.model.set_continuous_states(x)?;
+    OK
 }
 
 /// The body of fmi2GetContinuousStates, fmi2GetDerivatives and
@@ -1185,15 +1480,26 @@ unsafe fn state_vector<M: Model>(
     what: &'static str,
     fill: impl FnOnce(&mut M, &mut [f64]) -> Result<(), ModelError>,
 ) -> sys::fmi2Status {
-    unsafe {
-        guard::<M>(c, func, |inst| {
-            check_state_count(inst, n, what)?;
-            let out = slice_mut(out, n, what)?;
-            fill(&mut inst.model, out)?;
-            check_finite_out(out, what)?;
-            OK
-        })
-    }
+    unsafe { guard::<M>(c, func, |inst| state_vector_body(inst, out, n, what, fill)) }
+}
+
+/// The body of the state-vector getters of either version: checks the length and the
+/// pointer, lets the model fill the array, refuses non-finite results.
+///
+/// # Safety
+/// `out` null or valid for `n` writes.
+pub unsafe fn state_vector_body<M: Model, X>(
+    inst: &mut Instance<M, X>,
+    out: *mut f64,
+    n: usize,
+    what: &'static str,
+    fill: impl FnOnce(&mut M, &mut [f64]) -> Result<(), ModelError>,
+) -> Res<sys::fmi2Status> {
+    check_state_count(inst, n, what)?;
+    let out = unsafe { slice_mut(out, n, what) }?;
+    fill(&mut inst.model, out)?;
+    check_finite_out(out, what)?;
+    OK
 }
 
 /// fmi2GetContinuousStates (Model Exchange).
@@ -1269,6 +1575,16 @@ pub unsafe fn get_event_indicators<M: Model>(
             OK
         })
     }
+}
+
+/// Checks an array length against the model's number of continuous states (for the
+/// version layers' own functions).
+pub fn check_continuous_state_count<M: Model, X>(
+    inst: &Instance<M, X>,
+    n: usize,
+    what: &str,
+) -> Res {
+    check_state_count(inst, n, what)
 }
 
 /// fmi2EnterEventMode (Model Exchange).
@@ -1552,6 +1868,21 @@ pub unsafe fn model_description_hook<M: Model>(
     resource_uri: *const c_char,
     out: *mut *mut c_char,
 ) -> c_int {
+    unsafe {
+        model_description_hook_with::<M>(resource_uri, out, |m| Ok(m.description().to_xml_string()))
+    }
+}
+
+/// The packaging hook of any version: as [`model_description_hook`], with `xml` making
+/// the document from the model (or the error message).
+///
+/// # Safety
+/// As [`model_description_hook`].
+pub unsafe fn model_description_hook_with<M: Model>(
+    resource_uri: *const c_char,
+    out: *mut *mut c_char,
+    xml: impl FnOnce(&M) -> Result<String, String>,
+) -> c_int {
     if out.is_null() {
         return 1;
     }
@@ -1561,7 +1892,7 @@ pub unsafe fn model_description_hook<M: Model>(
             Some(s) => Some(crate::uri::resource_dir_from_uri(&s).map_err(|e| e.to_string())?),
         };
         let m = M::instantiate(dir.as_deref()).map_err(|e| e.to_string())?;
-        Ok(m.description().to_xml_string())
+        xml(&m)
     }))
     .unwrap_or_else(|p| Err(format!("internal panic: {}", panic_message(&*p))));
     let (code, s) = match r {
@@ -1573,7 +1904,8 @@ pub unsafe fn model_description_hook<M: Model>(
     code
 }
 
-/// Frees a string returned by [`model_description_hook`].
+/// Frees a string returned by [`model_description_hook`] or
+/// [`model_description_hook_with`].
 ///
 /// # Safety
 /// `s` null or from `model_description_hook`.

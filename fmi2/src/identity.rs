@@ -141,6 +141,37 @@ impl FmuIdentity {
         }
     }
 
+    /// The crate name of the FMI 3.0 cdylib crate: [`Self::cdylib_crate`] followed by
+    /// `3` (`fmu_plant_cdylib3`), checked at compile time by `fmi3::export_fmu3!`.
+    pub fn cdylib3_crate(&self) -> String {
+        format!("{}3", self.cdylib_crate)
+    }
+
+    /// Whether `name` is [`Self::cdylib3_crate`] (usable in constants).
+    pub const fn is_cdylib3_crate(&self, name: &str) -> bool {
+        let (n, c) = (name.as_bytes(), self.cdylib_crate.as_bytes());
+        if n.len() != c.len() + 1 || n[c.len()] != b'3' {
+            return false;
+        }
+        let mut i = 0;
+        while i < c.len() {
+            if n[i] != c[i] {
+                return false;
+            }
+            i += 1;
+        }
+        true
+    }
+
+    /// The file cargo writes for the FMI 3.0 cdylib crate: `lib<cdylib_crate>3.so`,
+    /// `<cdylib_crate>3.dll`.
+    pub fn cargo_cdylib3_file(&self, platform: Platform) -> String {
+        match platform {
+            Platform::Linux64 => format!("lib{}.so", self.cdylib3_crate()),
+            Platform::Win64 => format!("{}.dll", self.cdylib3_crate()),
+        }
+    }
+
     /// A builder for this FMU's modelDescription.xml holding what every FMU built on this
     /// crate declares: its names, the workspace package metadata, the Co-Simulation
     /// capabilities of [`crate::abi`] and the log categories of [`crate::LOG_CATEGORIES`].

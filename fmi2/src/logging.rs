@@ -7,6 +7,10 @@
 //! failed. fmi2SetDebugLogging(on, 0, NULL) switches every category; with a list it
 //! switches only the listed ones (FMI 2.0 §2.1.5). The host treats the message as a
 //! printf format, so every `%` is sent as `%%`.
+//!
+//! The same [`Logger`] serves FMI 3.0 instances ([`Logger::new_fmi3`]): the callback is
+//! then an `fmi3LogMessageCallback`, which takes no instance name and no format, so the
+//! message is sent as it is (NUL bytes dropped). Categories and switches are the same.
 
 use fmi_sys::fmi2 as sys;
 use std::ffi::CString;
@@ -70,10 +74,19 @@ pub fn escape_percent(msg: &str) -> CString {
     CString::new(escaped).unwrap_or_default()
 }
 
+/// The host's logging callback, of the standard version the instance was created by.
+#[derive(Debug, Clone, Copy)]
+enum Callback {
+    /// `fmi2CallbackLogger`: variadic, printf format, with the instance name.
+    Fmi2(sys::fmi2CallbackLogger),
+    /// `fmi3LogMessageCallback`: the plain message.
+    Fmi3(fmi_sys::fmi3::fmi3LogMessageCallback),
+}
+
 /// The host's logger callback and the per-category switches of one instance.
 #[derive(Debug, Clone)]
 pub struct Logger {
-    callback: sys::fmi2CallbackLogger,
+    callback: Callback,
     env: sys::fmi2ComponentEnvironment,
     instance_name: CString,
     enabled: [bool; LOG_CATEGORIES.len()],
@@ -89,6 +102,26 @@ impl Logger {
     /// A logger with the instantiate-time default switches (see the module doc).
     pub fn new(
         callback: sys::fmi2CallbackLogger,
+        env: sys::fmi2ComponentEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Self::with_callback(Callback::Fmi2(callback), env, instance_name, logging_on)
+    }
+
+    /// A logger for an FMI 3.0 instance (fmi3Instantiate*'s `instanceEnvironment` and
+    /// `logMessage`), with the same default switches.
+    pub fn new_fmi3(
+        callback: fmi_sys::fmi3::fmi3LogMessageCallback,
+        env: fmi_sys::fmi3::fmi3InstanceEnvironment,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Self {
+        Self::with_callback(Callback::Fmi3(callback), env, instance_name, logging_on)
+    }
+
+    fn with_callback(
+        callback: Callback,
         env: sys::fmi2ComponentEnvironment,
         instance_name: &str,
         logging_on: bool,
@@ -134,11 +167,31 @@ impl Logger {
     }
 
     /// Sends `msg` with `status` under `cat` if the category is on and a callback exists.
+    /// The FMI 2.0 and 3.0 status codes OK … Fatal are the same numbers.
     pub fn log(&self, status: sys::fmi2Status, cat: Category, msg: &str) {
         if !self.is_enabled(cat) {
             return;
         }
-        if let Some(cb) = self.callback {
+        let callback = match self.callback {
+            Callback::Fmi2(cb) => cb,
+            Callback::Fmi3(cb) => {
+                if let Some(cb) = cb {
+                    let m = CString::new(msg.replace('\0', "")).unwrap_or_default();
+                    // SAFETY: the host supplied this callback for exactly this use; both
+                    // strings are NUL-terminated and live across the call.
+                    unsafe {
+                        cb(
+                            self.env,
+                            status as fmi_sys::fmi3::fmi3Status,
+                            self.category_names[cat as usize].as_ptr(),
+                            m.as_ptr(),
+                        )
+                    };
+                }
+                return;
+            }
+        };
+        if let Some(cb) = callback {
             let m = escape_percent(msg);
             // SAFETY: the host supplied this callback for exactly this use; all strings
             // are NUL-terminated and live across the call.

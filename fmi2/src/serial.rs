@@ -224,12 +224,29 @@ pub fn decode_payload(bytes: &[u8], fields: &mut [StateField<'_>]) -> Result<(),
     Ok(())
 }
 
+/// The lifecycle states an FMI 2.0 FMU state can be taken in (those of
+/// fmi2GetFMUstate): what [`encode`] and [`decode`] accept.
+pub fn fmi2_snapshot_state(state: State) -> bool {
+    Func::GetFMUstate.allowed_in(state)
+}
+
 /// Encodes a state into the format above; refuses a header [`decode`] would refuse.
 pub fn encode(guid: &str, header: &Header, payload: &[u8]) -> Result<Vec<u8>, StateFormatError> {
+    encode_with(guid, header, payload, fmi2_snapshot_state)
+}
+
+/// [`encode`] for an ABI whose FMU states can be taken in the states `allowed` accepts
+/// (FMI 3.0 has StepMode).
+pub fn encode_with(
+    guid: &str,
+    header: &Header,
+    payload: &[u8],
+    allowed: fn(State) -> bool,
+) -> Result<Vec<u8>, StateFormatError> {
     if let Some(e) = header_error(header) {
         return Err(e);
     }
-    if !Func::GetFMUstate.allowed_in(header.state) {
+    if !allowed(header.state) {
         return Err(StateFormatError::BadLifecycle {
             code: header.state.bit(),
         });
@@ -253,6 +270,15 @@ pub fn encode(guid: &str, header: &Header, payload: &[u8]) -> Result<Vec<u8>, St
 pub fn decode<'a>(
     bytes: &'a [u8],
     expected_guid: &str,
+) -> Result<(Header, &'a [u8]), StateFormatError> {
+    decode_with(bytes, expected_guid, fmi2_snapshot_state)
+}
+
+/// [`decode`] accepting the lifecycle states `allowed` accepts (see [`encode_with`]).
+pub fn decode_with<'a>(
+    bytes: &'a [u8],
+    expected_guid: &str,
+    allowed: fn(State) -> bool,
 ) -> Result<(Header, &'a [u8]), StateFormatError> {
     let need = |n: usize| {
         if bytes.len() < n {
@@ -306,7 +332,7 @@ pub fn decode<'a>(
     }
     let code = u32_at(16 + g);
     let state = State::from_bit(code)
-        .filter(|&s| Func::GetFMUstate.allowed_in(s))
+        .filter(|&s| allowed(s))
         .ok_or(StateFormatError::BadLifecycle { code })?;
     let header = Header {
         state,

@@ -11,7 +11,9 @@
 
 use std::fmt;
 
-/// One state of an FMI 2.0 Co-Simulation slave.
+/// One lifecycle state of an instance: the FMI 2.0 Co-Simulation and Model Exchange
+/// states, and the FMI 3.0 ones that differ from them (the `fmi3` crate uses the same
+/// type, so the guard, the FMU-state snapshots and the settability rules are shared).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u32)]
 pub enum State {
@@ -37,6 +39,11 @@ pub enum State {
     EventMode = 1 << 9,
     /// Model Exchange: continuous-time mode (the importer integrates the states).
     ContinuousTimeMode = 1 << 10,
+    /// FMI 3.0: configuration mode (structural parameters; entered by
+    /// fmi3EnterConfigurationMode, which is refused: there are none).
+    ConfigurationMode = 1 << 11,
+    /// FMI 3.0 Co-Simulation: step mode, ready for fmi3DoStep (FMI 2.0's StepComplete).
+    StepMode = 1 << 12,
 }
 
 /// The FMI interface type of an instance (fmi2Type at fmi2Instantiate).
@@ -96,6 +103,8 @@ impl State {
             State::Fatal,
             State::EventMode,
             State::ContinuousTimeMode,
+            State::ConfigurationMode,
+            State::StepMode,
         ]
         .into_iter()
         .find(|s| s.bit() == bit)
@@ -115,6 +124,8 @@ impl State {
             State::Fatal => "Fatal",
             State::EventMode => "EventMode",
             State::ContinuousTimeMode => "ContinuousTimeMode",
+            State::ConfigurationMode => "ConfigurationMode",
+            State::StepMode => "StepMode",
         }
     }
 
@@ -124,7 +135,8 @@ impl State {
             State::StepComplete
             | State::StepInProgress
             | State::StepFailed
-            | State::StepCanceled => matches!(i, Interface::CoSimulation),
+            | State::StepCanceled
+            | State::StepMode => matches!(i, Interface::CoSimulation),
             State::EventMode | State::ContinuousTimeMode => matches!(i, Interface::ModelExchange),
             _ => true,
         }
@@ -148,6 +160,41 @@ const ERR: u32 = State::Error.bit();
 const FAT: u32 = State::Fatal.bit();
 const EVT: u32 = State::EventMode.bit();
 const CTM: u32 = State::ContinuousTimeMode.bit();
+
+/// What the guard ([`crate::abi::guard_with`]) needs to know about one ABI function of
+/// either standard version: its C name, its interface types, its allowed states and what
+/// its failure does to the instance's state. [`Func`] is FMI 2.0's; the `fmi3` crate has
+/// its own.
+pub trait Function: Copy + PartialEq + 'static {
+    /// The C name, for log messages.
+    fn name(self) -> &'static str;
+    /// Whether the function is part of interface type `i`.
+    fn belongs_to(self, i: Interface) -> bool;
+    /// Whether the function may be called in `state`.
+    fn allowed_in(self, state: State) -> bool;
+    /// Whether it frees the instance (an error of it leaves the state alone).
+    fn frees_instance(self) -> bool;
+    /// The state a Discard of this function moves the instance to (None: unchanged).
+    fn state_after_discard(self) -> Option<State>;
+}
+
+impl Function for Func {
+    fn name(self) -> &'static str {
+        Func::name(self)
+    }
+    fn belongs_to(self, i: Interface) -> bool {
+        Func::belongs_to(self, i)
+    }
+    fn allowed_in(self, state: State) -> bool {
+        Func::allowed_in(self, state)
+    }
+    fn frees_instance(self) -> bool {
+        self == Func::FreeInstance
+    }
+    fn state_after_discard(self) -> Option<State> {
+        (self == Func::DoStep).then_some(State::StepFailed)
+    }
+}
 
 /// Every FMI 2.0 function that takes an instance, with its allowed-state mask.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
