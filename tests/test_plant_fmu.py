@@ -44,10 +44,10 @@ def test_description_declares_every_variable_and_attribute(plant_fmu, plant_mode
     units = {v.name: v.unit for v in md.modelVariables}
     assert units["u[1]"] == "V" and units["p_wind"] == "Pa" and units["a_base"] == "m/s2"
     assert units["w[1]"] == "m" and units["psi[1]"] == "rad" and units["base_moment"] == "N.m"
-    # deflections have no feedthrough; the reactions do
-    deps = {o.variable.name: o.dependencies for o in md.outputs}
-    assert deps["w[1]"] == []
-    assert len(deps["base_shear"]) > 0
+    # deflections have no feedthrough (they depend on states only); the reactions do
+    deps = {o.variable.name: [d.causality for d in o.dependencies] for o in md.outputs}
+    assert deps["w[1]"] and "input" not in deps["w[1]"]
+    assert "input" in deps["base_shear"]
 
 
 def simulate(fmu, t_end, h, table, outputs, start_values=None):

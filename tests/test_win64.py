@@ -211,7 +211,8 @@ def test_dlls_export_only_the_fmi_api_and_import_only_system_dlls(fmus, tmp_path
                               check=True).stdout
         exports = set(re.findall(r"^\s*\[\s*\d+\]\s+(\S+)$", dump.split("[Ordinal/Name Pointer] Table")[1].split("\n\n")[0], re.M))
         fmi = {e for e in exports if e.startswith("fmi2")}
-        assert len(fmi) == 34, f"{dll.name}: {len(fmi)} fmi2 functions: {sorted(fmi)}"
+        # the 34 common and Co-Simulation functions and the 10 of Model Exchange
+        assert len(fmi) == 44, f"{dll.name}: {len(fmi)} fmi2 functions: {sorted(fmi)}"
         assert exports - fmi == {"smartbeam_fmu_model_description", "smartbeam_fmu_free_string"}, \
             f"{dll.name} exports more than the FMI API: {sorted(exports - fmi)}"
         imports = set(re.findall(r"^\s*DLL Name: (\S+)$", dump, re.M))

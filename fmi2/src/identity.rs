@@ -42,6 +42,20 @@ impl Platform {
         }
     }
 
+    /// The FMI 3.0 platform tuple (FMI 3.0 §2.5.1.4, `binaries/<tuple>/`):
+    /// `x86_64-linux`, `x86_64-windows`.
+    pub const fn fmi3_dir(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-linux",
+            Platform::Win64 => "x86_64-windows",
+        }
+    }
+
+    /// The platform of an FMI 3.0 platform tuple (`x86_64-linux`, `x86_64-windows`).
+    pub fn from_fmi3_dir(name: &str) -> Option<Platform> {
+        Platform::ALL.into_iter().find(|p| p.fmi3_dir() == name)
+    }
+
     /// The shared-library file extension: `so`, `dll`.
     pub const fn library_extension(self) -> &'static str {
         match self {
@@ -108,6 +122,16 @@ impl FmuIdentity {
         )
     }
 
+    /// `binaries/<tuple>/<modelIdentifier>.<ext>`: the library's path inside an FMI 3.0
+    /// archive.
+    pub fn fmi3_binary_path_in_archive(&self, platform: Platform) -> String {
+        format!(
+            "binaries/{}/{}",
+            platform.fmi3_dir(),
+            self.binary_file(platform)
+        )
+    }
+
     /// The file cargo writes for the cdylib crate: `lib<cdylib_crate>.so` on Linux,
     /// `<cdylib_crate>.dll` on Windows.
     pub fn cargo_cdylib_file(&self, platform: Platform) -> String {
@@ -117,15 +141,56 @@ impl FmuIdentity {
         }
     }
 
+    /// The crate name of the FMI 3.0 cdylib crate: [`Self::cdylib_crate`] followed by
+    /// `3` (`fmu_plant_cdylib3`), checked at compile time by `fmi3::export_fmu3!`.
+    pub fn cdylib3_crate(&self) -> String {
+        format!("{}3", self.cdylib_crate)
+    }
+
+    /// Whether `name` is [`Self::cdylib3_crate`] (usable in constants).
+    pub const fn is_cdylib3_crate(&self, name: &str) -> bool {
+        let (n, c) = (name.as_bytes(), self.cdylib_crate.as_bytes());
+        if n.len() != c.len() + 1 || n[c.len()] != b'3' {
+            return false;
+        }
+        let mut i = 0;
+        while i < c.len() {
+            if n[i] != c[i] {
+                return false;
+            }
+            i += 1;
+        }
+        true
+    }
+
+    /// The file cargo writes for the FMI 3.0 cdylib crate: `lib<cdylib_crate>3.so`,
+    /// `<cdylib_crate>3.dll`.
+    pub fn cargo_cdylib3_file(&self, platform: Platform) -> String {
+        match platform {
+            Platform::Linux64 => format!("lib{}.so", self.cdylib3_crate()),
+            Platform::Win64 => format!("{}.dll", self.cdylib3_crate()),
+        }
+    }
+
     /// A builder for this FMU's modelDescription.xml holding what every FMU built on this
     /// crate declares: its names, the workspace package metadata, the Co-Simulation
     /// capabilities of [`crate::abi`] and the log categories of [`crate::LOG_CATEGORIES`].
     /// The model adds its description, units and variables.
     pub fn description_builder(&self) -> modeldescription::ModelDescriptionBuilder {
+        self.description_builder_for(crate::Interfaces::CO_SIMULATION)
+    }
+
+    /// [`Self::description_builder`] for a model offering `interfaces`: a
+    /// `ModelExchange` element beside `CoSimulation` if it offers Model Exchange, and
+    /// `providesDirectionalDerivative="true"` in both if it offers partial derivatives.
+    pub fn description_builder_for(
+        &self,
+        interfaces: crate::Interfaces,
+    ) -> modeldescription::ModelDescriptionBuilder {
         let mut b =
             modeldescription::ModelDescriptionBuilder::new(self.model_name, self.model_identifier);
         package_metadata(&mut b);
-        crate::abi::declare_capabilities(b.co_simulation_mut());
+        crate::abi::declare_interfaces(&mut b, interfaces);
         for (name, desc) in crate::LOG_CATEGORIES {
             b.log_category(*name, *desc);
         }
@@ -188,6 +253,43 @@ mod tests {
         assert_eq!(ID.cargo_cdylib_file(Platform::Win64), "toy_cdylib.dll");
         assert_eq!(Platform::from_fmi2_dir("win64"), Some(Platform::Win64));
         assert_eq!(Platform::from_fmi2_dir("darwin64"), None);
+        assert_eq!(
+            ID.fmi3_binary_path_in_archive(Platform::Linux64),
+            "binaries/x86_64-linux/ToyFmu.so"
+        );
+        assert_eq!(
+            ID.fmi3_binary_path_in_archive(Platform::Win64),
+            "binaries/x86_64-windows/ToyFmu.dll"
+        );
+        assert_eq!(
+            Platform::from_fmi3_dir("x86_64-windows"),
+            Some(Platform::Win64)
+        );
+        assert_eq!(Platform::from_fmi3_dir("linux64"), None);
+    }
+
+    /// A Co-Simulation-only model's builder declares exactly what it did before Model
+    /// Exchange existed: no `ModelExchange` element, no directional derivatives; a model
+    /// offering everything gets both interfaces with the flag set in each.
+    #[test]
+    fn builders_declare_the_offered_interfaces() {
+        let cs = ID.description_builder().build().unwrap();
+        assert!(cs.model_exchange.is_none());
+        let flags = &cs.co_simulation.as_ref().unwrap().capabilities;
+        assert_eq!(flags.provides_directional_derivative, Some(false));
+        let xml = cs.to_xml_string();
+        assert!(!xml.contains("ModelExchange"));
+        assert!(xml.contains(r#"providesDirectionalDerivative="false""#));
+        let all = ID
+            .description_builder_for(crate::Interfaces::ALL)
+            .build()
+            .unwrap();
+        let me = all.model_exchange.as_ref().unwrap();
+        assert_eq!(me.model_identifier, "ToyFmu");
+        assert_eq!(me.capabilities.provides_directional_derivative, Some(true));
+        assert_eq!(me.completed_integrator_step_not_needed, Some(true));
+        let cs = all.co_simulation.as_ref().unwrap();
+        assert_eq!(cs.capabilities.provides_directional_derivative, Some(true));
     }
 
     #[test]
