@@ -3,7 +3,7 @@
 //! model identifier, variables with value reference, causality and type), load
 //! `binaries/linux64/<modelIdentifier>.so` through fmi-sys's dynamic binding
 //! (`fmi2::sys::Fmi2Binding`: every function typed by the standard's header, none
-//! re-declared here) and call it with the callbacks of [`fmi2::host`].
+//! re-declared here) and call it with the callbacks of [`crate::host`].
 //!
 //! The logger of those callbacks is C-variadic, as FMI 2.0 declares it (`message` is a
 //! printf format followed by its arguments): it formats the message before this module

@@ -8,8 +8,8 @@
 //! A: n x n,  B: n x ny,  C: nu x n,  D: nu x ny
 //! ```
 //!
-//! with y the measured plant outputs (nodal deflections [m]) and u the
-//! actuator voltages [V]. On disk it is one JSON object:
+//! with y the measured plant outputs (nodal deflections \[m\]) and u the
+//! actuator voltages \[V\]. On disk it is one JSON object:
 //!
 //! ```json
 //! {
@@ -48,7 +48,7 @@ pub const FORMAT: &str = "smartbeam-controller";
 pub const VERSION: u32 = 1;
 /// Name of the controller file inside the controller FMU's `resources/`.
 pub const RESOURCE_FILE: &str = "controller.json";
-/// The default actuator voltage limit [V] (the piezo limit of DESIGN.md §4).
+/// The default actuator voltage limit \[V\] (the piezo limit of DESIGN.md §4).
 pub const DEFAULT_U_MAX: f64 = 500.0;
 
 /// Error reading, validating or writing a `controller.json`.
@@ -185,16 +185,48 @@ pub struct ControllerFile {
     pub inputs: Vec<String>,
     /// Names of the nu outputs (actuator voltages), e.g. `u[1]`.
     pub outputs: Vec<String>,
-    /// Symmetric saturation limit of every output [V], > 0.
+    /// Symmetric saturation limit of every output \[V\], > 0.
     pub u_max: f64,
     /// Where the controller came from.
     pub provenance: Provenance,
 }
 
+impl Provenance {
+    /// The provenance of a controller designed now: `created` is the current UTC time,
+    /// `plant_config_hash` the hash of what it was designed from (`sha256:<hex>` of the
+    /// beam config or of the generalized-plant file), and `communication_step` the
+    /// `[simulation] step` it was designed for, which the controller FMU declares as its
+    /// DefaultExperiment step (its output depends on the communication step; an
+    /// importer falling back to its own default would run a different controller).
+    pub fn new(
+        method: &str,
+        gamma: Option<f64>,
+        order: usize,
+        plant_config_hash: String,
+        communication_step: f64,
+        notes: String,
+        mut extra: serde_json::Map<String, serde_json::Value>,
+    ) -> Provenance {
+        extra.insert(
+            crate::fmu::COMMUNICATION_STEP_KEY.into(),
+            serde_json::json!(communication_step),
+        );
+        Provenance {
+            gamma,
+            method: method.into(),
+            created: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+            plant_config_hash,
+            order,
+            notes,
+            extra,
+        }
+    }
+}
+
 /// The on-disk layout (serde), before validation.
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Raw {
+struct FileLayout {
     format: String,
     version: u32,
     #[serde(rename = "A")]
@@ -276,10 +308,11 @@ impl ControllerFile {
 
     /// Parses and validates JSON text; `source` names its origin in error messages.
     pub fn from_json_str(text: &str, source: &str) -> Result<Self, ControllerFileError> {
-        let raw: Raw = serde_json::from_str(text).map_err(|err| ControllerFileError::Json {
-            file: source.to_string(),
-            err,
-        })?;
+        let raw: FileLayout =
+            serde_json::from_str(text).map_err(|err| ControllerFileError::Json {
+                file: source.to_string(),
+                err,
+            })?;
         if raw.format != FORMAT {
             return Err(ControllerFileError::Format {
                 file: source.to_string(),
@@ -452,7 +485,7 @@ impl ControllerFile {
     /// Serializes to pretty JSON (matrices row-major; f64 written in shortest
     /// round-trip form, so load(save(f)) == f exactly).
     pub fn to_json_string(&self) -> String {
-        let raw = Raw {
+        let raw = FileLayout {
             format: FORMAT.to_string(),
             version: VERSION,
             a: matrix_io::to_rows(&self.a),

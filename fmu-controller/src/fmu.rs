@@ -26,7 +26,7 @@
 //!
 //! `u[i]` = sat(C x + D y)_i is computed from the current state and inputs, so
 //! ModelStructure declares `u[i]` to depend on exactly the `y[j]` with
-//! D[i][j] ≠ 0 (no dependencies for a strictly proper controller).
+//! `D[i][j]` ≠ 0 (no dependencies for a strictly proper controller).
 //! `saturation_count` counts (step, channel) pairs saturated (see
 //! [`crate::runtime`]); it changes only in doStep. The GUID is the content
 //! hash of this table (the `modeldescription` builder's), so an FMU whose XML

@@ -1,6 +1,6 @@
 //! `fmu-controller`: LTI controller runtime and the controller FMU.
 //!
-//! - [`file`]: the `controller.json` format ([`ControllerFile`]), written by the
+//! - [`file`](mod@file): the `controller.json` format ([`ControllerFile`]), written by the
 //!   synthesis tools and read by the FMU at instantiation.
 //! - [`runtime`]: the sampled-data controller (exact ZOH per communication step,
 //!   output saturation, saturation count), FFI-free.

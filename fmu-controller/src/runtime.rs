@@ -151,7 +151,7 @@ impl ControllerRuntime {
         self.d.nrows()
     }
 
-    /// The saturation limit [V].
+    /// The saturation limit \[V\].
     pub fn u_max(&self) -> f64 {
         self.u_max
     }

@@ -27,7 +27,7 @@
 //!
 //! # Loads
 //! * generalized nodal forces d ∈ ℝ²ⁿ on the free DOFs (G = [0; M⁻¹], Eq. 16);
-//! * uniform wind pressure p [Pa]: the line load p·b as consistent nodal loads,
+//! * uniform wind pressure p \[Pa\]: the line load p·b as consistent nodal loads,
 //!   per element p b ℓ [1/2, ℓ/12, 1/2, −ℓ/12];
 //! * base acceleration a_g [m/s²]: with r the rigid translation (w = 1, ψ = 0 at
 //!   every node, clamped one included) and q relative to the support, the free
@@ -69,7 +69,7 @@ pub enum ModelError {
 pub struct Modes {
     /// Angular natural frequencies ωᵢ [rad/s].
     pub omega: Vec<f64>,
-    /// Natural frequencies fᵢ = ωᵢ/2π [Hz].
+    /// Natural frequencies fᵢ = ωᵢ/2π \[Hz\].
     pub frequencies_hz: Vec<f64>,
     /// Mass-normalized mode shapes (columns, Φᵀ M Φ = I), on the free DOFs q;
     /// sign chosen so the tip deflection is ≥ 0.
@@ -89,7 +89,7 @@ pub struct BeamStateSpace {
     pub c: DMatrix<f64>,
     /// J: regulated states (Eq. 30), the deflections, n × 4n.
     pub j: DMatrix<f64>,
-    /// Input column of the wind pressure p [Pa]: [0; M⁻¹ f_wind], 4n × 1.
+    /// Input column of the wind pressure p \[Pa\]: [0; M⁻¹ f_wind], 4n × 1.
     pub b_wind: DMatrix<f64>,
     /// Input column of the base acceleration [m/s²]: [0; M⁻¹ f_base], 4n × 1.
     pub b_base: DMatrix<f64>,
@@ -286,7 +286,7 @@ impl Beam {
         self.patch_nodes.len()
     }
 
-    /// Positions x₁…xₙ of the free nodes [m] (the clamped node x₀ = 0 excluded).
+    /// Positions x₁…xₙ of the free nodes \[m\] (the clamped node x₀ = 0 excluded).
     pub fn node_positions(&self) -> Vec<f64> {
         self.x_all[1..].to_vec()
     }
@@ -387,23 +387,23 @@ impl Beam {
         -(self.m_full.rows(2, self.n_dof()) * r)
     }
 
-    /// Total mass rᵀ M_full r [kg] (= ∫ρA dx).
+    /// Total mass rᵀ M_full r \[kg\] (= ∫ρA dx).
     pub fn total_mass(&self) -> f64 {
         let r = self.rigid_translation();
         (r.transpose() * &self.m_full * &r)[(0, 0)]
     }
 
-    /// Sensor charge per unit DOF: q_S = S_q q, S_q is n_s × 2n [C].
+    /// Sensor charge per unit DOF: q_S = S_q q, S_q is n_s × 2n \[C\].
     pub fn sensor_charge(&self) -> &DMatrix<f64> {
         &self.sensor_charge
     }
 
-    /// Sensor capacitances C_p = ξ33 b_S ℓ_p / h_S [F], one per sensor.
+    /// Sensor capacitances C_p = ξ33 b_S ℓ_p / h_S \[F\], one per sensor.
     pub fn sensor_capacitance(&self) -> &[f64] {
         &self.sensor_cap
     }
 
-    /// Sensor voltage map V_S = S_v q, S_v = C_p⁻¹ S_q (n_s × 2n) [V].
+    /// Sensor voltage map V_S = S_v q, S_v = C_p⁻¹ S_q (n_s × 2n) \[V\].
     pub fn sensor_voltage(&self) -> DMatrix<f64> {
         let mut s = self.sensor_charge.clone();
         for (k, c) in self.sensor_cap.iter().enumerate() {
@@ -499,12 +499,12 @@ impl Beam {
     /// The full plant for the FMU, x = [q; q̇]:
     ///
     /// * inputs `[u (n_a); p_wind (1); d (2n); a_base (1)]` — actuator voltages
-    ///   [V], wind pressure [Pa], generalized nodal forces on q [N, N·m], base
+    ///   \[V\], wind pressure \[Pa\], generalized nodal forces on q [N, N·m], base
     ///   acceleration [m/s²];
     /// * outputs `[w (n); psi (n); v_sensor (n_s); base_shear; base_moment]` —
-    ///   deflections [m] (relative to the support), rotations [rad], sensor
-    ///   voltages [V], and the load the beam transmits into its support
-    ///   (−reaction: force [N] in +w, moment [N·m] in the +ψ sense; see module
+    ///   deflections \[m\] (relative to the support), rotations \[rad\], sensor
+    ///   voltages \[V\], and the load the beam transmits into its support
+    ///   (−reaction: force \[N\] in +w, moment [N·m] in the +ψ sense; see module
     ///   docs). Only the last two rows of D are nonzero.
     pub fn plant_system(&self) -> StateSpace {
         let n = self.n_nodes();

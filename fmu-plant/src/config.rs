@@ -160,11 +160,11 @@ fn invalid(key: impl Into<String>, value: impl ToString, reason: impl Into<Strin
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BeamConfig {
-    /// Length L of the cantilever [m]; clamped at x = 0.
+    /// Length L of the cantilever \[m\]; clamped at x = 0.
     pub length: f64,
-    /// Width b of the host beam [m].
+    /// Width b of the host beam \[m\].
     pub width: f64,
-    /// Thickness h of the host beam [m].
+    /// Thickness h of the host beam \[m\].
     pub thickness: f64,
     /// Number of finite elements `ne` (uniform mesh), ≥ 1.
     pub elements: usize,
@@ -182,7 +182,7 @@ pub struct BeamConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HostMaterial {
-    /// Young's modulus E [Pa].
+    /// Young's modulus E \[Pa\].
     pub youngs_modulus: f64,
     /// Density ρ [kg/m³].
     pub density: f64,
@@ -193,7 +193,7 @@ pub struct HostMaterial {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PiezoConfig {
-    /// Young's modulus E_p [Pa].
+    /// Young's modulus E_p \[Pa\].
     pub youngs_modulus: f64,
     /// Density ρ_p [kg/m³].
     pub density: f64,
@@ -201,23 +201,23 @@ pub struct PiezoConfig {
     pub d31: f64,
     /// Permittivity ξ33 [F/m].
     pub permittivity: f64,
-    /// Sensor layer width b_S [m].
+    /// Sensor layer width b_S \[m\].
     pub sensor_width: f64,
-    /// Sensor layer thickness h_S [m].
+    /// Sensor layer thickness h_S \[m\].
     pub sensor_thickness: f64,
-    /// Actuator layer width b_A [m].
+    /// Actuator layer width b_A \[m\].
     pub actuator_width: f64,
-    /// Actuator layer thickness h_A [m].
+    /// Actuator layer thickness h_A \[m\].
     pub actuator_thickness: f64,
 }
 
-/// One sensor/actuator patch pair covering `[start, end]` [m].
+/// One sensor/actuator patch pair covering `[start, end]` \[m\].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Patch {
-    /// Start of the patch [m], on an element boundary.
+    /// Start of the patch \[m\], on an element boundary.
     pub start: f64,
-    /// End of the patch [m], on an element boundary, > `start`.
+    /// End of the patch \[m\], on an element boundary, > `start`.
     pub end: f64,
 }
 
@@ -260,7 +260,7 @@ pub struct DampingConfig {
     pub model: DampingModel,
     /// Rayleigh mass coefficient α [1/s] (used by `rayleigh` only).
     pub alpha: f64,
-    /// Rayleigh stiffness coefficient β [s] (used by `rayleigh` only).
+    /// Rayleigh stiffness coefficient β \[s\] (used by `rayleigh` only).
     pub beta: f64,
     /// Modal damping ratio(s) ζ [-] (used by `modal` only).
     pub zeta: Zeta,
@@ -392,7 +392,7 @@ impl BeamConfig {
         digest.iter().map(|b| format!("{b:02x}")).collect()
     }
 
-    /// Element length L/ne [m].
+    /// Element length L/ne \[m\].
     pub fn element_length(&self) -> f64 {
         self.length / self.elements as f64
     }

@@ -9,7 +9,7 @@
 //! T having 1×1 blocks (real eigenvalues) and 2×2 blocks in *standard form*
 //! [[a, b], [c, a]] with b·c < 0 (eigenvalues a ± j√(−bc)) on its diagonal.
 //! The unordered form comes from a Householder Hessenberg reduction (nalgebra)
-//! followed by our Francis double-shift QR ([`francis_qr`], the small-bulge
+//! followed by our Francis double-shift QR (`francis_qr`, the small-bulge
 //! algorithm of LAPACK `dlahqr` with its deflation test and exceptional shifts;
 //! nalgebra's own `Schur` stalls without converging on the scaled Hamiltonians
 //! of the beam's H∞ problem). Each 2×2 block is then standardized by one rotation (the algorithm of LAPACK

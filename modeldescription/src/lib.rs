@@ -8,7 +8,7 @@
 //! * [`validate`] — the FMI 2.0 §2.2.7 causality × variability × initial table and the
 //!   §2.2.8 ModelStructure rules, reported as [`MdError`];
 //! * [`guid`] — SHA-256 of the canonical content, formatted `{8-4-4-4-12}`;
-//! * [`write`] / [`read`] — quick-xml writer (schema element order, round-trippable reals)
+//! * [`write`](mod@write) / [`read`] — quick-xml writer (schema element order, round-trippable reals)
 //!   and reader ([`ReadError`] names element and attribute).
 //!
 //! The FMU crates build their description from the same value-reference table that drives

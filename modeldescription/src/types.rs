@@ -237,13 +237,13 @@ pub struct LogCategory {
 /// `DefaultExperiment`: suggested simulation settings (all optional).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DefaultExperiment {
-    /// `startTime` [s].
+    /// `startTime` \[s\].
     pub start_time: Option<f64>,
-    /// `stopTime` [s].
+    /// `stopTime` \[s\].
     pub stop_time: Option<f64>,
     /// `tolerance` (relative).
     pub tolerance: Option<f64>,
-    /// `stepSize` [s]: suggested communication step size.
+    /// `stepSize` \[s\]: suggested communication step size.
     pub step_size: Option<f64>,
 }
 

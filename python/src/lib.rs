@@ -1,8 +1,8 @@
 //! `smartbeam._native`: the PyO3 extension module behind the `smartbeam` Python package.
 //!
 //! Thin bindings over the `smartbeam` library crate (never the command-line tool): the
-//! native co-simulation master ([`cosim`], the same code path as `smartbeam cosim`, so
-//! the same bits), a reusable [`Master`] for sweep workers (FMUs opened once, seeded
+//! native co-simulation master (`smartbeam::cosim`, the same code path as `smartbeam cosim`, so
+//! the same bits), a reusable `Master` for sweep workers (FMUs opened once, seeded
 //! Kaimal wind, summary computed natively), the beam model and the H∞ synthesis.
 //! Long computations release the GIL, so Dask's threads and the dashboard keep running.
 //! Errors become `RuntimeError` with the library's message (which names the file, key

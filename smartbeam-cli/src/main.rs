@@ -59,6 +59,9 @@ fn main() {
         Command::Demo(a) => cli::demo::run(a),
     };
     if let Err(e) = result {
+        if e.is::<cli::Interrupted>() {
+            std::process::exit(130);
+        }
         eprintln!("error: {}", cli::error_chain(&e));
         std::process::exit(1);
     }

@@ -34,12 +34,12 @@ pub enum ConfigFileError {
         source: std::io::Error,
     },
     /// The file is not valid TOML for a smartbeam config (unknown key, wrong type, ...).
-    #[error("config file `{path}`: {message}")]
+    #[error("config file `{path}`: {source}")]
     Parse {
         /// The file.
         path: String,
-        /// The parser's message (names the key and line).
-        message: String,
+        /// The parser's error (names the key and line).
+        source: toml::de::Error,
     },
     /// The `[beam]` section has an invalid value (the error names key and value).
     #[error("config file `{path}`: {error}")]
@@ -51,12 +51,12 @@ pub enum ConfigFileError {
     },
     /// Another section has an invalid value or a size over its limit (the
     /// message names key, value and limit).
-    #[error("config file `{path}`: {message}")]
+    #[error("config file `{path}`: {source}")]
     Invalid {
         /// The file (and the command line, when options overrode it).
         path: String,
-        /// The validation error.
-        message: String,
+        /// The section's validation error (it names key, value and limit).
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 
@@ -77,7 +77,7 @@ impl Config {
     pub fn from_toml_str(text: &str, source: &str) -> Result<Self, ConfigFileError> {
         let cfg: Config = toml::from_str(text).map_err(|e| ConfigFileError::Parse {
             path: source.to_string(),
-            message: e.to_string(),
+            source: e,
         })?;
         cfg.validate(source)?;
         Ok(cfg)
@@ -90,9 +90,9 @@ impl Config {
     /// in errors ([`source_name`], [`source_with_options`]).
     pub fn validate(&self, source: &str) -> Result<(), ConfigFileError> {
         use crate::limits::{self, check};
-        let invalid = |message: String| ConfigFileError::Invalid {
+        let invalid = |e: Box<dyn std::error::Error + Send + Sync>| ConfigFileError::Invalid {
             path: source.to_string(),
-            message,
+            source: e,
         };
         // The beam's ranges, element limit and memory estimate are the plant's own.
         self.beam
@@ -102,9 +102,7 @@ impl Config {
                 path: source.to_string(),
                 error: e,
             })?;
-        self.control
-            .validate()
-            .map_err(|e| invalid(e.to_string()))?;
+        self.control.validate().map_err(|e| invalid(e.into()))?;
         check(
             "control.freq_points",
             self.control.freq_points,
@@ -113,15 +111,13 @@ impl Config {
             limits::MAX_FREQ_POINTS as f64,
             0.0,
         )
-        .map_err(|e| invalid(e.to_string()))?;
+        .map_err(|e| invalid(e.into()))?;
         self.control
             .weights
             .check_shapes()
-            .map_err(|e| invalid(e.to_string()))?;
-        self.uncertainty
-            .validate()
-            .map_err(|e| invalid(e.to_string()))?;
-        self.wind.validate().map_err(|e| invalid(e.to_string()))?;
+            .map_err(|e| invalid(e.into()))?;
+        self.uncertainty.validate().map_err(|e| invalid(e.into()))?;
+        self.wind.validate().map_err(|e| invalid(e.into()))?;
         let w = &self.wind;
         // A record's size is checked when it is read (wind::read_record).
         if w.record.is_none() {
@@ -133,11 +129,11 @@ impl Config {
                 limits::MAX_RECORD_SAMPLES,
                 limits::WIND_BYTES_PER_SAMPLE,
             )
-            .map_err(|e| invalid(e.to_string()))?;
+            .map_err(|e| invalid(e.into()))?;
         }
         self.ground_motion
             .validate()
-            .map_err(|e| invalid(e.to_string()))?;
+            .map_err(|e| invalid(e.into()))?;
         let g = &self.ground_motion;
         if g.record.is_none() {
             check(
@@ -148,11 +144,9 @@ impl Config {
                 limits::MAX_RECORD_SAMPLES,
                 limits::WIND_BYTES_PER_SAMPLE,
             )
-            .map_err(|e| invalid(e.to_string()))?;
+            .map_err(|e| invalid(e.into()))?;
         }
-        self.simulation
-            .validate()
-            .map_err(|e| invalid(e.to_string()))?;
+        self.simulation.validate().map_err(|e| invalid(e.into()))?;
         Ok(())
     }
 

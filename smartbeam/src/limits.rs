@@ -67,9 +67,9 @@ pub enum LimitError {
         value: String,
         /// What the memory is for.
         what: &'static str,
-        /// Estimated need [MB].
+        /// Estimated need \[MB\].
         need_mb: f64,
-        /// `MemAvailable` [MB].
+        /// `MemAvailable` \[MB\].
         avail_mb: f64,
     },
 }

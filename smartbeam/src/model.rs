@@ -9,9 +9,9 @@
 //! | `format`, `version` | `"smartbeam-model"`, `1` |
 //! | `M`, `K`, `D` | mass, stiffness, damping on q (2n × 2n) |
 //! | `A`, `B`, `G`, `C`, `J` | Eq. 15–18/30: state matrix (4n × 4n), actuators per volt (4n × n_a), generalized nodal forces (4n × 2n), deflections (n × 4n), regulated outputs (n × 4n) |
-//! | `B_wind`, `B_base` | input columns of the wind pressure [Pa] and the base acceleration [m/s²] (4n × 1) |
+//! | `B_wind`, `B_base` | input columns of the wind pressure \[Pa\] and the base acceleration [m/s²] (4n × 1) |
 //! | `frequencies_hz` | undamped natural frequencies, ascending |
-//! | `node_x` | free-node positions x₁…xₙ [m] |
+//! | `node_x` | free-node positions x₁…xₙ \[m\] |
 //! | `plant` | the plant FMU's system `{A, B, C, D, inputs, outputs}` (see `fmu_plant::Beam::plant_system`) |
 //! | `config` | the complete configuration that produced the file |
 //!

@@ -9,7 +9,7 @@ use smartbeam::design::{self, Disturbance, GeneralizedPlant};
 /// The generalized plant of a whole config (the beam built from `[beam]`).
 fn plant(
     cfg: &Config,
-) -> Result<(design::BeamLti, design::Weights, GeneralizedPlant), design::DesignError> {
+) -> Result<(design::BeamRealization, design::Weights, GeneralizedPlant), design::DesignError> {
     let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
     design::generalized_plant(&cfg.control, &beam)
 }

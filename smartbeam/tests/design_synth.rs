@@ -84,7 +84,7 @@ fn default_design_meets_spec_and_verifies() {
 
     // The controller reduces the unweighted d→e peak (paper Fig. 16).
     let grid = cfg.control.freq_grid_hz();
-    let f16 = d.fig16(&grid).unwrap().unwrap();
+    let f16 = d.disturbance_sigma(&grid).unwrap().unwrap();
     let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
     let (open, closed) = (max(&f16.d_to_e_open), max(&f16.d_to_e_closed));
     assert!(
@@ -92,6 +92,6 @@ fn default_design_meets_spec_and_verifies() {
         "d->e peak open {open:e} closed {closed:e}"
     );
     // Fig. 14 stays below γ on the grid.
-    let f14 = d.fig14(&grid);
+    let f14 = d.weighted_loop_sigma(&grid);
     assert!(f14.sigma.iter().all(|&s| s <= v.gamma * (1.0 + 1e-5)));
 }

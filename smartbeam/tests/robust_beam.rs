@@ -30,7 +30,7 @@ fn lft_closed_with_delta_is_the_perturbed_beam() {
     let beam0 = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
     let w = cfg
         .control
-        .weights_for(&cfg.control.beam_lti_physical(&beam0).unwrap())
+        .weights_for(&cfg.control.beam_realization_physical(&beam0).unwrap())
         .unwrap();
     for deltas in [
         [0.7, -0.4, 0.9, -1.0],
@@ -41,8 +41,8 @@ fn lft_closed_with_delta_is_the_perturbed_beam() {
         let closed = close_uncertainty(&up, &parameter_delta(&up, &deltas)).unwrap();
         let bc = perturbed_beam_config(&cfg.beam, &up, &deltas);
         let beam = fmu_plant::Beam::from_config(&bc).unwrap();
-        let p =
-            GeneralizedPlant::build(&cfg.control.beam_lti_physical(&beam).unwrap(), &w).packed();
+        let p = GeneralizedPlant::build(&cfg.control.beam_realization_physical(&beam).unwrap(), &w)
+            .packed();
         // Same (physical) state coordinates, so the matrices must agree. The
         // mass loop is solved through (I − ΔD11)⁻¹ with cond ~ cond(M) ~ 1e3,
         // and ‖A‖ ~ 1e8: 1e-9 relative is round-off × conditioning with margin.

@@ -321,7 +321,7 @@ fn lift(s: &BlockStructure, def: &Deflation, q: &CMatrix) -> CMatrix {
 
 /// Lower bound of μ(M) with the destabilizing perturbation: the best of the
 /// full-block candidates and the power iteration (on the deflated matrix
-/// when channels can be dropped, see [`super::deflation`]).
+/// when channels can be dropped, see `mu::deflation`).
 pub fn mu_lower(m: &CMatrix, s: &BlockStructure, opts: &MuOptions) -> Result<LowerBound, MuError> {
     mu_lower_hinted(m, s, opts, None)
 }

@@ -641,7 +641,7 @@ fn fits_structure(w: &Scalings, s: &BlockStructure) -> bool {
 /// Upper bound of μ(M) by D- (and, for real blocks, G-) scaling, optionally
 /// warm-started from scalings of a nearby matrix (e.g. the previous frequency).
 /// With [`UpperScalings::Mixed`] the channels `M` cannot use are deflated
-/// first ([`super::deflation`]) and the certificate lifted back.
+/// first (`mu::deflation`) and the certificate lifted back.
 pub fn mu_upper(
     m: &CMatrix,
     s: &BlockStructure,

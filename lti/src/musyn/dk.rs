@@ -108,7 +108,7 @@ pub struct DkIteration {
     /// the fitted D with the best full G at each point; the full mixed μ of
     /// the result is reported by the analysis).
     pub mu_peak: f64,
-    /// Frequency [Hz] of that peak, on the D-step's grid (the μ grid
+    /// Frequency \[Hz\] of that peak, on the D-step's grid (the μ grid
     /// extended two decades each way, so it can lie outside the analysis).
     pub mu_peak_hz: f64,
     /// Controller order.
@@ -121,7 +121,7 @@ pub struct DkIteration {
     pub fit_scaled_peak: f64,
     /// Reweighting passes of the D fit (0 for iteration 0).
     pub fit_passes: usize,
-    /// Frequency [Hz] where the scaled closed loop ‖F_l(P_D, K)‖∞ peaks
+    /// Frequency \[Hz\] where the scaled closed loop ‖F_l(P_D, K)‖∞ peaks
     /// (None for iteration 0): far from the μ peak, the fit misleads the K-step.
     pub scaled_peak_hz: Option<f64>,
     /// Wall seconds of this iteration's parts: the D fits, the K-step

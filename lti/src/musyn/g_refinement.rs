@@ -1,6 +1,6 @@
 //! Matrix G fits refined against the bound they must certify.
 //!
-//! A least-squares fit of the pointwise optimal `G(ω)` ([`fit_hermitian`]) is
+//! A least-squares fit of the pointwise optimal `G(ω)` ([`super::g_scaling::fit_hermitian`]) is
 //! a poor K-step start: the optimal G is large and steep where channels are
 //! nearly unused, an error there costs nothing, and a small error where the
 //! bound is active costs a lot. What the K-step needs is the *scaled loop*:

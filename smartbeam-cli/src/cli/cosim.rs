@@ -18,18 +18,18 @@ pub struct Args {
     pub controller: Option<PathBuf>,
     /// Wind-speed record: a CSV of time and speed in any layout the wind record reader
     /// accepts (e.g. `smartbeam wind`'s output), linearly interpolated at the
-    /// communication points and turned into pressure with the config's [wind]
+    /// communication points and turned into pressure with the config's `[wind]`
     /// air_density and pressure_coefficient; omit for no wind.
     #[arg(long)]
     pub wind: Option<PathBuf>,
-    /// Communication step h [s] (default: [simulation] step, 1 ms).
+    /// Communication step h \[s\] (default: `[simulation]` step, 1 ms).
     #[arg(long)]
     pub step: Option<f64>,
-    /// Duration T [s] (default: [simulation] duration, 10 s).
+    /// Duration T \[s\] (default: `[simulation]` duration, 10 s).
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Config file: its [simulation] section gives the step and duration defaults, its
-    /// [wind] section the pressure formula and the largest gap in a wind record.
+    /// Config file: its `[simulation]` section gives the step and duration defaults, its
+    /// `[wind]` section the pressure formula and the largest gap in a wind record.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Set a Real start value / parameter of the plant before initialization: NAME=VALUE.

@@ -13,10 +13,10 @@ pub struct Args {
     /// Config file and output CSV.
     #[command(flatten)]
     pub io: super::SignalOutput,
-    /// Peak ground acceleration [g].
+    /// Peak ground acceleration \[g\].
     #[arg(long)]
     pub pga_g: Option<f64>,
-    /// Kanai-Tajimi site frequency [Hz].
+    /// Kanai-Tajimi site frequency \[Hz\].
     #[arg(long)]
     pub site_frequency: Option<f64>,
     /// Kanai-Tajimi site damping [-].

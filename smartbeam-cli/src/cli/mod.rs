@@ -42,10 +42,10 @@ pub struct ResultsDir {
 /// for its own formats (`mut_arg`).
 #[derive(clap::Args, Debug)]
 pub struct Sampling {
-    /// Duration [s].
+    /// Duration \[s\].
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Sample time [s].
+    /// Sample time \[s\].
     #[arg(long)]
     pub sample_time: Option<f64>,
     /// Random seed.
@@ -112,6 +112,51 @@ pub fn config_with_options(
     config.validate(&source)?;
     Ok((config, source))
 }
+
+/// What [`write_design_files`] wrote besides the controller file.
+pub struct DesignFiles {
+    /// The controller, as written to `controller.json`.
+    pub controller: fmu_controller::ControllerFile,
+    /// σ̄ of the weighted closed loop (`fig14_sigma_weighted.csv`).
+    pub weighted_loop_sigma: smartbeam::design::WeightedLoopSigma,
+    /// σ̄ of the disturbance maps (`fig16_sigma.csv`; `None` without a beam model).
+    pub disturbance_sigma: Option<smartbeam::design::DisturbanceSigma>,
+}
+
+/// Writes a synthesis' `controller.json`, `fig14_sigma_weighted.csv` and (with a beam
+/// model) `fig16_sigma.csv` into `out`, on the frequency grid `grid_hz`: what `synth`
+/// and `demo` both write.
+pub fn write_design_files(
+    design: &smartbeam::design::Design,
+    cfg: &Config,
+    plant_hash: &str,
+    grid_hz: &[f64],
+    out: &std::path::Path,
+) -> anyhow::Result<DesignFiles> {
+    use smartbeam::output::write_atomic;
+    let controller = design.controller_file(cfg.control.u_max, plant_hash, cfg.simulation.step)?;
+    smartbeam::export::controller::save_controller_file(&controller, &out.join("controller.json"))?;
+    let weighted_loop_sigma = design.weighted_loop_sigma(grid_hz);
+    write_atomic(
+        &out.join("fig14_sigma_weighted.csv"),
+        weighted_loop_sigma.to_csv().as_bytes(),
+    )?;
+    let disturbance_sigma = design.disturbance_sigma(grid_hz).transpose()?;
+    if let Some(f) = &disturbance_sigma {
+        write_atomic(&out.join("fig16_sigma.csv"), f.to_csv().as_bytes())?;
+    }
+    Ok(DesignFiles {
+        controller,
+        weighted_loop_sigma,
+        disturbance_sigma,
+    })
+}
+
+/// A command stopped by Ctrl-C after saying what it kept: `main` exits with status 130
+/// and prints nothing more.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted")]
+pub struct Interrupted;
 
 /// The message of an error and its causes, `outer: cause: …`, leaving out a cause
 /// whose text the message already ends with (error types that print their source

@@ -52,7 +52,7 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// [`smartbeam::export::controller::provenance`] of a controller this command designs.
+/// [`fmu_controller::Provenance::new`] of a controller this command designs.
 fn provenance(
     method: &str,
     order: usize,
@@ -65,7 +65,7 @@ fn provenance(
         serde_json::Value::Object(m) => m,
         _ => serde_json::Map::new(),
     };
-    smartbeam::export::controller::provenance(
+    fmu_controller::Provenance::new(
         method,
         None,
         order,
@@ -210,7 +210,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Ok(r) => r,
         Err(RobustError::Cancelled) => {
             eprintln!("interrupted: nothing of the interrupted stage was written");
-            std::process::exit(130);
+            return Err(super::Interrupted.into());
         }
         Err(e) => return Err(e.into()),
     };
@@ -329,7 +329,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 "interrupted: wrote the best D-K controller so far to {}",
                 args.out.join("controller_dk.json").display()
             );
-            std::process::exit(130);
+            return Err(super::Interrupted.into());
         }
     }
     if let Some(red) = &out.reduced {

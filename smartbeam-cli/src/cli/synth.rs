@@ -80,15 +80,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.out.join("plant_generalized.json"),
         &serde_json::to_string(&design.plant.to_file())?,
     )?;
-    let kf = design.controller_file(cfg.control.u_max, &plant_hash, cfg.simulation.step)?;
-    smartbeam::export::controller::save_controller_file(&kf, &args.out.join("controller.json"))?;
-    write(
-        &args.out.join("fig14_sigma_weighted.csv"),
-        &design.fig14(&grid).to_csv(),
-    )?;
+    let files = super::write_design_files(&design, &cfg, &plant_hash, &grid, &args.out)?;
     let mut peak = serde_json::Value::Null;
-    if let Some(f16) = design.fig16(&grid) {
-        let f16 = f16?;
+    if let Some(f16) = &files.disturbance_sigma {
         let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
         peak = serde_json::json!({
             "d_to_e_open": max(&f16.d_to_e_open),
@@ -96,7 +90,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "n_to_e_closed": max(&f16.n_to_e_closed),
             "d_to_u_closed": max(&f16.d_to_u_closed),
         });
-        write(&args.out.join("fig16_sigma.csv"), &f16.to_csv())?;
     }
     let summary = serde_json::json!({
         "source": source,

@@ -16,7 +16,7 @@ pub struct Args {
     /// Turbulence intensity sigma/U [-].
     #[arg(long)]
     pub turbulence_intensity: Option<f64>,
-    /// Kaimal length scale L_u [m].
+    /// Kaimal length scale L_u \[m\].
     #[arg(long)]
     pub length_scale: Option<f64>,
     /// Duration, sample time, seed and record.

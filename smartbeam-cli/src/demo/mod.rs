@@ -16,9 +16,9 @@ pub mod robust;
 
 use crate::plots::{self, Panel, Series};
 use crate::report::{NodeStats, Report};
-use smartbeam::cosim::summary::peak_rms;
 use anyhow::Context;
 use smartbeam::config::Config;
+use smartbeam::cosim::summary::{peak_rms, RunSummary};
 use smartbeam::cosim::{self, CosimResult, CosimSpec};
 use smartbeam::output::write_atomic;
 use std::path::{Path, PathBuf};
@@ -33,7 +33,7 @@ pub struct DemoOptions {
     pub out: PathBuf,
     /// Overrides the co-simulated duration (default: the wind record's length).
     pub duration: Option<f64>,
-    /// Duration T_r [s] of the raised-cosine fade-in of the wind pressure (0 = none).
+    /// Duration T_r \[s\] of the raised-cosine fade-in of the wind pressure (0 = none).
     pub ramp: f64,
     /// No progress output.
     pub quiet: bool,
@@ -53,21 +53,21 @@ pub struct DemoSummary {
     pub controller_order: usize,
     /// Generalized-plant order.
     pub plant_states: usize,
-    /// Natural frequencies of the beam [Hz].
+    /// Natural frequencies of the beam \[Hz\].
     pub frequencies_hz: Vec<f64>,
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: f64,
-    /// Co-simulated duration [s].
+    /// Co-simulated duration \[s\].
     pub duration: f64,
-    /// Fade-in of the wind pressure [s].
+    /// Fade-in of the wind pressure \[s\].
     pub wind_ramp: f64,
     /// Per-node deflection statistics, `w[1]` … `w[n]` (tip last).
-    pub nodes: Vec<NodeSummary>,
-    /// Peak |u| over all actuators [V].
+    pub nodes: Vec<NodeStats>,
+    /// Peak |u| over all actuators \[V\].
     pub peak_voltage: f64,
-    /// Saturation limit [V].
+    /// Saturation limit \[V\].
     pub u_max: f64,
-    /// Time during which at least one actuator sat at the limit [s].
+    /// Time during which at least one actuator sat at the limit \[s\].
     pub saturation_time: f64,
     /// The controller FMU's saturation count at the end.
     pub saturation_count: f64,
@@ -80,29 +80,14 @@ pub struct DemoSummary {
     pub robust: Option<robust::RobustComparison>,
 }
 
-/// One node's peak and RMS deflection, open vs closed loop.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct NodeSummary {
-    /// Signal name, `w[i]`.
-    pub name: String,
-    /// Peak |w| without control [m].
-    pub peak_open: f64,
-    /// Peak |w| with control [m].
-    pub peak_closed: f64,
-    /// RMS w without control [m].
-    pub rms_open: f64,
-    /// RMS w with control [m].
-    pub rms_closed: f64,
-}
-
-struct Stages {
+struct StageLog {
     quiet: bool,
     timing: Vec<(String, f64)>,
     bar: Option<indicatif::ProgressBar>,
     start: Instant,
 }
 
-impl Stages {
+impl StageLog {
     fn begin(&mut self, name: &str) {
         self.start = Instant::now();
         if !self.quiet {
@@ -135,9 +120,13 @@ fn col(r: &CosimResult, name: &str) -> anyhow::Result<Vec<f64>> {
 pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     let cfg = &opts.config;
     let out = &opts.out;
+    // Every option is checked before any work (the config was validated when loaded).
+    if !(opts.ramp.is_finite() && opts.ramp >= 0.0) {
+        anyhow::bail!("ramp = {} s must be finite and >= 0", opts.ramp);
+    }
     // Removed again if the demo fails before writing anything into it.
     let _out_dir = smartbeam::output::OutputDir::create(out)?;
-    let mut st = Stages {
+    let mut st = StageLog {
         quiet: opts.quiet,
         timing: Vec::new(),
         bar: None,
@@ -161,21 +150,18 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     st.begin("synthesis");
     let design = smartbeam::design::synthesize(&cfg.control, &beam)?;
     let grid = cfg.control.freq_grid_hz();
-    let kf = design.controller_file(
-        cfg.control.u_max,
+    let files = crate::cli::write_design_files(
+        &design,
+        cfg,
         &format!("sha256:{}", cfg.beam.config_hash()),
-        cfg.simulation.step,
+        &grid,
+        out,
     )?;
-    smartbeam::export::controller::save_controller_file(&kf, &out.join("controller.json"))?;
-    let fig14 = design.fig14(&grid);
-    write_atomic(
-        &out.join("fig14_sigma_weighted.csv"),
-        fig14.to_csv().as_bytes(),
-    )?;
-    let fig16 = design.fig16(&grid).transpose()?;
-    if let Some(f) = &fig16 {
-        write_atomic(&out.join("fig16_sigma.csv"), f.to_csv().as_bytes())?;
-    }
+    let (kf, fig14, fig16) = (
+        files.controller,
+        files.weighted_loop_sigma,
+        files.disturbance_sigma,
+    );
     // The weights the synthesis expanded for this beam (the same as
     // `design::weights_bode` would rebuild).
     let bode = design
@@ -192,9 +178,6 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     ));
 
     st.begin("export");
-    if !(opts.ramp.is_finite() && opts.ramp >= 0.0) {
-        anyhow::bail!("ramp = {} s must be finite and >= 0", opts.ramp);
-    }
     let mut fmu_libraries = Vec::new();
     for id in [fmu_plant::fmu::IDENTITY, fmu_controller::fmu::IDENTITY] {
         let so = smartbeam::export::library::locate(&id)?;
@@ -228,8 +211,10 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         duration,
         ..CosimSpec::new(plant_fmu.clone(), controller)
     };
-    let open = cosim::run(&spec(None))?;
-    let closed = cosim::run(&spec(Some(ctrl_fmu.clone())))?;
+    let plant = cosim::open_fmu(&plant_fmu)?;
+    let controller = cosim::open_fmu(&ctrl_fmu)?;
+    let open = cosim::run_opened(&plant, None, &spec(None))?;
+    let closed = cosim::run_opened(&plant, Some(&controller), &spec(Some(ctrl_fmu.clone())))?;
     open.write_csv(&out.join("cosim_open.csv"))?;
     closed.write_csv(&out.join("cosim_closed.csv"))?;
     st.end(&format!("2 x {} steps", open.rows.saturating_sub(1)));
@@ -241,28 +226,18 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     let mut nodes = Vec::new();
     for i in 1..=n {
         let name = format!("w[{i}]");
-        let (po, ro) = peak_rms(&col(&open, &name)?);
-        let (pc, rc) = peak_rms(&col(&closed, &name)?);
-        nodes.push(NodeSummary {
+        let (peak_open, rms_open) = peak_rms(&col(&open, &name)?);
+        let (peak_closed, rms_closed) = peak_rms(&col(&closed, &name)?);
+        nodes.push(NodeStats {
             name,
-            peak_open: po,
-            peak_closed: pc,
-            rms_open: ro,
-            rms_closed: rc,
+            peak_open,
+            peak_closed,
+            rms_open,
+            rms_closed,
         });
     }
-    let u: Vec<Vec<f64>> = (1..=na)
-        .map(|i| col(&closed, &format!("u[{i}]")))
-        .collect::<Result<_, _>>()?;
-    let peak_voltage = u.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
     let u_max = cfg.control.u_max;
-    let sat_rows = (0..closed.rows)
-        .filter(|&k| u.iter().any(|ui| ui[k].abs() >= u_max * (1.0 - 1e-12)))
-        .count();
-    let saturation_count = col(&closed, "saturation_count")
-        .ok()
-        .and_then(|c| c.last().copied())
-        .unwrap_or(0.0);
+    let closed_summary = RunSummary::of(&closed, h, u_max);
     write_plots(
         out,
         &t,
@@ -288,10 +263,10 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         duration,
         wind_ramp: opts.ramp,
         nodes,
-        peak_voltage,
+        peak_voltage: closed_summary.peak_voltage,
         u_max,
-        saturation_time: sat_rows as f64 * h,
-        saturation_count,
+        saturation_time: closed_summary.saturation_time,
+        saturation_count: closed_summary.saturation_count,
         timing: Vec::new(),
         fmu_libraries,
         robust: None,
@@ -338,8 +313,8 @@ fn write_plots(
     na: usize,
     u_max: f64,
     ramp: f64,
-    fig14: &smartbeam::design::Fig14,
-    fig16: Option<&smartbeam::design::Fig16>,
+    fig14: &smartbeam::design::WeightedLoopSigma,
+    fig16: Option<&smartbeam::design::DisturbanceSigma>,
     bode: &smartbeam::design::WeightsBode,
 ) -> anyhow::Result<()> {
     let tw: Vec<f64> = (0..wind.len()).map(|k| wind.time(k)).collect();
@@ -634,17 +609,7 @@ fn write_report(out: &Path, s: &DemoSummary) -> anyhow::Result<()> {
         title: "smartbeam demo: wind-excited smart beam, without and with H-infinity control"
             .into(),
         summary,
-        nodes: s
-            .nodes
-            .iter()
-            .map(|n| NodeStats {
-                name: n.name.clone(),
-                peak_open: n.peak_open,
-                peak_closed: n.peak_closed,
-                rms_open: n.rms_open,
-                rms_closed: n.rms_closed,
-            })
-            .collect(),
+        nodes: s.nodes.clone(),
         timing: s.timing.clone(),
         figures: figures
             .iter()

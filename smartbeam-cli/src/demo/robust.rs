@@ -36,17 +36,17 @@ pub struct ControllerPeaks {
     pub order: usize,
     /// Upper bound of the robust-performance μ peak (mixed μ, fresh analysis).
     pub rp_mu_upper: f64,
-    /// Tip peak |w| on the nominal beam [m].
+    /// Tip peak |w| on the nominal beam \[m\].
     pub nominal_tip_peak: f64,
-    /// Tip RMS on the nominal beam [m].
+    /// Tip RMS on the nominal beam \[m\].
     pub nominal_tip_rms: f64,
-    /// Peak |u| on the nominal beam [V].
+    /// Peak |u| on the nominal beam \[V\].
     pub nominal_peak_voltage: f64,
-    /// Tip peak |w| on the worst sampled beam [m].
+    /// Tip peak |w| on the worst sampled beam \[m\].
     pub worst_tip_peak: f64,
-    /// Tip RMS on the worst sampled beam [m].
+    /// Tip RMS on the worst sampled beam \[m\].
     pub worst_tip_rms: f64,
-    /// Peak |u| on the worst sampled beam [V].
+    /// Peak |u| on the worst sampled beam \[V\].
     pub worst_peak_voltage: f64,
 }
 
@@ -61,9 +61,9 @@ pub struct RobustComparison {
     /// Largest closed-loop pole real part of the H∞ loop on that beam
     /// (≥ 0: the H∞ loop is unstable there).
     pub worst_hinf_max_real_pole: f64,
-    /// Tip peak without control, nominal beam [m].
+    /// Tip peak without control, nominal beam \[m\].
     pub open_nominal_tip_peak: f64,
-    /// Tip peak without control, worst sampled beam [m].
+    /// Tip peak without control, worst sampled beam \[m\].
     pub open_worst_tip_peak: f64,
     /// H∞ first, then the reduced D-K controller.
     pub controllers: Vec<ControllerPeaks>,
@@ -71,7 +71,7 @@ pub struct RobustComparison {
     pub dk_full_order: usize,
     /// RP μ upper bound of the full-order D-K controller.
     pub dk_full_rp_mu_upper: f64,
-    /// Voltage limit of the controller FMUs [V].
+    /// Voltage limit of the controller FMUs \[V\].
     pub u_max: f64,
 }
 
@@ -136,9 +136,9 @@ pub struct DemoContext<'a> {
     pub closed: &'a CosimResult,
     /// The wind pressure, the communication step and the duration.
     pub wind: &'a WindPressure,
-    /// Communication step [s].
+    /// Communication step \[s\].
     pub step: f64,
-    /// Co-simulated duration [s].
+    /// Co-simulated duration \[s\].
     pub duration: f64,
     /// Tip signal name, `w[n]`.
     pub tip: String,
@@ -180,7 +180,7 @@ pub fn run(ctx: &DemoContext<'_>, order: usize) -> anyhow::Result<RobustComparis
     let kf = fmu_controller::ControllerFile::new(
         k_r,
         cfg.control.u_max,
-        smartbeam::export::controller::provenance(
+        fmu_controller::Provenance::new(
             "dk-iteration+balanced-truncation",
             None,
             k_r.nstates(),

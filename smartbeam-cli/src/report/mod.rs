@@ -3,22 +3,22 @@
 //! timing split) beside the plots. One self-contained file; images are linked
 //! by relative path so the report and its PNGs travel together.
 
+use smartbeam::export::docs::esc;
 use std::fmt::Write as _;
 use std::path::Path;
-use smartbeam::export::docs::esc;
 
 /// One row of the per-node performance table.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct NodeStats {
     /// Node label, e.g. `w[4]` (tip).
     pub name: String,
-    /// Peak |w| without control [m].
+    /// Peak |w| without control \[m\].
     pub peak_open: f64,
-    /// Peak |w| with control [m].
+    /// Peak |w| with control \[m\].
     pub peak_closed: f64,
-    /// RMS w without control [m].
+    /// RMS w without control \[m\].
     pub rms_open: f64,
-    /// RMS w with control [m].
+    /// RMS w with control \[m\].
     pub rms_closed: f64,
 }
 

@@ -1,5 +1,5 @@
 //! Native co-simulation master: loads the plant and controller `.fmu` files
-//! through their C ABI ([`importer`]) and runs the sampled-data loop.
+//! through their C ABI ([`fmi2::import`]) and runs the sampled-data loop.
 //!
 //! With communication step h and t_k = t_0 + k h (computed from k, never
 //! accumulated), the order of operations at every t_k — the same as the fmpy
@@ -20,20 +20,29 @@
 //! N = round(T / h). Without a controller the plant's `u[i]` stay 0
 //! (the uncontrolled beam).
 //!
-//! The wind input is a pressure series p [Pa] on a uniform grid
+//! The wind input is a pressure series p \[Pa\] on a uniform grid
 //! ([`WindPressure`]), made from a wind-speed record ([`crate::wind::WindSeries`],
 //! read by [`crate::wind::read_record`]) with the `[wind]` section's
 //! p = ½ ρ_air C_u V|V| ([`crate::wind::WindSeries::pressure`]).
 
+mod archive;
+mod error;
+mod record;
+mod simulation;
 pub mod summary;
+mod wind_pressure;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde::{Deserialize, Serialize};
-
 use crate::coupling::Coupling;
-use crate::wind::{read_record, WindConfig, WindError, WindSeries};
+use archive::in_archive;
+pub use error::CosimError;
+use record::{write_csv_row, CsvLines, InMemory, Record};
+use simulation::checked_steps;
+pub use simulation::{SimulationConfig, DEFAULT_TOML};
+pub use wind_pressure::{ramp_factor, WindPressure, DEFAULT_RAMP};
+
 pub use fmi2::import::{BaseType, Fmu, ImportError, LogSink, Slave};
 
 /// Unzips the `.fmu` at `path` into a scratch directory (removed when the [`Fmu`]
@@ -48,194 +57,6 @@ pub fn open_fmu(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
     Fmu::open_in(path, Box::new(dir))
 }
 
-/// The `[simulation]` section of the config: communication step, duration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SimulationConfig {
-    /// Communication step h [s] of the co-simulation master.
-    pub step: f64,
-    /// Simulated duration T [s].
-    pub duration: f64,
-}
-
-impl Default for SimulationConfig {
-    fn default() -> Self {
-        SimulationConfig {
-            step: 1e-3,
-            duration: 10.0,
-        }
-    }
-}
-
-impl SimulationConfig {
-    /// Checks the step and duration and the number of steps against
-    /// [`crate::limits::MAX_COSIM_STEPS`]; the error names the key and value.
-    pub fn validate(&self) -> Result<(), CosimError> {
-        checked_steps(self.step, self.duration, "simulation.")?;
-        Ok(())
-    }
-}
-
-/// N = round(T / h) after checking h > 0, T >= 0 (both finite) and N against
-/// [`crate::limits::MAX_COSIM_STEPS`]; `prefix` goes before the key names.
-fn checked_steps(step: f64, duration: f64, prefix: &str) -> Result<usize, CosimError> {
-    if !(step.is_finite() && step > 0.0) {
-        return Err(CosimError::Spec(format!(
-            "{prefix}step = {step} must be finite and > 0"
-        )));
-    }
-    if !(duration.is_finite() && duration >= 0.0) {
-        return Err(CosimError::Spec(format!(
-            "{prefix}duration = {duration} must be finite and >= 0"
-        )));
-    }
-    let n = (duration / step).round();
-    crate::limits::check(
-        &format!("{prefix}duration"),
-        duration,
-        n,
-        "steps",
-        crate::limits::MAX_COSIM_STEPS,
-        0.0,
-    )
-    .map_err(|e| CosimError::Spec(format!("{e} (at {prefix}step = {step})")))?;
-    Ok(n as usize)
-}
-
-/// The commented default `[simulation]` section, as printed by `smartbeam config`.
-pub const DEFAULT_TOML: &str = "\
-[simulation]
-# Communication step h [s] of the co-simulation master (both FMUs discretize
-# exactly over it, so it sets the sampling of the controller, not an accuracy).
-# 1 ms is ~80 samples per period of the 12 Hz first mode.
-step = 0.001
-# Simulated duration [s].
-duration = 10.0
-";
-
-/// A uniformly sampled wind pressure p(i·dt) [Pa], held (zero order) between
-/// samples and after the last one.
-#[derive(Debug, Clone, PartialEq)]
-pub struct WindPressure {
-    /// Sample time [s] (> 0).
-    pub dt: f64,
-    /// Pressure at t = i·dt [Pa] (at least one sample).
-    pub pressure: Vec<f64>,
-}
-
-/// The default fade-in of the wind pressure \[s\]: a dozen periods of the 12 Hz
-/// first mode, so the onset excites no free vibration to speak of.
-pub const DEFAULT_RAMP: f64 = 1.0;
-
-/// The fade-in factor r(t) = ½(1 − cos(π t / T_r)) for t < T_r, else 1.
-pub fn ramp_factor(t: f64, ramp: f64) -> f64 {
-    if ramp <= 0.0 || t >= ramp {
-        1.0
-    } else if t <= 0.0 {
-        0.0
-    } else {
-        0.5 * (1.0 - (std::f64::consts::PI * t / ramp).cos())
-    }
-}
-
-impl WindPressure {
-    /// Fades the pressure in with [`ramp_factor`] over `ramp` seconds.
-    pub fn fade_in(&mut self, ramp: f64) {
-        let dt = self.dt;
-        for (k, v) in self.pressure.iter_mut().enumerate() {
-            *v *= ramp_factor(k as f64 * dt, ramp);
-        }
-    }
-
-    /// The pressure of a wind-speed record under the `[wind]` settings
-    /// (p = ½ ρ_air C_u V|V|, [`crate::wind::WindSeries::pressure`]).
-    pub fn from_speed(series: &WindSeries, cfg: &WindConfig) -> WindPressure {
-        WindPressure {
-            dt: series.dt,
-            pressure: series.pressure(cfg),
-        }
-    }
-
-    /// Reads a measured wind-speed record (any format [`crate::wind::read_record`]
-    /// accepts, e.g. `time,speed` or `smartbeam wind`'s CSV), resampled by linear
-    /// interpolation at `step` (the communication step, so the master samples
-    /// exactly the interpolated record at every t_k), and converts it to pressure.
-    pub fn read(path: &Path, step: f64, cfg: &WindConfig) -> Result<WindPressure, CosimError> {
-        if !(step.is_finite() && step > 0.0) {
-            return Err(CosimError::Spec(format!(
-                "step = {step} must be finite and > 0"
-            )));
-        }
-        let series = read_record(path, step, cfg.max_gap)?;
-        Ok(WindPressure::from_speed(&series, cfg))
-    }
-
-    /// The value of the last sample at or before `t` (the first before the
-    /// series starts, the last after it ends). Sample i is at t_i = i·dt; a
-    /// relative slack of 1e-12 lets t_k = k h hit the sample at k h despite
-    /// round-off (the fmpy master's `zoh_series` uses the same rule).
-    pub fn at(&self, t: f64) -> f64 {
-        let n = self.pressure.len();
-        if n == 0 {
-            return 0.0;
-        }
-        let lim = t + 1e-12 * t.abs().max(1.0);
-        if lim < 0.0 {
-            return self.pressure[0];
-        }
-        // An estimate, then the exact rule "largest i with i·dt <= lim".
-        let mut i = ((lim / self.dt).floor() as usize).min(n - 1);
-        while i > 0 && i as f64 * self.dt > lim {
-            i -= 1;
-        }
-        while i + 1 < n && (i + 1) as f64 * self.dt <= lim {
-            i += 1;
-        }
-        self.pressure[i]
-    }
-}
-
-/// Error of the native master.
-#[derive(Debug, thiserror::Error)]
-pub enum CosimError {
-    /// Loading or calling an FMU failed.
-    #[error(transparent)]
-    Import(#[from] ImportError),
-    /// The wind record is unreadable or malformed.
-    #[error(transparent)]
-    Wind(#[from] WindError),
-    /// The two FMUs do not fit together.
-    #[error("cannot couple {plant} and {controller}: {source}")]
-    Mismatch {
-        /// The plant FMU.
-        plant: PathBuf,
-        /// The controller FMU.
-        controller: PathBuf,
-        /// What does not match.
-        source: crate::coupling::CouplingError,
-    },
-    /// An FMU refused a start value given by name (`--plant-set`, `--controller-set`).
-    #[error("setting {name} = {value}: {source}")]
-    Start {
-        /// The variable name given.
-        name: String,
-        /// The value given.
-        value: f64,
-        /// The FMU's refusal.
-        source: Box<ImportError>,
-    },
-    /// A bad step, duration or start value.
-    #[error("co-simulation setup: {0}")]
-    Spec(String),
-    /// Writing the CSV failed.
-    #[error(transparent)]
-    Write(#[from] crate::output::OutputError),
-    /// Writing a streamed record failed (reported as a [`CosimError::Write`] of
-    /// the file by [`run_to_csv`]).
-    #[error("writing the co-simulation record: {0}")]
-    Io(#[source] std::io::Error),
-}
-
 /// What to co-simulate.
 #[derive(Debug, Clone)]
 pub struct CosimSpec {
@@ -245,11 +66,11 @@ pub struct CosimSpec {
     pub controller: Option<PathBuf>,
     /// The wind pressure; `None` = no wind.
     pub wind: Option<WindPressure>,
-    /// Communication step h [s].
+    /// Communication step h \[s\].
     pub step: f64,
-    /// Duration T [s]; N = round(T / h) steps.
+    /// Duration T \[s\]; N = round(T / h) steps.
     pub duration: f64,
-    /// Start time t_0 [s].
+    /// Start time t_0 \[s\].
     pub start_time: f64,
     /// Real start values / parameters of the plant, set before initialization.
     pub plant_start: Vec<(String, f64)>,
@@ -340,56 +161,6 @@ impl CosimResult {
             Ok(())
         })?)
     }
-}
-
-/// One CSV line of numbers in Rust's shortest round-trip form.
-fn write_csv_row(w: &mut impl std::io::Write, row: &[f64]) -> std::io::Result<()> {
-    for (i, v) in row.iter().enumerate() {
-        if i > 0 {
-            w.write_all(b",")?;
-        }
-        write!(w, "{v}")?;
-    }
-    w.write_all(b"\n")
-}
-
-/// An FMU's error with the paths into its unpacked copy (a scratch directory that
-/// is gone when the user reads the message) written as `<archive>!/<path inside>`.
-fn in_archive(e: ImportError, archive: &Path) -> ImportError {
-    match e {
-        ImportError::Call {
-            fmu,
-            function,
-            status,
-            log,
-        } => ImportError::Call {
-            fmu,
-            function,
-            status,
-            log: name_the_archive(&log, archive),
-        },
-        e => e,
-    }
-}
-
-/// Replaces every `<dir>/.smartbeam-scratch-…` directory in `text` by `archive!`.
-fn name_the_archive(text: &str, archive: &Path) -> String {
-    let marker = format!("/{}", crate::output::SCRATCH_PREFIX);
-    let mut out = String::with_capacity(text.len());
-    let mut rest = text;
-    while let Some(i) = rest.find(&marker) {
-        // The path starts after the last delimiter before the marker.
-        let start = rest[..i]
-            .rfind(|c: char| c.is_whitespace() || "`'\"(".contains(c))
-            .map_or(0, |k| k + 1);
-        let after = &rest[i + marker.len()..];
-        let end = i + marker.len() + after.find('/').unwrap_or(after.len());
-        out.push_str(&rest[..start]);
-        out.push_str(&format!("{}!", archive.display()));
-        rest = &rest[end..];
-    }
-    out.push_str(rest);
-    out
 }
 
 fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {
@@ -484,66 +255,6 @@ impl ControllerIo {
             y: vec![0.0; coupling.measurements.len()],
             u: vec![0.0; coupling.actuators.len()],
         })
-    }
-}
-
-/// Where the loop puts the record: the column names once, then row by row.
-trait Record {
-    /// Called once before the loop with the column names and the row count.
-    fn begin(&mut self, columns: &[String], rows: usize) -> Result<(), CosimError>;
-    /// One row (`columns.len()` values).
-    fn row(&mut self, row: &[f64]) -> Result<(), CosimError>;
-    /// Wall-clock seconds spent in [`Record::row`], left out of the loop time.
-    fn seconds(&self) -> f64 {
-        0.0
-    }
-}
-
-/// The record in memory ([`CosimResult::data`]).
-#[derive(Default)]
-struct InMemory {
-    data: Vec<f64>,
-}
-
-impl Record for InMemory {
-    fn begin(&mut self, columns: &[String], rows: usize) -> Result<(), CosimError> {
-        let values = rows as f64 * columns.len() as f64;
-        crate::limits::check_memory(
-            "duration / step",
-            rows.saturating_sub(1),
-            values * 8.0,
-            "the co-simulation record in memory",
-            crate::limits::available_memory(),
-        )
-        .map_err(|e| CosimError::Spec(e.to_string()))?;
-        self.data
-            .try_reserve_exact(rows * columns.len())
-            .map_err(|e| CosimError::Spec(format!("co-simulation record of {rows} rows: {e}")))
-    }
-    fn row(&mut self, row: &[f64]) -> Result<(), CosimError> {
-        self.data.extend_from_slice(row);
-        Ok(())
-    }
-}
-
-/// The record streamed as CSV lines (the format of [`CosimResult::to_csv`]).
-struct CsvLines<'w, W: std::io::Write> {
-    w: &'w mut W,
-    seconds: f64,
-}
-
-impl<W: std::io::Write> Record for CsvLines<'_, W> {
-    fn begin(&mut self, columns: &[String], _rows: usize) -> Result<(), CosimError> {
-        writeln!(self.w, "{}", columns.join(",")).map_err(CosimError::Io)
-    }
-    fn row(&mut self, row: &[f64]) -> Result<(), CosimError> {
-        let t = Instant::now();
-        write_csv_row(self.w, row).map_err(CosimError::Io)?;
-        self.seconds += t.elapsed().as_secs_f64();
-        Ok(())
-    }
-    fn seconds(&self) -> f64 {
-        self.seconds
     }
 }
 
@@ -745,7 +456,9 @@ pub fn bare_do_step_seconds(fmu: &Path, h: f64, n: usize) -> Result<f64, CosimEr
 
 #[cfg(test)]
 mod tests {
+    use super::archive::name_the_archive;
     use super::*;
+    use crate::wind::WindConfig;
 
     #[test]
     fn open_errors_name_the_file() {

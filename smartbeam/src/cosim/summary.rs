@@ -14,17 +14,17 @@ pub const SATURATION_RTOL: f64 = 1e-12;
 /// The summary of one run (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RunSummary {
-    /// Peak |w| of the last node (the tip) [m].
+    /// Peak |w| of the last node (the tip) \[m\].
     pub tip_peak: f64,
-    /// RMS of w at the tip [m].
+    /// RMS of w at the tip \[m\].
     pub tip_rms: f64,
-    /// Peak |u| over all actuators [V] (0 without a controller).
+    /// Peak |u| over all actuators \[V\] (0 without a controller).
     pub peak_voltage: f64,
-    /// Time during which at least one actuator sat at ±u_max [s].
+    /// Time during which at least one actuator sat at ±u_max \[s\].
     pub saturation_time: f64,
     /// The controller FMU's `saturation_count` at the end (0 without one).
     pub saturation_count: f64,
-    /// Peak |base_shear| [N].
+    /// Peak |base_shear| \[N\].
     pub base_shear_peak: f64,
 }
 
@@ -32,11 +32,11 @@ pub struct RunSummary {
 /// the part of [`RunSummary`] the demo's robust comparison tabulates too.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TipPeaks {
-    /// Peak |w| of the tip [m].
+    /// Peak |w| of the tip \[m\].
     pub tip_peak: f64,
-    /// RMS of w at the tip [m].
+    /// RMS of w at the tip \[m\].
     pub tip_rms: f64,
-    /// Peak |u| over all actuators [V] (0 without any).
+    /// Peak |u| over all actuators \[V\] (0 without any).
     pub peak_voltage: f64,
 }
 

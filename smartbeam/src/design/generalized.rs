@@ -38,9 +38,9 @@ use serde::{Deserialize, Serialize};
 
 /// The beam's open-loop LTI model as the design needs it (paper Eq. 15-18, 29-30).
 #[derive(Debug, Clone, PartialEq)]
-pub struct BeamLti {
+pub struct BeamRealization {
     /// State matrix A (2·ndof square), in the scaled modal coordinates
-    /// ξ = [Ω η; η̇] (q = Φη; see `ControlConfig::beam_lti`).
+    /// ξ = [Ω η; η̇] (q = Φη; see `ControlConfig::beam_realization`).
     pub a: DMatrix<f64>,
     /// Actuator input matrix B (per volt).
     pub b: DMatrix<f64>,
@@ -140,7 +140,7 @@ fn place(m: &mut DMatrix<f64>, r: usize, c: usize, blk: &DMatrix<f64>) {
 impl GeneralizedPlant {
     /// Assembles P from the beam model and the expanded weights (Eq. 47).
     /// The weights must have been expanded for the model's channel counts.
-    pub fn build(model: &BeamLti, w: &Weights) -> GeneralizedPlant {
+    pub fn build(model: &BeamRealization, w: &Weights) -> GeneralizedPlant {
         let (wu, we, wn, wd) = (
             diagonal_state_space(&w.u),
             diagonal_state_space(&w.e),

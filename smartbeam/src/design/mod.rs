@@ -12,8 +12,10 @@ pub mod generalized;
 pub mod synth;
 pub mod weights;
 
-pub use generalized::{BeamLti, GeneralizedPlant, PlantFile};
-pub use synth::{synthesize, synthesize_plant, Design, Fig14, Fig16, Verification};
+pub use generalized::{BeamRealization, GeneralizedPlant, PlantFile};
+pub use synth::{
+    synthesize, synthesize_plant, Design, DisturbanceSigma, Verification, WeightedLoopSigma,
+};
 pub use weights::{WeightEntry, WeightSpec, Weights, WeightsBode, WeightsConfig};
 
 use serde::{Deserialize, Serialize};
@@ -48,11 +50,11 @@ pub struct ControlConfig {
     pub regulated: Vec<usize>,
     /// Relative tolerance of the γ-iteration (0.001 = 0.1 %).
     pub gamma_tol: f64,
-    /// Actuator voltage limit written into controller.json [V].
+    /// Actuator voltage limit written into controller.json \[V\].
     pub u_max: f64,
-    /// Lowest frequency of the Fig. 14/15/16 grids [Hz].
+    /// Lowest frequency of the Fig. 14/15/16 grids \[Hz\].
     pub freq_min_hz: f64,
-    /// Highest frequency of the Fig. 14/15/16 grids [Hz].
+    /// Highest frequency of the Fig. 14/15/16 grids \[Hz\].
     pub freq_max_hz: f64,
     /// Points of the Fig. 14/15/16 grids (log spaced).
     pub freq_points: usize,
@@ -142,7 +144,7 @@ pub enum DesignError {
     Model(#[from] fmu_plant::ModelError),
     /// The H∞ synthesis failed (names the condition).
     #[error("H-infinity synthesis: {0}")]
-    Synthesis(String),
+    Synthesis(#[source] lti::hinfsyn::HinfError),
     /// The synthesized controller failed verification.
     #[error("H-infinity verification failed: {0}")]
     Verification(String),
@@ -320,7 +322,7 @@ impl ControlConfig {
         Ok(())
     }
 
-    /// The frequency grid of the figure data [Hz].
+    /// The frequency grid of the figure data \[Hz\].
     pub fn freq_grid_hz(&self) -> Vec<f64> {
         lti::freqresp::log_grid(self.freq_min_hz, self.freq_max_hz, self.freq_points)
     }
@@ -328,10 +330,10 @@ impl ControlConfig {
     /// Selects the disturbance, measured and regulated channels of the beam model,
     /// in the scaled modal realization (`ModalBasis`: same inputs and outputs),
     /// the realization every synthesis uses.
-    pub fn beam_lti(&self, beam: &fmu_plant::Beam) -> Result<BeamLti, DesignError> {
-        let m = self.beam_lti_physical(beam)?;
+    pub fn beam_realization(&self, beam: &fmu_plant::Beam) -> Result<BeamRealization, DesignError> {
+        let m = self.beam_realization_physical(beam)?;
         let modal = ModalBasis::new(beam);
-        Ok(BeamLti {
+        Ok(BeamRealization {
             a: modal.state_matrix(beam),
             b: modal.inputs(&m.b),
             g: modal.inputs(&m.g),
@@ -344,7 +346,10 @@ impl ControlConfig {
     /// The same channels in the physical coordinates x = [q; q̇] of the model
     /// (A = [0 I; −M⁻¹K −M⁻¹D]): what the uncertainty LFT
     /// (`robust::lft`) perturbs entry by entry.
-    pub fn beam_lti_physical(&self, beam: &fmu_plant::Beam) -> Result<BeamLti, DesignError> {
+    pub fn beam_realization_physical(
+        &self,
+        beam: &fmu_plant::Beam,
+    ) -> Result<BeamRealization, DesignError> {
         self.validate()?;
         let ss = beam.state_space();
         let ndof = ss.g.ncols();
@@ -379,7 +384,7 @@ impl ControlConfig {
         let (c, measured_names) = pick_rows("measured", &ss.c, &self.measured, "w")?;
         let (j, regulated_names) = pick_rows("regulated", &ss.j, &self.regulated, "w")?;
         let actuator_names = (1..=ss.b.ncols()).map(|i| format!("u[{i}]")).collect();
-        Ok(BeamLti {
+        Ok(BeamRealization {
             a: ss.a,
             b: ss.b,
             g,
@@ -393,7 +398,7 @@ impl ControlConfig {
     }
 
     /// Expands the weights for a model's channel counts.
-    pub fn weights_for(&self, m: &BeamLti) -> Result<Weights, DesignError> {
+    pub fn weights_for(&self, m: &BeamRealization) -> Result<Weights, DesignError> {
         Ok(self
             .weights
             .expand(m.b.ncols(), m.j.nrows(), m.c.nrows(), m.g.ncols())?)
@@ -406,26 +411,26 @@ impl ControlConfig {
 pub fn generalized_plant(
     control: &ControlConfig,
     beam: &fmu_plant::Beam,
-) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
-    build_plant(control, beam, ControlConfig::beam_lti)
+) -> Result<(BeamRealization, Weights, GeneralizedPlant), DesignError> {
+    build_plant(control, beam, ControlConfig::beam_realization)
 }
 
 /// [`generalized_plant`] with the beam in its physical coordinates
-/// ([`ControlConfig::beam_lti_physical`]), for the uncertainty LFT.
+/// ([`ControlConfig::beam_realization_physical`]), for the uncertainty LFT.
 pub fn generalized_plant_physical(
     control: &ControlConfig,
     beam: &fmu_plant::Beam,
-) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
-    build_plant(control, beam, ControlConfig::beam_lti_physical)
+) -> Result<(BeamRealization, Weights, GeneralizedPlant), DesignError> {
+    build_plant(control, beam, ControlConfig::beam_realization_physical)
 }
 
-type Realization = fn(&ControlConfig, &fmu_plant::Beam) -> Result<BeamLti, DesignError>;
+type Realization = fn(&ControlConfig, &fmu_plant::Beam) -> Result<BeamRealization, DesignError>;
 
 fn build_plant(
     control: &ControlConfig,
     beam: &fmu_plant::Beam,
     realization: Realization,
-) -> Result<(BeamLti, Weights, GeneralizedPlant), DesignError> {
+) -> Result<(BeamRealization, Weights, GeneralizedPlant), DesignError> {
     let m = realization(control, beam)?;
     let w = control.weights_for(&m)?;
     let p = GeneralizedPlant::build(&m, &w);
@@ -438,7 +443,7 @@ pub fn weights_bode(
     control: &ControlConfig,
     beam: &fmu_plant::Beam,
 ) -> Result<WeightsBode, DesignError> {
-    let m = control.beam_lti(beam)?;
+    let m = control.beam_realization(beam)?;
     let w = control.weights_for(&m)?;
     Ok(w.bode(&control.freq_grid_hz()))
 }

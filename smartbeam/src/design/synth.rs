@@ -13,7 +13,7 @@
 //! Fig. 16 data uses the unweighted interconnection (Eq. 39): the same
 //! generalized-plant builder with all weights = 1 gives `[u; e]` from `[d; n]`.
 
-use super::generalized::{BeamLti, GeneralizedPlant};
+use super::generalized::{BeamRealization, GeneralizedPlant};
 use super::weights::{ScalarWeight, Weights};
 use super::DesignError;
 use lti::freqresp::sigma_max;
@@ -31,7 +31,7 @@ pub struct Verification {
     pub closed_loop_norm: f64,
     /// Proven upper bound of ‖F_l(P, K)‖∞.
     pub closed_loop_norm_upper: f64,
-    /// Frequency of the closed-loop peak [Hz].
+    /// Frequency of the closed-loop peak \[Hz\].
     pub peak_frequency_hz: f64,
     /// Largest σ̄ on the figure grid (must be ≤ γ too).
     pub sweep_max: f64,
@@ -43,7 +43,7 @@ pub struct Verification {
     pub riccati_residual_x: f64,
     /// Relative residual of the Y (filter) Riccati equation.
     pub riccati_residual_y: f64,
-    /// Wall time of the `lti::hinfsyn` call [s].
+    /// Wall time of the `lti::hinfsyn` call \[s\].
     pub synthesis_time_s: f64,
 }
 
@@ -51,7 +51,7 @@ pub struct Verification {
 #[derive(Debug, Clone)]
 pub struct Design {
     /// The beam model with the chosen channels (None when synthesized from a plant file).
-    pub model: Option<BeamLti>,
+    pub model: Option<BeamRealization>,
     /// The expanded weights (None when synthesized from a plant file).
     pub weights: Option<Weights>,
     /// The weighted generalized plant P.
@@ -65,7 +65,7 @@ pub struct Design {
 }
 
 /// The result of the bare synthesis call, before verification.
-struct Raw {
+struct Synthesized {
     k: StateSpace,
     gamma: f64,
     /// The bound of the shared verification policy, [`lti::hinfsyn::verified_bound`].
@@ -75,17 +75,17 @@ struct Raw {
     time_s: f64,
 }
 
-fn run_hinfsyn(p: &GeneralizedPlant, gamma_tol: f64) -> Result<Raw, DesignError> {
+fn run_hinfsyn(p: &GeneralizedPlant, gamma_tol: f64) -> Result<Synthesized, DesignError> {
     let packed = p.packed();
     let opts = lti::hinfsyn::HinfOptions {
         gamma_rel_tol: gamma_tol,
         ..Default::default()
     };
     let t0 = std::time::Instant::now();
-    let r = lti::hinfsyn::hinfsyn(&packed, p.ny(), p.nu(), &opts)
-        .map_err(|e| DesignError::Synthesis(e.to_string()))?;
+    let r =
+        lti::hinfsyn::hinfsyn(&packed, p.ny(), p.nu(), &opts).map_err(DesignError::Synthesis)?;
     let time_s = t0.elapsed().as_secs_f64();
-    Ok(Raw {
+    Ok(Synthesized {
         k: r.controller,
         gamma: r.gamma,
         bound: lti::hinfsyn::verified_bound(r.gamma, &opts),
@@ -169,8 +169,8 @@ pub fn synthesize(
 
 /// Fig. 14 data: σ̄ of the weighted closed loop vs frequency, with γ.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Fig14 {
-    /// Frequencies [Hz].
+pub struct WeightedLoopSigma {
+    /// Frequencies \[Hz\].
     pub freq_hz: Vec<f64>,
     /// σ̄(F_l(P,K)(j2πf)).
     pub sigma: Vec<f64>,
@@ -181,8 +181,8 @@ pub struct Fig14 {
 /// Fig. 16 data: σ̄ of the unweighted d→e, n→e, d→u maps, open vs closed loop.
 /// Open loop (u = 0) n→e and d→u are identically zero and so not listed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Fig16 {
-    /// Frequencies [Hz].
+pub struct DisturbanceSigma {
+    /// Frequencies \[Hz\].
     pub freq_hz: Vec<f64>,
     /// σ̄ of d→e without control (J H G_d).
     pub d_to_e_open: Vec<f64>,
@@ -206,7 +206,7 @@ fn csv_of(header: &str, f: &[f64], cols: &[&[f64]]) -> String {
     s
 }
 
-impl Fig14 {
+impl WeightedLoopSigma {
     /// CSV `freq_hz,sigma_max,gamma`.
     pub fn to_csv(&self) -> String {
         let g = vec![self.gamma; self.freq_hz.len()];
@@ -214,7 +214,7 @@ impl Fig14 {
     }
 }
 
-impl Fig16 {
+impl DisturbanceSigma {
     /// CSV `freq_hz,d_to_e_open,d_to_e_closed,n_to_e_closed,d_to_u_closed`.
     pub fn to_csv(&self) -> String {
         csv_of(
@@ -230,7 +230,7 @@ impl Fig16 {
     }
 }
 
-fn unit_weights(m: &BeamLti) -> Weights {
+fn unit_weights(m: &BeamRealization) -> Weights {
     let one = |k: usize| {
         vec![
             ScalarWeight {
@@ -282,7 +282,7 @@ impl Design {
         );
         extra.insert("measured".into(), serde_json::json!(self.plant.y_names));
         extra.insert("actuators".into(), serde_json::json!(self.plant.u_names));
-        let provenance = crate::export::controller::provenance(
+        let provenance = fmu_controller::Provenance::new(
             "hinf-riccati",
             Some(v.gamma),
             self.controller.nstates(),
@@ -298,10 +298,10 @@ impl Design {
         fmu_controller::ControllerFile::new(&self.controller, u_max, provenance)
     }
 
-    /// Fig. 14 data on `freq_hz`.
-    pub fn fig14(&self, freq_hz: &[f64]) -> Fig14 {
+    /// σ̄ of the weighted closed loop on `freq_hz` (the paper's Fig. 14).
+    pub fn weighted_loop_sigma(&self, freq_hz: &[f64]) -> WeightedLoopSigma {
         let om: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
-        Fig14 {
+        WeightedLoopSigma {
             freq_hz: freq_hz.to_vec(),
             sigma: sigma_max(&self.closed_loop, &om),
             gamma: self.verification.gamma,
@@ -321,7 +321,10 @@ impl Design {
     }
 
     /// Fig. 16 data on `freq_hz`; `None` without a beam model.
-    pub fn fig16(&self, freq_hz: &[f64]) -> Option<Result<Fig16, DesignError>> {
+    pub fn disturbance_sigma(
+        &self,
+        freq_hz: &[f64],
+    ) -> Option<Result<DisturbanceSigma, DesignError>> {
         let m = self.model.as_ref()?;
         let (p, cl) = match self.unweighted()? {
             Ok(v) => v,
@@ -330,7 +333,7 @@ impl Design {
         let (nu, ne, ny, nd) = (m.b.ncols(), m.j.nrows(), m.c.nrows(), m.g.ncols());
         let om: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
         let sig = |s: StateSpace| sigma_max(&s, &om);
-        Some(Ok(Fig16 {
+        Some(Ok(DisturbanceSigma {
             freq_hz: freq_hz.to_vec(),
             d_to_e_open: sig(p.subsystem(nu..nu + ne, 0..nd)),
             d_to_e_closed: sig(cl.subsystem(nu..nu + ne, 0..nd)),

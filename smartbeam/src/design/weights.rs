@@ -528,7 +528,7 @@ pub struct WeightsBode {
     pub freq_hz: Vec<f64>,
     /// One column per diagonal entry, named like `W_u[0]`.
     pub names: Vec<String>,
-    /// `mag[k][i]` = |entry k at freq_hz[i]|.
+    /// `mag[k][i]` = |entry k at freq_hz\[i\]|.
     pub mag: Vec<Vec<f64>>,
 }
 

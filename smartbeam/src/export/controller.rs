@@ -18,38 +18,9 @@ pub const MODEL_IDENTIFIER: &str = fmu_controller::fmu::IDENTITY.model_identifie
 /// Validates the controller file at `controller` and writes
 /// `<out_dir>/SmartBeamController.fmu` (atomically); returns its path.
 pub fn export_controller(controller: &Path, out_dir: &Path) -> Result<PathBuf, ExportError> {
-    let file = ControllerFile::load(controller).map_err(|e| ExportError::Model(e.to_string()))?;
+    let file =
+        ControllerFile::load(controller).map_err(|e| ExportError::Controller(Box::new(e)))?;
     export_controller_file(&file, out_dir)
-}
-
-/// The provenance of a controller this tool designs (synth, robust, demo): `created`
-/// now, the hash of what it was designed from (`sha256:<hex>` of the beam config or
-/// of the generalized-plant file), and `communication_step` = the config's
-/// `[simulation] step`, which the controller FMU declares as its DefaultExperiment
-/// step (its output depends on the communication step; an importer falling back to
-/// its own default would run a different controller).
-pub fn provenance(
-    method: &str,
-    gamma: Option<f64>,
-    order: usize,
-    plant_config_hash: String,
-    communication_step: f64,
-    notes: String,
-    mut extra: serde_json::Map<String, serde_json::Value>,
-) -> fmu_controller::Provenance {
-    extra.insert(
-        fmu_controller::fmu::COMMUNICATION_STEP_KEY.into(),
-        serde_json::json!(communication_step),
-    );
-    fmu_controller::Provenance {
-        gamma,
-        method: method.into(),
-        created: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
-        plant_config_hash,
-        order,
-        notes,
-        extra,
-    }
 }
 
 /// Validates `file` and writes it to `path` as JSON, atomically through
@@ -58,7 +29,7 @@ pub fn save_controller_file(file: &ControllerFile, path: &Path) -> Result<(), Ex
     file.validate()
         .map_err(|source| ExportError::InvalidController {
             path: path.display().to_string(),
-            source,
+            source: Box::new(source),
         })?;
     crate::output::write_atomic(path, file.to_json_string().as_bytes())?;
     Ok(())
@@ -70,7 +41,7 @@ pub fn export_controller_file(
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
     file.validate()
-        .map_err(|e| ExportError::Model(e.to_string()))?;
+        .map_err(|e| ExportError::Controller(Box::new(e)))?;
     let p = &file.provenance;
     let provenance = format!(
         "method:            {}\ngamma:             {}\norder:             {}\n\

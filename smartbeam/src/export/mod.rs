@@ -68,13 +68,19 @@ pub enum ExportError {
     /// The model refused its resources (e.g. an invalid beam config).
     #[error("the FMU model rejected its resources: {0}")]
     Model(String),
+    /// The beam config to be packed is not valid.
+    #[error("the FMU model rejected its resources: {0}")]
+    Beam(#[source] fmu_plant::config::ConfigError),
+    /// The controller file to be packed is not valid.
+    #[error("the FMU model rejected its resources: {0}")]
+    Controller(#[source] Box<fmu_controller::ControllerFileError>),
     /// A controller file to be saved is not valid.
     #[error("controller for `{path}`: {source}")]
     InvalidController {
         /// Where it was to be written.
         path: String,
         /// What is wrong with it.
-        source: fmu_controller::ControllerFileError,
+        source: Box<fmu_controller::ControllerFileError>,
     },
     /// The controller cannot be wired to the plant.
     #[error(transparent)]
@@ -263,9 +269,7 @@ pub fn export_plant(
     config: &fmu_plant::config::BeamConfig,
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
-    config
-        .validate()
-        .map_err(|e| ExportError::Model(e.to_string()))?;
+    config.validate().map_err(ExportError::Beam)?;
     let body = config.to_toml_string();
     let toml = format!(
         "# Beam configuration of this SmartBeamPlant FMU (read at fmi2Instantiate).\n\

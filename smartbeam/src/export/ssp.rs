@@ -15,7 +15,7 @@
 //!
 //! * connections plant `w[i]` → controller `y[i]` (measured deflections) and
 //!   controller `u[i]` → plant `u[i]` (actuator voltages);
-//! * top-level inputs `p_wind` [Pa] and `a_base` [m/s²] → the plant's inputs
+//! * top-level inputs `p_wind` \[Pa\] and `a_base` [m/s²] → the plant's inputs
 //!   of the same name (the plant's `d[j]` generalized forces are left out: they
 //!   stay 0);
 //! * top-level outputs: every plant output (`w[i]`, `psi[i]`, `v_sensor[i]`,

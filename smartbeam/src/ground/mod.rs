@@ -28,23 +28,23 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 pub struct GroundMotionConfig {
     /// A recorded motion (PEER `.AT2` or CSV) to use instead of the synthetic one.
     pub record: Option<PathBuf>,
-    /// Peak ground acceleration of the synthetic record [g].
+    /// Peak ground acceleration of the synthetic record \[g\].
     pub pga_g: f64,
-    /// Duration of the synthetic record [s].
+    /// Duration of the synthetic record \[s\].
     pub duration: f64,
-    /// Sample time [s] (and resampling step of an irregular CSV record).
+    /// Sample time \[s\] (and resampling step of an irregular CSV record).
     pub sample_time: f64,
-    /// Kanai–Tajimi site frequency f_g [Hz].
+    /// Kanai–Tajimi site frequency f_g \[Hz\].
     pub site_frequency: f64,
     /// Kanai–Tajimi site damping ζ_g [-].
     pub site_damping: f64,
-    /// Clough–Penzien high-pass frequency f_f [Hz]; 0 = pure Kanai–Tajimi.
+    /// Clough–Penzien high-pass frequency f_f \[Hz\]; 0 = pure Kanai–Tajimi.
     pub highpass_frequency: f64,
     /// Clough–Penzien high-pass damping ζ_f [-].
     pub highpass_damping: f64,
-    /// Envelope rise time t₁ [s].
+    /// Envelope rise time t₁ \[s\].
     pub rise_time: f64,
-    /// End t₂ of the envelope's strong-motion plateau [s].
+    /// End t₂ of the envelope's strong-motion plateau \[s\].
     pub strong_motion_end: f64,
     /// Envelope decay rate c after t₂ [1/s].
     pub decay_rate: f64,
@@ -180,7 +180,7 @@ impl GroundMotionConfig {
 /// A uniformly sampled absolute ground acceleration starting at t = 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GroundMotion {
-    /// Sample time [s].
+    /// Sample time \[s\].
     pub dt: f64,
     /// Acceleration at t = k dt [m/s²].
     pub accel: Vec<f64>,
@@ -197,12 +197,12 @@ impl GroundMotion {
         self.accel.is_empty()
     }
 
-    /// Time of sample `k` [s].
+    /// Time of sample `k` \[s\].
     pub fn time(&self, k: usize) -> f64 {
         k as f64 * self.dt
     }
 
-    /// Duration covered, (len − 1) dt [s].
+    /// Duration covered, (len − 1) dt \[s\].
     pub fn duration(&self) -> f64 {
         self.len().saturating_sub(1) as f64 * self.dt
     }

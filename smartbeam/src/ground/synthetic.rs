@@ -47,16 +47,16 @@ use rand_chacha::ChaCha20Rng;
 use rand_distr::StandardNormal;
 use std::f64::consts::TAU;
 
-/// |H_KT(i 2π f)|², the Kanai–Tajimi soil filter's power gain at `f` [Hz] for
-/// site frequency `f_g` [Hz] and damping `zeta_g`.
+/// |H_KT(i 2π f)|², the Kanai–Tajimi soil filter's power gain at `f` \[Hz\] for
+/// site frequency `f_g` \[Hz\] and damping `zeta_g`.
 pub fn kanai_tajimi(f: f64, f_g: f64, zeta_g: f64) -> f64 {
     let (w, wg) = (TAU * f, TAU * f_g);
     let c = 4.0 * zeta_g * zeta_g * wg * wg * w * w;
     (wg.powi(4) + c) / ((wg * wg - w * w).powi(2) + c)
 }
 
-/// |H_CP(i 2π f)|², the Clough–Penzien high-pass power gain at `f` [Hz]
-/// (corner `f_f` [Hz], damping `zeta_f`); 1 everywhere when `f_f` = 0.
+/// |H_CP(i 2π f)|², the Clough–Penzien high-pass power gain at `f` \[Hz\]
+/// (corner `f_f` \[Hz\], damping `zeta_f`); 1 everywhere when `f_f` = 0.
 pub fn clough_penzien_highpass(f: f64, f_f: f64, zeta_f: f64) -> f64 {
     if f_f == 0.0 {
         return 1.0;
@@ -65,7 +65,7 @@ pub fn clough_penzien_highpass(f: f64, f_f: f64, zeta_f: f64) -> f64 {
     w.powi(4) / ((wf * wf - w * w).powi(2) + 4.0 * zeta_f * zeta_f * wf * wf * w * w)
 }
 
-/// The one-sided PSD [(m/s²)²/Hz] at `f` [Hz] of the stationary process
+/// The one-sided PSD [(m/s²)²/Hz] at `f` \[Hz\] of the stationary process
 /// [`stationary`] generates (bedrock level G₀ = 1 (m/s²)²/Hz): the
 /// continuous-time target, before sampling.
 pub fn target_psd(cfg: &GroundMotionConfig, f: f64) -> f64 {

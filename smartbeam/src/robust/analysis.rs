@@ -25,7 +25,7 @@ pub struct MuSummary {
     pub peak_upper: f64,
     /// Peak of the lower bound.
     pub peak_lower: f64,
-    /// Frequency [Hz] of the upper-bound peak.
+    /// Frequency \[Hz\] of the upper-bound peak.
     pub peak_frequency_hz: f64,
     /// Guaranteed margin 1/peak_upper (> 1: the property holds).
     pub margin_lower: f64,
@@ -44,7 +44,7 @@ pub struct Destabilizer {
     pub deltas: Vec<f64>,
     /// Smallest scale found at which the loop loses stability.
     pub alpha: f64,
-    /// Frequency [Hz] of the imaginary-axis pole at `alpha`.
+    /// Frequency \[Hz\] of the imaginary-axis pole at `alpha`.
     pub frequency_hz: f64,
     /// The certified lower bound `1/alpha` of the RS μ peak.
     pub mu_lower: f64,
@@ -85,7 +85,7 @@ pub struct RobustReport {
     /// Wall seconds of the analysis' parts: the destabilizing-vertex search,
     /// the RP sweep and the RS sweep.
     pub seconds: AnalysisSeconds,
-    /// Grid [Hz].
+    /// Grid \[Hz\].
     #[serde(skip)]
     pub freq_hz: Vec<f64>,
     /// RS sweep.
@@ -390,7 +390,7 @@ pub fn sample_check(
             context: "nominal".into(),
             source,
         })?;
-        control.beam_lti(&beam)?
+        control.beam_realization(&beam)?
     };
     let w = control.weights_for(&nominal_model)?;
     for s in 0..samples {
@@ -406,7 +406,7 @@ pub fn sample_check(
             context: format!("sample {s}"),
             source,
         })?;
-        let m = control.beam_lti(&beam)?;
+        let m = control.beam_realization(&beam)?;
         let p = GeneralizedPlant::build(&m, &w).packed();
         let cl = p.lft(k, up.lft.nu, up.lft.ny)?;
         let re = cl.max_real_pole();

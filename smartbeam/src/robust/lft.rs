@@ -157,7 +157,7 @@ pub struct UncertainPlantFile {
     pub blocks: Vec<FileBlock>,
     /// The performance block of robust performance (`w ← z`).
     pub performance_block: Block,
-    /// The μ grid [Hz].
+    /// The μ grid \[Hz\].
     pub frequencies_hz: Vec<f64>,
 }
 
@@ -209,14 +209,14 @@ pub fn build(
     uncertainty: &UncertaintyConfig,
 ) -> Result<UncertainPlant, RobustError> {
     let b = build_beam(beam, "nominal")?;
-    let m = control.beam_lti_physical(&b)?;
+    let m = control.beam_realization_physical(&b)?;
     let w = control.weights_for(&m)?;
     build_from(beam, uncertainty, &GeneralizedPlant::build(&m, &w))
 }
 
 /// Builds `P_Δ` from an already assembled nominal generalized plant `p` of
 /// the beam `beam_cfg`, which must be in the physical coordinates
-/// ([`ControlConfig::beam_lti_physical`]).
+/// ([`ControlConfig::beam_realization_physical`]).
 pub fn build_from(
     beam_cfg: &BeamConfig,
     unc: &UncertaintyConfig,

@@ -73,7 +73,7 @@ pub struct UnmodelledConfig {
     pub dc_gain: f64,
     /// Relative size at high frequency.
     pub hf_gain: f64,
-    /// Corner frequency [Hz].
+    /// Corner frequency \[Hz\].
     pub crossover_hz: f64,
 }
 
@@ -136,9 +136,9 @@ pub struct UncertaintyConfig {
     pub parameters: Vec<ParameterUncertainty>,
     /// Unmodelled dynamics block.
     pub unmodelled: UnmodelledConfig,
-    /// μ grid: lowest frequency [Hz].
+    /// μ grid: lowest frequency \[Hz\].
     pub freq_min_hz: f64,
-    /// μ grid: highest frequency [Hz].
+    /// μ grid: highest frequency \[Hz\].
     pub freq_max_hz: f64,
     /// μ grid: number of log-spaced points (the nominal natural frequencies
     /// are always added to the grid).
@@ -248,28 +248,17 @@ pub enum RobustError {
     Design(#[from] crate::design::DesignError),
     /// μ computation failed.
     #[error("mu: {0}")]
-    Mu(lti::mu::MuError),
+    Mu(#[source] lti::mu::MuError),
     /// Interconnection failed.
     #[error("interconnection: {0}")]
     StateSpace(#[from] lti::statespace::StateSpaceError),
-    /// The D-K iteration failed (its synthesis or a G-scaling realization).
+    /// The D-K iteration or the closed loop failed (its synthesis, a G-scaling
+    /// realization, a controller that does not fit the plant).
     #[error(transparent)]
     Dk(lti::musyn::MusynError),
     /// Reduction failed.
     #[error("reduction: {0}")]
     Reduction(#[from] lti::reduction::ReductionError),
-    /// The controller does not fit the plant.
-    #[error("controller has {found_in} inputs / {found_out} outputs, the plant needs {ny} / {nu}")]
-    ControllerShape {
-        /// Controller inputs.
-        found_in: usize,
-        /// Controller outputs.
-        found_out: usize,
-        /// Plant measurements.
-        ny: usize,
-        /// Plant controls.
-        nu: usize,
-    },
     /// Stopped by the caller's cancellation flag (Ctrl-C).
     #[error("interrupted")]
     Cancelled,
@@ -288,17 +277,6 @@ impl From<lti::musyn::MusynError> for RobustError {
             MusynError::Cancelled => RobustError::Cancelled,
             MusynError::Mu(e) => RobustError::Mu(e),
             MusynError::StateSpace(e) => RobustError::StateSpace(e),
-            MusynError::ControllerShape {
-                found_in,
-                found_out,
-                ny,
-                nu,
-            } => RobustError::ControllerShape {
-                found_in,
-                found_out,
-                ny,
-                nu,
-            },
             e => RobustError::Dk(e),
         }
     }
@@ -398,7 +376,7 @@ impl UncertaintyConfig {
         )
     }
 
-    /// The μ grid [Hz] for a beam with natural frequencies `modes_hz`.
+    /// The μ grid \[Hz\] for a beam with natural frequencies `modes_hz`.
     pub fn mu_grid_hz(&self, modes_hz: &[f64]) -> Vec<f64> {
         analysis::grid_hz(
             self.freq_min_hz,

@@ -87,7 +87,7 @@ pub struct ReducedOutcome {
 pub struct RobustRun {
     /// The uncertain plant.
     pub uncertain: UncertainPlant,
-    /// The μ grid [Hz].
+    /// The μ grid \[Hz\].
     pub grid_hz: Vec<f64>,
     /// The analysed starting controller.
     pub controller: StateSpace,
@@ -130,7 +130,7 @@ pub fn hinf_controller(
         context: "nominal".into(),
         source,
     })?;
-    let m = control.beam_lti(&b)?;
+    let m = control.beam_realization(&b)?;
     let w = control.weights_for(&m)?;
     let p = GeneralizedPlant::build(&m, &w);
     Ok(crate::design::synthesize_plant(&p, control.gamma_tol, &control.freq_grid_hz())?.controller)

@@ -25,7 +25,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use rustfft::{num_complex::Complex64, FftPlanner};
 
-/// One-sided Kaimal spectral density S(f) [(m/s)^2/Hz] at frequency `f` [Hz].
+/// One-sided Kaimal spectral density S(f) [(m/s)^2/Hz] at frequency `f` \[Hz\].
 pub fn kaimal_psd(f: f64, mean_speed: f64, sigma: f64, length_scale: f64) -> f64 {
     let tl = length_scale / mean_speed;
     4.0 * sigma * sigma * tl / (1.0 + 6.0 * f * tl).powf(5.0 / 3.0)

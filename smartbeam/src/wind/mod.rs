@@ -33,11 +33,11 @@ pub struct WindConfig {
     pub mean_speed: f64,
     /// Turbulence intensity sigma_u / U [-].
     pub turbulence_intensity: f64,
-    /// Kaimal integral length scale L_u [m].
+    /// Kaimal integral length scale L_u \[m\].
     pub length_scale: f64,
-    /// Duration of the synthetic record [s].
+    /// Duration of the synthetic record \[s\].
     pub duration: f64,
-    /// Sample time of the record (and resampling step of a measured one) [s].
+    /// Sample time of the record (and resampling step of a measured one) \[s\].
     pub sample_time: f64,
     /// Seed of the random phases (same seed, same record).
     pub seed: u64,
@@ -45,7 +45,7 @@ pub struct WindConfig {
     pub air_density: f64,
     /// Pressure coefficient C_u [-] (paper Eq. 48).
     pub pressure_coefficient: f64,
-    /// Longest gap between samples of a measured record that is interpolated over [s].
+    /// Longest gap between samples of a measured record that is interpolated over \[s\].
     pub max_gap: f64,
 }
 
@@ -146,7 +146,7 @@ impl WindConfig {
 /// A uniformly sampled wind-speed record starting at t = 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WindSeries {
-    /// Sample time [s].
+    /// Sample time \[s\].
     pub dt: f64,
     /// Wind speed at t = k dt [m/s].
     pub speed: Vec<f64>,
@@ -163,17 +163,17 @@ impl WindSeries {
         self.speed.is_empty()
     }
 
-    /// Time of sample `k` [s].
+    /// Time of sample `k` \[s\].
     pub fn time(&self, k: usize) -> f64 {
         k as f64 * self.dt
     }
 
-    /// Duration covered by the samples, (len - 1) dt [s].
+    /// Duration covered by the samples, (len - 1) dt \[s\].
     pub fn duration(&self) -> f64 {
         self.len().saturating_sub(1) as f64 * self.dt
     }
 
-    /// Wind pressure p = 1/2 rho_air C_u V|V| at every sample [Pa] (Eq. 48).
+    /// Wind pressure p = 1/2 rho_air C_u V|V| at every sample \[Pa\] (Eq. 48).
     pub fn pressure(&self, cfg: &WindConfig) -> Vec<f64> {
         let f = cfg.pressure_factor();
         self.speed.iter().map(|v| f * v * v.abs()).collect()
