@@ -157,8 +157,18 @@ smartbeam_python_package() {
     whl="$(ls -t "$wheels"/smartbeam-*.whl | head -n 1)"
     stamp="$VENV/.smartbeam-wheel"
     if [ ! -f "$stamp" ] || ! cmp -s "$whl" "$stamp"; then
-        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
-            --force-reinstall --no-deps "$whl" >&2
+        smartbeam_install_wheel "$VENV" "$whl"
         cp "$whl" "$stamp"
     fi
+}
+
+# Installs the wheel WHL into the venv VENV_DIR as `pip install WHL` would for a user:
+# this wheel's files even at an unchanged version (--force-reinstall, which alone would
+# reinstall the dependencies too), then its runtime dependencies (python/pyproject.toml's
+# `dependencies`, from PyPI; those already installed are left as they are).
+smartbeam_install_wheel() {
+    local venv="$1" whl="$2"
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+        --force-reinstall --no-deps "$whl" >&2
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "$whl" >&2
 }
