@@ -6,7 +6,8 @@
 //! master in `tests/master.py` — is:
 //!
 //! 1. set the plant's `p_wind` ← p(t_k), the wind series held (zero order)
-//!    at the communication points;
+//!    at the communication points, and with ground motion its `a_base` ← a(t_k),
+//!    held by the same rule;
 //! 2. read the plant deflections `w[i]` = y_k (no direct feedthrough);
 //! 3. set the controller inputs `y[i]` ← y_k;
 //! 4. read the controller's Real outputs `u[i]` (after 3: the controller may
@@ -33,6 +34,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::coupling::Coupling;
+use crate::ground::GroundMotion;
 use crate::wind::{read_record, WindConfig, WindError, WindSeries};
 pub use fmi2::import::{BaseType, Fmu, ImportError, LogSink, Slave};
 
@@ -175,24 +177,30 @@ impl WindPressure {
     /// relative slack of 1e-12 lets t_k = k h hit the sample at k h despite
     /// round-off (the fmpy master's `zoh_series` uses the same rule).
     pub fn at(&self, t: f64) -> f64 {
-        let n = self.pressure.len();
-        if n == 0 {
-            return 0.0;
-        }
-        let lim = t + 1e-12 * t.abs().max(1.0);
-        if lim < 0.0 {
-            return self.pressure[0];
-        }
-        // An estimate, then the exact rule "largest i with i·dt <= lim".
-        let mut i = ((lim / self.dt).floor() as usize).min(n - 1);
-        while i > 0 && i as f64 * self.dt > lim {
-            i -= 1;
-        }
-        while i + 1 < n && (i + 1) as f64 * self.dt <= lim {
-            i += 1;
-        }
-        self.pressure[i]
+        hold_at(self.dt, &self.pressure, t)
     }
+}
+
+/// The sample of `v` (sampled at i·dt) that [`WindPressure::at`] picks at `t`;
+/// 0 for no samples.
+fn hold_at(dt: f64, v: &[f64], t: f64) -> f64 {
+    let n = v.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let lim = t + 1e-12 * t.abs().max(1.0);
+    if lim < 0.0 {
+        return v[0];
+    }
+    // An estimate, then the exact rule "largest i with i·dt <= lim".
+    let mut i = ((lim / dt).floor() as usize).min(n - 1);
+    while i > 0 && i as f64 * dt > lim {
+        i -= 1;
+    }
+    while i + 1 < n && (i + 1) as f64 * dt <= lim {
+        i += 1;
+    }
+    v[i]
 }
 
 /// Error of the native master.
@@ -245,6 +253,10 @@ pub struct CosimSpec {
     pub controller: Option<PathBuf>,
     /// The wind pressure; `None` = no wind.
     pub wind: Option<WindPressure>,
+    /// The absolute base acceleration driving the plant's `a_base` [m/s²], held
+    /// between samples by the rule of [`WindPressure::at`] and recorded as the
+    /// column `a_base` after `p_wind`; `None` = a fixed base (a_base = 0, no column).
+    pub ground: Option<GroundMotion>,
     /// Communication step h [s].
     pub step: f64,
     /// Duration T [s]; N = round(T / h) steps.
@@ -267,6 +279,7 @@ impl CosimSpec {
             plant: plant.into(),
             controller,
             wind: None,
+            ground: None,
             step: sim.step,
             duration: sim.duration,
             start_time: 0.0,
@@ -286,7 +299,8 @@ impl CosimSpec {
 /// The recorded signals: one row per communication point t_0 … t_N.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CosimResult {
-    /// Column names: `time`, `p_wind`, every plant output, every controller
+    /// Column names: `time`, `p_wind`, `a_base` (with [`CosimSpec::ground`]), every
+    /// plant output, every controller
     /// output (a controller output whose name a plant output already uses is
     /// prefixed `controller.`).
     pub columns: Vec<String>,
@@ -672,8 +686,17 @@ fn run_instances(
     let plant_out = plant_fmu.outputs(BaseType::Real);
     let out_vr: Vec<u32> = plant_out.iter().map(|(_, vr)| *vr).collect();
     let p_vr = [plant_fmu.value_reference("p_wind")?];
+    let a_vr = match &spec.ground {
+        Some(_) => Some([plant_fmu.value_reference("a_base")?]),
+        None => None,
+    };
+    // The plant outputs start after time, p_wind and (with ground motion) a_base.
+    let y0 = if a_vr.is_some() { 3 } else { 2 };
 
     let mut columns = vec!["time".to_string(), "p_wind".to_string()];
+    if a_vr.is_some() {
+        columns.push("a_base".to_string());
+    }
     columns.extend(plant_out.iter().map(|(n, _)| n.clone()));
     let mut wiring = None;
     if let Some(f) = ctrl_fmu {
@@ -692,6 +715,11 @@ fn run_instances(
         let t = spec.start_time + k as f64 * h;
         let p = spec.wind.as_ref().map_or(0.0, |w| w.at(t));
         plant.set_real(&p_vr, &[p])?;
+        if let (Some(vr), Some(g)) = (&a_vr, &spec.ground) {
+            let a = hold_at(g.dt, &g.accel, t);
+            plant.set_real(vr, &[a])?;
+            row[2] = a;
+        }
         if let (Some(c), Some(io)) = (ctrl.as_mut(), wiring.as_mut()) {
             plant.get_real(&io.w_vr, &mut io.y)?;
             c.set_real(&io.y_vr, &io.y)?;
@@ -701,7 +729,7 @@ fn run_instances(
                 *ui = io.real[j];
             }
             plant.set_real(&io.pu_vr, &io.u)?;
-            let base = 2 + y.len();
+            let base = y0 + y.len();
             row[base..base + io.real.len()].copy_from_slice(&io.real);
             for (dst, &v) in row[base + io.real.len()..].iter_mut().zip(&io.int) {
                 *dst = f64::from(v);
@@ -710,7 +738,7 @@ fn run_instances(
         plant.get_real(&out_vr, &mut y)?;
         row[0] = t;
         row[1] = p;
-        row[2..2 + y.len()].copy_from_slice(&y);
+        row[y0..y0 + y.len()].copy_from_slice(&y);
         rec.row(&row)?;
         if step_fmus && k < n_steps {
             plant.do_step(t, h)?;
