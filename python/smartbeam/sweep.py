@@ -30,6 +30,34 @@ chunks concatenated in run order. Timing goes to ``timing.json``, not into the t
 Outputs in DIR: ``results.parquet``, ``results.csv``, ``timing.json``, the figures
 ``fig_tip_peak.png``, ``fig_tip_rms.png``, ``fig_voltage_saturation.png`` and
 ``index.html`` (the Dask dashboard link while it runs, the figures when done).
+
+Result columns
+--------------
+One row per run, in SI units (:data:`COLUMN_UNITS`):
+
+=======================  ======  ==================================================
+column                   unit    meaning
+=======================  ======  ==================================================
+``run``                  \-      run number (row order)
+``seed``                 \-      seed of the run's Kaimal wind record
+``mean_speed``           m/s     mean wind speed U
+``turbulence_intensity`` \-      sigma_u / U
+``beam``                 \-      index of the beam (parameter set) in the sweep
+``controller``           \-      name of the controller (``[controllers]`` key)
+``param.<name>``         FMU     the plant parameter's value, in the plant FMU's unit
+                                 (``E``, ``E_p`` Pa; ``rho``, ``rho_p`` kg/m^3; ``d31``
+                                 m/V; ``alpha`` 1/s; ``beta`` s; see the FMU's
+                                 modelDescription.xml)
+``tip_peak``             m       peak |w| of the last node (the tip)
+``tip_rms``              m       RMS of w at the tip over the run
+``peak_voltage``         V       peak |u| over all actuators (0 open loop)
+``saturation_time``      s       time with at least one actuator at +-u_max
+``saturation_count``     \-      the controller FMU's saturation count at the end
+``base_shear_peak``      N       peak |base_shear| (force the beam puts on its support)
+=======================  ======  ==================================================
+
+``examples/sweep.toml`` is a small sweep over the FMUs of ``bash scripts/demo.sh``
+(``out/``).
 """
 from __future__ import annotations
 
@@ -63,6 +91,18 @@ RESULT_COLUMNS = ["tip_peak", "tip_rms", "peak_voltage", "saturation_time",
                   "saturation_count", "base_shear_peak"]
 #: The beam parameter group that scales both Rayleigh coefficients (or zeta).
 DAMPING = "damping"
+#: The unit of every result column ("-": dimensionless or a label; ``param.<name>``
+#: columns have the plant FMU's unit of that parameter).
+COLUMN_UNITS = {"run": "-", "seed": "-", "mean_speed": "m/s", "turbulence_intensity": "-",
+                "beam": "-", "controller": "-", "param.<name>": "FMU",
+                "tip_peak": "m", "tip_rms": "m", "peak_voltage": "V", "saturation_time": "s",
+                "saturation_count": "-", "base_shear_peak": "N"}
+
+
+def _wind_default(name: str):
+    """A field's default of :class:`smartbeam.WindSpec` (the config's ``[wind]``)."""
+    from . import WindSpec
+    return getattr(WindSpec(), name)
 
 
 class SweepError(ValueError):
@@ -80,9 +120,10 @@ class Sweep:
     duration: float = 60.0
     step: float = 1e-3
     ramp: float = 1.0
-    seeds: list = field(default_factory=lambda: [1])
-    mean_speeds: list = field(default_factory=lambda: [6.0])
-    intensities: list = field(default_factory=lambda: [0.15])
+    # Without [wind] keys: the config's wind (WindSpec's defaults).
+    seeds: list = field(default_factory=lambda: [_wind_default("seed")])
+    mean_speeds: list = field(default_factory=lambda: [_wind_default("mean_speed")])
+    intensities: list = field(default_factory=lambda: [_wind_default("turbulence_intensity")])
     wind_extra: dict = field(default_factory=dict)
     beam_method: str = "nominal"
     beam_samples: int = 0
