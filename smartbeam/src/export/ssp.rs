@@ -4,23 +4,39 @@
 //!
 //! ```text
 //! SmartBeamSystem.ssp (zip)
-//! ├── SystemStructure.ssd              the system (below)
+//! ├── SystemStructure.ssd              the system (below), components wired
+//! ├── SystemStructureWithInterface.ssd the same with the system's own connectors
 //! └── resources/
 //!     ├── SmartBeamPlant.fmu           `export_plant` of the config's [beam]
 //!     └── SmartBeamController.fmu      `export_controller` of the controller file
 //! ```
 //!
-//! `SystemStructure.ssd` describes one system `SmartBeamSystem` with two
-//! components, `plant` and `controller`, and the wiring of the native master:
+//! `SystemStructure.ssd` (SSP 1.0: the archive's default system structure; every
+//! other `.ssd` file in its root is a variant of it) describes one system
+//! `SmartBeamSystem` with two components, `plant` and `controller`, and the
+//! wiring of the native master ([`Wiring::Components`]):
 //!
 //! * connections plant `w[i]` → controller `y[i]` (measured deflections) and
-//!   controller `u[i]` → plant `u[i]` (actuator voltages);
-//! * top-level inputs `p_wind` [Pa] and `a_base` [m/s²] → the plant's inputs
-//!   of the same name (the plant's `d[j]` generalized forces are left out: they
-//!   stay 0);
+//!   controller `u[i]` → plant `u[i]` (actuator voltages), each naming both its
+//!   start and its end element, which OSP libcosim's SSP loader requires;
+//! * the plant's inputs `p_wind` [Pa] and `a_base` [m/s²] as component
+//!   connectors, which a master sets on the component (`plant.p_wind`; the
+//!   plant's `d[j]` generalized forces are left out: they stay 0);
+//!
+//! The variant `SystemStructureWithInterface.ssd` ([`Wiring::SystemConnectors`])
+//! adds the system's own connectors, for embedding the beam in a larger system
+//! and for masters that drive a system's inputs (fmpy's `simulate_ssp`):
+//!
+//! * top-level inputs `p_wind` and `a_base` → the plant's inputs of the same name;
 //! * top-level outputs: every plant output (`w[i]`, `psi[i]`, `v_sensor[i]`,
 //!   `base_shear`, `base_moment`) and the controller's `u[i]` and
 //!   `saturation_count`, under their own names;
+//! * these connections have no start or end element on the system side (SSP 1.0:
+//!   a connection without `startElement`/`endElement` names a connector of the
+//!   system itself), which libcosim does not load.
+//!
+//! Both variants have:
+//!
 //! * the FMUs' parameters as connectors of kind `parameter`, with their values
 //!   (the FMUs' start values, i.e. the config's and the controller file's) in a
 //!   `ParameterBinding` per component (inline `ssv:ParameterSet`);
@@ -48,6 +64,22 @@ use crate::output::ScratchDir;
 
 /// File name of the archive.
 pub const SSP_FILE: &str = "SmartBeamSystem.ssp";
+/// File name of the default variant ([`Wiring::Components`]).
+pub const SSD_FILE: &str = "SystemStructure.ssd";
+/// File name of the variant with the system's own connectors
+/// ([`Wiring::SystemConnectors`]).
+pub const INTERFACE_SSD_FILE: &str = "SystemStructureWithInterface.ssd";
+
+/// Which connectors and connections a `.ssd` has (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wiring {
+    /// The components and the connections between them only: every connection
+    /// names both elements (the form OSP libcosim loads).
+    Components,
+    /// Also the system's own input and output connectors and their connections
+    /// to the components.
+    SystemConnectors,
+}
 /// Name of the system (and of the `.ssd`'s description).
 pub const SYSTEM_NAME: &str = "SmartBeamSystem";
 /// Component name of the plant FMU in the system.
@@ -72,13 +104,14 @@ pub fn export_ssp(
     let ctrl = super::controller::export_controller(controller, platforms, scratch.path())?;
     let plant_bytes = read(&plant)?;
     let ctrl_bytes = read(&ctrl)?;
-    let ssd = system_structure(
-        &model_description(&plant, &plant_bytes)?,
-        &model_description(&ctrl, &ctrl_bytes)?,
-        config.simulation.duration,
-    )?;
+    let plant_md = model_description(&plant, &plant_bytes)?;
+    let ctrl_md = model_description(&ctrl, &ctrl_bytes)?;
+    let stop = config.simulation.duration;
+    let ssd = system_structure(&plant_md, &ctrl_md, stop, Wiring::Components)?;
+    let interface = system_structure(&plant_md, &ctrl_md, stop, Wiring::SystemConnectors)?;
     let entries = [
-        ("SystemStructure.ssd".to_string(), ssd.into_bytes()),
+        (SSD_FILE.to_string(), ssd.into_bytes()),
+        (INTERFACE_SSD_FILE.to_string(), interface.into_bytes()),
         (resource(&plant), plant_bytes),
         (resource(&ctrl), ctrl_bytes),
     ];
@@ -229,11 +262,13 @@ fn parameter_values(md: &ModelDescription) -> Result<Vec<ParameterValue>, Export
         .collect()
 }
 
-/// The `SystemStructure.ssd` text for the two FMUs' descriptions (see the module docs).
+/// The `.ssd` text for the two FMUs' descriptions with the given wiring (see the
+/// module docs).
 pub fn system_structure(
     plant: &ModelDescription,
     controller: &ModelDescription,
     stop_time: f64,
+    wiring: Wiring,
 ) -> Result<String, ExportError> {
     let coupling = Coupling::new(plant, controller)?;
     let p_wind = find(plant, "p_wind", Causality::Input)?;
@@ -269,14 +304,15 @@ pub fn system_structure(
 
     // System connectors and every connection (start element, start, end element, end;
     // an empty element is the system itself).
-    let mut sys_conn = vec![
-        Connector::of(p_wind, "input"),
-        Connector::of(a_base, "input"),
-    ];
-    let mut links: Vec<(&str, String, &str, String)> = vec![
-        ("", p_wind.name.clone(), PLANT, p_wind.name.clone()),
-        ("", a_base.name.clone(), PLANT, a_base.name.clone()),
-    ];
+    let interface = wiring == Wiring::SystemConnectors;
+    let mut sys_conn = Vec::new();
+    let mut links: Vec<(&str, String, &str, String)> = Vec::new();
+    if interface {
+        sys_conn.push(Connector::of(p_wind, "input"));
+        sys_conn.push(Connector::of(a_base, "input"));
+        links.push(("", p_wind.name.clone(), PLANT, p_wind.name.clone()));
+        links.push(("", a_base.name.clone(), PLANT, a_base.name.clone()));
+    }
     for (wv, yv) in &coupling.measurements {
         links.push((PLANT, wv.name.clone(), CONTROLLER, yv.name.clone()));
     }
@@ -293,8 +329,10 @@ pub fn system_structure(
                     v.name
                 )));
             }
-            sys_conn.push(Connector::of(v, "output").renamed(&v.name, "output"));
-            links.push((element, v.name.clone(), "", v.name.clone()));
+            if interface {
+                sys_conn.push(Connector::of(v, "output").renamed(&v.name, "output"));
+                links.push((element, v.name.clone(), "", v.name.clone()));
+            }
         }
     }
 
@@ -326,7 +364,14 @@ pub fn system_structure(
             ("xmlns:ssc", NS_SSC),
             ("xmlns:ssv", NS_SSV),
             ("version", "1.0"),
-            ("name", SYSTEM_NAME),
+            (
+                "name",
+                if interface {
+                    "SmartBeamSystemWithInterface"
+                } else {
+                    SYSTEM_NAME
+                },
+            ),
             (
                 "generationTool",
                 concat!("smartbeam ", env!("CARGO_PKG_VERSION")),
@@ -343,7 +388,9 @@ pub fn system_structure(
             ),
         ],
     );
-    x.connectors(&sys_conn);
+    if !sys_conn.is_empty() {
+        x.connectors(&sys_conn);
+    }
     x.open("ssd:Elements", &[]);
     for (name, md, conns) in [
         (PLANT, plant, &plant_conn),
@@ -574,7 +621,7 @@ mod tests {
     #[test]
     fn wiring_parameters_and_units() {
         let (p, c) = pair(2, 2);
-        let ssd = system_structure(&p, &c, 10.0).unwrap();
+        let ssd = system_structure(&p, &c, 10.0, Wiring::SystemConnectors).unwrap();
         for needle in [
             r#"<ssd:Connection startElement="plant" startConnector="w[2]" endElement="controller" endConnector="y[2]"/>"#,
             r#"<ssd:Connection startElement="controller" startConnector="u[1]" endElement="plant" endConnector="u[1]"/>"#,
@@ -598,26 +645,59 @@ mod tests {
     }
 
     #[test]
+    fn component_wiring_names_both_elements_of_every_connection() {
+        let (p, c) = pair(2, 2);
+        let ssd = system_structure(&p, &c, 10.0, Wiring::Components).unwrap();
+        let connections: Vec<&str> = ssd
+            .split("<ssd:Connection ")
+            .skip(1)
+            .map(|s| &s[..s.find("/>").unwrap()])
+            .collect();
+        // w[1], w[2] -> y[1], y[2]; u[1] -> u[1].
+        assert_eq!(connections.len(), 3, "{ssd}");
+        for c in connections {
+            assert!(
+                c.contains("startElement=") && c.contains("endElement="),
+                "{c}"
+            );
+        }
+        // No system connectors; the plant's inputs stay component connectors.
+        let system_head =
+            &ssd[ssd.find("<ssd:System ").unwrap()..ssd.find("<ssd:Elements>").unwrap()];
+        assert!(!system_head.contains("<ssd:Connectors>"), "{system_head}");
+        assert!(ssd.contains(r#"<ssd:Connector name="p_wind" kind="input">"#));
+        assert!(ssd.contains(r#"<ssd:Connector name="a_base" kind="input">"#));
+    }
+
+    #[test]
     fn mismatched_fmus_are_refused() {
         let (p, c) = pair(2, 3);
-        let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
+        let e = system_structure(&p, &c, 1.0, Wiring::SystemConnectors)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("3 inputs y[i]") && e.contains("2 deflection outputs w[i]"),
             "{e}"
         );
         let (mut p, c) = pair(1, 1);
         p.model_variables.retain(|v| v.name != "a_base");
-        let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
+        let e = system_structure(&p, &c, 1.0, Wiring::SystemConnectors)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`a_base`"), "{e}");
         let (p, mut c) = pair(1, 1);
         c.model_variables
             .push(var("base_shear", Causality::Output, None, None));
-        let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
+        let e = system_structure(&p, &c, 1.0, Wiring::SystemConnectors)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("`base_shear`") && e.contains("clash"), "{e}");
         let (mut p, mut c) = pair(1, 1);
         p.unit_definitions.retain(|u| u.name != "N");
         c.unit_definitions.retain(|u| u.name != "N");
-        let e = system_structure(&p, &c, 1.0).unwrap_err().to_string();
+        let e = system_structure(&p, &c, 1.0, Wiring::SystemConnectors)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unit `N`"), "{e}");
     }
 
