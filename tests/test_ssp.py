@@ -1,6 +1,13 @@
 """`smartbeam export ssp`: the SSP 1.0 archive of the plant and the H∞ controller, checked
-against the SSP schema shipped in fmpy, run with fmpy.ssp and compared with the native
-master (`smartbeam cosim`) on the same FMUs.
+against the SSP schema shipped in fmpy, run with fmpy.ssp and with OSP libcosim
+(libcosimpy) and compared with the native master (`smartbeam cosim`) on the same FMUs.
+
+The archive's default system structure (`SystemStructure.ssd`) has only the components
+and the connections between them, each naming both elements (libcosim's loader requires
+that); its variant `SystemStructureWithInterface.ssd` adds the system's own input and
+output connectors, through which fmpy's `simulate_ssp` drives the wind. fmpy reads only
+the default `.ssd` of an archive, so its runs here use a copy of the archive with the
+variant as the default.
 
 fmpy's `simulate_ssp` couples differently from the native master, and the comparison
 accounts for it exactly. Per step it sets every component's inputs from the connector
@@ -29,6 +36,7 @@ import fmu_build
 H = 1e-3
 N = 500
 SSD_SCHEMA = "SystemStructureDescription.xsd"
+INTERFACE_SSD = "SystemStructureWithInterface.ssd"
 
 
 def schema(name):
@@ -38,8 +46,9 @@ def schema(name):
 
 
 @pytest.fixture(scope="module")
-def ssp(tmp_path_factory):
-    """(the .ssp, a directory with the FMUs it carries extracted, the controller file)."""
+def exported(tmp_path_factory):
+    """(the .ssp as exported, a directory with the FMUs it carries extracted, the
+    controller file)."""
     d = tmp_path_factory.mktemp("ssp")
     fmu_build.run_smartbeam("synth", "--out", str(d))
     fmu_build.run_smartbeam("export", "ssp", "--controller", str(d / "controller.json"),
@@ -51,6 +60,43 @@ def ssp(tmp_path_factory):
         for name in ("SmartBeamPlant.fmu", "SmartBeamController.fmu"):
             (fmus / name).write_bytes(z.read(f"resources/{name}"))
     return path, fmus, json.loads((d / "controller.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def ssp(exported):
+    """As `exported`, with the .ssp's variant with the system's connectors as its default
+    system structure (the one fmpy reads)."""
+    path, fmus, k = exported
+    interface = path.with_name("SmartBeamSystemWithInterface.ssp")
+    with zipfile.ZipFile(path) as z, zipfile.ZipFile(interface, "w") as out:
+        for name in z.namelist():
+            if name == "SystemStructure.ssd":
+                continue
+            data = z.read(name)
+            out.writestr("SystemStructure.ssd" if name == INTERFACE_SSD else name, data)
+    return interface, fmus, k
+
+
+def test_default_system_structure_names_both_elements_of_every_connection(exported):
+    """What OSP libcosim's SSP loader needs; both variants are valid SSP 1.0."""
+    from lxml import etree
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription"}
+    path, _, _ = exported
+    with zipfile.ZipFile(path) as z:
+        default = etree.fromstring(z.read("SystemStructure.ssd"))
+        interface = etree.fromstring(z.read(INTERFACE_SSD))
+    s = schema(SSD_SCHEMA)
+    assert s.validate(default), s.error_log
+    assert s.validate(interface), s.error_log
+    conns = default.findall(".//ssd:Connection", ns)
+    assert len(conns) == 2 * 4  # w[i] -> y[i], u[i] -> u[i]
+    for c in conns:
+        assert c.get("startElement") in ("plant", "controller"), etree.tostring(c)
+        assert c.get("endElement") in ("plant", "controller"), etree.tostring(c)
+    assert default.find("ssd:System/ssd:Connectors", ns) is None
+    # The variant has the component connections and the system's own.
+    assert len(interface.findall(".//ssd:Connection", ns)) > len(conns)
+    assert interface.find("ssd:System/ssd:Connectors", ns) is not None
 
 
 def test_archive_is_valid_ssp_with_the_wiring(ssp):
@@ -205,3 +251,61 @@ def test_parameter_values_reach_the_fmus(ssp):
     assert np.max(np.abs(free["u[1]"])) > 20.0
     assert np.max(np.abs(capped["u[1]"])) <= 20.0
     assert capped["saturation_count"][-1] > 0 and free["saturation_count"][-1] == 0
+
+
+def test_libcosim_runs_the_exported_ssp_as_the_native_master(exported, tmp_path):
+    """OSP libcosim (libcosimpy) loads the archive as exported, applies the SSD's
+    parameter bindings, and runs the closed loop with the wind set on the plant's `p_wind`
+    by an override manipulator before each step.
+
+    libcosim's fixed-step master exchanges the connections between steps (Jacobi), and
+    its observer holds the values after the step: libcosim's sample k is the state at
+    t_{k+1}, the native master's row k + 1 (the controller is strictly proper, so the
+    Jacobi exchange delivers u on time, as for fmpy). The wind reaches the plant at t_k
+    directly (no connection in between), so it is not late here.
+
+    Tolerance: libcosim keeps time as integer nanoseconds and hands the FMUs the
+    communication points and step sizes converted from them, which are not the native
+    master's t_0 + k h and h bit for bit; each FMU's exact zero-order-hold step over an h
+    a few ulps off differs in the last bits, and the lightly damped beam accumulates that
+    over the run (measured: 8e-12 of each signal's peak). 1e-9 is far below any modelling
+    difference (the late-wind run below differs by 1e-2)."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimManipulator import CosimManipulator
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.WARNING)
+    path, fmus, _ = exported
+    wind, late, _, p = wind_records(tmp_path)
+    ex = CosimExecution.from_ssp_file(str(path), step_size=int(round(H * 1e9)))
+    index = {s.name.decode(): s.index for s in ex.slave_infos()}
+    assert set(index) == {"plant", "controller"}
+    refs = {c: {v.name.decode(): v.reference for v in ex.slave_variables(i)}
+            for c, i in index.items()}
+    override = CosimManipulator.create_override()
+    ex.add_manipulator(override)
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    names = [(c, n) for c in ("plant", "controller") for n in refs[c]
+             if n.split("[")[0] in (("w", "psi", "v_sensor") if c == "plant" else ("u",))]
+    assert len(names) == 4 * 4
+    rows = []
+    for k in range(N):
+        override.slave_real_values(index["plant"], [refs["plant"]["p_wind"]], [float(p[k])])
+        assert ex.step()
+        rows.append([observer.last_real_values(index[c], [refs[c][n]])[0] for c, n in names])
+    got = np.array(rows)
+    head, nat = native(fmus, wind, tmp_path / "native")
+    head_late, nat_late = native(fmus, late, tmp_path / "late")
+    worst, worst_late = 0.0, 0.0
+    for j, (_, n) in enumerate(names):
+        scale = np.max(np.abs(nat[:, head.index(n)]))
+        assert scale > 0, n
+        worst = max(worst, np.max(np.abs(got[:, j] - nat[1:N + 1, head.index(n)])) / scale)
+        worst_late = max(worst_late, np.max(np.abs(got[:, j] - nat_late[1:N + 1, head_late.index(n)]))
+                         / scale)
+    assert worst < 1e-9, worst
+    assert worst_late > 1e-4, worst_late  # the comparison can fail
+    # The controller runs with the limit of its file (the SSD binds u_max to it).
+    assert observer.last_real_values(index["controller"], [refs["controller"]["u_max"]])[0] == 500.0
+    assert np.max(np.abs(got[:, [j for j, (c, _) in enumerate(names) if c == "controller"]])) > 10.0

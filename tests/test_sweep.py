@@ -212,3 +212,39 @@ def test_command_line(fmus, tmp_path):
     r = subprocess.run([str(exe), str(tmp_path / "none.toml"), "--out", str(tmp_path / "o3")],
                        capture_output=True, text=True)
     assert r.returncode == 1 and "none.toml" in r.stderr
+
+
+def test_the_example_sweep_file_runs(fmus, tmp_path):
+    """examples/sweep.toml, as the README workflow lays it out (the FMUs in out/ beside
+    examples/), run by `python -m smartbeam.sweep`. Truths: the file's own arithmetic
+    (runs = seeds x speeds x vertices x controllers), the documented column units, and
+    the physics (the controller lowers the tip's RMS in every case)."""
+    import shutil
+    import subprocess
+    import sys
+    from fmu_build import ROOT
+    (tmp_path / "examples").mkdir()
+    (tmp_path / "out").mkdir()
+    f = tmp_path / "examples" / "sweep.toml"
+    shutil.copy(ROOT / "examples" / "sweep.toml", f)
+    for name in ("SmartBeamPlant.fmu", "SmartBeamController.fmu"):
+        shutil.copy(fmus / name, tmp_path / "out" / name)
+    out = tmp_path / "out" / "sweep"
+    r = subprocess.run([sys.executable, "-m", "smartbeam.sweep", str(f), "--out", str(out),
+                        "--serial", "--quiet"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    s = sweep.load(f)
+    assert len(s.seeds) * len(s.mean_speeds) * 2 ** len(s.parameters) * len(s.controllers) == 80
+    t = _table(out)
+    assert len(t) == 80
+    for col in t[0]:
+        assert (col if not col.startswith("param.") else "param.<name>") in sweep.COLUMN_UNITS, col
+    for c in sweep.RESULT_COLUMNS:
+        assert f"``{c}``" in sweep.__doc__, c
+    by_case = {}
+    for row in t:
+        by_case.setdefault((row["seed"], row["mean_speed"], row["beam"]), {})[row["controller"]] = row
+    assert len(by_case) == 40
+    for case in by_case.values():
+        assert case["hinf"]["tip_rms"] < case["open"]["tip_rms"]
+        assert case["open"]["peak_voltage"] == 0.0 < case["hinf"]["peak_voltage"]
