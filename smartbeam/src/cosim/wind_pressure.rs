@@ -69,22 +69,28 @@ impl WindPressure {
     /// relative slack of 1e-12 lets t_k = k h hit the sample at k h despite
     /// round-off (the fmpy master's `zoh_series` uses the same rule).
     pub fn at(&self, t: f64) -> f64 {
-        let n = self.pressure.len();
-        if n == 0 {
-            return 0.0;
-        }
-        let lim = t + 1e-12 * t.abs().max(1.0);
-        if lim < 0.0 {
-            return self.pressure[0];
-        }
-        // An estimate, then the exact rule "largest i with i·dt <= lim".
-        let mut i = ((lim / self.dt).floor() as usize).min(n - 1);
-        while i > 0 && i as f64 * self.dt > lim {
-            i -= 1;
-        }
-        while i + 1 < n && (i + 1) as f64 * self.dt <= lim {
-            i += 1;
-        }
-        self.pressure[i]
+        hold_at(self.dt, &self.pressure, t)
     }
+}
+
+/// The sample of `v` (sampled at i·dt) that [`WindPressure::at`] picks at `t`;
+/// 0 for no samples. The ground motion's `a_base` is held by the same rule.
+pub(crate) fn hold_at(dt: f64, v: &[f64], t: f64) -> f64 {
+    let n = v.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let lim = t + 1e-12 * t.abs().max(1.0);
+    if lim < 0.0 {
+        return v[0];
+    }
+    // An estimate, then the exact rule "largest i with i·dt <= lim".
+    let mut i = ((lim / dt).floor() as usize).min(n - 1);
+    while i > 0 && i as f64 * dt > lim {
+        i -= 1;
+    }
+    while i + 1 < n && (i + 1) as f64 * dt <= lim {
+        i += 1;
+    }
+    v[i]
 }
