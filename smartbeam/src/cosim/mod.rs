@@ -40,12 +40,12 @@ use crate::coupling::Coupling;
 use crate::ground::GroundMotion;
 use archive::in_archive;
 pub use error::CosimError;
+pub use fmi2::import::{BaseType, Fmu, ImportError, LogSink, Slave};
 use record::{write_csv_row, CsvLines, InMemory, Record};
 use simulation::checked_steps;
 pub use simulation::{SimulationConfig, DEFAULT_TOML};
-pub use wind_pressure::{ramp_factor, WindPressure, DEFAULT_RAMP};
 use wind_pressure::hold_at;
-pub use fmi2::import::{BaseType, Fmu, ImportError, LogSink, Slave};
+pub use wind_pressure::{ramp_factor, WindPressure, DEFAULT_RAMP};
 
 /// Unzips the `.fmu` at `path` into a scratch directory (removed when the [`Fmu`]
 /// goes) and loads it ([`Fmu::open_in`]).

@@ -31,7 +31,11 @@ pub struct DocExtras<'a> {
 
 /// How each platform's binary is built and what it was tested with.
 fn platform_row(p: Platform, identifier: &str) -> String {
-    let file = format!("binaries/{}/{identifier}.{}", p.fmi2_dir(), p.library_extension());
+    let file = format!(
+        "binaries/{}/{identifier}.{}",
+        p.fmi2_dir(),
+        p.library_extension()
+    );
     let (built, tested) = match p {
         Platform::Linux64 => (
             "x86_64-unknown-linux-gnu, linked against glibc 2.17 (loads on RHEL 7 / Ubuntu \

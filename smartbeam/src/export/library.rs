@@ -60,8 +60,7 @@ pub fn candidates(identity: &FmuIdentity, platform: Platform, exe: &Path) -> Vec
         if let Some(profile_dir) = profile_dir.filter(|p| *p != bin) {
             v.push(profile_dir.join(&file));
         }
-    } else if let Some((profile_dir, profile)) =
-        profile_dir.and_then(|p| Some((p, p.file_name()?)))
+    } else if let Some((profile_dir, profile)) = profile_dir.and_then(|p| Some((p, p.file_name()?)))
     {
         // target/<triple>/<profile> (the product build) or target/<profile> (a plain
         // cargo build): the cross build's directory is below `target/`.
@@ -176,9 +175,11 @@ mod tests {
             ]
         );
         let test_exe = Path::new("/w/target/x86_64-unknown-linux-gnu/release/deps/smartbeam-0123");
-        assert!(candidates(&ID, Platform::Win64, test_exe).contains(&PathBuf::from(
-            "/w/target/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib.dll"
-        )));
+        assert!(
+            candidates(&ID, Platform::Win64, test_exe).contains(&PathBuf::from(
+                "/w/target/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib.dll"
+            ))
+        );
     }
 
     #[test]

@@ -365,7 +365,10 @@ mod tests {
         std::fs::write(&so, b"\x7fELF fake").unwrap();
         let dll = dir.path().join("x.dll");
         std::fs::write(&dll, b"MZ fake").unwrap();
-        let both = [(Platform::Linux64, so.clone()), (Platform::Win64, dll.clone())];
+        let both = [
+            (Platform::Linux64, so.clone()),
+            (Platform::Win64, dll.clone()),
+        ];
         let out = dir.path().join("out");
         let p = package_fmu(
             &ID,
@@ -404,7 +407,16 @@ mod tests {
         // a Linux library given for Windows, or no platform at all: refused, nothing written
         let swapped = [(Platform::Win64, so.clone())];
         let e = package_fmu(&ID, &swapped, "", &[], "", &out2).unwrap_err();
-        assert!(matches!(e, ExportError::WrongBinaryFormat { platform: Platform::Win64, .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                ExportError::WrongBinaryFormat {
+                    platform: Platform::Win64,
+                    ..
+                }
+            ),
+            "{e}"
+        );
         assert!(e.to_string().contains("x.so"), "{e}");
         assert!(matches!(
             package_fmu(&ID, &[], "", &[], "", &out2),
