@@ -250,11 +250,12 @@ fn synthesize(py: Python<'_>, config: Option<PathBuf>) -> PyResult<String> {
         let cfg = smartbeam::config::Config::load(config.as_deref())?;
         let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
         let d = smartbeam::design::synthesize(&cfg.control, &beam)?;
-        let k = d.controller_file(
+        let mut k = d.controller_file(
             cfg.control.u_max,
             &format!("sha256:{}", cfg.beam.config_hash()),
             cfg.simulation.step,
         )?;
+        smartbeam::export::controller::bind_to_beam(&mut k, &cfg.beam);
         Ok(k.to_json_string())
     })
     .map_err(|e| err(format!("{e:#}")))

@@ -1,9 +1,14 @@
-//! `smartbeam export plant|controller|all|ssp [--config FILE] [--platform P]… --out DIR`:
-//! package the FMUs, or both FMUs wired together in an SSP archive.
+//! `smartbeam export plant|controller|all|ssp [--config FILE] [--controller FILE]
+//! [--platform P]… --out DIR`: package the FMUs, or both FMUs wired together in an SSP
+//! archive; the plant beside a controller is the beam it was designed for.
 
 use anyhow::Context;
+use clap::ValueEnum;
+use fmu_plant::config::BeamConfig;
+use smartbeam::config::Config;
+use smartbeam::export::controller::{self, BeamOrigin};
 use smartbeam::export::Platform;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// A platform an exported FMU carries a binary for (`--platform`).
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,14 +47,20 @@ pub struct Args {
     /// Which FMU to package.
     #[arg(value_enum)]
     pub what: What,
-    /// smartbeam TOML config (its `[beam]` section goes into the plant's resources);
-    /// defaults if omitted.
+    /// smartbeam TOML config. Read: `[beam]` (the plant packed; with --controller it
+    /// must be the beam the controller was designed for) and, for `ssp`,
+    /// `[simulation] duration` (the system's default experiment). Default with
+    /// --controller: the beam the controller embeds; else the default config.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// The controller file (controller.json) packed into the controller FMU
-    /// (`controller`, `all` and `ssp`).
+    /// (`controller`, `all`, `ssp`); for `plant`, the plant exported is the beam it was
+    /// designed for.
     #[arg(long)]
     pub controller: Option<PathBuf>,
+    /// Export a --config beam that is not the one the controller was designed for.
+    #[arg(long)]
+    pub allow_mismatch: bool,
     /// A platform whose binary the FMUs carry (repeatable); default: every platform the
     /// product build makes (linux64 and win64). A platform whose library is missing is
     /// an error; `--platform linux64` exports where the Windows libraries were not built.
@@ -73,40 +84,89 @@ impl Args {
     }
 }
 
-/// Runs `smartbeam export`.
+/// The controller file of `--controller` and the beam to export beside it
+/// ([`controller::beam_for_controller`]), with a note on stderr where the beam is not
+/// the one the user named.
+fn controller_and_beam(
+    args: &Args,
+    config: &Config,
+) -> anyhow::Result<Option<(fmu_controller::ControllerFile, BeamConfig)>> {
+    let Some(path) = args.controller.as_deref() else {
+        return Ok(None);
+    };
+    let k = fmu_controller::ControllerFile::load(path)?;
+    let shown = path.display().to_string();
+    let given = args.config.as_deref().map(|c| c.display().to_string());
+    let (beam, origin) = controller::beam_for_controller(
+        &k,
+        &shown,
+        given.as_deref().map(|name| (&config.beam, name)),
+        args.allow_mismatch,
+    )?;
+    match origin {
+        BeamOrigin::Controller => {
+            eprintln!("note: the plant is the beam {shown} was designed for (embedded in it)")
+        }
+        BeamOrigin::Mismatch => eprintln!(
+            "warning: --allow-mismatch: the plant ({}) is not the beam {shown} was designed \
+             for ({})",
+            controller::beam_hash(&beam),
+            k.provenance.plant_config_hash
+        ),
+        BeamOrigin::Config | BeamOrigin::Default => {}
+    }
+    Ok(Some((k, beam)))
+}
+
+/// Runs `smartbeam export`. Every input is read and checked before anything is written.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let config = smartbeam::config::Config::load(args.config.as_deref())?;
+    let mut config = Config::load(args.config.as_deref())?;
     let platforms = args.platforms();
-    match args.what {
-        What::Plant => {
+    let bound = controller_and_beam(&args, &config)?;
+    if args.allow_mismatch && bound.is_none() {
+        anyhow::bail!("--allow-mismatch needs --controller FILE (a controller.json)");
+    }
+    let Some((k, beam)) = bound else {
+        if args.what == What::Plant {
             let p = smartbeam::export::export_plant(&config.beam, &platforms, &args.out)
                 .context("exporting the plant FMU")?;
             println!("wrote {}", p.display());
-            Ok(())
+            return Ok(());
+        }
+        anyhow::bail!(
+            "`smartbeam export {}` needs --controller FILE (a controller.json)",
+            args.what
+                .to_possible_value()
+                .map(|v| v.get_name().to_string())
+                .unwrap_or_default()
+        );
+    };
+    let k_path = args.controller.as_deref().unwrap_or(Path::new(""));
+    let wrote = match args.what {
+        What::Plant => vec![
+            smartbeam::export::export_plant(&beam, &platforms, &args.out)
+                .context("exporting the plant FMU")?,
+        ],
+        What::Controller => vec![
+            controller::export_controller_file(&k, &platforms, &args.out).with_context(|| {
+                format!("exporting the controller FMU from {}", k_path.display())
+            })?,
+        ],
+        What::All => {
+            let (p, c) = controller::export_pair(&beam, &k, &platforms, &args.out)
+                .with_context(|| format!("exporting the FMUs of {}", k_path.display()))?;
+            vec![p, c]
         }
         What::Ssp => {
-            let k = args
-                .controller
-                .as_deref()
-                .context("`smartbeam export ssp` needs --controller FILE (a controller.json)")?;
-            let p = smartbeam::export::ssp::export_ssp(&config, k, &platforms, &args.out)
-                .with_context(|| format!("exporting the SSP with {}", k.display()))?;
-            println!("wrote {}", p.display());
-            Ok(())
+            config.beam = beam;
+            vec![
+                smartbeam::export::ssp::export_ssp(&config, k_path, &platforms, &args.out)
+                    .with_context(|| format!("exporting the SSP with {}", k_path.display()))?,
+            ]
         }
-        What::Controller | What::All => {
-            let k = args.controller.as_deref().context(
-                "`smartbeam export controller|all` needs --controller FILE (a controller.json)",
-            )?;
-            if args.what == What::All {
-                let p = smartbeam::export::export_plant(&config.beam, &platforms, &args.out)
-                    .context("exporting the plant FMU")?;
-                println!("wrote {}", p.display());
-            }
-            let p = smartbeam::export::controller::export_controller(k, &platforms, &args.out)
-                .with_context(|| format!("exporting the controller FMU from {}", k.display()))?;
-            println!("wrote {}", p.display());
-            Ok(())
-        }
+    };
+    for p in wrote {
+        println!("wrote {}", p.display());
     }
+    Ok(())
 }

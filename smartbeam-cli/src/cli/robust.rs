@@ -23,7 +23,9 @@ use smartbeam::robust::{DkIteration, RobustError, RobustObserver, RobustRequest}
 /// Arguments of `smartbeam robust`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Config file (TOML); defaults when omitted.
+    /// Config file (TOML). Read: [beam], [control], [uncertainty] and [simulation]
+    /// step (the sampling the controllers written are designed for); defaults when
+    /// omitted.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Analyse this controller (controller.json) instead of synthesizing one.
@@ -313,7 +315,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ),
         )
         .map_err(anyhow::Error::from)
-        .and_then(|f| {
+        .and_then(|mut f| {
+            smartbeam::export::controller::bind_to_beam(&mut f, &cfg.beam);
             Ok(save_controller_file(
                 &f,
                 &args.out.join("controller_dk.json"),
@@ -362,7 +365,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ),
         )
         .map_err(anyhow::Error::from)
-        .and_then(|f| Ok(save_controller_file(&f, &args.out.join("controller_reduced.json"))?))?;
+        .and_then(|mut f| {
+            smartbeam::export::controller::bind_to_beam(&mut f, &cfg.beam);
+            Ok(save_controller_file(&f, &args.out.join("controller_reduced.json"))?)
+        })?;
         summary["reduced"] = serde_json::json!({
             "order": r.system.nstates(), "error_bound": r.error_bound, "error": red.error,
             "hankel_singular_values": r.hankel_singular_values,

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 /// Arguments of `smartbeam synth`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Config file (TOML); defaults when omitted.
+    /// Config file (TOML). Read: [beam] (the plant, embedded in controller.json),
+    /// [control] (the design) and [simulation] step (the controller FMU's sampling);
+    /// defaults when omitted.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Synthesize for this generalized plant (plant_generalized.json) instead
@@ -80,7 +82,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.out.join("plant_generalized.json"),
         &serde_json::to_string(&design.plant.to_file())?,
     )?;
-    let kf = design.controller_file(cfg.control.u_max, &plant_hash, cfg.simulation.step)?;
+    let mut kf = design.controller_file(cfg.control.u_max, &plant_hash, cfg.simulation.step)?;
+    if args.plant.is_none() {
+        smartbeam::export::controller::bind_to_beam(&mut kf, &cfg.beam);
+    }
     smartbeam::export::controller::save_controller_file(&kf, &args.out.join("controller.json"))?;
     write(
         &args.out.join("fig14_sigma_weighted.csv"),

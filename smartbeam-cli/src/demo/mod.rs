@@ -161,11 +161,12 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     st.begin("synthesis");
     let design = smartbeam::design::synthesize(&cfg.control, &beam)?;
     let grid = cfg.control.freq_grid_hz();
-    let kf = design.controller_file(
+    let mut kf = design.controller_file(
         cfg.control.u_max,
         &format!("sha256:{}", cfg.beam.config_hash()),
         cfg.simulation.step,
     )?;
+    smartbeam::export::controller::bind_to_beam(&mut kf, &cfg.beam);
     smartbeam::export::controller::save_controller_file(&kf, &out.join("controller.json"))?;
     let fig14 = design.fig14(&grid);
     write_atomic(

@@ -179,7 +179,7 @@ pub fn run(ctx: &DemoContext<'_>, order: usize) -> anyhow::Result<RobustComparis
         .context("the reduced D-K controller does not stabilize the nominal plant")?;
     let k_r = &red.reduction.system;
     let hash = format!("sha256:{}", cfg.beam.config_hash());
-    let kf = fmu_controller::ControllerFile::new(
+    let mut kf = fmu_controller::ControllerFile::new(
         k_r,
         cfg.control.u_max,
         smartbeam::export::controller::provenance(
@@ -197,6 +197,7 @@ pub fn run(ctx: &DemoContext<'_>, order: usize) -> anyhow::Result<RobustComparis
             Default::default(),
         ),
     )?;
+    smartbeam::export::controller::bind_to_beam(&mut kf, &cfg.beam);
     smartbeam::export::controller::save_controller_file(&kf, &dir.join("controller_robust.json"))?;
     let dk_fmu = smartbeam::export::controller::export_controller_file(&kf, ctx.platforms, &dir)?;
     let worst_deltas = r.samples.worst_delta.clone();

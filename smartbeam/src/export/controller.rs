@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use fmi2::identity::Platform;
 use fmu_controller::ControllerFile;
+use fmu_plant::config::BeamConfig;
 
 use super::{export_fmu, ExportError};
 
@@ -108,4 +109,149 @@ pub fn export_controller_file(
         )],
         out_dir,
     )
+}
+
+/// The provenance key under which a controller embeds the beam config it was designed
+/// for (the `[beam]` section as JSON), so its plant can be exported from it alone.
+pub const BEAM_KEY: &str = "beam";
+
+/// `sha256:<hex>` of a beam config ([`fmu_plant::config::BeamConfig::config_hash`]): the
+/// form `plant_config_hash` records.
+pub fn beam_hash(beam: &BeamConfig) -> String {
+    format!("sha256:{}", beam.config_hash())
+}
+
+/// Ties `file` to the beam it was designed for: records the beam's hash as
+/// `plant_config_hash` and embeds the beam itself under [`BEAM_KEY`].
+pub fn bind_to_beam(file: &mut ControllerFile, beam: &BeamConfig) {
+    file.provenance.plant_config_hash = beam_hash(beam);
+    file.provenance.extra.insert(
+        BEAM_KEY.into(),
+        serde_json::to_value(beam).expect("a beam config serializes"),
+    );
+}
+
+/// The beam config `file` embeds ([`bind_to_beam`]), if any; `source` names the file in
+/// errors. An embedded beam that does not parse, is invalid or does not match the
+/// file's `plant_config_hash` is an error.
+pub fn embedded_beam(
+    file: &ControllerFile,
+    source: &str,
+) -> Result<Option<BeamConfig>, ExportError> {
+    let Some(value) = file.provenance.extra.get(BEAM_KEY) else {
+        return Ok(None);
+    };
+    let bad = |what: String| {
+        ExportError::Model(format!(
+            "controller `{source}`: provenance.{BEAM_KEY}: {what}"
+        ))
+    };
+    let beam: BeamConfig = serde_json::from_value(value.clone()).map_err(|e| bad(e.to_string()))?;
+    beam.validate().map_err(|e| bad(e.to_string()))?;
+    let hash = beam_hash(&beam);
+    if hash != file.provenance.plant_config_hash {
+        return Err(bad(format!(
+            "its hash {hash} is not the file's plant_config_hash {} (edited by hand?)",
+            file.provenance.plant_config_hash
+        )));
+    }
+    Ok(Some(beam))
+}
+
+/// Where the beam of an export that has a controller comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BeamOrigin {
+    /// The beam the controller embeds.
+    Controller,
+    /// The `--config` beam, the one the controller was designed for.
+    Config,
+    /// The default beam, the one the controller was designed for.
+    Default,
+    /// A beam the controller was not designed for, taken because the caller allowed
+    /// the mismatch.
+    Mismatch,
+}
+
+/// The beam to export beside the controller `k` (read from `k_source`): the one it was
+/// designed for. `config` is the beam of a config file the user gave, with the file's
+/// name; without one the beam `k` embeds is taken (or the default beam when `k`'s
+/// `plant_config_hash` is the default's). A beam whose hash is not `k`'s
+/// `plant_config_hash` is refused, naming both hashes and the fix, unless
+/// `allow_mismatch`.
+pub fn beam_for_controller(
+    k: &ControllerFile,
+    k_source: &str,
+    config: Option<(&BeamConfig, &str)>,
+    allow_mismatch: bool,
+) -> Result<(BeamConfig, BeamOrigin), ExportError> {
+    let designed = &k.provenance.plant_config_hash;
+    let embedded = embedded_beam(k, k_source)?;
+    if let Some((beam, name)) = config {
+        let hash = beam_hash(beam);
+        if &hash == designed {
+            return Ok((beam.clone(), BeamOrigin::Config));
+        }
+        if allow_mismatch {
+            return Ok((beam.clone(), BeamOrigin::Mismatch));
+        }
+        let fix = if embedded.is_some() {
+            "omit --config to export the plant the controller embeds"
+        } else {
+            "pass the config the controller was designed for"
+        };
+        return Err(ExportError::BeamMismatch {
+            controller: k_source.to_string(),
+            designed: designed.clone(),
+            config: name.to_string(),
+            found: hash,
+            fix: fix.to_string(),
+        });
+    }
+    if let Some(beam) = embedded {
+        return Ok((beam, BeamOrigin::Controller));
+    }
+    let default = BeamConfig::default();
+    let hash = beam_hash(&default);
+    if &hash == designed {
+        return Ok((default, BeamOrigin::Default));
+    }
+    if allow_mismatch {
+        return Ok((default, BeamOrigin::Mismatch));
+    }
+    Err(ExportError::BeamMismatch {
+        controller: k_source.to_string(),
+        designed: designed.clone(),
+        config: "the default config".to_string(),
+        found: hash,
+        fix: "the controller embeds no beam config: pass --config with the config it was \
+              designed for"
+            .to_string(),
+    })
+}
+
+/// Writes `<out_dir>/SmartBeamPlant.fmu` of `beam` and `<out_dir>/SmartBeamController.fmu`
+/// of `k`, all or nothing: both are packed in a scratch directory inside `out_dir` and
+/// moved into place only when both succeeded. Returns their paths (plant, controller).
+pub fn export_pair(
+    beam: &BeamConfig,
+    k: &ControllerFile,
+    platforms: &[Platform],
+    out_dir: &Path,
+) -> Result<(PathBuf, PathBuf), ExportError> {
+    let dir = crate::output::OutputDir::create(out_dir)?;
+    let scratch = crate::output::ScratchDir::new_in(dir.path(), "export")?;
+    let plant = super::export_plant(beam, platforms, scratch.path())?;
+    let ctrl = export_controller_file(k, platforms, scratch.path())?;
+    let mut moved = Vec::new();
+    for from in [plant, ctrl] {
+        let to = dir.join(from.file_name().expect("an exported FMU has a file name"));
+        std::fs::rename(&from, &to).map_err(|source| ExportError::Io {
+            action: "moving into place",
+            path: to.display().to_string(),
+            source,
+        })?;
+        moved.push(to);
+    }
+    let ctrl = moved.pop().expect("two FMUs");
+    Ok((moved.pop().expect("two FMUs"), ctrl))
 }

@@ -98,6 +98,23 @@ pub enum ExportError {
         /// What is wrong with it.
         source: fmu_controller::ControllerFileError,
     },
+    /// The beam to export is not the one the controller was designed for.
+    #[error(
+        "controller `{controller}` was designed for the beam {designed}, but {config} has \
+         the beam {found}: {fix}, or pass --allow-mismatch to export this beam anyway"
+    )]
+    BeamMismatch {
+        /// The controller file.
+        controller: String,
+        /// Its `plant_config_hash`.
+        designed: String,
+        /// The config the other beam comes from.
+        config: String,
+        /// That beam's hash.
+        found: String,
+        /// What to do instead.
+        fix: String,
+    },
     /// The controller cannot be wired to the plant.
     #[error(transparent)]
     Coupling(#[from] crate::coupling::CouplingError),
@@ -361,7 +378,10 @@ mod tests {
         std::fs::write(&so, b"\x7fELF fake").unwrap();
         let dll = dir.path().join("x.dll");
         std::fs::write(&dll, b"MZ fake").unwrap();
-        let both = [(Platform::Linux64, so.clone()), (Platform::Win64, dll.clone())];
+        let both = [
+            (Platform::Linux64, so.clone()),
+            (Platform::Win64, dll.clone()),
+        ];
         let out = dir.path().join("out");
         let p = package_fmu(
             &ID,
@@ -400,7 +420,16 @@ mod tests {
         // a Linux library given for Windows, or no platform at all: refused, nothing written
         let swapped = [(Platform::Win64, so.clone())];
         let e = package_fmu(&ID, &swapped, "", &[], "", &out2).unwrap_err();
-        assert!(matches!(e, ExportError::WrongBinaryFormat { platform: Platform::Win64, .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                ExportError::WrongBinaryFormat {
+                    platform: Platform::Win64,
+                    ..
+                }
+            ),
+            "{e}"
+        );
         assert!(e.to_string().contains("x.so"), "{e}");
         assert!(matches!(
             package_fmu(&ID, &[], "", &[], "", &out2),
