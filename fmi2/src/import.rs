@@ -122,7 +122,9 @@ fn status_name(s: Status) -> &'static str {
 }
 
 /// Messages the FMU logged, collected for error reports (the last few are kept)
-/// and echoed to stderr when `echo` is set or the status is Warning or worse.
+/// and echoed to stderr when `echo` is set or the status is Warning or Discard. An
+/// Error or Fatal message is not echoed: the call fails, and its [`ImportError::Call`]
+/// carries the log, so the message reaches the user once.
 #[derive(Debug, Default)]
 pub struct LogSink {
     echo: bool,
@@ -132,8 +134,8 @@ pub struct LogSink {
 impl LogSink {
     const KEEP: usize = 20;
 
-    /// A sink that echoes every message to stderr if `echo` (warnings and
-    /// errors are always echoed).
+    /// A sink that echoes every message to stderr if `echo` (warnings are always
+    /// echoed; errors reach the user in the failing call's error).
     pub fn new(echo: bool) -> LogSink {
         LogSink {
             echo,
@@ -165,7 +167,9 @@ impl MessageSink for LogSink {
             r.category,
             r.message
         );
-        if self.echo || r.status >= sys::fmi2Status_fmi2Warning {
+        let warning =
+            r.status == sys::fmi2Status_fmi2Warning || r.status == sys::fmi2Status_fmi2Discard;
+        if self.echo || warning {
             eprintln!("{line}");
         }
         self.push(line);

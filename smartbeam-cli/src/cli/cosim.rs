@@ -1,14 +1,16 @@
 //! `smartbeam cosim`: native co-simulation of the plant FMU and the controller
-//! FMU (see [`smartbeam::cosim`] for the loop), writing `DIR/cosim.csv`.
+//! FMU (see [`smartbeam::cosim`] for the loop), writing `DIR/cosim.csv` and the run's
+//! summary, `DIR/cosim_summary.json`.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
 
-use smartbeam::cosim::{self, CosimSpec, WindPressure};
+use smartbeam::cosim::{self, BaseAcceleration, CosimSpec, WindPressure};
 
 /// Arguments of `smartbeam cosim`.
 #[derive(clap::Args, Debug)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The plant FMU (SmartBeamPlant.fmu).
     #[arg(long)]
@@ -22,14 +24,28 @@ pub struct Args {
     /// air_density and pressure_coefficient; omit for no wind.
     #[arg(long)]
     pub wind: Option<PathBuf>,
+    /// Fade the wind pressure in over this many seconds, ½(1 − cos(π t / T_r)), so its
+    /// onset is no step (the demo fades in over 1 s); 0 = no fade-in.
+    #[arg(long, default_value_t = 0.0)]
+    pub ramp: f64,
+    /// Ground-motion record driving the plant's base acceleration `a_base`: a PEER
+    /// `.AT2` file or a CSV of time and acceleration (e.g. `smartbeam ground-motion`'s
+    /// output), linearly interpolated at the communication points; omit for a fixed base.
+    #[arg(long)]
+    pub ground_motion: Option<PathBuf>,
+    /// Hold the last value of a wind or ground-motion record that ends before the
+    /// duration (without it such a record is refused).
+    #[arg(long)]
+    pub hold_last: bool,
     /// Communication step h [s] (default: [simulation] step, 1 ms).
     #[arg(long)]
     pub step: Option<f64>,
     /// Duration T [s] (default: [simulation] duration, 10 s).
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Config file: its [simulation] section gives the step and duration defaults, its
-    /// [wind] section the pressure formula and the largest gap in a wind record.
+    /// Config file. Read: [simulation] (the step and duration defaults) and [wind]
+    /// (air_density and pressure_coefficient of the pressure formula, max_gap of a wind
+    /// record); no other section.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Set a Real start value / parameter of the plant before initialization: NAME=VALUE.
@@ -46,7 +62,7 @@ pub struct Args {
     /// on stdout (steps/s, seconds per step, ratios).
     #[arg(long)]
     pub bench: bool,
-    /// Output directory (cosim.csv is written there).
+    /// Output directory (cosim.csv and cosim_summary.json are written there).
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -69,13 +85,22 @@ fn parse_set(items: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
 
 /// Runs `smartbeam cosim`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (cfg, source) = super::config_with_options(args.config.as_deref(), |cfg| {
+    let (cfg, _) = super::config_with_options(args.config.as_deref(), |cfg| {
         super::set_given([
             (&mut cfg.simulation.step, args.step),
             (&mut cfg.simulation.duration, args.duration),
         ]);
     })?;
     let sim = &cfg.simulation;
+    if sim.duration <= 0.0 {
+        anyhow::bail!(
+            "duration = {} s: the co-simulation needs a duration > 0",
+            sim.duration
+        );
+    }
+    if !(args.ramp.is_finite() && args.ramp >= 0.0) {
+        anyhow::bail!("--ramp {} must be finite and >= 0", args.ramp);
+    }
     let mut spec = CosimSpec::new(&args.plant, args.controller.clone());
     spec.step = sim.step;
     spec.duration = sim.duration;
@@ -83,22 +108,80 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     spec.controller_start = parse_set(&args.controller_set)?;
     spec.verbose = args.verbose;
     if let Some(w) = &args.wind {
-        spec.wind = Some(
-            WindPressure::read(w, spec.step, &cfg.wind)
-                .with_context(|| format!("config file `{source}`"))?,
+        let mut p = WindPressure::read(w, spec.step, &cfg.wind)
+            .with_context(|| format!("--wind `{}`", w.display()))?;
+        p.fade_in(args.ramp);
+        spec.wind = Some(p);
+    }
+    if let Some(g) = &args.ground_motion {
+        spec.ground = Some(
+            BaseAcceleration::read(g, spec.step)
+                .with_context(|| format!("--ground-motion `{}`", g.display()))?,
         );
+    }
+    if !args.hold_last {
+        spec.check_records_cover()?;
+    }
+    spec.n_steps()?;
+    let plant = cosim::open_fmu(&args.plant)?;
+    let controller = args.controller.as_ref().map(cosim::open_fmu).transpose()?;
+    let u_max = spec
+        .controller_start
+        .iter()
+        .find(|(k, _)| k == "u_max")
+        .map(|(_, v)| *v)
+        .or_else(|| {
+            controller
+                .as_ref()
+                .and_then(|c| cosim::real_start(c, "u_max"))
+        })
+        .unwrap_or(f64::INFINITY);
+    if let Some(designed) = controller
+        .as_ref()
+        .and_then(|c| c.md.default_experiment.as_ref()?.step_size)
+    {
+        if (designed - spec.step).abs() > 1e-9 * designed.abs() {
+            eprintln!(
+                "note: the controller was sampled for a step of {designed} s (its \
+                 DefaultExperiment); this run steps it at {} s, so it is another \
+                 discrete controller",
+                spec.step
+            );
+        }
     }
     // Removed again if the run fails before cosim.csv is in place.
     let out = smartbeam::output::OutputDir::create(&args.out)?;
     let csv = out.join("cosim.csv");
-    let result = cosim::run_to_csv(&spec, &csv)?;
+    let (result, summary) =
+        cosim::run_opened_to_csv(&plant, controller.as_ref(), &spec, &csv, u_max)?;
     let steps = result.rows.saturating_sub(1);
+    let json = out.join("cosim_summary.json");
+    let mut doc = serde_json::to_value(summary)?;
+    doc["steps"] = serde_json::json!(steps);
+    doc["step"] = serde_json::json!(spec.step);
+    doc["duration"] = serde_json::json!(spec.duration);
+    doc["loop_seconds"] = serde_json::json!(result.loop_seconds);
+    smartbeam::output::write_atomic(
+        &json,
+        (serde_json::to_string_pretty(&doc)? + "\n").as_bytes(),
+    )?;
     eprintln!(
-        "cosim: {steps} steps of {} s in {:.3} s ({:.0} steps/s) -> {}",
+        "cosim: {steps} steps of {} s in {:.3} s ({:.0} steps/s) -> {}, {}",
         spec.step,
         result.loop_seconds,
         steps as f64 / result.loop_seconds.max(1e-12),
-        csv.display()
+        csv.display(),
+        json.display()
+    );
+    println!(
+        "tip peak {:.4} mm, tip RMS {:.4} mm, peak voltage {:.2} V, saturated {:.3} s \
+         (saturation_count {}), base shear peak {:.4} N",
+        summary.tip_peak * 1e3,
+        summary.tip_rms * 1e3,
+        summary.peak_voltage,
+        summary.saturation_time,
+        summary.saturation_count,
+        summary.base_shear_peak
     );
     if args.bench {
         bench(&spec, result.loop_seconds, steps)?;

@@ -175,23 +175,81 @@ impl WindPressure {
     /// relative slack of 1e-12 lets t_k = k h hit the sample at k h despite
     /// round-off (the fmpy master's `zoh_series` uses the same rule).
     pub fn at(&self, t: f64) -> f64 {
-        let n = self.pressure.len();
-        if n == 0 {
-            return 0.0;
+        held_at(&self.pressure, self.dt, t)
+    }
+
+    /// The time of the last sample [s].
+    pub fn end(&self) -> f64 {
+        self.pressure.len().saturating_sub(1) as f64 * self.dt
+    }
+}
+
+/// The value of the last sample at or before `t` of `values` sampled at i·dt (see
+/// [`WindPressure::at`]).
+fn held_at(values: &[f64], dt: f64, t: f64) -> f64 {
+    let n = values.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let lim = t + 1e-12 * t.abs().max(1.0);
+    if lim < 0.0 {
+        return values[0];
+    }
+    // An estimate, then the exact rule "largest i with i·dt <= lim".
+    let mut i = ((lim / dt).floor() as usize).min(n - 1);
+    while i > 0 && i as f64 * dt > lim {
+        i -= 1;
+    }
+    while i + 1 < n && (i + 1) as f64 * dt <= lim {
+        i += 1;
+    }
+    values[i]
+}
+
+/// A uniformly sampled base (ground) acceleration a(i·dt) [m/s²] for the plant's
+/// `a_base`, held between samples like [`WindPressure`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaseAcceleration {
+    /// Sample time [s] (> 0).
+    pub dt: f64,
+    /// Acceleration at t = i·dt [m/s²].
+    pub accel: Vec<f64>,
+}
+
+impl BaseAcceleration {
+    /// Reads a recorded ground motion (PEER `.AT2` or CSV, [`crate::ground::read_record`])
+    /// and resamples it by linear interpolation at `step`, the communication step.
+    pub fn read(path: &Path, step: f64) -> Result<BaseAcceleration, CosimError> {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(CosimError::Spec(format!(
+                "step = {step} must be finite and > 0"
+            )));
         }
-        let lim = t + 1e-12 * t.abs().max(1.0);
-        if lim < 0.0 {
-            return self.pressure[0];
-        }
-        // An estimate, then the exact rule "largest i with i·dt <= lim".
-        let mut i = ((lim / self.dt).floor() as usize).min(n - 1);
-        while i > 0 && i as f64 * self.dt > lim {
-            i -= 1;
-        }
-        while i + 1 < n && (i + 1) as f64 * self.dt <= lim {
-            i += 1;
-        }
-        self.pressure[i]
+        let g = crate::ground::read_record(path, step)?;
+        let n = (g.duration() / step).floor() as usize + 1;
+        let accel = (0..n)
+            .map(|k| {
+                let t = k as f64 * step;
+                let x = t / g.dt;
+                let i = (x.floor() as usize).min(g.len().saturating_sub(1));
+                let f = x - i as f64;
+                match g.accel.get(i + 1) {
+                    Some(&next) => g.accel[i] + f * (next - g.accel[i]),
+                    None => g.accel.get(i).copied().unwrap_or(0.0),
+                }
+            })
+            .collect();
+        Ok(BaseAcceleration { dt: step, accel })
+    }
+
+    /// The value of the last sample at or before `t` (see [`WindPressure::at`]).
+    pub fn at(&self, t: f64) -> f64 {
+        held_at(&self.accel, self.dt, t)
+    }
+
+    /// The time of the last sample [s].
+    pub fn end(&self) -> f64 {
+        self.accel.len().saturating_sub(1) as f64 * self.dt
     }
 }
 
@@ -204,6 +262,34 @@ pub enum CosimError {
     /// The wind record is unreadable or malformed.
     #[error(transparent)]
     Wind(#[from] WindError),
+    /// The ground-motion record is unreadable or malformed.
+    #[error(transparent)]
+    Ground(#[from] crate::ground::GroundMotionError),
+    /// An input record ends before the co-simulation does.
+    #[error(
+        "the {what} record ends at t = {end} s, before the co-simulation's end at {stop} s: \
+         pass a shorter --duration, or --hold-last to hold its last value"
+    )]
+    ShortRecord {
+        /// Which record (`wind`, `ground-motion`).
+        what: &'static str,
+        /// Its last sample's time [s].
+        end: f64,
+        /// t_0 + T [s].
+        stop: f64,
+    },
+    /// An FMU given in the other's place.
+    #[error("{option} `{path}` is a {found} FMU, not a {expected} FMU (swapped --plant and --controller?)")]
+    WrongFmu {
+        /// The option it was given to.
+        option: &'static str,
+        /// The FMU.
+        path: PathBuf,
+        /// Its model name.
+        found: String,
+        /// What that option takes.
+        expected: &'static str,
+    },
     /// The two FMUs do not fit together.
     #[error("cannot couple {plant} and {controller}: {source}")]
     Mismatch {
@@ -223,6 +309,16 @@ pub enum CosimError {
         value: f64,
         /// The FMU's refusal.
         source: Box<ImportError>,
+    },
+    /// A start value given for a variable the FMU does not have.
+    #[error("{model} has no variable named `{name}`; its Real parameters and inputs are: {valid}")]
+    UnknownStart {
+        /// The name given.
+        name: String,
+        /// The FMU's model name.
+        model: String,
+        /// The names it has, comma separated.
+        valid: String,
     },
     /// A bad step, duration or start value.
     #[error("co-simulation setup: {0}")]
@@ -245,6 +341,8 @@ pub struct CosimSpec {
     pub controller: Option<PathBuf>,
     /// The wind pressure; `None` = no wind.
     pub wind: Option<WindPressure>,
+    /// The base acceleration driving the plant's `a_base`; `None` = fixed base.
+    pub ground: Option<BaseAcceleration>,
     /// Communication step h [s].
     pub step: f64,
     /// Duration T [s]; N = round(T / h) steps.
@@ -267,6 +365,7 @@ impl CosimSpec {
             plant: plant.into(),
             controller,
             wind: None,
+            ground: None,
             step: sim.step,
             duration: sim.duration,
             start_time: 0.0,
@@ -280,6 +379,27 @@ impl CosimSpec {
     /// (see [`SimulationConfig::validate`]).
     pub fn n_steps(&self) -> Result<usize, CosimError> {
         checked_steps(self.step, self.duration, "")
+    }
+
+    /// Checks that the wind and ground-motion records last until t_0 + T (to half a
+    /// step); the loop holds a record's last value after it ends.
+    pub fn check_records_cover(&self) -> Result<(), CosimError> {
+        let stop = self.start_time + self.duration;
+        let ends = [
+            ("wind", self.wind.as_ref().map(WindPressure::end)),
+            (
+                "ground-motion",
+                self.ground.as_ref().map(BaseAcceleration::end),
+            ),
+        ];
+        for (what, end) in ends {
+            if let Some(end) = end {
+                if end + 0.5 * self.step < self.duration {
+                    return Err(CosimError::ShortRecord { what, end, stop });
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -395,6 +515,25 @@ fn name_the_archive(text: &str, archive: &Path) -> String {
 fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {
     slave.setup_experiment(t0)?;
     for (name, v) in values {
+        if slave.fmu.md.variable(name).is_none() {
+            let md = &slave.fmu.md;
+            let mut names: Vec<&str> = md
+                .parameters()
+                .iter()
+                .chain(
+                    md.variables_with_causality(modeldescription::Causality::Input)
+                        .iter(),
+                )
+                .filter(|v| matches!(v.var_type, modeldescription::VariableType::Real(_)))
+                .map(|v| v.name.as_str())
+                .collect();
+            names.dedup();
+            return Err(CosimError::UnknownStart {
+                name: name.clone(),
+                model: md.model_name.clone(),
+                valid: names.join(", "),
+            });
+        }
         let vr = slave.fmu.value_reference(name)?;
         // The importer's error names the value reference; the user gave a name.
         slave
@@ -574,11 +713,68 @@ pub fn run(spec: &CosimSpec) -> Result<CosimResult, CosimError> {
 /// [`CosimResult::write_csv`]), so the record never has to fit in memory.
 /// On any failure an existing `path` is left as it was.
 pub fn run_to_csv(spec: &CosimSpec, path: &Path) -> Result<CosimRun, CosimError> {
+    stream_csv(path, |rec| run_loop(spec, true, rec))
+}
+
+/// [`run_to_csv`] on FMUs that are already open (see [`run_opened`]), summarizing the
+/// record as it streams past ([`summary::RunSummary`] with the voltage limit `u_max`).
+pub fn run_opened_to_csv(
+    plant: &Fmu,
+    controller: Option<&Fmu>,
+    spec: &CosimSpec,
+    path: &Path,
+    u_max: f64,
+) -> Result<(CosimRun, summary::RunSummary), CosimError> {
+    let mut acc = None;
+    let run = stream_csv(path, |rec| {
+        let mut tee = Summarized {
+            inner: rec,
+            h: spec.step,
+            u_max,
+            acc: &mut acc,
+        };
+        run_instances(plant, controller, spec, true, &mut tee)
+    })?;
+    let acc = acc.expect("a successful run began its record");
+    Ok((run, acc.finish()))
+}
+
+/// A record passed on to `inner` and summarized on the way.
+struct Summarized<'a> {
+    inner: &'a mut dyn Record,
+    h: f64,
+    u_max: f64,
+    acc: &'a mut Option<summary::SummaryAccumulator>,
+}
+
+impl Record for Summarized<'_> {
+    fn begin(&mut self, columns: &[String], rows: usize) -> Result<(), CosimError> {
+        *self.acc = Some(summary::SummaryAccumulator::new(
+            columns, self.h, self.u_max,
+        ));
+        self.inner.begin(columns, rows)
+    }
+    fn row(&mut self, row: &[f64]) -> Result<(), CosimError> {
+        if let Some(a) = self.acc.as_mut() {
+            a.push(row);
+        }
+        self.inner.row(row)
+    }
+    fn seconds(&self) -> f64 {
+        self.inner.seconds()
+    }
+}
+
+/// Streams the record of `run` into the CSV file `path` atomically (see [`run_to_csv`]).
+fn stream_csv(
+    path: &Path,
+    mut run: impl FnMut(&mut dyn Record) -> Result<(Vec<String>, usize, f64), CosimError>,
+) -> Result<CosimRun, CosimError> {
     let mut failure = None;
     let mut done = None;
     let written = crate::output::write_atomic_with(path, |w| {
         let mut rec = CsvLines { w, seconds: 0.0 };
-        match run_loop(spec, true, &mut rec) {
+        match run(&mut rec) {
             Ok((_, rows, loop_seconds)) => {
                 done = Some(CosimRun { rows, loop_seconds });
                 Ok(())
@@ -649,6 +845,10 @@ fn run_instances(
     rec: &mut dyn Record,
 ) -> Result<(Vec<String>, usize, f64), CosimError> {
     let n_steps = spec.n_steps()?;
+    check_role(plant_fmu, &spec.plant, "--plant", PLANT_MODEL)?;
+    if let (Some(f), Some(path)) = (ctrl_fmu, spec.controller.as_ref()) {
+        check_role(f, path, "--controller", CONTROLLER_MODEL)?;
+    }
 
     let sink = || LogSink::new(spec.verbose);
     let mut plant = plant_fmu
@@ -672,6 +872,10 @@ fn run_instances(
     let plant_out = plant_fmu.outputs(BaseType::Real);
     let out_vr: Vec<u32> = plant_out.iter().map(|(_, vr)| *vr).collect();
     let p_vr = [plant_fmu.value_reference("p_wind")?];
+    let a_vr = match &spec.ground {
+        Some(_) => vec![plant_fmu.value_reference("a_base")?],
+        None => Vec::new(),
+    };
 
     let mut columns = vec!["time".to_string(), "p_wind".to_string()];
     columns.extend(plant_out.iter().map(|(n, _)| n.clone()));
@@ -692,6 +896,9 @@ fn run_instances(
         let t = spec.start_time + k as f64 * h;
         let p = spec.wind.as_ref().map_or(0.0, |w| w.at(t));
         plant.set_real(&p_vr, &[p])?;
+        if let Some(g) = &spec.ground {
+            plant.set_real(&a_vr, &[g.at(t)])?;
+        }
         if let (Some(c), Some(io)) = (ctrl.as_mut(), wiring.as_mut()) {
             plant.get_real(&io.w_vr, &mut io.y)?;
             c.set_real(&io.y_vr, &io.y)?;
@@ -725,6 +932,40 @@ fn run_instances(
         c.terminate()?;
     }
     Ok((columns, rows, loop_seconds))
+}
+
+/// The model name of the plant FMU.
+pub const PLANT_MODEL: &str = fmu_plant::fmu::IDENTITY.model_name;
+/// The model name of the controller FMU.
+pub const CONTROLLER_MODEL: &str = fmu_controller::fmu::IDENTITY.model_name;
+
+/// Refuses one of this tool's FMUs given in the other's place (`option` = where it
+/// was given, `expected` = the model name that option takes); FMUs of other tools
+/// pass (the coupling checks their variables).
+fn check_role(
+    fmu: &Fmu,
+    path: &Path,
+    option: &'static str,
+    expected: &'static str,
+) -> Result<(), CosimError> {
+    let found = &fmu.md.model_name;
+    if found != expected && [PLANT_MODEL, CONTROLLER_MODEL].contains(&found.as_str()) {
+        return Err(CosimError::WrongFmu {
+            option,
+            path: path.to_path_buf(),
+            found: found.clone(),
+            expected,
+        });
+    }
+    Ok(())
+}
+
+/// The start value of the Real variable `name` of `fmu`, if it declares one.
+pub fn real_start(fmu: &Fmu, name: &str) -> Option<f64> {
+    match &fmu.md.variable(name)?.var_type {
+        modeldescription::VariableType::Real(r) => r.start,
+        _ => None,
+    }
 }
 
 /// Wall-clock seconds per `fmi2DoStep` of one FMU stepped alone (inputs at

@@ -58,35 +58,95 @@ impl RunSummary {
     /// Summarizes `r` (recorded with communication step `h`); `u_max` is the
     /// controller's voltage limit (ignored without a controller).
     pub fn of(r: &CosimResult, h: f64, u_max: f64) -> RunSummary {
-        let n_nodes = r.columns.iter().filter(|c| c.starts_with("w[")).count();
-        let tip = r.column(&format!("w[{n_nodes}]")).unwrap_or_default();
-        let u: Vec<Vec<f64>> = r
-            .columns
-            .iter()
-            .filter(|c| c.starts_with("controller.u[") || (c.starts_with("u[")))
-            .filter_map(|c| r.column(c))
-            .collect();
-        let TipPeaks {
-            tip_peak,
-            tip_rms,
-            peak_voltage,
-        } = TipPeaks::of(&tip, &u);
-        let limit = u_max * (1.0 - SATURATION_RTOL);
-        let saturated = (0..r.rows)
-            .filter(|&k| u.iter().any(|ui| ui[k].abs() >= limit))
-            .count();
-        let saturation_count = r
-            .column("saturation_count")
-            .and_then(|c| c.last().copied())
-            .unwrap_or(0.0);
-        let base_shear_peak = peak_rms(&r.column("base_shear").unwrap_or_default()).0;
+        let nc = r.columns.len().max(1);
+        let mut acc = SummaryAccumulator::new(&r.columns, h, u_max);
+        for row in r.data.chunks(nc).take(r.rows) {
+            acc.push(row);
+        }
+        acc.finish()
+    }
+}
+
+/// [`RunSummary`] computed row by row, as a record streams past (the CLI's `cosim`
+/// writes its CSV without keeping the record); gives exactly [`RunSummary::of`].
+#[derive(Debug, Clone)]
+pub struct SummaryAccumulator {
+    tip: Option<usize>,
+    u: Vec<usize>,
+    count: Option<usize>,
+    shear: Option<usize>,
+    h: f64,
+    limit: f64,
+    rows: usize,
+    tip_peak: f64,
+    tip_sq: f64,
+    peak_voltage: f64,
+    saturated: usize,
+    saturation_count: f64,
+    base_shear_peak: f64,
+}
+
+impl SummaryAccumulator {
+    /// An accumulator for rows of `columns`, recorded with step `h`, against the
+    /// voltage limit `u_max`.
+    pub fn new(columns: &[String], h: f64, u_max: f64) -> SummaryAccumulator {
+        let find = |name: &str| columns.iter().position(|c| c == name);
+        let n_nodes = columns.iter().filter(|c| c.starts_with("w[")).count();
+        SummaryAccumulator {
+            tip: find(&format!("w[{n_nodes}]")),
+            u: (0..columns.len())
+                .filter(|&j| {
+                    columns[j].starts_with("controller.u[") || columns[j].starts_with("u[")
+                })
+                .collect(),
+            count: find("saturation_count"),
+            shear: find("base_shear"),
+            h,
+            limit: u_max * (1.0 - SATURATION_RTOL),
+            rows: 0,
+            tip_peak: 0.0,
+            tip_sq: 0.0,
+            peak_voltage: 0.0,
+            saturated: 0,
+            saturation_count: 0.0,
+            base_shear_peak: 0.0,
+        }
+    }
+
+    /// Adds one row.
+    pub fn push(&mut self, row: &[f64]) {
+        self.rows += 1;
+        if let Some(j) = self.tip {
+            self.tip_peak = self.tip_peak.max(row[j].abs());
+            self.tip_sq += row[j] * row[j];
+        }
+        let mut saturated = false;
+        for &j in &self.u {
+            self.peak_voltage = self.peak_voltage.max(row[j].abs());
+            saturated |= row[j].abs() >= self.limit;
+        }
+        self.saturated += usize::from(saturated);
+        if let Some(j) = self.count {
+            self.saturation_count = row[j];
+        }
+        if let Some(j) = self.shear {
+            self.base_shear_peak = self.base_shear_peak.max(row[j].abs());
+        }
+    }
+
+    /// The summary of the rows pushed.
+    pub fn finish(&self) -> RunSummary {
+        let tip_rms = match (self.tip, self.rows) {
+            (Some(_), n) if n > 0 => (self.tip_sq / n as f64).sqrt(),
+            _ => 0.0,
+        };
         RunSummary {
-            tip_peak,
+            tip_peak: self.tip_peak,
             tip_rms,
-            peak_voltage,
-            saturation_time: saturated as f64 * h,
-            saturation_count,
-            base_shear_peak,
+            peak_voltage: self.peak_voltage,
+            saturation_time: self.saturated as f64 * self.h,
+            saturation_count: self.saturation_count,
+            base_shear_peak: self.base_shear_peak,
         }
     }
 }
