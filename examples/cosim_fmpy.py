@@ -4,7 +4,8 @@
 A self-contained example to copy into your own project. It needs only
 ``fmpy``, ``numpy`` and ``matplotlib`` and the files ``smartbeam demo`` writes:
 
-    smartbeam demo --out out            # or: smartbeam export all --out out
+    smartbeam demo --out out            # or: smartbeam synth --out out
+                                        #     smartbeam export all --controller out/controller.json --out out
                                         #     smartbeam wind --out out/wind.csv
     python examples/cosim_fmpy.py out   # writes out/example_fmpy.png
 

@@ -26,7 +26,7 @@ enum Command {
     Config(cli::config::Args),
     /// Build the beam model: print natural frequencies, write model.json.
     Model(cli::model::Args),
-    /// Write (and plot) the Bode magnitudes of the H-infinity weights.
+    /// Write the Bode magnitudes of the H-infinity weights (weights.csv, weights.json).
     Weights(cli::weights::Args),
     /// Synthesize and verify the H-infinity controller.
     Synth(cli::synth::Args),

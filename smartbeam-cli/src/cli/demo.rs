@@ -5,6 +5,13 @@ use std::path::PathBuf;
 
 /// Arguments of `smartbeam demo`.
 #[derive(clap::Args, Debug)]
+#[command(
+    allow_negative_numbers = true,
+    mut_arg("config", |a| a.help(
+        "Config file (TOML). Read: every section ([beam], [control], [uncertainty] with \
+         --robust, [wind], [simulation]; not [ground_motion]); defaults when omitted"
+    ))
+)]
 pub struct Args {
     /// Config file and output directory.
     #[command(flatten)]

@@ -8,7 +8,14 @@ use smartbeam::ground::{GroundMotion, STANDARD_GRAVITY};
 /// Arguments of `smartbeam ground-motion`; options override the config's
 /// `[ground_motion]` section.
 #[derive(clap::Args, Debug)]
-#[command(mut_arg("record", |a| a.help("A recorded motion (PEER .AT2 or CSV) to convert instead")))]
+#[command(
+    allow_negative_numbers = true,
+    mut_arg("record", |a| a.help("A recorded motion (PEER .AT2 or CSV) to convert instead")),
+    mut_arg("config", |a| a.help(
+        "Config file (TOML). Read: [ground_motion] only. Without it the default \
+         [ground_motion] section is used, not the one of a config you edited"
+    ))
+)]
 pub struct Args {
     /// Config file and output CSV.
     #[command(flatten)]
@@ -38,8 +45,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ]);
         args.sampling.apply(cfg);
     })?;
-    let motion: GroundMotion = smartbeam::ground::load(&all.ground_motion)
-        .with_context(|| format!("config file `{source}`"))?;
+    if args.io.config.is_none() {
+        eprintln!("note: no --config: the default [ground_motion] section with the options given");
+    }
+    // A record's errors name the record; only the synthetic motion's name the config.
+    let motion: GroundMotion = match all.ground_motion.record {
+        Some(_) => smartbeam::ground::load(&all.ground_motion)?,
+        None => smartbeam::ground::load(&all.ground_motion)
+            .with_context(|| format!("config file `{source}`"))?,
+    };
     motion.write_csv(&args.io.out)?;
     println!(
         "wrote {} ({} samples, dt {} s, {:.3} s): PGA {:.4} g ({:.4} m/s^2), RMS {:.4} m/s^2, Arias intensity {:.4} m/s",

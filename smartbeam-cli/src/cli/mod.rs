@@ -17,7 +17,8 @@ use std::path::{Path, PathBuf};
 /// The options every signal generator (`wind`, `ground-motion`) starts with.
 #[derive(clap::Args, Debug)]
 pub struct SignalOutput {
-    /// Config file (TOML); defaults when omitted.
+    /// Config file (TOML); defaults when omitted (each command names the section it
+    /// reads, `mut_arg`).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output CSV file.
@@ -28,7 +29,8 @@ pub struct SignalOutput {
 /// The options of the commands that write a directory of results (`model`, `demo`).
 #[derive(clap::Args, Debug)]
 pub struct ResultsDir {
-    /// Config file (TOML); defaults when omitted.
+    /// Config file (TOML); defaults when omitted (each command names the sections it
+    /// reads, `mut_arg`).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output directory (created if missing).

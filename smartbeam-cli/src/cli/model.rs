@@ -6,6 +6,9 @@ use fmu_plant::Beam;
 
 /// Arguments of `smartbeam model`.
 #[derive(clap::Args, Debug)]
+#[command(mut_arg("config", |a| a.help(
+    "Config file (TOML). Read: [beam] only; defaults when omitted"
+)))]
 pub struct Args {
     /// Config file and output directory.
     #[command(flatten)]

@@ -7,7 +7,8 @@ use std::path::PathBuf;
 /// Arguments of `smartbeam weights`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Config file (TOML); defaults when omitted.
+    /// Config file (TOML). Read: [beam] (the model the weights are scaled to) and
+    /// [control] (the weights and the frequency grid); defaults when omitted.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output directory (created): weights.csv and weights.json.

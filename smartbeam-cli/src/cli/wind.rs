@@ -5,7 +5,14 @@ use anyhow::Context;
 
 /// Arguments of `smartbeam wind`; options override the config's `[wind]` section.
 #[derive(clap::Args, Debug)]
-#[command(mut_arg("record", |a| a.help("A measured record (CSV: time, speed) to resample instead")))]
+#[command(
+    allow_negative_numbers = true,
+    mut_arg("record", |a| a.help("A measured record (CSV: time, speed) to resample instead")),
+    mut_arg("config", |a| a.help(
+        "Config file (TOML). Read: [wind] only. Without it the default [wind] section is used, \
+         not the one of a config you edited"
+    ))
+)]
 pub struct Args {
     /// Config file and output CSV.
     #[command(flatten)]
@@ -36,7 +43,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.sampling.apply(cfg);
     })?;
     let cfg = &all.wind;
-    let series = smartbeam::wind::load(cfg).with_context(|| format!("config file `{source}`"))?;
+    if args.io.config.is_none() {
+        eprintln!("note: no --config: the default [wind] section with the options given");
+    }
+    // A record's errors name the record; only the synthetic record's name the config.
+    let series = match cfg.record {
+        Some(_) => smartbeam::wind::load(cfg)?,
+        None => smartbeam::wind::load(cfg).with_context(|| format!("config file `{source}`"))?,
+    };
     series.write_csv(&args.io.out, cfg)?;
     let n = series.len() as f64;
     let mean = series.speed.iter().sum::<f64>() / n;
