@@ -199,6 +199,34 @@ fn a_controller_without_its_beam_needs_the_config() {
 }
 
 #[test]
+fn a_controller_that_names_no_plant_is_exported_beside_the_given_beam() {
+    let dir = eight_element_design();
+    let path = dir.path().join("d1/controller.json");
+    let mut k: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let prov = k["provenance"].as_object_mut().unwrap();
+    prov.remove("beam");
+    prov.insert("plant_config_hash".into(), "".into());
+    std::fs::write(dir.path().join("ext.json"), k.to_string()).unwrap();
+    let o = ok(
+        &[
+            "export",
+            "all",
+            "--controller",
+            "ext.json",
+            "--config",
+            "my.toml",
+            "--platform",
+            "linux64",
+            "--out",
+            "x",
+        ],
+        dir.path(),
+    );
+    assert!(stderr(&o).contains("names no plant"), "{}", stderr(&o));
+}
+
+#[test]
 fn export_all_writes_nothing_when_the_controller_is_bad() {
     let dir = smartbeam::output::ScratchDir::new("test").unwrap();
     std::fs::write(dir.path().join("bad.json"), "{}").unwrap();

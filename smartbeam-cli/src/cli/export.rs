@@ -113,6 +113,16 @@ fn controller_and_beam(
             controller::beam_hash(&beam),
             k.provenance.plant_config_hash
         ),
+        BeamOrigin::Unbound => eprintln!(
+            "note: {shown} names no plant (empty plant_config_hash): exporting the beam {} \
+             ({}) beside it unchecked",
+            controller::beam_hash(&beam),
+            if args.config.is_some() {
+                "of --config"
+            } else {
+                "the default"
+            }
+        ),
         BeamOrigin::Config | BeamOrigin::Default => {}
     }
     Ok(Some((k, beam)))

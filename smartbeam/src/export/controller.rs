@@ -167,6 +167,9 @@ pub enum BeamOrigin {
     Config,
     /// The default beam, the one the controller was designed for.
     Default,
+    /// The `--config` or the default beam, for a controller that names no plant (an
+    /// empty `plant_config_hash`, as a controller written by another tool may have).
+    Unbound,
     /// A beam the controller was not designed for, taken because the caller allowed
     /// the mismatch.
     Mismatch,
@@ -177,7 +180,8 @@ pub enum BeamOrigin {
 /// name; without one the beam `k` embeds is taken (or the default beam when `k`'s
 /// `plant_config_hash` is the default's). A beam whose hash is not `k`'s
 /// `plant_config_hash` is refused, naming both hashes and the fix, unless
-/// `allow_mismatch`.
+/// `allow_mismatch`. A controller whose `plant_config_hash` is empty names no plant:
+/// the `config` beam (or the default) is taken as [`BeamOrigin::Unbound`].
 pub fn beam_for_controller(
     k: &ControllerFile,
     k_source: &str,
@@ -185,6 +189,10 @@ pub fn beam_for_controller(
     allow_mismatch: bool,
 ) -> Result<(BeamConfig, BeamOrigin), ExportError> {
     let designed = &k.provenance.plant_config_hash;
+    if designed.trim().is_empty() {
+        let beam = config.map_or_else(BeamConfig::default, |(b, _)| b.clone());
+        return Ok((beam, BeamOrigin::Unbound));
+    }
     let embedded = embedded_beam(k, k_source)?;
     if let Some((beam, name)) = config {
         let hash = beam_hash(beam);
