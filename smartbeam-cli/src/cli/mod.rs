@@ -17,7 +17,8 @@ use std::path::{Path, PathBuf};
 /// The options every signal generator (`wind`, `ground-motion`) starts with.
 #[derive(clap::Args, Debug)]
 pub struct SignalOutput {
-    /// Config file (TOML); defaults when omitted.
+    /// Config file (TOML); defaults when omitted (each command names the section it
+    /// reads, `mut_arg`).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output CSV file.
@@ -28,7 +29,8 @@ pub struct SignalOutput {
 /// The options of the commands that write a directory of results (`model`, `demo`).
 #[derive(clap::Args, Debug)]
 pub struct ResultsDir {
-    /// Config file (TOML); defaults when omitted.
+    /// Config file (TOML); defaults when omitted (each command names the sections it
+    /// reads, `mut_arg`).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output directory (created if missing).
@@ -125,16 +127,22 @@ pub struct DesignFiles {
 
 /// Writes a synthesis' `controller.json`, `fig14_sigma_weighted.csv` and (with a beam
 /// model) `fig16_sigma.csv` into `out`, on the frequency grid `grid_hz`: what `synth`
-/// and `demo` both write.
+/// and `demo` both write. With `beam`, the controller file carries the beam it was
+/// designed for ([`smartbeam::export::controller::bind_to_beam`]).
 pub fn write_design_files(
     design: &smartbeam::design::Design,
     cfg: &Config,
     plant_hash: &str,
     grid_hz: &[f64],
     out: &std::path::Path,
+    beam: Option<&fmu_plant::config::BeamConfig>,
 ) -> anyhow::Result<DesignFiles> {
     use smartbeam::output::write_atomic;
-    let controller = design.controller_file(cfg.control.u_max, plant_hash, cfg.simulation.step)?;
+    let mut controller =
+        design.controller_file(cfg.control.u_max, plant_hash, cfg.simulation.step)?;
+    if let Some(beam) = beam {
+        smartbeam::export::controller::bind_to_beam(&mut controller, beam);
+    }
     smartbeam::export::controller::save_controller_file(&controller, &out.join("controller.json"))?;
     let weighted_loop_sigma = design.weighted_loop_sigma(grid_hz);
     write_atomic(

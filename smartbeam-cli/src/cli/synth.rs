@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 /// Arguments of `smartbeam synth`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Config file (TOML); defaults when omitted.
+    /// Config file (TOML). Read: [beam] (the plant, embedded in controller.json),
+    /// [control] (the design) and [simulation] step (the controller FMU's sampling);
+    /// defaults when omitted.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Synthesize for this generalized plant (plant_generalized.json) instead
@@ -80,7 +82,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.out.join("plant_generalized.json"),
         &serde_json::to_string(&design.plant.to_file())?,
     )?;
-    let files = super::write_design_files(&design, &cfg, &plant_hash, &grid, &args.out)?;
+    let files = super::write_design_files(&design, &cfg, &plant_hash, &grid, &args.out, args.plant.is_none().then_some(&cfg.beam))?;
     let mut peak = serde_json::Value::Null;
     if let Some(f16) = &files.disturbance_sigma {
         let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);

@@ -156,6 +156,7 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         &format!("sha256:{}", cfg.beam.config_hash()),
         &grid,
         out,
+        Some(&cfg.beam),
     )?;
     let (kf, fig14, fig16) = (
         files.controller,

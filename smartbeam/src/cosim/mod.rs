@@ -47,6 +47,32 @@ pub use simulation::{SimulationConfig, DEFAULT_TOML};
 use wind_pressure::hold_at;
 pub use wind_pressure::{ramp_factor, WindPressure, DEFAULT_RAMP};
 
+/// Reads a recorded ground motion (PEER `.AT2` or CSV, [`crate::ground::read_record`])
+/// and resamples it by linear interpolation at `step`, the communication step: the base
+/// acceleration [`CosimSpec::ground`] drives the plant's `a_base` with.
+pub fn read_base_acceleration(path: &Path, step: f64) -> Result<GroundMotion, CosimError> {
+    if !(step.is_finite() && step > 0.0) {
+        return Err(CosimError::Spec(format!(
+            "step = {step} must be finite and > 0"
+        )));
+    }
+    let g = crate::ground::read_record(path, step)?;
+    let n = (g.duration() / step).floor() as usize + 1;
+    let accel = (0..n)
+        .map(|k| {
+            let t = k as f64 * step;
+            let x = t / g.dt;
+            let i = (x.floor() as usize).min(g.len().saturating_sub(1));
+            let f = x - i as f64;
+            match g.accel.get(i + 1) {
+                Some(&next) => g.accel[i] + f * (next - g.accel[i]),
+                None => g.accel.get(i).copied().unwrap_or(0.0),
+            }
+        })
+        .collect();
+    Ok(GroundMotion { dt: step, accel })
+}
+
 /// Unzips the `.fmu` at `path` into a scratch directory (removed when the [`Fmu`]
 /// goes) and loads it ([`Fmu::open_in`]).
 pub fn open_fmu(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
@@ -108,6 +134,29 @@ impl CosimSpec {
     /// (see [`SimulationConfig::validate`]).
     pub fn n_steps(&self) -> Result<usize, CosimError> {
         checked_steps(self.step, self.duration, "")
+    }
+
+    /// Checks that the wind and ground-motion records last until t_0 + T (to half a
+    /// step); the loop holds a record's last value after it ends.
+    pub fn check_records_cover(&self) -> Result<(), CosimError> {
+        let stop = self.start_time + self.duration;
+        let ends = [
+            ("wind", self.wind.as_ref().map(WindPressure::end)),
+            (
+                "ground-motion",
+                self.ground
+                    .as_ref()
+                    .map(|g| g.len().saturating_sub(1) as f64 * g.dt),
+            ),
+        ];
+        for (what, end) in ends {
+            if let Some(end) = end {
+                if end + 0.5 * self.step < self.duration {
+                    return Err(CosimError::ShortRecord { what, end, stop });
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -174,6 +223,25 @@ impl CosimResult {
 fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {
     slave.setup_experiment(t0)?;
     for (name, v) in values {
+        if slave.fmu.md.variable(name).is_none() {
+            let md = &slave.fmu.md;
+            let mut names: Vec<&str> = md
+                .parameters()
+                .iter()
+                .chain(
+                    md.variables_with_causality(modeldescription::Causality::Input)
+                        .iter(),
+                )
+                .filter(|v| matches!(v.var_type, modeldescription::VariableType::Real(_)))
+                .map(|v| v.name.as_str())
+                .collect();
+            names.dedup();
+            return Err(CosimError::UnknownStart {
+                name: name.clone(),
+                model: md.model_name.clone(),
+                valid: names.join(", "),
+            });
+        }
         let vr = slave.fmu.value_reference(name)?;
         // The importer's error names the value reference; the user gave a name.
         slave
@@ -293,11 +361,68 @@ pub fn run(spec: &CosimSpec) -> Result<CosimResult, CosimError> {
 /// [`CosimResult::write_csv`]), so the record never has to fit in memory.
 /// On any failure an existing `path` is left as it was.
 pub fn run_to_csv(spec: &CosimSpec, path: &Path) -> Result<CosimRun, CosimError> {
+    stream_csv(path, |rec| run_loop(spec, true, rec))
+}
+
+/// [`run_to_csv`] on FMUs that are already open (see [`run_opened`]), summarizing the
+/// record as it streams past ([`summary::RunSummary`] with the voltage limit `u_max`).
+pub fn run_opened_to_csv(
+    plant: &Fmu,
+    controller: Option<&Fmu>,
+    spec: &CosimSpec,
+    path: &Path,
+    u_max: f64,
+) -> Result<(CosimRun, summary::RunSummary), CosimError> {
+    let mut acc = None;
+    let run = stream_csv(path, |rec| {
+        let mut tee = Summarized {
+            inner: rec,
+            h: spec.step,
+            u_max,
+            acc: &mut acc,
+        };
+        run_instances(plant, controller, spec, true, &mut tee)
+    })?;
+    let acc = acc.expect("a successful run began its record");
+    Ok((run, acc.finish()))
+}
+
+/// A record passed on to `inner` and summarized on the way.
+struct Summarized<'a> {
+    inner: &'a mut dyn Record,
+    h: f64,
+    u_max: f64,
+    acc: &'a mut Option<summary::SummaryAccumulator>,
+}
+
+impl Record for Summarized<'_> {
+    fn begin(&mut self, columns: &[String], rows: usize) -> Result<(), CosimError> {
+        *self.acc = Some(summary::SummaryAccumulator::new(
+            columns, self.h, self.u_max,
+        ));
+        self.inner.begin(columns, rows)
+    }
+    fn row(&mut self, row: &[f64]) -> Result<(), CosimError> {
+        if let Some(a) = self.acc.as_mut() {
+            a.push(row);
+        }
+        self.inner.row(row)
+    }
+    fn seconds(&self) -> f64 {
+        self.inner.seconds()
+    }
+}
+
+/// Streams the record of `run` into the CSV file `path` atomically (see [`run_to_csv`]).
+fn stream_csv(
+    path: &Path,
+    mut run: impl FnMut(&mut dyn Record) -> Result<(Vec<String>, usize, f64), CosimError>,
+) -> Result<CosimRun, CosimError> {
     let mut failure = None;
     let mut done = None;
     let written = crate::output::write_atomic_with(path, |w| {
         let mut rec = CsvLines { w, seconds: 0.0 };
-        match run_loop(spec, true, &mut rec) {
+        match run(&mut rec) {
             Ok((_, rows, loop_seconds)) => {
                 done = Some(CosimRun { rows, loop_seconds });
                 Ok(())
@@ -368,6 +493,10 @@ fn run_instances(
     rec: &mut dyn Record,
 ) -> Result<(Vec<String>, usize, f64), CosimError> {
     let n_steps = spec.n_steps()?;
+    check_role(plant_fmu, &spec.plant, "--plant", PLANT_MODEL)?;
+    if let (Some(f), Some(path)) = (ctrl_fmu, spec.controller.as_ref()) {
+        check_role(f, path, "--controller", CONTROLLER_MODEL)?;
+    }
 
     let sink = || LogSink::new(spec.verbose);
     let mut plant = plant_fmu
@@ -458,6 +587,40 @@ fn run_instances(
         c.terminate()?;
     }
     Ok((columns, rows, loop_seconds))
+}
+
+/// The model name of the plant FMU.
+pub const PLANT_MODEL: &str = fmu_plant::fmu::IDENTITY.model_name;
+/// The model name of the controller FMU.
+pub const CONTROLLER_MODEL: &str = fmu_controller::fmu::IDENTITY.model_name;
+
+/// Refuses one of this tool's FMUs given in the other's place (`option` = where it
+/// was given, `expected` = the model name that option takes); FMUs of other tools
+/// pass (the coupling checks their variables).
+fn check_role(
+    fmu: &Fmu,
+    path: &Path,
+    option: &'static str,
+    expected: &'static str,
+) -> Result<(), CosimError> {
+    let found = &fmu.md.model_name;
+    if found != expected && [PLANT_MODEL, CONTROLLER_MODEL].contains(&found.as_str()) {
+        return Err(CosimError::WrongFmu {
+            option,
+            path: path.to_path_buf(),
+            found: found.clone(),
+            expected,
+        });
+    }
+    Ok(())
+}
+
+/// The start value of the Real variable `name` of `fmu`, if it declares one.
+pub fn real_start(fmu: &Fmu, name: &str) -> Option<f64> {
+    match &fmu.md.variable(name)?.var_type {
+        modeldescription::VariableType::Real(r) => r.start,
+        _ => None,
+    }
 }
 
 /// Wall-clock seconds per `fmi2DoStep` of one FMU stepped alone (inputs at

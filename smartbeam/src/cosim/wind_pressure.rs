@@ -71,6 +71,11 @@ impl WindPressure {
     pub fn at(&self, t: f64) -> f64 {
         hold_at(self.dt, &self.pressure, t)
     }
+
+    /// The time of the last sample \[s\].
+    pub fn end(&self) -> f64 {
+        self.pressure.len().saturating_sub(1) as f64 * self.dt
+    }
 }
 
 /// The sample of `v` (sampled at i·dt) that [`WindPressure::at`] picks at `t`;

@@ -104,6 +104,23 @@ pub enum ExportError {
         /// What is wrong with it.
         source: Box<fmu_controller::ControllerFileError>,
     },
+    /// The beam to export is not the one the controller was designed for.
+    #[error(
+        "controller `{controller}` was designed for the beam {designed}, but {config} has \
+         the beam {found}: {fix}, or pass --allow-mismatch to export this beam anyway"
+    )]
+    BeamMismatch {
+        /// The controller file.
+        controller: String,
+        /// Its `plant_config_hash`.
+        designed: String,
+        /// The config the other beam comes from.
+        config: String,
+        /// That beam's hash.
+        found: String,
+        /// What to do instead.
+        fix: String,
+    },
     /// The controller cannot be wired to the plant.
     #[error(transparent)]
     Coupling(#[from] crate::coupling::CouplingError),
