@@ -234,9 +234,9 @@ def test_the_example_sweep_file_runs(fmus, tmp_path):
                         "--serial", "--quiet"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     s = sweep.load(f)
-    assert len(s.seeds) * len(s.mean_speeds) * 2 ** len(s.parameters) * len(s.controllers) == 80
+    assert len(s.seeds) * len(s.mean_speeds) * 2 ** len(s.parameters) * len(s.controllers) == 48
     t = _table(out)
-    assert len(t) == 80
+    assert len(t) == 48
     for col in t[0]:
         assert (col if not col.startswith("param.") else "param.<name>") in sweep.COLUMN_UNITS, col
     for c in sweep.RESULT_COLUMNS:
@@ -244,7 +244,7 @@ def test_the_example_sweep_file_runs(fmus, tmp_path):
     by_case = {}
     for row in t:
         by_case.setdefault((row["seed"], row["mean_speed"], row["beam"]), {})[row["controller"]] = row
-    assert len(by_case) == 40
+    assert len(by_case) == 24
     for case in by_case.values():
         assert case["hinf"]["tip_rms"] < case["open"]["tip_rms"]
         assert case["open"]["peak_voltage"] == 0.0 < case["hinf"]["peak_voltage"]
