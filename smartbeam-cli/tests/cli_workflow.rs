@@ -98,18 +98,20 @@ fn export_all_packs_the_beam_the_controller_was_designed_for() {
         ],
         dir.path(),
     );
-    assert_eq!(
-        std::fs::read(dir.path().join("p1/SmartBeamPlant.fmu"))
-            .unwrap()
-            .len()
-            .abs_diff(
-                std::fs::read(dir.path().join("d1/SmartBeamPlant.fmu"))
-                    .unwrap()
-                    .len()
-            )
-            < 64,
-        true,
-        "export plant --controller did not export the controller's beam"
+    // It couples with the controller designed for 8 elements.
+    ok(
+        &[
+            "cosim",
+            "--plant",
+            "p1/SmartBeamPlant.fmu",
+            "--controller",
+            "d1/SmartBeamController.fmu",
+            "--duration",
+            "0.01",
+            "--out",
+            "c2",
+        ],
+        dir.path(),
     );
 }
 

@@ -207,13 +207,13 @@ pub fn beam_for_controller(
         } else {
             "pass the config the controller was designed for"
         };
-        return Err(ExportError::BeamMismatch {
+        return Err(ExportError::BeamMismatch(Box::new(super::BeamMismatch {
             controller: k_source.to_string(),
             designed: designed.clone(),
             config: name.to_string(),
             found: hash,
             fix: fix.to_string(),
-        });
+        })));
     }
     if let Some(beam) = embedded {
         return Ok((beam, BeamOrigin::Controller));
@@ -226,7 +226,7 @@ pub fn beam_for_controller(
     if allow_mismatch {
         return Ok((default, BeamOrigin::Mismatch));
     }
-    Err(ExportError::BeamMismatch {
+    Err(ExportError::BeamMismatch(Box::new(super::BeamMismatch {
         controller: k_source.to_string(),
         designed: designed.clone(),
         config: "the default config".to_string(),
@@ -234,7 +234,7 @@ pub fn beam_for_controller(
         fix: "the controller embeds no beam config: pass --config with the config it was \
               designed for"
             .to_string(),
-    })
+    })))
 }
 
 /// Writes `<out_dir>/SmartBeamPlant.fmu` of `beam` and `<out_dir>/SmartBeamController.fmu`

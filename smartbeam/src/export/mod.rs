@@ -99,22 +99,8 @@ pub enum ExportError {
         source: fmu_controller::ControllerFileError,
     },
     /// The beam to export is not the one the controller was designed for.
-    #[error(
-        "controller `{controller}` was designed for the beam {designed}, but {config} has \
-         the beam {found}: {fix}, or pass --allow-mismatch to export this beam anyway"
-    )]
-    BeamMismatch {
-        /// The controller file.
-        controller: String,
-        /// Its `plant_config_hash`.
-        designed: String,
-        /// The config the other beam comes from.
-        config: String,
-        /// That beam's hash.
-        found: String,
-        /// What to do instead.
-        fix: String,
-    },
+    #[error(transparent)]
+    BeamMismatch(Box<BeamMismatch>),
     /// The controller cannot be wired to the plant.
     #[error(transparent)]
     Coupling(#[from] crate::coupling::CouplingError),
@@ -126,6 +112,25 @@ pub enum ExportError {
         /// The zip error.
         message: String,
     },
+}
+
+/// A beam that is not the one a controller was designed for ([`ExportError::BeamMismatch`]).
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "controller `{controller}` was designed for the beam {designed}, but {config} has \
+     the beam {found}: {fix}, or pass --allow-mismatch to export this beam anyway"
+)]
+pub struct BeamMismatch {
+    /// The controller file.
+    pub controller: String,
+    /// Its `plant_config_hash`.
+    pub designed: String,
+    /// The config the other beam comes from.
+    pub config: String,
+    /// That beam's hash.
+    pub found: String,
+    /// What to do instead.
+    pub fix: String,
 }
 
 /// One file of an FMU's `resources/` folder: (path relative to `resources/`, content).
