@@ -406,7 +406,7 @@ impl Direct for fmi2::abi::Str {
     }
 }
 
-/// fmi3GetFloat64 / fmi3GetInt32 / fmi3GetString (`T` = the 2.0 type, see [`Direct`]).
+/// fmi3GetFloat64 / fmi3GetInt32 / fmi3GetString (`T` = the 2.0 type, see `Direct`).
 ///
 /// # Safety
 /// FMI 3.0 pointer contract.
