@@ -389,7 +389,7 @@ pub unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
-/// The host's writable array of `n` elements (as [`slice`]).
+/// The host's writable array of `n` elements (as [`prim@slice`]).
 ///
 /// # Safety
 /// `p` null or valid for `n` writes for `'a`.

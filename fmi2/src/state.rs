@@ -3,7 +3,7 @@
 //!
 //! Each state is one bit; each function carries the mask of the states it may be called
 //! in (the tables of the FMI 2.0 standard, the same ones Modelica's Reference-FMUs use)
-//! and the interface types it belongs to ([`Func::interfaces`]). The two machines share
+//! and the interface types it belongs to (`Func::interfaces`). The two machines share
 //! Instantiated, InitializationMode, Terminated, Error and Fatal; a Co-Simulation
 //! instance never enters EventMode or ContinuousTimeMode, a Model Exchange instance never
 //! enters the Step* states. A call outside its mask, or a function of the other interface

@@ -82,7 +82,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.out.join("plant_generalized.json"),
         &serde_json::to_string(&design.plant.to_file())?,
     )?;
-    let files = super::write_design_files(&design, &cfg, &plant_hash, &grid, &args.out, args.plant.is_none().then_some(&cfg.beam))?;
+    let files = super::write_design_files(
+        &design,
+        &cfg,
+        &plant_hash,
+        &grid,
+        &args.out,
+        args.plant.is_none().then_some(&cfg.beam),
+    )?;
     let mut peak = serde_json::Value::Null;
     if let Some(f16) = &files.disturbance_sigma {
         let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
