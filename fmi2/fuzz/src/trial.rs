@@ -483,9 +483,11 @@ impl<'a> Fuzzer<'a> {
                 wrong_guid.as_ptr(),
                 self.t.uri.as_ptr(),
             ),
+            // an fmuType that is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1):
+            // refused by every FMU, whichever interface types it offers
             1 => (
                 good_name.as_ptr(),
-                0,
+                2,
                 self.t.guid.as_ptr(),
                 self.t.uri.as_ptr(),
             ),

@@ -140,17 +140,20 @@ impl CosimSpec {
     /// step); the loop holds a record's last value after it ends.
     pub fn check_records_cover(&self) -> Result<(), CosimError> {
         let stop = self.start_time + self.duration;
+        // (end of the record, its sample time): its last sample holds for one sample
+        // interval, as a record of T s written at dt has its last sample at T - dt.
         let ends = [
-            ("wind", self.wind.as_ref().map(WindPressure::end)),
+            ("wind", self.wind.as_ref().map(|w| (w.end(), w.dt))),
             (
                 "ground-motion",
                 self.ground
                     .as_ref()
-                    .map(|g| g.len().saturating_sub(1) as f64 * g.dt),
+                    .map(|g| (g.len().saturating_sub(1) as f64 * g.dt, g.dt)),
             ),
         ];
         for (what, end) in ends {
-            if let Some(end) = end {
+            if let Some((end, dt)) = end {
+                let end = end + dt;
                 if end + 0.5 * self.step < self.duration {
                     return Err(CosimError::ShortRecord { what, end, stop });
                 }
