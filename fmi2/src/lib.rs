@@ -23,7 +23,7 @@
 //!   variable, causality and variability, finite Reals, min/max) before the model sees it;
 //! - [`Model`] is what a model implements: its description, variable values by value
 //!   reference, initialization, `do_step`, its FMU state as named fields;
-//! - [`host`] is the importer's side: the callbacks (a C-variadic logger) that the native
+//! - [`host`] (feature `import`, like [`import`]) is the importer's side: the callbacks (a C-variadic logger) that the native
 //!   master, the fuzz harness and the in-process tests pass to fmi2Instantiate;
 //! - [`import`] is the importer itself: an unpacked `.fmu` with its loaded library and
 //!   typed calls ([`import::Fmu`], [`import::Slave`]), and the describe hook an exporter
@@ -38,8 +38,10 @@
 
 pub mod abi;
 pub mod export;
+#[cfg(feature = "import")]
 pub mod host;
 pub mod identity;
+#[cfg(feature = "import")]
 pub mod import;
 pub mod logging;
 pub mod model;
