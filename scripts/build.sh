@@ -53,13 +53,25 @@ smartbeam_cargo() {
 # a second process, the FMU libraries for Windows (their own toolchain and target
 # directory: the two builds share no lock, and the Windows one fills the cores the
 # Linux build leaves idle). Its output goes to target/cross/build.log, shown when it
-# fails or says something.
+# fails or says something. Arguments are handed to the Linux workspace build (test.sh
+# adds the test targets).
 smartbeam_build() {
+    SMARTBEAM_BUILD_WHEEL=1 smartbeam_build_tool "$@"
+}
+
+# smartbeam_build without the Python package (scripts/install.sh installs the tool and
+# the FMU libraries only): the wheel is built only where it is missing (a fresh clone,
+# whose workspace build needs the pyo3 configuration maturin writes), or with
+# SMARTBEAM_BUILD_WHEEL=1.
+smartbeam_build_tool() {
     local log="$SMARTBEAM_CROSS_DIR/build.log" pid status=0
     mkdir -p "$SMARTBEAM_CROSS_DIR"
     smartbeam_win64_build >"$log" 2>&1 &
     pid=$!
-    smartbeam_python_package && smartbeam_cargo build --workspace || status=$?
+    if [ "${SMARTBEAM_BUILD_WHEEL:-0}" = 1 ] || [ ! -f "$PYO3_CONFIG_FILE" ]; then
+        smartbeam_python_package || status=$?
+    fi
+    [ "$status" != 0 ] || smartbeam_cargo build --workspace "$@" || status=$?
     if [ "$status" != 0 ]; then
         kill "$pid" 2>/dev/null || true
         wait "$pid" 2>/dev/null || true
@@ -113,8 +125,7 @@ smartbeam_win64_build() {
     if [ -z "$toolchain" ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
         echo "[setup] installing the Windows cross toolchain: $SMARTBEAM_WIN64_PACKAGES" >&2
         # shellcheck disable=SC2086
-        apt-get update -qq >&2 &&
-            DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $SMARTBEAM_WIN64_PACKAGES >&2 ||
+        smartbeam_apt_install $SMARTBEAM_WIN64_PACKAGES ||
             echo "[setup] apt-get could not install $SMARTBEAM_WIN64_PACKAGES" >&2
         toolchain="$(smartbeam_win64_toolchain)"
     fi
@@ -168,7 +179,8 @@ smartbeam_python_package() {
 # `dependencies`, from PyPI; those already installed are left as they are).
 smartbeam_install_wheel() {
     local venv="$1" whl="$2"
-    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-        --force-reinstall --no-deps "$whl" >&2
-    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "$whl" >&2
+    smartbeam_locked "$venv/.pip-lock" "$venv/bin/python" -m pip install --quiet \
+        --disable-pip-version-check --force-reinstall --no-deps "$whl" >&2
+    smartbeam_locked "$venv/.pip-lock" "$venv/bin/python" -m pip install --quiet \
+        --disable-pip-version-check "$whl" >&2
 }

@@ -16,15 +16,41 @@ if [ ! -x "$VENV/bin/python" ]; then
     python3 -m venv "$VENV"
 fi
 
+# Runs CMD... holding the lock file LOCK (flock, from util-linux): scripts/test.sh installs
+# the test tools while the build installs its own, and pip (one venv) or apt-get (one
+# system) must not run twice at once. Without flock it runs unlocked.
+smartbeam_locked() { # LOCK CMD...
+    local lock="$1"
+    shift
+    if command -v flock >/dev/null 2>&1; then
+        (flock 9 && "$@") 9>"$lock"
+    else
+        "$@"
+    fi
+}
+
+# `pip install ARGS...` into the venv, one at a time.
+smartbeam_pip_install() {
+    smartbeam_locked "$VENV/.pip-lock" "$VENV/bin/python" -m pip install --quiet \
+        --disable-pip-version-check "$@" >&2
+}
+
 # Installs a requirements file into the venv unless the same file was installed before.
 smartbeam_requirements() {
     local req="$1" stamp
     stamp="$VENV/.smartbeam-$(basename "$req")"
     if [ ! -f "$stamp" ] || ! cmp -s "$req" "$stamp"; then
         echo "[setup] installing Python packages from scripts/$(basename "$req")" >&2
-        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r "$req" >&2
+        smartbeam_pip_install -r "$req"
         cp "$req" "$stamp"
     fi
+}
+
+# `apt-get update` and `apt-get install PACKAGE...` (as root), one apt-get at a time.
+smartbeam_apt_install() {
+    smartbeam_locked "${TMPDIR:-/tmp}/smartbeam-apt-lock" sh -c \
+        'apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@"' \
+        apt-get "$@" >&2
 }
 smartbeam_requirements "$SMARTBEAM_ROOT/scripts/requirements-build.txt"
 
@@ -40,7 +66,7 @@ smartbeam_openseespy_libraries() {
     fi
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
         echo "[setup] installing libblas3 liblapack3 for openseespy" >&2
-        apt-get update -qq >&2 && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libblas3 liblapack3 >&2 && return 0
+        smartbeam_apt_install libblas3 liblapack3 && return 0
     fi
     echo "[setup] openseespy needs BLAS and LAPACK: install, as root, apt-get install libblas3 liblapack3" >&2
     return 1
@@ -54,9 +80,7 @@ smartbeam_system_packages() { # CMD PACKAGE...
     command -v "$cmd" >/dev/null 2>&1 && return 0
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
         echo "[setup] installing $* (for $cmd)" >&2
-        apt-get update -qq >&2 &&
-            DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$@" >&2 &&
-            command -v "$cmd" >/dev/null 2>&1 && return 0
+        smartbeam_apt_install "$@" && command -v "$cmd" >/dev/null 2>&1 && return 0
     fi
     echo "[setup] $cmd is missing: install, as root, apt-get install $*" >&2
     return 1

@@ -16,7 +16,7 @@
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 prefix="${1:-$HOME/.local}"
-smartbeam_build >&2
+smartbeam_build_tool >&2
 smartbeam_install_file() { # SRC DEST MODE
     local tmp
     mkdir -p "$(dirname "$2")"

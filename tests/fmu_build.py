@@ -23,10 +23,13 @@ _INSTALLED: pathlib.Path | None = None
 
 
 def install_prefix() -> pathlib.Path:
-    """A temporary prefix with smartbeam installed by `scripts/install.sh PREFIX` (once per
-    test session; removed at exit). The install reuses the build of scripts/build.sh, so it
-    takes about a second when the build is fresh."""
+    """A prefix with smartbeam installed by `scripts/install.sh PREFIX`: $SMARTBEAM_TEST_PREFIX
+    when set (scripts/test.sh installs there before pytest starts), else a temporary prefix
+    installed once per test session and removed at exit. The install reuses the build of
+    scripts/build.sh, so it takes about a second when the build is fresh."""
     global _INSTALLED
+    if _INSTALLED is None and os.environ.get("SMARTBEAM_TEST_PREFIX"):
+        _INSTALLED = pathlib.Path(os.environ["SMARTBEAM_TEST_PREFIX"])
     if _INSTALLED is None:
         import atexit
         import tempfile
