@@ -256,14 +256,21 @@ impl StateSpace {
         let d21 = self.d.view((nz, 0), (ny, nw)).clone_owned();
         let d22 = self.d.view((nz, nw), (ny, nu)).clone_owned();
         // (I − Dk D22) u = Dk C2 x + Ck xk + Dk D21 w.
-        let e = DMatrix::identity(nu, nu) - &k.d * &d22;
-        let lu = e.lu();
-        let ux = lu
-            .solve(&stack![&k.d * &c2, k.c])
-            .ok_or(StateSpaceError::IllPosed { op })?;
-        let uw = lu
-            .solve(&(&k.d * &d21))
-            .ok_or(StateSpaceError::IllPosed { op })?;
+        // Without control inputs there is nothing to solve (and nalgebra's LU of a 0×0
+        // matrix underflows): u is empty.
+        let (ux, uw) = if nu == 0 {
+            (DMatrix::zeros(0, n + nk), DMatrix::zeros(0, nw))
+        } else {
+            let e = DMatrix::identity(nu, nu) - &k.d * &d22;
+            let lu = e.lu();
+            let ux = lu
+                .solve(&stack![&k.d * &c2, k.c])
+                .ok_or(StateSpaceError::IllPosed { op })?;
+            let uw = lu
+                .solve(&(&k.d * &d21))
+                .ok_or(StateSpaceError::IllPosed { op })?;
+            (ux, uw)
+        };
         // y = C2 x + D21 w + D22 u.
         let yx = stack![c2, DMatrix::zeros(ny, nk)] + &d22 * &ux;
         let yw = &d21 + &d22 * &uw;
@@ -534,6 +541,24 @@ mod tests {
             assert!(close(&cl.eval(z).unwrap(), &want) < 1e-12);
         }
         assert!(p.lft(&k, 2, 1).is_err());
+    }
+
+    #[test]
+    fn lft_without_control_inputs_appends_the_controller_states() {
+        // nu = 0: nothing drives the plant, F_l(P, K) is P's w → z part beside K's
+        // states, which see y but reach no output.
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let p = random_ss(&mut rng, 4, 2, 3);
+        let k = random_ss(&mut rng, 2, 1, 0);
+        let cl = p.lft(&k, 0, 1).unwrap();
+        assert_eq!((cl.nstates(), cl.ninputs(), cl.noutputs()), (6, 2, 2));
+        assert_eq!(cl.a.view((0, 0), (4, 4)), p.a);
+        assert_eq!(cl.a.view((4, 4), (2, 2)), k.a);
+        assert_eq!(cl.a.view((0, 4), (4, 2)), DMatrix::zeros(4, 2));
+        for z in points() {
+            let want = p.eval(z).unwrap().view((0, 0), (2, 2)).clone_owned();
+            assert!(close(&cl.eval(z).unwrap(), &want) < 1e-12);
+        }
     }
 
     #[test]
