@@ -38,6 +38,8 @@ pub mod musyn;
 #[cfg(feature = "synthesis")]
 pub mod reduction;
 #[cfg(feature = "synthesis")]
+pub mod residues;
+#[cfg(feature = "synthesis")]
 pub mod riccati;
 #[cfg(feature = "synthesis")]
 pub mod schur;
