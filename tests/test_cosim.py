@@ -231,6 +231,54 @@ def test_native_master_equals_fmpy(plant_fmu, ctrl_fmu, tmp_path):
     assert np.max(np.abs(rec.matrix(master.indexed("u", rec.controller), "controller"))) > 1.0
 
 
+def test_base_reactions_settle_to_the_static_cantilever_values(plant_fmu, plant_model, tmp_path):
+    """A steady wind on the default beam without a controller: once the response has
+    settled, the plant's support reactions are those of a cantilever under the uniform
+    line load q = p·b, base_shear = q L and base_moment = q L²/2 (the load the beam puts
+    into its support at x = 0, positive for a load along +w). The FE model gives them
+    exactly for any mesh: the consistent nodal loads have the line load's resultant and
+    moment about x = 0, and K's rigid-body modes carry them to the clamped rows. And
+    cosim_summary.json's peaks and RMS of both are those of cosim.csv's columns."""
+    v, duration = 6.0, 20.0
+    p = 0.5 * 1.225 * 1.5 * v * v  # the default [wind] constants
+    times = np.arange(round(duration / H) + 1) * H
+    wind_csv = tmp_path / "wind.csv"
+    with open(wind_csv, "w") as f:
+        f.write("time [s],speed [m/s]\n")
+        for t in times:
+            f.write(f"{float(t)!r},{v!r}\n")
+    out = tmp_path / "out"
+    fmu_build.run_smartbeam("cosim", "--plant", str(plant_fmu), "--wind", str(wind_csv),
+                            "--ramp", "0", "--step", repr(H), "--duration", repr(duration),
+                            "--out", str(out))
+    with open(out / "cosim.csv") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    shear, moment = data[:, header.index("base_shear")], data[:, header.index("base_moment")]
+    beam = plant_model["config"]["beam"]
+    q = p * beam["width"]
+    length = beam["length"]
+    # The step load starts a transient in every mode; the slowest, mode 1, decays as
+    # exp(-ζ₁ω₁ t) with ζ₁ω₁ = (α + β ω₁²)/2 for Rayleigh damping (1.44 1/s here): after
+    # 20 s that is 3e-13. Each mode's share of a reaction is below a few times the static
+    # value, and the exact ZOH steps add round-off of order eps·‖(I − A_d)⁻¹‖ ≈ 1e-12:
+    # 1e-9 of the static value bounds what is left.
+    damping = beam["damping"]
+    w1 = 2 * np.pi * plant_model["frequencies_hz"][0]
+    decay = np.exp(-(damping["alpha"] + damping["beta"] * w1**2) / 2 * duration)
+    assert decay < 1e-12
+    assert shear[-1] == pytest.approx(q * length, rel=1e-9)
+    assert moment[-1] == pytest.approx(q * length**2 / 2, rel=1e-9)
+    # before it settles the beam overshoots: the peak is above the static value
+    assert np.max(np.abs(moment)) > q * length**2 / 2
+    s = json.loads((out / "cosim_summary.json").read_text())
+    for name, col in (("base_shear", shear), ("base_moment", moment)):
+        # the CSV prints round-trip digits: the same doubles as the summary's
+        assert s[f"{name}_peak"] == np.max(np.abs(col)), name
+        # RMS: the summary sums in row order, numpy pairwise; both within n·eps
+        assert s[f"{name}_rms"] == pytest.approx(np.sqrt(np.mean(col**2)), rel=len(col) * 2.3e-16)
+
+
 def test_native_master_bench_report(plant_fmu, ctrl_fmu, tmp_path):
     r = fmu_build.run_smartbeam("cosim", "--plant", str(plant_fmu), "--controller", str(ctrl_fmu),
                                 "--step", repr(H), "--duration", "2", "--bench",

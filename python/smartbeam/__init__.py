@@ -57,7 +57,9 @@ class CosimResult:
         ``tip_peak`` and ``tip_rms`` [m] (deflection of the last node), ``peak_voltage``
         [V] (over all actuators; 0 without a controller), ``saturation_time`` [s] (time
         with at least one actuator at ``u_max``), ``saturation_count`` (the controller's
-        count at the end), ``base_shear_peak`` [N], ``steps`` and ``loop_seconds``.
+        count at the end), ``base_shear_peak``, ``base_shear_rms`` [N] and
+        ``base_moment_peak``, ``base_moment_rms`` [N m] (the support reactions at the
+        clamped end), ``steps`` and ``loop_seconds``.
     """
 
     columns: list
@@ -248,7 +250,8 @@ class Master:
         -------
         CosimResult
             ``summary`` has ``tip_peak`` and ``tip_rms`` [m] (last node), ``peak_voltage``
-            [V], ``saturation_time`` [s], ``saturation_count``, ``base_shear_peak`` [N],
+            [V], ``saturation_time`` [s], ``saturation_count``, ``base_shear_peak``,
+            ``base_shear_rms`` [N], ``base_moment_peak``, ``base_moment_rms`` [N m],
             ``steps`` and ``loop_seconds``.
         """
         spec, wind_file = (wind.as_dict(), None) if isinstance(wind, WindSpec) else (

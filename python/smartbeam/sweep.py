@@ -54,6 +54,10 @@ column                   unit    meaning
 ``saturation_time``      s       time with at least one actuator at +-u_max
 ``saturation_count``     \-      the controller FMU's saturation count at the end
 ``base_shear_peak``      N       peak |base_shear| (force the beam puts on its support)
+``base_shear_rms``       N       RMS of base_shear
+``base_moment_peak``     N m     peak |base_moment| (moment the beam puts on its support,
+                                 at the clamped end)
+``base_moment_rms``      N m     RMS of base_moment
 =======================  ======  ==================================================
 
 ``examples/sweep.toml`` is a small sweep over the FMUs of ``bash scripts/demo.sh``
@@ -88,7 +92,8 @@ _KEYS = {
 }
 #: Summary columns every run gets, in table order.
 RESULT_COLUMNS = ["tip_peak", "tip_rms", "peak_voltage", "saturation_time",
-                  "saturation_count", "base_shear_peak"]
+                  "saturation_count", "base_shear_peak", "base_shear_rms", "base_moment_peak",
+                  "base_moment_rms"]
 #: The beam parameter group that scales both Rayleigh coefficients (or zeta).
 DAMPING = "damping"
 #: The unit of every result column ("-": dimensionless or a label; ``param.<name>``
@@ -96,7 +101,8 @@ DAMPING = "damping"
 COLUMN_UNITS = {"run": "-", "seed": "-", "mean_speed": "m/s", "turbulence_intensity": "-",
                 "beam": "-", "controller": "-", "param.<name>": "FMU",
                 "tip_peak": "m", "tip_rms": "m", "peak_voltage": "V", "saturation_time": "s",
-                "saturation_count": "-", "base_shear_peak": "N"}
+                "saturation_count": "-", "base_shear_peak": "N", "base_shear_rms": "N",
+                "base_moment_peak": "N m", "base_moment_rms": "N m"}
 
 
 def _wind_default(name: str):

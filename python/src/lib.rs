@@ -103,12 +103,11 @@ fn summary_dict<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = RunSummary::of(r, step, u_max);
     let d = PyDict::new(py);
-    d.set_item("tip_peak", s.tip_peak)?;
-    d.set_item("tip_rms", s.tip_rms)?;
-    d.set_item("peak_voltage", s.peak_voltage)?;
-    d.set_item("saturation_time", s.saturation_time)?;
-    d.set_item("saturation_count", s.saturation_count)?;
-    d.set_item("base_shear_peak", s.base_shear_peak)?;
+    // Every field of the summary, by its serialized name (all are numbers).
+    let fields = serde_json::to_value(s).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    for (k, v) in fields.as_object().into_iter().flatten() {
+        d.set_item(k, v.as_f64().unwrap_or(f64::NAN))?;
+    }
     d.set_item("steps", r.rows.saturating_sub(1))?;
     d.set_item("loop_seconds", r.loop_seconds)?;
     Ok(d)

@@ -175,13 +175,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     println!(
         "tip peak {:.4} mm, tip RMS {:.4} mm, peak voltage {:.2} V, saturated {:.3} s \
-         (saturation_count {}), base shear peak {:.4} N",
+         (saturation_count {}), base shear peak {:.4} N (RMS {:.4} N), \
+         base moment peak {:.4} N m (RMS {:.4} N m)",
         summary.tip_peak * 1e3,
         summary.tip_rms * 1e3,
         summary.peak_voltage,
         summary.saturation_time,
         summary.saturation_count,
-        summary.base_shear_peak
+        summary.base_shear_peak,
+        summary.base_shear_rms,
+        summary.base_moment_peak,
+        summary.base_moment_rms
     );
     if args.bench {
         bench(&spec, result.loop_seconds, steps)?;

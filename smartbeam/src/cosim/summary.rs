@@ -1,6 +1,15 @@
 //! The scalar results of one co-simulation run, as the demo reports them and a sweep
 //! tabulates them: peak and RMS tip deflection, peak actuator voltage, the time at
-//! the voltage limit, the controller's saturation count and the peak base shear.
+//! the voltage limit, the controller's saturation count, and the peak and RMS of the
+//! support reactions.
+//!
+//! The reactions are the plant FMU's outputs `base_shear` and `base_moment`, both
+//! computed by the plant from the clamped rows of the FE equations
+//! (`fmu_plant::beam`): the load the beam puts into its support, at the clamped end
+//! x = 0 on the beam axis, the force positive in +w and the moment positive in the +ψ
+//! sense. A static load along +w gives positive values: a tip force P gives (P, P L), a
+//! uniform pressure p on the width b gives (p b L, p b L²/2). Peaks are of |·|, RMS
+//! over every recorded row, as for the tip.
 
 use serde::Serialize;
 
@@ -26,6 +35,12 @@ pub struct RunSummary {
     pub saturation_count: f64,
     /// Peak |base_shear| \[N\].
     pub base_shear_peak: f64,
+    /// RMS of base_shear \[N\].
+    pub base_shear_rms: f64,
+    /// Peak |base_moment| \[N·m\].
+    pub base_moment_peak: f64,
+    /// RMS of base_moment \[N·m\].
+    pub base_moment_rms: f64,
 }
 
 /// The peak and RMS of a run's tip deflection and its peak actuator voltage:
@@ -75,6 +90,7 @@ pub struct SummaryAccumulator {
     u: Vec<usize>,
     count: Option<usize>,
     shear: Option<usize>,
+    moment: Option<usize>,
     h: f64,
     limit: f64,
     rows: usize,
@@ -83,7 +99,8 @@ pub struct SummaryAccumulator {
     peak_voltage: f64,
     saturated: usize,
     saturation_count: f64,
-    base_shear_peak: f64,
+    shear_peak_sq: (f64, f64),
+    moment_peak_sq: (f64, f64),
 }
 
 impl SummaryAccumulator {
@@ -101,6 +118,7 @@ impl SummaryAccumulator {
                 .collect(),
             count: find("saturation_count"),
             shear: find("base_shear"),
+            moment: find("base_moment"),
             h,
             limit: u_max * (1.0 - SATURATION_RTOL),
             rows: 0,
@@ -109,7 +127,8 @@ impl SummaryAccumulator {
             peak_voltage: 0.0,
             saturated: 0,
             saturation_count: 0.0,
-            base_shear_peak: 0.0,
+            shear_peak_sq: (0.0, 0.0),
+            moment_peak_sq: (0.0, 0.0),
         }
     }
 
@@ -129,24 +148,33 @@ impl SummaryAccumulator {
         if let Some(j) = self.count {
             self.saturation_count = row[j];
         }
-        if let Some(j) = self.shear {
-            self.base_shear_peak = self.base_shear_peak.max(row[j].abs());
+        for (col, acc) in [
+            (self.shear, &mut self.shear_peak_sq),
+            (self.moment, &mut self.moment_peak_sq),
+        ] {
+            if let Some(j) = col {
+                acc.0 = acc.0.max(row[j].abs());
+                acc.1 += row[j] * row[j];
+            }
         }
     }
 
     /// The summary of the rows pushed.
     pub fn finish(&self) -> RunSummary {
-        let tip_rms = match (self.tip, self.rows) {
-            (Some(_), n) if n > 0 => (self.tip_sq / n as f64).sqrt(),
+        let rms = |col: Option<usize>, sq: f64| match (col, self.rows) {
+            (Some(_), n) if n > 0 => (sq / n as f64).sqrt(),
             _ => 0.0,
         };
         RunSummary {
             tip_peak: self.tip_peak,
-            tip_rms,
+            tip_rms: rms(self.tip, self.tip_sq),
             peak_voltage: self.peak_voltage,
             saturation_time: self.saturated as f64 * self.h,
             saturation_count: self.saturation_count,
-            base_shear_peak: self.base_shear_peak,
+            base_shear_peak: self.shear_peak_sq.0,
+            base_shear_rms: rms(self.shear, self.shear_peak_sq.1),
+            base_moment_peak: self.moment_peak_sq.0,
+            base_moment_rms: rms(self.moment, self.moment_peak_sq.1),
         }
     }
 }
@@ -185,14 +213,15 @@ mod tests {
             "w[1]",
             "w[2]",
             "base_shear",
+            "base_moment",
             "u[1]",
             "saturation_count",
         ];
         let data = vec![
-            0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, //
-            0.1, 0.0, 0.1, 3.0, -2.0, 10.0, 1.0, //
-            0.2, 0.0, 0.1, -4.0, 0.5, -10.0, 2.0, //
-            0.3, 0.0, 0.1, 0.0, 0.0, 5.0, 2.0,
+            0.0, 0.0, 0.0, 0.0, 1.0, 0.5, 0.0, 0.0, //
+            0.1, 0.0, 0.1, 3.0, -2.0, -1.0, 10.0, 1.0, //
+            0.2, 0.0, 0.1, -4.0, 0.5, 0.25, -10.0, 2.0, //
+            0.3, 0.0, 0.1, 0.0, 0.0, 3.0, 5.0, 2.0,
         ];
         let r = CosimResult {
             columns: columns.iter().map(|s| s.to_string()).collect(),
@@ -207,5 +236,8 @@ mod tests {
         assert!((s.saturation_time - 0.2).abs() < 1e-15);
         assert_eq!(s.saturation_count, 2.0);
         assert_eq!(s.base_shear_peak, 2.0);
+        assert_eq!(s.base_shear_rms, (5.25f64 / 4.0).sqrt());
+        assert_eq!(s.base_moment_peak, 3.0);
+        assert_eq!(s.base_moment_rms, (10.3125f64 / 4.0).sqrt());
     }
 }
