@@ -164,6 +164,19 @@ impl Config {
         }
     }
 
+    /// Content hash of the whole configuration, every section: hex SHA-256 of its
+    /// canonical JSON (fields in declaration order, shortest round-trip floats), as
+    /// [`fmu_plant::config::BeamConfig::config_hash`] is of the `[beam]` section alone.
+    /// Equal configs hash equal whatever file, key order or comments they came from.
+    pub fn config_hash(&self) -> String {
+        use sha2::{Digest, Sha256};
+        let json = serde_json::to_string(self).unwrap_or_default();
+        Sha256::digest(json.as_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+
     /// The default configuration as commented TOML (what `smartbeam config` prints).
     pub fn default_toml() -> String {
         [
@@ -189,6 +202,17 @@ mod tests {
     fn printed_defaults_are_the_defaults() {
         let parsed = Config::from_toml_str(&Config::default_toml(), "default").unwrap();
         assert_eq!(parsed, Config::default());
+    }
+
+    #[test]
+    fn config_hash_follows_the_content_not_the_text() {
+        let a =
+            Config::from_toml_str("[wind]\nseed = 7\n# note\n[beam]\nlength = 1.0\n", "a").unwrap();
+        let b = Config::from_toml_str("[beam]\nlength = 1.0\n[wind]\nseed = 7\n", "b").unwrap();
+        let c = Config::from_toml_str("[wind]\nseed = 8\n", "c").unwrap();
+        assert_eq!(a.config_hash(), b.config_hash());
+        assert_ne!(a.config_hash(), c.config_hash());
+        assert_eq!(a.config_hash().len(), 64);
     }
 
     #[test]
