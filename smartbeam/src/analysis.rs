@@ -1,0 +1,581 @@
+//! A controller on its beam, open loop against closed loop, in the frequency domain:
+//! the natural frequency and damping ratio of each mode in the control band, and the
+//! frequency bands where the closed loop amplifies the tip's response to the wind.
+//!
+//! # The loop
+//! The beam in the design's modal realization ([`ControlConfig::beam_realization`],
+//! the one the synthesis used, states `ξ = [Ω η; η̇]`) with inputs the wind pressure
+//! `p` \[Pa\], one modal force `f_i` per mode and the actuator voltages `u`, and outputs
+//! the tip deflection `w_n` \[m\], one modal coordinate `η_i` per mode and the measured
+//! deflections `y` (`control.measured`). The closed loop is `u = K y` (the lower LFT,
+//! the design's sign convention) with the continuous-time controller; the controller
+//! FMU's sampling at the communication step and its saturation are not part of it.
+//!
+//! # Modes
+//! Each mode `i` is looked at through its modal receptance `η_i / f_i`, the mode's
+//! response to its own modal force. Its partial fractions ([`lti::residues`]) say which
+//! poles carry it: a pole `λ` with residue `R` contributes a peak `|R| / |Re λ|` at
+//! `ω = Im λ`. A pole is reported as its frequency `f = |λ| / 2π` and damping ratio
+//! `ζ = −Re λ / |λ|`.
+//! * Open loop (classical damping: Rayleigh or modal) the receptance is
+//!   `1 / (s² + 2ζᵢωᵢ s + ωᵢ²)`: its pole is the mode's, `f` the undamped natural
+//!   frequency and `ζ` the modal damping ratio. A mode whose open-loop poles are real
+//!   (`ζ ≥ 1`) does not oscillate and is not listed.
+//! * Closed loop every pole of the loop may appear; the closed-loop mode is the
+//!   oscillatory pole (`Im λ > 0`) with the largest peak, or none when every
+//!   oscillatory pole's peak is below [`MIN_OSCILLATORY_SHARE`] of the largest peak
+//!   (real poles included).
+//!
+//! The control band is the design's frequency band, `control.freq_min_hz` to
+//! `control.freq_max_hz` (the band of the weights and of the σ̄ plots); its modes are
+//! those whose open-loop frequency lies in it.
+//!
+//! # Amplification
+//! `r(f) = |G_cl(j2πf)| / |G_ol(j2πf)|`, the ratio of the closed-loop to the open-loop
+//! tip response to the wind pressure. An amplification band is a maximal interval of
+//! `r > 1`: found on the design's frequency grid (`control.freq_grid_hz()`), its edges
+//! refined by bisection to [`EDGE_RTOL`] in frequency, its peak by golden-section
+//! search. Bands whose peak is within [`MIN_EXCESS`] of 1 are not listed: where the
+//! controller does not act the ratio is 1 up to round-off.
+//!
+//! Everything here is eigenvalues and frequency responses of a few dozen states: it
+//! takes milliseconds for the default beam.
+
+use crate::design::{ControlConfig, DesignError, Disturbance};
+use lti::freqresp::FreqEvaluator;
+use lti::residues::{residues, ResidueError, ResidueOptions, Residues};
+use lti::statespace::{StateSpace, StateSpaceError};
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// A band is listed when its peak ratio exceeds 1 by more than this (0.1 %): far above
+/// the round-off of the ratio (≈ 1e-10 on the default loop), far below any change of
+/// the response an engineer would act on.
+pub const MIN_EXCESS: f64 = 1e-3;
+
+/// Relative accuracy of the band edges in frequency (bisection stops below it).
+pub const EDGE_RTOL: f64 = 1e-9;
+
+/// An oscillatory closed-loop pole whose peak in a mode's receptance is below this
+/// share of the largest pole's does not stand for the mode: the mode is then
+/// reported as not oscillating in closed loop.
+pub const MIN_OSCILLATORY_SHARE: f64 = 1e-3;
+
+/// One pole as an engineer reads it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Pole {
+    /// Frequency `|λ| / 2π` \[Hz\] (for a lightly damped mode, its natural frequency).
+    pub frequency_hz: f64,
+    /// Damping ratio `−Re λ / |λ|` [-].
+    pub damping_ratio: f64,
+}
+
+impl Pole {
+    fn of(l: Complex64) -> Pole {
+        let r = l.norm();
+        Pole {
+            frequency_hz: r / (2.0 * PI),
+            damping_ratio: if r > 0.0 { -l.re / r } else { 0.0 },
+        }
+    }
+}
+
+/// One mode of the control band, open and closed loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ModeChange {
+    /// The beam's mode number (1 = fundamental), in ascending natural frequency.
+    pub mode: usize,
+    /// The open-loop pole (the beam's mode).
+    pub open: Pole,
+    /// The closed-loop pole carrying the mode (`None`: no oscillatory one does).
+    pub closed: Option<Pole>,
+    /// `r(f)` at the open-loop frequency: the closed-loop over the open-loop tip
+    /// response to the wind there.
+    pub tip_ratio_at_mode: f64,
+}
+
+/// A band where the closed loop amplifies the tip's response to the wind.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AmplificationBand {
+    /// Lower edge \[Hz\] (the grid's first frequency when `r > 1` there).
+    pub low_hz: f64,
+    /// Upper edge \[Hz\] (the grid's last frequency when `r > 1` there).
+    pub high_hz: f64,
+    /// Frequency of the largest ratio in the band \[Hz\].
+    pub peak_hz: f64,
+    /// The largest ratio `r` in the band.
+    pub peak_ratio: f64,
+    /// `r > 1` already at the grid's first frequency: the band may extend below.
+    pub open_below: bool,
+    /// `r > 1` still at the grid's last frequency: the band may extend above.
+    pub open_above: bool,
+}
+
+/// `r(f)` of one loop, ready to be evaluated at any frequency (the two frequency
+/// responses prepared once, [`FreqEvaluator`]).
+#[derive(Debug, Clone)]
+pub struct TipRatio {
+    open: FreqEvaluator,
+    closed: FreqEvaluator,
+}
+
+impl TipRatio {
+    /// `r(f) = |G_cl(j2πf)| / |G_ol(j2πf)|` at `f_hz` \[Hz\].
+    pub fn at(&self, f_hz: f64) -> f64 {
+        let w = 2.0 * PI * f_hz;
+        self.closed.eval(w)[(0, 0)].norm() / self.open.eval(w)[(0, 0)].norm()
+    }
+}
+
+/// The result of [`analyze`].
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopAnalysis {
+    /// The control band \[Hz\]: `control.freq_min_hz`, `control.freq_max_hz`.
+    pub control_band_hz: [f64; 2],
+    /// The modes in the control band, ascending.
+    pub modes: Vec<ModeChange>,
+    /// The amplification bands, ascending.
+    pub amplification: Vec<AmplificationBand>,
+    /// Frequency of the smallest ratio (the largest reduction) \[Hz\].
+    pub min_ratio_hz: f64,
+    /// The smallest ratio `r` on the band.
+    pub min_ratio: f64,
+    /// Points of the frequency grid the bands were searched on.
+    pub grid_points: usize,
+    /// Ratio of neighbouring grid frequencies minus 1 (the grid's relative spacing).
+    pub grid_spacing: f64,
+    /// `κ₂` of the closed loop's eigenvector matrix (the residues' conditioning).
+    pub closed_loop_condition: f64,
+    /// The grid frequencies \[Hz\] (for plotting; not serialized).
+    #[serde(skip)]
+    pub freq_hz: Vec<f64>,
+    /// `r(f)` on the grid (for plotting; not serialized).
+    #[serde(skip)]
+    pub tip_ratio: Vec<f64>,
+    /// `r(f)` at any frequency (for plotting a band in detail; not serialized).
+    #[serde(skip)]
+    pub ratio: TipRatio,
+}
+
+/// Why [`analyze`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    /// The beam realization could not be built (names the `[control]` key).
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    /// The controller does not fit the beam's measured and actuator channels.
+    #[error(
+        "loop analysis: the controller has {found_inputs} inputs and {found_outputs} outputs, \
+         the beam {measured} measured deflections and {actuators} actuators"
+    )]
+    Controller {
+        /// Controller inputs.
+        found_inputs: usize,
+        /// Controller outputs.
+        found_outputs: usize,
+        /// Measured deflections of the beam (`control.measured`).
+        measured: usize,
+        /// Actuators of the beam.
+        actuators: usize,
+    },
+    /// Closing the loop failed.
+    #[error("loop analysis: {0}")]
+    Loop(#[from] StateSpaceError),
+    /// The closed loop is not stable: no frequency response to compare.
+    #[error("loop analysis: the closed loop is unstable (a pole has real part {max_real:e})")]
+    Unstable {
+        /// The largest real part of the closed-loop poles.
+        max_real: f64,
+    },
+    /// The partial fractions of a loop could not be formed.
+    #[error("loop analysis, {which} loop: {source}")]
+    Residues {
+        /// `open` or `closed`.
+        which: &'static str,
+        /// The kernel's error.
+        source: ResidueError,
+    },
+}
+
+/// Analyzes the controller `k` (`u = K y`, inputs the deflections `control.measured`,
+/// outputs the actuator voltages) on `beam` (see the module doc).
+pub fn analyze(
+    beam: &fmu_plant::Beam,
+    control: &ControlConfig,
+    k: &StateSpace,
+) -> Result<LoopAnalysis, AnalysisError> {
+    let tip = beam.n_nodes();
+    let m = ControlConfig {
+        disturbance: Disturbance::Named("wind".into()),
+        regulated: vec![tip],
+        ..control.clone()
+    }
+    .beam_realization(beam)?;
+    let (na, ny) = (m.b.ncols(), m.c.nrows());
+    if k.ninputs() != ny || k.noutputs() != na {
+        return Err(AnalysisError::Controller {
+            found_inputs: k.ninputs(),
+            found_outputs: k.noutputs(),
+            measured: ny,
+            actuators: na,
+        });
+    }
+    let nm = m.a.nrows() / 2;
+    // Modal force i enters η̈ᵢ (state nm + i); ξᵢ = ωᵢ ηᵢ is mode i's displacement up to
+    // a constant factor, which no pole's share within channel i depends on.
+    let mut b = DMatrix::zeros(2 * nm, 1 + nm + na);
+    b.column_mut(0).copy_from(&m.g.column(0));
+    let mut c = DMatrix::zeros(1 + nm + ny, 2 * nm);
+    c.row_mut(0).copy_from(&m.j.row(0));
+    for i in 0..nm {
+        b[(nm + i, 1 + i)] = 1.0;
+        c[(1 + i, i)] = 1.0;
+    }
+    b.columns_mut(1 + nm, na).copy_from(&m.b);
+    c.rows_mut(1 + nm, ny).copy_from(&m.c);
+    let d = DMatrix::zeros(1 + nm + ny, 1 + nm + na);
+    let plant = StateSpace::new(m.a.clone(), b, c, d)?;
+    let open = plant.subsystem(0..1 + nm, 0..1 + nm);
+    let closed = plant.lft(k, na, ny)?;
+    let max_real = closed.max_real_pole();
+    if max_real.is_nan() || max_real >= 0.0 {
+        return Err(AnalysisError::Unstable { max_real });
+    }
+    let opts = ResidueOptions::default();
+    let open_r = residues(&open, &opts).map_err(|source| AnalysisError::Residues {
+        which: "open",
+        source,
+    })?;
+    let closed_r = residues(&closed, &opts).map_err(|source| AnalysisError::Residues {
+        which: "closed",
+        source,
+    })?;
+
+    let tip = TipRatio {
+        open: FreqEvaluator::new(&open.subsystem(0..1, 0..1)),
+        closed: FreqEvaluator::new(&closed.subsystem(0..1, 0..1)),
+    };
+    let ratio = |f: f64| tip.at(f);
+
+    let band = [control.freq_min_hz, control.freq_max_hz];
+    let mut modes = Vec::new();
+    for i in 0..nm {
+        // Without an oscillatory pole (ζ ≥ 1) the mode is not listed.
+        let Some(l_open) = dominant(&open_r, i) else {
+            continue;
+        };
+        let open = Pole::of(l_open);
+        if open.frequency_hz < band[0] || open.frequency_hz > band[1] {
+            continue;
+        }
+        let closed = dominant(&closed_r, i).map(Pole::of);
+        modes.push(ModeChange {
+            mode: i + 1,
+            open,
+            closed,
+            tip_ratio_at_mode: ratio(open.frequency_hz),
+        });
+    }
+
+    let freq_hz = control.freq_grid_hz();
+    let tip_ratio: Vec<f64> = freq_hz.iter().map(|&f| ratio(f)).collect();
+    let amplification = bands(&freq_hz, &tip_ratio, &ratio);
+    let (kmin, _) = tip_ratio
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .unwrap_or((0, &f64::NAN));
+    let (min_ratio_hz, min_ratio) = if freq_hz.is_empty() {
+        (f64::NAN, f64::NAN)
+    } else {
+        let lo = freq_hz[kmin.saturating_sub(1)];
+        let hi = freq_hz[(kmin + 1).min(freq_hz.len() - 1)];
+        let f = golden(lo, hi, |f| ratio(f));
+        let (f, r) = if ratio(f) < tip_ratio[kmin] {
+            (f, ratio(f))
+        } else {
+            (freq_hz[kmin], tip_ratio[kmin])
+        };
+        (f, r)
+    };
+    let grid_spacing = if freq_hz.len() > 1 {
+        freq_hz[1] / freq_hz[0] - 1.0
+    } else {
+        0.0
+    };
+    Ok(LoopAnalysis {
+        control_band_hz: band,
+        modes,
+        amplification,
+        min_ratio_hz,
+        min_ratio,
+        grid_points: freq_hz.len(),
+        grid_spacing,
+        closed_loop_condition: closed_r.condition,
+        freq_hz,
+        tip_ratio,
+        ratio: tip,
+    })
+}
+
+/// The oscillatory pole (`Im λ > 0`) carrying the largest peak `|R| / |Re λ|` of channel
+/// (1 + i, 1 + i); `None` when that peak is below [`MIN_OSCILLATORY_SHARE`] of the largest
+/// of all poles, real ones included (an overdamped mode, whose complex poles are other
+/// modes' and carry round-off only).
+fn dominant(r: &Residues, i: usize) -> Option<Complex64> {
+    let peak =
+        |j: usize| r.entry(j, 1 + i, 1 + i).norm() / r.poles[j].re.abs().max(f64::MIN_POSITIVE);
+    let best = |oscillatory: bool| {
+        (0..r.poles.len())
+            .filter(|&j| !oscillatory || r.poles[j].im > 0.0)
+            .map(|j| (r.poles[j], peak(j)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    let all = best(false)?.1;
+    best(true)
+        .filter(|o| o.1 >= MIN_OSCILLATORY_SHARE * all)
+        .map(|o| o.0)
+}
+
+/// The amplification bands of `r` sampled as `ratio` on `f` (see the module doc).
+fn bands(f: &[f64], r: &[f64], ratio: &dyn Fn(f64) -> f64) -> Vec<AmplificationBand> {
+    let n = f.len();
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < n {
+        if r[k].is_nan() || r[k] <= 1.0 {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < n && r[k] > 1.0 {
+            k += 1;
+        }
+        let end = k - 1;
+        let low_hz = if start == 0 {
+            f[0]
+        } else {
+            crossing(f[start - 1], f[start], ratio)
+        };
+        let high_hz = if end == n - 1 {
+            f[n - 1]
+        } else {
+            crossing(f[end + 1], f[end], ratio)
+        };
+        let kp = (start..=end)
+            .max_by(|&a, &b| r[a].total_cmp(&r[b]))
+            .unwrap_or(start);
+        let fp = golden(
+            f[kp.saturating_sub(1)].max(low_hz),
+            f[(kp + 1).min(n - 1)].min(high_hz),
+            |x| -ratio(x),
+        );
+        let (peak_hz, peak_ratio) = if ratio(fp) > r[kp] {
+            (fp, ratio(fp))
+        } else {
+            (f[kp], r[kp])
+        };
+        if peak_ratio > 1.0 + MIN_EXCESS {
+            out.push(AmplificationBand {
+                low_hz,
+                high_hz,
+                peak_hz,
+                peak_ratio,
+                open_below: start == 0,
+                open_above: end == n - 1,
+            });
+        }
+    }
+    out
+}
+
+/// The frequency between `outside` (`r ≤ 1`) and `inside` (`r > 1`) where `r` crosses
+/// 1, by bisection in log frequency to [`EDGE_RTOL`]; the point returned is the last
+/// inside one.
+fn crossing(mut outside: f64, mut inside: f64, ratio: &dyn Fn(f64) -> f64) -> f64 {
+    while (inside / outside - 1.0).abs() > EDGE_RTOL {
+        let mid = (outside * inside).sqrt();
+        if ratio(mid) > 1.0 {
+            inside = mid;
+        } else {
+            outside = mid;
+        }
+    }
+    inside
+}
+
+/// The minimizer of `g` on `[lo, hi]` by golden-section search in log frequency
+/// (`g` unimodal there), to [`EDGE_RTOL`].
+fn golden(lo: f64, hi: f64, g: impl Fn(f64) -> f64) -> f64 {
+    let phi = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (lo.ln(), hi.ln());
+    let mut x1 = b - phi * (b - a);
+    let mut x2 = a + phi * (b - a);
+    let (mut g1, mut g2) = (g(x1.exp()), g(x2.exp()));
+    while (b - a).abs() > EDGE_RTOL {
+        if g1 < g2 {
+            b = x2;
+            x2 = x1;
+            g2 = g1;
+            x1 = b - phi * (b - a);
+            g1 = g(x1.exp());
+        } else {
+            a = x1;
+            x1 = x2;
+            g1 = g2;
+            x2 = a + phi * (b - a);
+            g2 = g(x2.exp());
+        }
+    }
+    ((a + b) / 2.0).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmu_plant::config::BeamConfig;
+
+    /// βₙL of a clamped-free Euler–Bernoulli beam: the roots of 1 + cos x cosh x = 0,
+    /// by bisection in the bracket of width 2 around (n − ½)π that holds root n (the
+    /// first root, 1.875, in (1, 2.5)).
+    fn clamped_free_roots(count: usize) -> Vec<f64> {
+        let g = |x: f64| 1.0 + x.cos() * x.cosh();
+        (0..count)
+            .map(|k| {
+                let c = (k as f64 + 0.5) * PI;
+                let (mut a, mut b) = if k == 0 {
+                    (1.0, 2.5)
+                } else {
+                    (c - 1.0, c + 1.0)
+                };
+                for _ in 0..200 {
+                    let m = 0.5 * (a + b);
+                    if g(a) * g(m) <= 0.0 {
+                        b = m;
+                    } else {
+                        a = m;
+                    }
+                }
+                0.5 * (a + b)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn open_loop_modes_are_the_clamped_free_beam_frequencies() {
+        // A bare beam (no patches, so no actuators and a controller without outputs:
+        // closed loop = open loop) with 1 % modal damping, so that every mode oscillates.
+        // EI = E b h³/12, ρA = ρ b h, fₙ = (βₙL)² √(EI/ρA) / (2π L²).
+        let elements = 10;
+        let cfg = BeamConfig {
+            elements,
+            patches: vec![],
+            damping: fmu_plant::config::DampingConfig {
+                model: fmu_plant::config::DampingModel::Modal,
+                zeta: fmu_plant::config::Zeta::Uniform(0.01),
+                ..Default::default()
+            },
+            ..BeamConfig::default()
+        };
+        let beam = fmu_plant::Beam::from_config(&cfg).unwrap();
+        let ei = cfg.host.youngs_modulus * cfg.width * cfg.thickness.powi(3) / 12.0;
+        let rho_a = cfg.host.density * cfg.width * cfg.thickness;
+        let n = beam.n_nodes();
+        let k = StateSpace::new(
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, n),
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, n),
+        )
+        .unwrap();
+        let a = analyze(&beam, &ControlConfig::default(), &k).unwrap();
+        for (i, root) in clamped_free_roots(6).iter().enumerate() {
+            let exact = root * root * (ei / rho_a).sqrt() / (2.0 * PI * cfg.length * cfg.length);
+            let m = &a.modes[i];
+            assert_eq!(m.mode, i + 1);
+            // Hermite cubic elements with a consistent mass matrix are a Rayleigh–Ritz
+            // method: the FE frequency is above the exact one, by (βₙℓₑ)⁴/1440 relative
+            // to leading order (ℓₑ = L/ne), which the higher-order terms reduce; so
+            // 0 < error ≤ (βₙℓₑ)⁴/1440 up to the eigenvalue round-off (1e-12).
+            let rel = (m.open.frequency_hz - exact) / exact;
+            let leading = (root / elements as f64).powi(4) / 1440.0;
+            assert!(
+                rel > 0.0 && rel <= leading + 1e-12,
+                "mode {}: {} vs {exact} Hz, error {rel:e}, leading-order bound {leading:e}",
+                i + 1,
+                m.open.frequency_hz
+            );
+            assert!(
+                (m.open.damping_ratio - 0.01).abs() < 1e-12,
+                "mode {}",
+                i + 1
+            );
+            // No control: the closed loop is the open loop.
+            let cl = m.closed.unwrap();
+            assert!((cl.frequency_hz - m.open.frequency_hz).abs() < 1e-12 * exact);
+            assert!((cl.damping_ratio - 0.01).abs() < 1e-12);
+            assert!((m.tip_ratio_at_mode - 1.0).abs() < 1e-12);
+        }
+        assert!(a.amplification.is_empty(), "{:?}", a.amplification);
+    }
+
+    #[test]
+    fn a_controller_of_the_wrong_size_is_named() {
+        let beam = fmu_plant::Beam::from_config(&BeamConfig::default()).unwrap();
+        let k = StateSpace::new(
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, 3),
+            DMatrix::zeros(4, 0),
+            DMatrix::zeros(4, 3),
+        )
+        .unwrap();
+        let e = analyze(&beam, &ControlConfig::default(), &k)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("3 inputs") && e.contains("4 measured"), "{e}");
+    }
+
+    #[test]
+    fn band_edges_are_where_the_ratio_crosses_one() {
+        // r(f) = 1 + 0.5 sin(ln f) is above 1 on (1, e^π) and on (e^2π, e^3π): on a
+        // grid from 0.5 to 2000 Hz the first band is closed, the second open above.
+        let r = |f: f64| 1.0 + 0.5 * f.ln().sin();
+        let f = lti::freqresp::log_grid(0.5, 2000.0, 80);
+        let v: Vec<f64> = f.iter().map(|&x| r(x)).collect();
+        let b = bands(&f, &v, &r);
+        assert_eq!(b.len(), 2, "{b:?}");
+        let e = |x: f64| x.exp();
+        // bisection to EDGE_RTOL in frequency
+        assert!(
+            (b[0].low_hz / 1.0 - 1.0).abs() <= 2.0 * EDGE_RTOL,
+            "{:?}",
+            b[0]
+        );
+        assert!(
+            (b[0].high_hz / e(PI) - 1.0).abs() <= 2.0 * EDGE_RTOL,
+            "{:?}",
+            b[0]
+        );
+        assert!(
+            (b[1].low_hz / e(2.0 * PI) - 1.0).abs() <= 2.0 * EDGE_RTOL,
+            "{:?}",
+            b[1]
+        );
+        assert_eq!(b[1].high_hz, f[f.len() - 1]);
+        assert!(!b[0].open_below && !b[0].open_above && !b[1].open_below && b[1].open_above);
+        // the peak: r = 1.5 at f = e^(π/2); golden section to EDGE_RTOL in ln f, where r
+        // is flat to second order, so r is exact to round-off and f to √EDGE_RTOL
+        assert!((b[0].peak_ratio - 1.5).abs() < 1e-12, "{:?}", b[0]);
+        assert!(
+            (b[0].peak_hz / e(PI / 2.0) - 1.0).abs() < 1e-4,
+            "{:?}",
+            b[0]
+        );
+        // a bump that stays within MIN_EXCESS of 1 is no band
+        let flat = |f: f64| 1.0 + 0.5 * MIN_EXCESS * f.ln().sin();
+        let v: Vec<f64> = f.iter().map(|&x| flat(x)).collect();
+        assert!(bands(&f, &v, &flat).is_empty());
+    }
+}
