@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job (see README): the end-to-end demo on the default beam -- model,
 # H-infinity synthesis, both FMUs, 60 s of Kaimal wind, co-simulation through
-# the two FMUs without and with control, Figs. 10-16 and report.html in OUT
+# the two FMUs without and with control, the figures and report.html in OUT
 # (default: out/). Extra arguments go to `smartbeam demo` (e.g. --quiet,
 # --config FILE, --wind measured.csv).
 set -euo pipefail

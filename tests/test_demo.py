@@ -4,26 +4,33 @@ The demo's numbers are recomputed here from its own CSVs (independently of the R
 code that wrote the report), the controlled tip deflection must be clearly below the
 uncontrolled one, the voltages must respect the controller FMU's saturation, and every
 promised file must be there (PNGs checked as PNGs: chunk CRCs, IHDR size, pixel data
-size, non-blank content).
+size, non-blank content). The report's modal table and amplification bands are checked
+against the loop assembled here with numpy from model.json and controller.json, its
+support reactions against the CSVs, and its page for the inputs, provenance, units and
+the absence of build paths.
 """
 from __future__ import annotations
 
 import csv
+import datetime
 import html.parser
 import json
+import math
 import pathlib
+import re
 import struct
 import zlib
 
 import numpy as np
 import pytest
+import scipy.linalg
 
-from fmu_build import run_smartbeam
+from fmu_build import ROOT, run_smartbeam
 
 DURATION = 4.0  # s of wind (and of co-simulation) at 1 kHz
 FIGURES = ["fig10_wind.png", "fig11_deflections.png", "fig12_rotations.png",
            "fig13_voltages.png", "fig14_sigma_weighted.png", "fig15_weights.png",
-           "fig16_sigma.png"]
+           "fig16_sigma.png", "amplification.png"]
 FILES = ["SmartBeamPlant.fmu", "SmartBeamController.fmu", "controller.json", "model.json",
          "wind.csv", "cosim_open.csv", "cosim_closed.csv", "fig14_sigma_weighted.csv",
          "fig16_sigma.csv", "weights.csv", "demo_summary.json", "report.html", *FIGURES]
@@ -69,11 +76,16 @@ class _Tables(html.parser.HTMLParser):
     def __init__(self):
         super().__init__()
         self.tables: dict[str, list[list[str]]] = {}
+        self.text: list[str] = []
+        self.headings: list[str] = []
         self._table = None
         self._row = None
         self._cell = None
+        self._heading = None
 
     def handle_starttag(self, tag, attrs):
+        if tag in ("h2", "h3"):
+            self._heading = ""
         if tag == "table":
             self._table = dict(attrs).get("id", "")
             self.tables[self._table] = []
@@ -83,6 +95,9 @@ class _Tables(html.parser.HTMLParser):
             self._cell = ""
 
     def handle_endtag(self, tag):
+        if tag in ("h2", "h3") and self._heading is not None:
+            self.headings.append(self._heading.strip())
+            self._heading = None
         if tag in ("td", "th") and self._cell is not None:
             self._row.append(self._cell.strip())
             self._cell = None
@@ -93,6 +108,9 @@ class _Tables(html.parser.HTMLParser):
             self._table = None
 
     def handle_data(self, data):
+        self.text.append(data)
+        if self._heading is not None:
+            self._heading += data
         if self._cell is not None:
             self._cell += data
 
@@ -101,8 +119,16 @@ def _report(out: pathlib.Path):
     p = _Tables()
     p.feed((out / "report.html").read_text())
     summary = {r[0]: r[1] for r in p.tables["summary"]}
+    # node: x [m], then peak and RMS in mm with their reductions in %
     nodes = {r[0]: [float(x) for x in r[1:]] for r in p.tables["nodes"][1:]}
     return summary, nodes, p
+
+
+def _half_unit(text: str) -> float:
+    """Half a unit of the last digit of a number printed in fixed point (`0.01523` → 5e-6):
+    the largest rounding error of the print."""
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    return 0.5 * 10.0 ** -decimals
 
 
 def _stats(cols_open, cols_closed, name):
@@ -162,7 +188,7 @@ def test_report_numbers_agree_with_csvs(demo_dir):
     o = _columns(demo_dir / "cosim_open.csv")
     c = _columns(demo_dir / "cosim_closed.csv")
     ctrl = json.loads((demo_dir / "controller.json").read_text())
-    summary, nodes, _ = _report(demo_dir)
+    summary, nodes, p = _report(demo_dir)
     # time grid: DURATION at the 1 kHz step, same in both runs
     assert np.allclose(o["time"], c["time"])
     assert len(c["time"]) == round(DURATION / 1e-3) + 1
@@ -172,11 +198,15 @@ def test_report_numbers_agree_with_csvs(demo_dir):
     assert int(summary["controller order"]) == len(ctrl["A"])
     n_nodes = sum(1 for k in o if k.startswith("w["))
     assert sorted(nodes) == sorted(f"w[{i}]" for i in range(1, n_nodes + 1))
-    for name, (po_r, pc_r, pred_r, ro_r, rc_r, rred_r) in nodes.items():
+    cells = {r[0]: r[1:] for r in p.tables["nodes"][1:]}
+    for name, (x_r, po_r, pc_r, pred_r, ro_r, rc_r, rred_r) in nodes.items():
         po, pc, ro, rc = _stats(o, c, name)
-        # the report prints 7 significant digits and reductions to 0.01 %
-        for rep, val in ((po_r, po), (pc_r, pc), (ro_r, ro), (rc_r, rc)):
-            assert abs(rep - val) <= 1e-6 * val, f"{name}: report {rep} vs CSV {val}"
+        # the report prints mm with 4 significant digits: within half a unit of the last
+        for k, val in zip((1, 2, 4, 5), (po, pc, ro, rc)):
+            text = cells[name][k]
+            assert "e" not in text.lower(), f"{name}: {text} is not fixed point"
+            assert abs(float(text) - 1e3 * val) <= _half_unit(text) * (1 + 1e-9), \
+                f"{name}: report {text} mm vs CSV {1e3 * val} mm"
         assert abs(pred_r - 100 * (1 - pc / po)) <= 0.006, name
         assert abs(rred_r - 100 * (1 - rc / ro)) <= 0.006, name
     u = np.array([c[k] for k in c if k.startswith("u[")])
@@ -253,3 +283,257 @@ def test_fmpy_example_reproduces_the_native_cosimulation(demo_dir):
                      (u, np.array([c[n][:k] for n in names_u]).T)):
         scale = np.max(np.abs(ref))
         assert np.max(np.abs(got - ref)) <= 1e-9 * scale, np.max(np.abs(got - ref)) / scale
+
+
+def test_report_shows_inputs_provenance_mm_and_appendix_without_build_paths(demo_dir):
+    html_text = (demo_dir / "report.html").read_text()
+    _, _, p = _report(demo_dir)
+    t = p.tables
+    js = json.loads((demo_dir / "demo_summary.json").read_text())
+    ctrl = json.loads((demo_dir / "controller.json").read_text())
+    # provenance: tool version, date, configuration and its hash
+    prov = {r[0]: r[1] for r in t["provenance"]}
+    version = run_smartbeam("--version").stdout.split()[-1]
+    assert prov["tool"] == f"smartbeam {version}"
+    date = datetime.datetime.strptime(prov["date (UTC)"], "%Y-%m-%dT%H:%M:%SZ")
+    age = datetime.datetime.now(datetime.timezone.utc).replace(tzinfo=None) - date
+    assert datetime.timedelta(0) <= age < datetime.timedelta(hours=2), prov
+    assert prov["configuration"] == "short.toml"
+    assert re.fullmatch(r"sha256:[0-9a-f]{64}", prov["configuration hash"])
+    assert prov["configuration hash"] == js["config_hash"]
+    assert prov["beam hash (controller.json)"] == ctrl["provenance"]["plant_config_hash"]
+    # the inputs, as the config says (short.toml: 4 s of wind at 1 ms, seed 3; beam defaults)
+    model = json.loads((demo_dir / "model.json").read_text())
+    beam = model["config"]["beam"]
+    geometry = {r[0]: r[1] for r in t["inputs-geometry"]}
+    assert float(geometry["length L [m]"]) == beam["length"]
+    assert float(geometry["width b [m]"]) == beam["width"]
+    assert float(geometry["thickness h [mm]"]) == pytest.approx(1e3 * beam["thickness"])
+    assert int(geometry["finite elements (Euler–Bernoulli, Hermite cubic)"]) == beam["elements"]
+    materials = {r[0]: r[1] for r in t["inputs-materials"]}
+    assert float(materials["host Young's modulus E [GPa]"]) == pytest.approx(
+        beam["host"]["youngs_modulus"] / 1e9)
+    assert float(materials["piezo strain constant d31 [pm/V]"]) == pytest.approx(
+        beam["piezo"]["d31"] * 1e12)
+    patches = t["inputs-patches"][1:]
+    assert [float(x) for r in patches for x in r[1:3]] == pytest.approx(
+        [x for q in beam["patches"] for x in (q["start"], q["end"])])
+    damping = {r[0]: r[1] for r in t["inputs-damping"]}
+    assert float(damping["α [1/s]"]) == beam["damping"]["alpha"]
+    assert float(damping["β [s]"]) == beam["damping"]["beta"]
+    wind = {r[0]: r[1] for r in t["inputs-wind"]}
+    assert wind["random seed"] == "3" and wind["record"] == "Kaimal spectrum, seed 3"
+    assert float(wind["sample time [s]"]) == 0.001
+    assert float(wind["record duration [s]"]) == DURATION
+    assert float(wind["mean speed U [m/s]"]) == model["config"]["wind"]["mean_speed"]
+    sim = {r[0]: r[1] for r in t["inputs-simulation"]}
+    assert float(sim["communication step [s]"]) == 0.001
+    # deflections in mm, fixed point; support reactions present
+    assert all("[mm]" in t["nodes"][0][k] for k in (2, 3, 5, 6)), t["nodes"][0]
+    assert t["reactions"][1][0] == "base shear [N]" and t["reactions"][2][0] == "base moment [N·m]"
+    # the timing split is an appendix after the files; the libraries without directories
+    files_at = html_text.index("<h2>Files</h2>")
+    assert html_text.index("Appendix A: Timing") > files_at
+    assert "timing" in t and t["timing"][-1][0] == "total"
+    stages = [r[0] for r in t["timing"][1:-1]]
+    assert "loop analysis" in stages and "co-simulation" in stages
+    for row in t["libraries"][1:]:
+        assert "/" not in row[1] and row[1].endswith(".so"), row
+    # no absolute path anywhere in the page's text or links
+    text = "".join(p.text)
+    for path in (str(demo_dir), str(ROOT), str(pathlib.Path.home())):
+        assert path not in html_text, path
+    assert not re.search(r"(?:^|[\s(\"'=])/(?:[\w.+-]+/)+[\w.+-]*", text), \
+        re.search(r"(?:^|[\s(\"'=])/(?:[\w.+-]+/)+[\w.+-]*", text)
+    # figure titles say what they show; the paper's numbers only in captions
+    figure_titles = p.headings[p.headings.index("Figures") + 1:p.headings.index("Files")]
+    assert len(figure_titles) == len(FIGURES)
+    assert not any(re.search(r"\bFig\.", h) for h in figure_titles), figure_titles
+
+
+def _loop(demo_dir):
+    """The beam (model.json) and the controller (controller.json) as numpy arrays: the
+    open loop's A, the closed loop's A (u = K y, y the measured deflections), the wind and
+    tip columns of both, and the mode shapes Φ (ΦᵀMΦ = I) with ω."""
+    m = json.loads((demo_dir / "model.json").read_text())
+    k = json.loads((demo_dir / "controller.json").read_text())
+    a, b, c = (np.array(m[x], float) for x in ("A", "B", "C"))
+    bw = np.array(m["B_wind"], float)
+    ak, bk, ck, dk = (np.array(k[x], float) for x in "ABCD")
+    measured = [int(n[2:-1]) - 1 for n in k["provenance"]["measured"]]
+    cm = c[measured, :]
+    nk = ak.shape[0]
+    acl = np.block([[a + b @ dk @ cm, b @ ck], [bk @ cm, ak]])
+    bwcl = np.vstack([bw, np.zeros((nk, 1))])
+    tip = c[[-1], :]
+    tipcl = np.hstack([tip, np.zeros((1, nk))])
+    w2, phi = scipy.linalg.eigh(np.array(m["K"], float), np.array(m["M"], float))
+    return {"A": a, "Acl": acl, "bw": bw, "bwcl": bwcl, "tip": tip, "tipcl": tipcl,
+            "M": np.array(m["M"], float), "phi": phi, "omega": np.sqrt(w2), "nk": nk}
+
+
+def _pole(p):
+    """λ of a pole given as (frequency_hz, damping_ratio): |λ| = 2πf, Re λ = −ζ|λ|, Im ≥ 0."""
+    r = 2 * np.pi * p["frequency_hz"]
+    z = p["damping_ratio"]
+    return complex(-z * r, r * math.sqrt(max(0.0, 1 - z * z)))
+
+
+def _balanced(a):
+    """D⁻¹ A D with D the diagonal scaling of LAPACK's balancing (no permutation), and D."""
+    ab, (scale, _) = scipy.linalg.matrix_balance(a, permute=False, separate=True)
+    return ab, scale
+
+
+def _eigen(a):
+    """Eigenvalues of `a` (balanced first), each with the accuracy two backward-stable
+    routes (numpy's LAPACK here, the tool's faer) agree to: each is off by about
+    eps·‖Â‖·sⱼ to first order, sⱼ = 1/|yⱼᴴxⱼ| the eigenvalue's condition number (unit left
+    and right eigenvectors); 100 times that is the tolerance. Also the eigenvectors of Â,
+    the inverse of their matrix and D."""
+    ab, scale = _balanced(a)
+    lam, v = np.linalg.eig(ab)
+    w = np.linalg.inv(v)
+    s = np.linalg.norm(v, axis=0) * np.linalg.norm(w, axis=1)  # 1/|yᴴx| for unit x, y
+    tol = 100 * np.finfo(float).eps * np.linalg.norm(ab, 2) * s
+    return lam, tol, v, w, scale
+
+
+def _nearest(lam, tol, l):
+    """Index of the eigenvalue nearest to l, and whether l is within its tolerance."""
+    j = int(np.argmin(np.abs(lam - l)))
+    return j, abs(lam[j] - l) <= tol[j]
+
+
+def test_open_loop_modes_are_the_beams_modes_from_model_json(demo_dir):
+    js = json.loads((demo_dir / "demo_summary.json").read_text())
+    la = js["loop_analysis"]
+    model = json.loads((demo_dir / "model.json").read_text())
+    damping = model["config"]["beam"]["damping"]
+    assert damping["model"] == "rayleigh"
+    L = _loop(demo_dir)
+    lam, tol, *_ = _eigen(L["A"])
+    lo, hi = la["control_band_hz"]
+    # The beam's modes from the pencil (K, M) of model.json, and their damping ratios
+    # ζ = α/(2ω) + βω/2 (Rayleigh): the modes listed are those in the band with ζ < 1.
+    expected = [(w / (2 * np.pi), damping["alpha"] / (2 * w) + damping["beta"] * w / 2)
+                for w in L["omega"]]
+    expected = [(f, z) for f, z in expected if lo <= f <= hi and z < 1]
+    modes = la["modes"]
+    assert len(modes) == len(expected) >= 3, (modes, expected)
+    for m, (f, z) in zip(modes, expected):
+        # f = |λ|/2π is the undamped natural frequency: the root of an eigenvalue of the
+        # symmetric-definite pencil (K, M), a perfectly conditioned problem (relative
+        # error ≈ eps·κ(M), 1e-12 at most here)
+        assert m["open"]["frequency_hz"] == pytest.approx(f, rel=1e-9), m
+        assert m["open"]["damping_ratio"] == pytest.approx(z, rel=1e-9), m
+        # and the pole is an eigenvalue of model.json's A (physical coordinates)
+        j, ok = _nearest(lam, tol, _pole(m["open"]))
+        assert ok, (m, lam[j], tol[j])
+    # the table shows them to 4 significant digits (ζ in % to 3)
+    _, _, p = _report(demo_dir)
+    rows = p.tables["modes"][1:]
+    assert len(rows) == len(modes)
+    for row, m in zip(rows, modes):
+        assert float(row[1]) == pytest.approx(m["open"]["frequency_hz"], rel=5e-4)
+        assert float(row[2]) == pytest.approx(100 * m["open"]["damping_ratio"], rel=5e-3)
+
+
+def test_closed_loop_modes_are_poles_of_the_loop_assembled_from_the_files(demo_dir):
+    """The closed loop assembled here from model.json (physical coordinates) and
+    controller.json; its poles and residues by numpy's eig. The tool's closed-loop mode is
+    an eigenvalue of it, and the one carrying the largest peak |R|/|Re λ| of the mode's
+    modal receptance (modal force M φᵢ in, ηᵢ = φᵢᵀ M q out) among the oscillatory poles."""
+    js = json.loads((demo_dir / "demo_summary.json").read_text())
+    modes = js["loop_analysis"]["modes"]
+    L = _loop(demo_dir)
+    acl, phi, mass, nk = L["Acl"], L["phi"], L["M"], L["nk"]
+    nq = phi.shape[0]
+    lam, tol, v, w, scale = _eigen(acl)
+    for m in modes:
+        # the mode by its frequency: the pencil's eigenvalue nearest to it
+        i = int(np.argmin(np.abs(L["omega"] / (2 * np.pi) - m["open"]["frequency_hz"])))
+        b = np.concatenate([np.zeros(nq), phi[:, i], np.zeros(nk)]) / scale
+        c = np.concatenate([phi[:, i] @ mass, np.zeros(nq), np.zeros(nk)]) * scale
+        res = (c @ v) * (w @ b)
+        peak = np.abs(res) / np.abs(lam.real)
+        osc = np.nonzero(lam.imag > 0)[0]
+        best = osc[np.argsort(-peak[osc])]
+        got = _pole(m["closed"])
+        j, ok = _nearest(lam, tol, got)
+        assert ok, (m, lam[j], tol[j])
+        # the dominant one, or a runner-up within 1 % of its peak (a near-tie that
+        # round-off may order either way)
+        candidates = [k for k in best if peak[k] >= 0.99 * peak[best[0]]]
+        assert j in candidates, (m, [lam[k] for k in best[:3]], [peak[k] for k in best[:3]])
+    # the table shows them to 4 (frequency) and 3 (damping) significant digits
+    _, _, p = _report(demo_dir)
+    for row, m in zip(p.tables["modes"][1:], modes):
+        assert float(row[3]) == pytest.approx(m["closed"]["frequency_hz"], rel=5e-4)
+        assert float(row[4]) == pytest.approx(100 * m["closed"]["damping_ratio"], rel=5e-3)
+
+
+def _tip_ratio(L, f):
+    """|w_tip/p| with control over without at f [Hz], by dense solves on the balanced
+    matrices (an exact similarity)."""
+    def g(a, b, c):
+        ab, s = _balanced(a)
+        bb, cb = b / s[:, None], c * s[None, :]
+        z = 2j * np.pi * f
+        return abs((cb @ np.linalg.solve(z * np.eye(a.shape[0]) - ab, bb))[0, 0])
+    return g(L["Acl"], L["bwcl"], L["tipcl"]) / g(L["A"], L["bw"], L["tip"])
+
+
+def test_amplification_band_edges_are_where_the_ratio_crosses_one(demo_dir):
+    js = json.loads((demo_dir / "demo_summary.json").read_text())
+    la = js["loop_analysis"]
+    L = _loop(demo_dir)
+    bands = la["amplification"]
+    assert bands, "the default design amplifies somewhere (below and above mode 1)"
+    # The tool refines the edges to 1e-9 relative; 1e-6 away on either side the ratio is
+    # 1 ± δ·|dr/d ln f|, with |dr/d ln f| of order 1 at a crossing (r goes from <1 to >1
+    # within a few grid spacings of 2.9 %), far above the dense solves' round-off
+    # (eps·cond(jωI − Â) < 1e-9 here).
+    d = 1e-6
+    for b in bands:
+        if not b["open_below"]:
+            assert _tip_ratio(L, b["low_hz"] * (1 - d)) < 1 < _tip_ratio(L, b["low_hz"] * (1 + d)), b
+        if not b["open_above"]:
+            assert _tip_ratio(L, b["high_hz"] * (1 - d)) > 1 > _tip_ratio(L, b["high_hz"] * (1 + d)), b
+        inside = np.geomspace(b["low_hz"], b["high_hz"], 41)[1:-1]
+        assert all(_tip_ratio(L, f) > 1 for f in inside), b
+        # the peak: the ratio there, and no larger one nearby
+        r = _tip_ratio(L, b["peak_hz"])
+        assert r == pytest.approx(b["peak_ratio"], rel=1e-7)
+        assert max(_tip_ratio(L, b["peak_hz"] * (1 + e)) for e in (-1e-2, -1e-3, 1e-3, 1e-2)) <= r
+    # between the bands (and below the first) the ratio stays at or below 1 + 1e-3 on the grid
+    grid = np.geomspace(*la["control_band_hz"], la["grid_points"])
+    outside = [f for f in grid if not any(b["low_hz"] <= f <= b["high_hz"] for b in bands)]
+    assert max(_tip_ratio(L, f) for f in outside[::3]) <= 1 + 1e-3
+    # the smallest ratio
+    assert _tip_ratio(L, la["min_ratio_hz"]) == pytest.approx(la["min_ratio"], rel=1e-7)
+    # the report states each band
+    _, _, p = _report(demo_dir)
+    rows = p.tables["amplification"][1:]
+    assert len(rows) == len(bands)
+    for row, b in zip(rows, bands):
+        assert float(row[1].lstrip("≤ ")) == pytest.approx(b["low_hz"], rel=5e-4)
+        assert float(row[2].lstrip("≥ ")) == pytest.approx(b["high_hz"], rel=5e-4)
+        assert float(row[3]) == pytest.approx(b["peak_ratio"], rel=5e-4)
+
+
+def test_report_support_reactions_agree_with_csvs(demo_dir):
+    o = _columns(demo_dir / "cosim_open.csv")
+    c = _columns(demo_dir / "cosim_closed.csv")
+    _, _, p = _report(demo_dir)
+    rows = {r[0]: r[1:] for r in p.tables["reactions"][1:]}
+    js = json.loads((demo_dir / "demo_summary.json").read_text())
+    for label, col in (("base shear [N]", "base_shear"), ("base moment [N·m]", "base_moment")):
+        po, pc, ro, rc = _stats(o, c, col)
+        cells = rows[label]
+        for k, val in zip((0, 1, 3, 4), (po, pc, ro, rc)):
+            assert abs(float(cells[k]) - val) <= _half_unit(cells[k]) * (1 + 1e-9), (label, cells[k], val)
+        assert js["open_run"][f"{col}_peak"] == po and js["closed_run"][f"{col}_peak"] == pc
+        assert js["open_run"][f"{col}_rms"] == pytest.approx(ro, rel=len(o[col]) * 2.3e-16)
+    # the wind pushes along +w: both mean reactions are positive
+    assert np.mean(o["base_shear"]) > 0 and np.mean(o["base_moment"]) > 0

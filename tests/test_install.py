@@ -107,9 +107,9 @@ def test_installed_fmus_pass_fmpy_validate(installed_run):
 
 
 def _numbers(summary: dict) -> dict:
-    """The demo summary without what legitimately differs between two runs: wall-clock
-    times and the paths of the libraries."""
-    return {k: v for k, v in summary.items() if k not in ("timing", "fmu_libraries")}
+    """The demo summary without what legitimately differs between two runs: the date,
+    wall-clock times and the paths of the libraries."""
+    return {k: v for k, v in summary.items() if k not in ("date", "timing", "fmu_libraries")}
 
 
 def test_installed_demo_equals_the_in_tree_demo(installed_run, tmp_path):

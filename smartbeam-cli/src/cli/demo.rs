@@ -54,6 +54,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ramp: args.ramp,
         quiet: args.quiet,
         robust_order: args.robust.then_some(args.robust_order),
+        config_name: args
+            .io
+            .config
+            .as_deref()
+            .and_then(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned()),
     };
     let s = crate::demo::run(&opts)?;
     if !args.quiet {
@@ -63,13 +69,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         for n in &s.nodes {
             println!(
-                "  {}: peak {:.3e} -> {:.3e} m ({:.1} % less), RMS {:.3e} -> {:.3e} m",
+                "  {}: peak {} -> {} mm ({:.1} % less), RMS {} -> {} mm",
                 n.name,
-                n.peak_open,
-                n.peak_closed,
-                100.0 * (1.0 - n.peak_closed / n.peak_open),
-                n.rms_open,
-                n.rms_closed
+                crate::report::mm(n.peak_open),
+                crate::report::mm(n.peak_closed),
+                n.peak_reduction_pct(),
+                crate::report::mm(n.rms_open),
+                crate::report::mm(n.rms_closed)
             );
         }
         println!(

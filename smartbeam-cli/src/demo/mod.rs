@@ -1,6 +1,7 @@
 //! The end-to-end demo (paper §VI): model → H∞ synthesis → both FMUs → wind →
 //! co-simulation through the two FMUs (native master), uncontrolled and
-//! controlled → plots (Figs. 10–16) → HTML report.
+//! controlled → the open- vs closed-loop analysis ([`smartbeam::analysis`]) →
+//! plots ([`figures`]) → HTML report ([`page`]).
 //!
 //! Everything is written into one output directory; `demo_summary.json`
 //! carries the report's numbers in machine-readable form.
@@ -12,16 +13,17 @@
 //! The FMUs are packaged from the prebuilt libraries next to the program
 //! ([`smartbeam::export::library`]): the demo never compiles anything.
 
+pub mod figures;
+pub mod page;
 pub mod robust;
 
-use crate::plots::{self, Panel, Series};
-use crate::report::{NodeStats, Report};
+use crate::report::NodeStats;
 use anyhow::Context;
 use smartbeam::config::Config;
 use smartbeam::cosim::summary::{peak_rms, RunSummary};
 use smartbeam::cosim::{self, CosimResult, CosimSpec};
 use smartbeam::output::write_atomic;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// What the demo runs.
@@ -40,11 +42,24 @@ pub struct DemoOptions {
     /// Also deploy the reduced D-K controller of this order beside the H∞
     /// one ([`robust`]; `smartbeam demo --robust`).
     pub robust_order: Option<usize>,
+    /// The configuration file's name (no directory), for the report; `None` for the
+    /// defaults.
+    pub config_name: Option<String>,
 }
 
 /// The demo's numbers (also in `demo_summary.json` and the report).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct DemoSummary {
+    /// The tool's version (`smartbeam --version`).
+    pub tool_version: String,
+    /// When the demo ran, UTC (RFC 3339).
+    pub date: String,
+    /// `sha256:` content hash of the whole configuration
+    /// ([`smartbeam::config::Config::config_hash`]).
+    pub config_hash: String,
+    /// `sha256:` content hash of the `[beam]` section: controller.json's
+    /// `plant_config_hash`.
+    pub beam_hash: String,
     /// The H∞ bound γ of the synthesized controller.
     pub gamma: f64,
     /// The independently verified ‖F_l(P,K)‖∞.
@@ -63,6 +78,14 @@ pub struct DemoSummary {
     pub wind_ramp: f64,
     /// Per-node deflection statistics, `w[1]` … `w[n]` (tip last).
     pub nodes: Vec<NodeStats>,
+    /// Positions of the nodes `w[1]` … `w[n]` \[m\].
+    pub node_x: Vec<f64>,
+    /// The uncontrolled run's summary (tip, support reactions).
+    pub open_run: RunSummary,
+    /// The controlled run's summary (tip, voltages, saturation, support reactions).
+    pub closed_run: RunSummary,
+    /// Open- against closed-loop modes and the amplification bands.
+    pub loop_analysis: smartbeam::analysis::LoopAnalysis,
     /// Peak |u| over all actuators \[V\].
     pub peak_voltage: f64,
     /// Saturation limit \[V\].
@@ -75,6 +98,8 @@ pub struct DemoSummary {
     pub timing: Vec<(String, f64)>,
     /// The prebuilt library each FMU was packaged from (model identifier, path).
     pub fmu_libraries: Vec<(String, String)>,
+    /// The platforms whose binaries both FMUs carry (`linux64`, `win64`).
+    pub fmu_platforms: Vec<String>,
     /// The H∞ vs reduced D-K comparison (`--robust` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robust: Option<robust::RobustComparison>,
@@ -114,6 +139,20 @@ impl StageLog {
 fn col(r: &CosimResult, name: &str) -> anyhow::Result<Vec<f64>> {
     r.column(name)
         .with_context(|| format!("co-simulation result has no column `{name}`"))
+}
+
+/// How the wind record is named in the report: the synthetic spectrum and its seed,
+/// or the measured record's file name.
+fn wind_source(w: &smartbeam::wind::WindConfig) -> String {
+    match &w.record {
+        Some(p) => format!(
+            "measured record {}",
+            p.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        ),
+        None => format!("Kaimal spectrum, seed {}", w.seed),
+    }
 }
 
 /// Runs the demo; returns its summary.
@@ -222,10 +261,17 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     closed.write_csv(&out.join("cosim_closed.csv"))?;
     st.end(&format!("2 x {} steps", open.rows.saturating_sub(1)));
 
+    st.begin("loop analysis");
+    let loop_analysis = smartbeam::analysis::analyze(&beam, &cfg.control, &design.controller)?;
+    st.end(&format!(
+        "{} modes, {} amplification band(s)",
+        loop_analysis.modes.len(),
+        loop_analysis.amplification.len()
+    ));
+
     st.begin("plots and report");
     let n = beam.n_nodes();
     let na = beam.n_actuators();
-    let t = col(&closed, "time")?;
     let mut nodes = Vec::new();
     for i in 1..=n {
         let name = format!("w[{i}]");
@@ -240,23 +286,29 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         });
     }
     let u_max = cfg.control.u_max;
+    let open_summary = RunSummary::of(&open, h, u_max);
     let closed_summary = RunSummary::of(&closed, h, u_max);
-    write_plots(
+    let figures = figures::write_all(&figures::FigureData {
         out,
-        &t,
-        &wind,
-        &pressure,
-        &open,
-        &closed,
-        n,
-        na,
+        wind: &wind,
+        wind_source: wind_source(&cfg.wind),
+        pressure: &pressure,
+        ramp: opts.ramp,
+        open: &open,
+        closed: &closed,
+        node_x: beam.node_positions(),
+        patches: cfg.beam.patches.iter().map(|p| (p.start, p.end)).collect(),
         u_max,
-        opts.ramp,
-        &fig14,
-        fig16.as_ref(),
-        &bode,
-    )?;
+        weighted: &fig14,
+        disturbance: fig16.as_ref(),
+        bode: &bode,
+        analysis: &loop_analysis,
+    })?;
     let summary = DemoSummary {
+        tool_version: env!("CARGO_PKG_VERSION").to_string(),
+        date: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+        config_hash: format!("sha256:{}", cfg.config_hash()),
+        beam_hash: format!("sha256:{}", cfg.beam.config_hash()),
         gamma: v.gamma,
         verified_norm: v.closed_loop_norm,
         controller_order: design.controller.nstates(),
@@ -266,15 +318,20 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         duration,
         wind_ramp: opts.ramp,
         nodes,
+        node_x: beam.node_positions(),
+        open_run: open_summary,
+        closed_run: closed_summary,
+        loop_analysis,
         peak_voltage: closed_summary.peak_voltage,
         u_max,
         saturation_time: closed_summary.saturation_time,
         saturation_count: closed_summary.saturation_count,
         timing: Vec::new(),
         fmu_libraries,
+        fmu_platforms: platforms.iter().map(|p| p.fmi2_dir().to_string()).collect(),
         robust: None,
     };
-    st.end("7 figures");
+    st.end(&format!("{} figures", figures.len()));
     let mut summary = summary;
     if let Some(order) = opts.robust_order {
         st.begin("robust controller (D-K) and its co-simulations");
@@ -297,346 +354,11 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         summary.robust = Some(c);
     }
     summary.timing = st.timing.clone();
-    write_report(out, &summary)?;
+    page::report(&summary, cfg, opts.config_name.as_deref(), figures, out)
+        .write(&out.join("report.html"))?;
     write_atomic(
         &out.join("demo_summary.json"),
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
     Ok(summary)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn write_plots(
-    out: &Path,
-    t: &[f64],
-    wind: &smartbeam::wind::WindSeries,
-    pressure: &[f64],
-    open: &CosimResult,
-    closed: &CosimResult,
-    n: usize,
-    na: usize,
-    u_max: f64,
-    ramp: f64,
-    fig14: &smartbeam::design::WeightedLoopSigma,
-    fig16: Option<&smartbeam::design::DisturbanceSigma>,
-    bode: &smartbeam::design::WeightsBode,
-) -> anyhow::Result<()> {
-    let tw: Vec<f64> = (0..wind.len()).map(|k| wind.time(k)).collect();
-    let panel = |title: String, x: &str, y: &str, series: Vec<Series>| Panel {
-        title,
-        x_label: x.into(),
-        y_label: y.into(),
-        series,
-        ..Panel::default()
-    };
-    plots::write_png(
-        &out.join("fig10_wind.png"),
-        &[
-            panel(
-                "Wind speed".into(),
-                "time [s]",
-                "V [m/s]",
-                vec![Series::new("V(t)", tw.clone(), wind.speed.clone(), 0)],
-            ),
-            panel(
-                "Wind load p = ½ ρ C_u V²".into(),
-                "time [s]",
-                "p [Pa]",
-                vec![Series::new(
-                    if ramp > 0.0 {
-                        format!("p(t), faded in over {ramp} s")
-                    } else {
-                        "p(t)".to_string()
-                    },
-                    tw,
-                    pressure.to_vec(),
-                    1,
-                )],
-            ),
-        ],
-        1,
-    )?;
-    let scaled = |r: &CosimResult, name: &str, s: f64| -> anyhow::Result<Vec<f64>> {
-        Ok(col(r, name)?.into_iter().map(|v| v * s).collect())
-    };
-    let mut defl = Vec::new();
-    let mut rot = Vec::new();
-    for i in 1..=n {
-        let w = format!("w[{i}]");
-        defl.push(panel(
-            format!("Deflection of node {i}"),
-            "time [s]",
-            "w [mm]",
-            vec![
-                Series::new("without control", t.to_vec(), scaled(open, &w, 1e3)?, 5),
-                Series::new(
-                    "with H-infinity control",
-                    t.to_vec(),
-                    scaled(closed, &w, 1e3)?,
-                    1,
-                ),
-            ],
-        ));
-        let p = format!("psi[{i}]");
-        rot.push(panel(
-            format!("Rotation of node {i}"),
-            "time [s]",
-            "ψ [mrad]",
-            vec![
-                Series::new("without control", t.to_vec(), scaled(open, &p, 1e3)?, 5),
-                Series::new(
-                    "with H-infinity control",
-                    t.to_vec(),
-                    scaled(closed, &p, 1e3)?,
-                    1,
-                ),
-            ],
-        ));
-    }
-    plots::write_png(&out.join("fig11_deflections.png"), &defl, 2)?;
-    plots::write_png(&out.join("fig12_rotations.png"), &rot, 2)?;
-    let mut volt = Vec::new();
-    let (t0, t1) = (t[0], t[t.len() - 1]);
-    for i in 1..=na {
-        volt.push(panel(
-            format!("Actuator {i} voltage"),
-            "time [s]",
-            "u [V]",
-            vec![
-                Series::new(
-                    format!("u[{i}]"),
-                    t.to_vec(),
-                    col(closed, &format!("u[{i}]"))?,
-                    0,
-                ),
-                Series::new(
-                    format!("±{u_max} V limit"),
-                    vec![t0, t1],
-                    vec![u_max, u_max],
-                    1,
-                )
-                .dashed(),
-                Series::new("", vec![t0, t1], vec![-u_max, -u_max], 1).dashed(),
-            ],
-        ));
-    }
-    plots::write_png(&out.join("fig13_voltages.png"), &volt, 2)?;
-    let f = fig14.freq_hz.clone();
-    plots::write_png(
-        &out.join("fig14_sigma_weighted.png"),
-        &[Panel {
-            title: "Largest singular value of the weighted closed loop".into(),
-            x_label: "frequency [Hz]".into(),
-            y_label: "σ_max [-]".into(),
-            x_log: true,
-            y_log: true,
-            series: vec![
-                Series::new("σ_max(F_l(P,K)(j2πf))", f.clone(), fig14.sigma.clone(), 0),
-                Series::new(
-                    format!("γ = {:.4}", fig14.gamma),
-                    vec![f[0], f[f.len() - 1]],
-                    vec![fig14.gamma; 2],
-                    1,
-                )
-                .dashed(),
-            ],
-        }],
-        1,
-    )?;
-    let wseries: Vec<Series> = bode
-        .names
-        .iter()
-        .zip(&bode.mag)
-        .filter(|(name, _)| name.ends_with("[0]"))
-        .enumerate()
-        .map(|(k, (name, m))| {
-            Series::new(
-                name.trim_end_matches("[0]"),
-                bode.freq_hz.clone(),
-                m.clone(),
-                k,
-            )
-        })
-        .collect();
-    plots::write_png(
-        &out.join("fig15_weights.png"),
-        &[Panel {
-            title: "Weights (first diagonal entry of each)".into(),
-            x_label: "frequency [Hz]".into(),
-            y_label: "|W(j2πf)| [SI units]".into(),
-            x_log: true,
-            y_log: true,
-            series: wseries,
-        }],
-        1,
-    )?;
-    if let Some(f16) = fig16 {
-        let f = f16.freq_hz.clone();
-        let lg = |title: &str, y: &str, series| Panel {
-            title: title.into(),
-            x_label: "frequency [Hz]".into(),
-            y_label: y.into(),
-            x_log: true,
-            y_log: true,
-            series,
-        };
-        plots::write_png(
-            &out.join("fig16_sigma.png"),
-            &[
-                lg(
-                    "(a) disturbance d to error e",
-                    "σ_max [m/N]",
-                    vec![
-                        Series::new("open loop", f.clone(), f16.d_to_e_open.clone(), 5).dashed(),
-                        Series::new("closed loop", f.clone(), f16.d_to_e_closed.clone(), 1),
-                    ],
-                ),
-                lg(
-                    "(b) sensor noise n to error e",
-                    "σ_max [m/m]",
-                    vec![Series::new(
-                        "closed loop (open loop: 0)",
-                        f.clone(),
-                        f16.n_to_e_closed.clone(),
-                        2,
-                    )],
-                ),
-                lg(
-                    "(c) disturbance d to control u",
-                    "σ_max [V/N]",
-                    vec![Series::new(
-                        "closed loop (open loop: 0)",
-                        f.clone(),
-                        f16.d_to_u_closed.clone(),
-                        0,
-                    )],
-                ),
-            ],
-            3,
-        )?;
-    }
-    Ok(())
-}
-
-fn write_report(out: &Path, s: &DemoSummary) -> anyhow::Result<()> {
-    let tip = s.nodes.last();
-    let mut summary = vec![
-        (
-            "gamma (H-infinity bound)".to_string(),
-            format!("{:.6}", s.gamma),
-        ),
-        (
-            "verified closed-loop norm".to_string(),
-            format!("{:.6}", s.verified_norm),
-        ),
-        (
-            "controller order".to_string(),
-            s.controller_order.to_string(),
-        ),
-        (
-            "generalized plant states".to_string(),
-            s.plant_states.to_string(),
-        ),
-        (
-            "natural frequencies [Hz]".to_string(),
-            s.frequencies_hz
-                .iter()
-                .take(4)
-                .map(|f| format!("{f:.2}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-        ),
-        ("communication step [s]".to_string(), format!("{}", s.step)),
-        ("duration [s]".to_string(), format!("{}", s.duration)),
-        (
-            "wind pressure fade-in [s]".to_string(),
-            format!("{}", s.wind_ramp),
-        ),
-        (
-            "peak actuator voltage [V]".to_string(),
-            format!("{:.2}", s.peak_voltage),
-        ),
-        ("voltage limit [V]".to_string(), format!("{}", s.u_max)),
-        (
-            "saturation time [s]".to_string(),
-            format!("{:.4}", s.saturation_time),
-        ),
-        (
-            "saturation count (controller FMU)".to_string(),
-            format!("{}", s.saturation_count),
-        ),
-    ];
-    if let Some(t) = tip {
-        summary.push((
-            format!("tip {} peak reduction [%]", t.name),
-            format!("{:.2}", 100.0 * (1.0 - t.peak_closed / t.peak_open)),
-        ));
-        summary.push((
-            format!("tip {} RMS reduction [%]", t.name),
-            format!("{:.2}", 100.0 * (1.0 - t.rms_closed / t.rms_open)),
-        ));
-    }
-    for (m, so) in &s.fmu_libraries {
-        summary.push((format!("{m} library"), so.clone()));
-    }
-    if let Some(r) = &s.robust {
-        summary.extend(robust::report_rows(r));
-    }
-    let figures = [
-        ("fig10_wind.png", "Fig. 10: wind speed and the wind load applied to the beam"),
-        (
-            "fig11_deflections.png",
-            "Fig. 11: deflections of the nodes without and with H-infinity control",
-        ),
-        (
-            "fig12_rotations.png",
-            "Fig. 12: rotations of the nodes without and with H-infinity control",
-        ),
-        (
-            "fig13_voltages.png",
-            "Fig. 13: actuator voltages with the voltage limit",
-        ),
-        (
-            "fig14_sigma_weighted.png",
-            "Fig. 14: largest singular value of the weighted closed loop, with γ",
-        ),
-        (
-            "fig15_weights.png",
-            "Fig. 15: Bode magnitudes of the weights",
-        ),
-        (
-            "fig16_sigma.png",
-            "Fig. 16: largest singular values of d→e (open vs closed loop), n→e and d→u (closed loop; both are 0 without control)",
-        ),
-    ];
-    let report = Report {
-        title: "smartbeam demo: wind-excited smart beam, without and with H-infinity control"
-            .into(),
-        summary,
-        nodes: s.nodes.clone(),
-        timing: s.timing.clone(),
-        figures: figures
-            .iter()
-            .filter(|(f, _)| out.join(f).exists())
-            .map(|(f, c)| (f.to_string(), c.to_string()))
-            .collect(),
-        files: [
-            (
-                "model.json",
-                "beam model (M, K, D, A, B, G, C, J, frequencies)",
-            ),
-            ("controller.json", "the synthesized controller"),
-            ("SmartBeamPlant.fmu", "plant FMU (FMI 2.0 CS)"),
-            ("SmartBeamController.fmu", "controller FMU (FMI 2.0 CS)"),
-            ("wind.csv", "wind speed and pressure"),
-            ("cosim_open.csv", "all signals, uncontrolled"),
-            ("cosim_closed.csv", "all signals, controlled"),
-            ("demo_summary.json", "the numbers of this report"),
-        ]
-        .iter()
-        .map(|(a, b)| (a.to_string(), b.to_string()))
-        .collect(),
-    };
-    report.write(&out.join("report.html"))?;
-    Ok(())
 }

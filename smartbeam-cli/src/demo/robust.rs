@@ -23,6 +23,7 @@ use std::sync::atomic::AtomicBool;
 use anyhow::Context;
 use serde::Serialize;
 
+use crate::report::mm;
 use smartbeam::config::Config;
 use smartbeam::cosim::summary::TipPeaks;
 use smartbeam::cosim::{self, CosimResult, CosimSpec, WindPressure};
@@ -273,32 +274,33 @@ pub fn report_rows(c: &RobustComparison) -> Vec<(String, String)> {
             ),
     )];
     rows.push((
-        "tip peak without control: nominal / worst beam [m]".to_string(),
+        "tip peak without control: nominal / worst beam [mm]".to_string(),
         format!(
-            "{:.4e} / {:.4e}",
-            c.open_nominal_tip_peak, c.open_worst_tip_peak
+            "{} / {}",
+            mm(c.open_nominal_tip_peak),
+            mm(c.open_worst_tip_peak)
         ),
     ));
     for k in &c.controllers {
-        let less = |peak: f64, open: f64| 100.0 * (1.0 - peak / open);
+        let less = crate::report::reduction_pct;
         let per_controller = [
             (
                 "order, RP mu upper bound",
                 format!("{}, {:.4}", k.order, k.rp_mu_upper),
             ),
             (
-                "tip peak nominal / worst beam [m]",
+                "tip peak nominal / worst beam [mm]",
                 format!(
-                    "{:.4e} ({:.1} % less) / {:.4e} ({:.1} % less)",
-                    k.nominal_tip_peak,
-                    less(k.nominal_tip_peak, c.open_nominal_tip_peak),
-                    k.worst_tip_peak,
-                    less(k.worst_tip_peak, c.open_worst_tip_peak)
+                    "{} ({:.1} % less) / {} ({:.1} % less)",
+                    mm(k.nominal_tip_peak),
+                    less(c.open_nominal_tip_peak, k.nominal_tip_peak),
+                    mm(k.worst_tip_peak),
+                    less(c.open_worst_tip_peak, k.worst_tip_peak)
                 ),
             ),
             (
-                "tip RMS nominal / worst beam [m]",
-                format!("{:.4e} / {:.4e}", k.nominal_tip_rms, k.worst_tip_rms),
+                "tip RMS nominal / worst beam [mm]",
+                format!("{} / {}", mm(k.nominal_tip_rms), mm(k.worst_tip_rms)),
             ),
             (
                 "peak voltage nominal / worst beam [V]",

@@ -1,13 +1,19 @@
-//! HTML report of the end-to-end demo: the numbers (γ, controller order,
-//! peak and RMS deflection reduction per node, peak voltage, saturation time,
-//! timing split) beside the plots. One self-contained file; images are linked
-//! by relative path so the report and its PNGs travel together.
+//! HTML report of the end-to-end demo: one self-contained page that a structural
+//! engineer can hand on. It opens with where the numbers come from (tool version,
+//! date, configuration hash), the results at a glance and every input, then the
+//! tables (deflections in mm, support reactions, modes open and closed loop, the
+//! bands where control amplifies), the figures with titles that say what they show,
+//! the files, and an appendix (timing, FMU libraries). Images are linked by relative
+//! path so the report and its PNGs travel together; no absolute path appears.
+//!
+//! The page is built from [`Section`]s of [`Block`]s; every table carries an `id` so
+//! that tests (and scripts) can read it back.
 
 use smartbeam::export::docs::esc;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// One row of the per-node performance table.
+/// One row of the per-node deflection table.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct NodeStats {
     /// Node label, e.g. `w[4]` (tip).
@@ -25,13 +31,91 @@ pub struct NodeStats {
 impl NodeStats {
     /// Peak reduction in percent, 100 (1 - peak_closed / peak_open).
     pub fn peak_reduction_pct(&self) -> f64 {
-        100.0 * (1.0 - self.peak_closed / self.peak_open)
+        reduction_pct(self.peak_open, self.peak_closed)
     }
 
     /// RMS reduction in percent.
     pub fn rms_reduction_pct(&self) -> f64 {
-        100.0 * (1.0 - self.rms_closed / self.rms_open)
+        reduction_pct(self.rms_open, self.rms_closed)
     }
+}
+
+/// 100 (1 − closed / open): how much less the closed loop gives, in percent.
+pub fn reduction_pct(open: f64, closed: f64) -> f64 {
+    100.0 * (1.0 - closed / open)
+}
+
+/// `v` with `digits` significant digits in fixed-point notation (`0.01523`, `204.7`,
+/// `12.09`); no exponent, so a column of such numbers reads at a glance.
+pub fn sig(v: f64, digits: usize) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v == 0.0 { "0".into() } else { v.to_string() };
+    }
+    let digits = digits.max(1) as i32;
+    let magnitude = v.abs().log10().floor() as i32;
+    let decimals = |m: i32| (digits - 1 - m).max(0) as usize;
+    let s = format!("{v:.*}", decimals(magnitude));
+    // Rounding can carry into the next power of ten (9.99996 → 10.000): one decimal less.
+    let rounded: f64 = s.parse().unwrap_or(v);
+    if rounded.abs() >= 10f64.powi(magnitude + 1) {
+        format!("{v:.*}", decimals(magnitude + 1))
+    } else {
+        s
+    }
+}
+
+/// A length given in metres, shown in millimetres with 4 significant digits.
+pub fn mm(metres: f64) -> String {
+    sig(metres * 1e3, 4)
+}
+
+/// A table: a header row and rows of cells (plain text, escaped when rendered).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    /// The `id` of the `<table>` element.
+    pub id: String,
+    /// Column headings.
+    pub head: Vec<String>,
+    /// Rows of cells.
+    pub rows: Vec<Vec<String>>,
+}
+
+/// One piece of a section.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Block {
+    /// A sub-heading.
+    Heading(String),
+    /// A paragraph of plain text.
+    Text(String),
+    /// A two-column table of (quantity, value), headings in the first column.
+    KeyValue {
+        /// The `id` of the `<table>` element.
+        id: String,
+        /// (quantity, value) rows.
+        rows: Vec<(String, String)>,
+    },
+    /// A table with a header row.
+    Table(Table),
+}
+
+/// A titled part of the page.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    /// Heading.
+    pub title: String,
+    /// Content, in order.
+    pub blocks: Vec<Block>,
+}
+
+/// One figure: its PNG (relative path), a title that says what it shows and a caption.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// Relative path of the PNG.
+    pub src: String,
+    /// What the figure shows.
+    pub title: String,
+    /// How to read it (and which figure of the paper it corresponds to).
+    pub caption: String,
 }
 
 /// Everything the report shows.
@@ -39,16 +123,74 @@ impl NodeStats {
 pub struct Report {
     /// Page title.
     pub title: String,
-    /// Key–value summary lines (γ, order, ...), in display order.
-    pub summary: Vec<(String, String)>,
-    /// Per-node deflection statistics.
-    pub nodes: Vec<NodeStats>,
-    /// Timing split: (stage, seconds).
-    pub timing: Vec<(String, f64)>,
-    /// Figures: (relative PNG path, caption).
-    pub figures: Vec<(String, String)>,
+    /// Where the numbers come from (tool version, date, configuration hash), shown
+    /// under the title.
+    pub provenance: Vec<(String, String)>,
+    /// The main body, in order.
+    pub sections: Vec<Section>,
+    /// The figures.
+    pub figures: Vec<Figure>,
     /// Files written, relative to the report (name, description).
     pub files: Vec<(String, String)>,
+    /// The appendix, after the files.
+    pub appendix: Vec<Section>,
+}
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;line-height:1.4}\
+h1{font-size:1.6em}h2{margin-top:1.8em;border-bottom:1px solid #ccc}h3{margin-bottom:.3em}\
+table{border-collapse:collapse;margin:.6em 0 1em}td,th{border:1px solid #bbb;padding:3px 9px;text-align:right}\
+th{background:#eee;font-weight:600}td:first-child,th:first-child,td.t{text-align:left}\
+table.kv th{text-align:left;font-weight:normal}table.kv td{text-align:left}\
+table.provenance{font-size:.9em}table.provenance th,table.provenance td{border:none;background:none;padding:1px 12px 1px 0;text-align:left}\
+figure{margin:1em 0 2em}img{max-width:100%;border:1px solid #ddd}figcaption{color:#555;margin-top:.3em}\
+p.note{color:#444;font-size:.95em}section.inputs{display:flex;flex-wrap:wrap;gap:0 2.5em}";
+
+fn key_value(h: &mut String, id: &str, class: &str, rows: &[(String, String)]) {
+    let _ = writeln!(h, "<table id=\"{}\" class=\"{class}\">", esc(id));
+    for (k, v) in rows {
+        let _ = writeln!(h, "<tr><th>{}</th><td>{}</td></tr>", esc(k), esc(v));
+    }
+    h.push_str("</table>\n");
+}
+
+fn table(h: &mut String, t: &Table) {
+    let _ = writeln!(h, "<table id=\"{}\">", esc(&t.id));
+    if !t.head.is_empty() {
+        h.push_str("<tr>");
+        for c in &t.head {
+            let _ = write!(h, "<th>{}</th>", esc(c));
+        }
+        h.push_str("</tr>\n");
+    }
+    for r in &t.rows {
+        h.push_str("<tr>");
+        for c in r {
+            // numbers right-aligned (the default), words left-aligned
+            let numeric = c
+                .trim_start_matches(['≤', '≥', ' ', '-', '+'])
+                .starts_with(|ch: char| ch.is_ascii_digit());
+            let class = if numeric { "" } else { " class=\"t\"" };
+            let _ = write!(h, "<td{class}>{}</td>", esc(c));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+}
+
+fn section(h: &mut String, s: &Section) {
+    let _ = writeln!(h, "<h2>{}</h2>", esc(&s.title));
+    for b in &s.blocks {
+        match b {
+            Block::Heading(t) => {
+                let _ = writeln!(h, "<h3>{}</h3>", esc(t));
+            }
+            Block::Text(t) => {
+                let _ = writeln!(h, "<p class=\"note\">{}</p>", esc(t));
+            }
+            Block::KeyValue { id, rows } => key_value(h, id, "kv", rows),
+            Block::Table(t) => table(h, t),
+        }
+    }
 }
 
 impl Report {
@@ -57,48 +199,26 @@ impl Report {
         let mut h = String::new();
         let _ = write!(
             h,
-            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>body{{font-family:sans-serif;max-width:1200px;margin:2em auto;color:#222}}table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:4px 10px;text-align:right}}th{{background:#eee}}td:first-child,th:first-child{{text-align:left}}figure{{margin:1.5em 0}}img{{max-width:100%;border:1px solid #ddd}}figcaption{{color:#555}}</style></head><body>\n<h1>{t}</h1>\n",
+            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title>\n<style>{STYLE}</style></head><body>\n<h1>{t}</h1>\n",
             t = esc(&self.title)
         );
-        h.push_str("<h2>Summary</h2>\n<table id=\"summary\">\n");
-        for (k, v) in &self.summary {
-            let _ = writeln!(h, "<tr><th>{}</th><td>{}</td></tr>", esc(k), esc(v));
+        if !self.provenance.is_empty() {
+            key_value(&mut h, "provenance", "provenance", &self.provenance);
         }
-        h.push_str("</table>\n");
-        if !self.nodes.is_empty() {
-            h.push_str("<h2>Deflections: open vs closed loop</h2>\n<table id=\"nodes\">\n<tr><th>node</th><th>peak open [m]</th><th>peak closed [m]</th><th>peak reduction [%]</th><th>RMS open [m]</th><th>RMS closed [m]</th><th>RMS reduction [%]</th></tr>\n");
-            for n in &self.nodes {
+        for s in &self.sections {
+            section(&mut h, s);
+        }
+        if !self.figures.is_empty() {
+            h.push_str("<h2>Figures</h2>\n");
+            for f in &self.figures {
                 let _ = writeln!(
                     h,
-                    "<tr><td>{}</td><td>{:.6e}</td><td>{:.6e}</td><td>{:.2}</td><td>{:.6e}</td><td>{:.6e}</td><td>{:.2}</td></tr>",
-                    esc(&n.name),
-                    n.peak_open,
-                    n.peak_closed,
-                    n.peak_reduction_pct(),
-                    n.rms_open,
-                    n.rms_closed,
-                    n.rms_reduction_pct()
+                    "<figure><h3>{t}</h3><img src=\"{src}\" alt=\"{t}\"><figcaption>{c}</figcaption></figure>",
+                    t = esc(&f.title),
+                    src = esc(&f.src),
+                    c = esc(&f.caption)
                 );
             }
-            h.push_str("</table>\n");
-        }
-        if !self.timing.is_empty() {
-            h.push_str("<h2>Timing</h2>\n<table id=\"timing\">\n<tr><th>stage</th><th>time [s]</th></tr>\n");
-            let total: f64 = self.timing.iter().map(|(_, s)| s).sum();
-            for (k, s) in &self.timing {
-                let _ = writeln!(h, "<tr><td>{}</td><td>{:.3}</td></tr>", esc(k), s);
-            }
-            let _ = writeln!(h, "<tr><th>total</th><th>{total:.3}</th></tr>\n</table>");
-        }
-        h.push_str("<h2>Figures</h2>\n");
-        for (src, cap) in &self.figures {
-            let _ = writeln!(
-                h,
-                "<figure><img src=\"{}\" alt=\"{}\"><figcaption>{}</figcaption></figure>",
-                esc(src),
-                esc(cap),
-                esc(cap)
-            );
         }
         if !self.files.is_empty() {
             h.push_str("<h2>Files</h2>\n<ul>\n");
@@ -106,6 +226,13 @@ impl Report {
                 let _ = writeln!(h, "<li><a href=\"{0}\">{0}</a>: {1}</li>", esc(f), esc(d));
             }
             h.push_str("</ul>\n");
+        }
+        for (k, s) in self.appendix.iter().enumerate() {
+            let titled = Section {
+                title: format!("Appendix {}: {}", (b'A' + k as u8) as char, s.title),
+                blocks: s.blocks.clone(),
+            };
+            section(&mut h, &titled);
         }
         h.push_str("</body></html>\n");
         h
@@ -125,20 +252,73 @@ mod tests {
     fn html_escapes_and_has_tables() {
         let r = Report {
             title: "a<b".into(),
-            summary: vec![("γ".into(), "0.5".into())],
-            nodes: vec![NodeStats {
-                name: "w[1]".into(),
-                peak_open: 2.0,
-                peak_closed: 0.5,
-                rms_open: 1.0,
-                rms_closed: 0.25,
+            provenance: vec![("version".into(), "0.1.0".into())],
+            sections: vec![Section {
+                title: "Results".into(),
+                blocks: vec![
+                    Block::KeyValue {
+                        id: "summary".into(),
+                        rows: vec![("γ".into(), "0.5".into())],
+                    },
+                    Block::Table(Table {
+                        id: "nodes".into(),
+                        head: vec!["node".into(), "peak [mm]".into()],
+                        rows: vec![vec!["w[1]".into(), mm(2e-4)]],
+                    }),
+                    Block::Text("x < y".into()),
+                ],
             }],
-            timing: vec![("synthesis".into(), 1.5)],
-            figures: vec![("f.png".into(), "fig".into())],
+            figures: vec![Figure {
+                src: "f.png".into(),
+                title: "Tip deflection".into(),
+                caption: "paper Fig. 11".into(),
+            }],
             files: vec![],
+            appendix: vec![Section {
+                title: "Timing".into(),
+                blocks: vec![],
+            }],
         };
         let h = r.to_html();
-        assert!(h.contains("a&lt;b") && h.contains("<td>75.00</td>") && h.contains("f.png"));
-        assert_eq!(r.nodes[0].rms_reduction_pct(), 75.0);
+        assert!(
+            h.contains("<h1>a&lt;b</h1>") && h.contains("x &lt; y"),
+            "{h}"
+        );
+        assert!(
+            h.contains("<td>0.2000</td>") && h.contains("src=\"f.png\""),
+            "{h}"
+        );
+        assert!(
+            h.contains("id=\"provenance\"") && h.contains("Appendix A: Timing"),
+            "{h}"
+        );
+        let n = NodeStats {
+            name: "w[1]".into(),
+            peak_open: 2.0,
+            peak_closed: 0.5,
+            rms_open: 1.0,
+            rms_closed: 0.25,
+        };
+        assert_eq!(n.rms_reduction_pct(), 75.0);
+        assert_eq!(n.peak_reduction_pct(), 75.0);
+    }
+
+    #[test]
+    fn significant_digits_in_fixed_point() {
+        let cases = [
+            (0.015234, 4, "0.01523"),
+            (204.66, 4, "204.7"),
+            (12.0897, 4, "12.09"),
+            (1234.6, 4, "1235"),
+            (98765.4, 4, "98765"),
+            (9.99996, 4, "10.00"),
+            (0.099996, 4, "0.1000"),
+            (-0.5, 3, "-0.500"),
+            (0.0, 4, "0"),
+        ];
+        for (v, d, want) in cases {
+            assert_eq!(sig(v, d), want, "{v}");
+        }
+        assert_eq!(mm(1.234567e-4), "0.1235");
     }
 }
