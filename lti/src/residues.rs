@@ -205,8 +205,8 @@ mod tests {
     #[test]
     fn a_damped_oscillator_has_residue_one_over_two_j_omega_d() {
         // 1/(s² + 2ζω s + ω²): poles −ζω ± jω_d, residue ±1/(2jω_d) at the upper/lower one.
-        let (w, z) = (75.0, 0.02);
-        let wd = w * (1.0 - z * z as f64).sqrt();
+        let (w, z): (f64, f64) = (75.0, 0.02);
+        let wd = w * (1.0 - z * z).sqrt();
         let sys = siso(&[0.0, 1.0, -w * w, -2.0 * z * w], &[0.0, 1.0], &[1.0, 0.0]);
         let r = residues(&sys, &ResidueOptions::default()).unwrap();
         let (l, res) = at(&r, Complex64::new(-z * w, wd));

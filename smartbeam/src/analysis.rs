@@ -292,13 +292,13 @@ pub fn analyze(
     } else {
         let lo = freq_hz[kmin.saturating_sub(1)];
         let hi = freq_hz[(kmin + 1).min(freq_hz.len() - 1)];
-        let f = golden(lo, hi, |f| ratio(f));
-        let (f, r) = if ratio(f) < tip_ratio[kmin] {
-            (f, ratio(f))
+        let f = golden(lo, hi, ratio);
+        let r = ratio(f);
+        if r < tip_ratio[kmin] {
+            (f, r)
         } else {
             (freq_hz[kmin], tip_ratio[kmin])
-        };
-        (f, r)
+        }
     };
     let grid_spacing = if freq_hz.len() > 1 {
         freq_hz[1] / freq_hz[0] - 1.0
@@ -372,11 +372,8 @@ fn bands(f: &[f64], r: &[f64], ratio: &dyn Fn(f64) -> f64) -> Vec<AmplificationB
             f[(kp + 1).min(n - 1)].min(high_hz),
             |x| -ratio(x),
         );
-        let (peak_hz, peak_ratio) = if ratio(fp) > r[kp] {
-            (fp, ratio(fp))
-        } else {
-            (f[kp], r[kp])
-        };
+        let rp = ratio(fp);
+        let (peak_hz, peak_ratio) = if rp > r[kp] { (fp, rp) } else { (f[kp], r[kp]) };
         if peak_ratio > 1.0 + MIN_EXCESS {
             out.push(AmplificationBand {
                 low_hz,
