@@ -1235,15 +1235,42 @@ fn array_element(name: &str) -> Option<(String, usize)> {
     Some((format!("{}{}", &name[..open], &name[close + 1..]), k))
 }
 
+/// Where the elements of one array have different units (an FMI 3.0 variable has one),
+/// the units by element for its description: `element units: N for 1, 3; N.m for 2, 4`
+/// (1-based positions, `none` for elements without a unit); None when no element has a
+/// unit.
+fn element_units(members: &[&crate::ScalarVariable]) -> Option<String> {
+    let units: Vec<Option<&str>> = members
+        .iter()
+        .map(|m| m.as_real().and_then(|r| r.unit.as_deref()))
+        .collect();
+    if units.iter().all(Option::is_none) {
+        return None;
+    }
+    let mut groups: Vec<(Option<&str>, Vec<String>)> = Vec::new();
+    for (k, u) in units.iter().enumerate() {
+        match groups.iter_mut().find(|(g, _)| g == u) {
+            Some((_, ks)) => ks.push((k + 1).to_string()),
+            None => groups.push((*u, vec![(k + 1).to_string()])),
+        }
+    }
+    let parts: Vec<String> = groups
+        .iter()
+        .map(|(u, ks)| format!("{} for {}", u.unwrap_or("none"), ks.join(", ")))
+        .collect();
+    Some(format!("element units: {}", parts.join("; ")))
+}
+
 /// The value reference of the independent variable `time` in converted descriptions.
 pub const TIME_VR: u32 = 0;
 
 /// Converts an FMI 2.0 description into FMI 3.0: variable `time` (independent, vr 0)
 /// first, then the 2.0 variables in order, runs `name[1]..name[n]` of equal causality,
 /// variability and initial becoming one array `name` with `<Dimension start="n"/>` (a
-/// unit or description shared by all elements is kept, differing ones are dropped or
-/// joined); value references 1, 2, … in that order; Real → Float64, Integer → Int32;
-/// `derivative` and `ModelStructure` mapped onto the arrays (an array depends on an
+/// unit or description shared by all elements is kept; differing descriptions are
+/// joined, differing units, which one FMI 3.0 variable cannot carry, are listed by
+/// element in its description); value references 1, 2, … in that order; Real →
+/// Float64, Integer → Int32; `derivative` and `ModelStructure` mapped onto the arrays (an array depends on an
 /// array if any element does). Interface flags carry over; adjoint derivatives are
 /// offered where directional ones are (the transposed block).
 pub fn from_fmi2(md2: &crate::ModelDescription) -> Result<Converted, Md3Error> {
@@ -1371,6 +1398,14 @@ pub fn from_fmi2(md2: &crate::ModelDescription) -> Result<Converted, Md3Error> {
                 .flatten()
         };
         v.unit = common(&|m| m.as_real().and_then(|r| r.unit.clone()));
+        if v.unit.is_none() {
+            if let Some(note) = element_units(&members) {
+                v.description = Some(match v.description.take() {
+                    Some(d) => format!("{d} ({note})"),
+                    None => note,
+                });
+            }
+        }
         v.min = real(|r| r.min);
         v.max = real(|r| r.max);
         v.nominal = real(|r| r.nominal);

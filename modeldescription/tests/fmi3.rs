@@ -106,6 +106,43 @@ fn conversion_makes_arrays_and_maps_their_elements() {
     md.validate().unwrap();
 }
 
+/// An array whose elements have different units (forces and moments) has no unit and
+/// lists the units by element in its description; a shared unit stays the unit.
+#[test]
+fn mixed_element_units_are_listed_in_the_description() {
+    let mut b = ModelDescriptionBuilder::new("Toy", "Toy");
+    b.unit(Unit::kg_m_s_a_rad("N", 1, 1, -2, 0, 0));
+    b.unit(Unit::kg_m_s_a_rad("N.m", 1, 2, -2, 0, 0));
+    for (k, (unit, what)) in [("N", "force"), ("N.m", "moment"), ("N", "force")]
+        .into_iter()
+        .enumerate()
+    {
+        b.add_variable(
+            ScalarVariable::real(format!("d[{}]", k + 1), k as u32)
+                .input()
+                .start(0.0)
+                .unit(unit)
+                .description(format!("nodal {what}")),
+        );
+    }
+    let md = from_fmi2(&b.build().unwrap()).unwrap().md;
+    let d = md.variable("d").unwrap();
+    assert_eq!(d.unit, None);
+    assert_eq!(
+        d.description.as_deref(),
+        Some("nodal force; nodal moment (element units: N for 1, 3; N.m for 2)")
+    );
+    md.validate().unwrap();
+    let u = from_fmi2(&fmi2_model()).unwrap().md;
+    let u = u.variable("u").unwrap();
+    assert_eq!(u.unit.as_deref(), Some("V"));
+    assert!(!u
+        .description
+        .as_deref()
+        .unwrap_or("")
+        .contains("element units"));
+}
+
 #[test]
 fn write_then_read_is_the_identity() {
     let md = from_fmi2(&fmi2_model()).unwrap().md;
