@@ -10,6 +10,10 @@
 //! └── documentation/index.html
 //! ```
 //!
+//! An FMI 3.0 archive of the same FMU ([`FmiVersion::Fmi3`]) has the same names with the
+//! FMI 3.0 platform tuples (`binaries/x86_64-linux/`, `binaries/x86_64-windows/`) and the
+//! library of the FMI 3.0 cdylib crate, [`FmuIdentity::cdylib3_crate`].
+//!
 //! The cdylib crate's name is checked against [`FmuIdentity::cdylib_crate`] at compile
 //! time by [`crate::export_fmu2!`], so the exporter never looks for a library file that
 //! the build does not produce.
@@ -84,6 +88,45 @@ impl std::fmt::Display for Platform {
     }
 }
 
+/// The FMI standard version an FMU archive is packed for: it decides the platform
+/// directories under `binaries/`, the library packed (the FMI 2.0 or the FMI 3.0 cdylib)
+/// and the modelDescription.xml schema.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum FmiVersion {
+    /// FMI 2.0: `binaries/linux64/`, `binaries/win64/`, the `fmi2*` C API.
+    Fmi2,
+    /// FMI 3.0: `binaries/x86_64-linux/`, `binaries/x86_64-windows/`, the `fmi3*` C API.
+    Fmi3,
+}
+
+impl FmiVersion {
+    /// Both versions, oldest first.
+    pub const ALL: [FmiVersion; 2] = [FmiVersion::Fmi2, FmiVersion::Fmi3];
+
+    /// The `fmiVersion` attribute of the version's modelDescription.xml: `2.0`, `3.0`.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            FmiVersion::Fmi2 => "2.0",
+            FmiVersion::Fmi3 => "3.0",
+        }
+    }
+
+    /// The directory of `platform`'s binaries under `binaries/` in this version's
+    /// archives ([`Platform::fmi2_dir`], [`Platform::fmi3_dir`]).
+    pub const fn platform_dir(self, platform: Platform) -> &'static str {
+        match self {
+            FmiVersion::Fmi2 => platform.fmi2_dir(),
+            FmiVersion::Fmi3 => platform.fmi3_dir(),
+        }
+    }
+}
+
+impl std::fmt::Display for FmiVersion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "FMI {}", self.as_str())
+    }
+}
+
 /// The platform directory of the FMI 2.0 binaries this build can load (FMI 2.0 §2.3).
 pub const PLATFORM: &str = Platform::HOST.fmi2_dir();
 
@@ -132,6 +175,15 @@ impl FmuIdentity {
         )
     }
 
+    /// `binaries/<dir>/<modelIdentifier>.<ext>` in a `version` archive:
+    /// [`Self::binary_path_in_archive`] or [`Self::fmi3_binary_path_in_archive`].
+    pub fn binary_path_in_archive_for(&self, version: FmiVersion, platform: Platform) -> String {
+        match version {
+            FmiVersion::Fmi2 => self.binary_path_in_archive(platform),
+            FmiVersion::Fmi3 => self.fmi3_binary_path_in_archive(platform),
+        }
+    }
+
     /// The file cargo writes for the cdylib crate: `lib<cdylib_crate>.so` on Linux,
     /// `<cdylib_crate>.dll` on Windows.
     pub fn cargo_cdylib_file(&self, platform: Platform) -> String {
@@ -169,6 +221,15 @@ impl FmuIdentity {
         match platform {
             Platform::Linux64 => format!("lib{}.so", self.cdylib3_crate()),
             Platform::Win64 => format!("{}.dll", self.cdylib3_crate()),
+        }
+    }
+
+    /// The file cargo writes for the `version` library: [`Self::cargo_cdylib_file`] or
+    /// [`Self::cargo_cdylib3_file`].
+    pub fn cargo_cdylib_file_for(&self, version: FmiVersion, platform: Platform) -> String {
+        match version {
+            FmiVersion::Fmi2 => self.cargo_cdylib_file(platform),
+            FmiVersion::Fmi3 => self.cargo_cdylib3_file(platform),
         }
     }
 
@@ -266,6 +327,32 @@ mod tests {
             Some(Platform::Win64)
         );
         assert_eq!(Platform::from_fmi3_dir("linux64"), None);
+    }
+
+    /// Each version's paths and files are the ones its own helpers give.
+    #[test]
+    fn versioned_names_pick_the_version_layout() {
+        use FmiVersion::{Fmi2, Fmi3};
+        assert_eq!(
+            ID.binary_path_in_archive_for(Fmi2, Platform::Win64),
+            "binaries/win64/ToyFmu.dll"
+        );
+        assert_eq!(
+            ID.binary_path_in_archive_for(Fmi3, Platform::Linux64),
+            "binaries/x86_64-linux/ToyFmu.so"
+        );
+        assert_eq!(
+            ID.cargo_cdylib_file_for(Fmi2, Platform::Linux64),
+            "libtoy_cdylib.so"
+        );
+        assert_eq!(
+            ID.cargo_cdylib_file_for(Fmi3, Platform::Win64),
+            "toy_cdylib3.dll"
+        );
+        assert_eq!(Fmi3.platform_dir(Platform::Win64), "x86_64-windows");
+        assert_eq!(Fmi2.platform_dir(Platform::Linux64), "linux64");
+        assert_eq!(Fmi3.to_string(), "FMI 3.0");
+        assert_eq!(Fmi2.as_str(), "2.0");
     }
 
     /// A Co-Simulation-only model's builder declares exactly what it did before Model

@@ -15,9 +15,11 @@
 //! and the controller's identically named `fmi2*` symbols never clash).
 //!
 //! [`model_description_from_library`] is the other import: it loads a built FMU
-//! library (not an archive) and asks its packaging hook
-//! `smartbeam_fmu_model_description` for the modelDescription.xml of a resources
-//! directory, the XML an exporter packs beside that library.
+//! library (not an archive) of either FMI version and asks its packaging hook
+//! (`smartbeam_fmu_model_description` of an FMI 2.0 library,
+//! `smartbeam_fmu_model_description_fmi3` of an FMI 3.0 one) for the
+//! modelDescription.xml of a resources directory, the XML an exporter packs beside that
+//! library.
 
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::fs;
@@ -25,6 +27,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use crate::host::{HostCallbacks, LogRecord, MessageSink};
+use crate::identity::FmiVersion;
 use crate::sys;
 pub use modeldescription::{BaseType, Causality};
 use modeldescription::{ModelDescription, ReadError};
@@ -527,28 +530,45 @@ pub enum DescribeError {
 type DescribeFn = unsafe extern "C" fn(*const c_char, *mut *mut c_char) -> c_int;
 type FreeFn = unsafe extern "C" fn(*mut c_char);
 
-/// Loads the FMU library `so` and asks it for its modelDescription.xml given the
-/// resources in `resources_dir` (the same files that will be packed).
+/// The packaging hook of a `version` library (`export_fmu2!`, `fmi3::export_fmu3!`) and
+/// an FMI function every such library exports, NUL-terminated.
+fn hook_symbols(version: FmiVersion) -> (&'static str, &'static str) {
+    match version {
+        FmiVersion::Fmi2 => ("smartbeam_fmu_model_description\0", "fmi2DoStep\0"),
+        FmiVersion::Fmi3 => ("smartbeam_fmu_model_description_fmi3\0", "fmi3DoStep\0"),
+    }
+}
+
+/// Loads the FMI `version` library `so` and asks its packaging hook for its
+/// modelDescription.xml given the resources in `resources_dir` (the same files that will
+/// be packed). A library of the other version, or one without the hook, is an error
+/// naming the missing symbol.
 pub fn model_description_from_library(
     so: &Path,
+    version: FmiVersion,
     resources_dir: &Path,
 ) -> Result<String, DescribeError> {
     let lerr = |message: String| DescribeError::Library {
         path: so.to_path_buf(),
         message,
     };
+    let (hook, probe) = hook_symbols(version);
+    let shown = |s: &str| s.trim_end_matches('\0').to_string();
     // SAFETY: loading our own FMU library; its initializers are Rust std only.
     let lib = unsafe { libloading::Library::new(so) }.map_err(|e| lerr(e.to_string()))?;
-    // SAFETY: the symbol types are those `export_fmu2!` defines.
+    // SAFETY: the symbol types are those `export_fmu2!` and `export_fmu3!` define.
     let (describe, free) = unsafe {
-        let d: libloading::Symbol<'_, DescribeFn> =
-            lib.get(b"smartbeam_fmu_model_description\0")
-                .map_err(|e| lerr(format!("not a smartbeam FMU library: {e}")))?;
+        let d: libloading::Symbol<'_, DescribeFn> = lib.get(hook.as_bytes()).map_err(|e| {
+            lerr(format!(
+                "not a smartbeam {version} FMU library (no `{}`): {e}",
+                shown(hook)
+            ))
+        })?;
         let f: libloading::Symbol<'_, FreeFn> = lib
             .get(b"smartbeam_fmu_free_string\0")
             .map_err(|e| lerr(e.to_string()))?;
-        lib.get::<unsafe extern "C" fn()>(b"fmi2DoStep\0")
-            .map_err(|e| lerr(format!("no FMI symbols: {e}")))?;
+        lib.get::<unsafe extern "C" fn()>(probe.as_bytes())
+            .map_err(|e| lerr(format!("no {version} symbols (no `{}`): {e}", shown(probe))))?;
         (*d, *f)
     };
     let uri =
@@ -557,7 +577,7 @@ pub fn model_description_from_library(
     // SAFETY: valid C string in, out-pointer to our local.
     let code = unsafe { describe(uri.as_ptr(), &mut out) };
     if out.is_null() {
-        return Err(lerr("smartbeam_fmu_model_description returned NULL".into()));
+        return Err(lerr(format!("{} returned NULL", shown(hook))));
     }
     // SAFETY: a NUL-terminated string owned by the library until freed below.
     let text = unsafe { CStr::from_ptr(out) }

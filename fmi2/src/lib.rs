@@ -49,7 +49,7 @@ pub mod uri;
 pub mod variables;
 
 pub use fmi_sys::fmi2 as sys;
-pub use identity::FmuIdentity;
+pub use identity::{FmiVersion, FmuIdentity};
 pub use logging::LOG_CATEGORIES;
 pub use model::{FieldValue, Interfaces, Model, ModelError, StateField};
 pub use modeldescription::BaseType;

@@ -1,13 +1,14 @@
 //! `smartbeam export plant|controller|all|ssp [--config FILE] [--controller FILE]
-//! [--platform P]… --out DIR`: package the FMUs, or both FMUs wired together in an SSP
-//! archive; the plant beside a controller is the beam it was designed for.
+//! [--fmi 2|3] [--platform P]… --out DIR`: package the FMUs as FMI 2.0 or FMI 3.0, or
+//! both FMI 2.0 FMUs wired together in an SSP archive; the plant beside a controller is
+//! the beam it was designed for.
 
 use anyhow::Context;
 use clap::ValueEnum;
 use fmu_plant::config::BeamConfig;
 use smartbeam::config::Config;
 use smartbeam::export::controller::{self, BeamOrigin};
-use smartbeam::export::Platform;
+use smartbeam::export::{FmiVersion, Platform};
 use std::path::{Path, PathBuf};
 
 /// A platform an exported FMU carries a binary for (`--platform`).
@@ -24,6 +25,27 @@ impl From<PlatformArg> for Platform {
         match p {
             PlatformArg::Linux64 => Platform::Linux64,
             PlatformArg::Win64 => Platform::Win64,
+        }
+    }
+}
+
+/// The FMI version of the exported FMUs (`--fmi`).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiArg {
+    /// FMI 2.0: Co-Simulation (and Model Exchange for the plant), binaries/linux64, win64.
+    #[value(name = "2")]
+    Fmi2,
+    /// FMI 3.0: Co-Simulation (and Model Exchange for the plant) with array variables,
+    /// binaries/x86_64-linux, x86_64-windows.
+    #[value(name = "3")]
+    Fmi3,
+}
+
+impl From<FmiArg> for FmiVersion {
+    fn from(v: FmiArg) -> FmiVersion {
+        match v {
+            FmiArg::Fmi2 => FmiVersion::Fmi2,
+            FmiArg::Fmi3 => FmiVersion::Fmi3,
         }
     }
 }
@@ -61,9 +83,14 @@ pub struct Args {
     /// Export a --config beam that is not the one the controller was designed for.
     #[arg(long)]
     pub allow_mismatch: bool,
+    /// The FMI version of the FMUs: 2 (FMI 2.0) or 3 (FMI 3.0, array variables). Both
+    /// offer Co-Simulation, the plant also Model Exchange. `ssp` packs FMI 2.0 FMUs only.
+    #[arg(long = "fmi", value_enum, default_value = "2")]
+    pub fmi: FmiArg,
     /// A platform whose binary the FMUs carry (repeatable); default: every platform the
-    /// product build makes (linux64 and win64). A platform whose library is missing is
-    /// an error; `--platform linux64` exports where the Windows libraries were not built.
+    /// product build makes (linux64 and win64; in an FMI 3.0 FMU binaries/x86_64-linux
+    /// and x86_64-windows). A platform whose library is missing is an error;
+    /// `--platform linux64` exports where the Windows libraries were not built.
     #[arg(long = "platform", value_enum)]
     pub platforms: Vec<PlatformArg>,
     /// Output directory (created if missing).
@@ -130,6 +157,13 @@ fn controller_and_beam(
 
 /// Runs `smartbeam export`. Every input is read and checked before anything is written.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let version = FmiVersion::from(args.fmi);
+    if args.what == What::Ssp && version != FmiVersion::Fmi2 {
+        anyhow::bail!(
+            "`smartbeam export ssp` packs FMI 2.0 FMUs only: drop `--fmi 3`, or export the \
+             FMI 3.0 FMUs with `smartbeam export all --fmi 3`"
+        );
+    }
     let mut config = Config::load(args.config.as_deref())?;
     let platforms = args.platforms();
     let bound = controller_and_beam(&args, &config)?;
@@ -138,8 +172,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let Some((k, beam)) = bound else {
         if args.what == What::Plant {
-            let p = smartbeam::export::export_plant(&config.beam, &platforms, &args.out)
-                .context("exporting the plant FMU")?;
+            let p = smartbeam::export::export_plant_version(
+                &config.beam,
+                version,
+                &platforms,
+                &args.out,
+            )
+            .context("exporting the plant FMU")?;
             println!("wrote {}", p.display());
             return Ok(());
         }
@@ -153,17 +192,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let k_path = args.controller.as_deref().unwrap_or(Path::new(""));
     let wrote = match args.what {
-        What::Plant => vec![
-            smartbeam::export::export_plant(&beam, &platforms, &args.out)
-                .context("exporting the plant FMU")?,
-        ],
-        What::Controller => vec![
-            controller::export_controller_file(&k, &platforms, &args.out).with_context(|| {
-                format!("exporting the controller FMU from {}", k_path.display())
-            })?,
-        ],
+        What::Plant => {
+            vec![
+                smartbeam::export::export_plant_version(&beam, version, &platforms, &args.out)
+                    .context("exporting the plant FMU")?,
+            ]
+        }
+        What::Controller => {
+            vec![
+                controller::export_controller_file_version(&k, version, &platforms, &args.out)
+                    .with_context(|| {
+                        format!("exporting the controller FMU from {}", k_path.display())
+                    })?,
+            ]
+        }
         What::All => {
-            let (p, c) = controller::export_pair(&beam, &k, &platforms, &args.out)
+            let (p, c) = controller::export_pair(&beam, &k, version, &platforms, &args.out)
                 .with_context(|| format!("exporting the FMUs of {}", k_path.display()))?;
             vec![p, c]
         }

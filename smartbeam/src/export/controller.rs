@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use fmi2::identity::Platform;
+use fmi2::identity::{FmiVersion, Platform};
 use fmu_controller::ControllerFile;
 use fmu_plant::config::BeamConfig;
 
@@ -42,9 +42,21 @@ pub fn save_controller_file(file: &ControllerFile, path: &Path) -> Result<(), Ex
     Ok(())
 }
 
-/// As [`export_controller`], from an in-memory controller.
+/// As [`export_controller`], from an in-memory controller: [`export_controller_file_version`]
+/// for [`FmiVersion::Fmi2`].
 pub fn export_controller_file(
     file: &ControllerFile,
+    platforms: &[Platform],
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
+    export_controller_file_version(file, FmiVersion::Fmi2, platforms, out_dir)
+}
+
+/// Validates `file` and writes `<out_dir>/SmartBeamController.fmu` as an FMI `version`
+/// Co-Simulation FMU with the libraries of `platforms` (atomically); returns its path.
+pub fn export_controller_file_version(
+    file: &ControllerFile,
+    version: FmiVersion,
     platforms: &[Platform],
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
@@ -68,6 +80,7 @@ pub fn export_controller_file(
     let id = fmu_controller::fmu::IDENTITY;
     export_fmu(
         &id,
+        version,
         platforms,
         &[(
             id.resource_file.to_string(),
@@ -209,18 +222,20 @@ pub fn beam_for_controller(
 }
 
 /// Writes `<out_dir>/SmartBeamPlant.fmu` of `beam` and `<out_dir>/SmartBeamController.fmu`
-/// of `k`, all or nothing: both are packed in a scratch directory inside `out_dir` and
-/// moved into place only when both succeeded. Returns their paths (plant, controller).
+/// of `k` as FMI `version` FMUs, all or nothing: both are packed in a scratch directory
+/// inside `out_dir` and moved into place only when both succeeded. Returns their paths
+/// (plant, controller).
 pub fn export_pair(
     beam: &BeamConfig,
     k: &ControllerFile,
+    version: FmiVersion,
     platforms: &[Platform],
     out_dir: &Path,
 ) -> Result<(PathBuf, PathBuf), ExportError> {
     let dir = crate::output::OutputDir::create(out_dir)?;
     let scratch = crate::output::ScratchDir::new_in(dir.path(), "export")?;
-    let plant = super::export_plant(beam, platforms, scratch.path())?;
-    let ctrl = export_controller_file(k, platforms, scratch.path())?;
+    let plant = super::export_plant_version(beam, version, platforms, scratch.path())?;
+    let ctrl = export_controller_file_version(k, version, platforms, scratch.path())?;
     let mut moved = Vec::new();
     for from in [plant, ctrl] {
         let to = dir.join(from.file_name().expect("an exported FMU has a file name"));

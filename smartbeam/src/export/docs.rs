@@ -1,13 +1,16 @@
-//! `documentation/index.html` of an FMU (FMI 2.0 §2.3 reserves the folder for it): what
-//! an engineer importing the FMU into a tool needs without opening the XML — the model
-//! equations in brief, every variable with causality, unit, start value and
-//! description, the platforms it carries binaries for, the configuration the FMU was
-//! exported from, and for a controller its provenance.
+//! `documentation/index.html` of an FMU (FMI 2.0 §2.3 and FMI 3.0 §2.5 reserve the folder
+//! for it): what an engineer importing the FMU into a tool needs without opening the XML —
+//! the FMI version and the interface types the archive offers, the model equations in
+//! brief, every variable with causality, unit, start value and description, the
+//! platforms it carries binaries for, the configuration the FMU was exported from, and
+//! for a controller its provenance. One page layout serves both versions: a
+//! [`Summary`] of either schema's description is what it shows.
 
 use std::fmt::Write as _;
 
-use fmi2::identity::Platform;
-use modeldescription::{ModelDescription, VariableType};
+use fmi2::identity::{FmiVersion, Platform};
+use modeldescription::fmi3::{ModelDescription3, Start, Type3};
+use modeldescription::{DefaultExperiment, ModelDescription, VariableType};
 
 /// Escapes text for HTML element content and attribute values.
 pub fn esc(s: &str) -> String {
@@ -30,32 +33,89 @@ pub struct DocExtras<'a> {
 }
 
 /// How each platform's binary is built and what it was tested with.
-fn platform_row(p: Platform, identifier: &str) -> String {
-    let file = format!(
-        "binaries/{}/{identifier}.{}",
-        p.fmi2_dir(),
-        p.library_extension()
-    );
-    let (built, tested) = match p {
-        Platform::Linux64 => (
+fn platform_row(version: FmiVersion, p: Platform, identifier: &str) -> String {
+    let dir = version.platform_dir(p);
+    let file = format!("binaries/{dir}/{identifier}.{}", p.library_extension());
+    let (built, tested) = match (version, p) {
+        (_, Platform::Linux64) => (
             "x86_64-unknown-linux-gnu, linked against glibc 2.17 (loads on RHEL 7 / Ubuntu \
              18.04 and newer)",
-            "fmpy (validate, simulate), the native and the fmpy master, a C master, fuzzing",
+            match version {
+                FmiVersion::Fmi2 => {
+                    "fmpy (validate, simulate), the native and the fmpy master, a C master, fuzzing"
+                }
+                FmiVersion::Fmi3 => {
+                    "fmpy (validate, Co-Simulation loop equal to the FMI 2.0 one, Model \
+                     Exchange with CVode against the exact solution, directional derivatives)"
+                }
+            },
         ),
-        Platform::Win64 => (
+        (FmiVersion::Fmi2, Platform::Win64) => (
             "x86_64-pc-windows-gnu, C runtime linked in: imports only Windows system DLLs \
              (Windows 10 and newer)",
             "the same C master and call sequences as linux64 under wine64, outputs equal to \
              the linux64 library's; misuse and fuzzing",
         ),
+        (FmiVersion::Fmi3, Platform::Win64) => (
+            "x86_64-pc-windows-gnu, C runtime linked in: imports only Windows system DLLs \
+             (Windows 10 and newer)",
+            "its export table (only the fmi3* API) and import table; the code is the \
+             x86_64-linux library's",
+        ),
     };
     format!(
         "<tr><td>{}</td><td><code>{}</code></td><td>{}</td><td>{}</td></tr>\n",
-        p.fmi2_dir(),
+        dir,
         esc(&file),
         built,
         tested
     )
+}
+
+/// One row of the page's variable table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VariableRow {
+    /// The variable's name.
+    pub name: String,
+    /// Its value reference.
+    pub value_reference: u32,
+    /// Its type (`Real`, `Float64[4]`, …).
+    pub ty: String,
+    /// Its causality (`local` when absent).
+    pub causality: &'static str,
+    /// Its variability (`continuous` when absent).
+    pub variability: &'static str,
+    /// Its unit (empty when none).
+    pub unit: String,
+    /// Its start value(s) (empty when none).
+    pub start: String,
+    /// Its description (empty when none).
+    pub description: String,
+}
+
+/// What the page shows of a modelDescription.xml, from either FMI version's schema.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// The FMI version of the description.
+    pub version: FmiVersion,
+    /// `modelName`.
+    pub model_name: String,
+    /// The model identifier of the interfaces (the binaries' file stem).
+    pub model_identifier: String,
+    /// `description`.
+    pub description: Option<String>,
+    /// The name of the fingerprint the FMU checks at instantiation (`GUID`,
+    /// `instantiation token`) and its value.
+    pub token: (&'static str, String),
+    /// `version`, `author`, `copyright`, `license`, `generationTool`,
+    /// `generationDateAndTime`.
+    pub metadata: [Option<String>; 6],
+    /// The interface types offered (`Co-Simulation`, `Model Exchange`).
+    pub interfaces: Vec<&'static str>,
+    /// `DefaultExperiment`.
+    pub default_experiment: Option<DefaultExperiment>,
+    /// Every variable, in the description's order.
+    pub variables: Vec<VariableRow>,
 }
 
 fn start_text(t: &VariableType) -> String {
@@ -76,8 +136,151 @@ fn type_and_unit(t: &VariableType) -> (&'static str, String) {
     }
 }
 
-/// The page for `md` (self-contained HTML, no external resources).
-pub fn index_html(md: &ModelDescription, extras: &DocExtras<'_>) -> String {
+/// The start values of an FMI 3.0 variable, space-separated (floats as in the FMI 2.0
+/// table, integers without a fraction).
+fn start_text3(ty: Type3, start: &Option<Start>) -> String {
+    let items: Vec<String> = match start {
+        None => Vec::new(),
+        Some(Start::Numbers(xs)) if ty.is_float() => xs.iter().map(|v| format!("{v:e}")).collect(),
+        Some(Start::Numbers(xs)) => xs.iter().map(|v| format!("{v}")).collect(),
+        Some(Start::Booleans(bs)) => bs.iter().map(|b| b.to_string()).collect(),
+        Some(Start::Strings(ss)) => ss.clone(),
+    };
+    items.join(" ")
+}
+
+impl From<&ModelDescription> for Summary {
+    fn from(md: &ModelDescription) -> Summary {
+        let mut interfaces = Vec::new();
+        if md.co_simulation.is_some() {
+            interfaces.push("Co-Simulation");
+        }
+        if md.model_exchange.is_some() {
+            interfaces.push("Model Exchange");
+        }
+        let model_identifier = md
+            .co_simulation
+            .as_ref()
+            .map(|c| c.model_identifier.clone())
+            .or_else(|| {
+                md.model_exchange
+                    .as_ref()
+                    .map(|m| m.model_identifier.clone())
+            })
+            .unwrap_or_else(|| md.model_name.clone());
+        Summary {
+            version: FmiVersion::Fmi2,
+            model_name: md.model_name.clone(),
+            model_identifier,
+            description: md.description.clone(),
+            token: ("GUID", md.guid.clone()),
+            metadata: [
+                md.version.clone(),
+                md.author.clone(),
+                md.copyright.clone(),
+                md.license.clone(),
+                md.generation_tool.clone(),
+                md.generation_date_and_time.clone(),
+            ],
+            interfaces,
+            default_experiment: md.default_experiment.clone(),
+            variables: md
+                .model_variables
+                .iter()
+                .map(|v| {
+                    let (ty, unit) = type_and_unit(&v.var_type);
+                    VariableRow {
+                        name: v.name.clone(),
+                        value_reference: v.value_reference,
+                        ty: ty.to_string(),
+                        causality: v.causality.map(|c| c.as_str()).unwrap_or("local"),
+                        variability: v.variability.map(|c| c.as_str()).unwrap_or("continuous"),
+                        unit,
+                        start: start_text(&v.var_type),
+                        description: v.description.clone().unwrap_or_default(),
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+impl From<&ModelDescription3> for Summary {
+    fn from(md: &ModelDescription3) -> Summary {
+        let mut interfaces = Vec::new();
+        if md.co_simulation.is_some() {
+            interfaces.push("Co-Simulation");
+        }
+        if md.model_exchange.is_some() {
+            interfaces.push("Model Exchange");
+        }
+        let model_identifier = md
+            .co_simulation
+            .as_ref()
+            .map(|c| c.interface.model_identifier.clone())
+            .or_else(|| {
+                md.model_exchange
+                    .as_ref()
+                    .map(|m| m.interface.model_identifier.clone())
+            })
+            .unwrap_or_else(|| md.model_name.clone());
+        Summary {
+            version: FmiVersion::Fmi3,
+            model_name: md.model_name.clone(),
+            model_identifier,
+            description: md.description.clone(),
+            token: ("instantiation token", md.instantiation_token.clone()),
+            metadata: [
+                md.version.clone(),
+                md.author.clone(),
+                md.copyright.clone(),
+                md.license.clone(),
+                md.generation_tool.clone(),
+                md.generation_date_and_time.clone(),
+            ],
+            interfaces,
+            default_experiment: md.default_experiment.clone(),
+            variables: md
+                .model_variables
+                .iter()
+                .map(|v| {
+                    let dims: Vec<String> = v
+                        .dimensions
+                        .iter()
+                        .map(|d| match (d.start, d.value_reference) {
+                            (Some(n), _) => n.to_string(),
+                            (None, Some(vr)) => format!("vr {vr}"),
+                            (None, None) => "?".into(),
+                        })
+                        .collect();
+                    let ty = if dims.is_empty() {
+                        v.ty.as_str().to_string()
+                    } else {
+                        format!("{}[{}]", v.ty.as_str(), dims.join(", "))
+                    };
+                    VariableRow {
+                        name: v.name.clone(),
+                        value_reference: v.value_reference,
+                        ty,
+                        causality: if v.structural_parameter {
+                            "structuralParameter"
+                        } else {
+                            v.effective_causality().as_str()
+                        },
+                        variability: v.effective_variability().as_str(),
+                        unit: v.unit.clone().unwrap_or_default(),
+                        start: start_text3(v.ty, &v.start),
+                        description: v.description.clone().unwrap_or_default(),
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The page for the description `md` summarizes (self-contained HTML, no external
+/// resources).
+pub fn index_html(md: &Summary, extras: &DocExtras<'_>) -> String {
     let mut h = String::new();
     let opt = |v: &Option<String>| esc(v.as_deref().unwrap_or("–"));
     let _ = write!(
@@ -91,33 +294,32 @@ pub fn index_html(md: &ModelDescription, extras: &DocExtras<'_>) -> String {
         name = esc(&md.model_name),
         desc = opt(&md.description),
     );
+    let [version, author, copyright, license, tool, date] = &md.metadata;
     let _ = write!(
         h,
         "<table>\n<tr><th>FMI version</th><td>{}</td></tr>\n\
-         <tr><th>GUID</th><td>{}</td></tr>\n<tr><th>version</th><td>{}</td></tr>\n\
+         <tr><th>interfaces</th><td>{}</td></tr>\n\
+         <tr><th>{}</th><td>{}</td></tr>\n<tr><th>version</th><td>{}</td></tr>\n\
          <tr><th>author</th><td>{}</td></tr>\n<tr><th>copyright</th><td>{}</td></tr>\n\
          <tr><th>license</th><td>{}</td></tr>\n<tr><th>generated by</th><td>{}</td></tr>\n\
          <tr><th>generated at</th><td>{}</td></tr>\n</table>\n",
-        esc(&md.fmi_version),
-        esc(&md.guid),
-        opt(&md.version),
-        opt(&md.author),
-        opt(&md.copyright),
-        opt(&md.license),
-        opt(&md.generation_tool),
-        opt(&md.generation_date_and_time),
+        md.version.as_str(),
+        md.interfaces.join(", "),
+        md.token.0,
+        esc(&md.token.1),
+        opt(version),
+        opt(author),
+        opt(copyright),
+        opt(license),
+        opt(tool),
+        opt(date),
     );
     h.push_str(
         "<h2>Platforms</h2>\n<table>\n<tr><th>platform</th><th>binary</th><th>built for</th>\
          <th>tested with</th></tr>\n",
     );
     for p in extras.platforms {
-        let id = md
-            .co_simulation
-            .as_ref()
-            .map(|c| c.model_identifier.as_str())
-            .unwrap_or(md.model_name.as_str());
-        h.push_str(&platform_row(*p, id));
+        h.push_str(&platform_row(md.version, *p, &md.model_identifier));
     }
     h.push_str("</table>\n");
     let _ = write!(h, "<h2>Model</h2>\n{}\n", extras.equations_html);
@@ -136,20 +338,19 @@ pub fn index_html(md: &ModelDescription, extras: &DocExtras<'_>) -> String {
          <th>causality</th><th>variability</th><th>unit</th><th>start</th>\
          <th>description</th></tr>\n",
     );
-    for v in &md.model_variables {
-        let (ty, unit) = type_and_unit(&v.var_type);
+    for v in &md.variables {
         let _ = writeln!(
             h,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
              <td>{}</td><td>{}</td></tr>",
             esc(&v.name),
             v.value_reference,
-            ty,
-            v.causality.map(|c| c.as_str()).unwrap_or("local"),
-            v.variability.map(|c| c.as_str()).unwrap_or("continuous"),
-            esc(&unit),
-            esc(&start_text(&v.var_type)),
-            esc(v.description.as_deref().unwrap_or("")),
+            esc(&v.ty),
+            v.causality,
+            v.variability,
+            esc(&v.unit),
+            esc(&v.start),
+            esc(&v.description),
         );
     }
     h.push_str("</table>\n");
@@ -186,7 +387,7 @@ mod tests {
         );
         let md = b.build().unwrap();
         let page = index_html(
-            &md,
+            &Summary::from(&md),
             &DocExtras {
                 equations_html: "<p>x' = -x</p>",
                 blocks: vec![("Configuration", "a = \"<b>\"".into())],
@@ -201,5 +402,66 @@ mod tests {
         assert!(page.contains("<p>x' = -x</p>"));
         assert!(page.contains("a = &quot;&lt;b&gt;&quot;"));
         assert!(page.contains(&md.guid));
+        assert!(page.contains("<tr><th>FMI version</th><td>2.0</td></tr>"));
+        assert!(page.contains("<tr><th>interfaces</th><td>Co-Simulation</td></tr>"));
+        assert!(page.contains("<td>linux64</td><td><code>binaries/linux64/M.so</code>"));
+    }
+
+    /// The FMI 3.0 page of the same model: arrays with their size and every element's
+    /// start, the instantiation token, both interfaces, the FMI 3.0 platform tuples.
+    #[test]
+    fn fmi3_page_shows_arrays_token_interfaces_and_tuples() {
+        let mut b = fmi2::FmuIdentity {
+            model_name: "M",
+            model_identifier: "Mid",
+            cdylib_crate: "m_cdylib",
+            resource_file: "m.txt",
+        }
+        .description_builder_for(fmi2::Interfaces::ALL);
+        b.unit(Unit::si(
+            "m",
+            BaseUnit {
+                m: 1,
+                ..Default::default()
+            },
+        ));
+        for (k, start) in [(1, 0.5), (2, 0.25)] {
+            b.add_variable(
+                ScalarVariable::real(format!("x[{k}]"), k - 1)
+                    .input()
+                    .start(start)
+                    .unit("m"),
+            );
+        }
+        b.add_variable(ScalarVariable::real("y", 2).output().unit("m"));
+        let md = b.build().unwrap();
+        let md3 = modeldescription::fmi3::from_fmi2(&md).unwrap().md;
+        let page = index_html(
+            &Summary::from(&md3),
+            &DocExtras {
+                equations_html: "",
+                blocks: vec![],
+                platforms: &Platform::ALL,
+            },
+        );
+        assert!(
+            page.contains("<tr><th>FMI version</th><td>3.0</td></tr>"),
+            "{page}"
+        );
+        assert!(page.contains("<tr><th>interfaces</th><td>Co-Simulation, Model Exchange</td></tr>"));
+        assert!(page.contains(&format!(
+            "<tr><th>instantiation token</th><td>{}</td></tr>",
+            md3.instantiation_token
+        )));
+        assert!(
+            page.contains(
+                "<tr><td>x</td><td>1</td><td>Float64[2]</td><td>input</td><td>continuous</td>\
+             <td>m</td><td>5e-1 2.5e-1</td>"
+            ),
+            "{page}"
+        );
+        assert!(page.contains("<td>time</td><td>0</td><td>Float64</td><td>independent</td>"));
+        assert!(page.contains("<code>binaries/x86_64-linux/Mid.so</code>"));
+        assert!(page.contains("<code>binaries/x86_64-windows/Mid.dll</code>"));
     }
 }

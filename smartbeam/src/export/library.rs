@@ -2,29 +2,37 @@
 //! path, never from a compile-time path, so an installed `smartbeam` exports without
 //! its source tree, cargo or libclang.
 //!
-//! Two layouts are recognised, next to the executable `<bin>/smartbeam`:
+//! Two layouts are recognised, next to the executable `<bin>/smartbeam`; each FMU has an
+//! FMI 2.0 library (`fmu-*/cdylib`) and an FMI 3.0 one (`fmu-*/cdylib3`), installed in
+//! the directory named as that version's `binaries/` directory is:
 //!
 //! ```text
-//! install prefix (scripts/install.sh PREFIX)      cargo target directory
-//! PREFIX/bin/smartbeam                            target/<triple>/<profile>/smartbeam
-//! PREFIX/lib/smartbeam/linux64/SmartBeamPlant.so  target/<triple>/<profile>/libfmu_plant_cdylib.so
-//! PREFIX/lib/smartbeam/linux64/SmartBeamController.so
-//!                                                 target/<triple>/<profile>/libfmu_controller_cdylib.so
-//! PREFIX/lib/smartbeam/win64/SmartBeamPlant.dll   target/cross/x86_64-pc-windows-gnu/<profile>/fmu_plant_cdylib.dll
-//! PREFIX/lib/smartbeam/win64/SmartBeamController.dll
-//!                                                 target/cross/x86_64-pc-windows-gnu/<profile>/fmu_controller_cdylib.dll
+//! install prefix (scripts/install.sh PREFIX)             cargo target directory
+//! PREFIX/bin/smartbeam                                   target/<triple>/<profile>/smartbeam
+//! FMI 2.0
+//! PREFIX/lib/smartbeam/linux64/SmartBeamPlant.so         target/<triple>/<profile>/libfmu_plant_cdylib.so
+//! PREFIX/lib/smartbeam/linux64/SmartBeamController.so    target/<triple>/<profile>/libfmu_controller_cdylib.so
+//! PREFIX/lib/smartbeam/win64/SmartBeamPlant.dll          target/cross/x86_64-pc-windows-gnu/<profile>/fmu_plant_cdylib.dll
+//! PREFIX/lib/smartbeam/win64/SmartBeamController.dll     target/cross/x86_64-pc-windows-gnu/<profile>/fmu_controller_cdylib.dll
+//! FMI 3.0
+//! PREFIX/lib/smartbeam/x86_64-linux/SmartBeamPlant.so    target/<triple>/<profile>/libfmu_plant_cdylib3.so
+//! PREFIX/lib/smartbeam/x86_64-linux/SmartBeamController.so
+//!                                                        target/<triple>/<profile>/libfmu_controller_cdylib3.so
+//! PREFIX/lib/smartbeam/x86_64-windows/SmartBeamPlant.dll target/cross/x86_64-pc-windows-gnu/<profile>/fmu_plant_cdylib3.dll
+//! PREFIX/lib/smartbeam/x86_64-windows/SmartBeamController.dll
+//!                                                        target/cross/x86_64-pc-windows-gnu/<profile>/fmu_controller_cdylib3.dll
 //! ```
 //!
 //! The libraries of the platform the tool runs on sit beside it; those of the other
 //! platforms come from the cross build (scripts/build.sh), whose cargo target directory
 //! is `target/cross/` (test executables live one level down, in `<profile>/deps/`, and
 //! find the cargo layout above them). The file names come from each FMU's
-//! [`fmi2::FmuIdentity`] and [`Platform`]; the one product build makes the binary and
-//! every library together, so they always belong to each other.
+//! [`fmi2::FmuIdentity`], the [`FmiVersion`] and the [`Platform`]; the one product build
+//! makes the binary and every library together, so they always belong to each other.
 
 use std::path::{Path, PathBuf};
 
-use fmi2::identity::Platform;
+use fmi2::identity::{FmiVersion, Platform};
 use fmi2::FmuIdentity;
 
 use super::ExportError;
@@ -35,8 +43,13 @@ pub const INSTALL_LIB_DIR: &str = "lib/smartbeam";
 /// The cargo target directory of the cross build, below the main target directory.
 pub const CROSS_TARGET_DIR: &str = "cross";
 
-/// The places `platform`'s library may be, in the order they are tried.
-pub fn candidates(identity: &FmuIdentity, platform: Platform, exe: &Path) -> Vec<PathBuf> {
+/// The places `platform`'s FMI `version` library may be, in the order they are tried.
+pub fn candidates(
+    identity: &FmuIdentity,
+    version: FmiVersion,
+    platform: Platform,
+    exe: &Path,
+) -> Vec<PathBuf> {
     let Some(bin) = exe.parent() else {
         return Vec::new();
     };
@@ -45,11 +58,11 @@ pub fn candidates(identity: &FmuIdentity, platform: Platform, exe: &Path) -> Vec
         v.push(
             prefix
                 .join(INSTALL_LIB_DIR)
-                .join(platform.fmi2_dir())
+                .join(version.platform_dir(platform))
                 .join(identity.binary_file(platform)),
         );
     }
-    let file = identity.cargo_cdylib_file(platform);
+    let file = identity.cargo_cdylib_file_for(version, platform);
     let profile_dir = if bin.file_name().is_some_and(|n| n == "deps") {
         bin.parent()
     } else {
@@ -77,8 +90,8 @@ pub fn candidates(identity: &FmuIdentity, platform: Platform, exe: &Path) -> Vec
     v
 }
 
-/// The platforms whose libraries of every identity in `identities` are found for the
-/// running executable, in [`Platform::ALL`] order.
+/// The platforms whose FMI 2.0 libraries of every identity in `identities` are found
+/// for the running executable, in [`Platform::ALL`] order.
 pub fn available_platforms(identities: &[FmuIdentity]) -> Vec<Platform> {
     Platform::ALL
         .into_iter()
@@ -86,9 +99,19 @@ pub fn available_platforms(identities: &[FmuIdentity]) -> Vec<Platform> {
         .collect()
 }
 
-/// The prebuilt `platform` library of `identity` for the running executable (see the
-/// module doc).
+/// The prebuilt FMI 2.0 `platform` library of `identity` for the running executable:
+/// [`locate_version`] for [`FmiVersion::Fmi2`].
 pub fn locate(identity: &FmuIdentity, platform: Platform) -> Result<PathBuf, ExportError> {
+    locate_version(identity, FmiVersion::Fmi2, platform)
+}
+
+/// The prebuilt FMI `version` `platform` library of `identity` for the running
+/// executable (see the module doc).
+pub fn locate_version(
+    identity: &FmuIdentity,
+    version: FmiVersion,
+    platform: Platform,
+) -> Result<PathBuf, ExportError> {
     let exe = std::env::current_exe()
         .and_then(|p| p.canonicalize())
         .map_err(|source| ExportError::Io {
@@ -96,22 +119,24 @@ pub fn locate(identity: &FmuIdentity, platform: Platform) -> Result<PathBuf, Exp
             path: "/proc/self/exe".into(),
             source,
         })?;
-    locate_for(identity, platform, &exe)
+    locate_for(identity, version, platform, &exe)
 }
 
-/// [`locate`] for an executable at `exe`.
+/// [`locate_version`] for an executable at `exe`.
 pub fn locate_for(
     identity: &FmuIdentity,
+    version: FmiVersion,
     platform: Platform,
     exe: &Path,
 ) -> Result<PathBuf, ExportError> {
-    let tried = candidates(identity, platform, exe);
+    let tried = candidates(identity, version, platform, exe);
     tried
         .iter()
         .find(|p| p.is_file())
         .cloned()
         .ok_or_else(|| ExportError::LibraryNotFound {
             model_identifier: identity.model_identifier.to_string(),
+            version,
             platform,
             tried: tried
                 .iter()
@@ -132,13 +157,13 @@ mod tests {
         let d = crate::output::ScratchDir::new("test").unwrap();
         let exe = d.path().join("bin/smartbeam");
         assert_eq!(
-            candidates(&ID, Platform::Linux64, &exe),
+            candidates(&ID, FmiVersion::Fmi2, Platform::Linux64, &exe),
             [
                 d.path().join("lib/smartbeam/linux64/SmartBeamPlant.so"),
                 d.path().join("bin/libfmu_plant_cdylib.so"),
             ]
         );
-        let e = locate_for(&ID, Platform::Linux64, &exe)
+        let e = locate_for(&ID, FmiVersion::Fmi2, Platform::Linux64, &exe)
             .unwrap_err()
             .to_string();
         assert!(e.contains("SmartBeamPlant"), "{e}");
@@ -146,17 +171,17 @@ mod tests {
         std::fs::create_dir_all(d.path().join("bin")).unwrap();
         std::fs::write(d.path().join("bin/libfmu_plant_cdylib.so"), b"x").unwrap();
         assert_eq!(
-            locate_for(&ID, Platform::Linux64, &exe).unwrap(),
+            locate_for(&ID, FmiVersion::Fmi2, Platform::Linux64, &exe).unwrap(),
             d.path().join("bin/libfmu_plant_cdylib.so")
         );
         let inst = d.path().join("lib/smartbeam/linux64");
         std::fs::create_dir_all(&inst).unwrap();
         std::fs::write(inst.join("SmartBeamPlant.so"), b"x").unwrap();
         assert_eq!(
-            locate_for(&ID, Platform::Linux64, &exe).unwrap(),
+            locate_for(&ID, FmiVersion::Fmi2, Platform::Linux64, &exe).unwrap(),
             inst.join("SmartBeamPlant.so")
         );
-        let e = locate_for(&ID, Platform::Win64, &exe)
+        let e = locate_for(&ID, FmiVersion::Fmi2, Platform::Win64, &exe)
             .unwrap_err()
             .to_string();
         assert!(e.contains("lib/smartbeam/win64/SmartBeamPlant.dll"), "{e}");
@@ -167,7 +192,7 @@ mod tests {
     fn windows_libraries_come_from_the_cross_target_directory() {
         let exe = Path::new("/w/target/x86_64-unknown-linux-gnu/release/smartbeam");
         assert_eq!(
-            candidates(&ID, Platform::Win64, exe),
+            candidates(&ID, FmiVersion::Fmi2, Platform::Win64, exe),
             [
                 PathBuf::from("/w/target/x86_64-unknown-linux-gnu/lib/smartbeam/win64/SmartBeamPlant.dll"),
                 PathBuf::from("/w/target/x86_64-unknown-linux-gnu/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib.dll"),
@@ -176,7 +201,7 @@ mod tests {
         );
         let test_exe = Path::new("/w/target/x86_64-unknown-linux-gnu/release/deps/smartbeam-0123");
         assert!(
-            candidates(&ID, Platform::Win64, test_exe).contains(&PathBuf::from(
+            candidates(&ID, FmiVersion::Fmi2, Platform::Win64, test_exe).contains(&PathBuf::from(
                 "/w/target/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib.dll"
             ))
         );
@@ -185,10 +210,73 @@ mod tests {
     #[test]
     fn test_executables_in_deps_find_the_profile_directory() {
         let exe = Path::new("/w/target/release/deps/smartbeam-0123");
-        let c = candidates(&ID, Platform::Linux64, exe);
+        let c = candidates(&ID, FmiVersion::Fmi2, Platform::Linux64, exe);
         assert_eq!(
             c.last().unwrap(),
             Path::new("/w/target/release/libfmu_plant_cdylib.so")
+        );
+    }
+
+    /// The FMI 3.0 libraries: installed under the FMI 3.0 platform tuples, built by the
+    /// cdylib3 crates into the same cargo directories as the FMI 2.0 ones.
+    #[test]
+    fn fmi3_libraries_in_both_layouts() {
+        let v = FmiVersion::Fmi3;
+        let d = crate::output::ScratchDir::new("test").unwrap();
+        let exe = d.path().join("bin/smartbeam");
+        assert_eq!(
+            candidates(&ID, v, Platform::Linux64, &exe),
+            [
+                d.path()
+                    .join("lib/smartbeam/x86_64-linux/SmartBeamPlant.so"),
+                d.path().join("bin/libfmu_plant_cdylib3.so"),
+            ]
+        );
+        assert_eq!(
+            candidates(&ID, v, Platform::Win64, &exe)[0],
+            d.path()
+                .join("lib/smartbeam/x86_64-windows/SmartBeamPlant.dll")
+        );
+        // only the FMI 2.0 library built: the FMI 3.0 one is still missing, by name
+        std::fs::create_dir_all(d.path().join("bin")).unwrap();
+        std::fs::write(d.path().join("bin/libfmu_plant_cdylib.so"), b"x").unwrap();
+        let e = locate_for(&ID, v, Platform::Linux64, &exe).unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("FMI 3.0"), "{text}");
+        assert!(text.contains("libfmu_plant_cdylib3.so"), "{text}");
+        assert!(
+            text.contains("lib/smartbeam/x86_64-linux/SmartBeamPlant.so"),
+            "{text}"
+        );
+        let inst = d.path().join("lib/smartbeam/x86_64-linux");
+        std::fs::create_dir_all(&inst).unwrap();
+        std::fs::write(inst.join("SmartBeamPlant.so"), b"x").unwrap();
+        assert_eq!(
+            locate_for(&ID, v, Platform::Linux64, &exe).unwrap(),
+            inst.join("SmartBeamPlant.so")
+        );
+        // the FMI 2.0 lookup is not satisfied by the FMI 3.0 install directory
+        assert_eq!(
+            locate_for(&ID, FmiVersion::Fmi2, Platform::Linux64, &exe).unwrap(),
+            d.path().join("bin/libfmu_plant_cdylib.so")
+        );
+        let exe = Path::new("/w/target/x86_64-unknown-linux-gnu/release/smartbeam");
+        assert_eq!(
+            candidates(&ID, v, Platform::Win64, exe)[1..],
+            [
+                PathBuf::from("/w/target/x86_64-unknown-linux-gnu/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib3.dll"),
+                PathBuf::from("/w/target/cross/x86_64-pc-windows-gnu/release/fmu_plant_cdylib3.dll"),
+            ]
+        );
+        let c = candidates(
+            &ID,
+            v,
+            Platform::Linux64,
+            Path::new("/w/target/release/deps/t-01"),
+        );
+        assert_eq!(
+            c.last().unwrap(),
+            Path::new("/w/target/release/libfmu_plant_cdylib3.so")
         );
     }
 }

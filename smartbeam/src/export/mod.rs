@@ -1,23 +1,28 @@
-//! Packaging of the plant and controller as FMI 2.0 Co-Simulation `.fmu` archives.
+//! Packaging of the plant and controller as `.fmu` archives, FMI 2.0 or FMI 3.0
+//! ([`FmiVersion`]): Co-Simulation for both, and Model Exchange as well for the plant.
 //!
-//! An FMU is a zip archive (FMI 2.0 §2.3):
+//! An FMU is a zip archive (FMI 2.0 §2.3, FMI 3.0 §2.5), the same for both versions but
+//! for the platform directories:
 //! ```text
 //! modelDescription.xml
-//! binaries/linux64/<modelIdentifier>.so
-//! binaries/win64/<modelIdentifier>.dll
+//! binaries/linux64/<modelIdentifier>.so       FMI 3.0: binaries/x86_64-linux/
+//! binaries/win64/<modelIdentifier>.dll        FMI 3.0: binaries/x86_64-windows/
 //! resources/…
 //! documentation/index.html
 //! ```
-//! The shared libraries are the FMU's prebuilt cdylibs, one per [`Platform`], found next
-//! to the running program ([`library`]); exporting only zips, it never compiles. An
-//! export names the platforms it packs; a platform whose library is missing is an error
-//! naming the paths tried, never an archive without it. modelDescription.xml is not
-//! written here: it is asked from that library itself ([`model_description_from_library`],
-//! through the non-FMI symbol `smartbeam_fmu_model_description`) for the same resources
-//! the FMU will carry, so XML, GUID and binary come from one value-reference table. The
-//! exporter only stamps `generationDateAndTime` (the GUID does not depend on it) and
-//! adds `documentation/index.html` ([`docs`]). [`package_fmu`] writes the archive
-//! atomically ([`crate::output`]): a failure never leaves a half-written `.fmu`.
+//! The shared libraries are the FMU's prebuilt cdylibs, one per [`Platform`] and FMI
+//! version (`fmu-*/cdylib`, `fmu-*/cdylib3`), found next to the running program
+//! ([`library`]); exporting only zips, it never compiles. An export names the platforms
+//! it packs; a platform whose library is missing is an error naming the paths tried,
+//! never an archive without it. modelDescription.xml is not written here: it is asked
+//! from the version's library itself ([`model_description_from_library`], through the
+//! non-FMI symbol `smartbeam_fmu_model_description` of an FMI 2.0 library,
+//! `smartbeam_fmu_model_description_fmi3` of an FMI 3.0 one) for the same resources the
+//! FMU will carry, so XML, GUID or instantiation token, and binary come from one
+//! value-reference table. The exporter only stamps `generationDateAndTime` (neither
+//! fingerprint depends on it) and adds `documentation/index.html` ([`docs`]).
+//! [`package_fmu`] writes the archive atomically ([`crate::output`]): a failure never
+//! leaves a half-written `.fmu`.
 
 pub mod controller;
 pub mod docs;
@@ -27,9 +32,12 @@ pub mod ssp;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// The FMI versions an FMU is packed as (re-exported for the exporter's callers).
+pub use fmi2::identity::FmiVersion;
 /// The platforms an FMU carries binaries for (re-exported for the exporter's callers).
 pub use fmi2::identity::Platform;
 use fmi2::FmuIdentity;
+use modeldescription::fmi3::ModelDescription3;
 use modeldescription::ModelDescription;
 
 use crate::output::{self, OutputError, ScratchDir};
@@ -52,8 +60,8 @@ pub enum ExportError {
     Output(#[from] OutputError),
     /// The prebuilt FMU library is not where the running program expects it.
     #[error(
-        "the prebuilt {platform} {model_identifier} library was not found (tried {tried}); \
-         build it with `bash scripts/build.sh` (the Windows libraries need the cross \
+        "the prebuilt {version} {platform} {model_identifier} library was not found (tried \
+         {tried}); build it with `bash scripts/build.sh` (the Windows libraries need the cross \
          toolchain the build names) or install smartbeam with `scripts/install.sh PREFIX`, \
          which put the libraries next to the smartbeam binary; to export for Linux only, \
          pass `--platform linux64`"
@@ -61,6 +69,8 @@ pub enum ExportError {
     LibraryNotFound {
         /// The FMU.
         model_identifier: String,
+        /// The FMI version of the library.
+        version: FmiVersion,
         /// The platform whose library is missing.
         platform: Platform,
         /// The paths tried, in order.
@@ -151,11 +161,12 @@ fn library_magic(platform: Platform) -> (&'static [u8], &'static str) {
 }
 
 /// Writes `<out_dir>/<modelIdentifier>.fmu` from the libraries in `binaries` (one per
-/// platform, each checked to be that platform's format), the XML text, the resource
-/// files and the documentation page; atomic, `out_dir` is created if missing. Returns
-/// the path of the archive.
+/// platform, each checked to be that platform's format, packed in the platform's
+/// directory of FMI `version`), the XML text, the resource files and the documentation
+/// page; atomic, `out_dir` is created if missing. Returns the path of the archive.
 pub fn package_fmu(
     identity: &FmuIdentity,
+    version: FmiVersion,
     binaries: &[(Platform, PathBuf)],
     xml: &str,
     resources: &[Resource],
@@ -197,9 +208,12 @@ pub fn package_fmu(
         zip.write_all(xml.as_bytes())?;
         zip.add_directory("binaries/", opts)?;
         for (platform, bytes) in &libraries {
-            zip.add_directory(format!("binaries/{}/", platform.fmi2_dir()), opts)?;
+            zip.add_directory(
+                format!("binaries/{}/", version.platform_dir(*platform)),
+                opts,
+            )?;
             zip.start_file(
-                identity.binary_path_in_archive(*platform),
+                identity.binary_path_in_archive_for(version, *platform),
                 opts.unix_permissions(0o755),
             )?;
             zip.write_all(bytes)?;
@@ -260,13 +274,15 @@ pub(crate) fn write_zip_archive(
     }
 }
 
-/// Loads the FMU library and asks it for its modelDescription.xml given the resources in
-/// `resources_dir` (the same files that will be packed): [`fmi2::import`]'s describe hook.
+/// Loads the FMI `version` FMU library and asks it for its modelDescription.xml given the
+/// resources in `resources_dir` (the same files that will be packed): [`fmi2::import`]'s
+/// describe hook.
 pub fn model_description_from_library(
     so: &Path,
+    version: FmiVersion,
     resources_dir: &Path,
 ) -> Result<String, ExportError> {
-    fmi2::import::model_description_from_library(so, resources_dir).map_err(|e| match e {
+    fmi2::import::model_description_from_library(so, version, resources_dir).map_err(|e| match e {
         fmi2::import::DescribeError::Library { path, message } => ExportError::Library {
             path: path.display().to_string(),
             message,
@@ -290,11 +306,55 @@ fn date_and_time(source_date_epoch: Option<&str>) -> String {
     t.format("%Y-%m-%dT%H:%M:%SZ").to_string()
 }
 
-/// Exports one FMU: its libraries for `platforms` (located next to the program), the
-/// XML the host platform's library gives for `resources`, the generation date, and the
-/// documentation page built from that XML, the model's equations and `doc_blocks`.
+/// The modelDescription.xml a `version` library gave, read back in that version's schema
+/// and checked (its `fmiVersion`, its rules, its GUID or instantiation token against its
+/// content), with `generationDateAndTime` stamped: the XML to pack and the summary the
+/// documentation page shows. An error is the reason, for [`ExportError::Library`].
+fn stamped_description(
+    version: FmiVersion,
+    xml: &str,
+    date: String,
+) -> Result<(String, docs::Summary), String> {
+    let unreadable = |e: &dyn std::fmt::Display| {
+        format!("its {version} modelDescription.xml does not read back: {e}")
+    };
+    let (fmi_version, packed, summary) = match version {
+        FmiVersion::Fmi2 => {
+            let mut md = ModelDescription::from_xml_str(xml).map_err(|e| unreadable(&e))?;
+            md.generation_date_and_time = Some(date);
+            md.check_guid().map_err(|e| e.to_string())?;
+            (md.fmi_version.clone(), md.to_xml_string(), (&md).into())
+        }
+        FmiVersion::Fmi3 => {
+            let mut md = ModelDescription3::from_xml_str(xml).map_err(|e| unreadable(&e))?;
+            md.validate().map_err(|e| unreadable(&e))?;
+            md.generation_date_and_time = Some(date);
+            let expected = md.compute_instantiation_token();
+            if md.instantiation_token != expected {
+                return Err(format!(
+                    "its instantiationToken {} is not the one its content gives, {expected}",
+                    md.instantiation_token
+                ));
+            }
+            (md.fmi_version.clone(), md.to_xml_string(), (&md).into())
+        }
+    };
+    if fmi_version != version.as_str() {
+        return Err(format!(
+            "its modelDescription.xml declares fmiVersion=\"{fmi_version}\", not \"{}\"",
+            version.as_str()
+        ));
+    }
+    Ok((packed, summary))
+}
+
+/// Exports one FMU as FMI `version`: its libraries of that version for `platforms`
+/// (located next to the program), the XML the host platform's library gives for
+/// `resources`, the generation date, and the documentation page built from that XML,
+/// the model's equations and `doc_blocks`.
 fn export_fmu(
     identity: &FmuIdentity,
+    version: FmiVersion,
     platforms: &[Platform],
     resources: &[Resource],
     equations_html: &str,
@@ -306,27 +366,25 @@ fn export_fmu(
     }
     let binaries = platforms
         .iter()
-        .map(|&p| Ok((p, library::locate(identity, p)?)))
+        .map(|&p| Ok((p, library::locate_version(identity, version, p)?)))
         .collect::<Result<Vec<_>, ExportError>>()?;
-    let so = library::locate(identity, Platform::HOST)?;
+    let so = library::locate_version(identity, version, Platform::HOST)?;
     let scratch = ScratchDir::new(&format!("export-{}", identity.model_identifier))?;
     let res_dir = scratch.path().join("resources");
     output::create_dir(&res_dir)?;
     for (name, bytes) in resources {
         output::write_atomic(&res_dir.join(name), bytes)?;
     }
-    let xml = model_description_from_library(&so, &res_dir)?;
-    let mut md = ModelDescription::from_xml_str(&xml).map_err(|e| ExportError::Library {
-        path: so.display().to_string(),
-        message: format!("its modelDescription.xml does not read back: {e}"),
-    })?;
-    md.generation_date_and_time = Some(generation_date_and_time());
-    md.check_guid().map_err(|e| ExportError::Library {
-        path: so.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let xml = model_description_from_library(&so, version, &res_dir)?;
+    let (xml, summary) =
+        stamped_description(version, &xml, generation_date_and_time()).map_err(|message| {
+            ExportError::Library {
+                path: so.display().to_string(),
+                message,
+            }
+        })?;
     let page = docs::index_html(
-        &md,
+        &summary,
         &docs::DocExtras {
             equations_html,
             blocks: doc_blocks,
@@ -334,32 +392,44 @@ fn export_fmu(
         },
     );
     package_fmu(
-        identity,
-        &binaries,
-        &md.to_xml_string(),
-        resources,
-        &page,
-        out_dir,
+        identity, version, &binaries, &xml, resources, &page, out_dir,
     )
 }
 
-/// Writes `<out_dir>/SmartBeamPlant.fmu` with `resources/beam.toml` = `config` and the
-/// libraries of `platforms`.
+/// Writes `<out_dir>/SmartBeamPlant.fmu` as FMI 2.0: [`export_plant_version`] for
+/// [`FmiVersion::Fmi2`].
 pub fn export_plant(
     config: &fmu_plant::config::BeamConfig,
     platforms: &[Platform],
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
+    export_plant_version(config, FmiVersion::Fmi2, platforms, out_dir)
+}
+
+/// Writes `<out_dir>/SmartBeamPlant.fmu` as an FMI `version` FMU (Co-Simulation and
+/// Model Exchange) with `resources/beam.toml` = `config` and the libraries of
+/// `platforms`.
+pub fn export_plant_version(
+    config: &fmu_plant::config::BeamConfig,
+    version: FmiVersion,
+    platforms: &[Platform],
+    out_dir: &Path,
+) -> Result<PathBuf, ExportError> {
     config.validate().map_err(ExportError::Beam)?;
     let body = config.to_toml_string();
+    let read_at = match version {
+        FmiVersion::Fmi2 => "fmi2Instantiate",
+        FmiVersion::Fmi3 => "fmi3InstantiateCoSimulation/ModelExchange",
+    };
     let toml = format!(
-        "# Beam configuration of this SmartBeamPlant FMU (read at fmi2Instantiate).\n\
+        "# Beam configuration of this SmartBeamPlant FMU (read at {read_at}).\n\
          # The mesh and patch layout fix the variable list; the values are the\n\
          # parameters' start values.\n{body}"
     );
     let id = fmu_plant::fmu::IDENTITY;
     export_fmu(
         &id,
+        version,
         platforms,
         &[(id.resource_file.to_string(), toml.into_bytes())],
         fmu_plant::fmu::EQUATIONS_HTML,
@@ -394,6 +464,7 @@ mod tests {
         let out = dir.path().join("out");
         let p = package_fmu(
             &ID,
+            FmiVersion::Fmi2,
             &both,
             "<xml/>",
             &[("a/b.txt".into(), b"hi".to_vec())],
@@ -415,7 +486,15 @@ mod tests {
         assert_eq!(read("documentation/index.html"), b"<html/>");
         // failure (bad resource name) leaves the old archive and no temp file behind
         let before = std::fs::read(&p).unwrap();
-        let e = package_fmu(&ID, &both, "<y/>", &[("../evil".into(), vec![])], "", &out);
+        let e = package_fmu(
+            &ID,
+            FmiVersion::Fmi2,
+            &both,
+            "<y/>",
+            &[("../evil".into(), vec![])],
+            "",
+            &out,
+        );
         assert!(e.unwrap_err().to_string().contains("../evil"));
         let names = crate::output::entry_names(&out).unwrap();
         assert_eq!(names, ["M.fmu"]);
@@ -423,12 +502,12 @@ mod tests {
         // missing library: clear error naming it, and no output directory made
         let out2 = dir.path().join("out2");
         let missing = [(Platform::Linux64, dir.path().join("nope.so"))];
-        let e = package_fmu(&ID, &missing, "", &[], "", &out2).unwrap_err();
+        let e = package_fmu(&ID, FmiVersion::Fmi2, &missing, "", &[], "", &out2).unwrap_err();
         assert!(e.to_string().contains("nope.so"));
         assert!(!out2.exists());
         // a Linux library given for Windows, or no platform at all: refused, nothing written
         let swapped = [(Platform::Win64, so.clone())];
-        let e = package_fmu(&ID, &swapped, "", &[], "", &out2).unwrap_err();
+        let e = package_fmu(&ID, FmiVersion::Fmi2, &swapped, "", &[], "", &out2).unwrap_err();
         assert!(
             matches!(
                 e,
@@ -441,10 +520,65 @@ mod tests {
         );
         assert!(e.to_string().contains("x.so"), "{e}");
         assert!(matches!(
-            package_fmu(&ID, &[], "", &[], "", &out2),
+            package_fmu(&ID, FmiVersion::Fmi2, &[], "", &[], "", &out2),
             Err(ExportError::NoPlatform)
         ));
         assert!(!out2.exists());
+        // FMI 3.0: the same archive with the FMI 3.0 platform tuples
+        let p = package_fmu(&ID, FmiVersion::Fmi3, &both, "<x3/>", &[], "<h/>", &out2).unwrap();
+        let z = zip::ZipArchive::new(std::fs::File::open(&p).unwrap()).unwrap();
+        let mut names: Vec<&str> = z.file_names().collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "binaries/",
+                "binaries/x86_64-linux/",
+                "binaries/x86_64-linux/M.so",
+                "binaries/x86_64-windows/",
+                "binaries/x86_64-windows/M.dll",
+                "documentation/",
+                "documentation/index.html",
+                "modelDescription.xml",
+                "resources/",
+            ]
+        );
+    }
+
+    /// A description is packed only if it is of the version asked for and its
+    /// fingerprint is its content's; the date is stamped without changing the
+    /// fingerprint.
+    #[test]
+    fn stamped_description_checks_version_and_fingerprint() {
+        let md = ID
+            .description_builder_for(fmi2::Interfaces::ALL)
+            .build()
+            .unwrap();
+        let xml2 = md.to_xml_string();
+        let md3 = modeldescription::fmi3::from_fmi2(&md).unwrap().md;
+        let xml3 = md3.to_xml_string();
+        let date = "2023-11-14T22:13:20Z".to_string();
+        let (packed, summary) = stamped_description(FmiVersion::Fmi3, &xml3, date.clone()).unwrap();
+        assert!(packed.contains(r#"generationDateAndTime="2023-11-14T22:13:20Z""#));
+        assert!(packed.contains(&md3.instantiation_token));
+        assert_eq!(summary.version, FmiVersion::Fmi3);
+        assert_eq!(summary.interfaces, ["Co-Simulation", "Model Exchange"]);
+        let (packed, _) = stamped_description(FmiVersion::Fmi2, &xml2, date.clone()).unwrap();
+        assert!(packed.contains(&md.guid));
+        // the other version's XML, or a stale token: refused with the reason
+        let e = stamped_description(FmiVersion::Fmi3, &xml2, date.clone()).unwrap_err();
+        assert!(
+            e.contains("FMI 3.0 modelDescription.xml does not read back"),
+            "{e}"
+        );
+        let e = stamped_description(FmiVersion::Fmi2, &xml3, date.clone()).unwrap_err();
+        assert!(
+            e.contains("FMI 2.0 modelDescription.xml does not read back"),
+            "{e}"
+        );
+        let stale = xml3.replace(r#"modelName="M""#, r#"modelName="N""#);
+        let e = stamped_description(FmiVersion::Fmi3, &stale, date).unwrap_err();
+        assert!(e.contains("instantiationToken"), "{e}");
     }
 
     #[test]
