@@ -76,9 +76,10 @@ smartbeam_build() {
 
 # The Windows build of the FMU libraries: x86_64-pc-windows-gnu, linked by mingw-w64's
 # gcc with its C runtime and libgcc linked in (the DLLs import only Windows system DLLs),
-# stripped, and exporting only the FMI API (scripts/win64-linker). Only the two cdylib
-# crates and what they link are compiled, into the cargo target directory target/cross/
-# (which `smartbeam export` looks in, beside target/<triple>/release/).
+# stripped, and exporting only the FMI API (scripts/win64-linker). Only the four cdylib
+# crates (each FMU's FMI 2.0 and FMI 3.0 library) and what they link are compiled, into
+# the cargo target directory target/cross/ (which `smartbeam export` looks in, beside
+# target/<triple>/release/).
 #
 # The Windows standard library comes from one of two toolchains:
 # - rustup's, where `rustup target add x86_64-pc-windows-gnu` was possible (a developer's
@@ -105,8 +106,9 @@ smartbeam_win64_toolchain() {
     fi
 }
 
-# Builds the win64 DLLs of both FMUs (see above); without a toolchain it says what to
-# install and leaves them out (`smartbeam export` then needs `--platform linux64`).
+# Builds the win64 DLLs of both FMUs, FMI 2.0 and 3.0 (see above); without a toolchain
+# it says what to install and leaves them out (`smartbeam export` then needs
+# `--platform linux64`).
 smartbeam_win64_build() {
     local toolchain
     toolchain="$(smartbeam_win64_toolchain)"
@@ -139,7 +141,8 @@ EOF
             CARGO_PROFILE_RELEASE_STRIP=symbols \
             CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER="$SMARTBEAM_ROOT/scripts/win64-linker" \
             "${cargo[@]}" --manifest-path "$SMARTBEAM_ROOT/Cargo.toml" --release \
-            --target "$SMARTBEAM_WIN64_TARGET" -p fmu-plant-cdylib -p fmu-controller-cdylib)
+            --target "$SMARTBEAM_WIN64_TARGET" -p fmu-plant-cdylib -p fmu-controller-cdylib \
+            -p fmu-plant-cdylib3 -p fmu-controller-cdylib3)
 }
 
 # Builds the Python package `smartbeam` as a wheel in target/wheels and installs it into
