@@ -28,9 +28,14 @@ sequence of calls, so the two give identical numbers.
 
 Without a controller (``controller_fmu=None``) the plant's ``u[i]`` stay 0.
 
+The loop drives FMI 2.0 and FMI 3.0 archives alike: an FMI 3.0 FMU3Slave is seen
+through its FMI 2.0 element names (``w[1]`` is element 1 of the array ``w``;
+``Fmi3Elements``), so both versions run the very same sequence of calls.
+
 Public API
 ----------
-``Slave``                    an instantiated, initialized FMU2Slave with a name → vr map
+``Slave``                    an instantiated, initialized FMU2Slave or FMU3Slave with a
+                             name → vr map
 ``run_loop(...) -> Record``  the loop above, returning numpy arrays
 ``wind_pressure(speed)``     p = ½ ρ_air C_u V|V|, ρ_air = 1.225 kg/m³, C_u = 1.5
 ``zoh_series(times, values)`` callable t ↦ value of the last sample at or before t
@@ -39,12 +44,14 @@ Public API
 from __future__ import annotations
 
 import shutil
+from types import SimpleNamespace
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
 
 RHO_AIR = 1.225
 """Air density [kg/m³] (DESIGN.md §3)."""
@@ -82,8 +89,72 @@ def zoh_series(times: Sequence[float], values: Sequence[float]) -> Callable[[flo
     return at
 
 
+class Fmi3Elements:
+    """An FMU3Slave with the FMI 2.0 calls ``run_loop`` makes (setReal, getReal,
+    getInteger, doStep, terminate, freeInstance) on FMI 2.0 element names: element k of
+    an FMI 3.0 array ``w`` is the scalar ``w[k]``, numbered by its position in
+    ``elements``. A set must give every element of each array it touches (FMI 3.0 sets
+    an array whole)."""
+
+    #: The FMI 2.0 type name of each FMI 3.0 type the FMUs use.
+    TYPES = {"Float64": "Real", "Int32": "Integer"}
+
+    def __init__(self, md, fmu3: FMU3Slave):
+        self.fmu3 = fmu3
+        #: (FMI 2.0 name, FMI 3.0 value reference, element position, FMI 2.0 type)
+        self.elements = []
+        self.sizes = {}
+        for v in md.modelVariables:
+            if v.causality == "independent":
+                continue
+            shape = v.shape or ()
+            size = int(np.prod(shape)) if shape else 1
+            self.sizes[v.valueReference] = size
+            for k in range(size):
+                name = f"{v.name}[{k + 1}]" if shape else v.name
+                self.elements.append((name, v.valueReference, k, self.TYPES.get(v.type, v.type)))
+
+    def _layout(self, ids):
+        vrs = list(dict.fromkeys(self.elements[i][1] for i in ids))
+        offset, at = {}, 0
+        for vr in vrs:
+            offset[vr] = at
+            at += self.sizes[vr]
+        return vrs, [offset[self.elements[i][1]] + self.elements[i][2] for i in ids], at
+
+    def setReal(self, ids, values):
+        vrs, pos, n = self._layout(ids)
+        if sorted(pos) != list(range(n)):
+            raise ValueError("Fmi3Elements.setReal: every element of each array at once")
+        flat = [0.0] * n
+        for p, v in zip(pos, values):
+            flat[p] = float(v)
+        self.fmu3.setFloat64(vrs, flat)
+
+    def getReal(self, ids):
+        vrs, pos, n = self._layout(ids)
+        flat = self.fmu3.getFloat64(vrs, n)
+        return [flat[p] for p in pos]
+
+    def getInteger(self, ids):
+        vrs, pos, n = self._layout(ids)
+        flat = self.fmu3.getInt32(vrs, n)
+        return [flat[p] for p in pos]
+
+    def doStep(self, currentCommunicationPoint, communicationStepSize):
+        self.fmu3.doStep(currentCommunicationPoint=currentCommunicationPoint,
+                         communicationStepSize=communicationStepSize)
+
+    def terminate(self):
+        self.fmu3.terminate()
+
+    def freeInstance(self):
+        self.fmu3.freeInstance()
+
+
 class Slave:
-    """An FMU2Slave extracted, instantiated, and initialized, with name lookup.
+    """An FMU2Slave (or, for an FMI 3.0 archive, an FMU3Slave seen through
+    ``Fmi3Elements``) extracted, instantiated, and initialized, with name lookup.
 
     Parameters
     ----------
@@ -97,8 +168,8 @@ class Slave:
     start_time : float
         The experiment start time.
     logger : callable, optional
-        fmpy logger callback ``(component, instanceName, status, category, message)``;
-        by default messages are dropped.
+        fmpy logger callback ``(component, instanceName, status, category, message)``
+        (FMI 2.0 archives only); by default messages are dropped.
     """
 
     def __init__(self, path, instance_name, start_values: Mapping[str, float] | None = None,
@@ -106,6 +177,9 @@ class Slave:
         self.path = str(path)
         self.md = read_model_description(self.path)
         self.unzip_dir = extract(self.path)
+        if self.md.fmiVersion == "3.0":
+            self._init_fmi3(instance_name, start_values, start_time, logger)
+            return
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
@@ -131,6 +205,25 @@ class Slave:
             self.set_real([name], [value])
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
+
+    def _init_fmi3(self, instance_name, start_values, start_time, logger):
+        if logger is not None:
+            raise ValueError("Slave: the logger callback is FMI 2.0's; not for an FMI 3.0 FMU")
+        fmu3 = FMU3Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
+                         modelIdentifier=self.md.coSimulation.modelIdentifier,
+                         instanceName=instance_name)
+        fmu3.instantiate()
+        self.fmu = Fmi3Elements(self.md, fmu3)
+        self.vr = {name: i for i, (name, *_rest) in enumerate(self.fmu.elements)}
+        self.variables = {name: SimpleNamespace(type=ty)
+                          for name, _vr, _k, ty in self.fmu.elements}
+        causality = {v.valueReference: v.causality for v in self.md.modelVariables}
+        self.outputs = [name for name, vr, _k, _ty in self.fmu.elements
+                        if causality[vr] == "output"]
+        for name, value in (start_values or {}).items():
+            self.set_real([name], [value])
+        fmu3.enterInitializationMode(startTime=start_time)
+        fmu3.exitInitializationMode()
 
     def vrs(self, names: Iterable[str]) -> list[int]:
         """Value references of ``names`` (KeyError naming the missing variable)."""

@@ -90,6 +90,14 @@ def test_install_layout(installed):
         (BUILD_DIR / "libfmu_plant_cdylib.so").read_bytes()
     assert (installed / "lib/smartbeam/win64/SmartBeamController.dll").read_bytes() == \
         (WIN64_DIR / "fmu_controller_cdylib.dll").read_bytes()
+    # The FMI 3.0 libraries, under the FMI 3.0 platform tuples.
+    for tuple_dir, ext in (("x86_64-linux", "so"), ("x86_64-windows", "dll")):
+        names = sorted(p.name for p in (installed / "lib" / "smartbeam" / tuple_dir).iterdir())
+        assert names == [f"SmartBeamController.{ext}", f"SmartBeamPlant.{ext}"], tuple_dir
+    assert (installed / "lib/smartbeam/x86_64-linux/SmartBeamPlant.so").read_bytes() == \
+        (BUILD_DIR / "libfmu_plant_cdylib3.so").read_bytes()
+    assert (installed / "lib/smartbeam/x86_64-windows/SmartBeamController.dll").read_bytes() == \
+        (WIN64_DIR / "fmu_controller_cdylib3.dll").read_bytes()
 
 
 def test_installed_fmus_carry_both_platforms(installed_run):

@@ -3,15 +3,21 @@
 Truths used: an independent exact-ZOH solution of the same continuous-time system
 (model.json's `plant` A, B, C, D; scipy.linalg.expm of the augmented matrix), the
 uniform-cantilever frequency (β₁L)²√(EI/ρA)/(2πL²), and mass-proportional Rayleigh
-damping decaying every mode like e^{-αt/2}.
+damping decaying every mode like e^{-αt/2}. The archive offers FMI 2.0 Co-Simulation
+and Model Exchange: fmpy's CVode integrating it is held against the exact solution, its
+directional derivatives against A, B, C, D themselves.
 """
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import pytest
 import fmpy
+import fmpy.util
 from fmpy.validation import validate_fmu
 
+import fmu_build
 from fmu_build import LoggedSlave, free_all, plant_matrices, reference_run, model_json, unzip
 
 # Exact ZOH on both sides: the FMU (Padé-13 expm in Rust) and the reference (scipy's
@@ -29,6 +35,28 @@ def rel_err(y, ref):
 
 def test_validate_reports_no_problems(plant_fmu):
     assert validate_fmu(str(plant_fmu)) == []
+    info = fmpy.util.fmu_info(str(plant_fmu))  # what `fmpy dump` prints
+    assert re.search(r"FMI Version\s+2\.0$", info, re.M), info
+    assert re.search(r"FMI Type\s+Model Exchange, Co-Simulation$", info, re.M), info
+    assert re.search(r"Platforms\s+(.*)", info).group(1).split(", ") == ["linux64", "win64"]
+    md = fmpy.read_model_description(str(plant_fmu))
+    assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == "SmartBeamPlant"
+    assert md.modelExchange.providesDirectionalDerivative
+    assert md.numberOfContinuousStates == 16
+
+
+def test_model_exchange_matches_the_exact_solution(plant_fmu, plant_model):
+    names, y, ref = fmu_build.model_exchange_vs_exact(plant_fmu, plant_model, **fmu_build.ME_RUN)
+    fmu_build.assert_model_exchange_close(plant_model, names, y, ref)
+
+
+def test_directional_derivatives_are_the_model_matrices(plant_fmu, plant_unzipped, plant_model):
+    a, b, c, d, _i, _o = plant_matrices(plant_model)
+    jac = fmu_build.directional_jacobian(plant_fmu, plant_unzipped, plant_model)
+    print(f"FMI 2.0 directional derivatives vs model.json: largest difference "
+          f"{np.max(np.abs(jac - np.block([[a, b], [c, d]]))):.3e}")
+    # the entries of the built matrices, times a unit seed, summed with zeros: exact
+    assert np.array_equal(jac, np.block([[a, b], [c, d]]))
 
 
 def test_description_declares_every_variable_and_attribute(plant_fmu, plant_model):

@@ -34,10 +34,6 @@ import fmu_build
 from fmu_build import ROOT
 
 HARNESS = ROOT / "tests" / "harness"
-#: The DLLs Windows itself provides (Windows 10+): all an FMU DLL may import.
-SYSTEM_DLLS = re.compile(
-    r"^(kernel32|ntdll|msvcrt|ucrtbase|bcryptprimitives|advapi32|ws2_32|userenv|bcrypt"
-    r"|api-ms-win-[a-z0-9-]+)\.dll$", re.I)
 #: Relative tolerance of the Windows-vs-Linux comparison (same code, same arithmetic).
 RTOL = 1e-12
 PLATFORMS = ("linux64", "win64")
@@ -203,29 +199,8 @@ def _statuses(lines: list[str]) -> list[tuple[str, int]]:
 def test_dlls_export_only_the_fmi_api_and_import_only_system_dlls(fmus, tmp_path):
     objdump = _need("x86_64-w64-mingw32-objdump")
     for fmu in fmus.values():
-        with zipfile.ZipFile(fmu) as z:
-            (dll_name,) = [n for n in z.namelist() if n.startswith("binaries/win64/") and n.endswith(".dll")]
-            dll = tmp_path / pathlib.Path(dll_name).name
-            dll.write_bytes(z.read(dll_name))
-        dump = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True,
-                              check=True).stdout
-        exports = set(re.findall(r"^\s*\[\s*\d+\]\s+(\S+)$", dump.split("[Ordinal/Name Pointer] Table")[1].split("\n\n")[0], re.M))
-        fmi = {e for e in exports if e.startswith("fmi2")}
         # the 34 common and Co-Simulation functions and the 10 of Model Exchange
-        assert len(fmi) == 44, f"{dll.name}: {len(fmi)} fmi2 functions: {sorted(fmi)}"
-        assert exports - fmi == {"smartbeam_fmu_model_description", "smartbeam_fmu_free_string"}, \
-            f"{dll.name} exports more than the FMI API: {sorted(exports - fmi)}"
-        imports = set(re.findall(r"^\s*DLL Name: (\S+)$", dump, re.M))
-        assert imports, f"{dll.name}: no import table found"
-        foreign = {i for i in imports if not SYSTEM_DLLS.match(i)}
-        assert not foreign, f"{dll.name} needs DLLs a Windows PC may not have: {sorted(foreign)}"
-        # stripped: no COFF symbol table left
-        headers = subprocess.run([objdump, "-h", "-f", str(dll)], capture_output=True,
-                                 text=True, check=True).stdout
-        assert ".debug" not in headers, f"{dll.name} carries debug sections"
-        syms = subprocess.run([objdump, "-t", str(dll)], capture_output=True, text=True).stdout
-        assert "[  0]" not in syms and len(syms.splitlines()) < 20, f"{dll.name} is not stripped"
-        assert dll.stat().st_size < 8 * 2**20, f"{dll.name}: {dll.stat().st_size} bytes"
+        fmu_build.check_windows_dll(objdump, fmu, "win64", "fmi2", 44, tmp_path)
 
 
 def test_fmpy_validates_and_lists_both_platforms(fmus):
