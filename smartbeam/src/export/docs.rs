@@ -45,8 +45,9 @@ fn platform_row(version: FmiVersion, p: Platform, identifier: &str) -> String {
                     "fmpy (validate, simulate), the native and the fmpy master, a C master, fuzzing"
                 }
                 FmiVersion::Fmi3 => {
-                    "fmpy (validate, Co-Simulation loop equal to the FMI 2.0 one, Model \
-                     Exchange with CVode against the exact solution, directional derivatives)"
+                    "fmpy (validate; the FMI 2.0 FMUs' co-simulation reproduced bit for bit; \
+                     the plant's Model Exchange against the exact solution and its \
+                     directional derivatives)"
                 }
             },
         ),
