@@ -1,8 +1,9 @@
 # shellcheck shell=bash
 # The one build of the product, sourced by demo.sh, install.sh and test.sh after env.sh:
-# a single cargo invocation builds the `smartbeam` binary and both FMU shared libraries
-# (fmu-plant/cdylib, fmu-controller/cdylib) for Linux in one dependency graph, and a
-# second one builds the two FMU libraries for Windows (smartbeam_win64_build).
+# a single cargo invocation builds the `smartbeam` binary and the FMU shared libraries
+# (fmu-plant/cdylib, fmu-controller/cdylib for FMI 2.0; */cdylib3 for FMI 3.0) for Linux
+# in one dependency graph, and a second one builds the same four libraries for Windows
+# (smartbeam_win64_build).
 #
 # The Linux build links with zig (cargo-zigbuild, from the venv) against glibc 2.17, so
 # the FMU binaries load on old Linux distributions and HIL targets (RHEL 7/8, Ubuntu
