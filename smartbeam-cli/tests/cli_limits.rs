@@ -165,7 +165,11 @@ fn a_design_error_names_the_config_file() {
     let d = smartbeam::output::ScratchDir::new("test").unwrap();
     // Node 5 does not exist on the default 4-element beam: only known once the
     // beam is built, and still reported with the file.
-    config(d.path(), "m.toml", "[control]\nmeasured = [5]\n");
+    config(
+        d.path(),
+        "m.toml",
+        "[control]\nmeasured = { nodes = [5] }\n",
+    );
     for cmd in ["synth", "weights"] {
         refused(
             d.path(),

@@ -41,7 +41,7 @@
 //! Everything here is eigenvalues and frequency responses of a few dozen states: it
 //! takes milliseconds for the default beam.
 
-use crate::design::{ControlConfig, DesignError, Disturbance};
+use crate::design::{ControlConfig, DesignError, Disturbance, Stations};
 use lti::freqresp::FreqEvaluator;
 use lti::residues::{residues, ResidueError, ResidueOptions, Residues};
 use lti::statespace::{StateSpace, StateSpaceError};
@@ -208,11 +208,11 @@ pub fn analyze(
 ) -> Result<LoopAnalysis, AnalysisError> {
     let tip = beam.n_nodes();
     let m = ControlConfig {
-        disturbance: Disturbance::Named("wind".into()),
-        regulated: vec![tip],
+        disturbance: Disturbance::Wind,
+        regulated: Stations::Nodes(vec![tip]),
         ..control.clone()
     }
-    .beam_realization(beam)?;
+    .beam_realization_full(beam)?;
     let (na, ny) = (m.b.ncols(), m.c.nrows());
     if k.ninputs() != ny || k.noutputs() != na {
         return Err(AnalysisError::Controller {

@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use smartbeam::config::Config;
-use smartbeam::design::{self, Disturbance, GeneralizedPlant};
+use smartbeam::design::{self, Disturbance, GeneralizedPlant, Stations};
 
 /// The generalized plant of a whole config (the beam built from `[beam]`).
 fn plant(
@@ -129,15 +129,15 @@ fn plant_file_round_trips_and_names_bad_matrix() {
 #[test]
 fn channel_choices_change_the_order() {
     let mut cfg = Config::default();
-    cfg.control.disturbance = Disturbance::Named("wind".into());
+    cfg.control.disturbance = Disturbance::Wind;
     let (m, _, p) = plant(&cfg).unwrap();
     assert_eq!(m.g.ncols(), 1);
     assert_eq!(p.blocks.wd, 1);
     assert_eq!(p.nstates(), 16 + 4 + 4 + 4 + 1);
     assert_eq!(p.w_names[0], "d_w:p_wind");
     cfg.control.disturbance = Disturbance::Dofs(vec![7, 8]);
-    cfg.control.measured = vec![4];
-    cfg.control.regulated = vec![2, 4];
+    cfg.control.measured = Stations::Nodes(vec![4]);
+    cfg.control.regulated = Stations::Nodes(vec![2, 4]);
     let (m, _, p) = plant(&cfg).unwrap();
     assert_eq!((m.g.ncols(), m.c.nrows(), m.j.nrows()), (2, 1, 2));
     assert_eq!(p.nstates(), 16 + 4 + 2 + 1 + 2);
@@ -192,12 +192,12 @@ fn config_errors_name_the_key() {
         m.contains("control.disturbance") && m.contains("gusts"),
         "{m}"
     );
-    let m = config_or_plant_error("[control]\nmeasured = [5]\n");
+    let m = config_or_plant_error("[control]\nmeasured = { nodes = [5] }\n");
     assert!(
         m.contains("control.measured") && m.contains("node 5"),
         "{m}"
     );
-    let m = config_or_plant_error("[control]\ndisturbance = [0]\n");
+    let m = config_or_plant_error("[control]\ndisturbance = { dofs = [0] }\n");
     assert!(
         m.contains("control.disturbance") && m.contains("DOF 0"),
         "{m}"

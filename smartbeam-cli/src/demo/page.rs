@@ -38,14 +38,20 @@ fn inline(v: &serde_json::Value) -> String {
     }
 }
 
-fn nodes_or_all(list: &[usize]) -> String {
-    if list.is_empty() {
-        "all nodes".into()
-    } else {
-        list.iter()
-            .map(|n| format!("w[{n}]"))
-            .collect::<Vec<_>>()
-            .join(", ")
+/// Stations as configured and the nodes they are on this mesh, e.g.
+/// `{"fractions":[0.25,0.5]} → w[2], w[4]`.
+fn stations(key: &str, st: &smartbeam::design::Stations, beam: &fmu_plant::BeamConfig) -> String {
+    let given = inline(&serde_json::to_value(st).unwrap_or_default());
+    match st.nodes(key, beam.length, beam.elements) {
+        Ok(nodes) => format!(
+            "{given} → {}",
+            nodes
+                .iter()
+                .map(|n| format!("w[{n}]"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Err(e) => format!("{given} ({e})"),
     }
 }
 
@@ -349,8 +355,18 @@ fn inputs(s: &DemoSummary, cfg: &Config) -> Section {
                 "disturbance channels",
                 inline(&serde_json::to_value(&c.disturbance).unwrap_or_default()),
             ),
-            ("measured deflections", nodes_or_all(&c.measured)),
-            ("regulated deflections", nodes_or_all(&c.regulated)),
+            (
+                "modes of the design model",
+                inline(&serde_json::to_value(c.design_modes).unwrap_or_default()),
+            ),
+            (
+                "measured deflections",
+                stations("measured", &c.measured, &cfg.beam),
+            ),
+            (
+                "regulated deflections",
+                stations("regulated", &c.regulated, &cfg.beam),
+            ),
             ("actuator voltage limit u_max [V]", format!("{}", c.u_max)),
             ("γ-iteration tolerance [-]", format!("{}", c.gamma_tol)),
             (

@@ -25,6 +25,13 @@
 //! ```
 //!
 //! (The OCR copy of Eq. 47 drops the `B_n` block of B1; it is restored here.)
+//!
+//! A design model on the first N modes carries the static flexibility of the
+//! others as feedthrough, `e = J x_F + R_jb u + R_jg d`, `y = C x_F + R_cb u +
+//! R_cg d` ([`Residual`]); through the weights it adds `B_e R_jg C_d` to A,
+//! `B_e R_jg D_d` to B1, `B_e R_jb` to B2, `D_e R_jg (C_d, D_d)` to C1 and D11,
+//! `D_e R_jb` to D12, `R_cg (C_d, D_d)` to C2 and D21, and makes `D22 = R_cb`
+//! (the synthesis handles D22 ≠ 0 by its loop shift).
 //! `G_d` is the part of the model's G that the chosen disturbance channels enter
 //! through: all 2n nodal forces (`G`), the wind pressure (`G f_p`, f_p the
 //! consistent load vector per pascal), or selected DOFs (columns of `G`).
@@ -50,6 +57,13 @@ pub struct BeamRealization {
     pub c: DMatrix<f64>,
     /// Regulated-output matrix J (e = J x).
     pub j: DMatrix<f64>,
+    /// The static flexibility of the modes the design model leaves out, as
+    /// feedthrough (`None` when every mode is kept, as in the paper's model).
+    pub residual: Option<Residual>,
+    /// Modes the realization keeps (2 states each).
+    pub modes_kept: usize,
+    /// Modes of the FE model (its free DOFs).
+    pub modes_total: usize,
     /// Names of the disturbance channels (columns of `g`).
     pub disturbance_names: Vec<String>,
     /// Names of the measured outputs (rows of `c`).
@@ -58,6 +72,20 @@ pub struct BeamRealization {
     pub regulated_names: Vec<String>,
     /// Names of the actuators (columns of `b`).
     pub actuator_names: Vec<String>,
+}
+
+/// The quasi-static response of the left-out modes, y = C x + R_cb u + R_cg d and
+/// e = J x + R_jb u + R_jg d (each Φ_r Ω_r⁻² Φ_rᵀ between the outputs and the loads).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Residual {
+    /// Actuators → measured deflections.
+    pub c_b: DMatrix<f64>,
+    /// Disturbances → measured deflections.
+    pub c_g: DMatrix<f64>,
+    /// Actuators → regulated deflections.
+    pub j_b: DMatrix<f64>,
+    /// Disturbances → regulated deflections.
+    pub j_g: DMatrix<f64>,
 }
 
 /// Where each state block of P starts and how long it is (Eq. 47 ordering).
@@ -195,12 +223,27 @@ impl GeneralizedPlant {
         place(&mut c2, 0, 0, &model.c);
         place(&mut c2, 0, o_n, &wn.c);
 
-        let d11 = DMatrix::zeros(nz, nw);
+        let mut d11 = DMatrix::zeros(nz, nw);
         let mut d12 = DMatrix::zeros(nz, nu);
         place(&mut d12, 0, 0, &wu.d);
         let mut d21 = DMatrix::zeros(ny, nw);
         place(&mut d21, 0, nd, &wn.d);
-        let d22 = DMatrix::zeros(ny, nu);
+        let mut d22 = DMatrix::zeros(ny, nu);
+
+        // The left-out modes' feedthrough: e gains R_jb u + R_jg d, y gains
+        // R_cb u + R_cg d, with d = C_d x_d + D_d d_w from W_d.
+        if let Some(r) = &model.residual {
+            let (e_d, e_u) = (&r.j_g, &r.j_b);
+            place(&mut a, o_e, o_d, &(&we.b * e_d * &wd.c));
+            place(&mut b1, o_e, 0, &(&we.b * e_d * &wd.d));
+            place(&mut b2, o_e, 0, &(&we.b * e_u));
+            place(&mut c1, nu, o_d, &(&we.d * e_d * &wd.c));
+            place(&mut d11, nu, 0, &(&we.d * e_d * &wd.d));
+            place(&mut d12, nu, 0, &(&we.d * e_u));
+            place(&mut c2, 0, o_d, &(&r.c_g * &wd.c));
+            place(&mut d21, 0, 0, &(&r.c_g * &wd.d));
+            d22.copy_from(&r.c_b);
+        }
 
         let pre = |p: &str, v: &[String]| v.iter().map(|s| format!("{p}{s}")).collect::<Vec<_>>();
         let mut w_names = pre("d_w:", &model.disturbance_names);

@@ -9,10 +9,12 @@
 //! `‖F_l(P, K)‖∞ < γ`; the weights are chosen so that γ < 1 means the spec is met.
 
 pub mod generalized;
+pub mod stations;
 pub mod synth;
 pub mod weights;
 
-pub use generalized::{BeamRealization, GeneralizedPlant, PlantFile};
+pub use generalized::{BeamRealization, GeneralizedPlant, PlantFile, Residual};
+pub use stations::{DesignModes, Disturbance, Stations};
 pub use synth::{
     synthesize, synthesize_plant, Design, DisturbanceSigma, Verification, WeightedLoopSigma,
 };
@@ -20,34 +22,22 @@ pub use weights::{WeightEntry, WeightSpec, Weights, WeightsBode, WeightsConfig};
 
 use serde::{Deserialize, Serialize};
 
-/// Which disturbance channels enter the generalized plant (`control.disturbance`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum Disturbance {
-    /// `"nodal"` (all 2n generalized nodal forces, as the paper) or `"wind"`
-    /// (the wind pressure alone, through the consistent load vector).
-    Named(String),
-    /// A list of generalized DOFs (1-based, as the plant FMU's `d[j]`:
-    /// odd j = deflection force, even j = moment) whose nodal forces enter.
-    Dofs(Vec<usize>),
-}
-
-impl Default for Disturbance {
-    fn default() -> Self {
-        Disturbance::Named("nodal".to_string())
-    }
-}
-
 /// The `[control]` section of the config: weights, channel choices, tolerances.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlConfig {
-    /// Disturbance channels of P: `"nodal"`, `"wind"` or a list of DOFs (1-based).
+    /// How many modes of the FE model the design model keeps (the rest enter as
+    /// their static flexibility); the controller is verified on the full model.
+    pub design_modes: DesignModes,
+    /// Disturbance channels of P: force and moment at stations, `"nodal"`, `"wind"`
+    /// or generalized DOFs.
     pub disturbance: Disturbance,
-    /// Measured deflections (rows of the model's C, 1-based node numbers); empty = all.
-    pub measured: Vec<usize>,
-    /// Regulated deflections (rows of the model's J, 1-based node numbers); empty = all.
-    pub regulated: Vec<usize>,
+    /// Measured deflections (rows of C): stations along the beam.
+    #[serde(deserialize_with = "stations::de_measured")]
+    pub measured: Stations,
+    /// Regulated deflections (rows of J): stations along the beam.
+    #[serde(deserialize_with = "stations::de_regulated")]
+    pub regulated: Stations,
     /// Relative tolerance of the γ-iteration (0.001 = 0.1 %).
     pub gamma_tol: f64,
     /// Actuator voltage limit written into controller.json \[V\].
@@ -65,9 +55,10 @@ pub struct ControlConfig {
 impl Default for ControlConfig {
     fn default() -> Self {
         ControlConfig {
+            design_modes: DesignModes::First(DEFAULT_DESIGN_MODES),
             disturbance: Disturbance::default(),
-            measured: vec![],
-            regulated: vec![],
+            measured: Stations::quarter_points(),
+            regulated: Stations::quarter_points(),
             gamma_tol: 1e-3,
             u_max: 500.0,
             freq_min_hz: 0.1,
@@ -78,19 +69,37 @@ impl Default for ControlConfig {
     }
 }
 
+/// The default `control.design_modes`: the first 8 modes. On the default beam they
+/// reach about 1.9 kHz, past every weight's crossover (the highest, W_u's, is at
+/// 300 Hz) and the figure grid's top (10 kHz is where only the residual matters),
+/// and 8 is every mode of the paper's 4-element mesh, whose design is therefore
+/// the paper's (16 beam states, 36 with the weights).
+pub const DEFAULT_DESIGN_MODES: usize = 8;
+
 /// The commented default `[control]` section, as printed by `smartbeam config`.
 /// Must parse back to `ControlConfig::default()` (tested in `config.rs`).
 pub const DEFAULT_TOML: &str = r#"
 # H-infinity design (paper Sec. V). Generalized plant inputs w = [d_w; n_w], u;
 # outputs z = [u_w; e_w], y. Design goal ||F_l(P, K)||_inf < gamma < 1.
 [control]
-# Disturbance channels: "nodal" (all 2n generalized nodal forces, as the paper),
-# "wind" (the wind pressure alone, consistent load vector), or a list of DOFs
-# (1-based like the plant FMU's d[j]; odd = force, even = moment).
-disturbance = "nodal"
-# Measured and regulated deflections (1-based node numbers); [] = all nodes.
-measured = []
-regulated = []
+# Modes of the FE model the design model keeps: the first N, each 2 states, plus
+# the static flexibility of the others (residual correction). The controller's
+# order is 2N + the weights' states on every mesh; it is verified on the full
+# model (stability, H-infinity norm, spillover margin). "all" keeps every mode.
+# 8 reaches ~1.9 kHz on this beam and is every mode of the 4-element mesh.
+design_modes = 8
+# Stations along the beam, the same on every mesh: positions from the clamp [m]
+# as floats ([0.25, 0.5]), { fractions = [..] } of the length, { nodes = [..] }
+# (1-based node numbers, mesh-dependent) or "all" nodes. A station must be a
+# node of the mesh (the plant FMU's outputs and forces are nodal).
+# Disturbance: a force and a moment at each station (the plant FMU's d[2i-1],
+# d[2i] at node i), "nodal" (all 2n nodal forces), "wind" (the wind pressure
+# alone, consistent load vector) or { dofs = [..] } (1-based like d[j]).
+# The default is the paper's: the four quarter points.
+disturbance = { fractions = [0.25, 0.5, 0.75, 1.0] }
+# Measured and regulated deflections.
+measured = { fractions = [0.25, 0.5, 0.75, 1.0] }
+regulated = { fractions = [0.25, 0.5, 0.75, 1.0] }
 # Relative tolerance of the gamma iteration.
 gamma_tol = 0.001
 # Actuator voltage limit [V] recorded in controller.json (piezo limit).
@@ -166,7 +175,7 @@ fn beam_model_message(e: &fmu_plant::ModelError) -> String {
 
 /// The scaled modal realization of the beam used for synthesis (in
 /// the physical coordinates x = [q; q̇] ‖A‖ grows like ω_max² — 1e11 at 50
-/// elements — and the Riccati solutions lose all accuracy).
+/// elements — and the Riccati solutions lose all accuracy), on the first N modes.
 ///
 /// With the mass-normalized mode shapes Φ (ΦᵀMΦ = I, ΦᵀKΦ = Ω²) the state
 /// ξ = [Ω η; η̇], q = Φη, is an exact similarity x = T ξ,
@@ -174,24 +183,46 @@ fn beam_model_message(e: &fmu_plant::ModelError) -> String {
 /// `Ã = [[0, Ω], [−Ω, −ΦᵀDΦ]]` (2×2 blocks per mode, entries of size ω, not
 /// ω²), `B̃ = T⁻¹B`, `C̃ = C T`. Inputs and outputs are untouched, so a
 /// controller designed on it is the controller of the physical beam.
+///
+/// Keeping the first N modes (Φ_N, Ω_N) truncates this realization; the beam's
+/// damping (Rayleigh or modal) is proportional, so ΦᵀDΦ is diagonal and the kept
+/// modes are exactly the beam's. The left-out modes r respond quasi-statically
+/// below their frequencies: their static flexibility Φ_r Ω_r⁻² Φ_rᵀ enters as a
+/// feedthrough from the loads to the deflections ([`Residual`]), which makes the
+/// design model's static gain exactly the FE model's.
 struct ModalBasis {
-    /// Φ (n × n, columns = modes).
+    /// Φ_N (ndof × N, columns = the kept modes).
     phi: nalgebra::DMatrix<f64>,
-    /// ω per mode [rad/s].
+    /// ω per kept mode [rad/s].
     omega: Vec<f64>,
-    /// ΦᵀM (the inverse of Φ).
+    /// Φ_NᵀM (the inverse of Φ on the kept modes).
     phi_t_m: nalgebra::DMatrix<f64>,
+    /// The left-out modes: Φ_r, Φ_rᵀM and ω_r; `None` when every mode is kept.
+    rest: Option<(nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>, Vec<f64>)>,
 }
 
 impl ModalBasis {
-    fn new(beam: &fmu_plant::Beam) -> Self {
-        let modes = beam.modes();
-        let phi = modes.shapes.clone();
+    fn new(beam: &fmu_plant::Beam, modes: DesignModes) -> Self {
+        let shapes = &beam.modes().shapes;
+        let omega = &beam.modes().omega;
+        let ndof = omega.len();
+        let nk = modes.kept(ndof);
+        let (phi, rest) = if nk == ndof {
+            (shapes.clone(), None)
+        } else {
+            let phi_r = shapes.columns(nk, ndof - nk).into_owned();
+            let phi_r_t_m = phi_r.transpose() * beam.mass();
+            (
+                shapes.columns(0, nk).into_owned(),
+                Some((phi_r, phi_r_t_m, omega[nk..].to_vec())),
+            )
+        };
         let phi_t_m = phi.transpose() * beam.mass();
         ModalBasis {
             phi,
-            omega: modes.omega.clone(),
+            omega: omega[..nk].to_vec(),
             phi_t_m,
+            rest,
         }
     }
 
@@ -215,64 +246,52 @@ impl ModalBasis {
     /// T⁻¹B for B = [B_q; B_v] (the beam's inputs act on q̇ only, B_q = 0,
     /// but the map is applied in full).
     fn inputs(&self, b: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
-        let n = self.n();
+        let (n, ndof) = (self.n(), b.nrows() / 2);
         let mut out = nalgebra::DMatrix::zeros(2 * n, b.ncols());
-        let mut top = &self.phi_t_m * b.rows(0, n);
+        let mut top = &self.phi_t_m * b.rows(0, ndof);
         for (i, &w) in self.omega.iter().enumerate() {
             top.row_mut(i).scale_mut(w);
         }
         out.view_mut((0, 0), (n, b.ncols())).copy_from(&top);
         out.view_mut((n, 0), (n, b.ncols()))
-            .copy_from(&(&self.phi_t_m * b.rows(n, n)));
+            .copy_from(&(&self.phi_t_m * b.rows(ndof, ndof)));
         out
     }
 
     /// C T for C = [C_q, C_v].
     fn outputs(&self, c: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
-        let n = self.n();
-        let mut left = c.columns(0, n) * &self.phi;
+        let (n, ndof) = (self.n(), c.ncols() / 2);
+        let mut left = c.columns(0, ndof) * &self.phi;
         for (i, &w) in self.omega.iter().enumerate() {
             left.column_mut(i).scale_mut(1.0 / w);
         }
         let mut out = nalgebra::DMatrix::zeros(c.nrows(), 2 * n);
         out.view_mut((0, 0), (c.nrows(), n)).copy_from(&left);
         out.view_mut((0, n), (c.nrows(), n))
-            .copy_from(&(c.columns(n, n) * &self.phi));
+            .copy_from(&(c.columns(ndof, ndof) * &self.phi));
         out
     }
-}
 
-fn pick_rows(
-    key: &str,
-    m: &nalgebra::DMatrix<f64>,
-    sel: &[usize],
-    prefix: &str,
-) -> Result<(nalgebra::DMatrix<f64>, Vec<String>), DesignError> {
-    let idx: Vec<usize> = if sel.is_empty() {
-        (1..=m.nrows()).collect()
-    } else {
-        sel.to_vec()
-    };
-    let mut seen = std::collections::BTreeSet::new();
-    for &i in &idx {
-        if i == 0 || i > m.nrows() {
-            return Err(DesignError::Config {
-                key: key.to_string(),
-                message: format!("node {i} out of range 1..={}", m.nrows()),
-            });
-        }
-        if !seen.insert(i) {
-            return Err(DesignError::Config {
-                key: key.to_string(),
-                message: format!("node {i} listed twice"),
-            });
+    /// The static response of the left-out modes, C_q Φ_r Ω_r⁻² Φ_rᵀ F with
+    /// F = M B_v the loads (Φ_rᵀ M B_v = Φ_rᵀ F); zero rows when every mode is kept.
+    /// The outputs must be displacements (C_v = 0), as the design's deflections are.
+    fn residual(
+        &self,
+        c: &nalgebra::DMatrix<f64>,
+        b: &nalgebra::DMatrix<f64>,
+    ) -> nalgebra::DMatrix<f64> {
+        let ndof = b.nrows() / 2;
+        match &self.rest {
+            None => nalgebra::DMatrix::zeros(c.nrows(), b.ncols()),
+            Some((phi_r, phi_r_t_m, omega_r)) => {
+                let mut modal_load = phi_r_t_m * b.rows(ndof, ndof);
+                for (i, &w) in omega_r.iter().enumerate() {
+                    modal_load.row_mut(i).scale_mut(1.0 / (w * w));
+                }
+                c.columns(0, ndof) * phi_r * modal_load
+            }
         }
     }
-    let rows: Vec<usize> = idx.iter().map(|i| i - 1).collect();
-    Ok((
-        m.select_rows(rows.iter()),
-        idx.iter().map(|i| format!("{prefix}[{i}]")).collect(),
-    ))
 }
 
 impl ControlConfig {
@@ -311,13 +330,8 @@ impl ControlConfig {
                 format!("need at least 2, found {}", self.freq_points),
             );
         }
-        if let Disturbance::Named(s) = &self.disturbance {
-            if s != "nodal" && s != "wind" {
-                return bad(
-                    "disturbance",
-                    format!("`{s}` is not one of \"nodal\", \"wind\" or a list of DOFs"),
-                );
-            }
+        if self.design_modes == DesignModes::First(0) {
+            return bad("design_modes", "must be at least 1 (or \"all\")".into());
         }
         Ok(())
     }
@@ -328,17 +342,43 @@ impl ControlConfig {
     }
 
     /// Selects the disturbance, measured and regulated channels of the beam model,
-    /// in the scaled modal realization (`ModalBasis`: same inputs and outputs),
+    /// in the scaled modal realization on the first `design_modes` modes with the
+    /// static flexibility of the others (`ModalBasis`: same inputs and outputs),
     /// the realization every synthesis uses.
     pub fn beam_realization(&self, beam: &fmu_plant::Beam) -> Result<BeamRealization, DesignError> {
+        self.modal_realization(beam, self.design_modes)
+    }
+
+    /// The same channels on every mode of the FE model (no truncation): the
+    /// full plant a reduced design is verified on, and what the loop analysis uses.
+    pub fn beam_realization_full(
+        &self,
+        beam: &fmu_plant::Beam,
+    ) -> Result<BeamRealization, DesignError> {
+        self.modal_realization(beam, DesignModes::All)
+    }
+
+    fn modal_realization(
+        &self,
+        beam: &fmu_plant::Beam,
+        modes: DesignModes,
+    ) -> Result<BeamRealization, DesignError> {
         let m = self.beam_realization_physical(beam)?;
-        let modal = ModalBasis::new(beam);
+        let modal = ModalBasis::new(beam, modes);
+        let residual = modal.rest.as_ref().map(|_| Residual {
+            c_b: modal.residual(&m.c, &m.b),
+            c_g: modal.residual(&m.c, &m.g),
+            j_b: modal.residual(&m.j, &m.b),
+            j_g: modal.residual(&m.j, &m.g),
+        });
         Ok(BeamRealization {
             a: modal.state_matrix(beam),
             b: modal.inputs(&m.b),
             g: modal.inputs(&m.g),
             c: modal.outputs(&m.c),
             j: modal.outputs(&m.j),
+            residual,
+            modes_kept: modal.n(),
             ..m
         })
     }
@@ -353,36 +393,46 @@ impl ControlConfig {
         self.validate()?;
         let ss = beam.state_space();
         let ndof = ss.g.ncols();
+        let (length, elements) = (beam.config().length, beam.config().elements);
+        let dofs = |list: &[usize]| {
+            let cols: Vec<usize> = list.iter().map(|j| j - 1).collect();
+            (
+                ss.g.select_columns(cols.iter()),
+                list.iter().map(|j| format!("d[{j}]")).collect(),
+            )
+        };
         let (g, disturbance_names) = match &self.disturbance {
-            Disturbance::Named(s) if s == "wind" => (ss.b_wind.clone(), vec!["p_wind".to_string()]),
-            Disturbance::Named(_) => (
-                ss.g.clone(),
-                (1..=ndof).map(|j| format!("d[{j}]")).collect(),
-            ),
+            Disturbance::Wind => (ss.b_wind.clone(), vec!["p_wind".to_string()]),
+            Disturbance::Nodal => dofs(&(1..=ndof).collect::<Vec<_>>()),
             Disturbance::Dofs(list) => {
-                if list.is_empty() {
+                if let Some(j) = list.iter().find(|&&j| j == 0 || j > ndof) {
                     return Err(DesignError::Config {
                         key: "disturbance".into(),
-                        message: "empty DOF list".into(),
+                        message: format!("DOF {j} out of range 1..={ndof}"),
                     });
                 }
-                for &j in list {
-                    if j == 0 || j > ndof {
-                        return Err(DesignError::Config {
-                            key: "disturbance".into(),
-                            message: format!("DOF {j} out of range 1..={ndof}"),
-                        });
-                    }
-                }
-                let cols: Vec<usize> = list.iter().map(|j| j - 1).collect();
-                (
-                    ss.g.select_columns(cols.iter()),
-                    list.iter().map(|j| format!("d[{j}]")).collect(),
+                dofs(list)
+            }
+            Disturbance::At(stations) => {
+                let nodes = stations.nodes("disturbance", length, elements)?;
+                dofs(
+                    &nodes
+                        .iter()
+                        .flat_map(|i| [2 * i - 1, 2 * i])
+                        .collect::<Vec<_>>(),
                 )
             }
         };
-        let (c, measured_names) = pick_rows("measured", &ss.c, &self.measured, "w")?;
-        let (j, regulated_names) = pick_rows("regulated", &ss.j, &self.regulated, "w")?;
+        let rows = |key: &str, stations: &Stations, m: &nalgebra::DMatrix<f64>| {
+            stations.nodes(key, length, elements).map(|nodes| {
+                (
+                    m.select_rows(nodes.iter().map(|i| i - 1).collect::<Vec<_>>().iter()),
+                    nodes.iter().map(|i| format!("w[{i}]")).collect::<Vec<_>>(),
+                )
+            })
+        };
+        let (c, measured_names) = rows("measured", &self.measured, &ss.c)?;
+        let (j, regulated_names) = rows("regulated", &self.regulated, &ss.j)?;
         let actuator_names = (1..=ss.b.ncols()).map(|i| format!("u[{i}]")).collect();
         Ok(BeamRealization {
             a: ss.a,
@@ -390,6 +440,9 @@ impl ControlConfig {
             g,
             c,
             j,
+            residual: None,
+            modes_kept: ndof,
+            modes_total: ndof,
             disturbance_names,
             measured_names,
             regulated_names,

@@ -10,6 +10,11 @@
 //!    algorithm may exceed the true norm by its relative tolerance only;
 //! 3. a dense σ̄ sweep (Fig. 14 data) stays below γ as well.
 //!
+//! A design on the first N modes (`control.design_modes`) is then verified on the
+//! **full** FE model ([`FullPlantCheck`]): the same controller closed around the
+//! generalized plant of every mode must be stable (else an error), and its H∞
+//! norm and the spillover margin of the left-out modes are reported beside γ.
+//!
 //! Fig. 16 data uses the unweighted interconnection (Eq. 39): the same
 //! generalized-plant builder with all weights = 1 gives `[u; e]` from `[d; n]`.
 
@@ -45,6 +50,39 @@ pub struct Verification {
     pub riccati_residual_y: f64,
     /// Wall time of the `lti::hinfsyn` call \[s\].
     pub synthesis_time_s: f64,
+    /// The controller on the full FE model; `None` when the design model keeps
+    /// every mode (it is then the full model).
+    pub full_plant: Option<FullPlantCheck>,
+}
+
+/// A reduced design's controller closed around the full FE model.
+///
+/// The spillover margin is the small-gain margin of the left-out modes: with
+/// G = G_N + ΔG (G_N the design model's actuator → measurement map with its
+/// static correction, ΔG what the left-out modes add beyond it) and the loop
+/// u = K y, the full loop stays stable for any ΔG scaled by less than
+/// `1 / sup_ω σ̄(K (I − G_N K)⁻¹ ΔG)(jω)`. A margin above 1 says the left-out
+/// modes cannot destabilize the loop even if their dynamic response were that many
+/// times larger. It is evaluated on the design's frequency grid joined with
+/// every left-out mode's natural frequency, where ΔG peaks.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FullPlantCheck {
+    /// Modes the design model keeps.
+    pub modes_kept: usize,
+    /// Modes of the full FE model.
+    pub modes_total: usize,
+    /// Largest real part of the full closed loop's poles (must be < 0).
+    pub max_real_pole: f64,
+    /// ‖F_l(P_full, K)‖∞ (the weighted loop on the full model), estimate.
+    pub closed_loop_norm: f64,
+    /// Proven upper bound of ‖F_l(P_full, K)‖∞.
+    pub closed_loop_norm_upper: f64,
+    /// Frequency of the full loop's peak \[Hz\].
+    pub peak_frequency_hz: f64,
+    /// Spillover margin of the left-out modes (see the type's doc; > 1 is safe).
+    pub spillover_margin: f64,
+    /// Frequency where the spillover margin is attained \[Hz\].
+    pub spillover_frequency_hz: f64,
 }
 
 /// A verified H∞ design.
@@ -144,6 +182,7 @@ pub fn synthesize_plant(
         riccati_residual_x: raw.res_x,
         riccati_residual_y: raw.res_y,
         synthesis_time_s: raw.time_s,
+        full_plant: None,
     };
     Ok(Design {
         model: None,
@@ -162,9 +201,119 @@ pub fn synthesize(
 ) -> Result<Design, DesignError> {
     let (m, w, p) = super::generalized_plant(control, beam)?;
     let mut d = synthesize_plant(&p, control.gamma_tol, &control.freq_grid_hz())?;
+    if m.residual.is_some() {
+        let full = control.beam_realization_full(beam)?;
+        d.verification.full_plant = Some(verify_on_full_plant(
+            &m,
+            &full,
+            &w,
+            &d.controller,
+            &control.freq_grid_hz(),
+        )?);
+    }
     d.model = Some(m);
     d.weights = Some(w);
     Ok(d)
+}
+
+/// Closes the controller `k` of the reduced design model `m` around the full model
+/// `full` (same channels and weights `w`): stability (an error if not), the weighted
+/// loop's H∞ norm and the spillover margin ([`FullPlantCheck`]).
+pub fn verify_on_full_plant(
+    m: &BeamRealization,
+    full: &BeamRealization,
+    w: &Weights,
+    k: &StateSpace,
+    freq_hz: &[f64],
+) -> Result<FullPlantCheck, DesignError> {
+    let (nu, ny) = (m.b.ncols(), m.c.nrows());
+    let closed = GeneralizedPlant::build(full, w).packed().lft(k, nu, ny)?;
+    let poles = closed.poles();
+    let max_real_pole = poles.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+    if max_real_pole >= 0.0 || poles.iter().any(|l| !l.re.is_finite()) {
+        return Err(DesignError::Verification(format!(
+            "the controller designed on {} of {} modes does not stabilize the full model: a \
+             closed-loop pole has real part {max_real_pole:e}; keep more modes (control.design_modes)",
+            m.modes_kept, full.modes_total
+        )));
+    }
+    let norm = lti::hinfnorm::hinfnorm(&closed).map_err(|e| {
+        DesignError::Verification(format!("full-model closed-loop H-infinity norm: {e}"))
+    })?;
+    let (spillover_margin, spillover_frequency_hz) = spillover_margin(m, full, k, freq_hz);
+    Ok(FullPlantCheck {
+        modes_kept: m.modes_kept,
+        modes_total: full.modes_total,
+        max_real_pole,
+        closed_loop_norm: norm.value,
+        closed_loop_norm_upper: norm.upper,
+        peak_frequency_hz: norm.peak_frequency / (2.0 * PI),
+        spillover_margin,
+        spillover_frequency_hz,
+    })
+}
+
+/// The spillover margin ([`FullPlantCheck`]) and the frequency \[Hz\] where it is
+/// attained. ΔG is summed mode by mode over the left-out modes of the full modal
+/// realization (2×2 blocks [[0, ω], [−ω, −2ζω]], the damping proportional): each
+/// contributes `c b (1/(ω² − ν² + 2jζων) − 1/ω²)` at frequency ν, its dynamic part
+/// beyond the static flexibility the design model already has.
+fn spillover_margin(
+    m: &BeamRealization,
+    full: &BeamRealization,
+    k: &StateSpace,
+    freq_hz: &[f64],
+) -> (f64, f64) {
+    use nalgebra::DMatrix;
+    use num_complex::Complex64;
+    let (n, nk) = (full.modes_total, m.modes_kept);
+    let (nu, ny) = (m.b.ncols(), m.c.nrows());
+    let left_out: Vec<(f64, f64, DMatrix<f64>)> = (nk..n)
+        .map(|i| {
+            let omega = full.a[(i, n + i)];
+            let two_zeta_omega = -full.a[(n + i, n + i)];
+            // y = c̃ ξ₁ with ξ₁ = ω η: the mode's c b in physical units is c̃ᵢ · b̃ᵢ · ω
+            // (b̃ᵢ the row of ξ̇₂ = η̈), so c b / (s² + 2ζωs + ω²) is its transfer.
+            let cb = full.c.column(i) * full.b.row(n + i) * omega;
+            (omega, two_zeta_omega, cb)
+        })
+        .collect();
+    let mut grid: Vec<f64> = freq_hz.iter().map(|f| 2.0 * PI * f).collect();
+    grid.extend(left_out.iter().map(|(w, _, _)| *w));
+    let g_n = StateSpace {
+        a: m.a.clone(),
+        b: m.b.clone(),
+        c: m.c.clone(),
+        d: m.residual
+            .as_ref()
+            .map_or_else(|| DMatrix::zeros(ny, nu), |r| r.c_b.clone()),
+    };
+    let mut worst = (0.0, 0.0);
+    for &nu_w in &grid {
+        let s = Complex64::new(0.0, nu_w);
+        let (Some(gn), Some(kk)) = (g_n.eval(s), k.eval(s)) else {
+            continue;
+        };
+        let mut dg = DMatrix::<Complex64>::zeros(ny, nu);
+        for (w, tzw, cb) in &left_out {
+            let dynamic = Complex64::new(w * w - nu_w * nu_w, tzw * nu_w).inv() - 1.0 / (w * w);
+            dg += cb.map(|v| Complex64::new(v, 0.0)) * dynamic;
+        }
+        let i_gk = DMatrix::<Complex64>::identity(ny, ny) - &gn * &kk;
+        let Some(sens) = i_gk.try_inverse() else {
+            return (0.0, nu_w / (2.0 * PI));
+        };
+        let loop_gain = &kk * sens * dg;
+        let sigma = loop_gain.singular_values().max();
+        if sigma > worst.0 {
+            worst = (sigma, nu_w / (2.0 * PI));
+        }
+    }
+    if worst.0 == 0.0 {
+        (f64::INFINITY, 0.0)
+    } else {
+        (1.0 / worst.0, worst.1)
+    }
 }
 
 /// Fig. 14 data: σ̄ of the weighted closed loop vs frequency, with γ.
