@@ -219,3 +219,72 @@ fn config_errors_name_the_key() {
         .to_string();
     assert!(m.contains("gama_tol"), "{m}");
 }
+
+/// The design model on the first 8 modes of a 16-element beam: 16 beam states, and
+/// with the static flexibility of the other 24 modes its generalized plant equals
+/// the full model's at 0 Hz, every block (the weights are the same). Tolerance:
+/// both sides are static solves through κ(K) ≈ 1e5 (16 elements): 1e-9 relative.
+/// At 5 Hz each left-out mode's response differs from its static share by the
+/// factor |ω²/(ω² − ν² + 2jζων) − 1| (first order in ν for the well-damped high
+/// modes of Rayleigh damping); its largest value over the left-out modes bounds the
+/// relative difference, since their share of any block is at most the whole.
+#[test]
+fn a_reduced_design_model_keeps_the_static_gains() {
+    let mut cfg = Config::default();
+    cfg.beam.elements = 16;
+    let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
+    let reduced = cfg.control.beam_realization(&beam).unwrap();
+    let full = cfg.control.beam_realization_full(&beam).unwrap();
+    assert_eq!((reduced.a.nrows(), full.a.nrows()), (16, 64));
+    assert_eq!((reduced.modes_kept, reduced.modes_total), (8, 32));
+    assert!(reduced.residual.is_some() && full.residual.is_none());
+    let w = cfg.control.weights_for(&reduced).unwrap();
+    let (pr, pf) = (
+        GeneralizedPlant::build(&reduced, &w).packed(),
+        GeneralizedPlant::build(&full, &w).packed(),
+    );
+    assert_eq!(pr.nstates(), 36);
+    let n = full.modes_total;
+    let dynamic_share = |nu: f64| {
+        (8..n)
+            .map(|i| {
+                let (w, two_zeta_w) = (full.a[(i, n + i)], -full.a[(n + i, n + i)]);
+                (Complex64::new(w * w, 0.0) / Complex64::new(w * w - nu * nu, two_zeta_w * nu)
+                    - 1.0)
+                    .norm()
+            })
+            .fold(0.0, f64::max)
+    };
+    let nu5 = 2.0 * std::f64::consts::PI * 5.0;
+    for (f, tol) in [(0.0, 1e-9), (5.0, dynamic_share(nu5) + 1e-9)] {
+        let s = Complex64::new(0.0, 2.0 * std::f64::consts::PI * f);
+        let (gr, gf) = (pr.eval(s).unwrap(), pf.eval(s).unwrap());
+        // Block by block, each on its own scale (the weights differ by decades):
+        // rows u_w, e_w, y; columns d_w, n_w, u.
+        for (r0, nr) in [(0, 4), (4, 4), (8, 4)] {
+            for (c0, nc) in [(0, 8), (8, 4), (12, 4)] {
+                let (a, b) = (
+                    gr.view((r0, c0), (nr, nc)).into_owned(),
+                    gf.view((r0, c0), (nr, nc)).into_owned(),
+                );
+                // A structurally zero block comes out of the LU at rounding level:
+                // measured on the whole transfer matrix's scale.
+                let norm = |m: &DMatrix<Complex64>| m.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                let scale = norm(&b).max(1e-6 * norm(&gf));
+                let err = norm(&(&a - &b)) / scale;
+                assert!(err <= tol, "{f} Hz, block ({r0}, {c0}): {err:e}");
+            }
+        }
+    }
+    // Without the static correction the 0 Hz gain would miss the left-out modes'
+    // flexibility: the correction is not negligible at this tolerance.
+    let bare = smartbeam::design::BeamRealization {
+        residual: None,
+        ..reduced.clone()
+    };
+    let pb = GeneralizedPlant::build(&bare, &w).packed();
+    let s0 = Complex64::new(0.0, 0.0);
+    let (gb, gf) = (pb.eval(s0).unwrap(), pf.eval(s0).unwrap());
+    let y_d = |g: &DMatrix<Complex64>| g.view((8, 0), (4, 8)).into_owned();
+    assert!(rel(&y_d(&gb), &y_d(&gf)) > 1e-6);
+}
