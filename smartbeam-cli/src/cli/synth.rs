@@ -131,6 +131,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "  Riccati residuals X, Y    {:.3e}, {:.3e}",
         v.riccati_residual_x, v.riccati_residual_y
     );
+    match (&v.full_plant, &design.model) {
+        (Some(f), _) => {
+            println!(
+                "  design model              {} of {} modes (+ static flexibility of the rest)",
+                f.modes_kept, f.modes_total
+            );
+            println!(
+                "  on the full model         ||F_l||_inf {:.6} (upper {:.6}, peak at {:.3} Hz), \
+                 max Re pole {:.4e}",
+                f.closed_loop_norm, f.closed_loop_norm_upper, f.peak_frequency_hz, f.max_real_pole
+            );
+            println!(
+                "  spillover margin          {:.4e} at {:.3} Hz (> 1: the left-out modes cannot \
+                 destabilize the loop)",
+                f.spillover_margin, f.spillover_frequency_hz
+            );
+        }
+        (None, Some(m)) => println!(
+            "  design model              every mode of the FE model ({})",
+            m.modes_total
+        ),
+        (None, None) => {}
+    }
     println!("  synthesis time            {:.3} s", v.synthesis_time_s);
     if let serde_json::Value::Object(m) = &peak {
         println!(

@@ -64,6 +64,11 @@ pub struct DemoSummary {
     pub gamma: f64,
     /// The independently verified ‖F_l(P,K)‖∞.
     pub verified_norm: f64,
+    /// Modes the design model keeps, of the FE model's total.
+    pub design_modes: [usize; 2],
+    /// The controller on the full FE model (`None` when the design model keeps
+    /// every mode).
+    pub full_plant: Option<smartbeam::design::synth::FullPlantCheck>,
     /// Controller order.
     pub controller_order: usize,
     /// Generalized-plant order.
@@ -311,6 +316,11 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         beam_hash: format!("sha256:{}", cfg.beam.config_hash()),
         gamma: v.gamma,
         verified_norm: v.closed_loop_norm,
+        design_modes: design
+            .model
+            .as_ref()
+            .map_or([0, 0], |m| [m.modes_kept, m.modes_total]),
+        full_plant: v.full_plant.clone(),
         controller_order: design.controller.nstates(),
         plant_states: design.plant.nstates(),
         frequencies_hz: freqs,

@@ -161,6 +161,32 @@ fn glance(s: &DemoSummary) -> Section {
         "verified closed-loop norm".into(),
         format!("{:.6}", s.verified_norm),
     );
+    push(
+        "design model".into(),
+        match &s.full_plant {
+            None => format!("every mode of the FE model ({})", s.design_modes[1]),
+            Some(_) => format!(
+                "the first {} of {} modes, with the static flexibility of the rest",
+                s.design_modes[0], s.design_modes[1]
+            ),
+        },
+    );
+    if let Some(f) = &s.full_plant {
+        push(
+            "closed-loop norm on the full model".into(),
+            format!(
+                "{:.6} (peak at {:.3} Hz; largest pole real part {:.4e})",
+                f.closed_loop_norm, f.peak_frequency_hz, f.max_real_pole
+            ),
+        );
+        push(
+            "spillover margin of the left-out modes".into(),
+            format!(
+                "{:.4e} at {:.3} Hz (above 1: they cannot destabilize the loop)",
+                f.spillover_margin, f.spillover_frequency_hz
+            ),
+        );
+    }
     push("controller order".into(), s.controller_order.to_string());
     push(
         "generalized plant states".into(),
