@@ -1,10 +1,15 @@
-"""The win64 binaries of both FMUs behave exactly like the linux64 ones.
+"""The Windows binaries of both FMUs, FMI 2.0 and FMI 3.0, behave exactly like the Linux ones.
 
-One C master (tests/harness/fmi2_master.c) is compiled twice from the same source: with
-gcc for Linux, and with mingw-w64 for Windows, run under wine64. Both load the FMU
-binaries from the same unpacked `.fmu` archives as the installed tool exports them
-(binaries/linux64/*.so, binaries/win64/*.dll), run the same scripts of FMI calls and
-print every status, the number of log messages of each call and every value. The
+One C master per FMI version (tests/harness/fmi2_master.c, fmi3_master.c; their shared
+scaffolding in master_common.h) is compiled twice from the same source: with gcc for
+Linux, and with mingw-w64 for Windows, run under wine64. Both load the FMU binaries from
+the same unpacked `.fmu` archives as the installed tool exports them (binaries/linux64
+and binaries/win64 for 2.0, binaries/x86_64-linux and binaries/x86_64-windows for 3.0),
+run the same scripts of FMI calls and print every status, the number of log messages of
+each call and every value. The FMI 3.0 scripts: Co-Simulation of the plant and of the
+closed loop through the arrays (fmi3SetFloat64/GetFloat64, fmi3DoStep), and the plant's
+Model Exchange (fmi3InstantiateModelExchange, states, derivatives, outputs,
+directional derivatives). The
 independent truth for the DLLs is the Linux library's run of the same sequence: the
 statuses and log counts must be equal, the numbers equal to <= 1e-12 relative (the
 measured difference is 0: the same Rust code, IEEE-754 arithmetic without fused
@@ -20,6 +25,7 @@ a bounded fuzz run of the DLLs with the Linux run as its oracle.
 """
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 import re
@@ -65,39 +71,54 @@ def wine_env(tmp_path_factory) -> dict[str, str]:
 
 
 @pytest.fixture(scope="module")
-def masters(wine_env, tmp_path_factory) -> dict[str, list[str]]:
-    """The command that runs the C master on each platform."""
+def harness(wine_env, tmp_path_factory) -> pathlib.Path:
+    """The directory the C masters are compiled into, with the test-only
+    bcryptprimitives.dll beside them when wine lacks it (Wine 8; Windows 10+ has it)."""
     out = tmp_path_factory.mktemp("harness")
-    src = HARNESS / "fmi2_master.c"
-    linux = out / "fmi2_master"
-    subprocess.run([_need("gcc"), "-std=c99", "-O1", "-Wall", "-Werror", "-o", str(linux),
-                    str(src), "-ldl", "-lm"], check=True)
-    win = out / "fmi2_master.exe"
-    mingw = _need("x86_64-w64-mingw32-gcc")
-    subprocess.run([mingw, "-std=c99", "-O1", "-Wall", "-Werror", "-D__USE_MINGW_ANSI_STDIO=1",
-                    "-o", str(win), str(src)], check=True)
     system32 = pathlib.Path(wine_env["WINEPREFIX"]) / "drive_c" / "windows" / "system32"
     if not (system32 / "bcryptprimitives.dll").exists():
-        # Wine 8 lacks it; Windows 10+ has it. The shim sits next to the test master.
-        subprocess.run([mingw, "-shared", "-O1", "-o", str(out / "bcryptprimitives.dll"),
+        subprocess.run([_need("x86_64-w64-mingw32-gcc"), "-shared", "-O1", "-o",
+                        str(out / "bcryptprimitives.dll"),
                         str(HARNESS / "bcryptprimitives_shim.c"), "-ladvapi32"], check=True)
+    return out
+
+
+def _compile_master(harness: pathlib.Path, name: str) -> dict[str, list[str]]:
+    """tests/harness/NAME.c compiled with gcc and with mingw-w64: the command that runs
+    it on each platform."""
+    src = HARNESS / f"{name}.c"
+    linux = harness / name
+    subprocess.run([_need("gcc"), "-std=c99", "-O1", "-Wall", "-Werror", "-o", str(linux),
+                    str(src), "-ldl", "-lm"], check=True)
+    win = harness / f"{name}.exe"
+    subprocess.run([_need("x86_64-w64-mingw32-gcc"), "-std=c99", "-O1", "-Wall", "-Werror",
+                    "-D__USE_MINGW_ANSI_STDIO=1", "-o", str(win), str(src)], check=True)
     return {"linux64": [str(linux)], "win64": [_need("wine"), str(win)]}
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory) -> dict[str, pathlib.Path]:
-    """Plant and (synthesized) controller FMUs exported with both platforms' binaries."""
-    d = tmp_path_factory.mktemp("win64 fmus")
-    fmu_build.run_smartbeam("synth", "--out", str(d / "design"))
-    fmu_build.run_smartbeam("export", "all", "--controller", str(d / "design" / "controller.json"),
-                            "--out", str(d))
-    return {"plant": d / "SmartBeamPlant.fmu", "controller": d / "SmartBeamController.fmu"}
+def masters(harness) -> dict[str, list[str]]:
+    """The FMI 2.0 master on each platform."""
+    return _compile_master(harness, "fmi2_master")
 
 
 @pytest.fixture(scope="module")
-def unpacked(fmus, wine_env) -> dict[str, pathlib.Path]:
-    """The archives unpacked below wine's drive C:, in a directory with a space."""
-    base = pathlib.Path(wine_env["WINEPREFIX"]) / "drive_c" / "smartbeam tests"
+def masters3(harness) -> dict[str, list[str]]:
+    """The FMI 3.0 master on each platform."""
+    return _compile_master(harness, "fmi3_master")
+
+
+def _export(d: pathlib.Path, fmi: str) -> dict[str, pathlib.Path]:
+    """Plant and (synthesized) controller FMUs of FMI version `fmi`, exported with both
+    platforms' binaries into d."""
+    fmu_build.run_smartbeam("synth", "--out", str(d / "design"))
+    fmu_build.run_smartbeam("export", "all", "--controller", str(d / "design" / "controller.json"),
+                            "--fmi", fmi, "--out", str(d))
+    return {"plant": d / "SmartBeamPlant.fmu", "controller": d / "SmartBeamController.fmu"}
+
+
+def _unpack(fmus: dict[str, pathlib.Path], base: pathlib.Path) -> dict[str, pathlib.Path]:
+    """The archives unpacked below `base` (a directory under wine's drive C:)."""
     shutil.rmtree(base, ignore_errors=True)
     out = {}
     for name, fmu in fmus.items():
@@ -107,27 +128,65 @@ def unpacked(fmus, wine_env) -> dict[str, pathlib.Path]:
     return out
 
 
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory) -> dict[str, pathlib.Path]:
+    return _export(tmp_path_factory.mktemp("win64 fmus"), "2")
+
+
+@pytest.fixture(scope="module")
+def unpacked(fmus, wine_env) -> dict[str, pathlib.Path]:
+    """The FMI 2.0 archives unpacked below wine's drive C:, in a directory with a space."""
+    return _unpack(fmus, pathlib.Path(wine_env["WINEPREFIX"]) / "drive_c" / "smartbeam tests")
+
+
+@pytest.fixture(scope="module")
+def unpacked3(tmp_path_factory, wine_env) -> dict[str, pathlib.Path]:
+    """The FMI 3.0 archives (`export all --fmi 3`), unpacked the same way."""
+    return _unpack(_export(tmp_path_factory.mktemp("fmi3 fmus"), "3"),
+                   pathlib.Path(wine_env["WINEPREFIX"]) / "drive_c" / "smartbeam tests 3")
+
+
+#: The binaries directory of each FMI version (FMI 3.0 names platform tuples).
+BINARIES = {"2.0": {"linux64": "linux64", "win64": "win64"},
+            "3.0": {"linux64": "x86_64-linux", "win64": "x86_64-windows"}}
+
+
 class Fmu:
-    """What a script needs of one unpacked FMU: identifier, GUID, value references."""
+    """What a script needs of one unpacked FMU: identifier, GUID / instantiation token,
+    value references (and, FMI 3.0, each variable's number of elements)."""
 
     def __init__(self, path: pathlib.Path):
         from fmpy import read_model_description
         md = read_model_description(str(path))
         self.path = path
+        self.version = md.fmiVersion
         self.id = md.coSimulation.modelIdentifier
         self.guid = md.guid
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.size = {v.name: (getattr(v, "shape", None) or (1,))[0] for v in md.modelVariables}
         self.outputs = [v for v in md.modelVariables if v.causality == "output"]
 
     def load(self, slot: int, platform: str) -> str:
-        d = self.path / "binaries" / platform
+        d = self.path / "binaries" / BINARIES[self.version][platform]
         return f"load {slot} {self.id} {_windows_path(d) if platform == 'win64' else d}"
 
     def inst(self, slot: int, platform: str, uri_form: int = 0) -> str:
         return f"inst {slot} {self.id}{slot} {self.guid} {_resource_uri(self.path, platform, uri_form)}"
 
+    def inst3(self, kind: str, slot: int, platform: str) -> str:
+        """fmi3Instantiate`kind` (`cs` or `me`) with the resource directory as FMI 3.0
+        passes it: a native path ending in a separator."""
+        res = self.path / "resources"
+        path = _windows_path(res) + "\\" if platform == "win64" else f"{res}/"
+        return f"{kind} {slot} {self.id}{slot} {self.guid} {path}"
+
     def real_outputs(self) -> list[int]:
-        return [v.valueReference for v in self.outputs if v.type == "Real"]
+        return [v.valueReference for v in self.outputs if v.type in ("Real", "Float64")]
+
+    def floats(self, names: list[str]) -> str:
+        """`N VR... M` of the variables `names` for getf (M: all their elements)."""
+        return f"{len(names)} {' '.join(str(self.vr[n]) for n in names)} " \
+               f"{sum(self.size[n] for n in names)}"
 
 
 def _windows_path(p: pathlib.Path) -> str:
@@ -391,3 +450,120 @@ def test_bounded_fuzz_run_matches_linux(masters, unpacked, wine_env, tmp_path, w
     for t in fuzz:
         if t[3] == "3":
             assert int(t[4].split("=")[1]) >= 1, f"fmi2Error without a log message: {t}"
+
+
+# ------------------------------------------------------------------ FMI 3.0
+
+
+def _wind_ramp(k: int) -> str:
+    return repr(min(1.0, max(0, k - STEPS // 4) / 100) * 50.0)
+
+
+def _plant_script3(plant: Fmu, platform: str) -> list[str]:
+    """FMI 3.0 Co-Simulation of the plant: a voltage step on the `u` array, then a wind
+    pressure ramp, every Float64 output array after every step."""
+    outs = [v.name for v in plant.outputs if v.type == "Float64"]
+    n_u = plant.size["u"]
+    s = [plant.load(0, platform), plant.inst3("cs", 0, platform), "enter 0 0", "exit 0",
+         f"setf 0 1 {plant.vr['u']} {n_u} {' '.join(['100'] * n_u)}"]
+    for k in range(STEPS):
+        s.append(f"setf 0 1 {plant.vr['p_wind']} 1 {_wind_ramp(k)}")
+        s.append(f"step 0 {k * H!r} {H!r}")
+        s.append(f"getf 0 {plant.floats(outs)}")
+    s += ["term 0", "free 0"]
+    return s
+
+
+def test_fmi3_plant_cosimulation_matches_linux(masters3, unpacked3, wine_env, tmp_path):
+    plant = Fmu(unpacked3["plant"])
+    assert plant.version == "3.0"
+    lin, win, worst = _both(masters3, wine_env, tmp_path, lambda p: _plant_script3(plant, p))
+    assert worst == 0.0, f"measured Windows-vs-Linux difference: {worst:.3e}"
+    assert all(st == 0 for _, st in _statuses(lin)), [x for x in _statuses(lin) if x[1]]
+    rows = _values(win, "getf")
+    assert len(rows) == STEPS
+    tip = plant.size["w"] - 1  # the first output array is w: its last element
+    assert [v.name for v in plant.outputs][0] == "w"
+    assert abs(rows[STEPS // 4 - 1][tip]) > 0 and rows[-1][tip] != rows[STEPS // 4 - 1][tip]
+
+
+def _closed_loop_script3(plant: Fmu, ctrl: Fmu, platform: str, u_max: float) -> list[str]:
+    """The closed loop of _closed_loop_script through the FMI 3.0 arrays: plant `w` ->
+    controller `y`, controller `u` -> plant `u`, a strong wind, a saturating u_max."""
+    pv, cv = plant.vr, ctrl.vr
+    s = [plant.load(0, platform), ctrl.load(1, platform),
+         plant.inst3("cs", 0, platform), ctrl.inst3("cs", 1, platform),
+         "enter 0 0", "enter 1 0", f"setf 1 1 {cv['u_max']} 1 {u_max!r}", "exit 0", "exit 1",
+         f"setf 0 1 {pv['p_wind']} 1 400.0"]
+    sat = [v for v in ctrl.outputs if v.type == "Int32"]
+    assert len(sat) == 1, "the controller FMU declares no Int32 saturation count"
+    outs = [v.name for v in plant.outputs if v.type == "Float64"]
+    for k in range(STEPS):
+        s.append(f"copy 0 {pv['w']} {plant.size['w']} 1 {cv['y']}")
+        s.append(f"copy 1 {cv['u']} {ctrl.size['u']} 0 {pv['u']}")
+        s.append(f"step 0 {k * H!r} {H!r}")
+        s.append(f"step 1 {k * H!r} {H!r}")
+        s.append(f"getf 0 {plant.floats(outs)}")
+        s.append(f"geti 1 1 {sat[0].valueReference} 1")
+    s += ["term 0", "term 1", "free 0", "free 1"]
+    return s
+
+
+def test_fmi3_closed_loop_with_saturation_matches_linux(masters3, unpacked3, wine_env, tmp_path):
+    plant, ctrl = Fmu(unpacked3["plant"]), Fmu(unpacked3["controller"])
+    lin, win, worst = _both(masters3, wine_env, tmp_path,
+                            lambda p: _closed_loop_script3(plant, ctrl, p, u_max=20.0))
+    assert worst == 0.0, f"measured Windows-vs-Linux difference: {worst:.3e}"
+    assert all(st == 0 for _, st in _statuses(lin)), [x for x in _statuses(lin) if x[1]]
+    counts = [int(r[0]) for r in _values(win, "geti")]
+    assert len(counts) == STEPS and counts[-1] > 0, "the controller never saturated"
+    # saturated voltages reach the plant: some copied value is ±u_max exactly
+    copied = [float(x) for t in map(str.split, win) if len(t) > 4 and t[1] == "copy"
+              for x in t[4:]]
+    assert any(abs(v) == 20.0 for v in copied)
+
+
+def _model_exchange_script3(plant: Fmu, platform: str, points: int) -> list[str]:
+    """FMI 3.0 Model Exchange of the plant: instantiate, initialize with 100 V on the
+    actuators, the event iteration, continuous-time mode; then at `points` times a state
+    vector and inputs set, the state derivatives and every Float64 output read; and the
+    directional derivatives of ẋ and base_shear for unit seeds on x and a_base."""
+    vr = plant.vr
+    n_u, nx = plant.size["u"], plant.size["x"]
+    outs = [v.name for v in plant.outputs if v.type == "Float64"]
+    s = [plant.load(0, platform), plant.inst3("me", 0, platform),
+         f"setf 0 1 {vr['u']} {n_u} {' '.join(['100'] * n_u)}", "enter 0 0", "exit 0",
+         "update 0", "cont 0", "nx 0"]
+    for k in range(points):
+        x = [repr(1e-3 * math.sin(0.7 * k + 1.3 * j)) for j in range(nx)]
+        s += [f"time 0 {k * H!r}", f"setx 0 {nx} {' '.join(x)}",
+              f"setf 0 2 {vr['p_wind']} {vr['a_base']} 2 {_wind_ramp(k)} {math.cos(0.3 * k)!r}",
+              f"getdx 0 {nx}", f"getx 0 {nx}", f"getf 0 {plant.floats(outs)}", "done 0"]
+    for j in range(nx + 1):
+        seed = ["0"] * (nx + 1)
+        seed[j] = "1"
+        s.append(f"dd 0 2 {vr['der(x)']} {vr['base_shear']} 2 {vr['x']} {vr['a_base']} "
+                 f"{nx + 1} {' '.join(seed)} {nx + 1}")
+    s += ["term 0", "free 0"]
+    return s
+
+
+def test_fmi3_plant_model_exchange_matches_linux(masters3, unpacked3, wine_env, tmp_path):
+    """The plant's Model Exchange interface of the DLL under wine against the Linux
+    library: the same derivatives, outputs and directional derivatives, bit for bit.
+    The directional derivative of ẋ w.r.t. x is A: its lower-left block is −M⁻¹K, so a
+    unit seed on the first deflection gives a nonzero column."""
+    plant = Fmu(unpacked3["plant"])
+    nx = plant.size["x"]
+    lin, win, worst = _both(masters3, wine_env, tmp_path,
+                            lambda p: _model_exchange_script3(plant, p, points=50))
+    assert worst == 0.0, f"measured Windows-vs-Linux difference: {worst:.3e}"
+    assert all(st == 0 for _, st in _statuses(lin)), [x for x in _statuses(lin) if x[1]]
+    assert _values(win, "nx") == [[float(nx)]]
+    dx, x = _values(win, "getdx"), _values(win, "getx")
+    assert len(dx) == 50 and all(len(r) == nx for r in dx)
+    # the states read back are the ones set; the derivatives' upper half is the velocities
+    assert x[7] == [float(repr(1e-3 * math.sin(0.7 * 7 + 1.3 * j))) for j in range(nx)]
+    assert dx[7][:nx // 2] == x[7][nx // 2:]
+    dd = _values(win, "dd")
+    assert len(dd) == nx + 1 and any(v != 0.0 for v in dd[0][nx // 2:nx])

@@ -33,30 +33,9 @@
  * are printed as `LOG …` lines (they may name platform-specific paths). Values are
  * printed with 17 significant digits (exact for doubles). The output ends with `END`.
  */
-#include <math.h>
 #include <stdarg.h>
-#include <stdint.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
 
-#ifdef _WIN32
-#include <windows.h>
-#define LIB_SUFFIX ".dll"
-#define PATH_SEP "\\"
-typedef HMODULE lib_handle;
-static lib_handle lib_open(const char *path) {
-    return LoadLibraryExA(path, NULL, LOAD_WITH_ALTERED_SEARCH_PATH);
-}
-static void *lib_sym(lib_handle h, const char *name) { return (void *)GetProcAddress(h, name); }
-#else
-#include <dlfcn.h>
-#define LIB_SUFFIX ".so"
-#define PATH_SEP "/"
-typedef void *lib_handle;
-static lib_handle lib_open(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *lib_sym(lib_handle h, const char *name) { return dlsym(h, name); }
-#endif
+#include "master_common.h"
 
 /* The FMI 2.0 types this master uses (FMI 2.0 §2.1.2). */
 typedef void *fmi2Component;
@@ -104,13 +83,10 @@ typedef struct {
     fmi2Component c;
 } Slot;
 
-#define SLOTS 8
-#define MAXN 256
 static Slot slots[SLOTS];
 static fmi2FMUstate states[SLOTS];
 static fmi2Byte *buffers[SLOTS];
 static size_t buffer_len[SLOTS];
-static int log_count;
 static fmi2CallbackFunctions callbacks;
 
 static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
@@ -118,68 +94,10 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     char text[2048];
     va_list ap;
     (void)env;
-    log_count++;
     va_start(ap, message);
     vsnprintf(text, sizeof text, message ? message : "(null)", ap);
     va_end(ap);
-    printf("LOG %s %d %s %s\n", instance ? instance : "(null)", status,
-           category ? category : "(null)", text);
-}
-
-static void fail(int line, const char *what) {
-    printf("%d HARNESS-ERROR %s\n", line, what);
-    fflush(stdout);
-    exit(2);
-}
-
-static void print_real(double v) {
-    if (isnan(v)) {
-        printf(" nan");
-    } else if (isinf(v)) {
-        printf(v > 0 ? " inf" : " -inf");
-    } else {
-        printf(" %.17g", v);
-    }
-}
-
-/* The next whitespace-separated token of *p, or NULL. */
-static char *token(char **p) {
-    char *s = *p, *t;
-    while (*s == ' ' || *s == '\t') s++;
-    if (*s == '\0' || *s == '\n' || *s == '\r') return NULL;
-    t = s;
-    while (*s && *s != ' ' && *s != '\t' && *s != '\n' && *s != '\r') s++;
-    if (*s) *s++ = '\0';
-    *p = s;
-    return t;
-}
-
-/* The rest of the line, without leading blanks and the line end. */
-static char *rest(char **p) {
-    char *s = *p, *e;
-    while (*s == ' ' || *s == '\t') s++;
-    e = s + strlen(s);
-    while (e > s && (e[-1] == '\n' || e[-1] == '\r')) *--e = '\0';
-    return s;
-}
-
-static char *need(char **p, int line) {
-    char *t = token(p);
-    if (!t) fail(line, "missing argument");
-    return t;
-}
-
-static long need_long(char **p, int line) { return strtol(need(p, line), NULL, 10); }
-static double need_double(char **p, int line) { return strtod(need(p, line), NULL); }
-
-/* Slot index of a token, or -1 for `null`. */
-static int slot_of(char **p, int line) {
-    char *t = need(p, line);
-    long s;
-    if (strcmp(t, "null") == 0) return -1;
-    s = strtol(t, NULL, 10);
-    if (s < 0 || s >= SLOTS) fail(line, "bad slot");
-    return (int)s;
+    log_line(instance, status, category, text);
 }
 
 static Slot *lib_of(int s, int line) {
@@ -191,21 +109,9 @@ static Slot *lib_of(int s, int line) {
 
 static fmi2Component comp(int s) { return s < 0 ? NULL : slots[s].c; }
 
-static void *sym(lib_handle h, const char *name, int line) {
-    void *f = lib_sym(h, name);
-    if (!f) {
-        printf("%d HARNESS-ERROR missing symbol %s\n", line, name);
-        exit(2);
-    }
-    return f;
-}
-
 static void load(int s, const char *id, const char *dir, int line) {
-    char path[4096];
     Slot *sl = &slots[s];
-    snprintf(path, sizeof path, "%s" PATH_SEP "%s" LIB_SUFFIX, dir, id);
-    sl->lib = lib_open(path);
-    if (!sl->lib) fail(line, "cannot load the library");
+    sl->lib = load_library(id, dir, line);
 #define SYM(field, name) *(void **)(&sl->field) = sym(sl->lib, name, line)
     SYM(instantiate, "fmi2Instantiate");
     SYM(free_instance, "fmi2FreeInstance");
@@ -226,17 +132,6 @@ static void load(int s, const char *id, const char *dir, int line) {
     SYM(serialize, "fmi2SerializeFMUstate");
     SYM(deserialize, "fmi2DeSerializeFMUstate");
 #undef SYM
-}
-
-static int read_vrs(char **p, int line, fmi2ValueReference *vr) {
-    long n = need_long(p, line), i;
-    if (n < 0 || n > MAXN) fail(line, "bad count");
-    for (i = 0; i < n; i++) vr[i] = (fmi2ValueReference)strtoul(need(p, line), NULL, 10);
-    return (int)n;
-}
-
-static void status_line(int line, const char *cmd, fmi2Status st, int logs_before) {
-    printf("%d %s %d logs=%d", line, cmd, st, log_count - logs_before);
 }
 
 /* A xorshift64* generator: the same sequence on every platform. */
@@ -346,189 +241,167 @@ static void fuzz(int s, int line, char **p) {
     if (st) sl->free_state(sl->c, &st);
 }
 
-static void run(FILE *in) {
-    char buf[65536];
-    int line = 0;
+static void command(const char *cmd, char **rest_of_line, int line) {
+    char *p = *rest_of_line;
     fmi2ValueReference vr[MAXN];
     fmi2Real x[MAXN];
     fmi2Integer xi[MAXN];
-    while (fgets(buf, sizeof buf, in)) {
-        char *p = buf, *cmd;
-        int before = log_count, s, n, i;
-        fmi2Status st;
-        line++;
-        cmd = token(&p);
-        if (!cmd || cmd[0] == '#') continue;
-        if (strcmp(cmd, "load") == 0) {
-            char *id;
-            s = slot_of(&p, line);
-            if (s < 0) fail(line, "load needs a slot");
-            id = need(&p, line);
-            load(s, id, rest(&p), line);
-            printf("%d load ok\n", line);
-        } else if (strcmp(cmd, "inst") == 0) {
-            char *name, *guid;
-            Slot *sl;
-            s = slot_of(&p, line);
-            if (s < 0) fail(line, "inst needs a slot");
-            sl = lib_of(s, line);
-            name = need(&p, line);
-            guid = need(&p, line);
-            sl->c = sl->instantiate(name, 1, guid, rest(&p), &callbacks, 0, 1);
-            printf("%d inst %s logs=%d\n", line, sl->c ? "ok" : "null", log_count - before);
-        } else if (strcmp(cmd, "setup") == 0) {
-            char *stop;
-            double t0;
-            s = slot_of(&p, line);
-            t0 = need_double(&p, line);
-            stop = need(&p, line);
-            st = lib_of(s, line)->setup(comp(s), 0, 0.0, t0, strcmp(stop, "-") != 0,
-                                        strcmp(stop, "-") ? strtod(stop, NULL) : 0.0);
-            status_line(line, cmd, st, before);
-            printf("\n");
-        } else if (strcmp(cmd, "enter") == 0 || strcmp(cmd, "exit") == 0 ||
-                   strcmp(cmd, "term") == 0 || strcmp(cmd, "reset") == 0) {
-            Slot *sl;
-            s = slot_of(&p, line);
-            sl = lib_of(s, line);
-            st = cmd[0] == 'e' ? (cmd[1] == 'n' ? sl->enter(comp(s)) : sl->exit(comp(s)))
-                 : cmd[0] == 't' ? sl->terminate(comp(s))
-                                 : sl->reset(comp(s));
-            status_line(line, cmd, st, before);
-            printf("\n");
-        } else if (strcmp(cmd, "free") == 0) {
-            s = slot_of(&p, line);
-            lib_of(s, line)->free_instance(comp(s));
-            if (s >= 0) slots[s].c = NULL;
-            printf("%d free logs=%d\n", line, log_count - before);
-        } else if (strcmp(cmd, "setr") == 0 || strcmp(cmd, "seti") == 0) {
-            int real = cmd[3] == 'r';
-            s = slot_of(&p, line);
-            n = read_vrs(&p, line, vr);
+    int before = log_count, s, n, i;
+    fmi2Status st;
+    if (strcmp(cmd, "load") == 0) {
+        char *id;
+        s = slot_of(&p, line);
+        if (s < 0) fail(line, "load needs a slot");
+        id = need(&p, line);
+        load(s, id, rest(&p), line);
+        printf("%d load ok\n", line);
+    } else if (strcmp(cmd, "inst") == 0) {
+        char *name, *guid;
+        Slot *sl;
+        s = slot_of(&p, line);
+        if (s < 0) fail(line, "inst needs a slot");
+        sl = lib_of(s, line);
+        name = need(&p, line);
+        guid = need(&p, line);
+        sl->c = sl->instantiate(name, 1, guid, rest(&p), &callbacks, 0, 1);
+        printf("%d inst %s logs=%d\n", line, sl->c ? "ok" : "null", log_count - before);
+    } else if (strcmp(cmd, "setup") == 0) {
+        char *stop;
+        double t0;
+        s = slot_of(&p, line);
+        t0 = need_double(&p, line);
+        stop = need(&p, line);
+        st = lib_of(s, line)->setup(comp(s), 0, 0.0, t0, strcmp(stop, "-") != 0,
+                                    strcmp(stop, "-") ? strtod(stop, NULL) : 0.0);
+        status_line(line, cmd, st, before);
+        printf("\n");
+    } else if (strcmp(cmd, "enter") == 0 || strcmp(cmd, "exit") == 0 ||
+               strcmp(cmd, "term") == 0 || strcmp(cmd, "reset") == 0) {
+        Slot *sl;
+        s = slot_of(&p, line);
+        sl = lib_of(s, line);
+        st = cmd[0] == 'e' ? (cmd[1] == 'n' ? sl->enter(comp(s)) : sl->exit(comp(s)))
+             : cmd[0] == 't' ? sl->terminate(comp(s))
+                             : sl->reset(comp(s));
+        status_line(line, cmd, st, before);
+        printf("\n");
+    } else if (strcmp(cmd, "free") == 0) {
+        s = slot_of(&p, line);
+        lib_of(s, line)->free_instance(comp(s));
+        if (s >= 0) slots[s].c = NULL;
+        printf("%d free logs=%d\n", line, log_count - before);
+    } else if (strcmp(cmd, "setr") == 0 || strcmp(cmd, "seti") == 0) {
+        int real = cmd[3] == 'r';
+        s = slot_of(&p, line);
+        n = read_vrs(&p, line, vr);
+        for (i = 0; i < n; i++) {
+            if (real)
+                x[i] = need_double(&p, line);
+            else
+                xi[i] = (fmi2Integer)need_long(&p, line);
+        }
+        st = real ? lib_of(s, line)->set_real(comp(s), n ? vr : NULL, (size_t)n, n ? x : NULL)
+                  : lib_of(s, line)->set_integer(comp(s), n ? vr : NULL, (size_t)n,
+                                                 n ? xi : NULL);
+        status_line(line, cmd, st, before);
+        printf("\n");
+    } else if (strcmp(cmd, "getr") == 0 || strcmp(cmd, "geti") == 0) {
+        int real = cmd[3] == 'r';
+        s = slot_of(&p, line);
+        n = read_vrs(&p, line, vr);
+        st = real ? lib_of(s, line)->get_real(comp(s), n ? vr : NULL, (size_t)n, n ? x : NULL)
+                  : lib_of(s, line)->get_integer(comp(s), n ? vr : NULL, (size_t)n,
+                                                 n ? xi : NULL);
+        status_line(line, cmd, st, before);
+        if (st <= 1) {
             for (i = 0; i < n; i++) {
                 if (real)
-                    x[i] = need_double(&p, line);
+                    print_real(x[i]);
                 else
-                    xi[i] = (fmi2Integer)need_long(&p, line);
+                    printf(" %d", xi[i]);
             }
-            st = real ? lib_of(s, line)->set_real(comp(s), n ? vr : NULL, (size_t)n, n ? x : NULL)
-                      : lib_of(s, line)->set_integer(comp(s), n ? vr : NULL, (size_t)n,
-                                                     n ? xi : NULL);
-            status_line(line, cmd, st, before);
-            printf("\n");
-        } else if (strcmp(cmd, "getr") == 0 || strcmp(cmd, "geti") == 0) {
-            int real = cmd[3] == 'r';
-            s = slot_of(&p, line);
-            n = read_vrs(&p, line, vr);
-            st = real ? lib_of(s, line)->get_real(comp(s), n ? vr : NULL, (size_t)n, n ? x : NULL)
-                      : lib_of(s, line)->get_integer(comp(s), n ? vr : NULL, (size_t)n,
-                                                     n ? xi : NULL);
-            status_line(line, cmd, st, before);
-            if (st <= 1) {
-                for (i = 0; i < n; i++) {
-                    if (real)
-                        print_real(x[i]);
-                    else
-                        printf(" %d", xi[i]);
-                }
-            }
-            printf("\n");
-        } else if (strcmp(cmd, "step") == 0) {
-            double t, h;
-            s = slot_of(&p, line);
-            t = need_double(&p, line);
-            h = need_double(&p, line);
-            st = lib_of(s, line)->do_step(comp(s), t, h, 1);
-            status_line(line, cmd, st, before);
-            printf("\n");
-        } else if (strcmp(cmd, "copy") == 0) {
-            int s2;
-            fmi2ValueReference a, b;
-            fmi2Real v = 0.0;
-            s = slot_of(&p, line);
-            a = (fmi2ValueReference)need_long(&p, line);
-            s2 = slot_of(&p, line);
-            b = (fmi2ValueReference)need_long(&p, line);
-            st = lib_of(s, line)->get_real(comp(s), &a, 1, &v);
-            if (st <= 1) st = lib_of(s2, line)->set_real(comp(s2), &b, 1, &v);
-            status_line(line, cmd, st, before);
-            print_real(v);
-            printf("\n");
-        } else if (strcmp(cmd, "getstate") == 0 || strcmp(cmd, "setstate") == 0 ||
-                   strcmp(cmd, "freestate") == 0) {
-            long k;
-            Slot *sl;
-            s = slot_of(&p, line);
-            sl = lib_of(s, line);
-            k = need_long(&p, line);
-            if (k < 0 || k >= SLOTS) fail(line, "bad state slot");
-            st = cmd[0] == 'g'   ? sl->get_state(comp(s), &states[k])
-                 : cmd[0] == 's' ? sl->set_state(comp(s), states[k])
-                                 : sl->free_state(comp(s), &states[k]);
-            status_line(line, cmd, st, before);
-            printf("\n");
-        } else if (strcmp(cmd, "ser") == 0) {
-            long k;
-            size_t size = 0;
-            Slot *sl;
-            s = slot_of(&p, line);
-            sl = lib_of(s, line);
-            k = need_long(&p, line);
-            if (k < 0 || k >= SLOTS) fail(line, "bad state slot");
-            st = sl->ser_size(comp(s), states[k], &size);
-            if (st <= 1) {
-                free(buffers[k]);
-                buffers[k] = (fmi2Byte *)malloc(size ? size : 1);
-                buffer_len[k] = size;
-                st = sl->serialize(comp(s), states[k], buffers[k], size);
-            }
-            status_line(line, cmd, st, before);
-            printf(" %lu\n", (unsigned long)size);
-        } else if (strcmp(cmd, "deser") == 0) {
-            long k;
-            s = slot_of(&p, line);
-            k = need_long(&p, line);
-            if (k < 0 || k >= SLOTS || !buffers[k]) fail(line, "no buffer");
-            st = lib_of(s, line)->deserialize(comp(s), buffers[k], buffer_len[k], &states[k]);
-            status_line(line, cmd, st, before);
-            printf("\n");
-        } else if (strcmp(cmd, "corrupt") == 0 || strcmp(cmd, "truncate") == 0) {
-            long k = need_long(&p, line), at = need_long(&p, line);
-            if (k < 0 || k >= SLOTS || !buffers[k] || at < 0 || (size_t)at >= buffer_len[k])
-                fail(line, "bad buffer position");
-            if (cmd[0] == 'c')
-                buffers[k][at] ^= (fmi2Byte)0xff;
-            else
-                buffer_len[k] = (size_t)at;
-            printf("%d %s ok\n", line, cmd);
-        } else if (strcmp(cmd, "fuzz") == 0) {
-            s = slot_of(&p, line);
-            if (s < 0) fail(line, "fuzz needs a slot");
-            fuzz(s, line, &p);
-        } else {
-            fail(line, "unknown command");
         }
-        fflush(stdout);
+        printf("\n");
+    } else if (strcmp(cmd, "step") == 0) {
+        double t, h;
+        s = slot_of(&p, line);
+        t = need_double(&p, line);
+        h = need_double(&p, line);
+        st = lib_of(s, line)->do_step(comp(s), t, h, 1);
+        status_line(line, cmd, st, before);
+        printf("\n");
+    } else if (strcmp(cmd, "copy") == 0) {
+        int s2;
+        fmi2ValueReference a, b;
+        fmi2Real v = 0.0;
+        s = slot_of(&p, line);
+        a = (fmi2ValueReference)need_long(&p, line);
+        s2 = slot_of(&p, line);
+        b = (fmi2ValueReference)need_long(&p, line);
+        st = lib_of(s, line)->get_real(comp(s), &a, 1, &v);
+        if (st <= 1) st = lib_of(s2, line)->set_real(comp(s2), &b, 1, &v);
+        status_line(line, cmd, st, before);
+        print_real(v);
+        printf("\n");
+    } else if (strcmp(cmd, "getstate") == 0 || strcmp(cmd, "setstate") == 0 ||
+               strcmp(cmd, "freestate") == 0) {
+        long k;
+        Slot *sl;
+        s = slot_of(&p, line);
+        sl = lib_of(s, line);
+        k = need_long(&p, line);
+        if (k < 0 || k >= SLOTS) fail(line, "bad state slot");
+        st = cmd[0] == 'g'   ? sl->get_state(comp(s), &states[k])
+             : cmd[0] == 's' ? sl->set_state(comp(s), states[k])
+                             : sl->free_state(comp(s), &states[k]);
+        status_line(line, cmd, st, before);
+        printf("\n");
+    } else if (strcmp(cmd, "ser") == 0) {
+        long k;
+        size_t size = 0;
+        Slot *sl;
+        s = slot_of(&p, line);
+        sl = lib_of(s, line);
+        k = need_long(&p, line);
+        if (k < 0 || k >= SLOTS) fail(line, "bad state slot");
+        st = sl->ser_size(comp(s), states[k], &size);
+        if (st <= 1) {
+            free(buffers[k]);
+            buffers[k] = (fmi2Byte *)malloc(size ? size : 1);
+            buffer_len[k] = size;
+            st = sl->serialize(comp(s), states[k], buffers[k], size);
+        }
+        status_line(line, cmd, st, before);
+        printf(" %lu\n", (unsigned long)size);
+    } else if (strcmp(cmd, "deser") == 0) {
+        long k;
+        s = slot_of(&p, line);
+        k = need_long(&p, line);
+        if (k < 0 || k >= SLOTS || !buffers[k]) fail(line, "no buffer");
+        st = lib_of(s, line)->deserialize(comp(s), buffers[k], buffer_len[k], &states[k]);
+        status_line(line, cmd, st, before);
+        printf("\n");
+    } else if (strcmp(cmd, "corrupt") == 0 || strcmp(cmd, "truncate") == 0) {
+        long k = need_long(&p, line), at = need_long(&p, line);
+        if (k < 0 || k >= SLOTS || !buffers[k] || at < 0 || (size_t)at >= buffer_len[k])
+            fail(line, "bad buffer position");
+        if (cmd[0] == 'c')
+            buffers[k][at] ^= (fmi2Byte)0xff;
+        else
+            buffer_len[k] = (size_t)at;
+        printf("%d %s ok\n", line, cmd);
+    } else if (strcmp(cmd, "fuzz") == 0) {
+        s = slot_of(&p, line);
+        if (s < 0) fail(line, "fuzz needs a slot");
+        fuzz(s, line, &p);
+    } else {
+        fail(line, "unknown command");
     }
 }
 
 int main(int argc, char **argv) {
-    FILE *in = stdin;
     callbacks.logger = logger;
     callbacks.allocateMemory = calloc;
     callbacks.freeMemory = free;
-    if (argc != 2) {
-        fprintf(stderr, "usage: %s SCRIPT|-\n", argv[0]);
-        return 2;
-    }
-    if (strcmp(argv[1], "-") != 0) {
-        in = fopen(argv[1], "r");
-        if (!in) {
-            fprintf(stderr, "%s: cannot open\n", argv[1]);
-            return 2;
-        }
-    }
-    run(in);
-    printf("END\n");
-    return 0;
+    return master_main(argc, argv);
 }
