@@ -60,18 +60,37 @@ in h (``tests/test_building.py`` measures it). ``base_shear`` feeds
 explicit exchange also carries a parasitic mode that decays as (−μ)^k; it is
 stable for μ < 1 (a heavy beam needs an implicit / iterated coupling beyond).
 
+Model Exchange variant
+----------------------
+``integrate_model_exchange`` couples without a delay: the building (its numpy
+matrices, the equations OpenSees integrates above) and the plant FMU's Model
+Exchange interface are one ODE, z = [u; u̇; x], integrated by scipy's
+``solve_ivp`` (Radau, the constant Jacobian passed) at a tight tolerance. Each
+evaluation of the right-hand side sets the plant's continuous states and inputs
+and reads ``base_shear`` and ẋ through fmpy's ``FMU2Model``. The roof
+acceleration and the base shear form an algebraic loop (``base_shear`` feeds
+``a_base`` straight through); both are linear, so it is solved exactly: with
+d = ∂base_shear/∂a_base (``fmi2GetDirectionalDerivative``, once) and S₀ the base
+shear read with ``a_base`` = 0, a_N = (f_N + g S₀)/(1 − g d), f = M⁻¹(−C u̇ − K u),
+g = (M⁻¹)_NN, and S = S₀ + d a_N. The error against the monolithic solution is
+then the solver's (``tests/test_building.py``: below 10 (rtol + atol/s) relative,
+s the response's RMS, at rtol = 1e-10, atol = 1e-12), not first order in h. The
+controller FMU has no Model Exchange: the variant runs the beam open loop.
+
 Public API
 ----------
 ``ShearBuilding``               storey masses and stiffnesses, Rayleigh damping, numpy matrices
 ``GroundMotion``                a uniformly sampled a_g(t) [m/s²]; ``read_csv`` reads ``smartbeam ground-motion``
 ``OpenSeesBuilding``            the building in openseespy (one per process: OpenSees is a global)
 ``cosimulate(...)``             the loop above → ``BuildingRecord``
+``integrate_model_exchange(...)`` building + plant Model Exchange as one ODE → ``BuildingRecord``
 ``response_spectrum(...)``      pseudo-acceleration spectrum (exact piecewise-linear SDOF integration)
 ``wind_pressure(speed)``        p = ½ ρ_air C_u V|V| (the smartbeam [wind] defaults)
 """
 
 from __future__ import annotations
 
+import ctypes
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -80,7 +99,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import scipy.linalg
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave
 
 RHO_AIR = 1.225
 """Air density [kg/m³] (smartbeam ``[wind] air_density`` default)."""
@@ -517,6 +536,175 @@ def cosimulate(building: ShearBuilding, plant_fmu, controller_fmu=None, *,
         plant.close()
         if ctrl is not None:
             ctrl.close()
+
+
+# --------------------------------------------------------------------------- model exchange
+
+
+class _ModelExchangePlant:
+    """The plant FMU's Model Exchange interface (an fmpy FMU2Model), extracted,
+    instantiated, initialized and in continuous-time mode, with name → vr lookup."""
+
+    def __init__(self, path, start_values: Mapping[str, float] | None = None):
+        self.md = read_model_description(str(path))
+        if self.md.modelExchange is None:
+            raise ValueError(f"{path}: the FMU has no Model Exchange interface")
+        self.unzip_dir = extract(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        self.fmu = FMU2Model(guid=self.md.guid, unzipDirectory=self.unzip_dir,
+                             modelIdentifier=self.md.modelExchange.modelIdentifier,
+                             instanceName="plant")
+        self.fmu.instantiate()
+        self.fmu.setupExperiment(startTime=0.0)
+        for k, v in (start_values or {}).items():
+            if k not in self.vr:
+                raise KeyError(f"{path}: no variable named {k!r}")
+            self.fmu.setReal([self.vr[k]], [float(v)])
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        # No events in the plant: one event iteration, then continuous time.
+        self.fmu.newDiscreteStates()
+        self.fmu.enterContinuousTimeMode()
+        self.n_states = len(self.md.derivatives)
+        self._x = np.zeros(self.n_states)
+        self._dx = np.zeros(self.n_states)
+        self.fmu.getContinuousStates(self._pointer(self._x), self.n_states)
+        self.states = self._x.copy()
+
+    @staticmethod
+    def _pointer(a: np.ndarray):
+        return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+    def set_states(self, x) -> None:
+        """fmi2SetContinuousStates(x)."""
+        self._x[:] = x
+        self.fmu.setContinuousStates(self._pointer(self._x), self.n_states)
+
+    def derivatives(self) -> np.ndarray:
+        """fmi2GetDerivatives: ẋ (a new array)."""
+        self.fmu.getDerivatives(self._pointer(self._dx), self.n_states)
+        return self._dx.copy()
+
+    def close(self):
+        try:
+            self.fmu.terminate()
+            self.fmu.freeInstance()
+        finally:
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)
+
+
+def integrate_model_exchange(building: ShearBuilding, plant_fmu, *,
+                             ground: GroundMotion | None, step: float, duration: float,
+                             wind: Callable[[float], float] | None = None,
+                             feedback: bool = True,
+                             plant_start: Mapping[str, float] | None = None,
+                             rtol: float = 1e-10, atol: float = 1e-15,
+                             method: str = "Radau") -> BuildingRecord:
+    """The building and the plant FMU's Model Exchange interface as one ODE, integrated
+    by ``scipy.integrate.solve_ivp``: no coupling delay, the error is the solver's.
+
+    The building is the numpy model of ``ShearBuilding`` (M ü + C u̇ + K u = −M 1 a_g +
+    e_N S, DOFs relative to the ground: the equations OpenSees integrates in
+    ``cosimulate``); the state is z = [u; u̇; x], x the plant's continuous states. The
+    right-hand side at (t, z) sets x (``fmi2SetContinuousStates``) and the inputs
+    (``fmi2SetReal``), reads ``base_shear`` (``fmi2GetReal``) and the plant's ẋ
+    (``fmi2GetDerivatives``).
+
+    The algebraic loop: ``base_shear`` has direct feedthrough from ``a_base``,
+    S = S₀(x, p, u) + d · a_N with d = ∂S/∂a_base (the plant's D entry, from
+    ``fmi2GetDirectionalDerivative`` once: the plant is linear), and the roof's
+    absolute acceleration depends on S: a_N = ü_N + a_g = f_N + g S, with
+    f = M⁻¹(−C u̇ − K u) and g = (M⁻¹)_NN (the −1 a_g of the forcing cancels a_g). So
+    each evaluation reads S₀ with ``a_base`` = 0, solves a_N = (f_N + g S₀)/(1 − g d)
+    exactly, sets ``a_base`` = a_N and reads ẋ; the building gets S = S₀ + d a_N.
+    1 − g d > 0: d < 0 (a support acceleration pulls the beam's inertia against it).
+
+    Inputs as ``cosimulate`` couples them: ``a_base`` is the roof's absolute
+    acceleration (here at every solver time, exactly); a_g(t) is ``ground.at`` (linear
+    between samples); ``p_wind`` is ``wind(t_k)`` held over [t_k, t_k + h). The
+    integration restarts at every t_k = k h (the wind changes there; with h dividing
+    the ground record's dt its kinks fall there too), and records the row of t_k as
+    ``cosimulate`` does (``BuildingRecord``; ``controller`` stays empty).
+
+    The controller FMU has Co-Simulation only, so the beam runs open loop here: its
+    ``u[i]`` keep their start values (``plant_start``); ``cosimulate`` couples the
+    controller.
+
+    Parameters
+    ----------
+    building, plant_fmu, ground, step, duration, wind, feedback, plant_start
+        As for ``cosimulate`` (``step`` is the output interval h).
+    rtol, atol : float
+        solve_ivp's tolerances (atol in the states' SI units: m, m/s, rad, rad/s).
+    method : str
+        solve_ivp's method; the default Radau (implicit, order 5) because the beam's
+        highest modes make the ODE stiff (|λ| ~ 2e5 /s for the default beam). The
+        Jacobian is constant (everything is linear) and passed to the solver.
+    """
+    import scipy.integrate
+    if not (step > 0 and np.isfinite(step)):
+        raise ValueError(f"integrate_model_exchange: step = {step!r} must be positive")
+    n_steps = int(round(duration / step))
+    if n_steps < 0 or not np.isfinite(duration):
+        raise ValueError(f"integrate_model_exchange: duration = {duration!r} must be >= 0")
+    m_inv = np.linalg.inv(building.mass_matrix())
+    stiff = m_inv @ building.stiffness_matrix()
+    damp = m_inv @ building.damping_matrix()
+    nb = building.storeys
+    g = m_inv[nb - 1, nb - 1] if feedback else 0.0
+    plant = _ModelExchangePlant(plant_fmu, plant_start)
+    try:
+        fmu = plant.fmu
+        vr_a, vr_p, vr_s = plant.vr["a_base"], plant.vr["p_wind"], plant.vr["base_shear"]
+        d = fmu.getDirectionalDerivative([vr_s], [vr_a], [1.0])[0]
+        out_vr = [plant.vr[n] for n in plant.outputs]
+
+        def evaluate(t, z, p):
+            """(ż, a_N, S) at (t, z) with the wind p: the loop solved as documented."""
+            u, v, x = z[:nb], z[nb:2 * nb], z[2 * nb:]
+            a_g = float(ground.at(t)) if ground is not None else 0.0
+            fmu.setTime(t)
+            plant.set_states(x)
+            fmu.setReal([vr_a, vr_p], [0.0, p])
+            s0 = fmu.getReal([vr_s])[0]
+            f = -stiff @ u - damp @ v
+            a_n = (f[-1] + g * s0) / (1.0 - g * d)
+            fmu.setReal([vr_a], [a_n])
+            shear = s0 + d * a_n
+            acc = f - a_g + (m_inv[:, -1] * shear if feedback else 0.0)
+            return np.concatenate([v, acc, plant.derivatives()]), a_n, shear
+
+        z0 = np.concatenate([np.zeros(2 * nb), plant.states])
+        # ż = J z + b(t): the columns of J are differences of two evaluations.
+        base = evaluate(0.0, np.zeros_like(z0), 0.0)[0]
+        jac = np.column_stack([evaluate(0.0, e, 0.0)[0] - base for e in np.eye(z0.size)])
+        rows = n_steps + 1
+        times, a_g, a_roof, p_rec = (np.empty(rows) for _ in range(4))
+        disp = np.empty((rows, nb))
+        plant_rec = np.empty((rows, len(out_vr)))
+        z = z0
+        for k in range(rows):
+            t = k * step
+            p = float(wind(t)) if wind is not None else 0.0
+            _, a_roof[k], _ = evaluate(t, z, p)  # leaves the plant's inputs those of t_k
+            times[k], p_rec[k] = t, p
+            a_g[k] = ground.at(t) if ground is not None else 0.0
+            disp[k] = z[:nb]
+            plant_rec[k] = fmu.getReal(out_vr)
+            if k < n_steps:
+                sol = scipy.integrate.solve_ivp(lambda tt, zz: evaluate(tt, zz, p)[0],
+                                                (t, (k + 1) * step), z, method=method,
+                                                rtol=rtol, atol=atol, jac=jac)
+                if not sol.success:
+                    raise RuntimeError(f"solve_ivp failed on [{t}, {(k + 1) * step}] s: "
+                                       f"{sol.message}")
+                z = sol.y[:, -1]
+        return BuildingRecord(time=times, ground_acceleration=a_g, roof_acceleration=a_roof,
+                              floor_displacement=disp, p_wind=p_rec,
+                              plant={n: plant_rec[:, i] for i, n in enumerate(plant.outputs)})
+    finally:
+        plant.close()
 
 
 # --------------------------------------------------------------------------- spectra

@@ -341,6 +341,46 @@ def test_default_building_closed_loop_at_the_default_step(plant_fmu, beam, groun
             assert e >= estimate * (1 - wc * H0), (what, e, estimate)
 
 
+ME_RTOL, ME_ATOL = 1e-10, 1e-12
+"""solve_ivp's tolerances in the Model Exchange test (atol in the states' SI units)."""
+ME_T = 1.0
+"""Simulated time of the Model Exchange test [s]: the rise and half the strong phase."""
+
+
+def test_model_exchange_has_no_coupling_delay(plant_fmu, beam, ground, lab_runs):
+    """The lab frame and the heavy beam as one ODE (`integrate_model_exchange`: numpy
+    building + the plant FMU's Model Exchange under Radau, the base-shear loop solved
+    exactly) against the monolithic model, open loop, ground motion only (a wind held
+    over each step jumps at every t_k, and each jump starts transients in the beam's
+    stiff modes that the solver must resolve: many times the run time, and no coupling
+    in it). Outputs every h = 5 ms, the ground record's dt, where the integration
+    restarts (a_g has its kinks there).
+
+    No coupling delay is left, so the error is the solver's: Radau keeps each step's
+    local error below rtol |z_i| + atol per state, i.e. below rtol + atol / s relative
+    for a response of RMS s. The outputs are linear in the states, so their relative
+    error is that of the states they carry; s is the smallest RMS among the
+    displacement outputs (the tip relative to the roof, the roof). The system is
+    damped: an error made in one step does not grow; a factor 10 allows for those of
+    successive steps adding up before they decay. The bound does not involve h; the
+    co-simulation's first-order errors at h = 1, 0.5, 0.25 ms are printed beside it."""
+    h = 5e-3
+    mono = Monolithic(LAB.mass_matrix(), LAB.damping_matrix(), LAB.stiffness_matrix(), beam)
+    ref = mono.simulate(ground, np.zeros(int(round(ME_T / WIND_DT)) + 2), WIND_DT, GRID, ME_T)
+    rec = sb.integrate_model_exchange(LAB, plant_fmu, ground=ground, step=h, duration=ME_T,
+                                      rtol=ME_RTOL, atol=ME_ATOL)
+    r = reference_signals(ref, h)
+    s = min(np.sqrt(np.mean(r[k] ** 2)) for k in ("tip", "roof displacement"))
+    bound = 10 * (ME_RTOL + ME_ATOL / s)
+    err = errors(rec, ref, h)
+    ref_cs, runs = lab_runs
+    cosim = {hh: errors(runs[hh, True], ref_cs, hh) for hh in (H0, H0 / 2, H0 / 4)}
+    for what, e in err.items():
+        print(f"{what}: Model Exchange {e:.2e} (bound {bound:.2e}); co-simulation "
+              + ", ".join(f"{cosim[hh][what]:.2e} at {1e3 * hh:g} ms" for hh in cosim))
+    assert all(e <= bound for e in err.values()), (err, bound)
+
+
 # ------------------------------------------------------------------ the demo
 
 
