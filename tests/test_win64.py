@@ -289,6 +289,11 @@ def test_binaries_directory_follows_the_fmi_layout(fmus):
             assert z.read(files[0])[:4] == b"\x7fELF" and z.read(files[1])[:2] == b"MZ"
 
 
+def _wind_ramp(k: int) -> str:
+    """The wind pressure [Pa] of step k: 0, from step STEPS/4 a ramp to 50 over 100 steps."""
+    return repr(min(1.0, max(0, k - STEPS // 4) / 100) * 50.0)
+
+
 def _plant_script(plant: Fmu, platform: str) -> list[str]:
     """Voltage step on every actuator, then a wind pressure ramp, then a state rollback
     through serialization: every Real output after every step."""
@@ -300,7 +305,7 @@ def _plant_script(plant: Fmu, platform: str) -> list[str]:
     t = 0.0
     for k in range(STEPS):
         if k >= STEPS // 4:
-            s.append(f"setr 0 1 {vr['p_wind']} {min(1.0, (k - STEPS // 4) / 100) * 50.0!r}")
+            s.append(f"setr 0 1 {vr['p_wind']} {_wind_ramp(k)}")
         if k == STEPS // 2:
             s += ["getstate 0 0", "ser 0 0", "freestate 0 0"]
         s.append(f"step 0 {t!r} {H!r}")
@@ -309,7 +314,7 @@ def _plant_script(plant: Fmu, platform: str) -> list[str]:
     # roll back to the middle through the serialized state and repeat the second half
     s += ["deser 0 0", "setstate 0 0", "freestate 0 0"]
     for k in range(STEPS // 2, STEPS):
-        s.append(f"setr 0 1 {vr['p_wind']} {min(1.0, (k - STEPS // 4) / 100) * 50.0!r}")
+        s.append(f"setr 0 1 {vr['p_wind']} {_wind_ramp(k)}")
         s.append(f"step 0 {k * H!r} {H!r}")
         s.append(f"getr 0 {len(outs)} {' '.join(map(str, outs))}")
     s += ["term 0", "free 0"]
@@ -455,10 +460,6 @@ def test_bounded_fuzz_run_matches_linux(masters, unpacked, wine_env, tmp_path, w
 # ------------------------------------------------------------------ FMI 3.0
 
 
-def _wind_ramp(k: int) -> str:
-    return repr(min(1.0, max(0, k - STEPS // 4) / 100) * 50.0)
-
-
 def _plant_script3(plant: Fmu, platform: str) -> list[str]:
     """FMI 3.0 Co-Simulation of the plant: a voltage step on the `u` array, then a wind
     pressure ramp, every Float64 output array after every step."""
@@ -475,6 +476,7 @@ def _plant_script3(plant: Fmu, platform: str) -> list[str]:
 
 
 def test_fmi3_plant_cosimulation_matches_linux(masters3, unpacked3, wine_env, tmp_path):
+    """The plant's x86_64-windows DLL under wine: the Linux library's statuses and bits."""
     plant = Fmu(unpacked3["plant"])
     assert plant.version == "3.0"
     lin, win, worst = _both(masters3, wine_env, tmp_path, lambda p: _plant_script3(plant, p))
@@ -510,6 +512,8 @@ def _closed_loop_script3(plant: Fmu, ctrl: Fmu, platform: str, u_max: float) -> 
 
 
 def test_fmi3_closed_loop_with_saturation_matches_linux(masters3, unpacked3, wine_env, tmp_path):
+    """Both FMI 3.0 DLLs coupled under wine: the Linux libraries' statuses and bits, the
+    controller saturating."""
     plant, ctrl = Fmu(unpacked3["plant"]), Fmu(unpacked3["controller"])
     lin, win, worst = _both(masters3, wine_env, tmp_path,
                             lambda p: _closed_loop_script3(plant, ctrl, p, u_max=20.0))
