@@ -22,8 +22,10 @@ controller verifies; ours verifies everywhere; ours >= 5x faster on the
 default; ne = 50 under 10 s.
 
 For fine meshes the measured/regulated nodes are the four patch-end nodes and
-the disturbance enters at their force and moment DOFs (2*4 = 8 channels), so
-P has 4*ne + 4 + 4 + 4 + 8 states (220 at ne = 50). The patches sit on
+the disturbance enters at their force and moment DOFs (2*4 = 8 channels), and
+the design model keeps every mode (design_modes = "all": the kernels are
+compared on the large problem), so P has 4*ne + 4 + 4 + 4 + 8 states (220 at
+ne = 50). The patches sit on
 [0, .2], [.2, .5], [.5, .8], [.8, 1] so their ends are element boundaries for
 every ne in the sweep.
 
@@ -61,7 +63,8 @@ def config_text(ne):
     )
     return (
         f"[beam]\nelements = {ne}\n\n{patches}"
-        f"[control]\ndisturbance = {dofs}\nmeasured = {nodes}\nregulated = {nodes}\n"
+        f"[control]\ndesign_modes = \"all\"\ndisturbance = {{ dofs = {dofs} }}\n"
+        f"measured = {{ nodes = {nodes} }}\nregulated = {{ nodes = {nodes} }}\n"
     )
 
 
