@@ -19,6 +19,7 @@
 //!   "inputs": ["y[1]", "y[2]", "y[3]", "y[4]"],
 //!   "outputs": ["u[1]", "u[2]", "u[3]", "u[4]"],
 //!   "u_max": 500.0,
+//!   "measured_nodes": [1, 2, 3, 4],
 //!   "provenance": {
 //!     "gamma": 0.074, "method": "hinf-riccati", "created": "2026-12-14T02:40:00Z",
 //!     "plant_config_hash": "sha256:...", "order": 36, "notes": "..."
@@ -29,6 +30,8 @@
 //! Matrices are row-major nested arrays (`rows[i][j]` is entry (i, j), see
 //! [`lti::matrix_io`]). A static gain (n = 0) is valid: `"A": []`, `"B": []`,
 //! and `C` is nu empty rows `[[], ...]` (or `[]`, read as nu x 0).
+//! `measured_nodes` (optional) names the plant node whose deflection each input
+//! measures; without it input `y[i]` reads node i.
 //! `provenance.gamma` may be `null` for controllers that are not H∞ designs
 //! (e.g. an LQG); extra provenance keys are kept verbatim. Unknown top-level
 //! keys are rejected, so a typo (`"umax"`) cannot silently fall back to a default.
@@ -187,6 +190,11 @@ pub struct ControllerFile {
     pub outputs: Vec<String>,
     /// Symmetric saturation limit of every output \[V\], > 0.
     pub u_max: f64,
+    /// The plant node (1-based) whose deflection each input measures, in input
+    /// order; `None` when input `y[i]` reads node i (the nodes are then the
+    /// plant's first ny). The controller FMU declares them as `measured_node[i]`, and
+    /// the wiring reads plant `w[measured_node[i]]` into `y[i]`.
+    pub measured_nodes: Option<Vec<usize>>,
     /// Where the controller came from.
     pub provenance: Provenance,
 }
@@ -240,6 +248,8 @@ struct FileLayout {
     inputs: Vec<String>,
     outputs: Vec<String>,
     u_max: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    measured_nodes: Option<Vec<usize>>,
     provenance: Provenance,
 }
 
@@ -259,10 +269,19 @@ impl ControllerFile {
             inputs: modeldescription::array_names("y", k.ninputs()),
             outputs: modeldescription::array_names("u", k.noutputs()),
             u_max,
+            measured_nodes: None,
             provenance,
         };
         f.validate_as("<new controller>")?;
         Ok(f)
+    }
+
+    /// Records the plant nodes the inputs measure, in input order (validated by
+    /// [`ControllerFile::validate`]). The nodes 1..=ny are what a file without them
+    /// means, so they are stored as `None` and the file stays as it was.
+    pub fn set_measured_nodes(&mut self, nodes: Vec<usize>) {
+        let first = nodes.iter().copied().eq(1..=nodes.len());
+        self.measured_nodes = (!first).then_some(nodes);
     }
 
     /// Number of controller states n.
@@ -354,6 +373,7 @@ impl ControllerFile {
             inputs: raw.inputs,
             outputs: raw.outputs,
             u_max: raw.u_max,
+            measured_nodes: raw.measured_nodes,
             provenance: raw.provenance,
         };
         f.validate_as(source)?;
@@ -452,6 +472,23 @@ impl ControllerFile {
                 "a finite number > 0 [V]",
             ));
         }
+        if let Some(nodes) = &self.measured_nodes {
+            let mut seen = std::collections::HashSet::new();
+            if nodes.len() != ny {
+                return Err(value(
+                    "measured_nodes",
+                    format!("{} nodes", nodes.len()),
+                    &format!("{ny}, one per input"),
+                ));
+            }
+            if let Some(&k) = nodes.iter().find(|&&k| k == 0 || !seen.insert(k)) {
+                return Err(value(
+                    "measured_nodes",
+                    format!("{nodes:?} (node {k})"),
+                    "distinct plant node numbers >= 1 (node 0 is the clamp)",
+                ));
+            }
+        }
         let p = &self.provenance;
         if let Some(g) = p.gamma {
             if !(g.is_finite() && g > 0.0) {
@@ -495,6 +532,7 @@ impl ControllerFile {
             inputs: self.inputs.clone(),
             outputs: self.outputs.clone(),
             u_max: self.u_max,
+            measured_nodes: self.measured_nodes.clone(),
             provenance: self.provenance.clone(),
         };
         // Serializing plain vectors, strings and finite floats cannot fail.

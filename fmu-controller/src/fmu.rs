@@ -63,6 +63,11 @@ u_k = sat(C x_k + D y_k),   sat(v)_i = min(max(v_i, &minus;u_max), u_max)
 <p>saturation_count counts the (step, channel) pairs that were saturated.</p>
 ";
 
+/// The name of the controller FMU's Integer constants `measured_node[i]`: the plant
+/// node whose deflection input `y[i]` measures (value reference i; the wiring reads
+/// them, see `smartbeam::coupling`).
+pub const MEASURED_NODE: &str = "measured_node";
+
 /// The provenance key of the communication step the controller was designed for.
 pub const COMMUNICATION_STEP_KEY: &str = "communication_step";
 
@@ -72,6 +77,8 @@ struct Static {
     md: ModelDescription,
     ny: usize,
     nu: usize,
+    /// The `measured_node[i]` constants, if the file has them.
+    measured_nodes: Option<Vec<usize>>,
 }
 
 /// `provenance.communication_step` of the file: None if absent, an error naming the
@@ -152,6 +159,20 @@ pub fn model_description(
             .output()
             .description("number of (communication step, output channel) pairs saturated so far"),
     );
+    if let Some(nodes) = &file.measured_nodes {
+        let names = modeldescription::array_names(MEASURED_NODE, ny);
+        for (k, (name, &node)) in names.into_iter().zip(nodes).enumerate() {
+            b.add_variable(
+                ScalarVariable::integer(name, (k + 1) as u32)
+                    .variability(modeldescription::Variability::Constant)
+                    .start_integer(i32::try_from(node).unwrap_or(i32::MAX))
+                    .description(format!(
+                        "plant node whose deflection input y[{}] measures (w[{node}])",
+                        k + 1
+                    )),
+            );
+        }
+    }
     for (i, &ui) in u_idx.iter().enumerate() {
         let deps: Vec<usize> = (0..ny)
             .filter(|&j| file.d[(i, j)] != 0.0)
@@ -175,6 +196,7 @@ impl ControllerModel {
                 md,
                 ny: file.ninputs(),
                 nu: file.noutputs(),
+                measured_nodes: file.measured_nodes.clone(),
             }),
             rt: ControllerRuntime::new(file),
         })
@@ -258,13 +280,18 @@ impl Model for ControllerModel {
 
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ModelError> {
         for (&vr, v) in vrs.iter().zip(values.iter_mut()) {
-            if vr != 0 {
-                return Err(ModelError::UnknownValueReference {
-                    vr,
-                    ty: BaseType::Integer,
-                });
-            }
-            *v = i32::try_from(self.rt.saturation_count()).unwrap_or(i32::MAX);
+            *v = match (vr, &self.st.measured_nodes) {
+                (0, _) => i32::try_from(self.rt.saturation_count()).unwrap_or(i32::MAX),
+                (k, Some(nodes)) if (1..=nodes.len() as u32).contains(&k) => {
+                    i32::try_from(nodes[k as usize - 1]).unwrap_or(i32::MAX)
+                }
+                _ => {
+                    return Err(ModelError::UnknownValueReference {
+                        vr,
+                        ty: BaseType::Integer,
+                    })
+                }
+            };
         }
         Ok(())
     }

@@ -13,6 +13,7 @@ pub mod file;
 pub mod runtime;
 
 pub use file::{ControllerFile, ControllerFileError, Provenance};
+pub use fmu::MEASURED_NODE;
 pub use runtime::{ControllerRuntime, RuntimeError};
 
 pub mod fmu;

@@ -3,12 +3,17 @@
 //! ([`crate::export::ssp`]).
 //!
 //! ```text
-//! plant output w[i]      → controller input y[i]    i = 1..n   (deflections measured)
+//! plant output w[k_i]    → controller input y[i]    i = 1..n   (deflections measured)
 //! controller output u[i] → plant input u[i]         i = 1..m   (actuator voltages)
 //! ```
 //!
-//! Both sides are found by [`ModelDescription::indexed_variables`] with their causality;
-//! the wiring holds when n = n' ≥ 1, m = m' ≥ 1 and every wired variable is Real.
+//! k_i is the controller's Integer constant `measured_node[i]` (a design on stations
+//! measures, say, nodes 5, 10, 15, 20 of a 20-element plant); a controller without
+//! them measures the first n nodes, k_i = i, and then n must equal the plant's
+//! number of deflection outputs. Both sides are found by
+//! [`ModelDescription::indexed_variables`] with their causality; the wiring holds
+//! when every k_i names a plant output, m = m' ≥ 1, n ≥ 1 and every wired variable
+//! is Real.
 
 use modeldescription::{BaseType, Causality, ModelDescription, ScalarVariable};
 
@@ -57,10 +62,54 @@ impl<'a> Coupling<'a> {
             pu: pu.len(),
             detail,
         };
-        if w.len() != y.len() || pu.len() != cu.len() || w.is_empty() || pu.is_empty() {
+        let nodes: Vec<Option<i32>> = controller
+            .indexed_variables(fmu_controller::MEASURED_NODE, Causality::Local)
+            .iter()
+            .map(|v| match &v.var_type {
+                modeldescription::VariableType::Integer(i) => i.start,
+                _ => None,
+            })
+            .collect();
+        if pu.len() != cu.len() || y.is_empty() || pu.is_empty() {
             return Err(error(String::new()));
         }
-        let not_real = w
+        let measured: Vec<&ScalarVariable> = if nodes.is_empty() {
+            if w.len() != y.len() {
+                return Err(error(String::new()));
+            }
+            w.clone()
+        } else {
+            if nodes.len() != y.len() {
+                return Err(error(format!(
+                    ": {} declares {} {}[i] for its {} inputs",
+                    controller.model_name,
+                    nodes.len(),
+                    fmu_controller::MEASURED_NODE,
+                    y.len()
+                )));
+            }
+            nodes
+                .iter()
+                .enumerate()
+                .map(|(i, k)| {
+                    let found = k.and_then(|k| {
+                        let name = format!("w[{k}]");
+                        w.iter().copied().find(|v| v.name == name)
+                    });
+                    found.ok_or_else(|| {
+                        error(format!(
+                            ": the controller's input y[{}] measures plant node {} \
+                             ({}[{}]), which the plant has no deflection output w[i] for",
+                            i + 1,
+                            k.map_or("?".to_string(), |k| k.to_string()),
+                            fmu_controller::MEASURED_NODE,
+                            i + 1
+                        ))
+                    })
+                })
+                .collect::<Result<_, _>>()?
+        };
+        let not_real = measured
             .iter()
             .chain(&pu)
             .map(|v| (v, &plant.model_name))
@@ -70,8 +119,86 @@ impl<'a> Coupling<'a> {
             return Err(error(format!(": {model} `{}` is not Real", v.name)));
         }
         Ok(Coupling {
-            measurements: w.iter().copied().zip(y.iter().copied()).collect(),
+            measurements: measured.iter().copied().zip(y.iter().copied()).collect(),
             actuators: cu.iter().copied().zip(pu.iter().copied()).collect(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2::Model;
+    use nalgebra::DMatrix;
+
+    fn plant(elements: usize) -> ModelDescription {
+        let mut c = fmu_plant::BeamConfig::default();
+        c.elements = elements;
+        fmu_plant::fmu::PlantFmu::from_config(c)
+            .unwrap()
+            .description()
+            .clone()
+    }
+
+    /// A static-gain controller with 4 actuators and `ny` inputs measuring `nodes`.
+    fn controller(ny: usize, nodes: Option<Vec<usize>>) -> ModelDescription {
+        let k = lti::statespace::StateSpace {
+            a: DMatrix::zeros(0, 0),
+            b: DMatrix::zeros(0, ny),
+            c: DMatrix::zeros(4, 0),
+            d: DMatrix::from_element(4, ny, 1.0),
+        };
+        let provenance = fmu_controller::Provenance::new(
+            "test",
+            None,
+            0,
+            String::new(),
+            1e-3,
+            String::new(),
+            serde_json::Map::new(),
+        );
+        let mut f = fmu_controller::ControllerFile::new(&k, 10.0, provenance).unwrap();
+        if let Some(n) = nodes {
+            f.set_measured_nodes(n);
+        }
+        fmu_controller::fmu::model_description(&f).unwrap()
+    }
+
+    fn wired(p: &ModelDescription, c: &ModelDescription) -> Result<Vec<(String, String)>, String> {
+        Coupling::new(p, c)
+            .map(|k| {
+                k.measurements
+                    .iter()
+                    .map(|(w, y)| (w.name.clone(), y.name.clone()))
+                    .collect()
+            })
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn inputs_read_the_nodes_the_controller_declares() {
+        let (p8, p4) = (plant(8), plant(4));
+        let c = controller(4, Some(vec![2, 4, 6, 8]));
+        let pairs = wired(&p8, &c).unwrap();
+        let want: Vec<(String, String)> = [(2, 1), (4, 2), (6, 3), (8, 4)]
+            .iter()
+            .map(|(w, y)| (format!("w[{w}]"), format!("y[{y}]")))
+            .collect();
+        assert_eq!(pairs, want);
+        // The same controller on a 4-element plant: node 6 does not exist there.
+        let e = wired(&p4, &c).unwrap_err();
+        assert!(e.contains("y[3] measures plant node 6"), "{e}");
+        // Without the constants input i reads node i, and the counts must agree.
+        let first = controller(4, Some(vec![1, 2, 3, 4]));
+        assert!(first
+            .model_variables
+            .iter()
+            .all(|v| !v.name.starts_with("measured_node")));
+        assert_eq!(wired(&p4, &first).unwrap()[3].0, "w[4]");
+        let e = wired(&p8, &first).unwrap_err();
+        assert!(
+            e.contains("4 inputs y[i]") && e.contains("8 deflection outputs"),
+            "{e}"
+        );
     }
 }

@@ -317,6 +317,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map_err(anyhow::Error::from)
         .and_then(|mut f| {
             smartbeam::export::controller::bind_to_beam(&mut f, &cfg.beam);
+            smartbeam::export::controller::bind_measured(&mut f, &cfg.control, &cfg.beam)?;
             Ok(save_controller_file(
                 &f,
                 &args.out.join("controller_dk.json"),
@@ -367,6 +368,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map_err(anyhow::Error::from)
         .and_then(|mut f| {
             smartbeam::export::controller::bind_to_beam(&mut f, &cfg.beam);
+            smartbeam::export::controller::bind_measured(&mut f, &cfg.control, &cfg.beam)?;
             Ok(save_controller_file(&f, &args.out.join("controller_reduced.json"))?)
         })?;
         summary["reduced"] = serde_json::json!({

@@ -199,6 +199,7 @@ pub fn run(ctx: &DemoContext<'_>, order: usize) -> anyhow::Result<RobustComparis
         ),
     )?;
     smartbeam::export::controller::bind_to_beam(&mut kf, &cfg.beam);
+    smartbeam::export::controller::bind_measured(&mut kf, &cfg.control, &cfg.beam)?;
     smartbeam::export::controller::save_controller_file(&kf, &dir.join("controller_robust.json"))?;
     let dk_fmu = smartbeam::export::controller::export_controller_file(&kf, ctx.platforms, &dir)?;
     let worst_deltas = r.samples.worst_delta.clone();

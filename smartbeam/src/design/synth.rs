@@ -316,6 +316,15 @@ fn spillover_margin(
     }
 }
 
+/// The node numbers of measurement names `w[k]` (a design on the beam model), or
+/// `None` when any name is not of that form (a plant file's generic names).
+pub fn measured_nodes(y_names: &[String]) -> Option<Vec<usize>> {
+    y_names
+        .iter()
+        .map(|n| n.strip_prefix("w[")?.strip_suffix(']')?.parse().ok())
+        .collect()
+}
+
 /// Fig. 14 data: σ̄ of the weighted closed loop vs frequency, with γ.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WeightedLoopSigma {
@@ -444,7 +453,12 @@ impl Design {
             ),
             extra,
         );
-        fmu_controller::ControllerFile::new(&self.controller, u_max, provenance)
+        let mut file = fmu_controller::ControllerFile::new(&self.controller, u_max, provenance)?;
+        if let Some(nodes) = measured_nodes(&self.plant.y_names) {
+            file.set_measured_nodes(nodes);
+            file.validate()?;
+        }
+        Ok(file)
     }
 
     /// σ̄ of the weighted closed loop on `freq_hz` (the paper's Fig. 14).

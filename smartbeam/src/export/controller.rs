@@ -115,6 +115,30 @@ pub fn bind_to_beam(file: &mut ControllerFile, beam: &BeamConfig) {
     );
 }
 
+/// Records in `file` which plant nodes its inputs measure: the `control.measured`
+/// stations on `beam`'s mesh (what a controller designed under `control` reads).
+pub fn bind_measured(
+    file: &mut ControllerFile,
+    control: &crate::design::ControlConfig,
+    beam: &BeamConfig,
+) -> Result<(), crate::design::DesignError> {
+    let nodes = control
+        .measured
+        .nodes("measured", beam.length, beam.elements)?;
+    if nodes.len() != file.ninputs() {
+        return Err(crate::design::DesignError::Config {
+            key: "measured".into(),
+            message: format!(
+                "{} stations, but the controller has {} inputs",
+                nodes.len(),
+                file.ninputs()
+            ),
+        });
+    }
+    file.set_measured_nodes(nodes);
+    Ok(())
+}
+
 /// The beam config `file` embeds ([`bind_to_beam`]), if any; `source` names the file in
 /// errors. An embedded beam that does not parse, is invalid or does not match the
 /// file's `plant_config_hash` is an error.
