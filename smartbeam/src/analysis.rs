@@ -487,7 +487,11 @@ mod tests {
             DMatrix::zeros(0, n),
         )
         .unwrap();
-        let a = analyze(&beam, &ControlConfig::default(), &k).unwrap();
+        let every_node = ControlConfig {
+            measured: Stations::AllNodes,
+            ..ControlConfig::default()
+        };
+        let a = analyze(&beam, &every_node, &k).unwrap();
         for (i, root) in clamped_free_roots(6).iter().enumerate() {
             let exact = root * root * (ei / rho_a).sqrt() / (2.0 * PI * cfg.length * cfg.length);
             let m = &a.modes[i];

@@ -132,12 +132,14 @@ fn node_at(x: f64, length: f64, ne: usize) -> Result<usize, String> {
         return Ok(i.clamp(1, ne));
     }
     let below = (x / le).floor() as usize;
+    let at = |i: usize| i as f64 * length / ne as f64;
     Err(format!(
-        "is not a node of the {ne}-element mesh (nodes every {le} m); the nearest are node {below} \
+        "is not a node of the {ne}-element mesh (nodes every {} m); the nearest are node {below} \
          ({} m) and node {} ({} m): refine the mesh so that a node falls there, or move the station",
-        below as f64 * le,
+        at(1),
+        at(below),
         below + 1,
-        (below + 1) as f64 * le
+        at(below + 1)
     ))
 }
 
