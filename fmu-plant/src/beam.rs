@@ -434,15 +434,23 @@ impl Beam {
         }
     }
 
+    /// A = [0 I; −M⁻¹K −M⁻¹D].
+    // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
+    #[allow(clippy::toplevel_ref_arg)]
+    fn system_matrix(&self) -> DMatrix<f64> {
+        let n2 = self.n_dof();
+        let minv_k = self.m_solve(&self.stiffness());
+        let minv_d = self.m_solve(&self.damping());
+        stack![0, DMatrix::identity(n2, n2); -minv_k, -minv_d]
+    }
+
     /// The paper's state-space matrices A, B, G, C, J (+ wind and base columns).
     // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
     #[allow(clippy::toplevel_ref_arg)]
     pub fn state_space(&self) -> BeamStateSpace {
         let n = self.n_nodes();
         let n2 = 2 * n;
-        let minv_k = self.m_solve(&self.stiffness());
-        let minv_d = self.m_solve(&self.damping());
-        let a = stack![0, DMatrix::identity(n2, n2); -minv_k, -minv_d];
+        let a = self.system_matrix();
         // [0; M⁻¹ F]: a load acts on q̈ only.
         let lower = |f: DMatrix<f64>| stack![DMatrix::zeros(n2, f.ncols()); self.m_solve(&f)];
         let b = lower(self.actuator_forces());
@@ -523,7 +531,7 @@ impl Beam {
         f_in.view_mut((0, na + 1), (n2, n2)).fill_with_identity();
         f_in.column_mut(nin - 1).copy_from(&self.base_load());
 
-        let ss = self.state_space();
+        let a = self.system_matrix();
         let mut bm = DMatrix::zeros(nx, nin);
         bm.view_mut((n2, 0), (n2, nin))
             .copy_from(&self.m_solve(&f_in));
@@ -540,7 +548,7 @@ impl Beam {
         let m_cf = self.cf(&self.m_full);
         let k_cf = self.cf(&self.k_full);
         let d_cf = self.cf(&self.d_full);
-        let qdd_x = ss.a.rows(n2, n2).into_owned(); // q̈ = qdd_x x + qdd_u in
+        let qdd_x = a.rows(n2, n2).into_owned(); // q̈ = qdd_x x + qdd_u in
         let qdd_u = bm.rows(n2, n2).into_owned();
         let mut r_x = &m_cf * &qdd_x;
         r_x.view_mut((0, 0), (2, n2)).add_assign(&k_cf);
@@ -559,12 +567,7 @@ impl Beam {
         c.view_mut((nout - 2, 0), (2, nx)).copy_from(&(-r_x));
         d.view_mut((nout - 2, 0), (2, nin)).copy_from(&(-r_u));
 
-        StateSpace {
-            a: ss.a,
-            b: bm,
-            c,
-            d,
-        }
+        StateSpace { a, b: bm, c, d }
     }
 }
 

@@ -14,14 +14,18 @@
 //! `max` of its parameters, so an FMI host sees exactly what is enforced.
 //!
 //! **Size limit.** The plant works with dense matrices: the state-space model has
-//! 4·`elements` states, and the FMU's exact discretization takes the exponential of a
-//! dense N×N matrix, N = 6·`elements` + patches + 2, in O(N³) time with about 16 N×N
-//! temporaries. [`BeamConfig::MAX_ELEMENTS`] = 200 keeps N ≤ 1402: about 250 MB and a
-//! few tens of seconds per new step size. (Hermite cubic elements converge fast: 20
-//! elements already give the first four modes to 1e-4.) Below the limit,
+//! 4·`elements` states and (4·`elements`)² entries in A. The plant FMU steps it mode by
+//! mode (`lti::modal_zoh`): its memory is a few tens of dense (2·`elements`)² matrices
+//! (M, K, D, the modes, the state-space blocks), about 35 MB at
+//! [`BeamConfig::MAX_ELEMENTS`] = 200, and a new step size costs O(`elements`).
+//! (Hermite cubic elements converge fast: 20 elements already give the first four
+//! modes to 1e-4.) Only a damping the modes do not diagonalize would take the dense
+//! exponential of an N×N matrix, N = 6·`elements` + patches + 2, about 16 N×N
+//! temporaries (250 MB at 200 elements); Rayleigh and modal damping never do.
 //! [`BeamConfig::check_memory`] compares [`BeamConfig::estimated_memory_bytes`] with
-//! the memory the machine has available, so a build that cannot fit is refused with a
-//! message instead of aborting its process.
+//! the memory the machine has available, and [`BeamConfig::check_dense_zoh_memory`]
+//! does the same for the dense exponential, so a build that cannot fit is refused with
+//! a message instead of aborting its process.
 //!
 //! The defaults are a **reconstruction** of the paper's Table I, which is
 //! missing from our copy (DESIGN.md §1): a 1 m × 0.1 m × 10 mm T300/976 host
@@ -59,12 +63,14 @@ pub enum ConfigError {
     },
     /// The model would need more memory than the machine has available.
     #[error(
-        "beam config: `beam.elements` = {elements} needs about {needed_mb} MB, but only \
-         {available_mb} MB are available"
+        "beam config: `beam.elements` = {elements} needs about {needed_mb} MB for {what}, \
+         but only {available_mb} MB are available"
     )]
     TooLarge {
         /// The mesh size.
         elements: usize,
+        /// What needs the memory (the plant model, or its dense exponential).
+        what: &'static str,
         /// The estimate ([`BeamConfig::estimated_memory_bytes`]) in MB.
         needed_mb: u64,
         /// The available memory in MB.
@@ -330,33 +336,52 @@ impl BeamConfig {
     /// The largest accepted `elements` (see the module doc).
     pub const MAX_ELEMENTS: usize = 200;
 
-    /// Peak memory, in bytes, of building this beam's model and the plant FMU's exact
-    /// discretization: 16 dense N×N doubles for the exponential of the augmented matrix
-    /// (N = 4n states + n_a + 2n + 2 inputs, n = `elements`: the scaling-and-squaring
-    /// temporaries, its LU factors and balanced copy) plus 16 dense (2n)×(2n) doubles
-    /// for M, K, D and their products (the modal damping's eigenvectors included).
-    /// Saturates instead of overflowing, so any `elements` gives an answer.
+    /// Peak memory, in bytes, of building this beam's model and the plant FMU's modal
+    /// stepper: 64 dense (2n)×(2n) doubles, n = `elements` (M, K, D with the clamped
+    /// node, the eigenproblem and its modes, A = 4 blocks, B, C, the stepper's Φ, Ψ = ΦᵀM,
+    /// G and its temporaries ΦᵀKΦ, ΦᵀMΦ, ΦᵀDΦ, E). Saturates instead of overflowing, so
+    /// any `elements` gives an answer.
     pub fn estimated_memory_bytes(&self) -> u64 {
-        let n = self.elements as u64;
-        let big = n
+        let dof = (self.elements as u64).saturating_mul(2);
+        dof.saturating_mul(dof).saturating_mul(64).saturating_mul(8)
+    }
+
+    /// Peak memory, in bytes, of the dense exponential the plant FMU falls back to for a
+    /// damping its modes do not diagonalize: 16 dense N×N doubles (N = 4n states + n_a +
+    /// 2n + 2 inputs, n = `elements`: the scaling-and-squaring temporaries, its LU
+    /// factors and balanced copy), on top of [`Self::estimated_memory_bytes`].
+    /// Saturates instead of overflowing.
+    pub fn dense_zoh_memory_bytes(&self) -> u64 {
+        let big = (self.elements as u64)
             .saturating_mul(6)
             .saturating_add(self.patches.len() as u64)
             .saturating_add(2);
-        let dof = n.saturating_mul(2);
-        let doubles = big
-            .saturating_mul(big)
+        big.saturating_mul(big)
             .saturating_mul(16)
-            .saturating_add(dof.saturating_mul(dof).saturating_mul(16));
-        doubles.saturating_mul(8)
+            .saturating_mul(8)
+            .saturating_add(self.estimated_memory_bytes())
     }
 
     /// Refuses a beam whose [`Self::estimated_memory_bytes`] exceeds the memory
     /// available now (when that is known).
     pub fn check_memory(&self) -> Result<(), ConfigError> {
-        let need = self.estimated_memory_bytes();
+        self.refuse_above(self.estimated_memory_bytes(), "the plant model")
+    }
+
+    /// Refuses a beam whose [`Self::dense_zoh_memory_bytes`] exceeds the memory available
+    /// now (when that is known): the check before the dense exponential.
+    pub fn check_dense_zoh_memory(&self) -> Result<(), ConfigError> {
+        self.refuse_above(
+            self.dense_zoh_memory_bytes(),
+            "the dense exponential of a damping that is not proportional",
+        )
+    }
+
+    fn refuse_above(&self, need: u64, what: &'static str) -> Result<(), ConfigError> {
         match available_memory_bytes() {
             Some(avail) if need > avail => Err(ConfigError::TooLarge {
                 elements: self.elements,
+                what,
                 needed_mb: need.div_ceil(1 << 20),
                 available_mb: avail >> 20,
             }),
@@ -606,8 +631,8 @@ mod tests {
         assert!(c.validate().is_ok(), "a passive layer");
     }
 
-    /// elements: 1 ..= MAX_ELEMENTS; the estimate grows as N² (N = 6n + n_a + 2) and
-    /// saturates instead of overflowing.
+    /// elements: 1 ..= MAX_ELEMENTS; the modal estimate grows as (2n)², the dense one as
+    /// N² (N = 6n + n_a + 2) on top, and both saturate instead of overflowing.
     #[test]
     fn size_limit_and_memory_estimate() {
         let with = |n: usize| BeamConfig {
@@ -624,14 +649,20 @@ mod tests {
             e.contains("beam.elements") && e.contains("201") && e.contains("200"),
             "{e}"
         );
-        // n = 4, no patches: N = 26, 2n = 8: (16·676 + 16·64)·8 bytes.
-        assert_eq!(with(4).estimated_memory_bytes(), (16 * 676 + 16 * 64) * 8);
+        // n = 4, no patches: 2n = 8, N = 26: 64·64·8 bytes, and 16·676·8 more.
+        assert_eq!(with(4).estimated_memory_bytes(), 64 * 64 * 8);
+        assert_eq!(with(4).dense_zoh_memory_bytes(), (16 * 676 + 64 * 64) * 8);
         assert_eq!(with(usize::MAX).estimated_memory_bytes(), u64::MAX);
-        assert!(with(BeamConfig::MAX_ELEMENTS).estimated_memory_bytes() < 300 << 20);
+        assert_eq!(with(usize::MAX).dense_zoh_memory_bytes(), u64::MAX);
+        assert!(with(BeamConfig::MAX_ELEMENTS).estimated_memory_bytes() < 100 << 20);
+        assert!(with(BeamConfig::MAX_ELEMENTS).dense_zoh_memory_bytes() < 300 << 20);
         // A saturated estimate is more than any machine has.
         if available_memory_bytes().is_some() {
+            let e = with(usize::MAX).check_memory().unwrap_err();
+            assert!(matches!(e, ConfigError::TooLarge { .. }));
+            assert!(e.to_string().contains("`beam.elements` = "), "{e}");
             assert!(matches!(
-                with(usize::MAX).check_memory(),
+                with(usize::MAX).check_dense_zoh_memory(),
                 Err(ConfigError::TooLarge { .. })
             ));
             assert!(with(4).check_memory().is_ok());

@@ -25,13 +25,20 @@
 //!
 //! # Stepping
 //! Inputs are held over a communication step, so the exact solution of
-//! ẋ = A x + B u over [t, t+h] is the zero-order-hold map
-//! x⁺ = A_d x + B_d u with [A_d B_d; 0 I] = exp([A B; 0 0] h), run by
-//! [`lti::discretize::ZohStepper`] with its per-step-size cache ([`ZOH_CACHE_SIZE`]
-//! sizes), so a fixed-step run costs one exponential and variable step sizes are exact
-//! too. A step whose new state would leave double range is refused (fmi2Error) with the
-//! state kept. Outputs are y = C x + D u, computed lazily when read (D ≠ 0 only in the
-//! support-reaction rows); one beyond double range is an fmi2Error of fmi2GetReal.
+//! ẋ = A x + B u over [t, t+h] is the zero-order-hold map. The beam's damping is
+//! proportional (Rayleigh αM + βK, or modal), so its mass-normalized modes Φ split it
+//! into 2n independent oscillators, each with a closed-form ZOH:
+//! [`lti::modal_zoh::ModalZohStepper`] steps x = [q; q̇] through the modal coordinates
+//! (ΦᵀM q, ΦᵀM q̇) with the same A's K, D and the same B, in O(n²) per step and O(n)
+//! per new step size. The state stays the physical x. Should the modes not
+//! diagonalize the damping (the check of `lti::modal_zoh`; no Rayleigh or modal
+//! configuration fails it), the plant steps with the dense
+//! [`lti::discretize::ZohStepper`] instead, [A_d B_d; 0 I] = exp([A B; 0 0] h), after
+//! [`BeamConfig::check_dense_zoh_memory`]. Both keep the pairs of [`ZOH_CACHE_SIZE`]
+//! step sizes, so variable step sizes are exact and cheap. A step whose new state would
+//! leave double range is refused (fmi2Error) with the state kept. Outputs are
+//! y = C x + D u, computed lazily when read (D ≠ 0 only in the support-reaction rows);
+//! one beyond double range is an fmi2Error of fmi2GetReal.
 //!
 //! # Model Exchange and partial derivatives
 //! The same archive offers Model Exchange: the importer integrates ẋ = A x + B u itself
@@ -47,7 +54,8 @@
 use crate::beam::Beam;
 use crate::config::{limits, BeamConfig, DampingModel, Plausible, Zeta};
 use fmi2::{BaseType, Interfaces, Model, ModelError, StateField};
-use lti::discretize::ZohStepper;
+use lti::discretize::{DiscretizeError, ZohStepper};
+use lti::modal_zoh::{ModalZohError, ModalZohStepper};
 use modeldescription::{DefaultExperiment, ModelDescription, ScalarVariable, StructureList, Unit};
 use nalgebra::{DMatrix, DVector};
 use std::path::Path;
@@ -80,11 +88,12 @@ x = [q; q&#775;],  x&#775; = A x + B u_all,  y = C x + D u_all
 </pre>
 <p>q is relative to the support; a_base is the support's absolute acceleration. \
 base_shear / base_moment are the load the beam transmits into its support (+w, +&psi;). \
-Each communication step is integrated exactly with the inputs held (zero-order hold): \
-[A_d B_d; 0 I] = exp([A B; 0 0] h).</p>
+Each communication step is integrated exactly with the inputs held (zero-order hold), \
+mode by mode: the mass-normalized modes of the proportionally damped beam are independent \
+oscillators, each with its closed-form step.</p>
 ";
 
-/// How many step sizes keep their (A_d, B_d) pair; a master alternating between a few
+/// How many step sizes keep their discretization (per-mode pairs, or (A_d, B_d)); a master alternating between a few
 /// step sizes (e.g. a last shortened step) never recomputes an exponential.
 pub const ZOH_CACHE_SIZE: usize = 8;
 
@@ -519,8 +528,37 @@ struct Built {
     b: Arc<DMatrix<f64>>,
     c: Arc<DMatrix<f64>>,
     d: Arc<DMatrix<f64>>,
-    /// x⁺ = A_d x + B_d u with the per-step-size cache (cheap to clone: shared).
-    stepper: ZohStepper,
+    /// The exact ZOH with its per-step-size cache (cheap to clone: shared).
+    stepper: PlantStepper,
+}
+
+/// The plant's exact ZOH: mode by mode, or the dense exponential for a damping the modes
+/// do not diagonalize (module doc).
+#[derive(Debug, Clone)]
+enum PlantStepper {
+    Modal(ModalZohStepper),
+    Dense(ZohStepper),
+}
+
+impl PlantStepper {
+    fn nstates(&self) -> usize {
+        match self {
+            PlantStepper::Modal(s) => s.nstates(),
+            PlantStepper::Dense(s) => s.nstates(),
+        }
+    }
+
+    fn step(
+        &mut self,
+        x: &mut DVector<f64>,
+        u: &DVector<f64>,
+        h: f64,
+    ) -> Result<(), DiscretizeError> {
+        match self {
+            PlantStepper::Modal(s) => s.step(x, u, h),
+            PlantStepper::Dense(s) => s.step(x, u, h),
+        }
+    }
 }
 
 impl Built {
@@ -581,8 +619,7 @@ fn build(config: &BeamConfig, params: Vec<f64>) -> Result<Built, ModelError> {
             "beam model: non-finite output matrices C, D".into(),
         ));
     }
-    let stepper = ZohStepper::new(ss.a.clone(), ss.b.clone(), ZOH_CACHE_SIZE)
-        .map_err(|e| ModelError::Other(format!("beam model: {e}")))?;
+    let stepper = plant_stepper(config, &beam, &ss)?;
     Ok(Built {
         params,
         a: Arc::new(ss.a),
@@ -593,7 +630,50 @@ fn build(config: &BeamConfig, params: Vec<f64>) -> Result<Built, ModelError> {
     })
 }
 
+/// The modal stepper of the beam, or the dense one if its modes do not diagonalize the
+/// damping (after the dense exponential's memory check).
+fn plant_stepper(
+    config: &BeamConfig,
+    beam: &Beam,
+    ss: &lti::statespace::StateSpace,
+) -> Result<PlantStepper, ModelError> {
+    let model = |e: String| ModelError::Other(format!("beam model: {e}"));
+    let n2 = beam.n_dof();
+    // B = [0; B₂]: the inputs act on q̈ only.
+    debug_assert!(ss.b.rows(0, n2).iter().all(|&v| v == 0.0));
+    let b2 = ss.b.rows(n2, n2).into_owned();
+    let modal = ModalZohStepper::new(
+        &beam.mass(),
+        &beam.stiffness(),
+        &beam.damping(),
+        &beam.modes().shapes,
+        &b2,
+        ZOH_CACHE_SIZE,
+    );
+    match modal {
+        Ok(s) => Ok(PlantStepper::Modal(s)),
+        Err(ModalZohError::NotProportional { .. } | ModalZohError::NotDiagonalized { .. }) => {
+            config
+                .check_dense_zoh_memory()
+                .map_err(|e| ModelError::Resource {
+                    path: RESOURCE_FILE.into(),
+                    message: e.to_string(),
+                })?;
+            let dense = ZohStepper::new(ss.a.clone(), ss.b.clone(), ZOH_CACHE_SIZE)
+                .map_err(|e| model(e.to_string()))?;
+            Ok(PlantStepper::Dense(dense))
+        }
+        Err(e) => Err(model(e.to_string())),
+    }
+}
+
 impl PlantFmu {
+    /// Whether the plant steps mode by mode (`true`) or with the dense exponential (the
+    /// fallback for a damping its modes do not diagonalize).
+    pub fn steps_modally(&self) -> bool {
+        matches!(self.built.stepper, PlantStepper::Modal(_))
+    }
+
     /// Builds the plant from a beam configuration (what fmi2Instantiate does with
     /// `resources/beam.toml`); computes the model description and its GUID.
     pub fn from_config(config: BeamConfig) -> Result<Self, ModelError> {

@@ -254,6 +254,7 @@ pub fn zoh_ss(sys: &StateSpace, h: f64) -> Result<StateSpace, DiscretizeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::modal_zoh::oscillator_zoh;
 
     const EPS: f64 = f64::EPSILON;
 
@@ -295,17 +296,15 @@ mod tests {
 
     #[test]
     fn oscillator_step_response_closed_form() {
-        // ẍ + 2ζω ẋ + ω² x = ω² u. A unit step held over h from rest gives
-        // x(h) = 1 − e^{−ζωh}(cos ω_d h + ζω/ω_d sin ω_d h),  ẋ(h) = ω²/ω_d e^{−ζωh} sin ω_d h,
-        // which is exactly the B_d column. ωh up to 50; bound 1e3·ωh·eps.
+        // ẍ + 2ζω ẋ + ω² x = ω² u: the B_d column is ω² Γ and A_d the transition of the
+        // closed-form oscillator ZOH (`modal_zoh::oscillator_zoh`, e^{−ζωh}(cos ω_d h …)).
+        // ωh up to 50; bound 1e3·ωh·eps.
         for &(w, z, h) in &[(2.0, 0.1, 0.05), (500.0, 1e-3, 0.1), (1e4, 0.02, 1e-4)] {
             let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -w * w, -2.0 * z * w]);
             let b = DMatrix::from_row_slice(2, 1, &[0.0, w * w]);
             let d = zoh(&a, &b, h).unwrap();
-            let wd = w * (1.0 - z * z).sqrt();
-            let ex = (-z * w * h).exp();
-            let x = 1.0 - ex * ((wd * h).cos() + z * w / wd * (wd * h).sin());
-            let v = w * w / wd * ex * (wd * h).sin();
+            let cf = oscillator_zoh(w, 2.0 * z * w, h).unwrap();
+            let (x, v) = (cf.gamma[0] * w * w, cf.gamma[1] * w * w);
             let tol = 1e3 * EPS * (w * h).max(1.0);
             assert!(
                 (d.bd[(0, 0)] - x).abs() <= tol * 1.0,
@@ -317,10 +316,11 @@ mod tests {
                 "v: {} vs {v}",
                 d.bd[(1, 0)]
             );
-            // A_d against its own closed form.
-            let shifted = &a + DMatrix::identity(2, 2) * (z * w);
-            let ad =
-                (DMatrix::identity(2, 2) * (wd * h).cos() + shifted * ((wd * h).sin() / wd)) * ex;
+            let ad = DMatrix::from_row_slice(
+                2,
+                2,
+                &[cf.ad[0][0], cf.ad[0][1], cf.ad[1][0], cf.ad[1][1]],
+            );
             assert!(
                 (&d.ad - &ad).norm() <= tol * ad.norm(),
                 "ad err {}",
@@ -373,10 +373,8 @@ mod tests {
         let d = zoh(&a, &b, h).unwrap();
         for (k, &w) in ws.iter().enumerate() {
             let (p, q) = (2 * k, 2 * k + 1);
-            let wd = w * (1.0 - z * z).sqrt();
-            let ex = (-z * w * h).exp();
-            let x = 1.0 - ex * ((wd * h).cos() + z * w / wd * (wd * h).sin());
-            let v = w * w / wd * ex * (wd * h).sin();
+            let cf = oscillator_zoh(w, 2.0 * z * w, h).unwrap();
+            let (x, v) = (cf.gamma[0] * w * w, cf.gamma[1] * w * w);
             let tol = 1e4 * EPS * (w * h).max(1.0);
             assert!(
                 (d.bd[(p, 0)] / t[p] - x).abs() <= tol,
@@ -387,9 +385,7 @@ mod tests {
                 (d.bd[(q, 0)] / t[q] - v).abs() <= tol * w,
                 "mode {w}: v err"
             );
-            assert!(
-                ((d.ad[(p, p)]) - ex * ((wd * h).cos() + z * w / wd * (wd * h).sin())).abs() <= tol
-            );
+            assert!((d.ad[(p, p)] - cf.ad[0][0]).abs() <= tol);
         }
     }
 

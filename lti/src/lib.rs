@@ -15,6 +15,7 @@
 #![forbid(unsafe_code)]
 
 pub mod matrix_io;
+pub mod modal_zoh;
 
 pub mod balance;
 #[cfg(feature = "synthesis")]

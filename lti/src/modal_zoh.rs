@@ -1,0 +1,877 @@
+//! Exact zero-order hold of a proportionally damped second-order system, mode by mode.
+//!
+//! # Problem
+//! The system q̈ = −M⁻¹K q − M⁻¹D q̇ + B₂ u (N degrees of freedom, M symmetric positive
+//! definite), first-order state x = [q; q̇], the input held over each step. Given its
+//! mass-normalized modes Φ (N × N, ΦᵀMΦ = I, ΦᵀKΦ = Ω² = diag(ωᵢ²)) and a damping
+//! matrix the modes diagonalize (ΦᵀDΦ = diag(cᵢ), *proportional* damping, e.g. Rayleigh
+//! D = αM + βK or modal D = MΦ diag(2ζᵢωᵢ) ΦᵀM), the coordinates η = Ψq, Ψ = ΦᵀM = Φ⁻¹,
+//! split the system into N independent oscillators
+//!
+//! ```text
+//! η̈ᵢ + cᵢ η̇ᵢ + ωᵢ² ηᵢ = gᵢ,   g = Ψ B₂ u,
+//! ```
+//!
+//! each with its own closed-form ZOH over h ([`oscillator_zoh`]): the 2×2 transition
+//! e^{Aᵢh} and the response Γᵢ = ∫₀ʰ e^{Aᵢs} ds [0; 1] to a unit held force, exact for
+//! under-, critically and over-damped modes. One step of [`ModalZohStepper`] is
+//! x ← blockdiag(Φ, Φ) · (per-mode update of (Ψq, Ψq̇) with g = G u), G = Ψ B₂: three
+//! products with N × N or N × m matrices, O(N² + N m), and a new step size costs O(N)
+//! (nothing like the (2N + m)³ exponential of the dense [`crate::discretize::ZohStepper`]).
+//! The state stays the physical x, so the stepper is a drop-in for the dense one.
+//!
+//! # The oscillator's closed forms
+//! With σ = c/2, ζ = σ/ω and ρ = h·max|λ| (λ the roots of λ² + cλ + ω²):
+//! * ρ ≤ 1: the Taylor series of e^{Ah} and of Γ (30 terms; in the basis [η; η̇/ω] the
+//!   matrix Ah has norm ≤ 2ρ, so the truncation error is below 2³⁰/30! ≈ 4e-24);
+//! * ζ < 1: e^{Ah} = e^{−σh}[cos(ω_d h) I + sin(ω_d h)/ω_d (A + σI)], ω_d = ω√(1 − ζ²);
+//! * ζ ≥ 1, μh ≤ 1 (μ = ω√(ζ² − 1)): the same with cosh, sinh(μh)/μ (= h at ζ = 1);
+//! * ζ ≥ 1, μh > 1: the two real exponentials e^{λ_s h}, e^{λ_f h}, λ_f = −(σ + μ),
+//!   λ_s = −ω²/(σ + μ) (no cancellation in σ − μ), which never overflow.
+//!
+//! Γ = [(1 − E₁₁)/ω²; E₁₂] (integrate the oscillator's equation over the step); outside
+//! the series regime 1 − E₁₁ is written without cancellation: 2 sin²(ω_d h/2) −
+//! C·expm1(−σh) − e^{−σh}σ S (−2 sinh² near critical damping), and from expm1 of both
+//! exponents when the over-damped E₁₁ > 1/2.
+//!
+//! # Modes and checks
+//! A symmetric eigensolver's eigenvalues are accurate to ε‖K̃‖ in absolute terms, so
+//! the lowest mode's ω₁² only to ε(ω_max/ω₁)² relative (5e-6 for a 200-element beam),
+//! while the products K̂ = ΦᵀKΦ are accurate to far less. [`ModalZohStepper::new`]
+//! therefore refines the given modes by a first-order perturbation step,
+//! Φ ← Φ(I + E), Eᵢⱼ = K̂ᵢⱼ/(K̂ⱼⱼ − K̂ᵢᵢ) (skipped where that is not small: close
+//! frequencies), after which the couplings left are second order (repeated while that
+//! helps, at most three times), scales the modes to unit modal mass, and takes
+//! ωᵢ² = (ΦᵀKΦ)ᵢᵢ, cᵢ = (ΦᵀDΦ)ᵢᵢ in the refined basis. It then checks
+//! * that the refined modes diagonalize M and K: every |aᵢⱼ|/√(aᵢᵢaⱼⱼ) ≤ √ε, otherwise
+//!   [`ModalZohError::NotDiagonalized`];
+//! * that the damping is proportional: in the given basis every
+//!   |dᵢⱼ| ≤ τ·max(√(dᵢᵢdⱼⱼ), √(ωᵢωⱼ)), τ = max(√ε, 2ε_Φ), where ε_Φ is how far the
+//!   given modes are from diagonalizing M and K (the same measure). Rayleigh damping
+//!   αM + βK stays within max(ε_M, ε_K) by Cauchy–Schwarz, modal damping built from the
+//!   same modes within rounding, while a damping that is not proportional couples modes
+//!   at the level of their damping ratios. Otherwise [`ModalZohError::NotProportional`],
+//!   and the caller steps with the dense ZOH instead.
+//!
+//! The tests compare the stepper with the dense exponential of the same system.
+
+use std::sync::Arc;
+
+use nalgebra::{DMatrix, DMatrixView, DVector};
+
+use crate::discretize::DiscretizeError;
+use crate::shape::{expect_shape, ShapeMismatch};
+
+/// Error building a [`ModalZohStepper`] or an [`oscillator_zoh`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModalZohError {
+    /// A matrix has the wrong shape (`M`, `K`, `D`, `Phi`, `B2`).
+    #[error("modal zoh: {0}")]
+    DimensionMismatch(#[from] ShapeMismatch),
+    /// A matrix or vector entry is NaN or infinite.
+    #[error("modal zoh: `{name}` entry ({row}, {col}) is not finite ({value})")]
+    NotFinite {
+        /// `M`, `K`, `D`, `Phi` or `B2`.
+        name: &'static str,
+        /// Row of the entry.
+        row: usize,
+        /// Column of the entry.
+        col: usize,
+        /// The value.
+        value: f64,
+    },
+    /// An oscillator with ω ≤ 0, ω² beyond double range, or damping c < 0 or not finite
+    /// (for a stepper: beyond rounding).
+    #[error(
+        "modal zoh: mode {mode} has omega = {omega}, damping c = {c}: needs omega > 0, c >= 0"
+    )]
+    InvalidMode {
+        /// The mode (0-based; 0 for a single oscillator).
+        mode: usize,
+        /// Its angular frequency.
+        omega: f64,
+        /// Its damping coefficient c = 2ζω.
+        c: f64,
+    },
+    /// The step is not finite and positive, or h·max|λ| is beyond double range.
+    #[error(transparent)]
+    Step(#[from] DiscretizeError),
+    /// The refined modes still couple through `M` or `K` by more than √ε (an
+    /// eigensolver's modes too far from the system's, or repeated frequencies).
+    #[error("modal zoh: the modes do not diagonalize {matrix}: coupling {ratio:e} > sqrt(eps)")]
+    NotDiagonalized {
+        /// `M` or `K`.
+        matrix: &'static str,
+        /// The largest |aᵢⱼ| / √(aᵢᵢ aⱼⱼ).
+        ratio: f64,
+    },
+    /// ΦᵀDΦ is not diagonal to rounding: the damping couples modes `i` and `j`.
+    #[error(
+        "modal zoh: the damping couples modes {i} and {j} (|Phi^T D Phi|_ij = {coupling:e}, \
+         {ratio:e} of its scale): not proportional damping"
+    )]
+    NotProportional {
+        /// One mode.
+        i: usize,
+        /// The other.
+        j: usize,
+        /// The entry (ΦᵀDΦ)ᵢⱼ.
+        coupling: f64,
+        /// |dᵢⱼ| / max(√(ωᵢωⱼ), √(dᵢᵢdⱼⱼ)), above the tolerance of the module doc.
+        ratio: f64,
+    },
+}
+
+/// The exact ZOH of one oscillator η̈ + c η̇ + ω² η = g over a step h:
+/// [η; η̇]⁺ = `ad` [η; η̇] + `gamma` g.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OscillatorZoh {
+    /// e^{Ah}, A = [0 1; −ω² −c], row-major.
+    pub ad: [[f64; 2]; 2],
+    /// ∫₀ʰ e^{As} ds [0; 1].
+    pub gamma: [f64; 2],
+}
+
+impl OscillatorZoh {
+    /// One step of the state `z` = [η, η̇] under the held force `g`.
+    pub fn step(&self, z: [f64; 2], g: f64) -> [f64; 2] {
+        let a = &self.ad;
+        [
+            a[0][0] * z[0] + a[0][1] * z[1] + self.gamma[0] * g,
+            a[1][0] * z[0] + a[1][1] * z[1] + self.gamma[1] * g,
+        ]
+    }
+}
+
+/// At most this many refinement steps of the modes (each squares the coupling; one is
+/// enough for an eigensolver's modes).
+const REFINEMENTS: usize = 3;
+
+/// A coupling through K this small (1000 ε) needs no refinement.
+const REFINED: f64 = 1e3 * f64::EPSILON;
+
+/// I + E, Eᵢⱼ = K̂ᵢⱼ / (K̂ⱼⱼ − K̂ᵢᵢ): the first-order turn of nearly-modal coordinates
+/// that diagonalizes K̂ (left out where it is not small, i.e. close frequencies).
+fn correction(khat: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = khat.nrows();
+    let mut e = DMatrix::identity(n, n);
+    for j in 0..n {
+        for i in 0..n {
+            let gap = khat[(j, j)] - khat[(i, i)];
+            let kij = 0.5 * (khat[(i, j)] + khat[(j, i)]);
+            if i != j && kij.abs() <= 0.1 * gap.abs() {
+                e[(i, j)] = kij / gap;
+            }
+        }
+    }
+    e
+}
+
+/// Number of Taylor terms of the ρ ≤ 1 regime (see the module doc).
+const TAYLOR_TERMS: usize = 30;
+
+/// The exact zero-order hold of η̈ + c η̇ + ω² η = g over h (module doc: the four
+/// regimes). Errors: [`ModalZohError::Step`] for h ≤ 0 or not finite (or h·max|λ|
+/// beyond double range), [`ModalZohError::InvalidMode`] for ω ≤ 0 or c < 0.
+pub fn oscillator_zoh(omega: f64, c: f64, h: f64) -> Result<OscillatorZoh, ModalZohError> {
+    if !(h.is_finite() && h > 0.0) {
+        return Err(DiscretizeError::InvalidStep { h }.into());
+    }
+    let w2 = omega * omega;
+    if !(omega > 0.0 && w2.is_finite() && c >= 0.0 && c.is_finite()) {
+        return Err(ModalZohError::InvalidMode { mode: 0, omega, c });
+    }
+    let sigma = 0.5 * c;
+    let zeta = sigma / omega;
+    // μ = ω√(ζ² − 1) for ζ ≥ 1; max|λ| = σ + μ there, ω otherwise.
+    let mu = if zeta >= 1.0 {
+        omega * ((zeta - 1.0) * (zeta + 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    let rho = if zeta >= 1.0 {
+        (sigma + mu) * h
+    } else {
+        omega * h
+    };
+    if !rho.is_finite() {
+        return Err(DiscretizeError::StepTooLong { h }.into());
+    }
+    if rho <= 1.0 {
+        return Ok(taylor(w2, c, h));
+    }
+    let (e11, e12, e22, one_minus_e11) = if zeta < 1.0 || mu * h <= 1.0 {
+        // e^{−σh}[C I + S (A + σI)]: C = cos/cosh θ, S = sin θ/ω_d or sinh θ/μ.
+        let ex = (-sigma * h).exp();
+        let m1 = (-sigma * h).exp_m1();
+        let (cc, s, one_minus_c) = if zeta < 1.0 {
+            let wd = omega * ((1.0 - zeta) * (1.0 + zeta)).sqrt();
+            let th = wd * h;
+            let s = if th == 0.0 { h } else { h * (th.sin() / th) };
+            (th.cos(), s, 2.0 * (0.5 * th).sin().powi(2))
+        } else {
+            let th = mu * h;
+            let s = if th == 0.0 { h } else { h * (th.sinh() / th) };
+            (th.cosh(), s, -2.0 * (0.5 * th).sinh().powi(2))
+        };
+        let e11 = ex * (cc + sigma * s);
+        let e22 = ex * (cc - sigma * s);
+        (e11, ex * s, e22, one_minus_c - m1 * cc - ex * sigma * s)
+    } else {
+        let lf = -(sigma + mu);
+        let ls = -w2 / (sigma + mu);
+        let (e1, e2) = ((ls * h).exp(), (lf * h).exp());
+        let two_mu = 2.0 * mu;
+        let e11 = (-lf * e1 + ls * e2) / two_mu;
+        let one_minus = if e11 <= 0.5 {
+            1.0 - e11
+        } else {
+            (lf * (ls * h).exp_m1() - ls * (lf * h).exp_m1()) / two_mu
+        };
+        (
+            e11,
+            (e1 - e2) / two_mu,
+            (ls * e1 - lf * e2) / two_mu,
+            one_minus,
+        )
+    };
+    Ok(OscillatorZoh {
+        ad: [[e11, e12], [-w2 * e12, e22]],
+        gamma: [one_minus_e11 / w2, e12],
+    })
+}
+
+/// The ρ ≤ 1 regime: e^{Ah} = Σ (Ah)ᵏ/k!, Γ = h Σ (Ah)ᵏ e₂/(k+1)!, by columns.
+fn taylor(w2: f64, c: f64, h: f64) -> OscillatorZoh {
+    let mul = |v: [f64; 2]| [h * v[1], h * (-w2 * v[0] - c * v[1])];
+    let (mut v, mut w) = ([1.0, 0.0], [0.0, 1.0]); // (Ah)ᵏ e₁ / k!, (Ah)ᵏ e₂ / k!
+    let (mut col1, mut col2, mut gamma) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    for k in 0..TAYLOR_TERMS {
+        let g = 1.0 / (k as f64 + 1.0); // (Ah)ᵏ e₂/(k+1)! = w_k/(k+1)
+        for r in 0..2 {
+            col1[r] += v[r];
+            col2[r] += w[r];
+            gamma[r] += w[r] * g;
+        }
+        let next = 1.0 / (k as f64 + 1.0);
+        v = mul(v).map(|x| x * next);
+        w = mul(w).map(|x| x * next);
+    }
+    OscillatorZoh {
+        ad: [[col1[0], col2[0]], [col1[1], col2[1]]],
+        gamma: [h * gamma[0], h * gamma[1]],
+    }
+}
+
+/// The per-mode pairs of one step size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalZoh {
+    /// The step h.
+    pub h: f64,
+    /// One [`OscillatorZoh`] per mode.
+    pub modes: Vec<OscillatorZoh>,
+}
+
+/// The modal ZOH stepper x ← x(t + h) of q̈ = −M⁻¹K q − M⁻¹D q̇ + B₂ u, x = [q; q̇]
+/// (see the module doc), with a per-step-size cache like
+/// [`crate::discretize::ZohStepper`]'s. Cloning is cheap: the matrices are shared.
+#[derive(Debug, Clone)]
+pub struct ModalZohStepper {
+    /// Φ, N × N.
+    phi: Arc<DMatrix<f64>>,
+    /// Ψ = ΦᵀM = Φ⁻¹, N × N.
+    psi: Arc<DMatrix<f64>>,
+    /// G = Ψ B₂, N × m.
+    g: Arc<DMatrix<f64>>,
+    omega: Arc<[f64]>,
+    /// cᵢ = (ΦᵀDΦ)ᵢᵢ.
+    damping: Arc<[f64]>,
+    /// Most recently used first, at most `capacity` entries.
+    cache: Vec<Arc<ModalZoh>>,
+    capacity: usize,
+    /// Scratch: the modal coordinates [η η̇] (N × 2), the modal forces, the next x.
+    eta: DMatrix<f64>,
+    force: DVector<f64>,
+    next: DVector<f64>,
+}
+
+fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), ModalZohError> {
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            let value = m[(i, j)];
+            if !value.is_finite() {
+                return Err(ModalZohError::NotFinite {
+                    name,
+                    row: i,
+                    col: j,
+                    value,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+impl ModalZohStepper {
+    /// A stepper from the mass `m`, stiffness `k` and damping `d` (N × N), approximate
+    /// mass-normalized modes `phi` (N × N, columns; a symmetric eigensolver's), and the
+    /// acceleration input matrix `b2` (N × m: q̈ = … + B₂ u); keeps the pairs of the last
+    /// `capacity` step sizes (at least one). Checks shapes and finiteness, refines the
+    /// modes (module doc), and checks that they diagonalize M, K and `d`.
+    pub fn new(
+        m: &DMatrix<f64>,
+        k: &DMatrix<f64>,
+        d: &DMatrix<f64>,
+        phi: &DMatrix<f64>,
+        b2: &DMatrix<f64>,
+        capacity: usize,
+    ) -> Result<Self, ModalZohError> {
+        let n = m.nrows();
+        expect_shape("M", m, n, n)?;
+        expect_shape("K", k, n, n)?;
+        expect_shape("D", d, n, n)?;
+        expect_shape("Phi", phi, n, n)?;
+        expect_shape("B2", b2, n, b2.ncols())?;
+        check_finite("M", m)?;
+        check_finite("K", k)?;
+        check_finite("D", d)?;
+        check_finite("Phi", phi)?;
+        check_finite("B2", b2)?;
+        // How well the given modes diagonalize M, K and D.
+        // Products through matrixmultiply's blocked kernel (Φᵀ copied once), not tr_mul's
+        // column dot products.
+        let phit = phi.transpose();
+        let k0 = &phit * (k * phi);
+        let m0 = &phit * (m * phi);
+        let d0 = &phit * (d * phi);
+        let coupling_k = coupling(&k0);
+        let given = coupling(&m0).max(coupling_k);
+        let tol = f64::EPSILON.sqrt().max(2.0 * given);
+        check_damping(&d0, &m0, &k0, tol)?;
+        // Perturbation steps Φ ← Φ (I + E) while they improve the coupling through K.
+        let mut phi = phi.clone();
+        let (mut khat, mut worst) = (k0, coupling_k);
+        for _ in 0..REFINEMENTS {
+            if worst <= REFINED {
+                break;
+            }
+            let next = &phi * correction(&khat);
+            let knext = next.transpose() * (k * &next);
+            let c = coupling(&knext);
+            if !(c < worst) {
+                break;
+            }
+            let stalled = c > 0.1 * worst;
+            (phi, khat, worst) = (next, knext, c);
+            if stalled {
+                break;
+            }
+        }
+        // Unit modal masses: each column scaled by 1/√(φᵢᵀMφᵢ).
+        let phit = phi.transpose();
+        let mut psi = &phit * m;
+        for i in 0..n {
+            let mi = psi.row(i).dot(&phi.column(i).transpose());
+            let s = 1.0 / mi.sqrt();
+            phi.column_mut(i).scale_mut(s);
+            psi.row_mut(i).scale_mut(s);
+            for j in 0..n {
+                khat[(i, j)] *= s;
+                khat[(j, i)] *= s;
+            }
+        }
+        let mhat = &psi * &phi;
+        let dhat = &phi.transpose() * (d * &phi);
+        for (name, mat) in [("M", &mhat), ("K", &khat)] {
+            let ratio = coupling(mat);
+            if !(ratio <= f64::EPSILON.sqrt()) {
+                return Err(ModalZohError::NotDiagonalized {
+                    matrix: name,
+                    ratio,
+                });
+            }
+        }
+        let mut omega = Vec::with_capacity(n);
+        let mut damping = Vec::with_capacity(n);
+        let cmax = (0..n).map(|i| dhat[(i, i)].abs()).fold(0.0, f64::max);
+        for i in 0..n {
+            let (w, c) = (khat[(i, i)].sqrt(), dhat[(i, i)]);
+            // A negative damping beyond rounding of the largest is no damping matrix.
+            if !(w > 0.0 && (w * w).is_finite()) || c < -tol * cmax {
+                return Err(ModalZohError::InvalidMode {
+                    mode: i,
+                    omega: w,
+                    c,
+                });
+            }
+            omega.push(w);
+            damping.push(c.max(0.0));
+        }
+        let g = &psi * b2;
+        Ok(ModalZohStepper {
+            phi: Arc::new(phi),
+            psi: Arc::new(psi),
+            g: Arc::new(g),
+            omega: omega.into(),
+            damping: damping.into(),
+            cache: Vec::with_capacity(capacity.max(1)),
+            capacity: capacity.max(1),
+            eta: DMatrix::zeros(n, 2),
+            force: DVector::zeros(n),
+            next: DVector::zeros(2 * n),
+        })
+    }
+
+    /// Number of states 2N.
+    pub fn nstates(&self) -> usize {
+        2 * self.phi.nrows()
+    }
+
+    /// Number of inputs m.
+    pub fn ninputs(&self) -> usize {
+        self.g.ncols()
+    }
+
+    /// The modes' angular frequencies ωᵢ.
+    pub fn omega(&self) -> &[f64] {
+        &self.omega
+    }
+
+    /// The modes' damping coefficients cᵢ = (ΦᵀDΦ)ᵢᵢ = 2ζᵢωᵢ.
+    pub fn damping(&self) -> &[f64] {
+        &self.damping
+    }
+
+    /// The step sizes whose pairs are cached, most recently used first.
+    pub fn cached_steps(&self) -> Vec<f64> {
+        self.cache.iter().map(|z| z.h).collect()
+    }
+
+    /// The per-mode pairs for step `h`: from the cache (moved to the front), or computed
+    /// and cached (evicting the least recently used).
+    pub fn discretization(&mut self, h: f64) -> Result<Arc<ModalZoh>, DiscretizeError> {
+        if let Some(pos) = self.cache.iter().position(|z| z.h.to_bits() == h.to_bits()) {
+            let z = self.cache.remove(pos);
+            self.cache.insert(0, z.clone());
+            return Ok(z);
+        }
+        let modes = self
+            .omega
+            .iter()
+            .zip(self.damping.iter())
+            .map(|(&w, &c)| match oscillator_zoh(w, c, h) {
+                Ok(z) => Ok(z),
+                Err(ModalZohError::Step(e)) => Err(e),
+                // ω and c were checked in `new`: only the step can be wrong.
+                Err(_) => Err(DiscretizeError::InvalidStep { h }),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let z = Arc::new(ModalZoh { h, modes });
+        self.cache.truncate(self.capacity - 1);
+        self.cache.insert(0, z.clone());
+        Ok(z)
+    }
+
+    /// One step x ← x(t + h) with `u` held. On any error (bad h, a new state that is not
+    /// finite) `x` is unchanged.
+    ///
+    /// # Panics
+    /// If `x` or `u` do not have 2N and m entries (a programming error).
+    pub fn step(
+        &mut self,
+        x: &mut DVector<f64>,
+        u: &DVector<f64>,
+        h: f64,
+    ) -> Result<(), DiscretizeError> {
+        assert_eq!(
+            x.len(),
+            self.nstates(),
+            "ModalZohStepper::step: state length"
+        );
+        assert_eq!(
+            u.len(),
+            self.ninputs(),
+            "ModalZohStepper::step: input length"
+        );
+        let n = self.phi.nrows();
+        if n == 0 {
+            return if h.is_finite() && h > 0.0 {
+                Ok(())
+            } else {
+                Err(DiscretizeError::InvalidStep { h })
+            };
+        }
+        let z = self.discretization(h)?;
+        // [η η̇] = Ψ [q q̇]: x, stored [q; q̇], is the N × 2 matrix [q q̇].
+        let xq = DMatrixView::from_slice(x.as_slice(), n, 2);
+        self.eta.gemm(1.0, &*self.psi, &xq, 0.0);
+        self.force.gemv(1.0, &*self.g, u, 0.0);
+        for (i, mode) in z.modes.iter().enumerate() {
+            let [e, ed] = mode.step([self.eta[(i, 0)], self.eta[(i, 1)]], self.force[i]);
+            self.eta[(i, 0)] = e;
+            self.eta[(i, 1)] = ed;
+        }
+        {
+            let mut next = nalgebra::DMatrixViewMut::from_slice(self.next.as_mut_slice(), n, 2);
+            next.gemm(1.0, &*self.phi, &self.eta, 0.0);
+        }
+        if !self.next.iter().all(|v| v.is_finite()) {
+            return Err(DiscretizeError::StateOverflow { h });
+        }
+        std::mem::swap(x, &mut self.next);
+        Ok(())
+    }
+}
+
+/// The largest off-diagonal coupling |aᵢⱼ| / √(|aᵢᵢ aⱼⱼ|) of a matrix in modal
+/// coordinates (0 for a diagonal one; an off-diagonal entry beside a zero diagonal counts
+/// as infinite).
+fn coupling(a: &DMatrix<f64>) -> f64 {
+    let n = a.nrows();
+    let mut worst = 0.0f64;
+    for j in 0..n {
+        for i in 0..j {
+            let aij = 0.5 * (a[(i, j)] + a[(j, i)]);
+            if aij != 0.0 {
+                worst = worst.max(aij.abs() / (a[(i, i)] * a[(j, j)]).abs().sqrt());
+            }
+        }
+    }
+    worst
+}
+
+/// Whether the modal damping `dm` = ΦᵀDΦ is diagonal to `tol` (module doc): each
+/// |dᵢⱼ| ≤ tol · max(√(dᵢᵢdⱼⱼ), √(ωᵢωⱼ)), ωᵢ² = K̂ᵢᵢ/M̂ᵢᵢ.
+fn check_damping(
+    dm: &DMatrix<f64>,
+    mm: &DMatrix<f64>,
+    km: &DMatrix<f64>,
+    tol: f64,
+) -> Result<(), ModalZohError> {
+    let n = dm.nrows();
+    let w: Vec<f64> = (0..n)
+        .map(|i| (km[(i, i)] / mm[(i, i)]).abs().sqrt())
+        .collect();
+    for j in 0..n {
+        for i in 0..j {
+            let coupling = 0.5 * (dm[(i, j)] + dm[(j, i)]);
+            let cc = (dm[(i, i)].max(0.0) * dm[(j, j)].max(0.0)).sqrt();
+            let scale = (w[i] * w[j]).sqrt().max(cc);
+            let ratio = coupling.abs() / scale;
+            if !(ratio <= tol) {
+                return Err(ModalZohError::NotProportional {
+                    i,
+                    j,
+                    coupling,
+                    ratio,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discretize::{zoh, ZohStepper};
+    use nalgebra::SymmetricEigen;
+
+    const EPS: f64 = f64::EPSILON;
+
+    /// The oscillator in the basis [η; η̇/ω] (where A h has norm ≤ 2ρ): E and Γ·ω² (the
+    /// static gain of η is 1/ω²), so errors compare on one scale.
+    fn scaled(z: &OscillatorZoh, w: f64) -> [f64; 6] {
+        [
+            z.ad[0][0],
+            z.ad[0][1] * w,
+            z.ad[1][0] / w,
+            z.ad[1][1],
+            z.gamma[0] * w * w,
+            z.gamma[1] * w,
+        ]
+    }
+
+    fn dense(w: f64, c: f64, h: f64) -> OscillatorZoh {
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -w * w, -c]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+        let z = zoh(&a, &b, h).unwrap();
+        OscillatorZoh {
+            ad: [[z.ad[(0, 0)], z.ad[(0, 1)]], [z.ad[(1, 0)], z.ad[(1, 1)]]],
+            gamma: [z.bd[(0, 0)], z.bd[(1, 0)]],
+        }
+    }
+
+    /// Every regime (series, under-damped, near-critical cosh, over-damped exponentials)
+    /// and both sides of each boundary (ρ = 1, ζ = 1, μh = 1) against the Padé exponential
+    /// of `discretize::zoh`. Its error is a few ε times the norm of the scaled A h (≤ 2ρ,
+    /// and ≥ ch for heavy damping: scaling and squaring loses about ε per squaring, one
+    /// squaring per doubling of the norm); the bound is 64 ε max(1, 2ρ) on each scaled
+    /// entry.
+    #[test]
+    fn oscillator_matches_the_dense_exponential_in_every_regime() {
+        let w = 3.0;
+        for &zeta in &[
+            0.0,
+            1e-3,
+            0.3,
+            0.999_999,
+            1.0,
+            1.000_001,
+            1.2,
+            1.0 + 0.5 / 3.0,
+            10.0,
+            1e4,
+        ] {
+            for &wh in &[1e-6, 0.3, 0.999, 1.001, 1.7, 2.0, 6.0, 40.0, 700.0] {
+                let (c, h) = (2.0 * zeta * w, wh / w);
+                let z = oscillator_zoh(w, c, h).unwrap();
+                let r = dense(w, c, h);
+                let rho = if zeta >= 1.0 {
+                    (zeta + (zeta * zeta - 1.0).sqrt()) * wh
+                } else {
+                    wh
+                };
+                let tol = 64.0 * EPS * (2.0 * rho).max(1.0);
+                for (k, (a, b)) in scaled(&z, w).iter().zip(scaled(&r, w)).enumerate() {
+                    assert!(
+                        (a - b).abs() <= tol,
+                        "zeta {zeta}, w h {wh}, entry {k}: {a:e} vs dense {b:e} (tol {tol:e})"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The semigroup identities E(2h) = E(h)², Γ(2h) = (I + E(h)) Γ(h), exact for the exact
+    /// map, hold to a few ε in the scaled basis across the regime boundaries: h and 2h
+    /// are in different regimes (ρ = 0.7 → 1.4, μh = 0.6 → 1.2).
+    #[test]
+    fn two_half_steps_are_one_step_across_regimes() {
+        let w = 5.0;
+        for &(zeta, wh) in &[
+            (0.2, 0.7),
+            (1.0, 0.7),
+            (1.0 + 1e-9, 0.7),
+            (1.3, 0.6 / (1.3f64 * 1.3 - 1.0).sqrt()),
+            (4.0, 0.6 / (15.0f64).sqrt()),
+            (0.5, 3.0),
+        ] {
+            let (c, h) = (2.0 * zeta * w, wh / w);
+            let one = oscillator_zoh(w, c, h).unwrap();
+            let two = oscillator_zoh(w, c, 2.0 * h).unwrap();
+            let a = &one.ad;
+            let sq = [
+                [
+                    a[0][0] * a[0][0] + a[0][1] * a[1][0],
+                    a[0][0] * a[0][1] + a[0][1] * a[1][1],
+                ],
+                [
+                    a[1][0] * a[0][0] + a[1][1] * a[1][0],
+                    a[1][0] * a[0][1] + a[1][1] * a[1][1],
+                ],
+            ];
+            let g = one.step(one.gamma, 0.0);
+            let composed = OscillatorZoh {
+                ad: sq,
+                gamma: [g[0] + one.gamma[0], g[1] + one.gamma[1]],
+            };
+            for (k, (x, y)) in scaled(&two, w).iter().zip(scaled(&composed, w)).enumerate() {
+                assert!(
+                    (x - y).abs() <= 32.0 * EPS,
+                    "zeta {zeta}, w h {wh}, entry {k}: {x:e} vs {y:e}"
+                );
+            }
+        }
+    }
+
+    /// Closed-form special cases the dense exponential can only approach: an undamped
+    /// mode over a whole number of periods returns to its start (E = I, Γ = 0 up to the
+    /// rounding of 2π), critical damping gives e^{−ωh}(1 + ωh), and a long step ends at
+    /// the static response 1/ω² with E → 0.
+    #[test]
+    fn oscillator_special_cases() {
+        let w = 2.0;
+        let h = 3.0 * std::f64::consts::TAU / w;
+        let z = oscillator_zoh(w, 0.0, h).unwrap();
+        // sin(6π) in double is ~6π·ε, so E is I to that and Γ₁ = 2 sin²(3π)/ω² to its square.
+        let d = 8.0 * std::f64::consts::PI * EPS;
+        assert!((z.ad[0][0] - 1.0).abs() <= d * d && (z.ad[1][1] - 1.0).abs() <= d * d);
+        assert!(z.ad[0][1].abs() <= d / w && z.gamma[1].abs() <= d / w);
+        assert!(z.gamma[0].abs() <= d * d / (w * w), "{}", z.gamma[0]);
+
+        for &wh in &[0.5, 1.5, 30.0] {
+            let z = oscillator_zoh(w, 2.0 * w, wh / w).unwrap();
+            let e = (-wh).exp();
+            let tol = 8.0 * EPS;
+            assert!((z.ad[0][0] - e * (1.0 + wh)).abs() <= tol);
+            assert!((z.ad[0][1] * w - e * wh).abs() <= tol);
+            assert!((z.gamma[0] * w * w - (1.0 - e * (1.0 + wh))).abs() <= tol);
+        }
+
+        for &zeta in &[0.05, 1.0, 3.0] {
+            // ω h = 10⁴: the slowest decay exponent, ω h · min(ζ, 1/(ζ + √(ζ²−1))), is ≥ 500
+            // and e^{−500} ≈ 7e-218.
+            let z = oscillator_zoh(w, 2.0 * zeta * w, 1e4 / w).unwrap();
+            assert!((z.gamma[0] * w * w - 1.0).abs() <= 2.0 * EPS);
+            assert!(z.ad.iter().flatten().all(|v| v.abs() < 1e-100));
+        }
+        assert!(matches!(
+            oscillator_zoh(w, 0.1, 0.0),
+            Err(ModalZohError::Step(DiscretizeError::InvalidStep { .. }))
+        ));
+        assert!(matches!(
+            oscillator_zoh(0.0, 0.1, 0.1),
+            Err(ModalZohError::InvalidMode { .. })
+        ));
+        assert!(matches!(
+            oscillator_zoh(1.0, -0.1, 0.1),
+            Err(ModalZohError::InvalidMode { .. })
+        ));
+    }
+
+    /// A chain of `n` masses and springs (fixed at one end), lumped masses 1..n kg and
+    /// springs 10ᵏ-graded so the frequencies spread over decades like a beam's, its
+    /// modes from the symmetric eigenproblem L⁻¹KL⁻ᵀ (M = LLᵀ).
+    fn chain(n: usize) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, Vec<f64>) {
+        let mut m = DMatrix::zeros(n, n);
+        let mut k = DMatrix::zeros(n, n);
+        for i in 0..n {
+            m[(i, i)] = 1.0 + i as f64;
+            let s = 10f64.powi(i as i32);
+            k[(i, i)] += s;
+            if i + 1 < n {
+                let s1 = 10f64.powi(i as i32 + 1);
+                k[(i, i)] += s1;
+                k[(i, i + 1)] -= s1;
+                k[(i + 1, i)] -= s1;
+            }
+        }
+        let l = m.clone().cholesky().unwrap().l();
+        let li = l.clone().try_inverse().unwrap();
+        let kt = &li * &k * li.transpose();
+        let e = SymmetricEigen::new(0.5 * (&kt + kt.transpose()));
+        let phi = li.transpose() * &e.eigenvectors;
+        let omega = e.eigenvalues.iter().map(|l| l.sqrt()).collect();
+        (m, k, phi, omega)
+    }
+
+    /// The modal stepper against the dense `ZohStepper` of the same A = [0 I; −M⁻¹K
+    /// −M⁻¹D], B = [0; B₂] over 300 steps of mixed sizes and inputs, for Rayleigh damping
+    /// (light and over-damped high modes) and modal damping with per-mode ζ up to 5.
+    /// Both are exact maps of the same system, so they differ by rounding only: per step
+    /// the dense exponential's ~ε per squaring (log₂ of the balanced ‖A h‖ ≈ ω_max h of
+    /// them) and the modes' ~ε, adding up at most linearly over the steps (the maps are
+    /// contractive); and in both the lowest ω² carries the absolute rounding ε ω_max² of
+    /// the stiffness, a relative ε κ, κ = (ω_max/ω_min)², which drifts the slowest mode's
+    /// phase by ε κ ω_min t. Tolerance: 8 ε (max(1, ω_max h) · steps + κ max(1, ω_min T))
+    /// of the state's largest value, per block (q, then q̇), T the time run.
+    ///
+    /// The modes handed over are the eigensolver's turned by 1e-6 (Φ (I + 1e-6 S), S
+    /// antisymmetric): the error of a fine beam mesh's lowest modes, which the stepper's
+    /// refinement takes back to second order (1e-12, inside the tolerance).
+    #[test]
+    fn modal_stepper_matches_the_dense_stepper() {
+        let n = 5;
+        let (m, k, exact, omega) = chain(n);
+        let s = DMatrix::from_fn(n, n, |i, j| {
+            ((i as f64 - j as f64) * 0.7 + 0.1 * (i * j) as f64).sin() * 1e-6
+        });
+        let phi = &exact * (DMatrix::identity(n, n) + (&s - s.transpose()));
+        let wmax = omega.iter().cloned().fold(0.0, f64::max);
+        let mut b2 = DMatrix::zeros(n, 2);
+        let minv = m.clone().try_inverse().unwrap();
+        b2.set_column(0, &(&minv * DVector::from_element(n, 1.0)));
+        b2[(n - 1, 1)] = 1.0 / m[(n - 1, n - 1)];
+        let zetas = [0.02, 0.7, 1.0, 2.0, 5.0];
+        let mphi = &m * &exact;
+        let modal = &mphi
+            * DMatrix::from_diagonal(&DVector::from_iterator(
+                n,
+                (0..n).map(|i| 2.0 * zetas[i] * omega[i]),
+            ))
+            * mphi.transpose();
+        for d in [&m * 0.05 + &k * 2e-4, modal] {
+            let mut a = DMatrix::zeros(2 * n, 2 * n);
+            a.view_mut((0, n), (n, n)).fill_with_identity();
+            a.view_mut((n, 0), (n, n)).copy_from(&(-(&minv * &k)));
+            a.view_mut((n, n), (n, n)).copy_from(&(-(&minv * &d)));
+            let mut b = DMatrix::zeros(2 * n, 2);
+            b.view_mut((n, 0), (n, 2)).copy_from(&b2);
+            let mut dense = ZohStepper::new(a, b, 4).unwrap();
+            let mut modal = ModalZohStepper::new(&m, &k, &d, &phi, &b2, 4).unwrap();
+            let (mut xd, mut xm) = (DVector::zeros(2 * n), DVector::zeros(2 * n));
+            xd[0] = 1e-3;
+            xm[0] = 1e-3;
+            let hs = [1e-3, 2.5e-2, 0.3];
+            let steps = 300;
+            let (mut max_q, mut max_v, mut err_q, mut err_v) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+            for s in 0..steps {
+                let h = hs[s % 3];
+                let u = DVector::from_vec(vec![(s as f64 * 0.37).sin(), (s % 7) as f64 - 3.0]);
+                dense.step(&mut xd, &u, h).unwrap();
+                modal.step(&mut xm, &u, h).unwrap();
+                for i in 0..n {
+                    max_q = max_q.max(xd[i].abs());
+                    max_v = max_v.max(xd[n + i].abs());
+                    err_q = err_q.max((xd[i] - xm[i]).abs());
+                    err_v = err_v.max((xd[n + i] - xm[n + i]).abs());
+                }
+            }
+            let wmin = omega.iter().cloned().fold(f64::INFINITY, f64::min);
+            let time: f64 = (0..steps).map(|s| hs[s % 3]).sum();
+            let kappa = (wmax / wmin).powi(2);
+            let tol = 8.0
+                * EPS
+                * ((wmax * hs[2]).max(1.0) * steps as f64 + kappa * (wmin * time).max(1.0));
+            assert!(err_q <= tol * max_q, "q: {err_q:e} of {max_q:e}");
+            assert!(err_v <= tol * max_v, "v: {err_v:e} of {max_v:e}");
+            assert_eq!(modal.cached_steps(), vec![0.3, 2.5e-2, 1e-3]);
+        }
+    }
+
+    /// A damper between the first mass and the ground alone is not proportional: the
+    /// modes do not diagonalize it, and the stepper refuses it naming two modes.
+    #[test]
+    fn non_proportional_damping_is_refused() {
+        let n = 4;
+        let (m, k, phi, _) = chain(n);
+        let mut d = DMatrix::zeros(n, n);
+        d[(0, 0)] = 3.0;
+        let b2 = DMatrix::zeros(n, 1);
+        let e = ModalZohStepper::new(&m, &k, &d, &phi, &b2, 2).unwrap_err();
+        assert!(matches!(e, ModalZohError::NotProportional { .. }), "{e}");
+        // Rayleigh and zero damping pass.
+        let rayleigh = &m * 0.1 + &k * 1e-3;
+        assert!(ModalZohStepper::new(&m, &k, &rayleigh, &phi, &b2, 2).is_ok());
+        assert!(ModalZohStepper::new(&m, &k, &DMatrix::zeros(n, n), &phi, &b2, 2).is_ok());
+        let short = phi.columns(0, n - 1).into_owned();
+        assert!(matches!(
+            ModalZohStepper::new(&m, &k, &d, &short, &b2, 2),
+            Err(ModalZohError::DimensionMismatch(_))
+        ));
+        // Vectors that are not modes at all (the identity) are refused, not refined.
+        let e = ModalZohStepper::new(&m, &k, &rayleigh, &DMatrix::identity(n, n), &b2, 2);
+        assert!(e.is_err());
+    }
+
+    /// A step whose result leaves double range, or a bad h, is refused with the state kept.
+    #[test]
+    fn stepper_refuses_overflow_and_bad_steps() {
+        let n = 3;
+        let (m, k, phi, _) = chain(n);
+        let b2 = DMatrix::from_element(n, 1, 1.0);
+        let mut st = ModalZohStepper::new(&m, &k, &(&k * 1e-3), &phi, &b2, 2).unwrap();
+        let mut x = DVector::from_element(2 * n, 1e300);
+        let before = x.clone();
+        let u = DVector::from_element(1, 1e308);
+        assert_eq!(
+            st.step(&mut x, &u, 0.1).unwrap_err(),
+            DiscretizeError::StateOverflow { h: 0.1 }
+        );
+        for h in [0.0, -1.0, f64::NAN] {
+            assert!(st.step(&mut x, &u, h).is_err());
+        }
+        assert_eq!(x, before);
+    }
+}
