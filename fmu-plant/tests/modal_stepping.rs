@@ -18,6 +18,9 @@ use nalgebra::DVector;
 
 const EPS: f64 = f64::EPSILON;
 
+/// A named change of the default damping.
+type Damping = (&'static str, fn(&mut BeamConfig));
+
 fn with(elements: usize, damping: impl Fn(&mut BeamConfig)) -> BeamConfig {
     let mut c = BeamConfig {
         elements,
@@ -35,7 +38,7 @@ fn with(elements: usize, damping: impl Fn(&mut BeamConfig)) -> BeamConfig {
 /// 8 ε (max(1, ω_max h) · steps + κ max(1, ω₁ T)) of each block's largest value.
 #[test]
 fn modal_stepping_matches_the_dense_zoh() {
-    let dampings: [(&str, fn(&mut BeamConfig)); 3] = [
+    let dampings: [Damping; 3] = [
         ("rayleigh", |_| {}),
         ("heavy rayleigh", |c| c.damping.beta = 1e-3),
         ("modal", |c| {

@@ -358,7 +358,7 @@ impl ModalZohStepper {
             let next = &phi * correction(&khat);
             let knext = next.transpose() * (k * &next);
             let c = coupling(&knext);
-            if !(c < worst) {
+            if c.is_nan() || c >= worst {
                 break;
             }
             let stalled = c > 0.1 * worst;
@@ -384,7 +384,7 @@ impl ModalZohStepper {
         let dhat = &phi.transpose() * (d * &phi);
         for (name, mat) in [("M", &mhat), ("K", &khat)] {
             let ratio = coupling(mat);
-            if !(ratio <= f64::EPSILON.sqrt()) {
+            if ratio.is_nan() || ratio > f64::EPSILON.sqrt() {
                 return Err(ModalZohError::NotDiagonalized {
                     matrix: name,
                     ratio,
@@ -558,7 +558,7 @@ fn check_damping(
             let cc = (dm[(i, i)].max(0.0) * dm[(j, j)].max(0.0)).sqrt();
             let scale = (w[i] * w[j]).sqrt().max(cc);
             let ratio = coupling.abs() / scale;
-            if !(ratio <= tol) {
+            if ratio.is_nan() || ratio > tol {
                 return Err(ModalZohError::NotProportional {
                     i,
                     j,

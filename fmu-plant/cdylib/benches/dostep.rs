@@ -1,8 +1,10 @@
 //! Cost of one fmi2DoStep of the plant FMU through the C ABI (in-process calls of the
 //! exported functions) next to its floor, the bare dense matrix–vector product
-//! x⁺ = A_d x + B_d u of the same discretized system, for ne = 4, 20, 100.
+//! x⁺ = A_d x + B_d u of the same discretized system (the dense stepper's cost; the
+//! modal stepper the FMU runs does three smaller products), for ne = 4, 20, 100, 200.
 //! Target: doStep ≤ 2× the floor; after each ne the bench prints both per-step times
-//! (median over criterion's samples) and their ratio.
+//! (median over criterion's samples), their ratio, and how long the dense A_d, B_d of
+//! the floor took to compute (what the first step of a dense-stepping plant costs).
 //! Run: `cargo bench -p fmu-plant-cdylib --features bench --bench dostep`.
 
 use criterion::{black_box, criterion_main, Bencher, BenchmarkId, Criterion};
@@ -95,7 +97,7 @@ fn bench(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(2))
         .sample_size(50);
     let mut summary = Vec::new();
-    for ne in [4usize, 20, 100] {
+    for ne in [4usize, 20, 100, 200] {
         let cfg = config(ne);
         // --- the FMU through its C ABI
         let dir = std::env::temp_dir().join(format!("sb-bench-{}-{ne}", std::process::id()));
@@ -113,7 +115,9 @@ fn bench(c: &mut Criterion) {
         // --- the floor: the same product, no ABI, no bookkeeping
         let beam = fmu_plant::Beam::from_config(&cfg).unwrap();
         let ss = beam.plant_system();
+        let t0 = Instant::now();
         let z = lti::discretize::zoh(&ss.a, &ss.b, H).unwrap();
+        let dense_zoh_s = t0.elapsed().as_secs_f64();
         let mut x = DVector::from_element(ss.a.nrows(), 1e-6);
         let mut tmp = DVector::zeros(ss.a.nrows());
         let mut u = DVector::zeros(ss.b.ncols());
@@ -128,11 +132,11 @@ fn bench(c: &mut Criterion) {
         });
         black_box(&x);
         let (f, m) = (median(&mut fmu_ns), median(&mut floor_ns));
-        summary.push((ne, ss.a.nrows(), ss.b.ncols(), f, m));
+        summary.push((ne, ss.a.nrows(), ss.b.ncols(), f, m, dense_zoh_s));
     }
     g.finish();
     println!("\nfmi2DoStep vs dense matvec floor (median of criterion's samples, h = {H} s):");
-    for (ne, nx, nu, f, m) in summary {
+    for (ne, nx, nu, f, m, dz) in summary {
         let r = f / m;
         let verdict = if r <= TARGET_RATIO {
             "ok"
@@ -141,7 +145,7 @@ fn bench(c: &mut Criterion) {
         };
         println!(
             "  ne = {ne:3} (nx = {nx:3}, nu = {nu:3}): fmi2DoStep {f:10.1} ns, floor {m:10.1} ns, \
-             ratio {r:.2} (target <= {TARGET_RATIO}: {verdict})"
+             ratio {r:.2} (target <= {TARGET_RATIO}: {verdict}); dense A_d, B_d took {dz:.2} s"
         );
     }
 }
