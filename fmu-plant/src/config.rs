@@ -16,8 +16,9 @@
 //! **Size limit.** The plant works with dense matrices: the state-space model has
 //! 4·`elements` states and (4·`elements`)² entries in A. The plant FMU steps it mode by
 //! mode (`lti::modal_zoh`): its memory is a few tens of dense (2·`elements`)² matrices
-//! (M, K, D, the modes, the state-space blocks), about 35 MB at
-//! [`BeamConfig::MAX_ELEMENTS`] = 200, and a new step size costs O(`elements`).
+//! (M, K, D, the modes, the state-space blocks; estimated as 64 of them, 82 MB at
+//! [`BeamConfig::MAX_ELEMENTS`] = 200, where the measured peak is about 42 MB), and a
+//! new step size costs O(`elements`).
 //! (Hermite cubic elements converge fast: 20 elements already give the first four
 //! modes to 1e-4.) Only a damping the modes do not diagonalize would take the dense
 //! exponential of an N×N matrix, N = 6·`elements` + patches + 2, about 16 N×N
