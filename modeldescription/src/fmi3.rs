@@ -1505,3 +1505,144 @@ pub fn from_fmi2(md2: &crate::ModelDescription) -> Result<Converted, Md3Error> {
     md.validate()?;
     Ok(Converted { md, elements })
 }
+
+// ---------------------------------------------------------------------------------
+// The FMI 2.0 scalar view of a 3.0 description
+
+/// An FMI 3.0 description seen as FMI 2.0 scalars (what an importer written against 2.0
+/// names needs): every array `x` of n elements becomes the scalars
+/// [`array_names`](crate::array_names)`("x", n)`, so [`crate::ModelDescription::indexed_variables`]
+/// finds them as it finds the 2.0 FMU's; scalars keep their names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScalarView {
+    /// The 2.0 form: one `ScalarVariable` per element, in the 3.0 variable order, with
+    /// the value reference k for the k-th scalar (0-based) of all types; `guid` holds
+    /// the instantiation token, the interfaces their model identifiers. The
+    /// independent variable is left out (2.0 has none) and `ModelStructure` is empty.
+    pub md: crate::ModelDescription,
+    /// For scalar k: the 3.0 value reference and the 0-based element it is.
+    pub elements: Vec<(u32, usize)>,
+}
+
+impl ModelDescription3 {
+    /// [`Self::from_xml_str`] on bytes (which must be UTF-8).
+    pub fn from_xml_bytes(bytes: &[u8]) -> Result<Self, ReadError> {
+        let text = std::str::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 {
+            position: e.valid_up_to() as u64,
+        })?;
+        Self::from_xml_str(text)
+    }
+
+    /// The 2.0 scalar view of this description (see [`ScalarView`]). An array of more
+    /// than one dimension or whose size a structural parameter holds has no 2.0 names
+    /// and is refused, naming it.
+    pub fn scalar_view(&self) -> Result<ScalarView, Md3Error> {
+        use crate::types::{
+            BooleanType, Capabilities, CoSimulation, IntegerType, ModelExchange, RealType,
+            ScalarVariable, StringType,
+        };
+        let caps = |i: &Interface3| Capabilities {
+            can_be_instantiated_only_once_per_process: i.can_be_instantiated_only_once_per_process,
+            can_get_and_set_fmu_state: i.can_get_and_set_fmu_state,
+            can_serialize_fmu_state: i.can_serialize_fmu_state,
+            provides_directional_derivative: i.provides_directional_derivatives,
+            ..Capabilities::default()
+        };
+        let mut md = crate::ModelDescription {
+            fmi_version: self.fmi_version.clone(),
+            model_name: self.model_name.clone(),
+            guid: self.instantiation_token.clone(),
+            description: self.description.clone(),
+            author: self.author.clone(),
+            version: self.version.clone(),
+            copyright: self.copyright.clone(),
+            license: self.license.clone(),
+            generation_tool: self.generation_tool.clone(),
+            generation_date_and_time: self.generation_date_and_time.clone(),
+            variable_naming_convention: self.variable_naming_convention,
+            unit_definitions: self.unit_definitions.clone(),
+            log_categories: self.log_categories.clone(),
+            default_experiment: self.default_experiment.clone(),
+            co_simulation: self.co_simulation.as_ref().map(|cs| CoSimulation {
+                model_identifier: cs.interface.model_identifier.clone(),
+                capabilities: caps(&cs.interface),
+                ..CoSimulation::default()
+            }),
+            model_exchange: self.model_exchange.as_ref().map(|me| ModelExchange {
+                model_identifier: me.interface.model_identifier.clone(),
+                capabilities: caps(&me.interface),
+                ..ModelExchange::default()
+            }),
+            ..crate::ModelDescription::default()
+        };
+        let mut elements = Vec::new();
+        for v in &self.model_variables {
+            if v.effective_causality() == Causality::Independent {
+                continue;
+            }
+            let names = match (v.dimensions.len(), v.fixed_len()) {
+                (0, _) => vec![v.name.clone()],
+                (1, Some(n)) => crate::array_names(&v.name, n as usize),
+                _ => {
+                    return Err(err(
+                        &v.name,
+                        "an array of more than one dimension or of a structural size has no \
+                         FMI 2.0 scalar names",
+                    ))
+                }
+            };
+            let n = names.len();
+            let start = |k: usize| -> Option<&Start> { v.start.as_ref().filter(|s| k < n && (s.len() == 1 || s.len() == n)) };
+            let pick = |s: &Start, k: usize| if s.len() == 1 { 0 } else { k };
+            for (k, name) in names.into_iter().enumerate() {
+                let num = || match start(k) {
+                    Some(s @ Start::Numbers(x)) => Some(x[pick(s, k)]),
+                    _ => None,
+                };
+                let var_type = if v.ty.is_float() {
+                    VariableType::Real(RealType {
+                        unit: v.unit.clone(),
+                        start: num(),
+                        min: v.min,
+                        max: v.max,
+                        nominal: v.nominal,
+                        ..RealType::default()
+                    })
+                } else if v.ty.is_integer() {
+                    let int = |x: Option<f64>| x.map(|x| x as i32);
+                    VariableType::Integer(IntegerType {
+                        start: int(num()),
+                        min: int(v.min),
+                        max: int(v.max),
+                    })
+                } else if v.ty == Type3::Boolean {
+                    VariableType::Boolean(BooleanType {
+                        start: match start(k) {
+                            Some(s @ Start::Booleans(x)) => Some(x[pick(s, k)]),
+                            _ => None,
+                        },
+                    })
+                } else {
+                    VariableType::String(StringType {
+                        start: match start(k) {
+                            Some(s @ Start::Strings(x)) => Some(x[pick(s, k)].clone()),
+                            _ => None,
+                        },
+                    })
+                };
+                md.model_variables.push(ScalarVariable {
+                    name,
+                    value_reference: elements.len() as u32,
+                    description: v.description.clone(),
+                    causality: Some(v.effective_causality()),
+                    variability: Some(v.effective_variability()),
+                    initial: v.initial,
+                    can_handle_multiple_set_per_time_instant: None,
+                    var_type,
+                });
+                elements.push((v.value_reference, k));
+            }
+        }
+        Ok(ScalarView { md, elements })
+    }
+}

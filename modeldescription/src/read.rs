@@ -604,6 +604,22 @@ fn read_structure(node: &Node, path: &str) -> Result<ModelStructure, ReadError> 
     Ok(ms)
 }
 
+/// The `fmiVersion` of a `modelDescription.xml` document (UTF-8 bytes): what decides
+/// whether [`ModelDescription::from_xml_bytes`] (`2.0`) or
+/// [`crate::fmi3::ModelDescription3::from_xml_bytes`] (`3.0`) reads it.
+pub fn fmi_version(bytes: &[u8]) -> Result<String, ReadError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 {
+        position: e.valid_up_to() as u64,
+    })?;
+    let root = parse_tree(text)?;
+    if root.name != "fmiModelDescription" {
+        return Err(ReadError::WrongRoot {
+            found: format!("<{}>", root.name),
+        });
+    }
+    Attrs::new(&root, "fmiModelDescription".to_string())?.required("fmiVersion")
+}
+
 impl ModelDescription {
     /// Parses a `modelDescription.xml` document (see the module docs for what is accepted).
     ///

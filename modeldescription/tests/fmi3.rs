@@ -319,3 +319,62 @@ fn fmpy_accepts_the_converted_description() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The 2.0 scalar view of a converted description gives back the 2.0 variables it was
+/// made from (the independent truth): each scalar names the 2.0 element it holds (an
+/// array `x` of n as `x[1]..x[n]`, so `der(x[k])` reads `der(x)[k]`), with its base type,
+/// causality, variability, unit and start.
+#[test]
+fn the_scalar_view_gives_back_the_fmi2_variables() {
+    let md2 = fmi2_model();
+    let conv = from_fmi2(&md2).unwrap();
+    let md3 = ModelDescription3::from_xml_bytes(&conv.md.to_xml_bytes()).unwrap();
+    assert_eq!(fmi_version(&conv.md.to_xml_bytes()).unwrap(), "3.0");
+    assert_eq!(fmi_version(&md2.to_xml_bytes()).unwrap(), "2.0");
+    let view = md3.scalar_view().unwrap();
+    assert_eq!(view.md.guid, md3.instantiation_token);
+    assert_eq!(view.md.model_variables.len(), md2.model_variables.len());
+    assert_eq!(view.elements.len(), md2.model_variables.len());
+    let scalars: std::collections::HashMap<u32, &Vec<u32>> =
+        conv.elements.iter().map(|(vr, s)| (*vr, s)).collect();
+    for (k, v) in view.md.model_variables.iter().enumerate() {
+        assert_eq!(v.value_reference, k as u32);
+        let (vr3, e) = view.elements[k];
+        let vr2 = scalars[&vr3][e];
+        let w = md2
+            .model_variables
+            .iter()
+            .find(|w| w.value_reference == vr2 && w.var_type.base_type() == v.var_type.base_type())
+            .unwrap();
+        let want = match w.name.strip_prefix("der(") {
+            Some(rest) => format!("der({})[{}]", &rest[..1], e + 1),
+            None => w.name.clone(),
+        };
+        assert_eq!(v.name, want);
+        assert_eq!(v.effective_causality(), w.effective_causality(), "{}", v.name);
+        assert_eq!(v.effective_variability(), w.effective_variability(), "{}", v.name);
+        assert_eq!(v.as_real().map(|r| r.start), w.as_real().map(|r| r.start));
+        assert_eq!(
+            v.as_real().and_then(|r| r.unit.clone()),
+            w.as_real().and_then(|r| r.unit.clone())
+        );
+    }
+    assert_eq!(
+        view.md.co_simulation.as_ref().unwrap().model_identifier,
+        md2.co_simulation.as_ref().unwrap().model_identifier
+    );
+    // The 2.0 names find the arrays as they find the 2.0 FMU's.
+    let u: Vec<&str> = view
+        .md
+        .indexed_variables("u", Causality::Input)
+        .iter()
+        .map(|v| v.name.as_str())
+        .collect();
+    assert_eq!(u, array_names("u", 3));
+    // An array of two dimensions has no 2.0 names.
+    let mut two = md3.clone();
+    let v = two.model_variables.iter_mut().find(|v| v.name == "u").unwrap();
+    v.dimensions = vec![Dimension::fixed(3), Dimension::fixed(1)];
+    let e = two.scalar_view().unwrap_err();
+    assert_eq!(e.subject, "u");
+}
