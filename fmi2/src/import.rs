@@ -20,6 +20,14 @@
 //! `smartbeam_fmu_model_description_fmi3` of an FMI 3.0 one) for the
 //! modelDescription.xml of a resources directory, the XML an exporter packs beside that
 //! library.
+//!
+//! **Both versions.** What does not depend on the standard's version is here once and
+//! the FMI 3.0 importer (`fmi3::import`) uses it: [`Unpacked`] (the archive unzipped, its
+//! modelDescription.xml and `fmiVersion`, the path of the platform's binary),
+//! [`load_library`], [`LogSink`] (which names statuses by version), [`ImportError`], and
+//! the two traits a master drives an FMU of either version through, [`Imported`] and
+//! [`Instance`], both seen as FMI 2.0 scalars (an FMI 3.0 array `w` of n elements is
+//! `w[1]..w[n]`, see `modeldescription::fmi3::ScalarView`).
 
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::fs;
@@ -90,6 +98,23 @@ pub enum ImportError {
         /// What failed.
         message: String,
     },
+    /// The modelDescription.xml declares an FMI version other than 2.0 and 3.0.
+    #[error("{path}: modelDescription.xml declares fmiVersion=\"{found}\": only 2.0 and 3.0 are imported")]
+    Version {
+        /// The archive.
+        path: PathBuf,
+        /// The `fmiVersion` found.
+        found: String,
+    },
+    /// An FMI 3.0 description has variables without FMI 2.0 scalar names.
+    #[error("{path}: {source}")]
+    Scalars {
+        /// The archive.
+        path: PathBuf,
+        /// Which variable and why.
+        #[source]
+        source: modeldescription::fmi3::Md3Error,
+    },
     /// A variable the master needs does not exist.
     #[error("{fmu}: no variable named `{name}`")]
     NoVariable {
@@ -112,14 +137,21 @@ pub enum ImportError {
     },
 }
 
-fn status_name(s: Status) -> &'static str {
-    match s {
-        sys::fmi2Status_fmi2OK => "fmi2OK",
-        sys::fmi2Status_fmi2Warning => "fmi2Warning",
-        sys::fmi2Status_fmi2Discard => "fmi2Discard",
-        sys::fmi2Status_fmi2Error => "fmi2Error",
-        sys::fmi2Status_fmi2Fatal => "fmi2Fatal",
-        sys::fmi2Status_fmi2Pending => "fmi2Pending",
+/// The name of status `s` of FMI `version` (`fmi2OK`, `fmi3Error`, …): both versions
+/// number OK, Warning, Discard, Error and Fatal 0 to 4 (FMI 2.0 adds Pending, 5).
+pub fn status_name(version: FmiVersion, s: Status) -> &'static str {
+    match (version, s) {
+        (FmiVersion::Fmi2, sys::fmi2Status_fmi2OK) => "fmi2OK",
+        (FmiVersion::Fmi2, sys::fmi2Status_fmi2Warning) => "fmi2Warning",
+        (FmiVersion::Fmi2, sys::fmi2Status_fmi2Discard) => "fmi2Discard",
+        (FmiVersion::Fmi2, sys::fmi2Status_fmi2Error) => "fmi2Error",
+        (FmiVersion::Fmi2, sys::fmi2Status_fmi2Fatal) => "fmi2Fatal",
+        (FmiVersion::Fmi2, sys::fmi2Status_fmi2Pending) => "fmi2Pending",
+        (FmiVersion::Fmi3, sys::fmi2Status_fmi2OK) => "fmi3OK",
+        (FmiVersion::Fmi3, sys::fmi2Status_fmi2Warning) => "fmi3Warning",
+        (FmiVersion::Fmi3, sys::fmi2Status_fmi2Discard) => "fmi3Discard",
+        (FmiVersion::Fmi3, sys::fmi2Status_fmi2Error) => "fmi3Error",
+        (FmiVersion::Fmi3, sys::fmi2Status_fmi2Fatal) => "fmi3Fatal",
         _ => "an unknown status",
     }
 }
@@ -128,10 +160,17 @@ fn status_name(s: Status) -> &'static str {
 /// and echoed to stderr when `echo` is set or the status is Warning or Discard. An
 /// Error or Fatal message is not echoed: the call fails, and its [`ImportError::Call`]
 /// carries the log, so the message reaches the user once.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct LogSink {
     echo: bool,
+    version: FmiVersion,
     messages: Mutex<Vec<String>>,
+}
+
+impl Default for LogSink {
+    fn default() -> Self {
+        LogSink::new(false)
+    }
 }
 
 impl LogSink {
@@ -142,8 +181,21 @@ impl LogSink {
     pub fn new(echo: bool) -> LogSink {
         LogSink {
             echo,
+            version: FmiVersion::Fmi2,
             messages: Mutex::new(Vec::new()),
         }
+    }
+
+    /// The same sink naming statuses as FMI `version` does (`fmi3Error`); the importer
+    /// of each version sets it.
+    pub fn for_version(mut self, version: FmiVersion) -> LogSink {
+        self.version = version;
+        self
+    }
+
+    /// Whether every message is echoed to stderr.
+    pub fn echo(&self) -> bool {
+        self.echo
     }
 
     fn push(&self, line: String) {
@@ -166,7 +218,7 @@ impl MessageSink for LogSink {
         let line = format!(
             "[{}] {} {}: {}",
             r.instance,
-            status_name(r.status),
+            status_name(self.version, r.status),
             r.category,
             r.message
         );
@@ -214,7 +266,191 @@ fn missing_function(lib: &sys::Fmi2Binding) -> Option<(&'static str, String)> {
         .find_map(|(name, e)| e.map(|e| (*name, e.to_string())))
 }
 
-/// An extracted `.fmu`: its model description and loaded shared library.
+/// An archive unzipped into its [`UnpackDir`]: the start of either version's importer.
+pub struct Unpacked {
+    /// The archive.
+    pub path: PathBuf,
+    /// The bytes of its `modelDescription.xml`.
+    pub xml: Vec<u8>,
+    /// The directory it was unzipped into.
+    pub dir: Box<dyn UnpackDir>,
+}
+
+impl std::fmt::Debug for Unpacked {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Unpacked")
+            .field("path", &self.path)
+            .field("dir", &self.dir.path())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Unpacked {
+    /// Unzips `path` into `dir` and reads its `modelDescription.xml`.
+    pub fn new(path: impl AsRef<Path>, dir: Box<dyn UnpackDir>) -> Result<Unpacked, ImportError> {
+        let path = path.as_ref().to_path_buf();
+        let file = fs::File::open(&path).map_err(|err| ImportError::Io {
+            path: path.clone(),
+            what: "open",
+            err,
+        })?;
+        let mut zip = zip::ZipArchive::new(file).map_err(|err| ImportError::Zip {
+            path: path.clone(),
+            err,
+        })?;
+        zip.extract(dir.path()).map_err(|err| ImportError::Zip {
+            path: path.clone(),
+            err,
+        })?;
+        let xml =
+            fs::read(dir.path().join("modelDescription.xml")).map_err(|err| ImportError::Io {
+                path: path.clone(),
+                what: "read modelDescription.xml",
+                err,
+            })?;
+        Ok(Unpacked { path, xml, dir })
+    }
+
+    /// The FMI version whose schema the modelDescription.xml declares (`fmiVersion`
+    /// `2.0` or `3.0`); another version is refused, naming it.
+    pub fn fmi_version(&self) -> Result<FmiVersion, ImportError> {
+        let v = modeldescription::fmi_version(&self.xml).map_err(|source| {
+            ImportError::ModelDescription {
+                path: self.path.clone(),
+                source,
+            }
+        })?;
+        FmiVersion::ALL
+            .into_iter()
+            .find(|f| f.as_str() == v)
+            .ok_or_else(|| ImportError::Version {
+                path: self.path.clone(),
+                found: v,
+            })
+    }
+
+    /// `binaries/<platform>/<model_identifier>.so` of this build's platform in FMI
+    /// `version`'s directory names.
+    pub fn library(&self, version: FmiVersion, model_identifier: &str) -> PathBuf {
+        let platform = crate::identity::Platform::HOST;
+        self.dir
+            .path()
+            .join("binaries")
+            .join(version.platform_dir(platform))
+            .join(format!(
+                "{model_identifier}.{}",
+                platform.library_extension()
+            ))
+    }
+
+    /// The unpacked `resources/` directory.
+    pub fn resources(&self) -> PathBuf {
+        self.dir.path().join("resources")
+    }
+}
+
+/// Loads the FMU library `so` with `bind` (the version's fmi-sys binding, which types
+/// every symbol by the standard's header).
+///
+/// # Safety
+/// Loading a library runs its initializers: `so` must be an FMU binary, trusted code
+/// by the nature of FMI.
+pub unsafe fn load_library<B>(
+    so: &Path,
+    bind: unsafe fn(&Path) -> Result<B, libloading::Error>,
+) -> Result<B, ImportError> {
+    // SAFETY: the caller's contract.
+    unsafe { bind(so) }.map_err(|e| ImportError::Library {
+        path: so.to_path_buf(),
+        message: format!("cannot load: {e}"),
+    })
+}
+
+/// fmi-sys's FMI 2.0 binding of the library `so`.
+///
+/// # Safety
+/// As for [`load_library`].
+unsafe fn bind2(so: &Path) -> Result<sys::Fmi2Binding, libloading::Error> {
+    // SAFETY: the caller's contract.
+    unsafe { sys::Fmi2Binding::new(so) }
+}
+
+/// An imported FMU of either FMI version, seen as FMI 2.0 scalars: what the native
+/// master drives.
+pub trait Imported: Send + Sync + std::fmt::Debug {
+    /// The archive it came from.
+    fn path(&self) -> &Path;
+    /// Its FMI version.
+    fn version(&self) -> FmiVersion;
+    /// Its model description as FMI 2.0 scalars (an FMI 3.0 FMU's scalar view).
+    fn md(&self) -> &ModelDescription;
+    /// Instantiates a Co-Simulation instance named `instance_name`.
+    fn instantiate(
+        &self,
+        instance_name: &str,
+        log: LogSink,
+    ) -> Result<Box<dyn Instance + '_>, ImportError>;
+
+    /// `CoSimulation/@modelIdentifier`.
+    fn model_identifier(&self) -> &str {
+        self.md()
+            .co_simulation
+            .as_ref()
+            .map_or("", |cs| cs.model_identifier.as_str())
+    }
+
+    /// The value reference of variable `name`.
+    fn value_reference(&self, name: &str) -> Result<u32, ImportError> {
+        self.md()
+            .value_reference(name)
+            .ok_or_else(|| ImportError::NoVariable {
+                fmu: self.model_identifier().to_string(),
+                name: name.to_string(),
+            })
+    }
+
+    /// Names and value references of the output variables of base type `ty`, in
+    /// model-description order.
+    fn outputs(&self, ty: BaseType) -> Vec<(String, u32)> {
+        self.md()
+            .model_variables
+            .iter()
+            .filter(|v| {
+                v.effective_causality() == Causality::Output && v.var_type.base_type() == ty
+            })
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect()
+    }
+}
+
+/// A live Co-Simulation instance of an [`Imported`] FMU, freed on drop. Value
+/// references are the scalar ones of [`Imported::md`]; Warning counts as success,
+/// Discard, Error and Fatal are an [`ImportError::Call`] with the last log message.
+pub trait Instance {
+    /// The FMU it is an instance of.
+    fn fmu(&self) -> &dyn Imported;
+    /// The instance's collected log messages.
+    fn log(&self) -> Vec<String>;
+    /// Sets the start time (FMI 2.0 fmi2SetupExperiment; FMI 3.0 passes it to
+    /// fmi3EnterInitializationMode). No tolerance, no stop time.
+    fn setup_experiment(&mut self, start_time: f64) -> Result<(), ImportError>;
+    /// Enters initialization mode.
+    fn enter_initialization_mode(&mut self) -> Result<(), ImportError>;
+    /// Exits initialization mode.
+    fn exit_initialization_mode(&mut self) -> Result<(), ImportError>;
+    /// Terminates.
+    fn terminate(&mut self) -> Result<(), ImportError>;
+    /// `values[i]` ← Real variable `vrs[i]` (equal lengths).
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ImportError>;
+    /// Real variable `vrs[i]` ← `values[i]` (equal lengths).
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ImportError>;
+    /// `values[i]` ← Integer variable `vrs[i]` (equal lengths).
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ImportError>;
+    /// One communication step from `t` over `h`.
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), ImportError>;
+}
+
+/// An extracted FMI 2.0 `.fmu`: its model description and loaded shared library.
 pub struct Fmu {
     /// The archive it came from.
     pub path: PathBuf,
@@ -241,23 +477,13 @@ impl Fmu {
     /// Unzips `path` into `dir`, reads its model description and loads its linux64
     /// binary.
     pub fn open_in(path: impl AsRef<Path>, dir: Box<dyn UnpackDir>) -> Result<Fmu, ImportError> {
-        let path = path.as_ref().to_path_buf();
-        let io = |what, err| ImportError::Io {
-            path: path.clone(),
-            what,
-            err,
-        };
-        let file = fs::File::open(&path).map_err(|e| io("open", e))?;
-        let mut zip = zip::ZipArchive::new(file).map_err(|err| ImportError::Zip {
-            path: path.clone(),
-            err,
-        })?;
-        zip.extract(dir.path()).map_err(|err| ImportError::Zip {
-            path: path.clone(),
-            err,
-        })?;
-        let xml_path = dir.path().join("modelDescription.xml");
-        let xml = fs::read(&xml_path).map_err(|e| io("read modelDescription.xml", e))?;
+        Fmu::from_unpacked(Unpacked::new(path, dir)?)
+    }
+
+    /// Reads the FMI 2.0 model description of an unpacked archive and loads its
+    /// linux64 binary.
+    pub fn from_unpacked(u: Unpacked) -> Result<Fmu, ImportError> {
+        let Unpacked { path, xml, dir } = u;
         let md = ModelDescription::from_xml_bytes(&xml).map_err(|source| {
             ImportError::ModelDescription {
                 path: path.clone(),
@@ -269,58 +495,38 @@ impl Fmu {
             .as_ref()
             .map(|cs| cs.model_identifier.clone())
             .ok_or_else(|| ImportError::NotCoSimulation { path: path.clone() })?;
-        let so = dir
-            .path()
-            .join("binaries")
-            .join("linux64")
-            .join(format!("{model_identifier}.so"));
+        let u = Unpacked { path, xml, dir };
+        let so = u.library(FmiVersion::Fmi2, &model_identifier);
+        // SAFETY: an FMU binary is trusted code by the nature of FMI.
+        let lib = unsafe { load_library(&so, bind2) }?;
         let lib_err = |message: String| ImportError::Library {
             path: so.clone(),
             message,
         };
-        // SAFETY: loading a library runs its initializers; an FMU binary is trusted
-        // code by the nature of FMI. The binding types every symbol by the header.
-        let lib = unsafe { sys::Fmi2Binding::new(&so) }
-            .map_err(|e| lib_err(format!("cannot load: {e}")))?;
         if let Some((name, e)) = missing_function(&lib) {
             return Err(lib_err(format!("missing function {name}: {e}")));
         }
-        let resource_uri = CString::new(crate::uri::uri_from_dir(&dir.path().join("resources")))
+        let resource_uri = CString::new(crate::uri::uri_from_dir(&u.resources()))
             .map_err(|_| lib_err("temporary path contains NUL".into()))?;
         Ok(Fmu {
-            path,
+            path: u.path,
             md,
             model_identifier,
             resource_uri,
             lib,
-            _dir: dir,
+            _dir: u.dir,
         })
     }
 
     /// The value reference of variable `name`.
     pub fn value_reference(&self, name: &str) -> Result<u32, ImportError> {
-        self.md
-            .model_variables
-            .iter()
-            .find(|v| v.name == name)
-            .map(|v| v.value_reference)
-            .ok_or_else(|| ImportError::NoVariable {
-                fmu: self.model_identifier.clone(),
-                name: name.to_string(),
-            })
+        Imported::value_reference(self, name)
     }
 
     /// Names and value references of the output variables of base type `ty`, in
     /// model-description order.
     pub fn outputs(&self, ty: BaseType) -> Vec<(String, u32)> {
-        self.md
-            .model_variables
-            .iter()
-            .filter(|v| {
-                v.effective_causality() == Causality::Output && v.var_type.base_type() == ty
-            })
-            .map(|v| (v.name.clone(), v.value_reference))
-            .collect()
+        Imported::outputs(self, ty)
     }
 
     /// Instantiates a Co-Simulation slave named `instance_name`.
@@ -392,7 +598,7 @@ impl Slave<'_> {
             Err(ImportError::Call {
                 fmu: self.name.clone(),
                 function,
-                status: status_name(status),
+                status: status_name(FmiVersion::Fmi2, status),
                 log: format_log(self.callbacks.sink()),
             })
         }
@@ -500,6 +706,58 @@ impl Slave<'_> {
                 .fmi2DoStep(self.comp, t, h, sys::fmi2True as sys::fmi2Boolean)
         };
         self.check("fmi2DoStep", s)
+    }
+}
+
+impl Imported for Fmu {
+    fn path(&self) -> &Path {
+        &self.path
+    }
+    fn version(&self) -> FmiVersion {
+        FmiVersion::Fmi2
+    }
+    fn md(&self) -> &ModelDescription {
+        &self.md
+    }
+    fn instantiate(
+        &self,
+        instance_name: &str,
+        log: LogSink,
+    ) -> Result<Box<dyn Instance + '_>, ImportError> {
+        Ok(Box::new(Fmu::instantiate(self, instance_name, log)?))
+    }
+}
+
+impl Instance for Slave<'_> {
+    fn fmu(&self) -> &dyn Imported {
+        self.fmu
+    }
+    fn log(&self) -> Vec<String> {
+        Slave::log(self)
+    }
+    fn setup_experiment(&mut self, start_time: f64) -> Result<(), ImportError> {
+        Slave::setup_experiment(self, start_time)
+    }
+    fn enter_initialization_mode(&mut self) -> Result<(), ImportError> {
+        Slave::enter_initialization_mode(self)
+    }
+    fn exit_initialization_mode(&mut self) -> Result<(), ImportError> {
+        Slave::exit_initialization_mode(self)
+    }
+    fn terminate(&mut self) -> Result<(), ImportError> {
+        Slave::terminate(self)
+    }
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ImportError> {
+        Slave::get_real(self, vrs, values)
+    }
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ImportError> {
+        Slave::set_real(self, vrs, values)
+    }
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ImportError> {
+        Slave::get_integer(self, vrs, values)
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), ImportError> {
+        Slave::do_step(self, t, h)
     }
 }
 

@@ -17,7 +17,11 @@
 //!   the refusals of what is not offered;
 //! - [`arrays`] is the map from 3.0 variables to 2.0 scalars, built from
 //!   [`modeldescription::fmi3::from_fmi2`], so the 3.0 XML and the ABI agree;
-//! - [`state`] is the FMI 3.0 state table.
+//! - [`state`] is the FMI 3.0 state table;
+//! - [`host`] is the importer's logger callback, and [`import`] (feature `import`) the
+//!   FMI 3.0 Co-Simulation importer over the FMI 2.0 importer's shared parts
+//!   (`fmi2::import`: unpacking, library loading, the log sink, the traits a master
+//!   drives either version through).
 //!
 //! Not offered, refused with fmi3Error and a log message: Scheduled Execution
 //! (fmi3InstantiateScheduledExecution returns NULL), event mode in Co-Simulation,
@@ -27,8 +31,9 @@
 pub mod abi;
 pub mod arrays;
 pub mod export;
+pub mod host;
+#[cfg(feature = "import")]
+pub mod import;
 pub mod state;
 
 pub use fmi_sys::fmi3 as sys;
-
-pub mod host;

@@ -1592,7 +1592,11 @@ impl ModelDescription3 {
                 }
             };
             let n = names.len();
-            let start = |k: usize| -> Option<&Start> { v.start.as_ref().filter(|s| k < n && (s.len() == 1 || s.len() == n)) };
+            let start = |k: usize| -> Option<&Start> {
+                v.start
+                    .as_ref()
+                    .filter(|s| k < n && (s.len() == 1 || s.len() == n))
+            };
             let pick = |s: &Start, k: usize| if s.len() == 1 { 0 } else { k };
             for (k, name) in names.into_iter().enumerate() {
                 let num = || match start(k) {

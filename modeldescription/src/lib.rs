@@ -30,6 +30,6 @@ pub mod write;
 
 pub use builder::{array_names, ModelDescriptionBuilder};
 pub use error::{MdError, ReadError, StructureList};
-pub use types::*;
 pub use read::fmi_version;
+pub use types::*;
 pub use write::format_real;

@@ -351,8 +351,18 @@ fn the_scalar_view_gives_back_the_fmi2_variables() {
             None => w.name.clone(),
         };
         assert_eq!(v.name, want);
-        assert_eq!(v.effective_causality(), w.effective_causality(), "{}", v.name);
-        assert_eq!(v.effective_variability(), w.effective_variability(), "{}", v.name);
+        assert_eq!(
+            v.effective_causality(),
+            w.effective_causality(),
+            "{}",
+            v.name
+        );
+        assert_eq!(
+            v.effective_variability(),
+            w.effective_variability(),
+            "{}",
+            v.name
+        );
         assert_eq!(v.as_real().map(|r| r.start), w.as_real().map(|r| r.start));
         assert_eq!(
             v.as_real().and_then(|r| r.unit.clone()),
@@ -373,7 +383,11 @@ fn the_scalar_view_gives_back_the_fmi2_variables() {
     assert_eq!(u, array_names("u", 3));
     // An array of two dimensions has no 2.0 names.
     let mut two = md3.clone();
-    let v = two.model_variables.iter_mut().find(|v| v.name == "u").unwrap();
+    let v = two
+        .model_variables
+        .iter_mut()
+        .find(|v| v.name == "u")
+        .unwrap();
     v.dimensions = vec![Dimension::fixed(3), Dimension::fixed(1)];
     let e = two.scalar_view().unwrap_err();
     assert_eq!(e.subject, "u");

@@ -194,7 +194,7 @@ struct Master {
 
 /// The start value of the Real variable `name` of `fmu`, if it has one.
 fn start_value(fmu: &Fmu, name: &str) -> Option<f64> {
-    match &fmu.md.variable(name)?.var_type {
+    match &fmu.md().variable(name)?.var_type {
         modeldescription::VariableType::Real(r) => r.start,
         _ => None,
     }
@@ -216,7 +216,7 @@ impl Master {
     /// The plant's parameters and their start values.
     fn nominal_parameters(&self) -> Vec<(String, f64)> {
         self.plant
-            .md
+            .md()
             .parameters()
             .iter()
             .filter_map(|v| start_value(&self.plant, &v.name).map(|s| (v.name.clone(), s)))

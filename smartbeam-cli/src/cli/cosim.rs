@@ -138,7 +138,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .unwrap_or(f64::INFINITY);
     if let Some(designed) = controller
         .as_ref()
-        .and_then(|c| c.md.default_experiment.as_ref()?.step_size)
+        .and_then(|c| c.md().default_experiment.as_ref()?.step_size)
     {
         if (designed - spec.step).abs() > 1e-9 * designed.abs() {
             eprintln!(

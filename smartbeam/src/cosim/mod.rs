@@ -1,5 +1,6 @@
-//! Native co-simulation master: loads the plant and controller `.fmu` files
-//! through their C ABI ([`fmi2::import`]) and runs the sampled-data loop.
+//! Native co-simulation master: loads the plant and controller `.fmu` files, FMI 2.0
+//! or 3.0 by their modelDescription.xml ([`open_fmu`]), through their C ABI
+//! ([`fmi2::import`], [`fmi3::import`]) and runs the sampled-data loop.
 //!
 //! With communication step h and t_k = t_0 + k h (computed from k, never
 //! accumulated), the order of operations at every t_k — the same as the fmpy
@@ -15,7 +16,7 @@
 //! 5. set the plant inputs `u[i]` ← u_k;
 //! 6. read every plant output (consistent with the inputs of t_k, including the
 //!    support reactions, which have feedthrough) and record the row;
-//! 7. `fmi2DoStep(t_k, h)` on the plant, then on the controller.
+//! 7. doStep(t_k, h) (`fmi2DoStep`, `fmi3DoStep`) on the plant, then on the controller.
 //!
 //! After the last step 1–6 run once more, so the record covers t_0 … t_N with
 //! N = round(T / h). Without a controller the plant's `u[i]` stay 0
@@ -40,7 +41,8 @@ use crate::coupling::Coupling;
 use crate::ground::GroundMotion;
 use archive::in_archive;
 pub use error::CosimError;
-pub use fmi2::import::{BaseType, Fmu, ImportError, LogSink, Slave};
+pub use fmi2::import::{BaseType, ImportError, Imported, Instance, LogSink};
+use fmi2::FmiVersion;
 use record::{write_csv_row, CsvLines, InMemory, Record};
 use simulation::checked_steps;
 pub use simulation::{SimulationConfig, DEFAULT_TOML};
@@ -73,8 +75,13 @@ pub fn read_base_acceleration(path: &Path, step: f64) -> Result<GroundMotion, Co
     Ok(GroundMotion { dt: step, accel })
 }
 
+/// An opened FMU of either FMI version, seen as FMI 2.0 scalars ([`Imported`]).
+pub type Fmu = Box<dyn Imported>;
+
 /// Unzips the `.fmu` at `path` into a scratch directory (removed when the [`Fmu`]
-/// goes) and loads it ([`Fmu::open_in`]).
+/// goes) and loads it with the importer of the FMI version its modelDescription.xml
+/// declares (`fmiVersion` 2.0: [`fmi2::import::Fmu`], 3.0: [`fmi3::import::Fmu`]).
+/// The two versions mix: a master wires them by their FMI 2.0 scalar names.
 pub fn open_fmu(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
     let path = path.as_ref();
     let dir = crate::output::ScratchDir::new("fmu").map_err(|e| ImportError::Io {
@@ -82,7 +89,11 @@ pub fn open_fmu(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
         what: "create temporary directory",
         err: e.source,
     })?;
-    Fmu::open_in(path, Box::new(dir))
+    let unpacked = fmi2::import::Unpacked::new(path, Box::new(dir))?;
+    Ok(match unpacked.fmi_version()? {
+        FmiVersion::Fmi2 => Box::new(fmi2::import::Fmu::from_unpacked(unpacked)?),
+        FmiVersion::Fmi3 => Box::new(fmi3::import::Fmu::from_unpacked(unpacked)?),
+    })
 }
 
 /// What to co-simulate.
@@ -223,11 +234,11 @@ impl CosimResult {
     }
 }
 
-fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {
+fn start(slave: &mut dyn Instance, t0: f64, values: &[(String, f64)]) -> Result<(), CosimError> {
     slave.setup_experiment(t0)?;
     for (name, v) in values {
-        if slave.fmu.md.variable(name).is_none() {
-            let md = &slave.fmu.md;
+        if slave.fmu().md().variable(name).is_none() {
+            let md = slave.fmu().md();
             let mut names: Vec<&str> = md
                 .parameters()
                 .iter()
@@ -245,7 +256,7 @@ fn start(slave: &mut Slave<'_>, t0: f64, values: &[(String, f64)]) -> Result<(),
                 valid: names.join(", "),
             });
         }
-        let vr = slave.fmu.value_reference(name)?;
+        let vr = slave.fmu().value_reference(name)?;
         // The importer's error names the value reference; the user gave a name.
         slave
             .set_real(&[vr], &[*v])
@@ -286,18 +297,18 @@ impl ControllerIo {
     /// output columns to `columns` (prefixed `controller.` where a plant column has
     /// the same name).
     fn wire(
-        plant: &Fmu,
-        controller: &Fmu,
+        plant: &dyn Imported,
+        controller: &dyn Imported,
         spec: &CosimSpec,
         columns: &mut Vec<String>,
     ) -> Result<ControllerIo, CosimError> {
         let coupling =
-            Coupling::new(&plant.md, &controller.md).map_err(|e| CosimError::Mismatch {
+            Coupling::new(plant.md(), controller.md()).map_err(|e| CosimError::Mismatch {
                 plant: spec.plant.clone(),
                 controller: spec
                     .controller
                     .clone()
-                    .unwrap_or_else(|| controller.path.clone()),
+                    .unwrap_or_else(|| controller.path().to_path_buf()),
                 source: e,
             })?;
         let real = controller.outputs(BaseType::Real);
@@ -496,16 +507,16 @@ fn run_instances(
     rec: &mut dyn Record,
 ) -> Result<(Vec<String>, usize, f64), CosimError> {
     let n_steps = spec.n_steps()?;
-    check_role(plant_fmu, &spec.plant, "--plant", PLANT_MODEL)?;
+    check_role(&**plant_fmu, &spec.plant, "--plant", PLANT_MODEL)?;
     if let (Some(f), Some(path)) = (ctrl_fmu, spec.controller.as_ref()) {
-        check_role(f, path, "--controller", CONTROLLER_MODEL)?;
+        check_role(&**f, path, "--controller", CONTROLLER_MODEL)?;
     }
 
     let sink = || LogSink::new(spec.verbose);
     let mut plant = plant_fmu
         .instantiate("plant", sink())
         .map_err(|e| in_archive(e, &spec.plant))?;
-    start(&mut plant, spec.start_time, &spec.plant_start)?;
+    start(&mut *plant, spec.start_time, &spec.plant_start)?;
     let mut ctrl = match ctrl_fmu {
         Some(f) => {
             let mut c =
@@ -514,7 +525,7 @@ fn run_instances(
                         Some(path) => in_archive(e, path),
                         None => e,
                     })?;
-            start(&mut c, spec.start_time, &spec.controller_start)?;
+            start(&mut *c, spec.start_time, &spec.controller_start)?;
             Some(c)
         }
         None => None,
@@ -537,7 +548,7 @@ fn run_instances(
     columns.extend(plant_out.iter().map(|(n, _)| n.clone()));
     let mut wiring = None;
     if let Some(f) = ctrl_fmu {
-        let io = ControllerIo::wire(plant_fmu, f, spec, &mut columns)?;
+        let io = ControllerIo::wire(&**plant_fmu, &**f, spec, &mut columns)?;
         wiring = Some(io);
     }
 
@@ -601,12 +612,12 @@ pub const CONTROLLER_MODEL: &str = fmu_controller::fmu::IDENTITY.model_name;
 /// was given, `expected` = the model name that option takes); FMUs of other tools
 /// pass (the coupling checks their variables).
 fn check_role(
-    fmu: &Fmu,
+    fmu: &dyn Imported,
     path: &Path,
     option: &'static str,
     expected: &'static str,
 ) -> Result<(), CosimError> {
-    let found = &fmu.md.model_name;
+    let found = &fmu.md().model_name;
     if found != expected && [PLANT_MODEL, CONTROLLER_MODEL].contains(&found.as_str()) {
         return Err(CosimError::WrongFmu {
             option,
@@ -620,7 +631,7 @@ fn check_role(
 
 /// The start value of the Real variable `name` of `fmu`, if it declares one.
 pub fn real_start(fmu: &Fmu, name: &str) -> Option<f64> {
-    match &fmu.md.variable(name)?.var_type {
+    match &fmu.md().variable(name)?.var_type {
         modeldescription::VariableType::Real(r) => r.start,
         _ => None,
     }
@@ -632,7 +643,7 @@ pub fn real_start(fmu: &Fmu, name: &str) -> Option<f64> {
 pub fn bare_do_step_seconds(fmu: &Path, h: f64, n: usize) -> Result<f64, CosimError> {
     let f = open_fmu(fmu)?;
     let mut s = f.instantiate("bench", LogSink::default())?;
-    start(&mut s, 0.0, &[])?;
+    start(&mut *s, 0.0, &[])?;
     let began = Instant::now();
     for k in 0..n {
         s.do_step(k as f64 * h, h)?;
@@ -708,6 +719,17 @@ mod tests {
         let p = fmu_with_xml(dir.path(), "me.fmu", xml);
         let e = open_fmu(&p).unwrap_err();
         assert!(matches!(e, ImportError::NotCoSimulation { .. }), "{e}");
+        // A version neither importer reads is refused, naming it.
+        let p = fmu_with_xml(
+            dir.path(),
+            "v1.fmu",
+            r#"<fmiModelDescription fmiVersion="1.0" modelName="m"/>"#,
+        );
+        let e = open_fmu(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("v1.fmu") && e.contains("fmiVersion=\"1.0\"") && e.contains("2.0 and 3.0"),
+            "{e}"
+        );
     }
 
     #[test]
