@@ -250,8 +250,8 @@ impl Master {
         let u_max = voltage_limit(self.controller.as_ref(), &controller_set);
         let r = py
             .detach(|| -> anyhow::Result<CosimResult> {
-                let mut spec = CosimSpec::new(self.plant.path.clone(), None);
-                spec.controller = self.controller.as_ref().map(|c| c.path.clone());
+                let mut spec = CosimSpec::new(self.plant.path().to_path_buf(), None);
+                spec.controller = self.controller.as_ref().map(|c| c.path().to_path_buf());
                 spec.step = step;
                 spec.duration = duration;
                 spec.n_steps()?;

@@ -1,11 +1,13 @@
-//! `smartbeam-fuzz`: random FMI 2.0 call sequences against packaged FMUs.
+//! `smartbeam-fuzz`: random FMI 2.0 and FMI 3.0 call sequences against packaged FMUs.
 //!
 //! ```text
 //! smartbeam-fuzz --fmu SmartBeamPlant.fmu --fmu SmartBeamController.fmu --trials 400
 //! ```
 //!
 //! The FMUs are unpacked once; trial `k` (k = 0 … trials−1) runs with seed `seed + k` on
-//! one of them ([`trial`] says what a trial does and which invariants it checks). Trials
+//! one of them, picked by the seed, so the trials split evenly among the FMUs given. An
+//! FMU's `fmiVersion` decides the trial: [`trial`] (FMI 2.0) and [`trial3`] (FMI 3.0) say
+//! what a trial does and which invariants it checks. Trials
 //! run in batches, each batch in a child process (this same binary, `--child`), `--jobs`
 //! children at a time: a crash (the child dies on a signal) or a hang (no answer within
 //! `--timeout` seconds, the child is killed) is a failure of the trial the child was
@@ -21,6 +23,7 @@
 
 mod target;
 mod trial;
+mod trial3;
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
@@ -30,9 +33,9 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 
-use target::Target;
+use target::Loaded;
 
-/// Random FMI 2.0 call sequences against packaged FMUs (see the crate doc).
+/// Random FMI 2.0 and 3.0 call sequences against packaged FMUs (see the crate doc).
 #[derive(Debug, Parser)]
 #[command(name = "smartbeam-fuzz")]
 struct Args {
@@ -77,7 +80,7 @@ fn main() {
 
 /// Runs trials seed .. seed + trials on the unpacked FMUs in `args.fmus`, announcing each.
 fn child(args: &Args) -> i32 {
-    let targets: Vec<Target> = match args.fmus.iter().map(|d| Target::load(d)).collect() {
+    let targets: Vec<Loaded> = match args.fmus.iter().map(|d| Loaded::load(d)).collect() {
         Ok(t) => t,
         Err(e) => {
             println!("{FAIL} {} load {e}", args.seed);
@@ -88,7 +91,7 @@ fn child(args: &Args) -> i32 {
     let mut calls = 0;
     for s in args.seed..args.seed + args.trials {
         let _ = writeln!(out.lock(), "{START} {s}");
-        let o = trial::run(&targets, s, args.calls);
+        let o = run_trial(&targets, s, args.calls);
         calls += o.calls;
         for f in o.failures {
             let _ = writeln!(
@@ -103,6 +106,19 @@ fn child(args: &Args) -> i32 {
     }
     let _ = writeln!(out.lock(), "{DONE} {calls}");
     0
+}
+
+/// Trial `seed` on the FMU the seed picks (a SplitMix64 hash of the seed, independent of
+/// the trial's own random stream).
+fn run_trial(targets: &[Loaded], seed: u64, calls: usize) -> trial::Outcome {
+    let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    match &targets[(z % targets.len() as u64) as usize] {
+        Loaded::V2(t) => trial::run(std::slice::from_ref(&**t), seed, calls),
+        Loaded::V3(t) => trial3::run(t, seed, calls),
+    }
 }
 
 /// What one batch reported.
@@ -211,7 +227,7 @@ fn parent(args: &Args) -> i32 {
     }
     // Load once here too: a broken FMU is reported once, not per batch.
     for d in &dirs {
-        if let Err(e) = Target::load(d) {
+        if let Err(e) = Loaded::load(d) {
             eprintln!("smartbeam-fuzz: {e}");
             let _ = std::fs::remove_dir_all(&scratch);
             return 2;

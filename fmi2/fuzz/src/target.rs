@@ -195,3 +195,146 @@ impl MessageSink for Counter {
         }
     }
 }
+
+impl fmi3::host::Receiver for Counter {
+    fn receive(&self, status: fmi3::sys::fmi3Status, _category: String, message: String) {
+        if status >= fmi3::sys::fmi3Status_fmi3Error {
+            self.errors.fetch_add(1, Ordering::Relaxed);
+        }
+        if let Ok(mut m) = self.last.lock() {
+            *m = message;
+        }
+    }
+}
+
+/// One FMI 3.0 variable of the FMU under test: value reference and number of elements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Var3 {
+    /// Its value reference.
+    pub vr: u32,
+    /// Its number of elements (1 for a scalar).
+    pub len: usize,
+}
+
+/// An unpacked FMI 3.0 FMU, ready to instantiate.
+pub struct Target3 {
+    /// `CoSimulation/@modelIdentifier`.
+    pub name: String,
+    /// The library, every function typed by the FMI 3.0 header.
+    pub lib: fmi3::sys::Fmi3Binding,
+    /// The absolute path of `resources/` with a trailing separator.
+    pub resources: CString,
+    /// The instantiation token.
+    pub token: CString,
+    /// Every Float64 variable (the independent `time` among them).
+    pub floats: Vec<Var3>,
+    /// Every Int32 variable.
+    pub ints: Vec<Var3>,
+    /// Float64 inputs.
+    pub inputs: Vec<Var3>,
+    /// Float64 parameters.
+    pub params: Vec<Var3>,
+    /// Whether the FMU offers Model Exchange.
+    pub model_exchange: bool,
+    /// The continuous states (ME), their derivatives, and their number of elements.
+    pub states: Vec<Var3>,
+    /// The state derivatives (ME).
+    pub derivatives: Vec<Var3>,
+    /// The outputs.
+    pub outputs: Vec<Var3>,
+    /// The number of continuous-state elements.
+    pub nx: usize,
+}
+
+/// An unpacked FMU of either version.
+pub enum Loaded {
+    /// FMI 2.0.
+    V2(Box<Target>),
+    /// FMI 3.0.
+    V3(Box<Target3>),
+}
+
+impl Loaded {
+    /// Loads the FMU unpacked in `dir` by the `fmiVersion` of its modelDescription.xml.
+    pub fn load(dir: &Path) -> Result<Loaded, String> {
+        let xml = std::fs::read(dir.join("modelDescription.xml"))
+            .map_err(|e| format!("{}: modelDescription.xml: {e}", dir.display()))?;
+        let v = modeldescription::fmi_version(&xml)
+            .map_err(|e| format!("{}: modelDescription.xml: {e}", dir.display()))?;
+        match v.as_str() {
+            "2.0" => Target::load(dir).map(|t| Loaded::V2(Box::new(t))),
+            "3.0" => Target3::load(dir, &xml).map(|t| Loaded::V3(Box::new(t))),
+            _ => Err(format!("{}: fmiVersion {v}", dir.display())),
+        }
+    }
+}
+
+impl Target3 {
+    /// Loads the FMI 3.0 FMU unpacked in `dir` (its modelDescription.xml is `xml`).
+    pub fn load(dir: &Path, xml: &[u8]) -> Result<Target3, String> {
+        use modeldescription::fmi3::{ModelDescription3, Type3};
+        let md = ModelDescription3::from_xml_bytes(xml)
+            .map_err(|e| format!("{}: modelDescription.xml: {e}", dir.display()))?;
+        let name = md
+            .co_simulation
+            .as_ref()
+            .ok_or("not a Co-Simulation FMU")?
+            .interface
+            .model_identifier
+            .clone();
+        let so = dir
+            .join("binaries")
+            .join(fmi2::identity::Platform::HOST.fmi3_dir())
+            .join(format!("{name}.so"));
+        // SAFETY: as for the FMI 2.0 target.
+        let lib = unsafe { fmi3::sys::Fmi3Binding::new(&so) }
+            .map_err(|e| format!("{}: {e}", so.display()))?;
+        let mut t = Target3 {
+            name,
+            lib,
+            resources: CString::new(format!("{}/", dir.join("resources").display()))
+                .map_err(|e| e.to_string())?,
+            token: CString::new(md.instantiation_token.clone()).map_err(|e| e.to_string())?,
+            floats: Vec::new(),
+            ints: Vec::new(),
+            inputs: Vec::new(),
+            params: Vec::new(),
+            model_exchange: md.model_exchange.is_some(),
+            states: Vec::new(),
+            derivatives: Vec::new(),
+            outputs: Vec::new(),
+            nx: 0,
+        };
+        for v in &md.model_variables {
+            let var = Var3 {
+                vr: v.value_reference,
+                len: v.fixed_len().unwrap_or(1) as usize,
+            };
+            match v.ty {
+                Type3::Float64 => t.floats.push(var),
+                Type3::Int32 => t.ints.push(var),
+                _ => {}
+            }
+            if v.ty != Type3::Float64 {
+                continue;
+            }
+            match v.effective_causality() {
+                Causality::Input => t.inputs.push(var),
+                Causality::Parameter => t.params.push(var),
+                Causality::Output => t.outputs.push(var),
+                _ => {}
+            }
+            if let Some(s) = v.derivative {
+                t.derivatives.push(var);
+                t.nx += var.len;
+                if let Some(sv) = md.variable_by_vr(s) {
+                    t.states.push(Var3 {
+                        vr: s,
+                        len: sv.fixed_len().unwrap_or(1) as usize,
+                    });
+                }
+            }
+        }
+        Ok(t)
+    }
+}
