@@ -197,3 +197,32 @@ def test_platform_choice_and_ssp_refusal(fmus, tmp_path):
         fmu_build.run_smartbeam("export", "ssp", "--controller", k, "--fmi", "3",
                                 "--out", str(tmp_path / "ssp"))
     assert not (tmp_path / "ssp").exists()
+
+
+def test_native_cosim_of_the_fmi3_pair_writes_the_fmi2_pairs_csv(fmus, tmp_path):
+    """`smartbeam cosim` loads each archive with the importer of its fmiVersion and wires
+    the FMI 3.0 arrays by their 2.0 scalar names: the 3.0 pair, the 2.0 pair and both
+    mixed pairs, exported from the same config and controller, run the same model code
+    below the ABI, so their cosim.csv (shortest round-trip numbers) must be the same text,
+    that is the same bits. Wind and u_max = 20 V make the controller saturate."""
+    fmu_build.run_smartbeam("wind", "--duration", "0.5", "--out", str(tmp_path / "w.csv"))
+    csv = {}
+    for p, c in (("2", "2"), ("3", "3"), ("2", "3"), ("3", "2")):
+        out = tmp_path / f"p{p}c{c}"
+        fmu_build.run_smartbeam("cosim", "--plant", str(fmus[p]["SmartBeamPlant"]),
+                                "--controller", str(fmus[c]["SmartBeamController"]),
+                                "--wind", str(tmp_path / "w.csv"), "--duration", "0.3",
+                                "--controller-set", "u_max=20", "--out", str(out))
+        csv[p, c] = (out / "cosim.csv").read_text()
+    ref = csv["2", "2"]
+    data = np.loadtxt(tmp_path / "p2c2" / "cosim.csv", delimiter=",", skiprows=1)
+    header = ref.splitlines()[0].split(",")
+    assert data.shape == (301, len(header))
+    assert np.max(np.abs(data[:, header.index("u[1]")])) == 20.0  # saturated
+    assert np.max(np.abs(data[:, header.index("saturation_count")])) > 0
+    for pair, text in csv.items():
+        assert text == ref, f"plant FMI {pair[0]}.0 + controller FMI {pair[1]}.0"
+    worst = float(np.max(np.abs(np.loadtxt(tmp_path / "p3c3" / "cosim.csv", delimiter=",",
+                                           skiprows=1) - data)))
+    print(f"native cosim, FMI 3.0 pair vs FMI 2.0 pair: largest difference {worst:.3e}")
+    assert worst == 0.0
