@@ -12,9 +12,10 @@ and corrupted states refused.
 
 The seeds are fixed (1 .. TRIALS), so a failure here reproduces with
 `smartbeam-fuzz --fmu … --seed S --trials 1`; `scripts/fuzz.sh N SEED` runs other and
-longer ranges. The trial budget (12,000 trials, about 70 s on two loaded shared cores) is
-split evenly between the versions: a trial of either costs about the same (7 ms on two
-shared cores, measured). A hang is detected by each batch's own timeout.
+longer ranges. The run time of the suite's 12,000 FMI 2.0 trials (about 70 s on two
+loaded shared cores) is split between the versions by what a trial costs there
+(measured: 5.7 ms for FMI 2.0, 10 ms for FMI 3.0, which instantiates and builds the beam
+more often): 7,000 and 3,000 trials. A hang is detected by each batch's own timeout.
 """
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ from fmu_build import ROOT
 BUILD_DIR = pathlib.Path(os.environ.get(
     "SMARTBEAM_BUILD_DIR", ROOT / "target" / "x86_64-unknown-linux-gnu" / "release"))
 #: Trials per FMI version: (2.0, 3.0).
-TRIALS = {"2": 6000, "3": 6000}
+TRIALS = {"2": 7000, "3": 3000}
 #: Seconds a batch (25 trials, about 0.05 s of work) may take before it counts as hung.
 BATCH_TIMEOUT = 30
 
