@@ -59,6 +59,8 @@ def runs(tmp_path_factory):
             rows = list(csv.reader(f))
         header, data = rows[0], np.array(rows[1:], dtype=float)
         out[ne] = {
+            "dir": d,
+            "csv": (d / "cosim" / "cosim.csv").read_text(),
             "tip": data[:, header.index(f"w[{ne}]")],
             "u1": data[:, header.index("u[1]")],
             "controller": json.loads(k.read_text()),
@@ -88,3 +90,18 @@ def test_the_tip_response_converges_with_the_mesh(runs):
     uref = runs[64]["u1"]
     eu = {ne: np.max(np.abs(runs[ne]["u1"] - uref)) / np.max(np.abs(uref)) for ne in (4, 8)}
     assert 12.0 <= eu[4] / eu[8] <= 20.0, eu
+
+
+def test_fmi3_fmus_wire_the_same_nodes(runs, tmp_path):
+    """The 3.0 controller declares the measured nodes as an Int32 array; the native master
+    wires the 3.0 pair of the 8-element design to the same plant outputs as the 2.0 pair,
+    so the CSVs are the same text (shortest round-trip numbers: the same bits)."""
+    d = runs[8]["dir"]
+    fmu_build.run_smartbeam("export", "all", "--fmi", "3", "--config", str(d / "beam.toml"),
+                            "--controller", str(d / "design" / "controller.json"),
+                            "--platform", "linux64", "--out", str(tmp_path / "fmus"))
+    fmu_build.run_smartbeam("cosim", "--plant", str(tmp_path / "fmus" / "SmartBeamPlant.fmu"),
+                            "--controller", str(tmp_path / "fmus" / "SmartBeamController.fmu"),
+                            "--wind", str(d.parent / "gust.csv"), "--step", repr(H),
+                            "--duration", repr(DURATION), "--out", str(tmp_path / "cosim"))
+    assert (tmp_path / "cosim" / "cosim.csv").read_text() == runs[8]["csv"]

@@ -166,10 +166,10 @@ pub fn model_description(
                 ScalarVariable::integer(name, (k + 1) as u32)
                     .variability(modeldescription::Variability::Constant)
                     .start_integer(i32::try_from(node).unwrap_or(i32::MAX))
-                    .description(format!(
-                        "plant node whose deflection input y[{}] measures (w[{node}])",
-                        k + 1
-                    )),
+                    .description(
+                        "the plant node k whose deflection w[k] the input y[i] of the same \
+                         index measures",
+                    ),
             );
         }
     }
