@@ -388,7 +388,10 @@ MISUSE = [
     ("nvr = 0, set", [], "setr 0 0", False),
     ("NaN input", [], "setr 0 1 {p_wind} nan", True),
     ("infinite input", [], "setr 0 1 {p_wind} -inf", True),
-    ("huge step", [], "step 0 0 1e300", True),
+    # Every mode has decayed after 1e300 s: the plant's closed-form modal step gives
+    # the exact (static) state, so the step is valid; an infinite one is not.
+    ("huge step", [], "step 0 0 1e300", False),
+    ("infinite step", [], "step 0 0 inf", True),
     ("negative step", [], "step 0 0 -1", True),
     ("wrong communication point", [], "step 0 5 0.001", True),
     ("corrupted state", ["getstate 0 0", "ser 0 0", "corrupt 0 40"], "deser 0 0", True),
