@@ -235,8 +235,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("{}", report_line("H-inf", rep));
     let s = &out.samples;
     println!(
-        "sampled check: {} perturbed beams, {} unstable, max Re pole {:.4e}",
-        s.samples, s.unstable, s.max_real_pole
+        "sampled check: {} perturbed beams (full plants, {} states), {} unstable, max Re pole {:.4e}",
+        s.samples, s.plant_states, s.unstable, s.max_real_pole
     );
     let mut summary = serde_json::json!({
         "grid_points": out.grid_hz.len(),

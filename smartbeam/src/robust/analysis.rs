@@ -358,6 +358,9 @@ pub fn analyze(
 pub struct SampleCheck {
     /// Number of perturbed plants.
     pub samples: usize,
+    /// States of each sampled generalized plant: every mode of the FE model
+    /// (the full perturbed plant, not the reduced design model) and the weights.
+    pub plant_states: usize,
     /// How many closed loops were unstable.
     pub unstable: usize,
     /// Largest closed-loop pole real part over all samples.
@@ -368,7 +371,10 @@ pub struct SampleCheck {
 
 /// Closes `k` with `samples` perturbed beams built by the beam model itself
 /// (the 2^p vertices of the parameter box first, then uniform random δ),
-/// with the nominal weights.
+/// with the nominal weights. Each sampled plant keeps every mode of its FE
+/// model ([`ControlConfig::beam_realization_full`](crate::design::ControlConfig::beam_realization_full)):
+/// the check is on the full perturbed plant, whatever `design_modes` the
+/// controller was designed with (a truncated mode can be the one that goes unstable).
 pub fn sample_check(
     beam: &fmu_plant::BeamConfig,
     control: &crate::design::ControlConfig,
@@ -381,6 +387,7 @@ pub fn sample_check(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = SampleCheck {
         samples: 0,
+        plant_states: 0,
         unstable: 0,
         max_real_pole: f64::NEG_INFINITY,
         worst_delta: vec![],
@@ -390,7 +397,7 @@ pub fn sample_check(
             context: "nominal".into(),
             source,
         })?;
-        control.beam_realization(&beam)?
+        control.beam_realization_full(&beam)?
     };
     let w = control.weights_for(&nominal_model)?;
     for s in 0..samples {
@@ -406,8 +413,9 @@ pub fn sample_check(
             context: format!("sample {s}"),
             source,
         })?;
-        let m = control.beam_realization(&beam)?;
+        let m = control.beam_realization_full(&beam)?;
         let p = GeneralizedPlant::build(&m, &w).packed();
+        out.plant_states = p.nstates();
         let cl = p.lft(k, up.lft.nu, up.lft.ny)?;
         let re = cl.max_real_pole();
         out.samples += 1;

@@ -26,6 +26,10 @@
 //! `z_u = W(s) u` (force `F₀ w_u`); output multiplicative `y_true = y + w_o`,
 //! `z_o = W(s) C x_F`; one full complex block. The performance block is the
 //! full block `w ← z` of P.
+//!
+//! The nominal plant is the full FE model, every mode (never the reduced
+//! design model of `[control] design_modes`): the LFT is exact for the full
+//! perturbed plant, so μ of any controller on it is a claim about that plant.
 
 use lti::mu::Block;
 use lti::musyn::UncertainLft;

@@ -14,6 +14,22 @@
 //! * [`workflow`] runs the stages: the analysis of the starting controller, the
 //!   D-K iteration ([`lti::musyn`], on the generic [`lti::musyn::UncertainLft`]
 //!   inside [`UncertainPlant`]) and the order reduction.
+//!
+//! **Which plant the claims are about.** The H∞ design model keeps the first
+//! `[control] design_modes` modes ([`crate::design::ControlConfig::beam_realization`]);
+//! the uncertain plant does not: [`lft::build`] pulls Δ out of the full FE
+//! model in its physical coordinates
+//! ([`crate::design::ControlConfig::beam_realization_physical`], every mode),
+//! and the sampled check closes each perturbed beam's full modal model
+//! ([`crate::design::ControlConfig::beam_realization_full`]). So every μ bound
+//! and every sampled verdict is a claim about the full perturbed plant, for
+//! any controller (a reduced design's, a D-K controller's, a file's), and the
+//! upper bounds keep their D,G certificates: nothing is truncated, so no
+//! truncation error has to be bounded. The D-K iteration runs on the same
+//! full LFT; its μ peak is therefore also the full plant's. On a mesh finer
+//! than `design_modes` allows the LFT's repeated real blocks grow with the
+//! number of FE degrees of freedom (2·n_dof for ρ and E, n_dof for damping),
+//! which is what the analysis' cost follows.
 
 pub mod analysis;
 pub mod lft;
