@@ -283,13 +283,16 @@ impl Spectral {
     fn chain(&self, grad: &Mat<c64>, f: impl Fn(f64) -> f64, df: impl Fn(f64) -> f64) -> Mat<c64> {
         let k = self.sigma.len();
         let mut inner = self.u.adjoint() * grad * &self.u;
+        // f once per eigenvalue, not once per pair: the same values, so the
+        // same divided differences, at k instead of 2k² transcendental calls.
+        let fs: Vec<f64> = self.sigma.iter().map(|&v| f(v)).collect();
         for p in 0..k {
             for q in 0..k {
                 let (sp, sq) = (self.sigma[p], self.sigma[q]);
                 let phi = if (sp - sq).abs() < 1e-8 * (1.0 + sp.abs() + sq.abs()) {
                     df(0.5 * (sp + sq))
                 } else {
-                    (f(sp) - f(sq)) / (sp - sq)
+                    (fs[p] - fs[q]) / (sp - sq)
                 };
                 inner[(p, q)] *= phi;
             }
