@@ -240,6 +240,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let mut summary = serde_json::json!({
         "grid_points": out.grid_hz.len(),
+        // The LFT every mu bound, the vertex search and the D-K iteration use: the full FE model.
+        "uncertain_plant": {"model": "full", "states": up.lft.system.nstates(), "uncertainty_channels": up.lft.uncertainty_inputs()},
         "blocks": up.blocks.iter().map(|b| serde_json::json!({"name": b.name, "block": b.block, "relative": b.relative})).collect::<Vec<_>>(),
         "hinf": rep,
         "hinf_samples": s,
