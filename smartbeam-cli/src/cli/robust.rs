@@ -235,11 +235,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("{}", report_line("H-inf", rep));
     let s = &out.samples;
     println!(
-        "sampled check: {} perturbed beams, {} unstable, max Re pole {:.4e}",
-        s.samples, s.unstable, s.max_real_pole
+        "sampled check: {} perturbed beams (full plants, {} states), {} unstable, max Re pole {:.4e}",
+        s.samples, s.plant_states, s.unstable, s.max_real_pole
     );
     let mut summary = serde_json::json!({
         "grid_points": out.grid_hz.len(),
+        // The LFT every mu bound, the vertex search and the D-K iteration use: the full FE model.
+        "uncertain_plant": {"model": "full", "states": up.lft.system.nstates(), "uncertainty_channels": up.lft.uncertainty_inputs()},
         "blocks": up.blocks.iter().map(|b| serde_json::json!({"name": b.name, "block": b.block, "relative": b.relative})).collect::<Vec<_>>(),
         "hinf": rep,
         "hinf_samples": s,
