@@ -132,8 +132,10 @@ mod tests {
     use nalgebra::DMatrix;
 
     fn plant(elements: usize) -> ModelDescription {
-        let mut c = fmu_plant::BeamConfig::default();
-        c.elements = elements;
+        let c = fmu_plant::BeamConfig {
+            elements,
+            ..Default::default()
+        };
         fmu_plant::fmu::PlantFmu::from_config(c)
             .unwrap()
             .description()
