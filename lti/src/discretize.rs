@@ -142,6 +142,53 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> Result<Zoh, Discretize
     })
 }
 
+/// The discretizations of the last few step sizes, most recently used first: what a
+/// stepper keeps so that coming back to a step size costs nothing (keyed by the bits
+/// of h).
+#[derive(Debug, Clone)]
+pub struct StepCache<T> {
+    entries: Vec<(f64, Arc<T>)>,
+    capacity: usize,
+}
+
+impl<T> StepCache<T> {
+    /// A cache of at most `capacity` step sizes (at least one).
+    pub fn new(capacity: usize) -> Self {
+        StepCache {
+            entries: Vec::with_capacity(capacity.max(1)),
+            capacity: capacity.max(1),
+        }
+    }
+
+    /// The cached step sizes, most recently used first.
+    pub fn steps(&self) -> Vec<f64> {
+        self.entries.iter().map(|(h, _)| *h).collect()
+    }
+
+    /// The entry for `h`: from the cache (moved to the front), or made by `make` and
+    /// cached (evicting the least recently used); an error of `make` caches nothing.
+    pub fn get_or_make<E>(
+        &mut self,
+        h: f64,
+        make: impl FnOnce() -> Result<T, E>,
+    ) -> Result<Arc<T>, E> {
+        if let Some(pos) = self
+            .entries
+            .iter()
+            .position(|(k, _)| k.to_bits() == h.to_bits())
+        {
+            let e = self.entries.remove(pos);
+            let z = e.1.clone();
+            self.entries.insert(0, e);
+            return Ok(z);
+        }
+        let z = Arc::new(make()?);
+        self.entries.truncate(self.capacity - 1);
+        self.entries.insert(0, (h, z.clone()));
+        Ok(z)
+    }
+}
+
 /// The sampled-data stepper x ← A_d(h) x + B_d(h) u of one (A, B) pair, with its
 /// per-step-size cache (see the module doc). Cloning is cheap: the matrices and the
 /// cached pairs are shared.
@@ -149,9 +196,8 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> Result<Zoh, Discretize
 pub struct ZohStepper {
     a: Arc<DMatrix<f64>>,
     b: Arc<DMatrix<f64>>,
-    /// Most recently used first, at most `capacity` entries.
-    cache: Vec<Arc<Zoh>>,
-    capacity: usize,
+    /// The pairs of the last step sizes.
+    cache: StepCache<Zoh>,
     /// Scratch for the next state, so a step does not allocate.
     next: DVector<f64>,
 }
@@ -165,8 +211,7 @@ impl ZohStepper {
             next: DVector::zeros(a.nrows()),
             a: Arc::new(a),
             b: Arc::new(b),
-            cache: Vec::with_capacity(capacity.max(1)),
-            capacity: capacity.max(1),
+            cache: StepCache::new(capacity),
         })
     }
 
@@ -182,21 +227,14 @@ impl ZohStepper {
 
     /// The step sizes whose pairs are cached, most recently used first.
     pub fn cached_steps(&self) -> Vec<f64> {
-        self.cache.iter().map(|z| z.h).collect()
+        self.cache.steps()
     }
 
     /// The pair for step `h`: from the cache (moved to the front), or computed and
     /// cached (evicting the least recently used).
     pub fn discretization(&mut self, h: f64) -> Result<Arc<Zoh>, DiscretizeError> {
-        if let Some(pos) = self.cache.iter().position(|z| z.h.to_bits() == h.to_bits()) {
-            let z = self.cache.remove(pos);
-            self.cache.insert(0, z.clone());
-            return Ok(z);
-        }
-        let z = Arc::new(zoh(&self.a, &self.b, h)?);
-        self.cache.truncate(self.capacity - 1);
-        self.cache.insert(0, z.clone());
-        Ok(z)
+        let (a, b) = (&self.a, &self.b);
+        self.cache.get_or_make(h, || zoh(a, b, h))
     }
 
     /// One step x ← A_d(h) x + B_d(h) u. On any error (bad h, an exponential that

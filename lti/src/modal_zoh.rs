@@ -59,7 +59,7 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DMatrixView, DVector};
 
-use crate::discretize::DiscretizeError;
+use crate::discretize::{DiscretizeError, StepCache};
 use crate::shape::{expect_shape, ShapeMismatch};
 
 /// Error building a [`ModalZohStepper`] or an [`oscillator_zoh`].
@@ -286,9 +286,8 @@ pub struct ModalZohStepper {
     omega: Arc<[f64]>,
     /// cᵢ = (ΦᵀDΦ)ᵢᵢ.
     damping: Arc<[f64]>,
-    /// Most recently used first, at most `capacity` entries.
-    cache: Vec<Arc<ModalZoh>>,
-    capacity: usize,
+    /// The per-mode pairs of the last step sizes.
+    cache: StepCache<ModalZoh>,
     /// Scratch: the modal coordinates [η η̇] (N × 2), the modal forces, the next x.
     eta: DMatrix<f64>,
     force: DVector<f64>,
@@ -414,8 +413,7 @@ impl ModalZohStepper {
             g: Arc::new(g),
             omega: omega.into(),
             damping: damping.into(),
-            cache: Vec::with_capacity(capacity.max(1)),
-            capacity: capacity.max(1),
+            cache: StepCache::new(capacity),
             eta: DMatrix::zeros(n, 2),
             force: DVector::zeros(n),
             next: DVector::zeros(2 * n),
@@ -444,32 +442,26 @@ impl ModalZohStepper {
 
     /// The step sizes whose pairs are cached, most recently used first.
     pub fn cached_steps(&self) -> Vec<f64> {
-        self.cache.iter().map(|z| z.h).collect()
+        self.cache.steps()
     }
 
     /// The per-mode pairs for step `h`: from the cache (moved to the front), or computed
     /// and cached (evicting the least recently used).
     pub fn discretization(&mut self, h: f64) -> Result<Arc<ModalZoh>, DiscretizeError> {
-        if let Some(pos) = self.cache.iter().position(|z| z.h.to_bits() == h.to_bits()) {
-            let z = self.cache.remove(pos);
-            self.cache.insert(0, z.clone());
-            return Ok(z);
-        }
-        let modes = self
-            .omega
-            .iter()
-            .zip(self.damping.iter())
-            .map(|(&w, &c)| match oscillator_zoh(w, c, h) {
-                Ok(z) => Ok(z),
-                Err(ModalZohError::Step(e)) => Err(e),
-                // ω and c were checked in `new`: only the step can be wrong.
-                Err(_) => Err(DiscretizeError::InvalidStep { h }),
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let z = Arc::new(ModalZoh { h, modes });
-        self.cache.truncate(self.capacity - 1);
-        self.cache.insert(0, z.clone());
-        Ok(z)
+        let (omega, damping) = (&self.omega, &self.damping);
+        self.cache.get_or_make(h, || {
+            let modes = omega
+                .iter()
+                .zip(damping.iter())
+                .map(|(&w, &c)| match oscillator_zoh(w, c, h) {
+                    Ok(z) => Ok(z),
+                    Err(ModalZohError::Step(e)) => Err(e),
+                    // ω and c were checked in `new`: only the step can be wrong.
+                    Err(_) => Err(DiscretizeError::InvalidStep { h }),
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(ModalZoh { h, modes })
+        })
     }
 
     /// One step x ← x(t + h) with `u` held. On any error (bad h, a new state that is not
