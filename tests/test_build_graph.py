@@ -14,10 +14,10 @@ from fmu_build import ROOT
 TARGET = "x86_64-unknown-linux-gnu"
 
 
-def features(*selection: str) -> dict[str, set[str]]:
-    """Package name → its enabled features, over the normal and build edges of SELECTION."""
+def features(*selection: str, edges: str = "normal,build") -> dict[str, set[str]]:
+    """Package name → its enabled features, over the EDGES of SELECTION."""
     out = subprocess.run(
-        ["cargo", "tree", "--target", TARGET, *selection, "-e", "features,normal,build",
+        ["cargo", "tree", "--target", TARGET, *selection, "-e", f"features,{edges}",
          "--prefix", "none", "-f", "{p} {f}"],
         cwd=ROOT, capture_output=True, text=True, check=True).stdout
     found: dict[str, set[str]] = collections.defaultdict(set)
@@ -28,14 +28,17 @@ def features(*selection: str) -> dict[str, set[str]]:
             found[m.group(1)].add(m.group(2))
             continue
         m = re.match(r"^(\S+) v\S+(?: \([^)]*\))?(?: ([a-z0-9_,-]+))?(?: \(\*\))?$", line)
-        if m and m.group(2):
-            found[m.group(1)].update(m.group(2).split(","))
+        if m:
+            # a package without features is in the selection too: its empty list counts
+            found[m.group(1)].update(m.group(2).split(",") if m.group(2) else ())
     return found
 
 
 def test_the_python_package_resolves_the_workspace_features():
     python = features("-p", "smartbeam-python")
-    workspace = features("--workspace")
+    # the test suite's build compiles the test targets in the same graph: their
+    # dev-dependencies take part in the unification
+    workspace = features("--workspace", edges="normal,build,dev")
     assert len(python) > 50, python
     differ = {name: (sorted(python[name] - workspace[name]), sorted(workspace[name] - python[name]))
               for name in python if python[name] != workspace.get(name, set())}
