@@ -54,30 +54,6 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// [`fmu_controller::Provenance::new`] of a controller this command designs.
-fn provenance(
-    method: &str,
-    order: usize,
-    notes: String,
-    extra: serde_json::Value,
-    hash: &str,
-    communication_step: f64,
-) -> fmu_controller::Provenance {
-    let map = match extra {
-        serde_json::Value::Object(m) => m,
-        _ => serde_json::Map::new(),
-    };
-    fmu_controller::Provenance::new(
-        method,
-        None,
-        order,
-        hash.to_string(),
-        communication_step,
-        notes,
-        map,
-    )
-}
-
 fn report_line(name: &str, r: &RobustReport) -> String {
     let mut s = format!(
         "{name:<10} order {:>3}  nominal perf {:.4}  RS mu in [{:.4}, {:.4}] (margin >= {:.3})  RP mu in [{:.4}, {:.4}] (margin >= {:.3})",
@@ -102,6 +78,40 @@ fn dk_line(it: &DkIteration) -> String {
         it.iteration, it.gamma, it.mu_peak, it.mu_peak_hz, it.controller_order, it.fit_log_error, it.fit_scaled_peak, it.fit_passes,
         it.seconds.fit, it.seconds.synthesis, it.seconds.mu
     )
+}
+
+/// The D-K objective's peak beside the mixed RP μ of the same loop, with a hint
+/// when the peak lies outside the analysis grid.
+fn dk_objective_line(
+    dk: &smartbeam::robust::workflow::DkOutcome,
+    r: &RobustReport,
+    uncertainty: &smartbeam::robust::UncertaintyConfig,
+) -> String {
+    let kind = match uncertainty.dk.d_step {
+        smartbeam::robust::DStep::Complex => "complex mu, diagonal D",
+        smartbeam::robust::DStep::Mixed => "mixed mu, diagonal D and G",
+        smartbeam::robust::DStep::MixedFullG => "mixed mu, diagonal D, full G",
+    };
+    let at_hz = dk.result.iterations[dk.result.best].mu_peak_hz;
+    let (lo, hi) = (uncertainty.freq_min_hz, uncertainty.freq_max_hz);
+    if (lo..=hi).contains(&at_hz) {
+        format!(
+            "{:<10} D-K objective ({kind}) peak {:.4} at {at_hz:.2} Hz; mixed real/complex RP mu <= {:.4} of the same loop ({:.2}x less conservative)",
+            "",
+            dk.result.mu_peak,
+            r.rp.peak_upper,
+            dk.result.mu_peak / r.rp.peak_upper
+        )
+    } else {
+        // the D-step looks beyond the grid (for its fits): a peak there is one the
+        // analysis above does not see
+        format!(
+            "{:<10} D-K objective ({kind}) peak {:.4} at {at_hz:.3} Hz, outside the analysis grid ({lo}-{hi} Hz: widen [uncertainty] freq_min_hz/freq_max_hz to analyse it); mixed real/complex RP mu on the grid <= {:.4}",
+            "",
+            dk.result.mu_peak,
+            r.rp.peak_upper,
+        )
+    }
 }
 
 /// indicatif bars: one per stage (frequency points), D-K iterations printed
@@ -168,7 +178,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let cfg = smartbeam::config::Config::load(args.config.as_deref())?;
     // Removed again if the run fails before writing anything into it.
     let _out_dir = smartbeam::output::OutputDir::create(&args.out)?;
-    let hash = format!("sha256:{}", cfg.beam.config_hash());
     let controller = match &args.controller {
         Some(p) => Some(
             fmu_controller::ControllerFile::load(p)
@@ -238,51 +247,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "sampled check: {} perturbed beams (full plants, {} states), {} unstable, max Re pole {:.4e}",
         s.samples, s.plant_states, s.unstable, s.max_real_pole
     );
-    let mut summary = serde_json::json!({
-        "grid_points": out.grid_hz.len(),
-        // The LFT every mu bound, the vertex search and the D-K iteration use: the full FE model.
-        "uncertain_plant": {"model": "full", "states": up.lft.system.nstates(), "uncertainty_channels": up.lft.uncertainty_inputs()},
-        "blocks": up.blocks.iter().map(|b| serde_json::json!({"name": b.name, "block": b.block, "relative": b.relative})).collect::<Vec<_>>(),
-        "hinf": rep,
-        "hinf_samples": s,
-    });
+    let d_step = cfg.uncertainty.dk.d_step;
     if let Some(dk) = &out.dk {
-        let mut extra =
-            serde_json::json!({"iterations": dk.result.iterations, "interrupted": dk.interrupted});
         if let Some(r) = &dk.report {
             println!("{}", report_line("D-K", r));
-            let kind = match cfg.uncertainty.dk.d_step {
-                smartbeam::robust::DStep::Complex => "complex mu, diagonal D",
-                smartbeam::robust::DStep::Mixed => "mixed mu, diagonal D and G",
-                smartbeam::robust::DStep::MixedFullG => "mixed mu, diagonal D, full G",
-            };
-            let at_hz = dk.result.iterations[dk.result.best].mu_peak_hz;
-            let (lo, hi) = (cfg.uncertainty.freq_min_hz, cfg.uncertainty.freq_max_hz);
-            if (lo..=hi).contains(&at_hz) {
-                println!(
-                    "{:<10} D-K objective ({kind}) peak {:.4} at {at_hz:.2} Hz; mixed real/complex RP mu <= {:.4} of the same loop ({:.2}x less conservative)",
-                    "",
-                    dk.result.mu_peak,
-                    r.rp.peak_upper,
-                    dk.result.mu_peak / r.rp.peak_upper
-                );
-            } else {
-                // the D-step looks beyond the grid (for its fits): a peak
-                // there is one the analysis above does not see
-                println!(
-                    "{:<10} D-K objective ({kind}) peak {:.4} at {at_hz:.3} Hz, outside the analysis grid ({lo}-{hi} Hz: widen [uncertainty] freq_min_hz/freq_max_hz to analyse it); mixed real/complex RP mu on the grid <= {:.4}",
-                    "",
-                    dk.result.mu_peak,
-                    r.rp.peak_upper,
-                );
-            }
-            extra["objective_mu_peak_hz"] = at_hz.into();
-            // the D-K objective: complex or per-channel mixed μ (`d_step`)
-            extra["objective_mu_peak"] = dk.result.mu_peak.into();
-            extra["d_step"] = serde_json::to_value(cfg.uncertainty.dk.d_step)?;
+            println!("{}", dk_objective_line(dk, r, &cfg.uncertainty));
             write(args.out.join("mu_dk.csv"), &r.to_csv())?;
-            extra["mu_rp_upper"] = r.rp.peak_upper.into();
-            extra["mu_rs_upper"] = r.rs.peak_upper.into();
         }
         if let Some(sdk) = &dk.samples {
             println!(
@@ -290,46 +260,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 sdk.unstable, sdk.samples
             );
         }
-        let k = &dk.result.controller;
-        let notes = if dk.interrupted {
-            format!(
-                "D-K iteration interrupted after {} K-steps: best so far (#{}, 0 = starting controller), not analysed",
-                dk.result.iterations.len() - 1,
-                dk.result.best
-            )
-        } else {
-            format!(
-                "D-K iteration: best of the starting controller and {} K-steps (#{}, 0 = starting controller)",
-                dk.result.iterations.len() - 1,
-                dk.result.best
-            )
-        };
-        fmu_controller::ControllerFile::new(
-            k,
-            cfg.control.u_max,
-            provenance(
-                "dk-iteration",
-                k.nstates(),
-                notes,
-                extra,
-                &hash,
-                cfg.simulation.step,
-            ),
-        )
-        .map_err(anyhow::Error::from)
-        .and_then(|mut f| {
-            smartbeam::export::controller::bind_to_beam(&mut f, &cfg.beam);
-            smartbeam::export::controller::bind_measured(&mut f, &cfg.control, &cfg.beam)?;
-            Ok(save_controller_file(
-                &f,
-                &args.out.join("controller_dk.json"),
-            )?)
-        })?;
-        summary["dk"] = serde_json::json!({"iterations": dk.result.iterations, "best": dk.result.best, "objective_mu_peak": dk.result.mu_peak, "objective_mu_peak_hz": dk.result.iterations[dk.result.best].mu_peak_hz, "d_step": cfg.uncertainty.dk.d_step, "report": dk.report, "samples": dk.samples, "interrupted": dk.interrupted});
+        if let Some(file) = out.dk_controller_file(&cfg)? {
+            save_controller_file(&file, &args.out.join("controller_dk.json"))?;
+        }
         if dk.interrupted {
             write(
                 args.out.join("robust_summary.json"),
-                &serde_json::to_string_pretty(&summary)?,
+                &out.summary(d_step, t0.elapsed().as_secs_f64())
+                    .to_json_string(),
             )?;
             eprintln!(
                 "interrupted: wrote the best D-K controller so far to {}",
@@ -355,33 +293,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             println!("{}", report_line("reduced", rr));
             write(args.out.join("mu_reduced.csv"), &rr.to_csv())?;
         }
-        fmu_controller::ControllerFile::new(
-            &r.system,
-            cfg.control.u_max,
-            provenance(
-                "balanced-truncation",
-                r.system.nstates(),
-                format!("balanced truncation of a order-{} controller", red.full_order),
-                serde_json::json!({"hankel_singular_values": r.hankel_singular_values, "error_bound": r.error_bound, "nominal_perf": red.nominal_perf, "nominal_perf_full": red.nominal_perf_full}),
-                &hash,
-                cfg.simulation.step,
-            ),
-        )
-        .map_err(anyhow::Error::from)
-        .and_then(|mut f| {
-            smartbeam::export::controller::bind_to_beam(&mut f, &cfg.beam);
-            smartbeam::export::controller::bind_measured(&mut f, &cfg.control, &cfg.beam)?;
-            Ok(save_controller_file(&f, &args.out.join("controller_reduced.json"))?)
-        })?;
-        summary["reduced"] = serde_json::json!({
-            "order": r.system.nstates(), "error_bound": r.error_bound, "error": red.error,
-            "hankel_singular_values": r.hankel_singular_values,
-            "nominally_stable": red.nominally_stable, "nominal_perf": red.nominal_perf, "nominal_perf_full": red.nominal_perf_full,
-            "report": red.report,
-        });
+        if let Some(file) = out.reduced_controller_file(&cfg)? {
+            save_controller_file(&file, &args.out.join("controller_reduced.json"))?;
+        }
     }
-    summary["wall_time_s"] = t0.elapsed().as_secs_f64().into();
-    summary["stage_seconds"] = serde_json::json!(out.timing);
     println!(
         "time per stage: {}",
         out.timing
@@ -392,7 +307,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     write(
         args.out.join("robust_summary.json"),
-        &serde_json::to_string_pretty(&summary)?,
+        &out.summary(d_step, t0.elapsed().as_secs_f64())
+            .to_json_string(),
     )?;
     println!(
         "wrote {} ({:.1} s)",

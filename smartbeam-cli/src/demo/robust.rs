@@ -179,15 +179,14 @@ pub fn run(ctx: &DemoContext<'_>, order: usize) -> anyhow::Result<RobustComparis
         .as_ref()
         .context("the reduced D-K controller does not stabilize the nominal plant")?;
     let k_r = &red.reduction.system;
-    let hash = format!("sha256:{}", cfg.beam.config_hash());
-    let mut kf = fmu_controller::ControllerFile::new(
+    let kf = smartbeam::export::controller::designed_controller_file(
         k_r,
         cfg.control.u_max,
         fmu_controller::Provenance::new(
             "dk-iteration+balanced-truncation",
             None,
             k_r.nstates(),
-            hash,
+            smartbeam::export::controller::beam_hash(&cfg.beam),
             ctx.step,
             format!(
                 "smartbeam demo --robust: D-K controller (order {}) truncated to {} states; RP mu <= {:.4}",
@@ -197,9 +196,9 @@ pub fn run(ctx: &DemoContext<'_>, order: usize) -> anyhow::Result<RobustComparis
             ),
             Default::default(),
         ),
+        &cfg.control,
+        &cfg.beam,
     )?;
-    smartbeam::export::controller::bind_to_beam(&mut kf, &cfg.beam);
-    smartbeam::export::controller::bind_measured(&mut kf, &cfg.control, &cfg.beam)?;
     smartbeam::export::controller::save_controller_file(&kf, &dir.join("controller_robust.json"))?;
     let dk_fmu = smartbeam::export::controller::export_controller_file(&kf, ctx.platforms, &dir)?;
     let worst_deltas = r.samples.worst_delta.clone();

@@ -139,6 +139,23 @@ pub fn bind_measured(
     Ok(())
 }
 
+/// The file of a controller `k` designed now for `beam` under `control`, with
+/// `provenance`: bound to the beam ([`bind_to_beam`]) and to the nodes its inputs
+/// measure ([`bind_measured`]). Every command that designs a controller writes this.
+pub fn designed_controller_file(
+    k: &lti::statespace::StateSpace,
+    u_max: f64,
+    provenance: fmu_controller::Provenance,
+    control: &crate::design::ControlConfig,
+    beam: &BeamConfig,
+) -> Result<ControllerFile, ExportError> {
+    let mut file = ControllerFile::new(k, u_max, provenance)
+        .map_err(|e| ExportError::Designed(Box::new(e)))?;
+    bind_to_beam(&mut file, beam);
+    bind_measured(&mut file, control, beam)?;
+    Ok(file)
+}
+
 /// The beam config `file` embeds ([`bind_to_beam`]), if any; `source` names the file in
 /// errors. An embedded beam that does not parse, is invalid or does not match the
 /// file's `plant_config_hash` is an error.

@@ -106,6 +106,13 @@ pub enum ExportError {
     /// The controller file to be packed is not valid.
     #[error("the FMU model rejected its resources: {0}")]
     Controller(#[source] Box<fmu_controller::ControllerFileError>),
+    /// A controller just designed does not make a valid controller file.
+    #[error("the designed controller: {0}")]
+    Designed(#[source] Box<fmu_controller::ControllerFileError>),
+    /// A designed controller does not fit the `[control]` configuration (its measured
+    /// stations).
+    #[error(transparent)]
+    Design(#[from] crate::design::DesignError),
     /// A controller file to be saved is not valid.
     #[error("controller for `{path}`: {source}")]
     InvalidController {

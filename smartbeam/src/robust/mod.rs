@@ -33,6 +33,7 @@
 
 pub mod analysis;
 pub mod lft;
+pub mod summary;
 pub mod workflow;
 
 use serde::{Deserialize, Serialize};
@@ -40,6 +41,7 @@ use serde::{Deserialize, Serialize};
 pub use analysis::{analyze, sample_check, RobustReport, SampleCheck};
 pub use lft::{UncertainParameter, UncertainPlant};
 pub use lti::musyn::{dk_iteration, DStep, DkIteration, DkOptions, DkResult, DkRun, DkSeconds};
+pub use summary::RobustSummary;
 pub use workflow::{robust_controller, run, RobustObserver, RobustRequest, RobustRun, Silent};
 
 /// A beam parameter whose relative uncertainty is pulled out into Δ.
