@@ -172,31 +172,29 @@ pub struct Provenance {
 ///
 /// Construct with [`ControllerFile::new`] (from a [`StateSpace`]),
 /// [`ControllerFile::load`] or [`ControllerFile::from_json_str`]; all of them
-/// validate. Fields are public for reading; call [`ControllerFile::validate`]
-/// after mutating them.
+/// validate, and the fields are private, so a `ControllerFile` is valid from
+/// construction on: its few setters keep it so.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerFile {
     /// State matrix, n x n.
-    pub a: DMatrix<f64>,
+    a: DMatrix<f64>,
     /// Input matrix, n x ny.
-    pub b: DMatrix<f64>,
+    b: DMatrix<f64>,
     /// Output matrix, nu x n.
-    pub c: DMatrix<f64>,
+    c: DMatrix<f64>,
     /// Feedthrough matrix, nu x ny.
-    pub d: DMatrix<f64>,
+    d: DMatrix<f64>,
     /// Names of the ny inputs (measurements), e.g. `y[1]`.
-    pub inputs: Vec<String>,
+    inputs: Vec<String>,
     /// Names of the nu outputs (actuator voltages), e.g. `u[1]`.
-    pub outputs: Vec<String>,
+    outputs: Vec<String>,
     /// Symmetric saturation limit of every output \[V\], > 0.
-    pub u_max: f64,
+    u_max: f64,
     /// The plant node (1-based) whose deflection each input measures, in input
-    /// order; `None` when input `y[i]` reads node i (the nodes are then the
-    /// plant's first ny). The controller FMU declares them as `measured_node[i]`, and
-    /// the wiring reads plant `w[measured_node[i]]` into `y[i]`.
-    pub measured_nodes: Option<Vec<usize>>,
+    /// order; `None` when input `y[i]` reads node i.
+    measured_nodes: Option<Vec<usize>>,
     /// Where the controller came from.
-    pub provenance: Provenance,
+    provenance: Provenance,
 }
 
 impl Provenance {
@@ -276,12 +274,72 @@ impl ControllerFile {
         Ok(f)
     }
 
-    /// Records the plant nodes the inputs measure, in input order (validated by
-    /// [`ControllerFile::validate`]). The nodes 1..=ny are what a file without them
-    /// means, so they are stored as `None` and the file stays as it was.
-    pub fn set_measured_nodes(&mut self, nodes: Vec<usize>) {
+    /// Records the plant nodes the inputs measure, in input order: one distinct node
+    /// ≥ 1 per input, else an error and the file unchanged. The nodes 1..=ny are what
+    /// a file without them means, so they are stored as `None` and the file stays as
+    /// it was.
+    pub fn set_measured_nodes(&mut self, nodes: Vec<usize>) -> Result<(), ControllerFileError> {
         let first = nodes.iter().copied().eq(1..=nodes.len());
-        self.measured_nodes = (!first).then_some(nodes);
+        let before = std::mem::replace(&mut self.measured_nodes, (!first).then_some(nodes));
+        self.validate_as("<controller>").inspect_err(|_| {
+            self.measured_nodes = before;
+        })
+    }
+
+    /// Records the plant the controller was designed for: its config hash as
+    /// `plant_config_hash`, and `value` (the plant's description) under the
+    /// provenance key `key`.
+    pub fn set_plant(&mut self, plant_config_hash: String, key: &str, value: serde_json::Value) {
+        self.provenance.plant_config_hash = plant_config_hash;
+        self.provenance.extra.insert(key.into(), value);
+    }
+
+    /// State matrix A, n x n.
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.a
+    }
+
+    /// Input matrix B, n x ny.
+    pub fn b(&self) -> &DMatrix<f64> {
+        &self.b
+    }
+
+    /// Output matrix C, nu x n.
+    pub fn c(&self) -> &DMatrix<f64> {
+        &self.c
+    }
+
+    /// Feedthrough matrix D, nu x ny.
+    pub fn d(&self) -> &DMatrix<f64> {
+        &self.d
+    }
+
+    /// Names of the ny inputs (measurements), e.g. `y[1]`.
+    pub fn inputs(&self) -> &[String] {
+        &self.inputs
+    }
+
+    /// Names of the nu outputs (actuator voltages), e.g. `u[1]`.
+    pub fn outputs(&self) -> &[String] {
+        &self.outputs
+    }
+
+    /// Symmetric saturation limit of every output \[V\], > 0.
+    pub fn u_max(&self) -> f64 {
+        self.u_max
+    }
+
+    /// The plant node (1-based) whose deflection each input measures, in input
+    /// order; `None` when input `y[i]` reads node i (the nodes are then the
+    /// plant's first ny). The controller FMU declares them as `measured_node[i]`, and
+    /// the wiring reads plant `w[measured_node[i]]` into `y[i]`.
+    pub fn measured_nodes(&self) -> Option<&[usize]> {
+        self.measured_nodes.as_deref()
+    }
+
+    /// Where the controller came from.
+    pub fn provenance(&self) -> &Provenance {
+        &self.provenance
     }
 
     /// Number of controller states n.
@@ -378,11 +436,6 @@ impl ControllerFile {
         };
         f.validate_as(source)?;
         Ok(f)
-    }
-
-    /// Checks shapes, finiteness, names, `u_max` and provenance.
-    pub fn validate(&self) -> Result<(), ControllerFileError> {
-        self.validate_as("<controller>")
     }
 
     fn validate_as(&self, source: &str) -> Result<(), ControllerFileError> {
@@ -682,9 +735,11 @@ mod tests {
         fs::create_dir_all(&dir).unwrap();
         let path = dir.join("controller.json");
         let mut f = sample();
-        f.provenance
-            .extra
-            .insert("weights".into(), serde_json::json!({"We": 1.0}));
+        f.set_plant(
+            "sha256:beam".into(),
+            "weights",
+            serde_json::json!({"We": 1.0}),
+        );
         f.save(&path).unwrap();
         assert_eq!(ControllerFile::load(&path).unwrap(), f);
         // No temporary file is left beside it.
@@ -761,11 +816,21 @@ mod tests {
         assert!(msg(&v.to_string()).contains("provenance.created"));
         let m = msg("{not json");
         assert!(m.contains("k.json") && m.contains("line 1"), "{m}");
-        // Non-finite entries cannot come from JSON but can be set in memory.
-        let mut f = sample();
-        f.b[(1, 2)] = f64::NAN;
-        let m = f.validate().unwrap_err().to_string();
+        // Non-finite entries cannot come from JSON but can come from a computation.
+        let mut k = sample().state_space();
+        k.b[(1, 2)] = f64::NAN;
+        let m = ControllerFile::new(&k, 500.0, prov(2))
+            .unwrap_err()
+            .to_string();
         assert!(m.contains("`B`: entry (1, 2) is not finite"), "{m}");
+        // A setter that would make the file invalid leaves it as it was.
+        let mut f = sample();
+        let m = f.set_measured_nodes(vec![3, 3, 1]).unwrap_err().to_string();
+        assert!(m.contains("measured_nodes") && m.contains("node 3"), "{m}");
+        assert_eq!(f, sample());
+        assert!(f.set_measured_nodes(vec![2]).is_err());
+        f.set_measured_nodes(vec![4, 2, 9]).unwrap();
+        assert_eq!(f.measured_nodes(), Some(&[4, 2, 9][..]));
         let e = ControllerFile::load("/nonexistent/controller.json")
             .unwrap_err()
             .to_string();

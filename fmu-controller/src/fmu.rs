@@ -84,7 +84,7 @@ struct Static {
 /// `provenance.communication_step` of the file: None if absent, an error naming the
 /// field if it is not a finite number > 0.
 pub fn communication_step(file: &ControllerFile) -> Result<Option<f64>, String> {
-    match file.provenance.extra.get(COMMUNICATION_STEP_KEY) {
+    match file.provenance().extra.get(COMMUNICATION_STEP_KEY) {
         None => Ok(None),
         Some(v) => match v.as_f64() {
             Some(h) if h.is_finite() && h > 0.0 => Ok(Some(h)),
@@ -115,7 +115,7 @@ pub fn model_description(
         file.order(),
         ny,
         nu,
-        file.provenance.method
+        file.provenance().method
     ));
     if let Some(h) = communication_step(file)? {
         b.default_experiment(DefaultExperiment {
@@ -149,7 +149,7 @@ pub fn model_description(
     b.add_variable(
         ScalarVariable::real("u_max", (ny + nu) as u32)
             .parameter()
-            .start(file.u_max)
+            .start(file.u_max())
             .unit("V")
             .min(0.0)
             .description("saturation limit of every output (>= 0; 0 switches the actuators off)"),
@@ -159,7 +159,7 @@ pub fn model_description(
             .output()
             .description("number of (communication step, output channel) pairs saturated so far"),
     );
-    if let Some(nodes) = &file.measured_nodes {
+    if let Some(nodes) = file.measured_nodes() {
         let names = modeldescription::array_names(MEASURED_NODE, ny);
         for (k, (name, &node)) in names.into_iter().zip(nodes).enumerate() {
             b.add_variable(
@@ -175,7 +175,7 @@ pub fn model_description(
     }
     for (i, &ui) in u_idx.iter().enumerate() {
         let deps: Vec<usize> = (0..ny)
-            .filter(|&j| file.d[(i, j)] != 0.0)
+            .filter(|&j| file.d()[(i, j)] != 0.0)
             .map(|j| y_idx[j])
             .collect();
         b.dependencies(StructureList::Outputs, ui, deps, None);
@@ -196,7 +196,7 @@ impl ControllerModel {
                 md,
                 ny: file.ninputs(),
                 nu: file.noutputs(),
-                measured_nodes: file.measured_nodes.clone(),
+                measured_nodes: file.measured_nodes().map(<[usize]>::to_vec),
             }),
             rt: ControllerRuntime::new(file),
         })

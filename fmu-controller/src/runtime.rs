@@ -123,12 +123,12 @@ impl ControllerRuntime {
     pub fn new(file: &ControllerFile) -> Self {
         let n = file.order();
         // A validated file has finite matrices of matching shapes.
-        let stepper = ZohStepper::new(file.a.clone(), file.b.clone(), ZOH_CACHE_SIZE)
+        let stepper = ZohStepper::new(file.a().clone(), file.b().clone(), ZOH_CACHE_SIZE)
             .expect("a validated controller file has a finite, well-shaped (A, B)");
         ControllerRuntime {
-            c: Arc::new(file.c.clone()),
-            d: Arc::new(file.d.clone()),
-            u_max: file.u_max,
+            c: Arc::new(file.c().clone()),
+            d: Arc::new(file.d().clone()),
+            u_max: file.u_max(),
             x: DVector::zeros(n),
             y: DVector::zeros(file.ninputs()),
             saturation_count: 0,

@@ -161,7 +161,7 @@ mod tests {
         );
         let mut f = fmu_controller::ControllerFile::new(&k, 10.0, provenance).unwrap();
         if let Some(n) = nodes {
-            f.set_measured_nodes(n);
+            f.set_measured_nodes(n).unwrap();
         }
         fmu_controller::fmu::model_description(&f).unwrap()
     }

@@ -138,7 +138,7 @@ fn controller_and_beam(
             "warning: --allow-mismatch: the plant ({}) is not the beam {shown} was designed \
              for ({})",
             controller::beam_hash(&beam),
-            k.provenance.plant_config_hash
+            k.provenance().plant_config_hash
         ),
         BeamOrigin::Unbound => eprintln!(
             "note: {shown} names no plant (empty plant_config_hash): exporting the beam {} \

@@ -455,8 +455,7 @@ impl Design {
         );
         let mut file = fmu_controller::ControllerFile::new(&self.controller, u_max, provenance)?;
         if let Some(nodes) = measured_nodes(&self.plant.y_names) {
-            file.set_measured_nodes(nodes);
-            file.validate()?;
+            file.set_measured_nodes(nodes)?;
         }
         Ok(file)
     }

@@ -30,14 +30,9 @@ pub fn export_controller(
     export_controller_file(&file, platforms, out_dir)
 }
 
-/// Validates `file` and writes it to `path` as JSON, atomically through
+/// Writes `file` (valid by construction) to `path` as JSON, atomically through
 /// [`crate::output::write_atomic`] (what every command that saves a controller uses).
 pub fn save_controller_file(file: &ControllerFile, path: &Path) -> Result<(), ExportError> {
-    file.validate()
-        .map_err(|source| ExportError::InvalidController {
-            path: path.display().to_string(),
-            source: Box::new(source),
-        })?;
     crate::output::write_atomic(path, file.to_json_string().as_bytes())?;
     Ok(())
 }
@@ -60,9 +55,7 @@ pub fn export_controller_file_version(
     platforms: &[Platform],
     out_dir: &Path,
 ) -> Result<PathBuf, ExportError> {
-    file.validate()
-        .map_err(|e| ExportError::Controller(Box::new(e)))?;
-    let p = &file.provenance;
+    let p = file.provenance();
     let provenance = format!(
         "method:            {}\ngamma:             {}\norder:             {}\n\
          created:           {}\nplant config hash: {}\nu_max:             {} V\n\
@@ -72,9 +65,9 @@ pub fn export_controller_file_version(
         p.order,
         p.created,
         p.plant_config_hash,
-        file.u_max,
-        file.inputs.join(", "),
-        file.outputs.join(", "),
+        file.u_max(),
+        file.inputs().join(", "),
+        file.outputs().join(", "),
         p.notes,
     );
     let id = fmu_controller::fmu::IDENTITY;
@@ -108,9 +101,9 @@ pub fn beam_hash(beam: &BeamConfig) -> String {
 /// Ties `file` to the beam it was designed for: records the beam's hash as
 /// `plant_config_hash` and embeds the beam itself under [`BEAM_KEY`].
 pub fn bind_to_beam(file: &mut ControllerFile, beam: &BeamConfig) {
-    file.provenance.plant_config_hash = beam_hash(beam);
-    file.provenance.extra.insert(
-        BEAM_KEY.into(),
+    file.set_plant(
+        beam_hash(beam),
+        BEAM_KEY,
         serde_json::to_value(beam).expect("a beam config serializes"),
     );
 }
@@ -121,7 +114,7 @@ pub fn bind_measured(
     file: &mut ControllerFile,
     control: &crate::design::ControlConfig,
     beam: &BeamConfig,
-) -> Result<(), crate::design::DesignError> {
+) -> Result<(), ExportError> {
     let nodes = control
         .measured
         .nodes("measured", beam.length, beam.elements)?;
@@ -133,10 +126,11 @@ pub fn bind_measured(
                 nodes.len(),
                 file.ninputs()
             ),
-        });
+        }
+        .into());
     }
-    file.set_measured_nodes(nodes);
-    Ok(())
+    file.set_measured_nodes(nodes)
+        .map_err(|e| ExportError::Designed(Box::new(e)))
 }
 
 /// The file of a controller `k` designed now for `beam` under `control`, with
@@ -163,7 +157,7 @@ pub fn embedded_beam(
     file: &ControllerFile,
     source: &str,
 ) -> Result<Option<BeamConfig>, ExportError> {
-    let Some(value) = file.provenance.extra.get(BEAM_KEY) else {
+    let Some(value) = file.provenance().extra.get(BEAM_KEY) else {
         return Ok(None);
     };
     let bad = |what: String| {
@@ -174,10 +168,10 @@ pub fn embedded_beam(
     let beam: BeamConfig = serde_json::from_value(value.clone()).map_err(|e| bad(e.to_string()))?;
     beam.validate().map_err(|e| bad(e.to_string()))?;
     let hash = beam_hash(&beam);
-    if hash != file.provenance.plant_config_hash {
+    if hash != file.provenance().plant_config_hash {
         return Err(bad(format!(
             "its hash {hash} is not the file's plant_config_hash {} (edited by hand?)",
-            file.provenance.plant_config_hash
+            file.provenance().plant_config_hash
         )));
     }
     Ok(Some(beam))
@@ -213,7 +207,7 @@ pub fn beam_for_controller(
     config: Option<(&BeamConfig, &str)>,
     allow_mismatch: bool,
 ) -> Result<(BeamConfig, BeamOrigin), ExportError> {
-    let designed = &k.provenance.plant_config_hash;
+    let designed = &k.provenance().plant_config_hash;
     if designed.trim().is_empty() {
         let beam = config.map_or_else(BeamConfig::default, |(b, _)| b.clone());
         return Ok((beam, BeamOrigin::Unbound));

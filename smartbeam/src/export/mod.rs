@@ -113,14 +113,6 @@ pub enum ExportError {
     /// stations).
     #[error(transparent)]
     Design(#[from] crate::design::DesignError),
-    /// A controller file to be saved is not valid.
-    #[error("controller for `{path}`: {source}")]
-    InvalidController {
-        /// Where it was to be written.
-        path: String,
-        /// What is wrong with it.
-        source: Box<fmu_controller::ControllerFileError>,
-    },
     /// The beam to export is not the one the controller was designed for.
     #[error(transparent)]
     BeamMismatch(Box<BeamMismatch>),
