@@ -218,6 +218,193 @@ pub fn build(
     build_from(beam, uncertainty, &GeneralizedPlant::build(&m, &w))
 }
 
+/// What the z rows of one uncertainty sub-channel read (the module doc's table).
+enum ZRow {
+    /// `R q`.
+    Q(DMatrix<f64>),
+    /// `R q̇`.
+    Qd(DMatrix<f64>),
+    /// `R q̈` (through the nominal acceleration rows of P and the mass loop).
+    Qdd(DMatrix<f64>),
+    /// `R u`.
+    U(DMatrix<f64>),
+    /// `D₀ q̇ + α L_ρ w_ρ2 + β L_E w_E2`.
+    Damp,
+    /// `z_u = W(s) u` (input multiplicative unmodelled dynamics).
+    WeightU,
+    /// `z_o = W(s) C x_F` (output multiplicative unmodelled dynamics).
+    WeightY,
+}
+
+/// One uncertainty block's channels: per sub-channel, its injection into
+/// `M₀ q̈` (n_dof × k) and the z rows it reads.
+struct ChannelGroup {
+    info: UncertainParameter,
+    subs: Vec<(DMatrix<f64>, ZRow)>,
+}
+
+/// The uncertainty channels of a config on the nominal beam, in the order of Δ.
+struct Channels {
+    groups: Vec<ChannelGroup>,
+    /// `(group, sub-channel, α L_ρ)` of `w_ρ2`, which the damping rows read.
+    rho2: Option<(usize, usize, DMatrix<f64>)>,
+    /// `(group, sub-channel, β L_E)` of `w_E2`, which the damping rows read.
+    e2: Option<(usize, usize, DMatrix<f64>)>,
+    /// States of the unmodelled-dynamics weight (0 without it).
+    weight_states: usize,
+}
+
+impl Channels {
+    /// The offset of every sub-channel in `w_Δ` (and, the blocks being square, in
+    /// `z_Δ`), and the size of `w_Δ`.
+    fn offsets(&self) -> (Vec<Vec<usize>>, usize) {
+        let mut offsets = Vec::new();
+        let mut n = 0;
+        for g in &self.groups {
+            let mut v = Vec::new();
+            for s in &g.subs {
+                v.push(n);
+                n += s.0.ncols();
+            }
+            offsets.push(v);
+        }
+        (offsets, n)
+    }
+}
+
+/// E, ρ and damping uncertainty need Rayleigh damping: modal damping depends
+/// non-affinely on E and ρ.
+fn check_damping_model(beam_cfg: &BeamConfig, unc: &UncertaintyConfig) -> Result<(), RobustError> {
+    let needs_rayleigh = [
+        Parameter::Damping,
+        Parameter::Density,
+        Parameter::YoungsModulus,
+    ]
+    .iter()
+    .any(|&q| unc.relative(q).is_some());
+    if needs_rayleigh && beam_cfg.damping.model != DampingModel::Rayleigh {
+        return Err(RobustError::Config {
+            key: "parameters".into(),
+            message: "E, rho and damping uncertainty need [beam.damping] model = \"rayleigh\" (modal damping \
+                      depends non-affinely on E and rho)"
+                .into(),
+        });
+    }
+    Ok(())
+}
+
+/// A repeated real block named `name` of the parameter `q` over the sub-channels `subs`.
+fn repeated_real(
+    name: &str,
+    q: Parameter,
+    r: f64,
+    subs: Vec<(DMatrix<f64>, ZRow)>,
+) -> ChannelGroup {
+    let size = subs.iter().map(|s| s.0.ncols()).sum();
+    ChannelGroup {
+        info: UncertainParameter {
+            name: name.into(),
+            parameter: Some(q),
+            block: Block::RepeatedReal { size },
+            relative: r,
+        },
+        subs,
+    }
+}
+
+/// The channels of `unc` on `beam` (the nominal beam of `beam_cfg`); `nu`, `ny`
+/// are the plant's actuator and measurement counts.
+fn channels(
+    beam_cfg: &BeamConfig,
+    unc: &UncertaintyConfig,
+    beam: &Beam,
+    nu: usize,
+    ny: usize,
+) -> Result<Channels, RobustError> {
+    let nd = beam.n_dof();
+    let (alpha, beta) = (beam_cfg.damping.alpha, beam_cfg.damping.beta);
+    // ΔX = X(p₀(1 + r)) − X(p₀), computed by the beam model itself
+    let diff = |q: Parameter,
+                r: f64,
+                pick: &dyn Fn(&Beam) -> DMatrix<f64>|
+     -> Result<DMatrix<f64>, RobustError> {
+        let b = build_beam(
+            &perturbed_config(beam_cfg, q, 1.0 + r),
+            &format!("{q:?} x {}", 1.0 + r),
+        )?;
+        Ok(pick(&b) - pick(beam))
+    };
+    let mut ch = Channels {
+        groups: Vec::new(),
+        rho2: None,
+        e2: None,
+        weight_states: 0,
+    };
+    if let Some(r) = unc.relative(Parameter::Density) {
+        let (l, rr) = low_rank(&diff(Parameter::Density, r, &|b| b.mass())?);
+        let mut subs = vec![(-&l, ZRow::Qdd(rr.clone()))];
+        if alpha != 0.0 {
+            ch.rho2 = Some((ch.groups.len(), 1, l.clone() * alpha));
+            subs.push((-&l * alpha, ZRow::Qd(rr.clone())));
+        }
+        ch.groups
+            .push(repeated_real("density", Parameter::Density, r, subs));
+    }
+    if let Some(r) = unc.relative(Parameter::YoungsModulus) {
+        let (l, rr) = low_rank(&diff(Parameter::YoungsModulus, r, &|b| b.stiffness())?);
+        let mut subs = vec![(-&l, ZRow::Q(rr.clone()))];
+        if beta != 0.0 {
+            ch.e2 = Some((ch.groups.len(), 1, l.clone() * beta));
+            subs.push((-&l * beta, ZRow::Qd(rr.clone())));
+        }
+        ch.groups.push(repeated_real(
+            "youngs_modulus",
+            Parameter::YoungsModulus,
+            r,
+            subs,
+        ));
+    }
+    if let Some(r) = unc.relative(Parameter::Damping) {
+        let inj = DMatrix::<f64>::identity(nd, nd) * (-r);
+        ch.groups.push(repeated_real(
+            "damping",
+            Parameter::Damping,
+            r,
+            vec![(inj, ZRow::Damp)],
+        ));
+    }
+    if let Some(r) = unc.relative(Parameter::D31) {
+        let (l, rr) = low_rank(&diff(Parameter::D31, r, &|b| b.actuator_forces())?);
+        ch.groups.push(repeated_real(
+            "d31",
+            Parameter::D31,
+            r,
+            vec![(l, ZRow::U(rr))],
+        ));
+    }
+    let um = &unc.unmodelled;
+    if um.enabled {
+        let (inj, row, dim) = match um.kind {
+            Multiplicative::Input => (beam.actuator_forces(), ZRow::WeightU, nu),
+            Multiplicative::Output => (DMatrix::zeros(nd, ny), ZRow::WeightY, ny),
+        };
+        ch.weight_states = dim;
+        ch.groups.push(ChannelGroup {
+            info: UncertainParameter {
+                name: "unmodelled".into(),
+                parameter: None,
+                block: Block::Full {
+                    z_dim: dim,
+                    w_dim: dim,
+                },
+                relative: 1.0,
+            },
+            subs: vec![(inj, row)],
+        });
+    }
+    Ok(ch)
+}
+
 /// Builds `P_Δ` from an already assembled nominal generalized plant `p` of
 /// the beam `beam_cfg`, which must be in the physical coordinates
 /// ([`ControlConfig::beam_realization_physical`]).
@@ -228,176 +415,56 @@ pub fn build_from(
 ) -> Result<UncertainPlant, RobustError> {
     unc.validate()?;
     let beam = build_beam(beam_cfg, "nominal")?;
-    let nd = beam.n_dof();
-    let m0 = beam.mass();
-    let f0 = beam.actuator_forces();
-    let rayleigh = beam_cfg.damping.model == DampingModel::Rayleigh;
-    let (alpha, beta) = (beam_cfg.damping.alpha, beam_cfg.damping.beta);
-    let needs_rayleigh = [
-        Parameter::Damping,
-        Parameter::Density,
-        Parameter::YoungsModulus,
-    ]
-    .iter()
-    .any(|&q| unc.relative(q).is_some());
-    if needs_rayleigh && !rayleigh {
-        return Err(RobustError::Config {
-            key: "parameters".into(),
-            message: "E, rho and damping uncertainty need [beam.damping] model = \"rayleigh\" (modal damping \
-                      depends non-affinely on E and rho)"
-                .into(),
-        });
-    }
-    let d0 = beam.damping();
-    let m0_lu = m0.clone().lu();
-    let m0_inv = m0_lu.try_inverse().ok_or(RobustError::Config {
+    check_damping_model(beam_cfg, unc)?;
+    let m0_inv = beam.mass().lu().try_inverse().ok_or(RobustError::Config {
         key: "beam".into(),
         message: "singular mass matrix".into(),
     })?;
+    let ch = channels(beam_cfg, unc, &beam, p.nu(), p.ny())?;
+    let system = assemble(p, &ch, &m0_inv, &beam.damping(), &unc.unmodelled)?;
+    let blocks: Vec<UncertainParameter> = ch.groups.into_iter().map(|g| g.info).collect();
+    Ok(UncertainPlant {
+        lft: UncertainLft {
+            system,
+            blocks: blocks.iter().map(|b| b.block).collect(),
+            nominal: p.packed(),
+            nw: p.nw(),
+            nz: p.nz(),
+            nu: p.nu(),
+            ny: p.ny(),
+        },
+        blocks,
+        nominal: p.clone(),
+    })
+}
 
-    let diff = |q: Parameter,
-                r: f64,
-                pick: &dyn Fn(&Beam) -> DMatrix<f64>|
-     -> Result<DMatrix<f64>, RobustError> {
-        let b = build_beam(
-            &perturbed_config(beam_cfg, q, 1.0 + r),
-            &format!("{q:?} x {}", 1.0 + r),
-        )?;
-        Ok(pick(&b) - pick(&beam))
-    };
-
+/// The augmented system of `P_Δ`: states `[X; x_wt]`, inputs `[w_Δ; w; u]`,
+/// outputs `[z_Δ; z; y]`, from P, the channels, `M₀⁻¹`, the nominal damping `D₀`
+/// and the unmodelled weight's settings.
+fn assemble(
+    p: &GeneralizedPlant,
+    ch: &Channels,
+    m0_inv: &DMatrix<f64>,
+    d0: &DMatrix<f64>,
+    um: &super::UnmodelledConfig,
+) -> Result<StateSpace, RobustError> {
+    let nd = m0_inv.nrows();
     let n = p.nstates();
     let (nw, nu, nz, ny) = (p.nw(), p.nu(), p.nz(), p.ny());
-    // Acceleration rows of P: q̈_nom = A_acc X + B1_acc w + B2_acc u.
-    let a_acc = p.a.rows(nd, nd).into_owned();
-    let b1_acc = p.b1.rows(nd, nd).into_owned();
-    let b2_acc = p.b2.rows(nd, nd).into_owned();
-
-    // Collect channel groups: (name, param, relative, injections, z-row recipes).
-    enum Row {
-        Q(DMatrix<f64>),   // R q
-        Qd(DMatrix<f64>),  // R q̇
-        Qdd(DMatrix<f64>), // R q̈
-        U(DMatrix<f64>),   // R u
-        Damp,              // D0 q̇ + α L_ρ w_ρ2 + β L_E w_E2
-        WeightU,           // z_u = W(s) u
-        WeightY,           // z_o = W(s) C x_F
-    }
-    struct Group {
-        info: UncertainParameter,
-        // injections into M0 q̈ (nd x k) for each w sub-channel, plus z rows
-        subs: Vec<(DMatrix<f64>, Row)>,
-    }
-    let mut groups: Vec<Group> = Vec::new();
-    // indices of w_ρ2 / w_E2 inside w_Δ are needed by z_c: remember (group, sub)
-    let mut rho2: Option<(usize, usize, DMatrix<f64>)> = None;
-    let mut e2: Option<(usize, usize, DMatrix<f64>)> = None;
-    if let Some(r) = unc.relative(Parameter::Density) {
-        let (l, rr) = low_rank(&diff(Parameter::Density, r, &|b| b.mass())?);
-        let mut subs = vec![(-&l, Row::Qdd(rr.clone()))];
-        if alpha != 0.0 {
-            rho2 = Some((groups.len(), 1, l.clone() * alpha));
-            subs.push((-&l * alpha, Row::Qd(rr.clone())));
-        }
-        let k: usize = subs.iter().map(|s| s.0.ncols()).sum();
-        groups.push(Group {
-            info: UncertainParameter {
-                name: "density".into(),
-                parameter: Some(Parameter::Density),
-                block: Block::RepeatedReal { size: k },
-                relative: r,
-            },
-            subs,
-        });
-    }
-    if let Some(r) = unc.relative(Parameter::YoungsModulus) {
-        let (l, rr) = low_rank(&diff(Parameter::YoungsModulus, r, &|b| b.stiffness())?);
-        let mut subs = vec![(-&l, Row::Q(rr.clone()))];
-        if beta != 0.0 {
-            e2 = Some((groups.len(), 1, l.clone() * beta));
-            subs.push((-&l * beta, Row::Qd(rr.clone())));
-        }
-        let k: usize = subs.iter().map(|s| s.0.ncols()).sum();
-        groups.push(Group {
-            info: UncertainParameter {
-                name: "youngs_modulus".into(),
-                parameter: Some(Parameter::YoungsModulus),
-                block: Block::RepeatedReal { size: k },
-                relative: r,
-            },
-            subs,
-        });
-    }
-    if let Some(r) = unc.relative(Parameter::Damping) {
-        let inj = DMatrix::<f64>::identity(nd, nd) * (-r);
-        groups.push(Group {
-            info: UncertainParameter {
-                name: "damping".into(),
-                parameter: Some(Parameter::Damping),
-                block: Block::RepeatedReal { size: nd },
-                relative: r,
-            },
-            subs: vec![(inj, Row::Damp)],
-        });
-    }
-    if let Some(r) = unc.relative(Parameter::D31) {
-        let (l, rr) = low_rank(&diff(Parameter::D31, r, &|b| b.actuator_forces())?);
-        let k = l.ncols();
-        groups.push(Group {
-            info: UncertainParameter {
-                name: "d31".into(),
-                parameter: Some(Parameter::D31),
-                block: Block::RepeatedReal { size: k },
-                relative: r,
-            },
-            subs: vec![(l, Row::U(rr))],
-        });
-    }
-    let um = &unc.unmodelled;
-    let mut nwt = 0; // unmodelled weight states
-    if um.enabled {
-        let (inj, row, zdim, wdim) = match um.kind {
-            Multiplicative::Input => (f0.clone(), Row::WeightU, nu, nu),
-            Multiplicative::Output => (DMatrix::zeros(nd, ny), Row::WeightY, ny, ny),
-        };
-        nwt = zdim;
-        groups.push(Group {
-            info: UncertainParameter {
-                name: "unmodelled".into(),
-                parameter: None,
-                block: Block::Full {
-                    z_dim: zdim,
-                    w_dim: wdim,
-                },
-                relative: 1.0,
-            },
-            subs: vec![(inj, row)],
-        });
-    }
-    // w_Δ layout
-    let mut woff = Vec::new(); // per (group, sub) offset
-    let mut nwd = 0;
-    for g in &groups {
-        let mut v = Vec::new();
-        for s in &g.subs {
-            v.push(nwd);
-            nwd += s.0.ncols();
-        }
-        woff.push(v);
-    }
+    let (woff, nwd) = ch.offsets();
     let nzd = nwd; // all blocks square here
-                   // total injection into M0 q̈ from w_Δ
+                   // total injection into M₀ q̈ from w_Δ
     let mut inj_all = DMatrix::zeros(nd, nwd);
-    for (gi, g) in groups.iter().enumerate() {
+    for (gi, g) in ch.groups.iter().enumerate() {
         for (si, s) in g.subs.iter().enumerate() {
             inj_all
                 .view_mut((0, woff[gi][si]), (nd, s.0.ncols()))
                 .copy_from(&s.0);
         }
     }
-    let acc_w = &m0_inv * &inj_all; // q̈ += acc_w w_Δ
+    let acc_w = m0_inv * &inj_all; // q̈ += acc_w w_Δ
 
-    // Augmented system: states [X; x_wt], inputs [w_Δ; w; u], outputs [z_Δ; z; y].
+    let nwt = ch.weight_states;
     let na = n + nwt;
     let ni = nwd + nw + nu;
     let no = nzd + nz + ny;
@@ -416,36 +483,36 @@ pub fn build_from(
     d.view_mut((nzd + nz, nwd), (ny, nw)).copy_from(&p.d21);
     d.view_mut((nzd + nz, nwd + nw), (ny, nu)).copy_from(&p.d22);
 
+    // Acceleration rows of P: q̈_nom = A_acc X + B1_acc w + B2_acc u.
+    let a_acc = p.a.rows(nd, nd).into_owned();
+    let b1_acc = p.b1.rows(nd, nd).into_owned();
+    let b2_acc = p.b2.rows(nd, nd).into_owned();
     // the unmodelled weight W(s) = (hf s/wc + dc)/(s/wc + 1) = hf + (dc − hf) wc/(s + wc)
     let wc = 2.0 * std::f64::consts::PI * um.crossover_hz;
     let (aw, bw, cw, dw) = (-wc, wc, um.dc_gain - um.hf_gain, um.hf_gain);
-    for (gi, g) in groups.iter().enumerate() {
+    for (gi, g) in ch.groups.iter().enumerate() {
         for (si, s) in g.subs.iter().enumerate() {
             let r0 = woff[gi][si]; // z row offset == w offset (square blocks)
             let k = s.0.ncols();
             match &s.1 {
-                Row::Q(r) => c.view_mut((r0, 0), (k, nd)).copy_from(r),
-                Row::Qd(r) => c.view_mut((r0, nd), (k, nd)).copy_from(r),
-                Row::Qdd(r) => {
+                ZRow::Q(r) => c.view_mut((r0, 0), (k, nd)).copy_from(r),
+                ZRow::Qd(r) => c.view_mut((r0, nd), (k, nd)).copy_from(r),
+                ZRow::Qdd(r) => {
                     c.view_mut((r0, 0), (k, n)).copy_from(&(r * &a_acc));
                     d.view_mut((r0, 0), (k, nwd)).copy_from(&(r * &acc_w));
                     d.view_mut((r0, nwd), (k, nw)).copy_from(&(r * &b1_acc));
                     d.view_mut((r0, nwd + nw), (k, nu))
                         .copy_from(&(r * &b2_acc));
                 }
-                Row::U(r) => d.view_mut((r0, nwd + nw), (k, nu)).copy_from(r),
-                Row::Damp => {
-                    c.view_mut((r0, nd), (k, nd)).copy_from(&d0);
-                    if let Some((g2, s2, l)) = &rho2 {
-                        d.view_mut((r0, woff[*g2][*s2]), (k, l.ncols()))
-                            .copy_from(l);
-                    }
-                    if let Some((g2, s2, l)) = &e2 {
+                ZRow::U(r) => d.view_mut((r0, nwd + nw), (k, nu)).copy_from(r),
+                ZRow::Damp => {
+                    c.view_mut((r0, nd), (k, nd)).copy_from(d0);
+                    for (g2, s2, l) in [&ch.rho2, &ch.e2].into_iter().flatten() {
                         d.view_mut((r0, woff[*g2][*s2]), (k, l.ncols()))
                             .copy_from(l);
                     }
                 }
-                Row::WeightU => {
+                ZRow::WeightU => {
                     for i in 0..k {
                         a[(n + i, n + i)] = aw;
                         b[(n + i, nwd + nw + i)] = bw;
@@ -453,7 +520,7 @@ pub fn build_from(
                         d[(r0 + i, nwd + nw + i)] = dw;
                     }
                 }
-                Row::WeightY => {
+                ZRow::WeightY => {
                     let cy = p.c2.columns(0, 2 * nd).into_owned();
                     for i in 0..k {
                         a[(n + i, n + i)] = aw;
@@ -469,21 +536,7 @@ pub fn build_from(
             }
         }
     }
-    let system = StateSpace::new(a, b, c, d)?;
-    let blocks: Vec<UncertainParameter> = groups.into_iter().map(|g| g.info).collect();
-    Ok(UncertainPlant {
-        lft: UncertainLft {
-            system,
-            blocks: blocks.iter().map(|b| b.block).collect(),
-            nominal: p.packed(),
-            nw,
-            nz,
-            nu,
-            ny,
-        },
-        blocks,
-        nominal: p.clone(),
-    })
+    Ok(StateSpace::new(a, b, c, d)?)
 }
 
 /// Closes the uncertainty channels with a constant real/complex-free `Δ`
