@@ -8,11 +8,12 @@
 # rustfmt's layout, clippy with every warning an error, and rustdoc without warnings
 # (broken links, bare URLs), through the same toolchain and target directory.
 #
-# Two pairs run side by side, each pair's second half in a background process whose
-# output is shown when it ends: the test tools' set-up (the Python test stack, wine64,
-# BLAS/LAPACK: downloads and unpacking) beside the build, and the lint (compilation)
-# beside pytest (mostly one core). pip and apt-get take locks (scripts/env.sh), so the
-# set-up never runs one of them at the same time as the build does.
+# What can overlap does, each background job's output shown when it ends: the test
+# tools' set-up (the Python test stack, wine64, BLAS/LAPACK: downloads and unpacking)
+# beside the build; then pytest (mostly one core) beside the Rust tests followed by the
+# lint (compilation). pip and apt-get take locks (scripts/env.sh), so the set-up never
+# runs one of them at the same time as the build does; cargo's own lock on the target
+# directory orders the compilations, and it is free while tests run.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$SMARTBEAM_ROOT"
@@ -22,7 +23,8 @@ logs="$SMARTBEAM_ROOT/target/test-logs"
 mkdir -p "$logs"
 
 # Waits for the background job PID named NAME and returns its status; shows its log LOG
-# in full when it failed, else only its own messages and warnings.
+# in full when it failed, else only its own messages, warnings and the test binaries'
+# tallies.
 finish() { # NAME PID LOG
     local status=0
     wait "$2" || status=$?
@@ -30,7 +32,7 @@ finish() { # NAME PID LOG
         echo "[test] $1 FAILED (exit status $status); its log ($3):" >&2
         cat "$3" >&2
     else
-        grep -E '^\[|^(warning|error)' "$3" >&2 || true
+        grep -E '^\[|^(warning|error)|^test result:' "$3" >&2 || true
     fi
     return "$status"
 }
@@ -52,28 +54,37 @@ smartbeam_build --lib --bins --tests || build_status=$?
 finish "set-up of the test tools" "$setup" "$logs/setup.log"
 [ "$build_status" = 0 ] || exit "$build_status"
 
-phase "cargo test --workspace"
-smartbeam_cargo test --workspace --no-fail-fast
-
-phase "pytest (fmpy-driven FMU, co-simulation and demo tests), the lint (cargo fmt --check, clippy -D warnings, rustdoc -D warnings) beside it"
-# The tests' installed tool, installed here before the lint takes cargo's lock.
+phase "the tests' installed tool, into a temporary prefix"
 prefix="$(mktemp -d "${TMPDIR:-/tmp}/smartbeam-test-prefix-XXXXXX")"
 trap 'rm -rf "$prefix"' EXIT
 bash scripts/install.sh "$prefix" 2>"$logs/install.log" || {
     cat "$logs/install.log" >&2
     exit 1
 }
-lint() {
-    cargo fmt --all --check
-    smartbeam_cargo clippy --workspace --all-targets -- -D warnings
-    RUSTDOCFLAGS="-D warnings" smartbeam_cargo doc --no-deps --workspace
+# What cargo test compiles beyond the build (the examples), before the two cargo jobs
+# below meet at the lock.
+smartbeam_cargo test --workspace --no-run 2>"$logs/test-build.log" || {
+    cat "$logs/test-build.log" >&2
+    exit 1
 }
-lint >"$logs/lint.log" 2>&1 &
-lint_pid=$!
+
+phase "pytest (fmpy-driven FMU, co-simulation and demo tests); beside it cargo test --workspace, then the lint (cargo fmt --check, clippy -D warnings, rustdoc -D warnings)"
+rust_checks() {
+    local status=0
+    echo "[test] cargo test --workspace" >&2
+    smartbeam_cargo test --workspace --no-fail-fast || status=$?
+    echo "[test] the lint" >&2
+    cargo fmt --all --check || status=$?
+    smartbeam_cargo clippy --workspace --all-targets -- -D warnings || status=$?
+    RUSTDOCFLAGS="-D warnings" smartbeam_cargo doc --no-deps --workspace || status=$?
+    return "$status"
+}
+rust_checks >"$logs/rust.log" 2>&1 &
+rust_pid=$!
 pytest_status=0
 SMARTBEAM_TEST_PREFIX="$prefix" python -m pytest -q tests || pytest_status=$?
-lint_status=0
-finish "lint" "$lint_pid" "$logs/lint.log" || lint_status=$?
+rust_status=0
+finish "cargo test and the lint" "$rust_pid" "$logs/rust.log" || rust_status=$?
 [ "$pytest_status" = 0 ] || exit "$pytest_status"
-[ "$lint_status" = 0 ] || exit "$lint_status"
+[ "$rust_status" = 0 ] || exit "$rust_status"
 phase "done"
