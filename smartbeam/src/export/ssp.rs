@@ -270,91 +270,8 @@ pub fn system_structure(
     stop_time: f64,
     wiring: Wiring,
 ) -> Result<String, ExportError> {
-    let coupling = Coupling::new(plant, controller)?;
-    let p_wind = find(plant, "p_wind", Causality::Input)?;
-    let a_base = find(plant, "a_base", Causality::Input)?;
-    let plant_outputs = with_causality(plant, Causality::Output);
-    let ctrl_outputs = with_causality(controller, Causality::Output);
-
-    // Component connectors: the connected inputs, every output, every parameter.
-    let mut plant_conn: Vec<Connector> = coupling
-        .actuators
-        .iter()
-        .map(|(_, pu)| Connector::of(pu, "input"))
-        .collect();
-    plant_conn.push(Connector::of(p_wind, "input"));
-    plant_conn.push(Connector::of(a_base, "input"));
-    plant_conn.extend(plant_outputs.iter().map(|v| Connector::of(v, "output")));
-    plant_conn.extend(
-        with_causality(plant, Causality::Parameter)
-            .iter()
-            .map(|v| Connector::of(v, "parameter")),
-    );
-    let mut ctrl_conn: Vec<Connector> = coupling
-        .measurements
-        .iter()
-        .map(|(_, y)| Connector::of(y, "input"))
-        .collect();
-    ctrl_conn.extend(ctrl_outputs.iter().map(|v| Connector::of(v, "output")));
-    ctrl_conn.extend(
-        with_causality(controller, Causality::Parameter)
-            .iter()
-            .map(|v| Connector::of(v, "parameter")),
-    );
-
-    // System connectors and every connection (start element, start, end element, end;
-    // an empty element is the system itself).
+    let layout = SystemLayout::new(plant, controller, wiring)?;
     let interface = wiring == Wiring::SystemConnectors;
-    let mut sys_conn = Vec::new();
-    let mut links: Vec<(&str, String, &str, String)> = Vec::new();
-    if interface {
-        sys_conn.push(Connector::of(p_wind, "input"));
-        sys_conn.push(Connector::of(a_base, "input"));
-        links.push(("", p_wind.name.clone(), PLANT, p_wind.name.clone()));
-        links.push(("", a_base.name.clone(), PLANT, a_base.name.clone()));
-    }
-    for (wv, yv) in &coupling.measurements {
-        links.push((PLANT, wv.name.clone(), CONTROLLER, yv.name.clone()));
-    }
-    for (cv, pv) in &coupling.actuators {
-        links.push((CONTROLLER, cv.name.clone(), PLANT, pv.name.clone()));
-    }
-    let mut seen: BTreeMap<String, &str> = BTreeMap::new();
-    for (element, outputs) in [(PLANT, &plant_outputs), (CONTROLLER, &ctrl_outputs)] {
-        for v in outputs.iter() {
-            if let Some(other) = seen.insert(v.name.clone(), element) {
-                return Err(ExportError::Model(format!(
-                    "output `{}` of both the {other} and the {element}: the system's \
-                     output connectors would clash",
-                    v.name
-                )));
-            }
-            if interface {
-                sys_conn.push(Connector::of(v, "output").renamed(&v.name, "output"));
-                links.push((element, v.name.clone(), "", v.name.clone()));
-            }
-        }
-    }
-
-    // Units used by any connector, defined from the FMUs' unit definitions.
-    let mut units: BTreeMap<String, &Unit> = BTreeMap::new();
-    let defs: Vec<&Unit> = plant
-        .unit_definitions
-        .iter()
-        .chain(&controller.unit_definitions)
-        .collect();
-    for c in sys_conn.iter().chain(&plant_conn).chain(&ctrl_conn) {
-        if let Some(u) = &c.unit {
-            let def = defs.iter().find(|d| &d.name == u).ok_or_else(|| {
-                ExportError::Model(format!(
-                    "connector `{}` uses unit `{u}`, which neither FMU defines",
-                    c.name
-                ))
-            })?;
-            units.insert(u.clone(), def);
-        }
-    }
-
     let mut x = Xml::new();
     x.decl();
     x.open(
@@ -388,56 +305,15 @@ pub fn system_structure(
             ),
         ],
     );
-    if !sys_conn.is_empty() {
-        x.connectors(&sys_conn);
+    if !layout.system.is_empty() {
+        x.connectors(&layout.system);
     }
     x.open("ssd:Elements", &[]);
-    for (name, md, conns) in [
-        (PLANT, plant, &plant_conn),
-        (CONTROLLER, controller, &ctrl_conn),
-    ] {
-        let ident = md
-            .co_simulation
-            .as_ref()
-            .map(|c| c.model_identifier.clone())
-            .unwrap_or_else(|| md.model_name.clone());
-        let source = format!("resources/{ident}.fmu");
-        x.open(
-            "ssd:Component",
-            &[
-                ("name", name),
-                ("type", "application/x-fmu-sharedlibrary"),
-                ("source", &source),
-            ],
-        );
-        x.connectors(conns);
-        let values = parameter_values(md)?;
-        if !values.is_empty() {
-            x.open("ssd:ParameterBindings", &[]);
-            x.open("ssd:ParameterBinding", &[]);
-            x.open("ssd:ParameterValues", &[]);
-            x.open("ssv:ParameterSet", &[("version", "1.0"), ("name", name)]);
-            x.open("ssv:Parameters", &[]);
-            for (pname, ty, value, unit) in &values {
-                x.open("ssv:Parameter", &[("name", pname)]);
-                let mut attrs = vec![("value", value.as_str())];
-                if let Some(u) = unit {
-                    attrs.push(("unit", u.as_str()));
-                }
-                x.empty(ty, &attrs);
-                x.close("ssv:Parameter");
-            }
-            x.close("ssv:Parameters");
-            x.close("ssv:ParameterSet");
-            x.close("ssd:ParameterValues");
-            x.close("ssd:ParameterBinding");
-            x.close("ssd:ParameterBindings");
-        }
-        x.close("ssd:Component");
-    }
+    write_component(&mut x, PLANT, plant, &layout.plant)?;
+    write_component(&mut x, CONTROLLER, controller, &layout.controller)?;
     x.close("ssd:Elements");
     x.open("ssd:Connections", &[]);
-    for (se, sc, ee, ec) in &links {
+    for (se, sc, ee, ec) in &layout.links {
         let mut attrs: Vec<(&str, &str)> = Vec::new();
         if !se.is_empty() {
             attrs.push(("startElement", se));
@@ -451,37 +327,8 @@ pub fn system_structure(
     }
     x.close("ssd:Connections");
     x.close("ssd:System");
-    if !units.is_empty() {
-        x.open("ssd:Units", &[]);
-        for (name, def) in &units {
-            x.open("ssc:Unit", &[("name", name)]);
-            let b = def.base_unit.clone().unwrap_or_default();
-            let exps = [
-                ("kg", b.kg),
-                ("m", b.m),
-                ("s", b.s),
-                ("A", b.a),
-                ("K", b.k),
-                ("mol", b.mol),
-                ("cd", b.cd),
-                ("rad", b.rad),
-            ];
-            let mut text: Vec<(&str, String)> = exps
-                .iter()
-                .filter(|(_, e)| *e != 0)
-                .map(|(k, e)| (*k, e.to_string()))
-                .collect();
-            if let Some(f) = b.factor {
-                text.push(("factor", format_real(f)));
-            }
-            if let Some(o) = b.offset {
-                text.push(("offset", format_real(o)));
-            }
-            let attrs: Vec<(&str, &str)> = text.iter().map(|(k, v)| (*k, v.as_str())).collect();
-            x.empty("ssc:BaseUnit", &attrs);
-            x.close("ssc:Unit");
-        }
-        x.close("ssd:Units");
+    if !layout.units.is_empty() {
+        write_units(&mut x, &layout.units);
     }
     let stop = format_real(stop_time);
     x.empty(
@@ -490,6 +337,210 @@ pub fn system_structure(
     );
     x.close("ssd:SystemStructureDescription");
     Ok(x.finish())
+}
+
+/// A connection: start element, start connector, end element, end connector (an
+/// empty element is the system itself).
+type Link<'a> = (&'a str, String, &'a str, String);
+
+/// What the `.ssd` declares, before it is written: the connectors of the system and
+/// of each component, the connections, and the units any connector uses.
+struct SystemLayout<'a> {
+    system: Vec<Connector>,
+    plant: Vec<Connector>,
+    controller: Vec<Connector>,
+    links: Vec<Link<'a>>,
+    units: BTreeMap<String, &'a Unit>,
+}
+
+impl<'a> SystemLayout<'a> {
+    /// The layout of the two FMUs wired by the one coupling rule; with
+    /// [`Wiring::SystemConnectors`] the system also exposes the wind and ground inputs
+    /// and every output.
+    fn new(
+        plant: &'a ModelDescription,
+        controller: &'a ModelDescription,
+        wiring: Wiring,
+    ) -> Result<Self, ExportError> {
+        let coupling = Coupling::new(plant, controller)?;
+        let p_wind = find(plant, "p_wind", Causality::Input)?;
+        let a_base = find(plant, "a_base", Causality::Input)?;
+        let plant_outputs = with_causality(plant, Causality::Output);
+        let ctrl_outputs = with_causality(controller, Causality::Output);
+
+        // Component connectors: the connected inputs, every output, every parameter.
+        let mut plant_conn: Vec<Connector> = coupling
+            .actuators
+            .iter()
+            .map(|(_, pu)| Connector::of(pu, "input"))
+            .collect();
+        plant_conn.push(Connector::of(p_wind, "input"));
+        plant_conn.push(Connector::of(a_base, "input"));
+        plant_conn.extend(plant_outputs.iter().map(|v| Connector::of(v, "output")));
+        plant_conn.extend(parameters(plant));
+        let mut ctrl_conn: Vec<Connector> = coupling
+            .measurements
+            .iter()
+            .map(|(_, y)| Connector::of(y, "input"))
+            .collect();
+        ctrl_conn.extend(ctrl_outputs.iter().map(|v| Connector::of(v, "output")));
+        ctrl_conn.extend(parameters(controller));
+
+        let interface = wiring == Wiring::SystemConnectors;
+        let mut sys_conn = Vec::new();
+        let mut links: Vec<Link<'a>> = Vec::new();
+        if interface {
+            sys_conn.push(Connector::of(p_wind, "input"));
+            sys_conn.push(Connector::of(a_base, "input"));
+            links.push(("", p_wind.name.clone(), PLANT, p_wind.name.clone()));
+            links.push(("", a_base.name.clone(), PLANT, a_base.name.clone()));
+        }
+        for (wv, yv) in &coupling.measurements {
+            links.push((PLANT, wv.name.clone(), CONTROLLER, yv.name.clone()));
+        }
+        for (cv, pv) in &coupling.actuators {
+            links.push((CONTROLLER, cv.name.clone(), PLANT, pv.name.clone()));
+        }
+        let mut seen: BTreeMap<String, &str> = BTreeMap::new();
+        for (element, outputs) in [(PLANT, &plant_outputs), (CONTROLLER, &ctrl_outputs)] {
+            for v in outputs.iter() {
+                if let Some(other) = seen.insert(v.name.clone(), element) {
+                    return Err(ExportError::Model(format!(
+                        "output `{}` of both the {other} and the {element}: the system's \
+                         output connectors would clash",
+                        v.name
+                    )));
+                }
+                if interface {
+                    sys_conn.push(Connector::of(v, "output").renamed(&v.name, "output"));
+                    links.push((element, v.name.clone(), "", v.name.clone()));
+                }
+            }
+        }
+        let units = used_units(
+            [plant, controller],
+            sys_conn.iter().chain(&plant_conn).chain(&ctrl_conn),
+        )?;
+        Ok(SystemLayout {
+            system: sys_conn,
+            plant: plant_conn,
+            controller: ctrl_conn,
+            links,
+            units,
+        })
+    }
+}
+
+/// A parameter connector for every parameter of `md`.
+fn parameters(md: &ModelDescription) -> impl Iterator<Item = Connector> + '_ {
+    with_causality(md, Causality::Parameter)
+        .into_iter()
+        .map(|v| Connector::of(v, "parameter"))
+}
+
+/// The units the `connectors` use, defined from the FMUs' unit definitions; a unit
+/// neither FMU defines is an error.
+fn used_units<'a, 'c>(
+    fmus: [&'a ModelDescription; 2],
+    connectors: impl Iterator<Item = &'c Connector>,
+) -> Result<BTreeMap<String, &'a Unit>, ExportError> {
+    let defs: Vec<&Unit> = fmus.iter().flat_map(|md| &md.unit_definitions).collect();
+    let mut units = BTreeMap::new();
+    for c in connectors {
+        if let Some(u) = &c.unit {
+            let def = defs.iter().find(|d| &d.name == u).ok_or_else(|| {
+                ExportError::Model(format!(
+                    "connector `{}` uses unit `{u}`, which neither FMU defines",
+                    c.name
+                ))
+            })?;
+            units.insert(u.clone(), *def);
+        }
+    }
+    Ok(units)
+}
+
+/// One `ssd:Component`: the FMU `md` as element `name`, its connectors and its
+/// parameter values.
+fn write_component(
+    x: &mut Xml,
+    name: &str,
+    md: &ModelDescription,
+    conns: &[Connector],
+) -> Result<(), ExportError> {
+    let ident = md
+        .co_simulation
+        .as_ref()
+        .map(|c| c.model_identifier.clone())
+        .unwrap_or_else(|| md.model_name.clone());
+    let source = format!("resources/{ident}.fmu");
+    x.open(
+        "ssd:Component",
+        &[
+            ("name", name),
+            ("type", "application/x-fmu-sharedlibrary"),
+            ("source", &source),
+        ],
+    );
+    x.connectors(conns);
+    let values = parameter_values(md)?;
+    if !values.is_empty() {
+        x.open("ssd:ParameterBindings", &[]);
+        x.open("ssd:ParameterBinding", &[]);
+        x.open("ssd:ParameterValues", &[]);
+        x.open("ssv:ParameterSet", &[("version", "1.0"), ("name", name)]);
+        x.open("ssv:Parameters", &[]);
+        for (pname, ty, value, unit) in &values {
+            x.open("ssv:Parameter", &[("name", pname)]);
+            let mut attrs = vec![("value", value.as_str())];
+            if let Some(u) = unit {
+                attrs.push(("unit", u.as_str()));
+            }
+            x.empty(ty, &attrs);
+            x.close("ssv:Parameter");
+        }
+        x.close("ssv:Parameters");
+        x.close("ssv:ParameterSet");
+        x.close("ssd:ParameterValues");
+        x.close("ssd:ParameterBinding");
+        x.close("ssd:ParameterBindings");
+    }
+    x.close("ssd:Component");
+    Ok(())
+}
+
+/// `ssd:Units`: each unit with its SI base-unit exponents, factor and offset.
+fn write_units(x: &mut Xml, units: &BTreeMap<String, &Unit>) {
+    x.open("ssd:Units", &[]);
+    for (name, def) in units {
+        x.open("ssc:Unit", &[("name", name)]);
+        let b = def.base_unit.clone().unwrap_or_default();
+        let exps = [
+            ("kg", b.kg),
+            ("m", b.m),
+            ("s", b.s),
+            ("A", b.a),
+            ("K", b.k),
+            ("mol", b.mol),
+            ("cd", b.cd),
+            ("rad", b.rad),
+        ];
+        let mut text: Vec<(&str, String)> = exps
+            .iter()
+            .filter(|(_, e)| *e != 0)
+            .map(|(k, e)| (*k, e.to_string()))
+            .collect();
+        if let Some(f) = b.factor {
+            text.push(("factor", format_real(f)));
+        }
+        if let Some(o) = b.offset {
+            text.push(("offset", format_real(o)));
+        }
+        let attrs: Vec<(&str, &str)> = text.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        x.empty("ssc:BaseUnit", &attrs);
+        x.close("ssc:Unit");
+    }
+    x.close("ssd:Units");
 }
 
 /// A small quick-xml writer over a byte buffer (writing to a `Vec` cannot fail).
