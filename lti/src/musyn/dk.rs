@@ -929,85 +929,23 @@ pub fn dk_iteration(
     cancel: &std::sync::atomic::AtomicBool,
     keep_best: bool,
 ) -> Result<DkRun, MusynError> {
-    // the sweep of a full-G step is the complex one (its D fits); the real
-    // structure then carries the consistent G
-    let real_structure = up.rp_structure()?;
-    let structure = match opts.d_step {
-        DStep::Complex | DStep::MixedFullG => real_structure.complexified(),
-        DStep::Mixed => real_structure.clone(),
+    let dk = DkSetup::new(up, opts, cancel)?;
+    let finish = |best: (f64, StateSpace, usize), iterations: Vec<DkIteration>, interrupted| {
+        let (mu_peak, controller, best) = best;
+        DkRun {
+            result: DkResult {
+                controller,
+                mu_peak,
+                best,
+                iterations,
+            },
+            interrupted,
+        }
     };
-    // the D-step needs only the upper bound and its scalings
-    let mu = MuOptions {
-        scalings: match opts.d_step {
-            DStep::Complex | DStep::MixedFullG => UpperScalings::Diagonal,
-            DStep::Mixed => UpperScalings::DiagonalMixed,
-        },
-        lower_bound: false,
-        ..opts.mu.clone()
-    };
-    let g_mu = MuOptions {
-        lower_bound: false,
-        ..opts.mu.clone()
-    };
-    let candidates = g_candidates(&opts.omega);
-    // The fitted scalings act at every frequency, so the D-step also looks
-    // two decades beyond each end of the grid (4 points per decade): without
-    // them the fits extrapolate, and the scaled plant's peak can sit at DC or
-    // at ω → ∞ (the mass loop's feedthrough), far from the μ peak.
-    let omega = extended_grid(&opts.omega);
-    // `first`: the D-step on the starting controller's loop
-    let dstep_of = |sw: &MuSweep, resp: &[crate::mu::CMatrix], first: bool| {
-        let t = std::time::Instant::now();
-        let input = DStepInput {
-            up,
-            sw,
-            responses: resp,
-            omega: &omega,
-            candidates: &candidates,
-            dstep_mu: (&real_structure, &g_mu),
-            first,
-        };
-        let f = fit_scalings(&input, opts);
-        (f, t.elapsed().as_secs_f64())
-    };
-    let ctl = SweepControl {
-        progress: None,
-        cancel: Some(cancel),
-    };
-    let sweep = |k: &StateSpace| -> Result<(MuSweep, Vec<crate::mu::CMatrix>), MusynError> {
-        let resp = crate::mu::freq_responses(&up.closed_loop(k)?, &omega)?;
-        let sw = mu_sweep_responses(&resp, &omega, &structure, &mu, &ctl)?;
-        Ok((sw, resp))
-    };
-    let mut iterations = Vec::new();
-    let finish =
-        |best: Option<(f64, StateSpace, usize)>, iterations: Vec<DkIteration>, interrupted| {
-            let (mu_peak, controller, best) = best.expect("iteration 0 ran");
-            DkRun {
-                result: DkResult {
-                    controller,
-                    mu_peak,
-                    best,
-                    iterations,
-                },
-                interrupted,
-            }
-        };
-    // A full-G step's objective is the bound its own fits certify (the
-    // consistent G of the fitted D), so its D-step runs right after each
-    // sweep; the others fit at the start of the next K-step.
-    let eager = opts.d_step == DStep::MixedFullG;
     let t_mu = std::time::Instant::now();
-    let (mut sw, mut resp) = sweep(k0)?;
-    let mut dstep = eager.then(|| dstep_of(&sw, &resp, true));
-    let objective = |sw: &MuSweep, d: &Option<(Fits, f64)>| {
-        d.as_ref()
-            .map_or((sw.peak_upper(), omega[sw.peak_index]), |d| {
-                (d.0.objective, d.0.objective_omega)
-            })
-    };
-    let (peak0, peak0_w) = objective(&sw, &dstep);
-    iterations.push(DkIteration {
+    let mut swept = dk.sweep(k0, true)?;
+    let (peak0, peak0_w) = dk.objective(&swept);
+    let mut iterations = vec![DkIteration {
         iteration: 0,
         gamma: up.nominal_norm(k0)?.1,
         mu_peak: peak0,
@@ -1021,68 +959,11 @@ pub fn dk_iteration(
             mu: t_mu.elapsed().as_secs_f64(),
             ..Default::default()
         },
-    });
+    }];
     observer.dk_iteration(&iterations[0]);
-    let mut best = Some((peak0, k0.clone(), 0usize));
+    let mut best = (peak0, k0.clone(), 0usize);
     for it in 1..=opts.max_iterations {
-        type Swept = (MuSweep, Vec<crate::mu::CMatrix>, Option<(Fits, f64)>);
-        let step =
-            |dstep: Option<(Fits, f64)>| -> Result<(DkIteration, StateSpace, Swept), MusynError> {
-                let (dstep, fit_s) = dstep.unwrap_or_else(|| dstep_of(&sw, &resp, it == 1));
-                let ds = &dstep.scalings;
-                let t = std::time::Instant::now();
-                let level = dstep.level;
-                let pd = scaled_plant(up, (ds, &dstep.g), level)?;
-                // The scaled plants carry D fits spanning decades (and in a mixed
-                // step the G filters), so their Riccati solutions are solved
-                // only to a relative residual of ~1e-8 at γ near the optimum: the
-                // default acceptance of 1e-8 then rejects feasible γ (measured:
-                // γ 1.81 returned where the previous controller already reached
-                // 0.99). 1e-6 accepts them; every controller is still verified
-                // by its closed-loop norm (`verify_tol`), which is what γ promises.
-                let hopts = crate::hinfsyn::HinfOptions {
-                    gamma_rel_tol: opts.gamma_tol,
-                    riccati_tol: 1e-6,
-                    ..Default::default()
-                };
-                let syn = crate::hinfsyn::hinfsyn(&pd, up.ny, up.nu, &hopts).map_err(|e| {
-                    MusynError::Synthesis {
-                        iteration: it,
-                        source: e,
-                    }
-                })?;
-                let k = syn.controller;
-                let scaled_peak_hz = crate::hinfnorm::hinfnorm(&pd.lft(&k, up.nu, up.ny)?)
-                    .ok()
-                    .map(|h| h.peak_frequency / (2.0 * std::f64::consts::PI));
-                let synthesis_s = t.elapsed().as_secs_f64();
-                let t = std::time::Instant::now();
-                let (nsw, nresp) = sweep(&k)?;
-                let ndstep = eager.then(|| dstep_of(&nsw, &nresp, false));
-                let nobj = objective(&nsw, &ndstep);
-                let mu_s = t.elapsed().as_secs_f64();
-                Ok((
-                    DkIteration {
-                        iteration: it,
-                        gamma: syn.gamma * level,
-                        mu_peak: nobj.0,
-                        mu_peak_hz: nobj.1 / (2.0 * std::f64::consts::PI),
-                        controller_order: k.nstates(),
-                        fit_log_error: dstep.log_error,
-                        fit_scaled_peak: dstep.scaled_peak,
-                        fit_passes: dstep.passes,
-                        scaled_peak_hz,
-                        seconds: DkSeconds {
-                            fit: fit_s,
-                            synthesis: synthesis_s,
-                            mu: mu_s,
-                        },
-                    },
-                    k,
-                    (nsw, nresp, ndstep),
-                ))
-            };
-        let (record, k, (nsw, nresp, ndstep)) = match step(dstep.take()) {
+        let (record, k, next) = match dk.k_step(it, swept) {
             Ok(x) => x,
             Err(MusynError::Cancelled) if keep_best => return Ok(finish(best, iterations, true)),
             Err(e) => return Err(e),
@@ -1090,11 +971,9 @@ pub fn dk_iteration(
         let peak = record.mu_peak;
         observer.dk_iteration(&record);
         iterations.push(record);
-        sw = nsw;
-        resp = nresp;
-        dstep = ndstep;
-        if best.as_ref().is_none_or(|(b, _, _)| peak < *b) {
-            best = Some((peak, k, it));
+        swept = next;
+        if peak < best.0 {
+            best = (peak, k, it);
         }
         if cancel.load(std::sync::atomic::Ordering::Relaxed) {
             if keep_best {
@@ -1107,6 +986,186 @@ pub fn dk_iteration(
         }
     }
     Ok(finish(best, iterations, false))
+}
+
+/// One controller's loop as the iteration holds it: its μ sweep, the frequency
+/// responses it was computed from and, for an eager (full-G) D-step, the fits of
+/// that loop with their time.
+struct Swept {
+    sweep: MuSweep,
+    responses: Vec<crate::mu::CMatrix>,
+    dstep: Option<(Fits, f64)>,
+}
+
+/// What every step of one D-K iteration shares: the LFT, the options, the μ
+/// structures and options of the sweeps and the D-step, the grids.
+struct DkSetup<'a> {
+    up: &'a UncertainLft,
+    opts: &'a DkOptions,
+    /// The mixed RP structure (what the full-G D-step certifies against).
+    real_structure: crate::mu::BlockStructure,
+    /// The structure of the sweeps: complexified for complex and full-G steps.
+    structure: crate::mu::BlockStructure,
+    /// The sweeps' μ options: the upper bound and its scalings only.
+    mu: MuOptions,
+    /// The D-step's own μ options (the mixed bound of a full-G step).
+    g_mu: MuOptions,
+    candidates: Vec<f64>,
+    /// The analysis grid widened by two decades at each end.
+    omega: Vec<f64>,
+    cancel: &'a std::sync::atomic::AtomicBool,
+    /// A full-G step's objective is the bound its own fits certify (the consistent G
+    /// of the fitted D), so its D-step runs right after each sweep; the others fit at
+    /// the start of the next K-step.
+    eager: bool,
+}
+
+impl<'a> DkSetup<'a> {
+    fn new(
+        up: &'a UncertainLft,
+        opts: &'a DkOptions,
+        cancel: &'a std::sync::atomic::AtomicBool,
+    ) -> Result<Self, MusynError> {
+        // the sweep of a full-G step is the complex one (its D fits); the real
+        // structure then carries the consistent G
+        let real_structure = up.rp_structure()?;
+        let structure = match opts.d_step {
+            DStep::Complex | DStep::MixedFullG => real_structure.complexified(),
+            DStep::Mixed => real_structure.clone(),
+        };
+        // the D-step needs only the upper bound and its scalings
+        let mu = MuOptions {
+            scalings: match opts.d_step {
+                DStep::Complex | DStep::MixedFullG => UpperScalings::Diagonal,
+                DStep::Mixed => UpperScalings::DiagonalMixed,
+            },
+            lower_bound: false,
+            ..opts.mu.clone()
+        };
+        let g_mu = MuOptions {
+            lower_bound: false,
+            ..opts.mu.clone()
+        };
+        Ok(DkSetup {
+            up,
+            opts,
+            real_structure,
+            structure,
+            mu,
+            g_mu,
+            candidates: g_candidates(&opts.omega),
+            // The fitted scalings act at every frequency, so the D-step also looks
+            // two decades beyond each end of the grid (4 points per decade): without
+            // them the fits extrapolate, and the scaled plant's peak can sit at DC or
+            // at ω → ∞ (the mass loop's feedthrough), far from the μ peak.
+            omega: extended_grid(&opts.omega),
+            cancel,
+            eager: opts.d_step == DStep::MixedFullG,
+        })
+    }
+
+    /// The D-step on a swept loop (`first`: the starting controller's), with its time.
+    fn dstep(&self, sweep: &MuSweep, responses: &[crate::mu::CMatrix], first: bool) -> (Fits, f64) {
+        let t = std::time::Instant::now();
+        let input = DStepInput {
+            up: self.up,
+            sw: sweep,
+            responses,
+            omega: &self.omega,
+            candidates: &self.candidates,
+            dstep_mu: (&self.real_structure, &self.g_mu),
+            first,
+        };
+        let f = fit_scalings(&input, self.opts);
+        (f, t.elapsed().as_secs_f64())
+    }
+
+    /// The μ sweep of `k`'s loop, with the eager D-step (`first`: `k` is the
+    /// starting controller).
+    fn sweep(&self, k: &StateSpace, first: bool) -> Result<Swept, MusynError> {
+        let ctl = SweepControl {
+            progress: None,
+            cancel: Some(self.cancel),
+        };
+        let responses = crate::mu::freq_responses(&self.up.closed_loop(k)?, &self.omega)?;
+        let sweep = mu_sweep_responses(&responses, &self.omega, &self.structure, &self.mu, &ctl)?;
+        let dstep = self.eager.then(|| self.dstep(&sweep, &responses, first));
+        Ok(Swept {
+            sweep,
+            responses,
+            dstep,
+        })
+    }
+
+    /// The objective of a swept loop and where it peaks (rad/s): the fits' bound
+    /// after an eager D-step, else the sweep's upper bound.
+    fn objective(&self, s: &Swept) -> (f64, f64) {
+        s.dstep.as_ref().map_or(
+            (s.sweep.peak_upper(), self.omega[s.sweep.peak_index]),
+            |d| (d.0.objective, d.0.objective_omega),
+        )
+    }
+
+    /// K-step `it` from the loop `prev`: the D-step (unless eager), the H∞ synthesis
+    /// on the scaled plant, and the sweep of the new controller's loop.
+    fn k_step(
+        &self,
+        it: usize,
+        prev: Swept,
+    ) -> Result<(DkIteration, StateSpace, Swept), MusynError> {
+        let up = self.up;
+        let (dstep, fit_s) = match prev.dstep {
+            Some(d) => d,
+            None => self.dstep(&prev.sweep, &prev.responses, it == 1),
+        };
+        let ds = &dstep.scalings;
+        let t = std::time::Instant::now();
+        let level = dstep.level;
+        let pd = scaled_plant(up, (ds, &dstep.g), level)?;
+        // The scaled plants carry D fits spanning decades (and in a mixed step the G
+        // filters), so their Riccati solutions are solved only to a relative residual
+        // of ~1e-8 at γ near the optimum: the default acceptance of 1e-8 then rejects
+        // feasible γ (measured: γ 1.81 returned where the previous controller already
+        // reached 0.99). 1e-6 accepts them; every controller is still verified by its
+        // closed-loop norm (`verify_tol`), which is what γ promises.
+        let hopts = crate::hinfsyn::HinfOptions {
+            gamma_rel_tol: self.opts.gamma_tol,
+            riccati_tol: 1e-6,
+            ..Default::default()
+        };
+        let syn = crate::hinfsyn::hinfsyn(&pd, up.ny, up.nu, &hopts).map_err(|e| {
+            MusynError::Synthesis {
+                iteration: it,
+                source: e,
+            }
+        })?;
+        let k = syn.controller;
+        let scaled_peak_hz = crate::hinfnorm::hinfnorm(&pd.lft(&k, up.nu, up.ny)?)
+            .ok()
+            .map(|h| h.peak_frequency / (2.0 * std::f64::consts::PI));
+        let synthesis_s = t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        let next = self.sweep(&k, false)?;
+        let (peak, peak_w) = self.objective(&next);
+        let mu_s = t.elapsed().as_secs_f64();
+        let record = DkIteration {
+            iteration: it,
+            gamma: syn.gamma * level,
+            mu_peak: peak,
+            mu_peak_hz: peak_w / (2.0 * std::f64::consts::PI),
+            controller_order: k.nstates(),
+            fit_log_error: dstep.log_error,
+            fit_scaled_peak: dstep.scaled_peak,
+            fit_passes: dstep.passes,
+            scaled_peak_hz,
+            seconds: DkSeconds {
+                fit: fit_s,
+                synthesis: synthesis_s,
+                mu: mu_s,
+            },
+        };
+        Ok((record, k, next))
+    }
 }
 
 #[cfg(test)]
