@@ -54,6 +54,17 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+impl Args {
+    /// The reduction `--order` or `--error-bound` asks for.
+    fn reduction_target(&self) -> Option<lti::reduction::Target> {
+        match (self.order, self.error_bound) {
+            (Some(n), _) => Some(lti::reduction::Target::Order(n)),
+            (None, Some(e)) => Some(lti::reduction::Target::ErrorBound(e)),
+            (None, None) => None,
+        }
+    }
+}
+
 fn report_line(name: &str, r: &RobustReport) -> String {
     let mut s = format!(
         "{name:<10} order {:>3}  nominal perf {:.4}  RS mu in [{:.4}, {:.4}] (margin >= {:.3})  RP mu in [{:.4}, {:.4}] (margin >= {:.3})",
@@ -195,11 +206,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let request = RobustRequest {
         dk: args.dk,
-        reduce: match (args.order, args.error_bound) {
-            (Some(n), _) => Some(lti::reduction::Target::Order(n)),
-            (None, Some(e)) => Some(lti::reduction::Target::ErrorBound(e)),
-            (None, None) => None,
-        },
+        reduce: args.reduction_target(),
         keep_best_on_interrupt: args.keep_best_on_interrupt,
     };
     let bars = Bars {
@@ -225,6 +232,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
+    write_outcome(&args, &cfg, &out, t0)
+}
+
+/// Prints and writes what a finished (or, with `--keep-best-on-interrupt`, an
+/// interrupted D-K) run computed; an interrupted one ends in [`super::Interrupted`].
+fn write_outcome(
+    args: &Args,
+    cfg: &smartbeam::config::Config,
+    out: &smartbeam::robust::RobustRun,
+    t0: std::time::Instant,
+) -> anyhow::Result<()> {
     let up = &out.uncertain;
     println!(
         "uncertain plant: {} states, blocks {}",
@@ -260,7 +278,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 sdk.unstable, sdk.samples
             );
         }
-        if let Some(file) = out.dk_controller_file(&cfg)? {
+        if let Some(file) = out.dk_controller_file(cfg)? {
             save_controller_file(&file, &args.out.join("controller_dk.json"))?;
         }
         if dk.interrupted {
@@ -293,7 +311,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             println!("{}", report_line("reduced", rr));
             write(args.out.join("mu_reduced.csv"), &rr.to_csv())?;
         }
-        if let Some(file) = out.reduced_controller_file(&cfg)? {
+        if let Some(file) = out.reduced_controller_file(cfg)? {
             save_controller_file(&file, &args.out.join("controller_reduced.json"))?;
         }
     }

@@ -160,6 +160,60 @@ fn wind_source(w: &smartbeam::wind::WindConfig) -> String {
     }
 }
 
+/// The demo's two FMUs and what they were packaged from.
+struct ExportedFmus {
+    plant: PathBuf,
+    controller: PathBuf,
+    /// The platforms both carry binaries for.
+    platforms: Vec<smartbeam::export::Platform>,
+    /// The host library of each FMU (model identifier, path).
+    libraries: Vec<(String, String)>,
+}
+
+/// Exports the plant of `cfg.beam` and the controller `kf` into `out` for every
+/// platform whose libraries are installed.
+fn export_fmus(
+    cfg: &Config,
+    kf: &fmu_controller::ControllerFile,
+    out: &std::path::Path,
+) -> anyhow::Result<ExportedFmus> {
+    let identities = [fmu_plant::fmu::IDENTITY, fmu_controller::fmu::IDENTITY];
+    let mut libraries = Vec::new();
+    for id in identities {
+        let so = smartbeam::export::library::locate(&id, smartbeam::export::Platform::HOST)?;
+        libraries.push((id.model_identifier.to_string(), so.display().to_string()));
+    }
+    let platforms = smartbeam::export::library::available_platforms(&identities);
+    Ok(ExportedFmus {
+        plant: smartbeam::export::export_plant(&cfg.beam, &platforms, out)?,
+        controller: smartbeam::export::controller::export_controller_file(kf, &platforms, out)?,
+        platforms,
+        libraries,
+    })
+}
+
+/// Peak and RMS of every node's deflection `w[1]` … `w[n]`, open and closed loop.
+fn node_stats(
+    n: usize,
+    open: &CosimResult,
+    closed: &CosimResult,
+) -> anyhow::Result<Vec<NodeStats>> {
+    (1..=n)
+        .map(|i| {
+            let name = format!("w[{i}]");
+            let (peak_open, rms_open) = peak_rms(&col(open, &name)?);
+            let (peak_closed, rms_closed) = peak_rms(&col(closed, &name)?);
+            Ok(NodeStats {
+                name,
+                peak_open,
+                peak_closed,
+                rms_open,
+                rms_closed,
+            })
+        })
+        .collect()
+}
+
 /// Runs the demo; returns its summary.
 pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     let cfg = &opts.config;
@@ -223,15 +277,8 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     ));
 
     st.begin("export");
-    let identities = [fmu_plant::fmu::IDENTITY, fmu_controller::fmu::IDENTITY];
-    let mut fmu_libraries = Vec::new();
-    for id in identities {
-        let so = smartbeam::export::library::locate(&id, smartbeam::export::Platform::HOST)?;
-        fmu_libraries.push((id.model_identifier.to_string(), so.display().to_string()));
-    }
-    let platforms = smartbeam::export::library::available_platforms(&identities);
-    let plant_fmu = smartbeam::export::export_plant(&cfg.beam, &platforms, out)?;
-    let ctrl_fmu = smartbeam::export::controller::export_controller_file(&kf, &platforms, out)?;
+    let fmus = export_fmus(cfg, &kf, out)?;
+    let (plant_fmu, ctrl_fmu, platforms) = (&fmus.plant, &fmus.controller, &fmus.platforms);
     st.end("SmartBeamPlant.fmu, SmartBeamController.fmu");
 
     st.begin("wind");
@@ -241,10 +288,8 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     wind_series.fade_in(opts.ramp);
     let pressure = wind_series.pressure.clone();
     let h = cfg.simulation.step;
-    let duration = opts
-        .duration
-        .unwrap_or(wind.len() as f64 * wind.dt)
-        .min(wind.len() as f64 * wind.dt);
+    let record_length = wind.len() as f64 * wind.dt;
+    let duration = opts.duration.unwrap_or(record_length).min(record_length);
     st.end(&format!(
         "{} samples, mean {:.2} m/s",
         wind.len(),
@@ -258,8 +303,8 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         duration,
         ..CosimSpec::new(plant_fmu.clone(), controller)
     };
-    let plant = cosim::open_fmu(&plant_fmu)?;
-    let controller = cosim::open_fmu(&ctrl_fmu)?;
+    let plant = cosim::open_fmu(plant_fmu)?;
+    let controller = cosim::open_fmu(ctrl_fmu)?;
     let open = cosim::run_opened(&plant, None, &spec(None))?;
     let closed = cosim::run_opened(&plant, Some(&controller), &spec(Some(ctrl_fmu.clone())))?;
     open.write_csv(&out.join("cosim_open.csv"))?;
@@ -277,19 +322,7 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     st.begin("plots and report");
     let n = beam.n_nodes();
     let na = beam.n_actuators();
-    let mut nodes = Vec::new();
-    for i in 1..=n {
-        let name = format!("w[{i}]");
-        let (peak_open, rms_open) = peak_rms(&col(&open, &name)?);
-        let (peak_closed, rms_closed) = peak_rms(&col(&closed, &name)?);
-        nodes.push(NodeStats {
-            name,
-            peak_open,
-            peak_closed,
-            rms_open,
-            rms_closed,
-        });
-    }
+    let nodes = node_stats(n, &open, &closed)?;
     let u_max = cfg.control.u_max;
     let open_summary = RunSummary::of(&open, h, u_max);
     let closed_summary = RunSummary::of(&closed, h, u_max);
@@ -337,7 +370,7 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         saturation_time: closed_summary.saturation_time,
         saturation_count: closed_summary.saturation_count,
         timing: Vec::new(),
-        fmu_libraries,
+        fmu_libraries: fmus.libraries.clone(),
         fmu_platforms: platforms.iter().map(|p| p.fmi2_dir().to_string()).collect(),
         robust: None,
     };
@@ -349,8 +382,8 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
             config: cfg,
             out,
             hinf: &design.controller,
-            plant_fmu: &plant_fmu,
-            platforms: &platforms,
+            plant_fmu,
+            platforms,
             open: &open,
             closed: &closed,
             wind: &wind_series,
