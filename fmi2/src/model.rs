@@ -62,6 +62,25 @@ pub enum ModelError {
         /// What is wrong.
         message: String,
     },
+    /// The resources are invalid; `source` is the typed reason.
+    #[error("resource `{path}`: {source}")]
+    InvalidResource {
+        /// File concerned.
+        path: String,
+        /// Why it is refused.
+        #[source]
+        source: ErrorSource,
+    },
+    /// The model failed to build or to step; `context` (empty or ending in `: `)
+    /// says where, `source` why.
+    #[error("{context}{source}")]
+    Failed {
+        /// Where it failed, e.g. `beam model: `.
+        context: &'static str,
+        /// The typed reason.
+        #[source]
+        source: ErrorSource,
+    },
     /// A serialized model payload could not be restored.
     #[error("FMU state payload: {0}")]
     State(String),
@@ -71,6 +90,61 @@ pub enum ModelError {
     /// Anything else.
     #[error("{0}")]
     Other(String),
+}
+
+impl ModelError {
+    /// The resource `path` refused for the typed reason `source`.
+    pub fn invalid_resource(
+        path: impl Into<String>,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        ModelError::InvalidResource {
+            path: path.into(),
+            source: ErrorSource::new(source),
+        }
+    }
+
+    /// The model failed at `context` (empty or ending in `: `) for the typed reason
+    /// `source`.
+    pub fn failed(
+        context: &'static str,
+        source: impl std::error::Error + Send + Sync + 'static,
+    ) -> Self {
+        ModelError::Failed {
+            context,
+            source: ErrorSource::new(source),
+        }
+    }
+}
+
+/// A typed error kept as the source of a [`ModelError`]: shared (the error is
+/// `Clone`), shown and compared by its message, its own sources passed on.
+#[derive(Debug, Clone)]
+pub struct ErrorSource(std::sync::Arc<dyn std::error::Error + Send + Sync>);
+
+impl ErrorSource {
+    /// Wraps `e`.
+    pub fn new(e: impl std::error::Error + Send + Sync + 'static) -> Self {
+        ErrorSource(std::sync::Arc::new(e))
+    }
+}
+
+impl std::fmt::Display for ErrorSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for ErrorSource {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
+
+impl PartialEq for ErrorSource {
+    fn eq(&self, other: &Self) -> bool {
+        self.to_string() == other.to_string()
+    }
 }
 
 /// The value of one [`StateField`]: borrowed from the model, read when a state is

@@ -205,8 +205,8 @@ impl ControllerModel {
 
 fn runtime_error(e: RuntimeError) -> ModelError {
     match e {
-        RuntimeError::Discretize(d) => ModelError::Other(format!("controller step: {d}")),
-        other => ModelError::Other(other.to_string()),
+        RuntimeError::Discretize(d) => ModelError::failed("controller step: ", d),
+        other => ModelError::failed("", other),
     }
 }
 
@@ -220,10 +220,8 @@ impl Model for ControllerModel {
                 .into(),
         })?;
         let path = dir.join(RESOURCE_FILE);
-        let file = ControllerFile::load(&path).map_err(|e| ModelError::Resource {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let file = ControllerFile::load(&path)
+            .map_err(|e| ModelError::invalid_resource(path.display().to_string(), e))?;
         Self::from_file(&file)
     }
 

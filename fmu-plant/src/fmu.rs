@@ -592,27 +592,18 @@ fn read_config(resources: Option<&Path>) -> Result<BeamConfig, ModelError> {
         message: "no fmuResourceLocation given; the plant needs resources/beam.toml".into(),
     })?;
     let path = dir.join(RESOURCE_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| ModelError::Resource {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    BeamConfig::from_toml_str(&text, &path.display().to_string()).map_err(|e| {
-        ModelError::Resource {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        }
-    })
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| ModelError::invalid_resource(path.display().to_string(), e))?;
+    BeamConfig::from_toml_str(&text, &path.display().to_string())
+        .map_err(|e| ModelError::invalid_resource(path.display().to_string(), e))
 }
 
 /// Builds the state-space plant of `config` (validated first: ranges, size, memory).
 fn build(config: &BeamConfig, params: Vec<f64>) -> Result<Built, ModelError> {
-    let resource = |message: String| ModelError::Resource {
-        path: RESOURCE_FILE.into(),
-        message,
-    };
-    config.validate().map_err(|e| resource(e.to_string()))?;
-    config.check_memory().map_err(|e| resource(e.to_string()))?;
-    let beam = Beam::from_config(config).map_err(|e| ModelError::Other(e.to_string()))?;
+    let resource = |e| ModelError::invalid_resource(RESOURCE_FILE, e);
+    config.validate().map_err(resource)?;
+    config.check_memory().map_err(resource)?;
+    let beam = Beam::from_config(config).map_err(|e| ModelError::failed("", e))?;
     let ss = beam.plant_system();
     if ss.c.iter().chain(ss.d.iter()).any(|v| !v.is_finite()) {
         return Err(ModelError::Other(
@@ -637,7 +628,6 @@ fn plant_stepper(
     beam: &Beam,
     ss: &lti::statespace::StateSpace,
 ) -> Result<PlantStepper, ModelError> {
-    let model = |e: String| ModelError::Other(format!("beam model: {e}"));
     let n2 = beam.n_dof();
     // B = [0; B₂]: the inputs act on q̈ only.
     debug_assert!(ss.b.rows(0, n2).iter().all(|&v| v == 0.0));
@@ -655,15 +645,12 @@ fn plant_stepper(
         Err(ModalZohError::NotProportional { .. } | ModalZohError::NotDiagonalized { .. }) => {
             config
                 .check_dense_zoh_memory()
-                .map_err(|e| ModelError::Resource {
-                    path: RESOURCE_FILE.into(),
-                    message: e.to_string(),
-                })?;
+                .map_err(|e| ModelError::invalid_resource(RESOURCE_FILE, e))?;
             let dense = ZohStepper::new(ss.a.clone(), ss.b.clone(), ZOH_CACHE_SIZE)
-                .map_err(|e| model(e.to_string()))?;
+                .map_err(|e| ModelError::failed("beam model: ", e))?;
             Ok(PlantStepper::Dense(dense))
         }
-        Err(e) => Err(model(e.to_string())),
+        Err(e) => Err(ModelError::failed("beam model: ", e)),
     }
 }
 
@@ -840,7 +827,7 @@ impl Model for PlantFmu {
         self.built
             .stepper
             .step(&mut self.x, &self.u, h)
-            .map_err(|e| ModelError::Other(e.to_string()))?;
+            .map_err(|e| ModelError::failed("", e))?;
         self.y_valid = false;
         Ok(())
     }

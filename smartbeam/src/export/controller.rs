@@ -165,8 +165,13 @@ pub fn embedded_beam(
             "controller `{source}`: provenance.{BEAM_KEY}: {what}"
         ))
     };
-    let beam: BeamConfig = serde_json::from_value(value.clone()).map_err(|e| bad(e.to_string()))?;
-    beam.validate().map_err(|e| bad(e.to_string()))?;
+    let refused = |e: Box<dyn std::error::Error + Send + Sync>| ExportError::EmbeddedBeam {
+        file: source.to_string(),
+        source: e,
+    };
+    let beam: BeamConfig =
+        serde_json::from_value(value.clone()).map_err(|e| refused(Box::new(e)))?;
+    beam.validate().map_err(|e| refused(Box::new(e)))?;
     let hash = beam_hash(&beam);
     if hash != file.provenance().plant_config_hash {
         return Err(bad(format!(

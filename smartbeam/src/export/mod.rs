@@ -113,6 +113,15 @@ pub enum ExportError {
     /// stations).
     #[error(transparent)]
     Design(#[from] crate::design::DesignError),
+    /// The beam a controller file embeds does not parse or is invalid.
+    #[error("controller `{file}`: provenance.{key}: {source}", key = controller::BEAM_KEY)]
+    EmbeddedBeam {
+        /// The controller file.
+        file: String,
+        /// Why the embedded beam is refused.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     /// The beam to export is not the one the controller was designed for.
     #[error(transparent)]
     BeamMismatch(Box<BeamMismatch>),
