@@ -150,39 +150,57 @@ fn start_text3(ty: Type3, start: &Option<Start>) -> String {
     items.join(" ")
 }
 
+/// The interface types an FMU offers and its model identifier (Co-Simulation's, else
+/// Model Exchange's, else the model name), from the identifiers of its interfaces.
+fn interfaces(
+    co_simulation: Option<&str>,
+    model_exchange: Option<&str>,
+    model_name: &str,
+) -> (Vec<&'static str>, String) {
+    let mut offered = Vec::new();
+    if co_simulation.is_some() {
+        offered.push("Co-Simulation");
+    }
+    if model_exchange.is_some() {
+        offered.push("Model Exchange");
+    }
+    let identifier = co_simulation.or(model_exchange).unwrap_or(model_name);
+    (offered, identifier.to_string())
+}
+
+/// The six metadata attributes of a description of either version, in the order of
+/// [`Summary::metadata`].
+macro_rules! metadata {
+    ($md:expr) => {
+        [
+            $md.version.clone(),
+            $md.author.clone(),
+            $md.copyright.clone(),
+            $md.license.clone(),
+            $md.generation_tool.clone(),
+            $md.generation_date_and_time.clone(),
+        ]
+    };
+}
+
 impl From<&ModelDescription> for Summary {
     fn from(md: &ModelDescription) -> Summary {
-        let mut interfaces = Vec::new();
-        if md.co_simulation.is_some() {
-            interfaces.push("Co-Simulation");
-        }
-        if md.model_exchange.is_some() {
-            interfaces.push("Model Exchange");
-        }
-        let model_identifier = md
-            .co_simulation
-            .as_ref()
-            .map(|c| c.model_identifier.clone())
-            .or_else(|| {
-                md.model_exchange
-                    .as_ref()
-                    .map(|m| m.model_identifier.clone())
-            })
-            .unwrap_or_else(|| md.model_name.clone());
+        let (interfaces, model_identifier) = interfaces(
+            md.co_simulation
+                .as_ref()
+                .map(|c| c.model_identifier.as_str()),
+            md.model_exchange
+                .as_ref()
+                .map(|m| m.model_identifier.as_str()),
+            &md.model_name,
+        );
         Summary {
             version: FmiVersion::Fmi2,
             model_name: md.model_name.clone(),
             model_identifier,
             description: md.description.clone(),
             token: ("GUID", md.guid.clone()),
-            metadata: [
-                md.version.clone(),
-                md.author.clone(),
-                md.copyright.clone(),
-                md.license.clone(),
-                md.generation_tool.clone(),
-                md.generation_date_and_time.clone(),
-            ],
+            metadata: metadata!(md),
             interfaces,
             default_experiment: md.default_experiment.clone(),
             variables: md
@@ -208,37 +226,22 @@ impl From<&ModelDescription> for Summary {
 
 impl From<&ModelDescription3> for Summary {
     fn from(md: &ModelDescription3) -> Summary {
-        let mut interfaces = Vec::new();
-        if md.co_simulation.is_some() {
-            interfaces.push("Co-Simulation");
-        }
-        if md.model_exchange.is_some() {
-            interfaces.push("Model Exchange");
-        }
-        let model_identifier = md
-            .co_simulation
-            .as_ref()
-            .map(|c| c.interface.model_identifier.clone())
-            .or_else(|| {
-                md.model_exchange
-                    .as_ref()
-                    .map(|m| m.interface.model_identifier.clone())
-            })
-            .unwrap_or_else(|| md.model_name.clone());
+        let (interfaces, model_identifier) = interfaces(
+            md.co_simulation
+                .as_ref()
+                .map(|c| c.interface.model_identifier.as_str()),
+            md.model_exchange
+                .as_ref()
+                .map(|m| m.interface.model_identifier.as_str()),
+            &md.model_name,
+        );
         Summary {
             version: FmiVersion::Fmi3,
             model_name: md.model_name.clone(),
             model_identifier,
             description: md.description.clone(),
             token: ("instantiation token", md.instantiation_token.clone()),
-            metadata: [
-                md.version.clone(),
-                md.author.clone(),
-                md.copyright.clone(),
-                md.license.clone(),
-                md.generation_tool.clone(),
-                md.generation_date_and_time.clone(),
-            ],
+            metadata: metadata!(md),
             interfaces,
             default_experiment: md.default_experiment.clone(),
             variables: md
