@@ -174,6 +174,14 @@ impl Default for LogSink {
 }
 
 impl LogSink {
+    /// `: <the last message>` to append to an error, or nothing when none arrived.
+    pub fn last_message_note(&self) -> String {
+        match self.messages().last() {
+            Some(m) => format!(": {m}"),
+            None => String::new(),
+        }
+    }
+
     const KEEP: usize = 20;
 
     /// A sink that echoes every message to stderr if `echo` (warnings are always
@@ -537,7 +545,7 @@ impl Fmu {
             fmu: instance_name.to_string(),
             function,
             status,
-            log: format_log(log),
+            log: log.last_message_note(),
         };
         let name = CString::new(instance_name).map_err(|_| {
             call_err(
@@ -573,13 +581,6 @@ impl Fmu {
     }
 }
 
-fn format_log(log: &LogSink) -> String {
-    match log.messages().last() {
-        Some(m) => format!(": {m}"),
-        None => String::new(),
-    }
-}
-
 /// A live FMU instance; freed (fmi2FreeInstance) on drop.
 pub struct Slave<'a> {
     /// The FMU it is an instance of.
@@ -599,7 +600,7 @@ impl Slave<'_> {
                 fmu: self.name.clone(),
                 function,
                 status: status_name(FmiVersion::Fmi2, status),
-                log: format_log(self.callbacks.sink()),
+                log: self.callbacks.sink().last_message_note(),
             })
         }
     }

@@ -170,7 +170,7 @@ impl Fmu {
             fmu: instance_name.to_string(),
             function: "fmi3InstantiateCoSimulation",
             status,
-            log: last_message(log),
+            log: log.last_message_note(),
         };
         let name = CString::new(instance_name)
             .map_err(|_| call_err("(instance name contains NUL)", &log.sink))?;
@@ -248,13 +248,6 @@ impl Receiver for InstanceLog {
     }
 }
 
-fn last_message(log: &LogSink) -> String {
-    match log.messages().last() {
-        Some(m) => format!(": {m}"),
-        None => String::new(),
-    }
-}
-
 /// A live FMI 3.0 Co-Simulation instance; freed (fmi3FreeInstance) on drop.
 pub struct Slave<'a> {
     /// The FMU it is an instance of.
@@ -281,7 +274,7 @@ impl Slave<'_> {
                 fmu: self.name.clone(),
                 function,
                 status: status_name(FmiVersion::Fmi3, status),
-                log: last_message(&self.log.sink),
+                log: self.log.sink.last_message_note(),
             })
         }
     }
@@ -508,7 +501,7 @@ impl Instance for Slave<'_> {
                 fmu: self.name.clone(),
                 function: "fmi3DoStep",
                 status: "terminateSimulation = true",
-                log: last_message(&self.log.sink),
+                log: self.log.sink.last_message_note(),
             });
         }
         Ok(())
