@@ -472,9 +472,7 @@ impl ControllerFile {
             ("C", &self.c),
             ("D", &self.d),
         ] {
-            if let Some((k, &v)) = m.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-                // nalgebra iterates column-major.
-                let (row, col) = (k % m.nrows(), k / m.nrows());
+            if let Some((row, col, v)) = lti::shape::first_non_finite(m) {
                 return Err(ControllerFileError::Matrix {
                     file: src(),
                     err: MatrixIoError::NotFinite {

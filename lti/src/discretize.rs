@@ -100,20 +100,15 @@ impl Zoh {
 }
 
 fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), DiscretizeError> {
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            let v = m[(i, j)];
-            if !v.is_finite() {
-                return Err(DiscretizeError::NotFinite {
-                    name,
-                    row: i,
-                    col: j,
-                    value: v,
-                });
-            }
-        }
+    match crate::shape::first_non_finite(m) {
+        Some((row, col, value)) => Err(DiscretizeError::NotFinite {
+            name,
+            row,
+            col,
+            value,
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Exact zero-order-hold discretization of (A, B) with step `h` (see module doc).

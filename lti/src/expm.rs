@@ -153,17 +153,8 @@ pub fn try_expm(a: &DMatrix<f64>) -> Result<DMatrix<f64>, ExpmError> {
             cols: a.ncols(),
         });
     }
-    for j in 0..a.ncols() {
-        for i in 0..a.nrows() {
-            let v = a[(i, j)];
-            if !v.is_finite() {
-                return Err(ExpmError::NotFinite {
-                    row: i,
-                    col: j,
-                    value: v,
-                });
-            }
-        }
+    if let Some((row, col, value)) = crate::shape::first_non_finite(a) {
+        return Err(ExpmError::NotFinite { row, col, value });
     }
     let e = expm_finite(a)?;
     if !e.iter().all(|v| v.is_finite()) {

@@ -295,20 +295,15 @@ pub struct ModalZohStepper {
 }
 
 fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), ModalZohError> {
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            let value = m[(i, j)];
-            if !value.is_finite() {
-                return Err(ModalZohError::NotFinite {
-                    name,
-                    row: i,
-                    col: j,
-                    value,
-                });
-            }
-        }
+    match crate::shape::first_non_finite(m) {
+        Some((row, col, value)) => Err(ModalZohError::NotFinite {
+            name,
+            row,
+            col,
+            value,
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 impl ModalZohStepper {

@@ -1,6 +1,8 @@
 //! The one shape check of the kernels' matrix arguments: a matrix that is not the
 //! rows × cols its operation needs is a [`ShapeMismatch`] naming it and both shapes, which
-//! each module's error carries behind its own prefix (`zoh: `, `care: `, …).
+//! each module's error carries behind its own prefix (`zoh: `, `care: `, …). Beside it,
+//! the one scan for a non-finite entry ([`first_non_finite`]), which each module reports
+//! in its own error.
 
 use nalgebra::{DMatrix, Scalar};
 
@@ -40,6 +42,15 @@ pub fn expect_shape<T: Scalar>(
     }
 }
 
+/// The first entry of `m` that is not finite, in column-major order: (row, column,
+/// value).
+pub fn first_non_finite(m: &DMatrix<f64>) -> Option<(usize, usize, f64)> {
+    let rows = m.nrows().max(1);
+    m.iter()
+        .position(|v| !v.is_finite())
+        .map(|k| (k % rows, k / rows, m[k]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,5 +62,20 @@ mod tests {
         let e = expect_shape("B", &m, 3, 2).unwrap_err();
         assert_eq!((e.expected, e.found), ((3, 2), (2, 3)));
         assert_eq!(e.to_string(), "matrix `B` is 2x3, expected 3x2");
+    }
+
+    #[test]
+    fn first_non_finite_is_column_major() {
+        let mut m = DMatrix::<f64>::zeros(3, 2);
+        assert_eq!(first_non_finite(&m), None);
+        m[(2, 1)] = f64::INFINITY;
+        m[(1, 1)] = f64::NAN;
+        m[(0, 1)] = 1e308;
+        let (row, col, v) = first_non_finite(&m).unwrap();
+        assert_eq!((row, col), (1, 1));
+        assert!(v.is_nan());
+        m[(2, 0)] = f64::NEG_INFINITY;
+        assert_eq!(first_non_finite(&m), Some((2, 0, f64::NEG_INFINITY)));
+        assert_eq!(first_non_finite(&DMatrix::<f64>::zeros(0, 4)), None);
     }
 }
