@@ -9,11 +9,11 @@ use super::record::InMemory;
 use super::{open_fmu, run_loop, CosimError, CosimSpec};
 use fmi2::import::LogSink;
 
-/// Wall-clock seconds per communication point of the loop of [`run`] with the
+/// Wall-clock seconds per communication point of the loop of [`run`](super::run) with the
 /// `fmi2DoStep` calls left out: every get/set exchange between the FMUs (and the
 /// master's bookkeeping around it) at the same N + 1 points, on the same two
 /// instances, without advancing them. With [`bare_do_step_seconds`] of both FMUs it
-/// splits a step of [`run`] into the FMUs' stepping and the exchange.
+/// splits a step of [`run`](super::run) into the FMUs' stepping and the exchange.
 pub fn exchange_only_seconds(spec: &CosimSpec) -> Result<f64, CosimError> {
     let (_, rows, loop_seconds) = run_loop(spec, false, &mut InMemory::default())?;
     Ok(loop_seconds / rows.max(1) as f64)
