@@ -1274,11 +1274,58 @@ pub const TIME_VR: u32 = 0;
 /// array if any element does). Interface flags carry over; adjoint derivatives are
 /// offered where directional ones are (the transposed block).
 pub fn from_fmi2(md2: &crate::ModelDescription) -> Result<Converted, Md3Error> {
-    struct Group {
-        name: String,
-        members: Vec<usize>, // 0-based 2.0 indices
-    }
     let vars = &md2.model_variables;
+    let groups = array_groups(vars);
+    let mut group_of = vec![0usize; vars.len()];
+    for (k, g) in groups.iter().enumerate() {
+        for &m in &g.members {
+            group_of[m] = k;
+        }
+    }
+    let mut md = header_from_fmi2(md2);
+    let mut time = Variable3::new(Type3::Float64, "time", TIME_VR);
+    time.causality = Some(Causality::Independent);
+    time.variability = Some(Variability::Continuous);
+    time.description = Some("Simulation time".into());
+    md.model_variables.push(time);
+    let mut elements = vec![(TIME_VR, Vec::new())];
+    for (k, g) in groups.iter().enumerate() {
+        let v = group_variable(k, g, vars, &groups, &group_of)?;
+        elements.push((
+            group_vr(k),
+            g.members.iter().map(|&m| vars[m].value_reference).collect(),
+        ));
+        md.model_variables.push(v);
+    }
+    // ModelStructure: the 2.0 lists by group, dependencies as the union of the groups.
+    let ms = &md2.model_structure;
+    md.model_structure = ModelStructure3 {
+        outputs: unknowns_by_group(&ms.outputs, &group_of),
+        continuous_state_derivatives: unknowns_by_group(&ms.derivatives, &group_of),
+        initial_unknowns: unknowns_by_group(&ms.initial_unknowns, &group_of),
+        event_indicators: Vec::new(),
+    };
+    md.update_instantiation_token();
+    md.validate()?;
+    Ok(Converted { md, elements })
+}
+
+/// One 3.0 variable of a conversion: a 2.0 scalar, or the run of elements `x[1]` …
+/// `x[n]` of one kind that becomes the array `x`.
+struct Group {
+    name: String,
+    /// 0-based indices of its 2.0 variables.
+    members: Vec<usize>,
+}
+
+/// The 3.0 value reference of group `k` (0 is `time`).
+fn group_vr(k: usize) -> u32 {
+    k as u32 + 1
+}
+
+/// The 2.0 variables in groups: each run `x[1]`, `x[2]`, … of the same causality,
+/// variability, initial and type is one array, every other variable a scalar.
+fn array_groups(vars: &[crate::ScalarVariable]) -> Vec<Group> {
     let same_kind = |a: &crate::ScalarVariable, b: &crate::ScalarVariable| {
         a.causality == b.causality
             && a.variability == b.variability
@@ -1308,15 +1355,23 @@ pub fn from_fmi2(md2: &crate::ModelDescription) -> Result<Converted, Md3Error> {
         i += g.members.len();
         groups.push(g);
     }
-    let mut group_of = vec![0usize; vars.len()];
-    for (k, g) in groups.iter().enumerate() {
-        for &m in &g.members {
-            group_of[m] = k;
-        }
-    }
-    let vr3 = |group: usize| group as u32 + 1;
+    groups
+}
 
-    let mut md = ModelDescription3 {
+/// The 3.0 description's attributes, interfaces and unit definitions from the 2.0
+/// description's.
+fn header_from_fmi2(md2: &crate::ModelDescription) -> ModelDescription3 {
+    let interface = |id: &str, c: &crate::Capabilities| Interface3 {
+        model_identifier: id.to_string(),
+        needs_execution_tool: None,
+        can_be_instantiated_only_once_per_process: c.can_be_instantiated_only_once_per_process,
+        can_get_and_set_fmu_state: c.can_get_and_set_fmu_state,
+        can_serialize_fmu_state: c.can_serialize_fmu_state,
+        provides_directional_derivatives: c.provides_directional_derivative,
+        provides_adjoint_derivatives: c.provides_directional_derivative,
+        provides_per_element_dependencies: None,
+    };
+    ModelDescription3 {
         fmi_version: "3.0".into(),
         model_name: md2.model_name.clone(),
         description: md2.description.clone(),
@@ -1330,180 +1385,169 @@ pub fn from_fmi2(md2: &crate::ModelDescription) -> Result<Converted, Md3Error> {
         unit_definitions: md2.unit_definitions.clone(),
         log_categories: md2.log_categories.clone(),
         default_experiment: md2.default_experiment.clone(),
+        model_exchange: md2.model_exchange.as_ref().map(|me| ModelExchange3 {
+            interface: interface(&me.model_identifier, &me.capabilities),
+            needs_completed_integrator_step: me.completed_integrator_step_not_needed.map(|n| !n),
+            provides_evaluate_discrete_states: None,
+        }),
+        co_simulation: md2.co_simulation.as_ref().map(|cs| CoSimulation3 {
+            interface: interface(&cs.model_identifier, &cs.capabilities),
+            can_handle_variable_communication_step_size: cs
+                .can_handle_variable_communication_step_size,
+            max_output_derivative_order: cs.max_output_derivative_order,
+            has_event_mode: Some(false),
+            ..CoSimulation3::default()
+        }),
         ..ModelDescription3::default()
-    };
-    let interface = |id: &str, c: &crate::Capabilities| Interface3 {
-        model_identifier: id.to_string(),
-        needs_execution_tool: None,
-        can_be_instantiated_only_once_per_process: c.can_be_instantiated_only_once_per_process,
-        can_get_and_set_fmu_state: c.can_get_and_set_fmu_state,
-        can_serialize_fmu_state: c.can_serialize_fmu_state,
-        provides_directional_derivatives: c.provides_directional_derivative,
-        provides_adjoint_derivatives: c.provides_directional_derivative,
-        provides_per_element_dependencies: None,
-    };
-    md.model_exchange = md2.model_exchange.as_ref().map(|me| ModelExchange3 {
-        interface: interface(&me.model_identifier, &me.capabilities),
-        needs_completed_integrator_step: me.completed_integrator_step_not_needed.map(|n| !n),
-        provides_evaluate_discrete_states: None,
-    });
-    md.co_simulation = md2.co_simulation.as_ref().map(|cs| CoSimulation3 {
-        interface: interface(&cs.model_identifier, &cs.capabilities),
-        can_handle_variable_communication_step_size: cs.can_handle_variable_communication_step_size,
-        max_output_derivative_order: cs.max_output_derivative_order,
-        has_event_mode: Some(false),
-        ..CoSimulation3::default()
-    });
-
-    let mut time = Variable3::new(Type3::Float64, "time", TIME_VR);
-    time.causality = Some(Causality::Independent);
-    time.variability = Some(Variability::Continuous);
-    time.description = Some("Simulation time".into());
-    md.model_variables.push(time);
-    let mut elements = vec![(TIME_VR, Vec::new())];
-
-    for (k, g) in groups.iter().enumerate() {
-        let first = &vars[g.members[0]];
-        let members: Vec<&crate::ScalarVariable> = g.members.iter().map(|&m| &vars[m]).collect();
-        let common = |f: &dyn Fn(&crate::ScalarVariable) -> Option<String>| {
-            let v0 = f(first);
-            members.iter().all(|m| f(m) == v0).then_some(v0).flatten()
-        };
-        let ty = match first.var_type.base_type() {
-            crate::BaseType::Real => Type3::Float64,
-            crate::BaseType::Integer => Type3::Int32,
-            crate::BaseType::Boolean => Type3::Boolean,
-            crate::BaseType::String => Type3::String,
-        };
-        let mut v = Variable3::new(ty, &g.name, vr3(k));
-        v.causality = first.causality;
-        v.variability = first.variability;
-        v.initial = first.initial;
-        v.description = common(&|m| m.description.clone()).or_else(|| {
-            let mut seen: Vec<String> = Vec::new();
-            for m in &members {
-                if let Some(d) = &m.description {
-                    if !seen.contains(d) {
-                        seen.push(d.clone());
-                    }
-                }
-            }
-            (!seen.is_empty()).then(|| seen.join("; "))
-        });
-        let real = |f: fn(&crate::RealType) -> Option<f64>| {
-            let vals: Vec<Option<f64>> = members.iter().map(|m| m.as_real().and_then(f)).collect();
-            vals.iter()
-                .all(|x| x.map(f64::to_bits) == vals[0].map(f64::to_bits))
-                .then_some(vals[0])
-                .flatten()
-        };
-        v.unit = common(&|m| m.as_real().and_then(|r| r.unit.clone()));
-        if v.unit.is_none() {
-            if let Some(note) = element_units(&members) {
-                v.description = Some(match v.description.take() {
-                    Some(d) => format!("{d} ({note})"),
-                    None => note,
-                });
-            }
-        }
-        v.min = real(|r| r.min);
-        v.max = real(|r| r.max);
-        v.nominal = real(|r| r.nominal);
-        v.start = match &first.var_type {
-            VariableType::Real(_) => members
-                .iter()
-                .map(|m| m.as_real().and_then(|r| r.start))
-                .collect::<Option<Vec<f64>>>()
-                .map(Start::Numbers),
-            VariableType::Integer(_) => members
-                .iter()
-                .map(|m| match &m.var_type {
-                    VariableType::Integer(i) => i.start.map(f64::from),
-                    _ => None,
-                })
-                .collect::<Option<Vec<f64>>>()
-                .map(Start::Numbers),
-            VariableType::Boolean(_) => members
-                .iter()
-                .map(|m| match &m.var_type {
-                    VariableType::Boolean(b) => b.start,
-                    _ => None,
-                })
-                .collect::<Option<Vec<bool>>>()
-                .map(Start::Booleans),
-            VariableType::String(_) => members
-                .iter()
-                .map(|m| match &m.var_type {
-                    VariableType::String(s) => s.start.clone(),
-                    _ => None,
-                })
-                .collect::<Option<Vec<String>>>()
-                .map(Start::Strings),
-        };
-        if let Some(Start::Numbers(xs)) = &v.start {
-            if g.members.len() > 1 && xs.iter().all(|x| x.to_bits() == xs[0].to_bits()) {
-                v.start = Some(Start::Numbers(vec![xs[0]]));
-            }
-        }
-        if let Some(d) = first.as_real().and_then(|r| r.derivative) {
-            let state_group = group_of[d - 1];
-            let aligned = g.members.iter().enumerate().all(|(e, &m)| {
-                vars[m].as_real().and_then(|r| r.derivative)
-                    == groups[state_group].members.get(e).map(|&s| s + 1)
-            }) && groups[state_group].members.len() == g.members.len();
-            if !aligned {
-                return Err(err(
-                    &g.name,
-                    "its elements are not the derivatives of one state array, element by element",
-                ));
-            }
-            v.derivative = Some(vr3(state_group));
-        }
-        if array_element(&first.name).is_some_and(|(b, _)| b == g.name) {
-            v.dimensions = vec![Dimension::fixed(g.members.len() as u64)];
-        }
-        elements.push((vr3(k), members.iter().map(|m| m.value_reference).collect()));
-        md.model_variables.push(v);
     }
+}
 
-    // ModelStructure: the 2.0 lists by group, dependencies as the union of the groups.
-    let map_list = |list: &[crate::Unknown]| -> Vec<Unknown3> {
-        let mut out: Vec<Unknown3> = Vec::new();
-        for u in list {
-            let g = group_of[u.index - 1];
-            let deps: Option<BTreeSet<u32>> = u
-                .dependencies
-                .as_ref()
-                .map(|d| d.iter().map(|&i| vr3(group_of[i - 1])).collect());
-            match out.iter_mut().find(|x| x.value_reference == vr3(g)) {
-                Some(x) => {
-                    x.dependencies = match (x.dependencies.take(), deps) {
-                        (Some(a), Some(b)) => {
-                            let s: BTreeSet<u32> = a.into_iter().chain(b).collect();
-                            Some(s.into_iter().collect())
-                        }
-                        _ => None,
-                    }
+/// The 3.0 variable of group `k`: type, causality, a description and unit common to
+/// its elements (or their list), min/max/nominal where all agree, the start values,
+/// the derivative's state array and the dimension.
+fn group_variable(
+    k: usize,
+    g: &Group,
+    vars: &[crate::ScalarVariable],
+    groups: &[Group],
+    group_of: &[usize],
+) -> Result<Variable3, Md3Error> {
+    let first = &vars[g.members[0]];
+    let members: Vec<&crate::ScalarVariable> = g.members.iter().map(|&m| &vars[m]).collect();
+    let common = |f: &dyn Fn(&crate::ScalarVariable) -> Option<String>| {
+        let v0 = f(first);
+        members.iter().all(|m| f(m) == v0).then_some(v0).flatten()
+    };
+    let ty = match first.var_type.base_type() {
+        crate::BaseType::Real => Type3::Float64,
+        crate::BaseType::Integer => Type3::Int32,
+        crate::BaseType::Boolean => Type3::Boolean,
+        crate::BaseType::String => Type3::String,
+    };
+    let mut v = Variable3::new(ty, &g.name, group_vr(k));
+    v.causality = first.causality;
+    v.variability = first.variability;
+    v.initial = first.initial;
+    v.description = common(&|m| m.description.clone()).or_else(|| {
+        let mut seen: Vec<String> = Vec::new();
+        for m in &members {
+            if let Some(d) = &m.description {
+                if !seen.contains(d) {
+                    seen.push(d.clone());
                 }
-                None => out.push(Unknown3 {
-                    value_reference: vr3(g),
-                    dependencies: deps.map(|s| s.into_iter().collect()),
-                    dependencies_kind: None,
-                }),
             }
         }
-        out
+        (!seen.is_empty()).then(|| seen.join("; "))
+    });
+    let real = |f: fn(&crate::RealType) -> Option<f64>| {
+        let vals: Vec<Option<f64>> = members.iter().map(|m| m.as_real().and_then(f)).collect();
+        vals.iter()
+            .all(|x| x.map(f64::to_bits) == vals[0].map(f64::to_bits))
+            .then_some(vals[0])
+            .flatten()
     };
-    let ms = &md2.model_structure;
-    md.model_structure = ModelStructure3 {
-        outputs: map_list(&ms.outputs),
-        continuous_state_derivatives: map_list(&ms.derivatives),
-        initial_unknowns: map_list(&ms.initial_unknowns),
-        event_indicators: Vec::new(),
-    };
-    md.update_instantiation_token();
-    md.validate()?;
-    Ok(Converted { md, elements })
+    v.unit = common(&|m| m.as_real().and_then(|r| r.unit.clone()));
+    if v.unit.is_none() {
+        if let Some(note) = element_units(&members) {
+            v.description = Some(match v.description.take() {
+                Some(d) => format!("{d} ({note})"),
+                None => note,
+            });
+        }
+    }
+    v.min = real(|r| r.min);
+    v.max = real(|r| r.max);
+    v.nominal = real(|r| r.nominal);
+    v.start = group_start(&first.var_type, &members);
+    if let Some(Start::Numbers(xs)) = &v.start {
+        if g.members.len() > 1 && xs.iter().all(|x| x.to_bits() == xs[0].to_bits()) {
+            v.start = Some(Start::Numbers(vec![xs[0]]));
+        }
+    }
+    if let Some(d) = first.as_real().and_then(|r| r.derivative) {
+        let state_group = group_of[d - 1];
+        let aligned = g.members.iter().enumerate().all(|(e, &m)| {
+            vars[m].as_real().and_then(|r| r.derivative)
+                == groups[state_group].members.get(e).map(|&s| s + 1)
+        }) && groups[state_group].members.len() == g.members.len();
+        if !aligned {
+            return Err(err(
+                &g.name,
+                "its elements are not the derivatives of one state array, element by element",
+            ));
+        }
+        v.derivative = Some(group_vr(state_group));
+    }
+    if array_element(&first.name).is_some_and(|(b, _)| b == g.name) {
+        v.dimensions = vec![Dimension::fixed(g.members.len() as u64)];
+    }
+    Ok(v)
+}
+
+/// The start values of a group's elements (of the type `ty` of its first), if every
+/// element has one.
+fn group_start(ty: &VariableType, members: &[&crate::ScalarVariable]) -> Option<Start> {
+    match ty {
+        VariableType::Real(_) => members
+            .iter()
+            .map(|m| m.as_real().and_then(|r| r.start))
+            .collect::<Option<Vec<f64>>>()
+            .map(Start::Numbers),
+        VariableType::Integer(_) => members
+            .iter()
+            .map(|m| match &m.var_type {
+                VariableType::Integer(i) => i.start.map(f64::from),
+                _ => None,
+            })
+            .collect::<Option<Vec<f64>>>()
+            .map(Start::Numbers),
+        VariableType::Boolean(_) => members
+            .iter()
+            .map(|m| match &m.var_type {
+                VariableType::Boolean(b) => b.start,
+                _ => None,
+            })
+            .collect::<Option<Vec<bool>>>()
+            .map(Start::Booleans),
+        VariableType::String(_) => members
+            .iter()
+            .map(|m| match &m.var_type {
+                VariableType::String(s) => s.start.clone(),
+                _ => None,
+            })
+            .collect::<Option<Vec<String>>>()
+            .map(Start::Strings),
+    }
+}
+
+/// A 2.0 ModelStructure list by group: one entry per group, its dependencies the union
+/// of its elements' (unknown when any element's are).
+fn unknowns_by_group(list: &[crate::Unknown], group_of: &[usize]) -> Vec<Unknown3> {
+    let mut out: Vec<Unknown3> = Vec::new();
+    for u in list {
+        let g = group_of[u.index - 1];
+        let deps: Option<BTreeSet<u32>> = u
+            .dependencies
+            .as_ref()
+            .map(|d| d.iter().map(|&i| group_vr(group_of[i - 1])).collect());
+        match out.iter_mut().find(|x| x.value_reference == group_vr(g)) {
+            Some(x) => {
+                x.dependencies = match (x.dependencies.take(), deps) {
+                    (Some(a), Some(b)) => {
+                        let s: BTreeSet<u32> = a.into_iter().chain(b).collect();
+                        Some(s.into_iter().collect())
+                    }
+                    _ => None,
+                }
+            }
+            None => out.push(Unknown3 {
+                value_reference: group_vr(g),
+                dependencies: deps.map(|s| s.into_iter().collect()),
+                dependencies_kind: None,
+            }),
+        }
+    }
+    out
 }
 
 // ---------------------------------------------------------------------------------

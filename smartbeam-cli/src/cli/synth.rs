@@ -90,39 +90,70 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.out,
         args.plant.is_none().then_some(&cfg.beam),
     )?;
-    let mut peak = serde_json::Value::Null;
-    if let Some(f16) = &files.disturbance_sigma {
-        let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
-        peak = serde_json::json!({
-            "d_to_e_open": max(&f16.d_to_e_open),
-            "d_to_e_closed": max(&f16.d_to_e_closed),
-            "n_to_e_closed": max(&f16.n_to_e_closed),
-            "d_to_u_closed": max(&f16.d_to_u_closed),
-        });
-    }
-    let summary = serde_json::json!({
-        "source": source,
-        "plant_states": design.plant.nstates(),
-        "plant_blocks": design.plant.blocks,
-        "controller_order": design.controller.nstates(),
-        "verification": v,
-        "fig16_peaks": peak,
-    });
+    let summary = SynthSummary {
+        source,
+        plant_states: design.plant.nstates(),
+        plant_blocks: design.plant.blocks,
+        controller_order: design.controller.nstates(),
+        verification: v.clone(),
+        fig16_peaks: files.disturbance_sigma.as_ref().map(Fig16Peaks::of),
+    };
+    // sorted keys, through serde_json::Value
     write(
         &args.out.join("synth_summary.json"),
-        &serde_json::to_string_pretty(&summary)?,
+        &serde_json::to_string_pretty(&serde_json::to_value(&summary)?)?,
     )?;
-    println!("H-infinity synthesis ({source})");
-    println!("  generalized plant states  {}", design.plant.nstates());
+    print_summary(&summary, design.model.as_ref());
+    println!("  wrote {}", args.out.display());
+    Ok(())
+}
+
+/// `synth_summary.json`.
+#[derive(serde::Serialize)]
+struct SynthSummary {
+    /// `config` or `plant file <path>`.
+    source: String,
+    plant_states: usize,
+    plant_blocks: smartbeam::design::generalized::StateBlocks,
+    controller_order: usize,
+    verification: smartbeam::design::Verification,
+    /// The peaks of the Fig. 16 maps (`null` without a beam model).
+    fig16_peaks: Option<Fig16Peaks>,
+}
+
+/// The largest σ̄ of each Fig. 16 map.
+#[derive(serde::Serialize)]
+struct Fig16Peaks {
+    d_to_e_open: f64,
+    d_to_e_closed: f64,
+    n_to_e_closed: f64,
+    d_to_u_closed: f64,
+}
+
+impl Fig16Peaks {
+    fn of(f: &smartbeam::design::DisturbanceSigma) -> Self {
+        let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+        Fig16Peaks {
+            d_to_e_open: max(&f.d_to_e_open),
+            d_to_e_closed: max(&f.d_to_e_closed),
+            n_to_e_closed: max(&f.n_to_e_closed),
+            d_to_u_closed: max(&f.d_to_u_closed),
+        }
+    }
+}
+
+/// The terminal summary of a synthesis; `model` is the beam realization it was
+/// designed on (`None` for a plant file).
+fn print_summary(s: &SynthSummary, model: Option<&smartbeam::design::BeamRealization>) {
+    let v = &s.verification;
+    println!("H-infinity synthesis ({})", s.source);
+    println!("  generalized plant states  {}", s.plant_states);
     println!("  gamma                     {:.6}", v.gamma);
     println!(
         "  verified ||F_l(P,K)||_inf {:.6} (upper bound {:.6}, peak at {:.3} Hz)",
         v.closed_loop_norm, v.closed_loop_norm_upper, v.peak_frequency_hz
     );
-    println!(
-        "  controller order          {}",
-        design.controller.nstates()
-    );
+    println!("  controller order          {}", s.controller_order);
     println!(
         "  closed-loop min damping   {:.4e} (max Re pole {:.4e})",
         v.min_damping, v.max_real_pole
@@ -131,7 +162,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "  Riccati residuals X, Y    {:.3e}, {:.3e}",
         v.riccati_residual_x, v.riccati_residual_y
     );
-    match (&v.full_plant, &design.model) {
+    match (&v.full_plant, model) {
         (Some(f), _) => {
             println!(
                 "  design model              {} of {} modes (+ static flexibility of the rest)",
@@ -155,13 +186,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, None) => {}
     }
     println!("  synthesis time            {:.3} s", v.synthesis_time_s);
-    if let serde_json::Value::Object(m) = &peak {
+    if let Some(p) = &s.fig16_peaks {
         println!(
             "  peak sigma d->e open/closed {:.4e} / {:.4e}",
-            m["d_to_e_open"].as_f64().unwrap_or(f64::NAN),
-            m["d_to_e_closed"].as_f64().unwrap_or(f64::NAN)
+            p.d_to_e_open, p.d_to_e_closed
         );
     }
-    println!("  wrote {}", args.out.display());
-    Ok(())
 }
