@@ -47,7 +47,7 @@ use crate::types::{
 };
 use crate::validate::classify;
 use crate::write::{
-    list_str, write_default_experiment, write_log_categories, write_units, El, Out,
+    unknown_element, write_default_experiment, write_log_categories, write_units, El, Out,
 };
 
 /// The root element of an FMI 3.0 model description.
@@ -470,14 +470,11 @@ fn start_attr(ty: Type3, s: &Start) -> Option<String> {
 
 fn unknowns3(out: &mut Out, name: &'static str, list: &[Unknown3]) {
     for u in list {
-        let mut el = El::new(name).s("valueReference", &u.value_reference.to_string());
-        if let Some(d) = &u.dependencies {
-            el = el.s("dependencies", &list_str(d));
-        }
-        if let Some(k) = &u.dependencies_kind {
-            el = el.s("dependenciesKind", &list_str(k));
-        }
-        out.empty(el);
+        out.empty(unknown_element(
+            El::new(name).s("valueReference", &u.value_reference.to_string()),
+            u.dependencies.as_deref(),
+            u.dependencies_kind.as_deref(),
+        ));
     }
 }
 
@@ -490,13 +487,7 @@ impl ModelDescription3 {
 
     /// [`Self::to_xml_string`] as bytes.
     pub fn to_xml_bytes(&self) -> Vec<u8> {
-        use quick_xml::events::{BytesDecl, Event};
-        let mut out = Out {
-            w: quick_xml::Writer::new_with_indent(Vec::new(), b' ', 2),
-        };
-        out.w
-            .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-            .expect("writing to a Vec cannot fail");
+        let mut out = Out::document();
         out.open(
             &El::new("fmiModelDescription")
                 .s("fmiVersion", &self.fmi_version)

@@ -122,6 +122,16 @@ pub(crate) struct Out {
 }
 
 impl Out {
+    /// A document with its XML declaration written, indented by two spaces.
+    pub(crate) fn document() -> Out {
+        let mut out = Out {
+            w: Writer::new_with_indent(Vec::new(), b' ', 2),
+        };
+        out.w
+            .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
+            .expect("writing to a Vec cannot fail");
+        out
+    }
     pub(crate) fn empty(&mut self, el: El) {
         self.w
             .write_event(Event::Empty(el.start()))
@@ -139,6 +149,22 @@ impl Out {
     }
 }
 
+/// An unknown's element (`el`, which names it) with its `dependencies` and
+/// `dependenciesKind` lists where given: the same in FMI 2.0 and 3.0.
+pub(crate) fn unknown_element<D: std::fmt::Display, K: std::fmt::Display>(
+    mut el: El,
+    dependencies: Option<&[D]>,
+    kinds: Option<&[K]>,
+) -> El {
+    if let Some(d) = dependencies {
+        el = el.s("dependencies", &list_str(d));
+    }
+    if let Some(k) = kinds {
+        el = el.s("dependenciesKind", &list_str(k));
+    }
+    el
+}
+
 pub(crate) fn list_str<T: std::fmt::Display>(items: &[T]) -> String {
     items
         .iter()
@@ -153,14 +179,11 @@ fn unknowns(out: &mut Out, name: &'static str, list: &[Unknown]) {
     }
     out.open(&El::new(name));
     for u in list {
-        let mut el = El::new("Unknown").s("index", &u.index.to_string());
-        if let Some(d) = &u.dependencies {
-            el = el.s("dependencies", &list_str(d));
-        }
-        if let Some(k) = &u.dependencies_kind {
-            el = el.s("dependenciesKind", &list_str(k));
-        }
-        out.empty(el);
+        out.empty(unknown_element(
+            El::new("Unknown").s("index", &u.index.to_string()),
+            u.dependencies.as_deref(),
+            u.dependencies_kind.as_deref(),
+        ));
     }
     out.close(name);
 }
@@ -177,12 +200,7 @@ impl ModelDescription {
 
     /// [`Self::to_xml_string`] as bytes, ready to be stored in an `.fmu` archive.
     pub fn to_xml_bytes(&self) -> Vec<u8> {
-        let mut out = Out {
-            w: Writer::new_with_indent(Vec::new(), b' ', 2),
-        };
-        out.w
-            .write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))
-            .expect("writing to a Vec cannot fail");
+        let mut out = Out::document();
 
         let root = El::new("fmiModelDescription")
             .s("fmiVersion", &self.fmi_version)
