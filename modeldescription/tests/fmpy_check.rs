@@ -12,11 +12,9 @@ use std::process::Command;
 
 use modeldescription::*;
 
-mod support;
+use crate::support;
 
-#[path = "roundtrip.rs"]
-#[allow(dead_code)]
-mod roundtrip;
+use crate::roundtrip;
 
 fn python() -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python");

@@ -2,7 +2,7 @@
 
 use modeldescription::*;
 
-mod support;
+use crate::support;
 use support::{single, variable_cases};
 
 /// The causality × variability × initial table of FMI 2.0 §2.2.7, typed in independently of

@@ -6,9 +6,7 @@ use modeldescription::*;
 type Mutation = fn(&mut ModelDescription);
 type ReadCheck = fn(&ReadError) -> bool;
 
-#[path = "roundtrip.rs"]
-#[allow(dead_code)]
-mod roundtrip;
+use crate::roundtrip;
 
 /// A hand-written FMI 2.0 Co-Simulation description of a falling ball with a bounce
 /// coefficient (our own text, in the style of the Reference-FMUs' BouncingBall), using

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-mod common;
+use crate::common;
 use common::smartbeam;
 
 /// Runs a command that must be refused; returns its stderr after checking the exit

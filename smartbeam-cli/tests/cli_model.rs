@@ -1,7 +1,7 @@
 //! `smartbeam config` and `smartbeam model` as a user runs them: exit codes,
 //! messages, and the `model.json` contents.
 
-mod common;
+use crate::common;
 use common::smartbeam;
 
 #[test]

@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-mod common;
+use crate::common;
 use common::smartbeam;
 
 /// Runs `smartbeam ARGS` in `cwd` under a file-size limit of 8 KiB.

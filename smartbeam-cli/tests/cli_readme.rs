@@ -1,7 +1,7 @@
 //! The README's command table names every option of every subcommand: each long option
 //! `smartbeam CMD --help` lists appears in the table rows of `smartbeam CMD`.
 
-mod common;
+use crate::common;
 use common::smartbeam;
 
 /// The subcommands (as `smartbeam --help` lists them, without `help`).

@@ -13,10 +13,7 @@ use fmi2::sys;
 use fmu_plant_cdylib::*;
 use modeldescription::{Causality, ModelDescription};
 
-#[macro_use]
-#[path = "../../../fmi2/tests/support/hardening.rs"]
-mod support;
-use support::*;
+use crate::support::*;
 
 const OK: u32 = sys::fmi2Status_fmi2OK;
 const ERR: u32 = sys::fmi2Status_fmi2Error;

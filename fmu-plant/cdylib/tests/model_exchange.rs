@@ -14,10 +14,7 @@ use fmu_plant_cdylib::*;
 use nalgebra::{DMatrix, DVector};
 use std::ffi::CString;
 
-#[path = "../../../fmi2/tests/support/hardening.rs"]
-#[allow(dead_code, unused_macros)]
-mod support;
-use support::{bits, TempDir};
+use crate::support::{bits, TempDir};
 
 const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
 const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
