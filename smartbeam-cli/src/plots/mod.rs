@@ -345,39 +345,36 @@ pub fn write_png(path: &Path, panels: &[Panel], cols: usize) -> Result<(), PlotE
     let cols = cols.clamp(1, panels.len());
     let rows = panels.len().div_ceil(cols);
     let (w, h) = (560 * cols as u32 + 40, 380 * rows as u32);
-    // plotters opens the file itself: it draws into the temporary file that
-    // `write_atomic_via` hands it, which is renamed into place only when complete.
-    let mut draw_error = None;
-    let written = smartbeam::output::write_atomic_via(path, |tmp| {
-        let drawn = (|| {
-            let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| PlotError::Draw {
-                path: shown.clone(),
-                message: e.to_string(),
-            })?;
-            let areas = root.split_evenly((rows, cols));
-            for (area, p) in areas.iter().zip(panels) {
-                draw_panel(area, p, &shown)?;
-            }
-            root.present().map_err(|e| PlotError::Draw {
-                path: shown.clone(),
-                message: e.to_string(),
-            })
-        })();
-        drawn.map_err(|e| {
-            let msg = e.to_string();
-            draw_error = Some(e);
-            std::io::Error::other(msg)
-        })
-    });
-    match (written, draw_error) {
-        (_, Some(e)) => Err(e),
-        (Ok(()), None) => Ok(()),
-        (Err(e), None) => Err(PlotError::Draw {
-            path: shown,
+    // plotters draws into an RGB buffer; the png crate encodes it into the file
+    // `write_atomic_with` streams, which is renamed into place only when complete.
+    let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
+            path: shown.clone(),
             message: e.to_string(),
-        }),
+        };
+        root.fill(&WHITE).map_err(|e| draw_err(&e))?;
+        let areas = root.split_evenly((rows, cols));
+        for (area, p) in areas.iter().zip(panels) {
+            draw_panel(area, p, &shown)?;
+        }
+        root.present().map_err(|e| draw_err(&e))?;
     }
+    smartbeam::output::write_atomic_with(path, |out| {
+        let mut enc = png::Encoder::new(out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(&rgb)
+            .map_err(std::io::Error::other)?;
+        writer.finish().map_err(std::io::Error::other)
+    })
+    .map_err(|e| PlotError::Draw {
+        path: shown,
+        message: e.to_string(),
+    })
 }
 
 #[cfg(test)]
