@@ -700,56 +700,72 @@ impl ModelDescription {
 
     fn validate_structure(&self) -> Result<(), MdError> {
         let ms = &self.model_structure;
-        let count = self.model_variables.len();
+        self.check_exact_list(
+            StructureList::Outputs,
+            &ms.outputs,
+            |v| v.effective_causality() == Causality::Output,
+            "its causality is not output",
+            "every variable with causality output must be listed",
+        )?;
+        self.check_exact_list(
+            StructureList::Derivatives,
+            &ms.derivatives,
+            |v| v.as_real().and_then(|r| r.derivative).is_some(),
+            "it has no derivative attribute",
+            "every state derivative must be listed",
+        )?;
+        self.check_initial_unknowns()?;
         let states = self.state_indices();
-        let var = |index: usize| &self.model_variables[index - 1];
+        for (list, unknowns) in [
+            (StructureList::Outputs, &ms.outputs),
+            (StructureList::Derivatives, &ms.derivatives),
+            (StructureList::InitialUnknowns, &ms.initial_unknowns),
+        ] {
+            for u in unknowns {
+                self.check_dependencies(list, u, &states)?;
+            }
+        }
+        Ok(())
+    }
 
-        // Outputs: exactly the outputs.
-        let list = StructureList::Outputs;
+    /// `unknowns` (the list `list`) holds exactly the variables `belongs` selects: each
+    /// entry a valid index of one (`not_one` says why an entry is not), each such
+    /// variable listed (`missing` says why it must be).
+    fn check_exact_list(
+        &self,
+        list: StructureList,
+        unknowns: &[Unknown],
+        belongs: impl Fn(&ScalarVariable) -> bool,
+        not_one: &'static str,
+        missing: &'static str,
+    ) -> Result<(), MdError> {
         let mut listed = HashSet::new();
-        for u in &ms.outputs {
+        for u in unknowns {
             self.check_unknown_index(list, u, &mut listed)?;
-            if var(u.index).effective_causality() != Causality::Output {
-                return Err(self.wrong(list, u.index, "its causality is not output"));
+            if !belongs(&self.model_variables[u.index - 1]) {
+                return Err(self.wrong(list, u.index, not_one));
             }
         }
         for (i, v) in self.model_variables.iter().enumerate() {
-            if v.effective_causality() == Causality::Output && !listed.contains(&(i + 1)) {
+            if belongs(v) && !listed.contains(&(i + 1)) {
                 return Err(MdError::MissingUnknown {
                     list,
                     index: i + 1,
                     variable: v.name.clone(),
-                    reason: "every variable with causality output must be listed",
+                    reason: missing,
                 });
             }
         }
+        Ok(())
+    }
 
-        // Derivatives: exactly the Reals with a derivative attribute.
-        let list = StructureList::Derivatives;
-        let mut listed = HashSet::new();
-        for u in &ms.derivatives {
-            self.check_unknown_index(list, u, &mut listed)?;
-            if var(u.index).as_real().and_then(|r| r.derivative).is_none() {
-                return Err(self.wrong(list, u.index, "it has no derivative attribute"));
-            }
-        }
-        for (i, v) in self.model_variables.iter().enumerate() {
-            if v.as_real().and_then(|r| r.derivative).is_some() && !listed.contains(&(i + 1)) {
-                return Err(MdError::MissingUnknown {
-                    list,
-                    index: i + 1,
-                    variable: v.name.clone(),
-                    reason: "every state derivative must be listed",
-                });
-            }
-        }
-
-        // InitialUnknowns: the set the standard prescribes, ascending.
+    /// `InitialUnknowns`: the set the standard prescribes, ascending.
+    fn check_initial_unknowns(&self) -> Result<(), MdError> {
         let list = StructureList::InitialUnknowns;
         let expected = self.expected_initial_unknowns();
         let mut listed = HashSet::new();
         let mut previous = 0;
-        for u in &ms.initial_unknowns {
+        for u in &self.model_structure.initial_unknowns {
             self.check_unknown_index(list, u, &mut listed)?;
             if u.index < previous {
                 return Err(MdError::UnsortedUnknowns {
@@ -773,100 +789,111 @@ impl ModelDescription {
                 return Err(MdError::MissingUnknown {
                     list,
                     index,
-                    variable: var(index).name.clone(),
+                    variable: self.model_variables[index - 1].name.clone(),
                     reason: "it is an output, calculated parameter, state or derivative whose \
                              initial is approx or calculated",
                 });
             }
         }
+        Ok(())
+    }
 
-        // Dependencies.
-        let step_known = |j: usize| {
-            let v = var(j);
-            matches!(
-                v.effective_causality(),
-                Causality::Input | Causality::Independent
-            ) || states.contains(&j)
+    /// Whether the variable of 1-based index `j` is a known of the unknowns in `list`,
+    /// and the rule it was judged by: inputs and the independent variable always; beside
+    /// them, in initialization mode the variables with initial exact, in a step the
+    /// continuous states (`states`, from `state_indices`).
+    fn is_known(
+        &self,
+        list: StructureList,
+        j: usize,
+        states: &HashSet<usize>,
+    ) -> (bool, &'static str) {
+        let v = &self.model_variables[j - 1];
+        let input = matches!(
+            v.effective_causality(),
+            Causality::Input | Causality::Independent
+        );
+        if list == StructureList::InitialUnknowns {
+            (
+                input || effective_initial(v) == Some(Initial::Exact),
+                "in initialization mode the knowns are inputs, the independent variable and \
+                 variables with initial exact",
+            )
+        } else {
+            (
+                input || states.contains(&j),
+                "the knowns are inputs, continuous states and the independent variable",
+            )
+        }
+    }
+
+    /// The `dependencies` and `dependenciesKind` of one unknown of `list`: indices in
+    /// range, none twice, each a known, one kind per dependency, and in `InitialUnknowns`
+    /// only the kinds the standard allows there (`states`: the continuous states).
+    fn check_dependencies(
+        &self,
+        list: StructureList,
+        u: &Unknown,
+        states: &HashSet<usize>,
+    ) -> Result<(), MdError> {
+        let count = self.model_variables.len();
+        let name = self.model_variables[u.index - 1].name.clone();
+        let Some(deps) = &u.dependencies else {
+            if u.dependencies_kind.is_some() {
+                return Err(MdError::InvalidDependenciesKind {
+                    list,
+                    variable: name,
+                    reason: "dependenciesKind is given without dependencies".into(),
+                });
+            }
+            return Ok(());
         };
-        let init_known = |j: usize| {
-            let v = var(j);
-            matches!(
-                v.effective_causality(),
-                Causality::Input | Causality::Independent
-            ) || effective_initial(v) == Some(Initial::Exact)
+        let mut seen = HashSet::new();
+        for &d in deps {
+            let bad = |reason: String| MdError::InvalidDependency {
+                list,
+                variable: name.clone(),
+                dependency: d,
+                reason,
+            };
+            if d == 0 || d > count {
+                return Err(bad(format!("out of range 1..={count}")));
+            }
+            if !seen.insert(d) {
+                return Err(bad("listed twice".into()));
+            }
+            let (known, what) = self.is_known(list, d, states);
+            if !known {
+                return Err(bad(format!(
+                    "{:?} is not a known: {what}",
+                    self.model_variables[d - 1].name
+                )));
+            }
+        }
+        let Some(kinds) = &u.dependencies_kind else {
+            return Ok(());
         };
-        for (list, unknowns) in [
-            (StructureList::Outputs, &ms.outputs),
-            (StructureList::Derivatives, &ms.derivatives),
-            (StructureList::InitialUnknowns, &ms.initial_unknowns),
-        ] {
-            for u in unknowns {
-                let name = var(u.index).name.clone();
-                let Some(deps) = &u.dependencies else {
-                    if u.dependencies_kind.is_some() {
-                        return Err(MdError::InvalidDependenciesKind {
-                            list,
-                            variable: name,
-                            reason: "dependenciesKind is given without dependencies".into(),
-                        });
-                    }
-                    continue;
-                };
-                let mut seen = HashSet::new();
-                for &d in deps {
-                    let bad = |reason: String| MdError::InvalidDependency {
-                        list,
-                        variable: name.clone(),
-                        dependency: d,
-                        reason,
-                    };
-                    if d == 0 || d > count {
-                        return Err(bad(format!("out of range 1..={count}")));
-                    }
-                    if !seen.insert(d) {
-                        return Err(bad("listed twice".into()));
-                    }
-                    let (known, what) = if list == StructureList::InitialUnknowns {
-                        (
-                            init_known(d),
-                            "in initialization mode the knowns are inputs, the independent \
-                             variable and variables with initial exact",
-                        )
-                    } else {
-                        (
-                            step_known(d),
-                            "the knowns are inputs, continuous states and the independent \
-                             variable",
-                        )
-                    };
-                    if !known {
-                        return Err(bad(format!("{:?} is not a known: {what}", var(d).name)));
-                    }
-                }
-                if let Some(kinds) = &u.dependencies_kind {
-                    if kinds.len() != deps.len() {
-                        return Err(MdError::InvalidDependenciesKind {
-                            list,
-                            variable: name,
-                            reason: format!(
-                                "{} dependencies but {} dependenciesKind entries",
-                                deps.len(),
-                                kinds.len()
-                            ),
-                        });
-                    }
-                    if list == StructureList::InitialUnknowns {
-                        if let Some(&kind) = kinds.iter().find(|k| {
-                            !matches!(k, DependencyKind::Dependent | DependencyKind::Constant)
-                        }) {
-                            return Err(MdError::IllegalDependencyKind {
-                                list,
-                                variable: name,
-                                kind,
-                            });
-                        }
-                    }
-                }
+        if kinds.len() != deps.len() {
+            return Err(MdError::InvalidDependenciesKind {
+                list,
+                variable: name,
+                reason: format!(
+                    "{} dependencies but {} dependenciesKind entries",
+                    deps.len(),
+                    kinds.len()
+                ),
+            });
+        }
+        if list == StructureList::InitialUnknowns {
+            if let Some(&kind) = kinds
+                .iter()
+                .find(|k| !matches!(k, DependencyKind::Dependent | DependencyKind::Constant))
+            {
+                return Err(MdError::IllegalDependencyKind {
+                    list,
+                    variable: name,
+                    kind,
+                });
             }
         }
         Ok(())
