@@ -151,11 +151,31 @@ pub fn effective_initial(var: &ScalarVariable) -> Option<Initial> {
 /// Checks one variable on its own: the causality/variability/initial table, start value
 /// rules, type restrictions, finite and ordered bounds.
 pub fn validate_variable(var: &ScalarVariable) -> Result<(), MdError> {
+    let case = check_case(var)?;
+    check_start(var, case)?;
+    if var.can_handle_multiple_set_per_time_instant.is_some()
+        && var.effective_causality() != Causality::Input
+    {
+        return Err(MdError::MisplacedAttribute {
+            variable: var.name.clone(),
+            attribute: "canHandleMultipleSetPerTimeInstant",
+            reason: "it is defined only for inputs",
+        });
+    }
+    check_text(&format!("variable {:?}/name", var.name), &var.name, false)?;
+    if let Some(d) = &var.description {
+        check_text(&format!("variable {:?}/description", var.name), d, true)?;
+    }
+    check_type_attributes(var)
+}
+
+/// The variable's cell of the causality × variability table, after the rules on its
+/// type (only a Real is continuous or independent) and on an explicit `initial`.
+fn check_case(var: &ScalarVariable) -> Result<Case, MdError> {
     let name = || var.name.clone();
     let causality = var.effective_causality();
     let variability = var.effective_variability();
     let base = var.var_type.base_type();
-
     if !matches!(var.var_type, VariableType::Real(_)) && variability == Variability::Continuous {
         return Err(MdError::ContinuousNonReal {
             variable: name(),
@@ -185,6 +205,12 @@ pub fn validate_variable(var: &ScalarVariable) -> Result<(), MdError> {
             });
         }
     }
+    Ok(case)
+}
+
+/// Whether the variable of table cell `case` must, may or must not have a start value.
+fn check_start(var: &ScalarVariable, case: Case) -> Result<(), MdError> {
+    let name = || var.name.clone();
     let initial = var.initial.or(case.default_initial());
     let has_start = var.var_type.has_start();
     match (case, initial) {
@@ -226,17 +252,13 @@ pub fn validate_variable(var: &ScalarVariable) -> Result<(), MdError> {
         }
         _ => {}
     }
-    if var.can_handle_multiple_set_per_time_instant.is_some() && causality != Causality::Input {
-        return Err(MdError::MisplacedAttribute {
-            variable: name(),
-            attribute: "canHandleMultipleSetPerTimeInstant",
-            reason: "it is defined only for inputs",
-        });
-    }
-    check_text(&format!("variable {:?}/name", var.name), &var.name, false)?;
-    if let Some(d) = &var.description {
-        check_text(&format!("variable {:?}/description", var.name), d, true)?;
-    }
+    Ok(())
+}
+
+/// The attributes of the variable's type: finite start and nominal (and no NaN bound),
+/// ordered bounds around the start, a nonzero nominal, valid unit and string texts.
+fn check_type_attributes(var: &ScalarVariable) -> Result<(), MdError> {
+    let name = || var.name.clone();
     match &var.var_type {
         VariableType::Real(r) => {
             for (attribute, value, finite) in [
