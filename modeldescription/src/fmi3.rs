@@ -468,6 +468,128 @@ fn start_attr(ty: Type3, s: &Start) -> Option<String> {
     }
 }
 
+/// The `ModelExchange` and `CoSimulation` elements of the interfaces offered.
+fn write_interfaces3(out: &mut Out, me: Option<&ModelExchange3>, cs: Option<&CoSimulation3>) {
+    if let Some(me) = me {
+        out.empty(
+            write_interface(El::new("ModelExchange"), &me.interface)
+                .ob(
+                    "needsCompletedIntegratorStep",
+                    me.needs_completed_integrator_step,
+                )
+                .ob(
+                    "providesEvaluateDiscreteStates",
+                    me.provides_evaluate_discrete_states,
+                ),
+        );
+    }
+    if let Some(cs) = cs {
+        out.empty(
+            write_interface(El::new("CoSimulation"), &cs.interface)
+                .ob(
+                    "canHandleVariableCommunicationStepSize",
+                    cs.can_handle_variable_communication_step_size,
+                )
+                .of("fixedInternalStepSize", cs.fixed_internal_step_size)
+                .od("maxOutputDerivativeOrder", cs.max_output_derivative_order)
+                .od(
+                    "recommendedIntermediateInputSmoothness",
+                    cs.recommended_intermediate_input_smoothness,
+                )
+                .ob(
+                    "providesIntermediateUpdate",
+                    cs.provides_intermediate_update,
+                )
+                .ob(
+                    "mightReturnEarlyFromDoStep",
+                    cs.might_return_early_from_do_step,
+                )
+                .ob(
+                    "canReturnEarlyAfterIntermediateUpdate",
+                    cs.can_return_early_after_intermediate_update,
+                )
+                .ob("hasEventMode", cs.has_event_mode)
+                .ob(
+                    "providesEvaluateDiscreteStates",
+                    cs.provides_evaluate_discrete_states,
+                ),
+        );
+    }
+}
+
+/// One variable: its element with the attributes its type has, and its `Start` and
+/// `Dimension` children.
+fn write_variable3(out: &mut Out, v: &Variable3) {
+    let causality = if v.structural_parameter {
+        Some("structuralParameter".to_string())
+    } else {
+        v.causality.map(|c| c.as_str().to_string())
+    };
+    let mut el = El::new(v.ty.as_str())
+        .s("name", &v.name)
+        .s("valueReference", &v.value_reference.to_string())
+        .os("description", &v.description)
+        .os("causality", &causality)
+        .od("variability", v.variability)
+        .os("unit", &v.unit);
+    el = match v.ty {
+        t if t.is_float() => el
+            .of("min", v.min)
+            .of("max", v.max)
+            .of("nominal", v.nominal),
+        t if t.is_integer() => el
+            .os("min", &v.min.map(|x| number_str(t, x)))
+            .os("max", &v.max.map(|x| number_str(t, x))),
+        _ => el,
+    };
+    el = el
+        .od("initial", v.initial)
+        .os("start", &v.start.as_ref().and_then(|s| start_attr(v.ty, s)))
+        .od("derivative", v.derivative);
+    let strings = match &v.start {
+        Some(Start::Strings(s)) => s.as_slice(),
+        _ => &[],
+    };
+    if v.dimensions.is_empty() && strings.is_empty() {
+        out.empty(el);
+        return;
+    }
+    out.open(&el);
+    for s in strings {
+        out.empty(El::new("Start").s("value", s));
+    }
+    for d in &v.dimensions {
+        out.empty(
+            El::new("Dimension")
+                .od("start", d.start)
+                .od("valueReference", d.value_reference),
+        );
+    }
+    out.close(v.ty.as_str());
+}
+
+/// The `ModelStructure` element (empty when it lists nothing).
+fn write_structure3(out: &mut Out, ms: &ModelStructure3) {
+    if ms.outputs.is_empty()
+        && ms.continuous_state_derivatives.is_empty()
+        && ms.initial_unknowns.is_empty()
+        && ms.event_indicators.is_empty()
+    {
+        out.empty(El::new("ModelStructure"));
+    } else {
+        out.open(&El::new("ModelStructure"));
+        unknowns3(out, "Output", &ms.outputs);
+        unknowns3(
+            out,
+            "ContinuousStateDerivative",
+            &ms.continuous_state_derivatives,
+        );
+        unknowns3(out, "InitialUnknown", &ms.initial_unknowns);
+        unknowns3(out, "EventIndicator", &ms.event_indicators);
+        out.close("ModelStructure");
+    }
+}
+
 fn unknowns3(out: &mut Out, name: &'static str, list: &[Unknown3]) {
     for u in list {
         out.empty(unknown_element(
@@ -502,125 +624,21 @@ impl ModelDescription3 {
                 .os("generationDateAndTime", &self.generation_date_and_time)
                 .od("variableNamingConvention", self.variable_naming_convention),
         );
-        if let Some(me) = &self.model_exchange {
-            out.empty(
-                write_interface(El::new("ModelExchange"), &me.interface)
-                    .ob(
-                        "needsCompletedIntegratorStep",
-                        me.needs_completed_integrator_step,
-                    )
-                    .ob(
-                        "providesEvaluateDiscreteStates",
-                        me.provides_evaluate_discrete_states,
-                    ),
-            );
-        }
-        if let Some(cs) = &self.co_simulation {
-            out.empty(
-                write_interface(El::new("CoSimulation"), &cs.interface)
-                    .ob(
-                        "canHandleVariableCommunicationStepSize",
-                        cs.can_handle_variable_communication_step_size,
-                    )
-                    .of("fixedInternalStepSize", cs.fixed_internal_step_size)
-                    .od("maxOutputDerivativeOrder", cs.max_output_derivative_order)
-                    .od(
-                        "recommendedIntermediateInputSmoothness",
-                        cs.recommended_intermediate_input_smoothness,
-                    )
-                    .ob(
-                        "providesIntermediateUpdate",
-                        cs.provides_intermediate_update,
-                    )
-                    .ob(
-                        "mightReturnEarlyFromDoStep",
-                        cs.might_return_early_from_do_step,
-                    )
-                    .ob(
-                        "canReturnEarlyAfterIntermediateUpdate",
-                        cs.can_return_early_after_intermediate_update,
-                    )
-                    .ob("hasEventMode", cs.has_event_mode)
-                    .ob(
-                        "providesEvaluateDiscreteStates",
-                        cs.provides_evaluate_discrete_states,
-                    ),
-            );
-        }
+        write_interfaces3(
+            &mut out,
+            self.model_exchange.as_ref(),
+            self.co_simulation.as_ref(),
+        );
         write_units(&mut out, &self.unit_definitions);
         write_log_categories(&mut out, &self.log_categories);
         write_default_experiment(&mut out, &self.default_experiment);
 
         out.open(&El::new("ModelVariables"));
         for v in &self.model_variables {
-            let causality = if v.structural_parameter {
-                Some("structuralParameter".to_string())
-            } else {
-                v.causality.map(|c| c.as_str().to_string())
-            };
-            let mut el = El::new(v.ty.as_str())
-                .s("name", &v.name)
-                .s("valueReference", &v.value_reference.to_string())
-                .os("description", &v.description)
-                .os("causality", &causality)
-                .od("variability", v.variability)
-                .os("unit", &v.unit);
-            el = match v.ty {
-                t if t.is_float() => el
-                    .of("min", v.min)
-                    .of("max", v.max)
-                    .of("nominal", v.nominal),
-                t if t.is_integer() => el
-                    .os("min", &v.min.map(|x| number_str(t, x)))
-                    .os("max", &v.max.map(|x| number_str(t, x))),
-                _ => el,
-            };
-            el = el
-                .od("initial", v.initial)
-                .os("start", &v.start.as_ref().and_then(|s| start_attr(v.ty, s)))
-                .od("derivative", v.derivative);
-            let strings = match &v.start {
-                Some(Start::Strings(s)) => s.as_slice(),
-                _ => &[],
-            };
-            if v.dimensions.is_empty() && strings.is_empty() {
-                out.empty(el);
-                continue;
-            }
-            out.open(&el);
-            for s in strings {
-                out.empty(El::new("Start").s("value", s));
-            }
-            for d in &v.dimensions {
-                out.empty(
-                    El::new("Dimension")
-                        .od("start", d.start)
-                        .od("valueReference", d.value_reference),
-                );
-            }
-            out.close(v.ty.as_str());
+            write_variable3(&mut out, v);
         }
         out.close("ModelVariables");
-
-        let ms = &self.model_structure;
-        if ms.outputs.is_empty()
-            && ms.continuous_state_derivatives.is_empty()
-            && ms.initial_unknowns.is_empty()
-            && ms.event_indicators.is_empty()
-        {
-            out.empty(El::new("ModelStructure"));
-        } else {
-            out.open(&El::new("ModelStructure"));
-            unknowns3(&mut out, "Output", &ms.outputs);
-            unknowns3(
-                &mut out,
-                "ContinuousStateDerivative",
-                &ms.continuous_state_derivatives,
-            );
-            unknowns3(&mut out, "InitialUnknown", &ms.initial_unknowns);
-            unknowns3(&mut out, "EventIndicator", &ms.event_indicators);
-            out.close("ModelStructure");
-        }
+        write_structure3(&mut out, &self.model_structure);
         out.close("fmiModelDescription");
         let mut bytes = out.w.into_inner();
         bytes.push(b'\n');
