@@ -114,11 +114,11 @@ pub fn write_atomic_with(
     })
 }
 
-/// Writes `path` atomically through a writer that wants a file *name* (a library that
-/// opens the file itself, such as a PNG encoder): `write` creates and fills the
-/// temporary file it is given (same directory, same extension as `path`), which is
-/// then fsynced and renamed over `path`, or removed when anything fails.
-pub fn write_atomic_via(
+/// Writes `path` atomically through a closure given the temporary file's *name*: it
+/// creates and fills that file (same directory, same extension as `path`), which is then
+/// fsynced and renamed over `path`, or removed when anything fails. The one mechanism
+/// under [`write_atomic_with`].
+fn write_atomic_via(
     path: &Path,
     write: impl FnOnce(&Path) -> std::io::Result<()>,
 ) -> Result<(), OutputError> {
