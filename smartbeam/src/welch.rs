@@ -2,7 +2,7 @@
 //! check both synthetic-signal generators (Kaimal wind, Clough–Penzien ground
 //! motion) are tested against.
 
-use rustfft::{num_complex::Complex64, FftPlanner};
+use rustfft::{num_complex::Complex64, FftPlannerScalar};
 use std::f64::consts::TAU;
 
 /// The periodic Hann window of `seg` samples.
@@ -17,7 +17,7 @@ pub(crate) fn hann(seg: usize) -> Vec<f64> {
 pub(crate) fn welch(x: &[f64], fs: f64, seg: usize) -> (Vec<f64>, usize) {
     let hann = hann(seg);
     let wpow: f64 = hann.iter().map(|w| w * w).sum();
-    let fft = FftPlanner::new().plan_fft_forward(seg);
+    let fft = FftPlannerScalar::new().plan_fft_forward(seg);
     let mut psd = vec![0.0; seg / 2 + 1];
     let (mut nseg, mut start) = (0, 0);
     while start + seg <= x.len() {

@@ -18,12 +18,16 @@
 //! The band-integrated energies make the record's variance exactly
 //! sum E_k = F((K + 1/2) Δf) - F(Δf / 2): all the target variance except what
 //! lies below the record's lowest frequency and above Nyquist. The sum is
-//! evaluated with one inverse FFT (O(N log N)).
+//! evaluated with one inverse FFT (O(N log N)), planned by rustfft's scalar
+//! planner: its algorithms are the same on every CPU, so a seed gives the same
+//! record bit for bit on any machine (the SIMD planner picks AVX or SSE
+//! algorithms at run time, whose round-off differs), and it compiles a fraction
+//! of the SIMD planner's code.
 
 use super::{WindConfig, WindError, WindSeries};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
-use rustfft::{num_complex::Complex64, FftPlanner};
+use rustfft::{num_complex::Complex64, FftPlannerScalar};
 
 /// One-sided Kaimal spectral density S(f) [(m/s)^2/Hz] at frequency `f` \[Hz\].
 pub fn kaimal_psd(f: f64, mean_speed: f64, sigma: f64, length_scale: f64) -> f64 {
@@ -70,7 +74,7 @@ pub fn synthesize(cfg: &WindConfig) -> Result<WindSeries, WindError> {
         let phi = rng.gen::<f64>() * std::f64::consts::TAU;
         *c = Complex64::from_polar(amp, phi);
     }
-    let mut planner = FftPlanner::new();
+    let mut planner = FftPlannerScalar::new();
     planner.plan_fft_inverse(n).process(&mut spec);
     for (v, c) in speed.iter_mut().zip(&spec) {
         *v += c.re;
