@@ -238,7 +238,9 @@ struct Problem {
 /// The eigen-decomposition `S = U diag(σ) U*` of a Hermitian parameter
 /// matrix, for spectral functions `f(S) = U f(σ) U*` and their derivatives.
 struct Spectral {
-    u: Mat<c64>,
+    /// The eigenvectors of a full Hermitian `S`; `None` for a diagonal `S`
+    /// (`U = I`), whose spectral functions act entrywise on the diagonal.
+    u: Option<Mat<c64>>,
     sigma: Vec<f64>,
 }
 
@@ -252,37 +254,53 @@ impl Spectral {
                     context: "Hermitian eigen of a scaling",
                 })?;
             Ok(Spectral {
-                u: e.U().to_owned(),
+                u: Some(e.U().to_owned()),
                 sigma: (0..k).map(|i| e.S()[i].re).collect(),
             })
         } else {
             Ok(Spectral {
-                u: Mat::<c64>::identity(k, k),
+                u: None,
                 sigma: (0..k).map(|i| s[(i, i)].re).collect(),
             })
         }
     }
 
+    /// `f(σ)` when `S` is diagonal (then `f(S) = diag(f(σ))`), else `None`.
+    fn diagonal(&self, f: impl Fn(f64) -> f64) -> Option<Vec<f64>> {
+        self.u
+            .is_none()
+            .then(|| self.sigma.iter().map(|&v| f(v)).collect())
+    }
+
     /// `U f(σ) U*`.
     fn apply(&self, f: impl Fn(f64) -> f64) -> Mat<c64> {
         let k = self.sigma.len();
-        let mut uf = self.u.clone();
+        let Some(u) = &self.u else {
+            return Mat::<c64>::from_fn(k, k, |i, j| match i == j {
+                true => c64::new(f(self.sigma[i]), 0.0),
+                false => c64::new(0.0, 0.0),
+            });
+        };
+        let mut uf = u.clone();
         for (j, &sg) in self.sigma.iter().enumerate() {
             let v = f(sg);
             for i in 0..k {
                 uf[(i, j)] *= v;
             }
         }
-        &uf * self.u.adjoint()
+        &uf * u.adjoint()
     }
 
     /// The gradient in `S` of a function whose gradient in `f(S)` is `grad`:
     /// `U (Φ ∘ (U* grad U)) U*` with the divided differences
     /// `Φ_pq = (f(σ_p) − f(σ_q))/(σ_p − σ_q)` (`f'` on the diagonal) — the
-    /// Daleckii–Krein formula.
+    /// Daleckii–Krein formula (`Φ ∘ grad` when `U = I`).
     fn chain(&self, grad: &Mat<c64>, f: impl Fn(f64) -> f64, df: impl Fn(f64) -> f64) -> Mat<c64> {
         let k = self.sigma.len();
-        let mut inner = self.u.adjoint() * grad * &self.u;
+        let mut inner = match &self.u {
+            Some(u) => u.adjoint() * grad * u,
+            None => grad.clone(),
+        };
         // f once per eigenvalue, not once per pair: the same values, so the
         // same divided differences, at k instead of 2k² transcendental calls.
         let fs: Vec<f64> = self.sigma.iter().map(|&v| f(v)).collect();
@@ -297,8 +315,22 @@ impl Spectral {
                 inner[(p, q)] *= phi;
             }
         }
-        &self.u * &inner * self.u.adjoint()
+        match &self.u {
+            Some(u) => u * &inner * u.adjoint(),
+            None => inner,
+        }
     }
+}
+
+/// `diag(d) X`: the rows of `x` scaled by `d` (what the product with the
+/// diagonal matrix computes, entry for entry, without its zero terms).
+fn scale_rows(d: &[f64], x: MatRef<'_, c64>) -> Mat<c64> {
+    Mat::<c64>::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * d[i])
+}
+
+/// `X diag(d)`: the columns of `x` scaled by `d`.
+fn scale_cols(x: MatRef<'_, c64>, d: &[f64]) -> Mat<c64> {
+    Mat::<c64>::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * d[j])
 }
 
 /// One evaluation: exact `λ_max`, smoothed value, optional gradient.
@@ -524,15 +556,23 @@ impl Problem {
                 }
             }
         }
-        // A = D M D⁻¹, block row then block column.
+        // A = D M D⁻¹, block row then block column (a diagonal D scales them).
         let mut dm = Mat::<c64>::zeros(n, n);
-        for (bl, d) in self.blocks.iter().zip(&ds) {
-            let rows = d * self.m.as_ref().subrows(bl.off, bl.k);
+        for ((bl, d), sp) in self.blocks.iter().zip(&ds).zip(&specs) {
+            let m_rows = self.m.as_ref().subrows(bl.off, bl.k);
+            let rows = match sp.diagonal(f64::exp) {
+                Some(dd) => scale_rows(&dd, m_rows),
+                None => d * m_rows,
+            };
             dm.as_mut().subrows_mut(bl.off, bl.k).copy_from(&rows);
         }
         let mut a = Mat::<c64>::zeros(n, n);
-        for (bl, dinv) in self.blocks.iter().zip(&dinvs) {
-            let cols = dm.as_ref().subcols(bl.off, bl.k) * dinv;
+        for ((bl, dinv), sp) in self.blocks.iter().zip(&dinvs).zip(&specs) {
+            let dm_cols = dm.as_ref().subcols(bl.off, bl.k);
+            let cols = match sp.diagonal(|v| (-v).exp()) {
+                Some(di) => scale_cols(dm_cols, &di),
+                None => dm_cols * dinv,
+            };
             a.as_mut().subcols_mut(bl.off, bl.k).copy_from(&cols);
         }
         // H = A*A + j(G'A − (G'A)*)
@@ -612,7 +652,10 @@ impl Problem {
             // blockdiag(Z A* − A* Z), then ∂f/∂D = Γ D⁻¹ (D Hermitian)
             let gamma = z.as_ref().subrows(o, k) * a_rows.adjoint()
                 - a_cols.adjoint() * z.as_ref().subcols(o, k);
-            let grad_d = &gamma * &dinvs[bi];
+            let grad_d = match specs[bi].diagonal(|v| (-v).exp()) {
+                Some(di) => scale_cols(gamma.as_ref(), &di),
+                None => &gamma * &dinvs[bi],
+            };
             let grad_s = specs[bi].chain(&grad_d, f64::exp, f64::exp);
             bl.d_pack
                 .pack_gradient(grad_s.as_ref(), &mut grad[bl.d_at..]);
