@@ -10,10 +10,14 @@
 #
 # What can overlap does, each background job's output shown when it ends: the test
 # tools' set-up (the Python test stack, wine64, BLAS/LAPACK: downloads and unpacking)
-# beside the build; then pytest (mostly one core) beside the Rust tests followed by the
-# lint (compilation). pip and apt-get take locks (scripts/env.sh), so the set-up never
-# runs one of them at the same time as the build does; cargo's own lock on the target
-# directory orders the compilations, and it is free while tests run.
+# beside the build; then pytest beside the Rust tests followed by the lint
+# (compilation). pytest runs its test files on one worker process per logical core
+# (pytest-xdist; a file's tests stay together in one worker, so its module fixtures are
+# made once): a test mostly waits on one child process, and the workers fill the cores
+# the Rust side leaves idle between its multi-threaded stretches. pip and apt-get take
+# locks (scripts/env.sh), so the set-up never runs one of them at the same time as the
+# build does; cargo's own lock on the target directory orders the compilations, and it
+# is free while tests run.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 cd "$SMARTBEAM_ROOT"
@@ -82,7 +86,8 @@ rust_checks() {
 rust_checks >"$logs/rust.log" 2>&1 &
 rust_pid=$!
 pytest_status=0
-SMARTBEAM_TEST_PREFIX="$prefix" python -m pytest -q tests || pytest_status=$?
+SMARTBEAM_TEST_PREFIX="$prefix" python -m pytest -q --numprocesses logical --dist loadfile tests ||
+    pytest_status=$?
 rust_status=0
 finish "cargo test and the lint" "$rust_pid" "$logs/rust.log" || rust_status=$?
 [ "$pytest_status" = 0 ] || exit "$pytest_status"
