@@ -10,8 +10,8 @@
 #
 # What can overlap does, each background job's output shown when it ends: the test
 # tools' set-up (the Python test stack, wine64, BLAS/LAPACK: downloads and unpacking)
-# beside the build; then pytest, the Rust tests and the lint (compilation) side by side.
-# pytest runs its test files on one worker process per logical core
+# beside the build; then pytest beside the Rust tests followed by the lint
+# (compilation). pytest runs its test files on one worker process per logical core
 # (pytest-xdist; a file's tests stay together in one worker, so its module fixtures are
 # made once): a test mostly waits on one child process, and the workers fill the cores
 # the Rust side leaves idle between its multi-threaded stretches. pip and apt-get take
@@ -72,32 +72,24 @@ smartbeam_cargo test --workspace --no-run 2>"$logs/test-build.log" || {
     exit 1
 }
 
-phase "pytest (fmpy-driven FMU, co-simulation and demo tests); beside it cargo test --workspace, and beside both the lint (cargo fmt --check, clippy -D warnings, rustdoc -D warnings)"
-smartbeam_cargo test --workspace --no-fail-fast >"$logs/cargo-test.log" 2>&1 &
-tests_pid=$!
-# The lint compiles (clippy's and rustdoc's checks of every crate) while the tests run. It
-# starts once cargo test runs its first test binary: cargo holds its lock on the target
-# directory only while it compiles, and every test target is built already.
-lint() {
+phase "pytest (fmpy-driven FMU, co-simulation and demo tests); beside it cargo test --workspace, then the lint (cargo fmt --check, clippy -D warnings, rustdoc -D warnings)"
+rust_checks() {
     local status=0
-    until grep -q '^ *Running ' "$logs/cargo-test.log" || ! kill -0 "$tests_pid" 2>/dev/null; do
-        sleep 1
-    done
+    echo "[test] cargo test --workspace" >&2
+    smartbeam_cargo test --workspace --no-fail-fast || status=$?
+    echo "[test] the lint" >&2
     cargo fmt --all --check || status=$?
     smartbeam_cargo clippy --workspace --all-targets -- -D warnings || status=$?
     RUSTDOCFLAGS="-D warnings" smartbeam_cargo doc --no-deps --workspace || status=$?
     return "$status"
 }
-lint >"$logs/lint.log" 2>&1 &
-lint_pid=$!
+rust_checks >"$logs/rust.log" 2>&1 &
+rust_pid=$!
 pytest_status=0
 SMARTBEAM_TEST_PREFIX="$prefix" python -m pytest -q --numprocesses logical --dist loadfile tests ||
     pytest_status=$?
-tests_status=0
-finish "cargo test" "$tests_pid" "$logs/cargo-test.log" || tests_status=$?
-lint_status=0
-finish "the lint" "$lint_pid" "$logs/lint.log" || lint_status=$?
+rust_status=0
+finish "cargo test and the lint" "$rust_pid" "$logs/rust.log" || rust_status=$?
 [ "$pytest_status" = 0 ] || exit "$pytest_status"
-[ "$tests_status" = 0 ] || exit "$tests_status"
-[ "$lint_status" = 0 ] || exit "$lint_status"
+[ "$rust_status" = 0 ] || exit "$rust_status"
 phase "done"
