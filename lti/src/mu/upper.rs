@@ -265,11 +265,13 @@ impl Spectral {
         }
     }
 
-    /// `f(σ)` when `S` is diagonal (then `f(S) = diag(f(σ))`), else `None`.
-    fn diagonal(&self, f: impl Fn(f64) -> f64) -> Option<Vec<f64>> {
-        self.u
-            .is_none()
-            .then(|| self.sigma.iter().map(|&v| f(v)).collect())
+    /// `f(S)` as a factor to multiply by: its diagonal `f(σ)` when `S` is
+    /// diagonal, else the dense `U f(σ) U*`.
+    fn factor(&self, f: impl Fn(f64) -> f64) -> Factor {
+        match self.u {
+            None => Factor::Diagonal(self.sigma.iter().map(|&v| f(v)).collect()),
+            Some(_) => Factor::Dense(self.apply(f)),
+        }
     }
 
     /// `U f(σ) U*`.
@@ -322,15 +324,34 @@ impl Spectral {
     }
 }
 
-/// `diag(d) X`: the rows of `x` scaled by `d` (what the product with the
-/// diagonal matrix computes, entry for entry, without its zero terms).
-fn scale_rows(d: &[f64], x: MatRef<'_, c64>) -> Mat<c64> {
-    Mat::<c64>::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * d[i])
+/// One block's `D = exp(S)` or `D⁻¹`: a diagonal one scales rows or columns
+/// (entry for entry what the product with the diagonal matrix computes,
+/// without its zero terms), a dense one multiplies.
+enum Factor {
+    Diagonal(Vec<f64>),
+    Dense(Mat<c64>),
 }
 
-/// `X diag(d)`: the columns of `x` scaled by `d`.
-fn scale_cols(x: MatRef<'_, c64>, d: &[f64]) -> Mat<c64> {
-    Mat::<c64>::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * d[j])
+impl Factor {
+    /// `F X`.
+    fn left(&self, x: MatRef<'_, c64>) -> Mat<c64> {
+        match self {
+            Factor::Diagonal(d) => {
+                Mat::<c64>::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * d[i])
+            }
+            Factor::Dense(f) => f * x,
+        }
+    }
+
+    /// `X F`.
+    fn right(&self, x: MatRef<'_, c64>) -> Mat<c64> {
+        match self {
+            Factor::Diagonal(d) => {
+                Mat::<c64>::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * d[j])
+            }
+            Factor::Dense(f) => x * f,
+        }
+    }
 }
 
 /// One evaluation: exact `λ_max`, smoothed value, optional gradient.
@@ -540,8 +561,8 @@ impl Problem {
         let mut gs: Vec<Option<Mat<c64>>> = Vec::with_capacity(self.blocks.len());
         for bl in &self.blocks {
             let sp = Spectral::new(&bl.d_pack.unpack(&x[bl.d_at..], bl.k), bl.d_pack)?;
-            ds.push(sp.apply(f64::exp));
-            dinvs.push(sp.apply(|v| (-v).exp()));
+            ds.push(sp.factor(f64::exp));
+            dinvs.push(sp.factor(|v| (-v).exp()));
             specs.push(sp);
             match bl.g {
                 Some((gp, g_at)) => {
@@ -558,21 +579,13 @@ impl Problem {
         }
         // A = D M D⁻¹, block row then block column (a diagonal D scales them).
         let mut dm = Mat::<c64>::zeros(n, n);
-        for ((bl, d), sp) in self.blocks.iter().zip(&ds).zip(&specs) {
-            let m_rows = self.m.as_ref().subrows(bl.off, bl.k);
-            let rows = match sp.diagonal(f64::exp) {
-                Some(dd) => scale_rows(&dd, m_rows),
-                None => d * m_rows,
-            };
+        for (bl, d) in self.blocks.iter().zip(&ds) {
+            let rows = d.left(self.m.as_ref().subrows(bl.off, bl.k));
             dm.as_mut().subrows_mut(bl.off, bl.k).copy_from(&rows);
         }
         let mut a = Mat::<c64>::zeros(n, n);
-        for ((bl, dinv), sp) in self.blocks.iter().zip(&dinvs).zip(&specs) {
-            let dm_cols = dm.as_ref().subcols(bl.off, bl.k);
-            let cols = match sp.diagonal(|v| (-v).exp()) {
-                Some(di) => scale_cols(dm_cols, &di),
-                None => dm_cols * dinv,
-            };
+        for (bl, dinv) in self.blocks.iter().zip(&dinvs) {
+            let cols = dinv.right(dm.as_ref().subcols(bl.off, bl.k));
             a.as_mut().subcols_mut(bl.off, bl.k).copy_from(&cols);
         }
         // H = A*A + j(G'A − (G'A)*)
@@ -652,10 +665,7 @@ impl Problem {
             // blockdiag(Z A* − A* Z), then ∂f/∂D = Γ D⁻¹ (D Hermitian)
             let gamma = z.as_ref().subrows(o, k) * a_rows.adjoint()
                 - a_cols.adjoint() * z.as_ref().subcols(o, k);
-            let grad_d = match specs[bi].diagonal(|v| (-v).exp()) {
-                Some(di) => scale_cols(gamma.as_ref(), &di),
-                None => &gamma * &dinvs[bi],
-            };
+            let grad_d = dinvs[bi].right(gamma.as_ref());
             let grad_s = specs[bi].chain(&grad_d, f64::exp, f64::exp);
             bl.d_pack
                 .pack_gradient(grad_s.as_ref(), &mut grad[bl.d_at..]);
