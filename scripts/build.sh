@@ -100,7 +100,10 @@ smartbeam_build_tool() {
 # - Debian's rustc-web/cargo-web (Rust 1.96) with rust-web-src (the standard library's
 #   source), which `-Zbuild-std` compiles for the target. The scripts use it where rustup
 #   cannot download targets (this project's CI machines); as root they install it (and
-#   the mingw-w64 linker) with apt-get, otherwise they say what to install.
+#   the mingw-w64 linker) with apt-get, otherwise they say what to install. That standard
+#   library is built with unwinding (the FMU functions catch panics) and without
+#   backtrace symbolization (addr2line, gimli, object): a DLL stripped of its symbols
+#   has nothing for it to read.
 # The test suite checks the DLLs it packs under wine, whichever toolchain built them.
 SMARTBEAM_WIN64_TARGET="x86_64-pc-windows-gnu"
 SMARTBEAM_CROSS_DIR="$SMARTBEAM_ROOT/target/cross"
@@ -144,7 +147,7 @@ EOF
     local -a cargo=(cargo build)
     if [ "$toolchain" = debian ]; then
         cargo=(env RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 /usr/bin/cargo build
-            -Zbuild-std=std,panic_abort)
+            -Zbuild-std=std,panic_abort -Zbuild-std-features=panic-unwind)
     fi
     echo "[build] win64 FMU libraries ($toolchain toolchain)" >&2
     mkdir -p "$SMARTBEAM_CROSS_DIR"
