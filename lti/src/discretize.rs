@@ -29,7 +29,7 @@ use std::sync::Arc;
 use nalgebra::{stack, DMatrix, DVector};
 
 use crate::expm::{try_expm, ExpmError};
-use crate::shape::{expect_shape, ShapeMismatch};
+use crate::shape::{expect_finite, expect_shape, NonFinite, ShapeMismatch};
 use crate::statespace::StateSpace;
 
 /// Error of [`zoh`].
@@ -44,18 +44,9 @@ pub enum DiscretizeError {
     /// A matrix has the wrong shape (`A` or `B`).
     #[error("zoh: {0}")]
     DimensionMismatch(#[from] ShapeMismatch),
-    /// A matrix entry is NaN or infinite.
-    #[error("zoh: matrix `{name}` entry ({row}, {col}) is not finite ({value})")]
-    NotFinite {
-        /// `A` or `B`.
-        name: &'static str,
-        /// Row of the entry.
-        row: usize,
-        /// Column of the entry.
-        col: usize,
-        /// The value.
-        value: f64,
-    },
+    /// A matrix entry is NaN or infinite (`A` or `B`).
+    #[error("zoh: {0}")]
+    NotFinite(#[from] NonFinite),
     /// The exponential overflowed: ‖A h‖ has eigenvalues with a real part far too
     /// large (unstable and h too long) for double precision.
     #[error("zoh: e^(A h) overflows for h = {h}")]
@@ -96,18 +87,6 @@ impl Zoh {
     /// One step x_{k+1} = A_d x_k + B_d u_k.
     pub fn step(&self, x: &DVector<f64>, u: &DVector<f64>) -> DVector<f64> {
         &self.ad * x + &self.bd * u
-    }
-}
-
-fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), DiscretizeError> {
-    match crate::shape::first_non_finite(m) {
-        Some((row, col, value)) => Err(DiscretizeError::NotFinite {
-            name,
-            row,
-            col,
-            value,
-        }),
-        None => Ok(()),
     }
 }
 
@@ -268,8 +247,8 @@ fn check_pair(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<(), DiscretizeError>
     let n = a.nrows();
     expect_shape("A", a, n, n)?;
     expect_shape("B", b, n, b.ncols())?;
-    check_finite("A", a)?;
-    check_finite("B", b)
+    expect_finite("A", a)?;
+    Ok(expect_finite("B", b)?)
 }
 
 /// Zero-order-hold discretization of a state-space system; C and D are unchanged.
@@ -497,11 +476,11 @@ mod tests {
         bad[(1, 0)] = f64::NAN;
         assert!(matches!(
             zoh(&a, &bad, 0.1),
-            Err(DiscretizeError::NotFinite {
+            Err(DiscretizeError::NotFinite(NonFinite {
                 name: "B",
                 row: 1,
                 ..
-            })
+            }))
         ));
         let big = DMatrix::from_element(1, 1, 1e4);
         assert!(matches!(

@@ -60,7 +60,7 @@ use std::sync::Arc;
 use nalgebra::{DMatrix, DMatrixView, DVector};
 
 use crate::discretize::{DiscretizeError, StepCache};
-use crate::shape::{expect_shape, ShapeMismatch};
+use crate::shape::{expect_finite, expect_shape, NonFinite, ShapeMismatch};
 
 /// Error building a [`ModalZohStepper`] or an [`oscillator_zoh`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -68,18 +68,9 @@ pub enum ModalZohError {
     /// A matrix has the wrong shape (`M`, `K`, `D`, `Phi`, `B2`).
     #[error("modal zoh: {0}")]
     DimensionMismatch(#[from] ShapeMismatch),
-    /// A matrix or vector entry is NaN or infinite.
-    #[error("modal zoh: `{name}` entry ({row}, {col}) is not finite ({value})")]
-    NotFinite {
-        /// `M`, `K`, `D`, `Phi` or `B2`.
-        name: &'static str,
-        /// Row of the entry.
-        row: usize,
-        /// Column of the entry.
-        col: usize,
-        /// The value.
-        value: f64,
-    },
+    /// A matrix or vector entry is NaN or infinite (`M`, `K`, `D`, `Phi` or `B2`).
+    #[error("modal zoh: {0}")]
+    NotFinite(#[from] NonFinite),
     /// An oscillator with ω ≤ 0, ω² beyond double range, or damping c < 0 or not finite
     /// (for a stepper: beyond rounding).
     #[error(
@@ -294,18 +285,6 @@ pub struct ModalZohStepper {
     next: DVector<f64>,
 }
 
-fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), ModalZohError> {
-    match crate::shape::first_non_finite(m) {
-        Some((row, col, value)) => Err(ModalZohError::NotFinite {
-            name,
-            row,
-            col,
-            value,
-        }),
-        None => Ok(()),
-    }
-}
-
 impl ModalZohStepper {
     /// A stepper from the mass `m`, stiffness `k` and damping `d` (N × N), approximate
     /// mass-normalized modes `phi` (N × N, columns; a symmetric eigensolver's), and the
@@ -326,11 +305,11 @@ impl ModalZohStepper {
         expect_shape("D", d, n, n)?;
         expect_shape("Phi", phi, n, n)?;
         expect_shape("B2", b2, n, b2.ncols())?;
-        check_finite("M", m)?;
-        check_finite("K", k)?;
-        check_finite("D", d)?;
-        check_finite("Phi", phi)?;
-        check_finite("B2", b2)?;
+        expect_finite("M", m)?;
+        expect_finite("K", k)?;
+        expect_finite("D", d)?;
+        expect_finite("Phi", phi)?;
+        expect_finite("B2", b2)?;
         // How well the given modes diagonalize M, K and D.
         // Products through matrixmultiply's blocked kernel (Φᵀ copied once), not tr_mul's
         // column dot products.

@@ -1,8 +1,8 @@
 //! The one shape check of the kernels' matrix arguments: a matrix that is not the
 //! rows × cols its operation needs is a [`ShapeMismatch`] naming it and both shapes, which
 //! each module's error carries behind its own prefix (`zoh: `, `care: `, …). Beside it,
-//! the one scan for a non-finite entry ([`first_non_finite`]), which each module reports
-//! in its own error.
+//! the one scan for a non-finite entry ([`first_non_finite`]), and the one check on it
+//! ([`expect_finite`]) whose [`NonFinite`] the stepper modules carry the same way.
 
 use nalgebra::{DMatrix, Scalar};
 
@@ -39,6 +39,33 @@ pub fn expect_shape<T: Scalar>(
             expected: (rows, cols),
             found: m.shape(),
         })
+    }
+}
+
+/// A matrix argument with a NaN or infinite entry: the first one in column-major order.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("matrix `{name}` entry ({row}, {col}) is not finite ({value})")]
+pub struct NonFinite {
+    /// Which matrix (`A`, `B`, `M`, …).
+    pub name: &'static str,
+    /// Row of the entry.
+    pub row: usize,
+    /// Column of the entry.
+    pub col: usize,
+    /// The value.
+    pub value: f64,
+}
+
+/// Checks that every entry of `m` is finite.
+pub fn expect_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), NonFinite> {
+    match first_non_finite(m) {
+        Some((row, col, value)) => Err(NonFinite {
+            name,
+            row,
+            col,
+            value,
+        }),
+        None => Ok(()),
     }
 }
 
