@@ -31,6 +31,17 @@ pub struct Evaluation {
     pub grad: Vec<f64>,
 }
 
+impl Evaluation {
+    /// The soft maximum and the peak of a search's value-only trial (no gradient).
+    pub fn without_gradient(soft: f64, peak: f64) -> Self {
+        Self {
+            soft,
+            peak,
+            grad: Vec::new(),
+        }
+    }
+}
+
 /// The peak, the soft maximum and the normalising sum `Σ exp((v − peak)/τ)`
 /// of `values` (grouped per grid point) at temperature `tau`; the weight of a
 /// value `v` in the soft maximum's gradient is `exp((v − peak)/τ)/sum`.

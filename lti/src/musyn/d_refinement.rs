@@ -145,11 +145,7 @@ fn evaluate(pts: &[Prepared], channels: &[ScaledChannel], tau: f64, want_grad: b
     let lams: Vec<Vec<f64>> = eig.iter().map(|(l, _, _)| l.clone()).collect();
     let (peak, soft, sum) = soft_max(&lams, tau);
     if !want_grad {
-        return Evaluation {
-            soft,
-            peak,
-            grad: Vec::new(),
-        };
+        return Evaluation::without_gradient(soft, peak);
     }
     let nparams: usize = channels.iter().map(|c| c.theta.len()).sum();
     let per_point: Vec<Vec<f64>> = pts

@@ -125,11 +125,7 @@ fn evaluate(
     let lams: Vec<Vec<f64>> = eig.iter().map(|(l, _)| l.clone()).collect();
     let (peak, soft, sum) = soft_max(&lams, tau);
     if !want_grad {
-        return Evaluation {
-            soft,
-            peak,
-            grad: Vec::new(),
-        };
+        return Evaluation::without_gradient(soft, peak);
     }
     let grads: Vec<Vec<f64>> = pts
         .par_iter()
