@@ -278,6 +278,50 @@ fn subsets(n: usize, order: usize) -> Vec<Vec<usize>> {
     all
 }
 
+/// `Σ_k wt_k r_k²` over the grid: the weighted least-squares cost of a fit, from its
+/// squared residual `sq_residual(ω_k, g_k)` at each sample.
+fn weighted_cost<T>(
+    omega: &[f64],
+    g: &[T],
+    weights: &[f64],
+    sq_residual: impl Fn(f64, &T) -> f64,
+) -> f64 {
+    omega
+        .iter()
+        .zip(g)
+        .zip(weights)
+        .map(|((&w, gk), &wt)| wt * sq_residual(w, gk))
+        .sum()
+}
+
+/// The least-cost fit of a search over pole subsets (the first of equal costs).
+struct BestFit<F> {
+    best: Option<(f64, F)>,
+}
+
+impl<F> Default for BestFit<F> {
+    fn default() -> Self {
+        Self { best: None }
+    }
+}
+
+impl<F> BestFit<F> {
+    /// Keeps `fit` when its cost is finite and below the best so far.
+    fn offer(&mut self, cost: f64, fit: F) {
+        if cost.is_finite() && self.best.as_ref().is_none_or(|(c, _)| cost < *c) {
+            self.best = Some((cost, fit));
+        }
+    }
+
+    /// The best fit, unless it is negligible: its largest modulus `modulus(fit, ω)` on
+    /// the grid below 1e-3 (the channel then needs no G).
+    fn significant(self, omega: &[f64], modulus: impl Fn(&F, f64) -> f64) -> Option<F> {
+        let (_, fit) = self.best?;
+        let peak = omega.iter().map(|&w| modulus(&fit, w)).fold(0.0, f64::max);
+        (peak >= 1e-3).then_some(fit)
+    }
+}
+
 /// Fits the odd `g` samples at `omega` (weights `weights`) by at most
 /// `order` bumps with centres chosen among `candidates` (weighted linear
 /// least squares for each subset; the best subset wins). `None` when the
@@ -291,7 +335,7 @@ pub fn fit_odd(
     order: usize,
 ) -> Option<GFit> {
     let basis = |p: f64, w: f64| 2.0 * p * w / (p * p + w * w);
-    let mut best: Option<(f64, GFit)> = None;
+    let mut best = BestFit::default();
     for s in subsets(candidates.len(), order).iter().skip(1) {
         let k = s.len();
         let mut ata = DMatrix::<f64>::zeros(k, k);
@@ -312,22 +356,10 @@ pub fn fit_odd(
             poles: s.iter().map(|&i| candidates[i]).collect(),
             coeffs: x.iter().copied().collect(),
         };
-        let cost: f64 = omega
-            .iter()
-            .zip(g)
-            .zip(weights)
-            .map(|((&w, &gv), &wt)| wt * (fit.value(w) - gv).powi(2))
-            .sum();
-        if cost.is_finite() && best.as_ref().is_none_or(|(c, _)| cost < *c) {
-            best = Some((cost, fit));
-        }
+        let cost = weighted_cost(omega, g, weights, |w, &gv| (fit.value(w) - gv).powi(2));
+        best.offer(cost, fit);
     }
-    let (_, fit) = best?;
-    let peak = omega
-        .iter()
-        .map(|&w| fit.value(w).abs())
-        .fold(0.0, f64::max);
-    (peak >= 1e-3).then_some(fit)
+    best.significant(omega, |fit, w| fit.value(w).abs())
 }
 
 /// A fitted full G-scaling of one repeated real block of `n` channels,
@@ -511,7 +543,7 @@ pub fn fit_hermitian(
             })
         })
         .collect();
-    let mut best: Option<(f64, MatrixGFit)> = None;
+    let mut best = BestFit::default();
     for s in &subsets(nc, order) {
         let kk = s.len();
         let se: Vec<usize> = std::iter::once(nc).chain(s.iter().copied()).collect();
@@ -556,22 +588,14 @@ pub fn fit_hermitian(
             sym,
             skew,
         };
-        let cost: f64 = omega
-            .iter()
-            .zip(g)
-            .zip(weights)
-            .map(|((&w, gk), &wt)| wt * (fit.value(w) - gk).norm_squared())
-            .sum();
-        if cost.is_finite() && best.as_ref().is_none_or(|(c, _)| cost < *c) {
-            best = Some((cost, fit));
-        }
+        let cost = weighted_cost(omega, g, weights, |w, gk| {
+            (fit.value(w) - gk).norm_squared()
+        });
+        best.offer(cost, fit);
     }
-    let (_, fit) = best?;
-    let peak = omega
-        .iter()
-        .map(|&w| fit.value(w).iter().map(|v| v.norm()).fold(0.0, f64::max))
-        .fold(0.0, f64::max);
-    (peak >= 1e-3).then_some(fit)
+    best.significant(omega, |fit, w| {
+        fit.value(w).iter().map(|v| v.norm()).fold(0.0, f64::max)
+    })
 }
 
 #[cfg(test)]
