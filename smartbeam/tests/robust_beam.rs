@@ -13,12 +13,19 @@
 //!    unscaled loop), and the D-K controller's μ claim agrees with 200
 //!    sampled beams.
 
+use std::sync::OnceLock;
+
 use lti::mu::{MuOptions, SweepControl};
 use lti::musyn::dk::DStep;
+use lti::statespace::StateSpace;
 use smartbeam::config::Config;
 use smartbeam::design::GeneralizedPlant;
-use smartbeam::robust::analysis::{analysis_mu_options, analyze, grid_hz, sample_check};
-use smartbeam::robust::lft::{build, close_uncertainty, parameter_delta, perturbed_beam_config};
+use smartbeam::robust::analysis::{
+    analysis_mu_options, analyze, grid_hz, sample_check, RobustReport,
+};
+use smartbeam::robust::lft::{
+    build, close_uncertainty, parameter_delta, perturbed_beam_config, UncertainPlant,
+};
 use smartbeam::robust::{dk_iteration, DkOptions};
 
 #[test]
@@ -58,19 +65,49 @@ fn lft_closed_with_delta_is_the_perturbed_beam() {
     }
 }
 
+/// The default H∞ controller (`robust`'s starting point) and its analysis on
+/// the coarse grid, made once for the tests that read it.
+struct HinfAnalysis {
+    up: UncertainPlant,
+    k: StateSpace,
+    grid: Vec<f64>,
+    report: RobustReport,
+}
+
+fn hinf_analysis() -> &'static HinfAnalysis {
+    static ANALYSIS: OnceLock<HinfAnalysis> = OnceLock::new();
+    ANALYSIS.get_or_init(|| {
+        let cfg = Config::default();
+        let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
+        let k = smartbeam::robust::workflow::hinf_controller(&cfg.beam, &cfg.control).unwrap();
+        let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
+        let (grid, opts) = coarse(&cfg, &beam);
+        let report = analyze(&up, &k, &grid, &opts, &SweepControl::default()).unwrap();
+        HinfAnalysis {
+            up,
+            k,
+            grid,
+            report,
+        }
+    })
+}
+
 #[test]
 fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     let cfg = Config::default();
-    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
+    let HinfAnalysis {
+        up,
+        k,
+        grid,
+        report: rep,
+    } = hinf_analysis();
+    // the workflow's starting controller is the nominal design's
     let design = smartbeam::design::synthesize(
         &cfg.control,
         &fmu_plant::Beam::from_config(&cfg.beam).unwrap(),
     )
     .unwrap();
-    let k = design.controller;
-    let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
-    let (grid, opts) = coarse(&cfg, &beam);
-    let rep = analyze(&up, &k, &grid, &opts, &SweepControl::default()).unwrap();
+    assert_eq!(&design.controller, k);
     let rs = rep.rs_sweep.as_ref().unwrap();
     let rp = rep.rp_sweep.as_ref().unwrap();
     for i in 0..grid.len() {
@@ -80,7 +117,7 @@ fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
         // RP includes RS: μ_RP ≥ μ_RS lower bound (a sub-structure).
         assert!(rp.upper[i] >= rs.lower[i] * (1.0 - 1e-9));
     }
-    let s = sample_check(&cfg.beam, &cfg.control, &up, &k, 200, 7).unwrap();
+    let s = sample_check(&cfg.beam, &cfg.control, up, k, 200, 7).unwrap();
     assert_eq!(s.samples, 200);
     eprintln!(
         "H-inf: RS mu [{:.4}, {:.4}] RP mu [{:.4}, {:.4}] nominal {:.4}; samples unstable {} max Re {:.3e}",
@@ -96,7 +133,7 @@ fn hinf_controller_margins_agree_with_sampled_perturbed_beams() {
     if s.unstable > 0 {
         assert!(rep.rs.peak_upper >= 1.0);
     }
-    check_destabilizer(&rep, &s);
+    check_destabilizer(rep, &s);
 }
 
 /// A coarse grid and light μ options for the tests: 4 log points per 3
@@ -473,8 +510,7 @@ fn one_step_from_hinf(d_step: DStep, lower: bool) -> (lti::musyn::dk::DkResult, 
     .result;
     eprintln!("{:?}\n{:?}", dk.iterations[0], dk.iterations[1]);
     let lower = lower.then(|| {
-        let rep = analyze(&up, &k, &grid, &mu, &SweepControl::default()).unwrap();
-        let sw = rep.rp_sweep.unwrap();
+        let sw = hinf_analysis().report.rp_sweep.as_ref().unwrap();
         let on_grid = |w: f64| {
             grid.iter()
                 .any(|f| (2.0 * std::f64::consts::PI * f / w - 1.0).abs() < 1e-12)
