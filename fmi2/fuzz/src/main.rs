@@ -7,9 +7,9 @@
 //! The FMUs are unpacked once; trial `k` (k = 0 … trials−1) runs with seed `seed + k` on
 //! one of them, picked by the seed, so the trials split evenly among the FMUs given. An
 //! FMU's `fmiVersion` decides the trial: [`trial`] (FMI 2.0) and [`trial3`] (FMI 3.0) say
-//! what a trial does and which invariants it checks. Trials
-//! run in batches, each batch in a child process (this same binary, `--child`), `--jobs`
-//! children at a time: a crash (the child dies on a signal) or a hang (no answer within
+//! what a trial does and which invariants it checks, [`common`] holds what both share.
+//! Trials run in batches, each batch in a child process (this same binary, `--child`),
+//! `--jobs` children at a time: a crash (the child dies on a signal) or a hang (no answer within
 //! `--timeout` seconds, the child is killed) is a failure of the trial the child was
 //! running, which it announced on its stdout before starting it, so the report names the
 //! seed. Rerun one trial with `--seed SEED --trials 1`.
@@ -21,6 +21,7 @@
 //! the FMUs' C functions with deliberately wrong sequences and arguments (null and
 //! dangling handles among them), which no safe wrapper would let through.
 
+mod common;
 mod target;
 mod trial;
 mod trial3;
@@ -110,7 +111,7 @@ fn child(args: &Args) -> i32 {
 
 /// Trial `seed` on the FMU the seed picks (a SplitMix64 hash of the seed, independent of
 /// the trial's own random stream).
-fn run_trial(targets: &[Loaded], seed: u64, calls: usize) -> trial::Outcome {
+fn run_trial(targets: &[Loaded], seed: u64, calls: usize) -> common::Outcome {
     let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);

@@ -29,86 +29,100 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::common::{Failure, Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status};
 use crate::target::{Counter, Target};
 
 const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
 const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
-const FATAL: sys::fmi2Status = sys::fmi2Status_fmi2Fatal;
 
-/// A violated invariant.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Failure {
-    /// The trial's seed (rerun it with `--seed SEED --trials 1`).
-    pub seed: u64,
-    /// The FMU.
-    pub fmu: String,
-    /// The index of the call in the trial's sequence.
-    pub call: u64,
-    /// What went wrong.
-    pub what: String,
-}
+/// FMI 2.0 Co-Simulation, for the shared parts of a trial.
+pub struct Fmi2;
 
-/// What a trial did.
-#[derive(Debug, Default)]
-pub struct Outcome {
-    /// FMI calls made.
-    pub calls: u64,
-    /// Invariants violated.
-    pub failures: Vec<Failure>,
-    /// A hash of every status and value returned (for the serial/threaded comparison).
-    pub trace: u64,
-}
+impl Fmi for Fmi2 {
+    type Target = Target;
+    type Log = HostCallbacks<Counter>;
+    const VERSION: &'static str = "2.0";
+    const PREFIX: &'static str = "fmi2";
+    const OK: Status = OK;
+    const ERROR: Status = ERROR;
+    const FATAL: Status = sys::fmi2Status_fmi2Fatal;
+    const MAX_INSTANCES: usize = 3;
+    const SENSIBLE: f64 = 0.6;
+    const MAX_SNAPS: usize = usize::MAX;
+    const GET_STATE: &'static str = "fmi2GetFMUstate";
+    const SET_STATE: &'static str = "fmi2SetFMUstate";
+    const FREE_STATE: &'static str = "fmi2FreeFMUstate";
+    const DESERIALIZE: &'static str = "fmi2DeSerializeFMUstate";
+    const SET_DEBUG_LOGGING: &'static str = "fmi2SetDebugLogging";
 
-/// The harness's estimate of an instance's lifecycle state (from the statuses).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Phase {
-    Instantiated,
-    Initialization,
-    Stepping,
-    Terminated,
-    Failed,
-}
+    fn fmu_name(t: &Target) -> &str {
+        &t.name
+    }
 
-/// An FMU state the harness holds, with what the instance read when it was taken.
-struct Snap {
-    ptr: sys::fmi2FMUstate,
-    phase: Phase,
-    time: f64,
-    /// Bits of every Real and every Integer right after the state was taken (None if
-    /// they could not be read in that phase).
-    values: Option<Vec<u64>>,
-}
+    fn counter(log: &Self::Log) -> &Counter {
+        log.sink()
+    }
 
-struct Inst {
-    c: sys::fmi2Component,
-    cb: HostCallbacks<Counter>,
-    phase: Phase,
-    time: f64,
-    log_error: bool,
-    snaps: Vec<Snap>,
-}
+    unsafe fn free_instance(t: &Target, c: Handle) {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi2FreeInstance(c) }
+    }
 
-/// FNV-1a over 64-bit words.
-struct Trace(u64);
+    unsafe fn get_state(t: &Target, c: Handle, p: &mut State) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi2GetFMUstate(c, p) }
+    }
 
-impl Trace {
-    fn add(&mut self, v: u64) {
-        for b in v.to_le_bytes() {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(0x0100_0000_01b3);
+    unsafe fn set_state(t: &Target, c: Handle, p: State) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi2SetFMUstate(c, p) }
+    }
+
+    unsafe fn free_state(t: &Target, c: Handle, p: &mut State) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi2FreeFMUstate(c, p) }
+    }
+
+    unsafe fn deserialize(t: &Target, c: Handle, bytes: &[u8], p: &mut State) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe {
+            t.lib
+                .fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, bytes.len(), p)
         }
     }
-}
 
-struct Fuzzer<'a> {
-    t: &'a Target,
-    rng: ChaCha8Rng,
-    seed: u64,
-    insts: Vec<Inst>,
-    calls: u64,
-    failures: Vec<Failure>,
-    trace: Trace,
-    names: Vec<CString>,
+    unsafe fn set_debug_logging(
+        t: &Target,
+        c: Handle,
+        on: bool,
+        n: usize,
+        categories: *const *const c_char,
+    ) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi2SetDebugLogging(c, c_int::from(on), n, categories) }
+    }
+
+    fn instantiate(f: &mut Fuzzer<'_, Self>) {
+        f.instantiate();
+    }
+
+    fn sensible(f: &mut Fuzzer<'_, Self>, i: usize) {
+        f.sensible(i);
+    }
+
+    fn hostile(f: &mut Fuzzer<'_, Self>, i: usize) {
+        f.hostile(i);
+    }
+
+    fn snapshot_values(f: &mut Fuzzer<'_, Self>, i: usize) -> Option<Vec<u64>> {
+        f.snapshot_values(i)
+    }
+
+    /// FMI 2.0 only says fmi2GetFMUstate "typically" reuses a given state: nothing to
+    /// check.
+    fn check_new_state(_: &mut Fuzzer<'_, Self>, _: State, _: Option<State>) -> bool {
+        true
+    }
 }
 
 /// Runs trial `seed` on `targets` (one is picked), several threads for some seeds.
@@ -166,71 +180,12 @@ pub fn run(targets: &[Target], seed: u64, calls: usize) -> Outcome {
 
 /// One sequence of `calls` calls on `t` from the sub-seed `k` (`seed` is reported).
 fn sequence(t: &Target, k: u64, seed: u64, calls: usize) -> Outcome {
-    let mut f = Fuzzer {
-        t,
-        rng: ChaCha8Rng::seed_from_u64(k),
-        seed,
-        insts: Vec::new(),
-        calls: 0,
-        failures: Vec::new(),
-        trace: Trace(0xcbf2_9ce4_8422_2325),
-        names: ["inst0", "inst1", "inst2"]
-            .iter()
-            .map(|n| CString::new(*n).expect("no NUL"))
-            .collect(),
-    };
+    let mut f = Fuzzer::<Fmi2>::new(t, k, seed, &["inst0", "inst1", "inst2"]);
     f.check_strings();
-    for _ in 0..calls {
-        f.one_call();
-    }
-    f.free_all();
-    Outcome {
-        calls: f.calls,
-        failures: f.failures,
-        trace: f.trace.0,
-    }
+    f.run(calls)
 }
 
-impl<'a> Fuzzer<'a> {
-    fn fail(&mut self, what: String) {
-        self.failures.push(Failure {
-            seed: self.seed,
-            fmu: self.t.name.clone(),
-            call: self.calls,
-            what,
-        });
-    }
-
-    /// The invariants every call on a live instance must keep.
-    fn checked(&mut self, i: usize, func: &str, status: sys::fmi2Status, errors_before: u64) {
-        self.calls += 1;
-        self.trace.add(u64::from(status));
-        if status > FATAL {
-            self.fail(format!(
-                "{func} returned status {status}, not an FMI 2.0 status"
-            ));
-            return;
-        }
-        if status == FATAL {
-            let m = self.insts[i].cb.sink().last();
-            self.fail(format!(
-                "{func} returned fmi2Fatal (an internal panic): {m}"
-            ));
-        }
-        let inst = &mut self.insts[i];
-        if status == ERROR && inst.log_error && inst.cb.sink().errors() == errors_before {
-            let m = format!("{func} returned fmi2Error without a log message");
-            self.fail(m);
-        }
-        if status == ERROR || status == FATAL {
-            self.insts[i].phase = Phase::Failed;
-        }
-    }
-
-    fn errors(&self, i: usize) -> u64 {
-        self.insts[i].cb.sink().errors()
-    }
-
+impl<'a> Fuzzer<'a, Fmi2> {
     /// The library (borrowed from the target, not from the fuzzer).
     fn lib(&self) -> &'a sys::Fmi2Binding {
         &self.t.lib
@@ -336,22 +291,6 @@ impl<'a> Fuzzer<'a> {
 
     // ---- the calls --------------------------------------------------------------
 
-    fn one_call(&mut self) {
-        let live: Vec<usize> = (0..self.insts.len())
-            .filter(|&i| !self.insts[i].c.is_null())
-            .collect();
-        if live.is_empty() || (self.insts.len() < 3 && self.rng.gen_bool(0.02)) {
-            self.instantiate();
-            return;
-        }
-        let i = live[self.rng.gen_range(0..live.len())];
-        if self.rng.gen_bool(0.6) {
-            self.sensible(i);
-        } else {
-            self.hostile(i);
-        }
-    }
-
     fn sensible(&mut self, i: usize) {
         let r = self.rng.gen_range(0..100);
         match self.insts[i].phase {
@@ -364,7 +303,7 @@ impl<'a> Fuzzer<'a> {
                 0..=29 => self.set_inputs(i, true),
                 _ => self.simple(i, "fmi2ExitInitializationMode"),
             },
-            Phase::Stepping => match r {
+            Phase::Running => match r {
                 0..=24 => self.set_inputs(i, true),
                 25..=64 => {
                     let h = self.step_size();
@@ -389,6 +328,7 @@ impl<'a> Fuzzer<'a> {
                 0..=89 => self.simple(i, "fmi2Reset"),
                 _ => self.free_instance(i),
             },
+            Phase::Continuous => unreachable!("FMI 2.0 Co-Simulation has no continuous-time mode"),
         }
     }
 
@@ -453,19 +393,15 @@ impl<'a> Fuzzer<'a> {
             self.fail(format!("a valid fmi2Instantiate returned NULL: {m}"));
             return;
         }
-        let inst = Inst {
+        self.add_instance(Inst {
             c,
-            cb,
+            log: cb,
+            me: false,
             phase: Phase::Instantiated,
             time: 0.0,
             log_error: true,
             snaps: Vec::new(),
-        };
-        if slot == self.insts.len() {
-            self.insts.push(inst);
-        } else {
-            self.insts[slot] = inst;
-        }
+        });
     }
 
     /// fmi2Instantiate with one bad argument: NULL is the only answer, with a message.
@@ -534,23 +470,6 @@ impl<'a> Fuzzer<'a> {
         }
     }
 
-    fn free_instance(&mut self, i: usize) {
-        let c = self.insts[i].c;
-        // SAFETY: a live instance; its FMU states die with it (forgotten below).
-        unsafe { self.lib().fmi2FreeInstance(c) };
-        self.calls += 1;
-        self.insts[i].c = std::ptr::null_mut();
-        self.insts[i].snaps.clear();
-    }
-
-    fn free_all(&mut self) {
-        for i in 0..self.insts.len() {
-            if !self.insts[i].c.is_null() {
-                self.free_instance(i);
-            }
-        }
-    }
-
     fn simple(&mut self, i: usize, func: &'static str) {
         let c = self.insts[i].c;
         let e = self.errors(i);
@@ -570,7 +489,7 @@ impl<'a> Fuzzer<'a> {
             let inst = &mut self.insts[i];
             match func {
                 "fmi2EnterInitializationMode" => inst.phase = Phase::Initialization,
-                "fmi2ExitInitializationMode" => inst.phase = Phase::Stepping,
+                "fmi2ExitInitializationMode" => inst.phase = Phase::Running,
                 "fmi2Terminate" => inst.phase = Phase::Terminated,
                 "fmi2Reset" => {
                     inst.phase = Phase::Instantiated;
@@ -583,23 +502,7 @@ impl<'a> Fuzzer<'a> {
 
     fn set_debug_logging(&mut self, i: usize) {
         let c = self.insts[i].c;
-        let names = [
-            "logEvents",
-            "logStatusWarning",
-            "logStatusDiscard",
-            "logStatusError",
-            "logStatusFatal",
-            "logCalls",
-            "logNope",
-            "log%s%n",
-        ];
-        let on = self.rng.gen_bool(0.7);
-        let chosen: Vec<&str> = match self.rng.gen_range(0..4) {
-            0 => Vec::new(),
-            _ => (0..self.rng.gen_range(1..4))
-                .map(|_| names[self.rng.gen_range(0..names.len())])
-                .collect(),
-        };
+        let (on, chosen) = self.debug_categories();
         let cs: Vec<CString> = chosen
             .iter()
             .map(|n| CString::new(*n).expect("no NUL"))
@@ -621,24 +524,10 @@ impl<'a> Fuzzer<'a> {
             )
         };
         self.checked(i, "fmi2SetDebugLogging", s, e);
-        if s == OK {
-            let inst = &mut self.insts[i];
-            if chosen.is_empty() || chosen.contains(&"logStatusError") {
-                inst.log_error = on;
-            }
+        if s == OK && (chosen.is_empty() || chosen.contains(&"logStatusError")) {
+            self.insts[i].log_error = on;
         }
-        // Keep the error category on most of the time, so the invariant bites.
-        if !self.insts[i].log_error && self.rng.gen_bool(0.5) {
-            let cat = CString::new("logStatusError").expect("no NUL");
-            let p = [cat.as_ptr()];
-            let e = self.errors(i);
-            // SAFETY: one valid string.
-            let s = unsafe { self.lib().fmi2SetDebugLogging(c, 1, 1, p.as_ptr()) };
-            self.checked(i, "fmi2SetDebugLogging", s, e);
-            if s == OK {
-                self.insts[i].log_error = true;
-            }
-        }
+        self.keep_error_logging(i);
     }
 
     fn setup_experiment(&mut self, i: usize, sane: bool) {
@@ -878,17 +767,14 @@ impl<'a> Fuzzer<'a> {
         self.checked(i, "fmi2DoStep", s, e);
         if s == OK {
             let inst = &mut self.insts[i];
-            inst.phase = Phase::Stepping;
+            inst.phase = Phase::Running;
             inst.time = t + h;
         }
     }
 
     /// Every Real and Integer, as bits (None if they cannot be read now).
     fn snapshot_values(&mut self, i: usize) -> Option<Vec<u64>> {
-        if !matches!(
-            self.insts[i].phase,
-            Phase::Initialization | Phase::Stepping | Phase::Terminated
-        ) {
+        if !self.insts[i].phase.values_readable() {
             return None;
         }
         let reals = self.t.vrs[0].clone();
@@ -903,106 +789,9 @@ impl<'a> Fuzzer<'a> {
         )
     }
 
-    fn get_state(&mut self, i: usize) {
-        let c = self.insts[i].c;
-        let overwrite = !self.insts[i].snaps.is_empty() && self.rng.gen_bool(0.3);
-        let k = if overwrite {
-            self.rng.gen_range(0..self.insts[i].snaps.len())
-        } else {
-            0
-        };
-        let mut p: sys::fmi2FMUstate = if overwrite {
-            self.insts[i].snaps[k].ptr
-        } else {
-            std::ptr::null_mut()
-        };
-        let e = self.errors(i);
-        // SAFETY: p is NULL or a state of this instance.
-        let s = unsafe { self.lib().fmi2GetFMUstate(c, &mut p) };
-        let (phase, time) = (self.insts[i].phase, self.insts[i].time);
-        self.checked(i, "fmi2GetFMUstate", s, e);
-        if s != OK {
-            return;
-        }
-        let values = self.snapshot_values(i);
-        let snap = Snap {
-            ptr: p,
-            phase,
-            time,
-            values,
-        };
-        if overwrite {
-            self.insts[i].snaps[k] = snap;
-        } else {
-            self.insts[i].snaps.push(snap);
-        }
-    }
-
-    fn set_state(&mut self, i: usize) {
-        if self.insts[i].snaps.is_empty() {
-            return self.get_state(i);
-        }
-        let k = self.rng.gen_range(0..self.insts[i].snaps.len());
-        self.restore(i, k);
-    }
-
-    /// fmi2SetFMUstate to snapshot k, then (if its values were read) the bit check.
-    fn restore(&mut self, i: usize, k: usize) {
-        let c = self.insts[i].c;
-        let (p, phase, time) = {
-            let s = &self.insts[i].snaps[k];
-            (s.ptr, s.phase, s.time)
-        };
-        let e = self.errors(i);
-        // SAFETY: p is a live state of this instance.
-        let s = unsafe { self.lib().fmi2SetFMUstate(c, p) };
-        self.checked(i, "fmi2SetFMUstate", s, e);
-        if s != OK {
-            return;
-        }
-        self.insts[i].phase = phase;
-        self.insts[i].time = time;
-        if let Some(want) = self.insts[i].snaps[k].values.clone() {
-            match self.snapshot_values(i) {
-                Some(got) if got == want => {}
-                Some(_) => {
-                    self.fail("fmi2SetFMUstate did not restore every value bit for bit".into())
-                }
-                None => self.fail(
-                    "values readable when the state was taken are not after fmi2SetFMUstate".into(),
-                ),
-            }
-        }
-    }
-
-    fn free_state(&mut self, i: usize) {
-        let c = self.insts[i].c;
-        let e = self.errors(i);
-        if self.insts[i].snaps.is_empty() || self.rng.gen_bool(0.1) {
-            let mut p: sys::fmi2FMUstate = std::ptr::null_mut();
-            // SAFETY: freeing a NULL state is a no-op by the standard.
-            let s = unsafe { self.lib().fmi2FreeFMUstate(c, &mut p) };
-            self.checked(i, "fmi2FreeFMUstate", s, e);
-            return;
-        }
-        let k = self.rng.gen_range(0..self.insts[i].snaps.len());
-        let mut p = self.insts[i].snaps[k].ptr;
-        // SAFETY: a live state of this instance.
-        let s = unsafe { self.lib().fmi2FreeFMUstate(c, &mut p) };
-        self.checked(i, "fmi2FreeFMUstate", s, e);
-        if s == OK {
-            if !p.is_null() {
-                self.fail("fmi2FreeFMUstate did not set the state to NULL".into());
-            }
-            self.insts[i].snaps.remove(k);
-        }
-    }
-
     /// A state of another instance of the same FMU: refused, never dereferenced.
     fn foreign_state(&mut self, i: usize) {
-        let Some(j) = (0..self.insts.len())
-            .find(|&j| j != i && !self.insts[j].c.is_null() && !self.insts[j].snaps.is_empty())
-        else {
+        let Some(j) = self.other_with_state(i) else {
             return self.get_state(i);
         };
         let p = self.insts[j].snaps[0].ptr;
@@ -1044,23 +833,6 @@ impl<'a> Fuzzer<'a> {
         (s == OK).then(|| buf.iter().map(|&b| b as u8).collect())
     }
 
-    fn deserialize(&mut self, i: usize, bytes: &[u8]) -> (sys::fmi2Status, sys::fmi2FMUstate) {
-        let c = self.insts[i].c;
-        let mut p: sys::fmi2FMUstate = std::ptr::null_mut();
-        let e = self.errors(i);
-        // SAFETY: bytes is readable for its length; p starts NULL.
-        let s = unsafe {
-            self.lib().fmi2DeSerializeFMUstate(
-                c,
-                bytes.as_ptr() as *const c_char,
-                bytes.len(),
-                &mut p,
-            )
-        };
-        self.checked(i, "fmi2DeSerializeFMUstate", s, e);
-        (s, p)
-    }
-
     /// Serialize a held state, deserialize it (must be accepted), serialize that again
     /// (same bytes), restore it (same values), and refuse corrupted copies.
     fn serialize_round_trip(&mut self, i: usize) {
@@ -1072,9 +844,9 @@ impl<'a> Fuzzer<'a> {
         let Some(bytes) = self.serialized(i, p) else {
             return;
         };
-        let (s, q) = self.deserialize(i, &bytes);
+        let (s, q) = self.deserialize(i, &bytes, std::ptr::null_mut());
         if s != OK {
-            let m = self.insts[i].cb.sink().last();
+            let m = self.log(i).last();
             self.fail(format!(
                 "fmi2DeSerializeFMUstate refused bytes the FMU wrote: {m}"
             ));
@@ -1106,30 +878,20 @@ impl<'a> Fuzzer<'a> {
             1 => bad.truncate(self.rng.gen_range(0..bad.len())),
             _ => bad.push(self.rng.gen()),
         }
-        let (s, q) = self.deserialize(i, &bad);
+        let (s, q) = self.deserialize(i, &bad, std::ptr::null_mut());
         if s == OK {
             self.fail("fmi2DeSerializeFMUstate accepted corrupted bytes".into());
-            self.insts[i].snaps.push(Snap {
-                ptr: q,
-                phase: Phase::Failed,
-                time: 0.0,
-                values: None,
-            });
+            self.hold_unchecked(i, q);
         }
     }
 
     fn deserialize_junk(&mut self, i: usize) {
         let n = self.rng.gen_range(0..300);
         let junk: Vec<u8> = (0..n).map(|_| self.rng.gen()).collect();
-        let (s, q) = self.deserialize(i, &junk);
+        let (s, q) = self.deserialize(i, &junk, std::ptr::null_mut());
         if s == OK {
             self.fail("fmi2DeSerializeFMUstate accepted random bytes".into());
-            self.insts[i].snaps.push(Snap {
-                ptr: q,
-                phase: Phase::Failed,
-                time: 0.0,
-                values: None,
-            });
+            self.hold_unchecked(i, q);
         }
     }
 

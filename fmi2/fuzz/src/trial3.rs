@@ -32,7 +32,7 @@
 //! instantiation with a wrong or NULL token, a missing resource path, no logger, event
 //! mode in Co-Simulation, and fmi3InstantiateScheduledExecution.
 //!
-//! Invariants (a violation is a [`Failure`]):
+//! Invariants (a violation is a [`crate::common::Failure`]):
 //! - every status is one of fmi3OK … fmi3Fatal, and never fmi3Fatal (an internal panic);
 //! - a call that returns fmi3Error logs a message with status ≥ fmi3Error during the call
 //!   (unless the host switched `logStatusError` off), and a refused instantiation (NULL)
@@ -60,169 +60,130 @@
 //! - row r of the Jacobian from fmi3GetAdjointDerivative (seed e_r) times a seed v equals
 //!   element r of fmi3GetDirectionalDerivative's J·v to the rounding of the sums.
 
-use std::ffi::{CStr, CString};
+use std::ffi::{c_char, CStr, CString};
 use std::ptr::{null, null_mut};
 
 use fmi3::host::{callback, environment};
 use fmi3::sys;
 use rand::seq::SliceRandom;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::Rng;
 
+use crate::common::{Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status, CATEGORIES};
 use crate::target::{Counter, Target3, Var3};
-use crate::trial::{Failure, Outcome};
 
 const OK: sys::fmi3Status = sys::fmi3Status_fmi3OK;
 const ERROR: sys::fmi3Status = sys::fmi3Status_fmi3Error;
 const FATAL: sys::fmi3Status = sys::fmi3Status_fmi3Fatal;
 
-/// The most FMU states one instance holds; beyond, fmi3GetFMUState overwrites one.
-const MAX_SNAPS: usize = 4;
+/// FMI 3.0 (Co-Simulation and Model Exchange), for the shared parts of a trial.
+pub struct Fmi3;
 
-/// The log categories the FMUs declare, and two they do not.
-const CATEGORIES: [&str; 8] = [
-    "logEvents",
-    "logStatusWarning",
-    "logStatusDiscard",
-    "logStatusError",
-    "logStatusFatal",
-    "logCalls",
-    "logNope",
-    "log%s%n",
-];
+impl Fmi for Fmi3 {
+    type Target = Target3;
+    type Log = Box<Counter>;
+    const VERSION: &'static str = "3.0";
+    const PREFIX: &'static str = "fmi3";
+    const OK: Status = OK;
+    const ERROR: Status = ERROR;
+    const FATAL: Status = FATAL;
+    const MAX_INSTANCES: usize = 2;
+    const SENSIBLE: f64 = 0.65;
+    const MAX_SNAPS: usize = 4;
+    const GET_STATE: &'static str = "fmi3GetFMUState";
+    const SET_STATE: &'static str = "fmi3SetFMUState";
+    const FREE_STATE: &'static str = "fmi3FreeFMUState";
+    const DESERIALIZE: &'static str = "fmi3DeserializeFMUState";
+    const SET_DEBUG_LOGGING: &'static str = "fmi3SetDebugLogging";
 
-/// The harness's estimate of an instance's state (from the statuses).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Phase {
-    Instantiated,
-    Initialization,
-    /// Co-Simulation step mode, or Model Exchange event mode.
-    Running,
-    /// Model Exchange continuous-time mode.
-    Continuous,
-    Terminated,
-    Failed,
-}
+    fn fmu_name(t: &Target3) -> &str {
+        &t.name
+    }
 
-/// An FMU state the harness holds, with what the instance read when it was taken.
-struct Snap {
-    ptr: sys::fmi3FMUState,
-    phase: Phase,
-    time: f64,
-    /// Bits of every Float64 and Int32 value right after the state was taken (None if
-    /// they could not be read in that phase).
-    values: Option<Vec<u64>>,
-}
+    fn counter(log: &Self::Log) -> &Counter {
+        log
+    }
 
-struct Inst {
-    c: sys::fmi3Instance,
-    log: Box<Counter>,
-    me: bool,
-    phase: Phase,
-    time: f64,
-    /// Whether `logStatusError` is on (the error-message invariant holds only then).
-    log_error: bool,
-    snaps: Vec<Snap>,
-}
+    unsafe fn free_instance(t: &Target3, c: Handle) {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi3FreeInstance(c) }
+    }
 
-struct Fuzzer<'a> {
-    t: &'a Target3,
-    rng: ChaCha8Rng,
-    seed: u64,
-    insts: Vec<Inst>,
-    calls: u64,
-    failures: Vec<Failure>,
-    name: CString,
+    unsafe fn get_state(t: &Target3, c: Handle, p: &mut State) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi3GetFMUState(c, p) }
+    }
+
+    unsafe fn set_state(t: &Target3, c: Handle, p: State) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi3SetFMUState(c, p) }
+    }
+
+    unsafe fn free_state(t: &Target3, c: Handle, p: &mut State) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi3FreeFMUState(c, p) }
+    }
+
+    unsafe fn deserialize(t: &Target3, c: Handle, bytes: &[u8], p: &mut State) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe {
+            t.lib
+                .fmi3DeserializeFMUState(c, bytes.as_ptr(), bytes.len(), p)
+        }
+    }
+
+    unsafe fn set_debug_logging(
+        t: &Target3,
+        c: Handle,
+        on: bool,
+        n: usize,
+        categories: *const *const c_char,
+    ) -> Status {
+        // SAFETY: as the caller promises.
+        unsafe { t.lib.fmi3SetDebugLogging(c, on, n, categories) }
+    }
+
+    fn instantiate(f: &mut Fuzzer<'_, Self>) {
+        f.instantiate();
+    }
+
+    fn sensible(f: &mut Fuzzer<'_, Self>, i: usize) {
+        f.sensible(i);
+    }
+
+    fn hostile(f: &mut Fuzzer<'_, Self>, i: usize) {
+        f.hostile(i);
+    }
+
+    fn snapshot_values(f: &mut Fuzzer<'_, Self>, i: usize) -> Option<Vec<u64>> {
+        f.snapshot_values(i)
+    }
+
+    /// FMI 3.0: fmi3GetFMUState never gives NULL, and overwrites a given state in place.
+    fn check_new_state(f: &mut Fuzzer<'_, Self>, p: State, given: Option<State>) -> bool {
+        if p.is_null() {
+            f.fail("fmi3GetFMUState returned fmi3OK and a NULL state".into());
+            return false;
+        }
+        if given.is_some_and(|old| p != old) {
+            f.fail("fmi3GetFMUState did not overwrite the state it was given".into());
+        }
+        true
+    }
 }
 
 /// Runs FMI 3.0 trial `seed` of `calls` calls on `t`.
 pub fn run(t: &Target3, seed: u64, calls: usize) -> Outcome {
-    let mut f = Fuzzer {
-        t,
-        rng: ChaCha8Rng::seed_from_u64(seed),
-        seed,
-        insts: Vec::new(),
-        calls: 0,
-        failures: Vec::new(),
-        name: CString::new("inst3").expect("no NUL"),
-    };
+    let mut f = Fuzzer::<Fmi3>::new(t, seed, seed, &["inst3"]);
     // SAFETY: a static NUL-terminated string.
     let v = unsafe { CStr::from_ptr(t.lib.fmi3GetVersion()) };
     f.calls += 1;
     if v.to_bytes() != b"3.0" {
         f.fail(format!("fmi3GetVersion gave {v:?}"));
     }
-    for _ in 0..calls {
-        f.one_call();
-    }
-    for i in 0..f.insts.len() {
-        f.free_instance(i);
-    }
-    Outcome {
-        calls: f.calls,
-        failures: f.failures,
-        trace: 0,
-    }
+    f.run(calls)
 }
 
-/// Where two value lists first differ, for a failure message.
-fn first_difference(got: &[u64], want: &[u64]) -> String {
-    match got.iter().zip(want).position(|(a, b)| a != b) {
-        Some(k) => format!(
-            "value {k} has bits {:#018x} instead of {:#018x}",
-            got[k], want[k]
-        ),
-        None => format!("{} values instead of {}", got.len(), want.len()),
-    }
-}
-
-impl Fuzzer<'_> {
-    fn fail(&mut self, what: String) {
-        self.failures.push(Failure {
-            seed: self.seed,
-            fmu: self.t.name.clone(),
-            call: self.calls,
-            what,
-        });
-    }
-
-    /// The invariants of every call on instance `i`.
-    fn checked(&mut self, i: usize, func: &str, status: sys::fmi3Status, errors_before: u64) {
-        self.calls += 1;
-        if status > FATAL {
-            self.fail(format!(
-                "{func} returned status {status}, not an FMI 3.0 status"
-            ));
-            return;
-        }
-        let inst = &self.insts[i];
-        if status == FATAL {
-            let m = inst.log.last();
-            self.fail(format!(
-                "{func} returned fmi3Fatal (an internal panic): {m}"
-            ));
-        } else if status == ERROR && inst.log_error && inst.log.errors() == errors_before {
-            self.fail(format!("{func} returned fmi3Error without a log message"));
-        }
-        if status >= ERROR {
-            self.insts[i].phase = Phase::Failed;
-        }
-    }
-
-    /// A call that must be refused: fmi3Error (fmi3Fatal and statuses out of range are
-    /// reported by [`Self::checked`] already).
-    fn expect_error(&mut self, func: &str, what: &str, status: sys::fmi3Status) {
-        if status != ERROR && status < FATAL {
-            self.fail(format!(
-                "{func} {what} returned status {status}, not fmi3Error"
-            ));
-        }
-    }
-
-    fn errors(&self, i: usize) -> u64 {
-        self.insts[i].log.errors()
-    }
-
+impl Fuzzer<'_, Fmi3> {
     fn finite_or_fail(&mut self, func: &str, status: sys::fmi3Status, values: &[f64]) {
         if status == OK {
             if let Some(k) = values.iter().position(|v| !v.is_finite()) {
@@ -291,22 +252,6 @@ impl Fuzzer<'_> {
             .chain(&self.t.ints)
             .find(|v| v.vr == vr)
             .copied()
-    }
-
-    fn one_call(&mut self) {
-        let live: Vec<usize> = (0..self.insts.len())
-            .filter(|&i| !self.insts[i].c.is_null())
-            .collect();
-        if live.is_empty() || (self.insts.len() < 2 && self.rng.gen_bool(0.02)) {
-            self.instantiate();
-            return;
-        }
-        let i = live[self.rng.gen_range(0..live.len())];
-        if self.rng.gen_bool(0.65) {
-            self.sensible(i);
-        } else {
-            self.hostile(i);
-        }
     }
 
     fn sensible(&mut self, i: usize) {
@@ -467,7 +412,7 @@ impl Fuzzer<'_> {
         let c = unsafe {
             if me {
                 self.t.lib.fmi3InstantiateModelExchange(
-                    self.name.as_ptr(),
+                    self.names[0].as_ptr(),
                     self.t.token.as_ptr(),
                     self.t.resources.as_ptr(),
                     false,
@@ -477,7 +422,7 @@ impl Fuzzer<'_> {
                 )
             } else {
                 self.t.lib.fmi3InstantiateCoSimulation(
-                    self.name.as_ptr(),
+                    self.names[0].as_ptr(),
                     self.t.token.as_ptr(),
                     self.t.resources.as_ptr(),
                     false,
@@ -498,7 +443,7 @@ impl Fuzzer<'_> {
             self.fail(format!("a valid instantiation returned NULL: {m}"));
             return;
         }
-        let inst = Inst {
+        self.add_instance(Inst {
             c,
             log,
             me,
@@ -506,11 +451,7 @@ impl Fuzzer<'_> {
             time: 0.0,
             log_error: true,
             snaps: Vec::new(),
-        };
-        match self.insts.iter().position(|x| x.c.is_null()) {
-            Some(k) => self.insts[k] = inst,
-            None => self.insts.push(inst),
-        }
+        });
     }
 
     /// An instantiation with one bad argument: NULL is the only answer, with a message.
@@ -532,7 +473,7 @@ impl Fuzzer<'_> {
         // SAFETY: NULL or valid strings, a live environment.
         let c = unsafe {
             self.t.lib.fmi3InstantiateCoSimulation(
-                self.name.as_ptr(),
+                self.names[0].as_ptr(),
                 token,
                 res,
                 false,
@@ -549,7 +490,7 @@ impl Fuzzer<'_> {
         // SAFETY: no logger: the FMU cannot say why, and must not crash.
         let c2 = unsafe {
             self.t.lib.fmi3InstantiateModelExchange(
-                self.name.as_ptr(),
+                self.names[0].as_ptr(),
                 wrong.as_ptr(),
                 self.t.resources.as_ptr(),
                 false,
@@ -563,7 +504,7 @@ impl Fuzzer<'_> {
         // SAFETY: valid strings, a live environment, no clock callbacks.
         let c3 = unsafe {
             self.t.lib.fmi3InstantiateScheduledExecution(
-                self.name.as_ptr(),
+                self.names[0].as_ptr(),
                 self.t.token.as_ptr(),
                 self.t.resources.as_ptr(),
                 false,
@@ -702,13 +643,7 @@ impl Fuzzer<'_> {
     }
 
     fn set_debug_logging(&mut self, i: usize) {
-        let on = self.rng.gen_bool(0.7);
-        let chosen: Vec<&str> = match self.rng.gen_range(0..4) {
-            0 => Vec::new(),
-            _ => (0..self.rng.gen_range(1..4))
-                .map(|_| CATEGORIES[self.rng.gen_range(0..CATEGORIES.len())])
-                .collect(),
-        };
+        let (on, chosen) = self.debug_categories();
         let cs: Vec<CString> = chosen
             .iter()
             .map(|n| CString::new(*n).expect("no NUL"))
@@ -738,18 +673,7 @@ impl Fuzzer<'_> {
         } else if s == OK && (chosen.is_empty() || chosen.contains(&"logStatusError")) {
             self.insts[i].log_error = on;
         }
-        // Keep the error category on most of the time, so the invariant bites.
-        if !self.insts[i].log_error && self.rng.gen_bool(0.5) {
-            let cat = CString::new("logStatusError").expect("no NUL");
-            let p = [cat.as_ptr()];
-            let before = self.errors(i);
-            // SAFETY: one valid string.
-            let s = unsafe { self.t.lib.fmi3SetDebugLogging(c, true, 1, p.as_ptr()) };
-            self.checked(i, "fmi3SetDebugLogging", s, before);
-            if s == OK {
-                self.insts[i].log_error = true;
-            }
-        }
+        self.keep_error_logging(i);
     }
 
     fn get_floats(&mut self, i: usize, hostile: bool) {
@@ -1254,7 +1178,7 @@ impl Fuzzer<'_> {
         self.checked(i, "fmi3GetAdjointDerivative", s, before);
         self.finite_or_fail("fmi3GetAdjointDerivative", s, &row);
         if s != OK {
-            let m = self.insts[i].log.last();
+            let m = self.log(i).last();
             self.fail(format!(
                 "fmi3GetAdjointDerivative refused the unknowns and knowns \
                  fmi3GetDirectionalDerivative accepted: {m}"
@@ -1338,7 +1262,7 @@ impl Fuzzer<'_> {
             return;
         }
         if s != OK {
-            let msg = self.insts[i].log.last();
+            let msg = self.log(i).last();
             self.fail(format!(
                 "{func} refused nDependencies = {n} for vr {vr}, the count \
                  fmi3GetNumberOfVariableDependencies gave: {msg}"
@@ -1523,10 +1447,7 @@ impl Fuzzer<'_> {
 
     /// Every Float64 and Int32 value, as bits (None if they cannot be read now).
     fn snapshot_values(&mut self, i: usize) -> Option<Vec<u64>> {
-        if !matches!(
-            self.insts[i].phase,
-            Phase::Initialization | Phase::Running | Phase::Continuous | Phase::Terminated
-        ) {
+        if !self.insts[i].phase.values_readable() {
             return None;
         }
         let c = self.insts[i].c;
@@ -1565,121 +1486,11 @@ impl Fuzzer<'_> {
         Some(bits)
     }
 
-    /// fmi3GetFMUState: a new state, or one held overwritten in place.
-    fn get_state(&mut self, i: usize) {
-        let held = self.insts[i].snaps.len();
-        let overwrite = held >= MAX_SNAPS || (held > 0 && self.rng.gen_bool(0.3));
-        let k = if overwrite {
-            self.rng.gen_range(0..held)
-        } else {
-            held
-        };
-        let old = if overwrite {
-            self.insts[i].snaps[k].ptr
-        } else {
-            null_mut()
-        };
-        let mut p = old;
-        let c = self.insts[i].c;
-        let before = self.errors(i);
-        // SAFETY: p is NULL or a state of this instance.
-        let s = unsafe { self.t.lib.fmi3GetFMUState(c, &mut p) };
-        let (phase, time) = (self.insts[i].phase, self.insts[i].time);
-        self.checked(i, "fmi3GetFMUState", s, before);
-        if s != OK {
-            return;
-        }
-        if p.is_null() {
-            self.fail("fmi3GetFMUState returned fmi3OK and a NULL state".into());
-            return;
-        }
-        if overwrite && p != old {
-            self.fail("fmi3GetFMUState did not overwrite the state it was given".into());
-        }
-        let values = self.snapshot_values(i);
-        let snap = Snap {
-            ptr: p,
-            phase,
-            time,
-            values,
-        };
-        if overwrite {
-            self.insts[i].snaps[k] = snap;
-        } else {
-            self.insts[i].snaps.push(snap);
-        }
-    }
-
-    fn set_state(&mut self, i: usize) {
-        if self.insts[i].snaps.is_empty() {
-            return self.get_state(i);
-        }
-        let k = self.rng.gen_range(0..self.insts[i].snaps.len());
-        self.restore(i, k);
-    }
-
-    /// fmi3SetFMUState to snapshot k, then (if its values were read) the bit check.
-    fn restore(&mut self, i: usize, k: usize) {
-        let c = self.insts[i].c;
-        let (p, phase, time) = {
-            let s = &self.insts[i].snaps[k];
-            (s.ptr, s.phase, s.time)
-        };
-        let before = self.errors(i);
-        // SAFETY: p is a live state of this instance.
-        let s = unsafe { self.t.lib.fmi3SetFMUState(c, p) };
-        self.checked(i, "fmi3SetFMUState", s, before);
-        if s != OK {
-            return;
-        }
-        self.insts[i].phase = phase;
-        self.insts[i].time = time;
-        if let Some(want) = self.insts[i].snaps[k].values.clone() {
-            match self.snapshot_values(i) {
-                Some(got) if got == want => {}
-                Some(got) => {
-                    let d = first_difference(&got, &want);
-                    self.fail(format!(
-                        "fmi3SetFMUState did not restore every value bit for bit: {d}"
-                    ));
-                }
-                None => self.fail(
-                    "values readable when the state was taken are not after fmi3SetFMUState".into(),
-                ),
-            }
-        }
-    }
-
-    fn free_state(&mut self, i: usize) {
-        let c = self.insts[i].c;
-        let before = self.errors(i);
-        if self.insts[i].snaps.is_empty() || self.rng.gen_bool(0.1) {
-            let mut p: sys::fmi3FMUState = null_mut();
-            // SAFETY: freeing a NULL state is a no-op by the standard.
-            let s = unsafe { self.t.lib.fmi3FreeFMUState(c, &mut p) };
-            self.checked(i, "fmi3FreeFMUState", s, before);
-            return;
-        }
-        let k = self.rng.gen_range(0..self.insts[i].snaps.len());
-        let mut p = self.insts[i].snaps[k].ptr;
-        // SAFETY: a live state of this instance, freed once (removed when freed).
-        let s = unsafe { self.t.lib.fmi3FreeFMUState(c, &mut p) };
-        self.checked(i, "fmi3FreeFMUState", s, before);
-        if s == OK {
-            if !p.is_null() {
-                self.fail("fmi3FreeFMUState did not set the state to NULL".into());
-            }
-            self.insts[i].snaps.remove(k);
-        }
-    }
-
     /// A state of another instance of the same FMU: refused by fmi3SetFMUState,
     /// fmi3SerializedFMUStateSize and fmi3FreeFMUState without being touched; its
     /// serialized bytes are accepted by an instance of the same interface.
     fn foreign_state(&mut self, i: usize) {
-        let Some(j) = (0..self.insts.len())
-            .find(|&j| j != i && !self.insts[j].c.is_null() && !self.insts[j].snaps.is_empty())
-        else {
+        let Some(j) = self.other_with_state(i) else {
             return self.get_state(i);
         };
         let k = self.rng.gen_range(0..self.insts[j].snaps.len());
@@ -1722,7 +1533,7 @@ impl Fuzzer<'_> {
         let same = self.insts[i].me == self.insts[j].me;
         if s != OK {
             if same {
-                let m = self.insts[i].log.last();
+                let m = self.log(i).last();
                 self.fail(format!(
                     "fmi3DeserializeFMUState refused bytes another instance of the same \
                      FMU and interface wrote: {m}"
@@ -1743,23 +1554,6 @@ impl Fuzzer<'_> {
             self.restore(i, last);
         }
         self.trim_snaps(i);
-    }
-
-    /// Frees held states beyond [`MAX_SNAPS`] (the oldest first).
-    fn trim_snaps(&mut self, i: usize) {
-        while self.insts[i].snaps.len() > MAX_SNAPS {
-            let mut p = self.insts[i].snaps[0].ptr;
-            let c = self.insts[i].c;
-            let before = self.errors(i);
-            // SAFETY: a live state of this instance, freed once.
-            let s = unsafe { self.t.lib.fmi3FreeFMUState(c, &mut p) };
-            self.checked(i, "fmi3FreeFMUState", s, before);
-            if s != OK {
-                // Held until the instance is freed, which frees it.
-                return;
-            }
-            self.insts[i].snaps.remove(0);
-        }
     }
 
     /// fmi3SerializedFMUStateSize and fmi3SerializeFMUState (into a buffer one byte
@@ -1797,27 +1591,6 @@ impl Fuzzer<'_> {
         (s == OK).then_some(buf)
     }
 
-    /// fmi3DeserializeFMUState of `bytes` into `into` (NULL: a new state).
-    fn deserialize(
-        &mut self,
-        i: usize,
-        bytes: &[u8],
-        into: sys::fmi3FMUState,
-    ) -> (sys::fmi3Status, sys::fmi3FMUState) {
-        let c = self.insts[i].c;
-        let mut p = into;
-        let before = self.errors(i);
-        // SAFETY: bytes is readable for its length; p is NULL or a state of this
-        // instance.
-        let s = unsafe {
-            self.t
-                .lib
-                .fmi3DeserializeFMUState(c, bytes.as_ptr(), bytes.len(), &mut p)
-        };
-        self.checked(i, "fmi3DeserializeFMUState", s, before);
-        (s, p)
-    }
-
     /// A held state serialized, deserialized (must be accepted: into a new state, or
     /// over a held one), serialized again (same bytes), restored (same values); then
     /// corrupted copies refused.
@@ -1831,12 +1604,12 @@ impl Fuzzer<'_> {
         let Some(bytes) = self.serialized(i, p) else {
             return;
         };
-        let over =
-            (held >= MAX_SNAPS || self.rng.gen_bool(0.3)).then(|| self.rng.gen_range(0..held));
+        let over = (held >= Fmi3::MAX_SNAPS || self.rng.gen_bool(0.3))
+            .then(|| self.rng.gen_range(0..held));
         let into = over.map_or(null_mut(), |m| self.insts[i].snaps[m].ptr);
         let (s, q) = self.deserialize(i, &bytes, into);
         if s != OK {
-            let m = self.insts[i].log.last();
+            let m = self.log(i).last();
             self.fail(format!(
                 "fmi3DeserializeFMUState refused bytes the FMU wrote: {m}"
             ));
@@ -1896,17 +1669,6 @@ impl Fuzzer<'_> {
         if s == OK && !q.is_null() {
             self.hold_unchecked(i, q);
         }
-    }
-
-    /// Keeps a state the FMU should not have made (freed with the instance).
-    fn hold_unchecked(&mut self, i: usize, q: sys::fmi3FMUState) {
-        self.insts[i].snaps.push(Snap {
-            ptr: q,
-            phase: Phase::Failed,
-            time: 0.0,
-            values: None,
-        });
-        self.trim_snaps(i);
     }
 
     fn deserialize_junk(&mut self, i: usize) {
@@ -1991,17 +1753,6 @@ impl Fuzzer<'_> {
         self.expect_error(func, what, s);
         if !q.is_null() {
             self.hold_unchecked(i, q);
-        }
-    }
-
-    fn free_instance(&mut self, i: usize) {
-        let c = std::mem::replace(&mut self.insts[i].c, null_mut());
-        // The instance frees the states it holds.
-        self.insts[i].snaps.clear();
-        if !c.is_null() {
-            // SAFETY: a live instance, freed once (the slot is cleared).
-            unsafe { self.t.lib.fmi3FreeInstance(c) };
-            self.calls += 1;
         }
     }
 }
