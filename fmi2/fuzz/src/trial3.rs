@@ -1307,134 +1307,22 @@ impl Fuzzer<'_, Fmi3> {
         let (vrs, n) = self.pick(&vars, true);
         let empty = self.rng.gen_bool(0.1);
         let (nvr, nv) = if empty { (0, 0) } else { (vrs.len(), n) };
-        let vr = vrs.as_ptr();
-        let m = n + 1;
-        let text = CString::new("x").expect("no NUL");
-        let byte = [0u8; 1];
-        let mut f64s = vec![0.0f64; m];
-        let mut u64a = vec![0u64; m];
-        let mut u64b = vec![1u64; m];
-        let mut quals = vec![0 as sys::fmi3IntervalQualifier; m];
-        let mut sizes = vec![1usize; m];
-        let orders = vec![1i32; m];
+        let args = Refused {
+            vrs,
+            nvr,
+            nv,
+            m: n + 1,
+        };
         let c = self.insts[i].c;
         let l = &self.t.lib;
         let which = self.rng.gen_range(0..44);
         let before = self.errors(i);
-        macro_rules! get_set {
-            ($get:ident, $set:ident, $zero:expr) => {{
-                let mut v = vec![$zero; m];
-                if which % 2 == 0 {
-                    (stringify!($get), l.$get(c, vr, nvr, v.as_mut_ptr(), nv))
-                } else {
-                    (stringify!($set), l.$set(c, vr, nvr, v.as_ptr(), nv))
-                }
-            }};
-        }
-        // SAFETY: every array holds n + 1 > nv ≥ nvr elements; the strings and the
-        // binary values point to live data.
+        // SAFETY: a live instance; `args` describes its arrays.
         let (func, s) = unsafe {
             match which {
-                0 | 1 => get_set!(fmi3GetFloat32, fmi3SetFloat32, 0.0f32),
-                2 | 3 => get_set!(fmi3GetInt8, fmi3SetInt8, 0i8),
-                4 | 5 => get_set!(fmi3GetUInt8, fmi3SetUInt8, 0u8),
-                6 | 7 => get_set!(fmi3GetInt16, fmi3SetInt16, 0i16),
-                8 | 9 => get_set!(fmi3GetUInt16, fmi3SetUInt16, 0u16),
-                10 | 11 => get_set!(fmi3GetUInt32, fmi3SetUInt32, 0u32),
-                12 | 13 => get_set!(fmi3GetInt64, fmi3SetInt64, 0i64),
-                14 | 15 => get_set!(fmi3GetUInt64, fmi3SetUInt64, 0u64),
-                16 | 17 => get_set!(fmi3GetBoolean, fmi3SetBoolean, false),
-                18 => {
-                    let mut v: Vec<sys::fmi3String> = vec![null(); m];
-                    let s = l.fmi3GetString(c, vr, nvr, v.as_mut_ptr(), nv);
-                    ("fmi3GetString", s)
-                }
-                19 => {
-                    let v: Vec<sys::fmi3String> = vec![text.as_ptr(); m];
-                    ("fmi3SetString", l.fmi3SetString(c, vr, nvr, v.as_ptr(), nv))
-                }
-                20 => {
-                    let mut v: Vec<sys::fmi3Binary> = vec![null(); m];
-                    let s = l.fmi3GetBinary(c, vr, nvr, sizes.as_mut_ptr(), v.as_mut_ptr(), nv);
-                    ("fmi3GetBinary", s)
-                }
-                21 => {
-                    let v: Vec<sys::fmi3Binary> = vec![byte.as_ptr(); m];
-                    let s = l.fmi3SetBinary(c, vr, nvr, sizes.as_ptr(), v.as_ptr(), nv);
-                    ("fmi3SetBinary", s)
-                }
-                22 | 23 => {
-                    let mut v = vec![false; m];
-                    if which == 22 {
-                        ("fmi3GetClock", l.fmi3GetClock(c, vr, nvr, v.as_mut_ptr()))
-                    } else {
-                        ("fmi3SetClock", l.fmi3SetClock(c, vr, nvr, v.as_ptr()))
-                    }
-                }
-                24 => (
-                    "fmi3GetIntervalDecimal",
-                    l.fmi3GetIntervalDecimal(c, vr, nvr, f64s.as_mut_ptr(), quals.as_mut_ptr()),
-                ),
-                25 => (
-                    "fmi3GetIntervalFraction",
-                    l.fmi3GetIntervalFraction(
-                        c,
-                        vr,
-                        nvr,
-                        u64a.as_mut_ptr(),
-                        u64b.as_mut_ptr(),
-                        quals.as_mut_ptr(),
-                    ),
-                ),
-                26 => (
-                    "fmi3GetShiftDecimal",
-                    l.fmi3GetShiftDecimal(c, vr, nvr, f64s.as_mut_ptr()),
-                ),
-                27 => (
-                    "fmi3GetShiftFraction",
-                    l.fmi3GetShiftFraction(c, vr, nvr, u64a.as_mut_ptr(), u64b.as_mut_ptr()),
-                ),
-                28 => (
-                    "fmi3SetIntervalDecimal",
-                    l.fmi3SetIntervalDecimal(c, vr, nvr, f64s.as_ptr()),
-                ),
-                29 => (
-                    "fmi3SetIntervalFraction",
-                    l.fmi3SetIntervalFraction(c, vr, nvr, u64a.as_ptr(), u64b.as_ptr()),
-                ),
-                30 => (
-                    "fmi3SetShiftDecimal",
-                    l.fmi3SetShiftDecimal(c, vr, nvr, f64s.as_ptr()),
-                ),
-                31 => (
-                    "fmi3SetShiftFraction",
-                    l.fmi3SetShiftFraction(c, vr, nvr, u64a.as_ptr(), u64b.as_ptr()),
-                ),
-                32 | 33 => (
-                    "fmi3EnterConfigurationMode",
-                    l.fmi3EnterConfigurationMode(c),
-                ),
-                34 | 35 => ("fmi3ExitConfigurationMode", l.fmi3ExitConfigurationMode(c)),
-                36 | 37 => (
-                    "fmi3EvaluateDiscreteStates",
-                    l.fmi3EvaluateDiscreteStates(c),
-                ),
-                38 | 39 => ("fmi3EnterStepMode", l.fmi3EnterStepMode(c)),
-                40 | 41 => (
-                    "fmi3ActivateModelPartition",
-                    l.fmi3ActivateModelPartition(c, vrs[0], self.insts[i].time),
-                ),
-                _ => (
-                    "fmi3GetOutputDerivatives",
-                    l.fmi3GetOutputDerivatives(
-                        c,
-                        vr,
-                        vrs.len(),
-                        orders.as_ptr(),
-                        f64s.as_mut_ptr(),
-                        n,
-                    ),
-                ),
+                0..=21 => refused_get_set(l, c, which, &args),
+                22..=31 => refused_clock(l, c, which, &args),
+                _ => refused_mode(l, c, which, &args, n, self.insts[i].time),
             }
         };
         self.checked(i, func, s, before);
@@ -1753,6 +1641,197 @@ impl Fuzzer<'_, Fmi3> {
         self.expect_error(func, what, s);
         if !q.is_null() {
             self.hold_unchecked(i, q);
+        }
+    }
+}
+
+/// The arguments of a call of a function refused by design (see `Fuzzer::refused`).
+struct Refused {
+    /// Value references (some unknown), `nvr` of them passed.
+    vrs: Vec<u32>,
+    /// `nValueReferences`.
+    nvr: usize,
+    /// `nValues`.
+    nv: usize,
+    /// The length of every value array (> nv ≥ nvr).
+    m: usize,
+}
+
+/// The typed get/set (`which` 0 to 21, even: get) of a type no variable has, or of Boolean,
+/// String and Binary with the value references of other types.
+///
+/// # Safety
+/// `c` is a live instance of `l`.
+unsafe fn refused_get_set(
+    l: &sys::Fmi3Binding,
+    c: Handle,
+    which: u32,
+    a: &Refused,
+) -> (&'static str, Status) {
+    let (vr, nvr, nv, m) = (a.vrs.as_ptr(), a.nvr, a.nv, a.m);
+    macro_rules! get_set {
+        ($get:ident, $set:ident, $zero:expr) => {{
+            let mut v = vec![$zero; m];
+            if which % 2 == 0 {
+                (stringify!($get), l.$get(c, vr, nvr, v.as_mut_ptr(), nv))
+            } else {
+                (stringify!($set), l.$set(c, vr, nvr, v.as_ptr(), nv))
+            }
+        }};
+    }
+    let text = CString::new("x").expect("no NUL");
+    let byte = [0u8; 1];
+    let mut sizes = vec![1usize; m];
+    // SAFETY: every array holds m > nv ≥ nvr elements; the strings and the binary values
+    // point to live data.
+    unsafe {
+        match which {
+            0 | 1 => get_set!(fmi3GetFloat32, fmi3SetFloat32, 0.0f32),
+            2 | 3 => get_set!(fmi3GetInt8, fmi3SetInt8, 0i8),
+            4 | 5 => get_set!(fmi3GetUInt8, fmi3SetUInt8, 0u8),
+            6 | 7 => get_set!(fmi3GetInt16, fmi3SetInt16, 0i16),
+            8 | 9 => get_set!(fmi3GetUInt16, fmi3SetUInt16, 0u16),
+            10 | 11 => get_set!(fmi3GetUInt32, fmi3SetUInt32, 0u32),
+            12 | 13 => get_set!(fmi3GetInt64, fmi3SetInt64, 0i64),
+            14 | 15 => get_set!(fmi3GetUInt64, fmi3SetUInt64, 0u64),
+            16 | 17 => get_set!(fmi3GetBoolean, fmi3SetBoolean, false),
+            18 => {
+                let mut v: Vec<sys::fmi3String> = vec![null(); m];
+                let s = l.fmi3GetString(c, vr, nvr, v.as_mut_ptr(), nv);
+                ("fmi3GetString", s)
+            }
+            19 => {
+                let v: Vec<sys::fmi3String> = vec![text.as_ptr(); m];
+                ("fmi3SetString", l.fmi3SetString(c, vr, nvr, v.as_ptr(), nv))
+            }
+            20 => {
+                let mut v: Vec<sys::fmi3Binary> = vec![null(); m];
+                let s = l.fmi3GetBinary(c, vr, nvr, sizes.as_mut_ptr(), v.as_mut_ptr(), nv);
+                ("fmi3GetBinary", s)
+            }
+            _ => {
+                let v: Vec<sys::fmi3Binary> = vec![byte.as_ptr(); m];
+                let s = l.fmi3SetBinary(c, vr, nvr, sizes.as_ptr(), v.as_ptr(), nv);
+                ("fmi3SetBinary", s)
+            }
+        }
+    }
+}
+
+/// A clock function (`which` 22 to 31): fmi3GetClock, fmi3SetClock, fmi3GetInterval…,
+/// fmi3GetShift…, fmi3SetInterval…, fmi3SetShift….
+///
+/// # Safety
+/// `c` is a live instance of `l`.
+unsafe fn refused_clock(
+    l: &sys::Fmi3Binding,
+    c: Handle,
+    which: u32,
+    a: &Refused,
+) -> (&'static str, Status) {
+    let (vr, nvr, m) = (a.vrs.as_ptr(), a.nvr, a.m);
+    let mut f64s = vec![0.0f64; m];
+    let mut u64a = vec![0u64; m];
+    let mut u64b = vec![1u64; m];
+    let mut quals = vec![0 as sys::fmi3IntervalQualifier; m];
+    // SAFETY: every array holds m > nvr elements.
+    unsafe {
+        match which {
+            22 | 23 => {
+                let mut v = vec![false; m];
+                if which == 22 {
+                    ("fmi3GetClock", l.fmi3GetClock(c, vr, nvr, v.as_mut_ptr()))
+                } else {
+                    ("fmi3SetClock", l.fmi3SetClock(c, vr, nvr, v.as_ptr()))
+                }
+            }
+            24 => (
+                "fmi3GetIntervalDecimal",
+                l.fmi3GetIntervalDecimal(c, vr, nvr, f64s.as_mut_ptr(), quals.as_mut_ptr()),
+            ),
+            25 => (
+                "fmi3GetIntervalFraction",
+                l.fmi3GetIntervalFraction(
+                    c,
+                    vr,
+                    nvr,
+                    u64a.as_mut_ptr(),
+                    u64b.as_mut_ptr(),
+                    quals.as_mut_ptr(),
+                ),
+            ),
+            26 => (
+                "fmi3GetShiftDecimal",
+                l.fmi3GetShiftDecimal(c, vr, nvr, f64s.as_mut_ptr()),
+            ),
+            27 => (
+                "fmi3GetShiftFraction",
+                l.fmi3GetShiftFraction(c, vr, nvr, u64a.as_mut_ptr(), u64b.as_mut_ptr()),
+            ),
+            28 => (
+                "fmi3SetIntervalDecimal",
+                l.fmi3SetIntervalDecimal(c, vr, nvr, f64s.as_ptr()),
+            ),
+            29 => (
+                "fmi3SetIntervalFraction",
+                l.fmi3SetIntervalFraction(c, vr, nvr, u64a.as_ptr(), u64b.as_ptr()),
+            ),
+            30 => (
+                "fmi3SetShiftDecimal",
+                l.fmi3SetShiftDecimal(c, vr, nvr, f64s.as_ptr()),
+            ),
+            _ => (
+                "fmi3SetShiftFraction",
+                l.fmi3SetShiftFraction(c, vr, nvr, u64a.as_ptr(), u64b.as_ptr()),
+            ),
+        }
+    }
+}
+
+/// A mode or partition function (`which` 32 to 43): configuration mode,
+/// fmi3EvaluateDiscreteStates, fmi3EnterStepMode, fmi3ActivateModelPartition (at `time`)
+/// and fmi3GetOutputDerivatives (of `n` values).
+///
+/// # Safety
+/// `c` is a live instance of `l`.
+unsafe fn refused_mode(
+    l: &sys::Fmi3Binding,
+    c: Handle,
+    which: u32,
+    a: &Refused,
+    n: usize,
+    time: f64,
+) -> (&'static str, Status) {
+    let mut f64s = vec![0.0f64; a.m];
+    let orders = vec![1i32; a.m];
+    // SAFETY: every array holds m > n elements.
+    unsafe {
+        match which {
+            32 | 33 => (
+                "fmi3EnterConfigurationMode",
+                l.fmi3EnterConfigurationMode(c),
+            ),
+            34 | 35 => ("fmi3ExitConfigurationMode", l.fmi3ExitConfigurationMode(c)),
+            36 | 37 => (
+                "fmi3EvaluateDiscreteStates",
+                l.fmi3EvaluateDiscreteStates(c),
+            ),
+            38 | 39 => ("fmi3EnterStepMode", l.fmi3EnterStepMode(c)),
+            40 | 41 => (
+                "fmi3ActivateModelPartition",
+                l.fmi3ActivateModelPartition(c, a.vrs[0], time),
+            ),
+            _ => (
+                "fmi3GetOutputDerivatives",
+                l.fmi3GetOutputDerivatives(
+                    c,
+                    a.vrs.as_ptr(),
+                    a.vrs.len(),
+                    orders.as_ptr(),
+                    f64s.as_mut_ptr(),
+                    n,
+                ),
+            ),
         }
     }
 }
