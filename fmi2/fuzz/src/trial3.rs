@@ -1078,51 +1078,58 @@ impl Fuzzer<'_, Fmi3> {
             })
             .collect();
         let mut sens = vec![0.0; n_out + 1];
-        let c = self.insts[i].c;
-        let before = self.errors(i);
-        let l = &self.t.lib;
-        let (u, k) = (unknowns.as_ptr(), knowns.as_ptr());
-        let (nvu, nvk) = (unknowns.len(), knowns.len());
-        // SAFETY: seed holds n_in + 1 ≥ ns values, sens n_out + 1 ≥ nsens.
-        let (func, s) = unsafe {
-            if adjoint {
-                (
-                    "fmi3GetAdjointDerivative",
-                    l.fmi3GetAdjointDerivative(
-                        c,
-                        u,
-                        nvu,
-                        k,
-                        nvk,
-                        seed.as_ptr(),
-                        ns,
-                        sens.as_mut_ptr(),
-                        nsens,
-                    ),
-                )
-            } else {
-                (
-                    "fmi3GetDirectionalDerivative",
-                    l.fmi3GetDirectionalDerivative(
-                        c,
-                        u,
-                        nvu,
-                        k,
-                        nvk,
-                        seed.as_ptr(),
-                        ns,
-                        sens.as_mut_ptr(),
-                        nsens,
-                    ),
-                )
-            }
-        };
         let phase = self.insts[i].phase;
-        self.checked(i, func, s, before);
+        let (func, s) = self.derivative(
+            i,
+            adjoint,
+            (&unknowns, &knowns),
+            &seed[..ns],
+            &mut sens[..nsens],
+        );
         if s == ERROR && hostile {
             self.insts[i].phase = phase;
         }
         self.finite_or_fail(func, s, &sens[..nsens.min(n_out)]);
+    }
+
+    /// fmi3GetDirectionalDerivative or (`adjoint`) fmi3GetAdjointDerivative of the
+    /// `unknowns` with respect to the `knowns`, all of `seed` in, all of `sens` out,
+    /// checked as any call: the function's name and status.
+    fn derivative(
+        &mut self,
+        i: usize,
+        adjoint: bool,
+        (unknowns, knowns): (&[u32], &[u32]),
+        seed: &[f64],
+        sens: &mut [f64],
+    ) -> (&'static str, Status) {
+        let c = self.insts[i].c;
+        let before = self.errors(i);
+        let l = &self.t.lib;
+        let (u, nu, k, nk) = (
+            unknowns.as_ptr(),
+            unknowns.len(),
+            knowns.as_ptr(),
+            knowns.len(),
+        );
+        let (ns, nsens) = (seed.len(), sens.len());
+        let (seed, sens) = (seed.as_ptr(), sens.as_mut_ptr());
+        // SAFETY: every array holds the number of elements passed with it.
+        let (func, s) = unsafe {
+            if adjoint {
+                (
+                    "fmi3GetAdjointDerivative",
+                    l.fmi3GetAdjointDerivative(c, u, nu, k, nk, seed, ns, sens, nsens),
+                )
+            } else {
+                (
+                    "fmi3GetDirectionalDerivative",
+                    l.fmi3GetDirectionalDerivative(c, u, nu, k, nk, seed, ns, sens, nsens),
+                )
+            }
+        };
+        self.checked(i, func, s, before);
+        (func, s)
     }
 
     /// The transpose identity on one row: with J the block ∂unknowns/∂knowns,
@@ -1135,23 +1142,7 @@ impl Fuzzer<'_, Fmi3> {
         let (knowns, nk) = self.pick(&known_vars, false);
         let v: Vec<f64> = (0..nk).map(|_| self.rng.gen_range(-1.0..1.0)).collect();
         let mut jv = vec![f64::NAN; nu];
-        let c = self.insts[i].c;
-        let before = self.errors(i);
-        // SAFETY: v holds nk values, jv nu.
-        let s = unsafe {
-            self.t.lib.fmi3GetDirectionalDerivative(
-                c,
-                unknowns.as_ptr(),
-                unknowns.len(),
-                knowns.as_ptr(),
-                knowns.len(),
-                v.as_ptr(),
-                nk,
-                jv.as_mut_ptr(),
-                nu,
-            )
-        };
-        self.checked(i, "fmi3GetDirectionalDerivative", s, before);
+        let (_, s) = self.derivative(i, false, (&unknowns, &knowns), &v, &mut jv);
         self.finite_or_fail("fmi3GetDirectionalDerivative", s, &jv);
         if s != OK {
             return;
@@ -1160,22 +1151,7 @@ impl Fuzzer<'_, Fmi3> {
         let mut e = vec![0.0; nu];
         e[r] = 1.0;
         let mut row = vec![f64::NAN; nk];
-        let before = self.errors(i);
-        // SAFETY: e holds nu values, row nk.
-        let s = unsafe {
-            self.t.lib.fmi3GetAdjointDerivative(
-                c,
-                unknowns.as_ptr(),
-                unknowns.len(),
-                knowns.as_ptr(),
-                knowns.len(),
-                e.as_ptr(),
-                nu,
-                row.as_mut_ptr(),
-                nk,
-            )
-        };
-        self.checked(i, "fmi3GetAdjointDerivative", s, before);
+        let (_, s) = self.derivative(i, true, (&unknowns, &knowns), &e, &mut row);
         self.finite_or_fail("fmi3GetAdjointDerivative", s, &row);
         if s != OK {
             let m = self.log(i).last();
