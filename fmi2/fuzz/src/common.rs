@@ -107,7 +107,7 @@ pub struct Snap {
     pub phase: Phase,
     /// The instance's time.
     pub time: f64,
-    /// Bits of every value the trial reads (see [`Fmi::snapshot_values`]) right after
+    /// Bits of every value the trial reads (see [`Calls::snapshot_values`]) right after
     /// the state was taken (None if they could not be read in that phase).
     pub values: Option<Vec<u64>>,
 }
@@ -206,18 +206,21 @@ pub trait Fmi: Sized {
         n: usize,
         categories: *const *const c_char,
     ) -> Status;
+}
 
+/// The calls of a version's trial, on its [`Fuzzer`].
+pub trait Calls {
     /// A new instance, careful arguments.
-    fn instantiate(f: &mut Fuzzer<'_, Self>);
+    fn instantiate(&mut self);
     /// One call a careful importer would make on instance `i` in its phase.
-    fn sensible(f: &mut Fuzzer<'_, Self>, i: usize);
+    fn sensible(&mut self, i: usize);
     /// One hostile call on (or beside) instance `i`.
-    fn hostile(f: &mut Fuzzer<'_, Self>, i: usize);
+    fn hostile(&mut self, i: usize);
     /// Every value the state check compares, as bits (None if they cannot be read now).
-    fn snapshot_values(f: &mut Fuzzer<'_, Self>, i: usize) -> Option<Vec<u64>>;
+    fn snapshot_values(&mut self, i: usize) -> Option<Vec<u64>>;
     /// What the version promises about a state its GET_STATE function returned with OK
     /// (`given`: the state it was asked to overwrite); false: the state is not kept.
-    fn check_new_state(f: &mut Fuzzer<'_, Self>, p: State, given: Option<State>) -> bool;
+    fn check_new_state(&mut self, p: State, given: Option<State>) -> bool;
 }
 
 /// One sequence of calls on one FMU, and what it found.
@@ -240,7 +243,10 @@ pub struct Fuzzer<'a, V: Fmi> {
     pub names: Vec<CString>,
 }
 
-impl<'a, V: Fmi> Fuzzer<'a, V> {
+impl<'a, V: Fmi> Fuzzer<'a, V>
+where
+    Self: Calls,
+{
     /// A sequence on `t` from the random stream of `k` (`seed` is reported), with these
     /// instance names.
     pub fn new(t: &'a V::Target, k: u64, seed: u64, names: &[&str]) -> Self {
@@ -344,14 +350,14 @@ impl<'a, V: Fmi> Fuzzer<'a, V> {
             .filter(|&i| !self.insts[i].c.is_null())
             .collect();
         if live.is_empty() || (self.insts.len() < V::MAX_INSTANCES && self.rng.gen_bool(0.02)) {
-            V::instantiate(self);
+            self.instantiate();
             return;
         }
         let i = live[self.rng.gen_range(0..live.len())];
         if self.rng.gen_bool(V::SENSIBLE) {
-            V::sensible(self, i);
+            self.sensible(i);
         } else {
-            V::hostile(self, i);
+            self.hostile(i);
         }
     }
 
@@ -420,10 +426,10 @@ impl<'a, V: Fmi> Fuzzer<'a, V> {
         let s = unsafe { V::get_state(self.t, c, &mut p) };
         let (phase, time) = (self.insts[i].phase, self.insts[i].time);
         self.checked(i, V::GET_STATE, s, before);
-        if s != V::OK || !V::check_new_state(self, p, overwrite.then_some(old)) {
+        if s != V::OK || !self.check_new_state(p, overwrite.then_some(old)) {
             return;
         }
-        let values = V::snapshot_values(self, i);
+        let values = self.snapshot_values(i);
         let snap = Snap {
             ptr: p,
             phase,
@@ -463,7 +469,7 @@ impl<'a, V: Fmi> Fuzzer<'a, V> {
         self.insts[i].phase = phase;
         self.insts[i].time = time;
         if let Some(want) = self.insts[i].snaps[k].values.clone() {
-            match V::snapshot_values(self, i) {
+            match self.snapshot_values(i) {
                 Some(got) if got == want => {}
                 Some(got) => {
                     let d = first_difference(&got, &want);

@@ -29,7 +29,9 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::common::{Failure, Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status};
+use crate::common::{
+    Calls, Failure, Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status,
+};
 use crate::target::{Counter, Target};
 
 const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
@@ -101,28 +103,6 @@ impl Fmi for Fmi2 {
         // SAFETY: as the caller promises.
         unsafe { t.lib.fmi2SetDebugLogging(c, c_int::from(on), n, categories) }
     }
-
-    fn instantiate(f: &mut Fuzzer<'_, Self>) {
-        f.instantiate();
-    }
-
-    fn sensible(f: &mut Fuzzer<'_, Self>, i: usize) {
-        f.sensible(i);
-    }
-
-    fn hostile(f: &mut Fuzzer<'_, Self>, i: usize) {
-        f.hostile(i);
-    }
-
-    fn snapshot_values(f: &mut Fuzzer<'_, Self>, i: usize) -> Option<Vec<u64>> {
-        f.snapshot_values(i)
-    }
-
-    /// FMI 2.0 only says fmi2GetFMUstate "typically" reuses a given state: nothing to
-    /// check.
-    fn check_new_state(_: &mut Fuzzer<'_, Self>, _: State, _: Option<State>) -> bool {
-        true
-    }
 }
 
 /// Runs trial `seed` on `targets` (one is picked), several threads for some seeds.
@@ -183,6 +163,144 @@ fn sequence(t: &Target, k: u64, seed: u64, calls: usize) -> Outcome {
     let mut f = Fuzzer::<Fmi2>::new(t, k, seed, &["inst0", "inst1", "inst2"]);
     f.check_strings();
     f.run(calls)
+}
+
+impl Calls for Fuzzer<'_, Fmi2> {
+    fn instantiate(&mut self) {
+        let cb = HostCallbacks::new(Counter::default());
+        let slot = self
+            .insts
+            .iter()
+            .position(|x| x.c.is_null())
+            .unwrap_or(self.insts.len());
+        let name = self.names[slot.min(2)].clone();
+        let logging_on = c_int::from(self.rng.gen_bool(0.2));
+        // SAFETY: valid strings and a live callback struct that outlives the instance.
+        let c = unsafe {
+            self.lib().fmi2Instantiate(
+                name.as_ptr(),
+                sys::fmi2Type_fmi2CoSimulation,
+                self.t.guid.as_ptr(),
+                self.t.uri.as_ptr(),
+                cb.functions(),
+                0,
+                logging_on,
+            )
+        };
+        self.calls += 1;
+        if c.is_null() {
+            let m = cb.sink().last();
+            self.fail(format!("a valid fmi2Instantiate returned NULL: {m}"));
+            return;
+        }
+        self.add_instance(Inst {
+            c,
+            log: cb,
+            me: false,
+            phase: Phase::Instantiated,
+            time: 0.0,
+            log_error: true,
+            snaps: Vec::new(),
+        });
+    }
+
+    fn sensible(&mut self, i: usize) {
+        let r = self.rng.gen_range(0..100);
+        match self.insts[i].phase {
+            Phase::Instantiated => match r {
+                0..=29 => self.set_param(i),
+                30..=54 => self.setup_experiment(i, true),
+                _ => self.simple(i, "fmi2EnterInitializationMode"),
+            },
+            Phase::Initialization => match r {
+                0..=29 => self.set_inputs(i, true),
+                _ => self.simple(i, "fmi2ExitInitializationMode"),
+            },
+            Phase::Running => match r {
+                0..=24 => self.set_inputs(i, true),
+                25..=64 => {
+                    let h = self.step_size();
+                    let t = self.insts[i].time;
+                    self.do_step(i, t, h);
+                }
+                65..=72 => self.get_reals(i, true),
+                73..=76 => self.get_integers(i),
+                77..=82 => self.get_state(i),
+                83..=88 => self.set_state(i),
+                89..=96 => self.serialize_round_trip(i),
+                97 => self.simple(i, "fmi2Terminate"),
+                _ => self.free_state(i),
+            },
+            Phase::Terminated => match r {
+                0..=49 => self.simple(i, "fmi2Reset"),
+                50..=79 => self.set_state(i),
+                _ => self.free_instance(i),
+            },
+            Phase::Failed => match r {
+                0..=59 if !self.insts[i].snaps.is_empty() => self.set_state(i),
+                0..=89 => self.simple(i, "fmi2Reset"),
+                _ => self.free_instance(i),
+            },
+            Phase::Continuous => unreachable!("FMI 2.0 Co-Simulation has no continuous-time mode"),
+        }
+    }
+
+    fn hostile(&mut self, i: usize) {
+        match self.rng.gen_range(0..30) {
+            0 => self.set_debug_logging(i),
+            1 => self.setup_experiment(i, false),
+            2 => self.simple(i, "fmi2EnterInitializationMode"),
+            3 => self.simple(i, "fmi2ExitInitializationMode"),
+            4 => self.simple(i, "fmi2Terminate"),
+            5 => self.simple(i, "fmi2Reset"),
+            6 => self.get_reals(i, false),
+            7 => self.get_integers(i),
+            8 => self.get_booleans_strings(i),
+            9 | 10 => self.set_reals_hostile(i),
+            11 => self.set_others(i),
+            12 => self.get_state(i),
+            13 => self.set_state(i),
+            14 => self.free_state(i),
+            15 => self.serialize_round_trip(i),
+            16 => self.deserialize_junk(i),
+            17 => self.unsupported(i),
+            18 | 19 => self.status_queries(i),
+            20..=24 => {
+                let h = self.step_size();
+                let time = self.insts[i].time;
+                let t = self.comm_point(time, h);
+                self.do_step(i, t, h);
+            }
+            25 => self.foreign_state(i),
+            26 => self.null_component(),
+            27 => self.free_instance(i),
+            28 => self.bad_instantiate(),
+            _ => self.set_inputs(i, false),
+        }
+    }
+
+    /// Every Real and Integer, as bits (None if they cannot be read now).
+    fn snapshot_values(&mut self, i: usize) -> Option<Vec<u64>> {
+        if !self.insts[i].phase.values_readable() {
+            return None;
+        }
+        let reals = self.t.vrs[0].clone();
+        let ints = self.t.vrs[1].clone();
+        let r = self.read_reals(i, &reals)?;
+        let n = self.read_integers(i, &ints)?;
+        Some(
+            r.iter()
+                .map(|x| x.to_bits())
+                .chain(n.iter().map(|&x| x as u64))
+                .collect(),
+        )
+    }
+
+    /// FMI 2.0 only says fmi2GetFMUstate "typically" reuses a given state: nothing to
+    /// check.
+    fn check_new_state(&mut self, _: State, _: Option<State>) -> bool {
+        true
+    }
 }
 
 impl<'a> Fuzzer<'a, Fmi2> {
@@ -290,119 +408,6 @@ impl<'a> Fuzzer<'a, Fmi2> {
     }
 
     // ---- the calls --------------------------------------------------------------
-
-    fn sensible(&mut self, i: usize) {
-        let r = self.rng.gen_range(0..100);
-        match self.insts[i].phase {
-            Phase::Instantiated => match r {
-                0..=29 => self.set_param(i),
-                30..=54 => self.setup_experiment(i, true),
-                _ => self.simple(i, "fmi2EnterInitializationMode"),
-            },
-            Phase::Initialization => match r {
-                0..=29 => self.set_inputs(i, true),
-                _ => self.simple(i, "fmi2ExitInitializationMode"),
-            },
-            Phase::Running => match r {
-                0..=24 => self.set_inputs(i, true),
-                25..=64 => {
-                    let h = self.step_size();
-                    let t = self.insts[i].time;
-                    self.do_step(i, t, h);
-                }
-                65..=72 => self.get_reals(i, true),
-                73..=76 => self.get_integers(i),
-                77..=82 => self.get_state(i),
-                83..=88 => self.set_state(i),
-                89..=96 => self.serialize_round_trip(i),
-                97 => self.simple(i, "fmi2Terminate"),
-                _ => self.free_state(i),
-            },
-            Phase::Terminated => match r {
-                0..=49 => self.simple(i, "fmi2Reset"),
-                50..=79 => self.set_state(i),
-                _ => self.free_instance(i),
-            },
-            Phase::Failed => match r {
-                0..=59 if !self.insts[i].snaps.is_empty() => self.set_state(i),
-                0..=89 => self.simple(i, "fmi2Reset"),
-                _ => self.free_instance(i),
-            },
-            Phase::Continuous => unreachable!("FMI 2.0 Co-Simulation has no continuous-time mode"),
-        }
-    }
-
-    fn hostile(&mut self, i: usize) {
-        match self.rng.gen_range(0..30) {
-            0 => self.set_debug_logging(i),
-            1 => self.setup_experiment(i, false),
-            2 => self.simple(i, "fmi2EnterInitializationMode"),
-            3 => self.simple(i, "fmi2ExitInitializationMode"),
-            4 => self.simple(i, "fmi2Terminate"),
-            5 => self.simple(i, "fmi2Reset"),
-            6 => self.get_reals(i, false),
-            7 => self.get_integers(i),
-            8 => self.get_booleans_strings(i),
-            9 | 10 => self.set_reals_hostile(i),
-            11 => self.set_others(i),
-            12 => self.get_state(i),
-            13 => self.set_state(i),
-            14 => self.free_state(i),
-            15 => self.serialize_round_trip(i),
-            16 => self.deserialize_junk(i),
-            17 => self.unsupported(i),
-            18 | 19 => self.status_queries(i),
-            20..=24 => {
-                let h = self.step_size();
-                let time = self.insts[i].time;
-                let t = self.comm_point(time, h);
-                self.do_step(i, t, h);
-            }
-            25 => self.foreign_state(i),
-            26 => self.null_component(),
-            27 => self.free_instance(i),
-            28 => self.bad_instantiate(),
-            _ => self.set_inputs(i, false),
-        }
-    }
-
-    fn instantiate(&mut self) {
-        let cb = HostCallbacks::new(Counter::default());
-        let slot = self
-            .insts
-            .iter()
-            .position(|x| x.c.is_null())
-            .unwrap_or(self.insts.len());
-        let name = self.names[slot.min(2)].clone();
-        let logging_on = c_int::from(self.rng.gen_bool(0.2));
-        // SAFETY: valid strings and a live callback struct that outlives the instance.
-        let c = unsafe {
-            self.lib().fmi2Instantiate(
-                name.as_ptr(),
-                sys::fmi2Type_fmi2CoSimulation,
-                self.t.guid.as_ptr(),
-                self.t.uri.as_ptr(),
-                cb.functions(),
-                0,
-                logging_on,
-            )
-        };
-        self.calls += 1;
-        if c.is_null() {
-            let m = cb.sink().last();
-            self.fail(format!("a valid fmi2Instantiate returned NULL: {m}"));
-            return;
-        }
-        self.add_instance(Inst {
-            c,
-            log: cb,
-            me: false,
-            phase: Phase::Instantiated,
-            time: 0.0,
-            log_error: true,
-            snaps: Vec::new(),
-        });
-    }
 
     /// fmi2Instantiate with one bad argument: NULL is the only answer, with a message.
     fn bad_instantiate(&mut self) {
@@ -770,23 +775,6 @@ impl<'a> Fuzzer<'a, Fmi2> {
             inst.phase = Phase::Running;
             inst.time = t + h;
         }
-    }
-
-    /// Every Real and Integer, as bits (None if they cannot be read now).
-    fn snapshot_values(&mut self, i: usize) -> Option<Vec<u64>> {
-        if !self.insts[i].phase.values_readable() {
-            return None;
-        }
-        let reals = self.t.vrs[0].clone();
-        let ints = self.t.vrs[1].clone();
-        let r = self.read_reals(i, &reals)?;
-        let n = self.read_integers(i, &ints)?;
-        Some(
-            r.iter()
-                .map(|x| x.to_bits())
-                .chain(n.iter().map(|&x| x as u64))
-                .collect(),
-        )
     }
 
     /// A state of another instance of the same FMU: refused, never dereferenced.

@@ -68,7 +68,9 @@ use fmi3::sys;
 use rand::seq::SliceRandom;
 use rand::Rng;
 
-use crate::common::{Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status, CATEGORIES};
+use crate::common::{
+    Calls, Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status, CATEGORIES,
+};
 use crate::target::{Counter, Target3, Var3};
 
 const OK: sys::fmi3Status = sys::fmi3Status_fmi3OK;
@@ -141,34 +143,6 @@ impl Fmi for Fmi3 {
         // SAFETY: as the caller promises.
         unsafe { t.lib.fmi3SetDebugLogging(c, on, n, categories) }
     }
-
-    fn instantiate(f: &mut Fuzzer<'_, Self>) {
-        f.instantiate();
-    }
-
-    fn sensible(f: &mut Fuzzer<'_, Self>, i: usize) {
-        f.sensible(i);
-    }
-
-    fn hostile(f: &mut Fuzzer<'_, Self>, i: usize) {
-        f.hostile(i);
-    }
-
-    fn snapshot_values(f: &mut Fuzzer<'_, Self>, i: usize) -> Option<Vec<u64>> {
-        f.snapshot_values(i)
-    }
-
-    /// FMI 3.0: fmi3GetFMUState never gives NULL, and overwrites a given state in place.
-    fn check_new_state(f: &mut Fuzzer<'_, Self>, p: State, given: Option<State>) -> bool {
-        if p.is_null() {
-            f.fail("fmi3GetFMUState returned fmi3OK and a NULL state".into());
-            return false;
-        }
-        if given.is_some_and(|old| p != old) {
-            f.fail("fmi3GetFMUState did not overwrite the state it was given".into());
-        }
-        true
-    }
 }
 
 /// Runs FMI 3.0 trial `seed` of `calls` calls on `t`.
@@ -183,75 +157,56 @@ pub fn run(t: &Target3, seed: u64, calls: usize) -> Outcome {
     f.run(calls)
 }
 
-impl Fuzzer<'_, Fmi3> {
-    fn finite_or_fail(&mut self, func: &str, status: sys::fmi3Status, values: &[f64]) {
-        if status == OK {
-            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
-                self.fail(format!(
-                    "{func} returned fmi3OK with value {} at {k}",
-                    values[k]
-                ));
-            }
-        }
-    }
-
-    fn real(&mut self) -> f64 {
-        match self.rng.gen_range(0..16) {
-            0 => f64::NAN,
-            1 => f64::INFINITY,
-            2 => f64::NEG_INFINITY,
-            3 => f64::MAX,
-            4 => 5e-324,
-            5 => -0.0,
-            _ => self.rng.gen_range(-100.0..100.0),
-        }
-    }
-
-    /// Some of `vars` (whole arrays), with the total number of values; hostile lists
-    /// hold unknown references too.
-    fn pick(&mut self, vars: &[Var3], hostile: bool) -> (Vec<u32>, usize) {
-        let n = if vars.is_empty() {
-            1
-        } else {
-            self.rng.gen_range(1..=vars.len().min(4))
-        };
-        let mut vrs = Vec::new();
-        let mut len = 0;
-        for _ in 0..n {
-            if vars.is_empty() || (hostile && self.rng.gen_bool(0.3)) {
-                vrs.push(
-                    *[u32::MAX, 9999, 1 << 20]
-                        .choose(&mut self.rng)
-                        .expect("non-empty"),
-                );
-                len += 1;
+impl Calls for Fuzzer<'_, Fmi3> {
+    fn instantiate(&mut self) {
+        let log = Box::<Counter>::default();
+        let me = self.t.model_exchange && self.rng.gen_bool(0.4);
+        let logging_on = self.rng.gen_bool(0.2);
+        // SAFETY: valid strings; the environment is the boxed counter, kept with the
+        // instance.
+        let c = unsafe {
+            if me {
+                self.t.lib.fmi3InstantiateModelExchange(
+                    self.names[0].as_ptr(),
+                    self.t.token.as_ptr(),
+                    self.t.resources.as_ptr(),
+                    false,
+                    logging_on,
+                    environment(&*log),
+                    callback::<Counter>(),
+                )
             } else {
-                let v = vars[self.rng.gen_range(0..vars.len())];
-                vrs.push(v.vr);
-                len += v.len;
+                self.t.lib.fmi3InstantiateCoSimulation(
+                    self.names[0].as_ptr(),
+                    self.t.token.as_ptr(),
+                    self.t.resources.as_ptr(),
+                    false,
+                    logging_on,
+                    false,
+                    false,
+                    null(),
+                    0,
+                    environment(&*log),
+                    callback::<Counter>(),
+                    None,
+                )
             }
+        };
+        self.calls += 1;
+        if c.is_null() {
+            let m = log.last();
+            self.fail(format!("a valid instantiation returned NULL: {m}"));
+            return;
         }
-        (vrs, len)
-    }
-
-    /// A hostile value count near `n`.
-    fn wrong_count(&mut self, n: usize) -> usize {
-        match self.rng.gen_range(0..4) {
-            0 => n + 1,
-            1 => n.saturating_sub(1),
-            2 => 0,
-            _ => n,
-        }
-    }
-
-    /// The declared Float64 or Int32 variable `vr`.
-    fn declared(&self, vr: u32) -> Option<Var3> {
-        self.t
-            .floats
-            .iter()
-            .chain(&self.t.ints)
-            .find(|v| v.vr == vr)
-            .copied()
+        self.add_instance(Inst {
+            c,
+            log,
+            me,
+            phase: Phase::Instantiated,
+            time: 0.0,
+            log_error: true,
+            snaps: Vec::new(),
+        });
     }
 
     fn sensible(&mut self, i: usize) {
@@ -403,55 +358,129 @@ impl Fuzzer<'_, Fmi3> {
         }
     }
 
-    fn instantiate(&mut self) {
-        let log = Box::<Counter>::default();
-        let me = self.t.model_exchange && self.rng.gen_bool(0.4);
-        let logging_on = self.rng.gen_bool(0.2);
-        // SAFETY: valid strings; the environment is the boxed counter, kept with the
-        // instance.
-        let c = unsafe {
-            if me {
-                self.t.lib.fmi3InstantiateModelExchange(
-                    self.names[0].as_ptr(),
-                    self.t.token.as_ptr(),
-                    self.t.resources.as_ptr(),
-                    false,
-                    logging_on,
-                    environment(&*log),
-                    callback::<Counter>(),
-                )
-            } else {
-                self.t.lib.fmi3InstantiateCoSimulation(
-                    self.names[0].as_ptr(),
-                    self.t.token.as_ptr(),
-                    self.t.resources.as_ptr(),
-                    false,
-                    logging_on,
-                    false,
-                    false,
-                    null(),
-                    0,
-                    environment(&*log),
-                    callback::<Counter>(),
-                    None,
-                )
-            }
-        };
-        self.calls += 1;
-        if c.is_null() {
-            let m = log.last();
-            self.fail(format!("a valid instantiation returned NULL: {m}"));
-            return;
+    /// Every Float64 and Int32 value, as bits (None if they cannot be read now).
+    fn snapshot_values(&mut self, i: usize) -> Option<Vec<u64>> {
+        if !self.insts[i].phase.values_readable() {
+            return None;
         }
-        self.add_instance(Inst {
-            c,
-            log,
-            me,
-            phase: Phase::Instantiated,
-            time: 0.0,
-            log_error: true,
-            snaps: Vec::new(),
-        });
+        let c = self.insts[i].c;
+        let t = self.t;
+        let vrs: Vec<u32> = t.floats.iter().map(|v| v.vr).collect();
+        let n: usize = t.floats.iter().map(|v| v.len).sum();
+        let mut floats = vec![f64::NAN; n];
+        let before = self.errors(i);
+        // SAFETY: floats holds the n values of the vrs.
+        let s = unsafe {
+            t.lib
+                .fmi3GetFloat64(c, vrs.as_ptr(), vrs.len(), floats.as_mut_ptr(), n)
+        };
+        self.checked(i, "fmi3GetFloat64", s, before);
+        self.finite_or_fail("fmi3GetFloat64", s, &floats);
+        if s != OK {
+            return None;
+        }
+        let mut bits: Vec<u64> = floats.iter().map(|x| x.to_bits()).collect();
+        if !t.ints.is_empty() {
+            let vrs: Vec<u32> = t.ints.iter().map(|v| v.vr).collect();
+            let n: usize = t.ints.iter().map(|v| v.len).sum();
+            let mut ints = vec![-12345i32; n];
+            let before = self.errors(i);
+            // SAFETY: ints holds the n values of the vrs.
+            let s = unsafe {
+                t.lib
+                    .fmi3GetInt32(c, vrs.as_ptr(), vrs.len(), ints.as_mut_ptr(), n)
+            };
+            self.checked(i, "fmi3GetInt32", s, before);
+            if s != OK {
+                return None;
+            }
+            bits.extend(ints.iter().map(|&x| u64::from(x as u32)));
+        }
+        Some(bits)
+    }
+
+    /// FMI 3.0: fmi3GetFMUState never gives NULL, and overwrites a given state in place.
+    fn check_new_state(&mut self, p: State, given: Option<State>) -> bool {
+        if p.is_null() {
+            self.fail("fmi3GetFMUState returned fmi3OK and a NULL state".into());
+            return false;
+        }
+        if given.is_some_and(|old| p != old) {
+            self.fail("fmi3GetFMUState did not overwrite the state it was given".into());
+        }
+        true
+    }
+}
+
+impl Fuzzer<'_, Fmi3> {
+    fn finite_or_fail(&mut self, func: &str, status: sys::fmi3Status, values: &[f64]) {
+        if status == OK {
+            if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+                self.fail(format!(
+                    "{func} returned fmi3OK with value {} at {k}",
+                    values[k]
+                ));
+            }
+        }
+    }
+
+    fn real(&mut self) -> f64 {
+        match self.rng.gen_range(0..16) {
+            0 => f64::NAN,
+            1 => f64::INFINITY,
+            2 => f64::NEG_INFINITY,
+            3 => f64::MAX,
+            4 => 5e-324,
+            5 => -0.0,
+            _ => self.rng.gen_range(-100.0..100.0),
+        }
+    }
+
+    /// Some of `vars` (whole arrays), with the total number of values; hostile lists
+    /// hold unknown references too.
+    fn pick(&mut self, vars: &[Var3], hostile: bool) -> (Vec<u32>, usize) {
+        let n = if vars.is_empty() {
+            1
+        } else {
+            self.rng.gen_range(1..=vars.len().min(4))
+        };
+        let mut vrs = Vec::new();
+        let mut len = 0;
+        for _ in 0..n {
+            if vars.is_empty() || (hostile && self.rng.gen_bool(0.3)) {
+                vrs.push(
+                    *[u32::MAX, 9999, 1 << 20]
+                        .choose(&mut self.rng)
+                        .expect("non-empty"),
+                );
+                len += 1;
+            } else {
+                let v = vars[self.rng.gen_range(0..vars.len())];
+                vrs.push(v.vr);
+                len += v.len;
+            }
+        }
+        (vrs, len)
+    }
+
+    /// A hostile value count near `n`.
+    fn wrong_count(&mut self, n: usize) -> usize {
+        match self.rng.gen_range(0..4) {
+            0 => n + 1,
+            1 => n.saturating_sub(1),
+            2 => 0,
+            _ => n,
+        }
+    }
+
+    /// The declared Float64 or Int32 variable `vr`.
+    fn declared(&self, vr: u32) -> Option<Var3> {
+        self.t
+            .floats
+            .iter()
+            .chain(&self.t.ints)
+            .find(|v| v.vr == vr)
+            .copied()
     }
 
     /// An instantiation with one bad argument: NULL is the only answer, with a message.
@@ -1308,47 +1337,6 @@ impl Fuzzer<'_, Fmi3> {
     }
 
     // ---- FMU states -------------------------------------------------------------
-
-    /// Every Float64 and Int32 value, as bits (None if they cannot be read now).
-    fn snapshot_values(&mut self, i: usize) -> Option<Vec<u64>> {
-        if !self.insts[i].phase.values_readable() {
-            return None;
-        }
-        let c = self.insts[i].c;
-        let t = self.t;
-        let vrs: Vec<u32> = t.floats.iter().map(|v| v.vr).collect();
-        let n: usize = t.floats.iter().map(|v| v.len).sum();
-        let mut floats = vec![f64::NAN; n];
-        let before = self.errors(i);
-        // SAFETY: floats holds the n values of the vrs.
-        let s = unsafe {
-            t.lib
-                .fmi3GetFloat64(c, vrs.as_ptr(), vrs.len(), floats.as_mut_ptr(), n)
-        };
-        self.checked(i, "fmi3GetFloat64", s, before);
-        self.finite_or_fail("fmi3GetFloat64", s, &floats);
-        if s != OK {
-            return None;
-        }
-        let mut bits: Vec<u64> = floats.iter().map(|x| x.to_bits()).collect();
-        if !t.ints.is_empty() {
-            let vrs: Vec<u32> = t.ints.iter().map(|v| v.vr).collect();
-            let n: usize = t.ints.iter().map(|v| v.len).sum();
-            let mut ints = vec![-12345i32; n];
-            let before = self.errors(i);
-            // SAFETY: ints holds the n values of the vrs.
-            let s = unsafe {
-                t.lib
-                    .fmi3GetInt32(c, vrs.as_ptr(), vrs.len(), ints.as_mut_ptr(), n)
-            };
-            self.checked(i, "fmi3GetInt32", s, before);
-            if s != OK {
-                return None;
-            }
-            bits.extend(ints.iter().map(|&x| u64::from(x as u32)));
-        }
-        Some(bits)
-    }
 
     /// A state of another instance of the same FMU: refused by fmi3SetFMUState,
     /// fmi3SerializedFMUStateSize and fmi3FreeFMUState without being touched; its
