@@ -208,6 +208,84 @@ pub trait Fmi: Sized {
     ) -> Status;
 }
 
+/// The items of an [`Fmi`] implementation that call one function of the version's
+/// library (`t.lib`) with the trait's arguments: each name constant is the name of the
+/// function called, so a report cannot name another one.
+macro_rules! library_calls {
+    (
+        free_instance: $free_instance:ident,
+        get_state: $get_state:ident,
+        set_state: $set_state:ident,
+        free_state: $free_state:ident,
+        deserialize: $deserialize:ident,
+        set_debug_logging: $set_debug_logging:ident $(,)?
+    ) => {
+        const GET_STATE: &'static str = stringify!($get_state);
+        const SET_STATE: &'static str = stringify!($set_state);
+        const FREE_STATE: &'static str = stringify!($free_state);
+        const DESERIALIZE: &'static str = stringify!($deserialize);
+        const SET_DEBUG_LOGGING: &'static str = stringify!($set_debug_logging);
+
+        fn fmu_name(t: &Self::Target) -> &str {
+            &t.name
+        }
+
+        unsafe fn free_instance(t: &Self::Target, c: $crate::common::Handle) {
+            // SAFETY: as the caller promises.
+            unsafe { t.lib.$free_instance(c) }
+        }
+
+        unsafe fn get_state(
+            t: &Self::Target,
+            c: $crate::common::Handle,
+            p: &mut $crate::common::State,
+        ) -> $crate::common::Status {
+            // SAFETY: as the caller promises.
+            unsafe { t.lib.$get_state(c, p) }
+        }
+
+        unsafe fn set_state(
+            t: &Self::Target,
+            c: $crate::common::Handle,
+            p: $crate::common::State,
+        ) -> $crate::common::Status {
+            // SAFETY: as the caller promises.
+            unsafe { t.lib.$set_state(c, p) }
+        }
+
+        unsafe fn free_state(
+            t: &Self::Target,
+            c: $crate::common::Handle,
+            p: &mut $crate::common::State,
+        ) -> $crate::common::Status {
+            // SAFETY: as the caller promises.
+            unsafe { t.lib.$free_state(c, p) }
+        }
+
+        unsafe fn deserialize(
+            t: &Self::Target,
+            c: $crate::common::Handle,
+            bytes: &[u8],
+            p: &mut $crate::common::State,
+        ) -> $crate::common::Status {
+            // SAFETY: as the caller promises.
+            unsafe { t.lib.$deserialize(c, bytes.as_ptr().cast(), bytes.len(), p) }
+        }
+
+        unsafe fn set_debug_logging(
+            t: &Self::Target,
+            c: $crate::common::Handle,
+            on: bool,
+            n: usize,
+            categories: *const *const std::ffi::c_char,
+        ) -> $crate::common::Status {
+            // SAFETY: as the caller promises.
+            unsafe { t.lib.$set_debug_logging(c, on.into(), n, categories) }
+        }
+    };
+}
+pub(crate) use library_calls;
+
 /// The calls of a version's trial, on its [`Fuzzer`].
 pub trait Calls {
     /// A new instance, careful arguments.

@@ -30,7 +30,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::common::{
-    Calls, Failure, Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status,
+    library_calls, Calls, Failure, Fmi, Fuzzer, Inst, Outcome, Phase, Snap, State, Status,
 };
 use crate::target::{Counter, Target};
 
@@ -51,57 +51,18 @@ impl Fmi for Fmi2 {
     const MAX_INSTANCES: usize = 3;
     const SENSIBLE: f64 = 0.6;
     const MAX_SNAPS: usize = usize::MAX;
-    const GET_STATE: &'static str = "fmi2GetFMUstate";
-    const SET_STATE: &'static str = "fmi2SetFMUstate";
-    const FREE_STATE: &'static str = "fmi2FreeFMUstate";
-    const DESERIALIZE: &'static str = "fmi2DeSerializeFMUstate";
-    const SET_DEBUG_LOGGING: &'static str = "fmi2SetDebugLogging";
-
-    fn fmu_name(t: &Target) -> &str {
-        &t.name
-    }
 
     fn counter(log: &Self::Log) -> &Counter {
         log.sink()
     }
 
-    unsafe fn free_instance(t: &Target, c: Handle) {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi2FreeInstance(c) }
-    }
-
-    unsafe fn get_state(t: &Target, c: Handle, p: &mut State) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi2GetFMUstate(c, p) }
-    }
-
-    unsafe fn set_state(t: &Target, c: Handle, p: State) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi2SetFMUstate(c, p) }
-    }
-
-    unsafe fn free_state(t: &Target, c: Handle, p: &mut State) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi2FreeFMUstate(c, p) }
-    }
-
-    unsafe fn deserialize(t: &Target, c: Handle, bytes: &[u8], p: &mut State) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe {
-            t.lib
-                .fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, bytes.len(), p)
-        }
-    }
-
-    unsafe fn set_debug_logging(
-        t: &Target,
-        c: Handle,
-        on: bool,
-        n: usize,
-        categories: *const *const c_char,
-    ) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi2SetDebugLogging(c, c_int::from(on), n, categories) }
+    library_calls! {
+        free_instance: fmi2FreeInstance,
+        get_state: fmi2GetFMUstate,
+        set_state: fmi2SetFMUstate,
+        free_state: fmi2FreeFMUstate,
+        deserialize: fmi2DeSerializeFMUstate,
+        set_debug_logging: fmi2SetDebugLogging,
     }
 }
 

@@ -60,7 +60,7 @@
 //! - row r of the Jacobian from fmi3GetAdjointDerivative (seed e_r) times a seed v equals
 //!   element r of fmi3GetDirectionalDerivative's J·v to the rounding of the sums.
 
-use std::ffi::{c_char, CStr, CString};
+use std::ffi::{CStr, CString};
 use std::ptr::{null, null_mut};
 
 use fmi3::host::{callback, environment};
@@ -69,7 +69,8 @@ use rand::seq::SliceRandom;
 use rand::Rng;
 
 use crate::common::{
-    Calls, Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status, CATEGORIES,
+    library_calls, Calls, Fmi, Fuzzer, Handle, Inst, Outcome, Phase, Snap, State, Status,
+    CATEGORIES,
 };
 use crate::target::{Counter, Target3, Var3};
 
@@ -91,57 +92,18 @@ impl Fmi for Fmi3 {
     const MAX_INSTANCES: usize = 2;
     const SENSIBLE: f64 = 0.65;
     const MAX_SNAPS: usize = 4;
-    const GET_STATE: &'static str = "fmi3GetFMUState";
-    const SET_STATE: &'static str = "fmi3SetFMUState";
-    const FREE_STATE: &'static str = "fmi3FreeFMUState";
-    const DESERIALIZE: &'static str = "fmi3DeserializeFMUState";
-    const SET_DEBUG_LOGGING: &'static str = "fmi3SetDebugLogging";
-
-    fn fmu_name(t: &Target3) -> &str {
-        &t.name
-    }
 
     fn counter(log: &Self::Log) -> &Counter {
         log
     }
 
-    unsafe fn free_instance(t: &Target3, c: Handle) {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi3FreeInstance(c) }
-    }
-
-    unsafe fn get_state(t: &Target3, c: Handle, p: &mut State) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi3GetFMUState(c, p) }
-    }
-
-    unsafe fn set_state(t: &Target3, c: Handle, p: State) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi3SetFMUState(c, p) }
-    }
-
-    unsafe fn free_state(t: &Target3, c: Handle, p: &mut State) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi3FreeFMUState(c, p) }
-    }
-
-    unsafe fn deserialize(t: &Target3, c: Handle, bytes: &[u8], p: &mut State) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe {
-            t.lib
-                .fmi3DeserializeFMUState(c, bytes.as_ptr(), bytes.len(), p)
-        }
-    }
-
-    unsafe fn set_debug_logging(
-        t: &Target3,
-        c: Handle,
-        on: bool,
-        n: usize,
-        categories: *const *const c_char,
-    ) -> Status {
-        // SAFETY: as the caller promises.
-        unsafe { t.lib.fmi3SetDebugLogging(c, on, n, categories) }
+    library_calls! {
+        free_instance: fmi3FreeInstance,
+        get_state: fmi3GetFMUState,
+        set_state: fmi3SetFMUState,
+        free_state: fmi3FreeFMUState,
+        deserialize: fmi3DeserializeFMUState,
+        set_debug_logging: fmi3SetDebugLogging,
     }
 }
 
