@@ -3,8 +3,8 @@
 //! model of an instance and of the FMU states it holds, the choice of the next call,
 //! and the FMU-state calls whose checks are the same in both versions.
 //!
-//! One [`Fuzzer`] type serves both versions; [`Fmi`] says what differs (the library,
-//! the function names, the calls a version makes).
+//! One [`Fuzzer`] type serves both versions: [`Fmi`] says what differs (the library,
+//! the function names, the limits), [`Calls`] is what each version's trial does.
 
 use std::ffi::{c_char, c_uint, c_void, CString};
 
