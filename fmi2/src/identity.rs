@@ -158,39 +158,29 @@ impl FmuIdentity {
     /// `binaries/<platform>/<modelIdentifier>.<ext>`: the library's path inside the
     /// archive.
     pub fn binary_path_in_archive(&self, platform: Platform) -> String {
-        format!(
-            "binaries/{}/{}",
-            platform.fmi2_dir(),
-            self.binary_file(platform)
-        )
+        self.binary_path_in_archive_for(FmiVersion::Fmi2, platform)
     }
 
     /// `binaries/<tuple>/<modelIdentifier>.<ext>`: the library's path inside an FMI 3.0
     /// archive.
     pub fn fmi3_binary_path_in_archive(&self, platform: Platform) -> String {
-        format!(
-            "binaries/{}/{}",
-            platform.fmi3_dir(),
-            self.binary_file(platform)
-        )
+        self.binary_path_in_archive_for(FmiVersion::Fmi3, platform)
     }
 
-    /// `binaries/<dir>/<modelIdentifier>.<ext>` in a `version` archive:
-    /// [`Self::binary_path_in_archive`] or [`Self::fmi3_binary_path_in_archive`].
+    /// `binaries/<dir>/<modelIdentifier>.<ext>` in a `version` archive, `<dir>` the
+    /// version's platform directory ([`FmiVersion::platform_dir`]).
     pub fn binary_path_in_archive_for(&self, version: FmiVersion, platform: Platform) -> String {
-        match version {
-            FmiVersion::Fmi2 => self.binary_path_in_archive(platform),
-            FmiVersion::Fmi3 => self.fmi3_binary_path_in_archive(platform),
-        }
+        format!(
+            "binaries/{}/{}",
+            version.platform_dir(platform),
+            self.binary_file(platform)
+        )
     }
 
     /// The file cargo writes for the cdylib crate: `lib<cdylib_crate>.so` on Linux,
     /// `<cdylib_crate>.dll` on Windows.
     pub fn cargo_cdylib_file(&self, platform: Platform) -> String {
-        match platform {
-            Platform::Linux64 => format!("lib{}.so", self.cdylib_crate),
-            Platform::Win64 => format!("{}.dll", self.cdylib_crate),
-        }
+        cargo_library_file(self.cdylib_crate, platform)
     }
 
     /// The crate name of the FMI 3.0 cdylib crate: [`Self::cdylib_crate`] followed by
@@ -201,27 +191,16 @@ impl FmuIdentity {
 
     /// Whether `name` is [`Self::cdylib3_crate`] (usable in constants).
     pub const fn is_cdylib3_crate(&self, name: &str) -> bool {
-        let (n, c) = (name.as_bytes(), self.cdylib_crate.as_bytes());
-        if n.len() != c.len() + 1 || n[c.len()] != b'3' {
-            return false;
+        match name.as_bytes().split_last() {
+            Some((b'3', stem)) => const_bytes_eq(stem, self.cdylib_crate.as_bytes()),
+            _ => false,
         }
-        let mut i = 0;
-        while i < c.len() {
-            if n[i] != c[i] {
-                return false;
-            }
-            i += 1;
-        }
-        true
     }
 
     /// The file cargo writes for the FMI 3.0 cdylib crate: `lib<cdylib_crate>3.so`,
     /// `<cdylib_crate>3.dll`.
     pub fn cargo_cdylib3_file(&self, platform: Platform) -> String {
-        match platform {
-            Platform::Linux64 => format!("lib{}.so", self.cdylib3_crate()),
-            Platform::Win64 => format!("{}.dll", self.cdylib3_crate()),
-        }
+        cargo_library_file(&self.cdylib3_crate(), platform)
     }
 
     /// The file cargo writes for the `version` library: [`Self::cargo_cdylib_file`] or
@@ -259,6 +238,15 @@ impl FmuIdentity {
     }
 }
 
+/// The file cargo writes for the cdylib crate `crate_name`: `lib<crate_name>.so` on
+/// Linux, `<crate_name>.dll` on Windows.
+fn cargo_library_file(crate_name: &str, platform: Platform) -> String {
+    match platform {
+        Platform::Linux64 => format!("lib{crate_name}.so"),
+        Platform::Win64 => format!("{crate_name}.dll"),
+    }
+}
+
 /// The workspace package metadata every smartbeam FMU carries in its
 /// modelDescription.xml (`Cargo.toml`'s `[workspace.package]`, inherited by all crates):
 /// `author`, `version`, `copyright`, `license` and `generationTool`.
@@ -274,7 +262,11 @@ fn package_metadata(b: &mut modeldescription::ModelDescriptionBuilder) {
 /// Byte-wise string equality usable in constants (for the compile-time crate-name
 /// check of [`crate::export_fmu2!`]).
 pub const fn const_str_eq(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
+    const_bytes_eq(a.as_bytes(), b.as_bytes())
+}
+
+/// Byte-slice equality usable in constants (the crate-name checks of both versions).
+const fn const_bytes_eq(a: &[u8], b: &[u8]) -> bool {
     if a.len() != b.len() {
         return false;
     }
@@ -385,5 +377,16 @@ mod tests {
         assert!(!const_str_eq("abc", "abd"));
         assert!(!const_str_eq("abc", "ab"));
         assert!(const_str_eq("", ""));
+    }
+
+    #[test]
+    fn cdylib3_crate_is_the_cdylib_crate_and_3() {
+        assert!(ID.is_cdylib3_crate("toy_cdylib3"));
+        assert!(!ID.is_cdylib3_crate("toy_cdylib"));
+        assert!(!ID.is_cdylib3_crate("toy_cdylib2"));
+        assert!(!ID.is_cdylib3_crate("toy_cdylib33"));
+        assert!(!ID.is_cdylib3_crate("toy_cdylia3"));
+        assert!(!ID.is_cdylib3_crate(""));
+        assert_eq!(ID.cdylib3_crate(), "toy_cdylib3");
     }
 }
