@@ -1658,28 +1658,34 @@ pub unsafe fn completed_integrator_step<M: Model>(
     }
 }
 
-/// The directional derivative J·v of the block J = ∂unknowns/∂knowns the model gives,
-/// after checking that the model offers partial derivatives and that every vr is a
-/// declared Real and every seed finite: `out[i] = Σ_j J[i][j] · seed[j]`.
-pub fn directional_derivative<M: Model>(
-    model: &mut M,
-    vars: &VariableTable,
-    unknowns: &[u32],
-    knowns: &[u32],
-    seed: &[f64],
-    out: &mut [f64],
-) -> Result<(), Failure> {
-    let j = jacobian_block(model, vars, unknowns, knowns, seed)?;
-    let nk = knowns.len();
-    for (i, o) in out.iter_mut().enumerate() {
-        *o = (0..nk).map(|k| j[i * nk + k] * seed[k]).sum();
-    }
-    check_finite_out(out, "dvUnknown")
+/// Which product of the block J = ∂unknowns/∂knowns the model gives a partial-derivative
+/// call computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Derivative {
+    /// The directional derivative J·v: `seed` one value per known, `out[i] = Σ_j J[i][j]
+    /// · seed[j]` one per unknown (fmi2GetDirectionalDerivative,
+    /// fmi3GetDirectionalDerivative).
+    Directional,
+    /// The adjoint derivative vᵀ·J: `seed` one value per unknown, `out[j] = Σ_i seed[i] ·
+    /// J[i][j]` one per known (fmi3GetAdjointDerivative).
+    Adjoint,
 }
 
-/// The adjoint derivative vᵀ·J of the same block: `out[j] = Σ_i seed[i] · J[i][j]` (with
-/// `seed` one value per unknown).
-pub fn adjoint_derivative<M: Model>(
+impl Derivative {
+    /// The name of the output array in messages.
+    const fn output_name(self) -> &'static str {
+        match self {
+            Derivative::Directional => "dvUnknown",
+            Derivative::Adjoint => "sensitivity",
+        }
+    }
+}
+
+/// The partial derivative `kind` of the block J = ∂unknowns/∂knowns the model gives,
+/// after checking that the model offers partial derivatives and that every vr is a
+/// declared Real and every seed finite; a non-finite result is refused.
+pub fn partial_derivative<M: Model>(
+    kind: Derivative,
     model: &mut M,
     vars: &VariableTable,
     unknowns: &[u32],
@@ -1689,10 +1695,19 @@ pub fn adjoint_derivative<M: Model>(
 ) -> Result<(), Failure> {
     let j = jacobian_block(model, vars, unknowns, knowns, seed)?;
     let nk = knowns.len();
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = (0..unknowns.len()).map(|i| seed[i] * j[i * nk + k]).sum();
+    // The index into the row-major J of output element `o` and seed element `s`.
+    let entry = |o: usize, s: usize| match kind {
+        Derivative::Directional => o * nk + s,
+        Derivative::Adjoint => s * nk + o,
+    };
+    for (o, v) in out.iter_mut().enumerate() {
+        *v = seed
+            .iter()
+            .enumerate()
+            .map(|(s, &x)| j[entry(o, s)] * x)
+            .sum();
     }
-    check_finite_out(out, "sensitivity")
+    check_finite_out(out, kind.output_name())
 }
 
 fn jacobian_block<M: Model>(
@@ -1740,7 +1755,9 @@ pub unsafe fn get_directional_derivative<M: Model>(
             let knowns = slice(known, n_known, "vKnown_ref")?;
             let seed = slice(dv_known, n_known, "dvKnown")?;
             let out = slice_mut(dv_unknown, n_unknown, "dvUnknown")?;
-            directional_derivative(&mut inst.model, &inst.vars, unknowns, knowns, seed, out)?;
+            let (model, vars) = (&mut inst.model, &inst.vars);
+            let kind = Derivative::Directional;
+            partial_derivative(kind, model, vars, unknowns, knowns, seed, out)?;
             OK
         })
     }

@@ -15,7 +15,7 @@ use std::ffi::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use fmi2::abi::{self as core, slice, slice_mut, Failure, Instance, Res, OK};
+use fmi2::abi::{self as core, slice, slice_mut, Derivative, Failure, Instance, Res, OK};
 use fmi2::logging::{Category, Logger};
 use fmi2::state::{Interface, State};
 use fmi2::Model;
@@ -746,17 +746,17 @@ fn expand_float(arrays: &Arrays, vrs: &[u32], what: &str) -> Res<Vec<u32>> {
     Ok(out)
 }
 
-/// fmi3GetDirectionalDerivative (`adjoint = false`: sensitivity = J·seed, one value per
-/// element of the unknowns) and fmi3GetAdjointDerivative (`adjoint = true`:
-/// sensitivity = seedᵀ·J, one value per element of the knowns), J the model's block
-/// ∂unknowns/∂knowns over the elements.
+/// fmi3GetDirectionalDerivative (`kind` [`Derivative::Directional`]: sensitivity =
+/// J·seed, one value per element of the unknowns) and fmi3GetAdjointDerivative
+/// ([`Derivative::Adjoint`]: sensitivity = seedᵀ·J, one value per element of the
+/// knowns), J the model's block ∂unknowns/∂knowns over the elements.
 ///
 /// # Safety
 /// FMI 3.0 pointer contract.
 #[allow(clippy::too_many_arguments)]
 pub unsafe fn partial_derivative<M: Model>(
     c: sys3::fmi3Instance,
-    adjoint: bool,
+    kind: Derivative,
     unknowns: *const u32,
     n_unknowns: usize,
     knowns: *const u32,
@@ -766,10 +766,9 @@ pub unsafe fn partial_derivative<M: Model>(
     sensitivity: *mut f64,
     n_sensitivity: usize,
 ) -> Status {
-    let func = if adjoint {
-        Func3::GetAdjointDerivative
-    } else {
-        Func3::GetDirectionalDerivative
+    let func = match kind {
+        Derivative::Directional => Func3::GetDirectionalDerivative,
+        Derivative::Adjoint => Func3::GetAdjointDerivative,
     };
     unsafe {
         guard::<M>(c, func, |inst| {
@@ -779,10 +778,9 @@ pub unsafe fn partial_derivative<M: Model>(
                 "unknowns",
             )?;
             let k = expand_float(inst.ext(), slice(knowns, n_knowns, "knowns")?, "knowns")?;
-            let (n_in, n_out) = if adjoint {
-                (u.len(), k.len())
-            } else {
-                (k.len(), u.len())
+            let (n_in, n_out) = match kind {
+                Derivative::Directional => (k.len(), u.len()),
+                Derivative::Adjoint => (u.len(), k.len()),
             };
             if n_seed != n_in || n_sensitivity != n_out {
                 return Err(Failure::error(format!(
@@ -796,11 +794,7 @@ pub unsafe fn partial_derivative<M: Model>(
             let seed = slice(seed, n_seed, "seed")?;
             let out = slice_mut(sensitivity, n_sensitivity, "sensitivity")?;
             let (model, vars) = inst.model_and_variables();
-            if adjoint {
-                core::adjoint_derivative(model, vars, &u, &k, seed, out)?;
-            } else {
-                core::directional_derivative(model, vars, &u, &k, seed, out)?;
-            }
+            core::partial_derivative(kind, model, vars, &u, &k, seed, out)?;
             OK
         })
     }

@@ -274,12 +274,12 @@ macro_rules! export_fmu3 {
             /// `fmi3GetDirectionalDerivative`: J·seed of the exact Jacobian blocks, if the model offers them.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetDirectionalDerivative(c: sys::fmi3Instance, u: *const sys::fmi3ValueReference, nu: usize, k: *const sys::fmi3ValueReference, nk: usize, seed: *const f64, ns: usize, out: *mut f64, no: usize) -> sys::fmi3Status {
-                unsafe { abi::partial_derivative::<M>(c, false, u, nu, k, nk, seed, ns, out, no) }
+                unsafe { abi::partial_derivative::<M>(c, ::fmi2::abi::Derivative::Directional, u, nu, k, nk, seed, ns, out, no) }
             }
             /// `fmi3GetAdjointDerivative`: seedᵀ·J of the same blocks, if the model offers them.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetAdjointDerivative(c: sys::fmi3Instance, u: *const sys::fmi3ValueReference, nu: usize, k: *const sys::fmi3ValueReference, nk: usize, seed: *const f64, ns: usize, out: *mut f64, no: usize) -> sys::fmi3Status {
-                unsafe { abi::partial_derivative::<M>(c, true, u, nu, k, nk, seed, ns, out, no) }
+                unsafe { abi::partial_derivative::<M>(c, ::fmi2::abi::Derivative::Adjoint, u, nu, k, nk, seed, ns, out, no) }
             }
             /// `fmi3EnterConfigurationMode`: refused: there are no structural parameters.
             #[no_mangle]
