@@ -1470,90 +1470,70 @@ pub unsafe fn set_continuous_states_body<M: Model, X>(
     OK
 }
 
-/// The body of fmi2GetContinuousStates, fmi2GetDerivatives and
-/// fmi2GetNominalsOfContinuousStates: checks the length and the pointer, lets the model
-/// fill the array, refuses non-finite results.
-unsafe fn state_vector<M: Model>(
+/// A vector of the continuous states that the host reads in Model Exchange, filled by
+/// the model's getter of it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StateVector {
+    /// The continuous states x ([`Model::get_continuous_states`]).
+    States,
+    /// Their derivatives dx/dt ([`Model::get_derivatives`]).
+    Derivatives,
+    /// Their nominal values ([`Model::get_nominals_of_continuous_states`]).
+    Nominals,
+}
+
+impl StateVector {
+    fn fill<M: Model>(self, model: &mut M, out: &mut [f64]) -> Result<(), ModelError> {
+        match self {
+            StateVector::States => model.get_continuous_states(out),
+            StateVector::Derivatives => model.get_derivatives(out),
+            StateVector::Nominals => model.get_nominals_of_continuous_states(out),
+        }
+    }
+}
+
+/// fmi2GetContinuousStates, fmi2GetDerivatives and fmi2GetNominalsOfContinuousStates
+/// (Model Exchange), by `vector`: the host's array of `nx` values, checked as
+/// [`state_vector_body`] does.
+///
+/// # Safety
+/// FMI 2.0 pointer contract.
+pub unsafe fn get_state_vector<M: Model>(
     c: sys::fmi2Component,
-    func: Func,
+    vector: StateVector,
     out: *mut f64,
-    n: usize,
-    what: &'static str,
-    fill: impl FnOnce(&mut M, &mut [f64]) -> Result<(), ModelError>,
+    nx: usize,
 ) -> sys::fmi2Status {
-    unsafe { guard::<M>(c, func, |inst| state_vector_body(inst, out, n, what, fill)) }
+    let (func, what) = match vector {
+        StateVector::States => (Func::GetContinuousStates, "x"),
+        StateVector::Derivatives => (Func::GetDerivatives, "derivatives"),
+        StateVector::Nominals => (Func::GetNominalsOfContinuousStates, "x_nominal"),
+    };
+    unsafe {
+        guard::<M>(c, func, |inst| {
+            state_vector_body(inst, vector, out, nx, what)
+        })
+    }
 }
 
 /// The body of the state-vector getters of either version: checks the length and the
-/// pointer, lets the model fill the array, refuses non-finite results.
+/// pointer (`what` the array's name in messages), lets the model fill the array,
+/// refuses non-finite results.
 ///
 /// # Safety
 /// `out` null or valid for `n` writes.
 pub unsafe fn state_vector_body<M: Model, X>(
     inst: &mut Instance<M, X>,
+    vector: StateVector,
     out: *mut f64,
     n: usize,
     what: &'static str,
-    fill: impl FnOnce(&mut M, &mut [f64]) -> Result<(), ModelError>,
 ) -> Res<sys::fmi2Status> {
     check_state_count(inst, n, what)?;
     let out = unsafe { slice_mut(out, n, what) }?;
-    fill(&mut inst.model, out)?;
+    vector.fill(&mut inst.model, out)?;
     check_finite_out(out, what)?;
     OK
-}
-
-/// fmi2GetContinuousStates (Model Exchange).
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn get_continuous_states<M: Model>(
-    c: sys::fmi2Component,
-    x: *mut f64,
-    nx: usize,
-) -> sys::fmi2Status {
-    unsafe {
-        state_vector::<M>(c, Func::GetContinuousStates, x, nx, "x", |m, x| {
-            m.get_continuous_states(x)
-        })
-    }
-}
-
-/// fmi2GetDerivatives (Model Exchange).
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn get_derivatives<M: Model>(
-    c: sys::fmi2Component,
-    dx: *mut f64,
-    nx: usize,
-) -> sys::fmi2Status {
-    unsafe {
-        state_vector::<M>(c, Func::GetDerivatives, dx, nx, "derivatives", |m, dx| {
-            m.get_derivatives(dx)
-        })
-    }
-}
-
-/// fmi2GetNominalsOfContinuousStates (Model Exchange).
-///
-/// # Safety
-/// FMI 2.0 pointer contract.
-pub unsafe fn get_nominals_of_continuous_states<M: Model>(
-    c: sys::fmi2Component,
-    nominals: *mut f64,
-    nx: usize,
-) -> sys::fmi2Status {
-    unsafe {
-        state_vector::<M>(
-            c,
-            Func::GetNominalsOfContinuousStates,
-            nominals,
-            nx,
-            "x_nominal",
-            |m, v| m.get_nominals_of_continuous_states(v),
-        )
-    }
 }
 
 /// fmi2GetEventIndicators (Model Exchange): the FMU declares none

@@ -309,7 +309,7 @@ macro_rules! export_fmu2 {
                 dx: *mut f64,
                 nx: usize,
             ) -> sys::fmi2Status {
-                unsafe { abi::get_derivatives::<M>(c, dx, nx) }
+                unsafe { abi::get_state_vector::<M>(c, abi::StateVector::Derivatives, dx, nx) }
             }
             /// `fmi2GetEventIndicators` (Model Exchange): there are none.
             #[no_mangle]
@@ -327,7 +327,7 @@ macro_rules! export_fmu2 {
                 x: *mut f64,
                 nx: usize,
             ) -> sys::fmi2Status {
-                unsafe { abi::get_continuous_states::<M>(c, x, nx) }
+                unsafe { abi::get_state_vector::<M>(c, abi::StateVector::States, x, nx) }
             }
             /// `fmi2GetNominalsOfContinuousStates` (Model Exchange).
             #[no_mangle]
@@ -336,7 +336,7 @@ macro_rules! export_fmu2 {
                 x: *mut f64,
                 nx: usize,
             ) -> sys::fmi2Status {
-                unsafe { abi::get_nominals_of_continuous_states::<M>(c, x, nx) }
+                unsafe { abi::get_state_vector::<M>(c, abi::StateVector::Nominals, x, nx) }
             }
             /// `fmi2SetRealInputDerivatives`: unsupported (inputs are held over a step): fmi2Error.
             #[no_mangle]

@@ -15,7 +15,9 @@ use std::ffi::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use fmi2::abi::{self as core, slice, slice_mut, Derivative, Failure, Instance, Res, OK};
+use fmi2::abi::{
+    self as core, slice, slice_mut, Derivative, Failure, Instance, Res, StateVector, OK,
+};
 use fmi2::logging::{Category, Logger};
 use fmi2::state::{Interface, State};
 use fmi2::Model;
@@ -882,30 +884,25 @@ pub unsafe fn set_continuous_states<M: Model>(
     }
 }
 
-/// fmi3GetContinuousStateDerivatives, fmi3GetContinuousStates,
-/// fmi3GetNominalsOfContinuousStates (Model Exchange), by `func`.
+/// fmi3GetContinuousStates, fmi3GetContinuousStateDerivatives and
+/// fmi3GetNominalsOfContinuousStates (Model Exchange), by `vector`.
 ///
 /// # Safety
 /// FMI 3.0 pointer contract.
 pub unsafe fn state_vector<M: Model>(
     c: sys3::fmi3Instance,
-    func: Func3,
+    vector: StateVector,
     out: *mut f64,
     n: usize,
 ) -> Status {
+    let (func, what) = match vector {
+        StateVector::States => (Func3::GetContinuousStates, "continuousStates"),
+        StateVector::Derivatives => (Func3::GetContinuousStateDerivatives, "derivatives"),
+        StateVector::Nominals => (Func3::GetNominalsOfContinuousStates, "nominals"),
+    };
     unsafe {
-        guard::<M>(c, func, |inst| match func {
-            Func3::GetContinuousStateDerivatives => {
-                core::state_vector_body(inst, out, n, "derivatives", |m, v| m.get_derivatives(v))
-            }
-            Func3::GetContinuousStates => {
-                core::state_vector_body(inst, out, n, "continuousStates", |m, v| {
-                    m.get_continuous_states(v)
-                })
-            }
-            _ => core::state_vector_body(inst, out, n, "nominals", |m, v| {
-                m.get_nominals_of_continuous_states(v)
-            }),
+        guard::<M>(c, func, |inst| {
+            core::state_vector_body(inst, vector, out, n, what)
         })
     }
 }

@@ -364,7 +364,7 @@ macro_rules! export_fmu3 {
             /// `fmi3GetContinuousStateDerivatives`: (Model Exchange) dx/dt.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(c: sys::fmi3Instance, dx: *mut f64, nx: usize) -> sys::fmi3Status {
-                unsafe { abi::state_vector::<M>(c, Func3::GetContinuousStateDerivatives, dx, nx) }
+                unsafe { abi::state_vector::<M>(c, ::fmi2::abi::StateVector::Derivatives, dx, nx) }
             }
             /// `fmi3GetEventIndicators`: (Model Exchange) there are none.
             #[no_mangle]
@@ -374,12 +374,12 @@ macro_rules! export_fmu3 {
             /// `fmi3GetContinuousStates`: (Model Exchange) the state vector.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetContinuousStates(c: sys::fmi3Instance, x: *mut f64, nx: usize) -> sys::fmi3Status {
-                unsafe { abi::state_vector::<M>(c, Func3::GetContinuousStates, x, nx) }
+                unsafe { abi::state_vector::<M>(c, ::fmi2::abi::StateVector::States, x, nx) }
             }
             /// `fmi3GetNominalsOfContinuousStates`: (Model Exchange) the states' nominal values.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(c: sys::fmi3Instance, x: *mut f64, nx: usize) -> sys::fmi3Status {
-                unsafe { abi::state_vector::<M>(c, Func3::GetNominalsOfContinuousStates, x, nx) }
+                unsafe { abi::state_vector::<M>(c, ::fmi2::abi::StateVector::Nominals, x, nx) }
             }
             /// `fmi3GetNumberOfEventIndicators`: (Model Exchange) 0.
             #[no_mangle]
