@@ -367,6 +367,26 @@ fn expand(arrays: &Arrays, ty: Type, vrs: &[u32], n_values: usize) -> Res<Vec<Op
     Ok(out)
 }
 
+/// The 2.0 scalars of a get or set of type `ty` ([`expand`] of the `nvr` value references
+/// at `vr`, holding `n_values` values); None for an empty call (`nvr = nValues = 0`:
+/// fmi3OK, nothing read or written).
+///
+/// # Safety
+/// `vr` null or valid for `nvr` reads.
+unsafe fn call_scalars(
+    arrays: &Arrays,
+    ty: Type,
+    vr: *const u32,
+    nvr: usize,
+    n_values: usize,
+) -> Res<Option<Vec<Option<u32>>>> {
+    if nvr == 0 && n_values == 0 {
+        return Ok(None);
+    }
+    let vrs = unsafe { slice(vr, nvr, "valueReferences") }?;
+    expand(arrays, ty, vrs, n_values).map(Some)
+}
+
 fn time_not_settable() -> Failure {
     Failure::error("`time` (vr 0) is the independent variable: fmi3SetTime and fmi3DoStep move it")
 }
@@ -425,11 +445,9 @@ where
 {
     unsafe {
         guard::<M>(c, Func3::Get(T::T), |inst| {
-            if nvr == 0 && n_values == 0 {
+            let Some(scalars) = call_scalars(inst.ext(), T::T, vr, nvr, n_values)? else {
                 return OK;
-            }
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let scalars = expand(inst.ext(), T::T, vrs, n_values)?;
+            };
             let out = slice_mut(values, n_values, "values")?;
             let model_vrs: Vec<u32> = scalars.iter().flatten().copied().collect();
             let mut tmp = vec![T::zero(); model_vrs.len()];
@@ -463,11 +481,9 @@ pub unsafe fn set<M: Model, T: Direct>(
 ) -> Status {
     unsafe {
         guard::<M>(c, Func3::Set(T::T), |inst| {
-            if nvr == 0 && n_values == 0 {
+            let Some(scalars) = call_scalars(inst.ext(), T::T, vr, nvr, n_values)? else {
                 return OK;
-            }
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let scalars = expand(inst.ext(), T::T, vrs, n_values)?;
+            };
             let vals = slice(values, n_values, "values")?;
             let model_vrs = scalars
                 .iter()
@@ -491,11 +507,9 @@ pub unsafe fn get_boolean<M: Model>(
 ) -> Status {
     unsafe {
         guard::<M>(c, Func3::Get(Type::Boolean), |inst| {
-            if nvr == 0 && n_values == 0 {
+            let Some(scalars) = call_scalars(inst.ext(), Type::Boolean, vr, nvr, n_values)? else {
                 return OK;
-            }
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let scalars = expand(inst.ext(), Type::Boolean, vrs, n_values)?;
+            };
             let out = slice_mut(values, n_values, "values")?;
             let model_vrs: Vec<u32> = scalars.iter().flatten().copied().collect();
             let mut tmp = vec![0 as c_int; model_vrs.len()];
@@ -521,11 +535,9 @@ pub unsafe fn set_boolean<M: Model>(
 ) -> Status {
     unsafe {
         guard::<M>(c, Func3::Set(Type::Boolean), |inst| {
-            if nvr == 0 && n_values == 0 {
+            let Some(scalars) = call_scalars(inst.ext(), Type::Boolean, vr, nvr, n_values)? else {
                 return OK;
-            }
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            let scalars = expand(inst.ext(), Type::Boolean, vrs, n_values)?;
+            };
             let vals: Vec<c_int> = slice(values as *const u8, n_values, "values")?
                 .iter()
                 .map(|&b| c_int::from(b != 0))
@@ -551,11 +563,9 @@ pub unsafe fn undeclared<M: Model>(
 ) -> Status {
     unsafe {
         guard::<M>(c, func, |inst| {
-            if nvr == 0 && n_values == 0 {
+            if call_scalars(inst.ext(), ty, vr, nvr, n_values)?.is_none() {
                 return OK;
             }
-            let vrs = slice(vr, nvr, "valueReferences")?;
-            expand(inst.ext(), ty, vrs, n_values)?;
             Err(Failure::error(format!(
                 "{} variables are not implemented by this layer",
                 ty.name()
