@@ -239,39 +239,79 @@ impl MessageSink for LogSink {
     }
 }
 
-/// The fmi2 functions the master calls (checked to exist when the FMU is opened, so
-/// the binding's calls never meet a missing symbol).
-const REQUIRED: &[&str] = &[
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2GetReal",
-    "fmi2SetReal",
-    "fmi2GetInteger",
-    "fmi2DoStep",
-];
+/// The fmi2 functions the master calls, each with the error of looking it up in `lib`
+/// (checked when the FMU is opened, so the binding's calls never meet a missing symbol).
+fn required_functions(lib: &sys::Fmi2Binding) -> [(&'static str, Option<&libloading::Error>); 10] {
+    [
+        ("fmi2Instantiate", lib.fmi2Instantiate.as_ref().err()),
+        ("fmi2FreeInstance", lib.fmi2FreeInstance.as_ref().err()),
+        (
+            "fmi2SetupExperiment",
+            lib.fmi2SetupExperiment.as_ref().err(),
+        ),
+        (
+            "fmi2EnterInitializationMode",
+            lib.fmi2EnterInitializationMode.as_ref().err(),
+        ),
+        (
+            "fmi2ExitInitializationMode",
+            lib.fmi2ExitInitializationMode.as_ref().err(),
+        ),
+        ("fmi2Terminate", lib.fmi2Terminate.as_ref().err()),
+        ("fmi2GetReal", lib.fmi2GetReal.as_ref().err()),
+        ("fmi2SetReal", lib.fmi2SetReal.as_ref().err()),
+        ("fmi2GetInteger", lib.fmi2GetInteger.as_ref().err()),
+        ("fmi2DoStep", lib.fmi2DoStep.as_ref().err()),
+    ]
+}
 
-/// The error of a missing function in `lib`, if any of [`REQUIRED`] is missing.
-fn missing_function(lib: &sys::Fmi2Binding) -> Option<(&'static str, String)> {
-    let found = [
-        lib.fmi2Instantiate.as_ref().err(),
-        lib.fmi2FreeInstance.as_ref().err(),
-        lib.fmi2SetupExperiment.as_ref().err(),
-        lib.fmi2EnterInitializationMode.as_ref().err(),
-        lib.fmi2ExitInitializationMode.as_ref().err(),
-        lib.fmi2Terminate.as_ref().err(),
-        lib.fmi2GetReal.as_ref().err(),
-        lib.fmi2SetReal.as_ref().err(),
-        lib.fmi2GetInteger.as_ref().err(),
-        lib.fmi2DoStep.as_ref().err(),
-    ];
-    REQUIRED
-        .iter()
-        .zip(found)
-        .find_map(|(name, e)| e.map(|e| (*name, e.to_string())))
+/// Fails naming the first function of `found` (its name and the error of looking it up)
+/// that the library `so` lacks: a library missing a function the importer calls is
+/// refused when it is opened.
+pub fn require_functions<'e>(
+    so: &Path,
+    found: impl IntoIterator<Item = (&'static str, Option<&'e libloading::Error>)>,
+) -> Result<(), ImportError> {
+    match found.into_iter().find_map(|(name, e)| Some((name, e?))) {
+        None => Ok(()),
+        Some((name, e)) => Err(ImportError::Library {
+            path: so.to_path_buf(),
+            message: format!("missing function {name}: {e}"),
+        }),
+    }
+}
+
+/// The result of a call that returned `status`: Ok for OK and Warning (the same numbers
+/// in FMI 2.0 and 3.0), else the [`ImportError::Call`] of `function` on instance
+/// `instance`, the status named as FMI `version` does, with the last message in `log`.
+pub fn check_status(
+    version: FmiVersion,
+    instance: &str,
+    function: &'static str,
+    status: Status,
+    log: &LogSink,
+) -> Result<(), ImportError> {
+    if status == sys::fmi2Status_fmi2OK || status == sys::fmi2Status_fmi2Warning {
+        Ok(())
+    } else {
+        Err(ImportError::Call {
+            fmu: instance.to_string(),
+            function,
+            status: status_name(version, status),
+            log: log.last_message_note(),
+        })
+    }
+}
+
+/// Panics unless `vrs` and `values` (of `n_values` elements) have the same length: the
+/// contract of the value exchanges of [`Instance`], `function` the method's name.
+#[track_caller]
+pub fn assert_same_length(function: &str, vrs: &[u32], n_values: usize) {
+    assert_eq!(
+        vrs.len(),
+        n_values,
+        "{function}: vrs and values differ in length"
+    );
 }
 
 /// An archive unzipped into its [`UnpackDir`]: the start of either version's importer.
@@ -507,15 +547,14 @@ impl Fmu {
         let so = u.library(FmiVersion::Fmi2, &model_identifier);
         // SAFETY: an FMU binary is trusted code by the nature of FMI.
         let lib = unsafe { load_library(&so, bind2) }?;
-        let lib_err = |message: String| ImportError::Library {
-            path: so.clone(),
-            message,
-        };
-        if let Some((name, e)) = missing_function(&lib) {
-            return Err(lib_err(format!("missing function {name}: {e}")));
-        }
-        let resource_uri = CString::new(crate::uri::uri_from_dir(&u.resources()))
-            .map_err(|_| lib_err("temporary path contains NUL".into()))?;
+        require_functions(&so, required_functions(&lib))?;
+        let resource_uri =
+            CString::new(crate::uri::uri_from_dir(&u.resources())).map_err(|_| {
+                ImportError::Library {
+                    path: so.clone(),
+                    message: "temporary path contains NUL".into(),
+                }
+            })?;
         Ok(Fmu {
             path: u.path,
             md,
@@ -593,16 +632,8 @@ pub struct Slave<'a> {
 impl Slave<'_> {
     #[inline]
     fn check(&self, function: &'static str, status: Status) -> Result<(), ImportError> {
-        if status == sys::fmi2Status_fmi2OK || status == sys::fmi2Status_fmi2Warning {
-            Ok(())
-        } else {
-            Err(ImportError::Call {
-                fmu: self.name.clone(),
-                function,
-                status: status_name(FmiVersion::Fmi2, status),
-                log: self.callbacks.sink().last_message_note(),
-            })
-        }
+        let log = self.callbacks.sink();
+        check_status(FmiVersion::Fmi2, &self.name, function, status, log)
     }
 
     #[inline]
@@ -650,11 +681,7 @@ impl Slave<'_> {
     /// fmi2GetReal: `values[i]` ← variable `vrs[i]`.
     #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ImportError> {
-        assert_eq!(
-            vrs.len(),
-            values.len(),
-            "get_real: vrs and values differ in length"
-        );
+        assert_same_length("get_real", vrs, values.len());
         // SAFETY: both buffers hold vrs.len() elements.
         let s = unsafe {
             self.lib()
@@ -666,11 +693,7 @@ impl Slave<'_> {
     /// fmi2SetReal: variable `vrs[i]` ← `values[i]`.
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ImportError> {
-        assert_eq!(
-            vrs.len(),
-            values.len(),
-            "set_real: vrs and values differ in length"
-        );
+        assert_same_length("set_real", vrs, values.len());
         // SAFETY: both buffers hold vrs.len() elements.
         let s = unsafe {
             self.lib()
@@ -682,11 +705,7 @@ impl Slave<'_> {
     /// fmi2GetInteger.
     #[inline]
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ImportError> {
-        assert_eq!(
-            vrs.len(),
-            values.len(),
-            "get_integer: vrs and values differ in length"
-        );
+        assert_same_length("get_integer", vrs, values.len());
         if vrs.is_empty() {
             return Ok(());
         }

@@ -23,7 +23,8 @@ use std::path::{Path, PathBuf};
 
 use fmi2::host::{LogRecord, MessageSink};
 use fmi2::import::{
-    load_library, status_name, ImportError, Imported, Instance, LogSink, UnpackDir, Unpacked,
+    assert_same_length, check_status, load_library, require_functions, ImportError, Imported,
+    Instance, LogSink, UnpackDir, Unpacked,
 };
 use fmi2::FmiVersion;
 use modeldescription::fmi3::{ModelDescription3, Type3};
@@ -32,10 +33,10 @@ use modeldescription::ModelDescription;
 use crate::host::{callback, environment, Receiver};
 use crate::sys;
 
-/// The fmi3 functions the importer calls (checked to exist when the FMU is opened, so
-/// the binding's calls never meet a missing symbol).
-fn missing_function(lib: &sys::Fmi3Binding) -> Option<(&'static str, String)> {
-    let found = [
+/// The fmi3 functions the importer calls, each with the error of looking it up in `lib`
+/// (checked when the FMU is opened, so the binding's calls never meet a missing symbol).
+fn required_functions(lib: &sys::Fmi3Binding) -> [(&'static str, Option<&libloading::Error>); 9] {
+    [
         (
             "fmi3InstantiateCoSimulation",
             lib.fmi3InstantiateCoSimulation.as_ref().err(),
@@ -54,10 +55,7 @@ fn missing_function(lib: &sys::Fmi3Binding) -> Option<(&'static str, String)> {
         ("fmi3SetFloat64", lib.fmi3SetFloat64.as_ref().err()),
         ("fmi3GetInt32", lib.fmi3GetInt32.as_ref().err()),
         ("fmi3DoStep", lib.fmi3DoStep.as_ref().err()),
-    ];
-    found
-        .into_iter()
-        .find_map(|(name, e)| e.map(|e| (name, e.to_string())))
+    ]
 }
 
 /// fmi-sys's FMI 3.0 binding of the library `so`.
@@ -133,18 +131,15 @@ impl Fmu {
         let so = u.library(FmiVersion::Fmi3, &model_identifier);
         // SAFETY: an FMU binary is trusted code by the nature of FMI.
         let lib = unsafe { load_library(&so, bind3) }?;
-        let lib_err = |message: String| ImportError::Library {
-            path: so.clone(),
-            message,
-        };
-        if let Some((name, e)) = missing_function(&lib) {
-            return Err(lib_err(format!("missing function {name}: {e}")));
-        }
+        require_functions(&so, required_functions(&lib))?;
         // FMI 3.0 §2.3.1: an absolute path to `resources/` with a trailing separator.
         let mut res = u.resources().into_os_string();
         res.push(std::path::MAIN_SEPARATOR_STR);
-        let resource_path = CString::new(res.to_string_lossy().into_owned())
-            .map_err(|_| lib_err("temporary path contains NUL".into()))?;
+        let resource_path =
+            CString::new(res.to_string_lossy().into_owned()).map_err(|_| ImportError::Library {
+                path: so.clone(),
+                message: "temporary path contains NUL".into(),
+            })?;
         Ok(Fmu {
             path: u.path,
             md3,
@@ -267,16 +262,13 @@ pub struct Slave<'a> {
 
 impl Slave<'_> {
     fn check(&self, function: &'static str, status: sys::fmi3Status) -> Result<(), ImportError> {
-        if status == sys::fmi3Status_fmi3OK || status == sys::fmi3Status_fmi3Warning {
-            Ok(())
-        } else {
-            Err(ImportError::Call {
-                fmu: self.name.clone(),
-                function,
-                status: status_name(FmiVersion::Fmi3, status),
-                log: self.log.sink.last_message_note(),
-            })
-        }
+        check_status(
+            FmiVersion::Fmi3,
+            &self.name,
+            function,
+            status,
+            &self.log.sink,
+        )
     }
 
     fn lib(&self) -> &sys::Fmi3Binding {
@@ -403,11 +395,7 @@ impl Instance for Slave<'_> {
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ImportError> {
-        assert_eq!(
-            vrs.len(),
-            values.len(),
-            "get_real: vrs and values differ in length"
-        );
+        assert_same_length("get_real", vrs, values.len());
         if vrs.is_empty() {
             return Ok(());
         }
@@ -420,11 +408,7 @@ impl Instance for Slave<'_> {
     }
 
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), ImportError> {
-        assert_eq!(
-            vrs.len(),
-            values.len(),
-            "set_real: vrs and values differ in length"
-        );
+        assert_same_length("set_real", vrs, values.len());
         if vrs.is_empty() {
             return Ok(());
         }
@@ -451,11 +435,7 @@ impl Instance for Slave<'_> {
     }
 
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ImportError> {
-        assert_eq!(
-            vrs.len(),
-            values.len(),
-            "get_integer: vrs and values differ in length"
-        );
+        assert_same_length("get_integer", vrs, values.len());
         if vrs.is_empty() {
             return Ok(());
         }
