@@ -433,18 +433,9 @@ macro_rules! export_fmu2 {
             ) -> sys::fmi2Status {
                 unsafe { abi::get_string_status::<M>(c, k, v) }
             }
-            /// Packaging hook (not FMI): modelDescription.xml for the given resources.
-            #[no_mangle]
-            pub unsafe extern "C" fn smartbeam_fmu_model_description(
-                res: *const c_char,
-                out: *mut *mut c_char,
-            ) -> c_int {
-                unsafe { abi::model_description_hook::<M>(res, out) }
-            }
-            /// Frees a string from `smartbeam_fmu_model_description`.
-            #[no_mangle]
-            pub unsafe extern "C" fn smartbeam_fmu_free_string(s: *mut c_char) {
-                unsafe { abi::free_string(s) }
+            $crate::export_packaging_hooks! {
+                /// Packaging hook (not FMI): modelDescription.xml for the given resources.
+                smartbeam_fmu_model_description => abi::model_description_hook::<M>
             }
 
             // Compile-time signature check against the standard's header (via fmi-sys).
@@ -495,5 +486,31 @@ macro_rules! export_fmu2 {
                 Some(fmi2GetNominalsOfContinuousStates);
         }
         pub use __fmi2_export::*;
+    };
+}
+
+/// Defines the packaging hooks (not FMI) of an FMU library, inside the export module of
+/// [`crate::export_fmu2!`] or `fmi3::export_fmu3!`: `$describe`, whose body is `$hook`
+/// (the `model_description_hook` of the version's `abi`: the modelDescription.xml for
+/// the given resources, 0 = ok, 1 = error with `*out` the message), and
+/// `smartbeam_fmu_free_string`, which frees the string it returned. The exporter finds
+/// both by these names in either version's library.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! export_packaging_hooks {
+    ($(#[$doc:meta])* $describe:ident => $hook:expr) => {
+        $(#[$doc])*
+        #[no_mangle]
+        pub unsafe extern "C" fn $describe(
+            res: *const ::std::ffi::c_char,
+            out: *mut *mut ::std::ffi::c_char,
+        ) -> ::std::ffi::c_int {
+            unsafe { ($hook)(res, out) }
+        }
+        #[doc = concat!("Frees a string from `", stringify!($describe), "`.")]
+        #[no_mangle]
+        pub unsafe extern "C" fn smartbeam_fmu_free_string(s: *mut ::std::ffi::c_char) {
+            unsafe { $crate::abi::free_string(s) }
+        }
     };
 }

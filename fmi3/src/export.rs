@@ -17,7 +17,7 @@ macro_rules! export_fmu3 {
         #[allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
         mod __fmi3_export {
             use super::*;
-            use ::std::ffi::{c_char, c_int};
+            use ::std::ffi::c_char;
             use $crate::abi::{self, Type};
             use $crate::state::Func3;
             use $crate::sys;
@@ -411,19 +411,10 @@ macro_rules! export_fmu3 {
             pub unsafe extern "C" fn fmi3ActivateModelPartition(c: sys::fmi3Instance, _clock: sys::fmi3ValueReference, _t: f64) -> sys::fmi3Status {
                 unsafe { abi::refuse::<M>(c, Func3::ActivateModelPartition, "Scheduled Execution") }
             }
-            /// Packaging hook (not FMI): the FMI 3.0 modelDescription.xml for the given
-            /// resources (0 = ok; 1 = error, `*out` the message).
-            #[no_mangle]
-            pub unsafe extern "C" fn smartbeam_fmu_model_description_fmi3(
-                res: *const c_char,
-                out: *mut *mut c_char,
-            ) -> c_int {
-                unsafe { abi::model_description_hook::<M>(res, out) }
-            }
-            /// Frees a string from `smartbeam_fmu_model_description_fmi3`.
-            #[no_mangle]
-            pub unsafe extern "C" fn smartbeam_fmu_free_string(s: *mut c_char) {
-                unsafe { ::fmi2::abi::free_string(s) }
+            ::fmi2::export_packaging_hooks! {
+                /// Packaging hook (not FMI): the FMI 3.0 modelDescription.xml for the given
+                /// resources (0 = ok; 1 = error, `*out` the message).
+                smartbeam_fmu_model_description_fmi3 => abi::model_description_hook::<M>
             }
 
             // Compile-time signature check against the standard's header (via fmi-sys).
