@@ -31,37 +31,7 @@ use crate::state::{snapshot_state, Func3};
 pub type Inst<M> = Instance<M, Arrays>;
 type Status = sys3::fmi3Status;
 
-/// The FMI 3.0 value types with typed get/set functions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Type {
-    /// `fmi3Float32`.
-    Float32,
-    /// `fmi3Float64`.
-    Float64,
-    /// `fmi3Int8`.
-    Int8,
-    /// `fmi3UInt8`.
-    UInt8,
-    /// `fmi3Int16`.
-    Int16,
-    /// `fmi3UInt16`.
-    UInt16,
-    /// `fmi3Int32`.
-    Int32,
-    /// `fmi3UInt32`.
-    UInt32,
-    /// `fmi3Int64`.
-    Int64,
-    /// `fmi3UInt64`.
-    UInt64,
-    /// `fmi3Boolean`.
-    Boolean,
-    /// `fmi3String`.
-    String,
-    /// `fmi3Binary`.
-    Binary,
-}
-
+/// The names of the get and set functions and of the type, for every [`Type`].
 macro_rules! type_names {
     ($($t:ident),*) => {
         impl Type {
@@ -80,32 +50,34 @@ macro_rules! type_names {
         }
     };
 }
-type_names!(
-    Float32, Float64, Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Boolean, String,
-    Binary
-);
 
-impl Type {
-    /// The type element of its variables in the description model (None for Binary,
-    /// which it does not model).
-    pub const fn type3(self) -> Option<Type3> {
-        Some(match self {
-            Type::Float32 => Type3::Float32,
-            Type::Float64 => Type3::Float64,
-            Type::Int8 => Type3::Int8,
-            Type::UInt8 => Type3::UInt8,
-            Type::Int16 => Type3::Int16,
-            Type::UInt16 => Type3::UInt16,
-            Type::Int32 => Type3::Int32,
-            Type::UInt32 => Type3::UInt32,
-            Type::Int64 => Type3::Int64,
-            Type::UInt64 => Type3::UInt64,
-            Type::Boolean => Type3::Boolean,
-            Type::String => Type3::String,
-            Type::Binary => return None,
-        })
-    }
+/// [`Type`] from the names of the [`Type3`] types (the one list of them): those types
+/// and `Binary`, which the description model does not model.
+macro_rules! define_type {
+    ($($t:ident),*) => {
+        /// The FMI 3.0 value types with typed get/set functions.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum Type {
+            $(#[doc = concat!("`fmi3", stringify!($t), "`.")] $t,)*
+            /// `fmi3Binary`.
+            Binary,
+        }
+
+        type_names!($($t,)* Binary);
+
+        impl Type {
+            /// The type element of its variables in the description model (None for
+            /// Binary, which it does not model).
+            pub const fn type3(self) -> Option<Type3> {
+                match self {
+                    $(Type::$t => Some(Type3::$t),)*
+                    Type::Binary => None,
+                }
+            }
+        }
+    };
 }
+modeldescription::with_fmi3_types!(define_type);
 
 unsafe fn guard<M: Model>(
     c: sys3::fmi3Instance,

@@ -149,70 +149,45 @@ pub struct CoSimulation3 {
     pub provides_evaluate_discrete_states: Option<bool>,
 }
 
-/// The type element of an FMI 3.0 variable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Type3 {
-    /// `Float32`.
-    Float32,
-    /// `Float64`.
-    Float64,
-    /// `Int8`.
-    Int8,
-    /// `UInt8`.
-    UInt8,
-    /// `Int16`.
-    Int16,
-    /// `UInt16`.
-    UInt16,
-    /// `Int32`.
-    Int32,
-    /// `UInt32`.
-    UInt32,
-    /// `Int64`.
-    Int64,
-    /// `UInt64`.
-    UInt64,
-    /// `Boolean`.
-    Boolean,
-    /// `String`.
-    String,
+/// Calls `$callback!(Float32, Float64, …, String)`: the names of the FMI 3.0 variable
+/// types this crate models, in the schema's order. [`Type3`] is defined from this list,
+/// and so can any other enum that names the same types (the FMI 3.0 get/set functions'
+/// value types), so that the list is written once.
+#[macro_export]
+macro_rules! with_fmi3_types {
+    ($callback:ident) => {
+        $callback!(
+            Float32, Float64, Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Boolean,
+            String
+        );
+    };
 }
 
-impl Type3 {
-    /// Every type, in the schema's order.
-    pub const ALL: [Type3; 12] = [
-        Type3::Float32,
-        Type3::Float64,
-        Type3::Int8,
-        Type3::UInt8,
-        Type3::Int16,
-        Type3::UInt16,
-        Type3::Int32,
-        Type3::UInt32,
-        Type3::Int64,
-        Type3::UInt64,
-        Type3::Boolean,
-        Type3::String,
-    ];
-
-    /// The element name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Type3::Float32 => "Float32",
-            Type3::Float64 => "Float64",
-            Type3::Int8 => "Int8",
-            Type3::UInt8 => "UInt8",
-            Type3::Int16 => "Int16",
-            Type3::UInt16 => "UInt16",
-            Type3::Int32 => "Int32",
-            Type3::UInt32 => "UInt32",
-            Type3::Int64 => "Int64",
-            Type3::UInt64 => "UInt64",
-            Type3::Boolean => "Boolean",
-            Type3::String => "String",
+/// [`Type3`] with its list of values and element names, from the names of the types.
+macro_rules! define_type3 {
+    ($($t:ident),*) => {
+        /// The type element of an FMI 3.0 variable.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Type3 {
+            $(#[doc = concat!("`", stringify!($t), "`.")] $t,)*
         }
-    }
 
+        impl Type3 {
+            /// Every type, in the schema's order.
+            pub const ALL: [Type3; 12] = [$(Type3::$t),*];
+
+            /// The element name.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $(Type3::$t => stringify!($t),)*
+                }
+            }
+        }
+    };
+}
+with_fmi3_types!(define_type3);
+
+impl Type3 {
     /// The type of an element name.
     pub fn parse(s: &str) -> Option<Type3> {
         Type3::ALL.into_iter().find(|t| t.as_str() == s)
