@@ -41,13 +41,15 @@ use crate::read::{
     enum_attr, no_children, parse_tree, read_default_experiment, read_log_categories, read_units,
     unexpected, Attrs, Node,
 };
+use crate::types::text_fields;
 use crate::types::{
     Causality, DefaultExperiment, DependencyKind, Initial, LogCategory, NamingConvention, Unit,
     Variability, VariableType,
 };
 use crate::validate::classify;
 use crate::write::{
-    unknown_element, write_default_experiment, write_log_categories, write_units, El, Out,
+    document, root_element, unknown_element, write_default_experiment, write_log_categories,
+    write_model_structure, write_model_variables, write_units, El, Out,
 };
 
 /// The root element of an FMI 3.0 model description.
@@ -397,9 +399,9 @@ fn err(subject: impl Into<String>, reason: impl Into<String>) -> Md3Error {
 // ---------------------------------------------------------------------------------
 // Writing
 
-fn write_interface(el: El, i: &Interface3) -> El {
-    el.s("modelIdentifier", &i.model_identifier)
-        .ob("needsExecutionTool", i.needs_execution_tool)
+/// The interface element `name` with the attributes both interfaces have in FMI 3.0.
+fn write_interface(name: &'static str, i: &Interface3) -> El {
+    El::interface(name, &i.model_identifier, i.needs_execution_tool)
         .ob(
             "canBeInstantiatedOnlyOncePerProcess",
             i.can_be_instantiated_only_once_per_process,
@@ -447,7 +449,7 @@ fn start_attr(ty: Type3, s: &Start) -> Option<String> {
 fn write_interfaces3(out: &mut Out, me: Option<&ModelExchange3>, cs: Option<&CoSimulation3>) {
     if let Some(me) = me {
         out.empty(
-            write_interface(El::new("ModelExchange"), &me.interface)
+            write_interface("ModelExchange", &me.interface)
                 .ob(
                     "needsCompletedIntegratorStep",
                     me.needs_completed_integrator_step,
@@ -460,7 +462,7 @@ fn write_interfaces3(out: &mut Out, me: Option<&ModelExchange3>, cs: Option<&CoS
     }
     if let Some(cs) = cs {
         out.empty(
-            write_interface(El::new("CoSimulation"), &cs.interface)
+            write_interface("CoSimulation", &cs.interface)
                 .ob(
                     "canHandleVariableCommunicationStepSize",
                     cs.can_handle_variable_communication_step_size,
@@ -545,14 +547,11 @@ fn write_variable3(out: &mut Out, v: &Variable3) {
 
 /// The `ModelStructure` element (empty when it lists nothing).
 fn write_structure3(out: &mut Out, ms: &ModelStructure3) {
-    if ms.outputs.is_empty()
+    let is_empty = ms.outputs.is_empty()
         && ms.continuous_state_derivatives.is_empty()
         && ms.initial_unknowns.is_empty()
-        && ms.event_indicators.is_empty()
-    {
-        out.empty(El::new("ModelStructure"));
-    } else {
-        out.open(&El::new("ModelStructure"));
+        && ms.event_indicators.is_empty();
+    write_model_structure(out, is_empty, |out| {
         unknowns3(out, "Output", &ms.outputs);
         unknowns3(
             out,
@@ -561,8 +560,7 @@ fn write_structure3(out: &mut Out, ms: &ModelStructure3) {
         );
         unknowns3(out, "InitialUnknown", &ms.initial_unknowns);
         unknowns3(out, "EventIndicator", &ms.event_indicators);
-        out.close("ModelStructure");
-    }
+    });
 }
 
 fn unknowns3(out: &mut Out, name: &'static str, list: &[Unknown3]) {
@@ -584,40 +582,25 @@ impl ModelDescription3 {
 
     /// [`Self::to_xml_string`] as bytes.
     pub fn to_xml_bytes(&self) -> Vec<u8> {
-        let mut out = Out::document();
-        out.open(
-            &El::new("fmiModelDescription")
-                .s("fmiVersion", &self.fmi_version)
-                .s("modelName", &self.model_name)
-                .s("instantiationToken", &self.instantiation_token)
-                .os("description", &self.description)
-                .os("author", &self.author)
-                .os("version", &self.version)
-                .os("copyright", &self.copyright)
-                .os("license", &self.license)
-                .os("generationTool", &self.generation_tool)
-                .os("generationDateAndTime", &self.generation_date_and_time)
-                .od("variableNamingConvention", self.variable_naming_convention),
+        let root = root_element(
+            &self.fmi_version,
+            &self.model_name,
+            ("instantiationToken", &self.instantiation_token),
+            text_fields!(self),
+            self.variable_naming_convention,
         );
-        write_interfaces3(
-            &mut out,
-            self.model_exchange.as_ref(),
-            self.co_simulation.as_ref(),
-        );
-        write_units(&mut out, &self.unit_definitions);
-        write_log_categories(&mut out, &self.log_categories);
-        write_default_experiment(&mut out, &self.default_experiment);
-
-        out.open(&El::new("ModelVariables"));
-        for v in &self.model_variables {
-            write_variable3(&mut out, v);
-        }
-        out.close("ModelVariables");
-        write_structure3(&mut out, &self.model_structure);
-        out.close("fmiModelDescription");
-        let mut bytes = out.w.into_inner();
-        bytes.push(b'\n');
-        bytes
+        document(&root, |out| {
+            write_interfaces3(
+                out,
+                self.model_exchange.as_ref(),
+                self.co_simulation.as_ref(),
+            );
+            write_units(out, &self.unit_definitions);
+            write_log_categories(out, &self.log_categories);
+            write_default_experiment(out, &self.default_experiment);
+            write_model_variables(out, &self.model_variables, write_variable3);
+            write_structure3(out, &self.model_structure);
+        })
     }
 
     /// The token this content implies: the SHA-256 of the document with the token

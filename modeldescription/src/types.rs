@@ -61,6 +61,36 @@ pub struct ModelDescription {
     pub model_structure: ModelStructure,
 }
 
+/// The optional text attributes of `fmiModelDescription` that FMI 2.0 and 3.0 share, in
+/// schema order; `text_fields!` names the fields that hold them.
+pub(crate) const TEXT_ATTRIBUTES: [&str; 7] = [
+    "description",
+    "author",
+    "version",
+    "copyright",
+    "license",
+    "generationTool",
+    "generationDateAndTime",
+];
+
+/// The fields of a 2.0 or 3.0 description `$md` that hold its `TEXT_ATTRIBUTES`, in that
+/// order (both have them under the same names): `[&Option<String>; 7]`, or with `, mut`
+/// after the description `[&mut Option<String>; 7]`.
+macro_rules! text_fields {
+    ($md:expr $(, $mut:tt)?) => {
+        [
+            &$($mut)? $md.description,
+            &$($mut)? $md.author,
+            &$($mut)? $md.version,
+            &$($mut)? $md.copyright,
+            &$($mut)? $md.license,
+            &$($mut)? $md.generation_tool,
+            &$($mut)? $md.generation_date_and_time,
+        ]
+    };
+}
+pub(crate) use text_fields;
+
 /// `variableNamingConvention` values (FMI 2.0 §2.2.9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum NamingConvention {

@@ -16,7 +16,7 @@
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 
-use crate::types::*;
+use crate::types::{text_fields, TEXT_ATTRIBUTES, *};
 
 /// Formats an `f64` as an `xs:double` literal that parses back to the same bits.
 pub fn format_real(v: f64) -> String {
@@ -90,7 +90,18 @@ impl El {
             None => self,
         }
     }
-    /// The flags `ModelExchange` and `CoSimulation` share, in schema order.
+    /// A `ModelExchange` or `CoSimulation` element (`name`) with its first two
+    /// attributes, `modelIdentifier` and `needsExecutionTool`: the same in FMI 2.0 and 3.0.
+    pub(crate) fn interface(
+        name: &'static str,
+        model_identifier: &str,
+        needs_execution_tool: Option<bool>,
+    ) -> Self {
+        El::new(name)
+            .s("modelIdentifier", model_identifier)
+            .ob("needsExecutionTool", needs_execution_tool)
+    }
+    /// The flags `ModelExchange` and `CoSimulation` share in FMI 2.0, in schema order.
     fn capabilities(self, c: &Capabilities) -> Self {
         self.ob(
             "canBeInstantiatedOnlyOncePerProcess",
@@ -117,13 +128,14 @@ impl El {
     }
 }
 
+/// The document being written.
 pub(crate) struct Out {
-    pub(crate) w: Writer<Vec<u8>>,
+    w: Writer<Vec<u8>>,
 }
 
 impl Out {
     /// A document with its XML declaration written, indented by two spaces.
-    pub(crate) fn document() -> Out {
+    fn document() -> Out {
         let mut out = Out {
             w: Writer::new_with_indent(Vec::new(), b' ', 2),
         };
@@ -146,6 +158,82 @@ impl Out {
         self.w
             .write_event(Event::End(BytesEnd::new(name)))
             .expect("writing to a Vec cannot fail");
+    }
+}
+
+/// A whole document: the XML declaration, `root` with the children `body` writes, and a
+/// final newline; the same frame in FMI 2.0 and 3.0.
+pub(crate) fn document(root: &El, body: impl FnOnce(&mut Out)) -> Vec<u8> {
+    let mut out = Out::document();
+    out.open(root);
+    body(&mut out);
+    out.close(root.name);
+    let mut bytes = out.w.into_inner();
+    bytes.push(b'\n');
+    bytes
+}
+
+/// The `fmiModelDescription` element with the attributes FMI 2.0 and 3.0 share, in
+/// schema order: `fmiVersion`, `modelName`, the version's identity attribute (`guid` or
+/// `instantiationToken`: name and value), the text attributes and
+/// `variableNamingConvention`.
+pub(crate) fn root_element(
+    fmi_version: &str,
+    model_name: &str,
+    identity: (&'static str, &str),
+    texts: [&Option<String>; 7],
+    naming: Option<NamingConvention>,
+) -> El {
+    let mut el = El::new("fmiModelDescription")
+        .s("fmiVersion", fmi_version)
+        .s("modelName", model_name)
+        .s(identity.0, identity.1);
+    for (key, value) in TEXT_ATTRIBUTES.into_iter().zip(texts) {
+        el = el.os(key, value);
+    }
+    el.od("variableNamingConvention", naming)
+}
+
+/// The list element `name` with one child (or child tree) per item, written by `item`;
+/// omitted when there are no items, as the schema wants at least one.
+pub(crate) fn write_list<T>(
+    out: &mut Out,
+    name: &'static str,
+    items: &[T],
+    item: impl Fn(&mut Out, &T),
+) {
+    if !items.is_empty() {
+        out.open(&El::new(name));
+        for x in items {
+            item(out, x);
+        }
+        out.close(name);
+    }
+}
+
+/// `ModelVariables` (written even when empty: the schema requires it) with the element
+/// `variable` writes for each variable.
+pub(crate) fn write_model_variables<V>(
+    out: &mut Out,
+    variables: &[V],
+    variable: impl Fn(&mut Out, &V),
+) {
+    out.open(&El::new("ModelVariables"));
+    for v in variables {
+        variable(out, v);
+    }
+    out.close("ModelVariables");
+}
+
+/// `ModelStructure`: an empty element when it lists nothing, else the children `lists`
+/// writes.
+pub(crate) fn write_model_structure(out: &mut Out, is_empty: bool, lists: impl FnOnce(&mut Out)) {
+    if is_empty {
+        out.empty(El::new("ModelStructure"));
+    } else {
+        out.open(&El::new("ModelStructure"));
+        lists(out);
+        out.close("ModelStructure");
     }
 }
 
@@ -173,19 +261,117 @@ pub(crate) fn list_str<T: std::fmt::Display>(items: &[T]) -> String {
         .join(" ")
 }
 
+/// One 2.0 `ModelStructure` list (`Outputs`, `Derivatives`, `InitialUnknowns`).
 fn unknowns(out: &mut Out, name: &'static str, list: &[Unknown]) {
-    if list.is_empty() {
-        return;
-    }
-    out.open(&El::new(name));
-    for u in list {
+    write_list(out, name, list, |out, u| {
         out.empty(unknown_element(
             El::new("Unknown").s("index", &u.index.to_string()),
             u.dependencies.as_deref(),
             u.dependencies_kind.as_deref(),
-        ));
+        ))
+    });
+}
+
+/// The `ModelExchange` and `CoSimulation` elements of the interfaces offered.
+fn write_interfaces(out: &mut Out, me: Option<&ModelExchange>, cs: Option<&CoSimulation>) {
+    if let Some(me) = me {
+        out.empty(
+            El::interface(
+                "ModelExchange",
+                &me.model_identifier,
+                me.needs_execution_tool,
+            )
+            .ob(
+                "completedIntegratorStepNotNeeded",
+                me.completed_integrator_step_not_needed,
+            )
+            .capabilities(&me.capabilities),
+        );
     }
-    out.close(name);
+    if let Some(cs) = cs {
+        out.empty(
+            El::interface(
+                "CoSimulation",
+                &cs.model_identifier,
+                cs.needs_execution_tool,
+            )
+            .ob(
+                "canHandleVariableCommunicationStepSize",
+                cs.can_handle_variable_communication_step_size,
+            )
+            .ob("canInterpolateInputs", cs.can_interpolate_inputs)
+            .od("maxOutputDerivativeOrder", cs.max_output_derivative_order)
+            .ob("canRunAsynchronuously", cs.can_run_asynchronuously)
+            .capabilities(&cs.capabilities),
+        );
+    }
+}
+
+/// `TypeDefinitions` (omitted when empty): one `SimpleType` with its `Real` per type.
+fn write_type_definitions(out: &mut Out, types: &[SimpleType]) {
+    write_list(out, "TypeDefinitions", types, |out, t| {
+        out.open(
+            &El::new("SimpleType")
+                .s("name", &t.name)
+                .os("description", &t.description),
+        );
+        out.empty(
+            El::new("Real")
+                .os("quantity", &t.quantity)
+                .os("unit", &t.unit)
+                .of("min", t.min)
+                .of("max", t.max)
+                .of("nominal", t.nominal),
+        );
+        out.close("SimpleType");
+    });
+}
+
+/// One `ScalarVariable` with its type element.
+fn write_scalar_variable(out: &mut Out, v: &ScalarVariable) {
+    out.open(
+        &El::new("ScalarVariable")
+            .s("name", &v.name)
+            .s("valueReference", &v.value_reference.to_string())
+            .os("description", &v.description)
+            .od("causality", v.causality)
+            .od("variability", v.variability)
+            .od("initial", v.initial)
+            .ob(
+                "canHandleMultipleSetPerTimeInstant",
+                v.can_handle_multiple_set_per_time_instant,
+            ),
+    );
+    let el = match &v.var_type {
+        VariableType::Real(r) => El::new("Real")
+            .os("declaredType", &r.declared_type)
+            .os("quantity", &r.quantity)
+            .os("unit", &r.unit)
+            .of("start", r.start)
+            .od("derivative", r.derivative)
+            .of("min", r.min)
+            .of("max", r.max)
+            .of("nominal", r.nominal),
+        VariableType::Integer(i) => El::new("Integer")
+            .od("start", i.start)
+            .od("min", i.min)
+            .od("max", i.max),
+        VariableType::Boolean(b) => El::new("Boolean").ob("start", b.start),
+        VariableType::String(s) => El::new("String").os("start", &s.start),
+    };
+    out.empty(el);
+    out.close("ScalarVariable");
+}
+
+/// The 2.0 `ModelStructure`: `Outputs`, `Derivatives`, `InitialUnknowns`.
+fn write_structure(out: &mut Out, ms: &ModelStructure) {
+    let is_empty =
+        ms.outputs.is_empty() && ms.derivatives.is_empty() && ms.initial_unknowns.is_empty();
+    write_model_structure(out, is_empty, |out| {
+        unknowns(out, "Outputs", &ms.outputs);
+        unknowns(out, "Derivatives", &ms.derivatives);
+        unknowns(out, "InitialUnknowns", &ms.initial_unknowns);
+    });
 }
 
 impl ModelDescription {
@@ -200,177 +386,67 @@ impl ModelDescription {
 
     /// [`Self::to_xml_string`] as bytes, ready to be stored in an `.fmu` archive.
     pub fn to_xml_bytes(&self) -> Vec<u8> {
-        let mut out = Out::document();
-
-        let root = El::new("fmiModelDescription")
-            .s("fmiVersion", &self.fmi_version)
-            .s("modelName", &self.model_name)
-            .s("guid", &self.guid)
-            .os("description", &self.description)
-            .os("author", &self.author)
-            .os("version", &self.version)
-            .os("copyright", &self.copyright)
-            .os("license", &self.license)
-            .os("generationTool", &self.generation_tool)
-            .os("generationDateAndTime", &self.generation_date_and_time)
-            .od("variableNamingConvention", self.variable_naming_convention)
-            .od("numberOfEventIndicators", self.number_of_event_indicators);
-        out.open(&root);
-
-        if let Some(me) = &self.model_exchange {
-            out.empty(
-                El::new("ModelExchange")
-                    .s("modelIdentifier", &me.model_identifier)
-                    .ob("needsExecutionTool", me.needs_execution_tool)
-                    .ob(
-                        "completedIntegratorStepNotNeeded",
-                        me.completed_integrator_step_not_needed,
-                    )
-                    .capabilities(&me.capabilities),
+        let root = root_element(
+            &self.fmi_version,
+            &self.model_name,
+            ("guid", &self.guid),
+            text_fields!(self),
+            self.variable_naming_convention,
+        )
+        .od("numberOfEventIndicators", self.number_of_event_indicators);
+        document(&root, |out| {
+            write_interfaces(
+                out,
+                self.model_exchange.as_ref(),
+                self.co_simulation.as_ref(),
             );
-        }
-        if let Some(cs) = &self.co_simulation {
-            out.empty(
-                El::new("CoSimulation")
-                    .s("modelIdentifier", &cs.model_identifier)
-                    .ob("needsExecutionTool", cs.needs_execution_tool)
-                    .ob(
-                        "canHandleVariableCommunicationStepSize",
-                        cs.can_handle_variable_communication_step_size,
-                    )
-                    .ob("canInterpolateInputs", cs.can_interpolate_inputs)
-                    .od("maxOutputDerivativeOrder", cs.max_output_derivative_order)
-                    .ob("canRunAsynchronuously", cs.can_run_asynchronuously)
-                    .capabilities(&cs.capabilities),
-            );
-        }
-
-        write_units(&mut out, &self.unit_definitions);
-
-        if !self.type_definitions.is_empty() {
-            out.open(&El::new("TypeDefinitions"));
-            for t in &self.type_definitions {
-                out.open(
-                    &El::new("SimpleType")
-                        .s("name", &t.name)
-                        .os("description", &t.description),
-                );
-                out.empty(
-                    El::new("Real")
-                        .os("quantity", &t.quantity)
-                        .os("unit", &t.unit)
-                        .of("min", t.min)
-                        .of("max", t.max)
-                        .of("nominal", t.nominal),
-                );
-                out.close("SimpleType");
-            }
-            out.close("TypeDefinitions");
-        }
-
-        write_log_categories(&mut out, &self.log_categories);
-        write_default_experiment(&mut out, &self.default_experiment);
-
-        out.open(&El::new("ModelVariables"));
-        for v in &self.model_variables {
-            out.open(
-                &El::new("ScalarVariable")
-                    .s("name", &v.name)
-                    .s("valueReference", &v.value_reference.to_string())
-                    .os("description", &v.description)
-                    .od("causality", v.causality)
-                    .od("variability", v.variability)
-                    .od("initial", v.initial)
-                    .ob(
-                        "canHandleMultipleSetPerTimeInstant",
-                        v.can_handle_multiple_set_per_time_instant,
-                    ),
-            );
-            let el = match &v.var_type {
-                VariableType::Real(r) => El::new("Real")
-                    .os("declaredType", &r.declared_type)
-                    .os("quantity", &r.quantity)
-                    .os("unit", &r.unit)
-                    .of("start", r.start)
-                    .od("derivative", r.derivative)
-                    .of("min", r.min)
-                    .of("max", r.max)
-                    .of("nominal", r.nominal),
-                VariableType::Integer(i) => El::new("Integer")
-                    .od("start", i.start)
-                    .od("min", i.min)
-                    .od("max", i.max),
-                VariableType::Boolean(b) => El::new("Boolean").ob("start", b.start),
-                VariableType::String(s) => El::new("String").os("start", &s.start),
-            };
-            out.empty(el);
-            out.close("ScalarVariable");
-        }
-        out.close("ModelVariables");
-
-        let ms = &self.model_structure;
-        if ms.outputs.is_empty() && ms.derivatives.is_empty() && ms.initial_unknowns.is_empty() {
-            out.empty(El::new("ModelStructure"));
-        } else {
-            out.open(&El::new("ModelStructure"));
-            unknowns(&mut out, "Outputs", &ms.outputs);
-            unknowns(&mut out, "Derivatives", &ms.derivatives);
-            unknowns(&mut out, "InitialUnknowns", &ms.initial_unknowns);
-            out.close("ModelStructure");
-        }
-
-        out.close("fmiModelDescription");
-        let mut bytes = out.w.into_inner();
-        bytes.push(b'\n');
-        bytes
+            write_units(out, &self.unit_definitions);
+            write_type_definitions(out, &self.type_definitions);
+            write_log_categories(out, &self.log_categories);
+            write_default_experiment(out, &self.default_experiment);
+            write_model_variables(out, &self.model_variables, write_scalar_variable);
+            write_structure(out, &self.model_structure);
+        })
     }
 }
 
 /// `UnitDefinitions` (omitted when empty); the same element in FMI 2.0 and 3.0.
 pub(crate) fn write_units(out: &mut Out, units: &[Unit]) {
-    if !units.is_empty() {
-        out.open(&El::new("UnitDefinitions"));
-        for u in units {
-            let el = El::new("Unit").s("name", &u.name);
-            match &u.base_unit {
-                None => out.empty(el),
-                Some(b) => {
-                    out.open(&el);
-                    let nz = |v: i32| (v != 0).then_some(v);
-                    out.empty(
-                        El::new("BaseUnit")
-                            .od("kg", nz(b.kg))
-                            .od("m", nz(b.m))
-                            .od("s", nz(b.s))
-                            .od("A", nz(b.a))
-                            .od("K", nz(b.k))
-                            .od("mol", nz(b.mol))
-                            .od("cd", nz(b.cd))
-                            .od("rad", nz(b.rad))
-                            .of("factor", b.factor)
-                            .of("offset", b.offset),
-                    );
-                    out.close("Unit");
-                }
+    write_list(out, "UnitDefinitions", units, |out, u| {
+        let el = El::new("Unit").s("name", &u.name);
+        match &u.base_unit {
+            None => out.empty(el),
+            Some(b) => {
+                out.open(&el);
+                let nz = |v: i32| (v != 0).then_some(v);
+                out.empty(
+                    El::new("BaseUnit")
+                        .od("kg", nz(b.kg))
+                        .od("m", nz(b.m))
+                        .od("s", nz(b.s))
+                        .od("A", nz(b.a))
+                        .od("K", nz(b.k))
+                        .od("mol", nz(b.mol))
+                        .od("cd", nz(b.cd))
+                        .od("rad", nz(b.rad))
+                        .of("factor", b.factor)
+                        .of("offset", b.offset),
+                );
+                out.close("Unit");
             }
         }
-        out.close("UnitDefinitions");
-    }
+    });
 }
 
 /// `LogCategories` (omitted when empty); the same element in FMI 2.0 and 3.0.
 pub(crate) fn write_log_categories(out: &mut Out, categories: &[LogCategory]) {
-    if !categories.is_empty() {
-        out.open(&El::new("LogCategories"));
-        for c in categories {
-            out.empty(
-                El::new("Category")
-                    .s("name", &c.name)
-                    .os("description", &c.description),
-            );
-        }
-        out.close("LogCategories");
-    }
+    write_list(out, "LogCategories", categories, |out, c| {
+        out.empty(
+            El::new("Category")
+                .s("name", &c.name)
+                .os("description", &c.description),
+        )
+    });
 }
 
 /// `DefaultExperiment` (omitted when absent); the same element in FMI 2.0 and 3.0.
