@@ -38,10 +38,10 @@ use std::collections::{BTreeSet, HashMap, HashSet};
 
 use crate::error::ReadError;
 use crate::read::{
-    enum_attr, no_children, parse_tree, read_default_experiment, read_log_categories, read_units,
-    unexpected, Attrs, Node,
+    enum_attr, no_children, parse_root, read_default_experiment, read_log_categories, read_units,
+    unexpected, Attrs, Node, RootAttributes,
 };
-use crate::types::text_fields;
+use crate::types::{copy_texts, set_texts, text_fields};
 use crate::types::{
     Causality, DefaultExperiment, DependencyKind, Initial, LogCategory, NamingConvention, Unit,
     Variability, VariableType,
@@ -657,6 +657,43 @@ fn read_interface(a: &mut Attrs<'_>) -> Result<Interface3, ReadError> {
     })
 }
 
+/// `ModelExchange` (at `path`).
+fn read_model_exchange3(node: &Node, path: String) -> Result<ModelExchange3, ReadError> {
+    let mut a = Attrs::new(node, path)?;
+    let me = ModelExchange3 {
+        interface: read_interface(&mut a)?,
+        needs_completed_integrator_step: a.boolean("needsCompletedIntegratorStep")?,
+        provides_evaluate_discrete_states: a.boolean("providesEvaluateDiscreteStates")?,
+    };
+    a.finish()?;
+    Ok(me)
+}
+
+/// `CoSimulation` (at `path`).
+fn read_co_simulation3(node: &Node, path: String) -> Result<CoSimulation3, ReadError> {
+    let mut a = Attrs::new(node, path)?;
+    let cs = CoSimulation3 {
+        interface: read_interface(&mut a)?,
+        can_handle_variable_communication_step_size: a
+            .boolean("canHandleVariableCommunicationStepSize")?,
+        fixed_internal_step_size: a.real("fixedInternalStepSize")?,
+        max_output_derivative_order: a.uint("maxOutputDerivativeOrder")?,
+        recommended_intermediate_input_smoothness: a.parsed(
+            "recommendedIntermediateInputSmoothness",
+            "an integer",
+            |s| s.parse().ok(),
+        )?,
+        provides_intermediate_update: a.boolean("providesIntermediateUpdate")?,
+        might_return_early_from_do_step: a.boolean("mightReturnEarlyFromDoStep")?,
+        can_return_early_after_intermediate_update: a
+            .boolean("canReturnEarlyAfterIntermediateUpdate")?,
+        has_event_mode: a.boolean("hasEventMode")?,
+        provides_evaluate_discrete_states: a.boolean("providesEvaluateDiscreteStates")?,
+    };
+    a.finish()?;
+    Ok(cs)
+}
+
 fn read_variable3(node: &Node, path: &str) -> Result<Variable3, ReadError> {
     let ty = Type3::parse(&node.name).ok_or_else(|| unexpected(node, path))?;
     let mut a = Attrs::new(node, format!("{path}/{}", node.name))?;
@@ -765,71 +802,24 @@ impl ModelDescription3 {
     /// Parses an FMI 3.0 `modelDescription.xml` (the elements this module models;
     /// annotations skipped). The result is not validated: see [`Self::validate`].
     pub fn from_xml_str(xml: &str) -> Result<Self, ReadError> {
-        let root = parse_tree(xml)?;
-        if root.name != "fmiModelDescription" {
-            return Err(ReadError::WrongRoot {
-                found: format!("<{}>", root.name),
-            });
-        }
+        let root = parse_root(xml)?;
         let path = "fmiModelDescription";
         let mut a = Attrs::new(&root, path.to_string())?;
+        let shared = RootAttributes::read(&mut a, "instantiationToken")?;
+        a.finish()?;
         let mut md = ModelDescription3 {
-            fmi_version: a.required("fmiVersion")?,
-            model_name: a.required("modelName")?,
-            instantiation_token: a.required("instantiationToken")?,
-            description: a.string("description"),
-            author: a.string("author"),
-            version: a.string("version"),
-            copyright: a.string("copyright"),
-            license: a.string("license"),
-            generation_tool: a.string("generationTool"),
-            generation_date_and_time: a.string("generationDateAndTime"),
-            variable_naming_convention: enum_attr(
-                &mut a,
-                "variableNamingConvention",
-                "flat or structured",
-                NamingConvention::parse,
-            )?,
+            fmi_version: shared.fmi_version,
+            model_name: shared.model_name,
+            instantiation_token: shared.identity,
+            variable_naming_convention: shared.variable_naming_convention,
             ..ModelDescription3::default()
         };
-        a.finish()?;
+        set_texts(text_fields!(md, mut), shared.texts);
         for c in &root.children {
             let cpath = format!("{path}/{}", c.name);
             match c.name.as_str() {
-                "ModelExchange" => {
-                    let mut a = Attrs::new(c, cpath)?;
-                    md.model_exchange = Some(ModelExchange3 {
-                        interface: read_interface(&mut a)?,
-                        needs_completed_integrator_step: a
-                            .boolean("needsCompletedIntegratorStep")?,
-                        provides_evaluate_discrete_states: a
-                            .boolean("providesEvaluateDiscreteStates")?,
-                    });
-                    a.finish()?;
-                }
-                "CoSimulation" => {
-                    let mut a = Attrs::new(c, cpath)?;
-                    md.co_simulation = Some(CoSimulation3 {
-                        interface: read_interface(&mut a)?,
-                        can_handle_variable_communication_step_size: a
-                            .boolean("canHandleVariableCommunicationStepSize")?,
-                        fixed_internal_step_size: a.real("fixedInternalStepSize")?,
-                        max_output_derivative_order: a.uint("maxOutputDerivativeOrder")?,
-                        recommended_intermediate_input_smoothness: a.parsed(
-                            "recommendedIntermediateInputSmoothness",
-                            "an integer",
-                            |s| s.parse().ok(),
-                        )?,
-                        provides_intermediate_update: a.boolean("providesIntermediateUpdate")?,
-                        might_return_early_from_do_step: a.boolean("mightReturnEarlyFromDoStep")?,
-                        can_return_early_after_intermediate_update: a
-                            .boolean("canReturnEarlyAfterIntermediateUpdate")?,
-                        has_event_mode: a.boolean("hasEventMode")?,
-                        provides_evaluate_discrete_states: a
-                            .boolean("providesEvaluateDiscreteStates")?,
-                    });
-                    a.finish()?;
-                }
+                "ModelExchange" => md.model_exchange = Some(read_model_exchange3(c, cpath)?),
+                "CoSimulation" => md.co_simulation = Some(read_co_simulation3(c, cpath)?),
                 "UnitDefinitions" => md.unit_definitions = read_units(c, &cpath)?,
                 "LogCategories" => md.log_categories = read_log_categories(c, &cpath)?,
                 "DefaultExperiment" => {
@@ -1338,16 +1328,9 @@ fn header_from_fmi2(md2: &crate::ModelDescription) -> ModelDescription3 {
         provides_adjoint_derivatives: c.provides_directional_derivative,
         provides_per_element_dependencies: None,
     };
-    ModelDescription3 {
+    let mut md = ModelDescription3 {
         fmi_version: "3.0".into(),
         model_name: md2.model_name.clone(),
-        description: md2.description.clone(),
-        author: md2.author.clone(),
-        version: md2.version.clone(),
-        copyright: md2.copyright.clone(),
-        license: md2.license.clone(),
-        generation_tool: md2.generation_tool.clone(),
-        generation_date_and_time: md2.generation_date_and_time.clone(),
         variable_naming_convention: md2.variable_naming_convention,
         unit_definitions: md2.unit_definitions.clone(),
         log_categories: md2.log_categories.clone(),
@@ -1366,7 +1349,9 @@ fn header_from_fmi2(md2: &crate::ModelDescription) -> ModelDescription3 {
             ..CoSimulation3::default()
         }),
         ..ModelDescription3::default()
-    }
+    };
+    copy_texts(text_fields!(md, mut), text_fields!(md2));
+    md
 }
 
 /// The 3.0 variable of group `k`: type, causality, a description and unit common to

@@ -12,11 +12,11 @@
 //! The reader does not validate against the standard's semantic rules: call
 //! [`ModelDescription::validate`] on the result for that.
 
-use quick_xml::events::Event;
+use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
 
 use crate::error::ReadError;
-use crate::types::*;
+use crate::types::{set_texts, text_fields, TEXT_ATTRIBUTES, *};
 
 /// One parsed element.
 pub(crate) struct Node {
@@ -26,17 +26,127 @@ pub(crate) struct Node {
     pub(crate) position: u64,
 }
 
-pub(crate) fn parse_tree(xml: &str) -> Result<Node, ReadError> {
-    let mut reader = Reader::from_str(xml);
-    reader.config_mut().trim_text(true);
-    let mut stack: Vec<Node> = Vec::new();
-    let mut root: Option<Node> = None;
-    let path = |stack: &[Node]| {
-        stack
+/// The element tree as it is read: the open elements and, once closed, the root.
+struct Tree {
+    /// The elements opened and not yet closed, outermost first.
+    open: Vec<Node>,
+    /// The root element, once it is closed.
+    root: Option<Node>,
+}
+
+impl Tree {
+    /// The path of the innermost open element, `a/b/c` (empty outside the root).
+    fn path(&self) -> String {
+        self.open
             .iter()
             .map(|n| n.name.as_str())
             .collect::<Vec<_>>()
             .join("/")
+    }
+
+    /// The element of a start (or empty-element) tag with its attributes unescaped.
+    fn element(&self, tag: &BytesStart<'_>, position: u64) -> Result<Node, ReadError> {
+        let name = String::from_utf8_lossy(tag.name().as_ref()).into_owned();
+        let element_path = || {
+            let p = self.path();
+            if p.is_empty() {
+                name.clone()
+            } else {
+                format!("{p}/{name}")
+            }
+        };
+        let mut attrs = Vec::new();
+        for a in tag.attributes() {
+            let a = a.map_err(|err| ReadError::BadAttribute {
+                element: element_path(),
+                position,
+                message: err.to_string(),
+            })?;
+            let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
+            let value = a
+                .unescape_value()
+                .map_err(|err| ReadError::BadAttribute {
+                    element: element_path(),
+                    position,
+                    message: format!("attribute {key}: {err}"),
+                })?
+                .into_owned();
+            attrs.push((key, value));
+        }
+        Ok(Node {
+            name,
+            attrs,
+            children: Vec::new(),
+            position,
+        })
+    }
+
+    /// A new element: opened, or (an empty-element tag) closed at once. Refused after
+    /// the root element.
+    fn start(&mut self, node: Node, is_empty: bool) -> Result<(), ReadError> {
+        if self.root.is_some() && self.open.is_empty() {
+            return Err(ReadError::UnexpectedElement {
+                element: node.name,
+                parent: "the document after its root element".into(),
+                position: node.position,
+            });
+        }
+        if is_empty {
+            self.attach(node);
+        } else {
+            self.open.push(node);
+        }
+        Ok(())
+    }
+
+    /// Closes the innermost open element.
+    fn end(&mut self) {
+        let node = self
+            .open
+            .pop()
+            .expect("quick-xml checks that end tags match");
+        self.attach(node);
+    }
+
+    /// A closed element: a child of the innermost open element, or the root.
+    fn attach(&mut self, node: Node) {
+        match self.open.last_mut() {
+            Some(parent) => parent.children.push(node),
+            None => self.root = Some(node),
+        }
+    }
+
+    /// Character content, which no element of a model description has: only white space
+    /// is accepted.
+    fn text(&self, event: &Event<'_>) -> Result<(), ReadError> {
+        let (element, text) = match event {
+            Event::Text(t) => {
+                let text = t.decode().map(|c| c.into_owned()).unwrap_or_default();
+                if text.trim().is_empty() {
+                    return Ok(());
+                }
+                let element = if self.open.is_empty() {
+                    "the document".into()
+                } else {
+                    self.path()
+                };
+                (element, text)
+            }
+            Event::CData(_) => (self.path(), "<![CDATA[...]]>".into()),
+            Event::GeneralRef(r) => (self.path(), format!("&{};", String::from_utf8_lossy(r))),
+            _ => return Ok(()),
+        };
+        Err(ReadError::UnexpectedText { element, text })
+    }
+}
+
+/// The document's element tree (its root element).
+pub(crate) fn parse_tree(xml: &str) -> Result<Node, ReadError> {
+    let mut reader = Reader::from_str(xml);
+    reader.config_mut().trim_text(true);
+    let mut tree = Tree {
+        open: Vec::new(),
+        root: None,
     };
     loop {
         let position = reader.buffer_position();
@@ -44,105 +154,23 @@ pub(crate) fn parse_tree(xml: &str) -> Result<Node, ReadError> {
             position: reader.error_position(),
             source,
         })?;
-        match event {
-            Event::Start(_) | Event::Empty(_) => {
-                let is_empty = matches!(event, Event::Empty(_));
-                let (Event::Start(e) | Event::Empty(e)) = event else {
-                    unreachable!()
-                };
-                let name = String::from_utf8_lossy(e.name().as_ref()).into_owned();
-                let mut attrs = Vec::new();
-                let element_path = || {
-                    let p = path(&stack);
-                    if p.is_empty() {
-                        name.clone()
-                    } else {
-                        format!("{p}/{name}")
-                    }
-                };
-                for a in e.attributes() {
-                    let a = a.map_err(|err| ReadError::BadAttribute {
-                        element: element_path(),
-                        position,
-                        message: err.to_string(),
-                    })?;
-                    let key = String::from_utf8_lossy(a.key.as_ref()).into_owned();
-                    let value = a
-                        .unescape_value()
-                        .map_err(|err| ReadError::BadAttribute {
-                            element: element_path(),
-                            position,
-                            message: format!("attribute {key}: {err}"),
-                        })?
-                        .into_owned();
-                    attrs.push((key, value));
-                }
-                let node = Node {
-                    name,
-                    attrs,
-                    children: Vec::new(),
-                    position,
-                };
-                if root.is_some() && stack.is_empty() {
-                    return Err(ReadError::UnexpectedElement {
-                        element: node.name,
-                        parent: "the document after its root element".into(),
-                        position,
-                    });
-                }
-                if is_empty {
-                    match stack.last_mut() {
-                        Some(parent) => parent.children.push(node),
-                        None => root = Some(node),
-                    }
-                } else {
-                    stack.push(node);
-                }
-            }
-            Event::End(_) => {
-                let node = stack.pop().expect("quick-xml checks that end tags match");
-                match stack.last_mut() {
-                    Some(parent) => parent.children.push(node),
-                    None => root = Some(node),
-                }
-            }
-            Event::Text(t) => {
-                let text = t.decode().map(|c| c.into_owned()).unwrap_or_default();
-                if !text.trim().is_empty() {
-                    return Err(ReadError::UnexpectedText {
-                        element: if stack.is_empty() {
-                            "the document".into()
-                        } else {
-                            path(&stack)
-                        },
-                        text,
-                    });
-                }
-            }
-            Event::CData(_) => {
-                return Err(ReadError::UnexpectedText {
-                    element: path(&stack),
-                    text: "<![CDATA[...]]>".into(),
-                })
-            }
-            Event::GeneralRef(r) => {
-                return Err(ReadError::UnexpectedText {
-                    element: path(&stack),
-                    text: format!("&{};", String::from_utf8_lossy(&r)),
-                })
-            }
+        match &event {
+            Event::Start(tag) => tree.start(tree.element(tag, position)?, false)?,
+            Event::Empty(tag) => tree.start(tree.element(tag, position)?, true)?,
+            Event::End(_) => tree.end(),
+            Event::Text(_) | Event::CData(_) | Event::GeneralRef(_) => tree.text(&event)?,
             Event::Decl(_) | Event::Comment(_) | Event::PI(_) | Event::DocType(_) => {}
             Event::Eof => {
-                if !stack.is_empty() {
+                if !tree.open.is_empty() {
                     return Err(ReadError::UnexpectedEof {
-                        element: path(&stack),
+                        element: tree.path(),
                     });
                 }
                 break;
             }
         }
     }
-    root.ok_or(ReadError::WrongRoot {
+    tree.root.ok_or(ReadError::WrongRoot {
         found: "no element at all".into(),
     })
 }
@@ -281,6 +309,57 @@ pub(crate) fn no_children(node: &Node, path: &str) -> Result<(), ReadError> {
     match node.children.first() {
         Some(c) => Err(unexpected(c, path)),
         None => Ok(()),
+    }
+}
+
+/// The text of a document, which FMI requires to be UTF-8.
+pub(crate) fn utf8(bytes: &[u8]) -> Result<&str, ReadError> {
+    std::str::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 {
+        position: e.valid_up_to() as u64,
+    })
+}
+
+/// The root element of a document, which must be `fmiModelDescription`.
+pub(crate) fn parse_root(xml: &str) -> Result<Node, ReadError> {
+    let root = parse_tree(xml)?;
+    if root.name != "fmiModelDescription" {
+        return Err(ReadError::WrongRoot {
+            found: format!("<{}>", root.name),
+        });
+    }
+    Ok(root)
+}
+
+/// The attributes of `fmiModelDescription` that FMI 2.0 and 3.0 share.
+pub(crate) struct RootAttributes {
+    /// `fmiVersion`.
+    pub(crate) fmi_version: String,
+    /// `modelName`.
+    pub(crate) model_name: String,
+    /// The version's identity attribute: `guid` (2.0) or `instantiationToken` (3.0).
+    pub(crate) identity: String,
+    /// The `TEXT_ATTRIBUTES`, in their order.
+    pub(crate) texts: [Option<String>; 7],
+    /// `variableNamingConvention`.
+    pub(crate) variable_naming_convention: Option<NamingConvention>,
+}
+
+impl RootAttributes {
+    /// Takes the shared attributes from the root's, with `identity` the name of the
+    /// identity attribute.
+    pub(crate) fn read(a: &mut Attrs<'_>, identity: &'static str) -> Result<Self, ReadError> {
+        Ok(RootAttributes {
+            fmi_version: a.required("fmiVersion")?,
+            model_name: a.required("modelName")?,
+            identity: a.required(identity)?,
+            texts: TEXT_ATTRIBUTES.map(|key| a.string(key)),
+            variable_naming_convention: enum_attr(
+                a,
+                "variableNamingConvention",
+                "flat or structured",
+                NamingConvention::parse,
+            )?,
+        })
     }
 }
 
@@ -604,19 +683,123 @@ fn read_structure(node: &Node, path: &str) -> Result<ModelStructure, ReadError> 
     Ok(ms)
 }
 
+/// The path of the root element.
+const ROOT: &str = "fmiModelDescription";
+
+/// The children of the 2.0 `fmiModelDescription` in schema order; each at most once,
+/// `ModelVariables` and `ModelStructure` required.
+const ORDER: [&str; 9] = [
+    "ModelExchange",
+    "CoSimulation",
+    "UnitDefinitions",
+    "TypeDefinitions",
+    "LogCategories",
+    "DefaultExperiment",
+    "VendorAnnotations",
+    "ModelVariables",
+    "ModelStructure",
+];
+
+/// The 2.0 description with the root's attributes and no children yet.
+fn read_root_attributes(root: &Node, path: &str) -> Result<ModelDescription, ReadError> {
+    let mut a = Attrs::new(root, path.to_string())?;
+    let shared = RootAttributes::read(&mut a, "guid")?;
+    let number_of_event_indicators = a.uint("numberOfEventIndicators")?;
+    a.finish()?;
+    let mut md = ModelDescription {
+        fmi_version: shared.fmi_version,
+        model_name: shared.model_name,
+        guid: shared.identity,
+        variable_naming_convention: shared.variable_naming_convention,
+        number_of_event_indicators,
+        ..ModelDescription::default()
+    };
+    set_texts(text_fields!(md, mut), shared.texts);
+    Ok(md)
+}
+
+/// The position in [`ORDER`] of the root's child `c`, which must come after the child
+/// before it (at `last`).
+fn child_position(c: &Node, last: Option<usize>, path: &str) -> Result<usize, ReadError> {
+    let Some(pos) = ORDER.iter().position(|n| *n == c.name) else {
+        return Err(unexpected(c, path));
+    };
+    if let Some(l) = last {
+        if pos == l {
+            return Err(ReadError::DuplicateElement {
+                element: c.name.clone(),
+                parent: path.into(),
+            });
+        }
+        if pos < l {
+            return Err(unexpected(
+                c,
+                &format!("{path} (schema order: it must come before <{}>)", ORDER[l]),
+            ));
+        }
+    }
+    Ok(pos)
+}
+
+/// Reads the root's children into `md`, in schema order.
+fn read_root_children(md: &mut ModelDescription, root: &Node, path: &str) -> Result<(), ReadError> {
+    let mut last: Option<usize> = None;
+    let mut seen_variables = false;
+    let mut seen_structure = false;
+    for c in &root.children {
+        let pos = child_position(c, last, path)?;
+        last = Some(pos);
+        let cpath = format!("{path}/{}", c.name);
+        match pos {
+            0 => md.model_exchange = Some(read_model_exchange(c, &cpath)?),
+            1 => md.co_simulation = Some(read_co_simulation(c, &cpath)?),
+            2 => md.unit_definitions = read_units(c, &cpath)?,
+            3 => md.type_definitions = read_types(c, &cpath)?,
+            4 => md.log_categories = read_log_categories(c, &cpath)?,
+            5 => md.default_experiment = Some(read_default_experiment(c, &cpath)?),
+            6 => {}
+            7 => {
+                seen_variables = true;
+                md.model_variables = read_model_variables(c, &cpath)?;
+            }
+            _ => {
+                seen_structure = true;
+                md.model_structure = read_structure(c, &cpath)?;
+            }
+        }
+    }
+    for (seen, element) in [
+        (seen_variables, "ModelVariables"),
+        (seen_structure, "ModelStructure"),
+    ] {
+        if !seen {
+            return Err(ReadError::MissingElement {
+                element,
+                parent: path.into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `ModelVariables`: its `ScalarVariable`s.
+fn read_model_variables(node: &Node, path: &str) -> Result<Vec<ScalarVariable>, ReadError> {
+    Attrs::new(node, path.to_string())?.finish()?;
+    let mut variables = Vec::new();
+    for (i, v) in node.children.iter().enumerate() {
+        if v.name != "ScalarVariable" {
+            return Err(unexpected(v, path));
+        }
+        variables.push(read_variable(v, path, i + 1)?);
+    }
+    Ok(variables)
+}
+
 /// The `fmiVersion` of a `modelDescription.xml` document (UTF-8 bytes): what decides
 /// whether [`ModelDescription::from_xml_bytes`] (`2.0`) or
 /// [`crate::fmi3::ModelDescription3::from_xml_bytes`] (`3.0`) reads it.
 pub fn fmi_version(bytes: &[u8]) -> Result<String, ReadError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 {
-        position: e.valid_up_to() as u64,
-    })?;
-    let root = parse_tree(text)?;
-    if root.name != "fmiModelDescription" {
-        return Err(ReadError::WrongRoot {
-            found: format!("<{}>", root.name),
-        });
-    }
+    let root = parse_root(utf8(bytes)?)?;
     Attrs::new(&root, "fmiModelDescription".to_string())?.required("fmiVersion")
 }
 
@@ -626,128 +809,14 @@ impl ModelDescription {
     /// The result is not validated; call [`ModelDescription::validate`] for the standard's
     /// rules and [`ModelDescription::check_guid`] to detect a stale GUID.
     pub fn from_xml_str(xml: &str) -> Result<Self, ReadError> {
-        let root = parse_tree(xml)?;
-        if root.name != "fmiModelDescription" {
-            return Err(ReadError::WrongRoot {
-                found: format!("<{}>", root.name),
-            });
-        }
-        let path = "fmiModelDescription";
-        let mut a = Attrs::new(&root, path.to_string())?;
-        let fmi_version = a.required("fmiVersion")?;
-        let model_name = a.required("modelName")?;
-        let guid = a.required("guid")?;
-        let description = a.string("description");
-        let author = a.string("author");
-        let version = a.string("version");
-        let copyright = a.string("copyright");
-        let license = a.string("license");
-        let generation_tool = a.string("generationTool");
-        let generation_date_and_time = a.string("generationDateAndTime");
-        let variable_naming_convention = enum_attr(
-            &mut a,
-            "variableNamingConvention",
-            "flat or structured",
-            NamingConvention::parse,
-        )?;
-        let number_of_event_indicators = a.uint("numberOfEventIndicators")?;
-        a.finish()?;
-
-        // Schema order of the children; each at most once, ModelVariables and
-        // ModelStructure required.
-        const ORDER: [&str; 9] = [
-            "ModelExchange",
-            "CoSimulation",
-            "UnitDefinitions",
-            "TypeDefinitions",
-            "LogCategories",
-            "DefaultExperiment",
-            "VendorAnnotations",
-            "ModelVariables",
-            "ModelStructure",
-        ];
-        let mut md = ModelDescription {
-            fmi_version,
-            model_name,
-            guid,
-            description,
-            author,
-            version,
-            copyright,
-            license,
-            generation_tool,
-            generation_date_and_time,
-            variable_naming_convention,
-            number_of_event_indicators,
-            ..ModelDescription::default()
-        };
-        let mut last: Option<usize> = None;
-        let mut seen_variables = false;
-        let mut seen_structure = false;
-        for c in &root.children {
-            let Some(pos) = ORDER.iter().position(|n| *n == c.name) else {
-                return Err(unexpected(c, path));
-            };
-            if let Some(l) = last {
-                if pos == l {
-                    return Err(ReadError::DuplicateElement {
-                        element: c.name.clone(),
-                        parent: path.into(),
-                    });
-                }
-                if pos < l {
-                    return Err(unexpected(
-                        c,
-                        &format!("{path} (schema order: it must come before <{}>)", ORDER[l]),
-                    ));
-                }
-            }
-            last = Some(pos);
-            let cpath = format!("{path}/{}", c.name);
-            match pos {
-                0 => md.model_exchange = Some(read_model_exchange(c, &cpath)?),
-                1 => md.co_simulation = Some(read_co_simulation(c, &cpath)?),
-                2 => md.unit_definitions = read_units(c, &cpath)?,
-                3 => md.type_definitions = read_types(c, &cpath)?,
-                4 => md.log_categories = read_log_categories(c, &cpath)?,
-                5 => md.default_experiment = Some(read_default_experiment(c, &cpath)?),
-                6 => {}
-                7 => {
-                    seen_variables = true;
-                    Attrs::new(c, cpath.clone())?.finish()?;
-                    for (i, v) in c.children.iter().enumerate() {
-                        if v.name != "ScalarVariable" {
-                            return Err(unexpected(v, &cpath));
-                        }
-                        md.model_variables.push(read_variable(v, &cpath, i + 1)?);
-                    }
-                }
-                _ => {
-                    seen_structure = true;
-                    md.model_structure = read_structure(c, &cpath)?;
-                }
-            }
-        }
-        if !seen_variables {
-            return Err(ReadError::MissingElement {
-                element: "ModelVariables",
-                parent: path.into(),
-            });
-        }
-        if !seen_structure {
-            return Err(ReadError::MissingElement {
-                element: "ModelStructure",
-                parent: path.into(),
-            });
-        }
+        let root = parse_root(xml)?;
+        let mut md = read_root_attributes(&root, ROOT)?;
+        read_root_children(&mut md, &root, ROOT)?;
         Ok(md)
     }
 
     /// [`Self::from_xml_str`] on bytes (which must be UTF-8, as FMI 2.0 requires).
     pub fn from_xml_bytes(bytes: &[u8]) -> Result<Self, ReadError> {
-        let text = std::str::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 {
-            position: e.valid_up_to() as u64,
-        })?;
-        Self::from_xml_str(text)
+        Self::from_xml_str(utf8(bytes)?)
     }
 }

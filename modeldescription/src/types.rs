@@ -91,6 +91,18 @@ macro_rules! text_fields {
 }
 pub(crate) use text_fields;
 
+/// Sets the text attributes `fields` (from `text_fields!`) to `texts`.
+pub(crate) fn set_texts(fields: [&mut Option<String>; 7], texts: [Option<String>; 7]) {
+    for (field, text) in fields.into_iter().zip(texts) {
+        *field = text;
+    }
+}
+
+/// Copies the text attributes `from` (from `text_fields!`) into `to`.
+pub(crate) fn copy_texts(to: [&mut Option<String>; 7], from: [&Option<String>; 7]) {
+    set_texts(to, from.map(Option::clone));
+}
+
 /// `variableNamingConvention` values (FMI 2.0 §2.2.9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum NamingConvention {
