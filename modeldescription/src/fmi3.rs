@@ -929,149 +929,33 @@ impl ModelDescription3 {
         Ok(())
     }
 
+    /// The rules for one variable, group by group (the first broken rule is reported).
     fn validate_variable(
         &self,
         v: &Variable3,
         by_vr: &HashMap<u32, &Variable3>,
     ) -> Result<(), Md3Error> {
-        let bad = |reason: String| err(&v.name, reason);
-        let causality = v.effective_causality();
-        let variability = v.effective_variability();
-        let case = classify(causality, variability).map_err(|r| bad(r.to_string()))?;
-        if variability == Variability::Continuous && !v.ty.is_float() {
-            return Err(bad(format!(
-                "a {} variable cannot be continuous",
-                v.ty.as_str()
-            )));
-        }
-        if v.structural_parameter
-            && !matches!(variability, Variability::Fixed | Variability::Tunable)
-        {
-            return Err(bad("a structural parameter is fixed or tunable".into()));
-        }
-        if let Some(i) = v.initial {
-            if !case.allowed_initials().contains(&i) {
-                return Err(bad(format!(
-                    "initial=\"{i}\" is not allowed for {causality}/{variability}"
-                )));
-            }
-        }
-        let initial = v.effective_initial();
-        let needs_start = matches!(causality, Causality::Input | Causality::Parameter)
-            || variability == Variability::Constant
-            || matches!(initial, Some(Initial::Exact | Initial::Approx));
-        let forbids_start =
-            causality == Causality::Independent || initial == Some(Initial::Calculated);
-        match (&v.start, needs_start, forbids_start) {
-            (None, true, _) => return Err(bad("a start value is required".into())),
-            (Some(_), _, true) => return Err(bad("a start value is not allowed".into())),
-            _ => {}
-        }
-        if causality == Causality::Independent {
-            if !v.ty.is_float() || variability != Variability::Continuous || v.initial.is_some() {
-                return Err(bad(
-                    "the independent variable is a continuous Float without initial".into(),
-                ));
-            }
-            if !v.dimensions.is_empty() {
-                return Err(bad("the independent variable is a scalar".into()));
-            }
-        }
-        for d in &v.dimensions {
-            match (d.start, d.value_reference) {
-                (Some(n), None) if n > 0 => {}
-                (Some(_), None) => return Err(bad("a Dimension start must be > 0".into())),
-                (None, Some(vr)) => {
-                    let p = by_vr.get(&vr).ok_or_else(|| {
-                        bad(format!("Dimension valueReference {vr} is not a variable"))
-                    })?;
-                    let structural = p.structural_parameter
-                        || p.effective_variability() == Variability::Constant;
-                    if !structural || !p.ty.is_integer() || !p.dimensions.is_empty() {
-                        return Err(bad(format!(
-                            "Dimension valueReference {vr} ({}) must be an integer structural \
-                             parameter or constant",
-                            p.name
-                        )));
-                    }
-                }
-                _ => {
-                    return Err(bad(
-                        "a Dimension has exactly one of start and valueReference".into(),
-                    ))
-                }
-            }
-        }
+        check_kind(v)?;
+        check_start_presence(v)?;
+        check_independent(v)?;
+        check_dimensions(v, by_vr)?;
         if let Some(s) = &v.start {
-            let ok_type = match s {
-                Start::Numbers(_) => !matches!(v.ty, Type3::Boolean | Type3::String),
-                Start::Booleans(_) => v.ty == Type3::Boolean,
-                Start::Strings(_) => v.ty == Type3::String,
-            };
-            if !ok_type {
-                return Err(bad("start values of the wrong type".into()));
-            }
-            let n = s.len() as u64;
-            let fits = match v.fixed_len() {
-                _ if v.dimensions.is_empty() => n == 1,
-                Some(len) => n == 1 || n == len,
-                None => n >= 1,
-            };
-            if !fits {
-                return Err(bad(format!(
-                    "{n} start values for {} elements",
-                    v.fixed_len()
-                        .map_or("a variable number of".into(), |l| l.to_string())
-                )));
-            }
-            if let Start::Numbers(xs) = s {
-                if v.ty.is_float() && !xs.iter().all(|x| x.is_finite()) {
-                    return Err(bad("start values must be finite".into()));
-                }
-                for &x in xs {
-                    if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
-                        return Err(bad(format!("start {x} outside [min, max]")));
-                    }
-                }
-            }
+            check_start_values(v, s)?;
         }
         if let (Some(lo), Some(hi)) = (v.min, v.max) {
             if lo > hi {
-                return Err(bad("min > max".into()));
+                return Err(err(&v.name, "min > max"));
             }
         }
         if let Some(u) = &v.unit {
             if !v.ty.is_float() {
-                return Err(bad("only Float variables have a unit".into()));
+                return Err(err(&v.name, "only Float variables have a unit"));
             }
             if !self.unit_definitions.iter().any(|d| &d.name == u) {
-                return Err(bad(format!("unit {u:?} is not defined")));
+                return Err(err(&v.name, format!("unit {u:?} is not defined")));
             }
         }
-        if let Some(d) = v.derivative {
-            let s = by_vr
-                .get(&d)
-                .ok_or_else(|| bad(format!("derivative {d} is not a value reference")))?;
-            if d == v.value_reference {
-                return Err(bad("a variable cannot be its own derivative".into()));
-            }
-            if !v.ty.is_float()
-                || !s.ty.is_float()
-                || variability != Variability::Continuous
-                || s.effective_variability() != Variability::Continuous
-            {
-                return Err(bad(
-                    "state and derivative must both be continuous Floats".into()
-                ));
-            }
-            if s.dimensions != v.dimensions {
-                return Err(bad(format!(
-                    "derivative of {} with other dimensions",
-                    s.name
-                )));
-            }
-        }
-        Ok(())
+        check_derivative(v, by_vr)
     }
 
     /// The value references FMI 3.0 requires in `InitialUnknown`, in variable order.
@@ -1167,6 +1051,168 @@ impl ModelDescription3 {
         }
         Ok(())
     }
+}
+
+/// Causality, variability and initial: a combination of the causality table, only
+/// Float variables continuous, a structural parameter fixed or tunable.
+fn check_kind(v: &Variable3) -> Result<(), Md3Error> {
+    let causality = v.effective_causality();
+    let variability = v.effective_variability();
+    let case = classify(causality, variability).map_err(|r| err(&v.name, r.to_string()))?;
+    if variability == Variability::Continuous && !v.ty.is_float() {
+        return Err(err(
+            &v.name,
+            format!("a {} variable cannot be continuous", v.ty.as_str()),
+        ));
+    }
+    if v.structural_parameter && !matches!(variability, Variability::Fixed | Variability::Tunable) {
+        return Err(err(&v.name, "a structural parameter is fixed or tunable"));
+    }
+    if let Some(i) = v.initial {
+        if !case.allowed_initials().contains(&i) {
+            return Err(err(
+                &v.name,
+                format!("initial=\"{i}\" is not allowed for {causality}/{variability}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A `start` where the causality, variability or initial requires one, none where they
+/// forbid it.
+fn check_start_presence(v: &Variable3) -> Result<(), Md3Error> {
+    let causality = v.effective_causality();
+    let initial = v.effective_initial();
+    let needs_start = matches!(causality, Causality::Input | Causality::Parameter)
+        || v.effective_variability() == Variability::Constant
+        || matches!(initial, Some(Initial::Exact | Initial::Approx));
+    let forbids_start = causality == Causality::Independent || initial == Some(Initial::Calculated);
+    match (&v.start, needs_start, forbids_start) {
+        (None, true, _) => Err(err(&v.name, "a start value is required")),
+        (Some(_), _, true) => Err(err(&v.name, "a start value is not allowed")),
+        _ => Ok(()),
+    }
+}
+
+/// The independent variable is a continuous Float scalar without `initial`.
+fn check_independent(v: &Variable3) -> Result<(), Md3Error> {
+    if v.effective_causality() != Causality::Independent {
+        return Ok(());
+    }
+    if !v.ty.is_float()
+        || v.effective_variability() != Variability::Continuous
+        || v.initial.is_some()
+    {
+        return Err(err(
+            &v.name,
+            "the independent variable is a continuous Float without initial",
+        ));
+    }
+    if !v.dimensions.is_empty() {
+        return Err(err(&v.name, "the independent variable is a scalar"));
+    }
+    Ok(())
+}
+
+/// Each `Dimension` has a size > 0 or names an integer structural parameter or constant.
+fn check_dimensions(v: &Variable3, by_vr: &HashMap<u32, &Variable3>) -> Result<(), Md3Error> {
+    let bad = |reason: String| err(&v.name, reason);
+    for d in &v.dimensions {
+        match (d.start, d.value_reference) {
+            (Some(n), None) if n > 0 => {}
+            (Some(_), None) => return Err(bad("a Dimension start must be > 0".into())),
+            (None, Some(vr)) => {
+                let p = by_vr.get(&vr).ok_or_else(|| {
+                    bad(format!("Dimension valueReference {vr} is not a variable"))
+                })?;
+                let structural =
+                    p.structural_parameter || p.effective_variability() == Variability::Constant;
+                if !structural || !p.ty.is_integer() || !p.dimensions.is_empty() {
+                    return Err(bad(format!(
+                        "Dimension valueReference {vr} ({}) must be an integer structural \
+                         parameter or constant",
+                        p.name
+                    )));
+                }
+            }
+            _ => {
+                return Err(bad(
+                    "a Dimension has exactly one of start and valueReference".into(),
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The start values `s`: of the variable's type, one or one per element, finite for a
+/// Float, within `[min, max]`.
+fn check_start_values(v: &Variable3, s: &Start) -> Result<(), Md3Error> {
+    let bad = |reason: String| err(&v.name, reason);
+    let ok_type = match s {
+        Start::Numbers(_) => !matches!(v.ty, Type3::Boolean | Type3::String),
+        Start::Booleans(_) => v.ty == Type3::Boolean,
+        Start::Strings(_) => v.ty == Type3::String,
+    };
+    if !ok_type {
+        return Err(bad("start values of the wrong type".into()));
+    }
+    let n = s.len() as u64;
+    let fits = match v.fixed_len() {
+        _ if v.dimensions.is_empty() => n == 1,
+        Some(len) => n == 1 || n == len,
+        None => n >= 1,
+    };
+    if !fits {
+        return Err(bad(format!(
+            "{n} start values for {} elements",
+            v.fixed_len()
+                .map_or("a variable number of".into(), |l| l.to_string())
+        )));
+    }
+    if let Start::Numbers(xs) = s {
+        if v.ty.is_float() && !xs.iter().all(|x| x.is_finite()) {
+            return Err(bad("start values must be finite".into()));
+        }
+        for &x in xs {
+            if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+                return Err(bad(format!("start {x} outside [min, max]")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `derivative` names another variable, and both are continuous Floats of the same
+/// dimensions.
+fn check_derivative(v: &Variable3, by_vr: &HashMap<u32, &Variable3>) -> Result<(), Md3Error> {
+    let Some(d) = v.derivative else {
+        return Ok(());
+    };
+    let bad = |reason: String| err(&v.name, reason);
+    let s = by_vr
+        .get(&d)
+        .ok_or_else(|| bad(format!("derivative {d} is not a value reference")))?;
+    if d == v.value_reference {
+        return Err(bad("a variable cannot be its own derivative".into()));
+    }
+    if !v.ty.is_float()
+        || !s.ty.is_float()
+        || v.effective_variability() != Variability::Continuous
+        || s.effective_variability() != Variability::Continuous
+    {
+        return Err(bad(
+            "state and derivative must both be continuous Floats".into()
+        ));
+    }
+    if s.dimensions != v.dimensions {
+        return Err(bad(format!(
+            "derivative of {} with other dimensions",
+            s.name
+        )));
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------
