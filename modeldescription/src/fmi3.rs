@@ -1569,20 +1569,43 @@ pub struct ScalarView {
 impl ModelDescription3 {
     /// [`Self::from_xml_str`] on bytes (which must be UTF-8).
     pub fn from_xml_bytes(bytes: &[u8]) -> Result<Self, ReadError> {
-        let text = std::str::from_utf8(bytes).map_err(|e| ReadError::NotUtf8 {
-            position: e.valid_up_to() as u64,
-        })?;
-        Self::from_xml_str(text)
+        Self::from_xml_str(crate::read::utf8(bytes)?)
     }
 
     /// The 2.0 scalar view of this description (see [`ScalarView`]). An array of more
     /// than one dimension or whose size a structural parameter holds has no 2.0 names
     /// and is refused, naming it.
     pub fn scalar_view(&self) -> Result<ScalarView, Md3Error> {
-        use crate::types::{
-            BooleanType, Capabilities, CoSimulation, IntegerType, ModelExchange, RealType,
-            ScalarVariable, StringType,
-        };
+        let mut md = self.header_to_fmi2();
+        let mut elements = Vec::new();
+        for v in &self.model_variables {
+            if v.effective_causality() == Causality::Independent {
+                continue;
+            }
+            let names = scalar_names(v)?;
+            let n = names.len();
+            for (k, name) in names.into_iter().enumerate() {
+                md.model_variables.push(crate::ScalarVariable {
+                    name,
+                    value_reference: elements.len() as u32,
+                    description: v.description.clone(),
+                    causality: Some(v.effective_causality()),
+                    variability: Some(v.effective_variability()),
+                    initial: v.initial,
+                    can_handle_multiple_set_per_time_instant: None,
+                    var_type: element_type(v, k, n),
+                });
+                elements.push((v.value_reference, k));
+            }
+        }
+        Ok(ScalarView { md, elements })
+    }
+
+    /// The 2.0 description with this one's attributes, interfaces (their model
+    /// identifiers and the flags 2.0 has), units, log categories and experiment, and the
+    /// instantiation token as its GUID; no variables yet.
+    fn header_to_fmi2(&self) -> crate::ModelDescription {
+        use crate::types::{Capabilities, CoSimulation, ModelExchange};
         let caps = |i: &Interface3| Capabilities {
             can_be_instantiated_only_once_per_process: i.can_be_instantiated_only_once_per_process,
             can_get_and_set_fmu_state: i.can_get_and_set_fmu_state,
@@ -1594,13 +1617,6 @@ impl ModelDescription3 {
             fmi_version: self.fmi_version.clone(),
             model_name: self.model_name.clone(),
             guid: self.instantiation_token.clone(),
-            description: self.description.clone(),
-            author: self.author.clone(),
-            version: self.version.clone(),
-            copyright: self.copyright.clone(),
-            license: self.license.clone(),
-            generation_tool: self.generation_tool.clone(),
-            generation_date_and_time: self.generation_date_and_time.clone(),
             variable_naming_convention: self.variable_naming_convention,
             unit_definitions: self.unit_definitions.clone(),
             log_categories: self.log_categories.clone(),
@@ -1617,78 +1633,67 @@ impl ModelDescription3 {
             }),
             ..crate::ModelDescription::default()
         };
-        let mut elements = Vec::new();
-        for v in &self.model_variables {
-            if v.effective_causality() == Causality::Independent {
-                continue;
-            }
-            let names = match (v.dimensions.len(), v.fixed_len()) {
-                (0, _) => vec![v.name.clone()],
-                (1, Some(n)) => crate::array_names(&v.name, n as usize),
-                _ => {
-                    return Err(err(
-                        &v.name,
-                        "an array of more than one dimension or of a structural size has no \
-                         FMI 2.0 scalar names",
-                    ))
-                }
-            };
-            let n = names.len();
-            let start = |k: usize| -> Option<&Start> {
-                v.start
-                    .as_ref()
-                    .filter(|s| k < n && (s.len() == 1 || s.len() == n))
-            };
-            let pick = |s: &Start, k: usize| if s.len() == 1 { 0 } else { k };
-            for (k, name) in names.into_iter().enumerate() {
-                let num = || match start(k) {
-                    Some(s @ Start::Numbers(x)) => Some(x[pick(s, k)]),
-                    _ => None,
-                };
-                let var_type = if v.ty.is_float() {
-                    VariableType::Real(RealType {
-                        unit: v.unit.clone(),
-                        start: num(),
-                        min: v.min,
-                        max: v.max,
-                        nominal: v.nominal,
-                        ..RealType::default()
-                    })
-                } else if v.ty.is_integer() {
-                    let int = |x: Option<f64>| x.map(|x| x as i32);
-                    VariableType::Integer(IntegerType {
-                        start: int(num()),
-                        min: int(v.min),
-                        max: int(v.max),
-                    })
-                } else if v.ty == Type3::Boolean {
-                    VariableType::Boolean(BooleanType {
-                        start: match start(k) {
-                            Some(s @ Start::Booleans(x)) => Some(x[pick(s, k)]),
-                            _ => None,
-                        },
-                    })
-                } else {
-                    VariableType::String(StringType {
-                        start: match start(k) {
-                            Some(s @ Start::Strings(x)) => Some(x[pick(s, k)].clone()),
-                            _ => None,
-                        },
-                    })
-                };
-                md.model_variables.push(ScalarVariable {
-                    name,
-                    value_reference: elements.len() as u32,
-                    description: v.description.clone(),
-                    causality: Some(v.effective_causality()),
-                    variability: Some(v.effective_variability()),
-                    initial: v.initial,
-                    can_handle_multiple_set_per_time_instant: None,
-                    var_type,
-                });
-                elements.push((v.value_reference, k));
-            }
-        }
-        Ok(ScalarView { md, elements })
+        copy_texts(text_fields!(md, mut), text_fields!(self));
+        md
+    }
+}
+
+/// The 2.0 names of a variable's scalars: its name for a scalar, `x[1]` … `x[n]` for a
+/// one-dimensional array of fixed size; refused for any other array, naming it.
+fn scalar_names(v: &Variable3) -> Result<Vec<String>, Md3Error> {
+    match (v.dimensions.len(), v.fixed_len()) {
+        (0, _) => Ok(vec![v.name.clone()]),
+        (1, Some(n)) => Ok(crate::array_names(&v.name, n as usize)),
+        _ => Err(err(
+            &v.name,
+            "an array of more than one dimension or of a structural size has no FMI 2.0 \
+             scalar names",
+        )),
+    }
+}
+
+/// The 2.0 type element of element `k` of the `n` scalars of `v`: its start value (the
+/// one for all, or its own), and the type's attributes.
+fn element_type(v: &Variable3, k: usize, n: usize) -> VariableType {
+    use crate::types::{BooleanType, IntegerType, RealType, StringType};
+    let start = v
+        .start
+        .as_ref()
+        .filter(|s| k < n && (s.len() == 1 || s.len() == n));
+    let pick = |s: &Start| if s.len() == 1 { 0 } else { k };
+    let num = || match start {
+        Some(s @ Start::Numbers(x)) => Some(x[pick(s)]),
+        _ => None,
+    };
+    if v.ty.is_float() {
+        VariableType::Real(RealType {
+            unit: v.unit.clone(),
+            start: num(),
+            min: v.min,
+            max: v.max,
+            nominal: v.nominal,
+            ..RealType::default()
+        })
+    } else if v.ty.is_integer() {
+        let int = |x: Option<f64>| x.map(|x| x as i32);
+        VariableType::Integer(IntegerType {
+            start: int(num()),
+            min: int(v.min),
+            max: int(v.max),
+        })
+    } else if v.ty == Type3::Boolean {
+        VariableType::Boolean(BooleanType {
+            start: match start {
+                Some(s @ Start::Booleans(x)) => Some(x[pick(s)]),
+                _ => None,
+            },
+        })
+    } else {
+        VariableType::String(StringType {
+            start: match start {
+                Some(s @ Start::Strings(x)) => Some(x[pick(s)].clone()),
+                _ => None,
+            },
+        })
     }
 }
