@@ -363,6 +363,27 @@ impl RootAttributes {
     }
 }
 
+/// The children of the list element `node` (at `path`, without attributes), which
+/// must all be `child` elements: each read by `item` with its 1-based position.
+fn read_list<T>(
+    node: &Node,
+    path: &str,
+    child: &str,
+    item: impl Fn(&Node, usize) -> Result<T, ReadError>,
+) -> Result<Vec<T>, ReadError> {
+    Attrs::new(node, path.to_string())?.finish()?;
+    node.children
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            if c.name != child {
+                return Err(unexpected(c, path));
+            }
+            item(c, i + 1)
+        })
+        .collect()
+}
+
 fn read_co_simulation(node: &Node, path: &str) -> Result<CoSimulation, ReadError> {
     let mut a = Attrs::new(node, path.to_string())?;
     let cs = CoSimulation {
@@ -414,13 +435,8 @@ fn finish_interface(a: Attrs<'_>, node: &Node, path: &str) -> Result<(), ReadErr
 }
 
 pub(crate) fn read_units(node: &Node, path: &str) -> Result<Vec<Unit>, ReadError> {
-    Attrs::new(node, path.to_string())?.finish()?;
-    let mut units = Vec::new();
-    for (i, u) in node.children.iter().enumerate() {
-        if u.name != "Unit" {
-            return Err(unexpected(u, path));
-        }
-        let upath = format!("{path}/Unit[{}]", i + 1);
+    read_list(node, path, "Unit", |u, i| {
+        let upath = format!("{path}/Unit[{i}]");
         let mut a = Attrs::new(u, upath.clone())?;
         let name = a.required("name")?;
         a.finish()?;
@@ -453,19 +469,13 @@ pub(crate) fn read_units(node: &Node, path: &str) -> Result<Vec<Unit>, ReadError
             });
             a.finish()?;
         }
-        units.push(Unit { name, base_unit });
-    }
-    Ok(units)
+        Ok(Unit { name, base_unit })
+    })
 }
 
 fn read_types(node: &Node, path: &str) -> Result<Vec<SimpleType>, ReadError> {
-    Attrs::new(node, path.to_string())?.finish()?;
-    let mut types = Vec::new();
-    for (i, t) in node.children.iter().enumerate() {
-        if t.name != "SimpleType" {
-            return Err(unexpected(t, path));
-        }
-        let mut a = Attrs::new(t, format!("{path}/SimpleType[{}]", i + 1))?;
+    read_list(node, path, "SimpleType", |t, i| {
+        let mut a = Attrs::new(t, format!("{path}/SimpleType[{i}]"))?;
         let name = a.required("name")?;
         let description = a.string("description");
         a.finish()?;
@@ -484,7 +494,7 @@ fn read_types(node: &Node, path: &str) -> Result<Vec<SimpleType>, ReadError> {
         let rpath = format!("{tpath}/Real");
         no_children(real, &rpath)?;
         let mut a = Attrs::new(real, rpath)?;
-        types.push(SimpleType {
+        let simple_type = SimpleType {
             name,
             description,
             quantity: a.string("quantity"),
@@ -492,29 +502,24 @@ fn read_types(node: &Node, path: &str) -> Result<Vec<SimpleType>, ReadError> {
             min: a.real("min")?,
             max: a.real("max")?,
             nominal: a.real("nominal")?,
-        });
+        };
         a.finish()?;
-    }
-    Ok(types)
+        Ok(simple_type)
+    })
 }
 
 pub(crate) fn read_log_categories(node: &Node, path: &str) -> Result<Vec<LogCategory>, ReadError> {
-    Attrs::new(node, path.to_string())?.finish()?;
-    let mut out = Vec::new();
-    for (i, c) in node.children.iter().enumerate() {
-        if c.name != "Category" {
-            return Err(unexpected(c, path));
-        }
-        let cpath = format!("{path}/Category[{}]", i + 1);
+    read_list(node, path, "Category", |c, i| {
+        let cpath = format!("{path}/Category[{i}]");
         no_children(c, &cpath)?;
         let mut a = Attrs::new(c, cpath)?;
-        out.push(LogCategory {
+        let category = LogCategory {
             name: a.required("name")?,
             description: a.string("description"),
-        });
+        };
         a.finish()?;
-    }
-    Ok(out)
+        Ok(category)
+    })
 }
 
 pub(crate) fn read_default_experiment(
@@ -623,13 +628,8 @@ fn read_variable(node: &Node, path: &str, i: usize) -> Result<ScalarVariable, Re
 }
 
 fn read_unknowns(node: &Node, path: &str) -> Result<Vec<Unknown>, ReadError> {
-    Attrs::new(node, path.to_string())?.finish()?;
-    let mut out = Vec::new();
-    for (i, u) in node.children.iter().enumerate() {
-        if u.name != "Unknown" {
-            return Err(unexpected(u, path));
-        }
-        let upath = format!("{path}/Unknown[{}]", i + 1);
+    read_list(node, path, "Unknown", |u, i| {
+        let upath = format!("{path}/Unknown[{i}]");
         no_children(u, &upath)?;
         let mut a = Attrs::new(u, upath.clone())?;
         let index = a.index("index")?.ok_or(ReadError::MissingAttribute {
@@ -645,13 +645,12 @@ fn read_unknowns(node: &Node, path: &str) -> Result<Vec<Unknown>, ReadError> {
             |s| s.split_whitespace().map(DependencyKind::parse).collect(),
         )?;
         a.finish()?;
-        out.push(Unknown {
+        Ok(Unknown {
             index,
             dependencies,
             dependencies_kind,
-        });
-    }
-    Ok(out)
+        })
+    })
 }
 
 fn read_structure(node: &Node, path: &str) -> Result<ModelStructure, ReadError> {
@@ -784,15 +783,9 @@ fn read_root_children(md: &mut ModelDescription, root: &Node, path: &str) -> Res
 
 /// `ModelVariables`: its `ScalarVariable`s.
 fn read_model_variables(node: &Node, path: &str) -> Result<Vec<ScalarVariable>, ReadError> {
-    Attrs::new(node, path.to_string())?.finish()?;
-    let mut variables = Vec::new();
-    for (i, v) in node.children.iter().enumerate() {
-        if v.name != "ScalarVariable" {
-            return Err(unexpected(v, path));
-        }
-        variables.push(read_variable(v, path, i + 1)?);
-    }
-    Ok(variables)
+    read_list(node, path, "ScalarVariable", |v, i| {
+        read_variable(v, path, i)
+    })
 }
 
 /// The `fmiVersion` of a `modelDescription.xml` document (UTF-8 bytes): what decides
