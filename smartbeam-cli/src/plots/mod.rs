@@ -4,6 +4,7 @@
 //! The font (DejaVu Sans, free licence in `smartbeam-cli/assets/`) is embedded, so
 //! plotting needs no system font library.
 
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 use std::path::Path;
@@ -220,15 +221,17 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> Option<(f64, f64)> {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-    p: &Panel,
-    path: &str,
-) -> Result<(), PlotError> {
-    let derr = |e: String| PlotError::Draw {
+/// The backend's error `e` while drawing the plot `path`.
+fn draw_error(path: &str, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Draw {
         path: path.to_string(),
-        message: e,
-    };
+        message: e.to_string(),
+    }
+}
+
+/// The x and y ranges of `p`'s axes: the data's, padded, with room above the data
+/// for the legend box; an error when the panel has no drawable data.
+fn axis_ranges(p: &Panel, path: &str) -> Result<((f64, f64), (f64, f64)), PlotError> {
     let xr = range(p.series.iter().flat_map(|s| s.x.iter().copied()), p.x_log);
     let yr = range(p.series.iter().flat_map(|s| s.y.iter().copied()), p.y_log).map(|(lo, hi)| {
         // Room above the data for the legend box.
@@ -242,8 +245,9 @@ fn draw_panel<DB: DrawingBackend>(
             (lo, hi + (hi - lo) * 0.07 * rows)
         }
     });
-    let (Some((x0, x1)), Some((y0, y1))) = (xr, yr) else {
-        return Err(PlotError::Data {
+    match (xr, yr) {
+        (Some(x), Some(y)) => Ok((x, y)),
+        _ => Err(PlotError::Data {
             path: path.to_string(),
             message: format!(
                 "panel `{}` has no drawable (finite{}) data",
@@ -254,8 +258,91 @@ fn draw_panel<DB: DrawingBackend>(
                     ""
                 }
             ),
-        });
+        }),
+    }
+}
+
+/// The points of `s` that `p`'s axes can show (finite, positive on a log axis), and
+/// whether they are dense: more than four per pixel column of a plot `px` wide. A dense
+/// series on a linear x axis is reduced to its [`envelope`] per pixel column.
+fn drawable_points(s: &Series, p: &Panel, px: usize) -> (Vec<(f64, f64)>, bool) {
+    let pts: Vec<(f64, f64)> =
+        s.x.iter()
+            .zip(&s.y)
+            .filter(|(x, y)| {
+                x.is_finite() && y.is_finite() && (!p.x_log || **x > 0.0) && (!p.y_log || **y > 0.0)
+            })
+            .map(|(x, y)| (*x, *y))
+            .collect();
+    let dense = pts.len() > 4 * px;
+    let pts = if dense && !p.x_log {
+        envelope(&pts, px)
+    } else {
+        pts
     };
+    (pts, dense)
+}
+
+/// Draws `p`'s mesh (ticks on the axes `x` and `y`), its series and their legend into
+/// `chart`, a plot `px` pixels wide, linear or logarithmic on either axis.
+fn draw_chart<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    p: &Panel,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    px: usize,
+    path: &str,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    chart
+        .configure_mesh()
+        .x_label_formatter(&|v: &f64| tick_label(snap(*v, x0, x1, p.x_log)))
+        .y_label_formatter(&|v: &f64| tick_label(snap(*v, y0, y1, p.y_log)))
+        .x_desc(p.x_label.as_str())
+        .y_desc(p.y_label.as_str())
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| draw_error(path, e))?;
+    for s in &p.series {
+        let color = PALETTE[s.color % PALETTE.len()];
+        // Dense records: envelope per pixel column, thin line.
+        let (pts, dense) = drawable_points(s, p, px);
+        let style = ShapeStyle::from(&color).stroke_width(if dense { 1 } else { 2 });
+        let anno = match s.style {
+            LineStyle::Solid => chart.draw_series(LineSeries::new(pts, style)),
+            LineStyle::Dashed => chart.draw_series(DashedLineSeries::new(pts, 8, 5, style)),
+        }
+        .map_err(|e| draw_error(path, e))?;
+        if !s.label.is_empty() {
+            anno.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(
+                    vec![(x, y), (x + 20, y)],
+                    ShapeStyle::from(&color).stroke_width(2),
+                )
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| draw_error(path, e))
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    p: &Panel,
+    path: &str,
+) -> Result<(), PlotError> {
+    let ((x0, x1), (y0, y1)) = axis_ranges(p, path)?;
     let mut builder = ChartBuilder::on(area);
     builder
         .caption(&p.title, ("sans-serif", 22))
@@ -263,73 +350,48 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_area_size(45)
         .y_label_area_size(80);
     let px = area.dim_in_pixel().0 as usize;
-    macro_rules! finish {
-        ($chart:expr) => {{
-            let mut chart = $chart.map_err(|e| derr(e.to_string()))?;
-            chart
-                .configure_mesh()
-                .x_label_formatter(&|v: &f64| tick_label(snap(*v, x0, x1, p.x_log)))
-                .y_label_formatter(&|v: &f64| tick_label(snap(*v, y0, y1, p.y_log)))
-                .x_desc(p.x_label.as_str())
-                .y_desc(p.y_label.as_str())
-                .label_style(("sans-serif", 14))
-                .axis_desc_style(("sans-serif", 16))
-                .draw()
-                .map_err(|e| derr(e.to_string()))?;
-            for s in &p.series {
-                let color = PALETTE[s.color % PALETTE.len()];
-                let pts: Vec<(f64, f64)> =
-                    s.x.iter()
-                        .zip(&s.y)
-                        .filter(|(x, y)| {
-                            x.is_finite()
-                                && y.is_finite()
-                                && (!p.x_log || **x > 0.0)
-                                && (!p.y_log || **y > 0.0)
-                        })
-                        .map(|(x, y)| (*x, *y))
-                        .collect();
-                // Dense records: envelope per pixel column, thin line.
-                let dense = pts.len() > 4 * px;
-                let pts = if dense && !p.x_log {
-                    envelope(&pts, px)
-                } else {
-                    pts
-                };
-                let style = ShapeStyle::from(&color).stroke_width(if dense { 1 } else { 2 });
-                let anno = match s.style {
-                    LineStyle::Solid => chart.draw_series(LineSeries::new(pts, style)),
-                    LineStyle::Dashed => chart.draw_series(DashedLineSeries::new(pts, 8, 5, style)),
-                }
-                .map_err(|e| derr(e.to_string()))?;
-                if !s.label.is_empty() {
-                    anno.label(s.label.as_str()).legend(move |(x, y)| {
-                        PathElement::new(
-                            vec![(x, y), (x + 20, y)],
-                            ShapeStyle::from(&color).stroke_width(2),
-                        )
-                    });
-                }
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(|e| derr(e.to_string()))?;
-        }};
-    }
+    let (x, y) = ((x0, x1), (y0, y1));
+    let built = |e| draw_error(path, e);
     match (p.x_log, p.y_log) {
-        (false, false) => finish!(builder.build_cartesian_2d(x0..x1, y0..y1)),
-        (true, false) => finish!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)),
-        (false, true) => finish!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())),
-        (true, true) => {
-            finish!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale()))
-        }
+        (false, false) => draw_chart(
+            &mut builder.build_cartesian_2d(x0..x1, y0..y1).map_err(built)?,
+            p,
+            x,
+            y,
+            px,
+            path,
+        ),
+        (true, false) => draw_chart(
+            &mut builder
+                .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                .map_err(built)?,
+            p,
+            x,
+            y,
+            px,
+            path,
+        ),
+        (false, true) => draw_chart(
+            &mut builder
+                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                .map_err(built)?,
+            p,
+            x,
+            y,
+            px,
+            path,
+        ),
+        (true, true) => draw_chart(
+            &mut builder
+                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .map_err(built)?,
+            p,
+            x,
+            y,
+            px,
+            path,
+        ),
     }
-    Ok(())
 }
 
 /// Draws `panels` stacked in a grid of `cols` columns into a PNG at `path`.
@@ -350,16 +412,12 @@ pub fn write_png(path: &Path, panels: &[Panel], cols: usize) -> Result<(), PlotE
     let mut rgb = vec![0u8; 3 * w as usize * h as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
-            path: shown.clone(),
-            message: e.to_string(),
-        };
-        root.fill(&WHITE).map_err(|e| draw_err(&e))?;
+        root.fill(&WHITE).map_err(|e| draw_error(&shown, e))?;
         let areas = root.split_evenly((rows, cols));
         for (area, p) in areas.iter().zip(panels) {
             draw_panel(area, p, &shown)?;
         }
-        root.present().map_err(|e| draw_err(&e))?;
+        root.present().map_err(|e| draw_error(&shown, e))?;
     }
     smartbeam::output::write_atomic_with(path, |out| {
         let mut enc = png::Encoder::new(out, w, h);
@@ -371,10 +429,7 @@ pub fn write_png(path: &Path, panels: &[Panel], cols: usize) -> Result<(), PlotE
             .map_err(std::io::Error::other)?;
         writer.finish().map_err(std::io::Error::other)
     })
-    .map_err(|e| PlotError::Draw {
-        path: shown,
-        message: e.to_string(),
-    })
+    .map_err(|e| draw_error(&shown, e))
 }
 
 #[cfg(test)]
