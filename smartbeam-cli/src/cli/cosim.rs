@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 
+use smartbeam::cosim::summary::RunSummary;
 use smartbeam::cosim::{self, CosimSpec, WindPressure};
 
 /// Arguments of `smartbeam cosim`.
@@ -83,14 +84,9 @@ fn parse_set(items: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
         .collect()
 }
 
-/// Runs `smartbeam cosim`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let (cfg, _) = super::config_with_options(args.config.as_deref(), |cfg| {
-        super::set_given([
-            (&mut cfg.simulation.step, args.step),
-            (&mut cfg.simulation.duration, args.duration),
-        ]);
-    })?;
+/// The co-simulation `args` ask for, with the step and duration of `cfg`, its records
+/// read and checked against the duration (every check before an FMU is opened).
+fn spec(args: &Args, cfg: &smartbeam::config::Config) -> anyhow::Result<CosimSpec> {
     let sim = &cfg.simulation;
     if sim.duration <= 0.0 {
         anyhow::bail!(
@@ -123,57 +119,58 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         spec.check_records_cover()?;
     }
     spec.n_steps()?;
-    let plant = cosim::open_fmu(&args.plant)?;
-    let controller = args.controller.as_ref().map(cosim::open_fmu).transpose()?;
-    let u_max = spec
-        .controller_start
+    Ok(spec)
+}
+
+/// The actuator voltage limit of the summary's saturation figures: `--controller-set
+/// u_max=…`, else the controller FMU's start value, else none.
+fn voltage_limit(spec: &CosimSpec, controller: Option<&cosim::Fmu>) -> f64 {
+    spec.controller_start
         .iter()
         .find(|(k, _)| k == "u_max")
         .map(|(_, v)| *v)
-        .or_else(|| {
-            controller
-                .as_ref()
-                .and_then(|c| cosim::real_start(c, "u_max"))
-        })
-        .unwrap_or(f64::INFINITY);
-    if let Some(designed) = controller
-        .as_ref()
-        .and_then(|c| c.md().default_experiment.as_ref()?.step_size)
-    {
-        if (designed - spec.step).abs() > 1e-9 * designed.abs() {
+        .or_else(|| controller.and_then(|c| cosim::real_start(c, "u_max")))
+        .unwrap_or(f64::INFINITY)
+}
+
+/// Says on stderr when the controller FMU is stepped at another step than the one it
+/// was sampled for (its DefaultExperiment).
+fn note_step_mismatch(controller: Option<&cosim::Fmu>, step: f64) {
+    if let Some(designed) = controller.and_then(|c| c.md().default_experiment.as_ref()?.step_size) {
+        if (designed - step).abs() > 1e-9 * designed.abs() {
             eprintln!(
                 "note: the controller was sampled for a step of {designed} s (its \
-                 DefaultExperiment); this run steps it at {} s, so it is another \
-                 discrete controller",
-                spec.step
+                 DefaultExperiment); this run steps it at {step} s, so it is another \
+                 discrete controller"
             );
         }
     }
-    // Removed again if the run fails before cosim.csv is in place.
-    let out = smartbeam::output::OutputDir::create(&args.out)?;
-    let csv = out.join("cosim.csv");
-    let (result, summary) =
-        cosim::run_opened_to_csv(&plant, controller.as_ref(), &spec, &csv, u_max)?;
-    let steps = result.rows.saturating_sub(1);
-    let json = out.join("cosim_summary.json");
+}
+
+/// Writes `cosim_summary.json` at `path`: the run's summary with its steps, step,
+/// duration and loop time.
+fn write_summary(
+    path: &std::path::Path,
+    summary: &RunSummary,
+    spec: &CosimSpec,
+    steps: usize,
+    loop_seconds: f64,
+) -> anyhow::Result<()> {
     let mut doc = serde_json::to_value(summary)?;
     doc["steps"] = serde_json::json!(steps);
     doc["step"] = serde_json::json!(spec.step);
     doc["duration"] = serde_json::json!(spec.duration);
-    doc["loop_seconds"] = serde_json::json!(result.loop_seconds);
+    doc["loop_seconds"] = serde_json::json!(loop_seconds);
     smartbeam::output::write_atomic(
-        &json,
+        path,
         (serde_json::to_string_pretty(&doc)? + "\n").as_bytes(),
     )?;
-    eprintln!(
-        "cosim: {steps} steps of {} s in {:.3} s ({:.0} steps/s) -> {}, {}",
-        spec.step,
-        result.loop_seconds,
-        steps as f64 / result.loop_seconds.max(1e-12),
-        csv.display(),
-        json.display()
-    );
-    println!(
+    Ok(())
+}
+
+/// The summary's numbers as one line, in mm, V, s and N.
+fn summary_line(summary: &RunSummary) -> String {
+    format!(
         "tip peak {:.4} mm, tip RMS {:.4} mm, peak voltage {:.2} V, saturated {:.3} s \
          (saturation_count {}), base shear peak {:.4} N (RMS {:.4} N), \
          base moment peak {:.4} N m (RMS {:.4} N m)",
@@ -186,7 +183,39 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         summary.base_shear_rms,
         summary.base_moment_peak,
         summary.base_moment_rms
+    )
+}
+
+/// Runs `smartbeam cosim`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let (cfg, _) = super::config_with_options(args.config.as_deref(), |cfg| {
+        super::set_given([
+            (&mut cfg.simulation.step, args.step),
+            (&mut cfg.simulation.duration, args.duration),
+        ]);
+    })?;
+    let spec = spec(&args, &cfg)?;
+    let plant = cosim::open_fmu(&args.plant)?;
+    let controller = args.controller.as_ref().map(cosim::open_fmu).transpose()?;
+    let u_max = voltage_limit(&spec, controller.as_ref());
+    note_step_mismatch(controller.as_ref(), spec.step);
+    // Removed again if the run fails before cosim.csv is in place.
+    let out = smartbeam::output::OutputDir::create(&args.out)?;
+    let csv = out.join("cosim.csv");
+    let (result, summary) =
+        cosim::run_opened_to_csv(&plant, controller.as_ref(), &spec, &csv, u_max)?;
+    let steps = result.rows.saturating_sub(1);
+    let json = out.join("cosim_summary.json");
+    write_summary(&json, &summary, &spec, steps, result.loop_seconds)?;
+    eprintln!(
+        "cosim: {steps} steps of {} s in {:.3} s ({:.0} steps/s) -> {}, {}",
+        spec.step,
+        result.loop_seconds,
+        steps as f64 / result.loop_seconds.max(1e-12),
+        csv.display(),
+        json.display()
     );
+    println!("{}", summary_line(&summary));
     if args.bench {
         bench(&spec, result.loop_seconds, steps)?;
     }
