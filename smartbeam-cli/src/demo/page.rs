@@ -238,10 +238,45 @@ fn amplification_sentence(a: &LoopAnalysis) -> String {
     }
 }
 
+/// A table block with the column names `head` and one vector of cells per row.
+fn table(id: &str, head: &[&str], rows: Vec<Vec<String>>) -> Block {
+    Block::Table(Table {
+        id: id.into(),
+        head: strings(head),
+        rows,
+    })
+}
+
+/// One row per item, numbered from 1: the number `k`, then `cells(k, item)`.
+fn numbered<T>(items: &[T], cells: impl Fn(usize, &T) -> Vec<String>) -> Vec<Vec<String>> {
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let mut row = vec![(i + 1).to_string()];
+            row.extend(cells(i + 1, item));
+            row
+        })
+        .collect()
+}
+
 fn inputs(s: &DemoSummary, cfg: &Config) -> Section {
-    let b = &cfg.beam;
+    let mut blocks = beam_inputs(s, &cfg.beam);
+    blocks.extend(patch_inputs(&cfg.beam));
+    blocks.extend(damping_inputs(&cfg.beam.damping));
+    blocks.extend(wind_inputs(s, &cfg.wind));
+    blocks.extend(control_inputs(cfg));
+    blocks.extend(simulation_inputs(s));
+    Section {
+        title: "Inputs".into(),
+        blocks,
+    }
+}
+
+/// The beam's geometry, mesh and materials.
+fn beam_inputs(s: &DemoSummary, b: &fmu_plant::BeamConfig) -> Vec<Block> {
     let p = &b.piezo;
-    let mut blocks = vec![
+    vec![
         Block::Heading("Beam geometry and mesh".into()),
         kv(
             "inputs-geometry",
@@ -301,51 +336,60 @@ fn inputs(s: &DemoSummary, cfg: &Config) -> Section {
                 ),
             ],
         ),
-        Block::Heading("Piezo patches (sensor on top, actuator below)".into()),
-    ];
-    if b.patches.is_empty() {
-        blocks.push(Block::Text("none: a bare beam".into()));
+    ]
+}
+
+/// The piezo patches and the FMU channels of each.
+fn patch_inputs(b: &fmu_plant::BeamConfig) -> Vec<Block> {
+    let patches = if b.patches.is_empty() {
+        Block::Text("none: a bare beam".into())
     } else {
-        blocks.push(Block::Table(Table {
-            id: "inputs-patches".into(),
-            head: strings(&["patch", "from x [m]", "to x [m]", "actuator", "sensor"]),
-            rows: b
-                .patches
-                .iter()
-                .enumerate()
-                .map(|(i, pa)| {
-                    vec![
-                        (i + 1).to_string(),
-                        sig(pa.start, 3),
-                        sig(pa.end, 3),
-                        format!("u[{}]", i + 1),
-                        format!("v_sensor[{}]", i + 1),
-                    ]
-                })
-                .collect(),
-        }));
-    }
-    let d = &b.damping;
-    blocks.push(Block::Heading("Structural damping".into()));
-    blocks.push(kv(
-        "inputs-damping",
-        match d.model {
-            DampingModel::Rayleigh => vec![
-                ("model", "Rayleigh, D = αM + βK".into()),
-                ("α [1/s]", format!("{}", d.alpha)),
-                ("β [s]", format!("{}", d.beta)),
-            ],
-            DampingModel::Modal => vec![
-                ("model", "modal".into()),
-                (
-                    "ζ per mode [-]",
-                    inline(&serde_json::to_value(&d.zeta).unwrap_or_default()),
-                ),
-            ],
-        },
-    ));
-    let w = &cfg.wind;
-    blocks.push(Block::Heading("Wind".into()));
+        table(
+            "inputs-patches",
+            &["patch", "from x [m]", "to x [m]", "actuator", "sensor"],
+            numbered(&b.patches, |k, pa| {
+                vec![
+                    sig(pa.start, 3),
+                    sig(pa.end, 3),
+                    format!("u[{k}]"),
+                    format!("v_sensor[{k}]"),
+                ]
+            }),
+        )
+    };
+    vec![
+        Block::Heading("Piezo patches (sensor on top, actuator below)".into()),
+        patches,
+    ]
+}
+
+/// The structural damping model and its coefficients.
+fn damping_inputs(d: &fmu_plant::config::DampingConfig) -> Vec<Block> {
+    vec![
+        Block::Heading("Structural damping".into()),
+        kv(
+            "inputs-damping",
+            match d.model {
+                DampingModel::Rayleigh => vec![
+                    ("model", "Rayleigh, D = αM + βK".into()),
+                    ("α [1/s]", format!("{}", d.alpha)),
+                    ("β [s]", format!("{}", d.beta)),
+                ],
+                DampingModel::Modal => vec![
+                    ("model", "modal".into()),
+                    (
+                        "ζ per mode [-]",
+                        inline(&serde_json::to_value(&d.zeta).unwrap_or_default()),
+                    ),
+                ],
+            },
+        ),
+    ]
+}
+
+/// The wind record (the synthetic spectrum's parameters when it is not measured) and
+/// the pressure formula.
+fn wind_inputs(s: &DemoSummary, w: &smartbeam::wind::WindConfig) -> Vec<Block> {
     let mut wind_rows = vec![("record", super::wind_source(w))];
     if w.record.is_none() {
         wind_rows.extend([
@@ -368,62 +412,70 @@ fn inputs(s: &DemoSummary, cfg: &Config) -> Section {
         ),
         ("fade-in of the pressure [s]", format!("{}", s.wind_ramp)),
     ]);
-    blocks.push(kv("inputs-wind", wind_rows));
+    vec![Block::Heading("Wind".into()), kv("inputs-wind", wind_rows)]
+}
+
+/// The `[control]` section the controller was designed from.
+fn control_inputs(cfg: &Config) -> Vec<Block> {
     let c = &cfg.control;
     let weight = |spec: &smartbeam::design::WeightSpec| {
         inline(&serde_json::to_value(spec).unwrap_or_default())
     };
-    blocks.push(Block::Heading("Control design".into()));
-    blocks.push(kv(
-        "inputs-control",
-        vec![
-            (
-                "disturbance channels",
-                inline(&serde_json::to_value(&c.disturbance).unwrap_or_default()),
-            ),
-            (
-                "modes of the design model",
-                inline(&serde_json::to_value(c.design_modes).unwrap_or_default()),
-            ),
-            (
-                "measured deflections",
-                stations("measured", &c.measured, &cfg.beam),
-            ),
-            (
-                "regulated deflections",
-                stations("regulated", &c.regulated, &cfg.beam),
-            ),
-            ("actuator voltage limit u_max [V]", format!("{}", c.u_max)),
-            ("γ-iteration tolerance [-]", format!("{}", c.gamma_tol)),
-            (
-                "design frequency band [Hz]",
-                format!(
-                    "{} – {} ({} points)",
-                    c.freq_min_hz, c.freq_max_hz, c.freq_points
+    vec![
+        Block::Heading("Control design".into()),
+        kv(
+            "inputs-control",
+            vec![
+                (
+                    "disturbance channels",
+                    inline(&serde_json::to_value(&c.disturbance).unwrap_or_default()),
                 ),
-            ),
-            ("W_u [1/V]", weight(&c.weights.u)),
-            ("W_e [1/m]", weight(&c.weights.e)),
-            ("W_n [m]", weight(&c.weights.n)),
-            ("W_d [N, N·m]", weight(&c.weights.d)),
-        ],
-    ));
-    blocks.push(Block::Heading("Co-simulation".into()));
-    blocks.push(kv(
-        "inputs-simulation",
-        vec![
-            ("communication step [s]", format!("{}", s.step)),
-            ("duration [s]", format!("{}", s.duration)),
-            (
-                "masters",
-                "native, both FMUs: without a controller, then with it".into(),
-            ),
-        ],
-    ));
-    Section {
-        title: "Inputs".into(),
-        blocks,
-    }
+                (
+                    "modes of the design model",
+                    inline(&serde_json::to_value(c.design_modes).unwrap_or_default()),
+                ),
+                (
+                    "measured deflections",
+                    stations("measured", &c.measured, &cfg.beam),
+                ),
+                (
+                    "regulated deflections",
+                    stations("regulated", &c.regulated, &cfg.beam),
+                ),
+                ("actuator voltage limit u_max [V]", format!("{}", c.u_max)),
+                ("γ-iteration tolerance [-]", format!("{}", c.gamma_tol)),
+                (
+                    "design frequency band [Hz]",
+                    format!(
+                        "{} – {} ({} points)",
+                        c.freq_min_hz, c.freq_max_hz, c.freq_points
+                    ),
+                ),
+                ("W_u [1/V]", weight(&c.weights.u)),
+                ("W_e [1/m]", weight(&c.weights.e)),
+                ("W_n [m]", weight(&c.weights.n)),
+                ("W_d [N, N·m]", weight(&c.weights.d)),
+            ],
+        ),
+    ]
+}
+
+/// The co-simulation's step, duration and masters.
+fn simulation_inputs(s: &DemoSummary) -> Vec<Block> {
+    vec![
+        Block::Heading("Co-simulation".into()),
+        kv(
+            "inputs-simulation",
+            vec![
+                ("communication step [s]", format!("{}", s.step)),
+                ("duration [s]", format!("{}", s.duration)),
+                (
+                    "masters",
+                    "native, both FMUs: without a controller, then with it".into(),
+                ),
+            ],
+        ),
+    ]
 }
 
 fn deflections(s: &DemoSummary) -> Section {
@@ -446,9 +498,9 @@ fn deflections(s: &DemoSummary) -> Section {
         .collect();
     Section {
         title: "Deflections without and with control".into(),
-        blocks: vec![Block::Table(Table {
-            id: "nodes".into(),
-            head: strings(&[
+        blocks: vec![table(
+            "nodes",
+            &[
                 "node",
                 "x [m]",
                 "peak without [mm]",
@@ -457,9 +509,9 @@ fn deflections(s: &DemoSummary) -> Section {
                 "RMS without [mm]",
                 "RMS with [mm]",
                 "RMS reduction [%]",
-            ]),
+            ],
             rows,
-        })],
+        )],
     }
 }
 
@@ -479,9 +531,9 @@ fn reactions(s: &DemoSummary) -> Section {
     Section {
         title: "Support reactions at the clamped end".into(),
         blocks: vec![
-            Block::Table(Table {
-                id: "reactions".into(),
-                head: strings(&[
+            table(
+                "reactions",
+                &[
                     "reaction",
                     "peak without",
                     "peak with",
@@ -489,8 +541,8 @@ fn reactions(s: &DemoSummary) -> Section {
                     "RMS without",
                     "RMS with",
                     "RMS reduction [%]",
-                ]),
-                rows: vec![
+                ],
+                vec![
                     row(
                         "base shear [N]",
                         o.base_shear_peak,
@@ -506,7 +558,7 @@ fn reactions(s: &DemoSummary) -> Section {
                         c.base_moment_rms,
                     ),
                 ],
-            }),
+            ),
             Block::Text(
                 "The load the beam puts into its support (the plant FMU's base_shear and \
                  base_moment, from the clamped rows of the FE equations), at the clamped end \
@@ -544,18 +596,18 @@ fn modes(a: &LoopAnalysis) -> Section {
     Section {
         title: "Modes in the control band, without and with control".into(),
         blocks: vec![
-            Block::Table(Table {
-                id: "modes".into(),
-                head: strings(&[
+            table(
+                "modes",
+                &[
                     "mode",
                     "f without [Hz]",
                     "ζ without [%]",
                     "f with [Hz]",
                     "ζ with [%]",
                     "tip ratio at f",
-                ]),
+                ],
                 rows,
-            }),
+            ),
             Block::Text(format!(
                 "Control band: the design's {} – {} Hz; the modes listed oscillate without \
                  control (ζ < 1). A mode's frequency f and damping ratio ζ are |λ|/2π and \
@@ -580,32 +632,26 @@ fn amplification(a: &LoopAnalysis) -> Section {
             smartbeam::analysis::MIN_EXCESS
         )));
     } else {
-        blocks.push(Block::Table(Table {
-            id: "amplification".into(),
-            head: strings(&["band", "from [Hz]", "to [Hz]", "largest ratio", "at [Hz]"]),
-            rows: a
-                .amplification
-                .iter()
-                .enumerate()
-                .map(|(k, b)| {
-                    vec![
-                        (k + 1).to_string(),
-                        format!(
-                            "{}{}",
-                            if b.open_below { "≤ " } else { "" },
-                            sig(b.low_hz, 4)
-                        ),
-                        format!(
-                            "{}{}",
-                            if b.open_above { "≥ " } else { "" },
-                            sig(b.high_hz, 4)
-                        ),
-                        sig(b.peak_ratio, 4),
-                        sig(b.peak_hz, 4),
-                    ]
-                })
-                .collect(),
-        }));
+        blocks.push(table(
+            "amplification",
+            &["band", "from [Hz]", "to [Hz]", "largest ratio", "at [Hz]"],
+            numbered(&a.amplification, |_, b| {
+                vec![
+                    format!(
+                        "{}{}",
+                        if b.open_below { "≤ " } else { "" },
+                        sig(b.low_hz, 4)
+                    ),
+                    format!(
+                        "{}{}",
+                        if b.open_above { "≥ " } else { "" },
+                        sig(b.high_hz, 4)
+                    ),
+                    sig(b.peak_ratio, 4),
+                    sig(b.peak_hz, 4),
+                ]
+            }),
+        ));
     }
     blocks.push(Block::Text(format!(
         "The ratio is |w_tip/p| with control over |w_tip/p| without, w_tip the tip deflection \
@@ -689,25 +735,21 @@ fn appendix(s: &DemoSummary) -> Vec<Section> {
         Section {
             title: "Timing".into(),
             blocks: vec![
-                Block::Table(Table {
-                    id: "timing".into(),
-                    head: strings(&["stage", "wall-clock time [s]"]),
-                    rows,
-                }),
+                table("timing", &["stage", "wall-clock time [s]"], rows),
                 Block::Text("Wall-clock time of each stage of this run on this machine.".into()),
             ],
         },
         Section {
             title: "FMU libraries".into(),
-            blocks: vec![Block::Table(Table {
-                id: "libraries".into(),
-                head: strings(&[
+            blocks: vec![table(
+                "libraries",
+                &[
                     "FMU",
                     "prebuilt library (host platform)",
                     "platforms packed",
-                ]),
-                rows: libraries,
-            })],
+                ],
+                libraries,
+            )],
         },
     ]
 }
