@@ -3,6 +3,7 @@
 //! the paper's figure it corresponds to), so that a plot and its description are
 //! written in one place.
 
+use super::column;
 use crate::plots::{self, Panel, Series};
 use crate::report::Figure;
 use smartbeam::analysis::LoopAnalysis;
@@ -43,14 +44,8 @@ pub struct FigureData<'a> {
     pub analysis: &'a LoopAnalysis,
 }
 
-fn col(r: &CosimResult, name: &str) -> anyhow::Result<Vec<f64>> {
-    use anyhow::Context;
-    r.column(name)
-        .with_context(|| format!("co-simulation result has no column `{name}`"))
-}
-
 fn scaled(r: &CosimResult, name: &str, s: f64) -> anyhow::Result<Vec<f64>> {
-    Ok(col(r, name)?.into_iter().map(|v| v * s).collect())
+    Ok(column(r, name)?.into_iter().map(|v| v * s).collect())
 }
 
 fn panel(title: String, x: &str, y: &str, series: Vec<Series>) -> Panel {
@@ -149,7 +144,7 @@ fn per_node(
     what: &str,
     unit: &str,
 ) -> anyhow::Result<Vec<Panel>> {
-    let t = col(d.closed, "time")?;
+    let t = column(d.closed, "time")?;
     let mut panels = Vec::new();
     for (i, x) in d.node_x.iter().enumerate() {
         let name = format!("{signal}[{}]", i + 1);
@@ -210,7 +205,7 @@ fn rotations(d: &FigureData<'_>) -> anyhow::Result<Figure> {
 /// The actuator voltages against their limit.
 fn voltages(d: &FigureData<'_>) -> anyhow::Result<Figure> {
     let src = "fig13_voltages.png";
-    let t = col(d.closed, "time")?;
+    let t = column(d.closed, "time")?;
     let (t0, t1) = (t[0], t[t.len() - 1]);
     let u_max = d.u_max;
     let mut panels = Vec::new();
@@ -228,7 +223,7 @@ fn voltages(d: &FigureData<'_>) -> anyhow::Result<Figure> {
                 Series::new(
                     format!("u[{}]", i + 1),
                     t.clone(),
-                    col(d.closed, &format!("u[{}]", i + 1))?,
+                    column(d.closed, &format!("u[{}]", i + 1))?,
                     0,
                 ),
                 Series::new(

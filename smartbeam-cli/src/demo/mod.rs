@@ -17,13 +17,14 @@ pub mod figures;
 pub mod page;
 pub mod robust;
 
-use crate::report::NodeStats;
+use crate::report::{Figure, NodeStats};
 use anyhow::Context;
 use smartbeam::config::Config;
 use smartbeam::cosim::summary::{peak_rms, RunSummary};
 use smartbeam::cosim::{self, CosimResult, CosimSpec};
 use smartbeam::output::write_atomic;
-use std::path::PathBuf;
+use smartbeam::wind::WindSeries;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// What the demo runs.
@@ -110,6 +111,7 @@ pub struct DemoSummary {
     pub robust: Option<robust::RobustComparison>,
 }
 
+/// The progress spinner and the wall-clock time of each stage of the demo.
 struct StageLog {
     quiet: bool,
     timing: Vec<(String, f64)>,
@@ -118,6 +120,15 @@ struct StageLog {
 }
 
 impl StageLog {
+    fn new(quiet: bool) -> StageLog {
+        StageLog {
+            quiet,
+            timing: Vec::new(),
+            bar: None,
+            start: Instant::now(),
+        }
+    }
+
     fn begin(&mut self, name: &str) {
         self.start = Instant::now();
         if !self.quiet {
@@ -139,9 +150,24 @@ impl StageLog {
             bar.finish_with_message(format!("{name}: {detail} ({secs:.2} s)"));
         }
     }
+
+    /// Runs the stage `name`: times `work` and, when it succeeds, shows `detail` of
+    /// its result.
+    fn stage<T>(
+        &mut self,
+        name: &str,
+        work: impl FnOnce() -> anyhow::Result<T>,
+        detail: impl FnOnce(&T) -> String,
+    ) -> anyhow::Result<T> {
+        self.begin(name);
+        let value = work()?;
+        self.end(&detail(&value));
+        Ok(value)
+    }
 }
 
-fn col(r: &CosimResult, name: &str) -> anyhow::Result<Vec<f64>> {
+/// The column `name` of a co-simulation result; its absence is an error.
+pub(crate) fn column(r: &CosimResult, name: &str) -> anyhow::Result<Vec<f64>> {
     r.column(name)
         .with_context(|| format!("co-simulation result has no column `{name}`"))
 }
@@ -160,6 +186,70 @@ fn wind_source(w: &smartbeam::wind::WindConfig) -> String {
     }
 }
 
+/// The FE model of the configured beam (written to `model.json`).
+struct BeamModel {
+    beam: fmu_plant::Beam,
+    /// Natural frequencies \[Hz\].
+    frequencies_hz: Vec<f64>,
+}
+
+/// Builds the beam of `cfg.beam` and writes `model.json` into `out`.
+fn build_model(cfg: &Config, out: &Path) -> anyhow::Result<BeamModel> {
+    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
+    let modes = beam.modes();
+    write_atomic(
+        &out.join("model.json"),
+        serde_json::to_string(&smartbeam::model::model_json(cfg, &beam))?.as_bytes(),
+    )?;
+    Ok(BeamModel {
+        frequencies_hz: modes.frequencies_hz.clone(),
+        beam,
+    })
+}
+
+/// The H∞ design and what the demo draws of it.
+struct Synthesis {
+    design: smartbeam::design::Design,
+    /// The controller as `controller.json` holds it (bound to the beam).
+    controller_file: fmu_controller::ControllerFile,
+    /// σ̄ of the weighted closed loop (fig. 14).
+    weighted: smartbeam::design::WeightedLoopSigma,
+    /// σ̄ of the unweighted maps (fig. 16).
+    disturbance: Option<smartbeam::design::DisturbanceSigma>,
+    /// Bode magnitudes of the weights (fig. 15).
+    bode: smartbeam::design::WeightsBode,
+}
+
+/// Synthesizes the H∞ controller of `cfg.control` for `beam` and writes the design's
+/// files (`controller.json`, the σ̄ CSVs, `weights.csv`) into `out`.
+fn synthesize(cfg: &Config, beam: &fmu_plant::Beam, out: &Path) -> anyhow::Result<Synthesis> {
+    let design = smartbeam::design::synthesize(&cfg.control, beam)?;
+    let grid = cfg.control.freq_grid_hz();
+    let files = crate::cli::write_design_files(
+        &design,
+        cfg,
+        &format!("sha256:{}", cfg.beam.config_hash()),
+        &grid,
+        out,
+        Some(&cfg.beam),
+    )?;
+    // The weights the synthesis expanded for this beam (the same as
+    // `design::weights_bode` would rebuild).
+    let bode = design
+        .weights
+        .as_ref()
+        .context("a config synthesis keeps its weights")?
+        .bode(&grid);
+    write_atomic(&out.join("weights.csv"), bode.to_csv().as_bytes())?;
+    Ok(Synthesis {
+        design,
+        controller_file: files.controller,
+        weighted: files.weighted_loop_sigma,
+        disturbance: files.disturbance_sigma,
+        bode,
+    })
+}
+
 /// The demo's two FMUs and what they were packaged from.
 struct ExportedFmus {
     plant: PathBuf,
@@ -175,7 +265,7 @@ struct ExportedFmus {
 fn export_fmus(
     cfg: &Config,
     kf: &fmu_controller::ControllerFile,
-    out: &std::path::Path,
+    out: &Path,
 ) -> anyhow::Result<ExportedFmus> {
     let identities = [fmu_plant::fmu::IDENTITY, fmu_controller::fmu::IDENTITY];
     let mut libraries = Vec::new();
@@ -192,6 +282,60 @@ fn export_fmus(
     })
 }
 
+/// The wind the beam is co-simulated under.
+struct Wind {
+    /// The speed record (written to `wind.csv`).
+    speed: WindSeries,
+    /// The pressure it puts on the beam, faded in.
+    pressure: cosim::WindPressure,
+    /// The co-simulated duration \[s\]: the record's length or the shorter one asked for.
+    duration: f64,
+}
+
+/// Loads (or generates) the wind of `cfg.wind`, writes `wind.csv` into `out`, and
+/// turns it into the pressure faded in over `ramp` seconds; `duration` shortens the
+/// co-simulated span.
+fn load_wind(cfg: &Config, ramp: f64, duration: Option<f64>, out: &Path) -> anyhow::Result<Wind> {
+    let speed = smartbeam::wind::load(&cfg.wind)?;
+    speed.write_csv(&out.join("wind.csv"), &cfg.wind)?;
+    let mut pressure = cosim::WindPressure::from_speed(&speed, &cfg.wind);
+    pressure.fade_in(ramp);
+    let record_length = speed.len() as f64 * speed.dt;
+    Ok(Wind {
+        duration: duration.unwrap_or(record_length).min(record_length),
+        speed,
+        pressure,
+    })
+}
+
+/// The uncontrolled and the controlled co-simulation.
+struct Runs {
+    open: CosimResult,
+    closed: CosimResult,
+}
+
+/// Co-simulates the plant FMU under `wind` at the step `step`, without and with the
+/// controller FMU, and writes `cosim_open.csv` and `cosim_closed.csv` into `out`.
+fn cosimulate(fmus: &ExportedFmus, wind: &Wind, step: f64, out: &Path) -> anyhow::Result<Runs> {
+    let spec = |controller: Option<PathBuf>| CosimSpec {
+        wind: Some(wind.pressure.clone()),
+        step,
+        duration: wind.duration,
+        ..CosimSpec::new(fmus.plant.clone(), controller)
+    };
+    let plant = cosim::open_fmu(&fmus.plant)?;
+    let controller = cosim::open_fmu(&fmus.controller)?;
+    let open = cosim::run_opened(&plant, None, &spec(None))?;
+    let closed = cosim::run_opened(
+        &plant,
+        Some(&controller),
+        &spec(Some(fmus.controller.clone())),
+    )?;
+    open.write_csv(&out.join("cosim_open.csv"))?;
+    closed.write_csv(&out.join("cosim_closed.csv"))?;
+    Ok(Runs { open, closed })
+}
+
 /// Peak and RMS of every node's deflection `w[1]` … `w[n]`, open and closed loop.
 fn node_stats(
     n: usize,
@@ -201,8 +345,8 @@ fn node_stats(
     (1..=n)
         .map(|i| {
             let name = format!("w[{i}]");
-            let (peak_open, rms_open) = peak_rms(&col(open, &name)?);
-            let (peak_closed, rms_closed) = peak_rms(&col(closed, &name)?);
+            let (peak_open, rms_open) = peak_rms(&column(open, &name)?);
+            let (peak_closed, rms_closed) = peak_rms(&column(closed, &name)?);
             Ok(NodeStats {
                 name,
                 peak_open,
@@ -214,135 +358,47 @@ fn node_stats(
         .collect()
 }
 
-/// Runs the demo; returns its summary.
-pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
-    let cfg = &opts.config;
-    let out = &opts.out;
-    // Every option is checked before any work (the config was validated when loaded).
-    if !(opts.ramp.is_finite() && opts.ramp >= 0.0) {
-        anyhow::bail!("ramp = {} s must be finite and >= 0", opts.ramp);
-    }
-    // Removed again if the demo fails before writing anything into it.
-    let _out_dir = smartbeam::output::OutputDir::create(out)?;
-    let mut st = StageLog {
-        quiet: opts.quiet,
-        timing: Vec::new(),
-        bar: None,
-        start: Instant::now(),
-    };
+/// What the earlier stages produced, for the figures, the summary and the robust part.
+struct Stages<'a> {
+    opts: &'a DemoOptions,
+    model: &'a BeamModel,
+    synthesis: &'a Synthesis,
+    fmus: &'a ExportedFmus,
+    wind: &'a Wind,
+    runs: &'a Runs,
+    analysis: &'a smartbeam::analysis::LoopAnalysis,
+}
 
-    st.begin("model");
-    let beam = fmu_plant::Beam::from_config(&cfg.beam)?;
-    let modes = beam.modes();
-    write_atomic(
-        &out.join("model.json"),
-        serde_json::to_string(&smartbeam::model::model_json(cfg, &beam))?.as_bytes(),
-    )?;
-    let freqs: Vec<f64> = modes.frequencies_hz.clone();
-    st.end(&format!(
-        "{} elements, f1 = {:.2} Hz",
-        cfg.beam.elements,
-        freqs.first().copied().unwrap_or(f64::NAN)
-    ));
-
-    st.begin("synthesis");
-    let design = smartbeam::design::synthesize(&cfg.control, &beam)?;
-    let grid = cfg.control.freq_grid_hz();
-    let files = crate::cli::write_design_files(
-        &design,
-        cfg,
-        &format!("sha256:{}", cfg.beam.config_hash()),
-        &grid,
-        out,
-        Some(&cfg.beam),
-    )?;
-    let (kf, fig14, fig16) = (
-        files.controller,
-        files.weighted_loop_sigma,
-        files.disturbance_sigma,
-    );
-    // The weights the synthesis expanded for this beam (the same as
-    // `design::weights_bode` would rebuild).
-    let bode = design
-        .weights
-        .as_ref()
-        .context("a config synthesis keeps its weights")?
-        .bode(&grid);
-    write_atomic(&out.join("weights.csv"), bode.to_csv().as_bytes())?;
-    let v = design.verification.clone();
-    st.end(&format!(
-        "gamma = {:.4}, order {}",
-        v.gamma,
-        design.controller.nstates()
-    ));
-
-    st.begin("export");
-    let fmus = export_fmus(cfg, &kf, out)?;
-    let (plant_fmu, ctrl_fmu, platforms) = (&fmus.plant, &fmus.controller, &fmus.platforms);
-    st.end("SmartBeamPlant.fmu, SmartBeamController.fmu");
-
-    st.begin("wind");
-    let wind = smartbeam::wind::load(&cfg.wind)?;
-    wind.write_csv(&out.join("wind.csv"), &cfg.wind)?;
-    let mut wind_series = cosim::WindPressure::from_speed(&wind, &cfg.wind);
-    wind_series.fade_in(opts.ramp);
-    let pressure = wind_series.pressure.clone();
-    let h = cfg.simulation.step;
-    let record_length = wind.len() as f64 * wind.dt;
-    let duration = opts.duration.unwrap_or(record_length).min(record_length);
-    st.end(&format!(
-        "{} samples, mean {:.2} m/s",
-        wind.len(),
-        wind.speed.iter().sum::<f64>() / wind.len() as f64
-    ));
-
-    st.begin("co-simulation");
-    let spec = |controller: Option<PathBuf>| CosimSpec {
-        wind: Some(wind_series.clone()),
-        step: h,
-        duration,
-        ..CosimSpec::new(plant_fmu.clone(), controller)
-    };
-    let plant = cosim::open_fmu(plant_fmu)?;
-    let controller = cosim::open_fmu(ctrl_fmu)?;
-    let open = cosim::run_opened(&plant, None, &spec(None))?;
-    let closed = cosim::run_opened(&plant, Some(&controller), &spec(Some(ctrl_fmu.clone())))?;
-    open.write_csv(&out.join("cosim_open.csv"))?;
-    closed.write_csv(&out.join("cosim_closed.csv"))?;
-    st.end(&format!("2 x {} steps", open.rows.saturating_sub(1)));
-
-    st.begin("loop analysis");
-    let loop_analysis = smartbeam::analysis::analyze(&beam, &cfg.control, &design.controller)?;
-    st.end(&format!(
-        "{} modes, {} amplification band(s)",
-        loop_analysis.modes.len(),
-        loop_analysis.amplification.len()
-    ));
-
-    st.begin("plots and report");
-    let n = beam.n_nodes();
-    let na = beam.n_actuators();
-    let nodes = node_stats(n, &open, &closed)?;
-    let u_max = cfg.control.u_max;
-    let open_summary = RunSummary::of(&open, h, u_max);
-    let closed_summary = RunSummary::of(&closed, h, u_max);
-    let figures = figures::write_all(&figures::FigureData {
-        out,
-        wind: &wind,
+/// Draws every figure into the output directory.
+fn draw_figures(s: &Stages<'_>) -> anyhow::Result<Vec<Figure>> {
+    let cfg = &s.opts.config;
+    figures::write_all(&figures::FigureData {
+        out: &s.opts.out,
+        wind: &s.wind.speed,
         wind_source: wind_source(&cfg.wind),
-        pressure: &pressure,
-        ramp: opts.ramp,
-        open: &open,
-        closed: &closed,
-        node_x: beam.node_positions(),
+        pressure: &s.wind.pressure.pressure,
+        ramp: s.opts.ramp,
+        open: &s.runs.open,
+        closed: &s.runs.closed,
+        node_x: s.model.beam.node_positions(),
         patches: cfg.beam.patches.iter().map(|p| (p.start, p.end)).collect(),
-        u_max,
-        weighted: &fig14,
-        disturbance: fig16.as_ref(),
-        bode: &bode,
-        analysis: &loop_analysis,
-    })?;
-    let summary = DemoSummary {
+        u_max: cfg.control.u_max,
+        weighted: &s.synthesis.weighted,
+        disturbance: s.synthesis.disturbance.as_ref(),
+        bode: &s.synthesis.bode,
+        analysis: s.analysis,
+    })
+}
+
+/// The demo's numbers, without the timing and the robust part.
+fn summarize(s: &Stages<'_>, nodes: Vec<NodeStats>) -> DemoSummary {
+    let cfg = &s.opts.config;
+    let design = &s.synthesis.design;
+    let v = &design.verification;
+    let (h, u_max) = (cfg.simulation.step, cfg.control.u_max);
+    let open_run = RunSummary::of(&s.runs.open, h, u_max);
+    let closed_run = RunSummary::of(&s.runs.closed, h, u_max);
+    DemoSummary {
         tool_version: env!("CARGO_PKG_VERSION").to_string(),
         date: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
         config_hash: format!("sha256:{}", cfg.config_hash()),
@@ -356,52 +412,174 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         full_plant: v.full_plant.clone(),
         controller_order: design.controller.nstates(),
         plant_states: design.plant.nstates(),
-        frequencies_hz: freqs,
+        frequencies_hz: s.model.frequencies_hz.clone(),
         step: h,
-        duration,
-        wind_ramp: opts.ramp,
+        duration: s.wind.duration,
+        wind_ramp: s.opts.ramp,
         nodes,
-        node_x: beam.node_positions(),
-        open_run: open_summary,
-        closed_run: closed_summary,
-        loop_analysis,
-        peak_voltage: closed_summary.peak_voltage,
+        node_x: s.model.beam.node_positions(),
+        open_run,
+        closed_run,
+        loop_analysis: s.analysis.clone(),
+        peak_voltage: closed_run.peak_voltage,
         u_max,
-        saturation_time: closed_summary.saturation_time,
-        saturation_count: closed_summary.saturation_count,
+        saturation_time: closed_run.saturation_time,
+        saturation_count: closed_run.saturation_count,
         timing: Vec::new(),
-        fmu_libraries: fmus.libraries.clone(),
-        fmu_platforms: platforms.iter().map(|p| p.fmi2_dir().to_string()).collect(),
+        fmu_libraries: s.fmus.libraries.clone(),
+        fmu_platforms: s
+            .fmus
+            .platforms
+            .iter()
+            .map(|p| p.fmi2_dir().to_string())
+            .collect(),
         robust: None,
-    };
-    st.end(&format!("{} figures", figures.len()));
-    let mut summary = summary;
-    if let Some(order) = opts.robust_order {
-        st.begin("robust controller (D-K) and its co-simulations");
-        let ctx = robust::DemoContext {
-            config: cfg,
-            out,
-            hinf: &design.controller,
-            plant_fmu,
-            platforms,
-            open: &open,
-            closed: &closed,
-            wind: &wind_series,
-            step: h,
-            duration,
-            tip: format!("w[{n}]"),
-            actuators: na,
-        };
-        let c = robust::run(&ctx, order)?;
-        st.end(&format!("order {order}, 4 co-simulations"));
-        summary.robust = Some(c);
     }
-    summary.timing = st.timing.clone();
-    page::report(&summary, cfg, opts.config_name.as_deref(), figures, out)
-        .write(&out.join("report.html"))?;
+}
+
+/// Designs the reduced D-K controller of order `order` and co-simulates it beside the
+/// H∞ one ([`robust::run`]).
+fn robust_comparison(s: &Stages<'_>, order: usize) -> anyhow::Result<robust::RobustComparison> {
+    let beam = &s.model.beam;
+    robust::run(
+        &robust::DemoContext {
+            config: &s.opts.config,
+            out: &s.opts.out,
+            hinf: &s.synthesis.design.controller,
+            plant_fmu: &s.fmus.plant,
+            platforms: &s.fmus.platforms,
+            open: &s.runs.open,
+            closed: &s.runs.closed,
+            wind: &s.wind.pressure,
+            step: s.opts.config.simulation.step,
+            duration: s.wind.duration,
+            tip: format!("w[{}]", beam.n_nodes()),
+            actuators: beam.n_actuators(),
+        },
+        order,
+    )
+}
+
+/// Writes `report.html` and `demo_summary.json` into `opts.out`.
+fn write_report(
+    opts: &DemoOptions,
+    summary: &DemoSummary,
+    figures: Vec<Figure>,
+) -> anyhow::Result<()> {
+    let out = &opts.out;
+    page::report(
+        summary,
+        &opts.config,
+        opts.config_name.as_deref(),
+        figures,
+        out,
+    )
+    .write(&out.join("report.html"))?;
     write_atomic(
         &out.join("demo_summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
+        serde_json::to_string_pretty(summary)?.as_bytes(),
     )?;
+    Ok(())
+}
+
+/// Runs the demo; returns its summary.
+pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
+    let cfg = &opts.config;
+    let out = &opts.out;
+    // Every option is checked before any work (the config was validated when loaded).
+    if !(opts.ramp.is_finite() && opts.ramp >= 0.0) {
+        anyhow::bail!("ramp = {} s must be finite and >= 0", opts.ramp);
+    }
+    // Removed again if the demo fails before writing anything into it.
+    let _out_dir = smartbeam::output::OutputDir::create(out)?;
+    let mut st = StageLog::new(opts.quiet);
+
+    let model = st.stage(
+        "model",
+        || build_model(cfg, out),
+        |m| {
+            format!(
+                "{} elements, f1 = {:.2} Hz",
+                cfg.beam.elements,
+                m.frequencies_hz.first().copied().unwrap_or(f64::NAN)
+            )
+        },
+    )?;
+    let synthesis = st.stage(
+        "synthesis",
+        || synthesize(cfg, &model.beam, out),
+        |s| {
+            format!(
+                "gamma = {:.4}, order {}",
+                s.design.verification.gamma,
+                s.design.controller.nstates()
+            )
+        },
+    )?;
+    let fmus = st.stage(
+        "export",
+        || export_fmus(cfg, &synthesis.controller_file, out),
+        |_| "SmartBeamPlant.fmu, SmartBeamController.fmu".into(),
+    )?;
+    let wind = st.stage(
+        "wind",
+        || load_wind(cfg, opts.ramp, opts.duration, out),
+        |w| {
+            format!(
+                "{} samples, mean {:.2} m/s",
+                w.speed.len(),
+                w.speed.speed.iter().sum::<f64>() / w.speed.len() as f64
+            )
+        },
+    )?;
+    let runs = st.stage(
+        "co-simulation",
+        || cosimulate(&fmus, &wind, cfg.simulation.step, out),
+        |r| format!("2 x {} steps", r.open.rows.saturating_sub(1)),
+    )?;
+    let analysis = st.stage(
+        "loop analysis",
+        || {
+            Ok(smartbeam::analysis::analyze(
+                &model.beam,
+                &cfg.control,
+                &synthesis.design.controller,
+            )?)
+        },
+        |a| {
+            format!(
+                "{} modes, {} amplification band(s)",
+                a.modes.len(),
+                a.amplification.len()
+            )
+        },
+    )?;
+    let stages = Stages {
+        opts,
+        model: &model,
+        synthesis: &synthesis,
+        fmus: &fmus,
+        wind: &wind,
+        runs: &runs,
+        analysis: &analysis,
+    };
+    let (mut summary, figures) = st.stage(
+        "plots and report",
+        || {
+            let nodes = node_stats(model.beam.n_nodes(), &runs.open, &runs.closed)?;
+            let figures = draw_figures(&stages)?;
+            Ok((summarize(&stages, nodes), figures))
+        },
+        |(_, figures)| format!("{} figures", figures.len()),
+    )?;
+    if let Some(order) = opts.robust_order {
+        summary.robust = Some(st.stage(
+            "robust controller (D-K) and its co-simulations",
+            || robust_comparison(&stages, order),
+            |_| format!("order {order}, 4 co-simulations"),
+        )?);
+    }
+    summary.timing = st.timing.clone();
+    write_report(opts, &summary, figures)?;
     Ok(summary)
 }

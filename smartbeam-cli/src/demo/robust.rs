@@ -80,9 +80,7 @@ pub struct RobustComparison {
 /// (the columns `tip` and `u[1]` … `u[na]`; a missing actuator column is
 /// skipped, a missing tip column is an error).
 pub fn tip_stats(r: &CosimResult, tip: &str, na: usize) -> anyhow::Result<TipPeaks> {
-    let w = r
-        .column(tip)
-        .with_context(|| format!("co-simulation result has no column `{tip}`"))?;
+    let w = super::column(r, tip)?;
     let u: Vec<Vec<f64>> = (1..=na)
         .filter_map(|i| r.column(&format!("u[{i}]")))
         .collect();
