@@ -9,8 +9,8 @@
 use std::fmt::Write as _;
 
 use fmi2::identity::{FmiVersion, Platform};
-use modeldescription::fmi3::{ModelDescription3, Start, Type3};
-use modeldescription::{DefaultExperiment, ModelDescription, VariableType};
+use modeldescription::fmi3::{ModelDescription3, Start, Type3, Variable3};
+use modeldescription::{DefaultExperiment, ModelDescription, ScalarVariable, VariableType};
 
 /// Escapes text for HTML element content and attribute values.
 pub fn esc(s: &str) -> String {
@@ -168,117 +168,115 @@ fn interfaces(
     (offered, identifier.to_string())
 }
 
-/// The six metadata attributes of a description of either version, in the order of
-/// [`Summary::metadata`].
-macro_rules! metadata {
-    ($md:expr) => {
-        [
-            $md.version.clone(),
-            $md.author.clone(),
-            $md.copyright.clone(),
-            $md.license.clone(),
-            $md.generation_tool.clone(),
-            $md.generation_date_and_time.clone(),
-        ]
+/// The [`Summary`] of a description of either version: `$md` the description,
+/// `$version` its FMI version, `$token` the name and value of its fingerprint,
+/// `$co_simulation` and `$model_exchange` the model identifiers of its interfaces,
+/// `$row` the [`VariableRow`] of one of its variables.
+macro_rules! summary {
+    ($md:expr, $version:expr, $token:expr, $co_simulation:expr, $model_exchange:expr, $row:expr) => {{
+        let md = $md;
+        let (interfaces, model_identifier) =
+            interfaces($co_simulation, $model_exchange, &md.model_name);
+        Summary {
+            version: $version,
+            model_name: md.model_name.clone(),
+            model_identifier,
+            description: md.description.clone(),
+            token: $token,
+            metadata: [
+                md.version.clone(),
+                md.author.clone(),
+                md.copyright.clone(),
+                md.license.clone(),
+                md.generation_tool.clone(),
+                md.generation_date_and_time.clone(),
+            ],
+            interfaces,
+            default_experiment: md.default_experiment.clone(),
+            variables: md.model_variables.iter().map($row).collect(),
+        }
+    }};
+}
+
+/// The table row of an FMI 2.0 variable.
+fn variable_row(v: &ScalarVariable) -> VariableRow {
+    let (ty, unit) = type_and_unit(&v.var_type);
+    VariableRow {
+        name: v.name.clone(),
+        value_reference: v.value_reference,
+        ty: ty.to_string(),
+        causality: v.causality.map(|c| c.as_str()).unwrap_or("local"),
+        variability: v.variability.map(|c| c.as_str()).unwrap_or("continuous"),
+        unit,
+        start: start_text(&v.var_type),
+        description: v.description.clone().unwrap_or_default(),
+    }
+}
+
+/// The table row of an FMI 3.0 variable: its type with the array dimensions, if any
+/// (`Float64[4]`; a dimension set by a structural parameter as `vr N`).
+fn variable_row3(v: &Variable3) -> VariableRow {
+    let dims: Vec<String> = v
+        .dimensions
+        .iter()
+        .map(|d| match (d.start, d.value_reference) {
+            (Some(n), _) => n.to_string(),
+            (None, Some(vr)) => format!("vr {vr}"),
+            (None, None) => "?".into(),
+        })
+        .collect();
+    let ty = if dims.is_empty() {
+        v.ty.as_str().to_string()
+    } else {
+        format!("{}[{}]", v.ty.as_str(), dims.join(", "))
     };
+    VariableRow {
+        name: v.name.clone(),
+        value_reference: v.value_reference,
+        ty,
+        causality: if v.structural_parameter {
+            "structuralParameter"
+        } else {
+            v.effective_causality().as_str()
+        },
+        variability: v.effective_variability().as_str(),
+        unit: v.unit.clone().unwrap_or_default(),
+        start: start_text3(v.ty, &v.start),
+        description: v.description.clone().unwrap_or_default(),
+    }
 }
 
 impl From<&ModelDescription> for Summary {
     fn from(md: &ModelDescription) -> Summary {
-        let (interfaces, model_identifier) = interfaces(
+        summary!(
+            md,
+            FmiVersion::Fmi2,
+            ("GUID", md.guid.clone()),
             md.co_simulation
                 .as_ref()
                 .map(|c| c.model_identifier.as_str()),
             md.model_exchange
                 .as_ref()
                 .map(|m| m.model_identifier.as_str()),
-            &md.model_name,
-        );
-        Summary {
-            version: FmiVersion::Fmi2,
-            model_name: md.model_name.clone(),
-            model_identifier,
-            description: md.description.clone(),
-            token: ("GUID", md.guid.clone()),
-            metadata: metadata!(md),
-            interfaces,
-            default_experiment: md.default_experiment.clone(),
-            variables: md
-                .model_variables
-                .iter()
-                .map(|v| {
-                    let (ty, unit) = type_and_unit(&v.var_type);
-                    VariableRow {
-                        name: v.name.clone(),
-                        value_reference: v.value_reference,
-                        ty: ty.to_string(),
-                        causality: v.causality.map(|c| c.as_str()).unwrap_or("local"),
-                        variability: v.variability.map(|c| c.as_str()).unwrap_or("continuous"),
-                        unit,
-                        start: start_text(&v.var_type),
-                        description: v.description.clone().unwrap_or_default(),
-                    }
-                })
-                .collect(),
-        }
+            variable_row
+        )
     }
 }
 
 impl From<&ModelDescription3> for Summary {
     fn from(md: &ModelDescription3) -> Summary {
-        let (interfaces, model_identifier) = interfaces(
+        summary!(
+            md,
+            FmiVersion::Fmi3,
+            ("instantiation token", md.instantiation_token.clone()),
             md.co_simulation
                 .as_ref()
                 .map(|c| c.interface.model_identifier.as_str()),
             md.model_exchange
                 .as_ref()
                 .map(|m| m.interface.model_identifier.as_str()),
-            &md.model_name,
-        );
-        Summary {
-            version: FmiVersion::Fmi3,
-            model_name: md.model_name.clone(),
-            model_identifier,
-            description: md.description.clone(),
-            token: ("instantiation token", md.instantiation_token.clone()),
-            metadata: metadata!(md),
-            interfaces,
-            default_experiment: md.default_experiment.clone(),
-            variables: md
-                .model_variables
-                .iter()
-                .map(|v| {
-                    let dims: Vec<String> = v
-                        .dimensions
-                        .iter()
-                        .map(|d| match (d.start, d.value_reference) {
-                            (Some(n), _) => n.to_string(),
-                            (None, Some(vr)) => format!("vr {vr}"),
-                            (None, None) => "?".into(),
-                        })
-                        .collect();
-                    let ty = if dims.is_empty() {
-                        v.ty.as_str().to_string()
-                    } else {
-                        format!("{}[{}]", v.ty.as_str(), dims.join(", "))
-                    };
-                    VariableRow {
-                        name: v.name.clone(),
-                        value_reference: v.value_reference,
-                        ty,
-                        causality: if v.structural_parameter {
-                            "structuralParameter"
-                        } else {
-                            v.effective_causality().as_str()
-                        },
-                        variability: v.effective_variability().as_str(),
-                        unit: v.unit.clone().unwrap_or_default(),
-                        start: start_text3(v.ty, &v.start),
-                        description: v.description.clone().unwrap_or_default(),
-                    }
-                })
-                .collect(),
-        }
+            variable_row3
+        )
     }
 }
 
