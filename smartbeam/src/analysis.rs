@@ -199,13 +199,25 @@ pub enum AnalysisError {
     },
 }
 
-/// Analyzes the controller `k` (`u = K y`, inputs the deflections `control.measured`,
-/// outputs the actuator voltages) on `beam` (see the module doc).
-pub fn analyze(
+/// The beam of [`analyze`] with inputs `[p, f₁ … f_nm, u]` and outputs
+/// `[w_tip, η₁ … η_nm, y]` (see the module doc).
+struct LoopPlant {
+    plant: StateSpace,
+    /// Modes `nm` of the realization.
+    modes: usize,
+    /// Actuators (the inputs `u`).
+    actuators: usize,
+    /// Measured deflections (the outputs `y`).
+    measured: usize,
+}
+
+/// The [`LoopPlant`] of `beam` in the design's realization of `control`; an error when
+/// the controller `k` does not fit its measured and actuator channels.
+fn loop_plant(
     beam: &fmu_plant::Beam,
     control: &ControlConfig,
     k: &StateSpace,
-) -> Result<LoopAnalysis, AnalysisError> {
+) -> Result<LoopPlant, AnalysisError> {
     let tip = beam.n_nodes();
     let m = ControlConfig {
         disturbance: Disturbance::Wind,
@@ -236,70 +248,109 @@ pub fn analyze(
     b.columns_mut(1 + nm, na).copy_from(&m.b);
     c.rows_mut(1 + nm, ny).copy_from(&m.c);
     let d = DMatrix::zeros(1 + nm + ny, 1 + nm + na);
-    let plant = StateSpace::new(m.a.clone(), b, c, d)?;
-    let open = plant.subsystem(0..1 + nm, 0..1 + nm);
-    let closed = plant.lft(k, na, ny)?;
+    Ok(LoopPlant {
+        plant: StateSpace::new(m.a.clone(), b, c, d)?,
+        modes: nm,
+        actuators: na,
+        measured: ny,
+    })
+}
+
+/// The loop closed with `k` (inputs `[p, f]`, outputs `[w_tip, η]`); an error when it
+/// is not stable.
+fn stable_closed_loop(l: &LoopPlant, k: &StateSpace) -> Result<StateSpace, AnalysisError> {
+    let closed = l.plant.lft(k, l.actuators, l.measured)?;
     let max_real = closed.max_real_pole();
     if max_real.is_nan() || max_real >= 0.0 {
         return Err(AnalysisError::Unstable { max_real });
     }
-    let opts = ResidueOptions::default();
-    let open_r = residues(&open, &opts).map_err(|source| AnalysisError::Residues {
-        which: "open",
-        source,
-    })?;
-    let closed_r = residues(&closed, &opts).map_err(|source| AnalysisError::Residues {
-        which: "closed",
-        source,
-    })?;
+    Ok(closed)
+}
 
-    let tip = TipRatio {
-        open: FreqEvaluator::new(&open.subsystem(0..1, 0..1)),
-        closed: FreqEvaluator::new(&closed.subsystem(0..1, 0..1)),
-    };
-    let ratio = |f: f64| tip.at(f);
+/// The partial fractions of the loop `sys`, named `which` (`open`, `closed`) in errors.
+fn loop_residues(sys: &StateSpace, which: &'static str) -> Result<Residues, AnalysisError> {
+    residues(sys, &ResidueOptions::default())
+        .map_err(|source| AnalysisError::Residues { which, source })
+}
 
-    let band = [control.freq_min_hz, control.freq_max_hz];
+/// The modes among the `nm` of the loop whose open-loop pole oscillates at a frequency
+/// in `band` \[Hz\], with their closed-loop pole and the ratio `r` there.
+fn band_modes(
+    open: &Residues,
+    closed: &Residues,
+    nm: usize,
+    band: [f64; 2],
+    ratio: &TipRatio,
+) -> Vec<ModeChange> {
     let mut modes = Vec::new();
     for i in 0..nm {
         // Without an oscillatory pole (ζ ≥ 1) the mode is not listed.
-        let Some(l_open) = dominant(&open_r, i) else {
+        let Some(l_open) = dominant(open, i) else {
             continue;
         };
         let open = Pole::of(l_open);
         if open.frequency_hz < band[0] || open.frequency_hz > band[1] {
             continue;
         }
-        let closed = dominant(&closed_r, i).map(Pole::of);
+        let closed = dominant(closed, i).map(Pole::of);
         modes.push(ModeChange {
             mode: i + 1,
             open,
             closed,
-            tip_ratio_at_mode: ratio(open.frequency_hz),
+            tip_ratio_at_mode: ratio.at(open.frequency_hz),
         });
     }
+    modes
+}
 
-    let freq_hz = control.freq_grid_hz();
-    let tip_ratio: Vec<f64> = freq_hz.iter().map(|&f| ratio(f)).collect();
-    let amplification = bands(&freq_hz, &tip_ratio, &ratio);
+/// The frequency \[Hz\] and value of the smallest ratio: the grid's smallest `tip_ratio`
+/// on `freq_hz`, refined by golden-section search between its neighbours where that
+/// finds a smaller one; NaN on an empty grid.
+fn smallest_ratio(freq_hz: &[f64], tip_ratio: &[f64], ratio: &TipRatio) -> (f64, f64) {
     let (kmin, _) = tip_ratio
         .iter()
         .enumerate()
         .min_by(|a, b| a.1.total_cmp(b.1))
         .unwrap_or((0, &f64::NAN));
-    let (min_ratio_hz, min_ratio) = if freq_hz.is_empty() {
-        (f64::NAN, f64::NAN)
+    if freq_hz.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let lo = freq_hz[kmin.saturating_sub(1)];
+    let hi = freq_hz[(kmin + 1).min(freq_hz.len() - 1)];
+    let f = golden(lo, hi, |f| ratio.at(f));
+    let r = ratio.at(f);
+    if r < tip_ratio[kmin] {
+        (f, r)
     } else {
-        let lo = freq_hz[kmin.saturating_sub(1)];
-        let hi = freq_hz[(kmin + 1).min(freq_hz.len() - 1)];
-        let f = golden(lo, hi, ratio);
-        let r = ratio(f);
-        if r < tip_ratio[kmin] {
-            (f, r)
-        } else {
-            (freq_hz[kmin], tip_ratio[kmin])
-        }
+        (freq_hz[kmin], tip_ratio[kmin])
+    }
+}
+
+/// Analyzes the controller `k` (`u = K y`, inputs the deflections `control.measured`,
+/// outputs the actuator voltages) on `beam` (see the module doc).
+pub fn analyze(
+    beam: &fmu_plant::Beam,
+    control: &ControlConfig,
+    k: &StateSpace,
+) -> Result<LoopAnalysis, AnalysisError> {
+    let l = loop_plant(beam, control, k)?;
+    let nm = l.modes;
+    let open = l.plant.subsystem(0..1 + nm, 0..1 + nm);
+    let closed = stable_closed_loop(&l, k)?;
+    let open_r = loop_residues(&open, "open")?;
+    let closed_r = loop_residues(&closed, "closed")?;
+
+    let tip = TipRatio {
+        open: FreqEvaluator::new(&open.subsystem(0..1, 0..1)),
+        closed: FreqEvaluator::new(&closed.subsystem(0..1, 0..1)),
     };
+    let band = [control.freq_min_hz, control.freq_max_hz];
+    let modes = band_modes(&open_r, &closed_r, nm, band, &tip);
+
+    let freq_hz = control.freq_grid_hz();
+    let tip_ratio: Vec<f64> = freq_hz.iter().map(|&f| tip.at(f)).collect();
+    let amplification = bands(&freq_hz, &tip_ratio, &|f| tip.at(f));
+    let (min_ratio_hz, min_ratio) = smallest_ratio(&freq_hz, &tip_ratio, &tip);
     let grid_spacing = if freq_hz.len() > 1 {
         freq_hz[1] / freq_hz[0] - 1.0
     } else {
