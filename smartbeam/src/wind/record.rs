@@ -117,6 +117,148 @@ pub fn read_record(path: &Path, sample_time: f64, max_gap: f64) -> Result<WindSe
     parse_record(&text, &shown, sample_time, max_gap)
 }
 
+/// Where a record's rows hold the time and the speed, and their units.
+#[derive(Clone, Copy, Debug)]
+struct Layout {
+    time_col: usize,
+    speed_col: usize,
+    time_unit: TimeUnit,
+    /// m/s per unit of the speed column.
+    speed_factor: f64,
+}
+
+impl Layout {
+    /// Without a header: time \[s\] in column 1, speed \[m/s\] in column 2.
+    const HEADERLESS: Layout = Layout {
+        time_col: 0,
+        speed_col: 1,
+        time_unit: TimeUnit::Seconds,
+        speed_factor: 1.0,
+    };
+
+    /// The layout the header row `cells` names (see the module docs).
+    fn of_header(cells: &[&str]) -> Result<Layout, String> {
+        let columns = header_columns(cells, UNIT_SUFFIXES, TIME_NAMES, SPEED_NAMES, "speed")?;
+        let mut layout = Layout {
+            time_col: columns.time,
+            speed_col: columns.value,
+            ..Layout::HEADERLESS
+        };
+        if let Some(u) = &columns.time_unit {
+            layout.time_unit =
+                time_unit(u).ok_or_else(|| format!("unknown time unit `{u}` (s, ms, min, h)"))?;
+        }
+        if let Some(u) = &columns.value_unit {
+            layout.speed_factor = speed_factor(u)
+                .ok_or_else(|| format!("unknown speed unit `{u}` (m/s, km/h, knots, mph)"))?;
+        }
+        Ok(layout)
+    }
+
+    /// The time \[s\] and speed \[m/s\] of one data row; the speed `None` when the cell
+    /// says it is missing (empty, `NaN`, `NA`, …).
+    fn sample(&self, dialect: &Dialect, cells: &[&str]) -> Result<(f64, Option<f64>), String> {
+        require_cells(cells, self.time_col.max(self.speed_col) + 1)?;
+        let tc = cells[self.time_col];
+        let time = match dialect.number(tc) {
+            Some(x) => x * self.time_unit.factor(),
+            None => parse_timestamp(tc).ok_or_else(|| {
+                format!("time `{tc}` is neither a number nor an ISO 8601 timestamp")
+            })?,
+        };
+        if !time.is_finite() {
+            return Err(format!("time `{tc}` is not finite"));
+        }
+        let vc = cells[self.speed_col];
+        let missing = matches!(
+            vc.trim().to_ascii_lowercase().as_str(),
+            "" | "nan" | "na" | "n/a" | "null" | "-"
+        );
+        if missing {
+            return Ok((time, None));
+        }
+        let speed = dialect
+            .number(vc)
+            .ok_or_else(|| format!("speed `{vc}` is not a number"))?
+            * self.speed_factor;
+        if !speed.is_finite() || speed < 0.0 {
+            return Err(format!("speed {speed} m/s is not a non-negative number"));
+        }
+        if speed > crate::limits::MAX_WIND_SPEED {
+            return Err(format!(
+                "speed `{vc}` ({speed:.4e} m/s) is above the plausible maximum of {} m/s (a unit or column mix-up?)",
+                crate::limits::MAX_WIND_SPEED
+            ));
+        }
+        Ok((time, Some(speed)))
+    }
+}
+
+/// The samples of a record in file order, each after the previous one by at most
+/// `max_gap` seconds.
+struct Samples {
+    t: Vec<f64>,
+    v: Vec<f64>,
+    /// The file line of each sample.
+    line_of: Vec<usize>,
+    max_gap: f64,
+}
+
+impl Samples {
+    fn with_capacity(n: usize, max_gap: f64) -> Samples {
+        Samples {
+            t: Vec::with_capacity(n),
+            v: Vec::with_capacity(n),
+            line_of: Vec::with_capacity(n),
+            max_gap,
+        }
+    }
+
+    /// Appends the sample of file line `no`; an error when its time does not increase
+    /// or leaves a gap longer than `max_gap`.
+    fn push(&mut self, no: usize, time: f64, speed: f64) -> Result<(), String> {
+        require_increasing(self.t.last().copied(), time)?;
+        if let Some(&prev) = self.t.last() {
+            if time - prev > self.max_gap {
+                let prev_line = *self.line_of.last().unwrap_or(&0);
+                return Err(format!(
+                    "gap of {} s between t = {prev} s (line {prev_line}) and t = {time} s exceeds wind.max_gap = {} s",
+                    time - prev,
+                    self.max_gap
+                ));
+            }
+        }
+        self.t.push(time);
+        self.v.push(speed);
+        self.line_of.push(no);
+        Ok(())
+    }
+
+    /// The samples resampled at `sample_time` over their whole span, from the first.
+    fn resample(&self, sample_time: f64) -> Result<WindSeries, String> {
+        let t = &self.t;
+        if t.len() < 2 {
+            return Err(format!("needs at least 2 valid samples, found {}", t.len()));
+        }
+        let t0 = t[0];
+        let span = t[t.len() - 1] - t0;
+        let samples = (span / sample_time).floor() + 1.0;
+        crate::limits::check(
+            "wind.sample_time",
+            sample_time,
+            samples,
+            "samples over the record's span",
+            crate::limits::MAX_RECORD_SAMPLES,
+            crate::limits::RECORD_BYTES_PER_SAMPLE,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(WindSeries {
+            dt: sample_time,
+            speed: resample_linear(t, &self.v, sample_time, samples as usize),
+        })
+    }
+}
+
 /// Parses record text (see the module docs); `source` names it in errors.
 pub(crate) fn parse_record(
     text: &str,
@@ -134,121 +276,28 @@ pub(crate) fn parse_record(
         return Err(err(None, "no data".into()));
     };
     let dialect = Dialect::sniff(first);
-    let num = |s: &str| dialect.number(s);
     let cells = dialect.split(first);
     let is_header = cells
         .iter()
-        .any(|c| num(c).is_none() && parse_timestamp(c).is_none());
-    let (mut t_col, mut v_col, mut t_unit, mut v_factor) = (0usize, 1usize, TimeUnit::Seconds, 1.0);
-    let data = if is_header {
-        let columns = header_columns(&cells, UNIT_SUFFIXES, TIME_NAMES, SPEED_NAMES, "speed")
-            .map_err(|m| err(Some(first_no), m))?;
-        (t_col, v_col) = (columns.time, columns.value);
-        if let Some(u) = &columns.time_unit {
-            t_unit = time_unit(u).ok_or_else(|| {
-                err(
-                    Some(first_no),
-                    format!("unknown time unit `{u}` (s, ms, min, h)"),
-                )
-            })?;
-        }
-        if let Some(u) = &columns.value_unit {
-            v_factor = speed_factor(u).ok_or_else(|| {
-                err(
-                    Some(first_no),
-                    format!("unknown speed unit `{u}` (m/s, km/h, knots, mph)"),
-                )
-            })?;
-        }
-        &lines[1..]
+        .any(|c| dialect.number(c).is_none() && parse_timestamp(c).is_none());
+    let (layout, data) = if is_header {
+        let layout = Layout::of_header(&cells).map_err(|m| err(Some(first_no), m))?;
+        (layout, &lines[1..])
     } else {
-        &lines[..]
+        (Layout::HEADERLESS, &lines[..])
     };
-    let mut t: Vec<f64> = Vec::with_capacity(data.len());
-    let mut v: Vec<f64> = Vec::with_capacity(data.len());
-    let mut line_of: Vec<usize> = Vec::with_capacity(data.len());
+    let mut samples = Samples::with_capacity(data.len(), max_gap);
     for &(no, line) in data {
-        let cells = dialect.split(line);
-        require_cells(&cells, t_col.max(v_col) + 1).map_err(|m| err(Some(no), m))?;
-        let tc = cells[t_col];
-        let time = match num(tc) {
-            Some(x) => x * t_unit.factor(),
-            None => parse_timestamp(tc).ok_or_else(|| {
-                err(
-                    Some(no),
-                    format!("time `{tc}` is neither a number nor an ISO 8601 timestamp"),
-                )
-            })?,
-        };
-        if !time.is_finite() {
-            return Err(err(Some(no), format!("time `{tc}` is not finite")));
+        let (time, speed) = layout
+            .sample(&dialect, &dialect.split(line))
+            .map_err(|m| err(Some(no), m))?;
+        if let Some(speed) = speed {
+            samples
+                .push(no, time, speed)
+                .map_err(|m| err(Some(no), m))?;
         }
-        let vc = cells[v_col];
-        let missing = matches!(
-            vc.trim().to_ascii_lowercase().as_str(),
-            "" | "nan" | "na" | "n/a" | "null" | "-"
-        );
-        if missing {
-            continue;
-        }
-        let speed = num(vc)
-            .ok_or_else(|| err(Some(no), format!("speed `{vc}` is not a number")))?
-            * v_factor;
-        if !speed.is_finite() || speed < 0.0 {
-            return Err(err(
-                Some(no),
-                format!("speed {speed} m/s is not a non-negative number"),
-            ));
-        }
-        if speed > crate::limits::MAX_WIND_SPEED {
-            return Err(err(
-                Some(no),
-                format!(
-                    "speed `{vc}` ({speed:.4e} m/s) is above the plausible maximum of {} m/s (a unit or column mix-up?)",
-                    crate::limits::MAX_WIND_SPEED
-                ),
-            ));
-        }
-        require_increasing(t.last().copied(), time).map_err(|m| err(Some(no), m))?;
-        if let Some(&prev) = t.last() {
-            if time - prev > max_gap {
-                let prev_line = *line_of.last().unwrap_or(&0);
-                return Err(err(
-                    Some(no),
-                    format!(
-                        "gap of {} s between t = {prev} s (line {prev_line}) and t = {time} s exceeds wind.max_gap = {max_gap} s",
-                        time - prev
-                    ),
-                ));
-            }
-        }
-        t.push(time);
-        v.push(speed);
-        line_of.push(no);
     }
-    if t.len() < 2 {
-        return Err(err(
-            None,
-            format!("needs at least 2 valid samples, found {}", t.len()),
-        ));
-    }
-    let t0 = t[0];
-    let span = t[t.len() - 1] - t0;
-    let samples = (span / sample_time).floor() + 1.0;
-    crate::limits::check(
-        "wind.sample_time",
-        sample_time,
-        samples,
-        "samples over the record's span",
-        crate::limits::MAX_RECORD_SAMPLES,
-        crate::limits::RECORD_BYTES_PER_SAMPLE,
-    )
-    .map_err(|e| err(None, e.to_string()))?;
-    let out = resample_linear(&t, &v, sample_time, samples as usize);
-    Ok(WindSeries {
-        dt: sample_time,
-        speed: out,
-    })
+    samples.resample(sample_time).map_err(|m| err(None, m))
 }
 
 #[cfg(test)]
