@@ -229,9 +229,12 @@ fn draw_error(path: &str, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
+/// The low and the high end of an axis.
+type AxisSpan = (f64, f64);
+
 /// The x and y ranges of `p`'s axes: the data's, padded, with room above the data
 /// for the legend box; an error when the panel has no drawable data.
-fn axis_ranges(p: &Panel, path: &str) -> Result<((f64, f64), (f64, f64)), PlotError> {
+fn axis_ranges(p: &Panel, path: &str) -> Result<(AxisSpan, AxisSpan), PlotError> {
     let xr = range(p.series.iter().flat_map(|s| s.x.iter().copied()), p.x_log);
     let yr = range(p.series.iter().flat_map(|s| s.y.iter().copied()), p.y_log).map(|(lo, hi)| {
         // Room above the data for the legend box.
@@ -288,8 +291,8 @@ fn drawable_points(s: &Series, p: &Panel, px: usize) -> (Vec<(f64, f64)>, bool) 
 fn draw_chart<'a, DB, X, Y>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     p: &Panel,
-    (x0, x1): (f64, f64),
-    (y0, y1): (f64, f64),
+    (x0, x1): AxisSpan,
+    (y0, y1): AxisSpan,
     px: usize,
     path: &str,
 ) -> Result<(), PlotError>
