@@ -100,13 +100,18 @@ fn kv_rows(id: &str, rows: Vec<(String, String)>) -> Block {
     }
 }
 
+/// A value without and with control, as the summary shows it: `open / closed`.
+fn without_with(open: String, closed: String) -> String {
+    format!("{open} / {closed}")
+}
+
 fn glance(s: &DemoSummary) -> Section {
     let mut rows: Vec<(String, String)> = Vec::new();
     let mut push = |k: String, v: String| rows.push((k, v));
     if let Some(t) = s.nodes.last() {
         push(
             format!("tip {} peak without / with control [mm]", t.name),
-            format!("{} / {}", mm(t.peak_open), mm(t.peak_closed)),
+            without_with(mm(t.peak_open), mm(t.peak_closed)),
         );
         push(
             format!("tip {} peak reduction [%]", t.name),
@@ -119,18 +124,16 @@ fn glance(s: &DemoSummary) -> Section {
     }
     push(
         "base moment peak without / with control [N·m]".into(),
-        format!(
-            "{} / {}",
+        without_with(
             sig(s.open_run.base_moment_peak, 4),
-            sig(s.closed_run.base_moment_peak, 4)
+            sig(s.closed_run.base_moment_peak, 4),
         ),
     );
     push(
         "base shear peak without / with control [N]".into(),
-        format!(
-            "{} / {}",
+        without_with(
             sig(s.open_run.base_shear_peak, 4),
-            sig(s.closed_run.base_shear_peak, 4)
+            sig(s.closed_run.base_shear_peak, 4),
         ),
     );
     push(
