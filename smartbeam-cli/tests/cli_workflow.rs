@@ -521,6 +521,14 @@ fn record_errors_name_the_record_not_the_config() {
         msg.contains("bad.csv") && !msg.contains("config file"),
         "{msg}"
     );
+    // the demo reads the record before any other work: it writes nothing
+    let msg = fails(&["demo", "--wind", "bad.csv", "--out", "d"], dir.path());
+    assert!(msg.contains("bad.csv"), "{msg}");
+    assert!(
+        !dir.path().join("d").exists(),
+        "{:?}",
+        names(&dir.path().join("d"))
+    );
     let msg = fails(
         &["wind", "--record", "bad.csv", "--out", "w2.csv"],
         dir.path(),

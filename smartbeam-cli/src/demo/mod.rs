@@ -494,6 +494,18 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     let _out_dir = smartbeam::output::OutputDir::create(out)?;
     let mut st = StageLog::new(opts.quiet);
 
+    // The wind record first: a bad record is the user's input, refused before any work.
+    let wind = st.stage(
+        "wind",
+        || load_wind(cfg, opts.ramp, opts.duration, out),
+        |w| {
+            format!(
+                "{} samples, mean {:.2} m/s",
+                w.speed.len(),
+                w.speed.speed.iter().sum::<f64>() / w.speed.len() as f64
+            )
+        },
+    )?;
     let model = st.stage(
         "model",
         || build_model(cfg, out),
@@ -520,17 +532,6 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
         "export",
         || export_fmus(cfg, &synthesis.controller_file, out),
         |_| "SmartBeamPlant.fmu, SmartBeamController.fmu".into(),
-    )?;
-    let wind = st.stage(
-        "wind",
-        || load_wind(cfg, opts.ramp, opts.duration, out),
-        |w| {
-            format!(
-                "{} samples, mean {:.2} m/s",
-                w.speed.len(),
-                w.speed.speed.iter().sum::<f64>() / w.speed.len() as f64
-            )
-        },
     )?;
     let runs = st.stage(
         "co-simulation",
