@@ -69,44 +69,11 @@ fn lower_from_q(
     floor: f64,
     phase_points: usize,
 ) -> Result<Option<(f64, CMatrix)>, MuError> {
-    // Real blocks must hold real values in [−1, 1]: project (a complex-relaxed
-    // iterate may carry a phase there).
-    let mut q = q.clone();
-    for (b, o) in s.blocks().iter().zip(s.padded_offsets()) {
-        if b.is_real() {
-            let sign = q[(o, o)].re.signum();
-            for i in 0..b.padded() {
-                q[(o + i, o + i)] = Complex64::new(sign, 0.0);
-            }
-        }
-    }
-    let q = &q;
-    let mq = mul_block_diag(s, mp, q);
+    let q = &project_real_blocks(s, q);
     if !s.has_real() {
-        let ev = eigenvalues(&mq)?;
-        let Some(l) = ev.into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm())) else {
-            return Ok(None);
-        };
-        if l.norm() <= 0.0 {
-            return Ok(None);
-        }
-        let rot = Complex64::from_polar(1.0, -l.arg());
-        return Ok(Some((l.norm(), q * rot)));
+        return complex_bound(&mul_block_diag(s, mp, q), q);
     }
     // Mixed: rotate complex blocks by a common phase θ, look for a real positive eigenvalue.
-    let poffs = s.padded_offsets();
-    let rotated = |theta: f64| -> CMatrix {
-        let mut qq = q.clone();
-        let ph = Complex64::from_polar(1.0, theta);
-        for (b, &o) in s.blocks().iter().zip(&poffs) {
-            if !b.is_real() {
-                let k = b.padded();
-                let blk = qq.view((o, o), (k, k)) * ph;
-                qq.view_mut((o, o), (k, k)).copy_from(&blk);
-            }
-        }
-        qq
-    };
     let has_complex = s.blocks().iter().any(|b| !b.is_real());
     let nth = if has_complex { phase_points.max(2) } else { 1 };
     let mut best: Option<(f64, CMatrix)> = None;
@@ -116,7 +83,7 @@ fn lower_from_q(
         }
     };
     let eig_at = |theta: f64| -> Result<Vec<Complex64>, MuError> {
-        eigenvalues(&mul_block_diag(s, mp, &rotated(theta)))
+        eigenvalues(&mul_block_diag(s, mp, &rotate_complex_blocks(s, q, theta)))
     };
     let mut prev: Option<(f64, Vec<Complex64>)> = None;
     for k in 0..=nth {
@@ -124,7 +91,7 @@ fn lower_from_q(
         let ev = eig_at(th)?;
         for l in &ev {
             if l.re > 0.0 && l.im.abs() <= 1e-10 * l.norm() {
-                consider(l.re, rotated(th), &mut best);
+                consider(l.re, rotate_complex_blocks(s, q, th), &mut best);
             }
         }
         if let Some((pth, pev)) = &prev {
@@ -146,51 +113,8 @@ fn lower_from_q(
                 {
                     continue;
                 }
-                // Illinois false position on Im λ(θ), following the eigenvalue.
-                let (mut a, mut b) = (*pth, th);
-                let mut la = *l0;
-                let (mut fa, mut fb) = (l0.im, l1.im);
-                let mut side = 0i8;
-                for _ in 0..40 {
-                    let mid = if (fb - fa).abs() > 0.0 {
-                        (a * fb - b * fa) / (fb - fa)
-                    } else {
-                        0.5 * (a + b)
-                    };
-                    let mid = if mid > a.min(b) && mid < a.max(b) {
-                        mid
-                    } else {
-                        0.5 * (a + b)
-                    };
-                    let em = eig_at(mid)?;
-                    let lm = *em
-                        .iter()
-                        .min_by(|x, y| (*x - la).norm().total_cmp(&(*y - la).norm()))
-                        .unwrap();
-                    if lm.im.abs() <= 1e-12 * lm.norm() || (b - a).abs() < 1e-13 {
-                        a = mid;
-                        b = mid;
-                        break;
-                    }
-                    if lm.im.signum() == la.im.signum() {
-                        a = mid;
-                        la = lm;
-                        fa = lm.im;
-                        if side == -1 {
-                            fb *= 0.5;
-                        }
-                        side = -1;
-                    } else {
-                        b = mid;
-                        fb = lm.im;
-                        if side == 1 {
-                            fa *= 0.5;
-                        }
-                        side = 1;
-                    }
-                }
-                let thf = 0.5 * (a + b);
-                let qq = rotated(thf);
+                let thf = real_axis_crossing(&eig_at, (*pth, *l0), (th, l1))?;
+                let qq = rotate_complex_blocks(s, q, thf);
                 let ef = eigenvalues(&mul_block_diag(s, mp, &qq))?;
                 if let Some(l) = ef
                     .iter()
@@ -204,6 +128,103 @@ fn lower_from_q(
         prev = Some((th, ev));
     }
     Ok(best)
+}
+
+/// `Q` with every real block projected to `±I` (the sign of its first diagonal
+/// entry's real part): real blocks must hold real values in [−1, 1], and a
+/// complex-relaxed iterate may carry a phase there.
+fn project_real_blocks(s: &BlockStructure, q: &CMatrix) -> CMatrix {
+    let mut q = q.clone();
+    for (b, o) in s.blocks().iter().zip(s.padded_offsets()) {
+        if b.is_real() {
+            let sign = q[(o, o)].re.signum();
+            for i in 0..b.padded() {
+                q[(o + i, o + i)] = Complex64::new(sign, 0.0);
+            }
+        }
+    }
+    q
+}
+
+/// A purely complex structure: the eigenvalue of largest modulus of `MQ`
+/// (`mq`), rotated onto the positive real axis by a common phase of `Q`.
+fn complex_bound(mq: &CMatrix, q: &CMatrix) -> Result<Option<(f64, CMatrix)>, MuError> {
+    let ev = eigenvalues(mq)?;
+    let Some(l) = ev.into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm())) else {
+        return Ok(None);
+    };
+    if l.norm() <= 0.0 {
+        return Ok(None);
+    }
+    let rot = Complex64::from_polar(1.0, -l.arg());
+    Ok(Some((l.norm(), q * rot)))
+}
+
+/// `Q` with its complex blocks rotated by the common phase `e^{jθ}`.
+fn rotate_complex_blocks(s: &BlockStructure, q: &CMatrix, theta: f64) -> CMatrix {
+    let mut qq = q.clone();
+    let ph = Complex64::from_polar(1.0, theta);
+    for (b, o) in s.blocks().iter().zip(s.padded_offsets()) {
+        if !b.is_real() {
+            let k = b.padded();
+            let blk = qq.view((o, o), (k, k)) * ph;
+            qq.view_mut((o, o), (k, k)).copy_from(&blk);
+        }
+    }
+    qq
+}
+
+/// The phase θ between `a.0` and `b.0` where the eigenvalue `a.1` of
+/// `eig_at(a.0)` (followed to its nearest successor at every trial) crosses
+/// the real axis, `b.1` being its successor at `b.0` on the other side:
+/// Illinois false position on `Im λ(θ)`.
+fn real_axis_crossing(
+    eig_at: &dyn Fn(f64) -> Result<Vec<Complex64>, MuError>,
+    a: (f64, Complex64),
+    b: (f64, Complex64),
+) -> Result<f64, MuError> {
+    let ((mut a, mut la), (mut b, lb)) = (a, b);
+    let (mut fa, mut fb) = (la.im, lb.im);
+    let mut side = 0i8;
+    for _ in 0..40 {
+        let mid = if (fb - fa).abs() > 0.0 {
+            (a * fb - b * fa) / (fb - fa)
+        } else {
+            0.5 * (a + b)
+        };
+        let mid = if mid > a.min(b) && mid < a.max(b) {
+            mid
+        } else {
+            0.5 * (a + b)
+        };
+        let em = eig_at(mid)?;
+        let lm = *em
+            .iter()
+            .min_by(|x, y| (*x - la).norm().total_cmp(&(*y - la).norm()))
+            .unwrap();
+        if lm.im.abs() <= 1e-12 * lm.norm() || (b - a).abs() < 1e-13 {
+            a = mid;
+            b = mid;
+            break;
+        }
+        if lm.im.signum() == la.im.signum() {
+            a = mid;
+            la = lm;
+            fa = lm.im;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = mid;
+            fb = lm.im;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    Ok(0.5 * (a + b))
 }
 
 /// Power-iteration alignment of `Q` from right vector `a` and left vector `z`.
