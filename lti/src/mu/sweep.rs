@@ -172,50 +172,9 @@ fn sweep_with(
 ) -> Result<MuSweep, MuError> {
     let idx: Vec<usize> = (0..omega.len()).collect();
     let chunk = omega.len().div_ceil(opts.segments.max(1));
-    // `opts.segments` runs (in parallel): a forward pass (cold start at the run's first
-    // point, then each point warm-started from its left neighbour) and a
-    // backward pass (warm from the right neighbour's better certificate);
-    // each point keeps the better of its two certificates. A warm start
-    // that stalls after a sharp peak is repaired from the other side.
     let runs: Vec<Result<Vec<Point>, MuError>> = idx
         .par_chunks(chunk.max(1))
-        .map(|run| {
-            let mut ms = Vec::with_capacity(run.len());
-            let mut ups: Vec<UpperBound> = Vec::with_capacity(run.len());
-            let mut evals = vec![0usize; run.len()];
-            for (p, &i) in run.iter().enumerate() {
-                ctl.check()?;
-                let m = response(i)?;
-                let ub = mu_upper(&m, s, opts, ups.last().map(|u| &u.scalings))?;
-                evals[p] += ub.evaluations;
-                ups.push(ub);
-                ms.push(m);
-                ctl.tick();
-            }
-            for p in (0..run.len()).rev() {
-                ctl.check()?;
-                if opts.two_pass && p + 1 < run.len() {
-                    let ub = mu_upper(&ms[p], s, opts, Some(&ups[p + 1].scalings))?;
-                    evals[p] += ub.evaluations;
-                    if ub.value < ups[p].value {
-                        ups[p] = ub;
-                    }
-                }
-                ctl.tick();
-            }
-            let mut out: Vec<Point> = Vec::with_capacity(run.len());
-            for (p, ub) in ups.into_iter().enumerate() {
-                ctl.check()?;
-                if !opts.lower_bound {
-                    out.push((0.0, ub, omega[run[p]], CMatrix::zeros(0, 0), evals[p]));
-                    continue;
-                }
-                let hint = out.last().map(|pt| &pt.3).filter(|d| d.nrows() > 0);
-                let lb = mu_lower_hinted(&ms[p], s, opts, hint)?;
-                out.push((lb.value, ub, omega[run[p]], lb.delta, evals[p]));
-            }
-            Ok(out)
-        })
+        .map(|run| sweep_segment(run, omega, response, s, opts, ctl))
         .collect();
     let mut lower = Vec::with_capacity(omega.len());
     let mut upper = Vec::with_capacity(omega.len());
@@ -233,13 +192,91 @@ fn sweep_with(
             scalings.push(ub.scalings);
         }
     }
-    // Cold starts near the peak: the points within 0.9 of the peak (at most
-    // `cold_peak_points`), then again while the peak point itself has not
-    // had one (a cold start can lower the peak point below a neighbour that
-    // was outside the band, which then becomes the peak; at most 4 rounds).
+    evaluations += cold_starts_near_peak(&mut upper, &mut scalings, response, s, opts, ctl)?;
+    let peak_index = argmax(&upper);
+    Ok(MuSweep {
+        omega: omega.to_vec(),
+        lower,
+        upper,
+        scalings,
+        peak_index,
+        worst_delta: worst.1,
+        worst_omega: worst.2,
+        worst_lower: worst.0,
+        evaluations,
+    })
+}
+
+/// One of the sweep's `opts.segments` contiguous runs `run` (indices into
+/// `omega`): a forward pass (cold start at the run's first point, then each
+/// point warm-started from its left neighbour) and a backward pass (warm from
+/// the right neighbour's better certificate); each point keeps the better of
+/// its two certificates, so a warm start that stalls after a sharp peak is
+/// repaired from the other side. Then the lower bounds, each hinted by its
+/// left neighbour's perturbation.
+fn sweep_segment(
+    run: &[usize],
+    omega: &[f64],
+    response: &(dyn Fn(usize) -> Result<CMatrix, MuError> + Sync),
+    s: &BlockStructure,
+    opts: &MuOptions,
+    ctl: &SweepControl<'_>,
+) -> Result<Vec<Point>, MuError> {
+    let mut ms = Vec::with_capacity(run.len());
+    let mut ups: Vec<UpperBound> = Vec::with_capacity(run.len());
+    let mut evals = vec![0usize; run.len()];
+    for (p, &i) in run.iter().enumerate() {
+        ctl.check()?;
+        let m = response(i)?;
+        let ub = mu_upper(&m, s, opts, ups.last().map(|u| &u.scalings))?;
+        evals[p] += ub.evaluations;
+        ups.push(ub);
+        ms.push(m);
+        ctl.tick();
+    }
+    for p in (0..run.len()).rev() {
+        ctl.check()?;
+        if opts.two_pass && p + 1 < run.len() {
+            let ub = mu_upper(&ms[p], s, opts, Some(&ups[p + 1].scalings))?;
+            evals[p] += ub.evaluations;
+            if ub.value < ups[p].value {
+                ups[p] = ub;
+            }
+        }
+        ctl.tick();
+    }
+    let mut out: Vec<Point> = Vec::with_capacity(run.len());
+    for (p, ub) in ups.into_iter().enumerate() {
+        ctl.check()?;
+        if !opts.lower_bound {
+            out.push((0.0, ub, omega[run[p]], CMatrix::zeros(0, 0), evals[p]));
+            continue;
+        }
+        let hint = out.last().map(|pt| &pt.3).filter(|d| d.nrows() > 0);
+        let lb = mu_lower_hinted(&ms[p], s, opts, hint)?;
+        out.push((lb.value, ub, omega[run[p]], lb.delta, evals[p]));
+    }
+    Ok(out)
+}
+
+/// Cold starts near the peak of the swept `upper` bounds: the points within
+/// 0.9 of the peak (at most `opts.cold_peak_points`), then again while the
+/// peak point itself has not had one (a cold start can lower the peak point
+/// below a neighbour that was outside the band, which then becomes the peak;
+/// at most 4 rounds). A better cold bound replaces the point's bound and
+/// scalings. Returns the evaluations spent.
+fn cold_starts_near_peak(
+    upper: &mut [f64],
+    scalings: &mut [Scalings],
+    response: &(dyn Fn(usize) -> Result<CMatrix, MuError> + Sync),
+    s: &BlockStructure,
+    opts: &MuOptions,
+    ctl: &SweepControl<'_>,
+) -> Result<usize, MuError> {
+    let mut evaluations = 0;
     let mut tried = vec![false; upper.len()];
     for round in 0..4 {
-        let peak_at = argmax(&upper);
+        let peak_at = argmax(upper);
         if round > 0 && tried[peak_at] {
             break;
         }
@@ -266,16 +303,5 @@ fn sweep_with(
             }
         }
     }
-    let peak_index = argmax(&upper);
-    Ok(MuSweep {
-        omega: omega.to_vec(),
-        lower,
-        upper,
-        scalings,
-        peak_index,
-        worst_delta: worst.1,
-        worst_omega: worst.2,
-        worst_lower: worst.0,
-        evaluations,
-    })
+    Ok(evaluations)
 }
