@@ -549,48 +549,60 @@ impl Problem {
         Ok(Scalings { d, g, kept })
     }
 
-    fn evaluate(&self, x: &[f64], tau: f64, want_grad: bool) -> Result<Eval, MuError> {
-        let n = self.m.nrows();
-        // D = exp(S) per block; G' = g_scale·sinh(T) on the real blocks
-        // (sinh lets the G of a real block grow large, as the optimum often
-        // wants, in few steps).
-        let mut specs = Vec::with_capacity(self.blocks.len());
-        let mut ds = Vec::with_capacity(self.blocks.len());
-        let mut dinvs = Vec::with_capacity(self.blocks.len());
-        let mut gspecs = Vec::with_capacity(self.blocks.len());
-        let mut gs: Vec<Option<Mat<c64>>> = Vec::with_capacity(self.blocks.len());
+    /// The scalings at the parameters `x`: per block `D = exp(S)`, `D⁻¹`
+    /// and, on the real blocks, `G' = g_scale·sinh(T)` (sinh lets the G of a
+    /// real block grow large, as the optimum often wants, in few steps).
+    fn scalings_at(&self, x: &[f64]) -> Result<BlockScalings, MuError> {
+        let nb = self.blocks.len();
+        let mut sc = BlockScalings {
+            d_spectra: Vec::with_capacity(nb),
+            d: Vec::with_capacity(nb),
+            d_inv: Vec::with_capacity(nb),
+            g_spectra: Vec::with_capacity(nb),
+            g: Vec::with_capacity(nb),
+        };
         for bl in &self.blocks {
             let sp = Spectral::new(&bl.d_pack.unpack(&x[bl.d_at..], bl.k), bl.d_pack)?;
-            ds.push(sp.factor(f64::exp));
-            dinvs.push(sp.factor(|v| (-v).exp()));
-            specs.push(sp);
+            sc.d.push(sp.factor(f64::exp));
+            sc.d_inv.push(sp.factor(|v| (-v).exp()));
+            sc.d_spectra.push(sp);
             match bl.g {
                 Some((gp, g_at)) => {
                     let gsp = Spectral::new(&gp.unpack(&x[g_at..], bl.k), gp)?;
                     let gs_ = self.g_scale;
-                    gs.push(Some(gsp.apply(|v| gs_ * v.sinh())));
-                    gspecs.push(Some(gsp));
+                    sc.g.push(Some(gsp.apply(|v| gs_ * v.sinh())));
+                    sc.g_spectra.push(Some(gsp));
                 }
                 None => {
-                    gs.push(None);
-                    gspecs.push(None);
+                    sc.g.push(None);
+                    sc.g_spectra.push(None);
                 }
             }
         }
-        // A = D M D⁻¹, block row then block column (a diagonal D scales them).
+        Ok(sc)
+    }
+
+    /// `A = D M D⁻¹`, block row then block column (a diagonal D scales them).
+    fn scaled_matrix(&self, sc: &BlockScalings) -> Mat<c64> {
+        let n = self.m.nrows();
         let mut dm = Mat::<c64>::zeros(n, n);
-        for (bl, d) in self.blocks.iter().zip(&ds) {
+        for (bl, d) in self.blocks.iter().zip(&sc.d) {
             let rows = d.left(self.m.as_ref().subrows(bl.off, bl.k));
             dm.as_mut().subrows_mut(bl.off, bl.k).copy_from(&rows);
         }
         let mut a = Mat::<c64>::zeros(n, n);
-        for (bl, dinv) in self.blocks.iter().zip(&dinvs) {
+        for (bl, dinv) in self.blocks.iter().zip(&sc.d_inv) {
             let cols = dinv.right(dm.as_ref().subcols(bl.off, bl.k));
             a.as_mut().subcols_mut(bl.off, bl.k).copy_from(&cols);
         }
-        // H = A*A + j(G'A − (G'A)*)
-        let mut h = a.adjoint() * &a;
-        for (bl, g) in self.blocks.iter().zip(&gs) {
+        a
+    }
+
+    /// `H = A*A + j(G'A − (G'A)*)`, made exactly Hermitian for the eigen-solver.
+    fn hermitian_form(&self, a: &Mat<c64>, sc: &BlockScalings) -> Mat<c64> {
+        let n = a.nrows();
+        let mut h = a.adjoint() * a;
+        for (bl, g) in self.blocks.iter().zip(&sc.g) {
             if let Some(g) = g {
                 let ga = g * a.as_ref().subrows(bl.off, bl.k); // k × n
                 let j = c64::new(0.0, 1.0);
@@ -603,7 +615,6 @@ impl Problem {
                 }
             }
         }
-        // exact Hermitian symmetry before the eigen-solver
         for i in 0..n {
             h[(i, i)] = c64::new(h[(i, i)].re, 0.0);
             for j in i + 1..n {
@@ -612,6 +623,16 @@ impl Problem {
                 h[(j, i)] = v.conj();
             }
         }
+        h
+    }
+
+    /// `λ_max(H)` and the soft maximum at temperature `tau` at the parameters
+    /// `x`, with the gradient of the soft maximum when `want_grad`.
+    fn evaluate(&self, x: &[f64], tau: f64, want_grad: bool) -> Result<Eval, MuError> {
+        let n = self.m.nrows();
+        let sc = self.scalings_at(x)?;
+        let a = self.scaled_matrix(&sc);
+        let h = self.hermitian_form(&a, &sc);
         let t = tau.max(1e-300);
         if !want_grad {
             let ev =
@@ -644,9 +665,16 @@ impl Problem {
         let vk = Mat::<c64>::from_fn(n, r, |i, c| v[(i, active[c])]);
         let vkw = Mat::<c64>::from_fn(n, r, |i, c| vk[(i, c)] * (wts[active[c]] / sum));
         let w = &vkw * vk.adjoint();
+        let grad = self.gradient(&a, &w, &sc);
+        Ok(Eval { lmax, soft, grad })
+    }
+
+    /// The gradient in the parameters of a function of `H` whose gradient in
+    /// `H` is `w`, at `A` and the scalings `sc` (the module doc's formulas).
+    fn gradient(&self, a: &Mat<c64>, w: &Mat<c64>, sc: &BlockScalings) -> Vec<f64> {
         // Z = 2 (A − jG') W
         let mut b = a.clone();
-        for (bl, g) in self.blocks.iter().zip(&gs) {
+        for (bl, g) in self.blocks.iter().zip(&sc.g) {
             if let Some(g) = g {
                 for i in 0..bl.k {
                     for j in 0..bl.k {
@@ -655,7 +683,7 @@ impl Problem {
                 }
             }
         }
-        let mut z = &b * &w;
+        let mut z = &b * w;
         z *= faer::Scale(c64::new(2.0, 0.0));
         let mut grad = vec![0.0; self.nparams];
         for (bi, bl) in self.blocks.iter().enumerate() {
@@ -665,11 +693,11 @@ impl Problem {
             // blockdiag(Z A* − A* Z), then ∂f/∂D = Γ D⁻¹ (D Hermitian)
             let gamma = z.as_ref().subrows(o, k) * a_rows.adjoint()
                 - a_cols.adjoint() * z.as_ref().subcols(o, k);
-            let grad_d = dinvs[bi].right(gamma.as_ref());
-            let grad_s = specs[bi].chain(&grad_d, f64::exp, f64::exp);
+            let grad_d = sc.d_inv[bi].right(gamma.as_ref());
+            let grad_s = sc.d_spectra[bi].chain(&grad_d, f64::exp, f64::exp);
             bl.d_pack
                 .pack_gradient(grad_s.as_ref(), &mut grad[bl.d_at..]);
-            if let (Some((gp, g_at)), Some(gsp)) = (bl.g, &gspecs[bi]) {
+            if let (Some((gp, g_at)), Some(gsp)) = (bl.g, &sc.g_spectra[bi]) {
                 // ∂f/∂G' = j (A W − W A*) on the block; G' = g_scale sinh(T)
                 let aw = a_rows * w.as_ref().subcols(o, k);
                 let wa = w.as_ref().subrows(o, k) * a_rows.adjoint();
@@ -679,8 +707,22 @@ impl Problem {
                 gp.pack_gradient(grad_t.as_ref(), &mut grad[g_at..]);
             }
         }
-        Ok(Eval { lmax, soft, grad })
+        grad
     }
+}
+
+/// Every block's scalings at one parameter vector ([`Problem::scalings_at`]).
+struct BlockScalings {
+    /// `S` of each `D = exp(S)`.
+    d_spectra: Vec<Spectral>,
+    /// `D` per block.
+    d: Vec<Factor>,
+    /// `D⁻¹` per block.
+    d_inv: Vec<Factor>,
+    /// `T` of each `G' = g_scale·sinh(T)` (real blocks).
+    g_spectra: Vec<Option<Spectral>>,
+    /// `G'` per block (real blocks).
+    g: Vec<Option<Mat<c64>>>,
 }
 
 /// True when warm-start scalings `w` have one D of the padded size per block
@@ -811,7 +853,6 @@ fn upper_deflated(
     opts: &MuOptions,
     warm: Option<&Scalings>,
 ) -> Result<UpperBound, MuError> {
-    let to_c = |m: MatRef<'_, c64>| CMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
     let nb = s.blocks().len();
     // Kept bases (k × r) in the original block coordinates.
     let bases: Vec<Mat<c64>> = def
@@ -834,77 +875,118 @@ fn upper_deflated(
     };
     let mut prob = Problem::new(rs, &def.matrix, UpperScalings::Mixed);
     let x0 = match warm {
-        Some(w) => {
-            let reduced_bases: Vec<&Mat<c64>> = def.origin.iter().map(|&i| &bases[i]).collect();
-            let sub = Scalings {
-                d: def.origin.iter().map(|&i| w.d[i].clone()).collect(),
-                g: def.origin.iter().map(|&i| w.g[i].clone()).collect(),
-                kept: if w.kept.len() == nb {
-                    def.origin.iter().map(|&i| w.kept[i].clone()).collect()
-                } else {
-                    Vec::new()
-                },
-            };
-            prob.warm_params(&sub, Some(&reduced_bases))?
-        }
+        Some(w) => reduced_warm_start(&prob, def, &bases, w)?,
         None => vec![0.0; prob.nparams],
     };
     let (x, _, evaluations) = optimize(&mut prob, x0, warm.is_some(), opts)?;
-    // Lift: per original block the rotated-coordinate S' = diag(S̃, ln t, −ln t).
     let mut full = Problem::new_rotated(s, &def.rotated);
     full.g_scale = prob.g_scale;
     let reduced: Vec<Option<usize>> = (0..nb)
         .map(|i| def.origin.iter().position(|&o| o == i))
         .collect();
-    let lifted = |t: f64| -> Vec<f64> {
-        let mut xf = vec![0.0; full.nparams];
-        for (i, bl) in full.blocks.iter().enumerate() {
-            let rot = &def.rotations[i];
-            let mut sm = Mat::<c64>::zeros(bl.k, bl.k);
-            let mut gm = Mat::<c64>::zeros(bl.k, bl.k);
-            if let Some(a) = reduced[i] {
-                let rb = &prob.blocks[a];
-                let st = rb.d_pack.unpack(&x[rb.d_at..], rb.k);
-                sm.as_mut().submatrix_mut(0, 0, rb.k, rb.k).copy_from(&st);
-                if let Some((gp, g_at)) = rb.g {
-                    let gt = gp.unpack(&x[g_at..], rb.k);
-                    gm.as_mut().submatrix_mut(0, 0, rb.k, rb.k).copy_from(&gt);
-                }
-            }
-            if bl.d_pack == Pack::Scalar {
-                // d I on the whole (full) block: its dropped rows and
-                // columns are zero, so they need no scaling of their own
-                let d = if rot.kept > 0 {
-                    sm[(0, 0)]
-                } else {
-                    c64::new(0.0, 0.0)
-                };
-                (0..bl.k).for_each(|j| sm[(j, j)] = d);
-            } else {
-                let (r, nr) = (rot.kept, rot.dropped_rows);
-                for j in r..bl.k {
-                    let v = if j < r + nr { t.ln() } else { -t.ln() };
-                    sm[(j, j)] = c64::new(v, 0.0);
-                }
-            }
-            bl.d_pack.pack(sm.as_ref(), &mut xf[bl.d_at..]);
-            if let Some((gp, g_at)) = bl.g {
-                gp.pack(gm.as_ref(), &mut xf[g_at..]);
-            }
-        }
-        xf
-    };
     let mut best: Option<(f64, Vec<f64>)> = None;
     for t in [1e3, 1e5, 1e7] {
-        let xf = lifted(t);
+        let xf = lifted_params(&full, &prob, def, &reduced, &x, t);
         let l = full.evaluate(&xf, 1.0, false)?.lmax;
         if best.as_ref().is_none_or(|(b, _)| l < *b) {
             best = Some((l, xf));
         }
     }
     let (lmax, xf) = best.expect("three candidates");
-    // Back to the original coordinates: D = L D' L*, G = L G' L*.
-    let rotated = full.scalings_of(&xf)?;
+    Ok(UpperBound {
+        value: lmax.max(0.0).sqrt(),
+        scalings: original_scalings(&full, &prob, def, &bases, &reduced, &x, &xf)?,
+        evaluations: evaluations + 3,
+    })
+}
+
+/// The deflated problem's start from the scalings `w` of the original
+/// structure: the kept blocks' scalings, seen in their kept bases `bases`.
+fn reduced_warm_start(
+    prob: &Problem,
+    def: &Deflation,
+    bases: &[Mat<c64>],
+    w: &Scalings,
+) -> Result<Vec<f64>, MuError> {
+    let nb = bases.len();
+    let reduced_bases: Vec<&Mat<c64>> = def.origin.iter().map(|&i| &bases[i]).collect();
+    let sub = Scalings {
+        d: def.origin.iter().map(|&i| w.d[i].clone()).collect(),
+        g: def.origin.iter().map(|&i| w.g[i].clone()).collect(),
+        kept: if w.kept.len() == nb {
+            def.origin.iter().map(|&i| w.kept[i].clone()).collect()
+        } else {
+            Vec::new()
+        },
+    };
+    prob.warm_params(&sub, Some(&reduced_bases))
+}
+
+/// The deflated solution `x` of `prob` lifted to the rotated full problem
+/// `full`: per original block the rotated-coordinate `S' = diag(S̃, ln t, −ln t)`
+/// (the dropped rows scaled up by `t`, the dropped columns down), `G' =
+/// diag(G̃, 0)`; `reduced[i]` is block i's index in `prob`, if kept.
+fn lifted_params(
+    full: &Problem,
+    prob: &Problem,
+    def: &Deflation,
+    reduced: &[Option<usize>],
+    x: &[f64],
+    t: f64,
+) -> Vec<f64> {
+    let mut xf = vec![0.0; full.nparams];
+    for (i, bl) in full.blocks.iter().enumerate() {
+        let rot = &def.rotations[i];
+        let mut sm = Mat::<c64>::zeros(bl.k, bl.k);
+        let mut gm = Mat::<c64>::zeros(bl.k, bl.k);
+        if let Some(a) = reduced[i] {
+            let rb = &prob.blocks[a];
+            let st = rb.d_pack.unpack(&x[rb.d_at..], rb.k);
+            sm.as_mut().submatrix_mut(0, 0, rb.k, rb.k).copy_from(&st);
+            if let Some((gp, g_at)) = rb.g {
+                let gt = gp.unpack(&x[g_at..], rb.k);
+                gm.as_mut().submatrix_mut(0, 0, rb.k, rb.k).copy_from(&gt);
+            }
+        }
+        if bl.d_pack == Pack::Scalar {
+            // d I on the whole (full) block: its dropped rows and
+            // columns are zero, so they need no scaling of their own
+            let d = if rot.kept > 0 {
+                sm[(0, 0)]
+            } else {
+                c64::new(0.0, 0.0)
+            };
+            (0..bl.k).for_each(|j| sm[(j, j)] = d);
+        } else {
+            let (r, nr) = (rot.kept, rot.dropped_rows);
+            for j in r..bl.k {
+                let v = if j < r + nr { t.ln() } else { -t.ln() };
+                sm[(j, j)] = c64::new(v, 0.0);
+            }
+        }
+        bl.d_pack.pack(sm.as_ref(), &mut xf[bl.d_at..]);
+        if let Some((gp, g_at)) = bl.g {
+            gp.pack(gm.as_ref(), &mut xf[g_at..]);
+        }
+    }
+    xf
+}
+
+/// The lifted certificate `xf` of `full` back in the original coordinates
+/// (`D = L D' L*`, `G = L G' L*`), with each block's kept-subspace log D and
+/// G (from the deflated solution `x` of `prob`) for warm starts.
+fn original_scalings(
+    full: &Problem,
+    prob: &Problem,
+    def: &Deflation,
+    bases: &[Mat<c64>],
+    reduced: &[Option<usize>],
+    x: &[f64],
+    xf: &[f64],
+) -> Result<Scalings, MuError> {
+    let to_c = |m: MatRef<'_, c64>| CMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
+    let nb = full.blocks.len();
+    let rotated = full.scalings_of(xf)?;
     let mut d = Vec::with_capacity(nb);
     let mut g = Vec::with_capacity(nb);
     let mut kept = Vec::with_capacity(nb);
@@ -920,14 +1002,13 @@ fn upper_deflated(
             back(&rotated.d[i])
         });
         g.push(back(&rotated.g[i]));
-        // kept-subspace log D and G for warm starts, original coordinates
         let q = &bases[i];
         let (sk, gk) = match reduced[i] {
             Some(a) => {
                 let rb = &prob.blocks[a];
                 let st = rb.d_pack.unpack(&x[rb.d_at..], rb.k);
                 let gt = match rb.g {
-                    Some(_) => prob.g_of(&x, rb)?,
+                    Some(_) => prob.g_of(x, rb)?,
                     None => Mat::<c64>::zeros(rb.k, rb.k),
                 };
                 if bl.d_pack == Pack::Scalar {
@@ -946,11 +1027,7 @@ fn upper_deflated(
         };
         kept.push((sk, gk));
     }
-    Ok(UpperBound {
-        value: lmax.max(0.0).sqrt(),
-        scalings: Scalings { d, g, kept },
-        evaluations: evaluations + 3,
-    })
+    Ok(Scalings { d, g, kept })
 }
 
 /// The L-BFGS search state shared by the temperature stages.
