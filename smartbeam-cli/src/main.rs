@@ -1,16 +1,11 @@
 //! `smartbeam`, the command-line tool over the `smartbeam` library: parses arguments,
-//! dispatches to one thin [`cli`] module per subcommand (each an `Args` and a `run()`
-//! that calls the library and prints) and maps errors to exit codes. The end-to-end
-//! [`demo`], the [`plots`] and the HTML [`report`] live here too: they are presentation,
-//! not stages of the library.
+//! dispatches to the subcommands of [`smartbeam_cli::cli`] and maps errors to exit
+//! codes.
 #![forbid(unsafe_code)]
 
 use clap::{Parser, Subcommand};
 
-mod cli;
-mod demo;
-mod plots;
-mod report;
+use smartbeam_cli::cli;
 
 /// smartbeam: model, control and export a piezo-laminated smart cantilever beam.
 #[derive(Parser)]

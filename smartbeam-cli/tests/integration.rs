@@ -1,4 +1,6 @@
-//! The smartbeam tool's integration tests: the installed command line, run as a user runs it.
+//! The smartbeam tool's tests: the installed command line, run as a user runs it
+//! (`cli_*`), and the presentation code of its library (plots, report, the demo's
+//! comparisons, error printing).
 //!
 //! One test binary for the crate: its modules share one compilation of the
 //! dependencies' generic code and one link.
@@ -11,3 +13,7 @@ mod cli_readme;
 mod cli_robust;
 mod cli_workflow;
 mod common;
+mod demo_robust;
+mod errors;
+mod plots;
+mod report;

@@ -1,4 +1,9 @@
 //! One module per `smartbeam` subcommand: an `Args` struct (clap) and a `run()`.
+//!
+//! The doc comments of the `Args` fields are the `--help` text clap prints, written
+//! for a terminal: there `[beam]` names a config section and `<id>` a placeholder,
+//! not an intra-doc link or an HTML tag.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 pub mod config;
 pub mod cosim;
@@ -182,25 +187,4 @@ pub fn error_chain(e: &anyhow::Error) -> String {
         }
     }
     msg
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn an_os_error_is_shown_once() {
-        let io = std::fs::read("/nonexistent/smartbeam").unwrap_err();
-        let os = io.to_string();
-        let e = anyhow::Error::new(smartbeam::output::OutputError {
-            action: "writing",
-            path: "/nonexistent/smartbeam".into(),
-            source: io,
-        })
-        .context("exporting");
-        let msg = super::error_chain(&e);
-        assert_eq!(msg.matches(&os).count(), 1, "{msg}");
-        assert!(
-            msg.starts_with("exporting: writing `/nonexistent/smartbeam`"),
-            "{msg}"
-        );
-    }
 }
