@@ -77,7 +77,9 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// `memory` pairs the oldest is dropped.
 #[derive(Debug, Clone)]
 pub struct LbfgsHistory {
-    pairs: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)>,
+    /// The pairs `(s, y, ρ)`, oldest first. Public so that the integration
+    /// tests can check that the oldest pair goes beyond `memory`.
+    pub pairs: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)>,
     memory: usize,
 }
 

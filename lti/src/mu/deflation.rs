@@ -36,8 +36,9 @@ use faer::{c64, Mat};
 use super::structure::{Block, BlockStructure, CMatrix};
 
 /// The rotation of one block and the sizes of its kept and dropped parts.
+/// Public as a part of [`Deflation`].
 #[derive(Debug, Clone)]
-pub(crate) struct BlockRotation {
+pub struct BlockRotation {
     /// Unitary rotation of the block's rows (channels of z): columns
     /// `[kept | dropped rows | dropped columns]`.
     pub left: Mat<c64>,
@@ -50,8 +51,9 @@ pub(crate) struct BlockRotation {
     pub dropped_rows: usize,
 }
 
-/// A deflated problem.
-pub(crate) struct Deflation {
+/// A deflated problem. Public so that the integration tests can check the
+/// rotations and the dropped channels of a deflation.
+pub struct Deflation {
     /// Per original block.
     pub rotations: Vec<BlockRotation>,
     /// The rotated padded matrix `M' = L* M R` (original size).

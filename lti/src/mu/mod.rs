@@ -25,7 +25,7 @@
 //! gap between the bounds can be large, because real μ is discontinuous in
 //! `M` and the power iteration finds real destabilizers poorly.
 
-pub(crate) mod deflation;
+pub mod deflation;
 pub mod lower;
 pub mod structure;
 pub mod sweep;
@@ -79,7 +79,7 @@ pub struct MuOptions {
     pub phase_points: usize,
     /// Deflation threshold of the full-D, G bound: channel directions whose
     /// singular values are below this fraction of `σ̄(M)` are dropped
-    /// ([`deflation`](self)); the lifted certificate is exact regardless.
+    /// ([`deflation`]); the lifted certificate is exact regardless.
     pub deflation_tol: f64,
     /// In a sweep, the number of contiguous runs the grid is cut into (run in
     /// parallel; each starts cold and warm-starts along itself). Fixed rather

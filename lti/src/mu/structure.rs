@@ -228,8 +228,9 @@ impl BlockStructure {
         Ok(())
     }
 
-    /// Pads `m` (z_dim × w_dim) to the square padded matrix.
-    pub(crate) fn pad(&self, m: &CMatrix) -> CMatrix {
+    /// Pads `m` (z_dim × w_dim) to the square padded matrix. Public for the
+    /// integration tests, which build the padded problems of the bounds.
+    pub fn pad(&self, m: &CMatrix) -> CMatrix {
         let n = self.padded_dim();
         let mut p = CMatrix::zeros(n, n);
         let offs = self.offsets();

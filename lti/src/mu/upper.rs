@@ -129,8 +129,9 @@ pub struct UpperBound {
 }
 
 /// How one block's Hermitian parameter matrix is packed into the real vector.
+/// Public for the integration tests' packing round trip.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Pack {
+pub enum Pack {
     /// `x I` (1 real).
     Scalar,
     /// Real diagonal (k reals).
@@ -150,7 +151,7 @@ impl Pack {
     }
 
     /// The Hermitian matrix of the parameters `x`.
-    fn unpack(self, x: &[f64], k: usize) -> Mat<c64> {
+    pub fn unpack(self, x: &[f64], k: usize) -> Mat<c64> {
         let mut m = Mat::<c64>::zeros(k, k);
         match self {
             Pack::Scalar => (0..k).for_each(|i| m[(i, i)] = c64::new(x[0], 0.0)),
@@ -173,7 +174,7 @@ impl Pack {
 
     /// Parameters of a Hermitian matrix (inverse of [`Pack::unpack`] on the
     /// family; off-family parts are projected away).
-    fn pack(self, m: MatRef<'_, c64>, out: &mut [f64]) {
+    pub fn pack(self, m: MatRef<'_, c64>, out: &mut [f64]) {
         let k = m.nrows();
         match self {
             Pack::Scalar => out[0] = (0..k).map(|i| m[(i, i)].re).sum::<f64>() / k as f64,
@@ -226,13 +227,16 @@ struct BlockLayout {
     g: Option<(Pack, usize)>,
 }
 
-/// The optimisation problem at one matrix.
-struct Problem {
+/// The optimisation problem at one matrix. Public so that the integration
+/// tests can check the gradient of [`Problem::evaluate`] against finite
+/// differences.
+pub struct Problem {
     m: Mat<c64>,
     blocks: Vec<BlockLayout>,
-    nparams: usize,
+    /// The number of real parameters `x`.
+    pub nparams: usize,
     /// The scale of G' (units of β): G' = g_scale · unpack(x_G).
-    g_scale: f64,
+    pub g_scale: f64,
 }
 
 /// The eigen-decomposition `S = U diag(σ) U*` of a Hermitian parameter
@@ -354,16 +358,19 @@ impl Factor {
     }
 }
 
-/// One evaluation: exact `λ_max`, smoothed value, optional gradient.
-struct Eval {
+/// One evaluation: exact `λ_max`, smoothed value, optional gradient. Public
+/// as the result of [`Problem::evaluate`].
+pub struct Eval {
     lmax: f64,
-    soft: f64,
-    grad: Vec<f64>,
+    /// The soft maximum of the eigenvalues of `H`.
+    pub soft: f64,
+    /// Its gradient in the parameters (empty unless asked for).
+    pub grad: Vec<f64>,
 }
 
 impl Problem {
     /// The problem on the padded square matrix `mp` of structure `s`.
-    fn new(s: &BlockStructure, mp: &CMatrix, family: UpperScalings) -> Problem {
+    pub fn new(s: &BlockStructure, mp: &CMatrix, family: UpperScalings) -> Problem {
         let n = mp.nrows();
         Self::with_matrix(s, Mat::<c64>::from_fn(n, n, |i, j| mp[(i, j)]), family)
     }
@@ -628,7 +635,7 @@ impl Problem {
 
     /// `λ_max(H)` and the soft maximum at temperature `tau` at the parameters
     /// `x`, with the gradient of the soft maximum when `want_grad`.
-    fn evaluate(&self, x: &[f64], tau: f64, want_grad: bool) -> Result<Eval, MuError> {
+    pub fn evaluate(&self, x: &[f64], tau: f64, want_grad: bool) -> Result<Eval, MuError> {
         let n = self.m.nrows();
         let sc = self.scalings_at(x)?;
         let a = self.scaled_matrix(&sc);

@@ -51,15 +51,18 @@ pub struct ScaledChannel {
 
 /// A point's loop in factored form `N = L R` (its thin SVD truncated at
 /// relative 1e-13: the beam's loop has rank ~20 of ~50, and `B = D_z L R D_w⁻¹`
-/// then has its singular values from an r×r problem).
-struct Prepared {
+/// then has its singular values from an r×r problem). Public, with
+/// [`prepare`], [`pack`], [`unpack`] and [`evaluate`], so that the integration
+/// tests can check the objective's gradient against finite differences.
+pub struct Prepared {
     omega: f64,
     l: Mat<c64>,
     r: Mat<c64>,
     inv_scale: f64,
 }
 
-fn prepare(points: &[DPoint]) -> Vec<Prepared> {
+/// The factored loops of `points`.
+pub fn prepare(points: &[DPoint]) -> Vec<Prepared> {
     points
         .par_iter()
         .map(|p| {
@@ -84,14 +87,16 @@ fn prepare(points: &[DPoint]) -> Vec<Prepared> {
         .collect()
 }
 
-fn pack(channels: &[ScaledChannel]) -> Vec<f64> {
+/// The parameters of every channel's fit, in channel order.
+pub fn pack(channels: &[ScaledChannel]) -> Vec<f64> {
     channels
         .iter()
         .flat_map(|c| c.theta.iter().copied())
         .collect()
 }
 
-fn unpack(x: &[f64], channels: &mut [ScaledChannel]) {
+/// Writes the parameters `x` (laid out as by [`pack`]) into the channels' fits.
+pub fn unpack(x: &[f64], channels: &mut [ScaledChannel]) {
     let mut at = 0;
     for c in channels {
         let k = c.theta.len();
@@ -121,7 +126,14 @@ fn factored(p: &Prepared, channels: &[ScaledChannel], ell: &[f64]) -> (Mat<c64>,
     (qr.compute_thin_Q(), c)
 }
 
-fn evaluate(pts: &[Prepared], channels: &[ScaledChannel], tau: f64, want_grad: bool) -> Evaluation {
+/// The soft maximum of `λ_i(B_ω* B_ω)/c_ω²` over the points and eigenvalues
+/// at temperature `tau`, with its gradient in the parameters when `want_grad`.
+pub fn evaluate(
+    pts: &[Prepared],
+    channels: &[ScaledChannel],
+    tau: f64,
+    want_grad: bool,
+) -> Evaluation {
     // per point: eigenvalues of C C* / c² (those of B B*) and vectors, Q, C
     type PointEig = (Vec<f64>, Mat<c64>, (Mat<c64>, Mat<c64>));
     let eig: Vec<PointEig> = pts

@@ -175,8 +175,9 @@ fn static_gain(k: DMatrix<f64>) -> StateSpace {
 pub type ChannelScalings = Vec<Vec<StateSpace>>;
 
 /// `omega` plus 8 log-spaced points over the two decades below its lowest
-/// and above its highest frequency.
-fn extended_grid(omega: &[f64]) -> Vec<f64> {
+/// and above its highest frequency: the D-step's grid. Public so that the
+/// integration tests can sweep a result on the grid the D-K iteration used.
+pub fn extended_grid(omega: &[f64]) -> Vec<f64> {
     let (lo, hi) = omega
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
@@ -362,8 +363,9 @@ fn inverse_sqrt_one_plus_square(g: &crate::mu::CMatrix) -> crate::mu::CMatrix {
 }
 
 /// `D(jω) N D(jω)⁻¹/β` for the fitted per-channel scalings `ds` (the
-/// performance channels unscaled).
-fn d_scaled(
+/// performance channels unscaled). Public so that the integration tests can
+/// compare [`scaled_plant`] with it.
+pub fn d_scaled(
     up: &UncertainLft,
     ds: &ChannelScalings,
     w: f64,
@@ -897,8 +899,9 @@ fn fit_scalings_full_g(input: &DStepInput<'_>, opts: &DkOptions) -> Fits {
 
 /// Whether the iteration has stalled: the best objective of the last
 /// `patience` iterations is not `min_improvement` below the best of the
-/// iterations before them (never before `patience` K-steps).
-fn stalled(iterations: &[DkIteration], patience: usize, min_improvement: f64) -> bool {
+/// iterations before them (never before `patience` K-steps). Public so that
+/// the integration tests can check the stopping rule on its own.
+pub fn stalled(iterations: &[DkIteration], patience: usize, min_improvement: f64) -> bool {
     let n = iterations.len();
     if n <= patience {
         return false;

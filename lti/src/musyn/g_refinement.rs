@@ -46,18 +46,24 @@ pub struct GridPoint {
     pub scale: f64,
 }
 
-/// Precomputed data of one point: square-padded `A`, `A*A`.
-struct Prepared {
-    omega: f64,
-    a: Mat<c64>,
-    ata: Mat<c64>,
-    inv_scale: f64,
+/// Precomputed data of one point: square-padded `A`, `A*A`. Public, with
+/// [`pack`], [`unpack`] and [`evaluate`], so that the integration tests can
+/// check the objective's gradient against finite differences.
+pub struct Prepared {
+    /// Frequency [rad/s].
+    pub omega: f64,
+    /// `A_ω`, padded with zeros to a square.
+    pub a: Mat<c64>,
+    /// `A*A`.
+    pub ata: Mat<c64>,
+    /// `1/c_ω`.
+    pub inv_scale: f64,
 }
 
 /// Coefficient layout: per block `Q₀`, then per pole `S_k` and `Q_k`, n²
 /// each (full matrices; the gradient stays symmetric resp. antisymmetric, so
 /// the iterates do too).
-fn pack(fits: &[(usize, MatrixGFit)]) -> Vec<f64> {
+pub fn pack(fits: &[(usize, MatrixGFit)]) -> Vec<f64> {
     let mut x = Vec::new();
     for (_, f) in fits {
         x.extend(f.skew0.iter());
@@ -69,7 +75,8 @@ fn pack(fits: &[(usize, MatrixGFit)]) -> Vec<f64> {
     x
 }
 
-fn unpack(x: &[f64], fits: &mut [(usize, MatrixGFit)]) {
+/// Writes the coefficients `x` (laid out as by [`pack`]) into `fits`.
+pub fn unpack(x: &[f64], fits: &mut [(usize, MatrixGFit)]) {
     let mut at = 0;
     for (_, f) in fits.iter_mut() {
         let n = f.size();
@@ -84,7 +91,10 @@ fn unpack(x: &[f64], fits: &mut [(usize, MatrixGFit)]) {
     }
 }
 
-fn evaluate(
+/// The soft maximum of `λ_i(H_ω)/c_ω` over the points and eigenvalues at
+/// level `beta` and temperature `tau`, with its gradient in the coefficients
+/// when `want_grad`.
+pub fn evaluate(
     pts: &[Prepared],
     fits: &[(usize, MatrixGFit)],
     beta: f64,
