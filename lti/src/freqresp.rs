@@ -173,36 +173,3 @@ pub fn sigma_max(sys: &StateSpace, omegas: &[f64]) -> Vec<f64> {
     let ev = FreqEvaluator::new(sys);
     omegas.iter().map(|&w| ev.sigma_max(w)).collect()
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn logspace_ends_and_ratio() {
-        let w = logspace(-1.0, 2.0, 4);
-        let want = [0.1, 1.0, 10.0, 100.0];
-        for (a, b) in w.iter().zip(want) {
-            assert!((a - b).abs() <= 1e-14 * b);
-        }
-        assert!(logspace(0.0, 1.0, 0).is_empty());
-        assert_eq!(logspace(1.0, 3.0, 1), vec![10.0]);
-    }
-
-    #[test]
-    fn first_order_closed_form() {
-        // G(s) = 3/(s+2) + 0.5: G(jω) = 3(2 − jω)/(4 + ω²) + 0.5.
-        let sys = StateSpace::new(
-            DMatrix::from_element(1, 1, -2.0),
-            DMatrix::from_element(1, 1, 3.0),
-            DMatrix::from_element(1, 1, 1.0),
-            DMatrix::from_element(1, 1, 0.5),
-        )
-        .unwrap();
-        for &w in &[0.0, 0.3, 2.0, 50.0] {
-            let g = FreqEvaluator::new(&sys).eval(w)[(0, 0)];
-            let want = Complex64::new(6.0 / (4.0 + w * w) + 0.5, -3.0 * w / (4.0 + w * w));
-            assert!((g - want).norm() < 1e-15 * 4.0, "{g} vs {want}");
-        }
-    }
-}

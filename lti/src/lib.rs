@@ -1,7 +1,8 @@
 //! `lti`: numerics for linear time-invariant systems, shared by every smartbeam crate.
 //!
 //! Dense real matrices are `nalgebra::DMatrix<f64>` throughout. One file per
-//! algorithm, each with a `//!` math note and its own tests.
+//! algorithm, each with a `//!` math note; its tests are a module of the crate's
+//! one test target, `tests/integration.rs`.
 //!
 //! The state-space and exact-discretization core (`statespace`, `expm`, `discretize`,
 //! `balance`, `matrix_io`, `shape`) is always built: it is what the FMU libraries link.

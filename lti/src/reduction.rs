@@ -307,37 +307,3 @@ pub fn truncation_error(sys: &StateSpace, red: &Reduced) -> Result<f64, Reductio
         .map(|h| h.value)
         .map_err(|_| ReductionError::Numerical("H-infinity norm of the error"))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn lyapunov_residual_is_round_off() {
-        let a = DMatrix::from_row_slice(3, 3, &[-1.0, 2.0, 0.0, -3.0, -1.0, 1.0, 0.5, 0.0, -4.0]);
-        let w = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 1.0]);
-        let x = lyap_stable(&a, &w).unwrap();
-        let r = &a * &x + &x * a.transpose() + &w;
-        assert!(
-            r.norm() < 1e-13 * (a.norm() * x.norm() + w.norm()),
-            "{}",
-            r.norm()
-        );
-    }
-
-    #[test]
-    fn imaginary_axis_pole_is_an_error() {
-        let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
-        let sys = StateSpace::new(
-            a,
-            DMatrix::from_element(2, 1, 1.0),
-            DMatrix::from_element(1, 2, 1.0),
-            DMatrix::zeros(1, 1),
-        )
-        .unwrap();
-        assert_eq!(
-            balanced_truncation(&sys, Target::Order(1)).unwrap_err(),
-            ReductionError::ImaginaryAxisPole
-        );
-    }
-}

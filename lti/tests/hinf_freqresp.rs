@@ -1,7 +1,8 @@
 //! Frequency response against the direct formula `C (jωI − A)⁻¹ B + D`
-//! (dense complex LU per frequency, an independent algorithm).
+//! (dense complex LU per frequency, an independent algorithm) and a
+//! first-order closed form; the ends and ratio of the log-spaced grid.
 
-use lti::freqresp::{freqresp, logspace, sigma_max};
+use lti::freqresp::{freqresp, logspace, sigma_max, FreqEvaluator};
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -72,5 +73,33 @@ fn matches_direct_formula_on_random_mimo() {
             let s_want = want.singular_values().max();
             assert!((sv[k] - s_want).abs() <= 1e-8 * s_want);
         }
+    }
+}
+
+#[test]
+fn logspace_ends_and_ratio() {
+    let w = logspace(-1.0, 2.0, 4);
+    let want = [0.1, 1.0, 10.0, 100.0];
+    for (a, b) in w.iter().zip(want) {
+        assert!((a - b).abs() <= 1e-14 * b);
+    }
+    assert!(logspace(0.0, 1.0, 0).is_empty());
+    assert_eq!(logspace(1.0, 3.0, 1), vec![10.0]);
+}
+
+#[test]
+fn first_order_closed_form() {
+    // G(s) = 3/(s+2) + 0.5: G(jω) = 3(2 − jω)/(4 + ω²) + 0.5.
+    let sys = StateSpace::new(
+        DMatrix::from_element(1, 1, -2.0),
+        DMatrix::from_element(1, 1, 3.0),
+        DMatrix::from_element(1, 1, 1.0),
+        DMatrix::from_element(1, 1, 0.5),
+    )
+    .unwrap();
+    for &w in &[0.0, 0.3, 2.0, 50.0] {
+        let g = FreqEvaluator::new(&sys).eval(w)[(0, 0)];
+        let want = Complex64::new(6.0 / (4.0 + w * w) + 0.5, -3.0 * w / (4.0 + w * w));
+        assert!((g - want).norm() < 1e-15 * 4.0, "{g} vs {want}");
     }
 }

@@ -1,15 +1,12 @@
 //! H∞ norm against closed forms and dense frequency sweeps.
 
+use crate::common::m;
 use lti::freqresp::{logspace, FreqEvaluator};
 use lti::hinfnorm::{hinf_norm, hinfnorm, HinfNormError, HinfNormOptions};
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn m(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
-    DMatrix::from_row_slice(r, c, v)
-}
 
 /// First order with feedthrough: G = d + c b/(s − a) with a < 0. |G(jω)|² =
 /// d² + (cb)²/(a² + ω²) − 2 d cb a/(a² + ω²) is monotone in ω, so the norm is
@@ -229,4 +226,38 @@ fn errors_and_degenerate_cases() {
     )
     .unwrap();
     assert_eq!(hinfnorm(&st).unwrap().value, 4.0);
+}
+
+fn ss1(a: f64, b: f64, c: f64, d: f64) -> StateSpace {
+    StateSpace::new(
+        DMatrix::from_element(1, 1, a),
+        DMatrix::from_element(1, 1, b),
+        DMatrix::from_element(1, 1, c),
+        DMatrix::from_element(1, 1, d),
+    )
+    .unwrap()
+}
+
+#[test]
+fn first_order_low_pass() {
+    // 2/(s+4): peak |G(0)| = 0.5 at ω = 0.
+    let r = hinfnorm(&ss1(-4.0, 2.0, 1.0, 0.0)).unwrap();
+    assert!(
+        r.lower <= 0.5 * (1.0 + 1e-14) && 0.5 <= r.upper * (1.0 + 1e-14),
+        "{r:?}"
+    );
+    assert!((r.value - 0.5).abs() <= 2e-6 * 0.5);
+    assert_eq!(r.peak_frequency, 0.0);
+}
+
+#[test]
+fn unstable_is_error() {
+    assert!(matches!(
+        hinfnorm(&ss1(1.0, 1.0, 1.0, 0.0)),
+        Err(HinfNormError::Unstable { .. })
+    ));
+    assert!(matches!(
+        hinfnorm(&ss1(0.0, 1.0, 1.0, 0.0)),
+        Err(HinfNormError::Unstable { .. })
+    ));
 }

@@ -2,6 +2,7 @@
 //! example, and badly scaled lightly damped plants. Every synthesis is
 //! verified inside `hinfsyn`; the tests re-check the closed loop independently.
 
+use crate::common::m;
 use lti::freqresp::{logspace, sigma_max};
 use lti::hinfnorm::{hinf_norm, HinfNorm, HinfNormOptions};
 use lti::hinfsyn::{hinfsyn, HinfError, HinfOptions};
@@ -18,10 +19,6 @@ fn hinfnorm(sys: &StateSpace) -> Result<HinfNorm, lti::hinfnorm::HinfNormError> 
             ..HinfNormOptions::default()
         },
     )
-}
-
-fn m(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
-    DMatrix::from_row_slice(r, c, v)
 }
 
 /// ẋ = a x + w1 + u, z = [x; u], y = x + w2.

@@ -8,9 +8,12 @@
 //! perturbations of norm < 1/μ_peak never destabilize the loop.
 
 use lti::freqresp::log_grid;
+mod deflation;
+mod upper;
+
 use lti::mu::{
-    freq_response, mu_bounds, mu_sweep, sigma_max, sigma_min, spectral_radius, Block,
-    BlockStructure, CMatrix, MuOptions, SweepControl, UpperScalings,
+    freq_response, mu_bounds, mu_sweep, mu_upper, sigma_max, sigma_min, spectral_radius, Block,
+    BlockStructure, CMatrix, MuError, MuOptions, SweepControl, UpperScalings,
 };
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
@@ -903,4 +906,43 @@ fn sweep_peak_is_never_above_a_cold_start_there() {
             grid[i]
         );
     }
+}
+
+fn c(re: f64, im: f64) -> Complex64 {
+    Complex64::new(re, im)
+}
+
+#[test]
+fn scalar_real_block_with_complex_m_has_mu_zero() {
+    // det(1 − jδ) ≠ 0 for every real δ: μ = 0, and the G-scaling certifies it.
+    let m = CMatrix::from_element(1, 1, c(0.0, 1.0));
+    let s = BlockStructure::new(vec![Block::RepeatedReal { size: 1 }]).unwrap();
+    let b = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+    assert!(b.upper.value < 1e-6, "{}", b.upper.value);
+    assert_eq!(b.lower.value, 0.0);
+}
+
+#[test]
+fn scalar_real_block_with_real_m() {
+    let m = CMatrix::from_element(1, 1, c(-2.0, 0.0));
+    let s = BlockStructure::new(vec![Block::RepeatedReal { size: 1 }]).unwrap();
+    let b = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+    assert!((b.upper.value - 2.0).abs() < 1e-6 && (b.lower.value - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn shape_errors_are_named() {
+    let s = BlockStructure::full(2, 3).unwrap();
+    let e = mu_upper(&CMatrix::zeros(3, 2), &s, &MuOptions::default(), None).unwrap_err();
+    assert!(matches!(
+        e,
+        MuError::DimensionMismatch {
+            rows: 3,
+            cols: 2,
+            z_dim: 2,
+            w_dim: 3
+        }
+    ));
+    assert!(BlockStructure::new(vec![]).is_err());
+    assert!(BlockStructure::new(vec![Block::Full { z_dim: 0, w_dim: 1 }]).is_err());
 }

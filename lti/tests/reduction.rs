@@ -1,10 +1,12 @@
 //! Balanced truncation against independent truths: closed-form Hankel
 //! singular values, a Kronecker-product Lyapunov solve, the Glover/Enns error
-//! bound checked by a dense frequency sweep, and preservation of unstable poles.
+//! bound checked by a dense frequency sweep, and preservation of unstable poles;
+//! the round-off residual of the Lyapunov solve, and the refusal of a pole on
+//! the imaginary axis.
 
 use lti::reduction::{
     balanced_truncation, hankel_singular_values, lyap_stable, stable_unstable_split,
-    truncation_error, Target,
+    truncation_error, ReductionError, Target,
 };
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
@@ -236,4 +238,33 @@ fn unstable_poles_are_kept_exactly() {
         "sweep {peak} vs norm {actual}"
     );
     assert!(balanced_truncation(&sys, Target::Order(2)).is_err());
+}
+
+#[test]
+fn lyapunov_residual_is_round_off() {
+    let a = DMatrix::from_row_slice(3, 3, &[-1.0, 2.0, 0.0, -3.0, -1.0, 1.0, 0.5, 0.0, -4.0]);
+    let w = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 1.0]);
+    let x = lyap_stable(&a, &w).unwrap();
+    let r = &a * &x + &x * a.transpose() + &w;
+    assert!(
+        r.norm() < 1e-13 * (a.norm() * x.norm() + w.norm()),
+        "{}",
+        r.norm()
+    );
+}
+
+#[test]
+fn imaginary_axis_pole_is_an_error() {
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
+    let sys = StateSpace::new(
+        a,
+        DMatrix::from_element(2, 1, 1.0),
+        DMatrix::from_element(1, 2, 1.0),
+        DMatrix::zeros(1, 1),
+    )
+    .unwrap();
+    assert_eq!(
+        balanced_truncation(&sys, Target::Order(1)).unwrap_err(),
+        ReductionError::ImaginaryAxisPole
+    );
 }

@@ -163,23 +163,3 @@ impl From<MuError> for MusynError {
         }
     }
 }
-
-/// Random test data shared by the refinements' unit tests.
-#[cfg(test)]
-pub(crate) mod testing {
-    use crate::mu::CMatrix;
-    use num_complex::Complex64;
-
-    /// xorshift64 in [−0.5, 0.5).
-    pub fn rng(seed: &mut u64) -> f64 {
-        *seed ^= *seed << 13;
-        *seed ^= *seed >> 7;
-        *seed ^= *seed << 17;
-        (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
-
-    /// An r×c complex matrix with entries from [`rng`].
-    pub fn randc(seed: &mut u64, r: usize, c: usize) -> CMatrix {
-        CMatrix::from_fn(r, c, |_, _| Complex64::new(rng(seed), rng(seed)))
-    }
-}
