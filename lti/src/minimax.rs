@@ -77,9 +77,8 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// `memory` pairs the oldest is dropped.
 #[derive(Debug, Clone)]
 pub struct LbfgsHistory {
-    /// The pairs `(s, y, ρ)`, oldest first. Public so that the integration
-    /// tests can check that the oldest pair goes beyond `memory`.
-    pub pairs: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)>,
+    /// The pairs `(s, y, ρ)`, oldest first.
+    pairs: std::collections::VecDeque<(Vec<f64>, Vec<f64>, f64)>,
     memory: usize,
 }
 
@@ -90,6 +89,11 @@ impl LbfgsHistory {
             pairs: std::collections::VecDeque::with_capacity(memory),
             memory,
         }
+    }
+
+    /// The number of pairs kept (at most `memory`).
+    pub fn len(&self) -> usize {
+        self.pairs.len()
     }
 
     /// True before the first pair (and after [`LbfgsHistory::clear`]).

@@ -51,7 +51,7 @@ fn two_loop_recursion_is_the_newton_step_of_a_quadratic() {
     assert!((d[1] + g[1] / a[1]).abs() < 1e-15, "d {d:?}");
     // beyond its memory the oldest pair goes; without pairs H₀ is the given scale
     hist.push(vec![1.0, 1.0], vec![a[0], a[1]], a[0] + a[1]);
-    assert_eq!(hist.pairs.len(), 2);
+    assert_eq!(hist.len(), 2);
     hist.clear();
     assert_eq!(hist.direction(&g, || 0.5), vec![-0.35, 0.65]);
 }
