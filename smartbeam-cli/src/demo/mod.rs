@@ -490,11 +490,10 @@ pub fn run(opts: &DemoOptions) -> anyhow::Result<DemoSummary> {
     if !(opts.ramp.is_finite() && opts.ramp >= 0.0) {
         anyhow::bail!("ramp = {} s must be finite and >= 0", opts.ramp);
     }
-    // Removed again if the demo fails before writing anything into it.
     let _out_dir = smartbeam::output::OutputDir::create(out)?;
     let mut st = StageLog::new(opts.quiet);
-
-    // The wind record first: a bad record is the user's input, refused before any work.
+    // The wind record first: a bad record is refused before any work, and the output
+    // directory, still empty, is removed again.
     let wind = st.stage(
         "wind",
         || load_wind(cfg, opts.ramp, opts.duration, out),
