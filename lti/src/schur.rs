@@ -174,35 +174,7 @@ fn francis_qr(h: &mut DMatrix<f64>, z: &mut DMatrix<f64>) -> Result<(), SchurErr
         let mut l = 0usize;
         for _its in 0..=itmax {
             // 1. Small subdiagonal element → split.
-            let mut k = i;
-            while k > l {
-                let hk = h[(k, k - 1)].abs();
-                if hk <= smlnum {
-                    break;
-                }
-                let mut tst = h[(k - 1, k - 1)].abs() + h[(k, k)].abs();
-                if tst == 0.0 {
-                    if k >= l + 2 {
-                        tst += h[(k - 1, k - 2)].abs();
-                    }
-                    if k < i {
-                        tst += h[(k + 1, k)].abs();
-                    }
-                }
-                if hk <= ulp * tst {
-                    let ab = hk.max(h[(k - 1, k)].abs());
-                    let ba = hk.min(h[(k - 1, k)].abs());
-                    let d = (h[(k - 1, k - 1)] - h[(k, k)]).abs();
-                    let aa = h[(k, k)].abs().max(d);
-                    let bb = h[(k, k)].abs().min(d);
-                    let s = aa + ab;
-                    if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
-                        break;
-                    }
-                }
-                k -= 1;
-            }
-            l = k;
+            l = split_point(h, l, i, ulp, smlnum);
             if l > 0 {
                 h[(l, l - 1)] = 0.0;
             }
@@ -212,136 +184,12 @@ fn francis_qr(h: &mut DMatrix<f64>, z: &mut DMatrix<f64>) -> Result<(), SchurErr
                 break;
             }
             kdefl += 1;
-            // 3. Shifts: exceptional ones now and then, else the eigenvalues
-            //    of the trailing 2×2 block.
-            let (h11, h12, h21, h22);
-            if kdefl.is_multiple_of(20) {
-                let s = h[(i, i - 1)].abs() + h[(i - 1, i - 2)].abs();
-                h11 = 0.75 * s + h[(i, i)];
-                h12 = -0.4375 * s;
-                h21 = s;
-                h22 = h11;
-            } else if kdefl.is_multiple_of(10) {
-                let s = h[(l + 1, l)].abs() + h[(l + 2, l + 1)].abs();
-                h11 = 0.75 * s + h[(l, l)];
-                h12 = -0.4375 * s;
-                h21 = s;
-                h22 = h11;
-            } else {
-                h11 = h[(i - 1, i - 1)];
-                h21 = h[(i, i - 1)];
-                h12 = h[(i - 1, i)];
-                h22 = h[(i, i)];
-            }
-            let s = h11.abs() + h12.abs() + h21.abs() + h22.abs();
-            let (rt1r, rt1i, rt2r, rt2i);
-            if s == 0.0 {
-                (rt1r, rt1i, rt2r, rt2i) = (0.0, 0.0, 0.0, 0.0);
-            } else {
-                let (a, b, c, d) = (h11 / s, h12 / s, h21 / s, h22 / s);
-                let tr = (a + d) / 2.0;
-                let det = (a - tr) * (d - tr) - b * c;
-                let rtdisc = det.abs().sqrt();
-                if det >= 0.0 {
-                    (rt1r, rt1i, rt2r, rt2i) = (tr * s, rtdisc * s, tr * s, -rtdisc * s);
-                } else {
-                    // Two real shifts: use the one closer to h22 twice.
-                    let (r1, r2) = (tr + rtdisc, tr - rtdisc);
-                    let r = if (r1 - d).abs() <= (r2 - d).abs() {
-                        r1
-                    } else {
-                        r2
-                    };
-                    (rt1r, rt1i, rt2r, rt2i) = (r * s, 0.0, r * s, 0.0);
-                }
-            }
-            // 4. Start of the bulge: look for two consecutive small
-            //    subdiagonal elements.
-            let mut v = [0.0f64; 3];
-            let mut m = i - 2;
-            loop {
-                let h21s0 = h[(m + 1, m)];
-                let s = (h[(m, m)] - rt2r).abs() + rt2i.abs() + h21s0.abs();
-                let h21s = h21s0 / s;
-                v[0] = h21s * h[(m, m + 1)] + (h[(m, m)] - rt1r) * ((h[(m, m)] - rt2r) / s)
-                    - rt1i * (rt2i / s);
-                v[1] = h21s * (h[(m, m)] + h[(m + 1, m + 1)] - rt1r - rt2r);
-                v[2] = h21s * h[(m + 2, m + 1)];
-                let s = v[0].abs() + v[1].abs() + v[2].abs();
-                for x in v.iter_mut() {
-                    *x /= s;
-                }
-                if m == l {
-                    break;
-                }
-                let h00 = h[(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
-                let h11 = v[0].abs()
-                    * (h[(m - 1, m - 1)].abs() + h[(m, m)].abs() + h[(m + 1, m + 1)].abs());
-                if h00 <= ulp * h11 {
-                    break;
-                }
-                m -= 1;
-            }
+            // 3. Shifts.
+            let shifts = double_shifts(h, l, i, kdefl);
+            // 4. Start of the bulge.
+            let (m, v) = bulge_start(h, l, i, shifts, ulp);
             // 5. Double-shift QR sweep (bulge chase) over rows m..=i.
-            for k in m..i {
-                let nr = 3.min(i - k + 1);
-                if k > m {
-                    for (r, x) in v.iter_mut().enumerate().take(nr) {
-                        *x = h[(k + r, k - 1)];
-                    }
-                }
-                let (beta, t1) = householder3(&mut v, nr);
-                if k > m {
-                    h[(k, k - 1)] = beta;
-                    h[(k + 1, k - 1)] = 0.0;
-                    if k + 2 <= i {
-                        h[(k + 2, k - 1)] = 0.0;
-                    }
-                } else if m > l {
-                    // Equivalent to negating h[k, k−1], robust to underflow of v.
-                    h[(k, k - 1)] *= 1.0 - t1;
-                }
-                let v2 = v[1];
-                let t2 = t1 * v2;
-                if nr == 3 {
-                    let v3 = v[2];
-                    let t3 = t1 * v3;
-                    for j in k..n {
-                        let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
-                        h[(k, j)] -= sum * t1;
-                        h[(k + 1, j)] -= sum * t2;
-                        h[(k + 2, j)] -= sum * t3;
-                    }
-                    for j in 0..=(k + 3).min(i) {
-                        let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
-                        h[(j, k)] -= sum * t1;
-                        h[(j, k + 1)] -= sum * t2;
-                        h[(j, k + 2)] -= sum * t3;
-                    }
-                    for j in 0..n {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
-                        z[(j, k + 2)] -= sum * t3;
-                    }
-                } else {
-                    for j in k..n {
-                        let sum = h[(k, j)] + v2 * h[(k + 1, j)];
-                        h[(k, j)] -= sum * t1;
-                        h[(k + 1, j)] -= sum * t2;
-                    }
-                    for j in 0..=i {
-                        let sum = h[(j, k)] + v2 * h[(j, k + 1)];
-                        h[(j, k)] -= sum * t1;
-                        h[(j, k + 1)] -= sum * t2;
-                    }
-                    for j in 0..n {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
-                    }
-                }
-            }
+            bulge_chase(h, z, l, m, i, v);
         }
         if !converged {
             return Err(SchurError::NoConvergence { n });
@@ -353,6 +201,197 @@ fn francis_qr(h: &mut DMatrix<f64>, z: &mut DMatrix<f64>) -> Result<(), SchurErr
         i = l - 1;
         if i == 0 {
             return Ok(());
+        }
+    }
+}
+
+/// The row `k ≥ l` of the last negligible subdiagonal element `h[k, k−1]` of the
+/// active window `l..=i` (`l` when there is none): below `smlnum`, or small
+/// against its neighbours by the conservative test of LAPACK's `dlahqr`.
+fn split_point(h: &DMatrix<f64>, l: usize, i: usize, ulp: f64, smlnum: f64) -> usize {
+    let mut k = i;
+    while k > l {
+        let hk = h[(k, k - 1)].abs();
+        if hk <= smlnum {
+            break;
+        }
+        let mut tst = h[(k - 1, k - 1)].abs() + h[(k, k)].abs();
+        if tst == 0.0 {
+            if k >= l + 2 {
+                tst += h[(k - 1, k - 2)].abs();
+            }
+            if k < i {
+                tst += h[(k + 1, k)].abs();
+            }
+        }
+        if hk <= ulp * tst {
+            let ab = hk.max(h[(k - 1, k)].abs());
+            let ba = hk.min(h[(k - 1, k)].abs());
+            let d = (h[(k - 1, k - 1)] - h[(k, k)]).abs();
+            let aa = h[(k, k)].abs().max(d);
+            let bb = h[(k, k)].abs().min(d);
+            let s = aa + ab;
+            if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
+                break;
+            }
+        }
+        k -= 1;
+    }
+    k
+}
+
+/// The two shifts `(re₁, im₁, re₂, im₂)` of a sweep over `l..=i`: exceptional
+/// ones every 10th (`kdefl`) iteration without deflation, else the eigenvalues
+/// of the trailing 2×2 block (two real ones: the one closer to `h[i, i]`, twice).
+fn double_shifts(h: &DMatrix<f64>, l: usize, i: usize, kdefl: usize) -> (f64, f64, f64, f64) {
+    let (h11, h12, h21, h22);
+    if kdefl.is_multiple_of(20) {
+        let s = h[(i, i - 1)].abs() + h[(i - 1, i - 2)].abs();
+        h11 = 0.75 * s + h[(i, i)];
+        h12 = -0.4375 * s;
+        h21 = s;
+        h22 = h11;
+    } else if kdefl.is_multiple_of(10) {
+        let s = h[(l + 1, l)].abs() + h[(l + 2, l + 1)].abs();
+        h11 = 0.75 * s + h[(l, l)];
+        h12 = -0.4375 * s;
+        h21 = s;
+        h22 = h11;
+    } else {
+        h11 = h[(i - 1, i - 1)];
+        h21 = h[(i, i - 1)];
+        h12 = h[(i - 1, i)];
+        h22 = h[(i, i)];
+    }
+    let s = h11.abs() + h12.abs() + h21.abs() + h22.abs();
+    if s == 0.0 {
+        return (0.0, 0.0, 0.0, 0.0);
+    }
+    let (a, b, c, d) = (h11 / s, h12 / s, h21 / s, h22 / s);
+    let tr = (a + d) / 2.0;
+    let det = (a - tr) * (d - tr) - b * c;
+    let rtdisc = det.abs().sqrt();
+    if det >= 0.0 {
+        (tr * s, rtdisc * s, tr * s, -rtdisc * s)
+    } else {
+        // Two real shifts: use the one closer to h22 twice.
+        let (r1, r2) = (tr + rtdisc, tr - rtdisc);
+        let r = if (r1 - d).abs() <= (r2 - d).abs() {
+            r1
+        } else {
+            r2
+        };
+        (r * s, 0.0, r * s, 0.0)
+    }
+}
+
+/// The row `m` where the sweep's bulge starts (two consecutive small
+/// subdiagonal elements, else `l`) and the first column of the double-shift
+/// polynomial there, scaled to unit 1-norm.
+fn bulge_start(
+    h: &DMatrix<f64>,
+    l: usize,
+    i: usize,
+    (rt1r, rt1i, rt2r, rt2i): (f64, f64, f64, f64),
+    ulp: f64,
+) -> (usize, [f64; 3]) {
+    let mut v = [0.0f64; 3];
+    let mut m = i - 2;
+    loop {
+        let h21s0 = h[(m + 1, m)];
+        let s = (h[(m, m)] - rt2r).abs() + rt2i.abs() + h21s0.abs();
+        let h21s = h21s0 / s;
+        v[0] = h21s * h[(m, m + 1)] + (h[(m, m)] - rt1r) * ((h[(m, m)] - rt2r) / s)
+            - rt1i * (rt2i / s);
+        v[1] = h21s * (h[(m, m)] + h[(m + 1, m + 1)] - rt1r - rt2r);
+        v[2] = h21s * h[(m + 2, m + 1)];
+        let s = v[0].abs() + v[1].abs() + v[2].abs();
+        for x in v.iter_mut() {
+            *x /= s;
+        }
+        if m == l {
+            break;
+        }
+        let h00 = h[(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
+        let h11 =
+            v[0].abs() * (h[(m - 1, m - 1)].abs() + h[(m, m)].abs() + h[(m + 1, m + 1)].abs());
+        if h00 <= ulp * h11 {
+            break;
+        }
+        m -= 1;
+    }
+    (m, v)
+}
+
+/// The double-shift QR sweep over rows `m..=i` of the window `l..=i`: the
+/// bulge started by `v` is chased down by 3×3 (last: 2×2) Householder
+/// reflectors, applied to `h` and accumulated into `z`.
+fn bulge_chase(
+    h: &mut DMatrix<f64>,
+    z: &mut DMatrix<f64>,
+    l: usize,
+    m: usize,
+    i: usize,
+    mut v: [f64; 3],
+) {
+    let n = h.nrows();
+    for k in m..i {
+        let nr = 3.min(i - k + 1);
+        if k > m {
+            for (r, x) in v.iter_mut().enumerate().take(nr) {
+                *x = h[(k + r, k - 1)];
+            }
+        }
+        let (beta, t1) = householder3(&mut v, nr);
+        if k > m {
+            h[(k, k - 1)] = beta;
+            h[(k + 1, k - 1)] = 0.0;
+            if k + 2 <= i {
+                h[(k + 2, k - 1)] = 0.0;
+            }
+        } else if m > l {
+            // Equivalent to negating h[k, k−1], robust to underflow of v.
+            h[(k, k - 1)] *= 1.0 - t1;
+        }
+        let v2 = v[1];
+        let t2 = t1 * v2;
+        if nr == 3 {
+            let v3 = v[2];
+            let t3 = t1 * v3;
+            for j in k..n {
+                let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
+                h[(k, j)] -= sum * t1;
+                h[(k + 1, j)] -= sum * t2;
+                h[(k + 2, j)] -= sum * t3;
+            }
+            for j in 0..=(k + 3).min(i) {
+                let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
+                h[(j, k)] -= sum * t1;
+                h[(j, k + 1)] -= sum * t2;
+                h[(j, k + 2)] -= sum * t3;
+            }
+            for j in 0..n {
+                let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
+                z[(j, k)] -= sum * t1;
+                z[(j, k + 1)] -= sum * t2;
+                z[(j, k + 2)] -= sum * t3;
+            }
+        } else {
+            for j in k..n {
+                let sum = h[(k, j)] + v2 * h[(k + 1, j)];
+                h[(k, j)] -= sum * t1;
+                h[(k + 1, j)] -= sum * t2;
+            }
+            for j in 0..=i {
+                let sum = h[(j, k)] + v2 * h[(j, k + 1)];
+                h[(j, k)] -= sum * t1;
+                h[(j, k + 1)] -= sum * t2;
+            }
+            for j in 0..n {
+                let sum = z[(j, k)] + v2 * z[(j, k + 1)];
+                z[(j, k)] -= sum * t1;
+                z[(j, k + 1)] -= sum * t2;
+            }
         }
     }
 }
