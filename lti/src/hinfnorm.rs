@@ -30,6 +30,7 @@ use crate::dense;
 use crate::freqresp::FreqEvaluator;
 use crate::statespace::StateSpace;
 use nalgebra::{stack, DMatrix};
+use num_complex::Complex64;
 
 /// How many of the least damped poles seed the initial lower bound.
 const MAX_POLE_PROBES: usize = 40;
@@ -155,20 +156,7 @@ pub fn hinfnorm(sys: &StateSpace) -> Result<HinfNorm, HinfNormError> {
 /// ‖G‖∞ of a strictly stable system by the Bruinsma–Steinbuch iteration.
 /// Errors for an unstable `A` (the norm would be infinite).
 pub fn hinf_norm(sys: &StateSpace, opts: &HinfNormOptions) -> Result<HinfNorm, HinfNormError> {
-    if !(opts.rel_tol > 0.0 && opts.rel_tol < 1.0) {
-        return Err(HinfNormError::BadOption {
-            name: "rel_tol",
-            value: opts.rel_tol,
-            why: "must be in (0, 1)",
-        });
-    }
-    if !(opts.imag_tol > 0.0 && opts.imag_tol < 1.0) {
-        return Err(HinfNormError::BadOption {
-            name: "imag_tol",
-            value: opts.imag_tol,
-            why: "must be in (0, 1)",
-        });
-    }
+    check_options(opts)?;
     let n = sys.nstates();
     let sd = dense::sigma_max(&sys.d);
     if n == 0 || sys.ninputs() == 0 || sys.noutputs() == 0 {
@@ -191,36 +179,7 @@ pub fn hinf_norm(sys: &StateSpace, opts: &HinfNormOptions) -> Result<HinfNorm, H
         }
     }
     let fr = FreqEvaluator::new(&bal);
-    // Initial lower bound: ω = 0, ∞ and, per Bruinsma–Steinbuch, the pole
-    // frequencies (|λ| for every pole; cheap with the Hessenberg evaluator).
-    let mut lower = sd;
-    let mut peak = f64::INFINITY;
-    let g0 = fr.sigma_max(0.0);
-    if g0 > lower {
-        lower = g0;
-        peak = 0.0;
-    }
-    // Candidate pole frequencies: the MAX_POLE_PROBES least damped poles
-    // (ζ = −Re λ/|λ| ascending), at |Im λ| — the resonance peaks.
-    let mut probes: Vec<(f64, f64)> = poles
-        .iter()
-        .filter(|z| z.im > 0.0)
-        .map(|z| (-z.re / z.norm(), z.im))
-        .collect();
-    probes.sort_by(|x, y| x.0.partial_cmp(&y.0).unwrap_or(std::cmp::Ordering::Equal));
-    probes.truncate(MAX_POLE_PROBES);
-    let smallest = poles.iter().map(|z| z.norm()).fold(f64::INFINITY, f64::min);
-    for w in probes.iter().map(|p| p.1).chain([smallest]) {
-        {
-            if w > 0.0 && w.is_finite() {
-                let s = fr.sigma_max(w);
-                if s > lower {
-                    lower = s;
-                    peak = w;
-                }
-            }
-        }
-    }
+    let (mut lower, mut peak) = initial_lower_bound(&fr, &poles, sd);
     if lower == 0.0 {
         // G ≡ 0 on the sampled points and D = 0: check a generic point too.
         let s = fr.sigma_max(1.0);
@@ -240,43 +199,11 @@ pub fn hinf_norm(sys: &StateSpace, opts: &HinfNormOptions) -> Result<HinfNorm, H
     while iterations < opts.max_iter {
         let gamma = (1.0 + 2.0 * opts.rel_tol) * lower;
         iterations += 1;
-        let h = hamiltonian(&bal, gamma).ok_or(HinfNormError::EigenFailure {
-            what: "Hamiltonian (R singular)",
-        })?;
-        let ev = dense::eigenvalues(&h).ok_or(HinfNormError::EigenFailure {
-            what: "Hamiltonian",
-        })?;
-        let mut ws: Vec<f64> = ev
-            .iter()
-            .filter(|z| {
-                z.im >= 0.0 && z.re.abs() <= opts.imag_tol * z.norm().max(f64::MIN_POSITIVE)
-            })
-            .map(|z| z.im)
-            .collect();
+        let ws = imaginary_axis_frequencies(&bal, gamma, opts.imag_tol)?;
         if ws.is_empty() {
             return Ok(done(lower, gamma, peak, iterations));
         }
-        ws.sort_by(|x, y| x.partial_cmp(y).unwrap_or(std::cmp::Ordering::Equal));
-        ws.dedup();
-        let mut best = lower;
-        let mut best_w = peak;
-        let mut cands: Vec<f64> = ws.clone();
-        for k in 0..ws.len().saturating_sub(1) {
-            let (w1, w2) = (ws[k], ws[k + 1]);
-            cands.push(if w1 > 0.0 {
-                (w1 * w2).sqrt()
-            } else {
-                0.5 * (w1 + w2)
-            });
-            cands.push(0.5 * (w1 + w2));
-        }
-        for w in cands {
-            let s = fr.sigma_max(w);
-            if s > best {
-                best = s;
-                best_w = w;
-            }
-        }
+        let (best, best_w) = best_between(&fr, &ws, (lower, peak));
         if best <= gamma {
             // No interval midpoint exceeds γ: ‖G‖∞ ≤ γ (module note).
             if best > lower {
@@ -293,6 +220,105 @@ pub fn hinf_norm(sys: &StateSpace, opts: &HinfNormOptions) -> Result<HinfNorm, H
         lower,
         upper: f64::INFINITY,
     })
+}
+
+/// Both tolerances must lie in (0, 1).
+fn check_options(opts: &HinfNormOptions) -> Result<(), HinfNormError> {
+    if !(opts.rel_tol > 0.0 && opts.rel_tol < 1.0) {
+        return Err(HinfNormError::BadOption {
+            name: "rel_tol",
+            value: opts.rel_tol,
+            why: "must be in (0, 1)",
+        });
+    }
+    if !(opts.imag_tol > 0.0 && opts.imag_tol < 1.0) {
+        return Err(HinfNormError::BadOption {
+            name: "imag_tol",
+            value: opts.imag_tol,
+            why: "must be in (0, 1)",
+        });
+    }
+    Ok(())
+}
+
+/// The initial lower bound and its frequency: `σ̄(D)` (ω = ∞), ω = 0 and, per
+/// Bruinsma–Steinbuch, the pole frequencies: the [`MAX_POLE_PROBES`] least
+/// damped poles (ζ = −Re λ/|λ| ascending) at |Im λ|, the resonance peaks, and
+/// the smallest |λ|.
+fn initial_lower_bound(fr: &FreqEvaluator, poles: &[Complex64], sd: f64) -> (f64, f64) {
+    let mut lower = sd;
+    let mut peak = f64::INFINITY;
+    let g0 = fr.sigma_max(0.0);
+    if g0 > lower {
+        lower = g0;
+        peak = 0.0;
+    }
+    let mut probes: Vec<(f64, f64)> = poles
+        .iter()
+        .filter(|z| z.im > 0.0)
+        .map(|z| (-z.re / z.norm(), z.im))
+        .collect();
+    probes.sort_by(|x, y| x.0.partial_cmp(&y.0).unwrap_or(std::cmp::Ordering::Equal));
+    probes.truncate(MAX_POLE_PROBES);
+    let smallest = poles.iter().map(|z| z.norm()).fold(f64::INFINITY, f64::min);
+    for w in probes.iter().map(|p| p.1).chain([smallest]) {
+        if w > 0.0 && w.is_finite() {
+            let s = fr.sigma_max(w);
+            if s > lower {
+                lower = s;
+                peak = w;
+            }
+        }
+    }
+    (lower, peak)
+}
+
+/// The frequencies ω ≥ 0 (ascending, distinct) where `σ̄(G(jω)) = γ`: the
+/// imaginary-axis eigenvalues `jω` of the Hamiltonian of `bal` at `gamma`
+/// (|Re| within `imag_tol` of |λ|).
+fn imaginary_axis_frequencies(
+    bal: &StateSpace,
+    gamma: f64,
+    imag_tol: f64,
+) -> Result<Vec<f64>, HinfNormError> {
+    let h = hamiltonian(bal, gamma).ok_or(HinfNormError::EigenFailure {
+        what: "Hamiltonian (R singular)",
+    })?;
+    let ev = dense::eigenvalues(&h).ok_or(HinfNormError::EigenFailure {
+        what: "Hamiltonian",
+    })?;
+    let mut ws: Vec<f64> = ev
+        .iter()
+        .filter(|z| z.im >= 0.0 && z.re.abs() <= imag_tol * z.norm().max(f64::MIN_POSITIVE))
+        .map(|z| z.im)
+        .collect();
+    ws.sort_by(|x, y| x.partial_cmp(y).unwrap_or(std::cmp::Ordering::Equal));
+    ws.dedup();
+    Ok(ws)
+}
+
+/// The largest `σ̄(G(jω))` and its ω over the crossing frequencies `ws` and
+/// the geometric and arithmetic midpoints of each interval between them,
+/// starting from `(best, at)`.
+fn best_between(fr: &FreqEvaluator, ws: &[f64], (mut best, mut best_w): (f64, f64)) -> (f64, f64) {
+    let mut cands: Vec<f64> = ws.to_vec();
+    for k in 0..ws.len().saturating_sub(1) {
+        let (w1, w2) = (ws[k], ws[k + 1]);
+        cands.push(if w1 > 0.0 {
+            (w1 * w2).sqrt()
+        } else {
+            0.5 * (w1 + w2)
+        });
+        cands.push(0.5 * (w1 + w2));
+    }
+    for w in cands {
+        let s = fr.sigma_max(w);
+        if s > best {
+            best = s;
+            best_w = w;
+        }
+    }
+    (best, best_w)
 }
 
 fn done(lower: f64, upper: f64, peak: f64, iterations: usize) -> HinfNorm {
