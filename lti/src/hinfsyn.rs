@@ -305,6 +305,22 @@ pub fn hinfsyn(
     opts: &HinfOptions,
 ) -> Result<HinfSynthesis, HinfError> {
     check_options(opts)?;
+    check_plant(p, nmeas, ncon)?;
+    let nz = normalize(p, nmeas, ncon, opts)?;
+    check_axis_conditions(&nz, opts)?;
+    let gamma_d = d11_bound(&nz);
+    let base = gamma_d.max(opts.gamma_min);
+    let mut search = GammaSearch::bracket(&nz, base, opts)?;
+    let at_floor = search.walk_down(&nz, base, opts);
+    if !at_floor {
+        search.bisect(&nz, opts);
+    }
+    verify_with_backoff(p, &nz, search, gamma_d, opts)
+}
+
+/// A finite plant whose partition leaves at least one exogenous input and
+/// output beside `ncon` controls and `nmeas` measurements.
+fn check_plant(p: &StateSpace, nmeas: usize, ncon: usize) -> Result<(), HinfError> {
     for (matrix, x) in [("A", &p.a), ("B", &p.b), ("C", &p.c), ("D", &p.d)] {
         if let Some(k) = x.iter().position(|v| !v.is_finite()) {
             return Err(HinfError::NonFinitePlant {
@@ -323,76 +339,117 @@ pub fn hinfsyn(
             noutputs: pp,
         });
     }
-    let nz = normalize(p, nmeas, ncon, opts)?;
-    check_axis_conditions(&nz, opts)?;
-    let gamma_d = d11_bound(&nz);
-    let base = gamma_d.max(opts.gamma_min);
-    // Invariant: every γ ≤ lo is infeasible (γ_D by theory, others tested).
-    let mut lo = base;
-    let mut iterations = 0usize;
-    // 1. Bracket: find a feasible γ_hi by factors of 10 upwards.
-    let mut hi = (base * 2.0).max(1.0).min(opts.gamma_max);
-    let mut cand = loop {
-        iterations += 1;
-        match try_gamma(&nz, hi, opts) {
-            Ok(c) => break c,
-            Err(why) => {
-                lo = hi;
-                if hi >= opts.gamma_max {
-                    return Err(HinfError::InfeasibleGammaRange {
-                        lo: base,
-                        hi: opts.gamma_max,
-                        reason: why,
-                    });
-                }
-                hi = (hi * 10.0).min(opts.gamma_max);
-            }
-        }
-    };
-    // 2. Nothing below tested yet: walk down by factors of 10, at most to
-    //    GAMMA_FLOOR_REL × the first feasible γ (below it γ counts as zero).
-    let floor = hi * GAMMA_FLOOR_REL;
-    let mut at_floor = false;
-    if lo == base {
-        loop {
-            let down = (hi / 10.0).max(base).max(floor);
-            if down <= lo * (1.0 + opts.gamma_rel_tol) || down >= hi {
-                break;
-            }
+    Ok(())
+}
+
+/// The γ search: every γ ≤ `lo` is infeasible (γ_D by theory, others
+/// tested), `hi` is feasible with the controller `cand`.
+struct GammaSearch {
+    lo: f64,
+    hi: f64,
+    cand: Candidate,
+    /// γ values tried so far.
+    iterations: usize,
+}
+
+impl GammaSearch {
+    /// The bracket: a feasible γ_hi found by factors of 10 upwards from
+    /// `max(2·base, 1)`.
+    fn bracket(nz: &Normalized, base: f64, opts: &HinfOptions) -> Result<GammaSearch, HinfError> {
+        let mut lo = base;
+        let mut iterations = 0usize;
+        let mut hi = (base * 2.0).max(1.0).min(opts.gamma_max);
+        let cand = loop {
             iterations += 1;
-            match try_gamma(&nz, down, opts) {
+            match try_gamma(nz, hi, opts) {
+                Ok(c) => break c,
+                Err(why) => {
+                    lo = hi;
+                    if hi >= opts.gamma_max {
+                        return Err(HinfError::InfeasibleGammaRange {
+                            lo: base,
+                            hi: opts.gamma_max,
+                            reason: why,
+                        });
+                    }
+                    hi = (hi * 10.0).min(opts.gamma_max);
+                }
+            }
+        };
+        Ok(GammaSearch {
+            lo,
+            hi,
+            cand,
+            iterations,
+        })
+    }
+
+    /// When nothing below the bracket was tested yet: walk down by factors of
+    /// 10, at most to GAMMA_FLOOR_REL × the first feasible γ (below it γ
+    /// counts as zero). True when that floor is feasible.
+    fn walk_down(&mut self, nz: &Normalized, base: f64, opts: &HinfOptions) -> bool {
+        let floor = self.hi * GAMMA_FLOOR_REL;
+        if self.lo != base {
+            return false;
+        }
+        loop {
+            let down = (self.hi / 10.0).max(base).max(floor);
+            if down <= self.lo * (1.0 + opts.gamma_rel_tol) || down >= self.hi {
+                return false;
+            }
+            self.iterations += 1;
+            match try_gamma(nz, down, opts) {
                 Ok(c) => {
-                    hi = down;
-                    cand = c;
+                    self.hi = down;
+                    self.cand = c;
                     if down <= floor {
-                        at_floor = true;
-                        break;
+                        return true;
                     }
                 }
                 Err(_) => {
-                    lo = down;
-                    break;
+                    self.lo = down;
+                    return false;
                 }
             }
         }
     }
-    // 3. Bisection in log γ.
-    while !at_floor && lo > 0.0 && hi / lo - 1.0 > opts.gamma_rel_tol {
-        let mid = (lo * hi).sqrt();
-        iterations += 1;
-        match try_gamma(&nz, mid, opts) {
-            Ok(c) => {
-                hi = mid;
-                cand = c;
+
+    /// Bisection in log γ down to `gamma_rel_tol`.
+    fn bisect(&mut self, nz: &Normalized, opts: &HinfOptions) {
+        while self.lo > 0.0 && self.hi / self.lo - 1.0 > opts.gamma_rel_tol {
+            let mid = (self.lo * self.hi).sqrt();
+            self.iterations += 1;
+            match try_gamma(nz, mid, opts) {
+                Ok(c) => {
+                    self.hi = mid;
+                    self.cand = c;
+                }
+                Err(_) => self.lo = mid,
             }
-            Err(_) => lo = mid,
         }
     }
-    // Verification with back-off.
+}
+
+/// The controller of the search's feasible γ, verified on the original plant
+/// `p`; where verification fails, γ is raised geometrically (1 %, 2 %, 4 %, …
+/// above the last) up to `max_backoffs` times.
+fn verify_with_backoff(
+    p: &StateSpace,
+    nz: &Normalized,
+    search: GammaSearch,
+    gamma_d: f64,
+    opts: &HinfOptions,
+) -> Result<HinfSynthesis, HinfError> {
+    let GammaSearch {
+        lo,
+        hi,
+        mut cand,
+        mut iterations,
+    } = search;
     let mut gamma = hi;
     let mut backoffs = 0usize;
     loop {
-        match finish_and_verify(p, &nz, &cand, gamma, opts) {
+        match finish_and_verify(p, nz, &cand, gamma, opts) {
             Ok((controller, closed_loop, norm, max_re, min_damp)) => {
                 return Ok(HinfSynthesis {
                     controller,
@@ -417,13 +474,12 @@ pub fn hinfsyn(
                 if backoffs > opts.max_backoffs {
                     return Err(HinfError::VerificationFailed { gamma, reason });
                 }
-                // Raise γ geometrically: 1 %, 2 %, 4 %, ... above the last.
                 gamma *= 1.0 + 0.01 * f64::powi(2.0, backoffs as i32 - 1);
                 if gamma > opts.gamma_max {
                     return Err(HinfError::VerificationFailed { gamma, reason });
                 }
                 iterations += 1;
-                match try_gamma(&nz, gamma, opts) {
+                match try_gamma(nz, gamma, opts) {
                     Ok(c) => cand = c,
                     Err(why) => {
                         return Err(HinfError::VerificationFailed {
