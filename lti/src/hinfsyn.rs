@@ -734,16 +734,52 @@ fn care_checked(
 // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
 #[allow(clippy::toplevel_ref_arg)]
 fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidate, String> {
-    let n = nz.a.nrows();
-    let (m1, m2, p1, p2) = (nz.m1, nz.m2, nz.p1, nz.p2);
     let g2 = gamma * gamma;
-    let q = p1 - m2;
-    let r = m1 - p2;
     // D11 condition.
     if d11_bound(nz) >= gamma {
         return Err(format!("gamma {gamma} <= D11 bound"));
     }
-    // [B1 B2] and [D11 D12] with the normalized D12 = [0; I].
+    let (xs, f) = x_riccati(nz, g2, opts)?;
+    let (ys, l) = y_riccati(nz, g2, opts)?;
+    let (x, y) = (&xs.x, &ys.x);
+    // X ≥ 0, Y ≥ 0 (to round-off relative to their size).
+    for (name, mtx) in [("X", x), ("Y", y)] {
+        let ev = dense::sym_eigenvalues(mtx).ok_or("symmetric eigenvalues failed")?;
+        let mx = ev.iter().cloned().fold(0.0, f64::max);
+        let mn = ev.iter().cloned().fold(f64::INFINITY, f64::min);
+        if mn < -1e-8 * mx.max(f64::MIN_POSITIVE) {
+            return Err(format!(
+                "{name} not positive semidefinite (min eigenvalue {mn:e}, max {mx:e})"
+            ));
+        }
+    }
+    let xy = dense::matmul(x, y);
+    let rho = dense::eigenvalues(&xy)
+        .ok_or("eigenvalues of XY failed")?
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
+    if rho >= g2 {
+        return Err(format!("rho(XY) = {rho:e} >= gamma^2 = {g2:e}"));
+    }
+    Ok(Candidate {
+        x_res: xs.residual_rel,
+        y_res: ys.residual_rel,
+        rho,
+        k: central_controller(nz, g2, x, y, &f, &l)?,
+    })
+}
+
+/// The control Riccati equation at `γ² = g2` (with `[B1 B2]`, `[D11 D12]`
+/// and the normalized `D12 = [0; I]`): its solution X and the state
+/// feedback `F = −R⁻¹(D1ᵀC1 + BᵀX)`.
+fn x_riccati(
+    nz: &Normalized,
+    g2: f64,
+    opts: &HinfOptions,
+) -> Result<(CareSolution, DMatrix<f64>), String> {
+    let (m1, m2, p1) = (nz.m1, nz.m2, nz.p1);
+    let q = p1 - m2;
     let b = stack![nz.b1, nz.b2];
     let d1 = stack![
         nz.d11,
@@ -760,8 +796,20 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
         nz.c1.transpose() * (DMatrix::identity(p1, p1) - &d1 * &rinv * d1.transpose()) * &nz.c1;
     let xs = care_checked(&ax, &gx, &qx, opts.imag_tol, opts.riccati_tol)
         .map_err(|e| format!("X: {e}"))?;
-    // Y (dual).
-    // [C1; C2] and [D11; D21] with the normalized D21 = [0 I].
+    let f = -(&rinv * (d1.transpose() * &nz.c1 + b.transpose() * &xs.x));
+    Ok((xs, f))
+}
+
+/// The filter (dual) Riccati equation at `γ² = g2` (with `[C1; C2]`,
+/// `[D11; D21]` and the normalized `D21 = [0 I]`): its solution Y and the
+/// output injection `L = −(B1 D1ᵀ + Y Cᵀ) R̃⁻¹`.
+fn y_riccati(
+    nz: &Normalized,
+    g2: f64,
+    opts: &HinfOptions,
+) -> Result<(CareSolution, DMatrix<f64>), String> {
+    let (m1, p1, p2) = (nz.m1, nz.p1, nz.p2);
+    let r = m1 - p2;
     let cc = stack![nz.c1; nz.c2];
     let dd1 = stack![nz.d11; stack![DMatrix::zeros(p2, r), DMatrix::identity(p2, p2)]];
     let mut rt = &dd1 * dd1.transpose();
@@ -775,30 +823,26 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
         &nz.b1 * (DMatrix::identity(m1, m1) - dd1.transpose() * &rtinv * &dd1) * nz.b1.transpose();
     let ys = care_checked(&ay.transpose(), &gy, &qy, opts.imag_tol, opts.riccati_tol)
         .map_err(|e| format!("Y: {e}"))?;
-    let (x, y) = (xs.x, ys.x);
-    // X ≥ 0, Y ≥ 0 (to round-off relative to their size).
-    for (name, mtx) in [("X", &x), ("Y", &y)] {
-        let ev = dense::sym_eigenvalues(mtx).ok_or("symmetric eigenvalues failed")?;
-        let mx = ev.iter().cloned().fold(0.0, f64::max);
-        let mn = ev.iter().cloned().fold(f64::INFINITY, f64::min);
-        if mn < -1e-8 * mx.max(f64::MIN_POSITIVE) {
-            return Err(format!(
-                "{name} not positive semidefinite (min eigenvalue {mn:e}, max {mx:e})"
-            ));
-        }
-    }
-    let xy = dense::matmul(&x, &y);
-    let rho = dense::eigenvalues(&xy)
-        .ok_or("eigenvalues of XY failed")?
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max);
-    if rho >= g2 {
-        return Err(format!("rho(XY) = {rho:e} >= gamma^2 = {g2:e}"));
-    }
-    // Central controller.
-    let f = -(&rinv * (d1.transpose() * &nz.c1 + b.transpose() * &x));
-    let l = -((&nz.b1 * dd1.transpose() + &y * cc.transpose()) * &rtinv);
+    let l = -((&nz.b1 * dd1.transpose() + &ys.x * cc.transpose()) * &rtinv);
+    Ok((ys, l))
+}
+
+/// The central controller of the normalized plant at `γ² = g2` from the
+/// Riccati solutions `x`, `y` and their gains `f`, `l` (Glover–Doyle with a
+/// general D11).
+fn central_controller(
+    nz: &Normalized,
+    g2: f64,
+    x: &DMatrix<f64>,
+    y: &DMatrix<f64>,
+    f: &DMatrix<f64>,
+    l: &DMatrix<f64>,
+) -> Result<StateSpace, String> {
+    let n = nz.a.nrows();
+    let (m1, m2, p1, p2) = (nz.m1, nz.m2, nz.p1, nz.p2);
+    let q = p1 - m2;
+    let r = m1 - p2;
+    let b = stack![nz.b1, nz.b2];
     let f12 = f.rows(r, p2).into_owned();
     let f2 = f.rows(m1, m2).into_owned();
     let l12 = l.columns(q, m2).into_owned();
@@ -825,7 +869,7 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
         .ok_or("D^21 factor not positive definite")?
         .l()
         .transpose();
-    let zm = (DMatrix::identity(n, n) - &y * &x / g2)
+    let zm = (DMatrix::identity(n, n) - y * x / g2)
         .try_inverse()
         .ok_or("I - YX/gamma^2 singular")?;
     let bh2 = &zm * (&nz.b2 + &l12) * &dh12;
@@ -834,17 +878,12 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
     let dh21inv = dh21.clone().try_inverse().ok_or("D^21 singular")?;
     let bh1 = -(&zm * &l2) + &bh2 * &dh12inv * &dh11;
     let ch1 = &f2 + &dh11 * &dh21inv * &ch2;
-    let ah = &nz.a + &b * &f + &bh1 * &dh21inv * &ch2;
-    Ok(Candidate {
-        x_res: xs.residual_rel,
-        y_res: ys.residual_rel,
-        rho,
-        k: StateSpace {
-            a: ah,
-            b: bh1,
-            c: ch1,
-            d: dh11,
-        },
+    let ah = &nz.a + &b * f + &bh1 * &dh21inv * &ch2;
+    Ok(StateSpace {
+        a: ah,
+        b: bh1,
+        c: ch1,
+        d: dh11,
     })
 }
 

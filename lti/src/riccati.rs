@@ -223,91 +223,29 @@ pub fn solve_care_with(
         });
     }
     // 1. Hamiltonian and its symplectic diagonal scaling.
-    let h = stack![a, -&g; -&q, -a.transpose()];
-    let s = balance_matrix(&h).scale;
-    let d: Vec<f64> = (0..n)
-        .map(|i| 2f64.powi((0.5 * (s[i] / s[n + i]).log2()).round() as i32))
-        .collect();
-    let at = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
-    let gt = DMatrix::from_fn(n, n, |i, j| g[(i, j)] / (d[i] * d[j]));
-    let qt = DMatrix::from_fn(n, n, |i, j| q[(i, j)] * d[i] * d[j]);
-    let ht = stack![at, -&gt; -&qt, -at.transpose()];
+    let scaled = ScaledCare::new(a, &g, &q);
+    let (at, gt, qt, d) = (&scaled.a, &scaled.g, &scaled.q, &scaled.d);
+    let ht = stack![at, -gt; -qt, -at.transpose()];
 
     // 2. Ordered Schur, stable first, with the own-modulus imaginary-axis test.
     let (sch, k) = ordered_schur(&ht, |l| l.re < 0.0)?;
     let eigs = sch.eigenvalues();
-    let floor = 1e3 * f64::EPSILON * ht.norm();
-    let mut count = 0;
-    let mut worst = (f64::INFINITY, Complex64::new(0.0, 0.0));
-    for l in &eigs {
-        let m = l.norm();
-        let ratio = if m == 0.0 { 0.0 } else { l.re.abs() / m };
-        if l.re.abs() <= opts.axis_tol * m + floor {
-            count += 1;
-        }
-        if ratio < worst.0 {
-            worst = (ratio, *l);
-        }
-    }
-    if count > 0 {
-        return Err(RiccatiError::EigenvaluesOnImaginaryAxis {
-            count,
-            worst: worst.1,
-            ratio: worst.0,
-        });
-    }
+    check_dichotomy(&eigs, 1e3 * f64::EPSILON * ht.norm(), opts.axis_tol)?;
     if k != n {
         return Err(RiccatiError::NoStabilizingSolution {
             reason: format!("Hamiltonian has {k} stable eigenvalues, expected {n}"),
         });
     }
     // 3. X̃ = U2 U1⁻¹ via U1ᵀ X̃ = U2ᵀ.
-    let u1 = sch.z.view((0, 0), (n, n)).clone_owned();
-    let u2 = sch.z.view((n, 0), (n, n)).clone_owned();
-    let lu = u1.clone().lu();
-    let u1inv = lu
-        .try_inverse()
-        .ok_or_else(|| RiccatiError::NoStabilizingSolution {
-            reason: "U1 is singular (stable subspace not complementary to [0; I])".into(),
-        })?;
-    let rcond = 1.0 / (crate::balance::norm1(&u1) * crate::balance::norm1(&u1inv));
-    if rcond.is_nan() || rcond <= f64::EPSILON {
-        return Err(RiccatiError::NoStabilizingSolution {
-            reason: format!("U1 is numerically singular (rcond = {rcond:e})"),
-        });
-    }
-    let xt = &u2 * &u1inv;
-    let mut xt = (&xt + xt.transpose()) * 0.5;
+    let (xt, rcond) = stable_subspace_solution(&sch.z, n)?;
 
     // 4. Newton–Kleinman refinement on the scaled equation.
-    let mut res = care_residual(&at, &gt, &qt, &xt);
-    let mut steps = 0;
-    for _ in 0..opts.max_newton {
-        if res < 4.0 * f64::EPSILON {
-            break;
-        }
-        let ac = &at - &gt * &xt;
-        let r = residual_matrix(&at, &gt, &qt, &xt);
-        let delta = match lyap_t(&ac, &r) {
-            Ok(dx) => dx,
-            Err(_) => break,
-        };
-        let cand = &xt + delta;
-        let cand = (&cand + cand.transpose()) * 0.5;
-        let cres = care_residual(&at, &gt, &qt, &cand);
-        if cres.is_finite() && cres < 0.9 * res {
-            xt = cand;
-            res = cres;
-            steps += 1;
-        } else {
-            break;
-        }
-    }
+    let (xt, steps) = newton_refine(at, gt, qt, xt, opts.max_newton);
 
     // 5. Unscale and verify.
     let x = DMatrix::from_fn(n, n, |i, j| xt[(i, j)] / (d[i] * d[j]));
     let residual_rel = care_residual(a, &g, &q, &x);
-    let acl = &at - &gt * &xt;
+    let acl = at - gt * &xt;
     let closed_loop_eigs: Vec<Complex64> = if steps == 0 {
         eigs[..n].to_vec()
     } else {
@@ -327,6 +265,120 @@ pub fn solve_care_with(
         rcond,
         newton_steps: steps,
     })
+}
+
+/// The Hamiltonian's symplectic diagonal scaling `x = D x̃` (powers of 2, so
+/// exact): `Ã = D⁻¹ A D`, `G̃ = D⁻¹ G D⁻¹`, `Q̃ = D Q D`, from the balancing
+/// of the Hamiltonian.
+struct ScaledCare {
+    a: DMatrix<f64>,
+    g: DMatrix<f64>,
+    q: DMatrix<f64>,
+    d: Vec<f64>,
+}
+
+impl ScaledCare {
+    fn new(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> ScaledCare {
+        let n = a.nrows();
+        let h = stack![a, -g; -q, -a.transpose()];
+        let s = balance_matrix(&h).scale;
+        let d: Vec<f64> = (0..n)
+            .map(|i| 2f64.powi((0.5 * (s[i] / s[n + i]).log2()).round() as i32))
+            .collect();
+        ScaledCare {
+            a: DMatrix::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]),
+            g: DMatrix::from_fn(n, n, |i, j| g[(i, j)] / (d[i] * d[j])),
+            q: DMatrix::from_fn(n, n, |i, j| q[(i, j)] * d[i] * d[j]),
+            d,
+        }
+    }
+}
+
+/// No Hamiltonian eigenvalue on the imaginary axis: `|Re λ| ≤ axis_tol·|λ| +
+/// floor` is refused, naming the count and the eigenvalue closest to the axis
+/// relative to its modulus.
+fn check_dichotomy(eigs: &[Complex64], floor: f64, axis_tol: f64) -> Result<(), RiccatiError> {
+    let mut count = 0;
+    let mut worst = (f64::INFINITY, Complex64::new(0.0, 0.0));
+    for l in eigs {
+        let m = l.norm();
+        let ratio = if m == 0.0 { 0.0 } else { l.re.abs() / m };
+        if l.re.abs() <= axis_tol * m + floor {
+            count += 1;
+        }
+        if ratio < worst.0 {
+            worst = (ratio, *l);
+        }
+    }
+    if count > 0 {
+        return Err(RiccatiError::EigenvaluesOnImaginaryAxis {
+            count,
+            worst: worst.1,
+            ratio: worst.0,
+        });
+    }
+    Ok(())
+}
+
+/// `X = U₂ U₁⁻¹` (symmetrized) from the Schur vectors `z` whose first `n`
+/// columns span the stable subspace, with the reciprocal 1-norm condition of
+/// `U₁` (refused when it is singular to working precision).
+fn stable_subspace_solution(
+    z: &DMatrix<f64>,
+    n: usize,
+) -> Result<(DMatrix<f64>, f64), RiccatiError> {
+    let u1 = z.view((0, 0), (n, n)).clone_owned();
+    let u2 = z.view((n, 0), (n, n)).clone_owned();
+    let lu = u1.clone().lu();
+    let u1inv = lu
+        .try_inverse()
+        .ok_or_else(|| RiccatiError::NoStabilizingSolution {
+            reason: "U1 is singular (stable subspace not complementary to [0; I])".into(),
+        })?;
+    let rcond = 1.0 / (crate::balance::norm1(&u1) * crate::balance::norm1(&u1inv));
+    if rcond.is_nan() || rcond <= f64::EPSILON {
+        return Err(RiccatiError::NoStabilizingSolution {
+            reason: format!("U1 is numerically singular (rcond = {rcond:e})"),
+        });
+    }
+    let xt = &u2 * &u1inv;
+    Ok(((&xt + xt.transpose()) * 0.5, rcond))
+}
+
+/// Newton–Kleinman steps on `Aᵀ X + X A − X G X + Q = 0` from `x`, at most
+/// `max_steps`, each kept only while it lowers the relative residual by 10 %;
+/// returns the refined `X` and the steps kept.
+fn newton_refine(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    mut x: DMatrix<f64>,
+    max_steps: usize,
+) -> (DMatrix<f64>, usize) {
+    let mut res = care_residual(a, g, q, &x);
+    let mut steps = 0;
+    for _ in 0..max_steps {
+        if res < 4.0 * f64::EPSILON {
+            break;
+        }
+        let ac = a - g * &x;
+        let r = residual_matrix(a, g, q, &x);
+        let delta = match lyap_t(&ac, &r) {
+            Ok(dx) => dx,
+            Err(_) => break,
+        };
+        let cand = &x + delta;
+        let cand = (&cand + cand.transpose()) * 0.5;
+        let cres = care_residual(a, g, q, &cand);
+        if cres.is_finite() && cres < 0.9 * res {
+            x = cand;
+            res = cres;
+            steps += 1;
+        } else {
+            break;
+        }
+    }
+    (x, steps)
 }
 
 /// LQR Riccati equation Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q = 0 (python-control `care`).
