@@ -9,12 +9,15 @@
 //! - with `;` as delimiter a decimal comma is accepted (`0,01`);
 //! - a header cell is split into a lower-case name and an optional unit:
 //!   `Speed [km/h]`, `acc(g)`, or a known suffix such as `speed_kmh`.
+//!
+//! The readers ([`crate::wind::read_record`], [`crate::ground::read_record`]) are
+//! its users; the rules are public so that the crate's tests check them on their own.
 
 /// One data line: its 1-based line number in the file and its trimmed text.
-pub(crate) type Line<'a> = (usize, &'a str);
+pub type Line<'a> = (usize, &'a str);
 
 /// The non-blank, non-comment lines of `text`, trimmed, with their line numbers.
-pub(crate) fn data_lines(text: &str) -> Vec<Line<'_>> {
+pub fn data_lines(text: &str) -> Vec<Line<'_>> {
     text.strip_prefix('\u{feff}')
         .unwrap_or(text)
         .lines()
@@ -26,7 +29,7 @@ pub(crate) fn data_lines(text: &str) -> Vec<Line<'_>> {
 
 /// How the cells of a record are separated and how its numbers are written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct Dialect {
+pub struct Dialect {
     /// `Some(d)`: cells split at `d`; `None`: at runs of whitespace.
     pub delimiter: Option<char>,
     /// Numbers use a decimal comma (only with `;` as delimiter).
@@ -65,7 +68,7 @@ impl Dialect {
 /// Splits a header cell into (lower-case name, unit): `speed [km/h]`,
 /// `speed(m/s)`, or `speed_kmh` when `_kmh` is one of `suffixes` (given with
 /// their leading underscore; the unit is the suffix without it).
-pub(crate) fn name_and_unit(cell: &str, suffixes: &[&str]) -> (String, Option<String>) {
+pub fn name_and_unit(cell: &str, suffixes: &[&str]) -> (String, Option<String>) {
     let c = cell.trim().trim_matches('"').to_ascii_lowercase();
     for (open, close) in [('[', ']'), ('(', ')')] {
         if let (Some(a), Some(b)) = (c.find(open), c.rfind(close)) {
@@ -90,7 +93,7 @@ pub(crate) fn name_and_unit(cell: &str, suffixes: &[&str]) -> (String, Option<St
 /// Where a record's time and value columns stand, and the units their header
 /// cells name (`None`: no unit given, the reader's default applies).
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(crate) struct TwoColumns {
+pub struct TwoColumns {
     /// 0-based index of the time column.
     pub time: usize,
     /// 0-based index of the value column.
@@ -105,7 +108,7 @@ pub(crate) struct TwoColumns {
 /// [`name_and_unit`] for `suffixes`); `value_what` names the value in the error
 /// ("speed", "acceleration"). The error is the message only: the caller adds
 /// the file and line.
-pub(crate) fn header_columns(
+pub fn header_columns(
     cells: &[&str],
     suffixes: &[&str],
     time_names: &[&str],
@@ -153,7 +156,7 @@ pub(crate) fn require_increasing(previous: Option<f64>, time: f64) -> Result<(),
 /// Linear interpolation of the samples (`t` increasing, at least two) onto the
 /// `n`-point grid `t[0] + k sample_time`; grid points past the last sample
 /// hold its value.
-pub(crate) fn resample_linear(t: &[f64], v: &[f64], sample_time: f64, n: usize) -> Vec<f64> {
+pub fn resample_linear(t: &[f64], v: &[f64], sample_time: f64, n: usize) -> Vec<f64> {
     let mut out = Vec::with_capacity(n);
     let mut j = 0;
     for k in 0..n {
@@ -165,75 +168,4 @@ pub(crate) fn resample_linear(t: &[f64], v: &[f64], sample_time: f64, n: usize) 
         out.push(v[j] + w * (v[j + 1] - v[j]));
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn dialects() {
-        // The first data line decides: `;` there means decimal commas after it.
-        let d = Dialect::sniff("t;a");
-        assert_eq!(d.split("0;1,5"), vec!["0", "1,5"]);
-        assert_eq!(d.number("1,5"), Some(1.5));
-        let w = Dialect::sniff("0  1.5");
-        assert_eq!(w.delimiter, None);
-        assert_eq!(w.split(" 0   1.5 "), vec!["0", "1.5"]);
-        assert_eq!(Dialect::sniff("a\tb").delimiter, Some('\t'));
-        assert_eq!(Dialect::sniff("0,1").number("\"2.5\""), Some(2.5));
-        assert_eq!(Dialect::sniff("0,1").number("x"), None);
-    }
-
-    #[test]
-    fn header_cells() {
-        let s = ["_kmh", "_g"];
-        assert_eq!(
-            name_and_unit(" Speed [km/h] ", &s),
-            ("speed".into(), Some("km/h".into()))
-        );
-        assert_eq!(
-            name_and_unit("acc(g)", &s),
-            ("acc".into(), Some("g".into()))
-        );
-        assert_eq!(
-            name_and_unit("speed_kmh", &s),
-            ("speed".into(), Some("kmh".into()))
-        );
-        assert_eq!(name_and_unit("_g", &s), ("_g".into(), None));
-        assert_eq!(name_and_unit("time", &s), ("time".into(), None));
-    }
-
-    #[test]
-    fn a_byte_order_mark_is_ignored() {
-        let lines = data_lines("\u{feff}time,speed\n0,1\n");
-        assert_eq!(lines, vec![(1, "time,speed"), (2, "0,1")]);
-    }
-
-    #[test]
-    fn data_lines_keep_file_line_numbers() {
-        let l = data_lines("# c\n\n a,b \n1,2\n");
-        assert_eq!(l, vec![(3, "a,b"), (4, "1,2")]);
-    }
-
-    #[test]
-    fn linear_resampling_matches_a_straight_line() {
-        // Samples of v = 2 t at irregular times: any grid point inside the span
-        // interpolates exactly (to rounding) onto the same line.
-        let t = [0.0, 0.3, 1.1, 2.0];
-        let v: Vec<f64> = t.iter().map(|x| 2.0 * x).collect();
-        let r = resample_linear(&t, &v, 0.25, 9);
-        for (k, x) in r.iter().enumerate() {
-            assert!((x - 0.5 * k as f64).abs() < 1e-12, "{k}: {x}");
-        }
-    }
-
-    #[test]
-    fn header_columns_by_name_with_units() {
-        let c = header_columns(&["v [km/h]", "t(s)"], &[], &["t"], &["v"], "speed").unwrap();
-        assert_eq!((c.time, c.value), (1, 0));
-        assert_eq!(c.value_unit.as_deref(), Some("km/h"));
-        let e = header_columns(&["t", "x"], &[], &["t"], &["v"], "speed").unwrap_err();
-        assert!(e.contains("no speed column"), "{e}");
-    }
 }

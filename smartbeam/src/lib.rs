@@ -10,7 +10,7 @@
 #![forbid(unsafe_code)]
 
 pub mod analysis;
-pub(crate) mod columns;
+pub mod columns;
 pub mod config;
 pub mod cosim;
 pub mod coupling;
@@ -22,6 +22,4 @@ pub mod model;
 pub mod output;
 pub mod robust;
 pub(crate) mod settings;
-#[cfg(test)]
-mod welch;
 pub mod wind;

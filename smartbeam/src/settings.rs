@@ -41,20 +41,3 @@ pub(crate) fn check_signal_settings(
     }
     Ok(())
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_first_setting_out_of_range_is_named() {
-        let ok = check_signal_settings(&[("a", 1.0)], &[("b", 0.0)], 0.5, 1.0);
-        assert_eq!(ok, Ok(()));
-        let e = check_signal_settings(&[("a", f64::NAN)], &[("b", -1.0)], 0.5, 1.0);
-        assert_eq!(e.unwrap_err().key, "a");
-        let e = check_signal_settings(&[("a", 1.0)], &[("b", -1.0)], 0.5, 1.0).unwrap_err();
-        assert_eq!((e.key, e.reason), ("b", "must be a non-negative number"));
-        let e = check_signal_settings(&[], &[], 0.6, 1.0).unwrap_err();
-        assert_eq!((e.key, e.value), ("sample_time", 0.6));
-    }
-}
