@@ -4,15 +4,23 @@
 //! One test binary for the crate: its modules share one compilation of the
 //! dependencies' generic code and one link.
 
+mod analysis;
 mod columns;
 mod common;
+mod config;
+mod design_error;
 mod design_mesh;
 mod design_plant;
+mod design_spillover;
+mod design_stations;
 mod design_synth;
+mod design_weights;
 mod ground;
 mod ground_record;
 mod ground_synthetic;
+mod limits;
 mod robust_beam;
+mod robust_config;
 mod robust_reduced_design;
 mod signal_settings;
 mod wind;

@@ -500,15 +500,3 @@ pub fn weights_bode(
     let w = control.weights_for(&m)?;
     Ok(w.bode(&control.freq_grid_hz()))
 }
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn the_beam_model_prefix_is_not_doubled() {
-        let e = super::DesignError::from(fmu_plant::ModelError::NotPositiveDefinite { name: "M" });
-        assert_eq!(
-            e.to_string(),
-            "beam model: matrix `M` is not positive definite"
-        );
-    }
-}
