@@ -117,8 +117,9 @@ pub fn write_atomic_with(
 /// Writes `path` atomically through a closure given the temporary file's *name*: it
 /// creates and fills that file (same directory, same extension as `path`), which is then
 /// fsynced and renamed over `path`, or removed when anything fails. The one mechanism
-/// under [`write_atomic_with`].
-fn write_atomic_via(
+/// under [`write_atomic_with`]; public so that the tests check it with a writer of
+/// their own.
+pub fn write_atomic_via(
     path: &Path,
     write: impl FnOnce(&Path) -> std::io::Result<()>,
 ) -> Result<(), OutputError> {
@@ -255,97 +256,5 @@ impl fmi2::import::UnpackDir for ScratchDir {
 impl Drop for ScratchDir {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn names(dir: &Path) -> Vec<String> {
-        entry_names(dir).unwrap()
-    }
-
-    #[test]
-    fn a_write_that_fails_midway_leaves_the_old_file_and_no_temporary() {
-        let d = crate::output::ScratchDir::new("test").unwrap();
-        let p = d.path().join("out.csv");
-        write_atomic(&p, b"old content\n").unwrap();
-        let e = write_atomic_with(&p, |w| {
-            w.write_all(&vec![b'x'; 100_000])?;
-            Err(std::io::Error::other("disk full (simulated)"))
-        })
-        .unwrap_err();
-        assert!(e.to_string().contains("out.csv"), "{e}");
-        assert!(e.to_string().contains("disk full"), "{e}");
-        assert_eq!(std::fs::read(&p).unwrap(), b"old content\n");
-        assert_eq!(names(d.path()), ["out.csv"]);
-        write_atomic(&p, b"new").unwrap();
-        assert_eq!(std::fs::read(&p).unwrap(), b"new");
-        assert_eq!(names(d.path()), ["out.csv"]);
-    }
-
-    #[test]
-    fn a_path_writer_that_fails_leaves_the_old_file_and_no_temporary() {
-        let d = crate::output::ScratchDir::new("test").unwrap();
-        let p = d.path().join("fig.png");
-        write_atomic(&p, b"old").unwrap();
-        let e = write_atomic_via(&p, |tmp| {
-            assert_eq!(tmp.extension().unwrap(), "png");
-            std::fs::write(tmp, b"half")?;
-            Err(std::io::Error::other("encoder failed (simulated)"))
-        })
-        .unwrap_err();
-        assert!(e.to_string().contains("fig.png"), "{e}");
-        assert_eq!(std::fs::read(&p).unwrap(), b"old");
-        assert_eq!(names(d.path()), ["fig.png"]);
-    }
-
-    #[test]
-    fn an_output_dir_left_empty_is_removed_an_existing_one_kept() {
-        let d = crate::output::ScratchDir::new("test").unwrap();
-        let nested = d.path().join("a/b");
-        drop(OutputDir::create(&nested).unwrap());
-        assert!(!d.path().join("a").exists());
-        {
-            let o = OutputDir::create(&nested).unwrap();
-            write_atomic(&o.join("f"), b"x").unwrap();
-        }
-        assert_eq!(std::fs::read(nested.join("f")).unwrap(), b"x");
-        std::fs::remove_file(nested.join("f")).unwrap();
-        drop(OutputDir::create(&nested).unwrap());
-        assert!(nested.is_dir(), "a directory that existed before stays");
-    }
-
-    #[test]
-    fn a_missing_directory_is_an_error_naming_the_path() {
-        let d = crate::output::ScratchDir::new("test").unwrap();
-        let p = d.path().join("no/such/dir/f.json");
-        let e = write_atomic(&p, b"{}").unwrap_err();
-        assert!(e.to_string().contains("f.json"), "{e}");
-        assert!(!d.path().join("no").exists());
-    }
-
-    #[test]
-    fn orphans_of_dead_processes_are_removed_live_ones_kept() {
-        let d = crate::output::ScratchDir::new("test").unwrap();
-        // pid 0 never names a user process; our own pid is alive.
-        let dead_tmp = d.path().join(".f.txt.tmp-0-7");
-        let dead_dir = d.path().join(format!("{SCRATCH_PREFIX}0-1-x"));
-        let live_dir = d
-            .path()
-            .join(format!("{SCRATCH_PREFIX}{}-999-y", std::process::id()));
-        std::fs::write(&dead_tmp, b"partial").unwrap();
-        std::fs::create_dir(&dead_dir).unwrap();
-        std::fs::create_dir(&live_dir).unwrap();
-        write_atomic(&d.path().join("f.txt"), b"x").unwrap();
-        assert!(!dead_tmp.exists());
-        let s = ScratchDir::new_in(d.path(), "t").unwrap();
-        assert!(!dead_dir.exists());
-        assert!(live_dir.exists());
-        let sp = s.path().to_path_buf();
-        assert!(sp.is_dir());
-        drop(s);
-        assert!(!sp.exists());
     }
 }

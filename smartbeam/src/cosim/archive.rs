@@ -25,7 +25,8 @@ pub(super) fn in_archive(e: ImportError, archive: &Path) -> ImportError {
 }
 
 /// Replaces every `<dir>/.smartbeam-scratch-…` directory in `text` by `archive!`.
-pub(super) fn name_the_archive(text: &str, archive: &Path) -> String {
+/// Public so that the tests check it on a message of their own.
+pub fn name_the_archive(text: &str, archive: &Path) -> String {
     let marker = format!("/{}", crate::output::SCRATCH_PREFIX);
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
