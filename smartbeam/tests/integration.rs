@@ -2,7 +2,8 @@
 //! and the design and robust stages end to end on the beam; `common` holds what they share.
 //!
 //! One test binary for the crate: its modules share one compilation of the
-//! dependencies' generic code and one link.
+//! dependencies' generic code and one link, and the library is compiled once, not
+//! again in test mode (`[lib] test = false`).
 
 mod analysis;
 mod columns;

@@ -1,6 +1,6 @@
 //! What the tests share: Welch's power-spectral-density estimate, the independent
 //! check both synthetic-signal generators (Kaimal wind, Clough–Penzien ground
-//! motion) are tested against.
+//! motion) are tested against, and its own test.
 
 use rustfft::{num_complex::Complex64, FftPlannerScalar};
 use std::f64::consts::TAU;
