@@ -560,6 +560,39 @@ pub fn scaled_plant(
     beta: f64,
 ) -> Result<StateSpace, MusynError> {
     let nwd = up.uncertainty_inputs();
+    let ScalingColumns {
+        left,
+        right,
+        labels,
+    } = scaling_columns(up, ds, gs)?;
+    let nzd = up.uncertainty_outputs();
+    let left = left
+        .append(&identity(up.nz))
+        .series(&static_gain(
+            DMatrix::identity(nzd + up.nz, nzd + up.nz) / beta,
+        ))?
+        .append(&identity(up.ny));
+    let nin = up.nw + up.nu;
+    let right = right
+        .append(&identity(nin))
+        .series(&static_gain(input_reorder(up, &labels)))?;
+    // (right, then P, then left: the grouping of the complex step's products)
+    Ok(right
+        .series(&up.system.append(&identity(nwd)))?
+        .series(&left.append(&identity(nwd)))?
+        .series(&static_gain(t_into_z(up)))?)
+}
+
+/// The scaling systems of [`scaled_plant`] before β and the performance and
+/// measurement channels: `left` (`D_z` on `z_Δ`) and `right` (the `w_Δ`
+/// side), whose outputs `labels` names: `(channel, false)` its `w_Δ` input of
+/// P, `(channel, true)` its additive term `t`.
+fn scaling_columns(
+    up: &UncertainLft,
+    ds: &ChannelScalings,
+    gs: &GScalings,
+) -> Result<ScalingColumns, MusynError> {
+    let nwd = up.uncertainty_inputs();
     // left: D_z/β on z_Δ, 1/β on z, 1 on y
     let mut left = identity(0);
     // right: the w_Δ side; `labels` says which output is which:
@@ -615,17 +648,26 @@ pub fn scaled_plant(
             labels.extend([(first + c, false), (first + c, true)]);
         }
     }
-    let nzd = up.uncertainty_outputs();
-    let left = left
-        .append(&identity(up.nz))
-        .series(&static_gain(
-            DMatrix::identity(nzd + up.nz, nzd + up.nz) / beta,
-        ))?
-        .append(&identity(up.ny));
-    // right ⊕ I_{w,u} has outputs [labelled w_Δ and t; w; u]: reorder them to
-    // P's inputs, then t: [w_Δ; w; u; t]
+    Ok(ScalingColumns {
+        left,
+        right,
+        labels,
+    })
+}
+
+/// What [`scaling_columns`] builds.
+struct ScalingColumns {
+    left: StateSpace,
+    right: StateSpace,
+    labels: Vec<(usize, bool)>,
+}
+
+/// The permutation taking the outputs of `right ⊕ I_{w,u}`, `[labelled w_Δ and
+/// t; w; u]`, to P's inputs then t: `[w_Δ; w; u; t]`.
+fn input_reorder(up: &UncertainLft, labels: &[(usize, bool)]) -> DMatrix<f64> {
+    let nwd = up.uncertainty_inputs();
     let nin = up.nw + up.nu;
-    let reorder = DMatrix::from_fn(2 * nwd + nin, 2 * nwd + nin, |i, j| {
+    DMatrix::from_fn(2 * nwd + nin, 2 * nwd + nin, |i, j| {
         let hit = if i < nwd {
             j < 2 * nwd && labels[j] == (i, false)
         } else if i < nwd + nin {
@@ -638,11 +680,14 @@ pub fn scaled_plant(
         } else {
             0.0
         }
-    });
-    let right = right.append(&identity(nin)).series(&static_gain(reorder))?;
-    // [scaled P outputs; t] → scaled P outputs with t added to z_Δ: the t of
-    // w_Δ channel c of a repeated block goes to that block's z_Δ channel c (a
-    // full block's t is zero, and its z and w sides may differ in size)
+    })
+}
+
+/// `[scaled P outputs; t] → scaled P outputs` with t added to `z_Δ`: the t of
+/// `w_Δ` channel c of a repeated block goes to that block's `z_Δ` channel c (a
+/// full block's t is zero, and its z and w sides may differ in size).
+fn t_into_z(up: &UncertainLft) -> DMatrix<f64> {
+    let (nwd, nzd) = (up.uncertainty_inputs(), up.uncertainty_outputs());
     let mut t_row = Vec::with_capacity(nwd);
     let mut z_off = 0;
     for b in &up.blocks {
@@ -653,18 +698,13 @@ pub fn scaled_plant(
         z_off += b.z_dim();
     }
     let nout = nzd + up.nz + up.ny;
-    let sum = DMatrix::from_fn(nout, nout + nwd, |i, j| {
+    DMatrix::from_fn(nout, nout + nwd, |i, j| {
         if i == j || (j >= nout && t_row[j - nout] == Some(i)) {
             1.0
         } else {
             0.0
         }
-    });
-    // (right, then P, then left: the grouping of the complex step's products)
-    Ok(right
-        .series(&up.system.append(&identity(nwd)))?
-        .series(&left.append(&identity(nwd)))?
-        .series(&static_gain(sum))?)
+    })
 }
 
 /// The fits of one D-step and what they promise.
