@@ -739,8 +739,10 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
     if d11_bound(nz) >= gamma {
         return Err(format!("gamma {gamma} <= D11 bound"));
     }
-    let (xs, f) = x_riccati(nz, g2, opts)?;
-    let (ys, l) = y_riccati(nz, g2, opts)?;
+    // The two Riccati equations are independent: solved side by side.
+    let (x_eq, y_eq) = rayon::join(|| x_riccati(nz, g2, opts), || y_riccati(nz, g2, opts));
+    let (xs, f) = x_eq?;
+    let (ys, l) = y_eq?;
     let (x, y) = (&xs.x, &ys.x);
     // X ≥ 0, Y ≥ 0 (to round-off relative to their size).
     for (name, mtx) in [("X", x), ("Y", y)] {
