@@ -731,8 +731,6 @@ fn care_checked(
 }
 
 /// The existence conditions and central controller at one γ.
-// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
-#[allow(clippy::toplevel_ref_arg)]
 fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidate, String> {
     let g2 = gamma * gamma;
     // D11 condition.
@@ -775,6 +773,8 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
 /// The control Riccati equation at `γ² = g2` (with `[B1 B2]`, `[D11 D12]`
 /// and the normalized `D12 = [0; I]`): its solution X and the state
 /// feedback `F = −R⁻¹(D1ᵀC1 + BᵀX)`.
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
+#[allow(clippy::toplevel_ref_arg)]
 fn x_riccati(
     nz: &Normalized,
     g2: f64,
@@ -805,6 +805,8 @@ fn x_riccati(
 /// The filter (dual) Riccati equation at `γ² = g2` (with `[C1; C2]`,
 /// `[D11; D21]` and the normalized `D21 = [0 I]`): its solution Y and the
 /// output injection `L = −(B1 D1ᵀ + Y Cᵀ) R̃⁻¹`.
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
+#[allow(clippy::toplevel_ref_arg)]
 fn y_riccati(
     nz: &Normalized,
     g2: f64,
@@ -832,6 +834,8 @@ fn y_riccati(
 /// The central controller of the normalized plant at `γ² = g2` from the
 /// Riccati solutions `x`, `y` and their gains `f`, `l` (Glover–Doyle with a
 /// general D11).
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
+#[allow(clippy::toplevel_ref_arg)]
 fn central_controller(
     nz: &Normalized,
     g2: f64,

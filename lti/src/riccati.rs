@@ -278,6 +278,8 @@ struct ScaledCare {
 }
 
 impl ScaledCare {
+    // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
+    #[allow(clippy::toplevel_ref_arg)]
     fn new(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> ScaledCare {
         let n = a.nrows();
         let h = stack![a, -g; -q, -a.transpose()];
