@@ -293,31 +293,34 @@ mod tests {
 
     #[test]
     fn file_names_follow_the_fmi_layout() {
-        assert_eq!(ID.archive_file(), "ToyFmu.fmu");
-        assert_eq!(
-            ID.binary_path_in_archive(Platform::Linux64),
-            "binaries/linux64/ToyFmu.so"
-        );
-        assert_eq!(
-            ID.binary_path_in_archive(Platform::Win64),
-            "binaries/win64/ToyFmu.dll"
-        );
-        assert_eq!(ID.cargo_cdylib_file(Platform::Linux64), "libtoy_cdylib.so");
-        assert_eq!(ID.cargo_cdylib_file(Platform::Win64), "toy_cdylib.dll");
-        assert_eq!(Platform::from_fmi2_dir("win64"), Some(Platform::Win64));
+        use Platform::{Linux64, Win64};
+        let names = [
+            (ID.archive_file(), "ToyFmu.fmu"),
+            (
+                ID.binary_path_in_archive(Linux64),
+                "binaries/linux64/ToyFmu.so",
+            ),
+            (
+                ID.binary_path_in_archive(Win64),
+                "binaries/win64/ToyFmu.dll",
+            ),
+            (ID.cargo_cdylib_file(Linux64), "libtoy_cdylib.so"),
+            (ID.cargo_cdylib_file(Win64), "toy_cdylib.dll"),
+            (
+                ID.fmi3_binary_path_in_archive(Linux64),
+                "binaries/x86_64-linux/ToyFmu.so",
+            ),
+            (
+                ID.fmi3_binary_path_in_archive(Win64),
+                "binaries/x86_64-windows/ToyFmu.dll",
+            ),
+        ];
+        for (got, want) in names {
+            assert_eq!(got, want);
+        }
+        assert_eq!(Platform::from_fmi2_dir("win64"), Some(Win64));
         assert_eq!(Platform::from_fmi2_dir("darwin64"), None);
-        assert_eq!(
-            ID.fmi3_binary_path_in_archive(Platform::Linux64),
-            "binaries/x86_64-linux/ToyFmu.so"
-        );
-        assert_eq!(
-            ID.fmi3_binary_path_in_archive(Platform::Win64),
-            "binaries/x86_64-windows/ToyFmu.dll"
-        );
-        assert_eq!(
-            Platform::from_fmi3_dir("x86_64-windows"),
-            Some(Platform::Win64)
-        );
+        assert_eq!(Platform::from_fmi3_dir("x86_64-windows"), Some(Win64));
         assert_eq!(Platform::from_fmi3_dir("linux64"), None);
     }
 
@@ -325,31 +328,31 @@ mod tests {
     #[test]
     fn versioned_names_pick_the_version_layout() {
         use FmiVersion::{Fmi2, Fmi3};
-        assert_eq!(
-            ID.binary_path_in_archive_for(Fmi2, Platform::Win64),
-            "binaries/win64/ToyFmu.dll"
-        );
-        assert_eq!(
-            ID.binary_path_in_archive_for(Fmi3, Platform::Linux64),
-            "binaries/x86_64-linux/ToyFmu.so"
-        );
-        assert_eq!(
-            ID.cargo_cdylib_file_for(Fmi2, Platform::Linux64),
-            "libtoy_cdylib.so"
-        );
-        assert_eq!(
-            ID.cargo_cdylib_file_for(Fmi3, Platform::Win64),
-            "toy_cdylib3.dll"
-        );
-        assert_eq!(Fmi3.platform_dir(Platform::Win64), "x86_64-windows");
-        assert_eq!(Fmi2.platform_dir(Platform::Linux64), "linux64");
-        assert_eq!(Fmi3.to_string(), "FMI 3.0");
-        assert_eq!(Fmi2.as_str(), "2.0");
+        use Platform::{Linux64, Win64};
+        let names = [
+            (
+                ID.binary_path_in_archive_for(Fmi2, Win64),
+                "binaries/win64/ToyFmu.dll",
+            ),
+            (
+                ID.binary_path_in_archive_for(Fmi3, Linux64),
+                "binaries/x86_64-linux/ToyFmu.so",
+            ),
+            (ID.cargo_cdylib_file_for(Fmi2, Linux64), "libtoy_cdylib.so"),
+            (ID.cargo_cdylib_file_for(Fmi3, Win64), "toy_cdylib3.dll"),
+            (Fmi3.platform_dir(Win64).to_string(), "x86_64-windows"),
+            (Fmi2.platform_dir(Linux64).to_string(), "linux64"),
+            (Fmi3.to_string(), "FMI 3.0"),
+            (Fmi2.as_str().to_string(), "2.0"),
+        ];
+        for (got, want) in names {
+            assert_eq!(got, want);
+        }
     }
 
-    /// A Co-Simulation-only model's builder declares exactly what it did before Model
-    /// Exchange existed: no `ModelExchange` element, no directional derivatives; a model
-    /// offering everything gets both interfaces with the flag set in each.
+    /// A Co-Simulation-only model's builder declares no `ModelExchange` element and no
+    /// directional derivatives; a model offering everything gets both interfaces with
+    /// the flag set in each.
     #[test]
     fn builders_declare_the_offered_interfaces() {
         let cs = ID.description_builder().build().unwrap();
