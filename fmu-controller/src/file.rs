@@ -439,17 +439,21 @@ impl ControllerFile {
     }
 
     fn validate_as(&self, source: &str) -> Result<(), ControllerFileError> {
+        self.check_matrices(source)?;
+        self.check_names(source)?;
+        self.check_limits(source)?;
+        self.check_provenance(source)
+    }
+
+    /// A, B, C and D fit one another (D is nu × ny, at least 1 × 1) and every
+    /// entry is finite.
+    fn check_matrices(&self, source: &str) -> Result<(), ControllerFileError> {
         let src = || source.to_string();
         let n = self.a.nrows();
         let (nu, ny) = (self.d.nrows(), self.d.ncols());
-        let value = |field, found: String, expected: &str| ControllerFileError::Value {
-            file: src(),
-            field,
-            found,
-            expected: expected.to_string(),
-        };
         if nu == 0 || ny == 0 {
-            return Err(value(
+            return Err(value_error(
+                source,
                 "D",
                 format!("{nu}x{ny}"),
                 "at least one output row and one input column (D is nu x ny)",
@@ -485,13 +489,20 @@ impl ControllerFile {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// One distinct, non-empty name per input (column of D) and per output
+    /// (row of D).
+    fn check_names(&self, source: &str) -> Result<(), ControllerFileError> {
+        let (nu, ny) = (self.d.nrows(), self.d.ncols());
         for (field, names, expected, context) in [
             ("inputs", &self.inputs, ny, "one per column of D"),
             ("outputs", &self.outputs, nu, "one per row of D"),
         ] {
             if names.len() != expected {
                 return Err(ControllerFileError::NameCount {
-                    file: src(),
+                    file: source.to_string(),
                     field,
                     expected,
                     found: names.len(),
@@ -502,22 +513,30 @@ impl ControllerFile {
             for (i, name) in names.iter().enumerate() {
                 if name.trim().is_empty() {
                     return Err(ControllerFileError::BadName {
-                        file: src(),
+                        file: source.to_string(),
                         field,
                         problem: format!("name {} is empty", i + 1),
                     });
                 }
                 if !seen.insert(name.as_str()) {
                     return Err(ControllerFileError::BadName {
-                        file: src(),
+                        file: source.to_string(),
                         field,
                         problem: format!("name {name:?} appears more than once"),
                     });
                 }
             }
         }
+        Ok(())
+    }
+
+    /// A finite `u_max > 0`, and measured nodes (if given) distinct plant
+    /// nodes, one per input.
+    fn check_limits(&self, source: &str) -> Result<(), ControllerFileError> {
+        let ny = self.d.ncols();
         if !(self.u_max.is_finite() && self.u_max > 0.0) {
-            return Err(value(
+            return Err(value_error(
+                source,
                 "u_max",
                 self.u_max.to_string(),
                 "a finite number > 0 [V]",
@@ -526,20 +545,31 @@ impl ControllerFile {
         if let Some(nodes) = &self.measured_nodes {
             let mut seen = std::collections::HashSet::new();
             if nodes.len() != ny {
-                return Err(value(
+                return Err(value_error(
+                    source,
                     "measured_nodes",
                     format!("{} nodes", nodes.len()),
                     &format!("{ny}, one per input"),
                 ));
             }
             if let Some(&k) = nodes.iter().find(|&&k| k == 0 || !seen.insert(k)) {
-                return Err(value(
+                return Err(value_error(
+                    source,
                     "measured_nodes",
                     format!("{nodes:?} (node {k})"),
                     "distinct plant node numbers >= 1 (node 0 is the clamp)",
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The provenance: γ null or finite > 0, the order that of A, a method
+    /// name, an RFC 3339 creation time.
+    fn check_provenance(&self, source: &str) -> Result<(), ControllerFileError> {
+        let n = self.a.nrows();
+        let value =
+            |field, found: String, expected: &str| value_error(source, field, found, expected);
         let p = &self.provenance;
         if let Some(g) = p.gamma {
             if !(g.is_finite() && g > 0.0) {
@@ -625,6 +655,22 @@ impl ControllerFile {
             let _ = fs::remove_file(&tmp);
             io("rename", e)
         })
+    }
+}
+
+/// The error of a field `field` of the controller file `file` whose value
+/// `found` is not the `expected` one.
+fn value_error(
+    file: &str,
+    field: &'static str,
+    found: String,
+    expected: &str,
+) -> ControllerFileError {
+    ControllerFileError::Value {
+        file: file.to_string(),
+        field,
+        found,
+        expected: expected.to_string(),
     }
 }
 
