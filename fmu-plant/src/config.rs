@@ -493,8 +493,13 @@ impl BeamConfig {
                 p.actuator_thickness,
             ),
         ])?;
-        // Patches: inside [0, L], start < end, sorted by position not required
-        // but no two may overlap.
+        self.check_patches()?;
+        self.check_damping()
+    }
+
+    /// Patches with `0 ≤ start < end ≤ L`, each covering at least one element,
+    /// no two overlapping (their order is free).
+    fn check_patches(&self) -> Result<(), ConfigError> {
         for (i, pa) in self.patches.iter().enumerate() {
             let ks = format!("beam.patches[{i}].start");
             let ke = format!("beam.patches[{i}].end");
@@ -542,6 +547,12 @@ impl BeamConfig {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The damping model's parameters within their plausible ranges.
+    fn check_damping(&self) -> Result<(), ConfigError> {
+        use limits::*;
         let d = &self.damping;
         match d.model {
             DampingModel::Rayleigh => {
