@@ -114,6 +114,131 @@ pub struct Beam {
     modes: Modes,
 }
 
+/// Per element, the bending stiffness EI and the mass per length ρA: the
+/// host's, plus both piezo layers' where a patch covers the element.
+fn section_properties(config: &BeamConfig, patch_nodes: &[(usize, usize)]) -> (Vec<f64>, Vec<f64>) {
+    let ne = config.elements;
+    let (h, b) = (config.thickness, config.width);
+    let p = &config.piezo;
+    let ei_host = config.host.youngs_modulus * b * h.powi(3) / 12.0;
+    let rho_a_host = config.host.density * b * h;
+    let layer_ei = |bp: f64, hp: f64| {
+        p.youngs_modulus * bp * ((h / 2.0 + hp).powi(3) - (h / 2.0).powi(3)) / 3.0
+    };
+    let ei_patch = layer_ei(p.sensor_width, p.sensor_thickness)
+        + layer_ei(p.actuator_width, p.actuator_thickness);
+    let rho_a_patch =
+        p.density * (p.sensor_width * p.sensor_thickness + p.actuator_width * p.actuator_thickness);
+    let mut elem_ei = vec![ei_host; ne];
+    let mut elem_rho_a = vec![rho_a_host; ne];
+    for &(s, e) in patch_nodes {
+        for el in s..e {
+            elem_ei[el] += ei_patch;
+            elem_rho_a[el] += rho_a_patch;
+        }
+    }
+    (elem_ei, elem_rho_a)
+}
+
+/// The mass and stiffness matrices and the wind-load vector (consistent
+/// nodal loads of a unit pressure on the width) over all 2(ne+1) DOFs.
+fn assemble(
+    config: &BeamConfig,
+    elem_ei: &[f64],
+    elem_rho_a: &[f64],
+) -> (DMatrix<f64>, DMatrix<f64>, DVector<f64>) {
+    let ne = config.elements;
+    let le = config.element_length();
+    let b = config.width;
+    let nd = 2 * (ne + 1);
+    let mut m_full = DMatrix::zeros(nd, nd);
+    let mut k_full = DMatrix::zeros(nd, nd);
+    let mut wind_full = DVector::zeros(nd);
+    for el in 0..ne {
+        let ke = element_k(elem_ei[el], le);
+        let me = element_m(elem_rho_a[el], le);
+        let fe = [
+            b * le / 2.0,
+            b * le * le / 12.0,
+            b * le / 2.0,
+            -b * le * le / 12.0,
+        ];
+        for r in 0..4 {
+            let gr = 2 * el + r;
+            wind_full[gr] += fe[r];
+            for c in 0..4 {
+                let gc = 2 * el + c;
+                m_full[(gr, gc)] += me[r][c];
+                k_full[(gr, gc)] += ke[r][c];
+            }
+        }
+    }
+    (m_full, k_full, wind_full)
+}
+
+/// The piezo maps: the actuators' moment pairs per volt on all DOFs, the
+/// sensors' charge per rotation on the free DOFs, and the sensors'
+/// capacitances.
+fn piezo_maps(
+    config: &BeamConfig,
+    patch_nodes: &[(usize, usize)],
+    x_all: &[f64],
+) -> (DMatrix<f64>, DMatrix<f64>, Vec<f64>) {
+    let h = config.thickness;
+    let p = &config.piezo;
+    let n = config.elements;
+    let nd = 2 * (n + 1);
+    let ma_per_volt =
+        p.youngs_modulus * p.d31 * p.actuator_width * (h + p.actuator_thickness) / 2.0;
+    let qs_per_rad = p.youngs_modulus * p.d31 * p.sensor_width * (h + p.sensor_thickness) / 2.0;
+    let na = patch_nodes.len();
+    let mut act_full = DMatrix::zeros(nd, na);
+    let mut sensor_charge = DMatrix::zeros(na, 2 * n);
+    let mut sensor_cap = Vec::with_capacity(na);
+    for (k, &(s, e)) in patch_nodes.iter().enumerate() {
+        act_full[(2 * s + 1, k)] -= ma_per_volt;
+        act_full[(2 * e + 1, k)] += ma_per_volt;
+        // ψ of node i is free DOF 2(i−1)+1; the clamped node has ψ₀ = 0.
+        if s > 0 {
+            sensor_charge[(k, 2 * (s - 1) + 1)] -= qs_per_rad;
+        }
+        sensor_charge[(k, 2 * (e - 1) + 1)] += qs_per_rad;
+        let lp = x_all[e] - x_all[s];
+        sensor_cap.push(p.permittivity * p.sensor_width * lp / p.sensor_thickness);
+    }
+    (act_full, sensor_charge, sensor_cap)
+}
+
+/// The damping matrix over all DOFs: Rayleigh `αM + βK`, or modal
+/// `D_ff = M Φ diag(2ζω) Φᵀ M` on the free DOFs (no damping coupling to the
+/// support).
+fn damping_matrix(
+    config: &BeamConfig,
+    m_full: &DMatrix<f64>,
+    k_full: &DMatrix<f64>,
+    m_ff: &DMatrix<f64>,
+    modes: &Modes,
+) -> DMatrix<f64> {
+    let n = config.elements;
+    let nd = 2 * (n + 1);
+    match config.damping.model {
+        DampingModel::Rayleigh => m_full * config.damping.alpha + k_full * config.damping.beta,
+        DampingModel::Modal => {
+            let phi = &modes.shapes;
+            let diag = DVector::from_iterator(
+                2 * n,
+                (0..2 * n).map(|i| 2.0 * config.damping.zeta.of_mode(i) * modes.omega[i]),
+            );
+            let mphi = m_ff * phi;
+            let d_ff = &mphi * DMatrix::from_diagonal(&diag) * mphi.transpose();
+            let mut d = DMatrix::zeros(nd, nd);
+            d.view_mut((2, 2), (2 * n, 2 * n))
+                .copy_from(&(0.5 * (&d_ff + d_ff.transpose())));
+            d
+        }
+    }
+}
+
 /// Hermite element stiffness.
 fn element_k(ei: f64, l: f64) -> [[f64; 4]; 4] {
     let c = ei / (l * l * l);
@@ -144,101 +269,18 @@ impl Beam {
     pub fn from_config(config: &BeamConfig) -> Result<Beam, ModelError> {
         config.validate()?;
         let ne = config.elements;
-        let le = config.element_length();
-        let (h, b) = (config.thickness, config.width);
-        let p = &config.piezo;
-        let x_all: Vec<f64> = (0..=ne).map(|i| i as f64 * le).collect();
+        let x_all: Vec<f64> = (0..=ne)
+            .map(|i| i as f64 * config.element_length())
+            .collect();
         let patch_nodes = config.patch_nodes()?;
-
-        // Section properties per element.
-        let ei_host = config.host.youngs_modulus * b * h.powi(3) / 12.0;
-        let rho_a_host = config.host.density * b * h;
-        let layer_ei = |bp: f64, hp: f64| {
-            p.youngs_modulus * bp * ((h / 2.0 + hp).powi(3) - (h / 2.0).powi(3)) / 3.0
-        };
-        let ei_patch = layer_ei(p.sensor_width, p.sensor_thickness)
-            + layer_ei(p.actuator_width, p.actuator_thickness);
-        let rho_a_patch = p.density
-            * (p.sensor_width * p.sensor_thickness + p.actuator_width * p.actuator_thickness);
-        let mut elem_ei = vec![ei_host; ne];
-        let mut elem_rho_a = vec![rho_a_host; ne];
-        for &(s, e) in &patch_nodes {
-            for el in s..e {
-                elem_ei[el] += ei_patch;
-                elem_rho_a[el] += rho_a_patch;
-            }
-        }
-
-        // Assembly over all 2(ne+1) DOFs.
-        let nd = 2 * (ne + 1);
-        let mut m_full = DMatrix::zeros(nd, nd);
-        let mut k_full = DMatrix::zeros(nd, nd);
-        let mut wind_full = DVector::zeros(nd);
-        for el in 0..ne {
-            let ke = element_k(elem_ei[el], le);
-            let me = element_m(elem_rho_a[el], le);
-            let fe = [
-                b * le / 2.0,
-                b * le * le / 12.0,
-                b * le / 2.0,
-                -b * le * le / 12.0,
-            ];
-            for r in 0..4 {
-                let gr = 2 * el + r;
-                wind_full[gr] += fe[r];
-                for c in 0..4 {
-                    let gc = 2 * el + c;
-                    m_full[(gr, gc)] += me[r][c];
-                    k_full[(gr, gc)] += ke[r][c];
-                }
-            }
-        }
-
-        // Piezo maps.
-        let ma_per_volt =
-            p.youngs_modulus * p.d31 * p.actuator_width * (h + p.actuator_thickness) / 2.0;
-        let qs_per_rad = p.youngs_modulus * p.d31 * p.sensor_width * (h + p.sensor_thickness) / 2.0;
-        let na = patch_nodes.len();
+        let (elem_ei, elem_rho_a) = section_properties(config, &patch_nodes);
+        let (m_full, k_full, wind_full) = assemble(config, &elem_ei, &elem_rho_a);
+        let (act_full, sensor_charge, sensor_cap) = piezo_maps(config, &patch_nodes, &x_all);
         let n = ne;
-        let mut act_full = DMatrix::zeros(nd, na);
-        let mut sensor_charge = DMatrix::zeros(na, 2 * n);
-        let mut sensor_cap = Vec::with_capacity(na);
-        for (k, &(s, e)) in patch_nodes.iter().enumerate() {
-            act_full[(2 * s + 1, k)] -= ma_per_volt;
-            act_full[(2 * e + 1, k)] += ma_per_volt;
-            // ψ of node i is free DOF 2(i−1)+1; the clamped node has ψ₀ = 0.
-            if s > 0 {
-                sensor_charge[(k, 2 * (s - 1) + 1)] -= qs_per_rad;
-            }
-            sensor_charge[(k, 2 * (e - 1) + 1)] += qs_per_rad;
-            let lp = x_all[e] - x_all[s];
-            sensor_cap.push(p.permittivity * p.sensor_width * lp / p.sensor_thickness);
-        }
-
         let m_ff = m_full.view((2, 2), (2 * n, 2 * n)).into_owned();
         let k_ff = k_full.view((2, 2), (2 * n, 2 * n)).into_owned();
         let modes = compute_modes(&m_ff, &k_ff)?;
-
-        let d_full = match config.damping.model {
-            DampingModel::Rayleigh => {
-                &m_full * config.damping.alpha + &k_full * config.damping.beta
-            }
-            DampingModel::Modal => {
-                // D_ff = M Φ diag(2ζω) Φᵀ M; no damping coupling to the support.
-                let phi = &modes.shapes;
-                let diag = DVector::from_iterator(
-                    2 * n,
-                    (0..2 * n).map(|i| 2.0 * config.damping.zeta.of_mode(i) * modes.omega[i]),
-                );
-                let mphi = &m_ff * phi;
-                let d_ff = &mphi * DMatrix::from_diagonal(&diag) * mphi.transpose();
-                let mut d = DMatrix::zeros(nd, nd);
-                d.view_mut((2, 2), (2 * n, 2 * n))
-                    .copy_from(&(0.5 * (&d_ff + d_ff.transpose())));
-                d
-            }
-        };
-
+        let d_full = damping_matrix(config, &m_full, &k_full, &m_ff, &modes);
         Ok(Beam {
             config: config.clone(),
             x_all,
