@@ -731,6 +731,8 @@ fn care_checked(
 }
 
 /// The existence conditions and central controller at one γ.
+// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
+#[allow(clippy::toplevel_ref_arg)]
 fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidate, String> {
     let g2 = gamma * gamma;
     // D11 condition.
@@ -738,7 +740,9 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
         return Err(format!("gamma {gamma} <= D11 bound"));
     }
     // The two Riccati equations are independent: solved side by side.
-    let (x_eq, y_eq) = rayon::join(|| x_riccati(nz, g2, opts), || y_riccati(nz, g2, opts));
+    // [B1 B2], read by the control equation and the central controller.
+    let b = stack![nz.b1, nz.b2];
+    let (x_eq, y_eq) = rayon::join(|| x_riccati(nz, &b, g2, opts), || y_riccati(nz, g2, opts));
     let (xs, f) = x_eq?;
     let (ys, l) = y_eq?;
     let (x, y) = (&xs.x, &ys.x);
@@ -766,23 +770,23 @@ fn try_gamma(nz: &Normalized, gamma: f64, opts: &HinfOptions) -> Result<Candidat
         x_res: xs.residual_rel,
         y_res: ys.residual_rel,
         rho,
-        k: central_controller(nz, g2, x, y, &f, &l)?,
+        k: central_controller(nz, &b, g2, x, y, &f, &l)?,
     })
 }
 
-/// The control Riccati equation at `γ² = g2` (with `[B1 B2]`, `[D11 D12]`
+/// The control Riccati equation at `γ² = g2` (with `b = [B1 B2]`, `[D11 D12]`
 /// and the normalized `D12 = [0; I]`): its solution X and the state
 /// feedback `F = −R⁻¹(D1ᵀC1 + BᵀX)`.
 // clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
 #[allow(clippy::toplevel_ref_arg)]
 fn x_riccati(
     nz: &Normalized,
+    b: &DMatrix<f64>,
     g2: f64,
     opts: &HinfOptions,
 ) -> Result<(CareSolution, DMatrix<f64>), String> {
     let (m1, m2, p1) = (nz.m1, nz.m2, nz.p1);
     let q = p1 - m2;
-    let b = stack![nz.b1, nz.b2];
     let d1 = stack![
         nz.d11,
         stack![DMatrix::zeros(q, m2); DMatrix::identity(m2, m2)]
@@ -792,8 +796,8 @@ fn x_riccati(
         rr[(i, i)] -= g2;
     }
     let rinv = rr.clone().try_inverse().ok_or("R singular")?;
-    let ax = &nz.a - &b * &rinv * d1.transpose() * &nz.c1;
-    let gx = &b * &rinv * b.transpose();
+    let ax = &nz.a - b * &rinv * d1.transpose() * &nz.c1;
+    let gx = b * &rinv * b.transpose();
     let qx =
         nz.c1.transpose() * (DMatrix::identity(p1, p1) - &d1 * &rinv * d1.transpose()) * &nz.c1;
     let xs = care_checked(&ax, &gx, &qx, opts.imag_tol, opts.riccati_tol)
@@ -832,12 +836,11 @@ fn y_riccati(
 }
 
 /// The central controller of the normalized plant at `γ² = g2` from the
-/// Riccati solutions `x`, `y` and their gains `f`, `l` (Glover–Doyle with a
+/// Riccati solutions `x`, `y` and their gains `f`, `l`, `b = [B1 B2]` (Glover–Doyle with a
 /// general D11).
-// clippy's toplevel_ref_arg inside `stack!`: see `lti`'s crate doc
-#[allow(clippy::toplevel_ref_arg)]
 fn central_controller(
     nz: &Normalized,
+    b: &DMatrix<f64>,
     g2: f64,
     x: &DMatrix<f64>,
     y: &DMatrix<f64>,
@@ -848,7 +851,6 @@ fn central_controller(
     let (m1, m2, p1, p2) = (nz.m1, nz.m2, nz.p1, nz.p2);
     let q = p1 - m2;
     let r = m1 - p2;
-    let b = stack![nz.b1, nz.b2];
     let f12 = f.rows(r, p2).into_owned();
     let f2 = f.rows(m1, m2).into_owned();
     let l12 = l.columns(q, m2).into_owned();
@@ -884,7 +886,7 @@ fn central_controller(
     let dh21inv = dh21.clone().try_inverse().ok_or("D^21 singular")?;
     let bh1 = -(&zm * &l2) + &bh2 * &dh12inv * &dh11;
     let ch1 = &f2 + &dh11 * &dh21inv * &ch2;
-    let ah = &nz.a + &b * f + &bh1 * &dh21inv * &ch2;
+    let ah = &nz.a + b * f + &bh1 * &dh21inv * &ch2;
     Ok(StateSpace {
         a: ah,
         b: bh1,
