@@ -31,6 +31,7 @@ mod output;
 mod robust_beam;
 mod robust_config;
 mod robust_reduced_design;
+mod robust_truncation;
 mod signal_settings;
 mod wind;
 mod wind_kaimal;

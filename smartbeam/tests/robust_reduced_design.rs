@@ -1,8 +1,9 @@
 //! Robustness of a reduced design on a mesh where the truncation matters:
 //! 8 elements (16 modes), `design_modes = 4`.
 //!
-//! The uncertain plant `P_Δ` is built from the full FE model in physical
-//! coordinates, the controller from the first 4 modes. So:
+//! With `[uncertainty] model = "full"` the uncertain plant `P_Δ` is built
+//! from the full FE model in physical coordinates, the controller from the
+//! first 4 modes. So:
 //!
 //! 1. the LFT's nominal loop is the full plant: its H∞ norm equals the one
 //!    the synthesis verifies on the full modal realization
@@ -20,12 +21,15 @@ use smartbeam::config::Config;
 use smartbeam::design::{DesignModes, GeneralizedPlant};
 use smartbeam::robust::analysis::{analysis_mu_options, analyze, grid_hz, sample_check};
 use smartbeam::robust::lft::{build, close_uncertainty, parameter_delta};
+use smartbeam::robust::LftModel;
 
-/// The default config on 8 elements with a 4-mode design model.
+/// The default config on 8 elements with a 4-mode design model and the
+/// full-model uncertain plant.
 fn config() -> Config {
     let mut cfg = Config::default();
     cfg.beam.elements = 8;
     cfg.control.design_modes = DesignModes::First(4);
+    cfg.uncertainty.model = LftModel::Full;
     cfg
 }
 

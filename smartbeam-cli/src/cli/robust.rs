@@ -253,6 +253,19 @@ fn write_outcome(
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if let Some(tr) = &up.truncation {
+        let c = &tr.cover;
+        println!(
+            "  on the design model's {} of {} modes; the others (from {:.1} Hz) and their coupling \
+             covered by a {}x{} full complex block, valid below {:.1} Hz",
+            c.kept,
+            c.total,
+            c.first_left_out_hz,
+            c.outputs(),
+            c.inputs(),
+            c.lowest_reach_hz
+        );
+    }
     write(
         args.out.join("uncertain_plant.json"),
         &serde_json::to_string(&up.to_file(&out.grid_hz))?,

@@ -230,6 +230,9 @@ pub fn destabilizing_vertex(
     let Some((alpha, deltas)) = best else {
         return Ok(None);
     };
+    if let Some(tr) = &up.truncation {
+        return full_plant_destabilizer(up, tr, k, deltas, alpha_max);
+    }
     let cl = closed(&deltas, alpha)?;
     let pole = cl
         .poles()
@@ -259,6 +262,110 @@ pub fn destabilizing_vertex(
     }))
 }
 
+/// The closed loop of `k` with the full perturbed beam at parameter values
+/// `deltas` (per parameter block), built by the beam model itself on every
+/// mode with the nominal weights.
+fn full_perturbed_loop(
+    beam: &fmu_plant::BeamConfig,
+    control: &crate::design::ControlConfig,
+    up: &UncertainPlant,
+    k: &StateSpace,
+    deltas: &[f64],
+) -> Result<StateSpace, RobustError> {
+    let bc = perturbed_beam_config(beam, up, deltas);
+    let b = fmu_plant::Beam::from_config(&bc).map_err(|source| RobustError::Model {
+        context: format!("perturbed {deltas:?}"),
+        source,
+    })?;
+    let m = control.beam_realization_full(&b)?;
+    let w = control.weights_for(&m)?;
+    Ok(GeneralizedPlant::build(&m, &w)
+        .packed()
+        .lft(k, up.lft.nu, up.lft.ny)?)
+}
+
+/// The vertex direction the design-mode LFT found, bisected again on the full
+/// perturbed plant: a destabilizer of the full plant, or `None` when the
+/// full plant stays stable up to `alpha_max` along it. Its `residual` is
+/// `|Re λ|/|λ|` of the full loop's imaginary-axis pole.
+fn full_plant_destabilizer(
+    up: &UncertainPlant,
+    tr: &super::lft::Truncation,
+    k: &StateSpace,
+    deltas: Vec<f64>,
+    alpha_max: f64,
+) -> Result<Option<Destabilizer>, RobustError> {
+    let closed = |a: f64| {
+        let sc: Vec<f64> = deltas.iter().map(|d| d * a).collect();
+        full_perturbed_loop(&tr.beam, &tr.control, up, k, &sc)
+    };
+    if closed(alpha_max)?.max_real_pole() < 0.0 {
+        return Ok(None);
+    }
+    let (mut lo, mut hi) = (0.0, alpha_max);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if closed(mid)?.max_real_pole() < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let pole = closed(hi)?
+        .poles()
+        .into_iter()
+        .max_by(|a, b| a.re.total_cmp(&b.re))
+        .expect("closed loop has states");
+    let sc: Vec<f64> = deltas.iter().map(|d| d * hi).collect();
+    let mut delta =
+        lti::mu::CMatrix::zeros(tr.lft.uncertainty_inputs(), tr.lft.uncertainty_outputs());
+    let params = super::lft::parameter_delta(up, &sc);
+    delta
+        .view_mut((0, 0), (params.nrows(), params.ncols()))
+        .copy_from(&params.map(|v| num_complex::Complex64::new(v, 0.0)));
+    Ok(Some(Destabilizer {
+        deltas,
+        alpha: hi,
+        frequency_hz: pole.im.abs() / (2.0 * std::f64::consts::PI),
+        mu_lower: 1.0 / hi,
+        residual: pole.re.abs() / pole.norm(),
+        delta,
+    }))
+}
+
+/// The cover's scalings applied to `N(jω)` (its block's z rows and w
+/// columns), or the config error naming the grid point it does not reach.
+fn cover_responses(
+    up: &UncertainPlant,
+    tr: &super::lft::Truncation,
+    responses: &mut [lti::mu::CMatrix],
+    omega: &[f64],
+) -> Result<(), RobustError> {
+    let (z0, w0) = (up.lft.uncertainty_outputs(), up.lft.uncertainty_inputs());
+    for (m, &w) in responses.iter_mut().zip(omega) {
+        let Some(sc) = tr.cover.scaling(w) else {
+            return Err(RobustError::Config {
+                key: "freq_max_hz".into(),
+                message: format!(
+                    "the mu grid reaches {:.1} Hz, where the modes the design model leaves out \
+                     (from {:.1} Hz nominally) can resonate under the uncertainty (as low as {:.1} Hz): \
+                     keep freq_max_hz below that, raise [control] design_modes, or set model = \"full\"",
+                    w / (2.0 * std::f64::consts::PI),
+                    tr.cover.first_left_out_hz,
+                    tr.cover.lowest_reach_hz
+                ),
+            });
+        };
+        for (i, &b) in sc.inputs.iter().enumerate() {
+            m.row_mut(z0 + i).scale_mut(b);
+        }
+        for (j, &a) in sc.outputs.iter().enumerate() {
+            m.column_mut(w0 + j).scale_mut(a);
+        }
+    }
+    Ok(())
+}
+
 /// μ-analysis (RS and RP) of controller `k` on `up` over `freq_hz` (plus the
 /// frequency of the destabilizing vertex perturbation, if any). The RS and RP
 /// lower bounds include that perturbation's `1/α` (it is in both
@@ -270,8 +377,16 @@ pub fn analyze(
     opts: &MuOptions,
     ctl: &SweepControl<'_>,
 ) -> Result<RobustReport, RobustError> {
-    let n = closed_loop(up, k)?;
-    let max_re = n.max_real_pole();
+    let lft = up.truncation.as_ref().map_or(&up.lft, |t| &t.lft);
+    let n = lft.closed_loop(k)?;
+    let full_loop = match &up.truncation {
+        Some(tr) => Some(tr.full_plant.lft(k, up.lft.nu, up.lft.ny)?),
+        None => None,
+    };
+    let max_re = full_loop
+        .iter()
+        .map(|f| f.max_real_pole())
+        .fold(n.max_real_pole(), f64::max);
     if max_re >= 0.0 {
         return Err(RobustError::NominallyUnstable { max_re });
     }
@@ -289,26 +404,49 @@ pub fn analyze(
         .iter()
         .map(|f| 2.0 * std::f64::consts::PI * f)
         .collect();
-    let (nzd, nwd) = (up.lft.uncertainty_outputs(), up.lft.uncertainty_inputs());
-    let nperf = n.subsystem(nzd..nzd + up.lft.nz, nwd..nwd + up.lft.nw);
-    let nominal_performance = lti::hinfnorm::hinfnorm(&nperf)
+    let (nzd, nwd) = (lft.uncertainty_outputs(), lft.uncertainty_inputs());
+    let perf = |sys: &StateSpace, z0: usize, w0: usize| {
+        sys.subsystem(z0..z0 + up.lft.nz, w0..w0 + up.lft.nw)
+    };
+    let nominal_perf = match &full_loop {
+        Some(f) => perf(f, 0, 0),
+        None => perf(&n, nzd, nwd),
+    };
+    let nominal_performance = lti::hinfnorm::hinfnorm(&nominal_perf)
         .map(|h| h.value)
         .unwrap_or(f64::NAN);
     // N(jω) once per frequency; RS reads its uncertainty block.
-    let rp_resp = lti::mu::freq_responses(&n, &omega)?;
+    let mut rp_resp = lti::mu::freq_responses(&n, &omega)?;
+    // With a cover, a lower bound of the covered problem says nothing of the
+    // full plant: the lower bounds come from the full plant itself below.
+    let covered_opts;
+    let opts = match &up.truncation {
+        Some(tr) => {
+            cover_responses(up, tr, &mut rp_resp, &omega)?;
+            covered_opts = MuOptions {
+                lower_bound: false,
+                ..opts.clone()
+            };
+            &covered_opts
+        }
+        None => opts,
+    };
     let rs_resp: Vec<lti::mu::CMatrix> = rp_resp
         .iter()
         .map(|m| m.view((0, 0), (nzd, nwd)).into_owned())
         .collect();
-    let mut rp_sweep = mu_sweep_responses(&rp_resp, &omega, &up.lft.rp_structure()?, opts, ctl)?;
+    let mut rp_sweep = mu_sweep_responses(&rp_resp, &omega, &lft.rp_structure()?, opts, ctl)?;
     let rp_s = t.elapsed().as_secs_f64();
     let t = std::time::Instant::now();
-    let mut rs_sweep = mu_sweep_responses(&rs_resp, &omega, &up.lft.rs_structure()?, opts, ctl)?;
+    let mut rs_sweep = mu_sweep_responses(&rs_resp, &omega, &lft.rs_structure()?, opts, ctl)?;
     let seconds = AnalysisSeconds {
         vertex_search,
         rp_sweep: rp_s,
         rs_sweep: t.elapsed().as_secs_f64(),
     };
+    if full_loop.is_some() {
+        full_plant_performance_bound(&mut rp_sweep, &nominal_perf, &omega, (nzd, nwd))?;
+    }
     // An RP certificate restricted to the uncertainty rows/columns is an RS
     // certificate (D, G block diagonal), so RS ≤ the RP upper bound pointwise;
     // and a destabilizing Δ (performance block 0) bounds both from below.
@@ -327,7 +465,9 @@ pub fn analyze(
             sw.lower[i] = sw.lower[i].max(d.mu_lower);
             if d.mu_lower > sw.worst_lower {
                 let mut delta = lti::mu::CMatrix::zeros(rows, cols);
-                delta.view_mut((0, 0), (nwd, nzd)).copy_from(&d.delta);
+                delta
+                    .view_mut((0, 0), (d.delta.nrows(), d.delta.ncols()))
+                    .copy_from(&d.delta);
                 sw.worst_lower = d.mu_lower;
                 sw.worst_omega = omega[i];
                 sw.worst_delta = delta;
@@ -351,6 +491,40 @@ pub fn analyze(
         rs_sweep: Some(rs_sweep),
         rp_sweep: Some(rp_sweep),
     })
+}
+
+/// The RP lower bound of a covered analysis, on the full plant: with the
+/// uncertainty at zero, μ_RP(jω) ≥ σ̄(N_zw(jω)) of the full nominal loop
+/// `nominal_perf`; the worst Δ is the performance block's rank-one inverse.
+fn full_plant_performance_bound(
+    sw: &mut MuSweep,
+    nominal_perf: &StateSpace,
+    omega: &[f64],
+    (nzd, nwd): (usize, usize),
+) -> Result<(), RobustError> {
+    for (i, m) in lti::mu::freq_responses(nominal_perf, omega)?
+        .into_iter()
+        .enumerate()
+    {
+        let svd = m.svd(true, true);
+        let top = svd.singular_values.imax();
+        let s = svd.singular_values[top];
+        sw.lower[i] = s;
+        if s > sw.worst_lower {
+            let (u, vt) = (svd.u.expect("asked for"), svd.v_t.expect("asked for"));
+            // Δ_p = v u* / σ̄ makes I − N_zw Δ_p singular
+            let dp = vt.row(top).adjoint() * u.column(top).adjoint()
+                / num_complex::Complex64::new(s, 0.0);
+            let mut delta = lti::mu::CMatrix::zeros(nwd + dp.nrows(), nzd + dp.ncols());
+            delta
+                .view_mut((nwd, nzd), (dp.nrows(), dp.ncols()))
+                .copy_from(&dp);
+            sw.worst_lower = s;
+            sw.worst_omega = omega[i];
+            sw.worst_delta = delta;
+        }
+    }
+    Ok(())
 }
 
 /// Result of the sampled stability check.
@@ -392,14 +566,6 @@ pub fn sample_check(
         max_real_pole: f64::NEG_INFINITY,
         worst_delta: vec![],
     };
-    let nominal_model = {
-        let beam = fmu_plant::Beam::from_config(beam).map_err(|source| RobustError::Model {
-            context: "nominal".into(),
-            source,
-        })?;
-        control.beam_realization_full(&beam)?
-    };
-    let w = control.weights_for(&nominal_model)?;
     for s in 0..samples {
         let deltas: Vec<f64> = if np < 12 && s < (1usize << np) {
             (0..np)
@@ -408,15 +574,8 @@ pub fn sample_check(
         } else {
             (0..np).map(|_| rng.gen_range(-1.0..=1.0)).collect()
         };
-        let bc = perturbed_beam_config(beam, up, &deltas);
-        let beam = fmu_plant::Beam::from_config(&bc).map_err(|source| RobustError::Model {
-            context: format!("sample {s}"),
-            source,
-        })?;
-        let m = control.beam_realization_full(&beam)?;
-        let p = GeneralizedPlant::build(&m, &w).packed();
-        out.plant_states = p.nstates();
-        let cl = p.lft(k, up.lft.nu, up.lft.ny)?;
+        let cl = full_perturbed_loop(beam, control, up, k, &deltas)?;
+        out.plant_states = cl.nstates() - k.nstates();
         let re = cl.max_real_pole();
         out.samples += 1;
         if re >= 0.0 {
@@ -431,6 +590,14 @@ pub fn sample_check(
 }
 
 /// Nominal weighted-performance H∞ norm of `F_l(P, K)` (P nominal, no Δ channels).
+/// With a design-mode LFT, P is the full plant (every mode).
 pub fn nominal_norm(up: &UncertainPlant, k: &StateSpace) -> Result<(bool, f64), RobustError> {
-    Ok(up.lft.nominal_norm(k)?)
+    match &up.truncation {
+        Some(tr) => Ok(lti::musyn::UncertainLft {
+            nominal: tr.full_plant.clone(),
+            ..up.lft.clone()
+        }
+        .nominal_norm(k)?),
+        None => Ok(up.lft.nominal_norm(k)?),
+    }
 }

@@ -27,17 +27,23 @@
 //! `z_o = W(s) C x_F`; one full complex block. The performance block is the
 //! full block `w ← z` of P.
 //!
-//! The nominal plant is the full FE model, every mode (never the reduced
-//! design model of `[control] design_modes`): the LFT is exact for the full
-//! perturbed plant, so μ of any controller on it is a claim about that plant.
+//! With `[uncertainty] model = "full"` (or a design model that keeps every
+//! mode) the nominal plant is the full FE model in these physical
+//! coordinates: the LFT is exact for the full perturbed plant. With
+//! `"design_modes"` the same construction runs in the modal coordinates η
+//! of the design model's first N modes (`M₀ = I`, ΔX projected `Φ_Nᵀ ΔX Φ_N`),
+//! and [`Truncation`] adds the cover of the other modes
+//! ([`super::truncation`]) as one more block after the parameter blocks.
 
 use lti::mu::Block;
 use lti::musyn::UncertainLft;
 use lti::statespace::StateSpace;
 use nalgebra::DMatrix;
 
-use super::{Multiplicative, Parameter, RobustError, UncertaintyConfig};
-use crate::design::{ControlConfig, GeneralizedPlant};
+use super::truncation::{FullModel, TruncationCover};
+use super::{LftModel, Multiplicative, Parameter, RobustError, UncertaintyConfig};
+use crate::design::weights::diagonal_state_space;
+use crate::design::{BeamRealization, ControlConfig, GeneralizedPlant};
 use fmu_plant::config::DampingModel;
 use fmu_plant::{Beam, BeamConfig};
 
@@ -64,6 +70,28 @@ pub struct UncertainPlant {
     pub blocks: Vec<UncertainParameter>,
     /// The nominal generalized plant it was built from.
     pub nominal: GeneralizedPlant,
+    /// With a design model that leaves modes out: the cover of those modes
+    /// the μ analysis adds (`None` when `lft` is built on every mode).
+    pub truncation: Option<Truncation>,
+}
+
+/// An uncertain plant on the design model's modes, and what makes its μ
+/// claims claims about the full plant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Truncation {
+    /// `lft` with the cover's full complex block after the parameter blocks
+    /// (its channels unscaled: [`TruncationCover::scaling`] gives their
+    /// frequency-dependent size).
+    pub lft: UncertainLft,
+    /// The cover's bound.
+    pub cover: TruncationCover,
+    /// The nominal generalized plant on every mode (packed), where nominal
+    /// performance and the lower bounds are evaluated.
+    pub full_plant: StateSpace,
+    /// The beam config, for the full perturbed plants of the lower bound.
+    pub beam: BeamConfig,
+    /// The control config (channels and weights of those plants).
+    pub control: ControlConfig,
 }
 
 impl UncertainPlant {
@@ -101,6 +129,7 @@ impl UncertainPlant {
                 w_dim: self.lft.nw,
             },
             frequencies_hz: grid_hz.to_vec(),
+            design_modes: self.truncation.as_ref().map(|t| t.cover.kept),
         }
     }
 }
@@ -163,6 +192,12 @@ pub struct UncertainPlantFile {
     pub performance_block: Block,
     /// The μ grid \[Hz\].
     pub frequencies_hz: Vec<f64>,
+    /// Present when `P_Δ` is built on the design model's first N modes
+    /// (`[uncertainty] model = "design_modes"` on a mesh with more): the μ
+    /// analysis adds the cover of the other modes, which is frequency
+    /// dependent and not part of this file.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub design_modes: Option<usize>,
 }
 
 /// A copy of the beam config with one parameter scaled by `factor`.
@@ -204,18 +239,182 @@ fn low_rank(x: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
     (l, r)
 }
 
-/// Builds `P_Δ` for the config's beam, control design and uncertainty.
-/// The nominal plant is built in the beam's physical coordinates (the LFT
-/// perturbs the mass, stiffness and force rows of x = [q; q̇]).
+/// Builds `P_Δ` for the config's beam, control design and uncertainty:
+/// on the full FE model when `[uncertainty] model = "full"` or when the
+/// design model keeps every mode, else on the design model's modes with the
+/// certified cover of the others ([`super::truncation`]).
 pub fn build(
     beam: &BeamConfig,
     control: &ControlConfig,
     uncertainty: &UncertaintyConfig,
 ) -> Result<UncertainPlant, RobustError> {
     let b = build_beam(beam, "nominal")?;
-    let m = control.beam_realization_physical(&b)?;
+    let kept = control.design_modes.kept(b.n_dof());
+    if uncertainty.model == LftModel::Full || kept == b.n_dof() {
+        let m = control.beam_realization_physical(&b)?;
+        let w = control.weights_for(&m)?;
+        return build_from(beam, uncertainty, &GeneralizedPlant::build(&m, &w));
+    }
+    build_design_modes(beam, control, uncertainty, &b, kept)
+}
+
+/// The design model's first `kept` modes in the modal coordinates
+/// `x = [η; η̇]` (mass 1, stiffness Ω², damping `d0 = Φᵀ D₀ Φ`), with the
+/// same channels as the physical realization `phys` and the design's static
+/// residual of the other modes.
+fn modal_realization(
+    phys: &BeamRealization,
+    beam: &Beam,
+    phi: &DMatrix<f64>,
+    d0: &DMatrix<f64>,
+    residual: Option<crate::design::Residual>,
+) -> BeamRealization {
+    let (n, nd) = (phi.ncols(), beam.n_dof());
+    let omega = &beam.modes().omega;
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        a[(i, n + i)] = 1.0;
+        a[(n + i, i)] = -omega[i] * omega[i];
+    }
+    a.view_mut((n, n), (n, n)).copy_from(&(-d0));
+    let phi_t_m = phi.transpose() * beam.mass();
+    let inputs = |b: &DMatrix<f64>| {
+        let mut out = DMatrix::zeros(2 * n, b.ncols());
+        out.view_mut((n, 0), (n, b.ncols()))
+            .copy_from(&(&phi_t_m * b.rows(nd, nd)));
+        out
+    };
+    let outputs = |c: &DMatrix<f64>| {
+        let mut out = DMatrix::zeros(c.nrows(), 2 * n);
+        out.view_mut((0, 0), (c.nrows(), n))
+            .copy_from(&(c.columns(0, nd) * phi));
+        out.view_mut((0, n), (c.nrows(), n))
+            .copy_from(&(c.columns(nd, nd) * phi));
+        out
+    };
+    BeamRealization {
+        a,
+        b: inputs(&phys.b),
+        g: inputs(&phys.g),
+        c: outputs(&phys.c),
+        j: outputs(&phys.j),
+        residual,
+        modes_kept: n,
+        ..phys.clone()
+    }
+}
+
+/// `P_Δ` on the first `kept` modes of `beam` and the cover of the others.
+fn build_design_modes(
+    beam_cfg: &BeamConfig,
+    control: &ControlConfig,
+    unc: &UncertaintyConfig,
+    beam: &Beam,
+    kept: usize,
+) -> Result<UncertainPlant, RobustError> {
+    unc.validate()?;
+    check_damping_model(beam_cfg, unc)?;
+    let nd = beam.n_dof();
+    let phys = control.beam_realization_physical(beam)?;
+    let phi = beam.modes().shapes.columns(0, kept).into_owned();
+    let basis = Basis::Modal(&phi);
+    let d0 = basis.square(&beam.damping());
+    let m = modal_realization(
+        &phys,
+        beam,
+        &phi,
+        &d0,
+        control.beam_realization(beam)?.residual,
+    );
     let w = control.weights_for(&m)?;
-    build_from(beam, uncertainty, &GeneralizedPlant::build(&m, &w))
+    let p = GeneralizedPlant::build(&m, &w);
+    let changes = changes(beam_cfg, unc, beam)?;
+    let ch = channels(beam_cfg, unc, beam, &changes, &basis, p.nu(), p.ny())?;
+    let eye = DMatrix::identity(kept, kept);
+    let system = assemble(&p, &ch, &eye, &d0, &unc.unmodelled, None)?;
+
+    let mut outputs = DMatrix::zeros(phys.j.nrows() + phys.c.nrows(), nd);
+    outputs
+        .rows_mut(0, phys.j.nrows())
+        .copy_from(&phys.j.columns(0, nd));
+    outputs
+        .rows_mut(phys.j.nrows(), phys.c.nrows())
+        .copy_from(&phys.c.columns(0, nd));
+    let cover = TruncationCover::new(
+        &FullModel {
+            shapes: &beam.modes().shapes,
+            omega: &beam.modes().omega,
+            mass: &beam.mass(),
+            stiffness: &beam.stiffness(),
+            damping: &beam.damping(),
+            delta_mass: changes.mass.as_ref(),
+            delta_stiffness: changes.stiffness.as_ref(),
+            delta_forces: changes.forces.as_ref(),
+            forces: &beam.actuator_forces(),
+            loads: &(beam.mass() * phys.g.rows(nd, nd)),
+            outputs: &outputs,
+            rayleigh: (beam_cfg.damping.alpha, beam_cfg.damping.beta),
+            damping_range: unc.relative(Parameter::Damping).unwrap_or(0.0),
+        },
+        kept,
+    );
+    let ports = Ports {
+        we: diagonal_state_space(&w.e),
+        wd: diagonal_state_space(&w.d),
+        blocks: p.blocks,
+        kept,
+        inputs: cover.inputs(),
+        outputs: cover.outputs(),
+    };
+    let covered = assemble(&p, &ch, &eye, &d0, &unc.unmodelled, Some(&ports))?;
+    let full = control.beam_realization_full(beam)?;
+    let full_plant = GeneralizedPlant::build(&full, &control.weights_for(&full)?).packed();
+    let blocks: Vec<UncertainParameter> = ch.groups.into_iter().map(|g| g.info).collect();
+    let lft = UncertainLft {
+        system,
+        blocks: blocks.iter().map(|b| b.block).collect(),
+        nominal: p.packed(),
+        nw: p.nw(),
+        nz: p.nz(),
+        nu: p.nu(),
+        ny: p.ny(),
+    };
+    let mut covered_blocks = lft.blocks.clone();
+    covered_blocks.push(Block::Full {
+        z_dim: cover.inputs(),
+        w_dim: cover.outputs(),
+    });
+    Ok(UncertainPlant {
+        truncation: Some(Truncation {
+            lft: UncertainLft {
+                system: covered,
+                blocks: covered_blocks,
+                ..lft.clone()
+            },
+            cover,
+            full_plant,
+            beam: beam_cfg.clone(),
+            control: control.clone(),
+        }),
+        lft,
+        blocks,
+        nominal: p,
+    })
+}
+
+/// The truncation cover's channels in `P_Δ`: its inputs `p = [p_f; p_e; p_y]`
+/// follow the parameter channels of `w_Δ` (a modal force on the kept modes,
+/// corrections of the regulated deflections ahead of `W_e` and of the
+/// measured ones), its outputs `a = [η_r; u; d]` those of `z_Δ` (the kept
+/// modes' coordinates, the actuators' voltages as applied, the disturbance
+/// loads after `W_d`).
+struct Ports {
+    we: StateSpace,
+    wd: StateSpace,
+    blocks: crate::design::generalized::StateBlocks,
+    kept: usize,
+    inputs: usize,
+    outputs: usize,
 }
 
 /// What the z rows of one uncertainty sub-channel read (the module doc's table).
@@ -312,36 +511,89 @@ fn repeated_real(
     }
 }
 
-/// The channels of `unc` on `beam` (the nominal beam of `beam_cfg`); `nu`, `ny`
-/// are the plant's actuator and measurement counts.
-fn channels(
+/// The parameter changes `ΔX = X(p₀(1+r)) − X(p₀)` of the uncertain
+/// parameters, each computed by the beam model itself.
+struct Changes {
+    mass: Option<DMatrix<f64>>,
+    stiffness: Option<DMatrix<f64>>,
+    forces: Option<DMatrix<f64>>,
+}
+
+fn changes(
     beam_cfg: &BeamConfig,
     unc: &UncertaintyConfig,
     beam: &Beam,
-    nu: usize,
-    ny: usize,
-) -> Result<Channels, RobustError> {
-    let nd = beam.n_dof();
-    let (alpha, beta) = (beam_cfg.damping.alpha, beam_cfg.damping.beta);
-    // ΔX = X(p₀(1 + r)) − X(p₀), computed by the beam model itself
+) -> Result<Changes, RobustError> {
     let diff = |q: Parameter,
-                r: f64,
                 pick: &dyn Fn(&Beam) -> DMatrix<f64>|
-     -> Result<DMatrix<f64>, RobustError> {
+     -> Result<Option<DMatrix<f64>>, RobustError> {
+        let Some(r) = unc.relative(q) else {
+            return Ok(None);
+        };
         let b = build_beam(
             &perturbed_config(beam_cfg, q, 1.0 + r),
             &format!("{q:?} x {}", 1.0 + r),
         )?;
-        Ok(pick(&b) - pick(beam))
+        Ok(Some(pick(&b) - pick(beam)))
     };
+    Ok(Changes {
+        mass: diff(Parameter::Density, &|b| b.mass())?,
+        stiffness: diff(Parameter::YoungsModulus, &|b| b.stiffness())?,
+        forces: diff(Parameter::D31, &|b| b.actuator_forces())?,
+    })
+}
+
+/// The coordinates the LFT perturbs: the beam's DOFs q, or the modal
+/// coordinates η of the first N modes (q = Φ_N η, Φ_Nᵀ M₀ Φ_N = I).
+enum Basis<'a> {
+    Physical { n_dof: usize },
+    Modal(&'a DMatrix<f64>),
+}
+
+impl Basis<'_> {
+    fn dim(&self) -> usize {
+        match self {
+            Basis::Physical { n_dof } => *n_dof,
+            Basis::Modal(phi) => phi.ncols(),
+        }
+    }
+    /// A stiffness-like matrix in these coordinates (`Φᵀ X Φ`).
+    fn square(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        match self {
+            Basis::Physical { .. } => x.clone(),
+            Basis::Modal(phi) => phi.transpose() * x * *phi,
+        }
+    }
+    /// Forces in these coordinates (`Φᵀ F`).
+    fn forces(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        match self {
+            Basis::Physical { .. } => x.clone(),
+            Basis::Modal(phi) => phi.transpose() * x,
+        }
+    }
+}
+
+/// The channels of `unc` on `beam` (the nominal beam of `beam_cfg`) in the
+/// coordinates `basis`; `nu`, `ny` are the plant's actuator and measurement counts.
+fn channels(
+    beam_cfg: &BeamConfig,
+    unc: &UncertaintyConfig,
+    beam: &Beam,
+    changes: &Changes,
+    basis: &Basis<'_>,
+    nu: usize,
+    ny: usize,
+) -> Result<Channels, RobustError> {
+    let nd = basis.dim();
+    let (alpha, beta) = (beam_cfg.damping.alpha, beam_cfg.damping.beta);
     let mut ch = Channels {
         groups: Vec::new(),
         rho2: None,
         e2: None,
         weight_states: 0,
     };
-    if let Some(r) = unc.relative(Parameter::Density) {
-        let (l, rr) = low_rank(&diff(Parameter::Density, r, &|b| b.mass())?);
+    if let (Some(r), Some(dm)) = (unc.relative(Parameter::Density), &changes.mass) {
+        let (l, rr) = low_rank(&basis.square(dm));
         let mut subs = vec![(-&l, ZRow::Qdd(rr.clone()))];
         if alpha != 0.0 {
             ch.rho2 = Some((ch.groups.len(), 1, l.clone() * alpha));
@@ -350,8 +602,8 @@ fn channels(
         ch.groups
             .push(repeated_real("density", Parameter::Density, r, subs));
     }
-    if let Some(r) = unc.relative(Parameter::YoungsModulus) {
-        let (l, rr) = low_rank(&diff(Parameter::YoungsModulus, r, &|b| b.stiffness())?);
+    if let (Some(r), Some(dk)) = (unc.relative(Parameter::YoungsModulus), &changes.stiffness) {
+        let (l, rr) = low_rank(&basis.square(dk));
         let mut subs = vec![(-&l, ZRow::Q(rr.clone()))];
         if beta != 0.0 {
             ch.e2 = Some((ch.groups.len(), 1, l.clone() * beta));
@@ -373,8 +625,8 @@ fn channels(
             vec![(inj, ZRow::Damp)],
         ));
     }
-    if let Some(r) = unc.relative(Parameter::D31) {
-        let (l, rr) = low_rank(&diff(Parameter::D31, r, &|b| b.actuator_forces())?);
+    if let (Some(r), Some(df)) = (unc.relative(Parameter::D31), &changes.forces) {
+        let (l, rr) = low_rank(&basis.forces(df));
         ch.groups.push(repeated_real(
             "d31",
             Parameter::D31,
@@ -385,7 +637,7 @@ fn channels(
     let um = &unc.unmodelled;
     if um.enabled {
         let (inj, row, dim) = match um.kind {
-            Multiplicative::Input => (beam.actuator_forces(), ZRow::WeightU, nu),
+            Multiplicative::Input => (basis.forces(&beam.actuator_forces()), ZRow::WeightU, nu),
             Multiplicative::Output => (DMatrix::zeros(nd, ny), ZRow::WeightY, ny),
         };
         ch.weight_states = dim;
@@ -420,8 +672,12 @@ pub fn build_from(
         key: "beam".into(),
         message: "singular mass matrix".into(),
     })?;
-    let ch = channels(beam_cfg, unc, &beam, p.nu(), p.ny())?;
-    let system = assemble(p, &ch, &m0_inv, &beam.damping(), &unc.unmodelled)?;
+    let changes = changes(beam_cfg, unc, &beam)?;
+    let basis = Basis::Physical {
+        n_dof: beam.n_dof(),
+    };
+    let ch = channels(beam_cfg, unc, &beam, &changes, &basis, p.nu(), p.ny())?;
+    let system = assemble(p, &ch, &m0_inv, &beam.damping(), &unc.unmodelled, None)?;
     let blocks: Vec<UncertainParameter> = ch.groups.into_iter().map(|g| g.info).collect();
     Ok(UncertainPlant {
         lft: UncertainLft {
@@ -435,26 +691,36 @@ pub fn build_from(
         },
         blocks,
         nominal: p.clone(),
+        truncation: None,
     })
 }
 
 /// The augmented system of `P_Δ`: states `[X; x_wt]`, inputs `[w_Δ; w; u]`,
 /// outputs `[z_Δ; z; y]`, from P, the channels, `M₀⁻¹`, the nominal damping `D₀`
-/// and the unmodelled weight's settings.
+/// and the unmodelled weight's settings; with `ports`, the truncation
+/// cover's channels after the parameter channels.
 fn assemble(
     p: &GeneralizedPlant,
     ch: &Channels,
     m0_inv: &DMatrix<f64>,
     d0: &DMatrix<f64>,
     um: &super::UnmodelledConfig,
+    ports: Option<&Ports>,
 ) -> Result<StateSpace, RobustError> {
     let nd = m0_inv.nrows();
     let n = p.nstates();
     let (nw, nu, nz, ny) = (p.nw(), p.nu(), p.nz(), p.ny());
-    let (woff, nwd) = ch.offsets();
-    let nzd = nwd; // all blocks square here
-                   // total injection into M₀ q̈ from w_Δ
+    let (woff, nwp) = ch.offsets();
+    // the parameter blocks are square; the cover's follows them
+    let nwd = nwp + ports.map_or(0, |q| q.outputs);
+    let nzd = nwp + ports.map_or(0, |q| q.inputs);
+    // total injection into M₀ q̈ from w_Δ (the cover's p_f: a modal force)
     let mut inj_all = DMatrix::zeros(nd, nwd);
+    if let Some(q) = ports {
+        inj_all
+            .view_mut((0, nwp), (q.kept, q.kept))
+            .fill_with_identity();
+    }
     for (gi, g) in ch.groups.iter().enumerate() {
         for (si, s) in g.subs.iter().enumerate() {
             inj_all
@@ -536,7 +802,65 @@ fn assemble(
             }
         }
     }
+    if let Some(q) = ports {
+        let unmodelled_u = ch
+            .groups
+            .iter()
+            .position(|g| matches!(g.subs[0].1, ZRow::WeightU))
+            .map(|gi| woff[gi][0]);
+        place_ports(
+            q,
+            p,
+            nwp,
+            (nwd, nzd),
+            unmodelled_u,
+            (&mut b, &mut c, &mut d),
+        );
+    }
     Ok(StateSpace::new(a, b, c, d)?)
+}
+
+/// The cover's entries of `P_Δ` beyond the modal force (which enters with
+/// the parameter channels' injections): `p_e` through `W_e`, `p_y` onto y,
+/// and the rows of `a`. `u_w` is the input-multiplicative block's w offset:
+/// its `w_u` adds to the voltages the left-out modes see.
+fn place_ports(
+    q: &Ports,
+    p: &GeneralizedPlant,
+    nwp: usize,
+    (nwd, nzd): (usize, usize),
+    u_w: Option<usize>,
+    (b, c, d): (&mut DMatrix<f64>, &mut DMatrix<f64>, &mut DMatrix<f64>),
+) {
+    let (nw, nu, nz) = (p.nw(), p.nu(), p.nz());
+    let ne = q.we.ninputs();
+    let nd_load = q.wd.noutputs();
+    let o_e = q.blocks.plant + q.blocks.wu;
+    let o_d = o_e + q.blocks.we + q.blocks.wn;
+    let (pe, py) = (nwp + q.kept, nwp + q.kept + ne);
+    if q.we.nstates() > 0 {
+        b.view_mut((o_e, pe), (q.we.nstates(), ne))
+            .copy_from(&q.we.b);
+    }
+    d.view_mut((nzd + nu, pe), (ne, ne)).copy_from(&q.we.d);
+    for i in 0..(q.outputs - q.kept - ne) {
+        d[(nzd + nz + i, py + i)] = 1.0;
+    }
+    for i in 0..q.kept {
+        c[(nwp + i, i)] = 1.0;
+    }
+    let (au, ad) = (nwp + q.kept, nwp + q.kept + nu);
+    for i in 0..nu {
+        d[(au + i, nwd + nw + i)] = 1.0;
+        if let Some(o) = u_w {
+            d[(au + i, o + i)] = 1.0;
+        }
+    }
+    if q.wd.nstates() > 0 {
+        c.view_mut((ad, o_d), (nd_load, q.wd.nstates()))
+            .copy_from(&q.wd.c);
+    }
+    d.view_mut((ad, nwd), (nd_load, nd_load)).copy_from(&q.wd.d);
 }
 
 /// Closes the uncertainty channels with a constant real/complex-free `Δ`

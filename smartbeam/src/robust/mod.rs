@@ -17,29 +17,37 @@
 //!
 //! **Which plant the claims are about.** The H∞ design model keeps the first
 //! `[control] design_modes` modes ([`crate::design::ControlConfig::beam_realization`]);
-//! the uncertain plant does not: [`lft::build`] pulls Δ out of the full FE
-//! model in its physical coordinates
-//! ([`crate::design::ControlConfig::beam_realization_physical`], every mode),
-//! and the sampled check closes each perturbed beam's full modal model
-//! ([`crate::design::ControlConfig::beam_realization_full`]). So every μ bound
-//! and every sampled verdict is a claim about the full perturbed plant, for
-//! any controller (a reduced design's, a D-K controller's, a file's), and the
-//! upper bounds keep their D,G certificates: nothing is truncated, so no
-//! truncation error has to be bounded. The D-K iteration runs on the same
-//! full LFT; its μ peak is therefore also the full plant's. On a mesh finer
-//! than `design_modes` allows the LFT's repeated real blocks grow with the
-//! number of FE degrees of freedom (2·n_dof for ρ and E, n_dof for damping),
-//! which is what the analysis' cost follows.
+//! the claims are about every mode of the FE model, for any controller (a
+//! reduced design's, a D-K controller's, a file's). [`lft::build`] builds
+//! `P_Δ` per `[uncertainty] model` ([`LftModel`]):
+//!
+//! * `design_modes` (default): the design model's modes, perturbed exactly,
+//!   and one full complex block, [`truncation`], that covers the other modes
+//!   and their coupling with a bound that holds on the whole parameter box.
+//!   The μ upper bounds with it bound the full plant's; the lower bounds are
+//!   the full plant's own (the destabilizing vertex bisected on the full
+//!   perturbed beam, and the full nominal loop's `σ̄(N_zw)`). Its size
+//!   follows the design, not the mesh. The D-K iteration runs on `P_Δ`
+//!   without the cover; the delivered controller is analysed with it.
+//! * `full`, and `design_modes` on a design model that keeps every mode:
+//!   the full FE model in its physical coordinates
+//!   ([`crate::design::ControlConfig::beam_realization_physical`]), exact;
+//!   its repeated real blocks grow with the number of FE degrees of freedom
+//!   (2·n_dof for ρ and E, n_dof for damping), which is what its cost follows.
+//!
+//! The sampled check closes each perturbed beam's full modal model
+//! ([`crate::design::ControlConfig::beam_realization_full`]) either way.
 
 pub mod analysis;
 pub mod lft;
 pub mod summary;
+pub mod truncation;
 pub mod workflow;
 
 use serde::{Deserialize, Serialize};
 
 pub use analysis::{analyze, sample_check, RobustReport, SampleCheck};
-pub use lft::{UncertainParameter, UncertainPlant};
+pub use lft::{Truncation, UncertainParameter, UncertainPlant};
 pub use lti::musyn::{dk_iteration, DStep, DkIteration, DkOptions, DkResult, DkRun, DkSeconds};
 pub use summary::RobustSummary;
 pub use workflow::{robust_controller, run, RobustObserver, RobustRequest, RobustRun, Silent};
@@ -66,6 +74,21 @@ pub struct ParameterUncertainty {
     pub parameter: Parameter,
     /// Relative range r (0.25 = ±25 %).
     pub relative: f64,
+}
+
+/// Which beam model the uncertain plant `P_Δ` is built from (`[uncertainty] model`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LftModel {
+    /// The design model's `[control] design_modes` modes, exactly perturbed,
+    /// and one full complex block that covers the other modes with a
+    /// certified bound ([`truncation`]): its size follows the design, not the
+    /// mesh. On a design model that keeps every mode this is `Full`.
+    #[default]
+    DesignModes,
+    /// Every mode of the FE model in its physical coordinates: exact, with
+    /// repeated blocks that grow with the mesh (2·n_dof for ρ and E).
+    Full,
 }
 
 /// Where unmodelled dynamics enter.
@@ -150,6 +173,8 @@ impl Default for DkConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct UncertaintyConfig {
+    /// Which beam model `P_Δ` is built from.
+    pub model: LftModel,
     /// Relative parameter uncertainties.
     pub parameters: Vec<ParameterUncertainty>,
     /// Unmodelled dynamics block.
@@ -179,6 +204,7 @@ impl Default for UncertaintyConfig {
             relative: 0.25,
         };
         UncertaintyConfig {
+            model: LftModel::DesignModes,
             parameters: vec![
                 p(Parameter::YoungsModulus),
                 p(Parameter::Density),
@@ -203,6 +229,13 @@ pub const DEFAULT_TOML: &str = r#"# Uncertainty model for mu-analysis and D-K it
 # typical spread of composite stiffness/density data, of identified modal
 # damping, and of the piezo coefficient d31 between datasheet and bonded patch.
 [uncertainty]
+# The beam model the uncertain plant is built from: "design_modes" (the design
+# model's modes, exactly perturbed, plus one full complex block that covers
+# the other modes and their coupling with a certified bound: its size follows
+# [control] design_modes, not the mesh) or "full" (every FE mode, exact; its
+# repeated blocks grow with the mesh). The same when design_modes keeps every
+# mode, as on the default beam.
+model = "design_modes"
 # mu grid: lowest / highest frequency [Hz], log-spaced points (+ the nominal modes)
 freq_min_hz = 1.0
 freq_max_hz = 1000.0

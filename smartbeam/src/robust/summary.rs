@@ -45,12 +45,34 @@ pub struct RobustSummary {
 /// The size of the uncertain plant.
 #[derive(Debug, Clone, Serialize)]
 pub struct UncertainPlantSummary {
-    /// Which beam model it is built from: `full` (every FE mode).
+    /// Which beam model it is built from: `full` (every FE mode) or
+    /// `design_modes` (the design model's modes and the cover of the others).
     pub model: &'static str,
+    /// Modes of the FE model `P_Δ` perturbs exactly.
+    pub modes_kept: usize,
+    /// Modes of the FE model.
+    pub modes_total: usize,
     /// States of `P_Δ`.
     pub states: usize,
-    /// Size of w_Δ.
+    /// Size of w_Δ (the parameter and unmodelled channels).
     pub uncertainty_channels: usize,
+    /// The cover of the left-out modes, with `design_modes`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cover: Option<CoverSummary>,
+}
+
+/// The full complex block that covers the modes a design-mode `P_Δ` leaves out.
+#[derive(Debug, Clone, Serialize)]
+pub struct CoverSummary {
+    /// Its inputs `[η_r; u; d]` (z rows).
+    pub inputs: usize,
+    /// Its outputs `[p_f; p_e; p_y]` (w columns).
+    pub outputs: usize,
+    /// The lowest left-out natural frequency \[Hz\].
+    pub first_left_out_hz: f64,
+    /// The lowest frequency a left-out mode can reach under the uncertainty
+    /// \[Hz\]: the μ grid must stay below it.
+    pub valid_below_hz: f64,
 }
 
 /// One uncertainty block.
@@ -122,9 +144,27 @@ impl RobustRun {
         RobustSummary {
             grid_points: self.grid_hz.len(),
             uncertain_plant: UncertainPlantSummary {
-                model: "full",
+                model: if up.truncation.is_some() {
+                    "design_modes"
+                } else {
+                    "full"
+                },
+                modes_kept: up
+                    .truncation
+                    .as_ref()
+                    .map_or(up.nominal.blocks.plant / 2, |t| t.cover.kept),
+                modes_total: up
+                    .truncation
+                    .as_ref()
+                    .map_or(up.nominal.blocks.plant / 2, |t| t.cover.total),
                 states: up.lft.system.nstates(),
                 uncertainty_channels: up.lft.uncertainty_inputs(),
+                cover: up.truncation.as_ref().map(|t| CoverSummary {
+                    inputs: t.cover.inputs(),
+                    outputs: t.cover.outputs(),
+                    first_left_out_hz: t.cover.first_left_out_hz,
+                    valid_below_hz: t.cover.lowest_reach_hz,
+                }),
             },
             blocks: up
                 .blocks
