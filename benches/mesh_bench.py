@@ -6,10 +6,15 @@ baseline measured in the same run.
     smartbeam robust at beam.elements = 20                 target <= 15 s wall
     smartbeam robust --dk --order 40 at the default beam   target <= 60 s wall
 
-The baseline of each is the same command with `[control] design_modes = "all"`
-(the design model is the whole FE model). On the default 4-element beam the
-default `design_modes = 8` keeps every mode, so the D-K baseline is the same
-computation: it is run only with `--dk-baseline`.
+The baseline of `synth` is the same command with `[control] design_modes = "all"`
+(the design model is the whole FE model). The baseline of `robust` is the same
+command on the default 4-element beam, where the default `design_modes = 8` keeps
+every mode: the 20-element run's uncertain plant is the same size (the design
+model's modes and the cover of the others), so the ratio shows what the mesh
+costs; `--robust-full` also runs it with `[uncertainty] model = "full"` (every FE
+mode in the LFT: about 13 minutes at 20 elements). On the default beam the D-K
+baseline (`design_modes = "all"`) is the same computation: it is run only with
+`--dk-baseline`.
 
 Each run prints the load average before and after it and the CPU time (user +
 system of the child) beside the wall time: the machine may be shared, and a
@@ -18,7 +23,7 @@ print the stage split of `robust_summary.json` (where the time went) and the
 sampled plants' state count (the full plant's).
 
 Usage: python benches/mesh_bench.py [--bin target/.../smartbeam] [--skip synth,robust,dk]
-           [--dk-baseline] [--robust-elements 20] [--synth-elements 64]
+           [--dk-baseline] [--robust-full] [--robust-elements 20] [--synth-elements 64]
 """
 import argparse
 import json
@@ -50,12 +55,14 @@ def run(cmd):
     return wall, cpu, p.stdout
 
 
-def config(path, elements=None, design_modes=None):
+def config(path, elements=None, design_modes=None, lft_model=None):
     lines = []
     if elements is not None:
         lines += ["[beam]", f"elements = {elements}"]
     if design_modes is not None:
         lines += ["[control]", f"design_modes = {design_modes}"]
+    if lft_model is not None:
+        lines += ["[uncertainty]", f'model = "{lft_model}"']
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
     return path
@@ -66,7 +73,12 @@ def stages(out):
         s = json.load(f)
     split = ", ".join(f"{name} {sec:.1f} s" for name, sec in s["stage_seconds"])
     hinf = s["hinf"]
-    line = (f"    RS mu [{hinf['rs']['peak_lower']:.4f}, {hinf['rs']['peak_upper']:.4f}]"
+    up = s["uncertain_plant"]
+    line = (f"    P_Delta: model {up['model']}, {up['modes_kept']} of {up['modes_total']} modes, {up['states']} states,"
+            f" {up['uncertainty_channels']} parameter channels"
+            + (f", cover {up['cover']['outputs']}x{up['cover']['inputs']} valid below {up['cover']['valid_below_hz']:.0f} Hz"
+               if up.get("cover") else "") + "\n")
+    line += (f"    RS mu [{hinf['rs']['peak_lower']:.4f}, {hinf['rs']['peak_upper']:.4f}]"
             f"  RP mu [{hinf['rp']['peak_lower']:.4f}, {hinf['rp']['peak_upper']:.4f}]"
             f"  H-inf order {hinf['controller_order']}; sampled plants {s['hinf_samples']['plant_states']} states,"
             f" {s['hinf_samples']['unstable']} of {s['hinf_samples']['samples']} unstable")
@@ -84,6 +96,8 @@ def main():
     ap.add_argument("--skip", default="", help="comma-separated: synth, robust, dk")
     ap.add_argument("--dk-baseline", action="store_true",
                     help="also run the D-K command with design_modes = \"all\" (the same computation on the default beam)")
+    ap.add_argument("--robust-full", action="store_true",
+                    help='also run the robust command with [uncertainty] model = "full" (every FE mode in the LFT)')
     ap.add_argument("--synth-elements", type=int, default=64)
     ap.add_argument("--robust-elements", type=int, default=20)
     args = ap.parse_args()
@@ -91,46 +105,56 @@ def main():
     tmp = tempfile.mkdtemp(prefix="mesh_bench_")
     rows = []
 
-    def measure(name, target, cmd_for, baseline=True, report=None):
-        wall, cpu, _ = run(cmd_for(None, "new"))
+    def measure(name, target, cmd_for, baseline=True, report=None, base_label='design_modes = "all"'):
+        """cmd_for(base) -> (command, output directory)."""
+        cmd, out = cmd_for(False)
+        wall, cpu, _ = run(cmd)
         if report:
-            print(report(os.path.join(tmp, "new")))
-        row = [name, target, wall, cpu, None, None]
+            print(report(out))
+        row = [name, target, wall, cpu, None, None, base_label]
         if baseline:
-            bw, bc, _ = run(cmd_for('"all"', "all"))
+            cmd, out = cmd_for(True)
+            bw, bc, _ = run(cmd)
             if report:
-                print(report(os.path.join(tmp, "all")))
-            row[4:] = [bw, bc]
+                print(report(out))
+            row[4:6] = [bw, bc]
         rows.append(row)
+
+    def command(tag, base, *args_, elements=None, design_modes=None, lft_model=None):
+        name = f"{tag}_{'base' if base else 'new'}"
+        c = config(os.path.join(tmp, name + ".toml"), elements, design_modes, lft_model)
+        out = os.path.join(tmp, name)
+        return [args.bin, *args_, "--config", c, "--out", out], out
 
     if "synth" not in skip:
         n = args.synth_elements
 
-        def synth(modes, tag):
-            c = config(os.path.join(tmp, f"synth_{tag}.toml"), n, modes)
-            return [args.bin, "synth", "--config", c, "--out", os.path.join(tmp, f"synth_{tag}")]
+        def synth(base):
+            return command("synth", base, "synth", elements=n, design_modes='"all"' if base else None)
         measure(f"synth, {n} elements", 3.0, synth)
     if "robust" not in skip:
         n = args.robust_elements
 
-        def robust(modes, tag):
-            c = config(os.path.join(tmp, f"robust_{tag}.toml"), n, modes)
-            return [args.bin, "robust", "--quiet", "--config", c, "--out", os.path.join(tmp, tag)]
-        measure(f"robust, {n} elements", 15.0, robust, report=stages)
+        def robust(base):
+            return command("robust", base, "robust", "--quiet", elements=None if base else n)
+        measure(f"robust, {n} elements", 15.0, robust, report=stages, base_label="default beam")
+        if args.robust_full:
+            def robust_full(base):
+                return command("robust_full", base, "robust", "--quiet", elements=n, lft_model="full")
+            measure(f'robust, {n} elements, model = "full"', 15.0, robust_full, baseline=False, report=stages)
     if "dk" not in skip:
-        def dk(modes, tag):
-            c = config(os.path.join(tmp, f"dk_{tag}.toml"), None, modes)
-            return [args.bin, "robust", "--quiet", "--dk", "--order", "40", "--config", c,
-                    "--out", os.path.join(tmp, tag)]
+        def dk(base):
+            return command("dk", base, "robust", "--quiet", "--dk", "--order", "40",
+                           design_modes='"all"' if base else None)
         measure("robust --dk --order 40, default beam", 60.0, dk, baseline=args.dk_baseline, report=stages)
 
-    print(f"\n{'command':42s} {'wall':>8s} {'CPU':>8s} {'target':>8s}   {'design_modes = all':>22s}")
+    print(f"\n{'command':46s} {'wall':>8s} {'CPU':>8s} {'target':>8s}   baseline")
     failed = False
-    for name, target, wall, cpu, bw, bc in rows:
+    for name, target, wall, cpu, bw, bc, label in rows:
         met = wall <= target
         failed |= not met
-        base = f"{bw:7.1f} s ({bc:6.1f} s CPU)" if bw is not None else "-"
-        print(f"{name:42s} {wall:7.1f}s {cpu:7.1f}s {'<= %.0f s' % target:>8s} {'met' if met else 'NOT met':8s} {base}")
+        base = f"{label}: {bw:7.1f} s ({bc:6.1f} s CPU), ratio {wall / bw:.2f}" if bw is not None else "-"
+        print(f"{name:46s} {wall:7.1f}s {cpu:7.1f}s {'<= %.0f s' % target:>8s} {'met' if met else 'NOT met':8s} {base}")
     print(f"({load()}; wall times measured while others use the machine are upper bounds)")
     sys.exit(1 if failed else 0)
 
