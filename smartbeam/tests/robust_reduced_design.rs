@@ -15,6 +15,11 @@
 //!    full plant's state count, and its least stable sample has the poles of
 //!    the full LFT closed with the same δ (the exact LFT, built in physical
 //!    coordinates, against the sampled beam's modal realization).
+//! 4. The default `model = "design_modes"` LFT (the 4 modes and the cover of
+//!    the other 12) bounds the same full plant: its upper bounds lie above
+//!    the full LFT's lower bounds at every grid point and close to its upper
+//!    bounds at the peaks, its nominal performance is the full plant's, and
+//!    its destabilizer is the full LFT's vertex and scale.
 
 use lti::mu::{MuOptions, SweepControl};
 use smartbeam::config::Config;
@@ -33,14 +38,15 @@ fn config() -> Config {
     cfg
 }
 
-/// A coarse grid (4 log points, 7 around each mode, none over the mode's
-/// band) and light lower-bound options: every scaling certifies an upper
-/// bound and every aligned perturbation a lower bound, so the orderings hold
-/// for any iteration count.
+/// A coarse grid up to 500 Hz (4 log points, 7 around each of the first four
+/// modes, none over the mode's band: below the 613 Hz the cover of a 4-mode
+/// LFT reaches) and light lower-bound options: every scaling certifies an
+/// upper bound and every aligned perturbation a lower bound, so the orderings
+/// hold for any iteration count.
 fn coarse(cfg: &Config, beam: &fmu_plant::Beam) -> (Vec<f64>, MuOptions) {
     let grid = grid_hz(
         1.0,
-        1000.0,
+        500.0,
         4,
         &beam.modes().frequencies_hz,
         cfg.uncertainty.frequency_spread(),
@@ -158,4 +164,56 @@ fn reduced_design_is_analysed_and_sampled_on_the_full_plant() {
         re,
         rep.freq_hz.len()
     );
+
+    // 4. The design-mode LFT on the same grid.
+    let covered = build(
+        &cfg.beam,
+        &cfg.control,
+        &smartbeam::robust::UncertaintyConfig {
+            model: LftModel::DesignModes,
+            ..cfg.uncertainty.clone()
+        },
+    )
+    .unwrap();
+    assert!(covered.truncation.is_some());
+    let c = analyze(&covered, &k, &grid, &opts, &SweepControl::default()).unwrap();
+    let rel = (c.nominal_performance - rep.nominal_performance).abs() / rep.nominal_performance;
+    assert!(
+        rel < 1e-5,
+        "nominal {} vs {}",
+        c.nominal_performance,
+        rep.nominal_performance
+    );
+    // the same grid, each with the destabilizer's frequency: two bisections of
+    // the same full plant's pole in two realizations, 1e-9 apart
+    assert_eq!(c.freq_hz.len(), rep.freq_hz.len());
+    for (a, b) in c.freq_hz.iter().zip(&rep.freq_hz) {
+        assert!((a - b).abs() <= 1e-9 * b, "{a} vs {b}");
+    }
+    let (crs, crp) = (c.rs_sweep.as_ref().unwrap(), c.rp_sweep.as_ref().unwrap());
+    for i in 0..c.freq_hz.len() {
+        let f = c.freq_hz[i];
+        assert!(crs.upper[i] >= rs.lower[i] * (1.0 - 1e-9), "RS at {f} Hz");
+        assert!(crp.upper[i] >= rp.lower[i] * (1.0 - 1e-9), "RP at {f} Hz");
+        assert!(crs.lower[i] <= crs.upper[i] * (1.0 + 1e-9), "RS at {f} Hz");
+        assert!(crp.lower[i] <= crp.upper[i] * (1.0 + 1e-9), "RP at {f} Hz");
+    }
+    let (cd, ed) = (
+        c.destabilizer.as_ref().unwrap(),
+        rep.destabilizer.as_ref().unwrap(),
+    );
+    assert_eq!(cd.deltas, ed.deltas);
+    assert!(
+        (cd.alpha - ed.alpha).abs() < 1e-9 * ed.alpha,
+        "{} vs {}",
+        cd.alpha,
+        ed.alpha
+    );
+    eprintln!(
+        "design-mode LFT: RS mu [{:.4}, {:.4}] RP mu [{:.4}, {:.4}]",
+        c.rs.peak_lower, c.rs.peak_upper, c.rp.peak_lower, c.rp.peak_upper
+    );
+    // useful, not just valid: the cover adds little where μ peaks
+    assert!(c.rs.peak_upper <= 1.05 * rep.rs.peak_upper);
+    assert!(c.rp.peak_upper <= 1.05 * rep.rp.peak_upper);
 }

@@ -8,10 +8,11 @@
 //! 2. Certified: `T(δ, jω)` lies inside the cover for every sampled δ
 //!    (vertices and random points) and frequency, and the cover is not
 //!    vacuous.
-//! 3. The μ claims are about the full plant: on the same grid, the covered
-//!    upper bound is above the exact full-model LFT's lower bound at every
-//!    point, and close to its upper bound.
+//! 3. A μ grid the cover does not reach is refused, naming the frequencies.
 //! 4. The LFT's size follows the design, not the mesh.
+//!
+//! (That the covered μ bounds bracket the full-model LFT's is
+//! `robust_reduced_design`'s: both analyses of one reduced design.)
 
 use lti::mu::{freq_response, CMatrix, SweepControl};
 use num_complex::Complex64;
@@ -21,7 +22,7 @@ use smartbeam::design::{DesignModes, GeneralizedPlant};
 use smartbeam::robust::analysis::{analysis_mu_options, analyze, grid_hz};
 use smartbeam::robust::lft::{build, parameter_delta, perturbed_beam_config, UncertainPlant};
 use smartbeam::robust::truncation::ParameterDeltas;
-use smartbeam::robust::{LftModel, Parameter};
+use smartbeam::robust::Parameter;
 
 /// The default config on `elements` elements with a `modes`-mode design model.
 fn config(elements: usize, modes: usize) -> Config {
@@ -158,87 +159,6 @@ fn the_true_block_lies_inside_the_cover_everywhere_on_the_box() {
     assert!(cover
         .scaling(2.0 * std::f64::consts::PI * 1.01 * cover.lowest_reach_hz)
         .is_none());
-}
-
-#[test]
-fn covered_mu_bounds_the_full_plant_mu() {
-    let cfg = config(8, 6);
-    let beam = fmu_plant::Beam::from_config(&cfg.beam).unwrap();
-    let design = smartbeam::design::synthesize(&cfg.control, &beam).unwrap();
-    let k = design.controller;
-    let covered = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
-    let mut exact_cfg = cfg.uncertainty.clone();
-    exact_cfg.model = LftModel::Full;
-    let exact = build(&cfg.beam, &cfg.control, &exact_cfg).unwrap();
-    assert!(covered.truncation.is_some() && exact.truncation.is_none());
-    let grid = grid_hz(
-        1.0,
-        1000.0,
-        4,
-        &beam.modes().frequencies_hz,
-        cfg.uncertainty.frequency_spread(),
-        0,
-    );
-    let opts = analysis_mu_options();
-    let c = analyze(&covered, &k, &grid, &opts, &SweepControl::default()).unwrap();
-    let e = analyze(&exact, &k, &grid, &opts, &SweepControl::default()).unwrap();
-    // the same grid, the destabilizer's frequency added to both (two bisections
-    // of the same full plant's pole, in two realizations: 1e-9 apart)
-    assert_eq!(c.freq_hz.len(), e.freq_hz.len());
-    for (a, b) in c.freq_hz.iter().zip(&e.freq_hz) {
-        assert!((a - b).abs() <= 1e-9 * b, "{a} vs {b}");
-    }
-    // the same full nominal loop: hinfnorm's 2e-6 relative on both routes
-    let rel = (c.nominal_performance - e.nominal_performance).abs() / e.nominal_performance;
-    assert!(
-        rel < 1e-5,
-        "nominal {} vs {}",
-        c.nominal_performance,
-        e.nominal_performance
-    );
-    let (crs, crp) = (c.rs_sweep.as_ref().unwrap(), c.rp_sweep.as_ref().unwrap());
-    let (ers, erp) = (e.rs_sweep.as_ref().unwrap(), e.rp_sweep.as_ref().unwrap());
-    for i in 0..c.freq_hz.len() {
-        // certified upper bounds of the full plant against its lower bounds
-        assert!(
-            crs.upper[i] >= ers.lower[i] * (1.0 - 1e-9),
-            "RS at {} Hz",
-            c.freq_hz[i]
-        );
-        assert!(
-            crp.upper[i] >= erp.lower[i] * (1.0 - 1e-9),
-            "RP at {} Hz",
-            c.freq_hz[i]
-        );
-        assert!(crp.lower[i] <= crp.upper[i] * (1.0 + 1e-9));
-        assert!(crs.lower[i] <= crs.upper[i] * (1.0 + 1e-9));
-    }
-    assert!(c.rp.peak_upper >= e.rp.peak_lower * (1.0 - 1e-9));
-    assert!(c.rs.peak_upper >= e.rs.peak_lower * (1.0 - 1e-9));
-    // the destabilizer is the full plant's: the same vertex and scale
-    let (cd, ed) = (
-        c.destabilizer.as_ref().unwrap(),
-        e.destabilizer.as_ref().unwrap(),
-    );
-    assert_eq!(cd.deltas, ed.deltas);
-    assert!(
-        (cd.alpha - ed.alpha).abs() < 1e-9 * ed.alpha,
-        "{} vs {}",
-        cd.alpha,
-        ed.alpha
-    );
-    eprintln!(
-        "8 elements, 6 modes: covered RS [{:.4}, {:.4}] RP [{:.4}, {:.4}]; exact RS [{:.4}, {:.4}] RP [{:.4}, {:.4}]",
-        c.rs.peak_lower, c.rs.peak_upper, c.rp.peak_lower, c.rp.peak_upper,
-        e.rs.peak_lower, e.rs.peak_upper, e.rp.peak_lower, e.rp.peak_upper
-    );
-    // useful, not just valid: the cover adds little where μ peaks
-    assert!(
-        c.rp.peak_upper <= 1.05 * e.rp.peak_upper,
-        "{} vs {}",
-        c.rp.peak_upper,
-        e.rp.peak_upper
-    );
 }
 
 #[test]

@@ -341,9 +341,11 @@ fn cover_responses(
     responses: &mut [lti::mu::CMatrix],
     omega: &[f64],
 ) -> Result<(), RobustError> {
+    use rayon::prelude::*;
     let (z0, w0) = (up.lft.uncertainty_outputs(), up.lft.uncertainty_inputs());
-    for (m, &w) in responses.iter_mut().zip(omega) {
-        let Some(sc) = tr.cover.scaling(w) else {
+    let scalings: Vec<_> = omega.par_iter().map(|&w| tr.cover.scaling(w)).collect();
+    for ((m, &w), sc) in responses.iter_mut().zip(omega).zip(scalings) {
+        let Some(sc) = sc else {
             return Err(RobustError::Config {
                 key: "freq_max_hz".into(),
                 message: format!(

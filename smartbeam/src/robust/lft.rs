@@ -365,6 +365,7 @@ fn build_design_modes(
         kept,
         inputs: cover.inputs(),
         outputs: cover.outputs(),
+        deflections: cover.deflection_map().clone(),
     };
     let covered = assemble(&p, &ch, &eye, &d0, &unc.unmodelled, Some(&ports))?;
     let full = control.beam_realization_full(beam)?;
@@ -402,10 +403,10 @@ fn build_design_modes(
     })
 }
 
-/// The truncation cover's channels in `P_Δ`: its inputs `p = [p_f; p_e; p_y]`
-/// follow the parameter channels of `w_Δ` (a modal force on the kept modes,
-/// corrections of the regulated deflections ahead of `W_e` and of the
-/// measured ones), its outputs `a = [η_r; u; d]` those of `z_Δ` (the kept
+/// The truncation cover's channels in `P_Δ`: its inputs `p = [p_f; p_o]`
+/// follow the parameter channels of `w_Δ` (a modal force on the kept modes;
+/// `deflections · p_o` corrects the regulated deflections ahead of `W_e` and
+/// the measured ones), its outputs `a = [η_r; u; d]` those of `z_Δ` (the kept
 /// modes' coordinates, the actuators' voltages as applied, the disturbance
 /// loads after `W_d`).
 struct Ports {
@@ -415,6 +416,7 @@ struct Ports {
     kept: usize,
     inputs: usize,
     outputs: usize,
+    deflections: DMatrix<f64>,
 }
 
 /// What the z rows of one uncertainty sub-channel read (the module doc's table).
@@ -821,8 +823,8 @@ fn assemble(
 }
 
 /// The cover's entries of `P_Δ` beyond the modal force (which enters with
-/// the parameter channels' injections): `p_e` through `W_e`, `p_y` onto y,
-/// and the rows of `a`. `u_w` is the input-multiplicative block's w offset:
+/// the parameter channels' injections): `p_o`'s regulated part through
+/// `W_e`, its measured part onto y, and the rows of `a`. `u_w` is the input-multiplicative block's w offset:
 /// its `w_u` adds to the voltages the left-out modes see.
 fn place_ports(
     q: &Ports,
@@ -837,15 +839,22 @@ fn place_ports(
     let nd_load = q.wd.noutputs();
     let o_e = q.blocks.plant + q.blocks.wu;
     let o_d = o_e + q.blocks.we + q.blocks.wn;
-    let (pe, py) = (nwp + q.kept, nwp + q.kept + ne);
+    let po = nwp + q.kept;
+    let r = q.outputs - q.kept;
+    let (to_e, to_y) = (
+        q.deflections.rows(0, ne).into_owned(),
+        q.deflections
+            .rows(ne, q.deflections.nrows() - ne)
+            .into_owned(),
+    );
     if q.we.nstates() > 0 {
-        b.view_mut((o_e, pe), (q.we.nstates(), ne))
-            .copy_from(&q.we.b);
+        b.view_mut((o_e, po), (q.we.nstates(), r))
+            .copy_from(&(&q.we.b * &to_e));
     }
-    d.view_mut((nzd + nu, pe), (ne, ne)).copy_from(&q.we.d);
-    for i in 0..(q.outputs - q.kept - ne) {
-        d[(nzd + nz + i, py + i)] = 1.0;
-    }
+    d.view_mut((nzd + nu, po), (ne, r))
+        .copy_from(&(&q.we.d * &to_e));
+    d.view_mut((nzd + nz, po), (to_y.nrows(), r))
+        .copy_from(&to_y);
     for i in 0..q.kept {
         c[(nwp + i, i)] = 1.0;
     }

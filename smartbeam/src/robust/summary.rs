@@ -66,7 +66,7 @@ pub struct UncertainPlantSummary {
 pub struct CoverSummary {
     /// Its inputs `[η_r; u; d]` (z rows).
     pub inputs: usize,
-    /// Its outputs `[p_f; p_e; p_y]` (w columns).
+    /// Its outputs `[p_f; p_o]` (w columns: N plus one per distinct station).
     pub outputs: usize,
     /// The lowest left-out natural frequency \[Hz\].
     pub first_left_out_hz: f64,

@@ -11,10 +11,11 @@
 //!
 //! with `Z_rt = Z_trᵀ` zero at δ = 0 (the nominal damping is modal). Eliminating
 //! η_t leaves the kept modes' equations plus one operator `T(δ, jω)` from
-//! `a = [η_r; u; d]` to `p = [p_f; p_e; p_y]`: a modal force on the kept modes
-//! and corrections of the regulated and measured deflections beyond the
-//! design model's static residual `X [Y_u⁰ Y_d]`. In the scaled coordinates
-//! `S = Ω_t⁻¹ Z_tt Ω_t⁻¹`, `E = Z_rt Ω_t⁻¹`, `X = [J; C] Φ_t Ω_t⁻¹`,
+//! `a = [η_r; u; d]` to `p = [p_f; p_o]`: a modal force on the kept modes
+//! and the correction `U p_o` of the regulated and measured deflections
+//! beyond the design model's static residual. In the scaled coordinates
+//! `S = Ω_t⁻¹ Z_tt Ω_t⁻¹`, `E = Z_rt Ω_t⁻¹`, `U X = [J; C] Φ_t Ω_t⁻¹` (U's
+//! orthonormal columns span its range: one per distinct station),
 //! `Y = Ω_t⁻¹ Φ_tᵀ [F(δ) f_d]`:
 //!
 //! ```text
@@ -27,16 +28,18 @@
 //! * `σ_min(S) ≥ h(ω) = min λ_min(K̂(δ) − ω² M̂(δ))`: the Hermitian part of
 //!   `x*Sx` is `x*(K̂ − ω²M̂)x` (the damping term is imaginary), and λ_min of
 //!   a matrix affine in δ is concave, so its minimum over the box is at a vertex;
-//! * `‖E‖`, `‖Y_u‖`, `‖Y_u − S Y_u⁰‖`, `‖(I − S) Y_d‖`: each matrix is affine
-//!   in every δ separately, so its norm is convex in every δ and its maximum
-//!   over the box is at a vertex.
+//! * `‖E‖` and the norms of the two rows' right factors (with their column
+//!   groups η_r, u, d scaled): each matrix is affine in every δ separately,
+//!   so its norm is convex in every δ and its maximum over the box is at a
+//!   vertex.
 //!
-//! Hence `T ∈ {diag(a) Δ diag(b) : ‖Δ‖ ≤ 1}` with the scalings of
-//! [`CoverScaling`], for every admissible δ: one full complex block in the μ
-//! analysis covers the left-out modes and their coupling, and a μ upper bound
-//! with it is an upper bound for the full perturbed plant. The bound needs
-//! `h(ω) > 0`: the grid must stay below the lowest frequency a left-out mode
-//! can reach under the uncertainty.
+//! (The row `X S⁻¹ [...]` is the left-out modes' deflection less the design
+//! model's static residual.) Hence `T ∈ {diag(a) Δ diag(b) : ‖Δ‖ ≤ 1}` with
+//! the scalings of [`CoverScaling`], for every admissible δ: one full complex
+//! block in the μ analysis covers the left-out modes and their coupling, and
+//! a μ upper bound with it is an upper bound for the full perturbed plant.
+//! The bound needs `h(ω) > 0`: the grid must stay below the lowest frequency
+//! a left-out mode can reach under the uncertainty.
 
 use lti::mu::{sigma_max, CMatrix};
 use nalgebra::DMatrix;
@@ -61,7 +64,7 @@ pub struct ParameterDeltas {
 pub struct CoverScaling {
     /// One per entry of `a = [η_r; u; d]` (the block's z rows).
     pub inputs: Vec<f64>,
-    /// One per entry of `p = [p_f; p_e; p_y]` (the block's w columns).
+    /// One per entry of `p = [p_f; p_o]` (the block's w columns).
     pub outputs: Vec<f64>,
     /// `h(ω)`, the lower bound of `σ_min(S)`.
     pub h: f64,
@@ -111,6 +114,7 @@ pub struct TruncationCover {
     em: DMatrix<f64>,
     ed0: DMatrix<f64>,
     x: DMatrix<f64>,
+    out_map: DMatrix<f64>,
     yu0: DMatrix<f64>,
     yud: DMatrix<f64>,
     yd: DMatrix<f64>,
@@ -160,6 +164,7 @@ impl TruncationCover {
         let scaled = phi_t.clone() * &inv_w; // Φ_t Ω_t⁻¹
         let hat = |x: &DMatrix<f64>| scaled.transpose() * x * &scaled;
         let zero_t = DMatrix::zeros(t, t);
+        let (out_map, x) = range_factor(&(full.outputs * &scaled));
         let zero_rt = DMatrix::zeros(kept, t);
         let ranges = Ranges {
             e: full.delta_stiffness.is_some(),
@@ -188,7 +193,8 @@ impl TruncationCover {
                 .delta_mass
                 .map_or(zero_rt, |m| phi_r.transpose() * m * &scaled),
             ed0: phi_r.transpose() * full.damping * &scaled,
-            x: full.outputs * &scaled,
+            x,
+            out_map,
             yu0: scaled.transpose() * full.forces,
             yud: full
                 .delta_forces
@@ -206,9 +212,18 @@ impl TruncationCover {
         self.kept + self.yu0.ncols() + self.yd.ncols()
     }
 
-    /// Entries of `p = [p_f; p_e; p_y]`.
+    /// Entries of `p = [p_f; p_o]` (`p_o` in the range of the deflections'
+    /// rows on the left-out modes, [`TruncationCover::deflection_map`]).
     pub fn outputs(&self) -> usize {
         self.kept + self.x.nrows()
+    }
+
+    /// `U` (n_o × r, orthonormal columns): the regulated then measured
+    /// deflections' correction is `U p_o`. `[J; C] Φ_t Ω_t⁻¹ = U X` has rank
+    /// r, at most the number of distinct stations (the measured and the
+    /// regulated ones coincide by default), so `p_o` has r entries.
+    pub fn deflection_map(&self) -> &DMatrix<f64> {
+        &self.out_map
     }
 
     fn rayleigh_factor(&self, dl: &ParameterDeltas) -> f64 {
@@ -297,32 +312,75 @@ impl TruncationCover {
     }
 
     /// The scalings of the cover at ω \[rad/s\], or `None` where `h(ω) ≤ 0`.
+    ///
+    /// The inputs are scaled by each group's largest norm over the box (`‖E‖`
+    /// for η_r; for u and d the larger of the two rows' factors), the rows by
+    /// `‖E‖ρ_f/h` and `‖X‖ρ_o/h`, where `ρ_f`, `ρ_o` are the largest norms of
+    /// the rows' right factors with their columns so scaled (each ≤ √3, at a
+    /// vertex: the factors are affine in every δ), both times √2 for the two
+    /// stacked rows.
     pub fn scaling(&self, w: f64) -> Option<CoverScaling> {
         let h = self.h(w);
         if h <= 0.0 || !h.is_finite() {
             return None;
         }
         let vs = self.box_vertices();
-        let max_over = |f: &dyn Fn(&ParameterDeltas) -> f64| vs.iter().map(f).fold(0.0, f64::max);
-        let eye = CMatrix::identity(self.k0.nrows(), self.k0.nrows());
-        let eps = max_over(&|dl| sigma_max(&self.coupling(dl, w)));
-        let nu_u = max_over(&|dl| sigma_max(&real(&self.y_u(dl))));
-        let nu_d = sigma_max(&real(&self.yd));
-        let mu_u = max_over(&|dl| {
-            let i_s = &eye - self.s(dl, w);
-            sigma_max(&(real(&(&self.yud * dl.d31)) + i_s * real(&self.yu0)))
-        });
-        let psi_d = max_over(&|dl| sigma_max(&((&eye - self.s(dl, w)) * real(&self.yd))));
+        let (n, t) = (self.kept, self.k0.nrows());
+        let (nu, nd) = (self.yu0.ncols(), self.yd.ncols());
+        let eye = CMatrix::identity(t, t);
+        // the right factors of the two rows (module doc), t × (N + nu + nd)
+        let right = |dl: &ParameterDeltas, row_o: bool| {
+            let mut r = CMatrix::zeros(t, n + nu + nd);
+            r.view_mut((0, 0), (t, n))
+                .copy_from(&(-self.coupling(dl, w).transpose()));
+            if row_o {
+                let i_s = &eye - self.s(dl, w);
+                r.view_mut((0, n), (t, nu))
+                    .copy_from(&(real(&(&self.yud * dl.d31)) + &i_s * real(&self.yu0)));
+                r.view_mut((0, n + nu), (t, nd))
+                    .copy_from(&(i_s * real(&self.yd)));
+            } else {
+                r.view_mut((0, n), (t, nu)).copy_from(&real(&self.y_u(dl)));
+                r.view_mut((0, n + nu), (t, nd)).copy_from(&real(&self.yd));
+            }
+            r
+        };
+        let groups = [(0, n), (n, nu), (n + nu, nd)];
+        let factors: Vec<[CMatrix; 2]> = vs
+            .iter()
+            .map(|dl| [right(dl, false), right(dl, true)])
+            .collect();
+        let mut cols = [0.0f64; 3];
+        for r in factors.iter().flatten() {
+            for (g, &(c0, k)) in groups.iter().enumerate() {
+                cols[g] = cols[g].max(sigma_max(&r.columns(c0, k).into_owned()));
+            }
+        }
+        let scaled_norm = |r: &CMatrix| {
+            let mut r = r.clone();
+            for (g, &(c0, k)) in groups.iter().enumerate() {
+                let c = if cols[g] > 0.0 { 1.0 / cols[g] } else { 0.0 };
+                r.columns_mut(c0, k).scale_mut(c);
+            }
+            sigma_max(&r)
+        };
+        let rho = |row: usize| {
+            factors
+                .iter()
+                .map(|f| scaled_norm(&f[row]))
+                .fold(0.0, f64::max)
+        };
+        let (rho_f, rho_o) = (rho(0), rho(1));
+        // ‖E‖ is the norm of the η columns of either factor
+        let eps = cols[0];
         let xi = sigma_max(&real(&self.x));
-        let cols = [eps, nu_u.max(mu_u), nu_d.max(psi_d)];
-        let rows = [eps / h, xi / h];
-        let spread = |v: &[f64]| (v.iter().filter(|&&c| c > 0.0).count().max(1) as f64).sqrt();
-        let (kc, kr) = (spread(&cols), spread(&rows));
-        let mut inputs = vec![kc * cols[0]; self.kept];
-        inputs.extend(std::iter::repeat_n(kc * cols[1], self.yu0.ncols()));
-        inputs.extend(std::iter::repeat_n(kc * cols[2], self.yd.ncols()));
-        let mut outputs = vec![kr * rows[0]; self.kept];
-        outputs.extend(std::iter::repeat_n(kr * rows[1], self.x.nrows()));
+        let rows = [eps * rho_f / h, xi * rho_o / h];
+        let stacked = (rows.iter().filter(|&&r| r > 0.0).count().max(1) as f64).sqrt();
+        let mut inputs = vec![cols[0]; n];
+        inputs.extend(std::iter::repeat_n(cols[1], nu));
+        inputs.extend(std::iter::repeat_n(cols[2], nd));
+        let mut outputs = vec![stacked * rows[0]; n];
+        outputs.extend(std::iter::repeat_n(stacked * rows[1], self.x.nrows()));
         Some(CoverScaling { inputs, outputs, h })
     }
 
@@ -354,6 +412,20 @@ impl TruncationCover {
         o -= static_part;
         out
     }
+}
+
+/// `m = U X` with U's r orthonormal columns spanning m's range (thin SVD,
+/// singular values below 1e-12 σ̄ dropped).
+fn range_factor(m: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let svd = m.clone().svd(true, false);
+    let u = svd.u.expect("asked for");
+    let smax = svd.singular_values.max();
+    let keep: Vec<usize> = (0..svd.singular_values.len())
+        .filter(|&i| smax > 0.0 && svd.singular_values[i] > 1e-12 * smax)
+        .collect();
+    let u = u.select_columns(keep.iter());
+    let x = u.transpose() * m;
+    (u, x)
 }
 
 fn real(m: &DMatrix<f64>) -> CMatrix {
