@@ -65,57 +65,97 @@ fn rel(a: &CMatrix, b: &CMatrix) -> f64 {
     (a - b).norm() / b.norm()
 }
 
-#[test]
-fn covered_lft_closed_with_the_true_block_is_the_full_perturbed_beam() {
-    let cfg = config(8, 3);
+/// Closes the covered `P_Δ` of `cfg` with δ and the true block at a few
+/// frequencies and compares with the full perturbed beam; returns the largest
+/// relative difference.
+fn closure_against_the_full_beam(cfg: &Config, all_deltas: &[[f64; 4]]) -> f64 {
     let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
-    let tr = up.truncation.as_ref().expect("3 of 16 modes kept");
-    assert_eq!((tr.cover.kept, tr.cover.total), (3, 16));
+    let tr = up.truncation.as_ref().expect("modes left out");
     let (np, na) = (tr.cover.outputs(), tr.cover.inputs());
     let nwd = up.lft.uncertainty_inputs();
-    for deltas in [
-        [0.7, -0.4, 0.9, -1.0],
-        [-1.0, 1.0, -1.0, 1.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [1.0, -1.0, 1.0, 1.0],
-    ] {
-        let bc = perturbed_beam_config(&cfg.beam, &up, &deltas);
+    let np_params = up.blocks.iter().filter(|b| b.parameter.is_some()).count();
+    let mut worst: f64 = 0.0;
+    for d4 in all_deltas {
+        let deltas = &d4[..np_params];
+        let bc = perturbed_beam_config(&cfg.beam, &up, deltas);
         let beam = fmu_plant::Beam::from_config(&bc).unwrap();
         let m = cfg.control.beam_realization_full(&beam).unwrap();
         let full = GeneralizedPlant::build(&m, &cfg.control.weights_for(&m).unwrap()).packed();
-        let params = parameter_delta(&up, &deltas).map(|v| Complex64::new(v, 0.0));
+        // the unmodelled block, if any, closed with 0
+        let params = parameter_delta(&up, deltas).map(|v| Complex64::new(v, 0.0));
         for f in [0.5, 12.0, 75.0, 300.0, 1000.0] {
             let w = 2.0 * std::f64::consts::PI * f;
             let mut delta = CMatrix::zeros(nwd + np, nwd + na);
             delta.view_mut((0, 0), (nwd, nwd)).copy_from(&params);
             delta
                 .view_mut((nwd, nwd), (np, na))
-                .copy_from(&tr.cover.exact(&by_parameter(&up, &deltas), w));
-            let closed = close(&freq_response(&tr.lft.system, w).unwrap(), &delta);
+                .copy_from(&tr.cover.exact(&by_parameter(&up, deltas), w));
+            let response = freq_response(&tr.lft.system, w).unwrap();
             let reference = freq_response(&full, w).unwrap();
-            // Both sides are exact; the difference is round-off of modal
-            // coordinates of a 16-mode model (condition ~ (ω_max/ω_1)² ~ 1e5
-            // on the solves of T and of the mass loop): 1e-8 leaves margin.
-            let e = rel(&closed, &reference);
-            assert!(
-                e < 1e-8,
-                "δ {deltas:?} at {f} Hz: relative difference {e:e}"
-            );
+            let e = rel(&close(&response, &delta), &reference);
             // and the cover matters: without it the difference is the truncation's
             let mut no_cover = delta.clone();
             no_cover
                 .view_mut((nwd, nwd), (np, na))
                 .fill(Complex64::new(0.0, 0.0));
-            let without = rel(
-                &close(&freq_response(&tr.lft.system, w).unwrap(), &no_cover),
-                &reference,
-            );
+            let without = rel(&close(&response, &no_cover), &reference);
             assert!(
                 without > 1e3 * e,
-                "δ {deltas:?} at {f} Hz: {without:e} without T"
+                "δ {deltas:?} at {f} Hz: {without:e} without T, {e:e} with"
             );
+            worst = worst.max(e);
         }
     }
+    worst
+}
+
+const DELTAS: [[f64; 4]; 4] = [
+    [0.7, -0.4, 0.9, -1.0],
+    [-1.0, 1.0, -1.0, 1.0],
+    [0.0, 0.0, 0.0, 0.0],
+    [1.0, -1.0, 1.0, 1.0],
+];
+
+#[test]
+fn covered_lft_closed_with_the_true_block_is_the_full_perturbed_beam() {
+    let cfg = config(8, 3);
+    let up = build(&cfg.beam, &cfg.control, &cfg.uncertainty).unwrap();
+    let tr = up.truncation.as_ref().expect("3 of 16 modes kept");
+    assert_eq!((tr.cover.kept, tr.cover.total), (3, 16));
+    // measured = regulated: one deflection correction per station
+    assert_eq!(tr.cover.outputs(), 3 + 4);
+    // Both sides are exact; the difference is round-off of modal coordinates
+    // of a 16-mode model (condition ~ (ω_max/ω_1)² ~ 1e5 on the solves of T
+    // and of the mass loop): 1e-8 leaves margin.
+    let e = closure_against_the_full_beam(&cfg, &DELTAS);
+    assert!(e < 1e-8, "relative difference {e:e}");
+}
+
+#[test]
+fn the_closure_is_exact_for_other_channels_damping_and_blocks() {
+    use smartbeam::design::{Disturbance, Stations};
+    // the wind load alone, measured and regulated stations apart, with the
+    // input-multiplicative unmodelled block (closed with 0)
+    let mut wind = config(8, 3);
+    wind.control.disturbance = Disturbance::Wind;
+    wind.control.measured = Stations::Fractions(vec![0.5, 1.0]);
+    wind.control.regulated = Stations::Fractions(vec![0.75]);
+    wind.uncertainty.unmodelled.enabled = true;
+    let up = build(&wind.beam, &wind.control, &wind.uncertainty).unwrap();
+    // three distinct stations; a = [η_r; u; the wind pressure]
+    let tr = up.truncation.as_ref().unwrap();
+    assert_eq!((tr.cover.outputs(), tr.cover.inputs()), (3 + 3, 3 + 4 + 1));
+    let e = closure_against_the_full_beam(&wind, &DELTAS);
+    assert!(e < 1e-8, "wind, separate stations: {e:e}");
+    // modal damping, only d31 uncertain (E, ρ and damping need Rayleigh)
+    let mut modal = config(8, 3);
+    modal.beam.damping.model = fmu_plant::config::DampingModel::Modal;
+    modal
+        .uncertainty
+        .parameters
+        .retain(|p| p.parameter == Parameter::D31);
+    let e = closure_against_the_full_beam(&modal, &[[1.0; 4], [-0.3; 4]]);
+    assert!(e < 1e-8, "modal damping, d31: {e:e}");
 }
 
 #[test]
