@@ -48,7 +48,9 @@ pub struct Destabilizer {
     pub frequency_hz: f64,
     /// The certified lower bound `1/alpha` of the RS μ peak.
     pub mu_lower: f64,
-    /// `σ_min(I − N_ΔΔ(jω) Δ)` at that point (≈ 0 certifies the singularity).
+    /// `σ_min(I − N_ΔΔ(jω) Δ)` at that point (≈ 0 certifies the singularity);
+    /// with a design-mode `P_Δ`, where the vertex is bisected on the full
+    /// perturbed plant itself, `|Re λ|/|λ|` of that loop's imaginary-axis pole.
     pub residual: f64,
     /// The perturbation `Δ = α Δ(δ)` (nwd × nzd).
     #[serde(skip)]
