@@ -561,8 +561,28 @@ pub fn sample_check(
     samples: usize,
     seed: u64,
 ) -> Result<SampleCheck, RobustError> {
+    use rayon::prelude::*;
     let np = up.blocks.iter().filter(|b| b.parameter.is_some()).count();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // the δ of every sample first (one random stream), then the plants in parallel
+    let all: Vec<Vec<f64>> = (0..samples)
+        .map(|s| {
+            if np < 12 && s < (1usize << np) {
+                (0..np)
+                    .map(|i| if (s >> i) & 1 == 1 { 1.0 } else { -1.0 })
+                    .collect()
+            } else {
+                (0..np).map(|_| rng.gen_range(-1.0..=1.0)).collect()
+            }
+        })
+        .collect();
+    let loops: Vec<(usize, f64)> = all
+        .par_iter()
+        .map(|deltas| {
+            let cl = full_perturbed_loop(beam, control, up, k, deltas)?;
+            Ok((cl.nstates() - k.nstates(), cl.max_real_pole()))
+        })
+        .collect::<Result<_, RobustError>>()?;
     let mut out = SampleCheck {
         samples: 0,
         plant_states: 0,
@@ -570,17 +590,8 @@ pub fn sample_check(
         max_real_pole: f64::NEG_INFINITY,
         worst_delta: vec![],
     };
-    for s in 0..samples {
-        let deltas: Vec<f64> = if np < 12 && s < (1usize << np) {
-            (0..np)
-                .map(|i| if (s >> i) & 1 == 1 { 1.0 } else { -1.0 })
-                .collect()
-        } else {
-            (0..np).map(|_| rng.gen_range(-1.0..=1.0)).collect()
-        };
-        let cl = full_perturbed_loop(beam, control, up, k, &deltas)?;
-        out.plant_states = cl.nstates() - k.nstates();
-        let re = cl.max_real_pole();
+    for (deltas, (states, re)) in all.into_iter().zip(loops) {
+        out.plant_states = states;
         out.samples += 1;
         if re >= 0.0 {
             out.unstable += 1;
@@ -593,7 +604,6 @@ pub fn sample_check(
     Ok(out)
 }
 
-/// Nominal weighted-performance H∞ norm of `F_l(P, K)` (P nominal, no Δ channels).
 /// With a design-mode LFT, P is the full plant (every mode).
 pub fn nominal_norm(up: &UncertainPlant, k: &StateSpace) -> Result<(bool, f64), RobustError> {
     match &up.truncation {
