@@ -217,17 +217,8 @@ pub fn destabilizing_vertex(
         if closed(&deltas, hi0)?.max_real_pole() < 0.0 {
             continue;
         }
-        let (mut lo, mut hi) = (0.0, hi0);
-        // 40 halvings: α to 1e-12 relative, the pole within ~1e-9 of the axis
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            if closed(&deltas, mid)?.max_real_pole() < 0.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        best = Some((hi, deltas));
+        let alpha = first_unstable_scale(hi0, |a| closed(&deltas, a))?;
+        best = Some((alpha, deltas));
     }
     let Some((alpha, deltas)) = best else {
         return Ok(None);
@@ -235,12 +226,7 @@ pub fn destabilizing_vertex(
     if let Some(tr) = &up.truncation {
         return full_plant_destabilizer(up, tr, k, deltas, alpha_max);
     }
-    let cl = closed(&deltas, alpha)?;
-    let pole = cl
-        .poles()
-        .into_iter()
-        .max_by(|a, b| a.re.total_cmp(&b.re))
-        .expect("closed loop has states");
+    let pole = least_stable_pole(&closed(&deltas, alpha)?);
     let omega = pole.im.abs();
     let n = closed_loop(up, k)?;
     let m = lti::mu::freq_response(
@@ -262,6 +248,33 @@ pub fn destabilizing_vertex(
         residual,
         delta,
     }))
+}
+
+/// The scale in `(0, hi]` where the loop `closed(α)` (stable at 0, unstable
+/// at `hi`) loses stability, from above: 40 halvings, α to 1e-12 relative,
+/// the pole within ~1e-9 of the axis.
+fn first_unstable_scale(
+    hi: f64,
+    closed: impl Fn(f64) -> Result<StateSpace, RobustError>,
+) -> Result<f64, RobustError> {
+    let (mut lo, mut hi) = (0.0, hi);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if closed(mid)?.max_real_pole() < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(hi)
+}
+
+/// The pole of `cl` with the largest real part.
+fn least_stable_pole(cl: &StateSpace) -> num_complex::Complex64 {
+    cl.poles()
+        .into_iter()
+        .max_by(|a, b| a.re.total_cmp(&b.re))
+        .expect("closed loop has states")
 }
 
 /// The closed loop of `k` with the full perturbed beam at parameter values
@@ -304,20 +317,8 @@ fn full_plant_destabilizer(
     if closed(alpha_max)?.max_real_pole() < 0.0 {
         return Ok(None);
     }
-    let (mut lo, mut hi) = (0.0, alpha_max);
-    for _ in 0..40 {
-        let mid = 0.5 * (lo + hi);
-        if closed(mid)?.max_real_pole() < 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let pole = closed(hi)?
-        .poles()
-        .into_iter()
-        .max_by(|a, b| a.re.total_cmp(&b.re))
-        .expect("closed loop has states");
+    let hi = first_unstable_scale(alpha_max, closed)?;
+    let pole = least_stable_pole(&closed(hi)?);
     let sc: Vec<f64> = deltas.iter().map(|d| d * hi).collect();
     let mut delta =
         lti::mu::CMatrix::zeros(tr.lft.uncertainty_inputs(), tr.lft.uncertainty_outputs());

@@ -371,15 +371,7 @@ fn build_design_modes(
     let full = control.beam_realization_full(beam)?;
     let full_plant = GeneralizedPlant::build(&full, &control.weights_for(&full)?).packed();
     let blocks: Vec<UncertainParameter> = ch.groups.into_iter().map(|g| g.info).collect();
-    let lft = UncertainLft {
-        system,
-        blocks: blocks.iter().map(|b| b.block).collect(),
-        nominal: p.packed(),
-        nw: p.nw(),
-        nz: p.nz(),
-        nu: p.nu(),
-        ny: p.ny(),
-    };
+    let lft = uncertain_lft(system, &blocks, &p);
     let mut covered_blocks = lft.blocks.clone();
     covered_blocks.push(Block::Full {
         z_dim: cover.inputs(),
@@ -682,19 +674,28 @@ pub fn build_from(
     let system = assemble(p, &ch, &m0_inv, &beam.damping(), &unc.unmodelled, None)?;
     let blocks: Vec<UncertainParameter> = ch.groups.into_iter().map(|g| g.info).collect();
     Ok(UncertainPlant {
-        lft: UncertainLft {
-            system,
-            blocks: blocks.iter().map(|b| b.block).collect(),
-            nominal: p.packed(),
-            nw: p.nw(),
-            nz: p.nz(),
-            nu: p.nu(),
-            ny: p.ny(),
-        },
+        lft: uncertain_lft(system, &blocks, p),
         blocks,
         nominal: p.clone(),
         truncation: None,
     })
+}
+
+/// The generic LFT of `P_Δ`'s `system` with the blocks and partition of `p`.
+fn uncertain_lft(
+    system: StateSpace,
+    blocks: &[UncertainParameter],
+    p: &GeneralizedPlant,
+) -> UncertainLft {
+    UncertainLft {
+        system,
+        blocks: blocks.iter().map(|b| b.block).collect(),
+        nominal: p.packed(),
+        nw: p.nw(),
+        nz: p.nz(),
+        nu: p.nu(),
+        ny: p.ny(),
+    }
 }
 
 /// The augmented system of `P_Δ`: states `[X; x_wt]`, inputs `[w_Δ; w; u]`,
