@@ -1182,10 +1182,12 @@ impl<'a> DkSetup<'a> {
                 source: e,
             }
         })?;
+        // The synthesis verified ‖F_l(P_D, K)‖∞ itself: its peak is the scaled loop's.
+        let peak = syn.info.closed_loop_norm.peak_frequency;
+        let scaled_peak_hz = peak
+            .is_finite()
+            .then(|| peak / (2.0 * std::f64::consts::PI));
         let k = syn.controller;
-        let scaled_peak_hz = crate::hinfnorm::hinfnorm(&pd.lft(&k, up.nu, up.ny)?)
-            .ok()
-            .map(|h| h.peak_frequency / (2.0 * std::f64::consts::PI));
         let synthesis_s = t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         let next = self.sweep(&k, false)?;
