@@ -14,7 +14,8 @@ model's modes and the cover of the others), so the ratio shows what the mesh
 costs; `--robust-full` also runs it with `[uncertainty] model = "full"` (every FE
 mode in the LFT: about 13 minutes at 20 elements). On the default beam the D-K
 baseline (`design_modes = "all"`) is the same computation: it is run only with
-`--dk-baseline`.
+`--dk-baseline`; without it the D-K row shows its ratio to the default beam's
+`robust` of the same run, a figure that carries over between machines.
 
 Each run prints the load average before and after it and the CPU time (user +
 system of the child) beside the wall time: the machine may be shared, and a
@@ -147,6 +148,12 @@ def main():
             return command("dk", base, "robust", "--quiet", "--dk", "--order", "40",
                            design_modes='"all"' if base else None)
         measure("robust --dk --order 40, default beam", 60.0, dk, baseline=args.dk_baseline, report=stages)
+        # Without its own baseline, the D-K row stands beside the default beam's
+        # `robust` of this run (the H-inf analysis the D-K command starts with): a
+        # ratio that carries over to a faster or slower machine.
+        robust_base = next((r for r in rows if r[0].startswith("robust, ") and r[4] is not None), None)
+        if not args.dk_baseline and robust_base is not None:
+            rows[-1][4:7] = [robust_base[4], robust_base[5], "default-beam robust"]
 
     print(f"\n{'command':46s} {'wall':>8s} {'CPU':>8s} {'target':>8s}   baseline")
     failed = False
