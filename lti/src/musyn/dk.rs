@@ -1183,10 +1183,8 @@ impl<'a> DkSetup<'a> {
             }
         })?;
         // The synthesis verified ‖F_l(P_D, K)‖∞ itself: its peak is the scaled loop's.
-        let peak = syn.info.closed_loop_norm.peak_frequency;
-        let scaled_peak_hz = peak
-            .is_finite()
-            .then(|| peak / (2.0 * std::f64::consts::PI));
+        let scaled_peak_hz =
+            Some(syn.info.closed_loop_norm.peak_frequency / (2.0 * std::f64::consts::PI));
         let k = syn.controller;
         let synthesis_s = t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
