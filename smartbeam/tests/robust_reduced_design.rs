@@ -38,6 +38,15 @@ fn config() -> Config {
     cfg
 }
 
+/// Asserts `|value − truth| < rel_tol · |truth|`, naming `what` and both numbers.
+fn assert_close(value: f64, truth: f64, rel_tol: f64, what: &str) {
+    let rel = (value - truth).abs() / truth.abs();
+    assert!(
+        rel < rel_tol,
+        "{what}: {value} vs {truth} (relative {rel:e})"
+    );
+}
+
 /// A coarse grid up to 500 Hz (4 log points, 7 around each of the first four
 /// modes, none over the mode's band: below the 613 Hz the cover of a 4-mode
 /// LFT reaches) and light lower-bound options: every scaling certifies an
@@ -90,12 +99,11 @@ fn reduced_design_is_analysed_and_sampled_on_the_full_plant() {
     // 1. Both norms are hinfnorm results within (1 + 2·1e-6) of the true norm
     // of the same transfer function; 1e-5 leaves room for the round-off of the
     // physical coordinates (‖A‖ ~ ω_max², cond(M) ~ 1e3).
-    let rel = (rep.nominal_performance - full.closed_loop_norm).abs() / full.closed_loop_norm;
-    assert!(
-        rel < 1e-5,
-        "nominal performance on the LFT {} vs on the full modal model {}",
+    assert_close(
         rep.nominal_performance,
-        full.closed_loop_norm
+        full.closed_loop_norm,
+        1e-5,
+        "nominal performance on the LFT vs on the full modal model",
     );
     // 2. Certified bounds are ordered at every point.
     let (rs, rp) = (
@@ -177,12 +185,11 @@ fn reduced_design_is_analysed_and_sampled_on_the_full_plant() {
     .unwrap();
     assert!(covered.truncation.is_some());
     let c = analyze(&covered, &k, &grid, &opts, &SweepControl::default()).unwrap();
-    let rel = (c.nominal_performance - rep.nominal_performance).abs() / rep.nominal_performance;
-    assert!(
-        rel < 1e-5,
-        "nominal {} vs {}",
+    assert_close(
         c.nominal_performance,
-        rep.nominal_performance
+        rep.nominal_performance,
+        1e-5,
+        "nominal performance, covered vs exact LFT",
     );
     // the same grid, each with the destabilizer's frequency: two bisections of
     // the same full plant's pole in two realizations, 1e-9 apart
