@@ -92,6 +92,47 @@ fn one_repeated_complex_scalar_is_spectral_radius() {
     }
 }
 
+/// A repeated real scalar `δ I` makes `I − δM` singular exactly at `δ = 1/λ`
+/// for the real eigenvalues λ of M, so its μ is the largest |λ| among them.
+/// Here M is rank-deficient (three nonzero eigenvalues on 6 channels, the
+/// rank structure of a loop seen through parametric uncertainty) beside a
+/// decoupled 1×1 complex block of smaller gain: the lower bound must find
+/// the real eigenvalue through the phase search at the rank of M, with a
+/// destabilizing Δ verified on the full matrix.
+#[test]
+fn rank_deficient_mixed_problem_finds_the_largest_real_eigenvalue() {
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    for (trial, eigs) in [[2.5, -0.7, 1.1], [-1.9, 0.4, 1.2], [0.8, -3.1, 0.2]]
+        .iter()
+        .enumerate()
+    {
+        let v = randc(&mut rng, 6, 6);
+        let vinv = v.clone().try_inverse().unwrap();
+        let lam = CMatrix::from_fn(6, 6, |i, j| {
+            let l = if i == j && i < 3 { eigs[i] } else { 0.0 };
+            Complex64::new(l, 0.0)
+        });
+        let mr = &v * lam * vinv;
+        let mut m = CMatrix::zeros(7, 7);
+        m.view_mut((0, 0), (6, 6)).copy_from(&mr);
+        m[(6, 6)] = Complex64::new(0.0, 0.6);
+        let s = BlockStructure::new(vec![
+            Block::RepeatedReal { size: 6 },
+            Block::Full { z_dim: 1, w_dim: 1 },
+        ])
+        .unwrap();
+        let truth = eigs.iter().fold(0.6f64, |a, l: &f64| a.max(l.abs()));
+        let b = mu_bounds(&m, &s, &MuOptions::default()).unwrap();
+        assert!(
+            (b.lower.value - truth).abs() <= 1e-9 * truth,
+            "trial {trial}: lower {} vs mu {truth}",
+            b.lower.value
+        );
+        assert!(b.lower.residual < 1e-9, "residual {}", b.lower.residual);
+        assert!(b.upper.value >= truth * (1.0 - 1e-9));
+    }
+}
+
 #[test]
 fn rank_one_matrix_with_complex_blocks_has_closed_form() {
     // μ(u v*) = Σ |uᵢ| |vᵢ| for complex (scalar or full) blocks.

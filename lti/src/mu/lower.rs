@@ -18,7 +18,10 @@
 //! `±1` and only the common phase `θ` of the complex blocks moves. An
 //! eigenvalue `λ(θ)` of `M Q(θ)` that crosses the positive real axis as θ
 //! sweeps the circle is located by false position on `Im λ(θ)`; the largest
-//! such `λ` is the bound. (A verified local search, simpler than Young–Doyle's
+//! such `λ` is the bound. These eigenproblems are solved at the numerical
+//! rank of `M` (`M = XY`, so `MQ` and `YQX` share their nonzero
+//! eigenvalues), which for parametric uncertainty is a fraction of the
+//! channel count. (A verified local search, simpler than Young–Doyle's
 //! mixed power iteration; real μ is discontinuous in `M`, so a destabilizing
 //! Δ of the real blocks is often found better by a state-space search, as the
 //! beam analysis does.)
@@ -42,8 +45,9 @@ pub struct LowerBound {
     pub residual: f64,
 }
 
-/// `M Q` for a padded block-diagonal `Q`: each block of columns times its
-/// block (a column scaling for scalar blocks).
+/// `M Q` for a padded block-diagonal `Q` (`M` with the padded column count,
+/// any row count): each block of columns times its block (a column scaling
+/// for scalar blocks).
 fn mul_block_diag(s: &BlockStructure, mp: &CMatrix, q: &CMatrix) -> CMatrix {
     let mut out = CMatrix::zeros(mp.nrows(), mp.ncols());
     for (b, o) in s.blocks().iter().zip(s.padded_offsets()) {
@@ -61,17 +65,83 @@ fn mul_block_diag(s: &BlockStructure, mp: &CMatrix, q: &CMatrix) -> CMatrix {
     out
 }
 
+/// `M` factored through its numerical rank for the eigenvalues of `M Q`:
+/// with `M = X Y` (`X` n×r, `Y` r×n), the nonzero eigenvalues of `M Q =
+/// X (Y Q)` are those of the r×r `Y Q X`. A closed loop's `N(jω)` seen
+/// through parametric uncertainty is far from full rank (each repeated
+/// parameter enters through the few states it acts on), so the phase search
+/// of a mixed lower bound solves eigenproblems of the rank, not of the
+/// channel count. Singular values below `tol · σ̄(M)` are dropped: the
+/// eigenvalues move by at most that much of `σ̄(M)`, and every reported
+/// bound is checked on the full `M` (`σ_min(I − MΔ)`).
+struct RankFactor {
+    /// `(X, Y) = (U_r, Σ_r V_r*)`; `None` when `M` has full numerical rank
+    /// (then `M Q` itself is used).
+    xy: Option<(CMatrix, CMatrix)>,
+}
+
+impl RankFactor {
+    /// From the singular values and vectors of `mp` (`u`, `v_t` as nalgebra
+    /// returns them).
+    fn new(mp: &CMatrix, sv: &[f64], u: &CMatrix, v_t: &CMatrix, tol: f64) -> RankFactor {
+        let n = mp.nrows();
+        let smax = sv.iter().cloned().fold(0.0, f64::max);
+        let keep: Vec<usize> = (0..sv.len()).filter(|&i| sv[i] > tol * smax).collect();
+        if keep.len() >= n || keep.is_empty() {
+            return RankFactor { xy: None };
+        }
+        let r = keep.len();
+        let x = CMatrix::from_fn(n, r, |i, c| u[(i, keep[c])]);
+        let y = CMatrix::from_fn(r, n, |c, j| v_t[(keep[c], j)] * sv[keep[c]]);
+        RankFactor { xy: Some((x, y)) }
+    }
+
+    /// A matrix with the nonzero eigenvalues of `M Q`: `Y Q X`, or `M Q`.
+    fn core(&self, s: &BlockStructure, mp: &CMatrix, q: &CMatrix) -> CMatrix {
+        match &self.xy {
+            Some((x, y)) => mul_block_diag(s, y, q) * x,
+            None => mul_block_diag(s, mp, q),
+        }
+    }
+}
+
+/// The singular value decomposition of a padded `M` (the power iteration's
+/// first start is its top singular pair) with the rank factor built from it.
+struct Factored {
+    /// Singular values, in nalgebra's order.
+    sv: Vec<f64>,
+    /// Left singular vectors (columns).
+    u: CMatrix,
+    /// Right singular vectors, conjugate-transposed (rows).
+    v_t: CMatrix,
+    /// `M` through its numerical rank.
+    rank: RankFactor,
+}
+
+impl Factored {
+    /// The SVD of `mp`; singular values below `tol · σ̄` are dropped from
+    /// the rank factor.
+    fn new(mp: &CMatrix, tol: f64) -> Factored {
+        let svd = mp.clone().svd(true, true);
+        let sv: Vec<f64> = svd.singular_values.iter().cloned().collect();
+        let (u, v_t) = (svd.u.expect("requested"), svd.v_t.expect("requested"));
+        let rank = RankFactor::new(mp, &sv, &u, &v_t, tol);
+        Factored { sv, u, v_t, rank }
+    }
+}
+
 /// Computes `ρ_R`-type candidates: the best verified lower bound from a `Q`.
 fn lower_from_q(
     s: &BlockStructure,
     mp: &CMatrix,
+    rank: &RankFactor,
     q: &CMatrix,
     floor: f64,
     phase_points: usize,
 ) -> Result<Option<(f64, CMatrix)>, MuError> {
     let q = &project_real_blocks(s, q);
     if !s.has_real() {
-        return complex_bound(&mul_block_diag(s, mp, q), q);
+        return complex_bound(&rank.core(s, mp, q), q);
     }
     // Mixed: rotate complex blocks by a common phase θ, look for a real positive eigenvalue.
     let has_complex = s.blocks().iter().any(|b| !b.is_real());
@@ -82,8 +152,12 @@ fn lower_from_q(
             *best = Some((val, qq));
         }
     };
+    // The core of M Q(θ) is affine in e^{jθ}: its real-block part plus the
+    // rotated complex-block part.
+    let (q_real, q_complex) = split_real_complex(s, q);
+    let (k_real, k_complex) = (rank.core(s, mp, &q_real), rank.core(s, mp, &q_complex));
     let eig_at = |theta: f64| -> Result<Vec<Complex64>, MuError> {
-        eigenvalues(&mul_block_diag(s, mp, &rotate_complex_blocks(s, q, theta)))
+        eigenvalues(&(&k_real + &k_complex * Complex64::from_polar(1.0, theta)))
     };
     let mut prev: Option<(f64, Vec<Complex64>)> = None;
     for k in 0..=nth {
@@ -115,7 +189,7 @@ fn lower_from_q(
                 }
                 let thf = real_axis_crossing(&eig_at, (*pth, *l0), (th, l1))?;
                 let qq = rotate_complex_blocks(s, q, thf);
-                let ef = eigenvalues(&mul_block_diag(s, mp, &qq))?;
+                let ef = eig_at(thf)?;
                 if let Some(l) = ef
                     .iter()
                     .filter(|l| l.re > 0.0 && l.im.abs() <= 1e-8 * l.norm())
@@ -146,8 +220,20 @@ fn project_real_blocks(s: &BlockStructure, q: &CMatrix) -> CMatrix {
     q
 }
 
+/// `Q = Q_real + Q_complex`: the real blocks alone and the complex blocks
+/// alone (each zero elsewhere).
+fn split_real_complex(s: &BlockStructure, q: &CMatrix) -> (CMatrix, CMatrix) {
+    let (mut real, mut complex) = (q.clone(), q.clone());
+    for (b, o) in s.blocks().iter().zip(s.padded_offsets()) {
+        let k = b.padded();
+        let zero = if b.is_real() { &mut complex } else { &mut real };
+        zero.view_mut((o, o), (k, k)).fill(Complex64::new(0.0, 0.0));
+    }
+    (real, complex)
+}
+
 /// A purely complex structure: the eigenvalue of largest modulus of `MQ`
-/// (`mq`), rotated onto the positive real axis by a common phase of `Q`.
+/// (of `mq`, a matrix with the same nonzero eigenvalues), rotated onto the positive real axis by a common phase of `Q`.
 fn complex_bound(mq: &CMatrix, q: &CMatrix) -> Result<Option<(f64, CMatrix)>, MuError> {
     let ev = eigenvalues(mq)?;
     let Some(l) = ev.into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm())) else {
@@ -366,7 +452,9 @@ pub fn mu_lower_hinted(
     {
         Some(def) => match &def.structure {
             Some(rs) => {
-                power_iteration(&def.matrix, rs, opts, floor)?.map(|(v, q)| (v, lift(s, &def, &q)))
+                let f = Factored::new(&def.matrix, opts.deflation_tol);
+                power_iteration(&def.matrix, &f, rs, opts, floor)?
+                    .map(|(v, q)| (v, lift(s, &def, &q)))
             }
             None => None,
         },
@@ -377,11 +465,12 @@ pub fn mu_lower_hinted(
             best = Some((v, q));
         }
     }
+    let f = Factored::new(&mp, opts.deflation_tol);
     // The undeflated iteration instead (when asked): twice the cost, but its
     // iterates find real destabilizers the deflated one misses.
     if opts.lower_undeflated {
         let floor = best.as_ref().map_or(0.0, |(v, _)| *v);
-        if let Some((v, q)) = power_iteration(&mp, s, opts, floor)? {
+        if let Some((v, q)) = power_iteration(&mp, &f, s, opts, floor)? {
             if best.as_ref().is_none_or(|(bv, _)| v > *bv) {
                 best = Some((v, q));
             }
@@ -391,7 +480,7 @@ pub fn mu_lower_hinted(
     if let Some(h) = hint.filter(|h| h.nrows() == s.w_dim() && h.ncols() == s.z_dim()) {
         let q = s.normalized_pad_delta(h);
         let floor = best.as_ref().map_or(0.0, |(v, _)| *v);
-        if let Some((v, q)) = lower_from_q(s, &mp, &q, floor, opts.phase_points)? {
+        if let Some((v, q)) = lower_from_q(s, &mp, &f.rank, &q, floor, opts.phase_points)? {
             if best.as_ref().is_none_or(|(bv, _)| v > *bv) {
                 best = Some((v, q));
             }
@@ -419,16 +508,16 @@ pub fn mu_lower_hinted(
 /// The power iteration on a padded square `mp`; candidates must beat `floor`.
 fn power_iteration(
     mp: &CMatrix,
+    f: &Factored,
     s: &BlockStructure,
     opts: &MuOptions,
     floor: f64,
 ) -> Result<Option<(f64, CMatrix)>, MuError> {
     let n = mp.nrows();
     let mut best: Option<(f64, CMatrix)> = None;
-    let svd = mp.clone().svd(true, true);
-    let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
-    let imax = (0..svd.singular_values.len())
-        .max_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]))
+    let (u, vt) = (&f.u, &f.v_t);
+    let imax = (0..f.sv.len())
+        .max_by(|&a, &b| f.sv[a].total_cmp(&f.sv[b]))
         .unwrap_or(0);
     let mut starts: Vec<(DVector<Complex64>, DVector<Complex64>)> =
         vec![(vt.row(imax).adjoint(), u.column(imax).into_owned())];
@@ -474,7 +563,8 @@ fn power_iteration(
                 };
                 if check || it + 1 == opts.power_iters {
                     let fl = best.as_ref().map_or(floor, |(v, _)| v.max(floor));
-                    if let Some((v, qq)) = lower_from_q(s, mp, &q, fl, opts.phase_points)? {
+                    if let Some((v, qq)) = lower_from_q(s, mp, &f.rank, &q, fl, opts.phase_points)?
+                    {
                         if v > fl {
                             best = Some((v, qq));
                         }

@@ -79,7 +79,9 @@ pub struct MuOptions {
     pub phase_points: usize,
     /// Deflation threshold of the full-D, G bound: channel directions whose
     /// singular values are below this fraction of `σ̄(M)` are dropped
-    /// ([`deflation`]); the lifted certificate is exact regardless.
+    /// ([`deflation`]); the lifted certificate is exact regardless. The lower
+    /// bound's phase search drops the same singular values of `M` to solve
+    /// its eigenproblems at the rank of `M` ([`lower`]).
     pub deflation_tol: f64,
     /// In a sweep, the number of contiguous runs the grid is cut into (run in
     /// parallel; each starts cold and warm-starts along itself). Fixed rather
