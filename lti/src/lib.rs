@@ -38,6 +38,8 @@ pub mod mu;
 #[cfg(feature = "synthesis")]
 pub mod musyn;
 #[cfg(feature = "synthesis")]
+pub mod rank;
+#[cfg(feature = "synthesis")]
 pub mod reduction;
 #[cfg(feature = "synthesis")]
 pub mod residues;

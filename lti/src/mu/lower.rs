@@ -32,6 +32,7 @@ use num_complex::Complex64;
 use super::deflation::Deflation;
 use super::structure::{eigenvalues, sigma_min, Block, BlockStructure, CMatrix, MuError};
 use super::MuOptions;
+use crate::rank::LowRank;
 
 /// A lower bound with the destabilizing perturbation.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,25 +76,27 @@ fn mul_block_diag(s: &BlockStructure, mp: &CMatrix, q: &CMatrix) -> CMatrix {
 /// eigenvalues move by at most that much of `σ̄(M)`, and every reported
 /// bound is checked on the full `M` (`σ_min(I − MΔ)`).
 struct RankFactor {
-    /// `(X, Y) = (U_r, Σ_r V_r*)`; `None` when `M` has full numerical rank
+    /// `(X, Y) = (U_r Σ_r, V_r*)`; `None` when `M` has full numerical rank
     /// (then `M Q` itself is used).
     xy: Option<(CMatrix, CMatrix)>,
 }
 
 impl RankFactor {
-    /// From the singular values and vectors of `mp` (`u`, `v_t` as nalgebra
-    /// returns them).
-    fn new(mp: &CMatrix, sv: &[f64], u: &CMatrix, v_t: &CMatrix, tol: f64) -> RankFactor {
+    /// The factor of `mp` at its numerical rank ([`crate::rank::LowRank`]),
+    /// kept when the rank is below the channel count.
+    fn new(mp: &CMatrix, tol: f64) -> RankFactor {
         let n = mp.nrows();
-        let smax = sv.iter().cloned().fold(0.0, f64::max);
-        let keep: Vec<usize> = (0..sv.len()).filter(|&i| sv[i] > tol * smax).collect();
-        if keep.len() >= n || keep.is_empty() {
-            return RankFactor { xy: None };
-        }
-        let r = keep.len();
-        let x = CMatrix::from_fn(n, r, |i, c| u[(i, keep[c])]);
-        let y = CMatrix::from_fn(r, n, |c, j| v_t[(keep[c], j)] * sv[keep[c]]);
-        RankFactor { xy: Some((x, y)) }
+        let m = faer::Mat::<Complex64>::from_fn(n, n, |i, j| mp[(i, j)]);
+        let xy = LowRank::new(m.as_ref(), tol)
+            .filter(|lr| lr.rank() < n)
+            .map(|lr| {
+                let (l, r) = lr.factors();
+                (
+                    CMatrix::from_fn(l.nrows(), l.ncols(), |i, j| l[(i, j)]),
+                    CMatrix::from_fn(r.nrows(), r.ncols(), |i, j| r[(i, j)]),
+                )
+            });
+        RankFactor { xy }
     }
 
     /// A matrix with the nonzero eigenvalues of `M Q`: `Y Q X`, or `M Q`.
@@ -125,7 +128,7 @@ impl Factored {
         let svd = mp.clone().svd(true, true);
         let sv: Vec<f64> = svd.singular_values.iter().cloned().collect();
         let (u, v_t) = (svd.u.expect("requested"), svd.v_t.expect("requested"));
-        let rank = RankFactor::new(mp, &sv, &u, &v_t, tol);
+        let rank = RankFactor::new(mp, tol);
         Factored { sv, u, v_t, rank }
     }
 }

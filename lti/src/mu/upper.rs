@@ -53,6 +53,7 @@ use super::deflation::Deflation;
 use super::structure::{Block, BlockStructure, CMatrix, MuError};
 use super::MuOptions;
 use crate::minimax::{dot, LbfgsHistory};
+use crate::rank::LowRank;
 
 /// The scaling family of the upper bound. Every family gives a valid bound;
 /// the restricted ones are what a D-K iteration can carry into a K-step as
@@ -232,6 +233,9 @@ struct BlockLayout {
 /// differences.
 pub struct Problem {
     m: Mat<c64>,
+    /// `M = L R` at its numerical rank, when the search evaluates on it
+    /// ([`Problem::factor_rank`]).
+    rank: Option<LowRank>,
     blocks: Vec<BlockLayout>,
     /// The number of real parameters `x`.
     pub nparams: usize,
@@ -414,6 +418,7 @@ impl Problem {
         }
         Problem {
             m,
+            rank: None,
             blocks,
             nparams: at,
             g_scale: 1.0,
@@ -529,7 +534,10 @@ impl Problem {
     /// The certified bound at parameters `x` (the exact `λ_max`, never the
     /// smoothed value) with its scalings, after `evaluations` evaluations.
     fn bound_at(&self, x: &[f64], evaluations: usize) -> Result<UpperBound, MuError> {
-        let (lmax, scalings) = (self.evaluate(x, 1.0, false)?.lmax, self.scalings_of(x)?);
+        let (lmax, scalings) = (
+            self.evaluate_exact(x, 1.0, false)?.lmax,
+            self.scalings_of(x)?,
+        );
         Ok(UpperBound {
             value: lmax.max(0.0).sqrt(),
             scalings,
@@ -634,8 +642,18 @@ impl Problem {
     }
 
     /// `λ_max(H)` and the soft maximum at temperature `tau` at the parameters
-    /// `x`, with the gradient of the soft maximum when `want_grad`.
+    /// `x`, with the gradient of the soft maximum when `want_grad`: on the
+    /// rank factor when one is set ([`Problem::factor_rank`]), else on `M`.
     pub fn evaluate(&self, x: &[f64], tau: f64, want_grad: bool) -> Result<Eval, MuError> {
+        match &self.rank {
+            Some(rf) => self.evaluate_factored(rf, x, tau, want_grad),
+            None => self.evaluate_exact(x, tau, want_grad),
+        }
+    }
+
+    /// [`Problem::evaluate`] on `M` itself, whatever the rank factor: what
+    /// certifies a bound.
+    pub fn evaluate_exact(&self, x: &[f64], tau: f64, want_grad: bool) -> Result<Eval, MuError> {
         let n = self.m.nrows();
         let sc = self.scalings_at(x)?;
         let a = self.scaled_matrix(&sc);
@@ -674,6 +692,113 @@ impl Problem {
         let w = &vkw * vk.adjoint();
         let grad = self.gradient(&a, &w, &sc);
         Ok(Eval { lmax, soft, grad })
+    }
+
+    /// Lets the search evaluate on `M = L R` at its numerical rank r
+    /// (singular values above `tol · σ̄(M)`, [`crate::rank`]), for scaling
+    /// families without G (every D diagonal) and when r is at most two
+    /// thirds of the channels. Then `A = D M D⁻¹` has the nonzero singular
+    /// values of an r×n matrix, and `H = A*A` has n − r zero eigenvalues,
+    /// whose share of the soft maximum is exact and whose share of its
+    /// gradient vanishes (below), so an evaluation costs O(n r²) instead of
+    /// an n×n eigen-decomposition. The returned bound is evaluated on `M`
+    /// itself ([`Problem::evaluate_exact`]).
+    pub fn factor_rank(&mut self, tol: f64) {
+        let n = self.m.nrows();
+        let g_free = self
+            .blocks
+            .iter()
+            .all(|bl| bl.g.is_none() && bl.d_pack != Pack::Hermitian);
+        if !g_free || n == 0 {
+            return;
+        }
+        self.rank = LowRank::new(self.m.as_ref(), tol).filter(|lr| 3 * lr.rank() <= 2 * n);
+    }
+
+    /// The rank the search evaluates at, when [`Problem::factor_rank`] set a
+    /// factor.
+    pub fn factored_rank(&self) -> Option<usize> {
+        self.rank.as_ref().map(LowRank::rank)
+    }
+
+    /// [`Problem::evaluate`] on the rank factor `rf` (diagonal D only).
+    /// With `A = P Σ V*` (P, V n×r orthonormal) the nonzero eigenvalues of
+    /// `H` are `λ_k = σ_k²` with eigenvectors `v_k`, and with `d_i = e^{s_i}`,
+    /// `∂σ_k/∂s_i = σ_k (|p_ik|² − |v_ik|²)`, so the soft maximum's gradient
+    /// is `Σ_k 2 ω_k λ_k (|p_ik|² − |v_ik|²)` per channel; the zero
+    /// eigenvalues do not move to first order and carry no term.
+    fn evaluate_factored(
+        &self,
+        rf: &LowRank,
+        x: &[f64],
+        tau: f64,
+        want_grad: bool,
+    ) -> Result<Eval, MuError> {
+        let n = self.m.nrows();
+        let r = rf.rank();
+        let sc = self.scalings_at(x)?;
+        let (mut d, mut d_inv) = (vec![0.0; n], vec![0.0; n]);
+        for (bl, (f, fi)) in self.blocks.iter().zip(sc.d.iter().zip(&sc.d_inv)) {
+            let (Factor::Diagonal(f), Factor::Diagonal(fi)) = (f, fi) else {
+                unreachable!("factor_rank admits diagonal scalings only");
+            };
+            d[bl.off..bl.off + bl.k].copy_from_slice(f);
+            d_inv[bl.off..bl.off + bl.k].copy_from_slice(fi);
+        }
+        // A = D M D⁻¹ = Q B (crate::rank)
+        let (qr, b) = rf.scaled(&d, &d_inv);
+        let no_conv = |_| MuError::NoConvergence {
+            context: "singular values of the rank factor",
+        };
+        let t = tau.max(1e-300);
+        let soft_of = |lam: &[f64]| {
+            let lmax = lam.iter().cloned().fold(0.0, f64::max);
+            let sum: f64 = lam.iter().map(|l| ((l - lmax) / t).exp()).sum::<f64>()
+                + (n - r) as f64 * (-lmax / t).exp();
+            (lmax, sum)
+        };
+        if !want_grad {
+            let sv = b.singular_values().map_err(no_conv)?;
+            let lam: Vec<f64> = sv.iter().map(|s| s * s).collect();
+            let (lmax, sum) = soft_of(&lam);
+            return Ok(Eval {
+                lmax,
+                soft: lmax + t * sum.ln(),
+                grad: Vec::new(),
+            });
+        }
+        let svd = b.thin_svd().map_err(no_conv)?;
+        let lam: Vec<f64> = (0..r).map(|k| svd.S()[k].re * svd.S()[k].re).collect();
+        let (lmax, sum) = soft_of(&lam);
+        let p = qr.compute_thin_Q() * svd.U();
+        let v = svd.V();
+        let coef: Vec<f64> = lam
+            .iter()
+            .map(|l| 2.0 * ((l - lmax) / t).exp() / sum * l)
+            .collect();
+        let mut grad = vec![0.0; self.nparams];
+        for (bi, bl) in self.blocks.iter().enumerate() {
+            // blockdiag(Z A* − A* Z) of the exact path, diagonal here
+            let gamma = Mat::<c64>::from_fn(bl.k, bl.k, |a, c| {
+                if a != c {
+                    return c64::new(0.0, 0.0);
+                }
+                let i = bl.off + a;
+                let g: f64 = (0..r)
+                    .map(|k| coef[k] * (p[(i, k)].norm_sqr() - v[(i, k)].norm_sqr()))
+                    .sum();
+                c64::new(g, 0.0)
+            });
+            let grad_d = sc.d_inv[bi].right(gamma.as_ref());
+            let grad_s = sc.d_spectra[bi].chain(&grad_d, f64::exp, f64::exp);
+            bl.d_pack
+                .pack_gradient(grad_s.as_ref(), &mut grad[bl.d_at..]);
+        }
+        Ok(Eval {
+            lmax,
+            soft: lmax + t * sum.ln(),
+            grad,
+        })
     }
 
     /// The gradient in the parameters of a function of `H` whose gradient in
@@ -762,6 +887,7 @@ pub fn mu_upper(
         }
     }
     let (mut prob, x0) = Problem::started(s, &mp, opts.scalings, warm)?;
+    prob.factor_rank(opts.deflation_tol);
     let (x, _, evaluations) = optimize(&mut prob, x0, warm.is_some(), opts)?;
     prob.bound_at(&x, evaluations)
 }

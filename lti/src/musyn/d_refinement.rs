@@ -25,6 +25,7 @@ use rayon::prelude::*;
 
 use super::rational_fit::{log_magnitude, log_magnitude_gradient};
 use crate::minimax::{minimize_peak, soft_max, sum_gradients, Evaluation};
+use crate::rank::LowRank;
 
 /// One grid point of [`refine_d_fits`].
 #[derive(Debug, Clone)]
@@ -49,15 +50,15 @@ pub struct ScaledChannel {
     pub theta: Vec<f64>,
 }
 
-/// A point's loop in factored form `N = L R` (its thin SVD truncated at
-/// relative 1e-13: the beam's loop has rank ~20 of ~50, and `B = D_z L R D_w⁻¹`
-/// then has its singular values from an r×r problem). Public, with
-/// [`prepare`], [`pack`], [`unpack`] and [`evaluate`], so that the integration
-/// tests can check the objective's gradient against finite differences.
+/// A point's loop in factored form `N = L R` ([`crate::rank::LowRank`],
+/// truncated at relative 1e-13: the beam's loop has rank ~20 of ~50, and
+/// `B = D_z L R D_w⁻¹` then has its singular values from an r×r problem).
+/// Public, with [`prepare`], [`pack`], [`unpack`] and [`evaluate`], so that
+/// the integration tests can check the objective's gradient against finite
+/// differences.
 pub struct Prepared {
     omega: f64,
-    l: Mat<c64>,
-    r: Mat<c64>,
+    loop_: LowRank,
     inv_scale: f64,
 }
 
@@ -69,18 +70,9 @@ pub fn prepare(points: &[DPoint]) -> Vec<Prepared> {
             let n = Mat::<c64>::from_fn(p.n.nrows(), p.n.ncols(), |i, j| {
                 c64::new(p.n[(i, j)].re, p.n[(i, j)].im)
             });
-            let svd = n.thin_svd().expect("SVD of the loop response");
-            let s: Vec<f64> = (0..svd.S().dim()).map(|i| svd.S()[i].re).collect();
-            let top = s.iter().cloned().fold(0.0, f64::max);
-            let rank = s.iter().filter(|&&v| v > 1e-13 * top).count().max(1);
-            let l = Mat::<c64>::from_fn(n.nrows(), rank, |i, j| {
-                svd.U()[(i, j)] * c64::new(s[j], 0.0)
-            });
-            let r = Mat::<c64>::from_fn(rank, n.ncols(), |i, j| svd.V()[(j, i)].conj());
             Prepared {
                 omega: p.omega,
-                l,
-                r,
+                loop_: LowRank::new(n.as_ref(), 1e-13).expect("SVD of the loop response"),
                 inv_scale: 1.0 / p.scale,
             }
         })
@@ -108,21 +100,15 @@ pub fn unpack(x: &[f64], channels: &mut [ScaledChannel]) {
 /// At one point for log magnitudes `ell` per channel: `B = D N D⁻¹ = Q C`
 /// with `Q` (orthonormal columns) from the QR of `D_z L` and `C = R₁ R D_w⁻¹`.
 fn factored(p: &Prepared, channels: &[ScaledChannel], ell: &[f64]) -> (Mat<c64>, Mat<c64>) {
-    let mut dz = vec![1.0; p.l.nrows()];
-    let mut dw = vec![1.0; p.r.ncols()];
+    let (nz, nw) = (p.loop_.rows(), p.loop_.cols());
+    let mut dz = vec![1.0; nz];
+    let mut dw = vec![1.0; nw];
     for (c, &l) in channels.iter().zip(ell) {
         let m = l.exp();
         c.rows.iter().for_each(|&r| dz[r] = m);
         c.cols.iter().for_each(|&k| dw[k] = 1.0 / m);
     }
-    let lz = Mat::<c64>::from_fn(p.l.nrows(), p.l.ncols(), |i, j| {
-        p.l[(i, j)] * c64::new(dz[i], 0.0)
-    });
-    let rw = Mat::<c64>::from_fn(p.r.nrows(), p.r.ncols(), |i, j| {
-        p.r[(i, j)] * c64::new(dw[j], 0.0)
-    });
-    let qr = lz.qr();
-    let c = qr.thin_R() * &rw;
+    let (qr, c) = p.loop_.scaled(&dz, &dw);
     (qr.compute_thin_Q(), c)
 }
 

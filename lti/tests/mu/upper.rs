@@ -51,6 +51,64 @@ fn gradient_matches_finite_differences() {
     }
 }
 
+/// The rank-factored evaluation of the G-free families against the exact
+/// one on the same rank-deficient `M = X Y` (rank 3 on 10 channels): the
+/// same λ_max, soft maximum and gradient up to round-off (the dropped
+/// singular values are exactly zero here), at a temperature where the
+/// n − r zero eigenvalues carry weight; and its gradient against central
+/// differences of its own objective.
+#[test]
+fn rank_factored_evaluation_matches_the_exact_one() {
+    let s = BlockStructure::new(vec![
+        Block::RepeatedComplex { size: 4 },
+        Block::RepeatedReal { size: 3 },
+        Block::Full { z_dim: 2, w_dim: 2 },
+        Block::RepeatedComplex { size: 1 },
+    ])
+    .unwrap();
+    let mut seed = 0x0bad_cafe_1234_5678;
+    let m = &randc(&mut seed, s.z_dim(), 3) * &randc(&mut seed, 3, s.w_dim());
+    for family in [UpperScalings::Diagonal, UpperScalings::Scalar] {
+        let mut p = Problem::new(&s, &s.pad(&m), family);
+        p.factor_rank(1e-11);
+        assert_eq!(p.factored_rank(), Some(3), "{family:?}");
+        let x: Vec<f64> = (0..p.nparams)
+            .map(|i| 0.4 * ((i as f64 * 2.3).cos()))
+            .collect();
+        for tau in [2.0, 0.05] {
+            let f = p.evaluate(&x, tau, true).unwrap();
+            let e = p.evaluate_exact(&x, tau, true).unwrap();
+            assert!(
+                (f.soft - e.soft).abs() <= 1e-12 * e.soft.abs(),
+                "{family:?} tau {tau}: soft {} vs exact {}",
+                f.soft,
+                e.soft
+            );
+            let gn = e.grad.iter().map(|g| g * g).sum::<f64>().sqrt();
+            for (i, (a, b)) in f.grad.iter().zip(&e.grad).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-10 * gn,
+                    "{family:?} tau {tau} param {i}: {a} vs exact {b}"
+                );
+            }
+            let h = 1e-5;
+            for i in 0..p.nparams {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[i] += h;
+                xm[i] -= h;
+                let fd = (p.evaluate(&xp, tau, false).unwrap().soft
+                    - p.evaluate(&xm, tau, false).unwrap().soft)
+                    / (2.0 * h);
+                assert!(
+                    (fd - f.grad[i]).abs() <= 1e-6 * (1.0 + fd.abs()),
+                    "{family:?} tau {tau} param {i}: fd {fd} analytic {}",
+                    f.grad[i]
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn packing_round_trips() {
     let mut seed = 7;
