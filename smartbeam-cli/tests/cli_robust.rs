@@ -96,6 +96,7 @@ fn robust_dk_and_reduction_write_consistent_files() {
         30.min(dk.state_space().nstates())
     );
     let r = &summary["reduced"];
+    assert_eq!(r["samples"]["samples"].as_u64().unwrap(), 16, "{r}");
     let (err, bound) = (
         r["error"].as_f64().unwrap(),
         r["error_bound"].as_f64().unwrap(),
@@ -147,4 +148,8 @@ fn order_above_the_controllers_keeps_it_whole() {
     assert_eq!(r["error_bound"].as_f64().unwrap(), 0.0, "{r}");
     assert_eq!(r["error"].as_f64().unwrap(), 0.0, "{r}");
     assert_eq!(r["order"].as_u64().unwrap(), 36, "{r}");
+    // The kept controller is the H∞ one, so its own sampled check (the same
+    // seeded beams, run again on the reduced loop) finds what the H∞ check found.
+    assert_eq!(r["samples"], summary["hinf_samples"], "{r}");
+    assert_eq!(r["samples"]["samples"].as_u64().unwrap(), 16, "{r}");
 }

@@ -324,6 +324,12 @@ fn write_outcome(
             println!("{}", report_line("reduced", rr));
             write(args.out.join("mu_reduced.csv"), &rr.to_csv())?;
         }
+        if let Some(s) = &red.samples {
+            println!(
+                "sampled check (reduced): {} unstable of {}",
+                s.unstable, s.samples
+            );
+        }
         if let Some(file) = out.reduced_controller_file(cfg)? {
             save_controller_file(&file, &args.out.join("controller_reduced.json"))?;
         }

@@ -126,6 +126,8 @@ pub struct ReducedSummary {
     pub nominal_perf_full: f64,
     /// The fresh analysis of the reduced loop (`null` when unstable).
     pub report: Option<RobustReport>,
+    /// The sampled check of the reduced controller (`null` when unstable).
+    pub samples: Option<SampleCheck>,
 }
 
 impl RobustSummary {
@@ -196,6 +198,7 @@ impl RobustRun {
                 nominal_perf: red.nominal_perf,
                 nominal_perf_full: red.nominal_perf_full,
                 report: red.report.clone(),
+                samples: red.samples.clone(),
             }),
             wall_time_s,
             stage_seconds: self.timing.clone(),

@@ -80,6 +80,8 @@ pub struct ReducedOutcome {
     pub nominal_perf_full: f64,
     /// Fresh μ-analysis of the reduced loop (None when unstable).
     pub report: Option<RobustReport>,
+    /// Sampled check of the reduced controller (None when unstable).
+    pub samples: Option<SampleCheck>,
 }
 
 /// Everything a run computed.
@@ -243,7 +245,7 @@ pub fn run(
     }
     let reduced = match request.reduce {
         Some(target) => Some(reduce(&up, &final_k, target, &times, |k| {
-            Ok(analyse("reduced", k)?.0)
+            analyse("reduced", k)
         })?),
         None => None,
     };
@@ -273,13 +275,14 @@ fn keep_whole(k: &StateSpace) -> Result<Reduced, RobustError> {
 }
 
 /// Balanced truncation of `k` with the actual error, the nominal loop and a
-/// fresh analysis (by `analyse`) of the reduced loop when it is stable.
+/// fresh analysis and sampled check (by `analyse`) of the reduced loop when it
+/// is stable.
 fn reduce(
     up: &UncertainPlant,
     k: &StateSpace,
     target: Target,
     times: &StageTimes,
-    analyse: impl Fn(&StateSpace) -> Result<RobustReport, RobustError>,
+    analyse: impl Fn(&StateSpace) -> Result<(RobustReport, SampleCheck), RobustError>,
 ) -> Result<ReducedOutcome, RobustError> {
     let (red, stable, norm, norm_full, error) = times.time("reduction", || {
         // A diagonal power-of-two similarity first (same transfer function): the
@@ -302,10 +305,12 @@ fn reduce(
         let (_, norm_full) = nominal_norm(up, k)?;
         Ok::<_, RobustError>((red, stable, norm, norm_full, error))
     })?;
-    let report = if stable {
-        Some(analyse(&red.system)?)
-    } else {
-        None
+    let (report, samples) = match stable {
+        true => {
+            let (r, s) = analyse(&red.system)?;
+            (Some(r), Some(s))
+        }
+        false => (None, None),
     };
     Ok(ReducedOutcome {
         full_order: k.nstates(),
@@ -315,6 +320,7 @@ fn reduce(
         nominal_perf: norm,
         nominal_perf_full: norm_full,
         report,
+        samples,
     })
 }
 
