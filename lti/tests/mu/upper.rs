@@ -33,21 +33,28 @@ fn gradient_matches_finite_differences() {
             .collect();
         let tau = 0.05;
         let e = p.evaluate(&x, tau, true).unwrap();
-        let h = 1e-5;
-        for i in 0..p.nparams {
-            let mut xp = x.clone();
-            let mut xm = x.clone();
-            xp[i] += h;
-            xm[i] -= h;
-            let fd = (p.evaluate(&xp, tau, false).unwrap().soft
-                - p.evaluate(&xm, tau, false).unwrap().soft)
-                / (2.0 * h);
-            assert!(
-                (fd - e.grad[i]).abs() <= 1e-6 * (1.0 + fd.abs()),
-                "{family:?} param {i}: fd {fd} analytic {}",
-                e.grad[i]
-            );
-        }
+        assert_gradient_is_the_differences(&p, &x, tau, &e.grad, &format!("{family:?}"));
+    }
+}
+
+/// The analytic gradient `grad` of `p`'s smoothed objective at `x` against
+/// central differences of the objective (step 1e-5: accurate to O(h²) ≈
+/// 1e-8 relative, so 1e-6 is loose against the differences and tight
+/// against a wrong sign or factor).
+fn assert_gradient_is_the_differences(p: &Problem, x: &[f64], tau: f64, grad: &[f64], what: &str) {
+    let h = 1e-5;
+    for i in 0..p.nparams {
+        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
+        xp[i] += h;
+        xm[i] -= h;
+        let fd = (p.evaluate(&xp, tau, false).unwrap().soft
+            - p.evaluate(&xm, tau, false).unwrap().soft)
+            / (2.0 * h);
+        assert!(
+            (fd - grad[i]).abs() <= 1e-6 * (1.0 + fd.abs()),
+            "{what} tau {tau} param {i}: fd {fd} analytic {}",
+            grad[i]
+        );
     }
 }
 
@@ -91,20 +98,7 @@ fn rank_factored_evaluation_matches_the_exact_one() {
                     "{family:?} tau {tau} param {i}: {a} vs exact {b}"
                 );
             }
-            let h = 1e-5;
-            for i in 0..p.nparams {
-                let (mut xp, mut xm) = (x.clone(), x.clone());
-                xp[i] += h;
-                xm[i] -= h;
-                let fd = (p.evaluate(&xp, tau, false).unwrap().soft
-                    - p.evaluate(&xm, tau, false).unwrap().soft)
-                    / (2.0 * h);
-                assert!(
-                    (fd - f.grad[i]).abs() <= 1e-6 * (1.0 + fd.abs()),
-                    "{family:?} tau {tau} param {i}: fd {fd} analytic {}",
-                    f.grad[i]
-                );
-            }
+            assert_gradient_is_the_differences(&p, &x, tau, &f.grad, &format!("{family:?}"));
         }
     }
 }
