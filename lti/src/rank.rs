@@ -41,6 +41,16 @@ impl LowRank {
         self.l.ncols()
     }
 
+    /// The top singular pair `(u₁, v₁)` of `N` (`N v₁ = σ̄ u₁`): `L`'s first
+    /// column over its norm σ̄, and `R`'s first row conjugated.
+    pub fn top_singular_vectors(&self) -> (Vec<c64>, Vec<c64>) {
+        let l0 = self.l.as_ref().col(0);
+        let top = l0.norm_l2().max(f64::MIN_POSITIVE);
+        let u = (0..self.l.nrows()).map(|i| l0[i] / top).collect();
+        let v = (0..self.r.ncols()).map(|j| self.r[(0, j)].conj()).collect();
+        (u, v)
+    }
+
     /// `(L, R)`.
     pub fn factors(&self) -> (MatRef<'_, c64>, MatRef<'_, c64>) {
         (self.l.as_ref(), self.r.as_ref())

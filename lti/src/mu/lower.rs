@@ -74,29 +74,36 @@ fn mul_block_diag(s: &BlockStructure, mp: &CMatrix, q: &CMatrix) -> CMatrix {
 /// of a mixed lower bound solves eigenproblems of the rank, not of the
 /// channel count. Singular values below `tol · σ̄(M)` are dropped: the
 /// eigenvalues move by at most that much of `σ̄(M)`, and every reported
-/// bound is checked on the full `M` (`σ_min(I − MΔ)`).
-struct RankFactor {
+/// bound is checked on the full `M` (`σ_min(I − MΔ)`). The same SVD gives
+/// the power iteration its first start, the top singular pair.
+struct Factored {
     /// `(X, Y) = (U_r Σ_r, V_r*)`; `None` when `M` has full numerical rank
     /// (then `M Q` itself is used).
     xy: Option<(CMatrix, CMatrix)>,
+    /// The top singular pair `(u₁, v₁)`, `M v₁ = σ̄ u₁`.
+    top: (DVector<Complex64>, DVector<Complex64>),
 }
 
-impl RankFactor {
-    /// The factor of `mp` at its numerical rank ([`crate::rank::LowRank`]),
-    /// kept when the rank is below the channel count.
-    fn new(mp: &CMatrix, tol: f64) -> RankFactor {
+impl Factored {
+    /// The factor of the padded `mp` at its numerical rank
+    /// ([`crate::rank::LowRank`]), kept when the rank is below the channel
+    /// count.
+    fn new(mp: &CMatrix, tol: f64) -> Result<Factored, MuError> {
         let n = mp.nrows();
         let m = faer::Mat::<Complex64>::from_fn(n, n, |i, j| mp[(i, j)]);
-        let xy = LowRank::new(m.as_ref(), tol)
-            .filter(|lr| lr.rank() < n)
-            .map(|lr| {
-                let (l, r) = lr.factors();
-                (
-                    CMatrix::from_fn(l.nrows(), l.ncols(), |i, j| l[(i, j)]),
-                    CMatrix::from_fn(r.nrows(), r.ncols(), |i, j| r[(i, j)]),
-                )
-            });
-        RankFactor { xy }
+        let lr = LowRank::new(m.as_ref(), tol).ok_or(MuError::NoConvergence {
+            context: "SVD of the lower bound's matrix",
+        })?;
+        let (u, v) = lr.top_singular_vectors();
+        let top = (DVector::from_vec(u), DVector::from_vec(v));
+        let xy = (lr.rank() < n).then(|| {
+            let (l, r) = lr.factors();
+            (
+                CMatrix::from_fn(l.nrows(), l.ncols(), |i, j| l[(i, j)]),
+                CMatrix::from_fn(r.nrows(), r.ncols(), |i, j| r[(i, j)]),
+            )
+        });
+        Ok(Factored { xy, top })
     }
 
     /// A matrix with the nonzero eigenvalues of `M Q`: `Y Q X`, or `M Q`.
@@ -108,36 +115,11 @@ impl RankFactor {
     }
 }
 
-/// The singular value decomposition of a padded `M` (the power iteration's
-/// first start is its top singular pair) with the rank factor built from it.
-struct Factored {
-    /// Singular values, in nalgebra's order.
-    sv: Vec<f64>,
-    /// Left singular vectors (columns).
-    u: CMatrix,
-    /// Right singular vectors, conjugate-transposed (rows).
-    v_t: CMatrix,
-    /// `M` through its numerical rank.
-    rank: RankFactor,
-}
-
-impl Factored {
-    /// The SVD of `mp`; singular values below `tol · σ̄` are dropped from
-    /// the rank factor.
-    fn new(mp: &CMatrix, tol: f64) -> Factored {
-        let svd = mp.clone().svd(true, true);
-        let sv: Vec<f64> = svd.singular_values.iter().cloned().collect();
-        let (u, v_t) = (svd.u.expect("requested"), svd.v_t.expect("requested"));
-        let rank = RankFactor::new(mp, tol);
-        Factored { sv, u, v_t, rank }
-    }
-}
-
 /// Computes `ρ_R`-type candidates: the best verified lower bound from a `Q`.
 fn lower_from_q(
     s: &BlockStructure,
     mp: &CMatrix,
-    rank: &RankFactor,
+    rank: &Factored,
     q: &CMatrix,
     floor: f64,
     phase_points: usize,
@@ -236,7 +218,8 @@ fn split_real_complex(s: &BlockStructure, q: &CMatrix) -> (CMatrix, CMatrix) {
 }
 
 /// A purely complex structure: the eigenvalue of largest modulus of `MQ`
-/// (of `mq`, a matrix with the same nonzero eigenvalues), rotated onto the positive real axis by a common phase of `Q`.
+/// (of `mq`, a matrix with the same nonzero eigenvalues), rotated onto the
+/// positive real axis by a common phase of `Q`.
 fn complex_bound(mq: &CMatrix, q: &CMatrix) -> Result<Option<(f64, CMatrix)>, MuError> {
     let ev = eigenvalues(mq)?;
     let Some(l) = ev.into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm())) else {
@@ -455,7 +438,7 @@ pub fn mu_lower_hinted(
     {
         Some(def) => match &def.structure {
             Some(rs) => {
-                let f = Factored::new(&def.matrix, opts.deflation_tol);
+                let f = Factored::new(&def.matrix, opts.deflation_tol)?;
                 power_iteration(&def.matrix, &f, rs, opts, floor)?
                     .map(|(v, q)| (v, lift(s, &def, &q)))
             }
@@ -468,7 +451,7 @@ pub fn mu_lower_hinted(
             best = Some((v, q));
         }
     }
-    let f = Factored::new(&mp, opts.deflation_tol);
+    let f = Factored::new(&mp, opts.deflation_tol)?;
     // The undeflated iteration instead (when asked): twice the cost, but its
     // iterates find real destabilizers the deflated one misses.
     if opts.lower_undeflated {
@@ -483,7 +466,7 @@ pub fn mu_lower_hinted(
     if let Some(h) = hint.filter(|h| h.nrows() == s.w_dim() && h.ncols() == s.z_dim()) {
         let q = s.normalized_pad_delta(h);
         let floor = best.as_ref().map_or(0.0, |(v, _)| *v);
-        if let Some((v, q)) = lower_from_q(s, &mp, &f.rank, &q, floor, opts.phase_points)? {
+        if let Some((v, q)) = lower_from_q(s, &mp, &f, &q, floor, opts.phase_points)? {
             if best.as_ref().is_none_or(|(bv, _)| v > *bv) {
                 best = Some((v, q));
             }
@@ -518,12 +501,8 @@ fn power_iteration(
 ) -> Result<Option<(f64, CMatrix)>, MuError> {
     let n = mp.nrows();
     let mut best: Option<(f64, CMatrix)> = None;
-    let (u, vt) = (&f.u, &f.v_t);
-    let imax = (0..f.sv.len())
-        .max_by(|&a, &b| f.sv[a].total_cmp(&f.sv[b]))
-        .unwrap_or(0);
-    let mut starts: Vec<(DVector<Complex64>, DVector<Complex64>)> =
-        vec![(vt.row(imax).adjoint(), u.column(imax).into_owned())];
+    let (u1, v1) = &f.top;
+    let mut starts: Vec<(DVector<Complex64>, DVector<Complex64>)> = vec![(v1.clone(), u1.clone())];
     // deterministic pseudo-random extra starts
     let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
     let mut rnd = || {
@@ -566,8 +545,7 @@ fn power_iteration(
                 };
                 if check || it + 1 == opts.power_iters {
                     let fl = best.as_ref().map_or(floor, |(v, _)| v.max(floor));
-                    if let Some((v, qq)) = lower_from_q(s, mp, &f.rank, &q, fl, opts.phase_points)?
-                    {
+                    if let Some((v, qq)) = lower_from_q(s, mp, f, &q, fl, opts.phase_points)? {
                         if v > fl {
                             best = Some((v, qq));
                         }
