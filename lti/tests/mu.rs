@@ -987,3 +987,46 @@ fn shape_errors_are_named() {
     assert!(BlockStructure::new(vec![]).is_err());
     assert!(BlockStructure::new(vec![Block::Full { z_dim: 0, w_dim: 1 }]).is_err());
 }
+
+/// `−M` has the μ of `M` (Δ ↦ −Δ keeps the structure and the norm), and
+/// its optimal G' is the negative of M's: `H(D, G')` of `−M` is `H(D, −G')`
+/// of `M`. M's certificate is then a warm start with the right D and a G'
+/// pointing the wrong way, the situation of a sweep crossing a lightly
+/// damped mode, where the loop's phase turns through π between neighbours.
+/// A warm start from it must still reach the cold bound of `−M`, which
+/// equals that of `M`.
+#[test]
+fn warm_start_with_the_opposite_g_reaches_the_cold_bound() {
+    let s = BlockStructure::new(vec![
+        Block::RepeatedReal { size: 4 },
+        Block::RepeatedReal { size: 2 },
+        Block::Full { z_dim: 2, w_dim: 2 },
+    ])
+    .unwrap();
+    let opts = MuOptions::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    for trial in 0..6 {
+        let m = randc(&mut rng, s.z_dim(), s.w_dim());
+        let neg = -m.clone();
+        let cold = mu_upper(&m, &s, &opts, None).unwrap();
+        let cold_neg = mu_upper(&neg, &s, &opts, None).unwrap().value;
+        let warm = mu_upper(&neg, &s, &opts, Some(&cold.scalings))
+            .unwrap()
+            .value;
+        assert!(
+            (cold_neg - cold.value).abs() <= REL * cold.value,
+            "trial {trial}: cold bounds of M and -M {} vs {cold_neg}",
+            cold.value
+        );
+        // the smoothing bias at the last warm temperature: the exact λ_max
+        // at the smoothed optimum is at most (1 + τ/λ · ln n) times the
+        // optimal λ_max (λ = μ², n the padded channels)
+        let trel = opts.warm_temperatures.last().copied().unwrap();
+        let bias = (1.0 + trel * (s.pad(&m).nrows() as f64).ln()).sqrt();
+        assert!(
+            warm <= cold.value * bias,
+            "trial {trial}: warm start of -M from M's scalings {warm}, cold bound {} (x {bias})",
+            cold.value
+        );
+    }
+}

@@ -47,8 +47,8 @@ pub use upper::{mu_upper, mu_upper_fixed_d, Scalings, UpperBound, UpperScalings}
 pub struct MuOptions {
     /// L-BFGS iterations of each stage of a warm-started upper bound (one
     /// per [`MuOptions::warm_temperatures`] entry): the first, smooth stage
-    /// only has to move the neighbour's scalings into this matrix's basin,
-    /// the last one resolves the bound.
+    /// (D alone, G' at zero) only has to balance the neighbour's D for this
+    /// matrix, the last one resolves the bound.
     pub warm_iters: Vec<usize>,
     /// L-BFGS iterations per smoothing stage of a cold start.
     pub cold_iters: usize,

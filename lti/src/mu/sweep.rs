@@ -5,10 +5,10 @@
 //! solved in parallel; the cut does not follow the thread count, because a
 //! warm start's result depends on where its run began, and the bounds must
 //! not change with the machine. Along a run each frequency's upper-bound
-//! search starts from the previous frequency's scalings (the optimal
-//! scalings are continuous in ω away from the few frequencies where the
-//! active constraints change), which leaves it only the last smoothing
-//! stages to do. Near the peak of the upper bound a cold start is also run
+//! search starts from the previous frequency's D scalings (the optimal D is
+//! continuous in ω away from the few frequencies where the active
+//! constraints change; G starts at zero, see [`super::upper`]), which
+//! leaves it only the warm smoothing stages to do. Near the peak of the upper bound a cold start is also run
 //! and the better certificate kept, in rounds until the peak point has had
 //! one, so a warm start dragged across a sharp real-μ peak cannot inflate
 //! the number that gets reported.

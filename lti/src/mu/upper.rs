@@ -40,11 +40,15 @@
 //!
 //! the last being the Daleckii–Krein formula for the derivative of `exp` at a
 //! Hermitian argument. Only the block-diagonal parts of the products are
-//! formed. The search is L-BFGS with Armijo backtracking; a warm start (the
-//! neighbouring frequency's scalings) usually leaves only the last stages to
-//! run. A cold start first minimises over `D` alone at the first temperature
-//! (at a large τ the objective tends to `tr H / n`, linear and so unbounded
-//! in `G'`; its `D` part is Osborne's Frobenius-norm balancing).
+//! formed. The search is L-BFGS with Armijo backtracking. A cold start first
+//! minimises over `D` alone at the first temperature (at a large τ the
+//! objective tends to `tr H / n`, linear and so unbounded in `G'`; its `D`
+//! part is Osborne's Frobenius-norm balancing). A warm start takes a nearby
+//! matrix's `D` (the neighbouring frequency's) and starts `G'` at zero, then
+//! runs the warm temperatures: the optimal `D` is continuous in ω, but `G'`
+//! answers the phase of the loop, which turns through π across each lightly
+//! damped mode, and a neighbour's `G'` there starts the search far from this
+//! matrix's optimum, where the last stage cannot get out in its steps.
 
 use faer::{c64, Mat, MatRef, Side};
 use serde::{Deserialize, Serialize};
@@ -531,6 +535,16 @@ impl Problem {
         Ok((prob, x0))
     }
 
+    /// Sets the G' parameters of `x` to zero (a warm start keeps only D; see
+    /// the module doc).
+    fn clear_g(&self, x: &mut [f64]) {
+        for bl in &self.blocks {
+            if let Some((gp, g_at)) = bl.g {
+                x[g_at..g_at + gp.len(bl.k)].fill(0.0);
+            }
+        }
+    }
+
     /// The certified bound at parameters `x` (the exact `λ_max`, never the
     /// smoothed value) with its scalings, after `evaluations` evaluations.
     fn bound_at(&self, x: &[f64], evaluations: usize) -> Result<UpperBound, MuError> {
@@ -886,7 +900,8 @@ pub fn mu_upper(
             return upper_deflated(s, &def, opts, warm);
         }
     }
-    let (mut prob, x0) = Problem::started(s, &mp, opts.scalings, warm)?;
+    let (mut prob, mut x0) = Problem::started(s, &mp, opts.scalings, warm)?;
+    prob.clear_g(&mut x0);
     prob.factor_rank(opts.deflation_tol);
     let (x, _, evaluations) = optimize(&mut prob, x0, warm.is_some(), opts)?;
     prob.bound_at(&x, evaluations)
@@ -1007,10 +1022,11 @@ fn upper_deflated(
         });
     };
     let mut prob = Problem::new(rs, &def.matrix, UpperScalings::Mixed);
-    let x0 = match warm {
+    let mut x0 = match warm {
         Some(w) => reduced_warm_start(&prob, def, &bases, w)?,
         None => vec![0.0; prob.nparams],
     };
+    prob.clear_g(&mut x0);
     let (x, _, evaluations) = optimize(&mut prob, x0, warm.is_some(), opts)?;
     let mut full = Problem::new_rotated(s, &def.rotated);
     full.g_scale = prob.g_scale;

@@ -165,13 +165,19 @@ pub fn grid_hz(
 /// Options of the analysis μ computations: the defaults with a lighter
 /// lower-bound search (the sweep also re-tries each frequency's neighbour's
 /// perturbation, and the destabilizing-vertex search supplies the real
-/// parameters' lower bound).
+/// parameters' lower bound), one pass, and warm stages of 10 and 60 L-BFGS
+/// steps. Against a cold start at every grid point (the full cold schedule,
+/// each point on its own) these warm stages leave the default beam's H∞ and
+/// D-K loops' mixed upper bounds 1.6–1.8 % above it on average and at most
+/// 10–13 % (RP); the peaks, which the cold starts near the peak certify,
+/// are the cold ones or lower.
 pub fn analysis_mu_options() -> MuOptions {
     MuOptions {
         power_iters: 30,
         power_starts: 2,
         phase_points: 12,
         two_pass: false,
+        warm_iters: vec![10, 60],
         ..Default::default()
     }
 }

@@ -205,7 +205,7 @@ pub fn run(
     let mut final_k = k.clone();
     let mut dk_out = None;
     if request.dk {
-        let dko = dk_options(uncertainty, control, &grid, mu_opts.clone());
+        let dko = dk_options(uncertainty, control, &grid);
         observer.stage("D-K iteration", uncertainty.dk.max_iterations as u64 + 1);
         let dk = times.time("D-K iteration", || {
             dk_iteration(
@@ -342,7 +342,7 @@ pub fn robust_controller(
         source,
     })?;
     let grid = uncertainty.mu_grid_hz(&b.modes().frequencies_hz);
-    let dko = dk_options(uncertainty, control, &grid, analysis_mu_options());
+    let dko = dk_options(uncertainty, control, &grid);
     let dk = dk_iteration(&up.lft, &k0, &dko, &Silent, cancel, false)?;
     let k = dk.result.controller.balance().0;
     Ok(lti::reduction::balanced_truncation(&k, Target::Order(order))?.system)
@@ -354,7 +354,6 @@ fn dk_options(
     uncertainty: &UncertaintyConfig,
     control: &ControlConfig,
     grid_hz: &[f64],
-    mu: MuOptions,
 ) -> DkOptions {
     DkOptions {
         max_iterations: uncertainty.dk.max_iterations,
@@ -368,6 +367,11 @@ fn dk_options(
             .map(|f| 2.0 * std::f64::consts::PI * f)
             .collect(),
         gamma_tol: control.gamma_tol.max(1e-3),
-        mu,
+        // The D-step's sweeps: the default upper-bound search, one pass (the
+        // D-K computes no lower bounds).
+        mu: MuOptions {
+            two_pass: false,
+            ..Default::default()
+        },
     }
 }
