@@ -242,11 +242,15 @@ fn fit_channels(
     weights: &[f64],
     order: usize,
 ) -> (ChannelScalings, ChannelParameters) {
+    use rayon::prelude::*;
+    // every channel's fit on its own (the order of the results is the
+    // channels', whatever the thread that computed them)
     up.blocks
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, b)| {
             (0..channel_count(b))
+                .into_par_iter()
                 .map(|c| {
                     let m = channel_magnitudes(mags, i, c);
                     let f = fit_magnitude_weighted(omega, &m, weights, order);
