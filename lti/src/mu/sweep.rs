@@ -8,10 +8,10 @@
 //! search starts from the previous frequency's D scalings (the optimal D is
 //! continuous in ω away from the few frequencies where the active
 //! constraints change; G starts at zero, see [`super::upper`]), which
-//! leaves it only the warm smoothing stages to do. Near the peak of the upper bound a cold start is also run
-//! and the better certificate kept, in rounds until the peak point has had
-//! one, so a warm start dragged across a sharp real-μ peak cannot inflate
-//! the number that gets reported.
+//! leaves it only the warm smoothing stages to do. Near the peak of the
+//! upper bound a cold start is also run and the better certificate kept, in
+//! rounds until the peak point has had one, so a warm start dragged across a
+//! sharp real-μ peak cannot inflate the number that gets reported.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
